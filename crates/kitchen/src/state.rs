@@ -1,0 +1,116 @@
+//! The dynamic part of a game: players, loose objects, orders and the clock.
+//!
+//! Plain data with public fields so bots and tests can build and read states directly. Everything that
+//! needs the layout's recipe book (cook times, JSON soup fields) lives on [`crate::Kitchen`].
+
+use crate::geom::{Direction, Pos};
+use crate::recipe::{Ingredient, Recipe, MAX_INGREDIENTS};
+
+/// A soup: ingredients in the order they went in, and the cooking clock.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Soup {
+    /// Ingredients in insertion order; only the first `len` are meaningful.
+    pub ingredients: [Ingredient; MAX_INGREDIENTS],
+    /// How many ingredients are in.
+    pub len: u8,
+    /// `-1` while idle, else ticks cooked so far (capped at the cook time).
+    pub cooking_tick: i32,
+}
+
+impl Soup {
+    /// An idle soup with no ingredients.
+    pub const fn empty() -> Soup {
+        Soup {
+            ingredients: [Ingredient::Onion; MAX_INGREDIENTS],
+            len: 0,
+            cooking_tick: -1,
+        }
+    }
+
+    /// The ingredients, in insertion order.
+    pub fn ingredients(&self) -> &[Ingredient] {
+        &self.ingredients[..self.len as usize]
+    }
+
+    /// The recipe these ingredients make.
+    pub fn recipe(&self) -> Recipe {
+        let onions = self
+            .ingredients()
+            .iter()
+            .filter(|i| **i == Ingredient::Onion)
+            .count() as u8;
+        Recipe::new(onions, self.len - onions)
+    }
+
+    /// Whether cooking has not begun.
+    pub const fn is_idle(&self) -> bool {
+        self.cooking_tick < 0
+    }
+}
+
+/// What can sit on a counter, in a pot, or in a player's hands.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Item {
+    /// `"onion"`
+    Onion,
+    /// `"tomato"`
+    Tomato,
+    /// `"dish"`
+    Dish,
+    /// `"soup"`, in a pot, on a counter or on a dish in hand.
+    Soup(Soup),
+}
+
+impl Item {
+    /// The reference's object name.
+    pub const fn name(&self) -> &'static str {
+        match self {
+            Item::Onion => "onion",
+            Item::Tomato => "tomato",
+            Item::Dish => "dish",
+            Item::Soup(_) => "soup",
+        }
+    }
+}
+
+/// An object that nobody holds, at its cell.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Object {
+    /// Its cell (a counter or a pot).
+    pub pos: Pos,
+    /// What it is.
+    pub item: Item,
+}
+
+/// One chef.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Player {
+    /// Current cell (always floor).
+    pub pos: Pos,
+    /// Facing direction.
+    pub facing: Direction,
+    /// What the player holds; its position is the player's.
+    pub held: Option<Item>,
+}
+
+/// A whole game state, as the reference's `OvercookedState`.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct State {
+    /// Players in index order.
+    pub players: Vec<Player>,
+    /// Non-held objects in the reference's dict insertion order.
+    pub objects: Vec<Object>,
+    /// Bonus orders, sorted in recipe order.
+    pub bonus_orders: Vec<Recipe>,
+    /// Allowed orders, sorted in recipe order; empty means every recipe.
+    pub all_orders: Vec<Recipe>,
+    /// Steps taken since the start.
+    pub timestep: u32,
+}
+
+impl State {
+    /// The non-held object at `pos`, if any.
+    pub fn object_at(&self, pos: Pos) -> Option<&Object> {
+        self.objects.iter().find(|o| o.pos == pos)
+    }
+}
