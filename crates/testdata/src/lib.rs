@@ -1,0 +1,55 @@
+//! Finds the read-only reference data that sits beside the repository (`../shared`).
+//!
+//! Tests that need it call [`shared`] or [`reference`]. On a developer's laptop without the data the
+//! test prints why and skips (the helpers return `None`); when the `CI` variable is set, a missing
+//! directory is a failure, so CI can never pass by silently skipping.
+
+use std::path::{Path, PathBuf};
+
+/// The repository root (two levels above this crate).
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .expect("repository root exists")
+}
+
+/// `../shared` beside the repository, or `None` (after printing why) when absent outside CI.
+///
+/// Panics when absent and `CI` is set.
+pub fn shared() -> Option<PathBuf> {
+    let dir = repo_root().join("../shared");
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    let why = format!(
+        "reference data not found at {}: this test replays the Python reference's recordings kept in ../shared",
+        dir.display()
+    );
+    if std::env::var_os("CI").is_some() {
+        panic!("{why} (CI is set, so this is a failure)");
+    }
+    eprintln!("skipping: {why}");
+    None
+}
+
+/// `../shared/reference/<rel>`, or `None` when the shared data is absent outside CI.
+pub fn reference(rel: &str) -> Option<PathBuf> {
+    shared().map(|d| d.join("reference").join(rel))
+}
+
+/// Whether an external tool is on PATH; when absent, prints why and returns false, or panics under CI.
+pub fn require_tool(tool: &str, why: &str) -> bool {
+    let found = std::env::var_os("PATH")
+        .map(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
+        .unwrap_or(false);
+    if found {
+        return true;
+    }
+    let msg = format!("`{tool}` not found on PATH: {why}");
+    if std::env::var_os("CI").is_some() {
+        panic!("{msg} (CI is set, so this is a failure)");
+    }
+    eprintln!("skipping: {msg}");
+    false
+}
