@@ -23,6 +23,20 @@ enum Command {
     Bench(cmd::bench::Args),
     /// A random rollout printed as ASCII frames.
     Demo(cmd::demo::Args),
+    /// The student-aware teacher as a line-oriented JSON service on stdin/stdout.
+    Teacher(cmd::teacher::Args),
+    /// Offline teaching experiment: teachers x scenarios x simulated students.
+    TeachSim(cmd::teach_sim::Args),
+    /// Play bot-against-bot episodes and write session logs.
+    Play(cmd::play::Args),
+    /// Re-simulate a session log and check every recorded state, reward and event.
+    Replay(cmd::replay::Args),
+    /// Export a session log to another format (the reference's trajectory JSON).
+    Export(cmd::export::Args),
+    /// The study server: games in the browser against robots, over websockets, with session logs.
+    Serve(cmd::serve::Args),
+    /// Simulated players against a running server; prints tick lateness, state latency, memory.
+    Loadtest(cmd::loadtest::Args),
 }
 
 fn main() {
@@ -31,6 +45,13 @@ fn main() {
         Command::Rollout(a) => cmd::rollout::run(a),
         Command::Bench(a) => cmd::bench::run(a),
         Command::Demo(a) => cmd::demo::run(a),
+        Command::Teacher(a) => cmd::teacher::run(a),
+        Command::TeachSim(a) => cmd::teach_sim::run(a),
+        Command::Play(a) => cmd::play::run(a),
+        Command::Replay(a) => cmd::replay::run(a),
+        Command::Export(a) => cmd::export::run(a),
+        Command::Serve(a) => cmd::serve::run(a),
+        Command::Loadtest(a) => cmd::loadtest::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

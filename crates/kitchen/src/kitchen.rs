@@ -1,12 +1,17 @@
 //! The engine: a layout compiled into lookup tables, and the step function.
 //!
-//! SKELETON (interface fixed by the lead; bodies are filled in by the kitchen work).
+//! `step` follows the reference's `get_state_transition` (kitchen-rules.md 1.2): interacts in player
+//! order from pre-move positions (in [`crate::interact`]), then movement with the all-or-nothing
+//! collision rule, then the clock and cooking. Everything it needs is precomputed here so that a step
+//! is a few table lookups and never allocates.
 
 use crate::events::EventSet;
-use crate::geom::{Action, Pos};
+use crate::geom::{Action, Direction, Pos};
 use crate::layout::Layout;
-use crate::state::{Soup, State};
+use crate::recipe::Recipe;
+use crate::state::{Item, Player, Soup, State};
 use crate::tile::Tile;
+use crate::Error;
 
 /// Most players a kitchen supports (the reference allows 1 to 9).
 pub const MAX_PLAYERS: usize = 9;
@@ -22,6 +27,18 @@ pub struct StepInfo {
     pub events: [EventSet; MAX_PLAYERS],
 }
 
+impl StepInfo {
+    /// Sum of the sparse rewards of the first `n` agents (the env's reward).
+    pub fn sparse_total(&self, n: usize) -> f64 {
+        self.sparse[..n].iter().sum()
+    }
+
+    /// Sum of the shaped rewards of the first `n` agents.
+    pub fn shaped_total(&self, n: usize) -> f64 {
+        self.shaped[..n].iter().sum()
+    }
+}
+
 /// The state of one pot, as the reference's `get_pot_states` classifies it.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum PotStatus {
@@ -35,17 +52,133 @@ pub enum PotStatus {
     Ready,
 }
 
+/// Number of tile kinds (the length of the per-tile position table).
+const TILE_KINDS: usize = 7;
+
 /// A layout compiled for fast stepping.
 #[derive(Clone, Debug)]
 pub struct Kitchen {
     layout: Layout,
+    /// Cells of each tile kind in row-major order, indexed by `Tile as usize`.
+    by_tile: [Vec<Pos>; TILE_KINDS],
+    /// `times[onions][tomatoes]` copied out of the recipe book.
+    times: [[u32; crate::MAX_INGREDIENTS + 1]; crate::MAX_INGREDIENTS + 1],
+    /// Every legal recipe in recipe order (what an empty order list means).
+    all_recipes: Vec<Recipe>,
+    /// Room reserved for loose objects: one per counter and pot.
+    object_capacity: usize,
+    /// The standard start state.
+    start: State,
 }
 
 impl Kitchen {
-    /// Compiles a layout; fails if its `start_state` is not a valid state for it.
-    pub fn new(layout: Layout) -> Result<Kitchen, crate::Error> {
-        let _ = layout;
-        todo!()
+    /// Compiles a layout; fails if its player count, dynamics or `start_state` are unusable.
+    pub fn new(layout: Layout) -> Result<Kitchen, Error> {
+        let name = layout.name.clone();
+        let fail = |problem: String| Error::Layout {
+            layout: name.clone(),
+            problem,
+        };
+        let n = layout.start_positions.len();
+        if n == 0 || n > MAX_PLAYERS {
+            return Err(fail(format!("{n} players (1 to {MAX_PLAYERS} supported)")));
+        }
+        if layout.tiles.len() != layout.width * layout.height
+            || layout.width > 255
+            || layout.height > 255
+        {
+            return Err(fail(format!(
+                "terrain is {} cells for {}x{} (at most 255x255)",
+                layout.tiles.len(),
+                layout.width,
+                layout.height
+            )));
+        }
+        let max = layout.recipes.max_ingredients;
+        if max == 0 || max > crate::MAX_INGREDIENTS {
+            return Err(fail(format!(
+                "max_num_ingredients {max} (1 to {} supported)",
+                crate::MAX_INGREDIENTS
+            )));
+        }
+        let all_recipes = layout.recipes.all_recipes();
+        // The reference asserts this in its constructor; an empty list means every recipe.
+        if layout.old_dynamics {
+            let orders: &[Recipe] = if layout.all_orders.is_empty() {
+                &all_recipes
+            } else {
+                &layout.all_orders
+            };
+            if let Some(r) = orders.iter().find(|r| r.len() != 3) {
+                return Err(fail(format!(
+                    "old_dynamics needs every order to have 3 ingredients, but {} has {}",
+                    crate::json::recipe_label(*r),
+                    r.len()
+                )));
+            }
+        }
+        let mut by_tile: [Vec<Pos>; TILE_KINDS] = Default::default();
+        for y in 0..layout.height {
+            for x in 0..layout.width {
+                let t = layout.tiles[y * layout.width + x];
+                by_tile[t as usize].push(Pos::new(x as u8, y as u8));
+            }
+        }
+        for (k, p) in layout.start_positions.iter().enumerate() {
+            if layout.tile(*p) != Tile::Floor {
+                return Err(fail(format!(
+                    "player {} starts on a non-floor cell ({}, {})",
+                    k + 1,
+                    p.x,
+                    p.y
+                )));
+            }
+        }
+        let object_capacity =
+            by_tile[Tile::Counter as usize].len() + by_tile[Tile::Pot as usize].len();
+        let mut kitchen = Kitchen {
+            times: layout.recipes.times,
+            layout,
+            by_tile,
+            all_recipes,
+            object_capacity,
+            start: State {
+                players: Vec::new(),
+                objects: Vec::new(),
+                bonus_orders: Vec::new(),
+                all_orders: Vec::new(),
+                timestep: 0,
+            },
+        };
+        kitchen.start = match kitchen.layout.start_state.clone() {
+            Some(v) => kitchen
+                .state_from_json(&v)
+                .map_err(|e| fail(format!("start_state: {e}")))?,
+            None => kitchen.standard_start(),
+        };
+        Ok(kitchen)
+    }
+
+    /// The grid's own start: players on their digits facing north, nothing held, no objects.
+    fn standard_start(&self) -> State {
+        let mut s = State {
+            players: Vec::with_capacity(MAX_PLAYERS),
+            objects: Vec::with_capacity(self.object_capacity),
+            bonus_orders: self.layout.bonus_orders.clone(),
+            all_orders: if self.layout.all_orders.is_empty() {
+                self.all_recipes.clone()
+            } else {
+                self.layout.all_orders.clone()
+            },
+            timestep: 0,
+        };
+        s.players
+            .extend(self.layout.start_positions.iter().map(|&pos| Player {
+                pos,
+                facing: Direction::North,
+                held: None,
+            }));
+        s
     }
 
     /// The layout this kitchen was built from.
@@ -58,37 +191,232 @@ impl Kitchen {
         self.layout.start_positions.len()
     }
 
-    /// The tile at `p`.
+    /// Grid width (columns).
+    pub fn width(&self) -> usize {
+        self.layout.width
+    }
+
+    /// Grid height (rows).
+    pub fn height(&self) -> usize {
+        self.layout.height
+    }
+
+    /// The tile at `p` (cells outside the grid read as counters).
+    #[inline]
     pub fn tile(&self, p: Pos) -> Tile {
         self.layout.tile(p)
     }
 
-    /// Cells holding tile `t`, in row-major order.
-    pub fn positions(&self, t: Tile) -> &[Pos] {
-        let _ = t;
-        todo!()
+    /// Whether `p` is walkable floor.
+    #[inline]
+    pub fn is_floor(&self, p: Pos) -> bool {
+        self.tile(p) == Tile::Floor
     }
 
-    /// The standard start state (or the layout's own `start_state`).
+    /// Cells holding tile `t`, in row-major order.
+    pub fn positions(&self, t: Tile) -> &[Pos] {
+        &self.by_tile[t as usize]
+    }
+
+    /// Every legal recipe (1 to max ingredients), in recipe order.
+    pub fn all_recipes(&self) -> &[Recipe] {
+        &self.all_recipes
+    }
+
+    /// Most ingredients a pot takes.
+    pub fn max_ingredients(&self) -> usize {
+        self.layout.recipes.max_ingredients
+    }
+
+    /// How many loose objects a state can hold at most (one per counter and pot).
+    pub fn object_capacity(&self) -> usize {
+        self.object_capacity
+    }
+
+    /// The standard start state (or the layout's own `start_state`), with room reserved so that
+    /// stepping it never allocates.
     pub fn start_state(&self) -> State {
-        todo!()
+        let mut s = self.start.clone();
+        self.reserve(&mut s);
+        s
+    }
+
+    /// Resets `state` to the start state in place, reusing its buffers (no allocation once reserved).
+    pub fn reset(&self, state: &mut State) {
+        // Field by field: a derived `clone_from` would build a fresh clone and allocate.
+        let start = &self.start;
+        state.players.clone_from(&start.players);
+        state.objects.clone_from(&start.objects);
+        state.bonus_orders.clone_from(&start.bonus_orders);
+        state.all_orders.clone_from(&start.all_orders);
+        state.timestep = start.timestep;
+        self.reserve(state);
+    }
+
+    /// Makes room in `state` for the most players and objects this kitchen can produce.
+    pub fn reserve(&self, state: &mut State) {
+        let objs = self.object_capacity.saturating_sub(state.objects.len());
+        state.objects.reserve(objs);
     }
 
     /// Advances `state` by one joint action in place, writing rewards and events to `info`.
-    /// `joint.len()` must equal the number of players.
+    ///
+    /// Panics if `joint.len()` differs from the number of players in `state` (a caller bug: decode
+    /// untrusted actions with [`crate::joint_action_from_json`], which checks the length).
     pub fn step(&self, state: &mut State, joint: &[Action], info: &mut StepInfo) {
-        let _ = (state, joint, info);
-        todo!()
+        let n = state.players.len();
+        assert_eq!(
+            joint.len(),
+            n,
+            "joint action length must equal the number of players"
+        );
+        *info = StepInfo::default();
+        if joint.contains(&Action::Interact) {
+            let pots = self.pot_summary(state);
+            for (i, a) in joint.iter().enumerate() {
+                if *a == Action::Interact {
+                    self.interact(state, i, &pots, info);
+                }
+            }
+        }
+        self.resolve_movement(state, joint);
+        self.environment_effects(state);
+    }
+
+    /// Moves and turns every player; if any two would end on one cell or swap cells, nobody moves
+    /// (orientations still change), as in the reference's `_handle_collisions` (1.4).
+    fn resolve_movement(&self, state: &mut State, joint: &[Action]) {
+        let mut proposed = [Pos::default(); MAX_PLAYERS];
+        let mut any_move = false;
+        for (i, (p, a)) in state.players.iter_mut().zip(joint).enumerate() {
+            proposed[i] = p.pos;
+            if let Some(d) = a.direction() {
+                p.facing = d;
+                let to = p.pos.step(d);
+                if self.is_floor(to) {
+                    proposed[i] = to;
+                    any_move = true;
+                }
+            }
+        }
+        if !any_move {
+            return;
+        }
+        let players = &mut state.players;
+        let n = players.len();
+        for i in 0..n {
+            for j in i + 1..n {
+                let same_cell = proposed[i] == proposed[j];
+                let swap = proposed[i] == players[j].pos && proposed[j] == players[i].pos;
+                if same_cell || swap {
+                    return;
+                }
+            }
+        }
+        for (p, to) in players.iter_mut().zip(proposed) {
+            p.pos = to;
+        }
+    }
+
+    /// The clock and cooking (1.5): every loose soup, in pots or on counters, cooks one tick; with old
+    /// dynamics an idle soup with exactly three ingredients starts first.
+    fn environment_effects(&self, state: &mut State) {
+        state.timestep += 1;
+        let old = self.layout.old_dynamics;
+        for o in state.objects.iter_mut() {
+            if let Item::Soup(soup) = &mut o.item {
+                if old && soup.cooking_tick < 0 && soup.len == 3 {
+                    soup.cooking_tick = 0;
+                }
+                if soup.cooking_tick >= 0 && (soup.cooking_tick as u32) < self.cook_time(soup) {
+                    soup.cooking_tick += 1;
+                }
+            }
+        }
     }
 
     /// The status of the pot at `pot` in `state`.
     pub fn pot_status(&self, state: &State, pot: Pos) -> PotStatus {
-        let _ = (state, pot);
-        todo!()
+        match state.object_at(pot).map(|o| &o.item) {
+            Some(Item::Soup(s)) => self.soup_status(s),
+            _ => PotStatus::Empty,
+        }
+    }
+
+    /// How a soup classifies: idle with its ingredient count, cooking, or ready.
+    pub fn soup_status(&self, soup: &Soup) -> PotStatus {
+        if soup.is_idle() {
+            PotStatus::Idle(soup.len)
+        } else if self.is_ready(soup) {
+            PotStatus::Ready
+        } else {
+            PotStatus::Cooking
+        }
     }
 
     /// The cook time of a soup (its recipe's time; 0-ingredient soups never cook).
+    #[inline]
     pub fn cook_time(&self, soup: &Soup) -> u32 {
-        self.layout.recipes.time(soup.recipe())
+        let r = soup.recipe();
+        self.times[r.onions as usize][r.tomatoes as usize]
+    }
+
+    /// Whether a soup has finished cooking.
+    #[inline]
+    pub fn is_ready(&self, soup: &Soup) -> bool {
+        soup.cooking_tick >= 0 && soup.cooking_tick as u32 >= self.cook_time(soup)
+    }
+
+    /// Whether a soup is cooking and not yet ready.
+    pub fn is_cooking(&self, soup: &Soup) -> bool {
+        soup.cooking_tick >= 0 && !self.is_ready(soup)
+    }
+
+    /// Whether a pot with this soup takes no more ingredients (cooking, ready, or at the maximum).
+    #[inline]
+    pub fn is_full(&self, soup: &Soup) -> bool {
+        !soup.is_idle() || soup.len as usize >= self.max_ingredients()
+    }
+
+    /// The reward for delivering `recipe` in `state` (`get_recipe_value`, 1.3): 0 unless ordered,
+    /// `order_bonus` times the value for a bonus order, else the value.
+    pub fn recipe_value(&self, state: &State, recipe: Recipe) -> f64 {
+        let ordered = if state.all_orders.is_empty() {
+            !recipe.is_empty() && recipe.len() <= self.max_ingredients()
+        } else {
+            state.all_orders.contains(&recipe)
+        };
+        if !ordered {
+            return 0.0;
+        }
+        let value = self.layout.recipes.value(recipe);
+        if state.bonus_orders.contains(&recipe) {
+            self.layout.order_bonus * value
+        } else {
+            value
+        }
+    }
+
+    /// The value the reference's potting classification sees for a pot holding `onions`/`tomatoes`
+    /// (possibly none): `get_optimal_possible_recipe` searches every recipe reachable by adding
+    /// ingredients for one worth more than 0 (strict `>`, so a NaN from `inf * 0` never wins), and
+    /// `get_recipe_value` of the winner; with no winner, the value of the pot's own recipe (0 if empty).
+    pub fn best_reachable_value(&self, state: &State, onions: u8, tomatoes: u8) -> f64 {
+        let mut best = 0.0;
+        let mut found = false;
+        for r in &self.all_recipes {
+            if r.onions >= onions && r.tomatoes >= tomatoes {
+                let v = self.recipe_value(state, *r);
+                if v > best {
+                    best = v;
+                    found = true;
+                }
+            }
+        }
+        if found || onions + tomatoes == 0 {
+            best
+        } else {
+            self.recipe_value(state, Recipe::new(onions, tomatoes))
+        }
     }
 }

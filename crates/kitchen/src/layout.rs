@@ -1,11 +1,23 @@
 //! A parsed `.layout` file: terrain, start cells, orders, rewards and the resolved recipe book.
 //!
-//! Parsing is pure (text in, `Layout` or a located error out); finding files on disk is the CLI's job.
-//! The text is a Python literal (kitchen-rules.md 2.1), read by [`crate::pyliteral`].
+//! Parsing is pure (text in, `Layout` or a located error out; see `Layout::parse` in `layout_parse.rs`);
+//! finding files on disk is the `layouts` crate's job. The text is a Python literal (kitchen-rules.md 2.1),
+//! read by [`crate::pyliteral`].
+
+use std::fmt;
 
 use crate::geom::Pos;
+use crate::pyliteral::Loc;
 use crate::recipe::{Recipe, MAX_INGREDIENTS};
 use crate::tile::Tile;
+
+// Parsing lives in sibling files (owned with this one) so that each reads in one sitting.
+#[path = "layout_grid.rs"]
+mod grid;
+#[path = "layout_parse.rs"]
+mod parse;
+#[path = "layout_recipes.rs"]
+mod recipes;
 
 /// Shaped-reward constants (the reference's `rew_shaping_params`).
 #[derive(Clone, Debug, PartialEq)]
@@ -103,6 +115,30 @@ pub struct Layout {
     pub old_dynamics: bool,
     /// The layout's own `start_state` in `to_dict` form, if it has one.
     pub start_state: Option<serde_json::Value>,
+    /// Where the layout came from (a file path or `builtin:NAME`); prefixes every error.
+    pub origin: String,
+    /// Things the reference silently accepts but are probably mistakes (unknown or repeated keys).
+    pub warnings: Vec<String>,
+}
+
+/// A bad layout: where (origin and, when known, line:col) and what is wrong.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub struct LayoutError {
+    /// The file path or `builtin:NAME`.
+    pub origin: String,
+    /// The 1-based line and column in the file, when the problem has one place.
+    pub loc: Option<Loc>,
+    /// What was expected and what was found.
+    pub message: String,
+}
+
+impl fmt::Display for LayoutError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.loc {
+            Some(loc) => write!(f, "{}:{}: {}", self.origin, loc, self.message),
+            None => write!(f, "{}: {}", self.origin, self.message),
+        }
+    }
 }
 
 impl Layout {
@@ -114,5 +150,43 @@ impl Layout {
         } else {
             Tile::Counter
         }
+    }
+
+    /// The grid as text: rows joined by `\n`, start cells shown as their player digit.
+    pub fn grid_string(&self) -> String {
+        let mut rows: Vec<Vec<char>> = self
+            .tiles
+            .chunks(self.width.max(1))
+            .map(|row| row.iter().map(|t| t.to_char()).collect())
+            .collect();
+        for (k, p) in self.start_positions.iter().enumerate() {
+            let digit = char::from_digit(k as u32 + 1, 10).unwrap_or('?');
+            if let Some(cell) = rows
+                .get_mut(p.y as usize)
+                .and_then(|r| r.get_mut(p.x as usize))
+            {
+                *cell = digit;
+            }
+        }
+        rows.into_iter()
+            .map(|r| r.into_iter().collect::<String>())
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    /// The same layout with old dynamics switched on or off; old dynamics need every order to have
+    /// exactly three ingredients (the reference asserts this).
+    pub fn with_old_dynamics(mut self, old_dynamics: bool) -> Result<Layout, LayoutError> {
+        if old_dynamics {
+            if let Some(bad) = self.all_orders.iter().find(|r| r.len() != 3) {
+                return Err(LayoutError {
+                    origin: self.origin.clone(),
+                    loc: None,
+                    message: parse::old_dynamics_message(*bad),
+                });
+            }
+        }
+        self.old_dynamics = old_dynamics;
+        Ok(self)
     }
 }

@@ -1,1 +1,39 @@
-//! Placeholder; filled in by its issue.
+//! The coach study server: games played by a human in the browser with robot partners, over websockets.
+//!
+//! The server is authoritative: each game is a tokio task that ticks at a fixed period and advances the
+//! kitchen exactly one step per tick; a game is `horizon` steps long, never a wall-clock duration. The
+//! client only sends keys and draws the states it is sent. Every game writes a session log
+//! (crate `sessionlog`) that `coach replay` verifies.
+//!
+//! Layout:
+//! - [`config`]: the TOML configuration, defaults and validation (docs/server-config.md).
+//! - [`spec`]: [`GameSpec`], the definition of one game; the seam for a study flow.
+//! - [`game`]: [`spawn_game`] and the game task: ticks, input slot, pause/resume, end.
+//! - [`robot`]: the robots' thinking, off the tick path.
+//! - [`logfile`]: the game's log file, one flushed line per record.
+//! - [`registry`]: sessions (tokens) and which game each plays ([`GameSource`]).
+//! - [`ws`]: one websocket connection; [`protocol`]: the wire format (docs/protocol.md).
+//! - [`app`]: routes, static files, start and graceful stop; [`metrics`]: counters and `/metrics`.
+//! - [`client`]: a small client for the load test and the integration tests.
+//!
+//! **Architecture invariant:** only this crate knows HTTP and websockets; the game loop never waits on
+//! a client, a robot or a lock held by a client (keys go through a one-slot mailbox, frames through a
+//! bounded queue that drops stale states, robots answer through a oneshot that is only polled).
+
+pub mod app;
+pub mod client;
+pub mod config;
+pub mod game;
+pub mod logfile;
+pub mod metrics;
+pub mod protocol;
+pub mod registry;
+pub mod robot;
+pub mod spec;
+pub mod ws;
+
+pub use app::{router, start, start_default, App, RunningServer, StartError, WebRoot};
+pub use config::{Config, ConfigError};
+pub use game::{spawn_game, Ending, GameEnv, GameHandle, SpawnError, Status};
+pub use registry::{GameSource, OneGame, Registry, RegistryError, Session};
+pub use spec::{GameSpec, Meta, SpecError};

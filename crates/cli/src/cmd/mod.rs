@@ -1,5 +1,13 @@
 //! One module per subcommand; each exposes `Args` (clap) and `run(Args) -> anyhow::Result<()>`.
 
 pub mod bench;
+pub mod bench_teacher;
 pub mod demo;
+pub mod export;
+pub mod loadtest;
+pub mod play;
+pub mod replay;
 pub mod rollout;
+pub mod serve;
+pub mod teach_sim;
+pub mod teacher;

@@ -1,0 +1,273 @@
+//! The reference's `GreedyHumanModel` (kitchen-rules.md 4.3) on the [`MotionPlanner`].
+//!
+//! Goal logic, the reachability filter with its closest-feature fallback, the lowest-cost goal (first
+//! in list order on ties), the successor-index path tie-break and `auto_unstuck` all follow the
+//! reference, including its quirks: counters are never goals, so counter items are ignored; the
+//! partially-full pot list is in CPython set order ([`crate::pyorder`]). Randomness (unstuck moves,
+//! optional Boltzmann choices) comes from the episode RNG, so runs match the reference's behaviour,
+//! not its numpy draws. On layouts whose only order is not three onions the reference asserts; this
+//! port plays as if the order were three onions.
+
+use crate::planner::{MotionPlanner, NodeId};
+use crate::{Agent, Rng};
+use kitchen::{Action, Direction, Item, Kitchen, Pos, PotStatus, State, Tile};
+use rand::Rng as _;
+
+/// Options of the reference's constructor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GreedyOptions {
+    /// `hl_boltzmann_rational` with `hl_temp`: sample the goal with probability ∝ exp(-cost × t).
+    pub hl_temp: Option<f64>,
+    /// `ll_boltzmann_rational` with `ll_temp`: once on the goal cell, sample the action with
+    /// probability ∝ exp(-cost-after-action × t).
+    pub ll_temp: Option<f64>,
+    /// `auto_unstuck` (default true).
+    pub auto_unstuck: bool,
+}
+
+impl Default for GreedyOptions {
+    fn default() -> GreedyOptions {
+        GreedyOptions {
+            hl_temp: None,
+            ll_temp: None,
+            auto_unstuck: true,
+        }
+    }
+}
+
+/// Feature cells of a kitchen in row-major order, as the reference's `terrain_pos_dict` lists them.
+#[derive(Clone, Debug, Default)]
+pub struct Features {
+    /// `O` cells.
+    pub onion_dispensers: Vec<Pos>,
+    /// `T` cells.
+    pub tomato_dispensers: Vec<Pos>,
+    /// `D` cells.
+    pub dish_dispensers: Vec<Pos>,
+    /// `S` cells.
+    pub serving: Vec<Pos>,
+    /// `P` cells.
+    pub pots: Vec<Pos>,
+    /// `X` cells.
+    pub counters: Vec<Pos>,
+}
+
+impl Features {
+    /// Reads the feature lists from a kitchen.
+    pub fn of(kitchen: &Kitchen) -> Features {
+        Features {
+            onion_dispensers: kitchen.positions(Tile::OnionDispenser).to_vec(),
+            tomato_dispensers: kitchen.positions(Tile::TomatoDispenser).to_vec(),
+            dish_dispensers: kitchen.positions(Tile::DishDispenser).to_vec(),
+            serving: kitchen.positions(Tile::Serving).to_vec(),
+            pots: kitchen.positions(Tile::Pot).to_vec(),
+            counters: kitchen.positions(Tile::Counter).to_vec(),
+        }
+    }
+}
+
+/// The reference's greedy human model.
+#[derive(Clone, Debug)]
+pub struct Greedy {
+    planner: MotionPlanner,
+    features: Features,
+    opts: GreedyOptions,
+    prev: Option<Vec<(Pos, Direction)>>,
+    goals: Vec<NodeId>,
+    pots_scratch: Vec<Pos>,
+}
+
+impl Greedy {
+    /// A greedy agent for `kitchen` (its planner uses no counter goals, as the reference's default).
+    pub fn new(kitchen: &Kitchen, opts: GreedyOptions) -> Greedy {
+        Greedy {
+            planner: MotionPlanner::new(kitchen.layout(), &[]),
+            features: Features::of(kitchen),
+            opts,
+            prev: None,
+            goals: Vec::new(),
+            pots_scratch: Vec::new(),
+        }
+    }
+
+    /// The planner this agent plans with.
+    pub fn planner(&self) -> &MotionPlanner {
+        &self.planner
+    }
+
+    /// The reference's `ml_action`: the motion goals for the current state, already filtered.
+    fn motion_goals(&mut self, kitchen: &Kitchen, state: &State, me: usize, start: NodeId) {
+        let (planner, f, goals) = (&self.planner, &self.features, &mut self.goals);
+        let scratch = &mut self.pots_scratch;
+        goals.clear();
+        scratch.clear();
+        let n = state.players.len() as isize;
+        let other = &state.players[(1 - me as isize).rem_euclid(n) as usize];
+        let status = |p: &Pos| kitchen.pot_status(state, *p);
+        let push = |goals: &mut Vec<NodeId>, positions: &[Pos]| {
+            for &p in positions {
+                goals.extend(planner.goals_for(p));
+            }
+        };
+        match state.players[me].held {
+            None => {
+                let nearly_ready = f
+                    .pots
+                    .iter()
+                    .any(|p| matches!(status(p), PotStatus::Ready | PotStatus::Cooking));
+                let other_has_dish = matches!(other.held, Some(Item::Dish));
+                if nearly_ready && !other_has_dish {
+                    push(goals, &f.dish_dispensers);
+                } else {
+                    scratch.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Idle(3)));
+                    if !scratch.is_empty() {
+                        push(goals, scratch);
+                    } else {
+                        push(goals, &f.onion_dispensers);
+                    }
+                }
+            }
+            Some(Item::Onion) | Some(Item::Tomato) => {
+                scratch.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Idle(1)));
+                scratch.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Idle(2)));
+                let mut fillable = crate::pyorder::set_order(scratch);
+                fillable.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Empty));
+                push(goals, &fillable);
+            }
+            Some(Item::Dish) => {
+                scratch.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Ready));
+                scratch.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Cooking));
+                push(goals, scratch);
+            }
+            Some(Item::Soup(_)) => push(goals, &f.serving),
+        }
+        goals.retain(|g| planner.is_valid_pair(start, *g));
+        if goals.is_empty() {
+            let mut all = Vec::new();
+            all.extend_from_slice(&f.onion_dispensers);
+            all.extend_from_slice(&f.tomato_dispensers);
+            all.extend_from_slice(&f.pots);
+            all.extend_from_slice(&f.dish_dispensers);
+            if let Some((_, feature)) = planner.min_cost_to_feature(start, &all) {
+                goals.extend(planner.goals_for(feature));
+                goals.retain(|g| planner.is_valid_pair(start, *g));
+            }
+        }
+    }
+}
+
+/// Samples an index with probability ∝ exp(-cost × t) (the reference's Boltzmann choice).
+fn boltzmann(costs: &[f64], t: f64, rng: &mut Rng) -> usize {
+    let lo = costs.iter().cloned().fold(f64::INFINITY, f64::min);
+    let w: Vec<f64> = costs.iter().map(|c| (-(c - lo) * t).exp()).collect();
+    let total: f64 = w.iter().sum();
+    let mut u = rng.gen::<f64>() * total;
+    for (i, wi) in w.iter().enumerate() {
+        if u < *wi {
+            return i;
+        }
+        u -= wi;
+    }
+    costs.len() - 1
+}
+
+/// The reference's `auto_unstuck` choice: a uniformly random own action that would move this player
+/// if everyone else stayed (only moves onto free floor qualify), or STAY if there is none.
+pub fn unstuck_action(kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+    let p = state.players[me].pos;
+    let mut options = [Action::Stay; 4];
+    let mut n = 0;
+    for d in Direction::ALL {
+        let q = p.step(d);
+        let free = kitchen.tile(q) == Tile::Floor && !state.players.iter().any(|o| o.pos == q);
+        if free {
+            options[n] = Action::from_direction(d);
+            n += 1;
+        }
+    }
+    if n == 0 {
+        Action::Stay
+    } else {
+        options[rng.gen_range(0..n)]
+    }
+}
+
+impl Agent for Greedy {
+    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+        let player = &state.players[me];
+        let start = self
+            .planner
+            .node(player.pos, player.facing)
+            .expect("players stand on floor");
+        self.motion_goals(kitchen, state, me, start);
+        if self.goals.is_empty() {
+            return Action::Stay;
+        }
+        let (goal, mut action) = match self.opts.hl_temp {
+            Some(t) => {
+                let costs: Vec<f64> = self
+                    .goals
+                    .iter()
+                    .map(|g| self.planner.plan_cost(start, *g).unwrap_or(u32::MAX) as f64)
+                    .collect();
+                let g = self.goals[boltzmann(&costs, t, rng)];
+                (g, self.planner.first_action(start, g).unwrap_or(Action::Stay))
+            }
+            None => {
+                let (g, _) = self
+                    .planner
+                    .best_goal(start, &self.goals)
+                    .expect("goals are valid");
+                (g, self.planner.first_action(start, g).unwrap_or(Action::Stay))
+            }
+        };
+        if let Some(t) = self.opts.ll_temp {
+            if self.planner.pos_or(goal).0 == player.pos {
+                let costs: Vec<f64> = Action::ALL
+                    .iter()
+                    .map(|a| {
+                        let (pos, facing) = moved(kitchen, player.pos, player.facing, *a);
+                        let node = self.planner.node(pos, facing).expect("floor");
+                        self.planner.plan_cost(node, goal).unwrap_or(u32::MAX) as f64
+                    })
+                    .collect();
+                action = Action::ALL[boltzmann(&costs, t, rng)];
+            }
+        }
+        if self.opts.auto_unstuck {
+            let same = self.prev.as_ref().is_some_and(|prev| {
+                prev.len() == state.players.len()
+                    && prev
+                        .iter()
+                        .zip(&state.players)
+                        .all(|(a, p)| *a == (p.pos, p.facing))
+            });
+            if same {
+                action = unstuck_action(kitchen, state, me, rng);
+            }
+            let prev = self.prev.get_or_insert_with(Vec::new);
+            prev.clear();
+            prev.extend(state.players.iter().map(|p| (p.pos, p.facing)));
+        }
+        action
+    }
+
+    fn reset(&mut self) {
+        self.prev = None;
+    }
+}
+
+/// The reference's `_move_if_direction` for one player, ignoring other players.
+pub fn moved(kitchen: &Kitchen, pos: Pos, facing: Direction, a: Action) -> (Pos, Direction) {
+    match a.direction() {
+        None => (pos, facing),
+        Some(d) => {
+            let q = pos.step(d);
+            if kitchen.tile(q) == Tile::Floor {
+                (q, d)
+            } else {
+                (pos, d)
+            }
+        }
+    }
+}

@@ -1,0 +1,384 @@
+//! The reference's single-agent `MotionPlanner` (kitchen-rules.md 4.1), built from terrain alone.
+//!
+//! Nodes are (floor cell, orientation) pairs, indexed as the reference does: floor cells in row-major
+//! order, times N, S, E, W. Every action is an edge of cost 1 (STAY and INTERACT are self-loops), so
+//! all-pairs shortest paths are one BFS per node, stored as a flat `u16` matrix. Plans are not stored:
+//! the first action of a plan is recovered on demand with the reference's tie-break (scan successors in
+//! increasing node index, take the strictly smallest remaining distance), which makes building cheap
+//! and querying O(1).
+
+use kitchen::{Action, Direction, Layout, Pos, Tile};
+
+/// Index of a (floor cell, orientation) node.
+pub type NodeId = u16;
+
+/// Marks "no floor cell here" and "unreachable".
+const NONE: u16 = u16::MAX;
+
+/// A shortest-path motion planner over one layout's terrain.
+#[derive(Clone, Debug)]
+pub struct MotionPlanner {
+    width: usize,
+    height: usize,
+    tiles: Vec<Tile>,
+    /// Tile index -> floor cell index, or `NONE`.
+    cell_of: Vec<u16>,
+    /// Floor cells in row-major order.
+    cells: Vec<Pos>,
+    /// Connected component of each floor cell.
+    component: Vec<u16>,
+    /// Tile index -> whether a counter there counts as a motion goal.
+    counter_goal: Vec<bool>,
+    /// Successor node of each node under each of the six actions.
+    succ: Vec<[NodeId; 6]>,
+    /// `dist[a * n + b]`: fewest actions from node a to node b (`NONE` if unreachable).
+    dist: Vec<u16>,
+}
+
+/// A full plan to a goal, as the reference's `get_plan` returns it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Plan {
+    /// Moves, an optional final turn, then INTERACT.
+    pub actions: Vec<Action>,
+    /// The (position, orientation) after each action.
+    pub path: Vec<(Pos, Direction)>,
+}
+
+impl Plan {
+    /// `len(actions)`, the reference's `plan_cost` (the interact included).
+    pub fn cost(&self) -> usize {
+        self.actions.len()
+    }
+}
+
+impl MotionPlanner {
+    /// Builds the planner; counters at `counter_goals` may be faced as goals (the reference's
+    /// `counter_goals`; pass `&[]` for `NO_COUNTERS_PARAMS`).
+    pub fn new(layout: &Layout, counter_goals: &[Pos]) -> MotionPlanner {
+        let (width, height) = (layout.width, layout.height);
+        let tiles = layout.tiles.clone();
+        let mut cell_of = vec![NONE; tiles.len()];
+        let mut cells = Vec::new();
+        for y in 0..height {
+            for x in 0..width {
+                if tiles[y * width + x] == Tile::Floor {
+                    cell_of[y * width + x] = cells.len() as u16;
+                    cells.push(Pos::new(x as u8, y as u8));
+                }
+            }
+        }
+        let mut counter_goal = vec![false; tiles.len()];
+        for p in counter_goals {
+            let i = p.y as usize * width + p.x as usize;
+            if (p.x as usize) < width && i < tiles.len() && tiles[i] == Tile::Counter {
+                counter_goal[i] = true;
+            }
+        }
+        let mut planner = MotionPlanner {
+            width,
+            height,
+            tiles,
+            cell_of,
+            cells,
+            component: Vec::new(),
+            counter_goal,
+            succ: Vec::new(),
+            dist: Vec::new(),
+        };
+        planner.build_successors();
+        planner.build_components();
+        planner.build_distances();
+        planner
+    }
+
+    /// A planner where every counter may be faced as a goal (for passing items across counters).
+    pub fn with_all_counters(layout: &Layout) -> MotionPlanner {
+        let counters: Vec<Pos> = (0..layout.height)
+            .flat_map(|y| (0..layout.width).map(move |x| Pos::new(x as u8, y as u8)))
+            .filter(|p| layout.tile(*p) == Tile::Counter)
+            .collect();
+        MotionPlanner::new(layout, &counters)
+    }
+
+    fn build_successors(&mut self) {
+        let n = self.cells.len() * 4;
+        self.succ = Vec::with_capacity(n);
+        for node in 0..n {
+            let (pos, _) = self.pos_or(node as NodeId);
+            let mut row = [node as NodeId; 6];
+            for d in Direction::ALL {
+                let target = pos.step(d);
+                let cell = match self.cell_index(target) {
+                    Some(c) => c,
+                    None => self.cell_index(pos).expect("node cell is floor"),
+                };
+                row[d.index()] = (cell * 4 + d.index()) as NodeId;
+            }
+            self.succ.push(row);
+        }
+    }
+
+    fn build_components(&mut self) {
+        let f = self.cells.len();
+        self.component = vec![NONE; f];
+        let mut next = 0u16;
+        let mut stack = Vec::new();
+        for start in 0..f {
+            if self.component[start] != NONE {
+                continue;
+            }
+            self.component[start] = next;
+            stack.push(start);
+            while let Some(c) = stack.pop() {
+                for d in Direction::ALL {
+                    if let Some(nb) = self.cell_index(self.cells[c].step(d)) {
+                        if self.component[nb] == NONE {
+                            self.component[nb] = next;
+                            stack.push(nb);
+                        }
+                    }
+                }
+            }
+            next += 1;
+        }
+    }
+
+    fn build_distances(&mut self) {
+        let n = self.succ.len();
+        self.dist = vec![NONE; n * n];
+        let mut queue = vec![0 as NodeId; n];
+        for src in 0..n {
+            let row = &mut self.dist[src * n..(src + 1) * n];
+            row[src] = 0;
+            queue[0] = src as NodeId;
+            let (mut head, mut tail) = (0, 1);
+            while head < tail {
+                let u = queue[head] as usize;
+                head += 1;
+                let du = row[u];
+                for &v in &self.succ[u][..4] {
+                    if row[v as usize] == NONE {
+                        row[v as usize] = du + 1;
+                        queue[tail] = v;
+                        tail += 1;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Number of nodes (4 per floor cell).
+    pub fn num_nodes(&self) -> usize {
+        self.succ.len()
+    }
+
+    /// Floor cells in row-major order (the node order, divided by 4).
+    pub fn cells(&self) -> &[Pos] {
+        &self.cells
+    }
+
+    /// The floor-cell index of `p`, if `p` is floor.
+    pub fn cell_index(&self, p: Pos) -> Option<usize> {
+        let (x, y) = (p.x as usize, p.y as usize);
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        match self.cell_of[y * self.width + x] {
+            NONE => None,
+            c => Some(c as usize),
+        }
+    }
+
+    /// The terrain at `p` (outside the grid reads as a counter).
+    pub fn tile(&self, p: Pos) -> Tile {
+        let (x, y) = (p.x as usize, p.y as usize);
+        if x < self.width && y < self.height {
+            self.tiles[y * self.width + x]
+        } else {
+            Tile::Counter
+        }
+    }
+
+    /// The node for standing on `pos` facing `dir`, if `pos` is floor.
+    pub fn node(&self, pos: Pos, dir: Direction) -> Option<NodeId> {
+        self.cell_index(pos).map(|c| (c * 4 + dir.index()) as NodeId)
+    }
+
+    /// The (position, orientation) of a node.
+    pub fn pos_or(&self, node: NodeId) -> (Pos, Direction) {
+        let n = node as usize;
+        (self.cells[n / 4], Direction::ALL[n % 4])
+    }
+
+    /// The connected component of floor cell `p` (None for non-floor).
+    pub fn component(&self, p: Pos) -> Option<u16> {
+        self.cell_index(p).map(|c| self.component[c])
+    }
+
+    /// Fewest actions from node `a` to node `b` (moves and turns), if reachable.
+    pub fn distance(&self, a: NodeId, b: NodeId) -> Option<u16> {
+        match self.dist[a as usize * self.succ.len() + b as usize] {
+            NONE => None,
+            d => Some(d),
+        }
+    }
+
+    /// The reference's `is_valid_motion_goal`: floor, facing non-floor terrain, and a counter only if it
+    /// is one of the counter goals.
+    pub fn is_valid_goal(&self, goal: NodeId) -> bool {
+        let (pos, dir) = self.pos_or(goal);
+        let faced = pos.step(dir);
+        match self.tile(faced) {
+            Tile::Floor => false,
+            Tile::Counter => {
+                let (x, y) = (faced.x as usize, faced.y as usize);
+                x < self.width && y < self.height && self.counter_goal[y * self.width + x]
+            }
+            _ => true,
+        }
+    }
+
+    /// The reference's `is_valid_motion_start_goal_pair`: a valid goal in the start's component.
+    pub fn is_valid_pair(&self, start: NodeId, goal: NodeId) -> bool {
+        self.is_valid_goal(goal) && self.distance(start, goal).is_some()
+    }
+
+    /// The reference's `plan_cost` (moves + turn + 1 interact), or None for an invalid pair.
+    pub fn plan_cost(&self, start: NodeId, goal: NodeId) -> Option<u32> {
+        if !self.is_valid_goal(goal) {
+            return None;
+        }
+        self.distance(start, goal).map(|d| d as u32 + 1)
+    }
+
+    /// The reference's `get_gridworld_distance` (plan cost minus the interact).
+    pub fn gridworld_distance(&self, start: NodeId, goal: NodeId) -> Option<u32> {
+        self.plan_cost(start, goal).map(|c| c - 1)
+    }
+
+    /// The reference's `get_gridworld_pos_distance`: the smallest gridworld distance over all start and
+    /// goal orientations whose pair is valid.
+    pub fn pos_distance(&self, from: Pos, to: Pos) -> Option<u32> {
+        let mut best = None;
+        for d1 in Direction::ALL {
+            for d2 in Direction::ALL {
+                let (Some(a), Some(b)) = (self.node(from, d1), self.node(to, d2)) else {
+                    continue;
+                };
+                if let Some(c) = self.gridworld_distance(a, b) {
+                    if best.is_none_or(|b| c < b) {
+                        best = Some(c);
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The next node on the reference's path from `from` to `goal` (lowest-index successor among those
+    /// with the strictly smallest remaining distance), or None if `goal` is unreachable or reached.
+    fn next_node(&self, from: NodeId, goal: NodeId) -> Option<NodeId> {
+        if from == goal {
+            return None;
+        }
+        let n = self.succ.len();
+        let mut succ = self.succ[from as usize];
+        succ.sort_unstable();
+        let mut best: Option<(u16, NodeId)> = None;
+        for s in succ {
+            let d = self.dist[s as usize * n + goal as usize];
+            if d != NONE && best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, s));
+            }
+        }
+        best.map(|(_, s)| s)
+    }
+
+    /// The action that leads from `from` to its neighbour `to`.
+    fn action_between(&self, from: NodeId, to: NodeId) -> Action {
+        let (p0, _) = self.pos_or(from);
+        let (p1, d1) = self.pos_or(to);
+        if p0 == p1 {
+            return Action::from_direction(d1);
+        }
+        let dir = Direction::ALL
+            .into_iter()
+            .find(|d| p0.step(*d) == p1)
+            .expect("successor cells are adjacent");
+        Action::from_direction(dir)
+    }
+
+    /// The first action of the reference's plan from `start` to `goal` (INTERACT when already there),
+    /// or None for an invalid pair.
+    pub fn first_action(&self, start: NodeId, goal: NodeId) -> Option<Action> {
+        if !self.is_valid_pair(start, goal) {
+            return None;
+        }
+        Some(match self.next_node(start, goal) {
+            None => Action::Interact,
+            Some(next) => self.action_between(start, next),
+        })
+    }
+
+    /// The reference's full plan from `start` to `goal` (None for an invalid pair).
+    pub fn plan(&self, start: NodeId, goal: NodeId) -> Option<Plan> {
+        if !self.is_valid_pair(start, goal) {
+            return None;
+        }
+        let mut actions = Vec::new();
+        let mut path = Vec::new();
+        let mut cur = start;
+        while let Some(next) = self.next_node(cur, goal) {
+            actions.push(self.action_between(cur, next));
+            path.push(self.pos_or(next));
+            cur = next;
+        }
+        actions.push(Action::Interact);
+        path.push(self.pos_or(goal));
+        Some(Plan { actions, path })
+    }
+
+    /// The reference's `motion_goals_for_pos`: for each direction d (N, S, E, W) with floor at
+    /// `feature + d`, the node standing there facing back at the feature. Validity is not checked.
+    pub fn goals_for(&self, feature: Pos) -> impl Iterator<Item = NodeId> + '_ {
+        Direction::ALL.into_iter().filter_map(move |d| {
+            let (fx, fy) = (feature.x as i16, feature.y as i16);
+            let (dx, dy) = d.vector();
+            let (x, y) = (fx + dx as i16, fy + dy as i16);
+            if x < 0 || y < 0 {
+                return None;
+            }
+            self.node(Pos::new(x as u8, y as u8), d.opposite())
+        })
+    }
+
+    /// The reference's `min_cost_to_feature(with_argmin=True)`: the smallest plan cost from `start` to
+    /// any valid goal of the features, first in list order on ties, with the feature it belongs to.
+    pub fn min_cost_to_feature(&self, start: NodeId, features: &[Pos]) -> Option<(u32, Pos)> {
+        let mut best: Option<(u32, Pos)> = None;
+        for &f in features {
+            for g in self.goals_for(f) {
+                if let Some(c) = self.plan_cost(start, g) {
+                    if best.is_none_or(|(bc, _)| c < bc) {
+                        best = Some((c, f));
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The cheapest valid goal among `goals` from `start` (strict `<`, first in list order wins), with
+    /// its plan cost: the reference's `get_lowest_cost_action_and_goal`.
+    pub fn best_goal(&self, start: NodeId, goals: &[NodeId]) -> Option<(NodeId, u32)> {
+        let mut best: Option<(NodeId, u32)> = None;
+        for &g in goals {
+            if let Some(c) = self.plan_cost(start, g) {
+                if best.is_none_or(|(_, bc)| c < bc) {
+                    best = Some((g, c));
+                }
+            }
+        }
+        best
+    }
+}

@@ -1,0 +1,671 @@
+//! The task bots' choice of what to do next, from the current state and the role.
+
+use super::{Intent, Phase, Role, TaskBot};
+use crate::planner::NodeId;
+use kitchen::{Item, Kitchen, Pos, PotStatus, State};
+
+/// Steps an item staged for the partner may lie untouched before we stop staging for it.
+const IGNORED_AFTER: u32 = 12;
+
+/// Extra cost for a goal cell another player stands on, using the same feature.
+const OCCUPIED_PENALTY: u32 = 6;
+
+/// Cost discount for the feature this bot was heading for last step.
+const STICKY_BONUS: u32 = 2;
+
+/// One pot as a bot sees it this step.
+#[derive(Copy, Clone, Debug)]
+struct PotFact {
+    pos: Pos,
+    status: PotStatus,
+    /// Ticks until ready (0 unless cooking).
+    remaining: u32,
+    /// Whether this bot can reach it.
+    reach: bool,
+}
+
+/// What a bot knows about the current step.
+struct Facts {
+    me: usize,
+    node: NodeId,
+    comp: u16,
+    pots: Vec<PotFact>,
+    /// Whether this bot can reach any pot.
+    reaches_pot: bool,
+    /// Ingredients missing from pots that are empty or idle and not full.
+    need_now: u32,
+    /// The same, counting cooking and ready pots as needing a whole next soup.
+    need_future: u32,
+    /// Ingredients held by other players.
+    others_ing: u32,
+    /// Dishes held by other players.
+    others_dish: u32,
+    /// Ingredients on counters this bot can reach.
+    counter_ing_mine: u32,
+    /// Ingredients on counters this bot cannot reach (on their way to someone else).
+    counter_ing_other: u32,
+    /// Dishes on counters this bot can reach.
+    counter_dish_mine: u32,
+    /// Soups cooking or ready.
+    pending: u32,
+    /// Pots holding at least two idle ingredients.
+    nearly_full: u32,
+}
+
+impl TaskBot {
+    fn facts(&self, kitchen: &Kitchen, state: &State, me: usize) -> Facts {
+        let m = &self.map;
+        let p = &state.players[me];
+        let node = m.planner.node(p.pos, p.facing).expect("players stand on floor");
+        let comp = m.planner.component(p.pos).expect("floor");
+        let mut pots = Vec::with_capacity(m.f.pots.len());
+        let (mut need_now, mut need_future, mut pending, mut nearly_full) = (0, 0, 0, 0);
+        let max = kitchen.max_ingredients().min(3) as u32;
+        for &pos in &m.f.pots {
+            let status = kitchen.pot_status(state, pos);
+            let mut remaining = 0;
+            match status {
+                PotStatus::Empty => {
+                    need_now += max;
+                    need_future += max;
+                }
+                PotStatus::Idle(n) => {
+                    let missing = max.saturating_sub(n as u32);
+                    need_now += missing;
+                    need_future += missing;
+                    if n >= 2 {
+                        nearly_full += 1;
+                    }
+                }
+                PotStatus::Cooking | PotStatus::Ready => {
+                    need_future += max;
+                    pending += 1;
+                    if let Some(kitchen::Object {
+                        item: Item::Soup(s),
+                        ..
+                    }) = state.object_at(pos)
+                    {
+                        remaining = kitchen.cook_time(s).saturating_sub(s.cooking_tick.max(0) as u32);
+                    }
+                }
+            }
+            pots.push(PotFact {
+                pos,
+                status,
+                remaining,
+                reach: m.reachable(pos, comp),
+            });
+        }
+        let reaches_pot = pots.iter().any(|f| f.reach);
+        let is_ing = |i: &Item| matches!(i, Item::Onion | Item::Tomato);
+        let mut f = Facts {
+            me,
+            node,
+            comp,
+            pots,
+            reaches_pot,
+            need_now,
+            need_future,
+            others_ing: 0,
+            others_dish: 0,
+            counter_ing_mine: 0,
+            counter_ing_other: 0,
+            counter_dish_mine: 0,
+            pending,
+            nearly_full,
+        };
+        for (i, o) in state.players.iter().enumerate() {
+            if i == me {
+                continue;
+            }
+            match &o.held {
+                Some(it) if is_ing(it) => f.others_ing += 1,
+                Some(Item::Dish) => f.others_dish += 1,
+                _ => {}
+            }
+        }
+        for o in &state.objects {
+            if m.tile(o.pos) != kitchen::Tile::Counter {
+                continue;
+            }
+            let mine = m.reachable(o.pos, comp);
+            match o.item {
+                ref it if is_ing(it) && mine => f.counter_ing_mine += 1,
+                ref it if is_ing(it) => f.counter_ing_other += 1,
+                Item::Dish if mine => f.counter_dish_mine += 1,
+                _ => {}
+            }
+        }
+        f
+    }
+
+    /// The cheapest goal of `feature` reachable by `me` (occupied goal cells cost extra).
+    pub(super) fn best_goal(&self, state: &State, me: usize, feature: Pos) -> Option<NodeId> {
+        let p = &state.players[me];
+        let start = self.map.planner.node(p.pos, p.facing)?;
+        self.goal_cost(state, me, start, feature).map(|(g, _)| g)
+    }
+
+    fn goal_cost(&self, state: &State, me: usize, start: NodeId, feature: Pos) -> Option<(NodeId, u32)> {
+        let pl = &self.map.planner;
+        let me_is_self = me == self.me.get();
+        let mut best: Option<(NodeId, u32)> = None;
+        for g in pl.goals_for(feature) {
+            let Some(mut c) = pl.plan_cost(start, g) else {
+                continue;
+            };
+            // Someone standing on the goal cell and facing the feature is using it and will stay.
+            let (cell, dir) = pl.pos_or(g);
+            if state
+                .players
+                .iter()
+                .enumerate()
+                .any(|(i, o)| i != me && o.pos == cell && o.facing == dir)
+            {
+                c += OCCUPIED_PENALTY;
+            }
+            // Hysteresis: sticking with last step's target avoids flip-flopping between equals.
+            if me_is_self && self.last_feature.get() == Some(feature) {
+                c = c.saturating_sub(STICKY_BONUS);
+            }
+            if best.is_none_or(|(_, b)| c < b) {
+                best = Some((g, c));
+            }
+        }
+        best
+    }
+
+    /// The cheapest feature among `features` for player `who`, with its cost.
+    fn cheapest(
+        &self,
+        state: &State,
+        who: usize,
+        features: impl IntoIterator<Item = Pos>,
+    ) -> Option<(Pos, u32)> {
+        let p = &state.players[who];
+        let start = self.map.planner.node(p.pos, p.facing)?;
+        let mut best: Option<(Pos, u32)> = None;
+        for feat in features {
+            if let Some((_, c)) = self.goal_cost(state, who, start, feat) {
+                if best.is_none_or(|(_, b)| c < b) {
+                    best = Some((feat, c));
+                }
+            }
+        }
+        best
+    }
+
+    fn use_best(&self, state: &State, f: &Facts, features: impl IntoIterator<Item = Pos>) -> Option<Intent> {
+        self.cheapest(state, f.me, features)
+            .map(|(feature, _)| Intent::Use { feature, at: None })
+    }
+
+    /// Counters holding an item matching `pred`, reachable by `me`.
+    fn counters_with<'a>(
+        &'a self,
+        state: &'a State,
+        f: &'a Facts,
+        pred: impl Fn(&Item) -> bool + 'a,
+    ) -> impl Iterator<Item = Pos> + 'a {
+        state
+            .objects
+            .iter()
+            .filter(move |o| self.map.tile(o.pos) == kitchen::Tile::Counter && pred(&o.item))
+            .map(|o| o.pos)
+            .filter(move |p| self.map.reachable(*p, f.comp))
+    }
+
+    /// Empty counters reachable by `me` that also touch a component in `toward` (a bitmask).
+    fn pass_counters<'a>(&'a self, state: &'a State, f: &'a Facts, toward: u64) -> impl Iterator<Item = Pos> + 'a {
+        let mine = 1u64 << f.comp.min(63);
+        self.map
+            .counter_comps
+            .iter()
+            .filter(move |(_, mask)| mask & mine != 0 && mask & toward & !mine != 0)
+            .map(|(c, _)| *c)
+            .filter(move |c| state.object_at(*c).is_none())
+    }
+
+    fn empty_counters<'a>(&'a self, state: &'a State, f: &'a Facts) -> impl Iterator<Item = Pos> + 'a {
+        let mine = 1u64 << f.comp.min(63);
+        self.map
+            .counter_comps
+            .iter()
+            .filter(move |(_, mask)| mask & mine != 0)
+            .map(|(c, _)| *c)
+            .filter(move |c| state.object_at(*c).is_none())
+    }
+
+    /// Components from which some pot matching `pred` can be used.
+    fn pot_comps(&self, f: &Facts, pred: impl Fn(&PotFact) -> bool) -> u64 {
+        f.pots
+            .iter()
+            .filter(|p| pred(p))
+            .fold(0, |m, p| m | self.map.comps_of(p.pos))
+    }
+
+    /// Chooses this step's intent.
+    pub(super) fn decide(&mut self, kitchen: &Kitchen, state: &State, me: usize) -> Intent {
+        self.me.set(me);
+        let f = self.facts(kitchen, state, me);
+        self.track_handed(state);
+        let intent = match state.players[me].held {
+            Some(Item::Soup(_)) => self.with_soup(state, &f),
+            Some(Item::Dish) => self.with_dish(state, &f),
+            Some(_) => self.with_ingredient(state, &f),
+            None => self.empty_handed(state, &f),
+        };
+        self.last_feature.set(match intent {
+            Intent::Use { feature, .. } | Intent::Wait(feature) => Some(feature),
+            Intent::Idle => None,
+        });
+        intent
+    }
+
+    /// Notices items we staged for the partner that it left lying.
+    fn track_handed(&mut self, state: &State) {
+        let now = state.timestep;
+        self.handed.retain(|(c, _)| state.object_at(*c).is_some());
+        if self
+            .handed
+            .iter()
+            .any(|(_, t)| now.saturating_sub(*t) > IGNORED_AFTER)
+        {
+            self.partner_ignores_staging = true;
+            self.handed.clear();
+        }
+    }
+
+    fn with_soup(&mut self, state: &State, f: &Facts) -> Intent {
+        let serving = self.map.f.serving.clone();
+        if let Some(i) = self.use_best(state, f, serving.iter().copied().filter(|s| self.map.reachable(*s, f.comp))) {
+            return i;
+        }
+        let toward = serving.iter().fold(0, |m, s| m | self.map.comps_of(*s));
+        self.use_best(state, f, self.pass_counters(state, f, toward))
+            .unwrap_or(Intent::Idle)
+    }
+
+    fn with_dish(&mut self, state: &State, f: &Facts) -> Intent {
+        let pick = |pred: &dyn Fn(&PotFact) -> bool| {
+            self.use_best(state, f, f.pots.iter().filter(|p| p.reach && pred(p)).map(|p| p.pos))
+        };
+        if let Some(i) = pick(&|p| p.status == PotStatus::Ready) {
+            return i;
+        }
+        if let Some(i) = pick(&|p| p.status == PotStatus::Cooking) {
+            return i;
+        }
+        if !f.reaches_pot {
+            let toward = self.pot_comps(f, |_| true);
+            let passed = self.counters_with(state, f, |i| *i == Item::Dish).count() as u32;
+            let wanted = f.pending + f.nearly_full;
+            if passed < wanted.max(1) {
+                if let Some(i) = self.use_best(state, f, self.pass_counters(state, f, toward)) {
+                    return i;
+                }
+            }
+            return Intent::Idle;
+        }
+        // Nothing cooking: a full-task expert puts the dish down if the pots need ingredients that
+        // nobody is bringing, and goes to fetch them.
+        if self.role == Role::All && f.pending == 0 && f.need_now > f.others_ing + f.counter_ing_mine {
+            if let Some(i) = self.use_best(state, f, self.empty_counters(state, f)) {
+                return i;
+            }
+        }
+        let waiting = f
+            .pots
+            .iter()
+            .filter(|p| p.reach)
+            .max_by_key(|p| match p.status {
+                PotStatus::Idle(n) => n as i32,
+                _ => -1,
+            })
+            .map(|p| p.pos);
+        waiting.map_or(Intent::Idle, Intent::Wait)
+    }
+
+    fn with_ingredient(&mut self, state: &State, f: &Facts) -> Intent {
+        let needy: Vec<&PotFact> = f
+            .pots
+            .iter()
+            .filter(|p| p.reach && matches!(p.status, PotStatus::Empty | PotStatus::Idle(0..=2)))
+            .collect();
+        if self.stocking(f) {
+            if let Some(i) = self.stage_one(state) {
+                return i;
+            }
+            self.phase = Phase::Feed;
+        }
+        if !needy.is_empty() {
+            if let Some(i) = self.hand_over_ingredient(state, f) {
+                return i;
+            }
+            // Prefer the fullest pot: each ingredient already in counts as two steps.
+            let start = f.node;
+            let best = needy
+                .iter()
+                .filter_map(|p| {
+                    let (_, c) = self.goal_cost(state, f.me, start, p.pos)?;
+                    let n = match p.status {
+                        PotStatus::Idle(n) => n as u32,
+                        _ => 0,
+                    };
+                    Some((c + 6 - 2 * n, p.pos))
+                })
+                .min_by_key(|(c, _)| *c);
+            if let Some((_, pos)) = best {
+                return Intent::Use { feature: pos, at: None };
+            }
+        }
+        if !f.reaches_pot {
+            let toward = self.pot_comps(f, |_| true);
+            if let Some(i) = self.use_best(state, f, self.pass_counters(state, f, toward)) {
+                return i;
+            }
+            return Intent::Idle;
+        }
+        // Every reachable pot is full or cooking.
+        if self.role == Role::All {
+            let dish_wanted = f.pending > f.others_dish + f.counter_dish_mine;
+            let uncooked = f.pots.iter().any(|p| p.reach && p.status == PotStatus::Idle(3));
+            if dish_wanted || uncooked {
+                if let Some(i) = self.use_best(state, f, self.empty_counters(state, f)) {
+                    return i;
+                }
+            }
+        }
+        let near = f
+            .pots
+            .iter()
+            .filter(|p| p.reach)
+            .min_by_key(|p| p.remaining)
+            .map(|p| p.pos);
+        near.map_or(Intent::Idle, Intent::Wait)
+    }
+
+    /// Whether the ingredients expert is in the stocking phase of stage-then-feed.
+    fn stocking(&self, f: &Facts) -> bool {
+        self.expert
+            && self.role == Role::Ingredients
+            && !self.map.stage.is_empty()
+            && self.phase == Phase::Stock
+            && f.reaches_pot
+    }
+
+    /// Ingredients lying on the stage counters.
+    fn staged(&self, state: &State) -> u32 {
+        self.map
+            .stage
+            .iter()
+            .filter(|s| {
+                state
+                    .object_at(s.counter)
+                    .is_some_and(|o| matches!(o.item, Item::Onion | Item::Tomato))
+            })
+            .count() as u32
+    }
+
+    /// Puts the held ingredient on a free stage counter from the dispenser side, if more are wanted.
+    fn stage_one(&self, state: &State) -> Option<Intent> {
+        let target = self.stage_target(state);
+        if self.staged(state) >= target {
+            return None;
+        }
+        self.map
+            .stage
+            .iter()
+            .find(|s| state.object_at(s.counter).is_none())
+            .map(|s| Intent::Use {
+                feature: s.counter,
+                at: Some(s.place_from),
+            })
+    }
+
+    /// How many ingredients the stocking phase aims for: every stage counter.
+    fn stage_target(&self, _state: &State) -> u32 {
+        self.map.stage.len() as u32
+    }
+
+    /// The full-task expert hands an ingredient over a counter when an idle partner on the other
+    /// side would get it into a pot sooner than we would.
+    fn hand_over_ingredient(&mut self, state: &State, f: &Facts) -> Option<Intent> {
+        if self.role != Role::All || self.partner_ignores_staging || state.players.len() != 2 {
+            return None;
+        }
+        let other = 1 - f.me;
+        if state.players[other].held.is_some() {
+            return None;
+        }
+        let pl = &self.map.planner;
+        let pots: Vec<Pos> = f.pots.iter().filter(|p| p.reach).map(|p| p.pos).collect();
+        let direct = self.map.cost_to_any(f.node, &pots)?;
+        let op = &state.players[other];
+        let onode = pl.node(op.pos, op.facing)?;
+        let mut best: Option<(u32, Pos, NodeId)> = None;
+        for s in &self.map.stage {
+            if state.object_at(s.counter).is_some() {
+                continue;
+            }
+            let (Some(mine), Some(theirs), Some(feed)) = (
+                pl.plan_cost(f.node, s.place_from),
+                pl.plan_cost(onode, s.take_from),
+                self.map.cost_to_any(s.take_from, &pots),
+            ) else {
+                continue;
+            };
+            let done = mine.max(theirs) + feed;
+            if mine + 2 < direct && done + 2 < direct && best.is_none_or(|(b, _, _)| done < b) {
+                best = Some((done, s.counter, s.place_from));
+            }
+        }
+        let (_, counter, at) = best?;
+        let p = &state.players[f.me];
+        if pl.node(p.pos, p.facing) == Some(at) {
+            self.handed.push((counter, state.timestep + 1));
+        }
+        Some(Intent::Use {
+            feature: counter,
+            at: Some(at),
+        })
+    }
+
+    fn empty_handed(&mut self, state: &State, f: &Facts) -> Intent {
+        let does_delivery = self.role != Role::Ingredients;
+        let does_ingredients = self.role != Role::Delivery;
+        let serving_reach = self.map.f.serving.iter().any(|s| self.map.reachable(*s, f.comp));
+        // Ingredient demand as this bot sees it.
+        let ing_wanted = if !does_ingredients {
+            0
+        } else if f.reaches_pot {
+            let need = if self.expert { f.need_future } else { f.need_now };
+            need.saturating_sub(f.others_ing)
+        } else {
+            // Passing side: keep one counter free for dishes (experts), count what is in transit.
+            let need = if self.expert { f.need_future } else { f.need_now };
+            let in_transit = f.others_ing + f.counter_ing_mine;
+            let free = self.pass_counters(state, f, self.pot_comps(f, |_| true)).count() as u32;
+            let room = if self.expert && does_delivery { free.saturating_sub(1) } else { free };
+            if room == 0 {
+                0
+            } else {
+                need.saturating_sub(in_transit)
+            }
+        };
+
+        // 1. A soup on a counter, for someone who can serve it.
+        if does_delivery && serving_reach {
+            if let Some(i) = self.use_best(state, f, self.counters_with(state, f, |i| matches!(i, Item::Soup(_)))) {
+                return i;
+            }
+        }
+        // 2. Dishes.
+        let dish_intent = if does_delivery { self.dish_errand(state, f) } else { None };
+        let start_cooking = if does_ingredients {
+            self.use_best(
+                state,
+                f,
+                f.pots
+                    .iter()
+                    .filter(|p| p.reach && p.status == PotStatus::Idle(3))
+                    .map(|p| p.pos),
+            )
+        } else {
+            None
+        };
+        let ready_somewhere = f.pots.iter().any(|p| p.status == PotStatus::Ready);
+        if ready_somewhere || start_cooking.is_none() {
+            if let Some(i) = dish_intent {
+                if !(self.role == Role::All && ing_wanted > 0 && self.partner_should_fetch_dish(state, f)) {
+                    return i;
+                }
+            }
+        }
+        // 3. Start a full pot.
+        if let Some(i) = start_cooking {
+            return i;
+        }
+        // 4. Ingredients.
+        if ing_wanted > 0 {
+            if let Some(i) = self.ingredient_errand(state, f) {
+                return i;
+            }
+        }
+        if let Some(i) = dish_intent {
+            return i;
+        }
+        // 5. Nothing to do: wait near where the next job starts.
+        let m = &self.map;
+        let home = if does_ingredients && !f.reaches_pot {
+            m.ing_disp.first().copied()
+        } else if self.role == Role::Delivery {
+            m.f.dish_dispensers.first().copied()
+        } else {
+            f.pots.iter().find(|p| p.reach).map(|p| p.pos)
+        };
+        match home {
+            Some(h) if m.reachable(h, f.comp) => Intent::Wait(h),
+            _ => Intent::Idle,
+        }
+    }
+
+    /// Fetching a dish, if one is wanted now: the cheapest dispenser or counter dish.
+    fn dish_errand(&self, state: &State, f: &Facts) -> Option<Intent> {
+        let m = &self.map;
+        let dispensers = m.f.dish_dispensers.iter().copied().filter(|d| m.reachable(*d, f.comp));
+        if !f.reaches_pot {
+            // Passing side: send a dish across when a soup is (nearly) under way and none is in transit.
+            let in_transit = f.others_dish + self.counters_with(state, f, |i| *i == Item::Dish).count() as u32;
+            let wanted = if self.expert { f.pending + f.nearly_full } else { f.pending };
+            if wanted <= in_transit {
+                return None;
+            }
+            return self.use_best(state, f, dispensers);
+        }
+        let counter_dishes: Vec<Pos> = self.counters_with(state, f, |i| *i == Item::Dish).collect();
+        let (src, trip) = self.cheapest(state, f.me, dispensers.chain(counter_dishes.iter().copied()))?;
+        let mut wanted = 0u32;
+        for p in f.pots.iter().filter(|p| p.reach) {
+            match p.status {
+                PotStatus::Ready => wanted += 1,
+                PotStatus::Cooking => {
+                    if !self.expert {
+                        wanted += 1;
+                    } else {
+                        // Arrive as the soup finishes: the trip there and on to the pot.
+                        let on = m.planner.goals_for(src).find_map(|g| m.cost_to_any(g, &[p.pos]));
+                        if p.remaining <= trip + on.unwrap_or(0) + 2 {
+                            wanted += 1;
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        if wanted <= f.others_dish {
+            return None;
+        }
+        Some(Intent::Use { feature: src, at: None })
+    }
+
+    /// Fetching an ingredient: from a dispenser, or from a counter if this bot can reach a pot.
+    fn ingredient_errand(&mut self, state: &State, f: &Facts) -> Option<Intent> {
+        let stage_mode =
+            self.expert && self.role == Role::Ingredients && !self.map.stage.is_empty() && f.reaches_pot;
+        if stage_mode {
+            if self.phase == Phase::Stock && self.staged(state) >= self.stage_target(state) {
+                self.phase = Phase::Feed;
+            }
+            if self.phase == Phase::Feed {
+                let needy = f
+                    .pots
+                    .iter()
+                    .any(|p| p.reach && matches!(p.status, PotStatus::Empty | PotStatus::Idle(0..=2)));
+                let staged = self.map.stage.iter().copied().find(|s| {
+                    state
+                        .object_at(s.counter)
+                        .is_some_and(|o| matches!(o.item, Item::Onion | Item::Tomato))
+                });
+                match staged {
+                    Some(s) if needy => {
+                        return Some(Intent::Use {
+                            feature: s.counter,
+                            at: Some(s.take_from),
+                        })
+                    }
+                    _ => self.phase = Phase::Stock,
+                }
+            }
+            let m = &self.map;
+            return self.use_best(state, f, m.ing_disp.iter().copied().filter(|d| m.reachable(*d, f.comp)));
+        }
+        let m = &self.map;
+        let dispensers = m.ing_disp.iter().copied().filter(|d| m.reachable(*d, f.comp));
+        if !f.reaches_pot {
+            return self.use_best(state, f, dispensers);
+        }
+        // Rank sources by the whole errand: to the source, then on to the nearest reachable pot.
+        let pots: Vec<Pos> = f.pots.iter().filter(|p| p.reach).map(|p| p.pos).collect();
+        let ing = m.ingredient;
+        let counter: Vec<Pos> = self.counters_with(state, f, |i| *i == ing).collect();
+        let mut best: Option<(u32, Pos)> = None;
+        for src in dispensers.chain(counter.iter().copied()) {
+            let Some((g, c)) = self.goal_cost(state, f.me, f.node, src) else {
+                continue;
+            };
+            let on = m.cost_to_any(g, &pots).unwrap_or(0);
+            if best.is_none_or(|(b, _)| c + on < b) {
+                best = Some((c + on, src));
+            }
+        }
+        best.map(|(_, feature)| Intent::Use { feature, at: None })
+    }
+
+    /// Full-task split between two empty-handed players: the one relatively closer to the dishes
+    /// (compared with the ingredients) fetches the dish.
+    fn partner_should_fetch_dish(&self, state: &State, f: &Facts) -> bool {
+        if state.players.len() != 2 {
+            return false;
+        }
+        let other = 1 - f.me;
+        if state.players[other].held.is_some() {
+            return false;
+        }
+        let m = &self.map;
+        let ocomp = m.planner.component(state.players[other].pos);
+        if ocomp != Some(f.comp) {
+            return false;
+        }
+        let dishes = m.f.dish_dispensers.clone();
+        let ings = m.ing_disp.clone();
+        let cost = |who: usize, feats: &[Pos]| self.cheapest(state, who, feats.iter().copied()).map(|(_, c)| c as i64);
+        let (Some(md), Some(mo), Some(od), Some(oo)) =
+            (cost(f.me, &dishes), cost(f.me, &ings), cost(other, &dishes), cost(other, &ings))
+        else {
+            return false;
+        };
+        let (mine, theirs) = (md - mo, od - oo);
+        theirs < mine || (theirs == mine && other < f.me)
+    }
+}

@@ -1,0 +1,250 @@
+//! Getting to a goal without walking into the partner: BFS over floor cells with other players as
+//! obstacles, a fallback to the reference path, yielding in corridors and a stuck detector.
+
+use super::map::Map;
+use crate::greedy::unstuck_action;
+use crate::planner::NodeId;
+use crate::Rng;
+use kitchen::{Action, Direction, Item, Kitchen, Pos, State};
+
+/// Unreachable in a cell BFS.
+const FAR: u16 = u16::MAX;
+
+/// How many extra steps a detour around another player may cost before we wait instead.
+const DETOUR_SLACK: u16 = 5;
+
+/// Steps without moving (while wanting to move) before a random unsticking move.
+const STUCK_LIMIT: u32 = 3;
+
+/// Movement memory and scratch buffers.
+#[derive(Clone, Debug, Default)]
+pub struct Nav {
+    dist_free: Vec<u16>,
+    dist_blocked: Vec<u16>,
+    queue: Vec<u16>,
+    last_pos: Option<Pos>,
+    /// Consecutive steps we wanted to move but did not.
+    pub stuck: u32,
+    wanted_move: bool,
+}
+
+/// How much a held item makes a player's errand urgent (who goes first in a corridor).
+fn urgency(item: Option<Item>) -> u8 {
+    match item {
+        Some(Item::Soup(_)) => 3,
+        Some(Item::Dish) => 2,
+        Some(_) => 1,
+        None => 0,
+    }
+}
+
+impl Nav {
+    /// Call once per step before moving: updates the stuck counter.
+    pub fn observe(&mut self, pos: Pos) {
+        if self.wanted_move && self.last_pos == Some(pos) {
+            self.stuck += 1;
+        } else {
+            self.stuck = 0;
+        }
+        self.last_pos = Some(pos);
+        self.wanted_move = false;
+    }
+
+    /// Forgets the episode.
+    pub fn reset(&mut self) {
+        self.last_pos = None;
+        self.stuck = 0;
+        self.wanted_move = false;
+    }
+
+    /// Cell BFS from `target` over floor; cells in `blocked` are walls. Writes into `out`.
+    fn bfs(&mut self, map: &Map, target: usize, blocked: &[usize], blocked_run: bool) {
+        let p = &map.planner;
+        let n = p.cells().len();
+        let out = if blocked_run {
+            &mut self.dist_blocked
+        } else {
+            &mut self.dist_free
+        };
+        out.clear();
+        out.resize(n, FAR);
+        self.queue.clear();
+        if blocked.contains(&target) {
+            return;
+        }
+        out[target] = 0;
+        self.queue.push(target as u16);
+        let mut head = 0;
+        while head < self.queue.len() {
+            let c = self.queue[head] as usize;
+            head += 1;
+            for d in Direction::ALL {
+                if let Some(nb) = p.cell_index(p.cells()[c].step(d)) {
+                    if out[nb] == FAR && !blocked.contains(&nb) {
+                        out[nb] = out[c] + 1;
+                        self.queue.push(nb as u16);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The action that brings player `me` closer to standing on `goal`'s cell facing its way, then
+    /// INTERACT (if `interact`) or STAY once there.
+    #[allow(clippy::too_many_arguments)]
+    pub fn go(
+        &mut self,
+        map: &Map,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        goal: NodeId,
+        interact: bool,
+        rng: &mut Rng,
+    ) -> Action {
+        let p = &map.planner;
+        let player = &state.players[me];
+        let (gpos, gdir) = p.pos_or(goal);
+        if player.pos == gpos {
+            if player.facing == gdir {
+                return if interact {
+                    Action::Interact
+                } else {
+                    Action::Stay
+                };
+            }
+            return Action::from_direction(gdir);
+        }
+        self.go_to_cell(map, kitchen, state, me, gpos, rng)
+    }
+
+    /// One step towards floor cell `target` (STAY if already there).
+    pub fn go_to_cell(
+        &mut self,
+        map: &Map,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        target: Pos,
+        rng: &mut Rng,
+    ) -> Action {
+        let p = &map.planner;
+        let player = &state.players[me];
+        if player.pos == target {
+            return Action::Stay;
+        }
+        let (Some(tc), Some(mc)) = (p.cell_index(target), p.cell_index(player.pos)) else {
+            return Action::Stay;
+        };
+        let others: Vec<usize> = state
+            .players
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != me)
+            .filter_map(|(_, o)| p.cell_index(o.pos))
+            .collect();
+        self.bfs(map, tc, &[], false);
+        self.bfs(map, tc, &others, true);
+        let free = self.dist_free[mc];
+        if free == FAR {
+            return Action::Stay;
+        }
+        self.wanted_move = true;
+        if self.stuck >= STUCK_LIMIT {
+            self.stuck = 0;
+            return unstuck_action(kitchen, state, me, rng);
+        }
+        let blocked = self.dist_blocked[mc];
+        if blocked != FAR && blocked <= free + DETOUR_SLACK {
+            return self.descend(map, player.pos, true, &others);
+        }
+        // The way is through another player: the less urgent one steps aside, the other waits.
+        let next = self.descend(map, player.pos, false, &[]);
+        let Some(d) = next.direction() else {
+            return Action::Stay;
+        };
+        let ahead = player.pos.step(d);
+        match state.players.iter().position(|o| o.pos == ahead) {
+            None => next,
+            Some(j) => {
+                let mine = (urgency(player.held), std::cmp::Reverse(me));
+                let theirs = (urgency(state.players[j].held), std::cmp::Reverse(j));
+                if mine < theirs {
+                    self.step_aside(map, state, me, &others)
+                } else {
+                    Action::Stay
+                }
+            }
+        }
+    }
+
+    /// The first move down the chosen distance field (N, S, E, W order on ties).
+    fn descend(&self, map: &Map, from: Pos, blocked: bool, others: &[usize]) -> Action {
+        let p = &map.planner;
+        let dist = if blocked {
+            &self.dist_blocked
+        } else {
+            &self.dist_free
+        };
+        let here = dist[p.cell_index(from).expect("floor")];
+        for d in Direction::ALL {
+            if let Some(nb) = p.cell_index(from.step(d)) {
+                if dist[nb] != FAR && dist[nb] < here && !others.contains(&nb) {
+                    return Action::from_direction(d);
+                }
+            }
+        }
+        Action::Stay
+    }
+
+    /// Moves to a free neighbouring cell, preferring cells with many floor neighbours (side pockets)
+    /// and away from the blocking player.
+    fn step_aside(&self, map: &Map, state: &State, me: usize, others: &[usize]) -> Action {
+        let p = &map.planner;
+        let pos = state.players[me].pos;
+        let mut best: Option<(i32, Direction)> = None;
+        for d in Direction::ALL {
+            let q = pos.step(d);
+            let Some(c) = p.cell_index(q) else { continue };
+            if others.contains(&c) {
+                continue;
+            }
+            let open = Direction::ALL
+                .iter()
+                .filter(|e| p.cell_index(q.step(**e)).is_some())
+                .count() as i32;
+            let score = open * 2 - map.crowding[c] as i32;
+            if best.is_none_or(|(b, _)| score > b) {
+                best = Some((score, d));
+            }
+        }
+        best.map_or(Action::Stay, |(_, d)| Action::from_direction(d))
+    }
+
+    /// A floor cell near `goal`'s cell (in `me`'s component) where standing is least in the way.
+    pub fn parking(&mut self, map: &Map, state: &State, me: usize, near: Pos) -> Pos {
+        let p = &map.planner;
+        let Some(tc) = p.cell_index(near) else {
+            return state.players[me].pos;
+        };
+        self.bfs(map, tc, &[], false);
+        let occupied: Vec<usize> = state
+            .players
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != me)
+            .filter_map(|(_, o)| p.cell_index(o.pos))
+            .collect();
+        let mut best: Option<(u32, usize)> = None;
+        for (c, &d) in self.dist_free.iter().enumerate() {
+            if d == FAR || occupied.contains(&c) {
+                continue;
+            }
+            let score = d as u32 + 3 * map.crowding[c] as u32;
+            if best.is_none_or(|(b, _)| score < b) {
+                best = Some((score, c));
+            }
+        }
+        best.map_or(state.players[me].pos, |(_, c)| p.cells()[c])
+    }
+}

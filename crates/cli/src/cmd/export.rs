@@ -1,0 +1,77 @@
+//! `coach export`: turn a session log into another program's format.
+//!
+//! `--to overcooked-ai` writes the Python reference's trajectory JSON (`AgentEvaluator.save_traj_as_json`,
+//! kitchen-rules.md 3.2), which `AgentEvaluator.load_traj_from_json` reads. The log is verified by
+//! replay first, and the states come from the replay, so a log written with `--state-every K > 1`
+//! exports every state s_0..s_{T-1} all the same, and a divergent log is never exported.
+
+use anyhow::{bail, Context};
+use kitchen::trajectory::Episode;
+use sessionlog::Dynamics;
+use std::path::PathBuf;
+
+/// Target formats.
+#[derive(Copy, Clone, Debug, clap::ValueEnum)]
+pub enum Format {
+    /// The reference's trajectory JSON (one episode).
+    OvercookedAi,
+}
+
+/// Arguments.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Output format.
+    #[arg(long, value_enum)]
+    to: Format,
+    /// The session log to export.
+    file: PathBuf,
+    /// Where to write the result.
+    out: PathBuf,
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let name = args.file.display().to_string();
+    let text = std::fs::read_to_string(&args.file).with_context(|| format!("reading {name}"))?;
+    let log = sessionlog::read(&text).with_context(|| name.clone())?;
+    let Format::OvercookedAi = args.to;
+    if log.steps.is_empty() {
+        bail!("{name}: the log has no steps, so there is no trajectory to export");
+    }
+    let mut states = Vec::with_capacity(log.steps.len() + 1);
+    let mut kitchen = None;
+    let summary = sessionlog::verify_with(&log, |k, s| {
+        kitchen.get_or_insert_with(|| k.clone());
+        states.push(s.clone());
+    })
+    .with_context(|| format!("{name}: not exported, the log does not replay"))?;
+    let kitchen = kitchen.context("replay produced no kitchen")?;
+    // The trajectory holds s_0..s_{T-1}: the state before each action, not the final one.
+    states.pop();
+    let n = log.steps.len();
+    let episode = Episode {
+        states,
+        actions: log.steps.iter().map(|s| s.joint_action.clone()).collect(),
+        rewards: log.steps.iter().map(|s| s.sparse_r_by_agent.iter().sum()).collect(),
+        dones: (0..n).map(|t| t + 1 == n).collect(),
+    };
+    let traj = kitchen.trajectory_from_episodes(&[episode], log.header.horizon as u64);
+    let json = serde_json::to_string(&traj.to_json())?;
+    std::fs::write(&args.out, json).with_context(|| format!("writing {}", args.out.display()))?;
+    if log.header.dynamics == Dynamics::Old {
+        eprintln!(
+            "warning: {name} uses old dynamics, which the trajectory format cannot record: \
+             rebuild the reference MDP with old_dynamics=True (overcooked_ai master only) to replay it"
+        );
+    }
+    if !summary.complete() {
+        eprintln!("warning: {name} is incomplete; exported the {n} steps it has");
+    }
+    println!(
+        "exported {n} steps of {} (score {}) to {}",
+        log.header.layout.name,
+        sessionlog::num::show(summary.tally.sparse_total()),
+        args.out.display()
+    );
+    Ok(())
+}

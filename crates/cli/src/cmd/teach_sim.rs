@@ -1,0 +1,353 @@
+//! `coach teach-sim`: the offline teaching experiment. Every teacher meets the same seeded simulated
+//! students in every scenario; sessions run in parallel on scoped threads, and the command prints one
+//! table per scenario and optionally writes the numbers (JSON, CSV) and learning-curve plots (SVG, PNG).
+//!
+//! Extension point: a scenario set is a `World`; the abstract students are the only world today. A
+//! kitchen world adds a `World` variant, its scenario names in `World::scenarios` and its session
+//! runner in `World::run`; nothing else in this file knows which world it runs.
+
+mod plot;
+
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde_json::{json, Value};
+use std::io::IsTerminal;
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+use teacher::sim::{self, DecisionTimer, Scenario, SimConfig, SimTeacher, StudentRun, Summary};
+use teacher::Priors;
+
+/// Arguments.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Students per scenario (the same students for every teacher).
+    #[arg(long, default_value_t = 300)]
+    pub students: u64,
+    /// First student seed; students use seeds seed..seed+students.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Adaptive rounds H after the initial phase.
+    #[arg(long, default_value_t = 24)]
+    pub rounds: usize,
+    /// Initial interleaved practices per skill N.
+    #[arg(long, default_value_t = 2)]
+    pub init: usize,
+    /// Comma-separated teachers; a strategy may carry `:map` to use estimator A; `oracle` is the
+    /// greedy reference that knows the student.
+    #[arg(long, value_delimiter = ',', default_value = "thompson,thompson:map,drift,paper,paper-drift,round-robin,random,fully-assistive,oracle")]
+    pub teachers: Vec<String>,
+    /// Comma-separated scenarios (abstract world: sym, asym, hetero, unlearnable, lazy).
+    #[arg(long, value_delimiter = ',', default_value = "sym,asym,hetero,unlearnable,lazy")]
+    pub scenarios: Vec<String>,
+    /// Override the prior mean of the learning rate μ_γ (for calibration runs).
+    #[arg(long)]
+    pub mu_gamma: Option<f64>,
+    /// Override the prior standard deviation of the learning rate σ_γ.
+    #[arg(long)]
+    pub sigma_gamma: Option<f64>,
+    /// Worker threads (default: available parallelism).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write teach-sim.json, teach-sim.csv, curves.csv, curves.svg and curves.png here.
+    #[arg(long)]
+    pub out_dir: Option<std::path::PathBuf>,
+}
+
+/// A family of scenarios with its own session runner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum World {
+    /// Task-agnostic simulated students (teacher::sim).
+    Abstract(Scenario),
+}
+
+impl World {
+    /// Resolves a scenario name in any world.
+    fn parse(name: &str) -> anyhow::Result<World> {
+        match name.parse::<Scenario>() {
+            Ok(s) => Ok(World::Abstract(s)),
+            Err(e) => bail!("--scenarios: {e}"),
+        }
+    }
+
+    fn name(&self) -> String {
+        match self {
+            World::Abstract(s) => s.name().to_string(),
+        }
+    }
+
+    /// Runs one student's session.
+    fn run(&self, who: SimTeacher, cfg: &SimConfig, seed: u64, timer: &mut Timer) -> anyhow::Result<StudentRun> {
+        match self {
+            World::Abstract(s) => Ok(sim::run_student(*s, who, cfg, seed, timer)?),
+        }
+    }
+
+    /// Sub-skills per student (for the initial-phase marker in plots).
+    fn skills(&self) -> usize {
+        match self {
+            World::Abstract(s) => s.skills(),
+        }
+    }
+}
+
+/// Records the wall time of every decision in nanoseconds.
+#[derive(Default)]
+struct Timer {
+    ns: Vec<u64>,
+}
+
+impl DecisionTimer for Timer {
+    fn time<T, F: FnOnce() -> T>(&mut self, f: F) -> T {
+        let start = Instant::now();
+        let out = f();
+        self.ns.push(start.elapsed().as_nanos() as u64);
+        out
+    }
+}
+
+/// One (world, teacher) cell of the experiment.
+struct Cell {
+    world: World,
+    teacher: SimTeacher,
+    summary: Summary,
+    median_decide_us: Option<f64>,
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.students == 0 {
+        bail!("--students must be at least 1");
+    }
+    let worlds: Vec<World> = args.scenarios.iter().map(|s| World::parse(s)).collect::<Result<_, _>>()?;
+    let teachers: Vec<SimTeacher> = args
+        .teachers
+        .iter()
+        .map(|t| t.parse().with_context(|| format!("--teachers: {t:?}")))
+        .collect::<Result<_, _>>()?;
+    let mut priors = Priors::default();
+    if let Some(m) = args.mu_gamma {
+        priors.mu_gamma = m;
+    }
+    if let Some(s) = args.sigma_gamma {
+        priors.sigma_gamma = s;
+    }
+    priors.validate().map_err(anyhow::Error::msg).context("prior overrides")?;
+    let cfg = SimConfig {
+        init_per_skill: args.init,
+        rounds: args.rounds,
+        priors,
+    };
+    let cells = run_all(&worlds, &teachers, &cfg, &args)?;
+    print_tables(&worlds, &cells, &cfg, &args);
+    if let Some(dir) = &args.out_dir {
+        write_outputs(dir, &worlds, &cells, &cfg, &args)?;
+    }
+    Ok(())
+}
+
+/// Runs every (world, teacher, student) session on scoped worker threads.
+fn run_all(worlds: &[World], teachers: &[SimTeacher], cfg: &SimConfig, args: &Args) -> anyhow::Result<Vec<Cell>> {
+    let n = args.students as usize;
+    let jobs: Vec<(usize, usize, u64)> = (0..worlds.len())
+        .flat_map(|w| (0..teachers.len()).flat_map(move |t| (0..n).map(move |i| (w, t, i as u64))))
+        .collect();
+    let bar = ProgressBar::new(jobs.len() as u64);
+    if std::io::stderr().is_terminal() {
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} sessions, {elapsed} elapsed, eta {eta}")
+                .expect("static template"),
+        );
+    } else {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()))
+        .max(1);
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<(StudentRun, Vec<u64>)>>> = Mutex::new(vec![None; jobs.len()]);
+    let first_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| loop {
+                let j = next.fetch_add(1, Ordering::Relaxed);
+                if j >= jobs.len() || first_error.lock().expect("no panics").is_some() {
+                    break;
+                }
+                let (w, t, i) = jobs[j];
+                let mut timer = Timer::default();
+                match worlds[w].run(teachers[t], cfg, args.seed + i, &mut timer) {
+                    Ok(r) => results.lock().expect("no panics")[j] = Some((r, timer.ns)),
+                    Err(e) => {
+                        let ctx = format!("{} with {} on student seed {}", worlds[w].name(), teachers[t], args.seed + i);
+                        *first_error.lock().expect("no panics") = Some(e.context(ctx));
+                    }
+                }
+                bar.inc(1);
+            });
+        }
+    });
+    bar.finish_and_clear();
+    if let Some(e) = first_error.into_inner().expect("no panics") {
+        return Err(e);
+    }
+    let mut results = results.into_inner().expect("no panics").into_iter();
+    let mut cells = Vec::new();
+    for &world in worlds {
+        for &teacher in teachers {
+            let mut runs = Vec::with_capacity(n);
+            let mut ns = Vec::new();
+            for _ in 0..n {
+                let (r, t) = results.next().flatten().context("a session produced no result")?;
+                runs.push(r);
+                ns.extend(t);
+            }
+            ns.sort_unstable();
+            let median_decide_us = (!ns.is_empty()).then(|| ns[ns.len() / 2] as f64 / 1000.0);
+            cells.push(Cell {
+                world,
+                teacher,
+                summary: sim::summarize(&runs),
+                median_decide_us,
+            });
+        }
+    }
+    Ok(cells)
+}
+
+fn opt(x: Option<f64>, digits: usize) -> String {
+    x.map_or("-".to_string(), |v| format!("{v:.digits$}"))
+}
+
+fn print_tables(worlds: &[World], cells: &[Cell], cfg: &SimConfig, args: &Args) {
+    println!(
+        "teach-sim: {} students per scenario (seeds {}..{}), N = {} initial practices per skill, H = {} adaptive rounds, mu_gamma = {}, sigma_gamma = {}",
+        args.students,
+        args.seed,
+        args.seed + args.students,
+        cfg.init_per_skill,
+        cfg.rounds,
+        cfg.priors.mu_gamma,
+        cfg.priors.sigma_gamma
+    );
+    for world in worlds {
+        println!("\n## {}", world.name());
+        println!(
+            "| {:<16} | {:>13} | {:>5} | {:>13} | {:>5} | {:>6} | {:>5} | {:>9} |",
+            "teacher", "final ± s.e.", "AULC", "mastery (hit)", "fast%", "fast%8", "MAE", "decide µs"
+        );
+        println!("|{:-<18}|{:->15}|{:->7}|{:->15}|{:->7}|{:->8}|{:->7}|{:->11}|", "", "", "", "", "", "", "", "");
+        for c in cells.iter().filter(|c| c.world == *world) {
+            let s = &c.summary;
+            println!(
+                "| {:<16} | {:>6.3} ± {:.3} | {:>5.3} | {:>5.1} ({:>3.0}%) | {:>5} | {:>6} | {:>5} | {:>9} |",
+                c.teacher.name(),
+                s.final_reward.mean,
+                s.final_reward.se,
+                s.aulc.mean,
+                s.mastery_rounds.mean,
+                100.0 * s.mastered,
+                opt(s.fast_share.map(|x| 100.0 * x), 0),
+                opt(s.fast_share_early.map(|x| 100.0 * x), 0),
+                opt(s.mae, 3),
+                opt(c.median_decide_us, 1),
+            );
+        }
+    }
+}
+
+fn cell_json(c: &Cell) -> Value {
+    let s = &c.summary;
+    json!({
+        "scenario": c.world.name(),
+        "teacher": c.teacher.name(),
+        "students": s.students,
+        "final_mean": s.final_reward.mean,
+        "final_se": s.final_reward.se,
+        "aulc": s.aulc.mean,
+        "mastery_rounds": s.mastery_rounds.mean,
+        "mastered_share": s.mastered,
+        "fast_share": s.fast_share,
+        "fast_share_first8": s.fast_share_early,
+        "mae": s.mae,
+        "median_decide_us": c.median_decide_us,
+        "mean_curve": s.mean_curve,
+    })
+}
+
+fn write_outputs(dir: &Path, worlds: &[World], cells: &[Cell], cfg: &SimConfig, args: &Args) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).with_context(|| format!("writing {}", path.display()))
+    };
+    let doc = json!({
+        "students": args.students,
+        "seed": args.seed,
+        "init_per_skill": cfg.init_per_skill,
+        "rounds": cfg.rounds,
+        "mu_gamma": cfg.priors.mu_gamma,
+        "sigma_gamma": cfg.priors.sigma_gamma,
+        "cells": cells.iter().map(cell_json).collect::<Vec<_>>(),
+    });
+    write("teach-sim.json", serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    let mut csv = String::from(
+        "scenario,teacher,students,final_mean,final_se,aulc,mastery_rounds,mastered_share,fast_share,fast_share_first8,mae,median_decide_us\n",
+    );
+    let mut curves = String::from("scenario,teacher,round,mean_eval_reward\n");
+    for c in cells {
+        let s = &c.summary;
+        csv += &format!(
+            "{},{},{},{:.6},{:.6},{:.6},{:.3},{:.4},{},{},{},{}\n",
+            c.world.name(),
+            c.teacher.name(),
+            s.students,
+            s.final_reward.mean,
+            s.final_reward.se,
+            s.aulc.mean,
+            s.mastery_rounds.mean,
+            s.mastered,
+            opt(s.fast_share, 4),
+            opt(s.fast_share_early, 4),
+            opt(s.mae, 4),
+            opt(c.median_decide_us, 2),
+        );
+        for (r, y) in s.mean_curve.iter().enumerate() {
+            curves += &format!("{},{},{r},{y:.6}\n", c.world.name(), c.teacher.name());
+        }
+    }
+    write("teach-sim.csv", csv.as_bytes())?;
+    write("curves.csv", curves.as_bytes())?;
+    let panels: Vec<plot::Panel> = worlds
+        .iter()
+        .map(|w| plot::Panel {
+            title: format!("scenario: {}", w.name()),
+            marker: Some((cfg.init_per_skill * w.skills()) as f64),
+            series: cells
+                .iter()
+                .filter(|c| c.world == *w)
+                .map(|c| plot::Series {
+                    name: c.teacher.name(),
+                    ys: c.summary.mean_curve.clone(),
+                })
+                .collect(),
+        })
+        .collect();
+    let figure = plot::Figure {
+        title: format!(
+            "Mean evaluation reward with an unseen partner ({} students per scenario)",
+            args.students
+        ),
+        x_label: "round".into(),
+        y_label: "mean eval reward".into(),
+        marker_label: "adaptive".into(),
+        panels,
+    };
+    let scene = plot::layout(&figure);
+    write("curves.svg", plot::to_svg(&scene).as_bytes())?;
+    write("curves.png", &plot::to_png(&scene)?)?;
+    eprintln!("wrote teach-sim.json, teach-sim.csv, curves.csv, curves.svg, curves.png to {}", dir.display());
+    Ok(())
+}

@@ -1,0 +1,107 @@
+//! `Kitchen::step` (and `Kitchen::reset`) must not allocate: a counting global allocator watches this
+//! thread while random joint actions are stepped on every layout in the repository's `layouts/`
+//! directory and, when present, every reference layout.
+
+use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
+use std::cell::Cell;
+
+use kitchen::{Action, Kitchen, Layout, StepInfo, MAX_PLAYERS};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Counts allocations made on a thread while it is armed.
+struct Counting;
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: AllocLayout) -> *mut u8 {
+        if ARMED.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: AllocLayout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: AllocLayout, new_size: usize) -> *mut u8 {
+        if ARMED.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made by `steps` random steps (with a reset every 400) on one kitchen.
+fn allocations(k: &Kitchen, steps: usize, seed: u64) -> usize {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let n = k.num_players();
+    let mut state = k.start_state();
+    let mut info = StepInfo::default();
+    let mut joint = [Action::Stay; MAX_PLAYERS];
+    // Draw the actions up front so only the kitchen runs while armed.
+    let plan: Vec<usize> = (0..steps * n).map(|_| rng.gen_range(0..6)).collect();
+    COUNT.with(|c| c.set(0));
+    ARMED.with(|a| a.set(true));
+    for t in 0..steps {
+        if t % 400 == 399 {
+            k.reset(&mut state);
+        }
+        for (i, a) in joint[..n].iter_mut().enumerate() {
+            *a = Action::ALL[plan[t * n + i]];
+        }
+        k.step(&mut state, &joint[..n], &mut info);
+    }
+    ARMED.with(|a| a.set(false));
+    std::hint::black_box(&state);
+    COUNT.with(Cell::get)
+}
+
+fn layouts_in(dir: &std::path::Path) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "layout") {
+            let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+            out.push((name, std::fs::read_to_string(&path).unwrap()));
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn stepping_never_allocates() {
+    let mut files = layouts_in(&testdata::repo_root().join("layouts"));
+    if let Some(dir) = testdata::reference("overcooked_ai/layouts") {
+        files.extend(layouts_in(&dir));
+    }
+    assert!(!files.is_empty());
+    let mut checked = 0;
+    for (name, text) in &files {
+        let layout = Layout::parse(name, name, text).unwrap_or_else(|e| panic!("{e}"));
+        for old in [false, true] {
+            let Ok(k) = layout
+                .clone()
+                .with_old_dynamics(old)
+                .map_err(|e| e.to_string())
+                .and_then(|l| Kitchen::new(l).map_err(|e| e.to_string()))
+            else {
+                continue;
+            };
+            let n = allocations(&k, 2_000, checked as u64);
+            assert_eq!(
+                n, 0,
+                "{name} (old dynamics {old}): {n} allocations while stepping"
+            );
+            checked += 1;
+        }
+    }
+    eprintln!("no_alloc: {checked} kitchens stepped 2000 times each without allocating");
+}

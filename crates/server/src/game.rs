@@ -1,0 +1,552 @@
+//! One game: its own tokio task, ticking at a fixed period, authoritative over the state.
+//!
+//! The task owns the state, the robots and the log. Connections talk to it through a [`GameHandle`]:
+//! the player's latest key goes into a one-slot mailbox ([`Shared::input`], the newest key overwrites an
+//! unread one, so keys cannot pile up), control events (attach, detach, start) through a small channel.
+//! Each tick takes whatever key is in the slot (none = stay), asks the robots for what they prepared
+//! off the tick path, steps the kitchen once, logs the step, sends the state, and asks the robots to
+//! think about the new state.
+//!
+//! Ticks come from `tokio::time::interval` with `MissedTickBehavior::Skip`: a late tick still advances
+//! exactly one step, and the schedule stays anchored to its start, so a game of `horizon` steps lasts
+//! `horizon` ticks of play however the ticks were served.
+
+use crate::logfile::GameLog;
+use crate::metrics::Metrics;
+use crate::protocol::{self, frame, now_ms, StateMsg};
+use crate::robot::{Miss, Robots};
+use crate::spec::GameSpec;
+use bots::Rng;
+use kitchen::{Action, Kitchen, State, StepInfo};
+use rand::SeedableRng;
+use serde_json::{json, Value};
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tokio::sync::{mpsc, watch};
+use tokio::time::{Instant, Interval, MissedTickBehavior};
+
+/// A message for a connection: a text frame, or the request to close.
+#[derive(Debug)]
+pub enum Outgoing {
+    /// A JSON text frame.
+    Text(String),
+    /// Close the socket with this code and reason.
+    Close(u16, &'static str),
+}
+
+/// What connections tell the game.
+#[derive(Debug)]
+pub(crate) enum Control {
+    /// A socket for this game's player is open; frames for it go to `tx`.
+    Attach {
+        conn: u64,
+        token: String,
+        tx: mpsc::Sender<Outgoing>,
+    },
+    /// That socket closed.
+    Detach { conn: u64, reason: String },
+    /// The player sent `start`.
+    Start { conn: u64 },
+}
+
+/// The player's key as it arrived, waiting for the next tick.
+#[derive(Clone, Debug)]
+pub(crate) struct Key {
+    pub seq: u64,
+    pub action: Action,
+    pub client_time: f64,
+    pub recv_ms: f64,
+    pub conn: u64,
+}
+
+/// What connections write and the game task reads, without a channel.
+#[derive(Default)]
+pub(crate) struct Shared {
+    /// The latest key not yet applied.
+    pub input: Mutex<Option<Key>>,
+    /// Keys overwritten before a tick applied them (reset each tick).
+    pub superseded: AtomicU32,
+    /// Round-trip times (ms) measured since the last tick; a few at most, extra ones are dropped.
+    pub rtt_ms: Mutex<Vec<f64>>,
+}
+
+impl Shared {
+    /// Puts a key in the slot, replacing an unread one.
+    pub fn put_key(&self, key: Key) {
+        let mut slot = self.input.lock().unwrap_or_else(|p| p.into_inner());
+        if slot.replace(key).is_some() {
+            self.superseded.fetch_add(1, Relaxed);
+        }
+    }
+
+    /// Records a round-trip time.
+    pub fn put_rtt(&self, ms: f64) {
+        let mut v = self.rtt_ms.lock().unwrap_or_else(|p| p.into_inner());
+        if v.len() < 16 {
+            v.push(ms);
+        }
+    }
+}
+
+/// Where a game is in its life.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Status {
+    /// Waiting for the player's `start`.
+    Waiting,
+    /// Ticking.
+    Running {
+        /// Steps taken.
+        step: u32,
+    },
+    /// Paused because the player's connection dropped.
+    Paused {
+        /// Steps taken.
+        step: u32,
+    },
+    /// Over; the end record is written.
+    Ended(Ending),
+}
+
+/// How a game ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ending {
+    /// `horizon`, `disconnect_timeout`, `shutdown`, `log_error`.
+    pub reason: String,
+    /// Steps played.
+    pub steps: u32,
+    /// Team score.
+    pub score: f64,
+}
+
+impl Ending {
+    /// The `end` message.
+    pub fn to_frame(&self) -> String {
+        frame(
+            "end",
+            json!({"reason": self.reason, "score": self.score, "steps": self.steps}),
+        )
+    }
+}
+
+/// A running (or finished) game, as connections and the registry see it. Cheap to clone.
+#[derive(Clone)]
+pub struct GameHandle {
+    /// Server-generated id; also the log's file name.
+    pub id: String,
+    pub(crate) ctrl: mpsc::Sender<Control>,
+    pub(crate) shared: Arc<Shared>,
+    status: watch::Receiver<Status>,
+}
+
+impl GameHandle {
+    /// The game's current status.
+    pub fn status(&self) -> Status {
+        self.status.borrow().clone()
+    }
+
+    /// Waits until the game has ended and written its end record.
+    pub async fn ended(&self) -> Ending {
+        let mut rx = self.status.clone();
+        loop {
+            if let Status::Ended(e) = &*rx.borrow_and_update() {
+                return e.clone();
+            }
+            if rx.changed().await.is_err() {
+                // The task is gone without an end status (it panicked).
+                return Ending {
+                    reason: "aborted".into(),
+                    steps: 0,
+                    score: 0.0,
+                };
+            }
+        }
+    }
+}
+
+/// What every game of a server shares: where logs go, the counters, the shutdown signal.
+#[derive(Clone)]
+pub struct GameEnv {
+    /// `<data>/games`, where `<game_id>.jsonl` logs are created.
+    pub games_dir: std::path::PathBuf,
+    /// Server counters.
+    pub metrics: Arc<Metrics>,
+    /// Becomes `true` when the server shuts down.
+    pub shutdown: watch::Receiver<bool>,
+}
+
+/// Why a game could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum SpawnError {
+    /// The spec is not playable.
+    #[error(transparent)]
+    Spec(#[from] crate::spec::SpecError),
+    /// The log could not be created.
+    #[error("creating the game log: {0}")]
+    Log(#[from] std::io::Error),
+}
+
+/// Starts a game task for `spec`; it waits for its player to attach and send `start`.
+pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, SpawnError> {
+    spec.check_players()?;
+    // Building a planner can take a while on a big layout: not on an async worker.
+    let (spec, agents) = tokio::task::spawn_blocking(move || {
+        let agents = spec.build_robots();
+        (spec, agents)
+    })
+    .await
+    .map_err(|e| std::io::Error::other(format!("building the robots panicked: {e}")))?;
+    let agents = agents?;
+    let seed = spec.seed.unwrap_or_else(rand::random);
+    let id = new_game_id();
+    let kitchen = Arc::clone(&spec.kitchen);
+    let state = kitchen.start_state();
+    let log = GameLog::create(&env.games_dir, &id, &spec, seed, &state)?;
+    let mut robots = Robots::new(Arc::clone(&kitchen), agents, Rng::seed_from_u64(seed));
+    robots.request(&state);
+    let (ctrl_tx, ctrl_rx) = mpsc::channel(16);
+    let (status_tx, status_rx) = watch::channel(Status::Waiting);
+    let shared = Arc::new(Shared::default());
+    let n = kitchen.num_players();
+    let game = Game {
+        id: id.clone(),
+        layout_json: protocol::layout_json(kitchen.layout()),
+        kitchen,
+        state,
+        info: StepInfo::default(),
+        joint: vec![Action::Stay; n],
+        log,
+        robots,
+        shared: Arc::clone(&shared),
+        conn: None,
+        grace_deadline: None,
+        started: false,
+        score: 0.0,
+        status: status_tx,
+        metrics: Arc::clone(&env.metrics),
+        counters: Counters::default(),
+        spec,
+    };
+    env.metrics.games_started.fetch_add(1, Relaxed);
+    tokio::spawn(game.run(ctrl_rx, env.shutdown.clone()));
+    Ok(GameHandle {
+        id,
+        ctrl: ctrl_tx,
+        shared,
+        status: status_rx,
+    })
+}
+
+/// A fresh id: wall-clock milliseconds and 32 random bits, `[0-9a-z-]` only (it names a file).
+fn new_game_id() -> String {
+    let ms = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_millis())
+        .unwrap_or(0);
+    format!("g{ms}-{:08x}", rand::random::<u32>())
+}
+
+/// Per-game tallies that go into the end record's `extra`.
+#[derive(Default)]
+struct Counters {
+    robot_late: u32,
+    frames_dropped: u32,
+    disconnects: u32,
+    paused_ms: f64,
+    paused_at: Option<Instant>,
+}
+
+struct Game {
+    id: String,
+    spec: GameSpec,
+    kitchen: Arc<Kitchen>,
+    layout_json: Value,
+    state: State,
+    info: StepInfo,
+    joint: Vec<Action>,
+    log: GameLog,
+    robots: Robots,
+    shared: Arc<Shared>,
+    conn: Option<(u64, mpsc::Sender<Outgoing>)>,
+    grace_deadline: Option<Instant>,
+    started: bool,
+    score: f64,
+    status: watch::Sender<Status>,
+    metrics: Arc<Metrics>,
+    counters: Counters,
+}
+
+impl Game {
+    async fn run(mut self, mut ctrl: mpsc::Receiver<Control>, mut shutdown: watch::Receiver<bool>) {
+        let mut ticks: Option<Interval> = None;
+        let reason = loop {
+            if *shutdown.borrow() {
+                break "shutdown";
+            }
+            let tick = async {
+                match ticks.as_mut() {
+                    Some(i) => i.tick().await,
+                    None => std::future::pending().await,
+                }
+            };
+            let grace = async {
+                match self.grace_deadline {
+                    Some(d) => tokio::time::sleep_until(d).await,
+                    None => std::future::pending().await,
+                }
+            };
+            tokio::select! {
+                biased;
+                _ = shutdown.changed() => break "shutdown",
+                cmd = ctrl.recv() => match cmd {
+                    Some(cmd) => self.control(cmd, &mut ticks),
+                    None => break "shutdown",
+                },
+                scheduled = tick => {
+                    if let Err(e) = self.tick(scheduled) {
+                        tracing::error!(game = %self.id, "writing the log failed: {e}");
+                        break "log_error";
+                    }
+                    if self.state.timestep >= self.spec.horizon {
+                        break "horizon";
+                    }
+                }
+                _ = grace => break "disconnect_timeout",
+            }
+        };
+        self.finish(reason).await;
+    }
+
+    fn steps(&self) -> u32 {
+        self.state.timestep
+    }
+
+    fn new_ticks(&self) -> Interval {
+        let tick = self.spec.tick;
+        let mut i = tokio::time::interval_at(Instant::now() + tick, tick);
+        i.set_missed_tick_behavior(MissedTickBehavior::Skip);
+        i
+    }
+
+    fn note(&mut self, kind: &str, message: Option<String>, extra: Value) {
+        if let Err(e) = self.log.note(self.state.timestep, kind, message, extra) {
+            tracing::error!(game = %self.id, "writing a note failed: {e}");
+        }
+    }
+
+    fn send(&mut self, text: String) {
+        if let Some((_, tx)) = &self.conn {
+            if let Err(mpsc::error::TrySendError::Full(_)) = tx.try_send(Outgoing::Text(text)) {
+                // The client reads too slowly; the next state frame supersedes this one anyway.
+                self.counters.frames_dropped += 1;
+                self.metrics.frames_dropped.fetch_add(1, Relaxed);
+            }
+        }
+    }
+
+    fn control(&mut self, cmd: Control, ticks: &mut Option<Interval>) {
+        match cmd {
+            Control::Attach { conn, token, tx } => {
+                if let Some((old, old_tx)) = self.conn.take() {
+                    let _ = old_tx.try_send(Outgoing::Close(4002, "replaced by a newer connection"));
+                    self.note("replaced", None, json!({"old_conn": old, "conn": conn}));
+                }
+                let welcome = self.welcome(&token);
+                let _ = tx.try_send(Outgoing::Text(welcome));
+                self.conn = Some((conn, tx));
+                self.grace_deadline = None;
+                if let Some(at) = self.counters.paused_at.take() {
+                    let ms = at.elapsed().as_secs_f64() * 1000.0;
+                    self.counters.paused_ms += ms;
+                    self.note(
+                        "reconnect",
+                        None,
+                        json!({"conn": conn, "paused_ms": ms, "wall_ms": now_ms()}),
+                    );
+                    if self.started {
+                        self.note("resume", None, json!({"wall_ms": now_ms()}));
+                        self.send(frame("resumed", json!({"reason": "reconnected"})));
+                        *ticks = Some(self.new_ticks());
+                        self.set_status();
+                    }
+                } else {
+                    self.note("connect", None, json!({"conn": conn, "wall_ms": now_ms()}));
+                }
+            }
+            Control::Detach { conn, reason } => {
+                if self.conn.as_ref().map(|c| c.0) != Some(conn) {
+                    return; // an old, already replaced socket
+                }
+                self.conn = None;
+                self.counters.disconnects += 1;
+                self.counters.paused_at = Some(Instant::now());
+                self.grace_deadline = Some(Instant::now() + self.spec.grace);
+                let grace_ms = self.spec.grace.as_millis() as u64;
+                self.note(
+                    "disconnect",
+                    Some(reason),
+                    json!({"conn": conn, "grace_ms": grace_ms, "wall_ms": now_ms()}),
+                );
+                if self.started {
+                    *ticks = None;
+                    self.note("pause", Some("player disconnected".into()), json!({"wall_ms": now_ms()}));
+                    self.set_status();
+                }
+            }
+            Control::Start { conn } => {
+                if self.started || self.conn.as_ref().map(|c| c.0) != Some(conn) {
+                    return;
+                }
+                self.started = true;
+                self.note("start", None, json!({"conn": conn, "wall_ms": now_ms()}));
+                *ticks = Some(self.new_ticks());
+                self.set_status();
+            }
+        }
+    }
+
+    fn set_status(&self) {
+        let step = self.steps();
+        let s = match (self.started, self.conn.is_some()) {
+            (false, _) => Status::Waiting,
+            (true, true) => Status::Running { step },
+            (true, false) => Status::Paused { step },
+        };
+        self.status.send_replace(s);
+    }
+
+    fn welcome(&self, token: &str) -> String {
+        frame(
+            "welcome",
+            json!({
+                "token": token,
+                "game_id": self.id,
+                "player": self.spec.human,
+                "layout": self.layout_json,
+                "horizon": self.spec.horizon,
+                "tick_ms": self.spec.tick.as_secs_f64() * 1000.0,
+                "tick": self.steps(),
+                "state": self.kitchen.state_to_json(&self.state),
+                "score": self.score,
+                "started": self.started,
+                "roles": self.spec.roles,
+            }),
+        )
+    }
+
+    /// One step. Only the log write can fail.
+    fn tick(&mut self, scheduled: Instant) -> std::io::Result<()> {
+        let fired = Instant::now();
+        let wall = now_ms();
+        let late = fired.saturating_duration_since(scheduled);
+        self.metrics.tick_lateness.record(late);
+
+        let key = self
+            .shared
+            .input
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take();
+        let superseded = self.shared.superseded.swap(0, Relaxed);
+        let rtts = std::mem::take(&mut *self.shared.rtt_ms.lock().unwrap_or_else(|p| p.into_inner()));
+
+        self.joint.fill(Action::Stay);
+        self.joint[self.spec.human] = key.as_ref().map_or(Action::Stay, |k| k.action);
+        let robot_miss = match self.robots.take(self.state.timestep) {
+            Ok(actions) => {
+                for (i, a) in self.spec.robot_indices().zip(actions) {
+                    self.joint[i] = a;
+                }
+                None
+            }
+            Err(miss) => {
+                self.counters.robot_late += 1;
+                self.metrics.robot_late.fetch_add(1, Relaxed);
+                Some(miss)
+            }
+        };
+
+        let t = self.state.timestep;
+        self.kitchen.step(&mut self.state, &self.joint, &mut self.info);
+        self.robots.request(&self.state);
+        let n = self.joint.len();
+        self.score += self.info.sparse[..n].iter().sum::<f64>();
+
+        let state_json = self.kitchen.state_to_json(&self.state);
+        let msg = StateMsg {
+            ty: "state",
+            v: protocol::VERSION,
+            tick: self.state.timestep,
+            server_time: wall,
+            state: &state_json,
+            score: self.score,
+            steps_left: self.spec.horizon.saturating_sub(self.state.timestep),
+            sparse: &self.info.sparse[..n],
+            events: StateMsg::events_of(&self.info.events[..n]),
+            ack_seq: key.as_ref().map(|k| k.seq),
+        };
+        let text = serde_json::to_string(&msg).unwrap_or_default();
+        self.send(text);
+
+        let mut extra = serde_json::Map::new();
+        extra.insert("wall_ms".into(), json!(round3(wall)));
+        extra.insert("late_ms".into(), json!(round3(late.as_secs_f64() * 1000.0)));
+        if let Some(k) = &key {
+            extra.insert(
+                "key".into(),
+                json!({"seq": k.seq, "client_time": k.client_time, "recv_ms": round3(k.recv_ms),
+                       "conn": k.conn, "superseded": superseded}),
+            );
+        }
+        if let Some(miss) = robot_miss {
+            let why = match miss {
+                Miss::Late => "late",
+                Miss::Failed => "failed",
+            };
+            extra.insert("robot".into(), json!(why));
+        }
+        if !rtts.is_empty() {
+            extra.insert("rtt_ms".into(), json!(rtts.iter().map(|x| round3(*x)).collect::<Vec<_>>()));
+        }
+        self.log.step(t, &self.joint, &self.info, state_json, extra)?;
+        if t % 16 == 0 {
+            self.set_status();
+        }
+        Ok(())
+    }
+
+    async fn finish(mut self, reason: &str) {
+        if let Some(at) = self.counters.paused_at.take() {
+            self.counters.paused_ms += at.elapsed().as_secs_f64() * 1000.0;
+        }
+        let extra = json!({
+            "game_id": self.id,
+            "wall_ms": now_ms(),
+            "robot_late": self.counters.robot_late,
+            "frames_dropped": self.counters.frames_dropped,
+            "disconnects": self.counters.disconnects,
+            "paused_ms": round3(self.counters.paused_ms),
+        });
+        let ending = Ending {
+            reason: reason.to_string(),
+            steps: self.steps(),
+            score: self.score,
+        };
+        if let Err(e) = self.log.end(reason, extra) {
+            tracing::error!(game = %self.id, "writing the end record failed: {e}");
+        }
+        self.status.send_replace(Status::Ended(ending.clone()));
+        self.metrics.games_ended.fetch_add(1, Relaxed);
+        if let Some((_, tx)) = self.conn.take() {
+            // The game is over, so waiting a little for a slow client costs nothing.
+            let wait = Duration::from_secs(1);
+            let _ = tokio::time::timeout(wait, tx.send(Outgoing::Text(ending.to_frame()))).await;
+            let _ = tokio::time::timeout(wait, tx.send(Outgoing::Close(1000, "game over"))).await;
+        }
+    }
+}
+
+/// Milliseconds to the microsecond, so logs do not carry 17 meaningless digits.
+fn round3(x: f64) -> f64 {
+    (x * 1000.0).round() / 1000.0
+}

@@ -1,0 +1,220 @@
+//! Sessions: the token that identifies a player across reconnects, and the game it is playing.
+//!
+//! A session is created by `POST /api/session` and lives on after its socket drops, which is what makes
+//! reconnection work. Which game a session plays is not decided here but by a [`GameSource`]: the
+//! default plays one game from the config; a study flow would implement `GameSource` to walk a
+//! participant through tutorial, training rounds and evaluation, or call [`Registry::assign`] itself.
+
+use crate::game::{spawn_game, Ending, GameEnv, GameHandle, SpawnError, Status};
+use crate::spec::GameSpec;
+use serde_json::json;
+use std::collections::HashMap;
+use std::sync::atomic::Ordering::Relaxed;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tokio::sync::Mutex as AsyncMutex;
+
+/// A player's session.
+#[derive(Clone)]
+pub struct Session {
+    /// The opaque token (32 hex digits).
+    pub token: String,
+    /// Participant label given at creation, if any (copied into game logs' `meta`).
+    pub participant: Option<String>,
+    /// Server wall clock (ms) at creation.
+    pub created_ms: f64,
+    /// The game being played, or the last one played.
+    pub game: Option<GameHandle>,
+    /// Ids of every game this session has played, oldest first.
+    pub history: Vec<String>,
+    last_active: Instant,
+}
+
+/// Decides which game a session plays when it connects without a running game.
+pub trait GameSource: Send + Sync + 'static {
+    /// The next game for `session`, or `None` when it has nothing more to play.
+    fn next_game(&self, session: &Session) -> Option<GameSpec>;
+}
+
+/// The default source: every session plays one game of this spec.
+pub struct OneGame(pub GameSpec);
+
+impl GameSource for OneGame {
+    fn next_game(&self, session: &Session) -> Option<GameSpec> {
+        if !session.history.is_empty() {
+            return None;
+        }
+        let mut spec = self.0.clone();
+        if let Some(p) = &session.participant {
+            spec.meta.insert("participant".into(), json!(p));
+        }
+        Some(spec)
+    }
+}
+
+/// Why a session or game could not be had.
+#[derive(Debug, thiserror::Error)]
+pub enum RegistryError {
+    /// No session has this token.
+    #[error("unknown session token")]
+    BadToken,
+    /// Too many games or sessions at once.
+    #[error("the server is full ({0} games running)")]
+    Full(usize),
+    /// The game could not be started.
+    #[error(transparent)]
+    Spawn(#[from] SpawnError),
+}
+
+/// All sessions of a server.
+///
+/// The map is behind a plain mutex held only for lookups; each session has its own async mutex, held
+/// while its next game is being built, so two sockets racing with one token cannot start two games and
+/// a slow robot build holds up nobody else.
+pub struct Registry {
+    sessions: Mutex<HashMap<String, Arc<AsyncMutex<Session>>>>,
+    env: GameEnv,
+    max_games: usize,
+}
+
+/// How long a session with no running game is kept after its last activity.
+const SESSION_TTL: Duration = Duration::from_secs(15 * 60);
+
+impl Registry {
+    /// An empty registry whose games use `env`, allowing `max_games` at once.
+    pub fn new(env: GameEnv, max_games: usize) -> Registry {
+        Registry {
+            sessions: Mutex::new(HashMap::new()),
+            env,
+            max_games,
+        }
+    }
+
+    /// The environment games are spawned in.
+    pub fn env(&self) -> &GameEnv {
+        &self.env
+    }
+
+    fn map(&self) -> std::sync::MutexGuard<'_, HashMap<String, Arc<AsyncMutex<Session>>>> {
+        self.sessions.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn slot(&self, token: &str) -> Result<Arc<AsyncMutex<Session>>, RegistryError> {
+        self.map().get(token).cloned().ok_or(RegistryError::BadToken)
+    }
+
+    /// Games spawned and not yet ended.
+    pub fn active_games(&self) -> usize {
+        let m = &self.env.metrics;
+        let started = m.games_started.load(Relaxed);
+        let ended = m.games_ended.load(Relaxed);
+        started.saturating_sub(ended) as usize
+    }
+
+    /// Creates a session and returns its token.
+    pub fn create_session(&self, participant: Option<String>) -> Result<String, RegistryError> {
+        let mut map = self.map();
+        // Sessions cost little, but unbounded creation would be a memory leak on request.
+        if map.len() >= self.max_games.saturating_mul(4).max(64) {
+            return Err(RegistryError::Full(self.active_games()));
+        }
+        let token = format!("{:032x}", rand::random::<u128>());
+        let session = Session {
+            token: token.clone(),
+            participant,
+            created_ms: crate::protocol::now_ms(),
+            game: None,
+            history: Vec::new(),
+            last_active: Instant::now(),
+        };
+        map.insert(token.clone(), Arc::new(AsyncMutex::new(session)));
+        Ok(token)
+    }
+
+    /// A copy of the session with this token.
+    pub async fn session(&self, token: &str) -> Option<Session> {
+        let slot = self.slot(token).ok()?;
+        let s = slot.lock().await;
+        Some(s.clone())
+    }
+
+    /// Starts `spec` as the session's current game (the study layer's entry point).
+    pub async fn assign(&self, token: &str, spec: GameSpec) -> Result<GameHandle, RegistryError> {
+        let slot = self.slot(token)?;
+        let mut session = slot.lock().await;
+        self.assign_locked(&mut session, spec).await
+    }
+
+    async fn assign_locked(&self, session: &mut Session, spec: GameSpec) -> Result<GameHandle, RegistryError> {
+        if self.active_games() >= self.max_games {
+            return Err(RegistryError::Full(self.active_games()));
+        }
+        let handle = spawn_game(spec, &self.env).await?;
+        session.history.push(handle.id.clone());
+        session.game = Some(handle.clone());
+        session.last_active = Instant::now();
+        Ok(handle)
+    }
+
+    /// The game a connecting session should join: its running game, else the next one from `source`.
+    /// `Ok(Err(ending))` when the session has nothing more to play (with its last game's ending, if any).
+    pub async fn game_for(
+        &self,
+        token: &str,
+        source: &dyn GameSource,
+    ) -> Result<Result<GameHandle, Option<Ending>>, RegistryError> {
+        let slot = self.slot(token)?;
+        let mut session = slot.lock().await;
+        session.last_active = Instant::now();
+        let last = match session.game.as_ref().map(|g| (g, g.status())) {
+            Some((_, Status::Ended(e))) => Some(e),
+            Some((g, _)) => return Ok(Ok(g.clone())),
+            None => None,
+        };
+        match source.next_game(&session) {
+            Some(spec) => self.assign_locked(&mut session, spec).await.map(Ok),
+            None => Ok(Err(last)),
+        }
+    }
+
+    /// Every game that has not ended.
+    pub fn running_games(&self) -> Vec<GameHandle> {
+        let slots: Vec<_> = self.map().values().cloned().collect();
+        slots
+            .iter()
+            .filter_map(|s| s.try_lock().ok().and_then(|s| s.game.clone()))
+            .filter(|g| !matches!(g.status(), Status::Ended(_)))
+            .collect()
+    }
+
+    /// Forgets sessions idle for longer than the TTL whose game is over (or never started).
+    pub fn prune(&self) {
+        self.map().retain(|_, slot| {
+            let Ok(s) = slot.try_lock() else {
+                return true; // busy right now, so not idle
+            };
+            let running = s
+                .game
+                .as_ref()
+                .is_some_and(|g| !matches!(g.status(), Status::Ended(_)));
+            running || s.last_active.elapsed() < SESSION_TTL
+        });
+    }
+
+    /// Waits until every game has ended (after shutdown was signalled).
+    pub async fn wait_all(&self) {
+        loop {
+            let games = self.running_games();
+            if games.is_empty() && self.active_games() == 0 {
+                return;
+            }
+            for g in &games {
+                g.ended().await;
+            }
+            if games.is_empty() {
+                // A game is being spawned or its session is locked; look again shortly.
+                tokio::time::sleep(Duration::from_millis(10)).await;
+            }
+        }
+    }
+}

@@ -1,0 +1,114 @@
+//! The robots' thinking, kept off the tick path.
+//!
+//! After each step the game hands the new state to [`Robots::request`], which moves the agents into a
+//! `spawn_blocking` job; the job sends agents and actions back through a oneshot channel. At the next tick
+//! [`Robots::take`] looks without waiting: if the answer is there and is for the current state it is used,
+//! otherwise the robots stay this step and the tick says so (`robot_late` in the log). A slow planner
+//! therefore costs the robot a step, never the game its timing. At most one job per game is in flight,
+//! so a slow agent cannot pile up work either.
+
+use bots::{Agent, Rng};
+use kitchen::{Action, Kitchen, State};
+use std::sync::Arc;
+use tokio::sync::oneshot;
+
+/// What a job gives back: the agents (they keep their memory), the RNG, and the actions for `timestep`.
+struct Answer {
+    crew: Crew,
+    timestep: u32,
+    actions: Vec<Action>,
+}
+
+/// The agents of one game, with the RNG they draw from, moved between the game task and the job.
+struct Crew {
+    agents: Vec<(usize, Box<dyn Agent>)>,
+    rng: Rng,
+}
+
+/// Why the robots have no action for this tick.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Miss {
+    /// The job for this state has not finished.
+    Late,
+    /// An agent panicked; the robots stay for the rest of the game.
+    Failed,
+}
+
+/// The robots of one game.
+pub struct Robots {
+    kitchen: Arc<Kitchen>,
+    idle: Option<Crew>,
+    pending: Option<oneshot::Receiver<Answer>>,
+    ready: Option<(u32, Vec<Action>)>,
+    failed: bool,
+}
+
+impl Robots {
+    /// Robots playing `agents` (index, agent) with `rng`.
+    pub fn new(kitchen: Arc<Kitchen>, agents: Vec<(usize, Box<dyn Agent>)>, rng: Rng) -> Robots {
+        Robots {
+            kitchen,
+            idle: Some(Crew { agents, rng }),
+            pending: None,
+            ready: None,
+            failed: false,
+        }
+    }
+
+    /// Starts thinking about `state` unless a job is still running (it is then picked up later).
+    pub fn request(&mut self, state: &State) {
+        self.poll();
+        let Some(mut crew) = self.idle.take() else {
+            return;
+        };
+        let kitchen = Arc::clone(&self.kitchen);
+        let state = state.clone();
+        let (tx, rx) = oneshot::channel();
+        tokio::task::spawn_blocking(move || {
+            let actions = crew
+                .agents
+                .iter_mut()
+                .map(|(me, agent)| agent.act(&kitchen, &state, *me, &mut crew.rng))
+                .collect();
+            // The game may have ended meanwhile; then nobody wants the answer.
+            let _ = tx.send(Answer {
+                crew,
+                timestep: state.timestep,
+                actions,
+            });
+        });
+        self.pending = Some(rx);
+    }
+
+    /// The robots' actions for the state at `timestep`, if they are ready now.
+    pub fn take(&mut self, timestep: u32) -> Result<Vec<Action>, Miss> {
+        self.poll();
+        if self.failed {
+            return Err(Miss::Failed);
+        }
+        match self.ready.take() {
+            Some((t, actions)) if t == timestep => Ok(actions),
+            _ => Err(Miss::Late),
+        }
+    }
+
+    /// Collects a finished job without waiting.
+    fn poll(&mut self) {
+        let Some(rx) = self.pending.as_mut() else {
+            return;
+        };
+        match rx.try_recv() {
+            Ok(answer) => {
+                self.idle = Some(answer.crew);
+                self.ready = Some((answer.timestep, answer.actions));
+                self.pending = None;
+            }
+            Err(oneshot::error::TryRecvError::Empty) => {}
+            Err(oneshot::error::TryRecvError::Closed) => {
+                // The job panicked and dropped the agents with it.
+                self.pending = None;
+                self.failed = true;
+            }
+        }
+    }
+}

@@ -1,0 +1,165 @@
+//! [`GameSpec`]: everything that defines one game, checked before the game exists.
+//!
+//! This is the seam for the study flow: a study decides layouts, roles, robots and round labels, builds a
+//! `GameSpec` per round, and hands it to [`crate::spawn_game`]. The server's default (one game per
+//! session from the `[game]` config) is just one such spec.
+
+use crate::config::{Config, ConfigError, FALLBACK_LAYOUT};
+use bots::Agent;
+use kitchen::Kitchen;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Free-form JSON object copied into the log header's `meta`.
+pub type Meta = serde_json::Map<String, serde_json::Value>;
+
+/// One game's definition.
+#[derive(Clone, Debug)]
+pub struct GameSpec {
+    /// The compiled layout, shared by every game on it.
+    pub kitchen: Arc<Kitchen>,
+    /// Game length in steps.
+    pub horizon: u32,
+    /// Tick period (one step per tick).
+    pub tick: Duration,
+    /// Player index the human controls.
+    pub human: usize,
+    /// Agent names for the other indices, in index order (`bots::build` names).
+    pub robots: Vec<String>,
+    /// Seed of the robots' random choices; `None` draws one at spawn (the log records it).
+    pub seed: Option<u64>,
+    /// Steps between full states in the log.
+    pub state_every: u32,
+    /// How long a disconnected player has to come back.
+    pub grace: Duration,
+    /// What each player does this round, shown to the client in `welcome` (a study's teacher sets it).
+    pub roles: Option<serde_json::Value>,
+    /// Facts for the log header's `meta` (participant, condition, round...).
+    pub meta: Meta,
+}
+
+/// Why a spec cannot be played.
+#[derive(Debug, thiserror::Error)]
+pub enum SpecError {
+    /// The human index is not a player of the layout.
+    #[error("{0}")]
+    Human(String),
+    /// The numbers of players and agents disagree.
+    #[error("{0}")]
+    Players(String),
+    /// A robot name that `bots::build` does not know or cannot build on this layout.
+    #[error("robot {index} ({name:?}): {reason}")]
+    Robot {
+        /// Player index.
+        index: usize,
+        /// Agent name.
+        name: String,
+        /// The bots crate's reason.
+        reason: String,
+    },
+}
+
+impl GameSpec {
+    /// Checks player counts and that every robot builds.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        self.check_players()?;
+        self.build_robots().map(|_| ())
+    }
+
+    /// Checks that the human index and the robot count fit the layout.
+    pub fn check_players(&self) -> Result<(), SpecError> {
+        let n = self.kitchen.num_players();
+        if self.human >= n {
+            return Err(SpecError::Human(format!(
+                "human index {} but layout {:?} has {n} players",
+                self.human,
+                self.kitchen.layout().name
+            )));
+        }
+        if self.robots.len() + 1 != n {
+            return Err(SpecError::Players(format!(
+                "{} robot(s) given but layout {:?} has {n} players (one is the human)",
+                self.robots.len(),
+                self.kitchen.layout().name
+            )));
+        }
+        Ok(())
+    }
+
+    /// Player indices of the robots, in order.
+    pub fn robot_indices(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.robots.len() + 1).filter(move |&i| i != self.human)
+    }
+
+    /// Who plays each index, for the log header: `"human"` or the robot's agent name.
+    pub fn agent_names(&self) -> Vec<String> {
+        let mut names = Vec::with_capacity(self.robots.len() + 1);
+        let mut robots = self.robots.iter();
+        for i in 0..self.robots.len() + 1 {
+            if i == self.human {
+                names.push("human".to_string());
+            } else if let Some(r) = robots.next() {
+                names.push(r.clone());
+            }
+        }
+        names
+    }
+
+    /// Builds fresh robot agents, paired with their player index.
+    pub fn build_robots(&self) -> Result<Vec<(usize, Box<dyn Agent>)>, SpecError> {
+        self.robot_indices()
+            .zip(&self.robots)
+            .map(|(index, name)| {
+                bots::build(name, &self.kitchen)
+                    .map(|a| (index, a))
+                    .map_err(|e| SpecError::Robot {
+                        index,
+                        name: name.clone(),
+                        reason: e.to_string(),
+                    })
+            })
+            .collect()
+    }
+
+    /// The default game from a config's `[game]` section.
+    ///
+    /// When the config asks for the built-in default layout and this build does not have it yet, the
+    /// fallback layout is used and a warning is logged; any other missing layout is an error.
+    pub fn from_config(config: &Config) -> Result<GameSpec, ConfigError> {
+        let g = &config.game;
+        let dirs = &config.server.layout_dirs;
+        let layout = match layouts::find(&g.layout, dirs) {
+            Ok(l) => l,
+            Err(e) if *g == crate::config::GameSection::default() => {
+                tracing::warn!(
+                    "default layout {:?} unavailable ({e}); using {FALLBACK_LAYOUT:?}",
+                    g.layout
+                );
+                layouts::find(FALLBACK_LAYOUT, dirs)
+                    .map_err(|e| ConfigError::invalid("game.layout", e.to_string()))?
+            }
+            Err(e) => return Err(ConfigError::invalid("game.layout", e.to_string())),
+        };
+        let kitchen = Kitchen::new(layout).map_err(|e| ConfigError::invalid("game.layout", e.to_string()))?;
+        let spec = GameSpec {
+            kitchen: Arc::new(kitchen),
+            horizon: g.horizon,
+            tick: config.tick(),
+            human: g.human,
+            robots: g.robots.clone(),
+            seed: g.seed,
+            state_every: g.state_every,
+            grace: config.net.grace(),
+            roles: None,
+            meta: Meta::new(),
+        };
+        spec.validate().map_err(|e| {
+            let field = match e {
+                SpecError::Human(_) => "game.human",
+                SpecError::Players(_) | SpecError::Robot { .. } => "game.robots",
+            };
+            ConfigError::invalid(field, e.to_string())
+        })?;
+        Ok(spec)
+    }
+}

@@ -1,0 +1,249 @@
+//! One websocket connection: reads the player's messages, writes the game's frames, pings, times out.
+//!
+//! The connection never steps the game. Keys go into the game's one-slot mailbox, `start` and the
+//! socket's coming and going into its control channel; frames from the game arrive through a bounded
+//! queue, so a client that reads slowly loses stale states rather than growing the server's memory.
+//! Every bad message is answered with an `error` and otherwise ignored.
+
+use crate::app::App;
+use crate::game::{Control, Ending, GameHandle, Key, Outgoing};
+use crate::protocol::{frame, now_ms, parse_client, ClientMsg, ProtocolError};
+use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade};
+use axum::extract::{Query, State};
+use axum::response::Response;
+use serde_json::json;
+use std::collections::{HashMap, VecDeque};
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::Arc;
+use tokio::sync::mpsc;
+use tokio::time::{Instant, MissedTickBehavior};
+
+/// Frames queued for one client before the game starts dropping states for it.
+const SEND_QUEUE: usize = 8;
+
+static NEXT_CONN: AtomicU64 = AtomicU64::new(1);
+
+/// `GET /ws?token=...`: upgrades, then runs the connection.
+pub async fn upgrade(
+    State(app): State<Arc<App>>,
+    Query(query): Query<HashMap<String, String>>,
+    ws: WebSocketUpgrade,
+) -> Response {
+    let net = &app.config.net;
+    let token = query.get("token").cloned().unwrap_or_default();
+    ws.max_message_size(net.max_frame_bytes)
+        .max_frame_size(net.max_frame_bytes)
+        .read_buffer_size(8 * 1024)
+        .write_buffer_size(0)
+        .on_upgrade(move |socket| connection(app, token, socket))
+}
+
+async fn close(socket: &mut WebSocket, code: u16, reason: &'static str) {
+    let _ = socket
+        .send(Message::Close(Some(CloseFrame {
+            code,
+            reason: Utf8Bytes::from_static(reason),
+        })))
+        .await;
+}
+
+async fn send_text(socket: &mut WebSocket, text: String) -> bool {
+    socket.send(Message::Text(text.into())).await.is_ok()
+}
+
+async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
+    app.metrics.connections.fetch_add(1, Relaxed);
+    let game = match app.registry.game_for(&token, app.source.as_ref()).await {
+        Ok(Ok(game)) => game,
+        Ok(Err(last)) => {
+            // Nothing (more) to play: say how the last game ended.
+            let ending = last.unwrap_or(Ending {
+                reason: "no_game".into(),
+                steps: 0,
+                score: 0.0,
+            });
+            send_text(&mut socket, ending.to_frame()).await;
+            close(&mut socket, 1000, "no game to play").await;
+            return;
+        }
+        Err(e) => {
+            let code = match e {
+                crate::registry::RegistryError::BadToken => "bad_token",
+                crate::registry::RegistryError::Full(_) => "server_full",
+                crate::registry::RegistryError::Spawn(_) => "server_error",
+            };
+            tracing::warn!("refusing a websocket: {e}");
+            send_text(&mut socket, ProtocolError::new(code, e.to_string()).to_frame()).await;
+            close(&mut socket, 4001, "refused").await;
+            return;
+        }
+    };
+    let conn = NEXT_CONN.fetch_add(1, Relaxed);
+    let (tx, rx) = mpsc::channel(SEND_QUEUE);
+    let attach = Control::Attach {
+        conn,
+        token,
+        tx,
+    };
+    if game.ctrl.send(attach).await.is_err() {
+        // The game ended between the lookup and now.
+        send_text(&mut socket, game.ended().await.to_frame()).await;
+        close(&mut socket, 1000, "game over").await;
+        return;
+    }
+    let reason = Connection {
+        app: &app,
+        game: &game,
+        conn,
+        last_seq: None,
+        pings: VecDeque::new(),
+        next_ping: 1,
+    }
+    .run(&mut socket, rx)
+    .await;
+    let _ = game.ctrl.send(Control::Detach { conn, reason }).await;
+}
+
+struct Connection<'a> {
+    app: &'a App,
+    game: &'a GameHandle,
+    conn: u64,
+    last_seq: Option<u64>,
+    pings: VecDeque<(u64, Instant)>,
+    next_ping: u64,
+}
+
+impl Connection<'_> {
+    /// Serves the socket until it closes; returns why.
+    async fn run(&mut self, socket: &mut WebSocket, mut rx: mpsc::Receiver<Outgoing>) -> String {
+        let net = &self.app.config.net;
+        let mut last_heard = Instant::now();
+        let mut pinger = tokio::time::interval_at(Instant::now() + net.ping_interval(), net.ping_interval());
+        pinger.set_missed_tick_behavior(MissedTickBehavior::Delay);
+        loop {
+            tokio::select! {
+                out = rx.recv() => match out {
+                    Some(Outgoing::Text(t)) => {
+                        if !send_text(socket, t).await {
+                            return "send failed".into();
+                        }
+                    }
+                    Some(Outgoing::Close(code, why)) => {
+                        close(socket, code, why).await;
+                        return why.into();
+                    }
+                    None => {
+                        close(socket, 1000, "game over").await;
+                        return "game over".into();
+                    }
+                },
+                msg = socket.recv() => {
+                    last_heard = Instant::now();
+                    match msg {
+                        Some(Ok(Message::Text(t))) => {
+                            if let Some(reply) = self.handle(t.as_str()).await {
+                                if !send_text(socket, reply).await {
+                                    return "send failed".into();
+                                }
+                            }
+                        }
+                        Some(Ok(Message::Binary(_))) => {
+                            let e = ProtocolError::new("binary", "binary frames are not part of the protocol");
+                            self.app.metrics.bad_messages.fetch_add(1, Relaxed);
+                            if !send_text(socket, e.to_frame()).await {
+                                return "send failed".into();
+                            }
+                        }
+                        Some(Ok(Message::Ping(_) | Message::Pong(_))) => {}
+                        Some(Ok(Message::Close(_))) | None => return "client closed".into(),
+                        Some(Err(e)) => {
+                            // Oversized frames end up here: the transport cannot resynchronise, so
+                            // the socket closes; the game pauses and the player may reconnect.
+                            let text = e.to_string();
+                            if is_too_big(e) {
+                                close(socket, 1009, "message too big").await;
+                            }
+                            return format!("socket error: {text}");
+                        }
+                    }
+                }
+                _ = pinger.tick() => {
+                    if last_heard.elapsed() > net.idle_timeout() {
+                        close(socket, 4000, "idle timeout").await;
+                        return "idle timeout".into();
+                    }
+                    let id = self.next_ping;
+                    self.next_ping += 1;
+                    if self.pings.len() >= 8 {
+                        self.pings.pop_front();
+                    }
+                    self.pings.push_back((id, Instant::now()));
+                    if !send_text(socket, frame("ping", json!({"id": id, "server_time": now_ms()}))).await {
+                        return "send failed".into();
+                    }
+                }
+            }
+        }
+    }
+
+    /// Handles one client text message; returns the direct reply, if any.
+    async fn handle(&mut self, text: &str) -> Option<String> {
+        let recv_ms = now_ms();
+        let msg = match parse_client(text, self.app.config.net.max_message_bytes) {
+            Ok(m) => m,
+            Err(e) => {
+                self.app.metrics.bad_messages.fetch_add(1, Relaxed);
+                return Some(e.to_frame());
+            }
+        };
+        match msg {
+            ClientMsg::Action {
+                seq,
+                action,
+                client_time,
+            } => {
+                if self.last_seq.is_some_and(|last| seq <= last) {
+                    self.app.metrics.bad_messages.fetch_add(1, Relaxed);
+                    let e = ProtocolError::new(
+                        "bad_seq",
+                        format!("seq {seq} is not above the last one ({})", self.last_seq.unwrap_or(0)),
+                    );
+                    return Some(e.to_frame());
+                }
+                self.last_seq = Some(seq);
+                self.game.shared.put_key(Key {
+                    seq,
+                    action,
+                    client_time,
+                    recv_ms,
+                    conn: self.conn,
+                });
+                None
+            }
+            ClientMsg::Ping { id, client_time } => Some(frame(
+                "pong",
+                json!({"id": id, "client_time": client_time, "server_time": now_ms()}),
+            )),
+            ClientMsg::Pong { id } => {
+                if let Some(i) = self.pings.iter().position(|(p, _)| *p == id) {
+                    let (_, sent) = self.pings.remove(i).unwrap_or((id, Instant::now()));
+                    self.game.shared.put_rtt(sent.elapsed().as_secs_f64() * 1000.0);
+                }
+                None
+            }
+            ClientMsg::Start => {
+                let _ = self.game.ctrl.send(Control::Start { conn: self.conn }).await;
+                None
+            }
+        }
+    }
+}
+
+/// Whether a socket error is the transport's size limit.
+fn is_too_big(e: axum::Error) -> bool {
+    use tokio_tungstenite::tungstenite::Error as WsError;
+    matches!(
+        e.into_inner().downcast_ref::<WsError>(),
+        Some(WsError::Capacity(_))
+    )
+}

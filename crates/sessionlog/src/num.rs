@@ -1,0 +1,135 @@
+//! How rewards are spelled in JSON.
+//!
+//! Rewards are `f64` in the kitchen, but nearly always whole numbers; writing `20` rather than `20.0`
+//! keeps logs readable and matches the reference's own JSON. JSON has no infinity, and a layout with
+//! `order_bonus = inf` can pay one, so non-finite values are written as the strings `"inf"`, `"-inf"`
+//! and `"nan"`, and read back.
+
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::ser::{SerializeSeq, Serializer};
+use std::fmt;
+
+/// Largest magnitude written as a JSON integer (exactly representable in an `f64`).
+const MAX_EXACT: f64 = 9_007_199_254_740_992.0;
+
+/// The JSON form of one reward: an integer when whole, else a float, else a string.
+pub fn to_json(x: f64) -> serde_json::Value {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else if x.fract() == 0.0 && x.abs() < MAX_EXACT {
+        (x as i64).into()
+    } else {
+        x.into()
+    }
+}
+
+/// A reward as text, spelled as in the log (used in divergence messages).
+pub fn show(x: f64) -> String {
+    to_json(x).to_string()
+}
+
+/// Whether two rewards agree (exactly; NaN agrees with NaN so a logged `"nan"` can be verified).
+pub fn same(a: f64, b: f64) -> bool {
+    a == b || (a.is_nan() && b.is_nan())
+}
+
+fn serialize_one<S: Serializer>(x: f64, s: S) -> Result<S::Ok, S::Error> {
+    if x.is_nan() {
+        s.serialize_str("nan")
+    } else if x.is_infinite() {
+        s.serialize_str(if x > 0.0 { "inf" } else { "-inf" })
+    } else if x.fract() == 0.0 && x.abs() < MAX_EXACT {
+        s.serialize_i64(x as i64)
+    } else {
+        s.serialize_f64(x)
+    }
+}
+
+/// A reward wrapper for (de)serializing through the rules above.
+struct Reward(f64);
+
+impl serde::Serialize for Reward {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        serialize_one(self.0, s)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Reward {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Reward, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Reward;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or one of \"inf\", \"-inf\", \"nan\"")
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<Reward, E> {
+                Ok(Reward(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<Reward, E> {
+                Ok(Reward(v as f64))
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Reward, E> {
+                Ok(Reward(v))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Reward, E> {
+                match v {
+                    "inf" => Ok(Reward(f64::INFINITY)),
+                    "-inf" => Ok(Reward(f64::NEG_INFINITY)),
+                    "nan" => Ok(Reward(f64::NAN)),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `#[serde(with = "num::scalar")]` for one reward.
+pub mod scalar {
+    use super::*;
+
+    /// Writes one reward.
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        serialize_one(*x, s)
+    }
+
+    /// Reads one reward.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        <Reward as serde::Deserialize>::deserialize(d).map(|r| r.0)
+    }
+}
+
+/// `#[serde(with = "num::list")]` for a reward per agent.
+pub mod list {
+    use super::*;
+
+    /// Writes a list of rewards.
+    pub fn serialize<S: Serializer>(xs: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        let mut seq = s.serialize_seq(Some(xs.len()))?;
+        for x in xs {
+            seq.serialize_element(&Reward(*x))?;
+        }
+        seq.end()
+    }
+
+    /// Reads a list of rewards.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Vec<f64>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a list of rewards, one per agent")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<Vec<f64>, A::Error> {
+                let mut v = Vec::new();
+                while let Some(Reward(x)) = a.next_element()? {
+                    v.push(x);
+                }
+                Ok(v)
+            }
+        }
+        d.deserialize_seq(V)
+    }
+}

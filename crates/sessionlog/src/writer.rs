@@ -1,0 +1,162 @@
+//! Writing logs: one line per record, flushed at once, never rewritten.
+//!
+//! Each call serializes the whole record first and hands it to the sink in one `write_all` followed by
+//! `flush`, so a crash loses at most the line being written; the reader treats such a cut-off last line
+//! as "incomplete". [`Recorder`] sits on top for game loops: it turns each kitchen step into a
+//! [`StepRecord`], adds the state when due, keeps the totals, and writes the end record.
+
+use crate::record::{EndRecord, Header, Map, NoteRecord, StepRecord, Tally};
+use kitchen::{Action, Kitchen, State, StepInfo};
+use serde::Serialize;
+use std::io::{self, Write};
+
+/// A record with its `type` tag, serialized without copying the body.
+#[derive(Serialize)]
+struct Tagged<'a, T: Serialize> {
+    #[serde(rename = "type")]
+    kind: &'static str,
+    #[serde(flatten)]
+    body: &'a T,
+}
+
+/// Appends records to a sink, one JSON line each, flushing after every line.
+#[derive(Debug)]
+pub struct Writer<W: Write> {
+    out: W,
+    ended: bool,
+}
+
+impl<W: Write> Writer<W> {
+    /// Starts a log: writes the header line.
+    pub fn new(out: W, header: &Header) -> io::Result<Writer<W>> {
+        let mut w = Writer { out, ended: false };
+        w.line("header", header)?;
+        Ok(w)
+    }
+
+    /// Appends a step record.
+    pub fn step(&mut self, r: &StepRecord) -> io::Result<()> {
+        self.line("step", r)
+    }
+
+    /// Appends a note.
+    pub fn note(&mut self, r: &NoteRecord) -> io::Result<()> {
+        self.line("note", r)
+    }
+
+    /// Appends the end record; nothing may follow it.
+    pub fn end(&mut self, r: &EndRecord) -> io::Result<()> {
+        self.line("end", r)?;
+        self.ended = true;
+        Ok(())
+    }
+
+    /// The sink back.
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+
+    fn line<T: Serialize>(&mut self, kind: &'static str, body: &T) -> io::Result<()> {
+        if self.ended {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("session log: cannot write a {kind} record after the end record"),
+            ));
+        }
+        let mut text = serde_json::to_string(&Tagged { kind, body }).map_err(io::Error::other)?;
+        text.push('\n');
+        self.out.write_all(text.as_bytes())?;
+        self.out.flush()
+    }
+}
+
+/// Records a game as it is played: feed it every kitchen step, then [`Recorder::finish`].
+#[derive(Debug)]
+pub struct Recorder<W: Write> {
+    writer: Writer<W>,
+    state_every: u32,
+    horizon: u32,
+    tally: Tally,
+}
+
+impl<W: Write> Recorder<W> {
+    /// Writes the header and gets ready for step 0.
+    pub fn new(out: W, header: &Header) -> io::Result<Recorder<W>> {
+        Ok(Recorder {
+            writer: Writer::new(out, header)?,
+            state_every: header.state_every,
+            horizon: header.horizon,
+            tally: Tally::new(header.agents.len()),
+        })
+    }
+
+    /// The index the next step will get (= steps recorded so far).
+    pub fn next_t(&self) -> u32 {
+        self.tally.steps
+    }
+
+    /// The totals so far.
+    pub fn tally(&self) -> &Tally {
+        &self.tally
+    }
+
+    /// Records one step: `joint` was applied and produced `info` and the state `after`.
+    pub fn step(
+        &mut self,
+        kitchen: &Kitchen,
+        joint: &[Action],
+        info: &StepInfo,
+        after: &State,
+    ) -> io::Result<()> {
+        self.step_with_extra(kitchen, joint, info, after, Map::new())
+    }
+
+    /// Like [`Recorder::step`], with free-form `extra` fields (timestamps, sequence numbers...).
+    pub fn step_with_extra(
+        &mut self,
+        kitchen: &Kitchen,
+        joint: &[Action],
+        info: &StepInfo,
+        after: &State,
+        extra: Map,
+    ) -> io::Result<()> {
+        let t = self.tally.steps;
+        let k = self.state_every.max(1);
+        let due = (t + 1) % k == 0 || t + 1 == self.horizon;
+        let state = due.then(|| kitchen.state_to_json(after));
+        let mut r = StepRecord::from_step(t, joint, info, state);
+        r.extra = extra;
+        self.writer.step(&r)?;
+        self.tally.add(&r);
+        Ok(())
+    }
+
+    /// Writes a note at the current step count.
+    pub fn note(&mut self, kind: &str, message: Option<String>, extra: Map) -> io::Result<()> {
+        let r = NoteRecord {
+            t: self.tally.steps,
+            kind: kind.to_string(),
+            message,
+            extra,
+        };
+        self.writer.note(&r)
+    }
+
+    /// The sink back, without writing an end record (the log stays open-ended).
+    pub fn into_inner(self) -> W {
+        self.writer.into_inner()
+    }
+
+    /// Writes the end record with the totals and `reason`; returns the sink and the record.
+    pub fn finish(self, reason: &str) -> io::Result<(W, EndRecord)> {
+        self.finish_with_extra(reason, Map::new())
+    }
+
+    /// Like [`Recorder::finish`], with free-form `extra` fields on the end record.
+    pub fn finish_with_extra(mut self, reason: &str, extra: Map) -> io::Result<(W, EndRecord)> {
+        let mut end = self.tally.end(reason);
+        end.extra = extra;
+        self.writer.end(&end)?;
+        Ok((self.writer.into_inner(), end))
+    }
+}

@@ -1,0 +1,196 @@
+// play.js: the play page. Wires the keyboard to the server link and draws every state it is sent.
+//
+// The server is authoritative: this page never predicts movement, it draws the last state received.
+// One key press sends one action at once (the server applies the latest one each tick); a held
+// key's auto-repeat sends again at most once per tick, so holding an arrow walks steadily.
+
+import { Connection } from './protocol.js';
+import { PLAYER_COLORS, cellSizeFor, drawKitchen, parseGrid, showOrders, sizeCanvas } from './render.js';
+
+const KEYS = {
+  ArrowUp: [0, -1], KeyW: [0, -1],
+  ArrowDown: [0, 1], KeyS: [0, 1],
+  ArrowLeft: [-1, 0], KeyA: [-1, 0],
+  ArrowRight: [1, 0], KeyD: [1, 0],
+  Space: 'interact',
+};
+const COLOR_NAMES = ['blue', 'orange', 'green', 'purple', 'pink', 'teal'];
+
+const $ = (id) => document.getElementById(id);
+const canvas = $('kitchen');
+const params = new URLSearchParams(window.location.search);
+const conn = new Connection({ participant: params.get('participant') });
+
+const game = {
+  grid: null,
+  player: null,
+  state: null,
+  tick: null,
+  started: false,
+  over: false,
+  cell: 64,
+  ctx: null,
+  sentThisTick: false,
+  roles: null,
+  sent: [], // the last actions sent, {seq, action}: for the end-to-end test and debugging
+};
+// Exposed for the end-to-end test and for debugging from the console; never read by the page itself.
+window.coach = { game, conn };
+
+conn.addEventListener('status', (ev) => showStatus(ev.detail.state, ev.detail.detail));
+conn.addEventListener('rtt', (ev) => {
+  $('rtt').textContent = `RTT ${Math.round(ev.detail.ms)} ms`;
+});
+conn.addEventListener('message', (ev) => onMessage(ev.detail));
+
+function onMessage(msg) {
+  switch (msg.type) {
+    case 'welcome':
+      onWelcome(msg);
+      break;
+    case 'state':
+      onState(msg);
+      break;
+    case 'paused':
+      showOverlay(`Paused: ${msg.reason || 'waiting'}`, false);
+      break;
+    case 'resumed':
+      if (game.started) hideOverlay();
+      break;
+    case 'end':
+      game.over = true;
+      $('score').textContent = String(msg.score ?? $('score').textContent);
+      showOverlay(`Game over. Final score: ${msg.score ?? '–'}. Thank you!`, false);
+      break;
+    case 'error':
+      console.warn(`server error ${msg.code}: ${msg.message}`);
+      break;
+    default:
+      break;
+  }
+}
+
+function onWelcome(msg) {
+  game.grid = parseGrid(msg.layout.grid);
+  game.player = msg.player;
+  game.tick = msg.tick;
+  game.state = msg.state;
+  $('you').textContent = `P${msg.player + 1} (${COLOR_NAMES[msg.player % COLOR_NAMES.length]})`;
+  $('you').style.color = PLAYER_COLORS[msg.player % PLAYER_COLORS.length];
+  $('steps').textContent = String(msg.horizon - msg.tick);
+  showRoles(msg.roles);
+  showOrders($('orders'), msg.state);
+  resize();
+  if (typeof msg.score === 'number') $('score').textContent = String(msg.score);
+  // The server says whether the game runs; a `start` lost with a dropped socket is asked for again.
+  game.started = false;
+  if (msg.started ?? msg.tick > 0) markStarted();
+  else showOverlay(`Kitchen: ${msg.layout.name}. Ready when you are.`, true);
+}
+
+function onState(msg) {
+  if (game.tick !== null && msg.tick > game.tick && !game.started) markStarted();
+  game.tick = msg.tick;
+  game.state = msg.state;
+  game.sentThisTick = false;
+  showOrders($('orders'), msg.state);
+  $('score').textContent = String(msg.score);
+  $('steps').textContent = String(msg.steps_left);
+  if (msg.roles) showRoles(msg.roles);
+  const gained = (msg.sparse || []).reduce((a, b) => a + b, 0);
+  if (gained > 0) toast(`Soup served! +${gained}`);
+  draw();
+}
+
+function markStarted() {
+  game.started = true;
+  if (!game.over) hideOverlay();
+}
+
+function showRoles(roles) {
+  if (roles === undefined || roles === null || game.player === null) return;
+  game.roles = roles;
+  let mine = roles;
+  if (Array.isArray(roles)) mine = roles[game.player];
+  else if (typeof roles === 'object') mine = roles[game.player] ?? roles[String(game.player)];
+  if (mine === undefined || mine === null || mine === '') return;
+  const el = $('role');
+  el.textContent = `Your role: ${typeof mine === 'string' ? mine : JSON.stringify(mine)}`;
+  el.hidden = false;
+}
+
+function draw() {
+  if (!game.grid || !game.ctx) return;
+  const labels = (game.state?.players || []).map((_, i) => (i === game.player ? 'YOU' : `P${i + 1}`));
+  drawKitchen(game.ctx, game.grid, game.state, { cell: game.cell, you: game.player, labels });
+}
+
+function resize() {
+  if (!game.grid) return;
+  const maxW = Math.min(window.innerWidth - 32, 1100);
+  const maxH = window.innerHeight - 230;
+  game.cell = cellSizeFor(game.grid, maxW, maxH);
+  game.ctx = sizeCanvas(canvas, game.grid, game.cell);
+  draw();
+}
+
+function showStatus(state, detail) {
+  const el = $('status');
+  el.dataset.state = state;
+  const words = { connecting: 'connecting…', open: 'connected', reconnecting: 'reconnecting…', ended: 'game over', closed: 'disconnected' };
+  $('status-text').textContent = words[state] || state;
+  el.title = detail || '';
+  if (state === 'reconnecting' && game.started && !game.over) showOverlay(`Connection lost, reconnecting… (${detail})`, false);
+  if (state === 'closed') showOverlay(detail, false);
+  if (state === 'open' && game.started && !game.over) hideOverlay();
+}
+
+function showOverlay(text, withStart) {
+  $('overlay-text').textContent = text;
+  $('start').hidden = !withStart;
+  $('overlay').hidden = false;
+  if (withStart) $('start').focus();
+}
+
+function hideOverlay() {
+  $('overlay').hidden = true;
+  canvas.focus();
+}
+
+function start() {
+  if (game.started || !conn.isOpen()) return;
+  conn.sendStart();
+  markStarted();
+}
+
+let toastTimer = null;
+function toast(text) {
+  const el = $('toast');
+  el.textContent = text;
+  el.hidden = false;
+  clearTimeout(toastTimer);
+  toastTimer = setTimeout(() => { el.hidden = true; }, 1500);
+}
+
+window.addEventListener('keydown', (ev) => {
+  if (ev.target instanceof HTMLInputElement) return;
+  if (ev.code === 'Enter' && !game.started) {
+    ev.preventDefault();
+    start();
+    return;
+  }
+  const action = KEYS[ev.code];
+  if (action === undefined) return;
+  ev.preventDefault(); // arrows and space must not scroll the page
+  if (!game.started || game.over) return;
+  if (ev.repeat && (action === 'interact' || game.sentThisTick)) return;
+  const seq = conn.sendAction(action);
+  if (seq === null) return;
+  game.sentThisTick = true;
+  game.sent.push({ seq, action });
+  if (game.sent.length > 200) game.sent.shift();
+});
+$('start').addEventListener('click', start);
+window.addEventListener('resize', resize);
+
+conn.start();
