@@ -15,6 +15,12 @@ const KEYS = {
   Space: 'interact',
 };
 const COLOR_NAMES = ['blue', 'orange', 'green', 'purple', 'pink', 'teal'];
+const END_REASONS = {
+  horizon: 'time is up',
+  disconnect_timeout: 'the connection was lost for too long',
+  shutdown: 'the server stopped',
+  no_game: 'there is no game for this session',
+};
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('kitchen');
@@ -31,7 +37,6 @@ const game = {
   cell: 64,
   ctx: null,
   sentThisTick: false,
-  roles: null,
   sent: [], // the last actions sent, {seq, action}: for the end-to-end test and debugging
 };
 // Exposed for the end-to-end test and for debugging from the console; never read by the page itself.
@@ -60,7 +65,7 @@ function onMessage(msg) {
     case 'end':
       game.over = true;
       $('score').textContent = String(msg.score ?? $('score').textContent);
-      showOverlay(`Game over. Final score: ${msg.score ?? '–'}. Thank you!`, false);
+      showOverlay(`Game over: ${END_REASONS[msg.reason] || msg.reason}. Final score: ${msg.score ?? '–'}. Thank you!`, false);
       break;
     case 'error':
       console.warn(`server error ${msg.code}: ${msg.message}`);
@@ -85,7 +90,7 @@ function onWelcome(msg) {
   // The server says whether the game runs; a `start` lost with a dropped socket is asked for again.
   game.started = false;
   if (msg.started ?? msg.tick > 0) markStarted();
-  else showOverlay(`Kitchen: ${msg.layout.name}. Ready when you are.`, true);
+  else showOverlay(`Kitchen: ${msg.layout.name.replaceAll('_', ' ')}. Ready when you are.`, true);
 }
 
 function onState(msg) {
@@ -109,19 +114,22 @@ function markStarted() {
 
 function showRoles(roles) {
   if (roles === undefined || roles === null || game.player === null) return;
-  game.roles = roles;
   let mine = roles;
   if (Array.isArray(roles)) mine = roles[game.player];
   else if (typeof roles === 'object') mine = roles[game.player] ?? roles[String(game.player)];
   if (mine === undefined || mine === null || mine === '') return;
   const el = $('role');
-  el.textContent = `Your role: ${typeof mine === 'string' ? mine : JSON.stringify(mine)}`;
+  const text = typeof mine === 'string' ? mine : mine.label ?? mine.name ?? mine.role ?? JSON.stringify(mine);
+  el.textContent = `Your role: ${text}`;
   el.hidden = false;
 }
 
 function draw() {
   if (!game.grid || !game.ctx) return;
-  const labels = (game.state?.players || []).map((_, i) => (i === game.player ? 'YOU' : `P${i + 1}`));
+  // Everyone but the human is a robot partner (docs/protocol.md: one human per game).
+  const players = game.state?.players || [];
+  const robot = (i) => (players.length === 2 ? 'ROBOT' : `ROBOT ${i + 1}`);
+  const labels = players.map((_, i) => (i === game.player ? 'YOU' : robot(i)));
   drawKitchen(game.ctx, game.grid, game.state, { cell: game.cell, you: game.player, labels });
 }
 
@@ -140,6 +148,7 @@ function showStatus(state, detail) {
   const words = { connecting: 'connecting…', open: 'connected', reconnecting: 'reconnecting…', ended: 'game over', closed: 'disconnected' };
   $('status-text').textContent = words[state] || state;
   el.title = detail || '';
+  if (state !== 'open') $('rtt').textContent = ''; // a stale RTT would look like a live one
   if (state === 'reconnecting' && game.started && !game.over) showOverlay(`Connection lost, reconnecting… (${detail})`, false);
   if (state === 'closed') showOverlay(detail, false);
   if (state === 'open' && game.started && !game.over) hideOverlay();

@@ -66,9 +66,13 @@ export function parseGrid(rows) {
 
 /** Extracts the grid rows from a `.layout` file's text (the `"grid": """..."""` entry). */
 export function gridRowsFromLayoutText(text) {
-  const m = /["']grid["']\s*:\s*("""|''')([\s\S]*?)\1/.exec(text);
-  if (!m) throw new Error('layout text: no "grid": """...""" entry found');
-  return m[2].split('\n').map((r) => r.trim()).filter((r) => r.length > 0);
+  const rows = (g) => g.split('\n').map((r) => r.trim()).filter((r) => r.length > 0);
+  const triple = /["']grid["']\s*:\s*("""|''')([\s\S]*?)\1/.exec(text);
+  if (triple) return rows(triple[2]);
+  // A one-line string with `\n` escapes is legal Python too.
+  const single = /["']grid["']\s*:\s*(["'])((?:\\.|(?!\1)[^\\\n])*)\1/.exec(text);
+  if (single) return rows(single[2].replace(/\\n/g, '\n'));
+  throw new Error('layout text: no "grid": """...""" entry found');
 }
 
 /** The cell size in CSS pixels that fits a grid into `maxW` x `maxH`, between 24 and 110. */

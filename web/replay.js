@@ -2,7 +2,7 @@
 // and plays it back: play, pause, seek, step, speed. It draws only states the log recorded.
 
 import { cellSizeFor, drawKitchen, showOrders, sizeCanvas } from './render.js';
-import { describeActions, describeEvents, parseSessionLog } from './sessionlog.js';
+import { describeActions, describeEvents, describeNotes, parseSessionLog } from './sessionlog.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('kitchen');
@@ -37,7 +37,9 @@ function show(i) {
   const f = frames[view.frame];
   const shown = frames[f.shown];
   const labels = (shown.state.players || []).map((_, k) => `P${k + 1}`);
-  drawKitchen(view.ctx, view.log.grid, shown.state, { cell: view.cell, you: null, labels });
+  // The human's chef gets the same dashed ring as "you" on the play page.
+  const human = header.agents.indexOf('human');
+  drawKitchen(view.ctx, view.log.grid, shown.state, { cell: view.cell, you: human >= 0 ? human : null, labels });
   $('seek').value = String(view.frame);
   $('steplabel').textContent = `${view.frame} / ${frames.length - 1}`;
   $('step').textContent = String(view.frame);
@@ -45,6 +47,7 @@ function show(i) {
   $('score').textContent = String(f.score);
   $('actions').textContent = describeActions(f.step);
   $('events').textContent = describeEvents(f.step);
+  $('notes').textContent = describeNotes(f.notes);
   showOrders($('orders'), shown.state);
   $('note').textContent = f.shown === view.frame
     ? ''
@@ -78,7 +81,7 @@ function stop() {
 
 function resize() {
   if (!view.log) return;
-  view.cell = cellSizeFor(view.log.grid, Math.min(window.innerWidth - 32, 1100), window.innerHeight - 300);
+  view.cell = cellSizeFor(view.log.grid, Math.min(window.innerWidth - 32, 1100), window.innerHeight - 340);
   view.ctx = sizeCanvas(canvas, view.log.grid, view.cell);
   show(view.frame);
 }
@@ -116,6 +119,8 @@ $('seek').addEventListener('input', () => { if (view.log) show(Number($('seek').
 $('speed').addEventListener('change', () => { if (view.playing) { clearTimeout(view.timer); tickLater(); } });
 window.addEventListener('keydown', (ev) => {
   if (!view.log || ev.target instanceof HTMLSelectElement || ev.target instanceof HTMLInputElement) return;
+  // A focused button already answers Space and Enter itself.
+  if (ev.target instanceof HTMLButtonElement && (ev.code === 'Space' || ev.code === 'Enter')) return;
   if (ev.code === 'Space') { ev.preventDefault(); view.playing ? stop() : play(); }
   else if (ev.code === 'ArrowLeft') { ev.preventDefault(); stop(); show(view.frame - 1); }
   else if (ev.code === 'ArrowRight') { ev.preventDefault(); stop(); show(view.frame + 1); }

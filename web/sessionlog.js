@@ -44,6 +44,9 @@ export function parseSessionLog(text) {
 
   const frames = [{ t: null, state: header.start_state ?? null, step: null }];
   for (const s of steps) frames.push({ t: s.t, state: s.state ?? null, step: s });
+  // A note's `t` is the number of steps completed when it was written: the frame it belongs to.
+  for (const f of frames) f.notes = [];
+  for (const n of notes) if (frames[n.t]) frames[n.t].notes.push(n);
   const recorded = [];
   frames.forEach((f, i) => { if (f.state) recorded.push(i); });
   if (recorded.length === 0) throw new Error('the log holds no state at all (no start_state, no step states)');
@@ -51,7 +54,7 @@ export function parseSessionLog(text) {
   // Running score: the sum of sparse rewards up to and including each frame's step.
   let score = 0;
   for (const f of frames) {
-    if (f.step) score += (f.step.sparse_r_by_agent || []).reduce((a, b) => a + b, 0);
+    if (f.step) score += (f.step.sparse_r_by_agent || []).reduce((a, b) => a + rewardValue(b), 0);
     f.score = score;
   }
   // Nearest recorded frame per frame (ties go to the earlier one), in one sweep over `recorded`.
@@ -61,6 +64,12 @@ export function parseSessionLog(text) {
     f.shown = recorded[k];
   });
   return { header, grid, frames, notes, end, warnings, stateEvery: header.state_every || 1 };
+}
+
+/** A reward as a number: the log writes non-finite ones as the strings "inf", "-inf", "nan". */
+export function rewardValue(x) {
+  if (typeof x === 'number') return x;
+  return { inf: Infinity, '-inf': -Infinity }[x] ?? NaN;
 }
 
 /** The joint action of a step record as short text, e.g. `P1 ↑  P2 interact`. */
@@ -80,4 +89,10 @@ export function describeEvents(step) {
   const parts = [];
   (step.events_by_agent || []).forEach((names, i) => names.forEach((n) => parts.push(`P${i + 1} ${n}`)));
   return parts.length ? parts.join(', ') : '–';
+}
+
+/** The notes of a frame as short text, e.g. `disconnect (client closed), pause`. */
+export function describeNotes(notes) {
+  if (!notes || notes.length === 0) return '–';
+  return notes.map((n) => (n.message ? `${n.kind} (${n.message})` : n.kind)).join(', ');
 }

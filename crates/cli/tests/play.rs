@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn coach(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_coach")).args(args).output().expect("coach runs")
+    Command::new(env!("CARGO_BIN_EXE_coach"))
+        .args(args)
+        .output()
+        .expect("coach runs")
 }
 
 fn ok(args: &[&str]) -> String {
@@ -16,7 +19,9 @@ fn ok(args: &[&str]) -> String {
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("play").join(name);
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("play")
+        .join(name);
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -24,7 +29,14 @@ fn scratch(name: &str) -> PathBuf {
 
 /// Plans for cramped_room: player 1 fills and starts the pot, player 0 fetches a dish, serves at step 39.
 fn write_plans(dir: &Path) -> (String, String) {
-    let (n, s, e, w, x, i) = ("[0,-1]", "[0,1]", "[1,0]", "[-1,0]", "[0,0]", "\"interact\"");
+    let (n, s, e, w, x, i) = (
+        "[0,-1]",
+        "[0,1]",
+        "[1,0]",
+        "[-1,0]",
+        "[0,0]",
+        "\"interact\"",
+    );
     let mut p0 = vec![s, i, e];
     p0.extend([x; 14]);
     p0.push(n);
@@ -35,7 +47,10 @@ fn write_plans(dir: &Path) -> (String, String) {
     let b = dir.join("p1.json");
     std::fs::write(&a, format!("[{}]", p0.join(","))).unwrap();
     std::fs::write(&b, format!("[{}]", p1.join(","))).unwrap();
-    (format!("plan:{}", a.display()), format!("plan:{}", b.display()))
+    (
+        format!("plan:{}", a.display()),
+        format!("plan:{}", b.display()),
+    )
 }
 
 #[test]
@@ -44,11 +59,28 @@ fn fixed_plans_deliver_a_soup_and_the_log_replays() {
     let (a, b) = write_plans(&d);
     let log = d.join("game.jsonl");
     let agents = format!("{a},{b}");
-    let out = ok(&["play", "--layout", "cramped_room", "--agents", &agents, "--horizon", "60",
-        "--seed", "1", "--out", log.to_str().unwrap()]);
-    assert!(out.contains("score 20, soups 1, shaped by agent [5, 9]"), "{out}");
+    let out = ok(&[
+        "play",
+        "--layout",
+        "cramped_room",
+        "--agents",
+        &agents,
+        "--horizon",
+        "60",
+        "--seed",
+        "1",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert!(
+        out.contains("score 20, soups 1, shaped by agent [5, 9]"),
+        "{out}"
+    );
     let replay = ok(&["replay", log.to_str().unwrap()]);
-    assert!(replay.contains("60 steps replayed, 60 states checked, score 20, soups 1"), "{replay}");
+    assert!(
+        replay.contains("60 steps replayed, 60 states checked, score 20, soups 1"),
+        "{replay}"
+    );
     let text = std::fs::read_to_string(&log).unwrap();
     assert_eq!(text.lines().count(), 62, "header + 60 steps + end");
     assert!(text.lines().nth(40).unwrap().contains("\"soup_delivery\""));
@@ -59,14 +91,31 @@ fn the_same_arguments_give_byte_identical_logs() {
     let d = scratch("rerun");
     let run = |sub: &str| {
         let out = d.join(sub);
-        let stdout = ok(&["play", "--layout", "cramped_room", "--agents", "greedy,random6",
-            "--horizon", "150", "--episodes", "3", "--seed", "9", "--threads", "2",
-            "--out", out.to_str().unwrap()]);
+        let stdout = ok(&[
+            "play",
+            "--layout",
+            "cramped_room",
+            "--agents",
+            "greedy,random6",
+            "--horizon",
+            "150",
+            "--episodes",
+            "3",
+            "--seed",
+            "9",
+            "--threads",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
         let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&out)
             .unwrap()
             .map(|e| {
                 let e = e.unwrap();
-                (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap())
+                (
+                    e.file_name().to_string_lossy().into_owned(),
+                    std::fs::read(e.path()).unwrap(),
+                )
             })
             .collect();
         files.sort();
@@ -75,7 +124,14 @@ fn the_same_arguments_give_byte_identical_logs() {
     let (out1, files1) = run("one");
     let (out2, files2) = run("two");
     let names: Vec<&str> = files1.iter().map(|f| f.0.as_str()).collect();
-    assert_eq!(names, ["episode-0000.jsonl", "episode-0001.jsonl", "episode-0002.jsonl"]);
+    assert_eq!(
+        names,
+        [
+            "episode-0000.jsonl",
+            "episode-0001.jsonl",
+            "episode-0002.jsonl"
+        ]
+    );
     assert_eq!(files1, files2, "logs differ between identical runs");
     assert_eq!(out1, out2);
     // Summaries come in episode order, whatever thread finished first.
@@ -92,8 +148,19 @@ fn the_same_arguments_give_byte_identical_logs() {
 fn state_every_k_thins_the_states_and_still_replays() {
     let d = scratch("state_every");
     let log = d.join("g.jsonl");
-    ok(&["play", "--layout", "cramped_room", "--agents", "greedy,greedy", "--horizon", "100",
-        "--state-every", "30", "--out", log.to_str().unwrap()]);
+    ok(&[
+        "play",
+        "--layout",
+        "cramped_room",
+        "--agents",
+        "greedy,greedy",
+        "--horizon",
+        "100",
+        "--state-every",
+        "30",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
     let text = std::fs::read_to_string(&log).unwrap();
     let with_state: Vec<u64> = text
         .lines()
@@ -103,17 +170,34 @@ fn state_every_k_thins_the_states_and_still_replays() {
         .collect();
     assert_eq!(with_state, [29, 59, 89, 99]);
     let replay = ok(&["replay", log.to_str().unwrap()]);
-    assert!(replay.contains("100 steps replayed, 4 states checked"), "{replay}");
+    assert!(
+        replay.contains("100 steps replayed, 4 states checked"),
+        "{replay}"
+    );
 }
 
 #[test]
 fn old_dynamics_are_recorded_and_replayed() {
     let d = scratch("old");
     let log = d.join("g.jsonl");
-    ok(&["play", "--layout", "cramped_room", "--agents", "greedy,greedy", "--horizon", "120",
-        "--old-dynamics", "--out", log.to_str().unwrap()]);
+    ok(&[
+        "play",
+        "--layout",
+        "cramped_room",
+        "--agents",
+        "greedy,greedy",
+        "--horizon",
+        "120",
+        "--old-dynamics",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
     let header = std::fs::read_to_string(&log).unwrap();
-    assert!(header.lines().next().unwrap().contains("\"dynamics\":\"old\""));
+    assert!(header
+        .lines()
+        .next()
+        .unwrap()
+        .contains("\"dynamics\":\"old\""));
     ok(&["replay", log.to_str().unwrap()]);
 }
 
@@ -123,10 +207,19 @@ fn bad_arguments_are_named() {
     let log = d.join("g.jsonl");
     let log = log.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["--agents", "greedy"], "1 agents (greedy), but layout cramped_room has 2 players"),
+        (
+            vec!["--agents", "greedy"],
+            "1 agents (greedy), but layout cramped_room has 2 players",
+        ),
         (vec!["--agents", "greedy,chef"], "unknown agent"),
-        (vec!["--agents", "greedy,plan:/nonexistent/plan.json"], "reading plan file /nonexistent/plan.json"),
-        (vec!["--agents", "greedy,greedy", "--state-every", "0"], "state-every"),
+        (
+            vec!["--agents", "greedy,plan:/nonexistent/plan.json"],
+            "reading plan file /nonexistent/plan.json",
+        ),
+        (
+            vec!["--agents", "greedy,greedy", "--state-every", "0"],
+            "state-every",
+        ),
     ];
     for (extra, needle) in cases {
         let mut args = vec!["play", "--layout", "cramped_room", "--out", log];
@@ -139,7 +232,15 @@ fn bad_arguments_are_named() {
     let plan = d.join("bad_plan.json");
     std::fs::write(&plan, r#"[[0,1],"jump"]"#).unwrap();
     let agents = format!("greedy,plan:{}", plan.display());
-    let out = coach(&["play", "--layout", "cramped_room", "--agents", &agents, "--out", log]);
+    let out = coach(&[
+        "play",
+        "--layout",
+        "cramped_room",
+        "--agents",
+        &agents,
+        "--out",
+        log,
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("entry 1"), "{err}");
 }

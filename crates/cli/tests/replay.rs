@@ -5,11 +5,16 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn coach(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_coach")).args(args).output().expect("coach runs")
+    Command::new(env!("CARGO_BIN_EXE_coach"))
+        .args(args)
+        .output()
+        .expect("coach runs")
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("replay").join(name);
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("replay")
+        .join(name);
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -18,15 +23,39 @@ fn scratch(name: &str) -> PathBuf {
 /// A 200-step greedy game on cramped_room (it delivers soups), as JSON lines.
 fn game(dir: &Path) -> (PathBuf, Vec<Value>) {
     let log = dir.join("game.jsonl");
-    let out = coach(&["play", "--layout", "cramped_room", "--agents", "greedy,greedy",
-        "--horizon", "200", "--seed", "4", "--out", log.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = coach(&[
+        "play",
+        "--layout",
+        "cramped_room",
+        "--agents",
+        "greedy,greedy",
+        "--horizon",
+        "200",
+        "--seed",
+        "4",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(&log).unwrap();
-    (log, text.lines().map(|l| serde_json::from_str(l).unwrap()).collect())
+    (
+        log,
+        text.lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect(),
+    )
 }
 
 fn write(path: &Path, lines: &[Value]) {
-    std::fs::write(path, lines.iter().map(|v| format!("{v}\n")).collect::<String>()).unwrap();
+    std::fs::write(
+        path,
+        lines.iter().map(|v| format!("{v}\n")).collect::<String>(),
+    )
+    .unwrap();
 }
 
 /// Runs replay on `lines` and returns (success, stdout, stderr).
@@ -41,7 +70,10 @@ fn replay(dir: &Path, lines: &[Value], extra: &[&str]) -> (bool, String, String)
 }
 
 fn step(lines: &[Value], t: u64) -> usize {
-    lines.iter().position(|v| v["type"] == "step" && v["t"] == t).unwrap()
+    lines
+        .iter()
+        .position(|v| v["type"] == "step" && v["t"] == t)
+        .unwrap()
 }
 
 #[test]
@@ -50,11 +82,21 @@ fn a_played_log_replays_cleanly() {
     let (log, lines) = game(&d);
     let out = coach(&["replay", log.to_str().unwrap(), "--require-complete"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("200 steps replayed, 200 states checked"), "{stdout}");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("200 steps replayed, 200 states checked"),
+        "{stdout}"
+    );
     assert!(stdout.contains("complete (ended: horizon)"), "{stdout}");
     let end = lines.last().unwrap();
-    assert!(end["soups"].as_u64().unwrap() > 0, "greedy bots deliver in 200 steps");
+    assert!(
+        end["soups"].as_u64().unwrap() > 0,
+        "greedy bots deliver in 200 steps"
+    );
     let score = format!("score {}", end["sparse_total"]);
     assert!(stdout.contains(&score), "{stdout}");
 }
@@ -66,30 +108,54 @@ fn hand_edits_fail_with_the_step_and_field() {
     // A delivery step, so a reward edit changes a real non-zero value.
     let t_deliver = base
         .iter()
-        .find(|v| v["type"] == "step" && v["sparse_r_by_agent"].as_array().unwrap().iter().any(|r| r != 0))
+        .find(|v| {
+            v["type"] == "step"
+                && v["sparse_r_by_agent"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .any(|r| r != 0)
+        })
         .map(|v| v["t"].as_u64().unwrap())
         .unwrap();
-    let who = (0..2).find(|k| base[step(&base, t_deliver)]["sparse_r_by_agent"][*k] != 0).unwrap();
+    let who = (0..2)
+        .find(|k| base[step(&base, t_deliver)]["sparse_r_by_agent"][*k] != 0)
+        .unwrap();
     type Edit = Box<dyn Fn(&mut Vec<Value>)>;
     let cases: Vec<(Edit, String)> = vec![
         (
-            Box::new(|v| { let i = step(v, 17); v[i]["sparse_r_by_agent"][0] = json!(20) }),
+            Box::new(|v| {
+                let i = step(v, 17);
+                v[i]["sparse_r_by_agent"][0] = json!(20)
+            }),
             "step 17: sparse_r_by_agent[0]: log has 20, replay gives 0".into(),
         ),
         (
-            Box::new(move |v| { let i = step(v, t_deliver); v[i]["sparse_r_by_agent"][who] = json!(0) }),
+            Box::new(move |v| {
+                let i = step(v, t_deliver);
+                v[i]["sparse_r_by_agent"][who] = json!(0)
+            }),
             format!("step {t_deliver}: sparse_r_by_agent[{who}]: log has 0, replay gives 20"),
         ),
         (
-            Box::new(|v| { let i = step(v, 50); v[i]["state"]["timestep"] = json!(7) }),
+            Box::new(|v| {
+                let i = step(v, 50);
+                v[i]["state"]["timestep"] = json!(7)
+            }),
             "step 50: state.timestep: log has 7, replay gives 51".into(),
         ),
         (
-            Box::new(|v| { let i = step(v, 60); v.remove(i); }),
+            Box::new(|v| {
+                let i = step(v, 60);
+                v.remove(i);
+            }),
             "step 60: t: log has 61, expected 60".into(),
         ),
         (
-            Box::new(|v| { let n = v.len() - 1; v[n]["shaped_by_agent"][1] = json!(-1) }),
+            Box::new(|v| {
+                let n = v.len() - 1;
+                v[n]["shaped_by_agent"][1] = json!(-1)
+            }),
             "end record: shaped_by_agent[1]: log has -1".into(),
         ),
     ];
@@ -103,7 +169,11 @@ fn hand_edits_fail_with_the_step_and_field() {
     // An edited action shows up at its own step: take a step where player 0 moved and make its
     // action an interact, which never moves anyone.
     let moved = |t: u64| {
-        let before = if t == 0 { &base[0]["start_state"] } else { &base[step(&base, t - 1)]["state"] };
+        let before = if t == 0 {
+            &base[0]["start_state"]
+        } else {
+            &base[step(&base, t - 1)]["state"]
+        };
         before["players"][0]["position"] != base[step(&base, t)]["state"]["players"][0]["position"]
     };
     let t = (0..200).find(|t| moved(*t)).unwrap();
@@ -111,7 +181,10 @@ fn hand_edits_fail_with_the_step_and_field() {
     let i = step(&v, t);
     v[i]["joint_action"][0] = json!("interact");
     let (ok, _, err) = replay(&d, &v, &[]);
-    assert!(!ok && err.contains(&format!("step {t}: ")), "step {t}: {err}");
+    assert!(
+        !ok && err.contains(&format!("step {t}: ")),
+        "step {t}: {err}"
+    );
 }
 
 #[test]
@@ -123,13 +196,23 @@ fn a_cut_off_or_unfinished_log_is_incomplete_not_corrupt() {
     std::fs::write(&cut, &text[..text.len() - 25]).unwrap();
     let out = coach(&["replay", cut.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("INCOMPLETE: line 202 was cut off"), "{stdout}");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("INCOMPLETE: line 202 was cut off"),
+        "{stdout}"
+    );
     let out = coach(&["replay", cut.to_str().unwrap(), "--require-complete"]);
     assert!(!out.status.success());
 
     let (ok, stdout, _) = replay(&d, &lines[..150], &[]);
-    assert!(ok && stdout.contains("149 steps replayed") && stdout.contains("no end record"), "{stdout}");
+    assert!(
+        ok && stdout.contains("149 steps replayed") && stdout.contains("no end record"),
+        "{stdout}"
+    );
 }
 
 #[test]
@@ -139,11 +222,17 @@ fn malformed_headers_name_line_and_field() {
     let mut v = base.clone();
     v[0].as_object_mut().unwrap().remove("horizon");
     let (ok, _, err) = replay(&d, &v, &[]);
-    assert!(!ok && err.contains("line 1: horizon: missing field `horizon`"), "{err}");
+    assert!(
+        !ok && err.contains("line 1: horizon: missing field `horizon`"),
+        "{err}"
+    );
     let mut v = base.clone();
     v[0]["state_every"] = json!("often");
     let (ok, _, err) = replay(&d, &v, &[]);
-    assert!(!ok && err.contains("line 1: state_every: invalid type"), "{err}");
+    assert!(
+        !ok && err.contains("line 1: state_every: invalid type"),
+        "{err}"
+    );
     let mut v = base.clone();
     v[3]["joint_action"] = json!([[0, 0], "dance"]);
     let (ok, _, err) = replay(&d, &v, &[]);

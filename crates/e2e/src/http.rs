@@ -12,10 +12,15 @@ use std::time::Duration;
 /// Sends `method path` with an optional JSON body to `127.0.0.1:port`; returns the status and JSON body.
 pub fn request(port: u16, method: &str, path: &str, body: Option<&Value>) -> Result<(u16, Value)> {
     let call = format!("{method} {path}");
-    let io = |source| Error::Io { call: call.clone(), source };
+    let io = |source| Error::Io {
+        call: call.clone(),
+        source,
+    };
     let mut stream = TcpStream::connect(("127.0.0.1", port)).map_err(io)?;
     // Generous: a navigation or an async script can take seconds; a hung driver must still fail the test.
-    stream.set_read_timeout(Some(Duration::from_secs(60))).map_err(io)?;
+    stream
+        .set_read_timeout(Some(Duration::from_secs(60)))
+        .map_err(io)?;
     let payload = body.map(Value::to_string).unwrap_or_default();
     let head = format!(
         "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\
@@ -50,7 +55,8 @@ fn is_complete(raw: &[u8]) -> bool {
             return v.trim().parse::<usize>().is_ok_and(|n| body.len() >= n);
         }
         if line.starts_with("transfer-encoding:") && line.contains("chunked") {
-            return body.starts_with(b"0\r\n\r\n") || body.windows(7).any(|w| w == b"\r\n0\r\n\r\n");
+            return body.starts_with(b"0\r\n\r\n")
+                || body.windows(7).any(|w| w == b"\r\n0\r\n\r\n");
         }
     }
     false // neither: the body runs to the end of the stream
@@ -89,10 +95,14 @@ fn parse_response(raw: &[u8]) -> std::result::Result<(u16, Value), String> {
 fn dechunk(mut data: &[u8]) -> std::result::Result<Vec<u8>, String> {
     let mut out = Vec::new();
     loop {
-        let eol = data.windows(2).position(|w| w == b"\r\n").ok_or("chunk size line")?;
+        let eol = data
+            .windows(2)
+            .position(|w| w == b"\r\n")
+            .ok_or("chunk size line")?;
         let size_text = std::str::from_utf8(&data[..eol]).map_err(|_| "chunk size not text")?;
         let size_hex = size_text.split(';').next().unwrap_or_default().trim();
-        let size = usize::from_str_radix(size_hex, 16).map_err(|_| format!("chunk size {size_text:?}"))?;
+        let size =
+            usize::from_str_radix(size_hex, 16).map_err(|_| format!("chunk size {size_text:?}"))?;
         data = &data[eol + 2..];
         if size == 0 {
             return Ok(out);
@@ -112,12 +122,20 @@ mod tests {
     #[test]
     fn parses_plain_and_chunked_answers() {
         let plain = b"HTTP/1.1 200 OK\r\nContent-Length: 12\r\n\r\n{\"value\":1}\n";
-        assert_eq!(parse_response(plain).unwrap(), (200, serde_json::json!({"value": 1})));
+        assert_eq!(
+            parse_response(plain).unwrap(),
+            (200, serde_json::json!({"value": 1}))
+        );
         let chunked = b"HTTP/1.1 404 Not Found\r\nTransfer-Encoding: chunked\r\n\r\n5\r\n{\"a\":\r\n2\r\n2}\r\n0\r\n\r\n";
-        assert_eq!(parse_response(chunked).unwrap(), (404, serde_json::json!({"a": 2})));
+        assert_eq!(
+            parse_response(chunked).unwrap(),
+            (404, serde_json::json!({"a": 2}))
+        );
         assert!(parse_response(b"HTTP/1.1 200 OK\r\n").is_err());
         assert!(parse_response(b"HTTP/1.1 200 OK\r\n\r\nnot json").is_err());
         assert!(is_complete(plain) && is_complete(chunked));
-        assert!(!is_complete(&plain[..plain.len() - 1]) && !is_complete(&chunked[..chunked.len() - 2]));
+        assert!(
+            !is_complete(&plain[..plain.len() - 1]) && !is_complete(&chunked[..chunked.len() - 2])
+        );
     }
 }

@@ -66,17 +66,27 @@ impl Session {
     }
 
     fn cmd(&self, method: &str, rel: &str, body: Option<&Value>) -> Result<Value> {
-        call(self.port, method, &format!("/session/{}{rel}", self.id), body)
+        call(
+            self.port,
+            method,
+            &format!("/session/{}{rel}", self.id),
+            body,
+        )
     }
 
     /// Navigates to `url` and waits for the page load.
     pub fn goto(&self, url: &str) -> Result<()> {
-        self.cmd("POST", "/url", Some(&json!({ "url": url }))).map(drop)
+        self.cmd("POST", "/url", Some(&json!({ "url": url })))
+            .map(drop)
     }
 
     /// Runs a synchronous script (a function body; `arguments` holds `args`) and returns its value.
     pub fn execute(&self, script: &str, args: Value) -> Result<Value> {
-        self.cmd("POST", "/execute/sync", Some(&json!({"script": script, "args": args})))
+        self.cmd(
+            "POST",
+            "/execute/sync",
+            Some(&json!({"script": script, "args": args})),
+        )
     }
 
     /// Evaluates `expr` every 50 ms until it is truthy; returns its value, or an error after `limit`.
@@ -115,22 +125,38 @@ impl Session {
 
     /// The first element matching a CSS selector.
     pub fn find(&self, css: &str) -> Result<String> {
-        let v = self.cmd("POST", "/element", Some(&json!({"using": "css selector", "value": css})))?;
-        v[ELEMENT].as_str().map(str::to_string).ok_or_else(|| Error::Protocol {
-            call: format!("find({css})"),
-            message: format!("no element reference in {v}"),
-        })
+        let v = self.cmd(
+            "POST",
+            "/element",
+            Some(&json!({"using": "css selector", "value": css})),
+        )?;
+        v[ELEMENT]
+            .as_str()
+            .map(str::to_string)
+            .ok_or_else(|| Error::Protocol {
+                call: format!("find({css})"),
+                message: format!("no element reference in {v}"),
+            })
     }
 
     /// Types `text` into an element; for `<input type=file>` the text is a local file path.
     pub fn send_keys(&self, element: &str, text: &str) -> Result<()> {
-        self.cmd("POST", &format!("/element/{element}/value"), Some(&json!({ "text": text })))
-            .map(drop)
+        self.cmd(
+            "POST",
+            &format!("/element/{element}/value"),
+            Some(&json!({ "text": text })),
+        )
+        .map(drop)
     }
 
     /// Clicks an element.
     pub fn click(&self, element: &str) -> Result<()> {
-        self.cmd("POST", &format!("/element/{element}/click"), Some(&json!({}))).map(drop)
+        self.cmd(
+            "POST",
+            &format!("/element/{element}/click"),
+            Some(&json!({})),
+        )
+        .map(drop)
     }
 
     /// A PNG screenshot of the viewport.

@@ -45,7 +45,10 @@ impl App {
     pub fn new(config: Config, source: Arc<dyn GameSource>) -> Result<Arc<App>, ConfigError> {
         let games_dir = config.server.data.join("games");
         std::fs::create_dir_all(&games_dir).map_err(|e| {
-            ConfigError::invalid("server.data", format!("cannot create {}: {e}", games_dir.display()))
+            ConfigError::invalid(
+                "server.data",
+                format!("cannot create {}: {e}", games_dir.display()),
+            )
         })?;
         let metrics = Arc::new(Metrics::default());
         let (stop, shutdown) = watch::channel(false);
@@ -98,7 +101,9 @@ impl WebRoot {
                 "server.web",
                 format!("{} is not a directory", dir.display()),
             )),
-            None if std::path::Path::new("web/index.html").is_file() => Ok(WebRoot::Dir("web".into())),
+            None if std::path::Path::new("web/index.html").is_file() => {
+                Ok(WebRoot::Dir("web".into()))
+            }
             None => Ok(WebRoot::Embedded),
         }
     }
@@ -114,7 +119,9 @@ pub fn router(app: Arc<App>, web: WebRoot) -> Router {
         .layer(DefaultBodyLimit::max(4096))
         .with_state(app);
     match web {
-        WebRoot::Dir(dir) => api.fallback_service(ServeDir::new(dir).append_index_html_on_directories(true)),
+        WebRoot::Dir(dir) => {
+            api.fallback_service(ServeDir::new(dir).append_index_html_on_directories(true))
+        }
         WebRoot::Embedded => api.fallback(embedded),
     }
 }
@@ -125,7 +132,13 @@ async fn create_session(State(app): State<Arc<App>>, body: axum::body::Bytes) ->
     } else {
         let v: Value = match serde_json::from_slice(&body) {
             Ok(v) => v,
-            Err(e) => return error(StatusCode::BAD_REQUEST, "bad_json", &format!("body is not JSON: {e}")),
+            Err(e) => {
+                return error(
+                    StatusCode::BAD_REQUEST,
+                    "bad_json",
+                    &format!("body is not JSON: {e}"),
+                )
+            }
         };
         match v.get("participant") {
             None | Some(Value::Null) => None,
@@ -141,8 +154,16 @@ async fn create_session(State(app): State<Arc<App>>, body: axum::body::Bytes) ->
     };
     match app.registry.create_session(participant) {
         Ok(token) => Json(json!({"token": token})).into_response(),
-        Err(e @ RegistryError::Full(_)) => error(StatusCode::SERVICE_UNAVAILABLE, "server_full", &e.to_string()),
-        Err(e) => error(StatusCode::INTERNAL_SERVER_ERROR, "server_error", &e.to_string()),
+        Err(e @ RegistryError::Full(_)) => error(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "server_full",
+            &e.to_string(),
+        ),
+        Err(e) => error(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "server_error",
+            &e.to_string(),
+        ),
     }
 }
 
@@ -210,7 +231,11 @@ impl RunningServer {
 const DRAIN: Duration = Duration::from_secs(10);
 
 /// Binds `addr` and serves `router` for `app` in a background task.
-pub async fn start(app: Arc<App>, router: Router, addr: SocketAddr) -> std::io::Result<RunningServer> {
+pub async fn start(
+    app: Arc<App>,
+    router: Router,
+    addr: SocketAddr,
+) -> std::io::Result<RunningServer> {
     let listener = TcpListener::bind(addr).await?;
     let addr = listener.local_addr()?;
     let served = Arc::clone(&app);
@@ -231,8 +256,13 @@ pub async fn start(app: Arc<App>, router: Router, addr: SocketAddr) -> std::io::
             let app = Arc::clone(&served);
             async move { app.stopped().await }
         };
-        let result = axum::serve(listener, router).with_graceful_shutdown(signal).await;
-        if tokio::time::timeout(DRAIN, served.registry.wait_all()).await.is_err() {
+        let result = axum::serve(listener, router)
+            .with_graceful_shutdown(signal)
+            .await;
+        if tokio::time::timeout(DRAIN, served.registry.wait_all())
+            .await
+            .is_err()
+        {
             tracing::error!("some games did not finish their logs within {DRAIN:?}");
         }
         pruner.abort();
@@ -247,7 +277,9 @@ pub async fn start_default(config: Config) -> Result<RunningServer, StartError> 
     let addr = config.server.addr;
     let app = App::from_config(config)?;
     let router = router(Arc::clone(&app), web);
-    start(app, router, addr).await.map_err(|e| StartError::Bind(addr, e))
+    start(app, router, addr)
+        .await
+        .map_err(|e| StartError::Bind(addr, e))
 }
 
 /// Why the server did not start.

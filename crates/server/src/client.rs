@@ -16,7 +16,12 @@ use tokio_tungstenite::{MaybeTlsStream, WebSocketStream};
 pub type Socket = WebSocketStream<MaybeTlsStream<TcpStream>>;
 
 /// One HTTP request; returns the status code and the body.
-pub async fn http(addr: SocketAddr, method: &str, path: &str, body: &str) -> io::Result<(u16, String)> {
+pub async fn http(
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    body: &str,
+) -> io::Result<(u16, String)> {
     let mut stream = TcpStream::connect(addr).await?;
     let request = format!(
         "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\n\
@@ -27,8 +32,15 @@ pub async fn http(addr: SocketAddr, method: &str, path: &str, body: &str) -> io:
     let mut raw = Vec::new();
     stream.read_to_end(&mut raw).await?;
     let text = String::from_utf8_lossy(&raw);
-    let bad = |why: &str| io::Error::new(io::ErrorKind::InvalidData, format!("{method} {path}: {why}"));
-    let (head, body) = text.split_once("\r\n\r\n").ok_or_else(|| bad("no header end"))?;
+    let bad = |why: &str| {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("{method} {path}: {why}"),
+        )
+    };
+    let (head, body) = text
+        .split_once("\r\n\r\n")
+        .ok_or_else(|| bad("no header end"))?;
     let status = head
         .split_whitespace()
         .nth(1)
@@ -37,7 +49,11 @@ pub async fn http(addr: SocketAddr, method: &str, path: &str, body: &str) -> io:
     let chunked = head
         .lines()
         .any(|l| l.to_ascii_lowercase().starts_with("transfer-encoding:") && l.contains("chunked"));
-    let body = if chunked { dechunk(body) } else { body.to_string() };
+    let body = if chunked {
+        dechunk(body)
+    } else {
+        body.to_string()
+    };
     Ok((status, body))
 }
 
@@ -58,7 +74,9 @@ fn dechunk(mut s: &str) -> String {
 pub async fn get_json(addr: SocketAddr, path: &str) -> io::Result<Value> {
     let (status, body) = http(addr, "GET", path, "").await?;
     if status != 200 {
-        return Err(io::Error::other(format!("GET {path}: status {status}: {body}")));
+        return Err(io::Error::other(format!(
+            "GET {path}: status {status}: {body}"
+        )));
     }
     serde_json::from_str(&body).map_err(|e| io::Error::new(io::ErrorKind::InvalidData, e))
 }
@@ -70,17 +88,22 @@ pub async fn new_session(addr: SocketAddr, participant: Option<&str>) -> io::Res
         None => String::new(),
     };
     let (status, body) = http(addr, "POST", "/api/session", &body).await?;
-    let v: Value = serde_json::from_str(&body).map_err(|e| io::Error::new(io::ErrorKind::InvalidData, e))?;
+    let v: Value =
+        serde_json::from_str(&body).map_err(|e| io::Error::new(io::ErrorKind::InvalidData, e))?;
     match (status, v["token"].as_str()) {
         (200, Some(t)) => Ok(t.to_string()),
-        _ => Err(io::Error::other(format!("POST /api/session: status {status}: {body}"))),
+        _ => Err(io::Error::other(format!(
+            "POST /api/session: status {status}: {body}"
+        ))),
     }
 }
 
 /// Opens the game websocket for `token`.
 pub async fn connect(addr: SocketAddr, token: &str) -> io::Result<Socket> {
     let url = format!("ws://{addr}/ws?token={token}");
-    let (socket, _) = tokio_tungstenite::connect_async(url).await.map_err(io::Error::other)?;
+    let (socket, _) = tokio_tungstenite::connect_async(url)
+        .await
+        .map_err(io::Error::other)?;
     Ok(socket)
 }
 

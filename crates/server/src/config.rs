@@ -50,7 +50,7 @@ impl ConfigError {
 }
 
 /// The whole configuration file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
     /// Where to listen, where data goes, what to serve.
@@ -156,16 +156,6 @@ impl Default for NetSection {
     }
 }
 
-impl Default for Config {
-    fn default() -> Config {
-        Config {
-            server: ServerSection::default(),
-            game: GameSection::default(),
-            net: NetSection::default(),
-        }
-    }
-}
-
 impl Config {
     /// Reads and validates a TOML file.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
@@ -194,7 +184,10 @@ impl Config {
             return Err(ConfigError::invalid("game.layout", "must not be empty"));
         }
         if g.horizon == 0 {
-            return Err(ConfigError::invalid("game.horizon", "must be at least 1 step"));
+            return Err(ConfigError::invalid(
+                "game.horizon",
+                "must be at least 1 step",
+            ));
         }
         if !(1..=60_000).contains(&g.tick_ms) {
             return Err(ConfigError::invalid(
@@ -203,13 +196,22 @@ impl Config {
             ));
         }
         if g.state_every == 0 {
-            return Err(ConfigError::invalid("game.state_every", "must be at least 1"));
+            return Err(ConfigError::invalid(
+                "game.state_every",
+                "must be at least 1",
+            ));
         }
         if self.server.max_games == 0 {
-            return Err(ConfigError::invalid("server.max_games", "must be at least 1"));
+            return Err(ConfigError::invalid(
+                "server.max_games",
+                "must be at least 1",
+            ));
         }
         if n.ping_interval_ms == 0 {
-            return Err(ConfigError::invalid("net.ping_interval_ms", "must be positive"));
+            return Err(ConfigError::invalid(
+                "net.ping_interval_ms",
+                "must be positive",
+            ));
         }
         if n.idle_timeout_ms <= n.ping_interval_ms {
             return Err(ConfigError::invalid(
@@ -221,12 +223,18 @@ impl Config {
             ));
         }
         if n.max_message_bytes < 256 {
-            return Err(ConfigError::invalid("net.max_message_bytes", "must be at least 256"));
+            return Err(ConfigError::invalid(
+                "net.max_message_bytes",
+                "must be at least 256",
+            ));
         }
         if n.max_frame_bytes < n.max_message_bytes {
             return Err(ConfigError::invalid(
                 "net.max_frame_bytes",
-                format!("must be at least net.max_message_bytes ({})", n.max_message_bytes),
+                format!(
+                    "must be at least net.max_message_bytes ({})",
+                    n.max_message_bytes
+                ),
             ));
         }
         Ok(())
@@ -270,7 +278,8 @@ mod tests {
 
     #[test]
     fn fields_override_defaults() {
-        let c = parse("[game]\ntick_ms = 10\nhorizon = 20\n[server]\naddr = \"0.0.0.0:9000\"\n").unwrap();
+        let c = parse("[game]\ntick_ms = 10\nhorizon = 20\n[server]\naddr = \"0.0.0.0:9000\"\n")
+            .unwrap();
         assert_eq!(c.game.tick_ms, 10);
         assert_eq!(c.game.horizon, 20);
         assert_eq!(c.server.addr.port(), 9000);
@@ -285,14 +294,23 @@ mod tests {
             ("[game]\ntick_ms = 0\n", "game.tick_ms"),
             ("[game]\nhorizon = 0\n", "game.horizon"),
             ("[server]\naddr = \"localhost\"\n", "addr"),
-            ("[net]\nidle_timeout_ms = 100\nping_interval_ms = 200\n", "net.idle_timeout_ms"),
-            ("[net]\nmax_frame_bytes = 300\nmax_message_bytes = 4096\n", "net.max_frame_bytes"),
+            (
+                "[net]\nidle_timeout_ms = 100\nping_interval_ms = 200\n",
+                "net.idle_timeout_ms",
+            ),
+            (
+                "[net]\nmax_frame_bytes = 300\nmax_message_bytes = 4096\n",
+                "net.max_frame_bytes",
+            ),
             ("[nett]\n", "nett"),
             ("[game\n", "test.toml"),
         ];
         for (text, needle) in cases {
             let e = parse(text).expect_err(text).to_string();
-            assert!(e.contains(needle), "{text:?}: error {e:?} does not name {needle:?}");
+            assert!(
+                e.contains(needle),
+                "{text:?}: error {e:?} does not name {needle:?}"
+            );
         }
     }
 }

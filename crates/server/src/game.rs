@@ -348,7 +348,8 @@ impl Game {
         match cmd {
             Control::Attach { conn, token, tx } => {
                 if let Some((old, old_tx)) = self.conn.take() {
-                    let _ = old_tx.try_send(Outgoing::Close(4002, "replaced by a newer connection"));
+                    let _ =
+                        old_tx.try_send(Outgoing::Close(4002, "replaced by a newer connection"));
                     self.note("replaced", None, json!({"old_conn": old, "conn": conn}));
                 }
                 let welcome = self.welcome(&token);
@@ -389,7 +390,11 @@ impl Game {
                 );
                 if self.started {
                     *ticks = None;
-                    self.note("pause", Some("player disconnected".into()), json!({"wall_ms": now_ms()}));
+                    self.note(
+                        "pause",
+                        Some("player disconnected".into()),
+                        json!({"wall_ms": now_ms()}),
+                    );
                     self.set_status();
                 }
             }
@@ -448,7 +453,8 @@ impl Game {
             .unwrap_or_else(|p| p.into_inner())
             .take();
         let superseded = self.shared.superseded.swap(0, Relaxed);
-        let rtts = std::mem::take(&mut *self.shared.rtt_ms.lock().unwrap_or_else(|p| p.into_inner()));
+        let rtts =
+            std::mem::take(&mut *self.shared.rtt_ms.lock().unwrap_or_else(|p| p.into_inner()));
 
         self.joint.fill(Action::Stay);
         self.joint[self.spec.human] = key.as_ref().map_or(Action::Stay, |k| k.action);
@@ -467,7 +473,8 @@ impl Game {
         };
 
         let t = self.state.timestep;
-        self.kitchen.step(&mut self.state, &self.joint, &mut self.info);
+        self.kitchen
+            .step(&mut self.state, &self.joint, &mut self.info);
         self.robots.request(&self.state);
         let n = self.joint.len();
         self.score += self.info.sparse[..n].iter().sum::<f64>();
@@ -506,12 +513,14 @@ impl Game {
             extra.insert("robot".into(), json!(why));
         }
         if !rtts.is_empty() {
-            extra.insert("rtt_ms".into(), json!(rtts.iter().map(|x| round3(*x)).collect::<Vec<_>>()));
+            extra.insert(
+                "rtt_ms".into(),
+                json!(rtts.iter().map(|x| round3(*x)).collect::<Vec<_>>()),
+            );
         }
-        self.log.step(t, &self.joint, &self.info, state_json, extra)?;
-        if t % 16 == 0 {
-            self.set_status();
-        }
+        self.log
+            .step(t, &self.joint, &self.info, state_json, extra)?;
+        self.set_status();
         Ok(())
     }
 

@@ -23,9 +23,18 @@ pub struct GameLog {
 
 impl GameLog {
     /// Creates the file and writes the header.
-    pub fn create(dir: &Path, id: &str, spec: &GameSpec, seed: u64, start: &State) -> io::Result<GameLog> {
+    pub fn create(
+        dir: &Path,
+        id: &str,
+        spec: &GameSpec,
+        seed: u64,
+        start: &State,
+    ) -> io::Result<GameLog> {
         let path = dir.join(format!("{id}.jsonl"));
-        let file = OpenOptions::new().write(true).create_new(true).open(&path)?;
+        let file = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)?;
         let layout = spec.kitchen.layout();
         let mut header = Header::new(
             LayoutSource {
@@ -46,7 +55,10 @@ impl GameLog {
         header.meta = spec.meta.clone();
         for (k, v) in [
             ("game_id", json!(id)),
-            ("server", json!(concat!("coach-server ", env!("CARGO_PKG_VERSION")))),
+            (
+                "server",
+                json!(concat!("coach-server ", env!("CARGO_PKG_VERSION"))),
+            ),
             ("protocol", json!(crate::protocol::VERSION)),
             ("tick_ms", json!(spec.tick.as_secs_f64() * 1000.0)),
             ("human", json!(spec.human)),
@@ -86,7 +98,13 @@ impl GameLog {
     }
 
     /// Appends a note at step count `t`.
-    pub fn note(&mut self, t: u32, kind: &str, message: Option<String>, extra: Value) -> io::Result<()> {
+    pub fn note(
+        &mut self,
+        t: u32,
+        kind: &str,
+        message: Option<String>,
+        extra: Value,
+    ) -> io::Result<()> {
         self.writer.note(&NoteRecord {
             t,
             kind: kind.to_string(),

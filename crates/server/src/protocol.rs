@@ -59,7 +59,8 @@ impl ProtocolError {
 
     /// The `error` message for the client.
     pub fn to_frame(&self) -> String {
-        json!({"type": "error", "v": VERSION, "code": self.code, "message": self.message}).to_string()
+        json!({"type": "error", "v": VERSION, "code": self.code, "message": self.message})
+            .to_string()
     }
 }
 
@@ -68,7 +69,10 @@ pub fn parse_client(text: &str, max_bytes: usize) -> Result<ClientMsg, ProtocolE
     if text.len() > max_bytes {
         return Err(ProtocolError::new(
             "too_large",
-            format!("message of {} bytes exceeds the limit of {max_bytes}", text.len()),
+            format!(
+                "message of {} bytes exceeds the limit of {max_bytes}",
+                text.len()
+            ),
         ));
     }
     let value: Value = serde_json::from_str(text)
@@ -95,9 +99,11 @@ pub fn parse_client(text: &str, max_bytes: usize) -> Result<ClientMsg, ProtocolE
             let seq = field("seq").and_then(Value::as_u64).ok_or_else(|| {
                 ProtocolError::new("bad_action", "`seq` must be a non-negative integer")
             })?;
-            let client_time = field("client_time").and_then(Value::as_f64).ok_or_else(|| {
-                ProtocolError::new("bad_action", "`client_time` must be a number (ms)")
-            })?;
+            let client_time = field("client_time")
+                .and_then(Value::as_f64)
+                .ok_or_else(|| {
+                    ProtocolError::new("bad_action", "`client_time` must be a number (ms)")
+                })?;
             let action = parse_action(field("action").unwrap_or(&Value::Null))?;
             Ok(ClientMsg::Action {
                 seq,
@@ -111,7 +117,10 @@ pub fn parse_client(text: &str, max_bytes: usize) -> Result<ClientMsg, ProtocolE
         }),
         "pong" => {
             let id = field("id").and_then(Value::as_u64).ok_or_else(|| {
-                ProtocolError::new("bad_message", "`pong` needs the integer `id` of the server's ping")
+                ProtocolError::new(
+                    "bad_message",
+                    "`pong` needs the integer `id` of the server's ping",
+                )
             })?;
             Ok(ClientMsg::Pong { id })
         }
@@ -153,7 +162,10 @@ pub fn layout_json(layout: &Layout) -> Value {
         })
         .collect();
     for (k, p) in layout.start_positions.iter().enumerate() {
-        if let Some(c) = rows.get_mut(p.y as usize).and_then(|r| r.get_mut(p.x as usize)) {
+        if let Some(c) = rows
+            .get_mut(p.y as usize)
+            .and_then(|r| r.get_mut(p.x as usize))
+        {
             *c = char::from_digit(k as u32 + 1, 10).unwrap_or(' ');
         }
     }
@@ -231,7 +243,10 @@ mod tests {
 
     #[test]
     fn good_messages_parse() {
-        let a = parse_client(r#"{"type":"action","v":1,"seq":3,"action":[0,-1],"client_time":12.5}"#, 4096);
+        let a = parse_client(
+            r#"{"type":"action","v":1,"seq":3,"action":[0,-1],"client_time":12.5}"#,
+            4096,
+        );
         assert_eq!(
             a,
             Ok(ClientMsg::Action {
@@ -240,9 +255,21 @@ mod tests {
                 client_time: 12.5
             })
         );
-        let i = parse_client(r#"{"type":"action","v":1,"seq":4,"action":"interact","client_time":1}"#, 4096);
-        assert!(matches!(i, Ok(ClientMsg::Action { action: Action::Interact, .. })));
-        assert_eq!(parse_client(r#"{"type":"start","v":1}"#, 4096), Ok(ClientMsg::Start));
+        let i = parse_client(
+            r#"{"type":"action","v":1,"seq":4,"action":"interact","client_time":1}"#,
+            4096,
+        );
+        assert!(matches!(
+            i,
+            Ok(ClientMsg::Action {
+                action: Action::Interact,
+                ..
+            })
+        ));
+        assert_eq!(
+            parse_client(r#"{"type":"start","v":1}"#, 4096),
+            Ok(ClientMsg::Start)
+        );
         assert_eq!(
             parse_client(r#"{"type":"pong","v":1,"id":7,"server_time":1}"#, 4096),
             Ok(ClientMsg::Pong { id: 7 })
@@ -258,10 +285,22 @@ mod tests {
             (r#"{"type":"start"}"#, "bad_version"),
             (r#"{"type":"start","v":2}"#, "bad_version"),
             (r#"{"type":"jump","v":1}"#, "unknown_type"),
-            (r#"{"type":"action","v":1,"seq":1,"action":[1,1],"client_time":0}"#, "bad_action"),
-            (r#"{"type":"action","v":1,"seq":1,"action":"dance","client_time":0}"#, "bad_action"),
-            (r#"{"type":"action","v":1,"seq":-1,"action":[0,0],"client_time":0}"#, "bad_action"),
-            (r#"{"type":"action","v":1,"seq":1,"action":[0,0]}"#, "bad_action"),
+            (
+                r#"{"type":"action","v":1,"seq":1,"action":[1,1],"client_time":0}"#,
+                "bad_action",
+            ),
+            (
+                r#"{"type":"action","v":1,"seq":1,"action":"dance","client_time":0}"#,
+                "bad_action",
+            ),
+            (
+                r#"{"type":"action","v":1,"seq":-1,"action":[0,0],"client_time":0}"#,
+                "bad_action",
+            ),
+            (
+                r#"{"type":"action","v":1,"seq":1,"action":[0,0]}"#,
+                "bad_action",
+            ),
             (r#"{"type":"pong","v":1}"#, "bad_message"),
         ];
         for (text, want) in cases {

@@ -100,7 +100,10 @@ impl Registry {
     }
 
     fn slot(&self, token: &str) -> Result<Arc<AsyncMutex<Session>>, RegistryError> {
-        self.map().get(token).cloned().ok_or(RegistryError::BadToken)
+        self.map()
+            .get(token)
+            .cloned()
+            .ok_or(RegistryError::BadToken)
     }
 
     /// Games spawned and not yet ended.
@@ -145,7 +148,11 @@ impl Registry {
         self.assign_locked(&mut session, spec).await
     }
 
-    async fn assign_locked(&self, session: &mut Session, spec: GameSpec) -> Result<GameHandle, RegistryError> {
+    async fn assign_locked(
+        &self,
+        session: &mut Session,
+        spec: GameSpec,
+    ) -> Result<GameHandle, RegistryError> {
         if self.active_games() >= self.max_games {
             return Err(RegistryError::Full(self.active_games()));
         }

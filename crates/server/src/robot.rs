@@ -7,7 +7,8 @@
 //! therefore costs the robot a step, never the game its timing. At most one job per game is in flight,
 //! so a slow agent cannot pile up work either.
 
-use bots::{Agent, Rng};
+use crate::spec::Seat;
+use bots::Rng;
 use kitchen::{Action, Kitchen, State};
 use std::sync::Arc;
 use tokio::sync::oneshot;
@@ -21,7 +22,7 @@ struct Answer {
 
 /// The agents of one game, with the RNG they draw from, moved between the game task and the job.
 struct Crew {
-    agents: Vec<(usize, Box<dyn Agent>)>,
+    agents: Vec<Seat>,
     rng: Rng,
 }
 
@@ -45,7 +46,7 @@ pub struct Robots {
 
 impl Robots {
     /// Robots playing `agents` (index, agent) with `rng`.
-    pub fn new(kitchen: Arc<Kitchen>, agents: Vec<(usize, Box<dyn Agent>)>, rng: Rng) -> Robots {
+    pub fn new(kitchen: Arc<Kitchen>, agents: Vec<Seat>, rng: Rng) -> Robots {
         Robots {
             kitchen,
             idle: Some(Crew { agents, rng }),

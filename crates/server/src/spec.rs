@@ -10,6 +10,9 @@ use kitchen::Kitchen;
 use std::sync::Arc;
 use std::time::Duration;
 
+/// A robot seat: its player index and its agent.
+pub type Seat = (usize, Box<dyn Agent>);
+
 /// Free-form JSON object copied into the log header's `meta`.
 pub type Meta = serde_json::Map<String, serde_json::Value>;
 
@@ -106,7 +109,7 @@ impl GameSpec {
     }
 
     /// Builds fresh robot agents, paired with their player index.
-    pub fn build_robots(&self) -> Result<Vec<(usize, Box<dyn Agent>)>, SpecError> {
+    pub fn build_robots(&self) -> Result<Vec<Seat>, SpecError> {
         self.robot_indices()
             .zip(&self.robots)
             .map(|(index, name)| {
@@ -140,7 +143,8 @@ impl GameSpec {
             }
             Err(e) => return Err(ConfigError::invalid("game.layout", e.to_string())),
         };
-        let kitchen = Kitchen::new(layout).map_err(|e| ConfigError::invalid("game.layout", e.to_string()))?;
+        let kitchen =
+            Kitchen::new(layout).map_err(|e| ConfigError::invalid("game.layout", e.to_string()))?;
         let spec = GameSpec {
             kitchen: Arc::new(kitchen),
             horizon: g.horizon,

@@ -38,13 +38,24 @@ pub async fn upgrade(
         .on_upgrade(move |socket| connection(app, token, socket))
 }
 
+/// Sends a close frame and waits briefly for the client's answer (the closing handshake), so the TCP
+/// connection is not reset while the client still has our last frames unread.
 async fn close(socket: &mut WebSocket, code: u16, reason: &'static str) {
-    let _ = socket
-        .send(Message::Close(Some(CloseFrame {
-            code,
-            reason: Utf8Bytes::from_static(reason),
-        })))
-        .await;
+    let frame = CloseFrame {
+        code,
+        reason: Utf8Bytes::from_static(reason),
+    };
+    if socket.send(Message::Close(Some(frame))).await.is_err() {
+        return;
+    }
+    let _ = tokio::time::timeout(std::time::Duration::from_secs(1), async {
+        while let Some(Ok(m)) = socket.recv().await {
+            if matches!(m, Message::Close(_)) {
+                break;
+            }
+        }
+    })
+    .await;
 }
 
 async fn send_text(socket: &mut WebSocket, text: String) -> bool {
@@ -73,18 +84,18 @@ async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
                 crate::registry::RegistryError::Spawn(_) => "server_error",
             };
             tracing::warn!("refusing a websocket: {e}");
-            send_text(&mut socket, ProtocolError::new(code, e.to_string()).to_frame()).await;
+            send_text(
+                &mut socket,
+                ProtocolError::new(code, e.to_string()).to_frame(),
+            )
+            .await;
             close(&mut socket, 4001, "refused").await;
             return;
         }
     };
     let conn = NEXT_CONN.fetch_add(1, Relaxed);
     let (tx, rx) = mpsc::channel(SEND_QUEUE);
-    let attach = Control::Attach {
-        conn,
-        token,
-        tx,
-    };
+    let attach = Control::Attach { conn, token, tx };
     if game.ctrl.send(attach).await.is_err() {
         // The game ended between the lookup and now.
         send_text(&mut socket, game.ended().await.to_frame()).await;
@@ -118,7 +129,8 @@ impl Connection<'_> {
     async fn run(&mut self, socket: &mut WebSocket, mut rx: mpsc::Receiver<Outgoing>) -> String {
         let net = &self.app.config.net;
         let mut last_heard = Instant::now();
-        let mut pinger = tokio::time::interval_at(Instant::now() + net.ping_interval(), net.ping_interval());
+        let mut pinger =
+            tokio::time::interval_at(Instant::now() + net.ping_interval(), net.ping_interval());
         pinger.set_missed_tick_behavior(MissedTickBehavior::Delay);
         loop {
             tokio::select! {
@@ -206,7 +218,10 @@ impl Connection<'_> {
                     self.app.metrics.bad_messages.fetch_add(1, Relaxed);
                     let e = ProtocolError::new(
                         "bad_seq",
-                        format!("seq {seq} is not above the last one ({})", self.last_seq.unwrap_or(0)),
+                        format!(
+                            "seq {seq} is not above the last one ({})",
+                            self.last_seq.unwrap_or(0)
+                        ),
                     );
                     return Some(e.to_frame());
                 }
@@ -227,12 +242,18 @@ impl Connection<'_> {
             ClientMsg::Pong { id } => {
                 if let Some(i) = self.pings.iter().position(|(p, _)| *p == id) {
                     let (_, sent) = self.pings.remove(i).unwrap_or((id, Instant::now()));
-                    self.game.shared.put_rtt(sent.elapsed().as_secs_f64() * 1000.0);
+                    self.game
+                        .shared
+                        .put_rtt(sent.elapsed().as_secs_f64() * 1000.0);
                 }
                 None
             }
             ClientMsg::Start => {
-                let _ = self.game.ctrl.send(Control::Start { conn: self.conn }).await;
+                let _ = self
+                    .game
+                    .ctrl
+                    .send(Control::Start { conn: self.conn })
+                    .await;
                 None
             }
         }

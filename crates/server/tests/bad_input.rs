@@ -21,9 +21,18 @@ async fn bad_messages_get_errors_and_the_game_goes_on() {
         (r#"{"type":"jump","v":1}"#.to_string(), "unknown_type"),
         (r#"{"type":"start"}"#.to_string(), "bad_version"),
         (oversized, "too_large"),
-        (r#"{"type":"action","v":1,"seq":1,"action":[2,0],"client_time":0}"#.to_string(), "bad_action"),
-        (r#"{"type":"action","v":1,"seq":1,"action":"dance","client_time":0}"#.to_string(), "bad_action"),
-        (r#"{"type":"action","v":1,"action":[0,1],"client_time":0}"#.to_string(), "bad_action"),
+        (
+            r#"{"type":"action","v":1,"seq":1,"action":[2,0],"client_time":0}"#.to_string(),
+            "bad_action",
+        ),
+        (
+            r#"{"type":"action","v":1,"seq":1,"action":"dance","client_time":0}"#.to_string(),
+            "bad_action",
+        ),
+        (
+            r#"{"type":"action","v":1,"action":[0,1],"client_time":0}"#.to_string(),
+            "bad_action",
+        ),
     ];
     for (text, code) in &cases {
         ws.send(Message::Text(text.clone().into())).await.unwrap();
@@ -31,7 +40,9 @@ async fn bad_messages_get_errors_and_the_game_goes_on() {
         assert_eq!(e["code"], *code, "{text:.60}: {e}");
         assert!(!e["message"].as_str().unwrap().is_empty());
     }
-    ws.send(Message::Binary(vec![1, 2, 3].into())).await.unwrap();
+    ws.send(Message::Binary(vec![1, 2, 3].into()))
+        .await
+        .unwrap();
     assert_eq!(next_of(&mut ws, "error").await["code"], "binary");
 
     // Sequence numbers must increase.
@@ -82,14 +93,24 @@ async fn bad_tokens_and_bad_requests_are_refused() {
     for token in ["", "nope", "../../etc/passwd", &"0".repeat(32)] {
         let mut ws = client::connect(srv.addr, token).await.unwrap();
         let e = next(&mut ws).await;
-        assert_eq!((e["type"].as_str(), e["code"].as_str()), (Some("error"), Some("bad_token")), "{token}");
+        assert_eq!(
+            (e["type"].as_str(), e["code"].as_str()),
+            (Some("error"), Some("bad_token")),
+            "{token}"
+        );
     }
-    let (status, body) = client::http(srv.addr, "POST", "/api/session", "{not json").await.unwrap();
+    let (status, body) = client::http(srv.addr, "POST", "/api/session", "{not json")
+        .await
+        .unwrap();
     assert_eq!(status, 400, "{body}");
-    let (status, _) = client::http(srv.addr, "POST", "/api/session", r#"{"participant": 42}"#).await.unwrap();
+    let (status, _) = client::http(srv.addr, "POST", "/api/session", r#"{"participant": 42}"#)
+        .await
+        .unwrap();
     assert_eq!(status, 400);
     let big = format!(r#"{{"participant": "{}"}}"#, "p".repeat(10_000));
-    let (status, _) = client::http(srv.addr, "POST", "/api/session", &big).await.unwrap();
+    let (status, _) = client::http(srv.addr, "POST", "/api/session", &big)
+        .await
+        .unwrap();
     assert_eq!(status, 413);
     srv.stop().await.unwrap();
 }
@@ -110,7 +131,10 @@ fn bad_game_configs_name_the_field() {
     c.game.human = 0;
     c.game.layout = "no_such_kitchen".into();
     let e = server::GameSpec::from_config(&c).unwrap_err().to_string();
-    assert!(e.starts_with("game.layout") && e.contains("no_such_kitchen"), "{e}");
+    assert!(
+        e.starts_with("game.layout") && e.contains("no_such_kitchen"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -20,9 +20,20 @@ async fn a_whole_game_is_played_and_its_log_verifies() {
     assert_eq!(welcome["tick"], 0);
     assert_eq!(welcome["started"], false);
     assert_eq!(welcome["layout"]["name"], "cramped_room");
-    let grid: Vec<&str> = welcome["layout"]["grid"].as_array().unwrap().iter().map(|r| r.as_str().unwrap()).collect();
-    assert_eq!(grid.len(), welcome["layout"]["height"].as_u64().unwrap() as usize);
-    assert!(grid.concat().contains('1') && grid.concat().contains('2'), "{grid:?}");
+    let grid: Vec<&str> = welcome["layout"]["grid"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        grid.len(),
+        welcome["layout"]["height"].as_u64().unwrap() as usize
+    );
+    assert!(
+        grid.concat().contains('1') && grid.concat().contains('2'),
+        "{grid:?}"
+    );
     assert_eq!(welcome["state"]["timestep"], 0);
 
     start_game(&mut ws).await;
@@ -45,17 +56,30 @@ async fn a_whole_game_is_played_and_its_log_verifies() {
     assert!(summary.complete());
     assert_eq!(summary.steps, 20);
     assert_eq!(summary.end_reason.as_deref(), Some("horizon"));
-    assert_eq!(log.header.agents, vec!["human".to_string(), "random".to_string()]);
+    assert_eq!(
+        log.header.agents,
+        vec!["human".to_string(), "random".to_string()]
+    );
     assert_eq!(log.header.seed, Some(7));
     assert_eq!(log.header.meta["participant"], "tester");
     assert_eq!(log.header.meta["game_id"], welcome["game_id"]);
     // Key timestamps and sequence numbers are in the step records.
-    let keyed: Vec<&Value> = log.steps.iter().filter_map(|s| s.extra.get("key")).collect();
+    let keyed: Vec<&Value> = log
+        .steps
+        .iter()
+        .filter_map(|s| s.extra.get("key"))
+        .collect();
     assert!(!keyed.is_empty());
     for k in &keyed {
-        assert!(k["seq"].is_u64() && k["client_time"].is_f64() && k["recv_ms"].is_f64(), "{k}");
+        assert!(
+            k["seq"].is_u64() && k["client_time"].is_f64() && k["recv_ms"].is_f64(),
+            "{k}"
+        );
     }
-    assert!(log.steps.iter().all(|s| s.extra.contains_key("late_ms") && s.extra.contains_key("wall_ms")));
+    assert!(log
+        .steps
+        .iter()
+        .all(|s| s.extra.contains_key("late_ms") && s.extra.contains_key("wall_ms")));
     let kinds: Vec<&str> = log.notes.iter().map(|n| n.kind.as_str()).collect();
     assert_eq!(kinds, ["connect", "start"]);
 }
@@ -72,7 +96,11 @@ async fn many_games_run_at_once_each_with_its_own_log() {
                 let (_, mut ws, welcome) = join(addr).await;
                 start_game(&mut ws).await;
                 let (states, end) = play_to_end(&mut ws, 0).await;
-                (welcome["game_id"].as_str().unwrap().to_string(), states.len(), end)
+                (
+                    welcome["game_id"].as_str().unwrap().to_string(),
+                    states.len(),
+                    end,
+                )
             })
         })
         .collect();
@@ -124,7 +152,10 @@ async fn health_metrics_and_the_web_client_are_served() {
     let h = client::get_json(srv.addr, "/healthz").await.unwrap();
     assert_eq!(h["status"], "ok");
     let m = client::get_json(srv.addr, "/metrics").await.unwrap();
-    assert!(m["games_active"].is_u64() && m["tick_lateness"]["buckets"].is_array(), "{m}");
+    assert!(
+        m["games_active"].is_u64() && m["tick_lateness"]["buckets"].is_array(),
+        "{m}"
+    );
     if cfg!(target_os = "linux") {
         assert!(m["rss_kb"].as_u64().unwrap() > 0);
     }
@@ -132,7 +163,9 @@ async fn health_metrics_and_the_web_client_are_served() {
     let (status, body) = client::http(srv.addr, "GET", "/", "").await.unwrap();
     let index = std::fs::read_to_string(testdata::repo_root().join("web/index.html")).unwrap();
     assert_eq!((status, body), (200, index));
-    let (status, _) = client::http(srv.addr, "GET", "/no/such/file.js", "").await.unwrap();
+    let (status, _) = client::http(srv.addr, "GET", "/no/such/file.js", "")
+        .await
+        .unwrap();
     assert_eq!(status, 404);
     srv.stop().await.unwrap();
 }

@@ -30,7 +30,10 @@ async fn reconnecting_within_grace_resumes_the_same_game_at_the_same_step() {
     assert_eq!(again["game_id"], welcome["game_id"]);
     assert_eq!(again["started"], true);
     let at = again["tick"].as_u64().unwrap();
-    assert!((seen..=seen + 3).contains(&at), "paused at {at}, last seen {seen}");
+    assert!(
+        (seen..=seen + 3).contains(&at),
+        "paused at {at}, last seen {seen}"
+    );
     assert_eq!(next_of(&mut ws, "resumed").await["reason"], "reconnected");
     let (states, end) = play_to_end(&mut ws, 100).await;
     assert_eq!(states.first().unwrap()["tick"].as_u64().unwrap(), at + 1);
@@ -43,7 +46,14 @@ async fn reconnecting_within_grace_resumes_the_same_game_at_the_same_step() {
     let t = at as u32;
     assert_eq!(
         kinds,
-        [("connect", 0), ("start", 0), ("disconnect", t), ("pause", t), ("reconnect", t), ("resume", t)]
+        [
+            ("connect", 0),
+            ("start", 0),
+            ("disconnect", t),
+            ("pause", t),
+            ("reconnect", t),
+            ("resume", t)
+        ]
     );
     let reconnect = log.notes.iter().find(|n| n.kind == "reconnect").unwrap();
     assert!(reconnect.extra["paused_ms"].as_f64().unwrap() >= 250.0);
@@ -67,7 +77,10 @@ async fn past_the_grace_period_the_game_ends_with_the_reason_logged() {
 
     let mut ws = client::connect(srv.addr, &token).await.unwrap();
     let end = next(&mut ws).await;
-    assert_eq!((end["type"].as_str(), end["reason"].as_str()), (Some("end"), Some("disconnect_timeout")));
+    assert_eq!(
+        (end["type"].as_str(), end["reason"].as_str()),
+        (Some("end"), Some("disconnect_timeout"))
+    );
     srv.stop().await.unwrap();
     let (log, s) = verified_log(&data, welcome["game_id"].as_str().unwrap());
     assert_eq!(s.end_reason.as_deref(), Some("disconnect_timeout"));
@@ -119,6 +132,10 @@ async fn a_silent_socket_is_closed_after_the_idle_timeout() {
     .await
     .unwrap();
     assert_eq!(code, Some(4000));
-    assert!(t0.elapsed() >= Duration::from_millis(200), "{:?}", t0.elapsed());
+    assert!(
+        t0.elapsed() >= Duration::from_millis(200),
+        "{:?}",
+        t0.elapsed()
+    );
     srv.stop().await.unwrap();
 }

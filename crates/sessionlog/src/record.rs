@@ -97,9 +97,13 @@ impl Header {
 
     /// Whether step `t`'s record must carry the state after it.
     pub fn state_due(&self, t: u32) -> bool {
-        let k = self.state_every.max(1);
-        (t + 1) % k == 0 || t + 1 == self.horizon
+        state_due(t, self.state_every, self.horizon)
     }
+}
+
+/// Whether step `t` must carry its state, given `state_every` (0 is read as 1) and the horizon.
+pub fn state_due(t: u32, state_every: u32, horizon: u32) -> bool {
+    (t + 1) % state_every.max(1) == 0 || t + 1 == horizon
 }
 
 /// One step: the joint action taken from state `t` and what it produced.

@@ -156,7 +156,11 @@ pub fn verify_with(
             return Err(invalid(at, "t", why));
         }
         if i >= log.header.horizon {
-            return Err(invalid(at, "t", format!("beyond the horizon {}", log.header.horizon)));
+            return Err(invalid(
+                at,
+                "t",
+                format!("beyond the horizon {}", log.header.horizon),
+            ));
         }
         if rec.joint_action.len() != n {
             let why = format!("{} actions for {n} players", rec.joint_action.len());
@@ -187,8 +191,18 @@ pub fn verify_with(
             let (l, r) = (num::show(end.sparse_total), num::show(expect.sparse_total));
             return Err(mismatch(e, "sparse_total".into(), l, r));
         }
-        compare_list(e.clone(), "sparse_by_agent", &end.sparse_by_agent, &expect.sparse_by_agent)?;
-        compare_list(e.clone(), "shaped_by_agent", &end.shaped_by_agent, &expect.shaped_by_agent)?;
+        compare_list(
+            e.clone(),
+            "sparse_by_agent",
+            &end.sparse_by_agent,
+            &expect.sparse_by_agent,
+        )?;
+        compare_list(
+            e.clone(),
+            "shaped_by_agent",
+            &end.shaped_by_agent,
+            &expect.shaped_by_agent,
+        )?;
         if end.soups != expect.soups {
             let (l, r) = (end.soups.to_string(), expect.soups.to_string());
             return Err(mismatch(e, "soups".into(), l, r));
@@ -205,14 +219,29 @@ pub fn verify_with(
 
 fn compare_step(log: &StepRecord, replay: &StepRecord) -> Result<(), Divergence> {
     let at = Place::Step(log.t);
-    compare_list(at.clone(), "sparse_r_by_agent", &log.sparse_r_by_agent, &replay.sparse_r_by_agent)?;
-    compare_list(at.clone(), "shaped_r_by_agent", &log.shaped_r_by_agent, &replay.shaped_r_by_agent)?;
+    compare_list(
+        at.clone(),
+        "sparse_r_by_agent",
+        &log.sparse_r_by_agent,
+        &replay.sparse_r_by_agent,
+    )?;
+    compare_list(
+        at.clone(),
+        "shaped_r_by_agent",
+        &log.shaped_r_by_agent,
+        &replay.shaped_r_by_agent,
+    )?;
     if log.events_by_agent.len() != replay.events_by_agent.len() {
         let (l, r) = (log.events_by_agent.len(), replay.events_by_agent.len());
         let why = format!("{l} entries for {r} players");
         return Err(invalid(at, "events_by_agent", why));
     }
-    for (k, (l, r)) in log.events_by_agent.iter().zip(&replay.events_by_agent).enumerate() {
+    for (k, (l, r)) in log
+        .events_by_agent
+        .iter()
+        .zip(&replay.events_by_agent)
+        .enumerate()
+    {
         if l != r {
             let field = format!("events_by_agent[{k}]");
             return Err(mismatch(at, field, event_names(*l), event_names(*r)));
@@ -233,7 +262,12 @@ fn compare_list(at: Place, name: &str, log: &[f64], replay: &[f64]) -> Result<()
     }
     for (k, (l, r)) in log.iter().zip(replay).enumerate() {
         if !num::same(*l, *r) {
-            return Err(mismatch(at, format!("{name}[{k}]"), num::show(*l), num::show(*r)));
+            return Err(mismatch(
+                at,
+                format!("{name}[{k}]"),
+                num::show(*l),
+                num::show(*r),
+            ));
         }
     }
     Ok(())
@@ -261,7 +295,9 @@ fn first_diff(path: String, log: &Value, replay: &Value) -> Option<(String, Stri
         // A short list of plain values (a position, an orientation) is shown whole.
         (Value::Array(a), Value::Array(b)) if a.len() <= 4 && a.iter().chain(b).all(is_plain) => {
             let same = a.len() == b.len()
-                && a.iter().zip(b).all(|(x, y)| first_diff(String::new(), x, y).is_none());
+                && a.iter()
+                    .zip(b)
+                    .all(|(x, y)| first_diff(String::new(), x, y).is_none());
             (!same).then(|| (path, short(log), short(replay)))
         }
         (Value::Array(a), Value::Array(b)) => {

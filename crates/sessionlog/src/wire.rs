@@ -28,9 +28,8 @@ pub mod joint {
         raw.iter()
             .enumerate()
             .map(|(i, v)| {
-                kitchen::action_from_json(v).map_err(|e| {
-                    de::Error::custom(format_args!("action of agent {i} ({v}): {e}"))
-                })
+                kitchen::action_from_json(v)
+                    .map_err(|e| de::Error::custom(format_args!("action of agent {i} ({v}): {e}")))
             })
             .collect()
     }

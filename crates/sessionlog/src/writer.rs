@@ -121,8 +121,7 @@ impl<W: Write> Recorder<W> {
         extra: Map,
     ) -> io::Result<()> {
         let t = self.tally.steps;
-        let k = self.state_every.max(1);
-        let due = (t + 1) % k == 0 || t + 1 == self.horizon;
+        let due = crate::record::state_due(t, self.state_every, self.horizon);
         let state = due.then(|| kitchen.state_to_json(after));
         let mut r = StepRecord::from_step(t, joint, info, state);
         r.extra = extra;

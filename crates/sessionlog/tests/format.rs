@@ -7,7 +7,9 @@ use serde_json::{json, Value};
 use sessionlog::{read, verify, Divergence, EndRecord, Place, Record, Writer};
 
 fn lines(text: &str) -> Vec<Value> {
-    text.lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    text.lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
 }
 
 fn unlines(vs: &[Value]) -> String {
@@ -61,7 +63,11 @@ fn every_line_is_one_record_in_order() {
     assert_eq!(vs[0]["format"], "coach-session-log");
     assert_eq!(vs[0]["version"], 1);
     assert_eq!(vs[0]["layout"]["name"], "cramped_room");
-    assert_eq!(vs[1]["sparse_r_by_agent"], json!([0, 0]), "whole rewards are integers");
+    assert_eq!(
+        vs[1]["sparse_r_by_agent"],
+        json!([0, 0]),
+        "whole rewards are integers"
+    );
 }
 
 #[test]
@@ -104,7 +110,10 @@ fn hand_edits_are_caught_at_the_right_step_and_field() {
     let shaped = vs[i]["shaped_r_by_agent"][1].as_f64().unwrap();
     vs[i]["shaped_r_by_agent"][1] = json!(shaped + 3.0);
     let d = divergence(&unlines(&vs));
-    assert_eq!((d.place, d.field.as_str()), (Place::Step(23), "shaped_r_by_agent[1]"));
+    assert_eq!(
+        (d.place, d.field.as_str()),
+        (Place::Step(23), "shaped_r_by_agent[1]")
+    );
 
     let mut vs = base.clone();
     let i = step_line(&vs, 30);
@@ -120,7 +129,10 @@ fn hand_edits_are_caught_at_the_right_step_and_field() {
     let i = step_line(&vs, 9);
     vs[i]["events_by_agent"][1] = json!(["soup_delivery"]);
     let d = divergence(&unlines(&vs));
-    assert_eq!((d.place, d.field.as_str()), (Place::Step(9), "events_by_agent[1]"));
+    assert_eq!(
+        (d.place, d.field.as_str()),
+        (Place::Step(9), "events_by_agent[1]")
+    );
 
     let mut vs = base.clone();
     vs.remove(step_line(&vs, 17));
@@ -210,21 +222,117 @@ fn malformed_records_name_the_line_and_field() {
     let base = lines(&text);
     type Edit = fn(&mut Vec<Value>);
     let cases: Vec<(&str, Edit, usize, Option<&str>, &str)> = vec![
-        ("missing horizon", |v| drop(v[0].as_object_mut().unwrap().remove("horizon")), 1, Some("horizon"), "missing field"),
-        ("seed not a number", |v| v[0]["seed"] = json!("abc"), 1, Some("seed"), "invalid type"),
-        ("newer version", |v| v[0]["version"] = json!(2), 1, Some("version"), "unsupported version 2"),
-        ("wrong format", |v| v[0]["format"] = json!("other"), 1, Some("format"), "expected"),
-        ("layout source not text", |v| v[0]["layout"]["source"] = json!(5), 1, Some("layout.source"), "invalid type"),
-        ("missing start state", |v| drop(v[0].as_object_mut().unwrap().remove("start_state")), 1, Some("start_state"), "missing field"),
-        ("no header first", |v| drop(v.remove(0)), 1, Some("type"), "must be the header"),
-        ("bad action", |v| v[2]["joint_action"][1] = json!([2, 0]), 3, Some("joint_action"), "action of agent 1"),
-        ("unknown event", |v| v[2]["events_by_agent"][0] = json!(["carrot_pickup"]), 3, Some("events_by_agent"), "carrot_pickup"),
-        ("reward not a number", |v| v[3]["sparse_r_by_agent"][1] = json!(true), 4, Some("sparse_r_by_agent[1]"), "invalid type"),
-        ("unknown type", |v| v[4]["type"] = json!("stpe"), 5, Some("type"), "unknown record type"),
-        ("missing type", |v| drop(v[4].as_object_mut().unwrap().remove("type")), 5, Some("type"), "missing"),
-        ("note without kind", |v| drop(v[5].as_object_mut().unwrap().remove("kind")), 6, Some("kind"), "missing field"),
-        ("second header", |v| { let h = v[0].clone(); v.insert(3, h) }, 4, None, "second header"),
-        ("record after end", |v| { let s = v[1].clone(); v.push(s) }, 14, None, "after the end record"),
+        (
+            "missing horizon",
+            |v| drop(v[0].as_object_mut().unwrap().remove("horizon")),
+            1,
+            Some("horizon"),
+            "missing field",
+        ),
+        (
+            "seed not a number",
+            |v| v[0]["seed"] = json!("abc"),
+            1,
+            Some("seed"),
+            "invalid type",
+        ),
+        (
+            "newer version",
+            |v| v[0]["version"] = json!(2),
+            1,
+            Some("version"),
+            "unsupported version 2",
+        ),
+        (
+            "wrong format",
+            |v| v[0]["format"] = json!("other"),
+            1,
+            Some("format"),
+            "expected",
+        ),
+        (
+            "layout source not text",
+            |v| v[0]["layout"]["source"] = json!(5),
+            1,
+            Some("layout.source"),
+            "invalid type",
+        ),
+        (
+            "missing start state",
+            |v| drop(v[0].as_object_mut().unwrap().remove("start_state")),
+            1,
+            Some("start_state"),
+            "missing field",
+        ),
+        (
+            "no header first",
+            |v| drop(v.remove(0)),
+            1,
+            Some("type"),
+            "must be the header",
+        ),
+        (
+            "bad action",
+            |v| v[2]["joint_action"][1] = json!([2, 0]),
+            3,
+            Some("joint_action"),
+            "action of agent 1",
+        ),
+        (
+            "unknown event",
+            |v| v[2]["events_by_agent"][0] = json!(["carrot_pickup"]),
+            3,
+            Some("events_by_agent"),
+            "carrot_pickup",
+        ),
+        (
+            "reward not a number",
+            |v| v[3]["sparse_r_by_agent"][1] = json!(true),
+            4,
+            Some("sparse_r_by_agent[1]"),
+            "invalid type",
+        ),
+        (
+            "unknown type",
+            |v| v[4]["type"] = json!("stpe"),
+            5,
+            Some("type"),
+            "unknown record type",
+        ),
+        (
+            "missing type",
+            |v| drop(v[4].as_object_mut().unwrap().remove("type")),
+            5,
+            Some("type"),
+            "missing",
+        ),
+        (
+            "note without kind",
+            |v| drop(v[5].as_object_mut().unwrap().remove("kind")),
+            6,
+            Some("kind"),
+            "missing field",
+        ),
+        (
+            "second header",
+            |v| {
+                let h = v[0].clone();
+                v.insert(3, h)
+            },
+            4,
+            None,
+            "second header",
+        ),
+        (
+            "record after end",
+            |v| {
+                let s = v[1].clone();
+                v.push(s)
+            },
+            14,
+            None,
+            "after the end record",
+        ),
     ];
     for (what, edit, line, field, needle) in cases {
         let mut vs = base.clone();
@@ -252,7 +360,10 @@ fn a_header_whose_game_cannot_be_set_up_is_a_header_divergence() {
     let mut vs = lines(&text);
     vs[0]["layout"]["source"] = json!("{\"grid\": \"XXX\"}");
     let d = divergence(&unlines(&vs));
-    assert_eq!((d.place, d.field.as_str()), (Place::Header, "layout.source"));
+    assert_eq!(
+        (d.place, d.field.as_str()),
+        (Place::Header, "layout.source")
+    );
 
     let mut vs = lines(&text);
     vs[0]["start_state"]["players"][0]["position"] = json!([0, 0]);
@@ -286,4 +397,43 @@ fn the_writer_refuses_records_after_the_end() {
     assert!(text.contains("\"sparse_total\":\"inf\""), "{text}");
     let log = read(&text).unwrap();
     assert_eq!(log.end.unwrap(), end);
+}
+
+#[test]
+fn server_extras_and_notes_survive_and_do_not_affect_replay() {
+    use kitchen::{Action, StepInfo};
+    use sessionlog::{Map, Recorder};
+    let k = kitchen();
+    let mut h = common::header(&k, 3, 1);
+    h.agents = vec!["human".into(), "greedy".into()];
+    h.meta.insert("participant".into(), json!("P07"));
+    h.meta.insert("condition".into(), json!("coach"));
+    let mut rec = Recorder::new(Vec::new(), &h).unwrap();
+    let mut state = k.start_state();
+    let mut info = StepInfo::default();
+    for t in 0..3u32 {
+        let joint = [Action::North, Action::West];
+        k.step(&mut state, &joint, &mut info);
+        let mut extra = Map::new();
+        extra.insert("ack_seq".into(), json!(t * 2));
+        extra.insert("rtt_ms".into(), json!(31.5));
+        rec.step_with_extra(&k, &joint, &info, &state, extra)
+            .unwrap();
+        if t == 1 {
+            let mut extra = Map::new();
+            extra.insert("server_time".into(), json!("2026-01-01T00:00:00Z"));
+            rec.note("disconnect", None, extra).unwrap();
+        }
+    }
+    let mut extra = Map::new();
+    extra.insert("wall_seconds".into(), json!(0.45));
+    let (out, end) = rec.finish_with_extra("horizon", extra).unwrap();
+    let log = read(&String::from_utf8(out).unwrap()).unwrap();
+    assert_eq!(log.header.meta["participant"], "P07");
+    assert_eq!(log.steps[2].extra["ack_seq"], 4);
+    assert_eq!(log.notes[0].kind, "disconnect");
+    assert_eq!(log.notes[0].t, 2);
+    assert_eq!(log.end.as_ref().unwrap(), &end);
+    assert_eq!(end.extra["wall_seconds"], 0.45);
+    verify(&log).unwrap();
 }

@@ -1,6 +1,9 @@
 //! Hand-rolled dense 3×3 symmetric algebra (Cholesky solve and inverse) for the MAP fit; a
 //! general-purpose matrix crate would cost more compile time than these forty lines.
 
+// Index loops mirror the textbook formulas; iterator rewrites obscure them.
+#![allow(clippy::needless_range_loop)]
+
 /// A 3×3 matrix, row-major.
 pub type Mat3 = [[f64; 3]; 3];
 

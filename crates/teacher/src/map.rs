@@ -12,13 +12,15 @@
 //! independent N(μ_a, σ_a²) on a. It is the same prior the filter (estimator B) starts from, so the two
 //! estimators answer the same question.
 
+// Index loops mirror the derivative formulas of the notes; iterator rewrites obscure them.
+#![allow(clippy::needless_range_loop)]
+
 use crate::belief::{Belief, Priors};
 use crate::linalg::{chol_solve3, cholesky3, spd_inverse3, Mat3};
-use crate::numerics::{log_quasi_lik, sigmoid};
-use std::f64::consts::PI;
+use std::f64::consts::{LN_10, PI};
 
-/// Lower and upper bound on ρ = ln λ.
-const RHO_BOUNDS: (f64, f64) = (-9.210_340_371_976_182, 2.302_585_092_994_046); // ln 1e-4, ln 10
+/// Lower and upper bound on ρ = ln λ: λ ∈ [1e-4, 10].
+const RHO_BOUNDS: (f64, f64) = (-4.0 * LN_10, LN_10);
 /// Gradient tolerance (sup norm) for convergence.
 const GRAD_TOL: f64 = 1e-8;
 /// Iteration cap of the damped Newton loop.
@@ -91,6 +93,7 @@ pub struct MapEstimator {
     history: Vec<Obs>,
     practices: u32,
     fit: Option<MapFit>,
+    fitted_practices: u32,
     dirty: bool,
 }
 
@@ -103,6 +106,7 @@ impl MapEstimator {
             history: Vec::new(),
             practices: 0,
             fit: None,
+            fitted_practices: 0,
             dirty: true,
         }
     }
@@ -132,7 +136,12 @@ impl MapEstimator {
     /// Refits if new data arrived since the last fit (warm-started), and returns the fit.
     pub fn fit(&mut self) -> MapFit {
         if self.dirty || self.fit.is_none() {
-            let start = self.fit.map(|f| f.psi);
+            // The mode refers to the level after the anchor's practice count; new practices since
+            // the last fit move it by γ each, so shift the warm start accordingly.
+            let start = self.fit.map(|f| {
+                let extra = f64::from(self.practices - self.fitted_practices);
+                [f.psi[0] + f.psi[1] * extra, f.psi[1], f.psi[2]]
+            });
             self.fit = Some(fit_map(
                 &self.history,
                 self.practices,
@@ -140,6 +149,7 @@ impl MapEstimator {
                 self.options,
                 start,
             ));
+            self.fitted_practices = self.practices;
             self.dirty = false;
         }
         self.fit.expect("fit was just set")
@@ -211,13 +221,16 @@ pub fn evaluate(
         let ddk = dk + 0.75 * q * q * k3 * kappa * kappa;
         let mu = a - gamma * dn - beta;
         let u = kappa * mu;
-        let s = sigmoid(u);
+        // One exp serves both σ(u) and softplus(u): ℓ = w·(v·u − softplus(u)).
+        let e = (-u.abs()).exp();
+        let s = if u >= 0.0 { 1.0 / (1.0 + e) } else { e / (1.0 + e) };
+        let softplus = u.max(0.0) + e.ln_1p();
         let lu = o.w * (o.v - s);
         let luu = -o.w * s * (1.0 - s);
         let du = [kappa, -kappa * dn, mu * dk];
         // ∇²u: only the ρ row/column is non-zero.
         let d2u_r = [dk, -dn * dk, mu * ddk];
-        value -= log_quasi_lik(o.v, u, o.w);
+        value -= o.w * (o.v * u - softplus);
         for i in 0..3 {
             grad[i] -= lu * du[i];
             for j in 0..3 {
@@ -266,24 +279,50 @@ fn frozen_mask(options: MapOptions) -> [bool; 3] {
     [false, !options.drift, !options.learn_lambda]
 }
 
-/// The starting point: the previous mode if given, else the prior mean (frozen entries reset).
-fn start_point(priors: &Priors, options: MapOptions, practices: u32, start: Option<[f64; 3]>) -> [f64; 3] {
-    let n = f64::from(practices);
-    let prior = [
-        priors.mu_a + if options.drift { priors.mu_gamma * n } else { 0.0 },
-        if options.drift { priors.mu_gamma } else { 0.0 },
-        priors.lambda.ln(),
-    ];
-    let mut psi = start.unwrap_or(prior);
+/// The starting point: the previous mode if given, else a data-driven guess (frozen entries reset).
+///
+/// The cold guess matters: far from the data the posterior has a second, spurious mode with λ at its
+/// upper bound (old observations discounted to nothing) that a descent from the prior mean can fall
+/// into. A least-squares line through the clamped logits of v lands in the right basin.
+fn start_point(history: &[Obs], priors: &Priors, options: MapOptions, practices: u32, start: Option<[f64; 3]>) -> [f64; 3] {
     let frozen = frozen_mask(options);
-    for i in 0..3 {
-        if frozen[i] || !psi[i].is_finite() {
-            psi[i] = prior[i];
-        }
+    let mut psi = start.unwrap_or_else(|| cold_start(history, priors, options, practices));
+    let prior_rho = priors.lambda.ln();
+    if frozen[1] || !psi[1].is_finite() {
+        psi[1] = if options.drift { priors.mu_gamma } else { 0.0 };
+    }
+    if frozen[2] || !psi[2].is_finite() {
+        psi[2] = prior_rho;
+    }
+    if !psi[0].is_finite() {
+        psi[0] = priors.mu_a;
     }
     psi[2] = psi[2].clamp(RHO_BOUNDS.0, RHO_BOUNDS.1);
     psi
 }
+
+fn cold_start(history: &[Obs], priors: &Priors, options: MapOptions, practices: u32) -> [f64; 3] {
+    let rho = priors.lambda.ln();
+    if history.len() < 3 {
+        let n = f64::from(practices);
+        let g = if options.drift { priors.mu_gamma } else { 0.0 };
+        return [priors.mu_a + g * n, g, rho];
+    }
+    let pts: Vec<(f64, f64)> = history
+        .iter()
+        .map(|o| (f64::from(o.n), crate::numerics::logit(o.v.clamp(0.1, 0.9)) + priors.beta))
+        .collect();
+    let m = pts.len() as f64;
+    let (mx, my) = pts.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0 / m, b + p.1 / m));
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let slope = if options.drift && sxx > 0.0 { (sxy / sxx).clamp(-0.5, 1.0) } else { 0.0 };
+    let a = my + slope * (f64::from(practices) - mx);
+    [a, slope, rho]
+}
+
+/// Largest move per iteration of (a, γ, ρ); longer Newton steps are scaled down as a whole.
+const STEP_CAP: [f64; 3] = [2.0, 0.3, 1.0];
 
 /// Fits the mode by LM-damped Newton from `start` (or the prior) and returns it with its Laplace covariance.
 pub fn fit_map(
@@ -293,7 +332,7 @@ pub fn fit_map(
     options: MapOptions,
     start: Option<[f64; 3]>,
 ) -> MapFit {
-    let mut psi = start_point(priors, options, practices, start);
+    let mut psi = start_point(history, priors, options, practices, start);
     let mut ev = evaluate(&psi, history, practices, priors, options);
     let mut damping = 1e-3;
     let mut iterations = 0;
@@ -314,11 +353,19 @@ pub fn fit_map(
                 damping *= 10.0;
                 continue;
             };
-            let step = chol_solve3(&l, &[-ev.grad[0], -ev.grad[1], -ev.grad[2]]);
+            let mut step = chol_solve3(&l, &[-ev.grad[0], -ev.grad[1], -ev.grad[2]]);
+            let over = (0..3).map(|i| step[i].abs() / STEP_CAP[i]).fold(1.0, f64::max);
+            for x in &mut step {
+                *x /= over;
+            }
             let mut cand = [psi[0] + step[0], psi[1] + step[1], psi[2] + step[2]];
             cand[2] = cand[2].clamp(RHO_BOUNDS.0, RHO_BOUNDS.1);
             let cev = evaluate(&cand, history, practices, priors, options);
-            if cev.value < ev.value {
+            // At the mode, value differences drown in rounding; a step that keeps the value (to
+            // 1e-12 relative) and shrinks the gradient is progress too.
+            let gmax = |e: &Eval| e.grad.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+            let flat = cev.value <= ev.value + 1e-12 * ev.value.abs().max(1.0);
+            if cev.value < ev.value || (flat && gmax(&cev) < gmax(&ev)) {
                 psi = cand;
                 ev = cev;
                 damping = (damping / 10.0).max(1e-12);

@@ -366,9 +366,10 @@ impl TaskBot {
             }
             return Intent::Idle;
         }
-        // Every reachable pot is full or cooking.
+        // Every reachable pot is full or cooking: a full-task expert frees its hands if a dish is
+        // wanted now or a full pot waits to be started.
         if self.role == Role::All {
-            let dish_wanted = f.pending > f.others_dish + f.counter_dish_mine;
+            let dish_wanted = self.dish_errand(state, f).is_some();
             let uncooked = f.pots.iter().any(|p| p.reach && p.status == PotStatus::Idle(3));
             if dish_wanted || uncooked {
                 if let Some(i) = self.use_best(state, f, self.empty_counters(state, f)) {
@@ -479,8 +480,15 @@ impl TaskBot {
         let ing_wanted = if !does_ingredients {
             0
         } else if f.reaches_pot {
-            let need = if self.expert { f.need_future } else { f.need_now };
-            need.saturating_sub(f.others_ing)
+            // Ingredients on reachable counters are sources for the current soups, but count as
+            // already fetched for the next ones (or a bot would pick up what it just put down).
+            let now = f.need_now.saturating_sub(f.others_ing);
+            let future = if self.expert {
+                f.need_future.saturating_sub(f.others_ing + f.counter_ing_mine)
+            } else {
+                0
+            };
+            now.max(future)
         } else {
             // Passing side: keep one counter free for dishes (experts), count what is in transit.
             let need = if self.expert { f.need_future } else { f.need_now };
@@ -628,7 +636,11 @@ impl TaskBot {
         // Rank sources by the whole errand: to the source, then on to the nearest reachable pot.
         let pots: Vec<Pos> = f.pots.iter().filter(|p| p.reach).map(|p| p.pos).collect();
         let ing = m.ingredient;
-        let counter: Vec<Pos> = self.counters_with(state, f, |i| *i == ing).collect();
+        // Never take back what we just handed to the partner.
+        let counter: Vec<Pos> = self
+            .counters_with(state, f, |i| *i == ing)
+            .filter(|c| !self.handed.iter().any(|(h, _)| h == c))
+            .collect();
         let mut best: Option<(u32, Pos)> = None;
         for src in dispensers.chain(counter.iter().copied()) {
             let Some((g, c)) = self.goal_cost(state, f.me, f.node, src) else {

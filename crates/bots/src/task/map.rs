@@ -32,7 +32,8 @@ pub struct Map {
     /// Per floor cell: how much standing there gets in the way (goal cells of pots and serving
     /// cells count most, dispensers less).
     pub crowding: Vec<u8>,
-    /// Counters where staging ingredients beats carrying them one at a time (best first, up to 3).
+    /// Counters where staging ingredients beats carrying them one at a time (best first, up to 3;
+    /// empty unless the best one saves at least 10%).
     pub stage: Vec<StageCounter>,
 }
 
@@ -107,7 +108,8 @@ impl Map {
             .min()
     }
 
-    /// Counters where the stage-then-feed strategy costs under 80% of carrying per ingredient.
+    /// Counters for the stage-then-feed strategy: if the best one costs under 90% of carrying per
+    /// ingredient, it and up to two more that beat carrying at all.
     ///
     /// Per ingredient, carrying costs a dispenser→pot→dispenser round trip. Staging costs a
     /// dispenser→counter→dispenser round trip on one side, a counter→pot→counter round trip on the
@@ -154,13 +156,20 @@ impl Map {
                 }
             }
             if let Some((per3, sc)) = best {
-                if (per3 as f64) < 0.8 * 3.0 * direct as f64 {
+                if per3 < 3 * direct {
                     found.push((per3, sc));
                 }
             }
         }
         found.sort_by_key(|(c, _)| *c);
-        found.into_iter().take(3).map(|(_, s)| s).collect()
+        // Staging must clearly pay on the best counter; the batch is then filled up with any
+        // counter that still beats carrying.
+        match found.first() {
+            Some((best, _)) if (*best as f64) < 0.9 * 3.0 * direct as f64 => {
+                found.into_iter().take(3).map(|(_, s)| s).collect()
+            }
+            _ => Vec::new(),
+        }
     }
 
     /// The tile at `p`.

@@ -6,6 +6,7 @@ use crate::greedy::unstuck_action;
 use crate::planner::NodeId;
 use crate::Rng;
 use kitchen::{Action, Direction, Item, Kitchen, Pos, State};
+use rand::Rng as _;
 
 /// Unreachable in a cell BFS.
 const FAR: u16 = u16::MAX;
@@ -26,6 +27,10 @@ pub struct Nav {
     /// Consecutive steps we wanted to move but did not.
     pub stuck: u32,
     wanted_move: bool,
+    /// Our last four positions, newest first (to spot back-and-forth livelocks).
+    history: [Option<Pos>; 4],
+    /// Last parking spot, kept while it stays free so idle bots do not chase a moving target.
+    parked: Option<Pos>,
 }
 
 /// How much a held item makes a player's errand urgent (who goes first in a corridor).
@@ -48,6 +53,14 @@ impl Nav {
         }
         self.last_pos = Some(pos);
         self.wanted_move = false;
+        self.history.rotate_right(1);
+        self.history[0] = Some(pos);
+    }
+
+    /// Whether we have been stepping back and forth between two cells (A, B, A, B).
+    fn oscillating(&self) -> bool {
+        let h = &self.history;
+        h.iter().all(Option::is_some) && h[0] == h[2] && h[1] == h[3] && h[0] != h[1]
     }
 
     /// Forgets the episode.
@@ -55,6 +68,8 @@ impl Nav {
         self.last_pos = None;
         self.stuck = 0;
         self.wanted_move = false;
+        self.history = [None; 4];
+        self.parked = None;
     }
 
     /// Cell BFS from `target` over floor; cells in `blocked` are walls. Writes into `out`.
@@ -69,9 +84,8 @@ impl Nav {
         out.clear();
         out.resize(n, FAR);
         self.queue.clear();
-        if blocked.contains(&target) {
-            return;
-        }
+        // The target itself is never an obstacle: whoever stands there may leave, and we want to get
+        // next to it meanwhile.
         out[target] = 0;
         self.queue.push(target as u16);
         let mut head = 0;
@@ -154,9 +168,33 @@ impl Nav {
             self.stuck = 0;
             return unstuck_action(kitchen, state, me, rng);
         }
+        if self.oscillating() {
+            // A livelock with another player mirroring us: break the symmetry at random.
+            self.history = [None; 4];
+            return if rng.gen_bool(0.5) {
+                Action::Stay
+            } else {
+                unstuck_action(kitchen, state, me, rng)
+            };
+        }
         let blocked = self.dist_blocked[mc];
         if blocked != FAR && blocked <= free + DETOUR_SLACK {
-            return self.descend(map, player.pos, true, &others);
+            let step = self.descend(map, player.pos, true, &others);
+            // Two players trying to enter the same cell collide and neither moves; after one such
+            // bump the less urgent one lets the other in.
+            if let Some(d) = step.direction() {
+                let ahead = player.pos.step(d);
+                let contested = state.players.iter().enumerate().any(|(j, o)| {
+                    j != me
+                        && o.pos.step(o.facing) == ahead
+                        && (urgency(player.held), std::cmp::Reverse(me))
+                            < (urgency(o.held), std::cmp::Reverse(j))
+                });
+                if contested && self.stuck >= 1 {
+                    return Action::Stay;
+                }
+            }
+            return step;
         }
         // The way is through another player: the less urgent one steps aside, the other waits.
         let next = self.descend(map, player.pos, false, &[]);
@@ -167,9 +205,12 @@ impl Nav {
         match state.players.iter().position(|o| o.pos == ahead) {
             None => next,
             Some(j) => {
+                // Head-on (they face us): the less urgent one steps aside. Otherwise wait for them.
+                let other = &state.players[j];
+                let head_on = other.pos.step(other.facing) == player.pos;
                 let mine = (urgency(player.held), std::cmp::Reverse(me));
-                let theirs = (urgency(state.players[j].held), std::cmp::Reverse(j));
-                if mine < theirs {
+                let theirs = (urgency(other.held), std::cmp::Reverse(j));
+                if head_on && mine < theirs && ahead != target {
                     self.step_aside(map, state, me, &others)
                 } else {
                     Action::Stay
@@ -223,6 +264,28 @@ impl Nav {
 
     /// A floor cell near `goal`'s cell (in `me`'s component) where standing is least in the way.
     pub fn parking(&mut self, map: &Map, state: &State, me: usize, near: Pos) -> Pos {
+        let spot = self.parking_spot(map, state, me, near);
+        let free = |c: Pos| state.players.iter().enumerate().all(|(i, o)| i == me || o.pos != c);
+        match self.parked {
+            // Keep the old spot while it is free and about as good (hysteresis).
+            Some(old) if free(old) && self.spot_score(map, old).is_some_and(|s| {
+                self.spot_score(map, spot).is_some_and(|n| s <= n + 2)
+            }) => old,
+            _ => {
+                self.parked = Some(spot);
+                spot
+            }
+        }
+    }
+
+    /// The parking score of cell `c` against the last BFS (lower is better).
+    fn spot_score(&self, map: &Map, c: Pos) -> Option<u32> {
+        let i = map.planner.cell_index(c)?;
+        let d = *self.dist_free.get(i)?;
+        (d != FAR).then(|| d as u32 + 3 * map.crowding[i] as u32)
+    }
+
+    fn parking_spot(&mut self, map: &Map, state: &State, me: usize, near: Pos) -> Pos {
         let p = &map.planner;
         let Some(tc) = p.cell_index(near) else {
             return state.players[me].pos;

@@ -34,6 +34,8 @@ pub enum Which {
     Kitchen(KitchenArgs),
     /// One teacher round (observe + decide), K = 2, 100 observations per skill.
     Teacher(super::bench_teacher::Args),
+    /// Bot-pair playing speed and motion-planner build time.
+    Bots(super::bench_bots::Args),
 }
 
 /// Arguments of `coach bench kitchen`.
@@ -67,6 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.which {
         Which::Kitchen(a) => run_kitchen(a),
         Which::Teacher(a) => super::bench_teacher::run(a),
+        Which::Bots(a) => super::bench_bots::run(a),
     }
 }
 
@@ -78,12 +81,17 @@ fn bench_thread(k: &Kitchen, steps: u64, seed: u64) -> f64 {
     let mut info = StepInfo::default();
     let mut joint = [Action::Stay; MAX_PLAYERS];
     let mut total = 0.0;
+    let joint_count = 6u32.pow(n as u32);
     for t in 0..steps {
         if t % EPISODE == 0 && t > 0 {
             k.reset(&mut state);
         }
+        // One uniform draw over all 6^n joint actions, split into base-6 digits (exactly uniform,
+        // one RNG call per step instead of one per player).
+        let mut code = rng.gen_range(0..joint_count);
         for a in joint[..n].iter_mut() {
-            *a = Action::ALL[rng.gen_range(0..6)];
+            *a = Action::ALL[(code % 6) as usize];
+            code /= 6;
         }
         k.step(&mut state, &joint[..n], &mut info);
         total += info.sparse[0] + info.shaped[0];

@@ -2,13 +2,14 @@
 //! absorbing the round's observation plus `decide` (for the MAP estimator the refit happens there,
 //! warm-started; for the filter the update is in `observe`). The prepared teacher is cloned outside
 //! the timed region each iteration, so every measured round sees exactly 100 observations per skill.
+//! The data come from a slow simulated learner (P from about 0.2 to 0.9 over the history).
 
 use anyhow::Context;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::time::Instant;
-use teacher::sim::Scenario;
+use teacher::sim::Student;
 use teacher::{EstimatorKind, Strategy, Teacher, TeacherConfig};
 
 /// Arguments.
@@ -42,7 +43,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     cfg.estimator = estimator;
     let mut base = Teacher::new(cfg)?;
     let mut world = ChaCha8Rng::seed_from_u64(args.seed);
-    let mut student = Scenario::Asym.sample(&mut world);
+    // A slow learner keeps P in the informative range over 100 practices (a fast one saturates at
+    // v = 1, where the likelihood is flat and the fit is not representative).
+    let mut student = Student {
+        theta: vec![-1.5, -1.5],
+        eta: vec![0.04, 0.02],
+        epsilon: 0.2,
+    };
     for r in 0..2 * args.history {
         let k = r % 2;
         base.observe(k, student.practise(k, &mut world))?;

@@ -52,7 +52,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let episode = Episode {
         states,
         actions: log.steps.iter().map(|s| s.joint_action.clone()).collect(),
-        rewards: log.steps.iter().map(|s| s.sparse_r_by_agent.iter().sum()).collect(),
+        rewards: log
+            .steps
+            .iter()
+            .map(|s| s.sparse_r_by_agent.iter().sum())
+            .collect(),
         dones: (0..n).map(|t| t + 1 == n).collect(),
     };
     let traj = kitchen.trajectory_from_episodes(&[episode], log.header.horizon as u64);

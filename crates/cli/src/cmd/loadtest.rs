@@ -92,7 +92,8 @@ async fn load(args: Args) -> anyhow::Result<()> {
         }));
     }
     // Sample memory once everyone has joined and played a little.
-    let sample_at = (start + Duration::from_millis(args.ramp_ms) + Duration::from_secs(2)).min(deadline);
+    let sample_at =
+        (start + Duration::from_millis(args.ramp_ms) + Duration::from_secs(2)).min(deadline);
     tokio::time::sleep_until(sample_at).await;
     let during = client::get_json(addr, "/metrics").await?;
     for p in players {
@@ -101,7 +102,8 @@ async fn load(args: Args) -> anyhow::Result<()> {
     let after = client::get_json(addr, "/metrics").await?;
 
     let lateness = bucket_diff(&before, &after);
-    let mut lat = std::mem::take(&mut *tally.latencies_ms.lock().unwrap_or_else(|p| p.into_inner()));
+    let mut lat =
+        std::mem::take(&mut *tally.latencies_ms.lock().unwrap_or_else(|p| p.into_inner()));
     lat.sort_by(f64::total_cmp);
     let rss = |m: &Value| m["rss_kb"].as_u64();
     let active = during["games_active"].as_u64().unwrap_or(0);
@@ -109,7 +111,12 @@ async fn load(args: Args) -> anyhow::Result<()> {
         (Some(b), Some(d)) if active > 0 => Some((d.saturating_sub(b)) as f64 / active as f64),
         _ => None,
     };
-    let counter = |k: &str| after[k].as_u64().unwrap_or(0).saturating_sub(before[k].as_u64().unwrap_or(0));
+    let counter = |k: &str| {
+        after[k]
+            .as_u64()
+            .unwrap_or(0)
+            .saturating_sub(before[k].as_u64().unwrap_or(0))
+    };
     let report = json!({
         "addr": addr.to_string(),
         "games": args.games,
@@ -196,7 +203,9 @@ async fn play_one(
 ) -> anyhow::Result<bool> {
     let token = client::new_session(addr, Some("loadtest")).await?;
     let mut ws = client::connect(addr, &token).await?;
-    let welcome = client::recv(&mut ws).await?.context("closed before welcome")?;
+    let welcome = client::recv(&mut ws)
+        .await?
+        .context("closed before welcome")?;
     if welcome["type"] != "welcome" {
         bail!("expected welcome, got {welcome}");
     }

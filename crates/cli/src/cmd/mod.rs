@@ -1,6 +1,7 @@
 //! One module per subcommand; each exposes `Args` (clap) and `run(Args) -> anyhow::Result<()>`.
 
 pub mod bench;
+pub mod bench_bots;
 pub mod bench_teacher;
 pub mod demo;
 pub mod export;

@@ -87,7 +87,8 @@ fn split_agents(arg: &str) -> Vec<String> {
 
 fn agent_spec(name: &str, kitchen: &Kitchen) -> anyhow::Result<AgentSpec> {
     if let Some(path) = name.strip_prefix("plan:") {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading plan file {path}"))?;
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading plan file {path}"))?;
         let plan = bots::parse_plan(&text).with_context(|| format!("plan file {path}"))?;
         return Ok(AgentSpec::Plan(plan));
     }
@@ -253,7 +254,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     Ok(line) => {
                         let mut pr = printer.lock().expect("lock");
                         pr.1.insert(i, line);
-                        while let Some(line) = { let k = pr.0; pr.1.remove(&k) } {
+                        while let Some(line) = {
+                            let k = pr.0;
+                            pr.1.remove(&k)
+                        } {
                             bar.suspend(|| println!("{line}"));
                             pr.0 += 1;
                         }
@@ -289,7 +293,8 @@ mod tests {
     #[test]
     fn episode_zero_uses_the_base_seed_and_others_differ() {
         assert_eq!(episode_seed(42, 0), 42);
-        let seeds: std::collections::HashSet<u64> = (0..1000).map(|i| episode_seed(42, i)).collect();
+        let seeds: std::collections::HashSet<u64> =
+            (0..1000).map(|i| episode_seed(42, i)).collect();
         assert_eq!(seeds.len(), 1000);
     }
 
@@ -298,6 +303,9 @@ mod tests {
         let d = Path::new("runs");
         assert_eq!(log_path(d, 3, 1), Path::new("runs"));
         assert_eq!(log_path(d, 3, 10), Path::new("runs/episode-0003.jsonl"));
-        assert_eq!(log_path(d, 7, 20_000), Path::new("runs/episode-00007.jsonl"));
+        assert_eq!(
+            log_path(d, 7, 20_000),
+            Path::new("runs/episode-00007.jsonl")
+        );
     }
 }

@@ -28,8 +28,7 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let name = args.file.display().to_string();
-    let text =
-        std::fs::read_to_string(&args.file).with_context(|| format!("reading {name}"))?;
+    let text = std::fs::read_to_string(&args.file).with_context(|| format!("reading {name}"))?;
     let log = sessionlog::read(&text).with_context(|| name.clone())?;
     if !(args.fps >= 0.0 && args.fps.is_finite()) {
         bail!("--fps must be a non-negative number");
@@ -62,10 +61,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })
     .with_context(|| name.clone())?;
     let t = &summary.tally;
-    let shaped: Vec<String> = t.shaped_by_agent.iter().map(|x| sessionlog::num::show(*x)).collect();
+    let shaped: Vec<String> = t
+        .shaped_by_agent
+        .iter()
+        .map(|x| sessionlog::num::show(*x))
+        .collect();
     let mut missing = Vec::new();
     if let Some(tr) = &log.truncated {
-        missing.push(format!("line {} was cut off after {} bytes", tr.line, tr.bytes));
+        missing.push(format!(
+            "line {} was cut off after {} bytes",
+            tr.line, tr.bytes
+        ));
     }
     if log.end.is_none() {
         missing.push("no end record".to_string());

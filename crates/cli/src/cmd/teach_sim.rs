@@ -6,6 +6,7 @@
 //! kitchen world adds a `World` variant, its scenario names in `World::scenarios` and its session
 //! runner in `World::run`; nothing else in this file knows which world it runs.
 
+mod kitchen_world;
 mod plot;
 
 use anyhow::{bail, Context};
@@ -53,6 +54,9 @@ pub struct Args {
     /// Write teach-sim.json, teach-sim.csv, curves.csv, curves.svg and curves.png here.
     #[arg(long)]
     pub out_dir: Option<std::path::PathBuf>,
+    /// `--world kitchen` and its options (kitchen students; see teach_sim/kitchen_world.rs).
+    #[command(flatten)]
+    pub kitchen: kitchen_world::KitchenArgs,
 }
 
 /// A family of scenarios with its own session runner.
@@ -117,6 +121,9 @@ struct Cell {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.kitchen.is_kitchen() {
+        return kitchen_world::run(&args);
+    }
     if args.students == 0 {
         bail!("--students must be at least 1");
     }

@@ -14,7 +14,8 @@ use std::time::Duration;
 pub fn data_dir(name: &str) -> PathBuf {
     static N: AtomicU32 = AtomicU32::new(0);
     let n = N.fetch_add(1, Ordering::Relaxed);
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("server-{name}-{}-{n}", std::process::id()));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("server-{name}-{}-{n}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("creating the test data dir");
     dir
@@ -65,14 +66,19 @@ pub async fn next_of(ws: &mut Socket, ty: &str) -> Value {
 
 /// Answers a server ping.
 pub async fn pong(ws: &mut Socket, ping: &Value) {
-    client::send(ws, &json!({"type": "pong", "v": 1, "id": ping["id"], "server_time": ping["server_time"]}))
-        .await
-        .expect("sending pong");
+    client::send(
+        ws,
+        &json!({"type": "pong", "v": 1, "id": ping["id"], "server_time": ping["server_time"]}),
+    )
+    .await
+    .expect("sending pong");
 }
 
 /// Creates a session and connects; returns the token, the socket and the welcome.
 pub async fn join(addr: SocketAddr) -> (String, Socket, Value) {
-    let token = client::new_session(addr, Some("tester")).await.expect("session");
+    let token = client::new_session(addr, Some("tester"))
+        .await
+        .expect("session");
     let mut ws = client::connect(addr, &token).await.expect("websocket");
     let welcome = next(&mut ws).await;
     assert_eq!(welcome["type"], "welcome", "{welcome}");
@@ -81,19 +87,33 @@ pub async fn join(addr: SocketAddr) -> (String, Socket, Value) {
 
 /// Sends `start`.
 pub async fn start_game(ws: &mut Socket) {
-    client::send(ws, &json!({"type": "start", "v": 1})).await.expect("sending start");
+    client::send(ws, &json!({"type": "start", "v": 1}))
+        .await
+        .expect("sending start");
 }
 
 /// Sends an action.
 pub async fn act(ws: &mut Socket, seq: u64, action: Value) {
+    try_act(ws, seq, action).await.expect("sending action");
+}
+
+/// Sends an action; fails if the server has closed the socket meanwhile.
+pub async fn try_act(ws: &mut Socket, seq: u64, action: Value) -> std::io::Result<()> {
     let msg = json!({"type": "action", "v": 1, "seq": seq, "action": action, "client_time": 1000.0 + seq as f64});
-    client::send(ws, &msg).await.expect("sending action");
+    client::send(ws, &msg).await
 }
 
 /// Plays until `end`, pressing a key after every state (cycling through all six actions) and
 /// answering pings; returns the state messages and the end message.
 pub async fn play_to_end(ws: &mut Socket, mut seq: u64) -> (Vec<Value>, Value) {
-    let keys = [json!([0, -1]), json!([1, 0]), json!("interact"), json!([0, 1]), json!([-1, 0]), json!([0, 0])];
+    let keys = [
+        json!([0, -1]),
+        json!([1, 0]),
+        json!("interact"),
+        json!([0, 1]),
+        json!([-1, 0]),
+        json!([0, 0]),
+    ];
     let mut states = Vec::new();
     loop {
         let m = next(ws).await;
@@ -101,7 +121,8 @@ pub async fn play_to_end(ws: &mut Socket, mut seq: u64) -> (Vec<Value>, Value) {
             Some("state") => {
                 states.push(m);
                 seq += 1;
-                act(ws, seq, keys[seq as usize % keys.len()].clone()).await;
+                // After the last state the server may already be closing; the `end` is still ahead.
+                let _ = try_act(ws, seq, keys[seq as usize % keys.len()].clone()).await;
             }
             Some("ping") => pong(ws, &m).await,
             Some("end") => return (states, m),

@@ -32,7 +32,15 @@ pub fn header(k: &Kitchen, horizon: u32, state_every: u32) -> Header {
     };
     let start = k.state_to_json(&k.start_state());
     let agents = vec!["random".to_string(), "random".to_string()];
-    Header::new(layout, Dynamics::New, Some(7), agents, horizon, state_every, start)
+    Header::new(
+        layout,
+        Dynamics::New,
+        Some(7),
+        agents,
+        horizon,
+        state_every,
+        start,
+    )
 }
 
 /// A log text of `steps` uniformly random joint actions (all six actions), ended if `end`.

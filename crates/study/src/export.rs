@@ -1,0 +1,442 @@
+//! A whole study as tidy tables, one per kind of thing, one row per thing: participants, games,
+//! steps, teacher decisions, survey answers. [`tables`] reads a data directory (records and session
+//! logs) without writing to it; [`Tables::write_csv`] writes one CSV per table.
+//!
+//! Every row carries `participant` and `condition` so each table stands on its own in R or pandas.
+//! A missing or unreadable log is an error naming the file, not a silently shorter table.
+
+use crate::record::{GameOutcome, Stage, StudyRecord};
+use crate::store::{list_participants, StoreError};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Why a study cannot be exported.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// Listing the participants failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A record or log that does not parse.
+    #[error("{}: {reason}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// One participant.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParticipantRow {
+    /// Participant id.
+    pub participant: String,
+    /// Condition name (empty before consent).
+    pub condition: String,
+    /// The assignment's reason.
+    pub assignment_reason: String,
+    /// Prolific study id, if any.
+    pub prolific_study: String,
+    /// Prolific session id, if any.
+    pub prolific_session: String,
+    /// Consent answer (empty if not given).
+    pub consent: Option<bool>,
+    /// Current stage.
+    pub stage: String,
+    /// When the record was created (ms since epoch).
+    pub created_ms: u64,
+    /// When the study was completed.
+    pub completed_ms: Option<u64>,
+    /// Game attempts played or pending.
+    pub games: usize,
+}
+
+/// One game attempt.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GameRow {
+    /// Participant id.
+    pub participant: String,
+    /// Condition name.
+    pub condition: String,
+    /// `tutorial`, `training`, `evaluation`.
+    pub kind: String,
+    /// Game number within the kind (1-based; 0 for the tutorial).
+    pub game: u32,
+    /// Round within a training game (0 otherwise).
+    pub round: u32,
+    /// Attempt (1-based).
+    pub attempt: u32,
+    /// Log file name.
+    pub log: String,
+    /// Layout.
+    pub layout: String,
+    /// Horizon in steps.
+    pub horizon: u32,
+    /// Participant's player index.
+    pub human: usize,
+    /// Robot's `bots` name.
+    pub robot: String,
+    /// The participant's role label.
+    pub human_role: String,
+    /// `finished`, `aborted` or `pending`.
+    pub status: String,
+    /// Abort reason.
+    pub abort_reason: String,
+    /// Start time.
+    pub started_ms: Option<u64>,
+    /// End time.
+    pub ended_ms: Option<u64>,
+    /// Steps played.
+    pub steps: Option<u32>,
+    /// Team soups.
+    pub soups: Option<u32>,
+    /// Team score.
+    pub sparse_total: Option<f64>,
+    /// Participant's output in the observed role.
+    pub human_output: Option<u32>,
+    /// The role expert's mean output.
+    pub expert_output: Option<f64>,
+    /// The teacher's observation.
+    pub v: Option<f64>,
+}
+
+/// One step of one logged game.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StepRow {
+    /// Participant id.
+    pub participant: String,
+    /// Condition name.
+    pub condition: String,
+    /// Log file name.
+    pub log: String,
+    /// Step index.
+    pub t: u32,
+    /// Participant's action.
+    pub human_action: String,
+    /// Robot's action.
+    pub robot_action: String,
+    /// Team sparse reward this step.
+    pub sparse: f64,
+    /// Participant's events, `;`-separated.
+    pub human_events: String,
+    /// Robot's events, `;`-separated.
+    pub robot_events: String,
+}
+
+/// One teacher decision (one training round attempt).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DecisionRow {
+    /// Participant id.
+    pub participant: String,
+    /// Condition name.
+    pub condition: String,
+    /// Training game.
+    pub game: u32,
+    /// Round within it.
+    pub round: u32,
+    /// Attempt.
+    pub attempt: u32,
+    /// 0-based teaching round.
+    pub teacher_round: u32,
+    /// Observations the teacher had.
+    pub observed: u32,
+    /// Chosen role.
+    pub role: String,
+    /// `practice`, `fully-assistive`, `random-actions`.
+    pub plan: String,
+    /// `initial`, `adaptive`, `fixed`.
+    pub phase: String,
+    /// E[P] for ingredients before the round.
+    pub p_ingredients: Option<f64>,
+    /// E[P] for delivery before the round.
+    pub p_delivery: Option<f64>,
+    /// The v the round then produced (empty if aborted or pending).
+    pub v: Option<f64>,
+}
+
+/// One survey answer.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SurveyRow {
+    /// Participant id.
+    pub participant: String,
+    /// Condition name.
+    pub condition: String,
+    /// Item id.
+    pub item: String,
+    /// The answer (a Likert point or the text).
+    pub answer: String,
+    /// Submission time.
+    pub at: u64,
+}
+
+/// A study as tables.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tables {
+    /// `participants.csv`.
+    pub participants: Vec<ParticipantRow>,
+    /// `games.csv`.
+    pub games: Vec<GameRow>,
+    /// `steps.csv`.
+    pub steps: Vec<StepRow>,
+    /// `decisions.csv`.
+    pub decisions: Vec<DecisionRow>,
+    /// `surveys.csv`.
+    pub surveys: Vec<SurveyRow>,
+}
+
+/// Reads every participant of the data directory `data_dir` into tables (participants sorted by id,
+/// games in the order played). Finished games must have their log; pending and aborted ones need not.
+pub fn tables(data_dir: &Path) -> Result<Tables, ExportError> {
+    let mut t = Tables::default();
+    for id in list_participants(data_dir)? {
+        let dir = data_dir.join("participants").join(id.as_str());
+        let path = dir.join("study.json");
+        let text = match std::fs::read_to_string(&path) {
+            Ok(s) => s,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(source) => return Err(ExportError::Io { path, source }),
+        };
+        let record: StudyRecord = serde_json::from_str(&text).map_err(|e| ExportError::Parse {
+            path: path.clone(),
+            reason: e.to_string(),
+        })?;
+        add_record(&mut t, &record, &dir)?;
+    }
+    Ok(t)
+}
+
+fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path) -> Result<(), ExportError> {
+    let pid = r.participant.to_string();
+    let condition = r
+        .condition
+        .as_ref()
+        .map(|a| a.condition.clone())
+        .unwrap_or_default();
+    t.participants.push(ParticipantRow {
+        participant: pid.clone(),
+        condition: condition.clone(),
+        assignment_reason: r
+            .condition
+            .as_ref()
+            .map(|a| a.reason.clone())
+            .unwrap_or_default(),
+        prolific_study: r
+            .prolific
+            .as_ref()
+            .map(|p| p.study_id.clone())
+            .unwrap_or_default(),
+        prolific_session: r
+            .prolific
+            .as_ref()
+            .map(|p| p.session_id.clone())
+            .unwrap_or_default(),
+        consent: r.consent.as_ref().map(|c| c.agreed),
+        stage: r.stage.name().to_string(),
+        created_ms: r.created_ms,
+        completed_ms: r
+            .completion
+            .as_ref()
+            .map(|c| c.at)
+            .filter(|_| r.stage == Stage::Complete),
+        games: r.games.len(),
+    });
+    for g in &r.games {
+        let (game, round) = match g.slot {
+            crate::record::Slot::Tutorial => (0, 0),
+            crate::record::Slot::Training { game, round } => (game, round),
+            crate::record::Slot::Evaluation { game } => (game, 0),
+        };
+        let result = match &g.outcome {
+            Some(GameOutcome::Finished(res)) => Some(res),
+            _ => None,
+        };
+        let (status, abort_reason) = match &g.outcome {
+            None => ("pending", String::new()),
+            Some(GameOutcome::Finished(_)) => ("finished", String::new()),
+            Some(GameOutcome::Aborted { reason }) => ("aborted", reason.clone()),
+        };
+        t.games.push(GameRow {
+            participant: pid.clone(),
+            condition: condition.clone(),
+            kind: g.slot.kind().to_string(),
+            game,
+            round,
+            attempt: g.attempt,
+            log: g.log.clone(),
+            layout: g.layout.clone(),
+            horizon: g.horizon,
+            human: g.human,
+            robot: g.robot.clone(),
+            human_role: g.roles.get(g.human).cloned().unwrap_or_default(),
+            status: status.to_string(),
+            abort_reason,
+            started_ms: g.started_ms,
+            ended_ms: g.ended_ms,
+            steps: result.map(|x| x.steps),
+            soups: result.map(|x| x.soups),
+            sparse_total: result.map(|x| x.sparse_total),
+            human_output: result.and_then(|x| x.human_output),
+            expert_output: result.and_then(|x| x.expert_output),
+            v: result.and_then(|x| x.v),
+        });
+        if let Some(d) = &g.decision {
+            t.decisions.push(DecisionRow {
+                participant: pid.clone(),
+                condition: condition.clone(),
+                game,
+                round,
+                attempt: g.attempt,
+                teacher_round: d.teacher_round,
+                observed: d.observed,
+                role: d.role.clone(),
+                plan: d.plan.clone(),
+                phase: d.phase.clone(),
+                p_ingredients: d.p.first().copied(),
+                p_delivery: d.p.get(1).copied(),
+                v: result.and_then(|x| x.v),
+            });
+        }
+        // A finished game must have its log; an aborted one may have died before writing any.
+        let log = dir.join(&g.log);
+        if result.is_some() || (g.outcome.is_some() && log.is_file()) {
+            add_steps(t, &pid, &condition, g.human, &log)?;
+        }
+    }
+    if let Some(s) = &r.survey {
+        for (item, answer) in &s.answers {
+            t.surveys.push(SurveyRow {
+                participant: pid.clone(),
+                condition: condition.clone(),
+                item: item.clone(),
+                answer: answer.as_cell(),
+                at: s.at,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Appends the steps of one log (a cut-off last line is tolerated, as the reader does).
+fn add_steps(
+    t: &mut Tables,
+    pid: &str,
+    condition: &str,
+    human: usize,
+    path: &Path,
+) -> Result<(), ExportError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ExportError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let log = sessionlog::read(&text).map_err(|e| ExportError::Parse {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let robot = 1 - human.min(1);
+    let action = |s: &sessionlog::StepRecord, i: usize| {
+        s.joint_action
+            .get(i)
+            .map(|a| format!("{a:?}").to_lowercase())
+            .unwrap_or_default()
+    };
+    let events = |s: &sessionlog::StepRecord, i: usize| {
+        s.events_by_agent
+            .get(i)
+            .map(|e| e.iter().map(|ev| ev.name()).collect::<Vec<_>>().join(";"))
+            .unwrap_or_default()
+    };
+    for s in &log.steps {
+        t.steps.push(StepRow {
+            participant: pid.to_string(),
+            condition: condition.to_string(),
+            log: name.clone(),
+            t: s.t,
+            human_action: action(s, human),
+            robot_action: action(s, robot),
+            sparse: s.sparse_r_by_agent.iter().sum(),
+            human_events: events(s, human),
+            robot_events: events(s, robot),
+        });
+    }
+    Ok(())
+}
+
+impl Tables {
+    /// Writes `participants.csv`, `games.csv`, `steps.csv`, `decisions.csv`, `surveys.csv` into
+    /// `dir` (created if needed); returns the paths written.
+    pub fn write_csv(&self, dir: &Path) -> Result<Vec<PathBuf>, ExportError> {
+        std::fs::create_dir_all(dir).map_err(|source| ExportError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        Ok(vec![
+            write_table(dir, "participants.csv", &self.participants)?,
+            write_table(dir, "games.csv", &self.games)?,
+            write_table(dir, "steps.csv", &self.steps)?,
+            write_table(dir, "decisions.csv", &self.decisions)?,
+            write_table(dir, "surveys.csv", &self.surveys)?,
+        ])
+    }
+}
+
+/// Writes one table; an empty table still gets its header row.
+fn write_table<R: Serialize + HeaderOf>(
+    dir: &Path,
+    name: &str,
+    rows: &[R],
+) -> Result<PathBuf, ExportError> {
+    let path = dir.join(name);
+    let fail = |reason: String| ExportError::Parse {
+        path: path.clone(),
+        reason,
+    };
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(!rows.is_empty())
+        .from_path(&path)
+        .map_err(|e| fail(e.to_string()))?;
+    if rows.is_empty() {
+        w.write_record(R::header())
+            .map_err(|e| fail(e.to_string()))?;
+    }
+    for r in rows {
+        w.serialize(r).map_err(|e| fail(e.to_string()))?;
+    }
+    w.flush().map_err(|source| ExportError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(path)
+}
+
+/// The column names of a row type, for a table with no rows (serde only emits them with a row).
+trait HeaderOf {
+    fn header() -> &'static [&'static str];
+}
+
+macro_rules! header {
+    ($t:ty: $($c:literal),* $(,)?) => {
+        impl HeaderOf for $t {
+            fn header() -> &'static [&'static str] {
+                &[$($c),*]
+            }
+        }
+    };
+}
+
+header!(ParticipantRow: "participant", "condition", "assignment_reason", "prolific_study", "prolific_session", "consent", "stage", "created_ms", "completed_ms", "games");
+header!(GameRow: "participant", "condition", "kind", "game", "round", "attempt", "log", "layout", "horizon", "human", "robot", "human_role", "status", "abort_reason", "started_ms", "ended_ms", "steps", "soups", "sparse_total", "human_output", "expert_output", "v");
+header!(StepRow: "participant", "condition", "log", "t", "human_action", "robot_action", "sparse", "human_events", "robot_events");
+header!(DecisionRow: "participant", "condition", "game", "round", "attempt", "teacher_round", "observed", "role", "plan", "phase", "p_ingredients", "p_delivery", "v");
+header!(SurveyRow: "participant", "condition", "item", "answer", "at");

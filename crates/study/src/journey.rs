@@ -1,0 +1,576 @@
+//! The participant's journey as a pure state machine over a [`StudyRecord`]:
+//! landing → consent → instructions → tutorial → training rounds → evaluation → survey → complete,
+//! or consent declined → declined.
+//!
+//! The record is the whole state: [`Journey::resume`] on a record read back from disk continues
+//! exactly where the participant was. Decisions are made when a stage is entered and written into
+//! the record (the teacher's choice for a training round is in the pending [`GameRecord`] before the
+//! game is spawned), so a returning participant sees the same role, and a finished game is never
+//! offered again. The teacher itself is rebuilt from the record's observations whenever it must
+//! decide, with a draw seeded by (participant seed, round), so the record alone reproduces it.
+
+use crate::config::{Condition, Config};
+use crate::participant::Entry;
+use crate::record::*;
+use crate::request::{mix, GameRequest};
+use crate::survey::{check_answers, Answer, AnswerError};
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use teacher::{Phase, Plan, Teacher, TeacherConfig};
+use teaching::Role;
+
+/// Something the participant (or the game server) did.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "event", rename_all = "kebab-case")]
+pub enum Event {
+    /// Left the landing page for the consent form.
+    Begin,
+    /// Answered the consent form (agreeing needs a condition: see [`Journey::assign`]).
+    Consent {
+        /// Whether they agreed.
+        agreed: bool,
+    },
+    /// Finished reading the instructions.
+    InstructionsDone,
+    /// The server spawned the current game, writing to `log`.
+    GameStarted {
+        /// The current game's log name, as in its [`GameRequest`].
+        log: String,
+    },
+    /// The current game ended.
+    GameEnded {
+        /// The current game's log name.
+        log: String,
+        /// How it ended.
+        outcome: GameOutcome,
+    },
+    /// Submitted the questionnaire.
+    SurveySubmitted {
+        /// Answer by item id.
+        answers: BTreeMap<String, Answer>,
+    },
+}
+
+impl Event {
+    /// The event's name, for error messages.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Event::Begin => "begin",
+            Event::Consent { .. } => "consent",
+            Event::InstructionsDone => "instructions-done",
+            Event::GameStarted { .. } => "game-started",
+            Event::GameEnded { .. } => "game-ended",
+            Event::SurveySubmitted { .. } => "survey-submitted",
+        }
+    }
+}
+
+/// An event the journey refuses; the record is unchanged.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum JourneyError {
+    /// The event does not belong to the current stage (e.g. a second consent after training began).
+    #[error("{event} is not expected at stage {stage}")]
+    WrongStage {
+        /// The event's name.
+        event: &'static str,
+        /// The current stage's name.
+        stage: &'static str,
+    },
+    /// Agreeing to consent before a condition was assigned.
+    #[error("consent needs a condition first (assign before recording consent)")]
+    NotAssigned,
+    /// A second, different condition for the same participant.
+    #[error("participant already has condition {have:?}; refusing {offered:?}")]
+    AlreadyAssigned {
+        /// The condition they have.
+        have: String,
+        /// The one offered.
+        offered: String,
+    },
+    /// An assignment naming a condition that is not in the study file, or for someone else.
+    #[error("bad assignment: {0}")]
+    BadAssignment(String),
+    /// A game event for a game that is not the current one (already finished, or never offered).
+    #[error("game {got:?} is not the current game{}", expected.as_ref().map(|e| format!(" ({e:?})")).unwrap_or_default())]
+    NotCurrentGame {
+        /// The log name given.
+        got: String,
+        /// The current game's log name, if any.
+        expected: Option<String>,
+    },
+    /// `GameStarted` twice for one attempt (use [`Journey::interrupted`] after a restart).
+    #[error("game {0:?} was already started")]
+    AlreadyStarted(String),
+    /// A finished training round without a usable observation v.
+    #[error("training round {log:?}: {reason}")]
+    Observation {
+        /// The round's log name.
+        log: String,
+        /// Why v is unusable.
+        reason: String,
+    },
+    /// Survey answers that do not fit the items.
+    #[error(transparent)]
+    Survey(#[from] AnswerError),
+    /// The record does not fit this study file (another study, a condition since removed).
+    #[error("record of {participant}: {reason}")]
+    Record {
+        /// The participant.
+        participant: String,
+        /// Why.
+        reason: String,
+    },
+    /// The teacher could not be built or rejected an observation.
+    #[error("teacher: {0}")]
+    Teacher(#[from] teacher::TeacherError),
+}
+
+/// One participant's progress through the study.
+#[derive(Clone, Debug)]
+pub struct Journey {
+    config: Arc<Config>,
+    record: StudyRecord,
+}
+
+/// Seed stream of the teacher's draws (kept apart from the robots' game seeds).
+const TEACHER_STREAM: u64 = 0x7465_6163_6865_7200;
+
+impl Journey {
+    /// A new participant on the landing page.
+    pub fn new(config: Arc<Config>, entry: &Entry, at: Millis) -> Journey {
+        let seed = mix(
+            config.study.seed,
+            fnv1a(entry.participant.as_str().as_bytes()),
+        );
+        let record = StudyRecord {
+            format: RECORD_FORMAT.into(),
+            version: RECORD_VERSION,
+            study: config.study.name.clone(),
+            participant: entry.participant.clone(),
+            prolific: entry.prolific.clone(),
+            seed,
+            created_ms: at,
+            stage: Stage::Landing,
+            stage_times: vec![StageTime {
+                stage: Stage::Landing,
+                at,
+            }],
+            consent: None,
+            condition: None,
+            games: Vec::new(),
+            survey: None,
+            completion: None,
+        };
+        Journey { config, record }
+    }
+
+    /// Continues from a stored record; refuses a record of another study or version, or one whose
+    /// condition the study file no longer has.
+    pub fn resume(config: Arc<Config>, record: StudyRecord) -> Result<Journey, JourneyError> {
+        let bad = |reason: String| JourneyError::Record {
+            participant: record.participant.to_string(),
+            reason,
+        };
+        if record.format != RECORD_FORMAT || record.version != RECORD_VERSION {
+            return Err(bad(format!(
+                "format {:?} v{} is not {RECORD_FORMAT} v{RECORD_VERSION}",
+                record.format, record.version
+            )));
+        }
+        if record.study != config.study.name {
+            return Err(bad(format!(
+                "belongs to study {:?}, not {:?}",
+                record.study, config.study.name
+            )));
+        }
+        if let Some(a) = &record.condition {
+            if config.condition(&a.condition).map(|(i, _)| i) != Some(a.index) {
+                return Err(bad(format!(
+                    "condition {:?} (index {}) is not in the study file",
+                    a.condition, a.index
+                )));
+            }
+        }
+        Ok(Journey { config, record })
+    }
+
+    /// The record, to persist after every successful [`Journey::advance`] or [`Journey::assign`].
+    pub fn record(&self) -> &StudyRecord {
+        &self.record
+    }
+
+    /// The study file this journey follows.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// The current stage.
+    pub fn stage(&self) -> &Stage {
+        &self.record.stage
+    }
+
+    /// The participant's condition, once assigned.
+    pub fn condition(&self) -> Option<&Condition> {
+        let a = self.record.condition.as_ref()?;
+        self.config.conditions.get(a.index)
+    }
+
+    /// Gives the participant their condition; the same one again is a no-op, a different one an error.
+    pub fn assign(&mut self, a: Assignment) -> Result<(), JourneyError> {
+        if a.participant != self.record.participant {
+            return Err(JourneyError::BadAssignment(format!(
+                "made for {}, not {}",
+                a.participant, self.record.participant
+            )));
+        }
+        if self.config.condition(&a.condition).map(|(i, _)| i) != Some(a.index) {
+            return Err(JourneyError::BadAssignment(format!(
+                "no condition {:?} at index {}",
+                a.condition, a.index
+            )));
+        }
+        match &self.record.condition {
+            Some(have) if have.condition == a.condition => Ok(()),
+            Some(have) => Err(JourneyError::AlreadyAssigned {
+                have: have.condition.clone(),
+                offered: a.condition,
+            }),
+            None => {
+                self.record.condition = Some(a);
+                Ok(())
+            }
+        }
+    }
+
+    /// Applies one event at time `at`; on error nothing changes.
+    pub fn advance(&mut self, event: Event, at: Millis) -> Result<Stage, JourneyError> {
+        let mut next = self.clone();
+        next.apply(event, at)?;
+        *self = next;
+        Ok(self.record.stage.clone())
+    }
+
+    /// After a server restart: if the current game was started but never ended, records it as
+    /// aborted (`interrupted`) and offers the next attempt (or moves on). Returns the stage.
+    pub fn interrupted(&mut self, at: Millis) -> Result<Stage, JourneyError> {
+        match self.record.current_game() {
+            Some(g) if g.started_ms.is_some() => {
+                let log = g.log.clone();
+                self.advance(
+                    Event::GameEnded {
+                        log,
+                        outcome: GameOutcome::Aborted {
+                            reason: "interrupted".into(),
+                        },
+                    },
+                    at,
+                )
+            }
+            _ => Ok(self.record.stage.clone()),
+        }
+    }
+
+    /// What game to spawn now, if the current stage is a game.
+    pub fn game_request(&self) -> Option<GameRequest> {
+        let g = self.record.current_game()?;
+        Some(GameRequest::from_record(&self.config, &self.record, g))
+    }
+
+    /// The completion (code or redirect) once complete.
+    pub fn completion(&self) -> Option<&Completion> {
+        self.record.completion.as_ref()
+    }
+
+    fn apply(&mut self, event: Event, at: Millis) -> Result<(), JourneyError> {
+        let wrong = |e: &Event, s: &Stage| JourneyError::WrongStage {
+            event: e.name(),
+            stage: s.name(),
+        };
+        let stage = self.record.stage.clone();
+        match (&stage, event) {
+            (Stage::Landing, Event::Begin) => self.enter(Stage::Consent, at),
+            (Stage::Consent, Event::Consent { agreed }) => {
+                if agreed && self.record.condition.is_none() {
+                    return Err(JourneyError::NotAssigned);
+                }
+                self.record.consent = Some(Consent { agreed, at });
+                self.enter(
+                    if agreed {
+                        Stage::Instructions
+                    } else {
+                        Stage::Declined
+                    },
+                    at,
+                )
+            }
+            (Stage::Instructions, Event::InstructionsDone) => {
+                let first = if self.config.tutorial.enabled {
+                    Slot::Tutorial
+                } else {
+                    Slot::Training { game: 1, round: 1 }
+                };
+                self.enter(first.stage(), at)
+            }
+            (s, Event::GameStarted { log }) if s.slot().is_some() => {
+                let g = self.current_mut(&log)?;
+                if g.started_ms.is_some() {
+                    return Err(JourneyError::AlreadyStarted(log));
+                }
+                g.started_ms = Some(at);
+                Ok(())
+            }
+            (s, Event::GameEnded { log, outcome }) if s.slot().is_some() => {
+                self.end_game(log, outcome, at)
+            }
+            (Stage::Survey, Event::SurveySubmitted { answers }) => {
+                check_answers(&self.config.survey, &answers)?;
+                self.record.survey = Some(SurveyResponse { answers, at });
+                self.enter(Stage::Complete, at)
+            }
+            (s, e) => Err(wrong(&e, s)),
+        }
+    }
+
+    fn current_mut(&mut self, log: &str) -> Result<&mut GameRecord, JourneyError> {
+        let expected = self.record.current_game().map(|g| g.log.clone());
+        match self.record.games.last_mut() {
+            Some(g) if g.outcome.is_none() && g.log == log => Ok(g),
+            _ => Err(JourneyError::NotCurrentGame {
+                got: log.to_string(),
+                expected,
+            }),
+        }
+    }
+
+    fn end_game(
+        &mut self,
+        log: String,
+        outcome: GameOutcome,
+        at: Millis,
+    ) -> Result<(), JourneyError> {
+        let max_attempts = self.config.study.max_attempts;
+        let g = self.current_mut(&log)?;
+        if let (Slot::Training { .. }, GameOutcome::Finished(r)) = (g.slot, &outcome) {
+            match r.v {
+                None => {
+                    return Err(JourneyError::Observation {
+                        log,
+                        reason: "no observation v".into(),
+                    })
+                }
+                Some(v) if !(0.0..=1.0).contains(&v) => {
+                    return Err(JourneyError::Observation {
+                        log,
+                        reason: format!("v = {v} is not in [0, 1]"),
+                    })
+                }
+                Some(_) => {}
+            }
+        }
+        let retry = matches!(outcome, GameOutcome::Aborted { .. }) && g.attempt < max_attempts;
+        g.started_ms.get_or_insert(at);
+        g.ended_ms = Some(at);
+        g.outcome = Some(outcome);
+        let (slot, attempt) = (g.slot, g.attempt);
+        if retry {
+            let again = self.prepare(slot, attempt + 1)?;
+            self.record.games.push(again);
+            return Ok(());
+        }
+        let next = self.after(slot);
+        self.enter(next, at)
+    }
+
+    /// The stage after `slot`'s game.
+    fn after(&self, slot: Slot) -> Stage {
+        let t = &self.config.training;
+        let games = self.config.evaluation.games;
+        match slot {
+            Slot::Tutorial => Stage::Training { game: 1, round: 1 },
+            Slot::Training { game, round } if round < t.rounds_per_game => Stage::Training {
+                game,
+                round: round + 1,
+            },
+            Slot::Training { game, .. } if game < t.games => Stage::Training {
+                game: game + 1,
+                round: 1,
+            },
+            Slot::Training { .. } => Stage::Evaluation { game: 1 },
+            Slot::Evaluation { game } if game < games => Stage::Evaluation { game: game + 1 },
+            Slot::Evaluation { .. } if self.config.survey.is_empty() => Stage::Complete,
+            Slot::Evaluation { .. } => Stage::Survey,
+        }
+    }
+
+    /// Records entering `stage`, preparing its game or its completion.
+    fn enter(&mut self, stage: Stage, at: Millis) -> Result<(), JourneyError> {
+        if let Some(slot) = stage.slot() {
+            let g = self.prepare(slot, 1)?;
+            self.record.games.push(g);
+        }
+        if stage == Stage::Complete {
+            self.record.completion = Some(Completion {
+                code: self.config.completion.code.clone(),
+                redirect_url: self.config.completion.redirect_url.clone(),
+                at,
+            });
+        }
+        self.record.stage_times.push(StageTime {
+            stage: stage.clone(),
+            at,
+        });
+        self.record.stage = stage;
+        Ok(())
+    }
+
+    /// The pending record of attempt `attempt` at `slot`: who plays what, and the teacher's choice.
+    fn prepare(&self, slot: Slot, attempt: u32) -> Result<GameRecord, JourneyError> {
+        let c = &self.config;
+        let seed = mix(
+            mix(self.record.seed, fnv1a(slot.name().as_bytes())),
+            u64::from(attempt),
+        );
+        let log = format!("{}.{attempt}.jsonl", slot.name());
+        let both = |s: &str| vec![s.to_string(), s.to_string()];
+        let seat = |human: usize, h: &str, r: &str| {
+            let mut roles = both(r);
+            roles[human] = h.to_string();
+            roles
+        };
+        let (layout, horizon, human, robot, roles, decision) = match slot {
+            Slot::Tutorial => {
+                let t = &c.tutorial;
+                (
+                    t.layout.clone(),
+                    t.steps,
+                    t.human,
+                    t.robot.clone(),
+                    seat(t.human, "whole task", "partner"),
+                    None,
+                )
+            }
+            Slot::Evaluation { .. } => {
+                let e = &c.evaluation;
+                (
+                    e.layout.clone(),
+                    e.steps,
+                    e.human,
+                    e.partner.clone(),
+                    seat(e.human, "whole task", "partner"),
+                    None,
+                )
+            }
+            Slot::Training { game, round } => {
+                let t = &c.training;
+                let decision = match self.reuse_decision(slot) {
+                    Some(d) => d,
+                    None => self.decide((game - 1) * t.rounds_per_game + (round - 1))?,
+                };
+                let cond = self.condition().ok_or(JourneyError::NotAssigned)?;
+                let role = Role::from_index(decision.skill).unwrap_or(Role::Ingredients);
+                let (robot, roles) = match cond.teacher.0.plan() {
+                    Plan::Practice => (
+                        teaching::partner_for(role, cond.robot_expert).to_string(),
+                        seat(t.human, role.name(), role.other().name()),
+                    ),
+                    Plan::FullyAssistive => (
+                        cond.assist_robot.clone(),
+                        seat(t.human, "free", "whole task"),
+                    ),
+                    Plan::RandomActions => (
+                        cond.random_robot.clone(),
+                        seat(t.human, "whole task", "random"),
+                    ),
+                };
+                (
+                    t.layout.clone(),
+                    t.round_steps,
+                    t.human,
+                    robot,
+                    roles,
+                    Some(decision),
+                )
+            }
+        };
+        Ok(GameRecord {
+            slot,
+            attempt,
+            log,
+            layout,
+            horizon,
+            human,
+            robot,
+            roles,
+            seed,
+            decision,
+            started_ms: None,
+            ended_ms: None,
+            outcome: None,
+        })
+    }
+
+    /// A retried round keeps the decision of its first attempt (the teacher saw nothing since).
+    fn reuse_decision(&self, slot: Slot) -> Option<DecisionRecord> {
+        self.record
+            .games
+            .iter()
+            .rev()
+            .find(|g| g.slot == slot)
+            .and_then(|g| g.decision.clone())
+    }
+
+    /// The teacher's choice for 0-based teaching round `round`, from the record's observations.
+    fn decide(&self, round: u32) -> Result<DecisionRecord, JourneyError> {
+        let cond = self.condition().ok_or(JourneyError::NotAssigned)?;
+        let mut teacher = Teacher::new(TeacherConfig {
+            skills: Role::ALL.len(),
+            strategy: cond.teacher.0,
+            estimator: cond.estimator.0,
+            init_per_skill: cond.init_per_skill,
+            priors: teacher::Priors::default(),
+            role_weights: Vec::new(),
+        })?;
+        let mut observed = 0;
+        for g in &self.record.games {
+            if let (Some(d), Some(GameOutcome::Finished(r))) = (&g.decision, &g.outcome) {
+                if let Some(v) = r.v {
+                    teacher.observe(d.skill, v)?;
+                    observed += 1;
+                }
+            }
+        }
+        let mut rng =
+            bots::Rng::seed_from_u64(mix(self.record.seed ^ TEACHER_STREAM, u64::from(round)));
+        let d = teacher.decide(&mut rng);
+        Ok(DecisionRecord {
+            teacher_round: round,
+            skill: d.skill,
+            role: Role::from_index(d.skill)
+                .map_or("?", Role::name)
+                .to_string(),
+            plan: match d.plan {
+                Plan::Practice => "practice",
+                Plan::FullyAssistive => "fully-assistive",
+                Plan::RandomActions => "random-actions",
+            }
+            .into(),
+            phase: match d.phase {
+                Phase::Initial => "initial",
+                Phase::Adaptive => "adaptive",
+                Phase::Fixed => "fixed",
+            }
+            .into(),
+            p: d.p,
+            observed,
+        })
+    }
+}
+
+/// FNV-1a, 64 bit: a stable hash of an id (std's hasher is not stable across releases).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}

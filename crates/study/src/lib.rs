@@ -1,0 +1,46 @@
+//! The human-subject study as a product: the study file, each participant's journey through it,
+//! balanced assignment of conditions, the study's data directory, and the export to tidy tables.
+//!
+//! The game server (crate `server`) owns HTTP, websockets and the games themselves; this crate
+//! decides *what* each participant does next and remembers what they did. It is plain data and
+//! functions, except [`store`] (files) and [`export`] (reads files, writes CSV). Nothing here
+//! reads a clock: times come in as [`Millis`] from the caller.
+//!
+//! Layout:
+//! - [`config`]: the TOML study file ([`Config::parse`], [`Config::embedded`]); [`validate`]'s checks.
+//! - [`survey`]: questionnaire items and the check of answers.
+//! - [`participant`]: participant ids from `?participant=` or Prolific's parameters ([`Entry`]).
+//! - [`record`]: the participant's record (`study.json`): stages, games, decisions, answers.
+//! - [`journey`]: the state machine over a record ([`Journey::advance`]); [`request`]: the
+//!   [`GameRequest`] it hands the server for each game.
+//! - [`observe`]: a finished game's log to the outcome the journey records (v for training rounds).
+//! - [`assign`]: the pure balanced [`Assigner`]; [`store`]: the data directory ([`StudyStore`]).
+//! - [`export`]: the data directory to CSV tables ([`export::tables`]).
+//!
+//! **Architecture invariant:** a participant's record is the whole truth about them and is only ever
+//! replaced whole (atomically); the assignment log is append-only; no stage is entered twice, so a
+//! finished game is never replayed and a condition never changes.
+
+pub mod assign;
+pub mod config;
+pub mod export;
+pub mod journey;
+pub mod observe;
+pub mod participant;
+pub mod record;
+pub mod request;
+pub mod store;
+pub mod survey;
+mod validate;
+
+pub use assign::{Assigner, Pick};
+pub use config::{Condition, Config, ConfigError, DEFAULT_TOML};
+pub use journey::{Event, Journey, JourneyError};
+pub use observe::{game_outcome, ObserveError};
+pub use participant::{Entry, EntryError, ParticipantId, ProlificIds};
+pub use record::{
+    Assignment, GameOutcome, GameRecord, GameResult, Millis, Slot, Stage, StudyRecord,
+};
+pub use request::GameRequest;
+pub use store::{StoreError, StudyStore};
+pub use survey::{Answer, ItemKind, SurveyItem};

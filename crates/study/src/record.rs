@@ -1,0 +1,318 @@
+//! The study record: everything one participant did, as one JSON document (`study.json` in the
+//! participant's directory). It is the journey's whole state, so a record read back after a restart
+//! resumes the participant exactly where they were.
+//!
+//! Times are wall-clock milliseconds since the Unix epoch, supplied by the caller ([`Millis`]): the
+//! journey never reads a clock, which keeps it a pure, testable state machine.
+
+use crate::participant::{ParticipantId, ProlificIds};
+use crate::survey::Answer;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Wall-clock time in milliseconds since the Unix epoch, given by the caller.
+pub type Millis = u64;
+
+/// The value of a record's `format` field.
+pub const RECORD_FORMAT: &str = "coach-study-record";
+
+/// The record schema version this crate writes and reads.
+pub const RECORD_VERSION: u32 = 1;
+
+/// Where a participant is. Game numbers are 1-based, as the participant sees them.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "stage", rename_all = "kebab-case")]
+pub enum Stage {
+    /// The study's first page.
+    Landing,
+    /// The consent form.
+    Consent,
+    /// How to play.
+    Instructions,
+    /// The practice game.
+    Tutorial,
+    /// Teaching round `round` of training game `game`.
+    Training {
+        /// Training game, 1-based.
+        game: u32,
+        /// Round within the game, 1-based.
+        round: u32,
+    },
+    /// Evaluation game `game` with the unseen partner.
+    Evaluation {
+        /// Evaluation game, 1-based.
+        game: u32,
+    },
+    /// The questionnaire.
+    Survey,
+    /// Done: the completion code or redirect is shown.
+    Complete,
+    /// Consent declined: the study ended politely.
+    Declined,
+}
+
+impl Stage {
+    /// The stage kind's name (`training`, `survey`...).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Stage::Landing => "landing",
+            Stage::Consent => "consent",
+            Stage::Instructions => "instructions",
+            Stage::Tutorial => "tutorial",
+            Stage::Training { .. } => "training",
+            Stage::Evaluation { .. } => "evaluation",
+            Stage::Survey => "survey",
+            Stage::Complete => "complete",
+            Stage::Declined => "declined",
+        }
+    }
+
+    /// The game this stage plays, if it is a game stage.
+    pub fn slot(&self) -> Option<Slot> {
+        match *self {
+            Stage::Tutorial => Some(Slot::Tutorial),
+            Stage::Training { game, round } => Some(Slot::Training { game, round }),
+            Stage::Evaluation { game } => Some(Slot::Evaluation { game }),
+            _ => None,
+        }
+    }
+
+    /// Whether nothing more can happen (complete or declined).
+    pub fn is_final(&self) -> bool {
+        matches!(self, Stage::Complete | Stage::Declined)
+    }
+}
+
+/// One game of the study's schedule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Slot {
+    /// The practice game.
+    Tutorial,
+    /// A teaching round.
+    Training {
+        /// Training game, 1-based.
+        game: u32,
+        /// Round within it, 1-based.
+        round: u32,
+    },
+    /// A game with the unseen partner.
+    Evaluation {
+        /// Evaluation game, 1-based.
+        game: u32,
+    },
+}
+
+impl Slot {
+    /// A file-name-safe name: `tutorial`, `training-g2-r1`, `evaluation-g1`.
+    pub fn name(&self) -> String {
+        match self {
+            Slot::Tutorial => "tutorial".into(),
+            Slot::Training { game, round } => format!("training-g{game}-r{round}"),
+            Slot::Evaluation { game } => format!("evaluation-g{game}"),
+        }
+    }
+
+    /// The kind's name (`tutorial`, `training`, `evaluation`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Slot::Tutorial => "tutorial",
+            Slot::Training { .. } => "training",
+            Slot::Evaluation { .. } => "evaluation",
+        }
+    }
+
+    /// The stage that plays this slot.
+    pub fn stage(&self) -> Stage {
+        match *self {
+            Slot::Tutorial => Stage::Tutorial,
+            Slot::Training { game, round } => Stage::Training { game, round },
+            Slot::Evaluation { game } => Stage::Evaluation { game },
+        }
+    }
+}
+
+/// When a stage was entered.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StageTime {
+    /// The stage.
+    #[serde(flatten)]
+    pub stage: Stage,
+    /// When it was entered.
+    pub at: Millis,
+}
+
+/// The consent answer.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Consent {
+    /// Whether the participant agreed.
+    pub agreed: bool,
+    /// When.
+    pub at: Millis,
+}
+
+/// A participant's condition, and why it was chosen.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Assignment {
+    /// The participant.
+    pub participant: ParticipantId,
+    /// Condition name.
+    pub condition: String,
+    /// Its index in the study file's `conditions`.
+    pub index: usize,
+    /// Why, e.g. `least filled: counts [3,3,2]`.
+    pub reason: String,
+    /// Participants per condition before this one.
+    pub counts: Vec<u32>,
+    /// 0-based position in the study's assignment log.
+    pub sequence: u64,
+    /// When.
+    pub at: Millis,
+}
+
+/// What the teacher decided for a training round.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DecisionRecord {
+    /// 0-based teaching round over the whole training (game-major).
+    pub teacher_round: u32,
+    /// The skill index chosen (0 = ingredients, 1 = delivery).
+    pub skill: usize,
+    /// That skill's role name (the participant's role in a practice round; nominal otherwise).
+    pub role: String,
+    /// What the robot does: `practice`, `fully-assistive`, `random-actions`.
+    pub plan: String,
+    /// `initial`, `adaptive` or `fixed`.
+    pub phase: String,
+    /// The teacher's mastery estimates E[P_k] before the round, by skill index.
+    pub p: Vec<f64>,
+    /// Observations the teacher had when it decided.
+    pub observed: u32,
+}
+
+/// How a game ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "kebab-case")]
+pub enum GameOutcome {
+    /// Played to its horizon.
+    Finished(GameResult),
+    /// Cut short (disconnect timeout, shutdown, server restart); offered again up to `max_attempts`.
+    Aborted {
+        /// Why (the log's end reason or `interrupted`).
+        reason: String,
+    },
+}
+
+/// The figures of a finished game (see [`crate::observe::game_result`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GameResult {
+    /// Steps played.
+    pub steps: u32,
+    /// Soups the team delivered.
+    pub soups: u32,
+    /// Team sparse reward (the score).
+    pub sparse_total: f64,
+    /// The participant's output in the round's role (training only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub human_output: Option<u32>,
+    /// The role expert's mean output beside the same robot (training only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expert_output: Option<f64>,
+    /// The teacher's observation v ∈ [0, 1] (required for training rounds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v: Option<f64>,
+}
+
+/// One attempt at one game of the schedule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GameRecord {
+    /// Which game.
+    pub slot: Slot,
+    /// 1-based attempt at this slot.
+    pub attempt: u32,
+    /// Session-log file name inside the participant's directory.
+    pub log: String,
+    /// Layout name or path.
+    pub layout: String,
+    /// Length in steps.
+    pub horizon: u32,
+    /// The participant's player index.
+    pub human: usize,
+    /// The robot's `bots` name.
+    pub robot: String,
+    /// Role label per player index, as shown on screen.
+    pub roles: Vec<String>,
+    /// Seed of the robot's random choices.
+    pub seed: u64,
+    /// The teacher's decision (training rounds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decision: Option<DecisionRecord>,
+    /// When the game was announced as started.
+    #[serde(default)]
+    pub started_ms: Option<Millis>,
+    /// When it ended.
+    #[serde(default)]
+    pub ended_ms: Option<Millis>,
+    /// How it ended; `None` while pending or running.
+    #[serde(default)]
+    pub outcome: Option<GameOutcome>,
+}
+
+/// The survey answers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SurveyResponse {
+    /// Answer by item id.
+    pub answers: BTreeMap<String, Answer>,
+    /// When they were submitted.
+    pub at: Millis,
+}
+
+/// What the participant was given at the end.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Completion {
+    /// The completion code (may be empty).
+    pub code: String,
+    /// Where they were sent (may be empty).
+    pub redirect_url: String,
+    /// When.
+    pub at: Millis,
+}
+
+/// The whole record of one participant.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyRecord {
+    /// Always [`RECORD_FORMAT`].
+    pub format: String,
+    /// [`RECORD_VERSION`].
+    pub version: u32,
+    /// The study's name (`study.name`).
+    pub study: String,
+    /// The participant.
+    pub participant: ParticipantId,
+    /// Prolific's ids, when they came from Prolific.
+    pub prolific: Option<ProlificIds>,
+    /// The participant's seed (teacher draws, robot games), derived from the study seed and the id.
+    pub seed: u64,
+    /// When the record was created.
+    pub created_ms: Millis,
+    /// Where the participant is now.
+    pub stage: Stage,
+    /// Every stage entered, in order.
+    pub stage_times: Vec<StageTime>,
+    /// The consent answer.
+    pub consent: Option<Consent>,
+    /// The condition (assigned on consent).
+    pub condition: Option<Assignment>,
+    /// Every game attempt, in order; the last one without an outcome is the current game.
+    pub games: Vec<GameRecord>,
+    /// The survey answers.
+    pub survey: Option<SurveyResponse>,
+    /// The completion shown.
+    pub completion: Option<Completion>,
+}
+
+impl StudyRecord {
+    /// The game being played or about to be: the last attempt, if it has no outcome yet.
+    pub fn current_game(&self) -> Option<&GameRecord> {
+        self.games.last().filter(|g| g.outcome.is_none())
+    }
+}

@@ -1,0 +1,368 @@
+//! The study's data directory: one directory per participant, durable records, and the assignment log.
+//!
+//! ```text
+//! <data>/study.lock                       held (flock) while a store is open: one writer per data dir
+//! <data>/assignments.jsonl                append-only, one Assignment per line, fsynced: the truth
+//! <data>/participants/<id>/study.json     the participant's StudyRecord, replaced atomically
+//! <data>/participants/<id>/<slot>.<attempt>.jsonl   session logs, written by the server
+//! ```
+//!
+//! Single-writer design: one process owns a data directory (the advisory lock refuses a second
+//! server and is released by the OS if the process dies). Inside the process, assignment is
+//! serialised by a mutex around (read counts, pick, append + fsync, update counts), so many
+//! participants arriving at once still get balanced, unique conditions; the server may share one
+//! store between tasks (`Arc<StudyStore>`). The server keeps one [`Journey`] per participant behind
+//! its own lock and calls [`StudyStore::save`] after every change; records are written to a temp
+//! file, fsynced and renamed, so a crash leaves the old or the new record, never half of one.
+//!
+//! A crash between appending an assignment and saving the record is harmless: the assignment log
+//! wins, and [`StudyStore::assign`] hands the participant the logged condition when they return.
+
+use crate::assign::Assigner;
+use crate::config::Config;
+use crate::journey::{Journey, JourneyError};
+use crate::participant::{Entry, ParticipantId};
+use crate::record::{Assignment, Millis, StudyRecord};
+use std::collections::HashMap;
+use std::fs::{File, OpenOptions};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+
+/// Why the store cannot do what was asked.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// A file or directory could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// Another process holds the data directory.
+    #[error("{}: another coach server holds this data directory (one writer per study)", .0.display())]
+    Locked(PathBuf),
+    /// A stored record that does not parse.
+    #[error("{}: {reason}", path.display())]
+    Record {
+        /// The record file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// A bad line of the assignment log.
+    #[error("{}:{line}: {reason}", path.display())]
+    Assignments {
+        /// The log.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// Why.
+        reason: String,
+    },
+    /// The journey refused (e.g. a record of another study).
+    #[error(transparent)]
+    Journey(#[from] JourneyError),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> StoreError + '_ {
+    move |source| StoreError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// What the assignment mutex guards.
+struct Assignments {
+    counts: Vec<u32>,
+    by_participant: HashMap<ParticipantId, Assignment>,
+    file: File,
+}
+
+/// A study's data directory, open for writing.
+pub struct StudyStore {
+    root: PathBuf,
+    config: Arc<Config>,
+    assigner: Assigner,
+    assignments: Mutex<Assignments>,
+    entering: Mutex<()>,
+    temp_counter: AtomicU64,
+    _lock: File,
+}
+
+impl std::fmt::Debug for StudyStore {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StudyStore")
+            .field("root", &self.root)
+            .finish_non_exhaustive()
+    }
+}
+
+impl StudyStore {
+    /// Opens (creating if needed) the data directory `root` for the study `config`: takes the lock,
+    /// reads the assignment log (dropping a cut-off last line) and checks it names only known conditions.
+    pub fn open(root: impl Into<PathBuf>, config: Arc<Config>) -> Result<StudyStore, StoreError> {
+        let root = root.into();
+        let participants = root.join("participants");
+        std::fs::create_dir_all(&participants).map_err(io(&participants))?;
+        let lock_path = root.join("study.lock");
+        let lock = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(io(&lock_path))?;
+        lock_exclusive(&lock, &lock_path)?;
+        let log_path = root.join("assignments.jsonl");
+        let (counts, by_participant) = read_assignments(&log_path, &config)?;
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&log_path)
+            .map_err(io(&log_path))?;
+        let assigner = Assigner::new(config.condition_names(), config.study.seed);
+        Ok(StudyStore {
+            root,
+            config,
+            assigner,
+            assignments: Mutex::new(Assignments {
+                counts,
+                by_participant,
+                file,
+            }),
+            entering: Mutex::new(()),
+            temp_counter: AtomicU64::new(0),
+            _lock: lock,
+        })
+    }
+
+    /// The data directory.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// The study file the store serves.
+    pub fn config(&self) -> &Arc<Config> {
+        &self.config
+    }
+
+    /// The participant's directory (their record and their games' logs).
+    pub fn participant_dir(&self, id: &ParticipantId) -> PathBuf {
+        self.root.join("participants").join(id.as_str())
+    }
+
+    /// Where the server writes the log of game `log` (a [`crate::GameRequest::log`]).
+    pub fn log_path(&self, id: &ParticipantId, log: &str) -> PathBuf {
+        self.participant_dir(id).join(log)
+    }
+
+    /// The participant's journey, if they have been here before.
+    pub fn load(&self, id: &ParticipantId) -> Result<Option<Journey>, StoreError> {
+        let path = self.participant_dir(id).join("study.json");
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(io(&path)(e)),
+        };
+        let record: StudyRecord = serde_json::from_str(&text).map_err(|e| StoreError::Record {
+            path: path.clone(),
+            reason: e.to_string(),
+        })?;
+        Ok(Some(Journey::resume(Arc::clone(&self.config), record)?))
+    }
+
+    /// The arriving participant's journey: resumed if they have a record, else new (and saved).
+    pub fn enter(&self, entry: &Entry, at: Millis) -> Result<Journey, StoreError> {
+        let _guard = lock(&self.entering);
+        if let Some(j) = self.load(&entry.participant)? {
+            return Ok(j);
+        }
+        let j = Journey::new(Arc::clone(&self.config), entry, at);
+        self.save(&j)?;
+        Ok(j)
+    }
+
+    /// Writes the journey's record atomically (temp file, fsync, rename, fsync of the directory).
+    pub fn save(&self, journey: &Journey) -> Result<(), StoreError> {
+        let record = journey.record();
+        let dir = self.participant_dir(&record.participant);
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let n = self.temp_counter.fetch_add(1, Ordering::Relaxed);
+        let tmp = dir.join(format!(".study.json.tmp{n}"));
+        let text = serde_json::to_string_pretty(record).map_err(|e| StoreError::Record {
+            path: tmp.clone(),
+            reason: e.to_string(),
+        })?;
+        let mut f = File::create(&tmp).map_err(io(&tmp))?;
+        f.write_all(text.as_bytes()).map_err(io(&tmp))?;
+        f.write_all(b"\n").map_err(io(&tmp))?;
+        f.sync_all().map_err(io(&tmp))?;
+        drop(f);
+        let path = dir.join("study.json");
+        std::fs::rename(&tmp, &path).map_err(io(&path))?;
+        sync_dir(&dir)
+    }
+
+    /// The participant's condition: the one already logged for them, or a new balanced pick that is
+    /// appended (and fsynced) to the assignment log before it is given. The journey is updated and saved.
+    pub fn assign(&self, journey: &mut Journey, at: Millis) -> Result<Assignment, StoreError> {
+        let id = journey.record().participant.clone();
+        let assignment = {
+            let mut a = lock(&self.assignments);
+            match a.by_participant.get(&id) {
+                Some(existing) => existing.clone(),
+                None => {
+                    let sequence = a.by_participant.len() as u64;
+                    let pick = self.assigner.pick(&a.counts, sequence);
+                    let assignment = Assignment {
+                        participant: id.clone(),
+                        condition: self.config.conditions[pick.index].name.clone(),
+                        index: pick.index,
+                        reason: pick.reason,
+                        counts: a.counts.clone(),
+                        sequence,
+                        at,
+                    };
+                    let path = self.root.join("assignments.jsonl");
+                    let mut line =
+                        serde_json::to_string(&assignment).map_err(|e| StoreError::Record {
+                            path: path.clone(),
+                            reason: e.to_string(),
+                        })?;
+                    line.push('\n');
+                    a.file.write_all(line.as_bytes()).map_err(io(&path))?;
+                    a.file.sync_data().map_err(io(&path))?;
+                    a.counts[pick.index] += 1;
+                    a.by_participant.insert(id, assignment.clone());
+                    assignment
+                }
+            }
+        };
+        journey.assign(assignment.clone())?;
+        self.save(journey)?;
+        Ok(assignment)
+    }
+
+    /// Participants per condition so far (study-file order).
+    pub fn counts(&self) -> Vec<u32> {
+        lock(&self.assignments).counts.clone()
+    }
+
+    /// Every assignment so far, in log order.
+    pub fn assignments(&self) -> Vec<Assignment> {
+        let mut all: Vec<Assignment> = lock(&self.assignments)
+            .by_participant
+            .values()
+            .cloned()
+            .collect();
+        all.sort_by_key(|a| a.sequence);
+        all
+    }
+
+    /// Every participant with a directory, sorted.
+    pub fn participants(&self) -> Result<Vec<ParticipantId>, StoreError> {
+        list_participants(&self.root)
+    }
+}
+
+/// The participants under `<root>/participants`, sorted (directories whose name is not a valid id
+/// are not participants and are skipped).
+pub(crate) fn list_participants(root: &Path) -> Result<Vec<ParticipantId>, StoreError> {
+    let dir = root.join("participants");
+    let mut ids: Vec<ParticipantId> = std::fs::read_dir(&dir)
+        .map_err(io(&dir))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_dir())
+        .filter_map(|e| ParticipantId::new(e.file_name().to_str()?).ok())
+        .collect();
+    ids.sort();
+    Ok(ids)
+}
+
+/// A poisoned mutex still guards consistent data here (every critical section either completes its
+/// writes or returns before changing anything), so recover the guard rather than panic.
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Reads the assignment log; a cut-off last line (a crash mid-append) is cut from the file.
+fn read_assignments(
+    path: &Path,
+    config: &Config,
+) -> Result<(Vec<u32>, HashMap<ParticipantId, Assignment>), StoreError> {
+    let mut counts = vec![0u32; config.conditions.len()];
+    let mut by_participant = HashMap::new();
+    let mut text = String::new();
+    match File::open(path) {
+        Ok(mut f) => {
+            f.read_to_string(&mut text).map_err(io(path))?;
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((counts, by_participant)),
+        Err(e) => return Err(io(path)(e)),
+    }
+    if !text.is_empty() && !text.ends_with('\n') {
+        let keep = text.rfind('\n').map_or(0, |i| i + 1);
+        text.truncate(keep);
+        let f = OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(io(path))?;
+        f.set_len(keep as u64).map_err(io(path))?;
+        f.sync_all().map_err(io(path))?;
+    }
+    let bad = |line: usize, reason: String| StoreError::Assignments {
+        path: path.to_path_buf(),
+        line,
+        reason,
+    };
+    for (i, l) in text.lines().enumerate() {
+        if l.trim().is_empty() {
+            continue;
+        }
+        let a: Assignment = serde_json::from_str(l).map_err(|e| bad(i + 1, e.to_string()))?;
+        match config.condition(&a.condition) {
+            Some((idx, _)) if idx == a.index => counts[idx] += 1,
+            _ => {
+                return Err(bad(
+                    i + 1,
+                    format!("condition {:?} (index {}) is not in the study file; conditions cannot change mid-study", a.condition, a.index),
+                ))
+            }
+        }
+        if by_participant.insert(a.participant.clone(), a).is_some() {
+            return Err(bad(
+                i + 1,
+                "a second assignment for the same participant".into(),
+            ));
+        }
+    }
+    Ok((counts, by_participant))
+}
+
+#[cfg(unix)]
+fn lock_exclusive(file: &File, path: &Path) -> Result<(), StoreError> {
+    use rustix::fs::{flock, FlockOperation};
+    match flock(file, FlockOperation::NonBlockingLockExclusive) {
+        Ok(()) => Ok(()),
+        Err(e) if e == rustix::io::Errno::WOULDBLOCK => Err(StoreError::Locked(path.to_path_buf())),
+        Err(e) => Err(io(path)(e.into())),
+    }
+}
+
+/// Without flock the single-writer rule is only documented.
+#[cfg(not(unix))]
+fn lock_exclusive(_file: &File, _path: &Path) -> Result<(), StoreError> {
+    Ok(())
+}
+
+#[cfg(unix)]
+fn sync_dir(dir: &Path) -> Result<(), StoreError> {
+    File::open(dir).and_then(|d| d.sync_all()).map_err(io(dir))
+}
+
+#[cfg(not(unix))]
+fn sync_dir(_dir: &Path) -> Result<(), StoreError> {
+    Ok(())
+}

@@ -1,0 +1,213 @@
+//! The checks a study file must pass after it has parsed: ranges, cross-field rules, and the names
+//! that other crates own (layouts through `layouts::find`, robots through `bots::build` on the
+//! layout they will play). Errors are (field path, reason); [`crate::Config::parse`] adds the file.
+
+use crate::config::Config;
+use kitchen::Kitchen;
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+type Check = Result<(), (String, String)>;
+
+fn bad(field: &str, reason: impl Into<String>) -> Check {
+    Err((field.to_string(), reason.into()))
+}
+
+/// Every check, in file order, stopping at the first problem.
+pub(crate) fn check(c: &Config, layout_dirs: &[PathBuf]) -> Check {
+    check_numbers(c)?;
+    check_people(c)?;
+    check_conditions(c)?;
+    crate::survey::check_items(&c.survey)?;
+    check_games(c, layout_dirs)
+}
+
+fn check_numbers(c: &Config) -> Check {
+    if c.study.name.trim().is_empty() {
+        return bad("study.name", "must not be empty");
+    }
+    if !(20..=2000).contains(&c.study.tick_ms) {
+        return bad(
+            "study.tick_ms",
+            format!("{} ms; use 20 to 2000", c.study.tick_ms),
+        );
+    }
+    if c.study.max_attempts == 0 {
+        return bad(
+            "study.max_attempts",
+            "must be at least 1 (the first attempt)",
+        );
+    }
+    let t = &c.training;
+    if !(1..=100).contains(&t.games) {
+        return bad("training.games", format!("{}; use 1 to 100", t.games));
+    }
+    if !(1..=50).contains(&t.rounds_per_game) {
+        return bad(
+            "training.rounds_per_game",
+            format!("{}; use 1 to 50", t.rounds_per_game),
+        );
+    }
+    let steps = [
+        ("tutorial.steps", c.tutorial.steps, c.tutorial.enabled),
+        ("training.round_steps", t.round_steps, true),
+        ("evaluation.steps", c.evaluation.steps, true),
+    ];
+    for (field, n, used) in steps {
+        if used && !(1..=100_000).contains(&n) {
+            return bad(field, format!("{n} steps; use 1 to 100000"));
+        }
+    }
+    if !(1..=100).contains(&c.evaluation.games) {
+        return bad(
+            "evaluation.games",
+            format!("{}; use 1 to 100", c.evaluation.games),
+        );
+    }
+    Ok(())
+}
+
+fn check_people(c: &Config) -> Check {
+    let url = &c.completion.redirect_url;
+    if !(url.is_empty() || url.starts_with("https://") || url.starts_with("http://")) {
+        return bad(
+            "completion.redirect_url",
+            format!("{url:?} is not an http(s) URL"),
+        );
+    }
+    if c.prolific.required && !c.prolific.enabled {
+        return bad("prolific.required", "needs prolific.enabled = true");
+    }
+    if c.prolific.required && c.completion.code.is_empty() && url.is_empty() {
+        return bad(
+            "completion",
+            "a Prolific study needs completion.code or completion.redirect_url (participants are paid by it)",
+        );
+    }
+    let token = &c.admin.token;
+    if !token.is_empty() && token.chars().count() < 16 {
+        return bad(
+            "admin.token",
+            "shorter than 16 characters; prefer admin.token_env",
+        );
+    }
+    let env = &c.admin.token_env;
+    if !env
+        .chars()
+        .all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
+    {
+        return bad(
+            "admin.token_env",
+            format!("{env:?} is not an environment variable name"),
+        );
+    }
+    Ok(())
+}
+
+fn check_conditions(c: &Config) -> Check {
+    if c.conditions.is_empty() {
+        return bad("conditions", "a study needs at least one condition");
+    }
+    for (i, cond) in c.conditions.iter().enumerate() {
+        let name = &cond.name;
+        if name.is_empty()
+            || !name
+                .chars()
+                .all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_')
+        {
+            return bad(
+                &format!("conditions[{i}].name"),
+                format!("{name:?} must be non-empty letters, digits, '-' and '_'"),
+            );
+        }
+        if c.conditions[..i].iter().any(|o| &o.name == name) {
+            return bad(
+                &format!("conditions[{i}].name"),
+                format!("{name:?} is used by an earlier condition"),
+            );
+        }
+        if cond.init_per_skill > 20 {
+            return bad(
+                &format!("conditions[{i}].init_per_skill"),
+                format!("{}; use 0 to 20", cond.init_per_skill),
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Resolves every layout once and builds every robot on the layout it plays.
+fn check_games(c: &Config, layout_dirs: &[PathBuf]) -> Check {
+    let mut kitchens: HashMap<String, Kitchen> = HashMap::new();
+    let mut kitchen = |field: &str, name: &str| -> Result<Kitchen, (String, String)> {
+        if let Some(k) = kitchens.get(name) {
+            return Ok(k.clone());
+        }
+        let layout =
+            layouts::find(name, layout_dirs).map_err(|e| (field.to_string(), e.to_string()))?;
+        let k = Kitchen::new(layout).map_err(|e| (field.to_string(), e.to_string()))?;
+        if k.num_players() != 2 {
+            return Err((
+                field.to_string(),
+                format!("layout {name:?} has {} players; study games are for one participant and one robot", k.num_players()),
+            ));
+        }
+        kitchens.insert(name.to_string(), k.clone());
+        Ok(k)
+    };
+    let robot = |field: &str, name: &str, k: &Kitchen| -> Check {
+        bots::build(name, k)
+            .map(|_| ())
+            .map_err(|e| (field.to_string(), e.to_string()))
+    };
+    let human = |field: &str, h: usize| -> Check {
+        if h > 1 {
+            return bad(
+                field,
+                format!("player index {h}; a two-player layout has 0 and 1"),
+            );
+        }
+        Ok(())
+    };
+    if c.tutorial.enabled {
+        let k = kitchen("tutorial.layout", &c.tutorial.layout)?;
+        human("tutorial.human", c.tutorial.human)?;
+        robot("tutorial.robot", &c.tutorial.robot, &k)?;
+    }
+    let k = kitchen("training.layout", &c.training.layout)?;
+    human("training.human", c.training.human)?;
+    for (i, cond) in c.conditions.iter().enumerate() {
+        for r in cond.robots() {
+            let field = match cond.teacher.0.plan() {
+                teacher::Plan::FullyAssistive => format!("conditions[{i}].assist_robot"),
+                teacher::Plan::RandomActions => format!("conditions[{i}].random_robot"),
+                teacher::Plan::Practice => format!("conditions[{i}].robot_expert"),
+            };
+            robot(&field, &r, &k)?;
+        }
+    }
+    let k = kitchen("evaluation.layout", &c.evaluation.layout)?;
+    human("evaluation.human", c.evaluation.human)?;
+    let partner = &c.evaluation.partner;
+    robot("evaluation.partner", partner, &k)?;
+    if c.tutorial.enabled && &c.tutorial.robot == partner {
+        return bad(
+            "evaluation.partner",
+            format!(
+                "{partner:?} is also the tutorial robot; the evaluation partner must be unseen"
+            ),
+        );
+    }
+    if let Some((i, _)) = c
+        .conditions
+        .iter()
+        .enumerate()
+        .find(|(_, cond)| cond.robots().contains(partner))
+    {
+        return bad(
+            "evaluation.partner",
+            format!("{partner:?} is a training robot of conditions[{i}]; the evaluation partner must be unseen"),
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,132 @@
+//! The study file: the embedded default is valid, and each kind of bad file is rejected with the
+//! field path and the reason.
+
+use study::{Config, DEFAULT_TOML};
+
+#[test]
+fn embedded_default_is_valid_and_as_documented() {
+    let c = Config::embedded().unwrap();
+    assert_eq!(
+        c.condition_names(),
+        ["student-aware", "fully-assistive", "random"]
+    );
+    assert_eq!(c.conditions[0].teacher.0, teacher::Strategy::Thompson);
+    assert_eq!(c.conditions[1].teacher.0, teacher::Strategy::FullyAssistive);
+    assert_eq!(c.conditions[2].teacher.0, teacher::Strategy::Random);
+    assert_eq!((c.training.games, c.evaluation.games), (5, 1));
+    assert_eq!(c.training_rounds(), 10);
+    assert_eq!(c.evaluation.partner, "greedy");
+    assert!(c.survey.iter().any(|i| i.kind == study::ItemKind::Text));
+    assert!(c
+        .survey
+        .iter()
+        .any(|i| i.kind == study::ItemKind::Likert && i.scale == Some(7)));
+}
+
+#[test]
+fn minimal_file_takes_section_defaults() {
+    let c = Config::parse(
+        "min.toml",
+        "[[conditions]]\nname = \"rr\"\nteacher = \"round-robin\"\n",
+    )
+    .unwrap();
+    assert_eq!(c.training.games, 5);
+    assert_eq!(
+        c.conditions[0].robots(),
+        ["expert-delivery", "expert-ingredients"]
+    );
+    assert!(c.survey.is_empty());
+}
+
+/// (what to replace in the default, replacement, expected text of the error)
+const BAD: &[(&str, &str, &str)] = &[
+    ("teacher = \"fully-assistive\"", "teacher = \"thomson\"", "conditions[1].teacher: unknown strategy \"thomson\" (known: thompson,"),
+    ("tick_ms = 150", "tick_ms = 150\ntick = 3", "study.tick: unknown field `tick`"),
+    ("name = \"random\"\nteacher = \"random\"", "name = \"random\"\nteacher = \"random\"\nestimator = \"kalman\"", "conditions[2].estimator: unknown estimator \"kalman\""),
+    ("tick_ms = 150", "tick_ms = 5", "study.tick_ms: 5 ms; use 20 to 2000"),
+    ("games = 5", "games = \"five\"", "training.games: invalid type: string \"five\""),
+    ("layout = \"teaching_kitchen\"\ngames = 5", "layout = \"no_such_kitchen\"\ngames = 5", "training.layout: no layout named 'no_such_kitchen'"),
+    ("robot = \"stay\"", "robot = \"robbie\"", "tutorial.robot: unknown agent `robbie`"),
+    ("partner = \"greedy\"", "partner = \"expert-delivery\"", "evaluation.partner: \"expert-delivery\" is a training robot of conditions[0]"),
+    ("partner = \"greedy\"", "partner = \"stay\"", "evaluation.partner: \"stay\" is also the tutorial robot"),
+    ("human = 0\n\n[evaluation]", "human = 2\n\n[evaluation]", "training.human: player index 2"),
+    ("name = \"random\"", "name = \"student-aware\"", "conditions[2].name: \"student-aware\" is used by an earlier condition"),
+    ("scale = 7\nanchors = [\"Strongly disagree\", \"Strongly agree\"]\n\n[[survey]]\nid = \"roles_clear\"", "anchors = [\"Strongly disagree\", \"Strongly agree\"]\n\n[[survey]]\nid = \"roles_clear\"", "survey[0].scale: a likert item needs a scale"),
+    ("max_chars = 2000", "max_chars = 2000\nscale = 5", "survey[3].scale: only likert items take a scale"),
+    ("redirect_url = \"\"", "redirect_url = \"ftp://example.org\"", "completion.redirect_url: \"ftp://example.org\" is not an http(s) URL"),
+    ("code = \"COACH-DONE\"\n", "code = \"\"\n", "__prolific_required__"),
+    ("token_env = \"COACH_ADMIN_TOKEN\"", "token = \"short\"", "admin.token: shorter than 16 characters"),
+    ("[[conditions]]\nname = \"student-aware\"", "[[conditions]]\nnam = \"student-aware\"", "conditions[0].nam: unknown field `nam`"),
+];
+
+#[test]
+fn bad_files_name_field_and_reason() {
+    for (from, to, want) in BAD {
+        assert!(
+            DEFAULT_TOML.contains(from),
+            "test case anchor {from:?} not in the default file"
+        );
+        let mut text = DEFAULT_TOML.replacen(from, to, 1);
+        let want = if *want == "__prolific_required__" {
+            text = text.replacen("required = false", "required = true", 1);
+            "completion: a Prolific study needs completion.code or completion.redirect_url"
+        } else {
+            want
+        };
+        let err = Config::parse("study.toml", &text)
+            .expect_err(want)
+            .to_string();
+        assert!(err.starts_with("study.toml"), "{err}");
+        assert!(err.contains(want), "expected {want:?} in:\n{err}");
+    }
+}
+
+#[test]
+fn syntax_errors_give_the_line() {
+    let text = DEFAULT_TOML.replacen("seed = 20221214", "seed = = 3", 1);
+    let line = DEFAULT_TOML
+        .lines()
+        .position(|l| l.starts_with("seed ="))
+        .unwrap()
+        + 1;
+    let err = Config::parse("study.toml", &text).unwrap_err();
+    assert_eq!(err.line, Some(line), "{err}");
+    assert!(
+        err.to_string().starts_with(&format!("study.toml:{line}:")),
+        "{err}"
+    );
+}
+
+#[test]
+fn missing_conditions_are_rejected() {
+    let err = Config::parse("s.toml", "[study]\nname = \"x\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("conditions"), "{err}");
+    let err = Config::parse("s.toml", "conditions = []\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("conditions: a study needs at least one condition"),
+        "{err}"
+    );
+}
+
+#[test]
+fn admin_token_from_file_or_environment() {
+    let c = Config::embedded().unwrap();
+    assert_eq!(
+        c.admin_token(|k| (k == "COACH_ADMIN_TOKEN").then(|| "s3cret-s3cret-s3cret".to_string()))
+            .as_deref(),
+        Some("s3cret-s3cret-s3cret")
+    );
+    assert_eq!(c.admin_token(|_| None), None);
+    assert_eq!(c.admin_token(|_| Some("  ".into())), None);
+    let text = DEFAULT_TOML.replacen(
+        "token_env = \"COACH_ADMIN_TOKEN\"",
+        "token = \"0123456789abcdef\"",
+        1,
+    );
+    let c = Config::parse("s.toml", &text).unwrap();
+    assert_eq!(c.admin_token(|_| None).as_deref(), Some("0123456789abcdef"));
+}

@@ -1,0 +1,190 @@
+//! The exporter on a synthetic data directory: two participants driven through the journey with
+//! real bot-played session logs, exported to tables and CSV.
+
+mod common;
+
+use common::{entry, play_log, Scratch};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use study::*;
+
+/// Drives one participant through the whole study, the participant's seat played by bots.
+fn run_participant(store: &StudyStore, id: &str) -> Journey {
+    let cache = teaching::ReferenceCache::new();
+    let mut j = store.enter(&entry(id), 1).unwrap();
+    j.advance(Event::Begin, 2).unwrap();
+    store.assign(&mut j, 3).unwrap();
+    j.advance(Event::Consent { agreed: true }, 4).unwrap();
+    j.advance(Event::InstructionsDone, 5).unwrap();
+    let mut at = 10;
+    while let Some(req) = j.game_request() {
+        j.advance(
+            Event::GameStarted {
+                log: req.log.clone(),
+            },
+            at,
+        )
+        .unwrap();
+        let human = req.observed_role.clone().unwrap_or_else(|| "expert".into());
+        let path = store.log_path(&j.record().participant, &req.log);
+        let log = play_log(&req, &human, &path);
+        let kitchen = kitchen::Kitchen::new(layouts::find(&req.layout, &[]).unwrap()).unwrap();
+        let outcome = game_outcome(&log, &req, &kitchen, &cache, 2).unwrap();
+        j.advance(
+            Event::GameEnded {
+                log: req.log.clone(),
+                outcome,
+            },
+            at + 1,
+        )
+        .unwrap();
+        store.save(&j).unwrap();
+        at += 10;
+    }
+    assert_eq!(j.stage(), &Stage::Survey);
+    let mut answers = BTreeMap::new();
+    for (k, item) in ["robot_helped", "roles_clear", "teammate"]
+        .iter()
+        .enumerate()
+    {
+        answers.insert(item.to_string(), Answer::Point(k as u32 + 3));
+    }
+    answers.insert("comments".into(), Answer::Text("fun, \"really\"".into()));
+    j.advance(Event::SurveySubmitted { answers }, at).unwrap();
+    store.save(&j).unwrap();
+    j
+}
+
+#[test]
+fn tables_gather_a_synthetic_study() {
+    let dir = Scratch::new("export");
+    // A shorter study keeps the bot games quick: 2 training games of 2 rounds of 60 steps.
+    let text = DEFAULT_TOML
+        .replacen("games = 5", "games = 2", 1)
+        .replacen("round_steps = 200", "round_steps = 60", 1)
+        .replacen("steps = 200", "steps = 30", 1)
+        .replacen("steps = 400", "steps = 60", 1);
+    let config = Arc::new(Config::parse("short.toml", &text).unwrap());
+    let store = StudyStore::open(&dir.0, Arc::clone(&config)).unwrap();
+    let a = run_participant(&store, "alice");
+    let b = run_participant(&store, "bob");
+    // A third participant who declined: a participants row, nothing else.
+    let mut c = store.enter(&entry("carol"), 1).unwrap();
+    c.advance(Event::Begin, 2).unwrap();
+    c.advance(Event::Consent { agreed: false }, 3).unwrap();
+    store.save(&c).unwrap();
+    drop(store);
+
+    let t = export::tables(&dir.0).unwrap();
+    let ids: Vec<&str> = t
+        .participants
+        .iter()
+        .map(|p| p.participant.as_str())
+        .collect();
+    assert_eq!(ids, ["alice", "bob", "carol"]);
+    assert_eq!(t.participants[2].consent, Some(false));
+    assert_eq!(t.participants[2].stage, "declined");
+    assert_eq!(t.participants[0].stage, "complete");
+    assert_ne!(
+        t.participants[0].condition, t.participants[1].condition,
+        "balanced: two people, two conditions"
+    );
+    // 1 tutorial + 4 rounds + 1 evaluation each.
+    assert_eq!(t.games.len(), 12);
+    assert!(t.games.iter().all(|g| g.status == "finished"));
+    let steps: u32 = t.games.iter().map(|g| g.steps.unwrap()).sum();
+    assert_eq!(t.steps.len() as u32, steps, "one step row per logged step");
+    assert_eq!(steps, 2 * (30 + 4 * 60 + 60));
+    let training: Vec<&export::GameRow> = t.games.iter().filter(|g| g.kind == "training").collect();
+    assert_eq!(t.decisions.len(), training.len());
+    for (d, g) in t.decisions.iter().zip(&training) {
+        assert_eq!(
+            (d.participant.as_str(), d.game, d.round),
+            (g.participant.as_str(), g.game, g.round)
+        );
+        assert_eq!(d.v, g.v);
+        assert!(g.v.is_some_and(|v| (0.0..=1.0).contains(&v)));
+        if d.plan == "practice" {
+            assert_eq!(g.human_role, d.role);
+        }
+    }
+    for j in [&a, &b] {
+        let rows: Vec<_> = t
+            .games
+            .iter()
+            .filter(|g| g.participant == j.record().participant.as_str())
+            .collect();
+        let rec_soups: Vec<u32> = j
+            .record()
+            .games
+            .iter()
+            .map(|g| match &g.outcome {
+                Some(GameOutcome::Finished(r)) => r.soups,
+                _ => u32::MAX,
+            })
+            .collect();
+        assert_eq!(
+            rows.iter().map(|g| g.soups.unwrap()).collect::<Vec<_>>(),
+            rec_soups
+        );
+    }
+    assert_eq!(t.surveys.len(), 8);
+
+    let out = Scratch::new("csv");
+    let paths = t.write_csv(&out.0).unwrap();
+    assert_eq!(paths.len(), 5);
+    let games = std::fs::read_to_string(out.0.join("games.csv")).unwrap();
+    assert_eq!(games.lines().count(), 13);
+    assert!(games.starts_with("participant,condition,kind,game,round,attempt,log,"));
+    let surveys = std::fs::read_to_string(out.0.join("surveys.csv")).unwrap();
+    assert!(
+        surveys.contains("\"fun, \"\"really\"\"\""),
+        "text answers are quoted:\n{surveys}"
+    );
+    // An empty table still has the same header the rows would have had.
+    let empty = export::Tables::default();
+    let out2 = Scratch::new("csv-empty");
+    empty.write_csv(&out2.0).unwrap();
+    for name in [
+        "participants.csv",
+        "games.csv",
+        "steps.csv",
+        "decisions.csv",
+        "surveys.csv",
+    ] {
+        let full = std::fs::read_to_string(out.0.join(name)).unwrap();
+        let bare = std::fs::read_to_string(out2.0.join(name)).unwrap();
+        assert_eq!(full.lines().next(), bare.lines().next(), "{name} header");
+    }
+}
+
+#[test]
+fn a_finished_game_without_its_log_is_an_error() {
+    let dir = Scratch::new("export-missing");
+    let store = StudyStore::open(&dir.0, Arc::new(Config::embedded().unwrap())).unwrap();
+    let mut j = store.enter(&entry("dave"), 1).unwrap();
+    j.advance(Event::Begin, 2).unwrap();
+    store.assign(&mut j, 3).unwrap();
+    j.advance(Event::Consent { agreed: true }, 4).unwrap();
+    j.advance(Event::InstructionsDone, 5).unwrap();
+    let req = j.game_request().unwrap();
+    let outcome = GameOutcome::Finished(GameResult {
+        steps: 1,
+        soups: 0,
+        sparse_total: 0.0,
+        human_output: None,
+        expert_output: None,
+        v: None,
+    });
+    j.advance(
+        Event::GameEnded {
+            log: req.log.clone(),
+            outcome,
+        },
+        6,
+    )
+    .unwrap();
+    store.save(&j).unwrap();
+    let err = export::tables(&dir.0).unwrap_err().to_string();
+    assert!(err.contains("tutorial.1.jsonl"), "{err}");
+}

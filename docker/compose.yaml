@@ -1,0 +1,52 @@
+# The study server, its data volume, and (profile "https") Caddy in front of it with automatic TLS.
+#   docker compose -f docker/compose.yaml up -d --build                 # HTTP on 127.0.0.1:8080
+#   COACH_DOMAIN=study.example.org docker compose -f docker/compose.yaml --profile https up -d --build
+# See docker/README.md.
+name: coach
+
+services:
+  coach:
+    build:
+      context: ..
+      dockerfile: docker/Dockerfile
+    image: coach:latest
+    restart: unless-stopped
+    # Only this host reaches the server directly; participants come in through Caddy.
+    ports:
+      - "127.0.0.1:8080:8080"
+    volumes:
+      - coach-data:/data
+    environment:
+      RUST_LOG: ${RUST_LOG:-info}
+      COACH_ADMIN_TOKEN: ${COACH_ADMIN_TOKEN:-}
+    # Time for every running game to write its end record after SIGTERM.
+    stop_grace_period: 30s
+    healthcheck:
+      test: ["CMD", "curl", "-fsS", "http://127.0.0.1:8080/healthz"]
+      interval: 30s
+      timeout: 3s
+      retries: 3
+      start_period: 10s
+
+  caddy:
+    image: caddy:2
+    profiles: ["https"]
+    restart: unless-stopped
+    ports:
+      - "80:80"
+      - "443:443"
+      - "443:443/udp"
+    environment:
+      COACH_DOMAIN: ${COACH_DOMAIN:-localhost}
+    volumes:
+      - ./Caddyfile:/etc/caddy/Caddyfile:ro
+      - caddy-data:/data
+      - caddy-config:/config
+    depends_on:
+      coach:
+        condition: service_healthy
+
+volumes:
+  coach-data:
+  caddy-data:
+  caddy-config:
