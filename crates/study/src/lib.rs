@@ -7,7 +7,7 @@
 //! reads a clock: times come in as [`Millis`] from the caller.
 //!
 //! Layout:
-//! - [`config`]: the TOML study file ([`Config::parse`], [`Config::embedded`]); [`validate`]'s checks.
+//! - [`config`]: the TOML study file ([`Config::parse`], [`Config::embedded`]); `validate`: its checks.
 //! - [`survey`]: questionnaire items and the check of answers.
 //! - [`participant`]: participant ids from `?participant=` or Prolific's parameters ([`Entry`]).
 //! - [`record`]: the participant's record (`study.json`): stages, games, decisions, answers.
