@@ -25,7 +25,10 @@ const PAIRS: [(&str, &str); 6] = [
 ];
 
 fn main() {
-    let seeds: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(5);
+    let seeds: u64 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5);
     print!("{:<26}", "layout");
     for (a, b) in PAIRS {
         print!(" {:>22}", format!("{a}+{b}"));
@@ -43,7 +46,14 @@ fn main() {
             for seed in 0..seeds {
                 let mut agents = vec![build(a, &kitchen).unwrap(), build(b, &kitchen).unwrap()];
                 let mut rng = Rng::seed_from_u64(seed);
-                let t = run_episode(&kitchen, &mut agents, kitchen.start_state(), 400, &mut rng, |_, _, _, _, _| {});
+                let t = run_episode(
+                    &kitchen,
+                    &mut agents,
+                    kitchen.start_state(),
+                    400,
+                    &mut rng,
+                    |_, _, _, _, _| {},
+                );
                 total += t.sparse;
             }
             print!(" {:>22.1}", total / seeds as f64);

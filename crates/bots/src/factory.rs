@@ -138,9 +138,10 @@ fn greedy_options(agent: &str, params: &[&str]) -> Result<GreedyOptions, BotErro
 /// Reads a fixed plan: a JSON list whose entries are `[dx, dy]` unit moves, `[0, 0]` (STAY) or
 /// `"interact"` (the reference's action JSON, decoded by [`kitchen::action_from_json`]).
 pub fn parse_plan(json_text: &str) -> Result<Vec<Action>, BotError> {
-    let value: serde_json::Value = serde_json::from_str(json_text).map_err(|e| BotError::BadPlan {
-        why: format!("not JSON: {e}"),
-    })?;
+    let value: serde_json::Value =
+        serde_json::from_str(json_text).map_err(|e| BotError::BadPlan {
+            why: format!("not JSON: {e}"),
+        })?;
     let list = value.as_array().ok_or_else(|| BotError::BadPlan {
         why: "expected a JSON list of actions".into(),
     })?;

@@ -211,14 +211,20 @@ impl Agent for Greedy {
                     .map(|g| self.planner.plan_cost(start, *g).unwrap_or(u32::MAX) as f64)
                     .collect();
                 let g = self.goals[boltzmann(&costs, t, rng)];
-                (g, self.planner.first_action(start, g).unwrap_or(Action::Stay))
+                (
+                    g,
+                    self.planner.first_action(start, g).unwrap_or(Action::Stay),
+                )
             }
             None => {
                 let (g, _) = self
                     .planner
                     .best_goal(start, &self.goals)
                     .expect("goals are valid");
-                (g, self.planner.first_action(start, g).unwrap_or(Action::Stay))
+                (
+                    g,
+                    self.planner.first_action(start, g).unwrap_or(Action::Stay),
+                )
             }
         };
         if let Some(t) = self.opts.ll_temp {

@@ -201,7 +201,8 @@ impl MotionPlanner {
 
     /// The node for standing on `pos` facing `dir`, if `pos` is floor.
     pub fn node(&self, pos: Pos, dir: Direction) -> Option<NodeId> {
-        self.cell_index(pos).map(|c| (c * 4 + dir.index()) as NodeId)
+        self.cell_index(pos)
+            .map(|c| (c * 4 + dir.index()) as NodeId)
     }
 
     /// The (position, orientation) of a node.

@@ -23,7 +23,9 @@ fn greedy_matches_reference_choices() {
         };
         let text = std::fs::read_to_string(&path).expect("oracle file readable");
         let oracle: serde_json::Value = serde_json::from_str(&text).expect("oracle JSON");
-        let layout = layouts::parse_builtin(name).expect("builtin").expect("parses");
+        let layout = layouts::parse_builtin(name)
+            .expect("builtin")
+            .expect("parses");
         let kitchen = Kitchen::new(layout).expect("kitchen");
         let states: Vec<_> = oracle["states"]
             .as_array()
@@ -32,7 +34,9 @@ fn greedy_matches_reference_choices() {
             .map(|s| kitchen.state_from_json(s).expect("oracle state"))
             .collect();
         let actions = oracle["actions"].as_array().expect("actions");
-        let mut agents: Vec<Greedy> = (0..2).map(|_| Greedy::new(&kitchen, GreedyOptions::default())).collect();
+        let mut agents: Vec<Greedy> = (0..2)
+            .map(|_| Greedy::new(&kitchen, GreedyOptions::default()))
+            .collect();
         let mut rng = Rng::seed_from_u64(0);
         let (mut checked, mut unstuck) = (0, 0);
         for (t, joint) in actions.iter().enumerate() {
@@ -52,7 +56,8 @@ fn greedy_matches_reference_choices() {
                     let movable = |a: Action| {
                         a.direction().is_some_and(|d| {
                             let q = p.step(d);
-                            kitchen.tile(q) == Tile::Floor && state.players.iter().all(|o| o.pos != q)
+                            kitchen.tile(q) == Tile::Floor
+                                && state.players.iter().all(|o| o.pos != q)
                         })
                     };
                     let any = Action::ALL.iter().any(|a| movable(*a));
@@ -68,7 +73,10 @@ fn greedy_matches_reference_choices() {
                 }
             }
         }
-        assert!(checked > 200, "{name}: only {checked} deterministic choices checked");
+        assert!(
+            checked > 200,
+            "{name}: only {checked} deterministic choices checked"
+        );
         eprintln!("{name}: {checked} choices equal, {unstuck} unstuck draws allowed");
     }
 }

@@ -36,8 +36,14 @@ fn node(p: &MotionPlanner, x: u8, y: u8, d: Direction) -> bots::NodeId {
 #[test]
 fn gridworld_distances_match_the_reference() {
     let (_, p) = simple_o();
-    assert_eq!(p.gridworld_distance(node(&p, 2, 1, E), node(&p, 1, 1, W)), Some(1));
-    assert_eq!(p.gridworld_distance(node(&p, 2, 1, E), node(&p, 1, 1, N)), Some(2));
+    assert_eq!(
+        p.gridworld_distance(node(&p, 2, 1, E), node(&p, 1, 1, W)),
+        Some(1)
+    );
+    assert_eq!(
+        p.gridworld_distance(node(&p, 2, 1, E), node(&p, 1, 1, N)),
+        Some(2)
+    );
     assert_eq!(p.pos_distance(Pos::new(2, 1), Pos::new(1, 1)), Some(1));
     assert_eq!(p.pos_distance(Pos::new(1, 1), Pos::new(3, 2)), Some(3));
 }
@@ -57,7 +63,14 @@ fn plan_lengths_match_the_reference_and_plans_arrive() {
     for ((sx, sy, sd), (gx, gy, gd), len) in cases {
         let (start, goal) = (node(&p, sx, sy, sd), node(&p, gx, gy, gd));
         let plan = p.plan(start, goal).expect("valid pair");
-        assert_eq!(plan.cost(), len, "plan {:?} -> {:?}: {:?}", (sx, sy, sd), (gx, gy, gd), plan);
+        assert_eq!(
+            plan.cost(),
+            len,
+            "plan {:?} -> {:?}: {:?}",
+            (sx, sy, sd),
+            (gx, gy, gd),
+            plan
+        );
         assert_eq!(p.plan_cost(start, goal), Some(len as u32));
         assert_eq!(*plan.path.last().unwrap(), p.pos_or(goal));
         assert_eq!(*plan.actions.last().unwrap(), Action::Interact);
@@ -72,7 +85,10 @@ fn plan_lengths_match_the_reference_and_plans_arrive() {
         for a in &plan.actions {
             kitchen.step(&mut state, &[*a, Action::Stay], &mut info);
         }
-        assert_eq!((state.players[0].pos, state.players[0].facing), p.pos_or(goal));
+        assert_eq!(
+            (state.players[0].pos, state.players[0].facing),
+            p.pos_or(goal)
+        );
     }
 }
 
@@ -81,7 +97,10 @@ fn counters_are_goals_only_when_listed() {
     let layout = Layout::parse("test:simple_o", "simple_o", SIMPLE_O).unwrap();
     let none = MotionPlanner::new(&layout, &[]);
     let n = none.node(Pos::new(1, 1), N).unwrap();
-    assert!(!none.is_valid_goal(n), "facing counter (1,0) is not a goal under NO_COUNTERS");
+    assert!(
+        !none.is_valid_goal(n),
+        "facing counter (1,0) is not a goal under NO_COUNTERS"
+    );
     let pot = none.node(Pos::new(2, 1), N).unwrap();
     assert!(none.is_valid_goal(pot), "facing the pot is a goal");
     let floor = none.node(Pos::new(2, 1), E).unwrap();
@@ -116,7 +135,9 @@ fn plans_are_shortest_on_classic_kitchens() {
         "forced_coordination",
         "counter_circuit_o_1order",
     ] {
-        let layout = layouts::parse_builtin(name).expect("builtin").expect("parses");
+        let layout = layouts::parse_builtin(name)
+            .expect("builtin")
+            .expect("parses");
         let p = MotionPlanner::new(&layout, &[]);
         for s in 0..p.num_nodes() as u16 {
             for g in 0..p.num_nodes() as u16 {

@@ -11,7 +11,9 @@ use rand::SeedableRng;
 const SEEDS: u64 = 4;
 
 fn kitchen(name: &str) -> Kitchen {
-    let layout = layouts::parse_builtin(name).expect("embedded layout").expect("parses");
+    let layout = layouts::parse_builtin(name)
+        .expect("embedded layout")
+        .expect("parses");
     Kitchen::new(layout).expect("valid kitchen")
 }
 
@@ -22,7 +24,14 @@ fn mean_score(k: &Kitchen, a: &str, b: &str) -> f64 {
     for seed in 0..SEEDS {
         let mut agents = vec![build(a, k).unwrap(), build(b, k).unwrap()];
         let mut rng = Rng::seed_from_u64(seed);
-        let t = run_episode(k, &mut agents, k.start_state(), 400, &mut rng, |_, _, _, _, _| {});
+        let t = run_episode(
+            k,
+            &mut agents,
+            k.start_state(),
+            400,
+            &mut rng,
+            |_, _, _, _, _| {},
+        );
         each.push(t.sparse);
         total += t.sparse;
     }
@@ -34,7 +43,8 @@ fn mean_score(k: &Kitchen, a: &str, b: &str) -> f64 {
 /// The reference greedy pair's score from its oracle episode, or the documented value when the
 /// shared data is absent (kitchen-rules.md 3.3).
 fn reference_greedy(name: &str, documented: f64) -> f64 {
-    let Some(path) = testdata::reference(&format!("overcooked_ai/oracle/{name}__new__greedy.json")) else {
+    let Some(path) = testdata::reference(&format!("overcooked_ai/oracle/{name}__new__greedy.json"))
+    else {
         return documented;
     };
     let text = std::fs::read_to_string(path).expect("oracle readable");
@@ -53,7 +63,10 @@ fn greedy_pair_matches_the_reference() {
         let k = kitchen(name);
         let reference = reference_greedy(name, documented);
         let ours = mean_score(&k, "greedy", "greedy");
-        assert!(ours >= reference, "{name}: greedy pair {ours} < reference {reference}");
+        assert!(
+            ours >= reference,
+            "{name}: greedy pair {ours} < reference {reference}"
+        );
     }
 }
 
@@ -71,7 +84,10 @@ fn expert_pair_beats_greedy_clearly() {
         let expert = mean_score(&k, "expert", "expert");
         let greedy = mean_score(&k, "greedy", "greedy");
         assert!(expert >= floor, "{name}: expert pair {expert} < {floor}");
-        assert!(expert >= greedy + 20.0, "{name}: expert pair {expert} not clearly above greedy {greedy}");
+        assert!(
+            expert >= greedy + 20.0,
+            "{name}: expert pair {expert} not clearly above greedy {greedy}"
+        );
     }
 }
 
@@ -86,7 +102,10 @@ fn role_experts_score_where_one_player_reaches_both_roles() {
     ] {
         let k = kitchen(name);
         let score = mean_score(&k, "expert-ingredients", "expert-delivery");
-        assert!(score >= floor, "{name}: expert-ingredients + expert-delivery {score} < {floor}");
+        assert!(
+            score >= floor,
+            "{name}: expert-ingredients + expert-delivery {score} < {floor}"
+        );
     }
 }
 
@@ -95,21 +114,35 @@ fn role_bots_cooperate() {
     for (name, floor) in [("cramped_room", 160.0), ("asymmetric_advantages", 300.0)] {
         let k = kitchen(name);
         let score = mean_score(&k, "ingredients", "delivery");
-        assert!(score >= floor, "{name}: ingredients + delivery {score} < {floor}");
+        assert!(
+            score >= floor,
+            "{name}: ingredients + delivery {score} < {floor}"
+        );
     }
 }
 
 #[test]
 fn same_seed_same_game() {
     let k = kitchen("cramped_room");
-    for pair in [("greedy", "greedy"), ("expert", "random6"), ("random", "expert-delivery")] {
+    for pair in [
+        ("greedy", "greedy"),
+        ("expert", "random6"),
+        ("random", "expert-delivery"),
+    ] {
         let play = |seed: u64| {
             let mut agents = vec![build(pair.0, &k).unwrap(), build(pair.1, &k).unwrap()];
             let mut rng = Rng::seed_from_u64(seed);
             let mut trace = Vec::new();
-            run_episode(&k, &mut agents, k.start_state(), 200, &mut rng, |_, _, joint, _, after| {
-                trace.push((joint.to_vec(), after.clone()));
-            });
+            run_episode(
+                &k,
+                &mut agents,
+                k.start_state(),
+                200,
+                &mut rng,
+                |_, _, joint, _, after| {
+                    trace.push((joint.to_vec(), after.clone()));
+                },
+            );
             trace
         };
         assert!(play(7) == play(7), "{pair:?}: same seed, different game");

@@ -52,12 +52,16 @@ fn staging(p: &MotionPlanner, k: &Kitchen, o: NodeId, g: NodeId) -> u32 {
     }
     let mut best = u32::MAX;
     for &(x1, a1, b1) in &options {
-        let Some(s1) = (|| Some(c(o, a1)? + c(a1, o)? + c(b1, g)?))() else { continue };
+        let Some(s1) = (|| Some(c(o, a1)? + c(a1, o)? + c(b1, g)?))() else {
+            continue;
+        };
         for &(x2, a2, b2) in &options {
             if x2 == x1 {
                 continue;
             }
-            let Some(s2) = (|| Some(c(o, a2)? + c(a2, o)? + c(g, b2)? + c(b2, g)?))() else { continue };
+            let Some(s2) = (|| Some(c(o, a2)? + c(a2, o)? + c(g, b2)? + c(b2, g)?))() else {
+                continue;
+            };
             if s1 + s2 >= best {
                 continue;
             }
@@ -96,9 +100,16 @@ fn either_player_can_reach_everything() {
     let p = MotionPlanner::new(k.layout(), &[]);
     for start in &k.layout().start_positions {
         let comp = p.component(*start).expect("start on floor");
-        for tile in [Tile::OnionDispenser, Tile::Pot, Tile::DishDispenser, Tile::Serving] {
+        for tile in [
+            Tile::OnionDispenser,
+            Tile::Pot,
+            Tile::DishDispenser,
+            Tile::Serving,
+        ] {
             for f in k.positions(tile) {
-                let reach = p.goals_for(*f).any(|g| p.component(p.pos_or(g).0) == Some(comp));
+                let reach = p
+                    .goals_for(*f)
+                    .any(|g| p.component(p.pos_or(g).0) == Some(comp));
                 assert!(reach, "player at {start:?} cannot reach {tile:?} at {f:?}");
             }
         }

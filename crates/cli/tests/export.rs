@@ -204,7 +204,7 @@ fn exports_replay_in_the_python_reference_without_a_mismatch() {
             ],
         ),
         (
-            "ring",
+            "asym",
             &[
                 "--layout",
                 "asymmetric_advantages",

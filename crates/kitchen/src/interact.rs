@@ -269,9 +269,11 @@ impl Kitchen {
     }
 }
 
-/// Whether the other player of a pair (`players[1 - i]`) holds `item` (compared by kind).
+/// Whether the other player of a pair (`players[1 - i]`) holds `item` (compared by kind). Only
+/// asked with two players; a hand-built state with another count reads as "no".
 fn other_holds(s: &State, i: usize, item: Item) -> bool {
-    s.players[1 - i].held == Some(item)
+    let other = if i < 2 { s.players.get(1 - i) } else { None };
+    other.is_some_and(|p| p.held == Some(item))
 }
 
 /// The soup lying at `pos`, if there is one.

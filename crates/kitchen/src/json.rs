@@ -209,10 +209,10 @@ impl Kitchen {
             return Err(Error::invalid(
                 "players",
                 format!(
-                    "{} players, but layout {} has {}",
-                    players_v.len(),
+                    "layout {} has {} players, the state has {}",
                     self.layout().name,
-                    self.num_players()
+                    self.num_players(),
+                    players_v.len()
                 ),
             ));
         }

@@ -1,7 +1,7 @@
 //! The engine: a layout compiled into lookup tables, and the step function.
 //!
 //! `step` follows the reference's `get_state_transition` (kitchen-rules.md 1.2): interacts in player
-//! order from pre-move positions (in [`crate::interact`]), then movement with the all-or-nothing
+//! order from pre-move positions (in `interact.rs`), then movement with the all-or-nothing
 //! collision rule, then the clock and cooking. Everything it needs is precomputed here so that a step
 //! is a few table lookups and never allocates.
 
@@ -261,8 +261,9 @@ impl Kitchen {
 
     /// Advances `state` by one joint action in place, writing rewards and events to `info`.
     ///
-    /// Panics if `joint.len()` differs from the number of players in `state` (a caller bug: decode
-    /// untrusted actions with [`crate::joint_action_from_json`], which checks the length).
+    /// Panics if `joint.len()` differs from the number of players in `state`, or if there are more
+    /// than [`MAX_PLAYERS`] (caller bugs: decode untrusted input with [`Kitchen::state_from_json`] and
+    /// [`crate::joint_action_from_json`], which check both).
     pub fn step(&self, state: &mut State, joint: &[Action], info: &mut StepInfo) {
         let n = state.players.len();
         assert_eq!(

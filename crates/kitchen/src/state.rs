@@ -27,6 +27,18 @@ impl Soup {
         }
     }
 
+    /// A soup with these ingredients (at most [`MAX_INGREDIENTS`]; extra ones are dropped) and
+    /// cooking tick (`-1` idle).
+    pub fn new(ingredients: &[Ingredient], cooking_tick: i32) -> Soup {
+        let mut soup = Soup::empty();
+        for (slot, ing) in soup.ingredients.iter_mut().zip(ingredients) {
+            *slot = *ing;
+            soup.len += 1;
+        }
+        soup.cooking_tick = cooking_tick;
+        soup
+    }
+
     /// The ingredients, in insertion order.
     pub fn ingredients(&self) -> &[Ingredient] {
         &self.ingredients[..self.len as usize]

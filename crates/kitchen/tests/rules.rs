@@ -45,13 +45,7 @@ fn play(k: &Kitchen, s: &mut State, plan: &[&str]) -> StepInfo {
 }
 
 fn soup(ings: &[Ingredient], tick: i32) -> Soup {
-    let mut s = Soup::empty();
-    for i in ings {
-        s.ingredients[s.len as usize] = *i;
-        s.len += 1;
-    }
-    s.cooking_tick = tick;
-    s
+    Soup::new(ings, tick)
 }
 
 use Ingredient::{Onion as O, Tomato as T};
@@ -738,7 +732,7 @@ fn bad_state_dicts_name_the_field() {
     v["players"].as_array_mut().unwrap().pop();
     assert_eq!(
         k.state_from_json(&v).unwrap_err().to_string(),
-        "players: 1 players, but layout cramped_room has 2"
+        "players: layout cramped_room has 2 players, the state has 1"
     );
 }
 

@@ -429,7 +429,7 @@ impl Game {
                 "player": self.spec.human,
                 "layout": self.layout_json,
                 "horizon": self.spec.horizon,
-                "tick_ms": self.spec.tick.as_secs_f64() * 1000.0,
+                "tick_ms": kitchen::number_to_json(self.spec.tick.as_secs_f64() * 1000.0),
                 "tick": self.steps(),
                 "state": self.kitchen.state_to_json(&self.state),
                 "score": self.score,

@@ -15,6 +15,7 @@
 //! - [`ws`]: one websocket connection; [`protocol`]: the wire format (docs/protocol.md).
 //! - [`app`]: routes, static files, start and graceful stop; [`metrics`]: counters and `/metrics`.
 //! - [`client`]: a small client for the load test and the integration tests.
+//! - [`study`]: the participant journey, its pages and the admin pages (docs/study-config.md).
 //!
 //! **Architecture invariant:** only this crate knows HTTP and websockets; the game loop never waits on
 //! a client, a robot or a lock held by a client (keys go through a one-slot mailbox, frames through a
@@ -30,6 +31,7 @@ pub mod protocol;
 pub mod registry;
 pub mod robot;
 pub mod spec;
+pub mod study;
 pub mod ws;
 
 pub use app::{router, start, start_default, App, RunningServer, StartError, WebRoot};

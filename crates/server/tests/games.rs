@@ -8,7 +8,8 @@ use server::client;
 
 #[tokio::test]
 async fn a_whole_game_is_played_and_its_log_verifies() {
-    let cfg = config("whole", 20, 10);
+    let mut cfg = config("whole", 20, 10);
+    cfg.net.ping_interval_ms = 20;
     let data = cfg.server.data.clone();
     let srv = start(cfg).await;
     let (token, mut ws, welcome) = join(srv.addr).await;
@@ -17,6 +18,7 @@ async fn a_whole_game_is_played_and_its_log_verifies() {
     assert_eq!(welcome["token"], token.as_str());
     assert_eq!(welcome["player"], 0);
     assert_eq!(welcome["horizon"], 20);
+    assert_eq!(welcome["tick_ms"], 10);
     assert_eq!(welcome["tick"], 0);
     assert_eq!(welcome["started"], false);
     assert_eq!(welcome["layout"]["name"], "cramped_room");
@@ -80,6 +82,14 @@ async fn a_whole_game_is_played_and_its_log_verifies() {
         .steps
         .iter()
         .all(|s| s.extra.contains_key("late_ms") && s.extra.contains_key("wall_ms")));
+    // The server pinged every 20 ms and the player answered: round-trip times are logged.
+    let rtts: Vec<f64> = log
+        .steps
+        .iter()
+        .filter_map(|s| s.extra.get("rtt_ms"))
+        .flat_map(|v| v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+        .collect();
+    assert!(!rtts.is_empty() && rtts.iter().all(|&r| (0.0..20_000.0).contains(&r)), "{rtts:?}");
     let kinds: Vec<&str> = log.notes.iter().map(|n| n.kind.as_str()).collect();
     assert_eq!(kinds, ["connect", "start"]);
 }

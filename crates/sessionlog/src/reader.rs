@@ -4,7 +4,7 @@
 //! (`line 3: sparse_r_by_agent[1]: invalid type...`). Two ways a log legitimately stops short are not
 //! errors: a last line cut off mid-write (no newline, JSON ends early) is dropped and reported in
 //! [`Log::truncated`], and a missing end record leaves [`Log::end`] empty. Whether the records agree
-//! with the game is [`crate::verify`]'s question, not the reader's.
+//! with the game is [`crate::verify()`]'s question, not the reader's.
 
 use crate::record::{EndRecord, Header, NoteRecord, StepRecord, FORMAT, VERSION};
 use serde::de::DeserializeOwned;

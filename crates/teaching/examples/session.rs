@@ -14,9 +14,17 @@ fn main() {
     let partner = std::env::args().nth(3).unwrap_or("greedy".into());
     let k = kitchen::Kitchen::new(layout).unwrap();
     let cache = ReferenceCache::new();
-    let cfg = SessionConfig { eval_partner: partner, ..SessionConfig::default() };
+    let cfg = SessionConfig {
+        eval_partner: partner,
+        ..SessionConfig::default()
+    };
     for sc in [Scenario::Sym, Scenario::Asym] {
-        for st in [Strategy::Thompson, Strategy::RoundRobin, Strategy::FullyAssistive, Strategy::RandomActions] {
+        for st in [
+            Strategy::Thompson,
+            Strategy::RoundRobin,
+            Strategy::FullyAssistive,
+            Strategy::RandomActions,
+        ] {
             let t0 = std::time::Instant::now();
             let (mut fin, mut soups, mut first, mut ing) = (0.0, 0.0, 0.0, 0usize);
             for s in 0..n {

@@ -9,7 +9,7 @@
 use crate::role::Role;
 use crate::TeachingError;
 use bots::{Agent, Rng};
-use kitchen::Kitchen;
+use kitchen::{Kitchen, Tile};
 use rand::SeedableRng;
 use std::collections::HashMap;
 use std::sync::Mutex;
@@ -24,6 +24,37 @@ pub fn partner_for(role: Role, expert: bool) -> &'static str {
         role.other().expert_name()
     } else {
         role.other().bot_name()
+    }
+}
+
+/// The seat that suits `role` on a two-player kitchen: ingredients goes to the seat whose start
+/// cell is relatively nearer the ingredient dispensers (compared with the dish dispensers),
+/// delivery to the other. On teaching_kitchen that puts the ingredients player on the onion side
+/// and the delivery player on the pot side, as the lesson intends; ties give ingredients seat 0.
+pub fn natural_seat(kitchen: &Kitchen, role: Role) -> usize {
+    let starts = &kitchen.layout().start_positions;
+    if starts.len() != 2 {
+        return 0;
+    }
+    let nearest = |from: kitchen::Pos, tiles: &[Tile]| -> i64 {
+        tiles
+            .iter()
+            .flat_map(|t| kitchen.positions(*t))
+            .map(|p| {
+                (i64::from(p.x) - i64::from(from.x)).abs()
+                    + (i64::from(p.y) - i64::from(from.y)).abs()
+            })
+            .min()
+            .unwrap_or(0)
+    };
+    let lean = |seat: usize| {
+        nearest(starts[seat], &[Tile::OnionDispenser, Tile::TomatoDispenser])
+            - nearest(starts[seat], &[Tile::DishDispenser])
+    };
+    let ingredients_seat = usize::from(lean(1) < lean(0));
+    match role {
+        Role::Ingredients => ingredients_seat,
+        Role::Delivery => 1 - ingredients_seat,
     }
 }
 
@@ -176,6 +207,7 @@ impl ReferenceCache {
 
     /// Mean output in `role` of bot `agent` in seat `seat` beside bot `partner`, over seeds
     /// `0..seeds` (at least one game).
+    #[allow(clippy::too_many_arguments)] // the study server calls it with the round's fields
     pub fn mean_output(
         &self,
         kitchen: &Kitchen,
@@ -190,7 +222,10 @@ impl ReferenceCache {
         let mut sum = 0.0;
         for s in 0..seeds {
             let agents = seat_agents(agent, partner, seat);
-            sum += f64::from(self.game(kitchen, agents, horizon, u64::from(s))?.output(seat, role));
+            sum += f64::from(
+                self.game(kitchen, agents, horizon, u64::from(s))?
+                    .output(seat, role),
+            );
         }
         Ok(sum / f64::from(seeds))
     }
@@ -229,8 +264,15 @@ fn layout_key(kitchen: &Kitchen) -> String {
     format!("{}\n{}", l.name, l.grid_string())
 }
 
-/// Builds a bot by name, naming it in the error.
+/// Name of the reference player that is a simulated student who has mastered both roles (no
+/// noise, both insights): the ceiling the evaluation score is normalised by.
+pub const MASTERED_STUDENT: &str = "mastered-student";
+
+/// Builds a bot by name ([`MASTERED_STUDENT`] or a `bots` name), naming it in the error.
 pub(crate) fn build_bot(name: &str, kitchen: &Kitchen) -> Result<Box<dyn Agent>, TeachingError> {
+    if name == MASTERED_STUDENT {
+        return Ok(Box::new(crate::student::FullTaskStudent::mastered(kitchen)));
+    }
     bots::build(name, kitchen).map_err(|e| TeachingError::Bot {
         name: name.to_string(),
         why: e.to_string(),
@@ -253,13 +295,20 @@ pub fn play(
         });
     }
     let mut outputs = vec![[0u32; 2]; n];
-    let totals = bots::run_episode(kitchen, agents, kitchen.start_state(), horizon, rng, |_, _, _, info, _| {
-        for (seat, out) in outputs.iter_mut().enumerate() {
-            for role in Role::ALL {
-                out[role.index()] += role.output_in(info.events[seat]);
+    let totals = bots::run_episode(
+        kitchen,
+        agents,
+        kitchen.start_state(),
+        horizon,
+        rng,
+        |_, _, _, info, _| {
+            for (seat, out) in outputs.iter_mut().enumerate() {
+                for role in Role::ALL {
+                    out[role.index()] += role.output_in(info.events[seat]);
+                }
             }
-        }
-    });
+        },
+    );
     Ok(GameTotals {
         outputs,
         sparse: totals.sparse,

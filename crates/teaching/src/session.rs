@@ -7,7 +7,7 @@
 //! has the same seed under every teacher, so teachers are compared on common random numbers.
 
 use crate::role::Role;
-use crate::round::{run_round, ReferenceCache, TeachingRound};
+use crate::round::{natural_seat, run_round, ReferenceCache, TeachingRound, MASTERED_STUDENT};
 use crate::student::{KitchenStudent, Practice};
 use crate::TeachingError;
 use bots::{Agent, Rng};
@@ -69,8 +69,8 @@ impl SessionConfig {
 /// One student's session.
 #[derive(Clone, Debug, PartialEq)]
 pub struct KitchenRun {
-    /// In the teacher crate's form: `curve` is the normalised evaluation score (team soups over the
-    /// full-task expert's with the same partner), before round 1 and after every round (when
+    /// In the teacher crate's form: `curve` is the normalised evaluation score (team soups over a
+    /// mastered student's with the same partner and seat), before round 1 and after every round (when
     /// evaluation is not every round, the skipped entries repeat the last value); `choices` are
     /// None when the robot did the whole task or acted at random; `fast_skill` is the faster role.
     pub run: StudentRun,
@@ -89,11 +89,13 @@ pub struct KitchenRun {
 pub struct Evaluation {
     /// Team soups delivered.
     pub soups: f64,
-    /// Soups over the full-task expert's mean with the same partner (not clipped).
+    /// Soups over the mean of a student who has mastered both roles, with the same partner and
+    /// seat ([`MASTERED_STUDENT`]; not clipped).
     pub normalised: f64,
 }
 
-/// The student plays the whole task in seat 0 beside the unseen partner for one game seeded `seed`.
+/// The student plays the whole task beside the unseen partner for one game seeded `seed` (a role-bot
+/// partner takes its role's [`natural_seat`], another partner seat 1).
 pub fn evaluate(
     kitchen: &Kitchen,
     cache: &ReferenceCache,
@@ -102,21 +104,37 @@ pub fn evaluate(
     seed: u64,
 ) -> Result<Evaluation, TeachingError> {
     let mut rng = Rng::seed_from_u64(seed);
-    let partner = if cfg.eval_partner == RANDOM_ROLE {
-        Role::ALL[rng.gen_range(0..2)].bot_name()
+    // A role-bot partner sits in its role's natural seat; any other partner in seat 1.
+    let (partner, seat) = if cfg.eval_partner == RANDOM_ROLE {
+        let role = Role::ALL[rng.gen_range(0..2)];
+        (role.bot_name(), 1 - natural_seat(kitchen, role))
     } else {
-        cfg.eval_partner.as_str()
+        (cfg.eval_partner.as_str(), 0)
     };
-    let mut agents: Vec<Box<dyn Agent>> = vec![
-        Box::new(student.full_task_agent(kitchen)),
-        crate::round::build_bot(partner, kitchen)?,
-    ];
+    let student_agent: Box<dyn Agent> = Box::new(student.full_task_agent(kitchen));
+    let partner_agent = crate::round::build_bot(partner, kitchen)?;
+    let mut agents = if seat == 0 {
+        vec![student_agent, partner_agent]
+    } else {
+        vec![partner_agent, student_agent]
+    };
     let game = crate::round::play(kitchen, &mut agents, cfg.horizon, &mut rng)?;
-    let reference = cache.mean_soups(kitchen, "expert", partner, 0, cfg.horizon, cfg.reference_seeds)?;
+    let reference = cache.mean_soups(
+        kitchen,
+        MASTERED_STUDENT,
+        partner,
+        seat,
+        cfg.horizon,
+        cfg.reference_seeds,
+    )?;
     let soups = f64::from(game.soups);
     Ok(Evaluation {
         soups,
-        normalised: if reference > 0.0 { soups / reference } else { 0.0 },
+        normalised: if reference > 0.0 {
+            soups / reference
+        } else {
+            0.0
+        },
     })
 }
 
@@ -132,7 +150,10 @@ pub fn run_session<T: DecisionTimer>(
     seed: u64,
     timer: &mut T,
 ) -> Result<KitchenRun, TeachingError> {
-    let mut student = KitchenStudent::sample(scenario, &mut Rng::seed_from_u64(stream_seed(seed, scenario, 0)));
+    let mut student = KitchenStudent::sample(
+        scenario,
+        &mut Rng::seed_from_u64(stream_seed(seed, scenario, 0)),
+    );
     let mut teacher_rng = Rng::seed_from_u64(stream_seed(seed, scenario, 1));
     let mut world = Rng::seed_from_u64(stream_seed(seed, scenario, 2));
     let eval_seed = |r: usize| stream_seed(seed, scenario, 1000 + r as u64);
@@ -152,7 +173,10 @@ pub fn run_session<T: DecisionTimer>(
     for r in 0..total {
         let d = timer.time(|| teacher.decide(&mut teacher_rng));
         let role = Role::from_index(d.skill).ok_or(TeachingError::Teacher(
-            teacher::TeacherError::SkillOutOfRange { skill: d.skill, skills: 2 },
+            teacher::TeacherError::SkillOutOfRange {
+                skill: d.skill,
+                skills: 2,
+            },
         ))?;
         let (agent, spec, practice): (Box<dyn Agent>, TeachingRound, Practice) = match d.plan {
             Plan::Practice => (
@@ -173,6 +197,7 @@ pub fn run_session<T: DecisionTimer>(
         };
         let spec = TeachingRound {
             reference_seeds: cfg.reference_seeds,
+            student_seat: natural_seat(kitchen, role),
             ..spec
         };
         let out = run_round(kitchen, cache, agent, &spec, &mut world)?;
@@ -194,7 +219,11 @@ pub fn run_session<T: DecisionTimer>(
         run: StudentRun {
             curve,
             choices,
-            adaptive_start: if strategy.is_adaptive() { cfg.init_per_skill * 2 } else { 0 },
+            adaptive_start: if strategy.is_adaptive() {
+                cfg.init_per_skill * 2
+            } else {
+                0
+            },
             fast_skill: student.faster_role().index(),
             mae: None,
         },

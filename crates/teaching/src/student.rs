@@ -125,20 +125,20 @@ impl KitchenStudent {
             Practice::Assisted => [self.epsilon; 2],
             Practice::Solo => [SOLO_SHARE; 2],
         };
-        for k in 0..2 {
+        for (k, &share) in share.iter().enumerate() {
             let noise = LEARN_NOISE * teacher::numerics::std_normal(rng);
-            if share[k] > 0.0 {
-                self.theta[k] += share[k] * self.eta[k] + noise;
+            if share > 0.0 {
+                self.theta[k] += share * self.eta[k] + noise;
             } else {
                 self.theta[k] -= FORGETTING;
             }
             // Always draw, so a student's stream does not depend on whether it has the insight.
             let u: f64 = rng.gen();
-            let p = share[k] * self.insight_rate[k] * teacher::numerics::sigmoid(self.theta[k]);
+            let p = share * self.insight_rate[k] * teacher::numerics::sigmoid(self.theta[k]);
             if u < p {
                 self.insight[k] = true;
             }
-            if share[k] >= 1.0 {
+            if share >= 1.0 {
                 self.practices[k] += 1;
             }
         }
@@ -201,6 +201,11 @@ impl FullTaskStudent {
         FullTaskStudent { roles }
     }
 
+    /// A student who has mastered both roles: no noise, both expert strategies.
+    pub fn mastered(kitchen: &Kitchen) -> FullTaskStudent {
+        FullTaskStudent::new(Role::ALL.map(|r| RoleStudent::new(kitchen, r, true, 0.0)))
+    }
+
     /// Which role the student plays in `state`.
     pub fn current_role(kitchen: &Kitchen, state: &State, me: usize) -> Role {
         match state.players[me].held {
@@ -211,7 +216,12 @@ impl FullTaskStudent {
         let soups = kitchen
             .positions(Tile::Pot)
             .iter()
-            .filter(|p| matches!(kitchen.pot_status(state, **p), PotStatus::Cooking | PotStatus::Ready))
+            .filter(|p| {
+                matches!(
+                    kitchen.pot_status(state, **p),
+                    PotStatus::Cooking | PotStatus::Ready
+                )
+            })
             .count();
         let fetching = state
             .players

@@ -25,12 +25,21 @@ fn v_is_one_for_the_role_expert_and_in_range_otherwise() {
     let k = kitchen();
     let cache = ReferenceCache::new();
     for role in Role::ALL {
-        let spec = TeachingRound::partially_assistive(role, true, H);
+        let spec = TeachingRound {
+            student_seat: natural_seat(&k, role),
+            ..TeachingRound::partially_assistive(role, true, 400)
+        };
         // The expert itself on the reference seed: exactly the denominator's game, so v = 1.
-        let one = TeachingRound { reference_seeds: 1, ..spec.clone() };
+        let one = TeachingRound {
+            reference_seeds: 1,
+            ..spec.clone()
+        };
         let expert = bots::build(role.expert_name(), &k).unwrap();
         let out = run_round(&k, &cache, expert, &one, &mut Rng::seed_from_u64(0)).unwrap();
-        assert!(out.expert_output > 0.0, "{role}: the expert achieves something on this kitchen");
+        assert!(
+            out.expert_output > 0.0,
+            "{role}: the expert achieves something on this kitchen"
+        );
         assert_eq!(out.v, 1.0, "{role}: {out:?}");
         assert_eq!(f64::from(out.student_output), out.expert_output, "{role}");
         // On other seeds the expert stays close to its own mean.
@@ -41,13 +50,25 @@ fn v_is_one_for_the_role_expert_and_in_range_otherwise() {
         }
         for noise in [0.0, 0.5, 0.9, 1.0] {
             let st = RoleStudent::new(&k, role, false, noise);
-            let out = run_round(&k, &cache, Box::new(st), &spec, &mut Rng::seed_from_u64(3)).unwrap();
-            assert!((0.0..=1.0).contains(&out.v), "{role} noise {noise}: v = {}", out.v);
+            let out =
+                run_round(&k, &cache, Box::new(st), &spec, &mut Rng::seed_from_u64(3)).unwrap();
+            assert!(
+                (0.0..=1.0).contains(&out.v),
+                "{role} noise {noise}: v = {}",
+                out.v
+            );
         }
     }
     // A student that only stands still produces nothing: v = 0.
     let spec = TeachingRound::partially_assistive(Role::Delivery, true, H);
-    let out = run_round(&k, &cache, Box::new(bots::Stay), &spec, &mut Rng::seed_from_u64(1)).unwrap();
+    let out = run_round(
+        &k,
+        &cache,
+        Box::new(bots::Stay),
+        &spec,
+        &mut Rng::seed_from_u64(1),
+    )
+    .unwrap();
     assert_eq!((out.student_output, out.v), (0, 0.0));
 }
 
@@ -67,12 +88,36 @@ fn rounds_are_deterministic() {
     let spec = TeachingRound::partially_assistive(Role::Ingredients, true, H);
     let play = |seed| {
         let st = RoleStudent::new(&k, Role::Ingredients, false, 0.5);
-        run_round(&k, &cache, Box::new(st), &spec, &mut Rng::seed_from_u64(seed)).unwrap()
+        run_round(
+            &k,
+            &cache,
+            Box::new(st),
+            &spec,
+            &mut Rng::seed_from_u64(seed),
+        )
+        .unwrap()
     };
     assert_eq!(play(7), play(7));
-    let a = run_session(&k, &cache, Scenario::Sym, Strategy::Thompson, &short(), 5, &mut NoTimer).unwrap();
-    let b = run_session(&k, &ReferenceCache::new(), Scenario::Sym, Strategy::Thompson, &short(), 5, &mut NoTimer)
-        .unwrap();
+    let a = run_session(
+        &k,
+        &cache,
+        Scenario::Sym,
+        Strategy::Thompson,
+        &short(),
+        5,
+        &mut NoTimer,
+    )
+    .unwrap();
+    let b = run_session(
+        &k,
+        &ReferenceCache::new(),
+        Scenario::Sym,
+        Strategy::Thompson,
+        &short(),
+        5,
+        &mut NoTimer,
+    )
+    .unwrap();
     assert_eq!(a, b);
 }
 
@@ -84,10 +129,22 @@ fn the_robot_never_does_the_students_role() {
         for noise in [0.0, 0.4] {
             let spec = TeachingRound::partially_assistive(role, true, 300);
             let st = RoleStudent::new(&k, role, true, noise);
-            let out = run_round(&k, &cache, Box::new(st), &spec, &mut Rng::seed_from_u64(11)).unwrap();
-            assert_eq!(out.game.output(1, role), 0, "{role}: the robot did the student's role: {out:?}");
-            assert_eq!(out.game.output(0, role.other()), 0, "{role}: the student did the robot's role: {out:?}");
-            assert!(out.game.output(1, role.other()) > 0 || out.student_output == 0, "{role}: {out:?}");
+            let out =
+                run_round(&k, &cache, Box::new(st), &spec, &mut Rng::seed_from_u64(11)).unwrap();
+            assert_eq!(
+                out.game.output(1, role),
+                0,
+                "{role}: the robot did the student's role: {out:?}"
+            );
+            assert_eq!(
+                out.game.output(0, role.other()),
+                0,
+                "{role}: the student did the robot's role: {out:?}"
+            );
+            assert!(
+                out.game.output(1, role.other()) > 0 || out.student_output == 0,
+                "{role}: {out:?}"
+            );
         }
         // The plain robot too.
         let spec = TeachingRound::partially_assistive(role, false, 300);
@@ -104,7 +161,11 @@ fn role_output_counts_logged_events() {
     pot.insert(kitchen::Event::OnionDrop);
     let mut serve = EventSet::default();
     serve.insert(kitchen::Event::SoupDelivery);
-    let log: Vec<Vec<EventSet>> = vec![vec![pot, serve], vec![pot, EventSet::default()], vec![serve]];
+    let log: Vec<Vec<EventSet>> = vec![
+        vec![pot, serve],
+        vec![pot, EventSet::default()],
+        vec![serve],
+    ];
     let steps = || log.iter().map(|s| s.as_slice());
     assert_eq!(role_output(Role::Ingredients, steps(), 0), 2);
     assert_eq!(role_output(Role::Delivery, steps(), 0), 1);
@@ -124,7 +185,9 @@ fn students_improve_with_practice() {
             let spec = TeachingRound::partially_assistive(role, true, H);
             let v = |s: &KitchenStudent, seed: u64| {
                 let a: Box<dyn Agent> = Box::new(s.role_agent(&k, role));
-                run_round(&k, &cache, a, &spec, &mut Rng::seed_from_u64(seed)).unwrap().v
+                run_round(&k, &cache, a, &spec, &mut Rng::seed_from_u64(seed))
+                    .unwrap()
+                    .v
             };
             before += v(&s, 50 + seed);
             for _ in 0..10 {
@@ -133,7 +196,12 @@ fn students_improve_with_practice() {
             assert!(s.competence(role) > 0.6, "{role}: {s:?}");
             after += v(&s, 50 + seed);
         }
-        assert!(after > before + 0.4, "{role}: mean v before {} after {}", before / 4.0, after / 4.0);
+        assert!(
+            after > before + 0.4,
+            "{role}: mean v before {} after {}",
+            before / 4.0,
+            after / 4.0
+        );
     }
 }
 
@@ -164,13 +232,24 @@ fn a_short_teaching_loop_runs_end_to_end() {
     let k = kitchen();
     let cache = ReferenceCache::new();
     for strategy in Strategy::ALL {
-        let run = run_session(&k, &cache, Scenario::Asym, strategy, &short(), 1, &mut NoTimer).unwrap();
+        let run = run_session(
+            &k,
+            &cache,
+            Scenario::Asym,
+            strategy,
+            &short(),
+            1,
+            &mut NoTimer,
+        )
+        .unwrap();
         assert_eq!(run.run.curve.len(), 6, "{strategy}");
         assert_eq!(run.v.len(), 5);
         assert!(run.v.iter().all(|v| (0.0..=1.0).contains(v)));
         let practised = run.run.choices.iter().flatten().count();
         match strategy {
-            Strategy::FullyAssistive | Strategy::RandomActions => assert_eq!(practised, 0, "{strategy}"),
+            Strategy::FullyAssistive | Strategy::RandomActions => {
+                assert_eq!(practised, 0, "{strategy}")
+            }
             _ => assert_eq!(practised, 5, "{strategy}"),
         }
     }

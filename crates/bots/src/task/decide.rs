@@ -10,6 +10,9 @@ const IGNORED_AFTER: u32 = 12;
 /// Extra cost for a goal cell another player stands on, using the same feature.
 const OCCUPIED_PENALTY: u32 = 6;
 
+/// Steps an ingredient we put down to free our hands is not picked up again for future soups.
+const SET_DOWN_MEMORY: u32 = 20;
+
 /// Cost discount for the feature this bot was heading for last step.
 const STICKY_BONUS: u32 = 2;
 
@@ -56,7 +59,10 @@ impl TaskBot {
     fn facts(&self, kitchen: &Kitchen, state: &State, me: usize) -> Facts {
         let m = &self.map;
         let p = &state.players[me];
-        let node = m.planner.node(p.pos, p.facing).expect("players stand on floor");
+        let node = m
+            .planner
+            .node(p.pos, p.facing)
+            .expect("players stand on floor");
         let comp = m.planner.component(p.pos).expect("floor");
         let mut pots = Vec::with_capacity(m.f.pots.len());
         let (mut need_now, mut need_future, mut pending, mut nearly_full) = (0, 0, 0, 0);
@@ -85,7 +91,9 @@ impl TaskBot {
                         ..
                     }) = state.object_at(pos)
                     {
-                        remaining = kitchen.cook_time(s).saturating_sub(s.cooking_tick.max(0) as u32);
+                        remaining = kitchen
+                            .cook_time(s)
+                            .saturating_sub(s.cooking_tick.max(0) as u32);
                     }
                 }
             }
@@ -146,7 +154,13 @@ impl TaskBot {
         self.goal_cost(state, me, start, feature).map(|(g, _)| g)
     }
 
-    fn goal_cost(&self, state: &State, me: usize, start: NodeId, feature: Pos) -> Option<(NodeId, u32)> {
+    fn goal_cost(
+        &self,
+        state: &State,
+        me: usize,
+        start: NodeId,
+        feature: Pos,
+    ) -> Option<(NodeId, u32)> {
         let pl = &self.map.planner;
         let me_is_self = me == self.me.get();
         let mut best: Option<(NodeId, u32)> = None;
@@ -195,7 +209,12 @@ impl TaskBot {
         best
     }
 
-    fn use_best(&self, state: &State, f: &Facts, features: impl IntoIterator<Item = Pos>) -> Option<Intent> {
+    fn use_best(
+        &self,
+        state: &State,
+        f: &Facts,
+        features: impl IntoIterator<Item = Pos>,
+    ) -> Option<Intent> {
         self.cheapest(state, f.me, features)
             .map(|(feature, _)| Intent::Use { feature, at: None })
     }
@@ -216,7 +235,12 @@ impl TaskBot {
     }
 
     /// Empty counters reachable by `me` that also touch a component in `toward` (a bitmask).
-    fn pass_counters<'a>(&'a self, state: &'a State, f: &'a Facts, toward: u64) -> impl Iterator<Item = Pos> + 'a {
+    fn pass_counters<'a>(
+        &'a self,
+        state: &'a State,
+        f: &'a Facts,
+        toward: u64,
+    ) -> impl Iterator<Item = Pos> + 'a {
         let mine = 1u64 << f.comp.min(63);
         self.map
             .counter_comps
@@ -226,7 +250,11 @@ impl TaskBot {
             .filter(move |c| state.object_at(*c).is_none())
     }
 
-    fn empty_counters<'a>(&'a self, state: &'a State, f: &'a Facts) -> impl Iterator<Item = Pos> + 'a {
+    fn empty_counters<'a>(
+        &'a self,
+        state: &'a State,
+        f: &'a Facts,
+    ) -> impl Iterator<Item = Pos> + 'a {
         let mine = 1u64 << f.comp.min(63);
         self.map
             .counter_comps
@@ -262,6 +290,16 @@ impl TaskBot {
         intent
     }
 
+    /// Remembers that we are putting the held item down on `counter` this step (if we are there).
+    fn note_set_down(&mut self, state: &State, f: &Facts, counter: Pos) {
+        if let Some(g) = self.best_goal(state, f.me, counter) {
+            if g == f.node {
+                self.set_down.retain(|(c, _)| *c != counter);
+                self.set_down.push((counter, state.timestep));
+            }
+        }
+    }
+
     /// Notices items we staged for the partner that it left lying.
     fn track_handed(&mut self, state: &State) {
         let now = state.timestep;
@@ -278,7 +316,14 @@ impl TaskBot {
 
     fn with_soup(&mut self, state: &State, f: &Facts) -> Intent {
         let serving = self.map.f.serving.clone();
-        if let Some(i) = self.use_best(state, f, serving.iter().copied().filter(|s| self.map.reachable(*s, f.comp))) {
+        if let Some(i) = self.use_best(
+            state,
+            f,
+            serving
+                .iter()
+                .copied()
+                .filter(|s| self.map.reachable(*s, f.comp)),
+        ) {
             return i;
         }
         let toward = serving.iter().fold(0, |m, s| m | self.map.comps_of(*s));
@@ -288,7 +333,11 @@ impl TaskBot {
 
     fn with_dish(&mut self, state: &State, f: &Facts) -> Intent {
         let pick = |pred: &dyn Fn(&PotFact) -> bool| {
-            self.use_best(state, f, f.pots.iter().filter(|p| p.reach && pred(p)).map(|p| p.pos))
+            self.use_best(
+                state,
+                f,
+                f.pots.iter().filter(|p| p.reach && pred(p)).map(|p| p.pos),
+            )
         };
         if let Some(i) = pick(&|p| p.status == PotStatus::Ready) {
             return i;
@@ -309,7 +358,10 @@ impl TaskBot {
         }
         // Nothing cooking: a full-task expert puts the dish down if the pots need ingredients that
         // nobody is bringing, and goes to fetch them.
-        if self.role == Role::All && f.pending == 0 && f.need_now > f.others_ing + f.counter_ing_mine {
+        if self.role == Role::All
+            && f.pending == 0
+            && f.need_now > f.others_ing + f.counter_ing_mine
+        {
             if let Some(i) = self.use_best(state, f, self.empty_counters(state, f)) {
                 return i;
             }
@@ -356,7 +408,10 @@ impl TaskBot {
                 })
                 .min_by_key(|(c, _)| *c);
             if let Some((_, pos)) = best {
-                return Intent::Use { feature: pos, at: None };
+                return Intent::Use {
+                    feature: pos,
+                    at: None,
+                };
             }
         }
         if !f.reaches_pot {
@@ -370,9 +425,15 @@ impl TaskBot {
         // wanted now or a full pot waits to be started.
         if self.role == Role::All {
             let dish_wanted = self.dish_errand(state, f).is_some();
-            let uncooked = f.pots.iter().any(|p| p.reach && p.status == PotStatus::Idle(3));
+            let uncooked = f
+                .pots
+                .iter()
+                .any(|p| p.reach && p.status == PotStatus::Idle(3));
             if dish_wanted || uncooked {
                 if let Some(i) = self.use_best(state, f, self.empty_counters(state, f)) {
+                    if let Intent::Use { feature, .. } = i {
+                        self.note_set_down(state, f, feature);
+                    }
                     return i;
                 }
             }
@@ -475,7 +536,12 @@ impl TaskBot {
     fn empty_handed(&mut self, state: &State, f: &Facts) -> Intent {
         let does_delivery = self.role != Role::Ingredients;
         let does_ingredients = self.role != Role::Delivery;
-        let serving_reach = self.map.f.serving.iter().any(|s| self.map.reachable(*s, f.comp));
+        let serving_reach = self
+            .map
+            .f
+            .serving
+            .iter()
+            .any(|s| self.map.reachable(*s, f.comp));
         // Ingredient demand as this bot sees it.
         let ing_wanted = if !does_ingredients {
             0
@@ -484,17 +550,28 @@ impl TaskBot {
             // already fetched for the next ones (or a bot would pick up what it just put down).
             let now = f.need_now.saturating_sub(f.others_ing);
             let future = if self.expert {
-                f.need_future.saturating_sub(f.others_ing + f.counter_ing_mine)
+                f.need_future
+                    .saturating_sub(f.others_ing + f.counter_ing_mine)
             } else {
                 0
             };
             now.max(future)
         } else {
             // Passing side: keep one counter free for dishes (experts), count what is in transit.
-            let need = if self.expert { f.need_future } else { f.need_now };
+            let need = if self.expert {
+                f.need_future
+            } else {
+                f.need_now
+            };
             let in_transit = f.others_ing + f.counter_ing_mine;
-            let free = self.pass_counters(state, f, self.pot_comps(f, |_| true)).count() as u32;
-            let room = if self.expert && does_delivery { free.saturating_sub(1) } else { free };
+            let free = self
+                .pass_counters(state, f, self.pot_comps(f, |_| true))
+                .count() as u32;
+            let room = if self.expert && does_delivery {
+                free.saturating_sub(1)
+            } else {
+                free
+            };
             if room == 0 {
                 0
             } else {
@@ -504,12 +581,20 @@ impl TaskBot {
 
         // 1. A soup on a counter, for someone who can serve it.
         if does_delivery && serving_reach {
-            if let Some(i) = self.use_best(state, f, self.counters_with(state, f, |i| matches!(i, Item::Soup(_)))) {
+            if let Some(i) = self.use_best(
+                state,
+                f,
+                self.counters_with(state, f, |i| matches!(i, Item::Soup(_))),
+            ) {
                 return i;
             }
         }
         // 2. Dishes.
-        let dish_intent = if does_delivery { self.dish_errand(state, f) } else { None };
+        let dish_intent = if does_delivery {
+            self.dish_errand(state, f)
+        } else {
+            None
+        };
         let start_cooking = if does_ingredients {
             self.use_best(
                 state,
@@ -525,7 +610,10 @@ impl TaskBot {
         let ready_somewhere = f.pots.iter().any(|p| p.status == PotStatus::Ready);
         if ready_somewhere || start_cooking.is_none() {
             if let Some(i) = dish_intent {
-                if !(self.role == Role::All && ing_wanted > 0 && self.partner_should_fetch_dish(state, f)) {
+                if !(self.role == Role::All
+                    && ing_wanted > 0
+                    && self.partner_should_fetch_dish(state, f))
+                {
                     return i;
                 }
             }
@@ -561,18 +649,31 @@ impl TaskBot {
     /// Fetching a dish, if one is wanted now: the cheapest dispenser or counter dish.
     fn dish_errand(&self, state: &State, f: &Facts) -> Option<Intent> {
         let m = &self.map;
-        let dispensers = m.f.dish_dispensers.iter().copied().filter(|d| m.reachable(*d, f.comp));
+        let dispensers =
+            m.f.dish_dispensers
+                .iter()
+                .copied()
+                .filter(|d| m.reachable(*d, f.comp));
         if !f.reaches_pot {
             // Passing side: send a dish across when a soup is (nearly) under way and none is in transit.
-            let in_transit = f.others_dish + self.counters_with(state, f, |i| *i == Item::Dish).count() as u32;
-            let wanted = if self.expert { f.pending + f.nearly_full } else { f.pending };
+            let in_transit =
+                f.others_dish + self.counters_with(state, f, |i| *i == Item::Dish).count() as u32;
+            let wanted = if self.expert {
+                f.pending + f.nearly_full
+            } else {
+                f.pending
+            };
             if wanted <= in_transit {
                 return None;
             }
             return self.use_best(state, f, dispensers);
         }
         let counter_dishes: Vec<Pos> = self.counters_with(state, f, |i| *i == Item::Dish).collect();
-        let (src, trip) = self.cheapest(state, f.me, dispensers.chain(counter_dishes.iter().copied()))?;
+        let (src, trip) = self.cheapest(
+            state,
+            f.me,
+            dispensers.chain(counter_dishes.iter().copied()),
+        )?;
         let mut wanted = 0u32;
         for p in f.pots.iter().filter(|p| p.reach) {
             match p.status {
@@ -582,7 +683,10 @@ impl TaskBot {
                         wanted += 1;
                     } else {
                         // Arrive as the soup finishes: the trip there and on to the pot.
-                        let on = m.planner.goals_for(src).find_map(|g| m.cost_to_any(g, &[p.pos]));
+                        let on = m
+                            .planner
+                            .goals_for(src)
+                            .find_map(|g| m.cost_to_any(g, &[p.pos]));
                         if p.remaining <= trip + on.unwrap_or(0) + 2 {
                             wanted += 1;
                         }
@@ -594,22 +698,26 @@ impl TaskBot {
         if wanted <= f.others_dish {
             return None;
         }
-        Some(Intent::Use { feature: src, at: None })
+        Some(Intent::Use {
+            feature: src,
+            at: None,
+        })
     }
 
     /// Fetching an ingredient: from a dispenser, or from a counter if this bot can reach a pot.
     fn ingredient_errand(&mut self, state: &State, f: &Facts) -> Option<Intent> {
-        let stage_mode =
-            self.expert && self.role == Role::Ingredients && !self.map.stage.is_empty() && f.reaches_pot;
+        let stage_mode = self.expert
+            && self.role == Role::Ingredients
+            && !self.map.stage.is_empty()
+            && f.reaches_pot;
         if stage_mode {
             if self.phase == Phase::Stock && self.staged(state) >= self.stage_target(state) {
                 self.phase = Phase::Feed;
             }
             if self.phase == Phase::Feed {
-                let needy = f
-                    .pots
-                    .iter()
-                    .any(|p| p.reach && matches!(p.status, PotStatus::Empty | PotStatus::Idle(0..=2)));
+                let needy = f.pots.iter().any(|p| {
+                    p.reach && matches!(p.status, PotStatus::Empty | PotStatus::Idle(0..=2))
+                });
                 let staged = self.map.stage.iter().copied().find(|s| {
                     state
                         .object_at(s.counter)
@@ -626,20 +734,40 @@ impl TaskBot {
                 }
             }
             let m = &self.map;
-            return self.use_best(state, f, m.ing_disp.iter().copied().filter(|d| m.reachable(*d, f.comp)));
+            return self.use_best(
+                state,
+                f,
+                m.ing_disp
+                    .iter()
+                    .copied()
+                    .filter(|d| m.reachable(*d, f.comp)),
+            );
         }
         let m = &self.map;
-        let dispensers = m.ing_disp.iter().copied().filter(|d| m.reachable(*d, f.comp));
+        let dispensers = m
+            .ing_disp
+            .iter()
+            .copied()
+            .filter(|d| m.reachable(*d, f.comp));
         if !f.reaches_pot {
             return self.use_best(state, f, dispensers);
         }
         // Rank sources by the whole errand: to the source, then on to the nearest reachable pot.
         let pots: Vec<Pos> = f.pots.iter().filter(|p| p.reach).map(|p| p.pos).collect();
         let ing = m.ingredient;
-        // Never take back what we just handed to the partner.
+        // Never take back what we just handed to the partner, nor (unless a pot needs it now) what
+        // we just put down to free our hands.
+        let now = state.timestep;
         let counter: Vec<Pos> = self
             .counters_with(state, f, |i| *i == ing)
             .filter(|c| !self.handed.iter().any(|(h, _)| h == c))
+            .filter(|c| {
+                f.need_now > f.others_ing
+                    || !self
+                        .set_down
+                        .iter()
+                        .any(|(h, t)| h == c && now.saturating_sub(*t) < SET_DOWN_MEMORY)
+            })
             .collect();
         let mut best: Option<(u32, Pos)> = None;
         for src in dispensers.chain(counter.iter().copied()) {
@@ -669,12 +797,25 @@ impl TaskBot {
         if ocomp != Some(f.comp) {
             return false;
         }
-        let dishes = m.f.dish_dispensers.clone();
-        let ings = m.ing_disp.clone();
-        let cost = |who: usize, feats: &[Pos]| self.cheapest(state, who, feats.iter().copied()).map(|(_, c)| c as i64);
-        let (Some(md), Some(mo), Some(od), Some(oo)) =
-            (cost(f.me, &dishes), cost(f.me, &ings), cost(other, &dishes), cost(other, &ings))
-        else {
+        // Whole errands: to the source, then on to the nearest pot.
+        let pots: Vec<Pos> = f.pots.iter().map(|p| p.pos).collect();
+        let errand = |who: usize, sources: &[Pos]| -> Option<i64> {
+            let p = &state.players[who];
+            let start = m.planner.node(p.pos, p.facing)?;
+            sources
+                .iter()
+                .filter_map(|&s| {
+                    let (g, c) = self.goal_cost(state, who, start, s)?;
+                    Some(c as i64 + m.cost_to_any(g, &pots)? as i64)
+                })
+                .min()
+        };
+        let (Some(md), Some(mo), Some(od), Some(oo)) = (
+            errand(f.me, &m.f.dish_dispensers),
+            errand(f.me, &m.ing_disp),
+            errand(other, &m.f.dish_dispensers),
+            errand(other, &m.ing_disp),
+        ) else {
             return false;
         };
         let (mine, theirs) = (md - mo, od - oo);

@@ -94,7 +94,10 @@ impl Map {
     /// Components from which `feature` can be used, as a bitmask.
     pub fn comps_of(&self, feature: Pos) -> u64 {
         self.planner.goals_for(feature).fold(0u64, |m, g| {
-            let comp = self.planner.component(self.planner.pos_or(g).0).expect("floor");
+            let comp = self
+                .planner
+                .component(self.planner.pos_or(g).0)
+                .expect("floor");
             m | 1u64 << comp.min(63)
         })
     }
@@ -118,14 +121,11 @@ impl Map {
         let p = &self.planner;
         let src: Vec<NodeId> = self.ing_disp.iter().flat_map(|&d| p.goals_for(d)).collect();
         let pots: Vec<NodeId> = self.f.pots.iter().flat_map(|&d| p.goals_for(d)).collect();
-        let round = |a: NodeId, b: NodeId| -> Option<u32> {
-            Some(p.plan_cost(a, b)? + p.plan_cost(b, a)?)
-        };
-        let best_round = |from: &[NodeId], x: NodeId| from.iter().filter_map(|&s| round(s, x)).min();
-        let direct = src
-            .iter()
-            .filter_map(|&s| best_round(&pots, s))
-            .min();
+        let round =
+            |a: NodeId, b: NodeId| -> Option<u32> { Some(p.plan_cost(a, b)? + p.plan_cost(b, a)?) };
+        let best_round =
+            |from: &[NodeId], x: NodeId| from.iter().filter_map(|&s| round(s, x)).min();
+        let direct = src.iter().filter_map(|&s| best_round(&pots, s)).min();
         let Some(direct) = direct else {
             return Vec::new();
         };

@@ -71,6 +71,8 @@ pub struct TaskBot {
     phase: Phase,
     /// Counters this bot staged an item on for its partner, and when.
     handed: Vec<(Pos, u32)>,
+    /// Counters where we put an ingredient down to free our hands, and when.
+    set_down: Vec<(Pos, u32)>,
     /// Set when the partner ignored an item staged for it: stop staging for it this episode.
     partner_ignores_staging: bool,
     /// The feature last step's intent was about (for hysteresis in goal choice).
@@ -90,6 +92,7 @@ impl TaskBot {
             nav: Nav::default(),
             phase: Phase::Stock,
             handed: Vec::new(),
+            set_down: Vec::new(),
             partner_ignores_staging: false,
             last_feature: std::cell::Cell::new(None),
             me: std::cell::Cell::new(usize::MAX),
@@ -116,9 +119,7 @@ impl Agent for TaskBot {
             Intent::Use { feature, at } => {
                 let goal = at.or_else(|| self.best_goal(state, me, feature));
                 match goal {
-                    Some(g) => self
-                        .nav
-                        .go(&self.map, kitchen, state, me, g, true, rng),
+                    Some(g) => self.nav.go(&self.map, kitchen, state, me, g, true, rng),
                     None => Action::Stay,
                 }
             }
@@ -128,11 +129,13 @@ impl Agent for TaskBot {
                     .map(|g| self.map.planner.pos_or(g).0)
                     .unwrap_or(player.pos);
                 let spot = self.nav.parking(&self.map, state, me, near);
-                self.nav.go_to_cell(&self.map, kitchen, state, me, spot, rng)
+                self.nav
+                    .go_to_cell(&self.map, kitchen, state, me, spot, rng)
             }
             Intent::Idle => {
                 let spot = self.nav.parking(&self.map, state, me, player.pos);
-                self.nav.go_to_cell(&self.map, kitchen, state, me, spot, rng)
+                self.nav
+                    .go_to_cell(&self.map, kitchen, state, me, spot, rng)
             }
         }
     }
@@ -141,6 +144,7 @@ impl Agent for TaskBot {
         self.nav.reset();
         self.phase = Phase::Stock;
         self.handed.clear();
+        self.set_down.clear();
         self.partner_ignores_staging = false;
         self.last_feature.set(None);
     }

@@ -265,12 +265,23 @@ impl Nav {
     /// A floor cell near `goal`'s cell (in `me`'s component) where standing is least in the way.
     pub fn parking(&mut self, map: &Map, state: &State, me: usize, near: Pos) -> Pos {
         let spot = self.parking_spot(map, state, me, near);
-        let free = |c: Pos| state.players.iter().enumerate().all(|(i, o)| i == me || o.pos != c);
+        let free = |c: Pos| {
+            state
+                .players
+                .iter()
+                .enumerate()
+                .all(|(i, o)| i == me || o.pos != c)
+        };
         match self.parked {
             // Keep the old spot while it is free and about as good (hysteresis).
-            Some(old) if free(old) && self.spot_score(map, old).is_some_and(|s| {
-                self.spot_score(map, spot).is_some_and(|n| s <= n + 2)
-            }) => old,
+            Some(old)
+                if free(old)
+                    && self.spot_score(map, old).is_some_and(|s| {
+                        self.spot_score(map, spot).is_some_and(|n| s <= n + 2)
+                    }) =>
+            {
+                old
+            }
             _ => {
                 self.parked = Some(spot);
                 spot

@@ -26,8 +26,8 @@ pub struct Args {
     pub which: Which,
 }
 
-/// The benchmarks. Each variant's arguments and code live in their own file; `coach bench bots` is
-/// added here as `Bots(super::bench_bots::Args)` with one match arm in [`run`].
+/// The benchmarks. Each variant's arguments and code live in their own file (`bench_bots.rs`,
+/// `bench_teacher.rs`); a new benchmark is one variant here and one match arm in [`run`].
 #[derive(clap::Subcommand)]
 pub enum Which {
     /// Kitchen stepping speed with random joint actions.

@@ -67,7 +67,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     while played < a.steps {
         let horizon = EPISODE.min((a.steps - played) as usize);
         let mut rng = Rng::seed_from_u64(a.seed.wrapping_add(episode));
-        let totals = bots::run_episode(&kitchen, &mut agents, kitchen.start_state(), horizon, &mut rng, |_, _, _, _, _| {});
+        let totals = bots::run_episode(
+            &kitchen,
+            &mut agents,
+            kitchen.start_state(),
+            horizon,
+            &mut rng,
+            |_, _, _, _, _| {},
+        );
         played += horizon as u64;
         sparse += totals.sparse;
         episode += 1;

@@ -41,9 +41,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         k.step(&mut state, &joint, &mut info);
         sparse += info.sparse_total(n);
         shaped += info.shaped_total(n);
-        let acts: Vec<String> = joint.iter().map(|a| action_to_json(*a).to_string()).collect();
+        let acts: Vec<String> = joint
+            .iter()
+            .map(|a| action_to_json(*a).to_string())
+            .collect();
         let events: Vec<String> = (0..n)
-            .flat_map(|i| info.events[i].iter().map(move |e| format!("{}:{}", e.name(), i + 1)))
+            .flat_map(|i| {
+                info.events[i]
+                    .iter()
+                    .map(move |e| format!("{}:{}", e.name(), i + 1))
+            })
             .collect();
         println!("step {}: actions {}", t + 1, acts.join(" "));
         if !events.is_empty() {

@@ -45,7 +45,8 @@ pub fn load_kitchen(layout: &str, dirs: &[PathBuf], old_dynamics: bool) -> anyho
 fn read_json(path: &PathBuf, what: &str) -> anyhow::Result<Value> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read {what} file {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{what} file {} is not valid JSON", path.display()))
+    serde_json::from_str(&text)
+        .with_context(|| format!("{what} file {} is not valid JSON", path.display()))
 }
 
 /// The events of one step as `[[name, agent], ...]`, in the reference's event order, then agent order.
@@ -78,7 +79,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let actions_v = read_json(&args.actions, "actions")?;
     let Some(list) = actions_v.as_array() else {
-        bail!("actions file {}: expected a JSON array of joint actions", args.actions.display());
+        bail!(
+            "actions file {}: expected a JSON array of joint actions",
+            args.actions.display()
+        );
     };
     let mut joints = Vec::with_capacity(list.len());
     for (t, a) in list.iter().enumerate() {
@@ -91,8 +95,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for joint in &joints {
         kitchen.step(&mut state, joint, &mut info);
         states.push(kitchen.state_to_json(&state));
-        sparse.push(Value::Array(info.sparse[..n].iter().map(|r| number_to_json(*r)).collect()));
-        shaped.push(Value::Array(info.shaped[..n].iter().map(|r| number_to_json(*r)).collect()));
+        sparse.push(Value::Array(
+            info.sparse[..n]
+                .iter()
+                .map(|r| number_to_json(*r))
+                .collect(),
+        ));
+        shaped.push(Value::Array(
+            info.shaped[..n]
+                .iter()
+                .map(|r| number_to_json(*r))
+                .collect(),
+        ));
         events.push(events_json(&info, n));
     }
     let out = json!({

@@ -249,7 +249,7 @@ fn print_tables(worlds: &[World], cells: &[Cell], cfg: &SimConfig, args: &Args) 
         for c in cells.iter().filter(|c| c.world == *world) {
             let s = &c.summary;
             println!(
-                "| {:<16} | {:>6.3} ± {:.3} | {:>5.3} | {:>5.1} ({:>3.0}%) | {:>5} | {:>6} | {:>5} | {:>9} |",
+                "| {:<16} | {:>5.3} ± {:.3} | {:>5.3} | {:>6.1} ({:>3.0}%) | {:>5} | {:>6} | {:>5} | {:>9} |",
                 c.teacher.name(),
                 s.final_reward.mean,
                 s.final_reward.se,

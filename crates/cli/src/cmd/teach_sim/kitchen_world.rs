@@ -1,7 +1,7 @@
 //! `coach teach-sim --world kitchen`: the teaching experiment with kitchen students. The teacher
 //! picks a role each round, the simulated student plays it beside the robot on a real kitchen, and
 //! v comes from the game (crate `teaching`); after every round the student plays the whole task
-//! beside an unseen partner, and that game's soups (over the full-task expert's) are the curve.
+//! beside an unseen partner, and that game's soups (over a mastered student's) are the curve.
 //!
 //! It shares `Args`, the decision timer and the plots with the abstract world; scenarios keep their
 //! abstract names (the same populations of rates and start levels, see `teaching::student`).
@@ -21,7 +21,8 @@ use teacher::{EstimatorKind, Priors, Strategy};
 use teaching::{KitchenRun, ReferenceCache, Role, SessionConfig};
 
 /// Teachers of the kitchen world when `--teachers` is left at the abstract default.
-const KITCHEN_TEACHERS: &str = "thompson,drift,paper,round-robin,random,fully-assistive,random-actions";
+const KITCHEN_TEACHERS: &str =
+    "thompson,drift,paper,round-robin,random,fully-assistive,random-actions";
 /// Students per scenario when `--students` is left at the abstract default.
 const KITCHEN_STUDENTS: u64 = 100;
 
@@ -106,7 +107,12 @@ fn default_of(id: &str) -> Vec<String> {
         .map(|a| {
             a.get_default_values()
                 .iter()
-                .flat_map(|v| v.to_string_lossy().split(',').map(str::to_string).collect::<Vec<_>>())
+                .flat_map(|v| {
+                    v.to_string_lossy()
+                        .split(',')
+                        .map(str::to_string)
+                        .collect::<Vec<_>>()
+                })
                 .collect()
         })
         .unwrap_or_default();
@@ -129,22 +135,35 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if students == 0 {
         bail!("--students must be at least 1");
     }
-    let teachers: Vec<KTeacher> = teacher_names.iter().map(|t| KTeacher::parse(t)).collect::<Result<_, _>>()?;
+    let teachers: Vec<KTeacher> = teacher_names
+        .iter()
+        .map(|t| KTeacher::parse(t))
+        .collect::<Result<_, _>>()?;
     let scenarios: Vec<Scenario> = args
         .scenarios
         .iter()
-        .map(|s| s.parse::<Scenario>().map_err(anyhow::Error::msg).context("--scenarios"))
+        .map(|s| {
+            s.parse::<Scenario>()
+                .map_err(anyhow::Error::msg)
+                .context("--scenarios")
+        })
         .collect::<Result<_, _>>()?;
     let layout = layouts::find(&k.layout, &[]).with_context(|| format!("--layout {}", k.layout))?;
-    let kitchen = ::kitchen::Kitchen::new(layout).with_context(|| format!("compiling layout {}", k.layout))?;
+    let kitchen = ::kitchen::Kitchen::new(layout)
+        .with_context(|| format!("compiling layout {}", k.layout))?;
     if kitchen.num_players() != 2 {
-        bail!("--layout {}: a teaching round needs a two-player kitchen, this one has {}", k.layout, kitchen.num_players());
+        bail!(
+            "--layout {}: a teaching round needs a two-player kitchen, this one has {}",
+            k.layout,
+            kitchen.num_players()
+        );
     }
     if k.horizon == 0 {
         bail!("--horizon must be at least 1");
     }
     if k.eval_partner != teaching::RANDOM_ROLE {
-        bots::build(&k.eval_partner, &kitchen).with_context(|| format!("--eval-partner {}", k.eval_partner))?;
+        bots::build(&k.eval_partner, &kitchen)
+            .with_context(|| format!("--eval-partner {}", k.eval_partner))?;
     }
     let mut priors = Priors::default();
     if let Some(m) = args.mu_gamma {
@@ -153,7 +172,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(s) = args.sigma_gamma {
         priors.sigma_gamma = s;
     }
-    priors.validate().map_err(anyhow::Error::msg).context("prior overrides")?;
+    priors
+        .validate()
+        .map_err(anyhow::Error::msg)
+        .context("prior overrides")?;
     let base = SessionConfig {
         init_per_skill: args.init,
         rounds: args.rounds,
@@ -209,11 +231,24 @@ fn run_all(
                 };
                 let mut timer = Timer::default();
                 let seed = args.seed + i;
-                match teaching::run_session(kitchen, &cache, scenarios[s], teachers[t].strategy, &cfg, seed, &mut timer) {
+                match teaching::run_session(
+                    kitchen,
+                    &cache,
+                    scenarios[s],
+                    teachers[t].strategy,
+                    &cfg,
+                    seed,
+                    &mut timer,
+                ) {
                     Ok(r) => results.lock().expect("no panics")[j] = Some((r, timer.ns)),
                     Err(e) => {
-                        let ctx = format!("kitchen {} with {} on student seed {seed}", scenarios[s], teachers[t].name());
-                        *first_error.lock().expect("no panics") = Some(anyhow::Error::new(e).context(ctx));
+                        let ctx = format!(
+                            "kitchen {} with {} on student seed {seed}",
+                            scenarios[s],
+                            teachers[t].name()
+                        );
+                        *first_error.lock().expect("no panics") =
+                            Some(anyhow::Error::new(e).context(ctx));
                     }
                 }
             });
@@ -229,7 +264,10 @@ fn run_all(
             let mut runs = Vec::with_capacity(n);
             let mut ns = Vec::new();
             for _ in 0..n {
-                let (r, t) = results.next().flatten().context("a session produced no result")?;
+                let (r, t) = results
+                    .next()
+                    .flatten()
+                    .context("a session produced no result")?;
                 runs.push(r);
                 ns.extend(t);
             }
@@ -242,7 +280,10 @@ fn run_all(
 
 fn cell(scenario: Scenario, teacher: KTeacher, runs: &[KitchenRun], ns: &[u64]) -> KCell {
     let plain: Vec<_> = runs.iter().map(|r| r.run.clone()).collect();
-    let soups: Vec<f64> = runs.iter().map(|r| *r.eval_soups.last().unwrap_or(&f64::NAN)).collect();
+    let soups: Vec<f64> = runs
+        .iter()
+        .map(|r| *r.eval_soups.last().unwrap_or(&f64::NAN))
+        .collect();
     let (mut ing, mut practised) = (0usize, 0usize);
     for r in runs {
         for c in r.run.choices.iter().flatten() {
@@ -266,7 +307,14 @@ fn opt(x: Option<f64>, digits: usize) -> String {
     x.map_or("-".to_string(), |v| format!("{v:.digits$}"))
 }
 
-fn print_tables(scenarios: &[Scenario], cells: &[KCell], base: &SessionConfig, students: u64, args: &Args, secs: f64) {
+fn print_tables(
+    scenarios: &[Scenario],
+    cells: &[KCell],
+    base: &SessionConfig,
+    students: u64,
+    args: &Args,
+    secs: f64,
+) {
     let k = &args.kitchen;
     println!(
         "teach-sim --world kitchen: layout {}, {} students per scenario (seeds {}..{}), N = {}, H = {}, horizon {} steps, robot {}, unseen partner {}, {} reference games, {:.1} s",
@@ -282,14 +330,25 @@ fn print_tables(scenarios: &[Scenario], cells: &[KCell], base: &SessionConfig, s
         base.reference_seeds,
         secs
     );
-    println!("final = team soups with the unseen partner / the full-task expert's with it (one game per student); AULC over rounds 1..; ing% = share of practice rounds on ingredients; fast% = on the faster-learning role");
+    println!("final = team soups with the unseen partner / a mastered student's with it (one game per student); AULC over rounds 1..; ing% = share of practice rounds on ingredients; fast% = on the faster-learning role");
     for sc in scenarios {
         println!("\n## kitchen {}", sc.name());
         println!(
             "| {:<16} | {:>13} | {:>12} | {:>5} | {:>5} | {:>5} | {:>6} | {:>6} | {:>9} |",
-            "teacher", "final ± s.e.", "soups ± s.e.", "AULC", "ing%", "fast%", "fast%8", "mean v", "decide µs"
+            "teacher",
+            "final ± s.e.",
+            "soups ± s.e.",
+            "AULC",
+            "ing%",
+            "fast%",
+            "fast%8",
+            "mean v",
+            "decide µs"
         );
-        println!("|{:-<18}|{:->15}|{:->14}|{:->7}|{:->7}|{:->7}|{:->8}|{:->8}|{:->11}|", "", "", "", "", "", "", "", "", "");
+        println!(
+            "|{:-<18}|{:->15}|{:->14}|{:->7}|{:->7}|{:->7}|{:->8}|{:->8}|{:->11}|",
+            "", "", "", "", "", "", "", "", ""
+        );
         for c in cells.iter().filter(|c| c.scenario == *sc) {
             let s = &c.summary;
             println!(
@@ -360,11 +419,18 @@ fn write_outputs(
         "sigma_gamma": base.priors.sigma_gamma,
         "cells": cells.iter().map(cell_json).collect::<Vec<_>>(),
     });
-    write("teach-sim-kitchen.json", serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    write(
+        "teach-sim-kitchen.json",
+        serde_json::to_string_pretty(&doc)?.as_bytes(),
+    )?;
     let mut curves = String::from("world,scenario,teacher,round,mean_eval_score\n");
     for c in cells {
         for (r, y) in c.summary.mean_curve.iter().enumerate() {
-            curves += &format!("kitchen,{},{},{r},{y:.6}\n", c.scenario.name(), c.teacher.name());
+            curves += &format!(
+                "kitchen,{},{},{r},{y:.6}\n",
+                c.scenario.name(),
+                c.teacher.name()
+            );
         }
     }
     write("curves-kitchen.csv", curves.as_bytes())?;
@@ -389,7 +455,7 @@ fn write_outputs(
             k.layout
         ),
         x_label: "round".into(),
-        y_label: "soups / expert's".into(),
+        y_label: "soups / mastered".into(),
         marker_label: "adaptive".into(),
         panels,
     };

@@ -122,7 +122,7 @@ pub fn layout(fig: &Figure) -> Scene {
 }
 
 fn layout_panel(items: &mut Vec<Item>, panel: &Panel, fig: &Figure, ox: f64, oy: f64) {
-    let (left, right, ptop, bottom) = (ox + 62.0, ox + PANEL_W - 16.0, oy + 34.0, oy + PANEL_H - 50.0);
+    let (left, right, ptop, bottom) = (ox + 62.0, ox + PANEL_W - 16.0, oy + 46.0, oy + PANEL_H - 50.0);
     let all = panel.series.iter().flat_map(|s| s.ys.iter().copied()).filter(|y| y.is_finite());
     let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
     let (lo, hi) = if lo.is_finite() { ((lo * 10.0).floor() / 10.0, (hi * 10.0).ceil() / 10.0) } else { (0.0, 1.0) };
@@ -155,7 +155,7 @@ fn layout_panel(items: &mut Vec<Item>, panel: &Panel, fig: &Figure, ox: f64, oy:
     }
     for (j, s) in panel.series.iter().enumerate() {
         let pts = s.ys.iter().enumerate().filter(|(_, y)| y.is_finite()).map(|(x, &y)| (sx(x as f64), sy(y))).collect();
-        items.push(Item::Polyline { pts, color: PALETTE[j % PALETTE.len()], width: 2.0 });
+        items.push(Item::Polyline { pts, color: PALETTE[j % PALETTE.len()], width: 2.5 });
     }
 }
 

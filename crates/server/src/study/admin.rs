@@ -1,0 +1,292 @@
+//! The admin routes: who is where, condition counts, live games, and the data. Every route but
+//! login needs the admin token (see `auth`); without a configured token they all answer 404.
+//!
+//! - `GET /admin` → `/study/admin.html` (the page; it holds no data itself)
+//! - `POST /admin/api/login` `{"token": ..}` → session cookie; `POST /admin/api/logout`
+//! - `GET /admin/api/overview`: counts per condition, every participant's stage, running games
+//! - `GET /admin/api/participants/{id}`: the record, the files, a resume link
+//! - `GET /admin/api/participants/{id}/files/{name}`: one of the listed files
+//! - `GET /admin/api/participants/{id}/live`: the running game's latest state (the page polls it)
+//! - `GET /admin/api/data.tar`: assignments, every record and log, and the exported CSV tables
+//!
+//! Paths are never taken from a request: the id must be a valid participant id that has a
+//! directory, and the file name must be one of the names the server lists in that directory.
+
+use super::auth::{self, Admin};
+use super::flow::{status_json, Study, StudyError};
+use super::tar;
+use ::study::ParticipantId;
+use axum::extract::{Path as UrlPath, State};
+use axum::http::{header, HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Redirect, Response};
+use axum::routing::{get, post};
+use axum::{Json, Router};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The admin routes.
+pub fn routes(study: Arc<Study>) -> Router {
+    Router::new()
+        .route("/admin", get(|| async { Redirect::to("/study/admin.html") }))
+        .route("/admin/api/login", post(login))
+        .route("/admin/api/logout", post(logout))
+        .route("/admin/api/overview", get(overview))
+        .route("/admin/api/participants/{id}", get(participant))
+        .route("/admin/api/participants/{id}/files/{name}", get(file))
+        .route("/admin/api/participants/{id}/live", get(live))
+        .route("/admin/api/data.tar", get(data_tar))
+        .with_state(study)
+}
+
+fn refuse(admin: &Admin) -> Response {
+    if admin.enabled() {
+        let body = json!({"error": "unauthorized", "message": "admin token required"});
+        (StatusCode::UNAUTHORIZED, Json(body)).into_response()
+    } else {
+        let body = json!({"error": "admin_disabled",
+            "message": "no admin token configured (study file [admin] or its environment variable)"});
+        (StatusCode::NOT_FOUND, Json(body)).into_response()
+    }
+}
+
+fn not_found(what: &str) -> Response {
+    (StatusCode::NOT_FOUND, Json(json!({"error": "not_found", "message": what}))).into_response()
+}
+
+macro_rules! admin_only {
+    ($study:expr, $headers:expr) => {
+        if !$study.admin.allows(&$headers) {
+            return refuse(&$study.admin);
+        }
+    };
+}
+
+async fn login(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    Json(body): Json<Value>,
+) -> Response {
+    let token = body["token"].as_str().unwrap_or("");
+    if !study.admin.enabled() || !study.admin.token_ok(token) {
+        // Slow down guessing a little; the token's length makes guessing hopeless anyway.
+        tokio::time::sleep(std::time::Duration::from_millis(250)).await;
+        return refuse(&study.admin);
+    }
+    let set = study.admin.open_session(&headers);
+    let mut res = Json(json!({"ok": true})).into_response();
+    if let Ok(v) = set.parse() {
+        res.headers_mut().insert(header::SET_COOKIE, v);
+    }
+    res
+}
+
+async fn logout(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
+    study.admin.close_session(&headers);
+    Json(json!({"ok": true})).into_response()
+}
+
+async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
+    admin_only!(study, headers);
+    let counts = study.store.counts();
+    let conditions: Vec<Value> = study
+        .config
+        .conditions
+        .iter()
+        .zip(&counts)
+        .map(|(c, n)| json!({"name": c.name, "teacher": String::from(c.teacher.clone()), "count": n}))
+        .collect();
+    match study.summaries().await {
+        Ok(participants) => Json(json!({
+            "study": study.config.study.name,
+            "conditions": conditions,
+            "participants": participants,
+            "games_active": study.app.registry.active_games(),
+        }))
+        .into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// The participant's directory, if `id` is a valid id that has one.
+fn participant_dir(study: &Study, id: &str) -> Option<(ParticipantId, PathBuf)> {
+    let id = ParticipantId::new(id).ok()?;
+    let dir = study.store.participant_dir(&id);
+    dir.is_dir().then_some((id, dir))
+}
+
+/// The files an admin may download from a participant's directory: the record and the logs.
+fn listed_files(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| !n.starts_with('.') && (n == "study.json" || n.ends_with(".jsonl")))
+        .collect();
+    names.sort();
+    names
+}
+
+async fn participant(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    UrlPath(id): UrlPath<String>,
+) -> Response {
+    admin_only!(study, headers);
+    let Some((id, dir)) = participant_dir(&study, &id) else {
+        return not_found("no such participant");
+    };
+    let record = match study.record_of(&id).await {
+        Ok(Some((record, _))) => record,
+        Ok(None) => Value::Null,
+        Err(e) => return e.into_response(),
+    };
+    let resume = auth::read_secret(&dir).map(|k| format!("/study/resume?p={id}&k={k}"));
+    Json(json!({"record": record, "files": listed_files(&dir), "resume_link": resume})).into_response()
+}
+
+async fn file(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    UrlPath((id, name)): UrlPath<(String, String)>,
+) -> Response {
+    admin_only!(study, headers);
+    let Some((_, dir)) = participant_dir(&study, &id) else {
+        return not_found("no such participant");
+    };
+    let Some(name) = listed_files(&dir).into_iter().find(|n| *n == name) else {
+        return not_found("no such file");
+    };
+    match std::fs::read(dir.join(&name)) {
+        Ok(bytes) => {
+            let mime = if name.ends_with(".json") {
+                "application/json"
+            } else {
+                "application/x-ndjson"
+            };
+            ([(header::CONTENT_TYPE, mime)], bytes).into_response()
+        }
+        Err(e) => StudyError::Refused(format!("reading {name}: {e}")).into_response(),
+    }
+}
+
+async fn live(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    UrlPath(id): UrlPath<String>,
+) -> Response {
+    admin_only!(study, headers);
+    let Some((id, _)) = participant_dir(&study, &id) else {
+        return not_found("no such participant");
+    };
+    let running = match study.record_of(&id).await {
+        Ok(Some((_, running))) => running,
+        Ok(None) => None,
+        Err(e) => return e.into_response(),
+    };
+    let Some(log) = running else {
+        return Json(json!({"playing": false})).into_response();
+    };
+    let text = std::fs::read_to_string(study.store.log_path(&id, &log)).unwrap_or_default();
+    let parsed = match sessionlog::read(&text) {
+        Ok(l) => l,
+        Err(e) => return StudyError::Refused(format!("reading {log}: {e}")).into_response(),
+    };
+    let h = &parsed.header;
+    let layout = kitchen::Layout::parse("log", &h.layout.name, &h.layout.source)
+        .map(|l| crate::protocol::layout_json(&l))
+        .unwrap_or(Value::Null);
+    let state = parsed
+        .steps
+        .iter()
+        .rev()
+        .find_map(|s| s.state.clone())
+        .unwrap_or_else(|| h.start_state.clone());
+    let score: f64 = parsed.steps.iter().flat_map(|s| &s.sparse_r_by_agent).sum();
+    let status = study
+        .summaries()
+        .await
+        .ok()
+        .and_then(|all| {
+            all.into_iter()
+                .find(|p| p["participant"] == id.as_str())
+                .map(|p| p["playing"]["status"].clone())
+        })
+        .unwrap_or(Value::Null);
+    Json(json!({
+        "playing": true,
+        "log": log,
+        "layout": layout,
+        "state": state,
+        "tick": parsed.steps.len(),
+        "horizon": h.horizon,
+        "score": score,
+        "player": h.meta.get("human"),
+        "roles": h.meta.get("roles"),
+        "title": h.meta.get("slot"),
+        "status": status,
+    }))
+    .into_response()
+}
+
+async fn data_tar(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
+    admin_only!(study, headers);
+    let root = study.store.root().to_path_buf();
+    let ids = match study.store.participants() {
+        Ok(ids) => ids,
+        Err(e) => return StudyError::Store(e).into_response(),
+    };
+    let built = tokio::task::spawn_blocking(move || build_tar(&root, &ids)).await;
+    match built {
+        Ok(Ok(bytes)) => (
+            [
+                (header::CONTENT_TYPE, "application/x-tar"),
+                (
+                    header::CONTENT_DISPOSITION,
+                    "attachment; filename=\"study-data.tar\"",
+                ),
+            ],
+            bytes,
+        )
+            .into_response(),
+        Ok(Err(e)) => StudyError::Refused(e).into_response(),
+        Err(e) => StudyError::Refused(e.to_string()).into_response(),
+    }
+}
+
+/// The archive: `study-data/assignments.jsonl`, `study-data/participants/<id>/<file>`, and
+/// `study-data/tables/*.csv` from `study::export`.
+fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<Vec<u8>, String> {
+    let mtime = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let mut out = Vec::new();
+    let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
+    let assignments = root.join("assignments.jsonl");
+    if assignments.is_file() {
+        tar::append(&mut out, "study-data/assignments.jsonl", &read(&assignments)?, mtime);
+    }
+    for id in ids {
+        let dir = root.join("participants").join(id.as_str());
+        for name in listed_files(&dir) {
+            let path = format!("study-data/participants/{id}/{name}");
+            tar::append(&mut out, &path, &read(&dir.join(&name))?, mtime);
+        }
+    }
+    let tables = ::study::export::tables(root).map_err(|e| e.to_string())?;
+    let tmp = std::env::temp_dir().join(format!("coach-export-{}", auth::random_secret()));
+    let written = tables.write_csv(&tmp).map_err(|e| e.to_string());
+    let result = written.and_then(|paths| {
+        for p in paths {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("table.csv");
+            tar::append(&mut out, &format!("study-data/tables/{name}"), &read(&p)?, mtime);
+        }
+        Ok(())
+    });
+    let _ = std::fs::remove_dir_all(&tmp);
+    result?;
+    tar::finish(&mut out);
+    Ok(out)
+}

@@ -1,0 +1,205 @@
+//! Who may see what: the participant's secret cookie and the admin token.
+//!
+//! A participant id is not a secret (it is in the recruiter's link, and Prolific ids are visible to
+//! the researchers), so it never authenticates anyone. On a participant's first entry the server
+//! draws a 128-bit secret, stores it in `<participant dir>/access.key` and sets the cookie
+//! `coach_study=<id>.<secret>` (HttpOnly, SameSite=Lax). Every participant request must carry it;
+//! entering again with the same id from another browser is refused unless the cookie matches (the
+//! admin pages offer a resume link that sets it, for a participant who changed device). The game
+//! websocket is opened with a per-participant registry token that only the cookie-holder is given.
+//!
+//! The admin token comes from the study file or its environment variable; it is compared in constant
+//! time, sent as `Authorization: Bearer`, or exchanged once on the login form for a random session id
+//! kept in memory (cookie `coach_admin`, Path=/admin, HttpOnly, SameSite=Strict).
+
+use axum::http::HeaderMap;
+use std::collections::HashSet;
+use std::io::Write;
+use std::path::Path;
+use std::sync::Mutex;
+
+/// The participant cookie's name.
+pub const PARTICIPANT_COOKIE: &str = "coach_study";
+/// The admin session cookie's name.
+pub const ADMIN_COOKIE: &str = "coach_admin";
+/// The file holding a participant's secret (never listed or served).
+pub const SECRET_FILE: &str = "access.key";
+
+/// Equality whose time depends only on the lengths, not on where the strings differ.
+pub fn ct_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    let mut diff = u8::from(a.len() != b.len());
+    for (i, x) in a.iter().enumerate() {
+        diff |= x ^ b.get(i).copied().unwrap_or(!x);
+    }
+    diff == 0
+}
+
+/// 32 hex digits from the OS-seeded CSPRNG.
+pub fn random_secret() -> String {
+    format!("{:032x}", rand::random::<u128>())
+}
+
+/// The participant's stored secret, if there is one.
+pub fn read_secret(dir: &Path) -> Option<String> {
+    let s = std::fs::read_to_string(dir.join(SECRET_FILE)).ok()?;
+    let s = s.trim();
+    (!s.is_empty()).then(|| s.to_string())
+}
+
+/// Writes a fresh secret for the participant (replacing none: the caller checked there is none).
+pub fn write_secret(dir: &Path) -> std::io::Result<String> {
+    std::fs::create_dir_all(dir)?;
+    let secret = random_secret();
+    let tmp = dir.join(format!(".{SECRET_FILE}.tmp"));
+    let mut f = std::fs::File::create(&tmp)?;
+    f.write_all(secret.as_bytes())?;
+    f.sync_all()?;
+    std::fs::rename(&tmp, dir.join(SECRET_FILE))?;
+    Ok(secret)
+}
+
+/// The value of cookie `name` in the request.
+pub fn cookie<'a>(headers: &'a HeaderMap, name: &str) -> Option<&'a str> {
+    headers
+        .get_all(axum::http::header::COOKIE)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(';'))
+        .filter_map(|kv| kv.trim().split_once('='))
+        .find(|(k, _)| *k == name)
+        .map(|(_, v)| v)
+}
+
+/// `Secure` when the request came through an HTTPS proxy, so the cookie never leaks to plain HTTP.
+fn secure(headers: &HeaderMap) -> &'static str {
+    let https = headers
+        .get("x-forwarded-proto")
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.eq_ignore_ascii_case("https"));
+    if https {
+        "; Secure"
+    } else {
+        ""
+    }
+}
+
+/// The `Set-Cookie` value giving a participant their session (30 days).
+pub fn participant_cookie(headers: &HeaderMap, id: &str, secret: &str) -> String {
+    format!(
+        "{PARTICIPANT_COOKIE}={id}.{secret}; Path=/; HttpOnly; SameSite=Lax; Max-Age=2592000{}",
+        secure(headers)
+    )
+}
+
+/// The admin side: the token and the sessions opened with it.
+pub struct Admin {
+    token: Option<String>,
+    sessions: Mutex<HashSet<String>>,
+}
+
+impl Admin {
+    /// Admin access with `token`; `None` disables the admin pages.
+    pub fn new(token: Option<String>) -> Admin {
+        Admin {
+            token,
+            sessions: Mutex::new(HashSet::new()),
+        }
+    }
+
+    /// Whether an admin token is configured.
+    pub fn enabled(&self) -> bool {
+        self.token.is_some()
+    }
+
+    /// Whether `candidate` is the admin token.
+    pub fn token_ok(&self, candidate: &str) -> bool {
+        self.token.as_deref().is_some_and(|t| ct_eq(candidate, t))
+    }
+
+    /// Opens an admin session; returns its `Set-Cookie` value (12 hours).
+    pub fn open_session(&self, headers: &HeaderMap) -> String {
+        let id = random_secret();
+        let mut s = self.sessions.lock().unwrap_or_else(|p| p.into_inner());
+        if s.len() > 1000 {
+            s.clear(); // bounded: a flood of logins only logs everyone out
+        }
+        s.insert(id.clone());
+        format!(
+            "{ADMIN_COOKIE}={id}; Path=/admin; HttpOnly; SameSite=Strict; Max-Age=43200{}",
+            secure(headers)
+        )
+    }
+
+    /// Closes the request's admin session, if any.
+    pub fn close_session(&self, headers: &HeaderMap) {
+        if let Some(c) = cookie(headers, ADMIN_COOKIE) {
+            let mut s = self.sessions.lock().unwrap_or_else(|p| p.into_inner());
+            s.retain(|x| !ct_eq(x, c));
+        }
+    }
+
+    /// Whether the request is an admin's: a bearer token or an admin session cookie.
+    pub fn allows(&self, headers: &HeaderMap) -> bool {
+        if !self.enabled() {
+            return false;
+        }
+        let bearer = headers
+            .get(axum::http::header::AUTHORIZATION)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.strip_prefix("Bearer "));
+        if let Some(t) = bearer {
+            return self.token_ok(t.trim());
+        }
+        match cookie(headers, ADMIN_COOKIE) {
+            Some(c) => {
+                let s = self.sessions.lock().unwrap_or_else(|p| p.into_inner());
+                // Constant time per comparison; the set is small.
+                s.iter().fold(false, |hit, x| hit | ct_eq(x, c))
+            }
+            None => false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ct_eq_compares_whole_strings() {
+        assert!(ct_eq("abc", "abc"));
+        assert!(!ct_eq("abc", "abd"));
+        assert!(!ct_eq("abc", "ab"));
+        assert!(!ct_eq("ab", "abc"));
+        assert!(!ct_eq("", "a"));
+        assert!(ct_eq("", ""));
+    }
+
+    #[test]
+    fn cookies_are_found_by_name() {
+        let mut h = HeaderMap::new();
+        h.insert("cookie", "a=1; coach_study=p1.xyz; b=2".parse().unwrap());
+        assert_eq!(cookie(&h, PARTICIPANT_COOKIE), Some("p1.xyz"));
+        assert_eq!(cookie(&h, "missing"), None);
+    }
+
+    #[test]
+    fn admin_needs_the_token_or_a_session() {
+        let admin = Admin::new(Some("0123456789abcdef".into()));
+        let mut h = HeaderMap::new();
+        assert!(!admin.allows(&h));
+        h.insert("authorization", "Bearer 0123456789abcdef".parse().unwrap());
+        assert!(admin.allows(&h));
+        h.insert("authorization", "Bearer 0123456789abcdeX".parse().unwrap());
+        assert!(!admin.allows(&h));
+        let set = admin.open_session(&HeaderMap::new());
+        let value = set.split(';').next().unwrap().to_string();
+        let mut h = HeaderMap::new();
+        h.insert("cookie", value.parse().unwrap());
+        assert!(admin.allows(&h));
+        admin.close_session(&h);
+        assert!(!admin.allows(&h));
+        assert!(!Admin::new(None).allows(&h));
+    }
+}

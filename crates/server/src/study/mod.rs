@@ -1,0 +1,123 @@
+//! The study on the game server: the participant's journey over HTTP (landing, consent,
+//! instructions, the games, the survey, the completion code), the admin pages, and the glue from
+//! the `study` crate's [`GameRequest`](::study::GameRequest)s to this crate's games.
+//!
+//! The `study` crate decides what a participant does next and keeps their record; this module owns
+//! only what needs HTTP and tasks: cookies, the per-participant locks, spawning and watching games.
+//!
+//! - [`flow`]: [`Study`], one journey per participant behind a lock, games in and outcomes out.
+//! - [`routes`]: the participant's JSON endpoints; [`admin`]: the admin's.
+//! - `auth`: participant secrets and the admin token (who may see what; read it first).
+//! - `tar`: the admin's data download.
+//!
+//! Pages are static files in `web/study/` (served like the rest of the client); `/` redirects to
+//! `/study/`, and the plain single-game page stays at `/index.html` (a session made there plays the
+//! server's `[game]`, as without a study).
+
+pub mod admin;
+mod auth;
+pub mod flow;
+pub mod routes;
+mod tar;
+
+pub use flow::{Study, StudyError};
+
+use crate::app::{router, start, App, RunningServer, StartError, WebRoot};
+use crate::config::{Config, ConfigError};
+use crate::registry::{GameSource, OneGame, Session};
+use crate::spec::GameSpec;
+use axum::extract::DefaultBodyLimit;
+use axum::Router;
+use std::sync::Arc;
+
+/// The server's game source under a study: study sessions get games only through the journey
+/// (`POST /study/api/play`); any other session plays the plain `[game]`.
+pub struct StudySource {
+    plain: OneGame,
+}
+
+impl GameSource for StudySource {
+    fn next_game(&self, session: &Session) -> Option<GameSpec> {
+        let study = session
+            .participant
+            .as_deref()
+            .is_some_and(|p| p.starts_with(flow::STUDY_LABEL));
+        if study {
+            None
+        } else {
+            self.plain.next_game(session)
+        }
+    }
+}
+
+/// Why a study server did not start.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyStartError {
+    /// The server configuration or its address.
+    #[error(transparent)]
+    Server(#[from] StartError),
+    /// The study's data directory.
+    #[error(transparent)]
+    Store(#[from] ::study::StoreError),
+}
+
+impl From<ConfigError> for StudyStartError {
+    fn from(e: ConfigError) -> Self {
+        StudyStartError::Server(StartError::Config(e))
+    }
+}
+
+/// A study server listening in the background.
+pub struct StudyServer {
+    /// The game server underneath.
+    pub server: RunningServer,
+    /// The study layer.
+    pub study: Arc<Study>,
+}
+
+impl StudyServer {
+    /// Stops the server, waits until every game's end is recorded, and releases the data directory.
+    pub async fn stop(self) -> std::io::Result<()> {
+        let result = self.server.stop().await;
+        self.study.settled().await;
+        result
+    }
+
+    /// Waits until the server stops (after `App::shutdown`), then as [`StudyServer::stop`].
+    pub async fn wait(self) -> std::io::Result<()> {
+        let result = self.server.wait().await;
+        self.study.settled().await;
+        result
+    }
+}
+
+/// All routes of a study server: the study's, the admin's, and the game server's.
+pub fn study_router(study: Arc<Study>, web: WebRoot) -> Router {
+    let ours = routes::routes(Arc::clone(&study))
+        .merge(admin::routes(Arc::clone(&study)))
+        .layer(DefaultBodyLimit::max(64 * 1024));
+    ours.merge(router(Arc::clone(&study.app), web))
+}
+
+/// Starts the study `study` on the server configured by `config` (its `[server]` and `[net]`;
+/// study data goes into `server.data`, next to `games/`). The admin token is read from the study
+/// file or the environment variable it names.
+pub async fn start_study(
+    config: Config,
+    study: ::study::Config,
+) -> Result<StudyServer, StudyStartError> {
+    config.validate()?;
+    let web = WebRoot::resolve(&config)?;
+    let addr = config.server.addr;
+    let data = config.server.data.clone();
+    let plain = OneGame(GameSpec::from_config(&config)?);
+    let app = App::new(config, Arc::new(StudySource { plain }))?;
+    let token = study.admin_token(|k| std::env::var(k).ok());
+    let store = ::study::StudyStore::open(data, Arc::new(study))?;
+    let study = Study::new(Arc::clone(&app), store, token);
+    let routes = study_router(Arc::clone(&study), web);
+    let server = start(app, routes, addr)
+        .await
+        .map_err(|e| StartError::Bind(addr, e))?;
+    Ok(StudyServer { server, study })
+}

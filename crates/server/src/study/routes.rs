@@ -1,0 +1,126 @@
+//! The participant's HTTP routes. Pages are static files under `web/study/`; these JSON endpoints are
+//! all they talk to, and every one but `enter` needs the participant cookie (see `auth`).
+//!
+//! - `GET /` → `/study/` (keeping the query string: the entry link's ids)
+//! - `POST /study/api/enter` `{"participant": ..}` or Prolific's `PROLIFIC_PID`, `STUDY_ID`, `SESSION_ID`
+//! - `GET /study/api/state`: stage, current game, survey items, completion
+//! - `POST /study/api/advance` a `study::Event`: `begin`, `consent` `{agreed}`, `instructions-done`,
+//!   `survey-submitted` `{answers}`
+//! - `POST /study/api/play`: starts (or finds) the current game; `{token, game_id}` for `/ws`
+//! - `GET /study/resume?p=ID&k=SECRET`: the admin's resume link for a participant on a new device
+
+use super::auth;
+use super::flow::{Study, StudyError};
+use axum::extract::{Query, RawQuery, State};
+use axum::http::{header, HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Redirect, Response};
+use axum::routing::{get, post};
+use axum::{Json, Router};
+use serde_json::{json, Value};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// The participant routes.
+pub fn routes(study: Arc<Study>) -> Router {
+    Router::new()
+        .route("/", get(root))
+        .route("/study/api/enter", post(enter))
+        .route("/study/api/state", get(state))
+        .route("/study/api/advance", post(advance))
+        .route("/study/api/play", post(play))
+        .route("/study/resume", get(resume))
+        .with_state(study)
+}
+
+impl IntoResponse for StudyError {
+    fn into_response(self) -> Response {
+        let (status, code) = match &self {
+            StudyError::Entry(_) => (StatusCode::BAD_REQUEST, "bad_entry"),
+            StudyError::InUse => (StatusCode::CONFLICT, "id_in_use"),
+            StudyError::NoSession => (StatusCode::UNAUTHORIZED, "no_session"),
+            StudyError::Refused(_) | StudyError::Journey(_) => (StatusCode::CONFLICT, "refused"),
+            StudyError::Store(_) => (StatusCode::INTERNAL_SERVER_ERROR, "store_error"),
+            StudyError::Game(_) => (StatusCode::SERVICE_UNAVAILABLE, "game_error"),
+        };
+        if status.is_server_error() {
+            tracing::error!("study request failed: {self}");
+        }
+        (status, Json(json!({"error": code, "message": self.to_string()}))).into_response()
+    }
+}
+
+async fn root(RawQuery(q): RawQuery) -> Redirect {
+    match q {
+        Some(q) if !q.is_empty() => Redirect::to(&format!("/study/?{q}")),
+        _ => Redirect::to("/study/"),
+    }
+}
+
+fn participant(study: &Study, headers: &HeaderMap) -> Result<::study::ParticipantId, StudyError> {
+    study.authenticate(auth::cookie(headers, auth::PARTICIPANT_COOKIE))
+}
+
+async fn enter(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    Json(params): Json<HashMap<String, Value>>,
+) -> Result<Response, StudyError> {
+    let pairs: Vec<(String, String)> = params
+        .into_iter()
+        .filter_map(|(k, v)| match v {
+            Value::String(s) => Some((k, s)),
+            _ => None,
+        })
+        .collect();
+    // A cookie of this same participant is their proof of having started here.
+    let cookie = auth::cookie(&headers, auth::PARTICIPANT_COOKIE);
+    let (id, fresh) = study
+        .enter(&pairs, cookie.and_then(|c| c.split_once('.')).map(|(_, s)| s))
+        .await?;
+    let mut view = study.state(&id).await?;
+    let mut res = Json(view.take()).into_response();
+    if let Some(secret) = fresh {
+        let set = auth::participant_cookie(&headers, id.as_str(), &secret);
+        if let Ok(v) = set.parse() {
+            res.headers_mut().insert(header::SET_COOKIE, v);
+        }
+    }
+    Ok(res)
+}
+
+async fn state(State(study): State<Arc<Study>>, headers: HeaderMap) -> Result<Json<Value>, StudyError> {
+    let id = participant(&study, &headers)?;
+    Ok(Json(study.state(&id).await?))
+}
+
+async fn advance(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    Json(event): Json<::study::Event>,
+) -> Result<Json<Value>, StudyError> {
+    let id = participant(&study, &headers)?;
+    Ok(Json(study.advance(&id, event).await?))
+}
+
+async fn play(State(study): State<Arc<Study>>, headers: HeaderMap) -> Result<Json<Value>, StudyError> {
+    let id = participant(&study, &headers)?;
+    Ok(Json(study.play(&id).await?))
+}
+
+async fn resume(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    Query(q): Query<HashMap<String, String>>,
+) -> Result<Response, StudyError> {
+    let (Some(p), Some(k)) = (q.get("p"), q.get("k")) else {
+        return Err(StudyError::NoSession);
+    };
+    let cookie = format!("{p}.{k}");
+    let id = study.authenticate(Some(&cookie))?;
+    let set = auth::participant_cookie(&headers, id.as_str(), k);
+    let mut res = Redirect::to("/study/").into_response();
+    if let Ok(v) = set.parse() {
+        res.headers_mut().insert(header::SET_COOKIE, v);
+    }
+    Ok(res)
+}
