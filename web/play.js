@@ -26,6 +26,9 @@ const $ = (id) => document.getElementById(id);
 const canvas = $('kitchen');
 const params = new URLSearchParams(window.location.search);
 const conn = new Connection({ participant: params.get('participant') });
+// Inside a study (?study=1, opened by web/study/) the journey page decides what comes next.
+const STUDY = params.has('study');
+const backToStudy = () => setTimeout(() => window.location.assign('/study/'), 1500);
 
 const game = {
   grid: null,
@@ -66,6 +69,7 @@ function onMessage(msg) {
       game.over = true;
       $('score').textContent = String(msg.score ?? $('score').textContent);
       showOverlay(`Game over: ${END_REASONS[msg.reason] || msg.reason}. Final score: ${msg.score ?? '–'}. Thank you!`, false);
+      if (STUDY) backToStudy();
       break;
     case 'error':
       console.warn(`server error ${msg.code}: ${msg.message}`);
@@ -90,6 +94,7 @@ function onWelcome(msg) {
   // The server says whether the game runs; a `start` lost with a dropped socket is asked for again.
   game.started = false;
   if (msg.started ?? msg.tick > 0) markStarted();
+  else if (msg.roles?.title) showOverlay(`${msg.roles.title}. ${msg.roles.instruction || ''} Ready when you are.`, true);
   else showOverlay(`Kitchen: ${msg.layout.name.replaceAll('_', ' ')}. Ready when you are.`, true);
 }
 
@@ -115,7 +120,12 @@ function markStarted() {
 function showRoles(roles) {
   if (roles === undefined || roles === null || game.player === null) return;
   let mine = roles;
-  if (Array.isArray(roles)) mine = roles[game.player];
+  if (Array.isArray(roles?.labels)) {
+    // A study round: {labels: [role by player], you, title, instruction}.
+    const partner = roles.labels.filter((_, i) => i !== game.player).join(', ');
+    mine = `${roles.labels[game.player]} · Robot: ${partner}`;
+    if (roles.title) $('role').title = `${roles.title}. ${roles.instruction || ''}`;
+  } else if (Array.isArray(roles)) mine = roles[game.player];
   else if (typeof roles === 'object') mine = roles[game.player] ?? roles[String(game.player)];
   if (mine === undefined || mine === null || mine === '') return;
   const el = $('role');

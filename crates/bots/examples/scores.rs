@@ -1,6 +1,6 @@
 //! Prints mean sparse score per layout and agent pair over several seeds (400 steps each).
 //!
-//! `cargo run --release -p bots --example scores [-- SEEDS]`
+//! `cargo run --release -p bots --example scores [-- SEEDS [A+B ...]]` (default pairs below).
 
 use bots::{build, run_episode, Rng};
 use kitchen::Kitchen;
@@ -15,13 +15,15 @@ const LAYOUTS: [&str; 6] = [
     "teaching_kitchen",
 ];
 
-const PAIRS: [(&str, &str); 6] = [
+const PAIRS: [(&str, &str); 8] = [
     ("greedy", "greedy"),
     ("expert", "expert"),
     ("expert-ingredients", "expert-delivery"),
     ("expert-delivery", "expert-ingredients"),
     ("ingredients", "delivery"),
     ("expert", "greedy"),
+    ("expert", "stay"),
+    ("greedy", "expert"),
 ];
 
 fn main() {
@@ -29,8 +31,14 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(5);
+    let asked: Vec<String> = std::env::args().skip(2).collect();
+    let pairs: Vec<(&str, &str)> = if asked.is_empty() {
+        PAIRS.to_vec()
+    } else {
+        asked.iter().filter_map(|p| p.split_once('+')).collect()
+    };
     print!("{:<26}", "layout");
-    for (a, b) in PAIRS {
+    for &(a, b) in &pairs {
         print!(" {:>22}", format!("{a}+{b}"));
     }
     println!();
@@ -41,7 +49,7 @@ fn main() {
         };
         let kitchen = Kitchen::new(layout).expect("valid kitchen");
         print!("{name:<26}");
-        for (a, b) in PAIRS {
+        for &(a, b) in &pairs {
             let mut total = 0.0;
             for seed in 0..seeds {
                 let mut agents = vec![build(a, &kitchen).unwrap(), build(b, &kitchen).unwrap()];

@@ -5,15 +5,22 @@
 //! same game. Nothing here does I/O or reads a clock.
 //!
 //! Layout of the crate:
-//! - [`planner`]: the reference's single-agent motion planner (all-pairs BFS over (cell, orientation)).
-//! - [`simple`]: stay, random and fixed-plan agents.
-//! - [`greedy`]: the reference's `GreedyHumanModel`.
-//! - [`task`]: our own bots that also use counters: the role bots (`ingredients`, `delivery`), their
-//!   experts, and the full-task `expert`.
-//! - [`episode`]: the episode runner everyone reuses.
+//! - [`planner`]: the reference's single-agent motion planner (kitchen-rules.md 4.1): nodes are
+//!   (floor cell, orientation) in the reference's order, all-pairs BFS into a flat `u16` matrix, the
+//!   successor-index tie-break, optional counter goals. Built in microseconds.
+//! - [`simple`]: `stay`, `random` (five motion actions), `random6` (all six), [`FixedPlan`].
+//! - [`greedy`]: the reference's `GreedyHumanModel` (4.3), checked action by action against the
+//!   reference's recorded greedy episodes (`tests/greedy_oracle.rs`).
+//! - [`task`]: our own bots that also use counters (pass items across, pick items up): the role bots
+//!   `ingredients` and `delivery`, their experts, and the full-task `expert`.
+//! - [`episode`]: the episode runner everyone reuses ([`run_episode`]).
 //! - [`factory`]: building agents by name ([`build`], [`NAMES`]) and reading fixed plans
 //!   ([`parse_plan`]).
 //! - [`pyorder`]: CPython set order, needed for one of the reference's tie-breaks.
+//!
+//! **Invariants:** pure (no I/O, no clocks, no global state); deterministic given the seed: the
+//! runner hands one RNG to the agents in player order every step. Bots never panic on a valid state
+//! of the kitchen they were built for.
 
 pub mod episode;
 pub mod factory;

@@ -77,7 +77,7 @@ fn expert_pair_beats_greedy_clearly() {
         ("asymmetric_advantages", 320.0),
         ("coordination_ring", 200.0),
         ("forced_coordination", 160.0),
-        ("counter_circuit_o_1order", 40.0),
+        ("counter_circuit_o_1order", 80.0),
         ("teaching_kitchen", 100.0),
     ] {
         let k = kitchen(name);

@@ -37,6 +37,8 @@ enum Command {
     Serve(cmd::serve::Args),
     /// Simulated players against a running server; prints tick lateness, state latency, memory.
     Loadtest(cmd::loadtest::Args),
+    /// Study files and data: `coach study check FILE`, `coach study export DATA OUT_DIR`.
+    Study(cmd::study::Args),
 }
 
 fn main() {
@@ -52,6 +54,7 @@ fn main() {
         Command::Export(a) => cmd::export::run(a),
         Command::Serve(a) => cmd::serve::run(a),
         Command::Loadtest(a) => cmd::loadtest::run(a),
+        Command::Study(a) => cmd::study::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

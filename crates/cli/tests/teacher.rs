@@ -16,13 +16,24 @@ fn session(args: &[&str], input: &[u8]) -> Vec<Value> {
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn coach");
-    child.stdin.take().expect("stdin").write_all(input).expect("write stdin");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(input)
+        .expect("write stdin");
     let out = child.wait_with_output().expect("wait");
-    assert!(out.status.success(), "coach teacher failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "coach teacher failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout)
         .expect("utf-8 output")
         .lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("answer {l:?} is not JSON: {e}")))
+        .map(|l| {
+            serde_json::from_str(l).unwrap_or_else(|e| panic!("answer {l:?} is not JSON: {e}"))
+        })
         .collect()
 }
 
@@ -45,7 +56,11 @@ impl Live {
             .expect("spawn coach");
         let stdin = child.stdin.take().expect("stdin");
         let stdout = std::io::BufReader::new(child.stdout.take().expect("stdout"));
-        Live { child, stdin, stdout }
+        Live {
+            child,
+            stdin,
+            stdout,
+        }
     }
 
     fn ask(&mut self, line: &str) -> Value {
@@ -54,7 +69,8 @@ impl Live {
         self.stdin.flush().expect("flush request");
         let mut answer = String::new();
         self.stdout.read_line(&mut answer).expect("read answer");
-        serde_json::from_str(&answer).unwrap_or_else(|e| panic!("answer {answer:?} is not JSON: {e}"))
+        serde_json::from_str(&answer)
+            .unwrap_or_else(|e| panic!("answer {answer:?} is not JSON: {e}"))
     }
 
     fn finish(mut self) {
@@ -65,7 +81,16 @@ impl Live {
 
 /// Ten rounds where skill 0 improves and skill 1 stays poor; returns the decisions.
 fn ten_rounds(seed: &str) -> Vec<Value> {
-    let mut live = Live::start(&["--skills", "2", "--strategy", "thompson", "--init", "2", "--seed", seed]);
+    let mut live = Live::start(&[
+        "--skills",
+        "2",
+        "--strategy",
+        "thompson",
+        "--init",
+        "2",
+        "--seed",
+        seed,
+    ]);
     let mut decisions = Vec::new();
     let mut good = 0.2f64;
     for _ in 0..10 {
@@ -75,7 +100,9 @@ fn ten_rounds(seed: &str) -> Vec<Value> {
         if skill == 0 {
             good = (good + 0.2).min(1.0);
         }
-        let ok = live.ask(&format!("{{\"observe\": {{\"skill\": {skill}, \"v\": {v}}}}}"));
+        let ok = live.ask(&format!(
+            "{{\"observe\": {{\"skill\": {skill}, \"v\": {v}}}}}"
+        ));
         assert_eq!(ok, serde_json::json!({"ok": true}));
         decisions.push(d);
     }
@@ -90,19 +117,30 @@ fn initial_phase_is_interleaved_then_adaptive_with_estimates() {
     for d in &answers {
         let p = d["p"].as_array().expect("p");
         assert_eq!(p.len(), 2);
-        assert!(p.iter().all(|x| (0.0..=1.0).contains(&x.as_f64().expect("number"))));
+        assert!(p
+            .iter()
+            .all(|x| (0.0..=1.0).contains(&x.as_f64().expect("number"))));
     }
-    let skills: Vec<u64> = answers.iter().map(|d| d["skill"].as_u64().expect("skill")).collect();
+    let skills: Vec<u64> = answers
+        .iter()
+        .map(|d| d["skill"].as_u64().expect("skill"))
+        .collect();
     assert_eq!(&skills[..4], &[0, 1, 0, 1], "initial phase must be ABAB");
     assert_eq!(answers[0]["phase"], "initial");
     assert_eq!(answers[4]["phase"], "adaptive");
     let p = answers[9]["p"].as_array().expect("p");
-    assert!(p[0].as_f64().expect("p0") > p[1].as_f64().expect("p1"), "estimates {p:?}");
+    assert!(
+        p[0].as_f64().expect("p0") > p[1].as_f64().expect("p1"),
+        "estimates {p:?}"
+    );
 }
 
 #[test]
 fn bad_lines_get_errors_naming_the_line_and_the_service_continues() {
-    let long = format!("{{\"decide\": {{}}, \"pad\": \"{}\"}}\n", "x".repeat(70 * 1024));
+    let long = format!(
+        "{{\"decide\": {{}}, \"pad\": \"{}\"}}\n",
+        "x".repeat(70 * 1024)
+    );
     let mut input = Vec::new();
     input.extend_from_slice(b"not json\n");
     input.extend_from_slice(b"{\"observe\": {\"skill\": 2, \"v\": 0.5}}\n");
@@ -127,9 +165,14 @@ fn bad_lines_get_errors_naming_the_line_and_the_service_continues() {
         (8, "non-negative integer"),
     ];
     for (i, (line, what)) in expect.iter().enumerate() {
-        let e = out[i]["error"].as_str().unwrap_or_else(|| panic!("line {line}: no error in {:?}", out[i]));
+        let e = out[i]["error"]
+            .as_str()
+            .unwrap_or_else(|| panic!("line {line}: no error in {:?}", out[i]));
         assert!(e.starts_with(&format!("line {line}: ")), "{e}");
-        assert!(e.contains(what), "line {line}: {e:?} should mention {what:?}");
+        assert!(
+            e.contains(what),
+            "line {line}: {e:?} should mention {what:?}"
+        );
     }
     assert_eq!(out[8], serde_json::json!({"ok": true}));
     // Only the valid observation counted: round-robin is now at round 1, i.e. skill 1.

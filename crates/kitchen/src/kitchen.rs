@@ -19,7 +19,7 @@ pub const MAX_PLAYERS: usize = 9;
 /// What one step produced, per agent. Reused across steps so stepping never allocates.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct StepInfo {
-    /// Sparse (delivery) reward by agent; only the first `num_players` entries are used.
+    /// Sparse (delivery) reward by agent; only the first `num_players` entries are used and written.
     pub sparse: [f64; MAX_PLAYERS],
     /// Shaped reward by agent.
     pub shaped: [f64; MAX_PLAYERS],
@@ -271,7 +271,10 @@ impl Kitchen {
             n,
             "joint action length must equal the number of players"
         );
-        *info = StepInfo::default();
+        // Only the first `n` entries are meaningful; clearing just those keeps the step lean.
+        info.sparse[..n].fill(0.0);
+        info.shaped[..n].fill(0.0);
+        info.events[..n].fill(EventSet::default());
         if joint.contains(&Action::Interact) {
             let pots = self.pot_summary(state);
             for (i, a) in joint.iter().enumerate() {

@@ -60,7 +60,10 @@ impl GameLog {
                 json!(concat!("coach-server ", env!("CARGO_PKG_VERSION"))),
             ),
             ("protocol", json!(crate::protocol::VERSION)),
-            ("tick_ms", kitchen::number_to_json(spec.tick.as_secs_f64() * 1000.0)),
+            (
+                "tick_ms",
+                kitchen::number_to_json(spec.tick.as_secs_f64() * 1000.0),
+            ),
             ("human", json!(spec.human)),
             ("reconnect_grace_ms", json!(spec.grace.as_millis() as u64)),
             ("created_ms", json!(crate::protocol::now_ms())),

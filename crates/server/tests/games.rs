@@ -89,7 +89,10 @@ async fn a_whole_game_is_played_and_its_log_verifies() {
         .filter_map(|s| s.extra.get("rtt_ms"))
         .flat_map(|v| v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
         .collect();
-    assert!(!rtts.is_empty() && rtts.iter().all(|&r| (0.0..20_000.0).contains(&r)), "{rtts:?}");
+    assert!(
+        !rtts.is_empty() && rtts.iter().all(|&r| (0.0..20_000.0).contains(&r)),
+        "{rtts:?}"
+    );
     let kinds: Vec<&str> = log.notes.iter().map(|n| n.kind.as_str()).collect();
     assert_eq!(kinds, ["connect", "start"]);
 }

@@ -57,7 +57,8 @@ pub fn gain_given_gamma(b: &Belief, la: &Lookahead, gamma: f64) -> f64 {
     };
     let var = var + b.lambda * la.dt;
     let m = b.m_alpha + shift;
-    expect_sigmoid(m + gamma, var, la.beta) - expect_sigmoid(m - la.forgetting * la.dt, var, la.beta)
+    expect_sigmoid(m + gamma, var, la.beta)
+        - expect_sigmoid(m - la.forgetting * la.dt, var, la.beta)
 }
 
 /// Draws γ̃ ~ N(m_γ, S_γγ) and returns the conditioned gain.

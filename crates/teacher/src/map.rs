@@ -223,7 +223,11 @@ pub fn evaluate(
         let u = kappa * mu;
         // One exp serves both σ(u) and softplus(u): ℓ = w·(v·u − softplus(u)).
         let e = (-u.abs()).exp();
-        let s = if u >= 0.0 { 1.0 / (1.0 + e) } else { e / (1.0 + e) };
+        let s = if u >= 0.0 {
+            1.0 / (1.0 + e)
+        } else {
+            e / (1.0 + e)
+        };
         let softplus = u.max(0.0) + e.ln_1p();
         let lu = o.w * (o.v - s);
         let luu = -o.w * s * (1.0 - s);
@@ -284,7 +288,13 @@ fn frozen_mask(options: MapOptions) -> [bool; 3] {
 /// The cold guess matters: far from the data the posterior has a second, spurious mode with λ at its
 /// upper bound (old observations discounted to nothing) that a descent from the prior mean can fall
 /// into. A least-squares line through the clamped logits of v lands in the right basin.
-fn start_point(history: &[Obs], priors: &Priors, options: MapOptions, practices: u32, start: Option<[f64; 3]>) -> [f64; 3] {
+fn start_point(
+    history: &[Obs],
+    priors: &Priors,
+    options: MapOptions,
+    practices: u32,
+    start: Option<[f64; 3]>,
+) -> [f64; 3] {
     let frozen = frozen_mask(options);
     let mut psi = start.unwrap_or_else(|| cold_start(history, priors, options, practices));
     let prior_rho = priors.lambda.ln();
@@ -310,13 +320,24 @@ fn cold_start(history: &[Obs], priors: &Priors, options: MapOptions, practices: 
     }
     let pts: Vec<(f64, f64)> = history
         .iter()
-        .map(|o| (f64::from(o.n), crate::numerics::logit(o.v.clamp(0.1, 0.9)) + priors.beta))
+        .map(|o| {
+            (
+                f64::from(o.n),
+                crate::numerics::logit(o.v.clamp(0.1, 0.9)) + priors.beta,
+            )
+        })
         .collect();
     let m = pts.len() as f64;
-    let (mx, my) = pts.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0 / m, b + p.1 / m));
+    let (mx, my) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / m, b + p.1 / m));
     let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
     let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let slope = if options.drift && sxx > 0.0 { (sxy / sxx).clamp(-0.5, 1.0) } else { 0.0 };
+    let slope = if options.drift && sxx > 0.0 {
+        (sxy / sxx).clamp(-0.5, 1.0)
+    } else {
+        0.0
+    };
     let a = my + slope * (f64::from(practices) - mx);
     [a, slope, rho]
 }
@@ -354,7 +375,9 @@ pub fn fit_map(
                 continue;
             };
             let mut step = chol_solve3(&l, &[-ev.grad[0], -ev.grad[1], -ev.grad[2]]);
-            let over = (0..3).map(|i| step[i].abs() / STEP_CAP[i]).fold(1.0, f64::max);
+            let over = (0..3)
+                .map(|i| step[i].abs() / STEP_CAP[i])
+                .fold(1.0, f64::max);
             for x in &mut step {
                 *x /= over;
             }

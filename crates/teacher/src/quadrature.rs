@@ -85,7 +85,10 @@ mod tests {
             let gh = GaussHermite::new(n);
             let sum: f64 = gh.weights.iter().sum();
             assert!((sum - PI.sqrt()).abs() < 1e-12, "n={n}: weights sum {sum}");
-            assert!(gh.nodes.windows(2).all(|w| w[0] < w[1]), "n={n}: nodes not ascending");
+            assert!(
+                gh.nodes.windows(2).all(|w| w[0] < w[1]),
+                "n={n}: nodes not ascending"
+            );
             if n >= 3 {
                 // E[x²] = m² + s², E[x⁴] = 3 s⁴ for m = 0: exact for n ≥ 3.
                 let m2 = gh.expect(0.7, 2.0, |x| x * x);

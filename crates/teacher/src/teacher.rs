@@ -6,9 +6,7 @@
 //! (up to the randomised strategies' draws).
 
 use crate::belief::{Belief, Priors};
-use crate::decision::{
-    argmax_weighted, gain_counterfactual, gain_paper, gain_thompson, Lookahead,
-};
+use crate::decision::{argmax_weighted, gain_counterfactual, gain_paper, gain_thompson, Lookahead};
 use crate::filter::FilterEstimator;
 use crate::map::{MapEstimator, MapOptions};
 use rand::Rng;
@@ -244,13 +242,18 @@ impl Teacher {
     /// Builds a teacher; rejects K = 0, bad priors and a weight vector of the wrong length.
     pub fn new(config: TeacherConfig) -> Result<Self, TeacherError> {
         if config.skills == 0 {
-            return Err(TeacherError::BadConfig("the teacher needs at least one skill".into()));
+            return Err(TeacherError::BadConfig(
+                "the teacher needs at least one skill".into(),
+            ));
         }
         config.priors.validate().map_err(TeacherError::BadConfig)?;
         let weights = if config.role_weights.is_empty() {
             vec![1.0; config.skills]
         } else if config.role_weights.len() == config.skills
-            && config.role_weights.iter().all(|w| w.is_finite() && *w >= 0.0)
+            && config
+                .role_weights
+                .iter()
+                .all(|w| w.is_finite() && *w >= 0.0)
         {
             config.role_weights.clone()
         } else {
@@ -371,7 +374,10 @@ impl Teacher {
                 argmax_weighted(&g, &self.weights)
             }
             Strategy::Drift => {
-                let g: Vec<f64> = beliefs.iter().map(|b| gain_counterfactual(b, &la)).collect();
+                let g: Vec<f64> = beliefs
+                    .iter()
+                    .map(|b| gain_counterfactual(b, &la))
+                    .collect();
                 argmax_weighted(&g, &self.weights)
             }
             Strategy::Thompson => {

@@ -9,9 +9,21 @@ use teacher::{EstimatorKind, Phase, Plan, Strategy, Teacher, TeacherConfig, Teac
 #[test]
 fn bad_observations_and_configs_are_errors_not_panics() {
     let mut t = Teacher::new(TeacherConfig::new(2, Strategy::Thompson)).expect("valid");
-    assert_eq!(t.observe(2, 0.5), Err(TeacherError::SkillOutOfRange { skill: 2, skills: 2 }));
-    assert!(matches!(t.observe(0, 1.01), Err(TeacherError::ValueOutOfRange(_))));
-    assert!(matches!(t.observe(0, f64::NAN), Err(TeacherError::ValueOutOfRange(_))));
+    assert_eq!(
+        t.observe(2, 0.5),
+        Err(TeacherError::SkillOutOfRange {
+            skill: 2,
+            skills: 2
+        })
+    );
+    assert!(matches!(
+        t.observe(0, 1.01),
+        Err(TeacherError::ValueOutOfRange(_))
+    ));
+    assert!(matches!(
+        t.observe(0, f64::NAN),
+        Err(TeacherError::ValueOutOfRange(_))
+    ));
     assert_eq!(t.round(), 0, "rejected observations must not advance time");
     assert!(Teacher::new(TeacherConfig::new(0, Strategy::Thompson)).is_err());
     let mut cfg = TeacherConfig::new(2, Strategy::Drift);
@@ -36,7 +48,11 @@ fn initial_phase_interleaves_every_skill_then_hands_over() {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         for r in 0..6 {
             let d = t.decide(&mut rng);
-            assert_eq!((d.skill, d.phase), (r % 3, Phase::Initial), "{est:?} round {r}");
+            assert_eq!(
+                (d.skill, d.phase),
+                (r % 3, Phase::Initial),
+                "{est:?} round {r}"
+            );
             assert_eq!(d.p.len(), 3);
             t.observe(d.skill, 0.4).expect("valid");
         }
@@ -55,7 +71,11 @@ fn fixed_schedules_and_labels() {
         let mut t = Teacher::new(TeacherConfig::new(2, s)).expect("valid");
         for r in 0..5 {
             let d = t.decide(&mut rng);
-            assert_eq!((d.skill, d.plan, d.phase), (r % 2, plan, Phase::Fixed), "{s}");
+            assert_eq!(
+                (d.skill, d.plan, d.phase),
+                (r % 2, plan, Phase::Fixed),
+                "{s}"
+            );
             t.observe(d.skill, 0.5).expect("valid");
         }
     }
@@ -83,7 +103,10 @@ fn sessions_are_deterministic_per_seed() {
     let a = run_student(Scenario::Hetero, who, &cfg, 42, &mut NoTimer).expect("runs");
     let b = run_student(Scenario::Hetero, who, &cfg, 42, &mut NoTimer).expect("runs");
     assert_eq!(a, b);
-    assert!("random-actions".parse::<SimTeacher>().is_err(), "no abstract model of random actions");
+    assert!(
+        "random-actions".parse::<SimTeacher>().is_err(),
+        "no abstract model of random actions"
+    );
 }
 
 /// The notes' headline (§4.3): the literal zero-drift rule spends most early rounds on the skill
@@ -94,17 +117,29 @@ fn literal_paper_rule_fails_on_the_unlearnable_skill_and_thompson_does_not() {
     let run = |name: &str| {
         let who: SimTeacher = name.parse().expect("known teacher");
         let runs: Vec<_> = (0..120)
-            .map(|i| run_student(Scenario::Unlearnable, who, &cfg, 10_000 + i, &mut NoTimer).expect("runs"))
+            .map(|i| {
+                run_student(Scenario::Unlearnable, who, &cfg, 10_000 + i, &mut NoTimer)
+                    .expect("runs")
+            })
             .collect();
         summarize(&runs)
     };
     let (paper, rr, ts) = (run("paper"), run("round-robin"), run("thompson"));
-    assert!(paper.fast_share_early.expect("share") < 0.45, "paper fast%8 {:?}", paper.fast_share_early);
+    assert!(
+        paper.fast_share_early.expect("share") < 0.45,
+        "paper fast%8 {:?}",
+        paper.fast_share_early
+    );
     assert!(
         paper.final_reward.mean < rr.final_reward.mean - 0.1,
         "paper {} vs round-robin {}",
         paper.final_reward.mean,
         rr.final_reward.mean
     );
-    assert!(ts.final_reward.mean > rr.final_reward.mean, "thompson {} vs rr {}", ts.final_reward.mean, rr.final_reward.mean);
+    assert!(
+        ts.final_reward.mean > rr.final_reward.mean,
+        "thompson {} vs rr {}",
+        ts.final_reward.mean,
+        rr.final_reward.mean
+    );
 }

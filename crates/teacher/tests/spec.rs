@@ -34,7 +34,12 @@ fn synthetic_history(rng: &mut ChaCha8Rng, n: u32) -> Vec<Obs> {
         .map(|i| {
             let v = (0..5).filter(|_| rng.gen::<f64>() < sigmoid(theta)).count() as f64 / 5.0;
             theta += 0.3 + 0.2 * std_normal(rng);
-            Obs { t: f64::from(2 * i), n: i, v, w: 5.0 }
+            Obs {
+                t: f64::from(2 * i),
+                n: i,
+                v,
+                w: 5.0,
+            }
         })
         .collect()
 }
@@ -63,7 +68,11 @@ fn analytic_gradient_and_hessian_match_central_differences() {
             let ed = evaluate(&dn, &hist, practices, &priors, opts);
             let fd = (eu.value - ed.value) / (2.0 * h);
             let tol = 1e-5 * (1.0 + fd.abs());
-            assert!((ev.grad[i] - fd).abs() < tol, "case {case} grad[{i}]: {} vs {fd}", ev.grad[i]);
+            assert!(
+                (ev.grad[i] - fd).abs() < tol,
+                "case {case} grad[{i}]: {} vs {fd}",
+                ev.grad[i]
+            );
             for j in 0..3 {
                 let fdh = (eu.grad[j] - ed.grad[j]) / (2.0 * h);
                 let tol = 1e-4 * (1.0 + fdh.abs());
@@ -85,7 +94,11 @@ fn map_fit_converges_to_a_stationary_point_from_cold_and_warm_starts() {
     let cold = fit_map(&hist, 40, &priors, MapOptions::default(), None);
     assert!(cold.converged, "cold fit did not converge: {cold:?}");
     let warm = fit_map(&hist, 40, &priors, MapOptions::default(), Some(cold.psi));
-    assert!(warm.iterations <= 1, "warm start needed {} iterations", warm.iterations);
+    assert!(
+        warm.iterations <= 1,
+        "warm start needed {} iterations",
+        warm.iterations
+    );
     for i in 0..3 {
         assert!((cold.psi[i] - warm.psi[i]).abs() < 1e-6);
     }
@@ -95,11 +108,25 @@ fn map_fit_converges_to_a_stationary_point_from_cold_and_warm_starts() {
 fn counterfactual_gain_is_exactly_zero_without_drift_and_forgetting() {
     let la = Lookahead::default();
     for &(m, s) in &[(-2.0, 0.3), (0.0, 1.0), (1.3, 4.0), (3.0, 0.01)] {
-        let b = Belief { m_alpha: m, m_gamma: 0.0, s_aa: s, s_ag: 0.0, s_gg: 0.0, lambda: 0.05 };
+        let b = Belief {
+            m_alpha: m,
+            m_gamma: 0.0,
+            s_aa: s,
+            s_ag: 0.0,
+            s_gg: 0.0,
+            lambda: 0.05,
+        };
         assert_eq!(gain_counterfactual(&b, &la), 0.0, "m={m} s={s}");
     }
     // With a positive learning rate it is positive.
-    let b = Belief { m_alpha: 0.0, m_gamma: 0.2, s_aa: 1.0, s_ag: 0.0, s_gg: 0.01, lambda: 0.05 };
+    let b = Belief {
+        m_alpha: 0.0,
+        m_gamma: 0.2,
+        s_aa: 1.0,
+        s_ag: 0.0,
+        s_gg: 0.01,
+        lambda: 0.05,
+    };
     assert!(gain_counterfactual(&b, &la) > 0.0);
 }
 
@@ -107,7 +134,14 @@ fn counterfactual_gain_is_exactly_zero_without_drift_and_forgetting() {
 fn paper_gain_without_drift_favours_skills_below_one_half() {
     let la = Lookahead::default();
     for &m in &[-3.0, -1.0, -0.2, 0.2, 1.0, 3.0] {
-        let b = Belief { m_alpha: m, m_gamma: 0.0, s_aa: 1.0, s_ag: 0.0, s_gg: 0.0, lambda: 0.05 };
+        let b = Belief {
+            m_alpha: m,
+            m_gamma: 0.0,
+            s_aa: 1.0,
+            s_ag: 0.0,
+            s_gg: 0.0,
+            lambda: 0.05,
+        };
         let g = gain_paper(&b, &la);
         if m < 0.0 {
             assert!(g > 0.0, "P<0.5 (m={m}) gave G^paper = {g}");
@@ -127,8 +161,14 @@ fn filter_and_map_estimates_agree_on_synthetic_students() {
     let mut gaps = Vec::new();
     for seed in 0..20u64 {
         let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
-        let mut theta = [-1.5 + 0.5 * std_normal(&mut rng), -1.5 + 0.5 * std_normal(&mut rng)];
-        let eta = [0.3 * (0.2 * std_normal(&mut rng)).exp(), 0.15 * (0.2 * std_normal(&mut rng)).exp()];
+        let mut theta = [
+            -1.5 + 0.5 * std_normal(&mut rng),
+            -1.5 + 0.5 * std_normal(&mut rng),
+        ];
+        let eta = [
+            0.3 * (0.2 * std_normal(&mut rng)).exp(),
+            0.15 * (0.2 * std_normal(&mut rng)).exp(),
+        ];
         let mut filt = [FilterEstimator::new(&priors), FilterEstimator::new(&priors)];
         let mut map = [
             MapEstimator::new(priors, MapOptions::default()),
@@ -137,7 +177,10 @@ fn filter_and_map_estimates_agree_on_synthetic_students() {
         let mut traj_gap = [0.0; 2];
         for r in 0..30u32 {
             let k = if rng.gen::<f64>() < 0.5 { 0 } else { 1 };
-            let v = (0..5).filter(|_| rng.gen::<f64>() < sigmoid(theta[k])).count() as f64 / 5.0;
+            let v = (0..5)
+                .filter(|_| rng.gen::<f64>() < sigmoid(theta[k]))
+                .count() as f64
+                / 5.0;
             theta[k] += eta[k] + 0.05 * std_normal(&mut rng);
             filt[k].observe(v, priors.weight);
             filt[k].learn();
@@ -154,7 +197,10 @@ fn filter_and_map_estimates_agree_on_synthetic_students() {
             }
         }
         for (j, g) in traj_gap.iter().enumerate() {
-            assert!(*g < 0.05, "seed {seed} skill {j}: mean |P̂_filter − P̂_map| = {g}");
+            assert!(
+                *g < 0.05,
+                "seed {seed} skill {j}: mean |P̂_filter − P̂_map| = {g}"
+            );
         }
     }
     gaps.sort_by(f64::total_cmp);
@@ -197,8 +243,14 @@ fn grid_posterior(hist: &[Obs], priors: &Priors) -> (f64, f64, f64) {
 
 #[test]
 fn estimators_agree_with_a_brute_force_grid_posterior() {
-    let priors = Priors { lambda: 1e-7, ..Priors::default() };
-    let fixed_lambda = MapOptions { drift: true, learn_lambda: false };
+    let priors = Priors {
+        lambda: 1e-7,
+        ..Priors::default()
+    };
+    let fixed_lambda = MapOptions {
+        drift: true,
+        learn_lambda: false,
+    };
     for seed in 0..4u64 {
         let mut rng = ChaCha8Rng::seed_from_u64(500 + seed);
         let mut theta = -1.5 + 0.5 * std_normal(&mut rng);
@@ -208,7 +260,12 @@ fn estimators_agree_with_a_brute_force_grid_posterior() {
         for i in 0..12u32 {
             let v = (0..5).filter(|_| rng.gen::<f64>() < sigmoid(theta)).count() as f64 / 5.0;
             theta += gamma;
-            hist.push(Obs { t: f64::from(i), n: i, v, w: priors.weight });
+            hist.push(Obs {
+                t: f64::from(i),
+                n: i,
+                v,
+                w: priors.weight,
+            });
             filt.observe(v, priors.weight);
             filt.learn();
             filt.diffuse(1.0);
@@ -216,7 +273,11 @@ fn estimators_agree_with_a_brute_force_grid_posterior() {
         let (mode_a, mean_a, mean_g) = grid_posterior(&hist, &priors);
         let fit = fit_map(&hist, hist.len() as u32, &priors, fixed_lambda, None);
         // MAP = grid mode up to the grid spacing (0.03 in α₀ plus 12 × 0.008 in γ).
-        assert!((fit.psi[0] - mode_a).abs() < 0.15, "seed {seed}: MAP a {} vs grid mode {mode_a}", fit.psi[0]);
+        assert!(
+            (fit.psi[0] - mode_a).abs() < 0.15,
+            "seed {seed}: MAP a {} vs grid mode {mode_a}",
+            fit.psi[0]
+        );
         let b = filt.belief();
         assert!(
             (sigmoid(b.m_alpha) - sigmoid(mean_a)).abs() < 0.03,
@@ -224,7 +285,11 @@ fn estimators_agree_with_a_brute_force_grid_posterior() {
             sigmoid(b.m_alpha),
             sigmoid(mean_a)
         );
-        assert!((b.m_gamma - mean_g).abs() < 0.05, "seed {seed}: filter γ {} vs grid {mean_g}", b.m_gamma);
+        assert!(
+            (b.m_gamma - mean_g).abs() < 0.05,
+            "seed {seed}: filter γ {} vs grid {mean_g}",
+            b.m_gamma
+        );
     }
 }
 
@@ -244,5 +309,8 @@ fn same_seed_same_decisions_and_different_seed_can_differ() {
             .collect()
     };
     assert_eq!(run(1), run(1));
-    assert!((2..20).any(|s| run(s) != run(1)), "Thompson draws never changed a decision");
+    assert!(
+        (2..20).any(|s| run(s) != run(1)),
+        "Thompson draws never changed a decision"
+    );
 }

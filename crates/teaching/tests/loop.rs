@@ -1,7 +1,6 @@
 //! The kitchen teaching loop: v, determinism, role assignment, learning, and a short end-to-end run.
 //!
-//! Uses the embedded `teaching_kitchen` layout when it exists (the lesson's kitchen), else
-//! `cramped_room`, so the tests run while the lesson layout is being designed.
+//! Everything runs on the lesson's kitchen, the embedded `teaching_kitchen` layout.
 
 use bots::{Agent, Rng};
 use kitchen::{EventSet, Kitchen};
@@ -12,8 +11,7 @@ use teaching::*;
 
 fn kitchen() -> Kitchen {
     let layout = layouts::parse_builtin("teaching_kitchen")
-        .or_else(|| layouts::parse_builtin("cramped_room"))
-        .expect("an embedded layout")
+        .expect("layouts/teaching_kitchen.layout is embedded")
         .expect("it parses");
     Kitchen::new(layout).expect("it compiles")
 }
@@ -73,6 +71,13 @@ fn v_is_one_for_the_role_expert_and_in_range_otherwise() {
 }
 
 #[test]
+fn the_lesson_kitchen_seats_ingredients_on_the_onion_side() {
+    let k = kitchen();
+    assert_eq!(natural_seat(&k, Role::Ingredients), 0);
+    assert_eq!(natural_seat(&k, Role::Delivery), 1);
+}
+
+#[test]
 fn observation_v_clips_and_guards_zero() {
     assert_eq!(observation_v(3.0, 6.0), 0.5);
     assert_eq!(observation_v(9.0, 6.0), 1.0);
@@ -126,31 +131,35 @@ fn the_robot_never_does_the_students_role() {
     let k = kitchen();
     let cache = ReferenceCache::new();
     for role in Role::ALL {
-        for noise in [0.0, 0.4] {
-            let spec = TeachingRound::partially_assistive(role, true, 300);
+        for (seat, robot_expert, noise) in [
+            (0, true, 0.0),
+            (1, true, 0.4),
+            (natural_seat(&k, role), false, 0.2),
+        ] {
+            let spec = TeachingRound {
+                student_seat: seat,
+                ..TeachingRound::partially_assistive(role, robot_expert, 300)
+            };
+            let robot = 1 - seat;
             let st = RoleStudent::new(&k, role, true, noise);
             let out =
                 run_round(&k, &cache, Box::new(st), &spec, &mut Rng::seed_from_u64(11)).unwrap();
+            let case = format!("{role}, seat {seat}, expert robot {robot_expert}: {out:?}");
             assert_eq!(
-                out.game.output(1, role),
+                out.game.output(robot, role),
                 0,
-                "{role}: the robot did the student's role: {out:?}"
+                "the robot did the student's role: {case}"
             );
             assert_eq!(
-                out.game.output(0, role.other()),
+                out.game.output(seat, role.other()),
                 0,
-                "{role}: the student did the robot's role: {out:?}"
+                "the student did the robot's role: {case}"
             );
             assert!(
-                out.game.output(1, role.other()) > 0 || out.student_output == 0,
-                "{role}: {out:?}"
+                out.game.output(robot, role.other()) > 0,
+                "the robot did nothing: {case}"
             );
         }
-        // The plain robot too.
-        let spec = TeachingRound::partially_assistive(role, false, 300);
-        let st = RoleStudent::new(&k, role, false, 0.2);
-        let out = run_round(&k, &cache, Box::new(st), &spec, &mut Rng::seed_from_u64(2)).unwrap();
-        assert_eq!(out.game.output(1, role), 0, "{role}, plain robot: {out:?}");
     }
 }
 

@@ -17,6 +17,7 @@
 //! urgent player yields in corridors, and a stuck detector makes a random unsticking move.
 
 mod decide;
+mod facts;
 pub mod map;
 pub mod nav;
 
@@ -71,6 +72,8 @@ pub struct TaskBot {
     phase: Phase,
     /// Counters this bot staged an item on for its partner, and when.
     handed: Vec<(Pos, u32)>,
+    /// Cells we got stuck behind someone on, avoided as goal cells until the given timestep.
+    avoid: Vec<(Pos, u32)>,
     /// Counters where we put an ingredient down to free our hands, and when.
     set_down: Vec<(Pos, u32)>,
     /// Set when the partner ignored an item staged for it: stop staging for it this episode.
@@ -93,6 +96,7 @@ impl TaskBot {
             phase: Phase::Stock,
             handed: Vec::new(),
             set_down: Vec::new(),
+            avoid: Vec::new(),
             partner_ignores_staging: false,
             last_feature: std::cell::Cell::new(None),
             me: std::cell::Cell::new(usize::MAX),
@@ -145,6 +149,7 @@ impl Agent for TaskBot {
         self.phase = Phase::Stock;
         self.handed.clear();
         self.set_down.clear();
+        self.avoid.clear();
         self.partner_ignores_staging = false;
         self.last_feature.set(None);
     }

@@ -184,13 +184,7 @@ impl Nav {
             // bump the less urgent one lets the other in.
             if let Some(d) = step.direction() {
                 let ahead = player.pos.step(d);
-                let contested = state.players.iter().enumerate().any(|(j, o)| {
-                    j != me
-                        && o.pos.step(o.facing) == ahead
-                        && (urgency(player.held), std::cmp::Reverse(me))
-                            < (urgency(o.held), std::cmp::Reverse(j))
-                });
-                if contested && self.stuck >= 1 {
+                if self.gives_way(state, me, ahead) {
                     return Action::Stay;
                 }
             }
@@ -203,6 +197,7 @@ impl Nav {
         };
         let ahead = player.pos.step(d);
         match state.players.iter().position(|o| o.pos == ahead) {
+            None if self.gives_way(state, me, ahead) => Action::Stay,
             None => next,
             Some(j) => {
                 // Head-on (they face us): the less urgent one steps aside. Otherwise wait for them.
@@ -217,6 +212,19 @@ impl Nav {
                 }
             }
         }
+    }
+
+    /// Whether a more urgent player next to `ahead` is facing it (about to step in): then we do not
+    /// contest the cell, since two players entering one cell collide and neither moves.
+    fn gives_way(&self, state: &State, me: usize, ahead: Pos) -> bool {
+        let player = &state.players[me];
+        state.players.iter().enumerate().any(|(j, o)| {
+            j != me
+                && o.pos != ahead
+                && o.pos.step(o.facing) == ahead
+                && (urgency(player.held), std::cmp::Reverse(me))
+                    < (urgency(o.held), std::cmp::Reverse(j))
+        })
     }
 
     /// The first move down the chosen distance field (N, S, E, W order on ties).

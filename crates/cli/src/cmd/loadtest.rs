@@ -106,7 +106,11 @@ async fn load(args: Args) -> anyhow::Result<()> {
         std::mem::take(&mut *tally.latencies_ms.lock().unwrap_or_else(|p| p.into_inner()));
     lat.sort_by(f64::total_cmp);
     let rss = |m: &Value| m["rss_kb"].as_u64();
-    let active = during["games_active"].as_u64().unwrap_or(0);
+    // Games of this run only: a server may still hold paused games of an earlier run.
+    let active = during["games_active"]
+        .as_u64()
+        .unwrap_or(0)
+        .saturating_sub(before["games_active"].as_u64().unwrap_or(0));
     let per_game = match (rss(&before), rss(&during)) {
         (Some(b), Some(d)) if active > 0 => Some((d.saturating_sub(b)) as f64 / active as f64),
         _ => None,
@@ -135,9 +139,9 @@ async fn load(args: Args) -> anyhow::Result<()> {
         "state_latency_ms": {
             "p50": quantile(&lat, 0.50),
             "p99": quantile(&lat, 0.99),
-            "max": lat.last().copied(),
+            "max": lat.last().map(|x| (x * 1000.0).round() / 1000.0),
         },
-        "games_active_during": active,
+        "games_during": active,
         "rss_kb_before": rss(&before),
         "rss_kb_during": rss(&during),
         "rss_kb_after": rss(&after),

@@ -10,5 +10,6 @@ pub mod play;
 pub mod replay;
 pub mod rollout;
 pub mod serve;
+pub mod study;
 pub mod teach_sim;
 pub mod teacher;

@@ -23,6 +23,12 @@ pub struct Args {
     /// Directory of the browser client (overrides `server.web`).
     #[arg(long)]
     web: Option<PathBuf>,
+    /// Study file (docs/study-config.md); without it the embedded default study is served.
+    #[arg(long, conflicts_with = "game_only")]
+    study: Option<PathBuf>,
+    /// Serve only the plain single game of `[game]` (no study, no landing page).
+    #[arg(long)]
+    game_only: bool,
 }
 
 /// Runs the server until SIGTERM or Ctrl-C.
@@ -48,6 +54,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config.server.web = Some(w);
     }
     config.validate()?;
+    if !args.game_only {
+        return super::study::serve(config, args.study.as_deref());
+    }
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -78,7 +87,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// Resolves on Ctrl-C or (on Unix) SIGTERM.
-async fn stop_signal() {
+pub(crate) async fn stop_signal() {
     let ctrl_c = async {
         let _ = tokio::signal::ctrl_c().await;
     };

@@ -37,10 +37,18 @@ pub struct Args {
     pub init: usize,
     /// Comma-separated teachers; a strategy may carry `:map` to use estimator A; `oracle` is the
     /// greedy reference that knows the student.
-    #[arg(long, value_delimiter = ',', default_value = "thompson,thompson:map,drift,paper,paper-drift,round-robin,random,fully-assistive,oracle")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "thompson,thompson:map,drift,paper,paper-drift,round-robin,random,fully-assistive,oracle"
+    )]
     pub teachers: Vec<String>,
     /// Comma-separated scenarios (abstract world: sym, asym, hetero, unlearnable, lazy).
-    #[arg(long, value_delimiter = ',', default_value = "sym,asym,hetero,unlearnable,lazy")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "sym,asym,hetero,unlearnable,lazy"
+    )]
     pub scenarios: Vec<String>,
     /// Override the prior mean of the learning rate μ_γ (for calibration runs).
     #[arg(long)]
@@ -82,7 +90,13 @@ impl World {
     }
 
     /// Runs one student's session.
-    fn run(&self, who: SimTeacher, cfg: &SimConfig, seed: u64, timer: &mut Timer) -> anyhow::Result<StudentRun> {
+    fn run(
+        &self,
+        who: SimTeacher,
+        cfg: &SimConfig,
+        seed: u64,
+        timer: &mut Timer,
+    ) -> anyhow::Result<StudentRun> {
         match self {
             World::Abstract(s) => Ok(sim::run_student(*s, who, cfg, seed, timer)?),
         }
@@ -127,7 +141,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.students == 0 {
         bail!("--students must be at least 1");
     }
-    let worlds: Vec<World> = args.scenarios.iter().map(|s| World::parse(s)).collect::<Result<_, _>>()?;
+    let worlds: Vec<World> = args
+        .scenarios
+        .iter()
+        .map(|s| World::parse(s))
+        .collect::<Result<_, _>>()?;
     let teachers: Vec<SimTeacher> = args
         .teachers
         .iter()
@@ -140,7 +158,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(s) = args.sigma_gamma {
         priors.sigma_gamma = s;
     }
-    priors.validate().map_err(anyhow::Error::msg).context("prior overrides")?;
+    priors
+        .validate()
+        .map_err(anyhow::Error::msg)
+        .context("prior overrides")?;
     let cfg = SimConfig {
         init_per_skill: args.init,
         rounds: args.rounds,
@@ -154,8 +175,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// One finished session and its decision times (ns), filled in by whichever worker ran it.
+type Slot = Option<(StudentRun, Vec<u64>)>;
+
 /// Runs every (world, teacher, student) session on scoped worker threads.
-fn run_all(worlds: &[World], teachers: &[SimTeacher], cfg: &SimConfig, args: &Args) -> anyhow::Result<Vec<Cell>> {
+fn run_all(
+    worlds: &[World],
+    teachers: &[SimTeacher],
+    cfg: &SimConfig,
+    args: &Args,
+) -> anyhow::Result<Vec<Cell>> {
     let n = args.students as usize;
     let jobs: Vec<(usize, usize, u64)> = (0..worlds.len())
         .flat_map(|w| (0..teachers.len()).flat_map(move |t| (0..n).map(move |i| (w, t, i as u64))))
@@ -163,8 +192,10 @@ fn run_all(worlds: &[World], teachers: &[SimTeacher], cfg: &SimConfig, args: &Ar
     let bar = ProgressBar::new(jobs.len() as u64);
     if std::io::stderr().is_terminal() {
         bar.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} sessions, {elapsed} elapsed, eta {eta}")
-                .expect("static template"),
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} sessions, {elapsed} elapsed, eta {eta}",
+            )
+            .expect("static template"),
         );
     } else {
         bar.set_draw_target(ProgressDrawTarget::hidden());
@@ -174,7 +205,7 @@ fn run_all(worlds: &[World], teachers: &[SimTeacher], cfg: &SimConfig, args: &Ar
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()))
         .max(1);
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<(StudentRun, Vec<u64>)>>> = Mutex::new(vec![None; jobs.len()]);
+    let results: Mutex<Vec<Slot>> = Mutex::new(vec![None; jobs.len()]);
     let first_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     std::thread::scope(|scope| {
         for _ in 0..threads {
@@ -188,7 +219,12 @@ fn run_all(worlds: &[World], teachers: &[SimTeacher], cfg: &SimConfig, args: &Ar
                 match worlds[w].run(teachers[t], cfg, args.seed + i, &mut timer) {
                     Ok(r) => results.lock().expect("no panics")[j] = Some((r, timer.ns)),
                     Err(e) => {
-                        let ctx = format!("{} with {} on student seed {}", worlds[w].name(), teachers[t], args.seed + i);
+                        let ctx = format!(
+                            "{} with {} on student seed {}",
+                            worlds[w].name(),
+                            teachers[t],
+                            args.seed + i
+                        );
                         *first_error.lock().expect("no panics") = Some(e.context(ctx));
                     }
                 }
@@ -207,7 +243,10 @@ fn run_all(worlds: &[World], teachers: &[SimTeacher], cfg: &SimConfig, args: &Ar
             let mut runs = Vec::with_capacity(n);
             let mut ns = Vec::new();
             for _ in 0..n {
-                let (r, t) = results.next().flatten().context("a session produced no result")?;
+                let (r, t) = results
+                    .next()
+                    .flatten()
+                    .context("a session produced no result")?;
                 runs.push(r);
                 ns.extend(t);
             }
@@ -243,9 +282,19 @@ fn print_tables(worlds: &[World], cells: &[Cell], cfg: &SimConfig, args: &Args) 
         println!("\n## {}", world.name());
         println!(
             "| {:<16} | {:>13} | {:>5} | {:>13} | {:>5} | {:>6} | {:>5} | {:>9} |",
-            "teacher", "final ± s.e.", "AULC", "mastery (hit)", "fast%", "fast%8", "MAE", "decide µs"
+            "teacher",
+            "final ± s.e.",
+            "AULC",
+            "mastery (hit)",
+            "fast%",
+            "fast%8",
+            "MAE",
+            "decide µs"
         );
-        println!("|{:-<18}|{:->15}|{:->7}|{:->15}|{:->7}|{:->8}|{:->7}|{:->11}|", "", "", "", "", "", "", "", "");
+        println!(
+            "|{:-<18}|{:->15}|{:->7}|{:->15}|{:->7}|{:->8}|{:->7}|{:->11}|",
+            "", "", "", "", "", "", "", ""
+        );
         for c in cells.iter().filter(|c| c.world == *world) {
             let s = &c.summary;
             println!(
@@ -284,7 +333,13 @@ fn cell_json(c: &Cell) -> Value {
     })
 }
 
-fn write_outputs(dir: &Path, worlds: &[World], cells: &[Cell], cfg: &SimConfig, args: &Args) -> anyhow::Result<()> {
+fn write_outputs(
+    dir: &Path,
+    worlds: &[World],
+    cells: &[Cell],
+    cfg: &SimConfig,
+    args: &Args,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
         let path = dir.join(name);
@@ -299,7 +354,10 @@ fn write_outputs(dir: &Path, worlds: &[World], cells: &[Cell], cfg: &SimConfig, 
         "sigma_gamma": cfg.priors.sigma_gamma,
         "cells": cells.iter().map(cell_json).collect::<Vec<_>>(),
     });
-    write("teach-sim.json", serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    write(
+        "teach-sim.json",
+        serde_json::to_string_pretty(&doc)?.as_bytes(),
+    )?;
     let mut csv = String::from(
         "scenario,teacher,students,final_mean,final_se,aulc,mastery_rounds,mastered_share,fast_share,fast_share_first8,mae,median_decide_us\n",
     );
@@ -355,6 +413,9 @@ fn write_outputs(dir: &Path, worlds: &[World], cells: &[Cell], cfg: &SimConfig, 
     let scene = plot::layout(&figure);
     write("curves.svg", plot::to_svg(&scene).as_bytes())?;
     write("curves.png", &plot::to_png(&scene)?)?;
-    eprintln!("wrote teach-sim.json, teach-sim.csv, curves.csv, curves.svg, curves.png to {}", dir.display());
+    eprintln!(
+        "wrote teach-sim.json, teach-sim.csv, curves.csv, curves.svg, curves.png to {}",
+        dir.display()
+    );
     Ok(())
 }

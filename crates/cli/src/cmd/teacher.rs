@@ -59,7 +59,8 @@ pub fn serve<R: BufRead, W: Write>(
     let mut line_no = 0usize;
     let mut buf = Vec::new();
     loop {
-        let Some(too_long) = read_line_limited(&mut input, &mut buf, MAX_LINE).context("reading stdin")?
+        let Some(too_long) =
+            read_line_limited(&mut input, &mut buf, MAX_LINE).context("reading stdin")?
         else {
             break;
         };
@@ -81,7 +82,11 @@ pub fn serve<R: BufRead, W: Write>(
 
 /// Reads one line into `buf` (without the newline, CR stripped); keeps at most `max` bytes and reports
 /// whether the line was longer. None at end of input.
-fn read_line_limited<R: BufRead>(r: &mut R, buf: &mut Vec<u8>, max: usize) -> std::io::Result<Option<bool>> {
+fn read_line_limited<R: BufRead>(
+    r: &mut R,
+    buf: &mut Vec<u8>,
+    max: usize,
+) -> std::io::Result<Option<bool>> {
     buf.clear();
     let mut too_long = false;
     let mut any = false;
@@ -143,8 +148,11 @@ fn handle(teacher: &mut Teacher, rng: &mut ChaCha8Rng, line: &[u8]) -> Result<Va
                 .ok_or("observe: missing \"v\"")?
                 .as_f64()
                 .ok_or("observe.v: expected a number")?;
-            let skill = usize::try_from(skill).map_err(|_| "observe.skill: too large".to_string())?;
-            teacher.observe(skill, v).map_err(|e| format!("observe: {e}"))?;
+            let skill =
+                usize::try_from(skill).map_err(|_| "observe.skill: too large".to_string())?;
+            teacher
+                .observe(skill, v)
+                .map_err(|e| format!("observe: {e}"))?;
             Ok(json!({ "ok": true }))
         }
         "decide" => {
@@ -158,12 +166,15 @@ fn handle(teacher: &mut Teacher, rng: &mut ChaCha8Rng, line: &[u8]) -> Result<Va
             };
             Ok(json!({ "skill": d.skill, "p": d.p, "phase": phase }))
         }
-        other => Err(format!("unknown key {other:?} (expected \"observe\" or \"decide\")")),
+        other => Err(format!(
+            "unknown key {other:?} (expected \"observe\" or \"decide\")"
+        )),
     }
 }
 
 fn as_object<'a>(v: &'a Value, what: &str) -> Result<&'a Map<String, Value>, String> {
-    v.as_object().ok_or_else(|| format!("{what}: expected an object"))
+    v.as_object()
+        .ok_or_else(|| format!("{what}: expected an object"))
 }
 
 fn check_keys(obj: &Map<String, Value>, what: &str, allowed: &[&str]) -> Result<(), String> {

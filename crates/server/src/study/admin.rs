@@ -13,7 +13,7 @@
 //! directory, and the file name must be one of the names the server lists in that directory.
 
 use super::auth::{self, Admin};
-use super::flow::{status_json, Study, StudyError};
+use super::flow::{Study, StudyError};
 use super::tar;
 use ::study::ParticipantId;
 use axum::extract::{Path as UrlPath, State};

@@ -110,6 +110,11 @@ impl Study {
         })
     }
 
+    /// Whether the admin pages are enabled (an admin token is configured).
+    pub fn admin_enabled(&self) -> bool {
+        self.admin.enabled()
+    }
+
     /// Waits until every game-end watcher has recorded its game (after the server stopped).
     pub async fn settled(&self) {
         loop {

@@ -78,15 +78,23 @@ pub struct StudyServer {
 impl StudyServer {
     /// Stops the server, waits until every game's end is recorded, and releases the data directory.
     pub async fn stop(self) -> std::io::Result<()> {
-        let result = self.server.stop().await;
-        self.study.settled().await;
-        result
+        self.server.app.shutdown();
+        self.wait().await
     }
 
     /// Waits until the server stops (after `App::shutdown`), then as [`StudyServer::stop`].
     pub async fn wait(self) -> std::io::Result<()> {
         let result = self.server.wait().await;
         self.study.settled().await;
+        // The store's lock on the data directory goes with the last reference to the study; the
+        // connection and watcher tasks drop theirs as they finish, a moment after the above.
+        let deadline = tokio::time::Instant::now() + std::time::Duration::from_secs(5);
+        while Arc::strong_count(&self.study) > 1 && tokio::time::Instant::now() < deadline {
+            tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+        }
+        if Arc::strong_count(&self.study) > 1 {
+            tracing::warn!("the study is still referenced after stopping; its data directory stays locked");
+        }
         result
     }
 }

@@ -23,7 +23,10 @@ impl MeanSe {
     pub fn of(xs: &[f64]) -> Self {
         let n = xs.len() as f64;
         if xs.is_empty() {
-            return MeanSe { mean: f64::NAN, se: f64::NAN };
+            return MeanSe {
+                mean: f64::NAN,
+                se: f64::NAN,
+            };
         }
         let mean = xs.iter().sum::<f64>() / n;
         let se = if xs.len() < 2 {
@@ -61,7 +64,10 @@ pub struct Summary {
 
 /// Aggregates runs (all from one teacher and one scenario, same session length).
 pub fn summarize(runs: &[StudentRun]) -> Summary {
-    let finals: Vec<f64> = runs.iter().map(|r| *r.curve.last().unwrap_or(&f64::NAN)).collect();
+    let finals: Vec<f64> = runs
+        .iter()
+        .map(|r| *r.curve.last().unwrap_or(&f64::NAN))
+        .collect();
     let aulc: Vec<f64> = runs
         .iter()
         .map(|r| {
@@ -72,13 +78,15 @@ pub fn summarize(runs: &[StudentRun]) -> Summary {
     let mut mastered = 0usize;
     let mastery: Vec<f64> = runs
         .iter()
-        .map(|r| match r.curve.iter().skip(1).position(|&x| x >= MASTERY) {
-            Some(i) => {
-                mastered += 1;
-                (i + 1) as f64
-            }
-            None => r.curve.len() as f64,
-        })
+        .map(
+            |r| match r.curve.iter().skip(1).position(|&x| x >= MASTERY) {
+                Some(i) => {
+                    mastered += 1;
+                    (i + 1) as f64
+                }
+                None => r.curve.len() as f64,
+            },
+        )
         .collect();
     let share = |early: bool| -> Option<f64> {
         let mut hits = 0usize;
@@ -101,7 +109,10 @@ pub fn summarize(runs: &[StudentRun]) -> Summary {
     let len = runs.iter().map(|r| r.curve.len()).max().unwrap_or(0);
     let mean_curve = (0..len)
         .map(|i| {
-            let xs: Vec<f64> = runs.iter().filter_map(|r| r.curve.get(i).copied()).collect();
+            let xs: Vec<f64> = runs
+                .iter()
+                .filter_map(|r| r.curve.get(i).copied())
+                .collect();
             xs.iter().sum::<f64>() / xs.len().max(1) as f64
         })
         .collect();

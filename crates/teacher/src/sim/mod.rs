@@ -9,5 +9,7 @@ pub mod run;
 pub mod student;
 
 pub use metrics::{summarize, MeanSe, Summary, EARLY_ROUNDS, MASTERY};
-pub use run::{run_student, student_for, DecisionTimer, NoTimer, SimConfig, SimTeacher, StudentRun};
+pub use run::{
+    run_student, student_for, DecisionTimer, NoTimer, SimConfig, SimTeacher, StudentRun,
+};
 pub use student::{Scenario, Student};

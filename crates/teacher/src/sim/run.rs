@@ -160,13 +160,13 @@ pub fn run_student<T: DecisionTimer>(
         SimTeacher::Policy(strategy, estimator) => Some({
             check_abstract(strategy)?;
             Teacher::new(TeacherConfig {
-            skills: k,
-            strategy,
-            estimator,
-            init_per_skill: cfg.init_per_skill,
-            priors: cfg.priors,
-            role_weights: Vec::new(),
-        })?
+                skills: k,
+                strategy,
+                estimator,
+                init_per_skill: cfg.init_per_skill,
+                priors: cfg.priors,
+                role_weights: Vec::new(),
+            })?
         }),
         SimTeacher::Oracle => None,
     };
@@ -179,7 +179,12 @@ pub fn run_student<T: DecisionTimer>(
             Some(t) => {
                 let d = timer.time(|| t.decide(&mut teacher_rng));
                 let truth = student.proficiency();
-                err_sum += d.p.iter().zip(&truth).map(|(a, b)| (a - b).abs()).sum::<f64>() / k as f64;
+                err_sum +=
+                    d.p.iter()
+                        .zip(&truth)
+                        .map(|(a, b)| (a - b).abs())
+                        .sum::<f64>()
+                        / k as f64;
                 (d.skill, d.plan)
             }
             None => {

@@ -66,16 +66,25 @@ impl Scenario {
         let mut theta = vec![-1.5 + 0.5 * std_normal(rng), -1.5 + 0.5 * std_normal(rng)];
         let mut epsilon = LAZY_EPSILON;
         let eta = match self {
-            Scenario::Sym => vec![BASE_RATE * lognormal(rng, 0.2), BASE_RATE * lognormal(rng, 0.2)],
+            Scenario::Sym => vec![
+                BASE_RATE * lognormal(rng, 0.2),
+                BASE_RATE * lognormal(rng, 0.2),
+            ],
             Scenario::Asym => vec![0.45 * lognormal(rng, 0.2), 0.12 * lognormal(rng, 0.2)],
-            Scenario::Hetero => vec![BASE_RATE * lognormal(rng, 0.6), BASE_RATE * lognormal(rng, 0.6)],
+            Scenario::Hetero => vec![
+                BASE_RATE * lognormal(rng, 0.6),
+                BASE_RATE * lognormal(rng, 0.6),
+            ],
             Scenario::Unlearnable => {
                 theta[1] = -2.5 + 0.3 * std_normal(rng);
                 vec![BASE_RATE * lognormal(rng, 0.2), 0.0]
             }
             Scenario::Lazy => {
                 epsilon = rng.gen_range(0.0..0.4);
-                vec![BASE_RATE * lognormal(rng, 0.2), BASE_RATE * lognormal(rng, 0.2)]
+                vec![
+                    BASE_RATE * lognormal(rng, 0.2),
+                    BASE_RATE * lognormal(rng, 0.2),
+                ]
             }
         };
         Student {
@@ -98,7 +107,9 @@ impl FromStr for Scenario {
         Scenario::ALL
             .into_iter()
             .find(|sc| sc.name() == s)
-            .ok_or_else(|| format!("unknown scenario {s:?} (known: sym, asym, hetero, unlearnable, lazy)"))
+            .ok_or_else(|| {
+                format!("unknown scenario {s:?} (known: sym, asym, hetero, unlearnable, lazy)")
+            })
     }
 }
 

@@ -450,10 +450,7 @@ fn write_outputs(
         })
         .collect();
     let figure = plot::Figure {
-        title: format!(
-            "Kitchen students on {}: normalised score with an unseen partner ({students} per scenario)",
-            k.layout
-        ),
+        title: format!("Kitchen students on {}, unseen partner ({students} per scenario)", k.layout),
         x_label: "round".into(),
         y_label: "soups / mastered".into(),
         marker_label: "adaptive".into(),

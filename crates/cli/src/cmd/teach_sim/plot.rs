@@ -50,11 +50,34 @@ enum Anchor {
 
 /// A pixel-space drawing primitive (y grows downwards).
 enum Item {
-    Line { a: (f64, f64), b: (f64, f64), color: Rgb, width: f64, dashed: bool },
-    Polyline { pts: Vec<(f64, f64)>, color: Rgb, width: f64 },
+    Line {
+        a: (f64, f64),
+        b: (f64, f64),
+        color: Rgb,
+        width: f64,
+        dashed: bool,
+    },
+    Polyline {
+        pts: Vec<(f64, f64)>,
+        color: Rgb,
+        width: f64,
+    },
     /// Text centred vertically on y; `size` is the glyph height in pixels (a multiple of 8).
-    Text { x: f64, y: f64, text: String, size: u32, anchor: Anchor, color: Rgb },
-    Rect { x: f64, y: f64, w: f64, h: f64, fill: Rgb },
+    Text {
+        x: f64,
+        y: f64,
+        text: String,
+        size: u32,
+        anchor: Anchor,
+        color: Rgb,
+    },
+    Rect {
+        x: f64,
+        y: f64,
+        w: f64,
+        h: f64,
+        fill: Rgb,
+    },
 }
 
 /// A laid-out figure.
@@ -97,65 +120,208 @@ pub fn layout(fig: &Figure) -> Scene {
         .map(|p| p.series.iter().map(|s| s.name.as_str()).collect())
         .unwrap_or_default();
     let width = cols as f64 * PANEL_W + 20.0;
-    let entry_w = names.iter().map(|n| text_width(n, 8) + 40.0).fold(120.0, f64::max);
+    let entry_w = names
+        .iter()
+        .map(|n| text_width(n, 8) + 40.0)
+        .fold(120.0, f64::max);
     let per_row = ((width - 40.0) / entry_w).floor().max(1.0) as usize;
     let legend_rows = names.len().div_ceil(per_row);
     let top = 50.0;
     let height = top + rows as f64 * PANEL_H + 30.0 + legend_rows as f64 * 22.0 + 20.0;
-    let mut items = vec![Item::Rect { x: 0.0, y: 0.0, w: width, h: height, fill: [255, 255, 255] }];
-    items.push(Item::Text { x: width / 2.0, y: 24.0, text: fig.title.clone(), size: 16, anchor: Anchor::Middle, color: BLACK });
+    let mut items = vec![Item::Rect {
+        x: 0.0,
+        y: 0.0,
+        w: width,
+        h: height,
+        fill: [255, 255, 255],
+    }];
+    items.push(Item::Text {
+        x: width / 2.0,
+        y: 24.0,
+        text: fig.title.clone(),
+        size: 16,
+        anchor: Anchor::Middle,
+        color: BLACK,
+    });
     for (i, panel) in fig.panels.iter().enumerate() {
         let ox = 10.0 + (i % cols) as f64 * PANEL_W;
         let oy = top + (i / cols) as f64 * PANEL_H;
         layout_panel(&mut items, panel, fig, ox, oy);
     }
     let ly = top + rows as f64 * PANEL_H + 30.0;
-    items.push(Item::Text { x: 20.0, y: ly - 12.0, text: "teachers:".into(), size: 8, anchor: Anchor::Start, color: BLACK });
+    items.push(Item::Text {
+        x: 20.0,
+        y: ly - 12.0,
+        text: "teachers:".into(),
+        size: 8,
+        anchor: Anchor::Start,
+        color: BLACK,
+    });
     for (j, name) in names.iter().enumerate() {
         let x = 20.0 + (j % per_row) as f64 * entry_w;
         let y = ly + 8.0 + (j / per_row) as f64 * 22.0;
         let color = PALETTE[j % PALETTE.len()];
-        items.push(Item::Line { a: (x, y), b: (x + 28.0, y), color, width: 3.0, dashed: false });
-        items.push(Item::Text { x: x + 34.0, y, text: (*name).to_string(), size: 8, anchor: Anchor::Start, color: BLACK });
+        items.push(Item::Line {
+            a: (x, y),
+            b: (x + 28.0, y),
+            color,
+            width: 3.0,
+            dashed: false,
+        });
+        items.push(Item::Text {
+            x: x + 34.0,
+            y,
+            text: (*name).to_string(),
+            size: 8,
+            anchor: Anchor::Start,
+            color: BLACK,
+        });
     }
-    Scene { width: width as u32, height: height as u32, items }
+    Scene {
+        width: width as u32,
+        height: height as u32,
+        items,
+    }
 }
 
 fn layout_panel(items: &mut Vec<Item>, panel: &Panel, fig: &Figure, ox: f64, oy: f64) {
-    let (left, right, ptop, bottom) = (ox + 62.0, ox + PANEL_W - 16.0, oy + 46.0, oy + PANEL_H - 50.0);
-    let all = panel.series.iter().flat_map(|s| s.ys.iter().copied()).filter(|y| y.is_finite());
-    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
-    let (lo, hi) = if lo.is_finite() { ((lo * 10.0).floor() / 10.0, (hi * 10.0).ceil() / 10.0) } else { (0.0, 1.0) };
+    let (left, right, ptop, bottom) = (
+        ox + 62.0,
+        ox + PANEL_W - 16.0,
+        oy + 46.0,
+        oy + PANEL_H - 50.0,
+    );
+    let all = panel
+        .series
+        .iter()
+        .flat_map(|s| s.ys.iter().copied())
+        .filter(|y| y.is_finite());
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+        (a.min(y), b.max(y))
+    });
+    let (lo, hi) = if lo.is_finite() {
+        ((lo * 10.0).floor() / 10.0, (hi * 10.0).ceil() / 10.0)
+    } else {
+        (0.0, 1.0)
+    };
     let hi = if hi - lo < 0.1 { lo + 0.1 } else { hi };
-    let n = panel.series.iter().map(|s| s.ys.len()).max().unwrap_or(1).max(2) - 1;
+    let n = panel
+        .series
+        .iter()
+        .map(|s| s.ys.len())
+        .max()
+        .unwrap_or(1)
+        .max(2)
+        - 1;
     let sx = |x: f64| left + (right - left) * x / n as f64;
     let sy = |y: f64| bottom - (bottom - ptop) * (y - lo) / (hi - lo);
-    items.push(Item::Text { x: (left + right) / 2.0, y: oy + 14.0, text: panel.title.clone(), size: 16, anchor: Anchor::Middle, color: BLACK });
+    items.push(Item::Text {
+        x: (left + right) / 2.0,
+        y: oy + 14.0,
+        text: panel.title.clone(),
+        size: 16,
+        anchor: Anchor::Middle,
+        color: BLACK,
+    });
     let ystep = if hi - lo > 0.6 { 0.2 } else { 0.1 };
     let mut y = lo;
     while y <= hi + 1e-9 {
-        items.push(Item::Line { a: (left, sy(y)), b: (right, sy(y)), color: GRID, width: 1.0, dashed: false });
-        items.push(Item::Text { x: left - 6.0, y: sy(y), text: format!("{y:.1}"), size: 8, anchor: Anchor::End, color: GREY });
+        items.push(Item::Line {
+            a: (left, sy(y)),
+            b: (right, sy(y)),
+            color: GRID,
+            width: 1.0,
+            dashed: false,
+        });
+        items.push(Item::Text {
+            x: left - 6.0,
+            y: sy(y),
+            text: format!("{y:.1}"),
+            size: 8,
+            anchor: Anchor::End,
+            color: GREY,
+        });
         y += ystep;
     }
     let xstep = if n > 40 { 8 } else { 4 };
     for x in (0..=n).step_by(xstep) {
         let px = sx(x as f64);
-        items.push(Item::Line { a: (px, bottom), b: (px, bottom + 4.0), color: GREY, width: 1.0, dashed: false });
-        items.push(Item::Text { x: px, y: bottom + 12.0, text: x.to_string(), size: 8, anchor: Anchor::Middle, color: GREY });
+        items.push(Item::Line {
+            a: (px, bottom),
+            b: (px, bottom + 4.0),
+            color: GREY,
+            width: 1.0,
+            dashed: false,
+        });
+        items.push(Item::Text {
+            x: px,
+            y: bottom + 12.0,
+            text: x.to_string(),
+            size: 8,
+            anchor: Anchor::Middle,
+            color: GREY,
+        });
     }
-    items.push(Item::Line { a: (left, ptop), b: (left, bottom), color: BLACK, width: 1.0, dashed: false });
-    items.push(Item::Line { a: (left, bottom), b: (right, bottom), color: BLACK, width: 1.0, dashed: false });
-    items.push(Item::Text { x: (left + right) / 2.0, y: bottom + 30.0, text: fig.x_label.clone(), size: 8, anchor: Anchor::Middle, color: BLACK });
-    items.push(Item::Text { x: left + 4.0, y: ptop - 8.0, text: fig.y_label.clone(), size: 8, anchor: Anchor::Start, color: BLACK });
+    items.push(Item::Line {
+        a: (left, ptop),
+        b: (left, bottom),
+        color: BLACK,
+        width: 1.0,
+        dashed: false,
+    });
+    items.push(Item::Line {
+        a: (left, bottom),
+        b: (right, bottom),
+        color: BLACK,
+        width: 1.0,
+        dashed: false,
+    });
+    items.push(Item::Text {
+        x: (left + right) / 2.0,
+        y: bottom + 30.0,
+        text: fig.x_label.clone(),
+        size: 8,
+        anchor: Anchor::Middle,
+        color: BLACK,
+    });
+    items.push(Item::Text {
+        x: left + 4.0,
+        y: ptop - 8.0,
+        text: fig.y_label.clone(),
+        size: 8,
+        anchor: Anchor::Start,
+        color: BLACK,
+    });
     if let Some(m) = panel.marker {
         let px = sx(m);
-        items.push(Item::Line { a: (px, ptop), b: (px, bottom), color: GREY, width: 1.0, dashed: true });
-        items.push(Item::Text { x: px + 4.0, y: bottom - 10.0, text: fig.marker_label.clone(), size: 8, anchor: Anchor::Start, color: GREY });
+        items.push(Item::Line {
+            a: (px, ptop),
+            b: (px, bottom),
+            color: GREY,
+            width: 1.0,
+            dashed: true,
+        });
+        items.push(Item::Text {
+            x: px + 4.0,
+            y: bottom - 10.0,
+            text: fig.marker_label.clone(),
+            size: 8,
+            anchor: Anchor::Start,
+            color: GREY,
+        });
     }
     for (j, s) in panel.series.iter().enumerate() {
-        let pts = s.ys.iter().enumerate().filter(|(_, y)| y.is_finite()).map(|(x, &y)| (sx(x as f64), sy(y))).collect();
-        items.push(Item::Polyline { pts, color: PALETTE[j % PALETTE.len()], width: 2.5 });
+        let pts =
+            s.ys.iter()
+                .enumerate()
+                .filter(|(_, y)| y.is_finite())
+                .map(|(x, &y)| (sx(x as f64), sy(y)))
+                .collect();
+        items.push(Item::Polyline {
+            pts,
+            color: PALETTE[j % PALETTE.len()],
+            width: 2.5,
+        });
     }
 }
 
@@ -164,7 +330,9 @@ fn hex(c: Rgb) -> String {
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// The scene as a standalone SVG document.
@@ -179,8 +347,18 @@ pub fn to_svg(scene: &Scene) -> String {
             Item::Rect { x, y, w, h, fill } => {
                 out += &format!("<rect x=\"{x:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" height=\"{h:.1}\" fill=\"{}\"/>\n", hex(*fill));
             }
-            Item::Line { a, b, color, width, dashed } => {
-                let dash = if *dashed { " stroke-dasharray=\"6,4\"" } else { "" };
+            Item::Line {
+                a,
+                b,
+                color,
+                width,
+                dashed,
+            } => {
+                let dash = if *dashed {
+                    " stroke-dasharray=\"6,4\""
+                } else {
+                    ""
+                };
                 out += &format!(
                     "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"{}\" stroke-width=\"{width}\"{dash}/>\n",
                     a.0, a.1, b.0, b.1, hex(*color)
@@ -194,7 +372,14 @@ pub fn to_svg(scene: &Scene) -> String {
                     hex(*color)
                 );
             }
-            Item::Text { x, y, text, size, anchor, color } => {
+            Item::Text {
+                x,
+                y,
+                text,
+                size,
+                anchor,
+                color,
+            } => {
                 let a = match anchor {
                     Anchor::Start => "start",
                     Anchor::Middle => "middle",
@@ -250,7 +435,12 @@ impl Canvas {
             if dashed && ((t * len) as usize / 5) % 2 == 1 {
                 continue;
             }
-            self.disc(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1), (width - 1.0) / 2.0, c);
+            self.disc(
+                a.0 + t * (b.0 - a.0),
+                a.1 + t * (b.1 - a.1),
+                (width - 1.0) / 2.0,
+                c,
+            );
         }
     }
 
@@ -265,7 +455,10 @@ impl Canvas {
         .round() as i64;
         let y0 = (y - f64::from(size) / 2.0).round() as i64;
         for (i, ch) in text.chars().enumerate() {
-            let glyph = BASIC_LEGACY.get(ch as usize).copied().unwrap_or(BASIC_LEGACY[b'?' as usize]);
+            let glyph = BASIC_LEGACY
+                .get(ch as usize)
+                .copied()
+                .unwrap_or(BASIC_LEGACY[b'?' as usize]);
             let gx = x0 + i as i64 * 8 * scale;
             for (row, bits) in glyph.iter().enumerate() {
                 for col in 0..8 {
@@ -285,7 +478,11 @@ impl Canvas {
 /// The scene rasterised and encoded as PNG.
 pub fn to_png(scene: &Scene) -> anyhow::Result<Vec<u8>> {
     let (w, h) = (scene.width as usize, scene.height as usize);
-    let mut cv = Canvas { w, h, px: vec![255; 3 * w * h] };
+    let mut cv = Canvas {
+        w,
+        h,
+        px: vec![255; 3 * w * h],
+    };
     for item in &scene.items {
         match item {
             Item::Rect { x, y, w, h, fill } => {
@@ -295,13 +492,26 @@ pub fn to_png(scene: &Scene) -> anyhow::Result<Vec<u8>> {
                     }
                 }
             }
-            Item::Line { a, b, color, width, dashed } => cv.line(*a, *b, *color, *width, *dashed),
+            Item::Line {
+                a,
+                b,
+                color,
+                width,
+                dashed,
+            } => cv.line(*a, *b, *color, *width, *dashed),
             Item::Polyline { pts, color, width } => {
                 for seg in pts.windows(2) {
                     cv.line(seg[0], seg[1], *color, *width, false);
                 }
             }
-            Item::Text { x, y, text, size, anchor, color } => cv.text(*x, *y, text, *size, *anchor, *color),
+            Item::Text {
+                x,
+                y,
+                text,
+                size,
+                anchor,
+                color,
+            } => cv.text(*x, *y, text, *size, *anchor, *color),
         }
     }
     let mut out = Vec::new();
@@ -313,4 +523,45 @@ pub fn to_png(scene: &Scene) -> anyhow::Result<Vec<u8>> {
         writer.write_image_data(&cv.px)?;
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn figure() -> Figure {
+        Figure {
+            title: "t".into(),
+            x_label: "round".into(),
+            y_label: "reward".into(),
+            marker_label: "adaptive".into(),
+            panels: (0..4)
+                .map(|p| Panel {
+                    title: format!("panel {p}"),
+                    marker: Some(4.0),
+                    series: (0..3)
+                        .map(|s| Series {
+                            name: format!("teacher {s}"),
+                            ys: (0..29).map(|r| 0.2 + 0.02 * f64::from(r + s)).collect(),
+                        })
+                        .collect(),
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn svg_and_png_show_every_series_and_decode() {
+        let scene = layout(&figure());
+        let svg = to_svg(&scene);
+        assert_eq!(svg.matches("<polyline").count(), 12, "4 panels x 3 series");
+        assert!(svg.contains(">teacher 2</text>") && svg.contains(">panel 3</text>"));
+        let png = to_png(&scene).expect("encodes");
+        let decoder = png::Decoder::new(std::io::Cursor::new(png));
+        let reader = decoder.read_info().expect("valid PNG");
+        let info = reader.info();
+        assert_eq!((info.width, info.height), (scene.width, scene.height));
+        // Two rows of panels (3 + 1) and a legend fit in the image.
+        assert!(scene.height as f64 > 2.0 * PANEL_H);
+    }
 }

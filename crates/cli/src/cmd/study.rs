@@ -1,0 +1,121 @@
+//! `coach study`: check a study file, export a study's data directory to CSV tables; and the study
+//! side of `coach serve` (which serves a study unless `--game-only`).
+
+use anyhow::Context;
+use server::{Config, WebRoot};
+use std::path::{Path, PathBuf};
+
+/// Command-line options of `coach study`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Sub,
+}
+
+#[derive(clap::Subcommand)]
+enum Sub {
+    /// Check a study file (docs/study-config.md) and print what it runs.
+    Check {
+        /// The study file.
+        file: PathBuf,
+        /// Extra directories searched for `.layout` files (as the server's `layout_dirs`).
+        #[arg(long = "layout-dir")]
+        layout_dirs: Vec<PathBuf>,
+    },
+    /// Write a study data directory's tables (participants, games, steps, decisions, surveys) as CSV.
+    Export {
+        /// The data directory (`coach serve --data`, default ./data).
+        data: PathBuf,
+        /// Where the CSV files go (created if needed).
+        out_dir: PathBuf,
+    },
+}
+
+/// Runs `coach study`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.command {
+        Sub::Check { file, layout_dirs } => {
+            let study = load(Some(&file), &layout_dirs)?;
+            println!("{}: ok: study {:?}", file.display(), study.study.name);
+            summarize(&study);
+            Ok(())
+        }
+        Sub::Export { data, out_dir } => {
+            let tables = study::export::tables(&data)
+                .with_context(|| format!("reading the study in {}", data.display()))?;
+            for path in tables.write_csv(&out_dir)? {
+                println!("{}", path.display());
+            }
+            Ok(())
+        }
+    }
+}
+
+/// The study file at `path`, or the embedded default; a bad file is an error naming field and reason.
+fn load(path: Option<&Path>, layout_dirs: &[PathBuf]) -> anyhow::Result<study::Config> {
+    let config = match path {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            study::Config::parse_with_dirs(&p.display().to_string(), &text, layout_dirs)?
+        }
+        None => study::Config::embedded()?,
+    };
+    Ok(config)
+}
+
+fn summarize(s: &study::Config) {
+    let t = &s.training;
+    println!(
+        "  tick {} ms; tutorial: {}; training: {} game(s) x {} round(s) x {} steps on {}; evaluation: {} x {} steps with {:?}",
+        s.study.tick_ms,
+        if s.tutorial.enabled { format!("{} steps on {}", s.tutorial.steps, s.tutorial.layout) } else { "none".into() },
+        t.games,
+        t.rounds_per_game,
+        t.round_steps,
+        t.layout,
+        s.evaluation.games,
+        s.evaluation.steps,
+        s.evaluation.partner
+    );
+    for c in &s.conditions {
+        println!("  condition {:?}: teacher {}", c.name, String::from(c.teacher.clone()));
+    }
+    println!("  survey: {} item(s)", s.survey.len());
+}
+
+/// `coach serve` with a study: the study file (or the embedded default) on the server `config`.
+pub fn serve(config: Config, study_file: Option<&Path>) -> anyhow::Result<()> {
+    let study = load(study_file, &config.server.layout_dirs)?;
+    let name = study_file.map_or("the embedded default study".to_string(), |p| p.display().to_string());
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    runtime.block_on(async move {
+        let data = config.server.data.clone();
+        let web = match WebRoot::resolve(&config)? {
+            WebRoot::Dir(d) => d.display().to_string(),
+            WebRoot::Embedded => "embedded copy".to_string(),
+        };
+        let server = server::study::start_study(config, study).await?;
+        let admin = if server.study.admin_enabled() {
+            "/admin"
+        } else {
+            "disabled: set COACH_ADMIN_TOKEN (or [admin] in the study file)"
+        };
+        eprintln!(
+            "coach serve: {name} at http://{}/ (admin {admin}; plain game at /index.html; data in {}, client from {web}); Ctrl-C to stop",
+            server.server.addr,
+            data.display()
+        );
+        let app = server.server.app.clone();
+        tokio::spawn(async move {
+            super::serve::stop_signal().await;
+            eprintln!("coach serve: shutting down, finishing every game's log");
+            app.shutdown();
+        });
+        server.wait().await.context("serving")?;
+        eprintln!("coach serve: stopped");
+        anyhow::Ok(())
+    })
+}
