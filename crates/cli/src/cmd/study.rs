@@ -55,7 +55,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 fn load(path: Option<&Path>, layout_dirs: &[PathBuf]) -> anyhow::Result<study::Config> {
     let config = match path {
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
             study::Config::parse_with_dirs(&p.display().to_string(), &text, layout_dirs)?
         }
         None => study::Config::embedded()?,
@@ -78,7 +79,11 @@ fn summarize(s: &study::Config) {
         s.evaluation.partner
     );
     for c in &s.conditions {
-        println!("  condition {:?}: teacher {}", c.name, String::from(c.teacher.clone()));
+        println!(
+            "  condition {:?}: teacher {}",
+            c.name,
+            String::from(c.teacher.clone())
+        );
     }
     println!("  survey: {} item(s)", s.survey.len());
 }
@@ -86,7 +91,9 @@ fn summarize(s: &study::Config) {
 /// `coach serve` with a study: the study file (or the embedded default) on the server `config`.
 pub fn serve(config: Config, study_file: Option<&Path>) -> anyhow::Result<()> {
     let study = load(study_file, &config.server.layout_dirs)?;
-    let name = study_file.map_or("the embedded default study".to_string(), |p| p.display().to_string());
+    let name = study_file.map_or("the embedded default study".to_string(), |p| {
+        p.display().to_string()
+    });
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()

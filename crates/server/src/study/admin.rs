@@ -28,7 +28,10 @@ use std::sync::Arc;
 /// The admin routes.
 pub fn routes(study: Arc<Study>) -> Router {
     Router::new()
-        .route("/admin", get(|| async { Redirect::to("/study/admin.html") }))
+        .route(
+            "/admin",
+            get(|| async { Redirect::to("/study/admin.html") }),
+        )
         .route("/admin/api/login", post(login))
         .route("/admin/api/logout", post(logout))
         .route("/admin/api/overview", get(overview))
@@ -51,7 +54,11 @@ fn refuse(admin: &Admin) -> Response {
 }
 
 fn not_found(what: &str) -> Response {
-    (StatusCode::NOT_FOUND, Json(json!({"error": "not_found", "message": what}))).into_response()
+    (
+        StatusCode::NOT_FOUND,
+        Json(json!({"error": "not_found", "message": what})),
+    )
+        .into_response()
 }
 
 macro_rules! admin_only {
@@ -144,7 +151,8 @@ async fn participant(
         Err(e) => return e.into_response(),
     };
     let resume = auth::read_secret(&dir).map(|k| format!("/study/resume?p={id}&k={k}"));
-    Json(json!({"record": record, "files": listed_files(&dir), "resume_link": resume})).into_response()
+    Json(json!({"record": record, "files": listed_files(&dir), "resume_link": resume}))
+        .into_response()
 }
 
 async fn file(
@@ -266,7 +274,12 @@ fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<Vec<u8>, String> {
     let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
     let assignments = root.join("assignments.jsonl");
     if assignments.is_file() {
-        tar::append(&mut out, "study-data/assignments.jsonl", &read(&assignments)?, mtime);
+        tar::append(
+            &mut out,
+            "study-data/assignments.jsonl",
+            &read(&assignments)?,
+            mtime,
+        );
     }
     for id in ids {
         let dir = root.join("participants").join(id.as_str());
@@ -280,8 +293,16 @@ fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<Vec<u8>, String> {
     let written = tables.write_csv(&tmp).map_err(|e| e.to_string());
     let result = written.and_then(|paths| {
         for p in paths {
-            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("table.csv");
-            tar::append(&mut out, &format!("study-data/tables/{name}"), &read(&p)?, mtime);
+            let name = p
+                .file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or("table.csv");
+            tar::append(
+                &mut out,
+                &format!("study-data/tables/{name}"),
+                &read(&p)?,
+                mtime,
+            );
         }
         Ok(())
     });

@@ -203,7 +203,8 @@ impl Study {
             .and_then(|c| c.split_once('.'))
             .ok_or(StudyError::NoSession)?;
         let id = ParticipantId::new(id).map_err(|_| StudyError::NoSession)?;
-        let stored = auth::read_secret(&self.store.participant_dir(&id)).ok_or(StudyError::NoSession)?;
+        let stored =
+            auth::read_secret(&self.store.participant_dir(&id)).ok_or(StudyError::NoSession)?;
         if auth::ct_eq(secret, &stored) {
             Ok(id)
         } else {
@@ -331,8 +332,9 @@ impl Study {
         }
         let layout = layouts::find(name, &self.app.config.server.layout_dirs)
             .map_err(|e| StudyError::Game(format!("layout {name:?}: {e}")))?;
-        let kitchen =
-            Arc::new(Kitchen::new(layout).map_err(|e| StudyError::Game(format!("layout {name:?}: {e}")))?);
+        let kitchen = Arc::new(
+            Kitchen::new(layout).map_err(|e| StudyError::Game(format!("layout {name:?}: {e}")))?,
+        );
         k.insert(name.to_string(), Arc::clone(&kitchen));
         Ok(kitchen)
     }
@@ -351,7 +353,10 @@ impl Study {
         // A leftover from a crash between spawning and saving; its lines live on under games/.
         let _ = std::fs::remove_file(&target);
         if let Err(e) = std::fs::hard_link(self.games_log(game_id), &target) {
-            tracing::warn!("cannot link {}: {e}; the log is copied when the game ends", target.display());
+            tracing::warn!(
+                "cannot link {}: {e}; the log is copied when the game ends",
+                target.display()
+            );
         }
     }
 
@@ -495,7 +500,9 @@ impl Study {
     pub(crate) async fn summaries(&self) -> Result<Vec<Value>, StudyError> {
         let mut out = Vec::new();
         for id in self.store.participants()? {
-            let Some(slot) = self.slot(&id)? else { continue };
+            let Some(slot) = self.slot(&id)? else {
+                continue;
+            };
             let live = slot.lock().await;
             let r = live.journey.record();
             out.push(json!({
@@ -530,7 +537,8 @@ impl Study {
 
 /// Games finished and games in the whole schedule (first attempts), for a progress bar.
 fn progress(config: &::study::Config, r: &::study::StudyRecord) -> Value {
-    let total = u32::from(config.tutorial.enabled) + config.training_rounds() + config.evaluation.games;
+    let total =
+        u32::from(config.tutorial.enabled) + config.training_rounds() + config.evaluation.games;
     let done = r
         .games
         .iter()
@@ -547,6 +555,8 @@ pub(crate) fn status_json(s: &Status) -> Value {
         Status::Waiting => json!({"state": "waiting"}),
         Status::Running { step } => json!({"state": "running", "step": step}),
         Status::Paused { step } => json!({"state": "paused", "step": step}),
-        Status::Ended(e) => json!({"state": "ended", "reason": e.reason, "steps": e.steps, "score": e.score}),
+        Status::Ended(e) => {
+            json!({"state": "ended", "reason": e.reason, "steps": e.steps, "score": e.score})
+        }
     }
 }

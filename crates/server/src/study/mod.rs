@@ -93,7 +93,9 @@ impl StudyServer {
             tokio::time::sleep(std::time::Duration::from_millis(10)).await;
         }
         if Arc::strong_count(&self.study) > 1 {
-            tracing::warn!("the study is still referenced after stopping; its data directory stays locked");
+            tracing::warn!(
+                "the study is still referenced after stopping; its data directory stays locked"
+            );
         }
         result
     }

@@ -45,7 +45,11 @@ impl IntoResponse for StudyError {
         if status.is_server_error() {
             tracing::error!("study request failed: {self}");
         }
-        (status, Json(json!({"error": code, "message": self.to_string()}))).into_response()
+        (
+            status,
+            Json(json!({"error": code, "message": self.to_string()})),
+        )
+            .into_response()
     }
 }
 
@@ -75,7 +79,10 @@ async fn enter(
     // A cookie of this same participant is their proof of having started here.
     let cookie = auth::cookie(&headers, auth::PARTICIPANT_COOKIE);
     let (id, fresh) = study
-        .enter(&pairs, cookie.and_then(|c| c.split_once('.')).map(|(_, s)| s))
+        .enter(
+            &pairs,
+            cookie.and_then(|c| c.split_once('.')).map(|(_, s)| s),
+        )
         .await?;
     let mut view = study.state(&id).await?;
     let mut res = Json(view.take()).into_response();
@@ -88,7 +95,10 @@ async fn enter(
     Ok(res)
 }
 
-async fn state(State(study): State<Arc<Study>>, headers: HeaderMap) -> Result<Json<Value>, StudyError> {
+async fn state(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+) -> Result<Json<Value>, StudyError> {
     let id = participant(&study, &headers)?;
     Ok(Json(study.state(&id).await?))
 }
@@ -102,7 +112,10 @@ async fn advance(
     Ok(Json(study.advance(&id, event).await?))
 }
 
-async fn play(State(study): State<Arc<Study>>, headers: HeaderMap) -> Result<Json<Value>, StudyError> {
+async fn play(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+) -> Result<Json<Value>, StudyError> {
     let id = participant(&study, &headers)?;
     Ok(Json(study.play(&id).await?))
 }

@@ -16,7 +16,10 @@ pub fn append(out: &mut Vec<u8>, path: &str, data: &[u8], mtime: u64) {
     put(&mut h[100..108], b"0000644\0");
     put(&mut h[108..116], b"0000000\0");
     put(&mut h[116..124], b"0000000\0");
-    put(&mut h[124..136], format!("{:011o}\0", data.len()).as_bytes());
+    put(
+        &mut h[124..136],
+        format!("{:011o}\0", data.len()).as_bytes(),
+    );
     put(&mut h[136..148], format!("{mtime:011o}\0").as_bytes());
     h[148..156].fill(b' ');
     h[156] = b'0';

@@ -87,6 +87,9 @@ impl KTeacher {
     }
 }
 
+/// A finished session with its decision times (ns).
+type Finished = (KitchenRun, Vec<u64>);
+
 /// One (scenario, teacher) cell.
 struct KCell {
     scenario: Scenario,
@@ -215,7 +218,7 @@ fn run_all(
         .max(1);
     let cache = ReferenceCache::new();
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<(KitchenRun, Vec<u64>)>>> = Mutex::new(vec![None; jobs.len()]);
+    let results: Mutex<Vec<Option<Finished>>> = Mutex::new(vec![None; jobs.len()]);
     let first_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     std::thread::scope(|scope| {
         for _ in 0..threads {
@@ -450,7 +453,10 @@ fn write_outputs(
         })
         .collect();
     let figure = plot::Figure {
-        title: format!("Kitchen students on {}, unseen partner ({students} per scenario)", k.layout),
+        title: format!(
+            "Kitchen students on {}, unseen partner ({students} per scenario)",
+            k.layout
+        ),
         x_label: "round".into(),
         y_label: "soups / mastered".into(),
         marker_label: "adaptive".into(),
