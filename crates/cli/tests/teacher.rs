@@ -190,3 +190,60 @@ fn bad_arguments_fail_with_a_message() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("unknown strategy \"greedy\""), "{err}");
 }
+
+#[test]
+fn teach_sim_prints_a_table_per_scenario_and_writes_plots_and_numbers() {
+    let dir = std::env::temp_dir().join(format!("coach-teach-sim-test-{}", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_coach"))
+        .args([
+            "teach-sim",
+            "--students",
+            "8",
+            "--scenarios",
+            "asym,unlearnable",
+        ])
+        .args([
+            "--teachers",
+            "thompson,paper,round-robin,oracle",
+            "--threads",
+            "2",
+            "--out-dir",
+        ])
+        .arg(&dir)
+        .output()
+        .expect("run coach teach-sim");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8(out.stdout).expect("utf-8");
+    for needle in ["## asym", "## unlearnable", "| thompson ", "| oracle "] {
+        assert!(table.contains(needle), "missing {needle:?} in\n{table}");
+    }
+    let json: Value =
+        serde_json::from_slice(&std::fs::read(dir.join("teach-sim.json")).expect("json written"))
+            .expect("valid JSON");
+    assert_eq!(json["cells"].as_array().expect("cells").len(), 8);
+    for f in ["teach-sim.csv", "curves.csv", "curves.svg", "curves.png"] {
+        assert!(
+            std::fs::metadata(dir.join(f))
+                .map(|m| m.len() > 0)
+                .unwrap_or(false),
+            "{f} not written"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let bad = Command::new(env!("CARGO_BIN_EXE_coach"))
+        .args([
+            "teach-sim",
+            "--teachers",
+            "random-actions",
+            "--students",
+            "1",
+        ])
+        .output()
+        .expect("run coach teach-sim");
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("no abstract-world model"));
+}

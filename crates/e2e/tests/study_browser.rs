@@ -1,7 +1,7 @@
 //! The participant's whole journey in real headless Chromium: the entry link with a participant id,
 //! landing, consent, instructions, the tutorial, two training rounds (the role banner must say what
 //! the teacher chose), the evaluation game, the survey (a Likert point and free text) and the
-//! completion code; then the record on disk. Games are short (50 ms ticks, 10-20 steps) so the walk
+//! completion code; the admin page (login form, participant listed); then the record on disk. Games are short (50 ms ticks, 10-20 steps) so the walk
 //! takes well under a minute. Skips (saying why) without chromium/chromedriver; fails under CI.
 
 use e2e::{Chromedriver, Key, Session};
@@ -19,6 +19,9 @@ tick_ms = 50
 
 [completion]
 code = "E2E-CODE"
+
+[admin]
+token = "e2e-admin-token-0123456789"
 
 [tutorial]
 layout = "cramped_room"
@@ -93,10 +96,12 @@ fn a_participant_walks_the_study_in_headless_chromium() {
 
     let mut games = Vec::new();
     loop {
+        // A stage past the instructions (the click's answer may still be on its way).
         let stage = browser
             .wait_for(
-                "window.coachStudy && window.coachStudy.view && location.pathname === '/study/' \
-                 && document.getElementById('loading').hidden && window.coachStudy.view.stage",
+                "location.pathname === '/study/' && document.getElementById('loading').hidden \
+                 && ['tutorial', 'training', 'evaluation', 'survey'].includes(window.coachStudy?.view?.stage) \
+                 && window.coachStudy.view.stage",
                 WAIT,
             )
             .expect("the journey page shows a stage");
@@ -126,6 +131,25 @@ fn a_participant_walks_the_study_in_headless_chromium() {
         )
         .expect("the completion page shows the code");
     assert_eq!(code, json!("E2E-CODE"));
+
+    // The admin page: the login form, then the participant listed as complete.
+    browser.goto(&format!("{base}/admin")).unwrap();
+    browser
+        .wait_for("!document.getElementById('login').hidden", WAIT)
+        .expect("the admin page asks for the token");
+    let token = browser.find("#token").unwrap();
+    browser.send_keys(&token, "e2e-admin-token-0123456789").unwrap();
+    let login = browser.find("#login-form button").unwrap();
+    browser.click(&login).unwrap();
+    let row = browser
+        .wait_for(
+            "!document.getElementById('overview').hidden \
+             && document.getElementById('participants').textContent",
+            WAIT,
+        )
+        .expect("the admin page lists the participants");
+    let row = row.as_str().unwrap();
+    assert!(row.contains("e2e-walker") && row.contains("complete"), "{row}");
 
     drop(browser);
     drop(driver);

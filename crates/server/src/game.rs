@@ -197,7 +197,8 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
     .await
     .map_err(|e| std::io::Error::other(format!("building the robots panicked: {e}")))?;
     let agents = agents?;
-    let seed = spec.seed.unwrap_or_else(rand::random);
+    // Below 2^53, so the seed survives JSON readers that hold numbers as doubles (JS, jq).
+    let seed = spec.seed.unwrap_or_else(|| rand::random::<u64>() >> 11);
     let id = new_game_id();
     let kitchen = Arc::clone(&spec.kitchen);
     let state = kitchen.start_state();
@@ -475,7 +476,9 @@ impl Game {
         let t = self.state.timestep;
         self.kitchen
             .step(&mut self.state, &self.joint, &mut self.info);
-        self.robots.request(&self.state);
+        if self.state.timestep < self.spec.horizon {
+            self.robots.request(&self.state);
+        }
         let n = self.joint.len();
         self.score += self.info.sparse[..n].iter().sum::<f64>();
 

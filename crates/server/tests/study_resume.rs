@@ -95,3 +95,42 @@ async fn a_server_restart_resumes_the_participant() {
     assert_eq!(first["outcome"]["status"], "aborted", "{first}");
     assert_eq!(first["outcome"]["reason"], "shutdown", "{first}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_game_running_at_a_crash_is_recorded_interrupted_and_offered_again() {
+    // The data a crashed server leaves: a record whose tutorial was started and never ended.
+    let data = data_dir("crash");
+    let text = study_toml(40, 40);
+    let config = std::sync::Arc::new(study::Config::parse("t.toml", &text).unwrap());
+    {
+        let store = study::StudyStore::open(&data, config).unwrap();
+        let entry = study::Entry::from_query([("participant", "crashed")], &Default::default()).unwrap();
+        let mut j = store.enter(&entry, 1).unwrap();
+        j.advance(study::Event::Begin, 2).unwrap();
+        store.assign(&mut j, 3).unwrap();
+        j.advance(study::Event::Consent { agreed: true }, 3).unwrap();
+        j.advance(study::Event::InstructionsDone, 4).unwrap();
+        let log = j.game_request().unwrap().log;
+        j.advance(study::Event::GameStarted { log }, 5).unwrap();
+        store.save(&j).unwrap();
+    }
+    let secret = "0123456789abcdef0123456789abcdef";
+    std::fs::write(data.join("participants/crashed/access.key"), secret).unwrap();
+
+    let server = start(&data).await;
+    let mut b = Browser::new(server.server.addr);
+    b.cookie = Some(format!("coach_study=crashed.{secret}"));
+    let v = b.ok("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(v["stage"], "tutorial", "{v}");
+    assert_eq!(v["game"]["attempt"], 2, "{v}");
+    let (played, last) = finish(&mut b).await;
+    assert_eq!(last["stage"], "complete");
+    assert_eq!(played.len(), 6);
+    server.stop().await.unwrap();
+    let record: Value = serde_json::from_str(
+        &std::fs::read_to_string(data.join("participants/crashed/study.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(record["games"][0]["outcome"]["reason"], "interrupted");
+    assert_eq!(record["games"][1]["attempt"], 2);
+}

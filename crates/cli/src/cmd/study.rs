@@ -82,7 +82,7 @@ fn summarize(s: &study::Config) {
         println!(
             "  condition {:?}: teacher {}",
             c.name,
-            String::from(c.teacher.clone())
+            String::from(c.teacher)
         );
     }
     println!("  survey: {} item(s)", s.survey.len());

@@ -2,9 +2,10 @@
 //! students in every scenario; sessions run in parallel on scoped threads, and the command prints one
 //! table per scenario and optionally writes the numbers (JSON, CSV) and learning-curve plots (SVG, PNG).
 //!
-//! Extension point: a scenario set is a `World`; the abstract students are the only world today. A
-//! kitchen world adds a `World` variant, its scenario names in `World::scenarios` and its session
-//! runner in `World::run`; nothing else in this file knows which world it runs.
+//! Worlds: this file runs the abstract students (`teacher::sim`) through `World`; `--world kitchen`
+//! hands the same `Args` to `kitchen_world.rs`, which reuses the decision `Timer` and the plots.
+//! Another abstract-style world can be a `World` variant (name lookup in `World::parse`, its runner
+//! in `World::run`); nothing else here knows which world it runs.
 
 mod kitchen_world;
 mod plot;

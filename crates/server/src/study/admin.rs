@@ -101,7 +101,7 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
         .conditions
         .iter()
         .zip(&counts)
-        .map(|(c, n)| json!({"name": c.name, "teacher": String::from(c.teacher.clone()), "count": n}))
+        .map(|(c, n)| json!({"name": c.name, "teacher": String::from(c.teacher), "count": n}))
         .collect();
     match study.summaries().await {
         Ok(participants) => Json(json!({
