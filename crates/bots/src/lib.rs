@@ -22,6 +22,8 @@
 //! runner hands one RNG to the agents in player order every step. Bots never panic on a valid state
 //! of the kitchen they were built for.
 
+#![warn(missing_docs)]
+
 pub mod episode;
 pub mod factory;
 pub mod greedy;

@@ -138,7 +138,9 @@ fn a_participant_walks_the_study_in_headless_chromium() {
         .wait_for("!document.getElementById('login').hidden", WAIT)
         .expect("the admin page asks for the token");
     let token = browser.find("#token").unwrap();
-    browser.send_keys(&token, "e2e-admin-token-0123456789").unwrap();
+    browser
+        .send_keys(&token, "e2e-admin-token-0123456789")
+        .unwrap();
     let login = browser.find("#login-form button").unwrap();
     browser.click(&login).unwrap();
     let row = browser
@@ -149,7 +151,10 @@ fn a_participant_walks_the_study_in_headless_chromium() {
         )
         .expect("the admin page lists the participants");
     let row = row.as_str().unwrap();
-    assert!(row.contains("e2e-walker") && row.contains("complete"), "{row}");
+    assert!(
+        row.contains("e2e-walker") && row.contains("complete"),
+        "{row}"
+    );
 
     drop(browser);
     drop(driver);

@@ -24,6 +24,8 @@
 //! allocate for states built by [`Kitchen::start_state`], [`Kitchen::reset`] or
 //! [`Kitchen::state_from_json`] (their object lists have room for every counter and pot).
 
+#![warn(missing_docs)]
+
 pub mod events;
 pub mod geom;
 pub mod json;

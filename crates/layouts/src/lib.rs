@@ -7,6 +7,8 @@
 //! Lookup order for a name (see [`find`]): each extra directory, then `./layouts`, then the embedded set,
 //! so a file on disk can shadow a built-in layout while it is being edited.
 
+#![warn(missing_docs)]
+
 use std::path::{Path, PathBuf};
 
 use kitchen::layout::LayoutError;

@@ -113,6 +113,7 @@ async fn the_admin_pages_need_the_token_and_serve_only_listed_files() {
     let server = start(&data).await;
     let addr = server.server.addr;
     let mut b = Browser::new(addr);
+    let mut st = Student::new(2);
     arrive(&mut b, "p1").await;
     let p = b.ok("POST", "/study/api/play", Value::Null).await;
     let token = p["token"].as_str().unwrap().to_string();
@@ -140,7 +141,7 @@ async fn the_admin_pages_need_the_token_and_serve_only_listed_files() {
     let live = request(addr, "GET", "/admin/api/participants/p1/live", "", &auth).await;
     assert_eq!(live.status, 200, "{}", live.body);
     assert_eq!(live.json()["playing"], true);
-    play_game(addr, &token, None).await;
+    play_game(addr, &token, None, &mut st).await;
 
     let o = request(addr, "GET", "/admin/api/overview", "", &auth)
         .await
@@ -245,7 +246,7 @@ async fn the_admin_pages_need_the_token_and_serve_only_listed_files() {
 #[tokio::test]
 async fn without_a_token_the_admin_pages_do_not_exist() {
     let data = data_dir("noadmin");
-    let text = study_toml(40, 40).replace(
+    let text = study_toml(2, 40, 40).replace(
         &format!("token = \"{ADMIN}\""),
         "token_env = \"COACH_TEST_UNSET_TOKEN_VAR\"",
     );

@@ -11,17 +11,18 @@ use study_support::*;
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn twelve_participants_walk_the_study_in_every_condition() {
     let data = data_dir("twelve");
-    let (round, eval) = (120, 150);
-    let server = start_with(&data, round, eval).await;
+    let (games, round, eval) = (3, 100, 150);
+    let server = start_with(&data, games, round, eval).await;
     let addr = server.server.addr;
     let mut tasks = Vec::new();
     for i in 0..12 {
         tasks.push(tokio::spawn(async move {
             let mut b = Browser::new(addr);
+            let mut st = Student::new(1000 + i);
             let id = format!("sim-{i:02}");
             let after = arrive(&mut b, &id).await;
             assert_eq!(after["stage"], "tutorial", "{after}");
-            let (played, last) = finish(&mut b).await;
+            let (played, last) = finish(&mut b, &mut st).await;
             (id, played, last)
         }));
     }
@@ -32,15 +33,14 @@ async fn twelve_participants_walk_the_study_in_every_condition() {
     for (id, played, last) in &results {
         assert_eq!(last["stage"], "complete", "{id}: {last}");
         assert_eq!(last["completion"]["code"], "TEST-CODE");
-        // tutorial + 2 x 2 training rounds + 1 evaluation, each played once to the horizon
-        assert_eq!(played.len(), 6, "{id}: {played:?}");
+        // tutorial + 3 x 2 training rounds + 1 evaluation, each played once to the horizon
+        assert_eq!(played.len(), 8, "{id}: {played:?}");
         assert!(
             played.iter().all(|p| p.reason == "horizon"),
             "{id}: {played:?}"
         );
-        let mut ids: Vec<_> = played.iter().map(|p| p.game_id.clone()).collect();
-        ids.dedup();
-        assert_eq!(ids.len(), 6, "{id}: a game was replayed");
+        let ids: std::collections::HashSet<_> = played.iter().map(|p| p.game_id.clone()).collect();
+        assert_eq!(ids.len(), 8, "{id}: a game was replayed");
     }
     // Balanced assignment: 12 participants over 3 conditions.
     assert_eq!(server.study.store.counts(), vec![4, 4, 4]);
@@ -87,10 +87,13 @@ async fn twelve_participants_walk_the_study_in_every_condition() {
     // The export: every table, with one row per participant, game, decision, answer.
     let tables = study::export::tables(&data).unwrap();
     assert_eq!(tables.participants.len(), 12);
-    assert_eq!(tables.games.len(), 12 * 6);
-    assert_eq!(tables.decisions.len(), 12 * 4);
+    assert_eq!(tables.games.len(), 12 * 8);
+    assert_eq!(tables.decisions.len(), 12 * 6);
     assert_eq!(tables.surveys.len(), 12 * 2);
-    assert_eq!(tables.steps.len(), 12 * (15 + 4 * round + eval) as usize);
+    assert_eq!(
+        tables.steps.len(),
+        12 * (15 + 2 * games * round + eval) as usize
+    );
     let out = data.join("export");
     let written = tables.write_csv(&out).unwrap();
     assert_eq!(written.len(), 5);
@@ -127,6 +130,7 @@ fn print_table(t: &study::export::Tables) {
             d.plan.clone()
         };
         *r.plans.entry(key).or_default() += 1;
+        *r.plans.entry(format!("phase:{}", d.phase)).or_default() += 1;
     }
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     println!("condition        n  train_score/round  eval_score  teacher's rounds");

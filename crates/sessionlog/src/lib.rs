@@ -13,6 +13,8 @@
 //!
 //! Everything here is pure except that the writer writes to the `W: Write` it is given.
 
+#![warn(missing_docs)]
+
 pub mod num;
 pub mod reader;
 pub mod record;

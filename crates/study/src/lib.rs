@@ -21,6 +21,8 @@
 //! replaced whole (atomically); the assignment log is append-only; no stage is entered twice, so a
 //! finished game is never replayed and a condition never changes.
 
+#![warn(missing_docs)]
+
 pub mod assign;
 pub mod config;
 pub mod export;

@@ -14,6 +14,8 @@
 //!
 //! Architecture invariant: no I/O, no clocks, no global state; every random choice takes an RNG.
 
+#![warn(missing_docs)]
+
 pub mod belief;
 pub mod decision;
 pub mod filter;

@@ -4,6 +4,8 @@
 //! test prints why and skips (the helpers return `None`); when the `CI` variable is set, a missing
 //! directory is a failure, so CI can never pass by silently skipping.
 
+#![warn(missing_docs)]
+
 use std::path::{Path, PathBuf};
 
 /// The repository root (two levels above this crate).

@@ -17,9 +17,9 @@ use tokio::net::TcpStream;
 /// The admin token of the test study.
 pub const ADMIN: &str = "test-admin-token-0123456789";
 
-/// A short study: 15-step tutorial, 2 training games of 2 rounds of `round` steps, one evaluation
-/// game of `eval` steps, 20 ms ticks, three conditions, two survey items.
-pub fn study_toml(round: u32, eval: u32) -> String {
+/// A short study: 15-step tutorial, `games` training games of 2 rounds of `round` steps, one
+/// evaluation game of `eval` steps, 20 ms ticks, three conditions, two survey items.
+pub fn study_toml(games: u32, round: u32, eval: u32) -> String {
     format!(
         r#"
 [study]
@@ -41,7 +41,7 @@ robot = "stay"
 
 [training]
 layout = "teaching_kitchen"
-games = 2
+games = {games}
 rounds_per_game = 2
 round_steps = {round}
 
@@ -102,18 +102,19 @@ pub fn server_config(data: &Path) -> server::Config {
     c
 }
 
-/// Starts the test study on `data` with rounds of `round` steps and an evaluation of `eval` steps.
-pub async fn start_with(data: &Path, round: u32, eval: u32) -> StudyServer {
-    let text = study_toml(round, eval);
+/// Starts the test study on `data` with `games` training games of rounds of `round` steps and an
+/// evaluation of `eval` steps.
+pub async fn start_with(data: &Path, games: u32, round: u32, eval: u32) -> StudyServer {
+    let text = study_toml(games, round, eval);
     let study = study::Config::parse("test-study.toml", &text).expect("test study parses");
     start_study(server_config(data), study)
         .await
         .expect("study server starts")
 }
 
-/// Starts the test study on `data` with 40-step rounds and evaluation.
+/// Starts the test study on `data`: 2 training games, 40-step rounds and evaluation.
 pub async fn start(data: &Path) -> StudyServer {
-    start_with(data, 40, 40).await
+    start_with(data, 2, 40, 40).await
 }
 
 /// Time limit for anything a test waits on.
@@ -243,12 +244,52 @@ impl Browser {
     }
 }
 
-/// The bot that presses the participant's keys for a role label shown on screen.
-pub fn keyboard_for(label: &str) -> &'static str {
-    match label {
-        "ingredients" => "ingredients",
-        "delivery" => "delivery",
-        _ => "greedy", // "whole task" and "free": do the whole task
+/// A simulated participant: a kitchen student of the teaching crate (a competence per role that
+/// grows with practice) whose moves are the keys pressed, one action per tick.
+pub struct Student {
+    pub student: teaching::KitchenStudent,
+    pub rng: bots::Rng,
+}
+
+impl Student {
+    /// A student drawn from `seed`: low start competence, a learning rate per role.
+    pub fn new(seed: u64) -> Student {
+        use rand::{Rng as _, SeedableRng};
+        let mut rng = bots::Rng::seed_from_u64(seed);
+        let theta = [rng.gen_range(-2.5..-0.5), rng.gen_range(-2.5..-0.5)];
+        let eta = [rng.gen_range(0.2..1.2), rng.gen_range(0.2..1.2)];
+        Student {
+            student: teaching::KitchenStudent::new(theta, eta),
+            rng,
+        }
+    }
+
+    /// The agent for a round in which the screen gives the participant `label` and the robot
+    /// `robot_label`, and what the round teaches (`None`: tutorial and evaluation teach nothing).
+    fn agent(
+        &self,
+        kitchen: &kitchen::Kitchen,
+        label: &str,
+        robot_label: &str,
+        kind: &str,
+    ) -> (Box<dyn bots::Agent>, Option<teaching::Practice>) {
+        use teaching::{Practice, Role};
+        let role = match label {
+            "ingredients" => Some(Role::Ingredients),
+            "delivery" => Some(Role::Delivery),
+            _ => None,
+        };
+        let practice = match (kind, role, robot_label) {
+            ("training", Some(r), _) => Some(Practice::Role(r)),
+            ("training", None, "random") => Some(Practice::Solo),
+            ("training", None, _) => Some(Practice::Assisted),
+            _ => None,
+        };
+        let agent: Box<dyn bots::Agent> = match role {
+            Some(r) => Box::new(self.student.role_agent(kitchen, r)),
+            None => Box::new(self.student.full_task_agent(kitchen)),
+        };
+        (agent, practice)
     }
 }
 
@@ -262,10 +303,16 @@ pub struct Played {
     pub roles: Value,
 }
 
-/// Plays the game of `token` with `bot` in the participant's seat, one action per state; stops
-/// after `stop_after` states when given (dropping the socket), else at the end.
-pub async fn play_game(addr: SocketAddr, token: &str, stop_after: Option<u32>) -> Played {
-    use rand::SeedableRng;
+/// Plays the game of `token` with `student` on the participant's keyboard, one action per state;
+/// stops after `stop_after` states when given (dropping the socket), else at the end, when the
+/// student learns from the round.
+pub async fn play_game(
+    addr: SocketAddr,
+    token: &str,
+    stop_after: Option<u32>,
+    student: &mut Student,
+) -> Played {
+    use rand::{Rng as _, SeedableRng};
     let mut ws = client::connect(addr, token).await.expect("websocket");
     let welcome = next(&mut ws).await;
     assert_eq!(welcome["type"], "welcome", "{welcome}");
@@ -275,10 +322,17 @@ pub async fn play_game(addr: SocketAddr, token: &str, stop_after: Option<u32>) -
         .as_str()
         .unwrap_or("whole task")
         .to_string();
+    let robot_label = roles["labels"][1 - me].as_str().unwrap_or("").to_string();
+    let title = roles["title"].as_str().unwrap_or("");
+    let kind = if title.starts_with("Training") {
+        "training"
+    } else {
+        "other"
+    };
     let layout = layouts::find(welcome["layout"]["name"].as_str().unwrap(), &[]).unwrap();
     let kitchen = kitchen::Kitchen::new(layout).unwrap();
-    let mut agent = bots::build(keyboard_for(&label), &kitchen).unwrap();
-    let mut rng = bots::Rng::seed_from_u64(me as u64 + 11);
+    let (mut agent, practice) = student.agent(&kitchen, &label, &robot_label, kind);
+    let mut rng = bots::Rng::seed_from_u64(student.rng.gen());
     let game_id = welcome["game_id"].as_str().unwrap().to_string();
     if welcome["started"] != true {
         client::send(&mut ws, &json!({"type": "start", "v": 1}))
@@ -321,13 +375,16 @@ pub async fn play_game(addr: SocketAddr, token: &str, stop_after: Option<u32>) -
                 client::send(&mut ws, &pong).await.unwrap();
             }
             Some("end") => {
+                if let (Some(p), "horizon") = (practice, m["reason"].as_str().unwrap_or("")) {
+                    student.student.learn(p, &mut student.rng);
+                }
                 return Played {
                     game_id,
                     steps: m["steps"].as_u64().unwrap() as u32,
                     score: m["score"].as_f64().unwrap(),
                     reason: m["reason"].as_str().unwrap().to_string(),
                     roles,
-                }
+                };
             }
             _ => {}
         }
@@ -364,8 +421,9 @@ pub async fn arrive(b: &mut Browser, id: &str) -> Value {
     .await
 }
 
-/// Plays every remaining game and answers the survey; returns the games played and the last view.
-pub async fn finish(b: &mut Browser) -> (Vec<Played>, Value) {
+/// Plays every remaining game with `student` and answers the survey; returns the games played and
+/// the last view.
+pub async fn finish(b: &mut Browser, student: &mut Student) -> (Vec<Played>, Value) {
     let mut played = Vec::new();
     loop {
         let v = b.ok("GET", "/study/api/state", Value::Null).await;
@@ -373,7 +431,7 @@ pub async fn finish(b: &mut Browser) -> (Vec<Played>, Value) {
             "tutorial" | "training" | "evaluation" => {
                 let p = b.ok("POST", "/study/api/play", Value::Null).await;
                 let token = p["token"].as_str().unwrap().to_string();
-                played.push(play_game(b.addr, &token, None).await);
+                played.push(play_game(b.addr, &token, None, student).await);
             }
             "survey" => {
                 let answers = json!({"event": "survey-submitted", "answers": {"helped": 5, "comments": "fine"}});

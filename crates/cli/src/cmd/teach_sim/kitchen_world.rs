@@ -355,7 +355,7 @@ fn print_tables(
         for c in cells.iter().filter(|c| c.scenario == *sc) {
             let s = &c.summary;
             println!(
-                "| {:<16} | {:>6.3} ± {:.3} | {:>5.2} ± {:.2} | {:>5.3} | {:>5} | {:>5} | {:>6} | {:>6.3} | {:>9} |",
+                "| {:<16} | {:>5.3} ± {:.3} | {:>5.2} ± {:.2} | {:>5.3} | {:>5} | {:>5} | {:>6} | {:>6.3} | {:>9} |",
                 c.teacher.name(),
                 s.final_reward.mean,
                 s.final_reward.se,
