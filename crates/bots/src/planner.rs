@@ -18,9 +18,8 @@ const NONE: u16 = u16::MAX;
 /// A shortest-path motion planner over one layout's terrain.
 #[derive(Clone, Debug)]
 pub struct MotionPlanner {
-    width: usize,
-    height: usize,
-    tiles: Vec<Tile>,
+    /// The terrain (a copy of the layout it was built from).
+    layout: Layout,
     /// Tile index -> floor cell index, or `NONE`.
     cell_of: Vec<u16>,
     /// Floor cells in row-major order.
@@ -55,29 +54,28 @@ impl MotionPlanner {
     /// Builds the planner; counters at `counter_goals` may be faced as goals (the reference's
     /// `counter_goals`; pass `&[]` for `NO_COUNTERS_PARAMS`).
     pub fn new(layout: &Layout, counter_goals: &[Pos]) -> MotionPlanner {
-        let (width, height) = (layout.width, layout.height);
-        let tiles = layout.tiles.clone();
-        let mut cell_of = vec![NONE; tiles.len()];
+        let mut cell_of = vec![NONE; layout.tiles.len()];
         let mut cells = Vec::new();
-        for y in 0..height {
-            for x in 0..width {
-                if tiles[y * width + x] == Tile::Floor {
-                    cell_of[y * width + x] = cells.len() as u16;
-                    cells.push(Pos::new(x as u8, y as u8));
+        for y in 0..layout.height {
+            for x in 0..layout.width {
+                let p = Pos::new(x as u8, y as u8);
+                if layout.tile(p) == Tile::Floor {
+                    cell_of[y * layout.width + x] = cells.len() as u16;
+                    cells.push(p);
                 }
             }
         }
-        let mut counter_goal = vec![false; tiles.len()];
-        for p in counter_goals {
-            let i = p.y as usize * width + p.x as usize;
-            if (p.x as usize) < width && i < tiles.len() && tiles[i] == Tile::Counter {
+        let mut counter_goal = vec![false; layout.tiles.len()];
+        for &p in counter_goals {
+            if let Some(i) = layout
+                .index(p)
+                .filter(|&i| layout.tiles[i] == Tile::Counter)
+            {
                 counter_goal[i] = true;
             }
         }
         let mut planner = MotionPlanner {
-            width,
-            height,
-            tiles,
+            layout: layout.clone(),
             cell_of,
             cells,
             component: Vec::new(),
@@ -179,11 +177,7 @@ impl MotionPlanner {
 
     /// The floor-cell index of `p`, if `p` is floor.
     pub fn cell_index(&self, p: Pos) -> Option<usize> {
-        let (x, y) = (p.x as usize, p.y as usize);
-        if x >= self.width || y >= self.height {
-            return None;
-        }
-        match self.cell_of[y * self.width + x] {
+        match self.cell_of[self.layout.index(p)?] {
             NONE => None,
             c => Some(c as usize),
         }
@@ -191,12 +185,7 @@ impl MotionPlanner {
 
     /// The terrain at `p` (outside the grid reads as a counter).
     pub fn tile(&self, p: Pos) -> Tile {
-        let (x, y) = (p.x as usize, p.y as usize);
-        if x < self.width && y < self.height {
-            self.tiles[y * self.width + x]
-        } else {
-            Tile::Counter
-        }
+        self.layout.tile(p)
     }
 
     /// The node for standing on `pos` facing `dir`, if `pos` is floor.
@@ -231,10 +220,10 @@ impl MotionPlanner {
         let faced = pos.step(dir);
         match self.tile(faced) {
             Tile::Floor => false,
-            Tile::Counter => {
-                let (x, y) = (faced.x as usize, faced.y as usize);
-                x < self.width && y < self.height && self.counter_goal[y * self.width + x]
-            }
+            Tile::Counter => self
+                .layout
+                .index(faced)
+                .is_some_and(|i| self.counter_goal[i]),
             _ => true,
         }
     }

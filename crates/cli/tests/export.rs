@@ -2,34 +2,15 @@
 //! where the Python reference is installed, by replaying it in the reference itself
 //! (`tests/python/check_export.py`).
 
+mod common;
+
+use common::{coach, ok, play_greedy, stderr};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn coach(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_coach"))
-        .args(args)
-        .output()
-        .expect("coach runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = coach(args);
-    assert!(
-        out.status.success(),
-        "coach {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
+/// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("export")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("export", name)
 }
 
 /// Plays and exports one game; returns the trajectory path.
@@ -106,17 +87,7 @@ fn the_trajectory_has_the_reference_keys_and_shapes() {
 fn a_divergent_log_is_not_exported() {
     let d = scratch("divergent");
     let log = d.join("g.jsonl");
-    ok(&[
-        "play",
-        "--layout",
-        "cramped_room",
-        "--agents",
-        "greedy,greedy",
-        "--horizon",
-        "30",
-        "--out",
-        log.to_str().unwrap(),
-    ]);
+    play_greedy(&log, 30, &[]);
     let text = std::fs::read_to_string(&log).unwrap();
     let edited = text.replacen("\"timestep\":5", "\"timestep\":6", 1);
     assert_ne!(edited, text);
@@ -129,7 +100,7 @@ fn a_divergent_log_is_not_exported() {
         log.to_str().unwrap(),
         out_path.to_str().unwrap(),
     ]);
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = stderr(&out);
     assert!(
         !out.status.success()
             && err.contains("does not replay")
@@ -228,7 +199,7 @@ fn exports_replay_in_the_python_reference_without_a_mismatch() {
         assert!(
             out.status.success() && stdout.contains("with no mismatch"),
             "{tag}: reference replay failed:\n{stdout}\n{}",
-            String::from_utf8_lossy(&out.stderr)
+            stderr(&out)
         );
     }
     // The check itself catches a wrong reward.
@@ -248,7 +219,7 @@ fn exports_replay_in_the_python_reference_without_a_mismatch() {
     let bad = d.join("bad.json");
     std::fs::write(&bad, t.to_string()).unwrap();
     let out = Command::new(&py).arg(&script).arg(&bad).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = stderr(&out);
     assert!(
         !out.status.success() && err.contains(&format!("step {i}: reward")),
         "{err}"

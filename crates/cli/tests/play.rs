@@ -1,30 +1,13 @@
 //! `coach play`: logs that replay, byte-identical reruns, plans, state_every, argument errors.
 
+mod common;
+
+use common::{coach, json_lines, ok, play_greedy, stderr};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn coach(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_coach"))
-        .args(args)
-        .output()
-        .expect("coach runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = coach(args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "coach {args:?} failed: {stderr}");
-    String::from_utf8(out.stdout).unwrap()
-}
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("play")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("play", name)
 }
 
 /// Plans for cramped_room: player 1 fills and starts the pot, player 0 fetches a dish, serves at step 39.
@@ -148,23 +131,9 @@ fn the_same_arguments_give_byte_identical_logs() {
 fn state_every_k_thins_the_states_and_still_replays() {
     let d = scratch("state_every");
     let log = d.join("g.jsonl");
-    ok(&[
-        "play",
-        "--layout",
-        "cramped_room",
-        "--agents",
-        "greedy,greedy",
-        "--horizon",
-        "100",
-        "--state-every",
-        "30",
-        "--out",
-        log.to_str().unwrap(),
-    ]);
-    let text = std::fs::read_to_string(&log).unwrap();
-    let with_state: Vec<u64> = text
-        .lines()
-        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+    play_greedy(&log, 100, &["--state-every", "30"]);
+    let with_state: Vec<u64> = json_lines(&log)
+        .into_iter()
         .filter(|v| v["type"] == "step" && v.get("state").is_some())
         .map(|v| v["t"].as_u64().unwrap())
         .collect();
@@ -180,18 +149,7 @@ fn state_every_k_thins_the_states_and_still_replays() {
 fn old_dynamics_are_recorded_and_replayed() {
     let d = scratch("old");
     let log = d.join("g.jsonl");
-    ok(&[
-        "play",
-        "--layout",
-        "cramped_room",
-        "--agents",
-        "greedy,greedy",
-        "--horizon",
-        "120",
-        "--old-dynamics",
-        "--out",
-        log.to_str().unwrap(),
-    ]);
+    play_greedy(&log, 120, &["--old-dynamics"]);
     let header = std::fs::read_to_string(&log).unwrap();
     assert!(header
         .lines()
@@ -226,7 +184,7 @@ fn bad_arguments_are_named() {
         args.extend(extra);
         let out = coach(&args);
         assert!(!out.status.success(), "{args:?} should fail");
-        let err = String::from_utf8_lossy(&out.stderr);
+        let err = stderr(&out);
         assert!(err.contains(needle), "{args:?}: {err}");
     }
     let plan = d.join("bad_plan.json");
@@ -241,6 +199,6 @@ fn bad_arguments_are_named() {
         "--out",
         log,
     ]);
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = stderr(&out);
     assert!(!out.status.success() && err.contains("entry 1"), "{err}");
 }

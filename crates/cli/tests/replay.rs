@@ -1,53 +1,22 @@
 //! `coach replay`: exit 0 on a faithful log, exit 1 naming the first divergent step and field.
 
+mod common;
+
+use common::{coach, json_lines, ok, play_greedy};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn coach(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_coach"))
-        .args(args)
-        .output()
-        .expect("coach runs")
-}
-
+/// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("replay")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("replay", name)
 }
 
 /// A 200-step greedy game on cramped_room (it delivers soups), as JSON lines.
 fn game(dir: &Path) -> (PathBuf, Vec<Value>) {
     let log = dir.join("game.jsonl");
-    let out = coach(&[
-        "play",
-        "--layout",
-        "cramped_room",
-        "--agents",
-        "greedy,greedy",
-        "--horizon",
-        "200",
-        "--seed",
-        "4",
-        "--out",
-        log.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = std::fs::read_to_string(&log).unwrap();
-    (
-        log,
-        text.lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect(),
-    )
+    play_greedy(&log, 200, &["--seed", "4"]);
+    let lines = json_lines(&log);
+    (log, lines)
 }
 
 fn write(path: &Path, lines: &[Value]) {
@@ -80,13 +49,7 @@ fn step(lines: &[Value], t: u64) -> usize {
 fn a_played_log_replays_cleanly() {
     let d = scratch("clean");
     let (log, lines) = game(&d);
-    let out = coach(&["replay", log.to_str().unwrap(), "--require-complete"]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = ok(&["replay", log.to_str().unwrap(), "--require-complete"]);
     assert!(
         stdout.contains("200 steps replayed, 200 states checked"),
         "{stdout}"
@@ -194,13 +157,7 @@ fn a_cut_off_or_unfinished_log_is_incomplete_not_corrupt() {
     let text = std::fs::read_to_string(&log).unwrap();
     let cut = d.join("cut.jsonl");
     std::fs::write(&cut, &text[..text.len() - 25]).unwrap();
-    let out = coach(&["replay", cut.to_str().unwrap()]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = ok(&["replay", cut.to_str().unwrap()]);
     assert!(
         stdout.contains("INCOMPLETE: line 202 was cut off"),
         "{stdout}"

@@ -1,10 +1,12 @@
 //! `coach rollout` end to end: the built binary replays oracle actions exactly, and bad layouts,
 //! actions and start states fail with a message naming what and where.
 
+mod common;
+
 use std::collections::BTreeSet;
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
+use common::{coach, stderr};
 use serde_json::{json, Value};
 
 /// A scratch file unique to this test process and `tag`.
@@ -13,17 +15,6 @@ fn scratch(tag: &str, contents: &str) -> PathBuf {
         std::env::temp_dir().join(format!("coach-rollout-test-{}-{tag}", std::process::id()));
     std::fs::write(&path, contents).unwrap();
     path
-}
-
-fn coach(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_coach"))
-        .args(args)
-        .output()
-        .expect("coach runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// Runs a rollout that must succeed and returns its JSON.

@@ -15,13 +15,50 @@ use crate::state::{Item, Object, Player, Soup, State};
 use crate::tile::Tile;
 use crate::Error;
 
-/// A number as the reference's JSON writes it: integral values as integers, others as floats
-/// (non-finite values cannot be JSON and become `null`).
+/// Largest magnitude written as a JSON integer (2^53: every whole `f64` below it is exact).
+const MAX_EXACT: f64 = 9_007_199_254_740_992.0;
+
+/// A number as coach writes it everywhere: integral values as integers and others as floats, like the
+/// reference's JSON; non-finite values, which JSON cannot hold, as the strings `"inf"`, `"-inf"` and
+/// `"nan"` (a layout with `order_bonus = inf` pays an infinite reward). [`number_from_json`] reads
+/// them back.
 pub fn number_to_json(x: f64) -> Value {
-    if x.is_finite() && x.fract() == 0.0 && x.abs() < 9.0e15 {
+    if let Some(name) = non_finite_name(x) {
+        Value::from(name)
+    } else if x.fract() == 0.0 && x.abs() < MAX_EXACT {
         Value::from(x as i64)
     } else {
-        serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
+        Value::from(x)
+    }
+}
+
+/// The string [`number_to_json`] writes for a non-finite `x`, or `None` when `x` is finite.
+fn non_finite_name(x: f64) -> Option<&'static str> {
+    if x.is_nan() {
+        Some("nan")
+    } else if x.is_infinite() {
+        Some(if x > 0.0 { "inf" } else { "-inf" })
+    } else {
+        None
+    }
+}
+
+/// The non-finite number a string written by [`number_to_json`] stands for (`"inf"`, `"-inf"`, `"nan"`).
+pub fn non_finite_from_name(name: &str) -> Option<f64> {
+    match name {
+        "inf" => Some(f64::INFINITY),
+        "-inf" => Some(f64::NEG_INFINITY),
+        "nan" => Some(f64::NAN),
+        _ => None,
+    }
+}
+
+/// Reads a number written by [`number_to_json`]: a JSON number or one of the non-finite strings.
+pub fn number_from_json(v: &Value) -> Option<f64> {
+    match v {
+        Value::Number(n) => n.as_f64(),
+        Value::String(s) => non_finite_from_name(s),
+        _ => None,
     }
 }
 

@@ -142,14 +142,17 @@ impl fmt::Display for LayoutError {
 }
 
 impl Layout {
-    /// The tile at `p` (out-of-range cells read as counters).
-    pub fn tile(&self, p: Pos) -> Tile {
+    /// The row-major index of `p` into [`Layout::tiles`], if `p` is inside the grid.
+    #[inline]
+    pub fn index(&self, p: Pos) -> Option<usize> {
         let (x, y) = (p.x as usize, p.y as usize);
-        if x < self.width && y < self.height {
-            self.tiles[y * self.width + x]
-        } else {
-            Tile::Counter
-        }
+        (x < self.width && y < self.height).then(|| y * self.width + x)
+    }
+
+    /// The tile at `p` (out-of-range cells read as counters).
+    #[inline]
+    pub fn tile(&self, p: Pos) -> Tile {
+        self.index(p).map_or(Tile::Counter, |i| self.tiles[i])
     }
 
     /// The grid as text: rows joined by `\n`, start cells shown as their player digit.

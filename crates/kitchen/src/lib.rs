@@ -45,7 +45,8 @@ pub use error::Error;
 pub use events::{Event, EventSet};
 pub use geom::{Action, Direction, Pos};
 pub use json::{
-    action_from_json, action_to_json, joint_action_from_json, joint_action_to_json, number_to_json,
+    action_from_json, action_to_json, joint_action_from_json, joint_action_to_json,
+    number_from_json, number_to_json,
 };
 pub use kitchen::{Kitchen, PotStatus, StepInfo, MAX_PLAYERS};
 pub use layout::{Layout, RecipeBook, Shaping};

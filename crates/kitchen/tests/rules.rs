@@ -644,10 +644,9 @@ fn an_infinite_order_bonus_gives_an_infinite_reward() {
     s.players[1].held = Some(Item::Soup(soup(&[O, T, T], 100)));
     let info = play(&k, &mut s, &[".I"]);
     assert_eq!(info.sparse[1], f64::INFINITY);
-    assert_eq!(
-        kitchen::number_to_json(info.sparse[1]),
-        serde_json::Value::Null
-    );
+    let written = kitchen::number_to_json(info.sparse[1]);
+    assert_eq!(written, serde_json::Value::from("inf"));
+    assert_eq!(kitchen::number_from_json(&written), Some(f64::INFINITY));
 }
 
 #[test]

@@ -1,33 +1,19 @@
-//! How rewards are spelled in JSON.
+//! How rewards are spelled in a session log.
 //!
 //! Rewards are `f64` in the kitchen, but nearly always whole numbers; writing `20` rather than `20.0`
 //! keeps logs readable and matches the reference's own JSON. JSON has no infinity, and a layout with
 //! `order_bonus = inf` can pay one, so non-finite values are written as the strings `"inf"`, `"-inf"`
-//! and `"nan"`, and read back.
+//! and `"nan"`, and read back. The spelling itself is the kitchen's ([`kitchen::number_to_json`]), so
+//! every JSON coach writes agrees; this module adapts it to serde and to messages.
 
+use kitchen::json::non_finite_from_name;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::ser::{SerializeSeq, Serializer};
 use std::fmt;
 
-/// Largest magnitude written as a JSON integer (exactly representable in an `f64`).
-const MAX_EXACT: f64 = 9_007_199_254_740_992.0;
-
-/// The JSON form of one reward: an integer when whole, else a float, else a string.
-pub fn to_json(x: f64) -> serde_json::Value {
-    if x.is_nan() {
-        "nan".into()
-    } else if x.is_infinite() {
-        if x > 0.0 { "inf" } else { "-inf" }.into()
-    } else if x.fract() == 0.0 && x.abs() < MAX_EXACT {
-        (x as i64).into()
-    } else {
-        x.into()
-    }
-}
-
 /// A reward as text, spelled as in the log (used in divergence messages).
 pub fn show(x: f64) -> String {
-    to_json(x).to_string()
+    kitchen::number_to_json(x).to_string()
 }
 
 /// Whether two rewards agree (exactly; NaN agrees with NaN so a logged `"nan"` can be verified).
@@ -35,16 +21,9 @@ pub fn same(a: f64, b: f64) -> bool {
     a == b || (a.is_nan() && b.is_nan())
 }
 
+/// Writes `x` as [`kitchen::number_to_json`] spells it (a number `Value` does not allocate).
 fn serialize_one<S: Serializer>(x: f64, s: S) -> Result<S::Ok, S::Error> {
-    if x.is_nan() {
-        s.serialize_str("nan")
-    } else if x.is_infinite() {
-        s.serialize_str(if x > 0.0 { "inf" } else { "-inf" })
-    } else if x.fract() == 0.0 && x.abs() < MAX_EXACT {
-        s.serialize_i64(x as i64)
-    } else {
-        s.serialize_f64(x)
-    }
+    serde::Serialize::serialize(&kitchen::number_to_json(x), s)
 }
 
 /// A reward wrapper for (de)serializing through the rules above.
@@ -74,12 +53,9 @@ impl<'de> serde::Deserialize<'de> for Reward {
                 Ok(Reward(v))
             }
             fn visit_str<E: de::Error>(self, v: &str) -> Result<Reward, E> {
-                match v {
-                    "inf" => Ok(Reward(f64::INFINITY)),
-                    "-inf" => Ok(Reward(f64::NEG_INFINITY)),
-                    "nan" => Ok(Reward(f64::NAN)),
-                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
-                }
+                non_finite_from_name(v)
+                    .map(Reward)
+                    .ok_or_else(|| E::invalid_value(de::Unexpected::Str(v), &self))
             }
         }
         d.deserialize_any(V)

@@ -33,6 +33,23 @@ pub struct Nav {
     parked: Option<Pos>,
 }
 
+/// The planner cell indices of every player but `me` (players off the floor grid are left out).
+fn other_cells(map: &Map, state: &State, me: usize) -> Vec<usize> {
+    state
+        .players
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != me)
+        .filter_map(|(_, o)| map.planner.cell_index(o.pos))
+        .collect()
+}
+
+/// The parking score of cell index `c` at free-path distance `d` (lower is better): a crowded cell
+/// costs three steps per unit of crowding, so idle bots park out of the way rather than close by.
+fn parking_score(map: &Map, c: usize, d: u16) -> u32 {
+    d as u32 + 3 * map.crowding[c] as u32
+}
+
 /// How much a held item makes a player's errand urgent (who goes first in a corridor).
 fn urgency(item: Option<Item>) -> u8 {
     match item {
@@ -150,13 +167,7 @@ impl Nav {
         let (Some(tc), Some(mc)) = (p.cell_index(target), p.cell_index(player.pos)) else {
             return Action::Stay;
         };
-        let others: Vec<usize> = state
-            .players
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| *i != me)
-            .filter_map(|(_, o)| p.cell_index(o.pos))
-            .collect();
+        let others = other_cells(map, state, me);
         self.bfs(map, tc, &[], false);
         self.bfs(map, tc, &others, true);
         let free = self.dist_free[mc];
@@ -301,7 +312,7 @@ impl Nav {
     fn spot_score(&self, map: &Map, c: Pos) -> Option<u32> {
         let i = map.planner.cell_index(c)?;
         let d = *self.dist_free.get(i)?;
-        (d != FAR).then(|| d as u32 + 3 * map.crowding[i] as u32)
+        (d != FAR).then(|| parking_score(map, i, d))
     }
 
     fn parking_spot(&mut self, map: &Map, state: &State, me: usize, near: Pos) -> Pos {
@@ -310,19 +321,13 @@ impl Nav {
             return state.players[me].pos;
         };
         self.bfs(map, tc, &[], false);
-        let occupied: Vec<usize> = state
-            .players
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| *i != me)
-            .filter_map(|(_, o)| p.cell_index(o.pos))
-            .collect();
+        let occupied = other_cells(map, state, me);
         let mut best: Option<(u32, usize)> = None;
         for (c, &d) in self.dist_free.iter().enumerate() {
             if d == FAR || occupied.contains(&c) {
                 continue;
             }
-            let score = d as u32 + 3 * map.crowding[c] as u32;
+            let score = parking_score(map, c, d);
             if best.is_none_or(|(b, _)| score < b) {
                 best = Some((score, c));
             }

@@ -6,14 +6,13 @@
 //! objects do not pile up on counters beyond what a real episode sees; the reset does not allocate and
 //! is included in the timing, as is drawing the random actions.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use kitchen::{Action, Kitchen, StepInfo, MAX_PLAYERS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::rollout::load_kitchen;
+use super::rollout::LayoutArgs;
 
 /// Steps per episode between resets (the reference's default horizon).
 const EPISODE: u64 = 400;
@@ -41,12 +40,9 @@ pub enum Which {
 /// Arguments of `coach bench kitchen`.
 #[derive(clap::Args)]
 pub struct KitchenArgs {
-    /// Layout name or .layout path.
-    #[arg(long, default_value = "cramped_room")]
-    pub layout: String,
-    /// Extra directory to look for NAME.layout in (repeatable).
-    #[arg(long = "layouts-dir")]
-    pub layouts_dir: Vec<PathBuf>,
+    /// The layout.
+    #[command(flatten)]
+    pub layout: LayoutArgs,
     /// Use the old dynamics.
     #[arg(long)]
     pub old_dynamics: bool,
@@ -102,7 +98,7 @@ fn bench_thread(k: &Kitchen, steps: u64, seed: u64) -> f64 {
 
 fn run_kitchen(a: KitchenArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.threads >= 1, "--threads must be at least 1");
-    let k = load_kitchen(&a.layout, &a.layouts_dir, a.old_dynamics)?;
+    let k = a.layout.load(a.old_dynamics)?;
     let per = a.steps / a.threads;
     let steps = per * a.threads;
     let start = Instant::now();
@@ -122,21 +118,37 @@ fn run_kitchen(a: KitchenArgs) -> anyhow::Result<()> {
     let seconds = start.elapsed().as_secs_f64();
     std::hint::black_box(total);
     let rate = steps as f64 / seconds;
-    if a.json {
-        println!(
-            "{}",
-            serde_json::json!({
-                "layout": k.layout().name, "steps": steps, "threads": a.threads,
-                "seconds": seconds, "steps_per_sec": rate,
-            })
-        );
-    } else {
-        println!(
-            "{}: {steps} steps on {} thread(s) in {seconds:.3} s = {:.2} M steps/s",
-            k.layout().name,
-            a.threads,
-            rate / 1e6
-        );
-    }
+    print_figures(
+        a.json,
+        serde_json::json!({
+            "layout": k.layout().name, "steps": steps, "threads": a.threads,
+            "seconds": seconds, "steps_per_sec": rate,
+        }),
+        || {
+            format!(
+                "{}: {steps} steps on {} thread(s) in {seconds:.3} s = {:.2} M steps/s",
+                k.layout().name,
+                a.threads,
+                rate / 1e6
+            )
+        },
+    );
     Ok(())
+}
+
+/// Prints a benchmark's result: the figures as one JSON line with `--json`, else the sentence.
+pub fn print_figures(json: bool, figures: serde_json::Value, sentence: impl FnOnce() -> String) {
+    if json {
+        println!("{figures}");
+    } else {
+        println!("{}", sentence());
+    }
+}
+
+/// The `p` quantile (0 to 1) of `samples`, the nearest sample by rank; sorts `samples` in place.
+///
+/// Panics on an empty slice: every benchmark takes at least one sample.
+pub fn quantile(samples: &mut [f64], p: f64) -> f64 {
+    samples.sort_by(f64::total_cmp);
+    samples[((samples.len() - 1) as f64 * p).round() as usize]
 }

@@ -5,7 +5,6 @@
 //! planner build time is the median over many builds of the reference planner (`MotionPlanner::new`
 //! with no counter goals, as the greedy agent uses it).
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
@@ -13,7 +12,8 @@ use bots::{Agent, MotionPlanner, Rng};
 use kitchen::Kitchen;
 use rand::SeedableRng;
 
-use super::rollout::load_kitchen;
+use super::bench::{print_figures, quantile};
+use super::rollout::LayoutArgs;
 
 /// Steps per episode (the reference's default horizon).
 const EPISODE: usize = 400;
@@ -21,12 +21,9 @@ const EPISODE: usize = 400;
 /// Arguments of `coach bench bots`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Layout name or .layout path.
-    #[arg(long, default_value = "cramped_room")]
-    pub layout: String,
-    /// Extra directory to look for NAME.layout in (repeatable).
-    #[arg(long = "layouts-dir")]
-    pub layouts_dir: Vec<PathBuf>,
+    /// The layout.
+    #[command(flatten)]
+    pub layout: LayoutArgs,
     /// Comma-separated agent names, one per player (see `bots::NAMES`).
     #[arg(long, default_value = "greedy,greedy")]
     pub agents: String,
@@ -46,7 +43,7 @@ pub struct Args {
 
 /// Runs the benchmark.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let kitchen = load_kitchen(&a.layout, &a.layouts_dir, false)?;
+    let kitchen = a.layout.load(false)?;
     let names: Vec<&str> = a.agents.split(',').map(str::trim).collect();
     anyhow::ensure!(
         names.len() == kitchen.num_players(),
@@ -82,25 +79,24 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let seconds = start.elapsed().as_secs_f64();
     std::hint::black_box(sparse);
     let rate = played as f64 / seconds;
-    if a.json {
-        println!(
-            "{}",
-            serde_json::json!({
-                "layout": kitchen.layout().name, "agents": a.agents, "steps": played,
-                "seconds": seconds, "steps_per_sec": rate, "planner_build_us": build_us,
-            })
-        );
-    } else {
-        println!(
-            "{}: {} for {played} steps in {seconds:.3} s = {:.2} M steps/s (mean score {:.1} per {EPISODE} steps); \
-             planner build {build_us:.1} us (median of {})",
-            kitchen.layout().name,
-            a.agents,
-            rate / 1e6,
-            sparse * EPISODE as f64 / played.max(1) as f64,
-            a.builds.max(1),
-        );
-    }
+    print_figures(
+        a.json,
+        serde_json::json!({
+            "layout": kitchen.layout().name, "agents": a.agents, "steps": played,
+            "seconds": seconds, "steps_per_sec": rate, "planner_build_us": build_us,
+        }),
+        || {
+            format!(
+                "{}: {} for {played} steps in {seconds:.3} s = {:.2} M steps/s (mean score {:.1} per {EPISODE} steps); \
+                 planner build {build_us:.1} us (median of {})",
+                kitchen.layout().name,
+                a.agents,
+                rate / 1e6,
+                sparse * EPISODE as f64 / played.max(1) as f64,
+                a.builds.max(1),
+            )
+        },
+    );
     Ok(())
 }
 
@@ -115,6 +111,5 @@ fn planner_build_us(kitchen: &Kitchen, builds: usize) -> f64 {
             us
         })
         .collect();
-    times.sort_by(f64::total_cmp);
-    times[times.len() / 2]
+    quantile(&mut times, 0.5)
 }

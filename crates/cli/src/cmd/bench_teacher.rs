@@ -63,38 +63,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect();
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed ^ 0x5eed);
     base.decide(&mut rng); // fit once so every clone warm-starts from a converged fit
-    let mut ns = Vec::with_capacity(pending.len());
+    let mut us = Vec::with_capacity(pending.len());
     for &(k, v) in &pending {
         let mut t = base.clone();
         let start = Instant::now();
         t.observe(k, v)?;
         let d = t.decide(&mut rng);
-        ns.push(start.elapsed().as_nanos() as u64);
+        us.push(start.elapsed().as_nanos() as f64 / 1000.0);
         black_box(d);
     }
-    ns.sort_unstable();
-    let q = |p: f64| ns[((ns.len() - 1) as f64 * p).round() as usize] as f64 / 1000.0;
-    let (median, p99) = (q(0.5), q(0.99));
-    if args.json {
-        println!(
-            "{}",
-            serde_json::json!({
-                "median_us": median,
-                "p99_us": p99,
-                "strategy": strategy.name(),
-                "estimator": estimator.name(),
-                "history_per_skill": args.history,
-                "iters": ns.len(),
-            })
-        );
-    } else {
-        println!(
-            "teacher round ({} / {}, K = 2, {} observations per skill): median {median:.2} µs, p99 {p99:.2} µs over {} rounds",
-            strategy.name(),
-            estimator.name(),
-            args.history,
-            ns.len()
-        );
-    }
+    let (median, p99) = (quantile(&mut us, 0.5), quantile(&mut us, 0.99));
+    print_figures(
+        args.json,
+        serde_json::json!({
+            "median_us": median,
+            "p99_us": p99,
+            "strategy": strategy.name(),
+            "estimator": estimator.name(),
+            "history_per_skill": args.history,
+            "iters": us.len(),
+        }),
+        || {
+            format!(
+                "teacher round ({} / {}, K = 2, {} observations per skill): median {median:.2} µs, p99 {p99:.2} µs over {} rounds",
+                strategy.name(),
+                estimator.name(),
+                args.history,
+                us.len()
+            )
+        },
+    );
     Ok(())
 }

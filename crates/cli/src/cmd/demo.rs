@@ -1,23 +1,18 @@
 //! `coach demo`: a seeded random rollout printed as ASCII frames, the quickest way to see the
 //! kitchen run (`coach demo --layout cramped_room --steps 20 --seed 0`).
 
-use std::path::PathBuf;
-
 use kitchen::{action_to_json, render_ascii, Action, StepInfo};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::rollout::load_kitchen;
+use super::rollout::LayoutArgs;
 
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Layout name or .layout path.
-    #[arg(long, default_value = "cramped_room")]
-    pub layout: String,
-    /// Extra directory to look for NAME.layout in (repeatable).
-    #[arg(long = "layouts-dir")]
-    pub layouts_dir: Vec<PathBuf>,
+    /// The layout.
+    #[command(flatten)]
+    pub layout: LayoutArgs,
     /// Number of steps to play.
     #[arg(long, default_value_t = 20)]
     pub steps: u64,
@@ -28,7 +23,7 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let k = load_kitchen(&args.layout, &args.layouts_dir, false)?;
+    let k = args.layout.load(false)?;
     let n = k.num_players();
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let mut state = k.start_state();

@@ -33,6 +33,25 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
+/// The layout arguments the benchmarks and the demo share (`--layout`, default `cramped_room`, and
+/// `--layouts-dir`); `coach rollout` spells its own because there `--layout` is required.
+#[derive(clap::Args)]
+pub struct LayoutArgs {
+    /// Layout name or .layout path.
+    #[arg(long, default_value = "cramped_room")]
+    pub layout: String,
+    /// Extra directory to look for NAME.layout in (repeatable).
+    #[arg(long = "layouts-dir")]
+    pub layouts_dir: Vec<PathBuf>,
+}
+
+impl LayoutArgs {
+    /// Loads the named layout as a kitchen (see [`load_kitchen`]).
+    pub fn load(&self, old_dynamics: bool) -> anyhow::Result<Kitchen> {
+        load_kitchen(&self.layout, &self.layouts_dir, old_dynamics)
+    }
+}
+
 /// Loads the layout named on the command line, with `--old-dynamics` applied, as a kitchen.
 pub fn load_kitchen(layout: &str, dirs: &[PathBuf], old_dynamics: bool) -> anyhow::Result<Kitchen> {
     let mut layout = layouts::find(layout, dirs)?;
@@ -60,6 +79,11 @@ pub fn events_json(info: &StepInfo, n: usize) -> Value {
         }
     }
     Value::Array(out)
+}
+
+/// Rewards by agent as a JSON list, spelled by [`number_to_json`] (non-finite ones as strings).
+fn numbers_json(xs: &[f64]) -> Value {
+    xs.iter().map(|x| number_to_json(*x)).collect()
 }
 
 /// Runs the subcommand.
@@ -95,18 +119,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for joint in &joints {
         kitchen.step(&mut state, joint, &mut info);
         states.push(kitchen.state_to_json(&state));
-        sparse.push(Value::Array(
-            info.sparse[..n]
-                .iter()
-                .map(|r| number_to_json(*r))
-                .collect(),
-        ));
-        shaped.push(Value::Array(
-            info.shaped[..n]
-                .iter()
-                .map(|r| number_to_json(*r))
-                .collect(),
-        ));
+        sparse.push(numbers_json(&info.sparse[..n]));
+        shaped.push(numbers_json(&info.shaped[..n]));
         events.push(events_json(&info, n));
     }
     let out = json!({

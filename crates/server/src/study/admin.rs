@@ -247,67 +247,86 @@ async fn data_tar(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
         Err(e) => return StudyError::Store(e).into_response(),
     };
     let built = tokio::task::spawn_blocking(move || build_tar(&root, &ids)).await;
-    match built {
-        Ok(Ok(bytes)) => (
-            [
-                (header::CONTENT_TYPE, "application/x-tar"),
-                (
-                    header::CONTENT_DISPOSITION,
-                    "attachment; filename=\"study-data.tar\"",
-                ),
-            ],
-            bytes,
-        )
-            .into_response(),
-        Ok(Err(e)) => StudyError::Refused(e).into_response(),
-        Err(e) => StudyError::Refused(e.to_string()).into_response(),
-    }
+    let file = match built {
+        Ok(Ok(file)) => tokio::fs::File::from_std(file),
+        Ok(Err(e)) => return StudyError::Refused(e).into_response(),
+        Err(e) => return StudyError::Refused(e.to_string()).into_response(),
+    };
+    // Streamed from the (already unlinked) temp file, so a big study is not held in memory.
+    let stream = futures_util::stream::unfold(file, |mut f| async move {
+        use tokio::io::AsyncReadExt;
+        let mut buf = vec![0u8; 64 * 1024];
+        match f.read(&mut buf).await {
+            Ok(0) => None,
+            Ok(n) => {
+                buf.truncate(n);
+                Some((Ok::<_, std::io::Error>(buf), f))
+            }
+            Err(e) => Some((Err(e), f)),
+        }
+    });
+    (
+        [
+            (header::CONTENT_TYPE, "application/x-tar"),
+            (
+                header::CONTENT_DISPOSITION,
+                "attachment; filename=\"study-data.tar\"",
+            ),
+        ],
+        axum::body::Body::from_stream(stream),
+    )
+        .into_response()
 }
 
-/// The archive: `study-data/assignments.jsonl`, `study-data/participants/<id>/<file>`, and
-/// `study-data/tables/*.csv` from `study::export`.
-fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<Vec<u8>, String> {
+/// The archive, in an unlinked temp file open for reading: `study-data/assignments.jsonl`,
+/// `study-data/participants/<id>/<file>`, and `study-data/tables/*.csv` from `study::export`.
+fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<std::fs::File, String> {
+    use std::io::{Seek, Write};
     let mtime = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
-    let mut out = Vec::new();
-    let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
-    let assignments = root.join("assignments.jsonl");
-    if assignments.is_file() {
-        tar::append(
-            &mut out,
-            "study-data/assignments.jsonl",
-            &read(&assignments)?,
-            mtime,
-        );
-    }
-    for id in ids {
-        let dir = root.join("participants").join(id.as_str());
-        for name in listed_files(&dir) {
-            let path = format!("study-data/participants/{id}/{name}");
-            tar::append(&mut out, &path, &read(&dir.join(&name))?, mtime);
+    let scratch = std::env::temp_dir().join(format!("coach-export-{}", auth::random_secret()));
+    std::fs::create_dir_all(&scratch).map_err(|e| format!("{}: {e}", scratch.display()))?;
+    let result = (|| {
+        let io = |e: std::io::Error| e.to_string();
+        let tar_path = scratch.join("study-data.tar");
+        let file = std::fs::OpenOptions::new()
+            .create_new(true)
+            .read(true)
+            .write(true)
+            .open(&tar_path)
+            .map_err(io)?;
+        let mut out = std::io::BufWriter::new(file);
+        let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
+        let assignments = root.join("assignments.jsonl");
+        if assignments.is_file() {
+            let data = read(&assignments)?;
+            tar::append(&mut out, "study-data/assignments.jsonl", &data, mtime).map_err(io)?;
         }
-    }
-    let tables = ::study::export::tables(root).map_err(|e| e.to_string())?;
-    let tmp = std::env::temp_dir().join(format!("coach-export-{}", auth::random_secret()));
-    let written = tables.write_csv(&tmp).map_err(|e| e.to_string());
-    let result = written.and_then(|paths| {
-        for p in paths {
+        for id in ids {
+            let dir = root.join("participants").join(id.as_str());
+            for name in listed_files(&dir) {
+                let path = format!("study-data/participants/{id}/{name}");
+                tar::append(&mut out, &path, &read(&dir.join(&name))?, mtime).map_err(io)?;
+            }
+        }
+        let tables = ::study::export::tables(root).map_err(|e| e.to_string())?;
+        let csv_dir = scratch.join("tables");
+        for p in tables.write_csv(&csv_dir).map_err(|e| e.to_string())? {
             let name = p
                 .file_name()
                 .and_then(|n| n.to_str())
                 .unwrap_or("table.csv");
-            tar::append(
-                &mut out,
-                &format!("study-data/tables/{name}"),
-                &read(&p)?,
-                mtime,
-            );
+            let path = format!("study-data/tables/{name}");
+            tar::append(&mut out, &path, &read(&p)?, mtime).map_err(io)?;
         }
-        Ok(())
-    });
-    let _ = std::fs::remove_dir_all(&tmp);
-    result?;
-    tar::finish(&mut out);
-    Ok(out)
+        tar::finish(&mut out).map_err(io)?;
+        out.flush().map_err(io)?;
+        let mut file = out.into_inner().map_err(|e| e.to_string())?;
+        file.rewind().map_err(io)?;
+        Ok(file)
+    })();
+    // The open file outlives its name (unix); elsewhere the scratch dir may stay behind.
+    let _ = std::fs::remove_dir_all(&scratch);
+    result
 }

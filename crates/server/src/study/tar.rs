@@ -1,8 +1,10 @@
 //! A minimal POSIX ustar writer for the admin's data download: regular files only, names that fit
 //! ustar's 100 + 155 bytes (study paths are short and ASCII by construction).
 
+use std::io::{self, Write};
+
 /// Appends one regular file to `out`.
-pub fn append(out: &mut Vec<u8>, path: &str, data: &[u8], mtime: u64) {
+pub fn append(out: &mut impl Write, path: &str, data: &[u8], mtime: u64) -> io::Result<()> {
     let mut h = [0u8; 512];
     let (prefix, name) = if path.len() > 100 {
         match path[..path.len().min(156)].rfind('/') {
@@ -28,15 +30,15 @@ pub fn append(out: &mut Vec<u8>, path: &str, data: &[u8], mtime: u64) {
     put(&mut h[345..500], prefix.as_bytes());
     let sum: u32 = h.iter().map(|&b| u32::from(b)).sum();
     put(&mut h[148..156], format!("{sum:06o}\0 ").as_bytes());
-    out.extend_from_slice(&h);
-    out.extend_from_slice(data);
+    out.write_all(&h)?;
+    out.write_all(data)?;
     let pad = (512 - data.len() % 512) % 512;
-    out.extend(std::iter::repeat_n(0u8, pad));
+    out.write_all(&[0u8; 512][..pad])
 }
 
 /// Ends the archive (two zero blocks).
-pub fn finish(out: &mut Vec<u8>) {
-    out.extend(std::iter::repeat_n(0u8, 1024));
+pub fn finish(out: &mut impl Write) -> io::Result<()> {
+    out.write_all(&[0u8; 1024])
 }
 
 fn put(field: &mut [u8], bytes: &[u8]) {
@@ -51,8 +53,8 @@ mod tests {
     #[test]
     fn headers_checksum_and_pad() {
         let mut out = Vec::new();
-        append(&mut out, "a/b.txt", b"hello", 0);
-        finish(&mut out);
+        append(&mut out, "a/b.txt", b"hello", 0).unwrap();
+        finish(&mut out).unwrap();
         assert_eq!(out.len(), 512 + 512 + 1024);
         assert_eq!(&out[0..7], b"a/b.txt");
         assert_eq!(&out[124..135], b"00000000005");
@@ -67,7 +69,7 @@ mod tests {
     fn long_paths_use_the_prefix() {
         let dir = "d".repeat(120);
         let mut out = Vec::new();
-        append(&mut out, &format!("{dir}/file.jsonl"), b"x", 0);
+        append(&mut out, &format!("{dir}/file.jsonl"), b"x", 0).unwrap();
         assert_eq!(&out[0..10], b"file.jsonl");
         assert_eq!(&out[345..465], dir.as_bytes());
     }
