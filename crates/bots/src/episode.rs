@@ -24,7 +24,8 @@ pub struct EpisodeTotals {
 
 /// Plays `horizon` steps from `start`. `on_step(t, before, joint, info, after)` runs after each step.
 ///
-/// `agents.len()` must equal the kitchen's number of players.
+/// Panics unless `agents.len()` equals the kitchen's number of players (a caller bug: build one
+/// agent per player, as [`crate::build`] callers check against [`Kitchen::num_players`]).
 pub fn run_episode(
     kitchen: &Kitchen,
     agents: &mut [Box<dyn Agent>],
@@ -51,7 +52,7 @@ pub fn run_episode(
         for (i, agent) in agents.iter_mut().enumerate() {
             joint[i] = agent.act(kitchen, &state, i, rng);
         }
-        copy_state(&mut before, &state);
+        before.clone_from(&state); // reuses `before`'s buffers: no allocation
         kitchen.step(&mut state, &joint, &mut info);
         for i in 0..n {
             totals.sparse += info.sparse[i];
@@ -65,13 +66,4 @@ pub fn run_episode(
         on_step(t, &before, &joint, &info, &state);
     }
     totals
-}
-
-/// `dst = src.clone()` reusing `dst`'s buffers, so the loop does not allocate.
-fn copy_state(dst: &mut State, src: &State) {
-    dst.players.clone_from(&src.players);
-    dst.objects.clone_from(&src.objects);
-    dst.bonus_orders.clone_from(&src.bonus_orders);
-    dst.all_orders.clone_from(&src.all_orders);
-    dst.timestep = src.timestep;
 }

@@ -228,7 +228,7 @@ impl Agent for Greedy {
             }
         };
         if let Some(t) = self.opts.ll_temp {
-            if self.planner.pos_or(goal).0 == player.pos {
+            if self.planner.pos_facing(goal).0 == player.pos {
                 let costs: Vec<f64> = Action::ALL
                     .iter()
                     .map(|a| {

@@ -102,7 +102,7 @@ impl MotionPlanner {
         let n = self.cells.len() * 4;
         self.succ = Vec::with_capacity(n);
         for node in 0..n {
-            let (pos, _) = self.pos_or(node as NodeId);
+            let (pos, _) = self.pos_facing(node as NodeId);
             let mut row = [node as NodeId; 6];
             for d in Direction::ALL {
                 let target = pos.step(d);
@@ -195,7 +195,7 @@ impl MotionPlanner {
     }
 
     /// The (position, orientation) of a node.
-    pub fn pos_or(&self, node: NodeId) -> (Pos, Direction) {
+    pub fn pos_facing(&self, node: NodeId) -> (Pos, Direction) {
         let n = node as usize;
         (self.cells[n / 4], Direction::ALL[n % 4])
     }
@@ -216,7 +216,7 @@ impl MotionPlanner {
     /// The reference's `is_valid_motion_goal`: floor, facing non-floor terrain, and a counter only if it
     /// is one of the counter goals.
     pub fn is_valid_goal(&self, goal: NodeId) -> bool {
-        let (pos, dir) = self.pos_or(goal);
+        let (pos, dir) = self.pos_facing(goal);
         let faced = pos.step(dir);
         match self.tile(faced) {
             Tile::Floor => false,
@@ -286,8 +286,8 @@ impl MotionPlanner {
 
     /// The action that leads from `from` to its neighbour `to`.
     fn action_between(&self, from: NodeId, to: NodeId) -> Action {
-        let (p0, _) = self.pos_or(from);
-        let (p1, d1) = self.pos_or(to);
+        let (p0, _) = self.pos_facing(from);
+        let (p1, d1) = self.pos_facing(to);
         if p0 == p1 {
             return Action::from_direction(d1);
         }
@@ -320,11 +320,11 @@ impl MotionPlanner {
         let mut cur = start;
         while let Some(next) = self.next_node(cur, goal) {
             actions.push(self.action_between(cur, next));
-            path.push(self.pos_or(next));
+            path.push(self.pos_facing(next));
             cur = next;
         }
         actions.push(Action::Interact);
-        path.push(self.pos_or(goal));
+        path.push(self.pos_facing(goal));
         Some(Plan { actions, path })
     }
 

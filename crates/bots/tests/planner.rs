@@ -72,7 +72,7 @@ fn plan_lengths_match_the_reference_and_plans_arrive() {
             plan
         );
         assert_eq!(p.plan_cost(start, goal), Some(len as u32));
-        assert_eq!(*plan.path.last().unwrap(), p.pos_or(goal));
+        assert_eq!(*plan.path.last().unwrap(), p.pos_facing(goal));
         assert_eq!(*plan.actions.last().unwrap(), Action::Interact);
         assert_eq!(p.first_action(start, goal), Some(plan.actions[0]));
         // Play it with the other player out of the way, as the reference test does (dummy at (3,2)).
@@ -87,7 +87,7 @@ fn plan_lengths_match_the_reference_and_plans_arrive() {
         }
         assert_eq!(
             (state.players[0].pos, state.players[0].facing),
-            p.pos_or(goal)
+            p.pos_facing(goal)
         );
     }
 }
@@ -121,7 +121,7 @@ fn node_index_is_row_major_cells_times_nsew() {
     assert_eq!(p.cells(), &cells[..]);
     assert_eq!(p.num_nodes(), 24);
     assert_eq!(p.node(Pos::new(2, 1), E), Some(4 + 2));
-    assert_eq!(p.pos_or(13), (Pos::new(1, 2), S));
+    assert_eq!(p.pos_facing(13), (Pos::new(1, 2), S));
 }
 
 /// On every classic kitchen, plan costs are BFS distances + 1 and every plan is as long as its cost
@@ -146,7 +146,7 @@ fn plans_are_shortest_on_classic_kitchens() {
                 };
                 let plan = p.plan(s, g).unwrap();
                 assert_eq!(plan.cost() as u32, cost, "{name}: {s} -> {g}");
-                assert_eq!(*plan.path.last().unwrap(), p.pos_or(g));
+                assert_eq!(*plan.path.last().unwrap(), p.pos_facing(g));
             }
         }
     }

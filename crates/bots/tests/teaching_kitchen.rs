@@ -109,7 +109,7 @@ fn either_player_can_reach_everything() {
             for f in k.positions(tile) {
                 let reach = p
                     .goals_for(*f)
-                    .any(|g| p.component(p.pos_or(g).0) == Some(comp));
+                    .any(|g| p.component(p.pos_facing(g).0) == Some(comp));
                 assert!(reach, "player at {start:?} cannot reach {tile:?} at {f:?}");
             }
         }

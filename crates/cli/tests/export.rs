@@ -7,6 +7,7 @@ mod common;
 use common::{coach, ok, play_greedy, stderr};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {

@@ -243,17 +243,12 @@ impl Kitchen {
 
     /// Resets `state` to the start state in place, reusing its buffers (no allocation once reserved).
     pub fn reset(&self, state: &mut State) {
-        // Field by field: a derived `clone_from` would build a fresh clone and allocate.
-        let start = &self.start;
-        state.players.clone_from(&start.players);
-        state.objects.clone_from(&start.objects);
-        state.bonus_orders.clone_from(&start.bonus_orders);
-        state.all_orders.clone_from(&start.all_orders);
-        state.timestep = start.timestep;
+        state.clone_from(&self.start);
         self.reserve(state);
     }
 
-    /// Makes room in `state` for the most players and objects this kitchen can produce.
+    /// Makes room in `state` for as many loose objects as this kitchen can hold (one per counter and
+    /// pot), so stepping it never allocates.
     pub fn reserve(&self, state: &mut State) {
         let objs = self.object_capacity.saturating_sub(state.objects.len());
         state.objects.reserve(objs);

@@ -106,7 +106,10 @@ pub struct Player {
 }
 
 /// A whole game state, as the reference's `OvercookedState`.
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+///
+/// `clone_from` reuses the target's buffers, so copying a state into one of the same kitchen does not
+/// allocate (the derived one would build a fresh clone).
+#[derive(Debug, PartialEq, Eq, Hash)]
 pub struct State {
     /// Players in index order.
     pub players: Vec<Player>,
@@ -118,6 +121,26 @@ pub struct State {
     pub all_orders: Vec<Recipe>,
     /// Steps taken since the start.
     pub timestep: u32,
+}
+
+impl Clone for State {
+    fn clone(&self) -> State {
+        State {
+            players: self.players.clone(),
+            objects: self.objects.clone(),
+            bonus_orders: self.bonus_orders.clone(),
+            all_orders: self.all_orders.clone(),
+            timestep: self.timestep,
+        }
+    }
+
+    fn clone_from(&mut self, src: &State) {
+        self.players.clone_from(&src.players);
+        self.objects.clone_from(&src.objects);
+        self.bonus_orders.clone_from(&src.bonus_orders);
+        self.all_orders.clone_from(&src.all_orders);
+        self.timestep = src.timestep;
+    }
 }
 
 impl State {

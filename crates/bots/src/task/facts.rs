@@ -165,7 +165,7 @@ impl TaskBot {
             };
             // A goal cell someone stands on costs extra; more if they face the feature (they are
             // using it and will stay), and much more once we are stuck waiting for it.
-            let (cell, dir) = pl.pos_or(g);
+            let (cell, dir) = pl.pos_facing(g);
             if let Some(o) = state
                 .players
                 .iter()
@@ -287,7 +287,7 @@ impl TaskBot {
         };
         let now = state.timestep;
         pl.goals_for(feature)
-            .map(|g| pl.pos_or(g).0)
+            .map(|g| pl.pos_facing(g).0)
             .filter(|c| pl.component(*c) == Some(comp))
             .all(|c| {
                 self.avoid.iter().any(|(p, until)| *p == c && now < *until)

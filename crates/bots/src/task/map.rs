@@ -51,7 +51,7 @@ impl Map {
         let mut mark = |feats: &[Pos], w: u8| {
             for &p in feats {
                 for g in planner.goals_for(p) {
-                    let c = planner.cell_index(planner.pos_or(g).0).expect("floor");
+                    let c = planner.cell_index(planner.pos_facing(g).0).expect("floor");
                     crowding[c] = crowding[c].max(w);
                 }
             }
@@ -65,7 +65,7 @@ impl Map {
             .iter()
             .map(|&c| {
                 let mask = planner.goals_for(c).fold(0u64, |m, g| {
-                    let comp = planner.component(planner.pos_or(g).0).expect("floor");
+                    let comp = planner.component(planner.pos_facing(g).0).expect("floor");
                     m | 1u64 << comp.min(63)
                 });
                 (c, mask)
@@ -88,7 +88,7 @@ impl Map {
     pub fn reachable(&self, feature: Pos, comp: u16) -> bool {
         self.planner
             .goals_for(feature)
-            .any(|g| self.planner.component(self.planner.pos_or(g).0) == Some(comp))
+            .any(|g| self.planner.component(self.planner.pos_facing(g).0) == Some(comp))
     }
 
     /// Components from which `feature` can be used, as a bitmask.
@@ -96,7 +96,7 @@ impl Map {
         self.planner.goals_for(feature).fold(0u64, |m, g| {
             let comp = self
                 .planner
-                .component(self.planner.pos_or(g).0)
+                .component(self.planner.pos_facing(g).0)
                 .expect("floor");
             m | 1u64 << comp.min(63)
         })

@@ -130,7 +130,7 @@ impl Agent for TaskBot {
             Intent::Wait(feature) => {
                 let near = self
                     .best_goal(state, me, feature)
-                    .map(|g| self.map.planner.pos_or(g).0)
+                    .map(|g| self.map.planner.pos_facing(g).0)
                     .unwrap_or(player.pos);
                 let spot = self.nav.parking(&self.map, state, me, near);
                 self.nav

@@ -135,7 +135,7 @@ impl Nav {
     ) -> Action {
         let p = &map.planner;
         let player = &state.players[me];
-        let (gpos, gdir) = p.pos_or(goal);
+        let (gpos, gdir) = p.pos_facing(goal);
         if player.pos == gpos {
             if player.facing == gdir {
                 return if interact {

@@ -12,6 +12,8 @@ use std::time::Instant;
 use teacher::sim::Student;
 use teacher::{EstimatorKind, Strategy, Teacher, TeacherConfig};
 
+use super::bench::{print_figures, quantile};
+
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
