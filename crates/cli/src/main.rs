@@ -8,7 +8,11 @@ use clap::{Parser, Subcommand};
 
 /// Top-level command line.
 #[derive(Parser)]
-#[command(name = "coach", version, about = "COACH: cooperative robot teaching in the Overcooked kitchen")]
+#[command(
+    name = "coach",
+    version,
+    about = "COACH: cooperative robot teaching in the Overcooked kitchen"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
