@@ -1,4 +1,7 @@
-//! `coach export`: turn a session log into another program's format.
+//! `coach export`: turn a session log into another program's format, or a study into tables.
+//!
+//! `--to csv DATA OUT_DIR` gathers a study's data directory (`coach serve --data`) into one tidy CSV
+//! table per kind (participants, games, steps, teacher decisions, surveys), as `coach study export`.
 //!
 //! `--to overcooked-ai` writes the Python reference's trajectory JSON (`AgentEvaluator.save_traj_as_json`,
 //! kitchen-rules.md 3.2), which `AgentEvaluator.load_traj_from_json` reads. The log is verified by
@@ -15,6 +18,8 @@ use std::path::PathBuf;
 pub enum Format {
     /// The reference's trajectory JSON (one episode).
     OvercookedAi,
+    /// A study's data directory as CSV tables, one per kind.
+    Csv,
 }
 
 /// Arguments.
@@ -23,18 +28,20 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum)]
     to: Format,
-    /// The session log to export.
+    /// The session log to export (with `--to csv`: the study's data directory).
     file: PathBuf,
-    /// Where to write the result.
+    /// Where to write the result (with `--to csv`: a directory for the tables).
     out: PathBuf,
 }
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Format::Csv = args.to {
+        return super::study::export_tables(&args.file, &args.out);
+    }
     let name = args.file.display().to_string();
     let text = std::fs::read_to_string(&args.file).with_context(|| format!("reading {name}"))?;
     let log = sessionlog::read(&text).with_context(|| name.clone())?;
-    let Format::OvercookedAi = args.to;
     if log.steps.is_empty() {
         bail!("{name}: the log has no steps, so there is no trajectory to export");
     }

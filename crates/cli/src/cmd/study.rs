@@ -40,15 +40,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             summarize(&study);
             Ok(())
         }
-        Sub::Export { data, out_dir } => {
-            let tables = study::export::tables(&data)
-                .with_context(|| format!("reading the study in {}", data.display()))?;
-            for path in tables.write_csv(&out_dir)? {
-                println!("{}", path.display());
-            }
-            Ok(())
-        }
+        Sub::Export { data, out_dir } => export_tables(&data, &out_dir),
     }
+}
+
+/// Writes a study data directory's tidy tables as CSV files in `out_dir` and lists them.
+///
+/// Shared by `coach study export` and `coach export --to csv`.
+pub fn export_tables(data: &Path, out_dir: &Path) -> anyhow::Result<()> {
+    let tables = study::export::tables(data)
+        .with_context(|| format!("reading the study in {}", data.display()))?;
+    for path in tables.write_csv(out_dir)? {
+        println!("{}", path.display());
+    }
+    Ok(())
 }
 
 /// The study file at `path`, or the embedded default; a bad file is an error naming field and reason.

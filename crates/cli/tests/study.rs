@@ -1,0 +1,73 @@
+//! `coach study check`, `coach study export` and `coach export --to csv` through the built binary.
+
+mod common;
+
+use common::{coach, ok, scratch, stderr};
+
+const DEFAULT_STUDY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../study/default-study.toml");
+
+#[test]
+fn the_default_study_file_checks_and_names_its_conditions() {
+    let out = ok(&["study", "check", DEFAULT_STUDY]);
+    assert!(out.contains(": ok: study"), "{out}");
+    for condition in ["student-aware", "fully-assistive", "random"] {
+        assert!(out.contains(condition), "{condition} missing from: {out}");
+    }
+}
+
+#[test]
+fn a_bad_study_file_is_refused_with_line_and_field() {
+    let dir = scratch("study", "bad");
+    let file = dir.join("study.toml");
+    std::fs::write(&file, "[study]\nname = \"x\"\ntick = 5\n").unwrap();
+    let out = coach(&["study", "check", file.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    assert!(err.contains("study.toml:3"), "no line number in: {err}");
+    assert!(err.contains("study.tick"), "no field path in: {err}");
+}
+
+#[test]
+fn both_export_commands_write_the_same_tables() {
+    let data = scratch("study", "data");
+    std::fs::create_dir_all(data.join("participants")).unwrap();
+    let (a, b) = (scratch("study", "out-a"), scratch("study", "out-b"));
+    ok(&[
+        "study",
+        "export",
+        data.to_str().unwrap(),
+        a.to_str().unwrap(),
+    ]);
+    ok(&[
+        "export",
+        "--to",
+        "csv",
+        data.to_str().unwrap(),
+        b.to_str().unwrap(),
+    ]);
+    for table in ["participants", "games", "steps", "decisions", "surveys"] {
+        let name = format!("{table}.csv");
+        let (x, y) = (
+            std::fs::read_to_string(a.join(&name)).unwrap(),
+            std::fs::read_to_string(b.join(&name)).unwrap(),
+        );
+        assert_eq!(x, y, "{name} differs");
+        assert!(x.starts_with("participant,"), "{name} has no header: {x}");
+    }
+}
+
+#[test]
+fn exporting_a_missing_data_directory_names_it() {
+    let data = scratch("study", "missing").join("nope");
+    let out = coach(&[
+        "export",
+        "--to",
+        "csv",
+        data.to_str().unwrap(),
+        "/tmp/unused",
+    ]);
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    assert!(err.contains("nope"), "path not named: {err}");
+    assert_eq!(err.matches("os error").count(), 1, "cause repeated: {err}");
+}
