@@ -102,7 +102,9 @@ fn the_same_arguments_give_byte_identical_logs() {
             })
             .collect();
         files.sort();
-        (stdout.replace(sub, "X"), files)
+        // The summaries name the output directory; blank out exactly that path, so the two runs compare
+        // equal wherever the repository is checked out.
+        (stdout.replace(out.to_str().unwrap(), "OUT"), files)
     };
     let (out1, files1) = run("one");
     let (out2, files2) = run("two");

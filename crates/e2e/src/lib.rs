@@ -6,14 +6,14 @@
 //!
 //! # Layout
 //! - [`http`]: one JSON request to a local HTTP server, one response.
-//! - [`driver`]: starting chromedriver on a free port and stopping it on drop.
+//! - [`driver`]: starting chromedriver on a free port and stopping it on drop; finding tools on PATH.
 //! - [`session`]: a browser session: navigate, run scripts, press keys, upload files, screenshots.
 
 pub mod driver;
 pub mod http;
 pub mod session;
 
-pub use driver::Chromedriver;
+pub use driver::{which, Chromedriver};
 pub use session::{Key, Session};
 
 /// Why a WebDriver step failed, naming the call.

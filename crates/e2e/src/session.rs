@@ -65,6 +65,29 @@ impl Session {
         Ok(Session { port, id })
     }
 
+    /// Opens the browser the tests use: headless Chromium (`binary`) in a 1100x900 window, with
+    /// its own profile directory and without background traffic (updates, sync, QUIC).
+    pub fn headless_chromium(
+        driver: &Chromedriver,
+        binary: &Path,
+        profile: &Path,
+    ) -> Result<Session> {
+        let flags = [
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--window-size=1100,900",
+        ];
+        let mut args: Vec<String> = flags.iter().map(|s| s.to_string()).collect();
+        args.push(format!("--user-data-dir={}", profile.display()));
+        Session::chromium(driver, binary, &args)
+    }
+
     fn cmd(&self, method: &str, rel: &str, body: Option<&Value>) -> Result<Value> {
         call(
             self.port,

@@ -8,7 +8,7 @@
 //! input, seek, play, canvas pixels, `target/e2e/replay.png`).
 //! Skips (saying why) without chromium/chromedriver; fails under CI.
 
-use e2e::{Chromedriver, Key, Session};
+use e2e::{which, Chromedriver, Key, Session};
 use kitchen::{Action, Event};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -55,7 +55,9 @@ fn play_and_replay_in_headless_chromium() {
     let running = rt.block_on(start_server(&tmp.0.join("data"), &web));
     let base = format!("http://{}", running.addr);
     let driver = Chromedriver::start(&which("chromedriver").unwrap()).expect("chromedriver starts");
-    let browser = open_browser(&driver, &tmp.0.join("chrome"));
+    let browser =
+        Session::headless_chromium(&driver, &which("chromium").unwrap(), &tmp.0.join("chrome"))
+            .expect("chromium starts");
     let palette = Palette::from_render_js(&root.join("web/render.js"));
 
     self_check(&browser, &base);
@@ -102,23 +104,6 @@ async fn start_server(data: &Path, web: &Path) -> server::RunningServer {
     server::start(app, router, addr)
         .await
         .expect("server starts")
-}
-
-fn open_browser(driver: &Chromedriver, profile: &Path) -> Session {
-    let flags = [
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--window-size=1100,900",
-    ];
-    let mut args: Vec<String> = flags.iter().map(|s| s.to_string()).collect();
-    args.push(format!("--user-data-dir={}", profile.display()));
-    Session::chromium(driver, &which("chromium").unwrap(), &args).expect("chromium starts")
 }
 
 /// web/selfcheck.html runs the client's pure-JS checks and reports them in `window.selfcheck`.
@@ -436,14 +421,6 @@ fn save(path: &Path, png: &[u8]) {
 
 fn action_of(v: &Value) -> Action {
     kitchen::action_from_json(v).unwrap_or_else(|e| panic!("page sent {v}: {e}"))
-}
-
-/// The full path of `tool` on PATH.
-fn which(tool: &str) -> Option<PathBuf> {
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .map(|d| d.join(tool))
-        .find(|p| p.is_file())
 }
 
 /// Copies the files (not subdirectories) of `from` into a new directory `to`.

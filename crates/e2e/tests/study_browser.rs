@@ -4,9 +4,8 @@
 //! completion code; the admin page (login form, participant listed); then the record on disk. Games are short (50 ms ticks, 10-20 steps) so the walk
 //! takes well under a minute. Skips (saying why) without chromium/chromedriver; fails under CI.
 
-use e2e::{Chromedriver, Key, Session};
+use e2e::{which, Chromedriver, Key, Session};
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 const WAIT: Duration = Duration::from_secs(20);
@@ -85,7 +84,9 @@ fn a_participant_walks_the_study_in_headless_chromium() {
         .expect("study server starts");
     let base = format!("http://{}", running.server.addr);
     let driver = Chromedriver::start(&which("chromedriver").unwrap()).expect("chromedriver starts");
-    let browser = open_browser(&driver, &tmp.join("chrome"));
+    let browser =
+        Session::headless_chromium(&driver, &which("chromium").unwrap(), &tmp.join("chrome"))
+            .expect("chromium starts");
 
     browser
         .goto(&format!("{base}/?participant=e2e-walker"))
@@ -255,33 +256,8 @@ fn click_when_shown(browser: &Session, section: &str, button: &str) {
     browser.click(&b).unwrap();
 }
 
-fn open_browser(driver: &Chromedriver, profile: &Path) -> Session {
-    let flags = [
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--window-size=1100,900",
-    ];
-    let mut args: Vec<String> = flags.iter().map(|s| s.to_string()).collect();
-    args.push(format!("--user-data-dir={}", profile.display()));
-    Session::chromium(driver, &which("chromium").unwrap(), &args).expect("chromium starts")
-}
-
 fn js(browser: &Session, script: &str) -> Value {
     browser
         .execute(script, json!([]))
         .unwrap_or_else(|e| panic!("{script}: {e}"))
-}
-
-/// The full path of `tool` on PATH.
-fn which(tool: &str) -> Option<PathBuf> {
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .map(|d| d.join(tool))
-        .find(|p| p.is_file())
 }

@@ -218,16 +218,9 @@ impl ReferenceCache {
         horizon: usize,
         seeds: u32,
     ) -> Result<f64, TeachingError> {
-        let seeds = seeds.max(1);
-        let mut sum = 0.0;
-        for s in 0..seeds {
-            let agents = seat_agents(agent, partner, seat);
-            sum += f64::from(
-                self.game(kitchen, agents, horizon, u64::from(s))?
-                    .output(seat, role),
-            );
-        }
-        Ok(sum / f64::from(seeds))
+        self.mean_over_seeds(kitchen, agent, partner, seat, horizon, seeds, |g| {
+            f64::from(g.output(seat, role))
+        })
     }
 
     /// Mean team soups of bot `agent` in seat `seat` beside `partner` over seeds `0..seeds`.
@@ -240,11 +233,29 @@ impl ReferenceCache {
         horizon: usize,
         seeds: u32,
     ) -> Result<f64, TeachingError> {
+        self.mean_over_seeds(kitchen, agent, partner, seat, horizon, seeds, |g| {
+            f64::from(g.soups)
+        })
+    }
+
+    /// Mean of `measure` over the games of `agent` in `seat` beside `partner`, seeds `0..seeds`
+    /// (at least one game).
+    #[allow(clippy::too_many_arguments)] // the game's fields plus the measure
+    fn mean_over_seeds(
+        &self,
+        kitchen: &Kitchen,
+        agent: &str,
+        partner: &str,
+        seat: usize,
+        horizon: usize,
+        seeds: u32,
+        measure: impl Fn(&GameTotals) -> f64,
+    ) -> Result<f64, TeachingError> {
         let seeds = seeds.max(1);
+        let agents = seat_agents(agent, partner, seat);
         let mut sum = 0.0;
         for s in 0..seeds {
-            let agents = seat_agents(agent, partner, seat);
-            sum += f64::from(self.game(kitchen, agents, horizon, u64::from(s))?.soups);
+            sum += measure(&self.game(kitchen, agents, horizon, u64::from(s))?);
         }
         Ok(sum / f64::from(seeds))
     }

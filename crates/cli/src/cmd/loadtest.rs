@@ -66,11 +66,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.games == 0 || args.seconds <= 0.0 {
         bail!("--games and --seconds must be positive");
     }
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
-    runtime.block_on(load(args))
+    super::serve::runtime()?.block_on(load(args))
 }
 
 async fn load(args: Args) -> anyhow::Result<()> {
@@ -137,8 +133,8 @@ async fn load(args: Args) -> anyhow::Result<()> {
             "ticks": lateness.iter().map(|b| b[1]).sum::<u64>(),
         },
         "state_latency_ms": {
-            "p50": quantile(&lat, 0.50),
-            "p99": quantile(&lat, 0.99),
+            "p50": quantile(&mut lat, 0.50),
+            "p99": quantile(&mut lat, 0.99),
             "max": lat.last().map(|x| (x * 1000.0).round() / 1000.0),
         },
         "games_during": active,
@@ -173,12 +169,9 @@ fn bucket_diff(before: &Value, after: &Value) -> Vec<[u64; 2]> {
         .collect()
 }
 
-fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let i = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
-    Some((sorted[i] * 1000.0).round() / 1000.0)
+/// The `q` quantile of the latencies in ms to three decimals (None without samples).
+fn quantile(lat: &mut [f64], q: f64) -> Option<f64> {
+    (!lat.is_empty()).then(|| (super::bench::quantile(lat, q) * 1000.0).round() / 1000.0)
 }
 
 /// One simulated participant: plays games back to back until `deadline`.

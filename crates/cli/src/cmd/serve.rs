@@ -7,6 +7,7 @@ use anyhow::Context;
 use server::{Config, WebRoot};
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// Command-line options of `coach serve`.
 #[derive(clap::Args)]
@@ -57,37 +58,49 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.game_only {
         return super::study::serve(config, args.study.as_deref());
     }
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
-    runtime.block_on(async move {
+    runtime()?.block_on(async move {
         let data = config.server.data.clone();
-        let web = WebRoot::resolve(&config)?;
+        let web = web_label(&config)?;
         let server = server::start_default(config).await?;
-        let web = match web {
-            WebRoot::Dir(d) => d.display().to_string(),
-            WebRoot::Embedded => "embedded copy".to_string(),
-        };
         eprintln!(
             "coach serve: http://{} (logs in {}, client from {web}); Ctrl-C to stop",
             server.addr,
             data.join("games").display()
         );
-        let app = server.app.clone();
-        tokio::spawn(async move {
-            stop_signal().await;
-            eprintln!("coach serve: shutting down, finishing every game's log");
-            app.shutdown();
-        });
+        shutdown_on_signal(Arc::clone(&server.app));
         server.wait().await.context("serving")?;
         eprintln!("coach serve: stopped");
         anyhow::Ok(())
     })
 }
 
+/// The multi-threaded tokio runtime the serving subcommands run on.
+pub(crate) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")
+}
+
+/// Where the browser client is served from, for the start-up line (fails like the server would).
+pub(crate) fn web_label(config: &Config) -> anyhow::Result<String> {
+    Ok(match WebRoot::resolve(config)? {
+        WebRoot::Dir(d) => d.display().to_string(),
+        WebRoot::Embedded => "embedded copy".to_string(),
+    })
+}
+
+/// Spawns the task that shuts `app` down (ending every game with its log) on Ctrl-C or SIGTERM.
+pub(crate) fn shutdown_on_signal(app: Arc<server::App>) {
+    tokio::spawn(async move {
+        stop_signal().await;
+        eprintln!("coach serve: shutting down, finishing every game's log");
+        app.shutdown();
+    });
+}
+
 /// Resolves on Ctrl-C or (on Unix) SIGTERM.
-pub(crate) async fn stop_signal() {
+async fn stop_signal() {
     let ctrl_c = async {
         let _ = tokio::signal::ctrl_c().await;
     };

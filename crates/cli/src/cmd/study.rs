@@ -2,7 +2,7 @@
 //! side of `coach serve` (which serves a study unless `--game-only`).
 
 use anyhow::Context;
-use server::{Config, WebRoot};
+use server::Config;
 use std::path::{Path, PathBuf};
 
 /// Command-line options of `coach study`.
@@ -99,16 +99,9 @@ pub fn serve(config: Config, study_file: Option<&Path>) -> anyhow::Result<()> {
     let name = study_file.map_or("the embedded default study".to_string(), |p| {
         p.display().to_string()
     });
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
-    runtime.block_on(async move {
+    super::serve::runtime()?.block_on(async move {
         let data = config.server.data.clone();
-        let web = match WebRoot::resolve(&config)? {
-            WebRoot::Dir(d) => d.display().to_string(),
-            WebRoot::Embedded => "embedded copy".to_string(),
-        };
+        let web = super::serve::web_label(&config)?;
         let server = server::study::start_study(config, study).await?;
         let admin = if server.study.admin_enabled() {
             "/admin"
@@ -120,12 +113,7 @@ pub fn serve(config: Config, study_file: Option<&Path>) -> anyhow::Result<()> {
             server.server.addr,
             data.display()
         );
-        let app = server.server.app.clone();
-        tokio::spawn(async move {
-            super::serve::stop_signal().await;
-            eprintln!("coach serve: shutting down, finishing every game's log");
-            app.shutdown();
-        });
+        super::serve::shutdown_on_signal(std::sync::Arc::clone(&server.server.app));
         server.wait().await.context("serving")?;
         eprintln!("coach serve: stopped");
         anyhow::Ok(())

@@ -3,23 +3,20 @@
 //! table per scenario and optionally writes the numbers (JSON, CSV) and learning-curve plots (SVG, PNG).
 //!
 //! Worlds: this file runs the abstract students (`teacher::sim`) through `World`; `--world kitchen`
-//! hands the same `Args` to `kitchen_world.rs`, which reuses the decision `Timer` and the plots.
+//! hands the same `Args` to `kitchen_world.rs`. Both worlds run, time, print and write through
+//! `shared.rs` (worker pool, decision timer, table headers, output files) and draw with `plot.rs`.
 //! Another abstract-style world can be a `World` variant (name lookup in `World::parse`, its runner
 //! in `World::run`); nothing else here knows which world it runs.
 
 mod kitchen_world;
 mod plot;
+mod shared;
 
 use anyhow::{bail, Context};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::{json, Value};
-use std::io::IsTerminal;
+use shared::{opt, OutDir, Timer};
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-use std::time::Instant;
-use teacher::sim::{self, DecisionTimer, Scenario, SimConfig, SimTeacher, StudentRun, Summary};
-use teacher::Priors;
+use teacher::sim::{self, Scenario, SimConfig, SimTeacher, StudentRun, Summary};
 
 /// Arguments.
 #[derive(clap::Args)]
@@ -111,21 +108,6 @@ impl World {
     }
 }
 
-/// Records the wall time of every decision in nanoseconds.
-#[derive(Default)]
-struct Timer {
-    ns: Vec<u64>,
-}
-
-impl DecisionTimer for Timer {
-    fn time<T, F: FnOnce() -> T>(&mut self, f: F) -> T {
-        let start = Instant::now();
-        let out = f();
-        self.ns.push(start.elapsed().as_nanos() as u64);
-        out
-    }
-}
-
 /// One (world, teacher) cell of the experiment.
 struct Cell {
     world: World,
@@ -152,17 +134,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .iter()
         .map(|t| t.parse().with_context(|| format!("--teachers: {t:?}")))
         .collect::<Result<_, _>>()?;
-    let mut priors = Priors::default();
-    if let Some(m) = args.mu_gamma {
-        priors.mu_gamma = m;
-    }
-    if let Some(s) = args.sigma_gamma {
-        priors.sigma_gamma = s;
-    }
-    priors
-        .validate()
-        .map_err(anyhow::Error::msg)
-        .context("prior overrides")?;
+    let priors = shared::priors(&args)?;
     let cfg = SimConfig {
         init_per_skill: args.init,
         rounds: args.rounds,
@@ -176,9 +148,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// One finished session and its decision times (ns), filled in by whichever worker ran it.
-type Slot = Option<(StudentRun, Vec<u64>)>;
-
 /// Runs every (world, teacher, student) session on scoped worker threads.
 fn run_all(
     worlds: &[World],
@@ -186,86 +155,37 @@ fn run_all(
     cfg: &SimConfig,
     args: &Args,
 ) -> anyhow::Result<Vec<Cell>> {
-    let n = args.students as usize;
-    let jobs: Vec<(usize, usize, u64)> = (0..worlds.len())
-        .flat_map(|w| (0..teachers.len()).flat_map(move |t| (0..n).map(move |i| (w, t, i as u64))))
-        .collect();
-    let bar = ProgressBar::new(jobs.len() as u64);
-    if std::io::stderr().is_terminal() {
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} sessions, {elapsed} elapsed, eta {eta}",
-            )
-            .expect("static template"),
-        );
-    } else {
-        bar.set_draw_target(ProgressDrawTarget::hidden());
-    }
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()))
-        .max(1);
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Slot>> = Mutex::new(vec![None; jobs.len()]);
-    let first_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| loop {
-                let j = next.fetch_add(1, Ordering::Relaxed);
-                if j >= jobs.len() || first_error.lock().expect("no panics").is_some() {
-                    break;
-                }
-                let (w, t, i) = jobs[j];
-                let mut timer = Timer::default();
-                match worlds[w].run(teachers[t], cfg, args.seed + i, &mut timer) {
-                    Ok(r) => results.lock().expect("no panics")[j] = Some((r, timer.ns)),
-                    Err(e) => {
-                        let ctx = format!(
-                            "{} with {} on student seed {}",
-                            worlds[w].name(),
-                            teachers[t],
-                            args.seed + i
-                        );
-                        *first_error.lock().expect("no panics") = Some(e.context(ctx));
-                    }
-                }
-                bar.inc(1);
-            });
-        }
-    });
-    bar.finish_and_clear();
-    if let Some(e) = first_error.into_inner().expect("no panics") {
-        return Err(e);
-    }
-    let mut results = results.into_inner().expect("no panics").into_iter();
-    let mut cells = Vec::new();
-    for &world in worlds {
-        for &teacher in teachers {
-            let mut runs = Vec::with_capacity(n);
-            let mut ns = Vec::new();
-            for _ in 0..n {
-                let (r, t) = results
-                    .next()
-                    .flatten()
-                    .context("a session produced no result")?;
-                runs.push(r);
-                ns.extend(t);
-            }
-            ns.sort_unstable();
-            let median_decide_us = (!ns.is_empty()).then(|| ns[ns.len() / 2] as f64 / 1000.0);
-            cells.push(Cell {
-                world,
-                teacher,
-                summary: sim::summarize(&runs),
-                median_decide_us,
-            });
-        }
-    }
-    Ok(cells)
-}
-
-fn opt(x: Option<f64>, digits: usize) -> String {
-    x.map_or("-".to_string(), |v| format!("{v:.digits$}"))
+    let runs = shared::run_sessions(
+        worlds.len(),
+        teachers.len(),
+        args.students,
+        args.threads,
+        true,
+        |(w, t, i), timer| {
+            worlds[w]
+                .run(teachers[t], cfg, args.seed + i, timer)
+                .with_context(|| {
+                    format!(
+                        "{} with {} on student seed {}",
+                        worlds[w].name(),
+                        teachers[t],
+                        args.seed + i
+                    )
+                })
+        },
+    )?;
+    let pairs = worlds
+        .iter()
+        .flat_map(|&world| teachers.iter().map(move |&teacher| (world, teacher)));
+    Ok(pairs
+        .zip(runs)
+        .map(|((world, teacher), r)| Cell {
+            world,
+            teacher,
+            summary: sim::summarize(&r.runs),
+            median_decide_us: r.median_decide_us(),
+        })
+        .collect())
 }
 
 fn print_tables(worlds: &[World], cells: &[Cell], cfg: &SimConfig, args: &Args) {
@@ -281,21 +201,16 @@ fn print_tables(worlds: &[World], cells: &[Cell], cfg: &SimConfig, args: &Args) 
     );
     for world in worlds {
         println!("\n## {}", world.name());
-        println!(
-            "| {:<16} | {:>13} | {:>5} | {:>13} | {:>5} | {:>6} | {:>5} | {:>9} |",
-            "teacher",
-            "final ± s.e.",
-            "AULC",
-            "mastery (hit)",
-            "fast%",
-            "fast%8",
-            "MAE",
-            "decide µs"
-        );
-        println!(
-            "|{:-<18}|{:->15}|{:->7}|{:->15}|{:->7}|{:->8}|{:->7}|{:->11}|",
-            "", "", "", "", "", "", "", ""
-        );
+        shared::print_header(&[
+            ("teacher", 16),
+            ("final ± s.e.", 13),
+            ("AULC", 5),
+            ("mastery (hit)", 13),
+            ("fast%", 5),
+            ("fast%8", 6),
+            ("MAE", 5),
+            ("decide µs", 9),
+        ]);
         for c in cells.iter().filter(|c| c.world == *world) {
             let s = &c.summary;
             println!(
@@ -341,11 +256,7 @@ fn write_outputs(
     cfg: &SimConfig,
     args: &Args,
 ) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
-        let path = dir.join(name);
-        std::fs::write(&path, bytes).with_context(|| format!("writing {}", path.display()))
-    };
+    let out = OutDir::create(dir)?;
     let doc = json!({
         "students": args.students,
         "seed": args.seed,
@@ -355,7 +266,7 @@ fn write_outputs(
         "sigma_gamma": cfg.priors.sigma_gamma,
         "cells": cells.iter().map(cell_json).collect::<Vec<_>>(),
     });
-    write(
+    out.write(
         "teach-sim.json",
         serde_json::to_string_pretty(&doc)?.as_bytes(),
     )?;
@@ -384,8 +295,8 @@ fn write_outputs(
             curves += &format!("{},{},{r},{y:.6}\n", c.world.name(), c.teacher.name());
         }
     }
-    write("teach-sim.csv", csv.as_bytes())?;
-    write("curves.csv", curves.as_bytes())?;
+    out.write("teach-sim.csv", csv.as_bytes())?;
+    out.write("curves.csv", curves.as_bytes())?;
     let panels: Vec<plot::Panel> = worlds
         .iter()
         .map(|w| plot::Panel {
@@ -411,12 +322,10 @@ fn write_outputs(
         marker_label: "adaptive".into(),
         panels,
     };
-    let scene = plot::layout(&figure);
-    write("curves.svg", plot::to_svg(&scene).as_bytes())?;
-    write("curves.png", &plot::to_png(&scene)?)?;
+    out.write_figure("curves", &figure)?;
     eprintln!(
         "wrote teach-sim.json, teach-sim.csv, curves.csv, curves.svg, curves.png to {}",
-        dir.display()
+        out.path().display()
     );
     Ok(())
 }

@@ -3,21 +3,19 @@
 //! v comes from the game (crate `teaching`); after every round the student plays the whole task
 //! beside an unseen partner, and that game's soups (over a mastered student's) are the curve.
 //!
-//! It shares `Args`, the decision timer and the plots with the abstract world; scenarios keep their
+//! It shares `Args`, `shared.rs` and the plots with the abstract world; scenarios keep their
 //! abstract names (the same populations of rates and start levels, see `teaching::student`).
 //! Arguments left at their abstract-world defaults get kitchen defaults (teachers, students).
 
-use super::plot;
-use super::{Args, Timer};
+use super::shared::{self, opt, OutDir};
+use super::{plot, Args};
 use anyhow::{bail, Context};
 use clap::Args as _;
 use serde_json::{json, Value};
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 use std::time::Instant;
 use teacher::sim::{self, MeanSe, Scenario, Summary};
-use teacher::{EstimatorKind, Priors, Strategy};
+use teacher::{EstimatorKind, Strategy};
 use teaching::{KitchenRun, ReferenceCache, Role, SessionConfig};
 
 /// Teachers of the kitchen world when `--teachers` is left at the abstract default.
@@ -86,9 +84,6 @@ impl KTeacher {
         }
     }
 }
-
-/// A finished session with its decision times (ns).
-type Finished = (KitchenRun, Vec<u64>);
 
 /// One (scenario, teacher) cell.
 struct KCell {
@@ -168,17 +163,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         bots::build(&k.eval_partner, &kitchen)
             .with_context(|| format!("--eval-partner {}", k.eval_partner))?;
     }
-    let mut priors = Priors::default();
-    if let Some(m) = args.mu_gamma {
-        priors.mu_gamma = m;
-    }
-    if let Some(s) = args.sigma_gamma {
-        priors.sigma_gamma = s;
-    }
-    priors
-        .validate()
-        .map_err(anyhow::Error::msg)
-        .context("prior overrides")?;
+    let priors = shared::priors(args)?;
     let base = SessionConfig {
         init_per_skill: args.init,
         rounds: args.rounds,
@@ -208,77 +193,44 @@ fn run_all(
     students: u64,
     args: &Args,
 ) -> anyhow::Result<Vec<KCell>> {
-    let n = students as usize;
-    let jobs: Vec<(usize, usize, u64)> = (0..scenarios.len())
-        .flat_map(|s| (0..teachers.len()).flat_map(move |t| (0..n).map(move |i| (s, t, i as u64))))
-        .collect();
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()))
-        .max(1);
     let cache = ReferenceCache::new();
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Finished>>> = Mutex::new(vec![None; jobs.len()]);
-    let first_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| loop {
-                let j = next.fetch_add(1, Ordering::Relaxed);
-                if j >= jobs.len() || first_error.lock().expect("no panics").is_some() {
-                    break;
-                }
-                let (s, t, i) = jobs[j];
-                let cfg = SessionConfig {
-                    estimator: teachers[t].estimator,
-                    ..base.clone()
-                };
-                let mut timer = Timer::default();
-                let seed = args.seed + i;
-                match teaching::run_session(
-                    kitchen,
-                    &cache,
+    let runs = shared::run_sessions(
+        scenarios.len(),
+        teachers.len(),
+        students,
+        args.threads,
+        false,
+        |(s, t, i), timer| {
+            let cfg = SessionConfig {
+                estimator: teachers[t].estimator,
+                ..base.clone()
+            };
+            let seed = args.seed + i;
+            teaching::run_session(
+                kitchen,
+                &cache,
+                scenarios[s],
+                teachers[t].strategy,
+                &cfg,
+                seed,
+                timer,
+            )
+            .with_context(|| {
+                format!(
+                    "kitchen {} with {} on student seed {seed}",
                     scenarios[s],
-                    teachers[t].strategy,
-                    &cfg,
-                    seed,
-                    &mut timer,
-                ) {
-                    Ok(r) => results.lock().expect("no panics")[j] = Some((r, timer.ns)),
-                    Err(e) => {
-                        let ctx = format!(
-                            "kitchen {} with {} on student seed {seed}",
-                            scenarios[s],
-                            teachers[t].name()
-                        );
-                        *first_error.lock().expect("no panics") =
-                            Some(anyhow::Error::new(e).context(ctx));
-                    }
-                }
-            });
-        }
-    });
-    if let Some(e) = first_error.into_inner().expect("no panics") {
-        return Err(e);
-    }
-    let mut results = results.into_inner().expect("no panics").into_iter();
-    let mut cells = Vec::new();
-    for &scenario in scenarios {
-        for &teacher in teachers {
-            let mut runs = Vec::with_capacity(n);
-            let mut ns = Vec::new();
-            for _ in 0..n {
-                let (r, t) = results
-                    .next()
-                    .flatten()
-                    .context("a session produced no result")?;
-                runs.push(r);
-                ns.extend(t);
-            }
-            ns.sort_unstable();
-            cells.push(cell(scenario, teacher, &runs, &ns));
-        }
-    }
-    Ok(cells)
+                    teachers[t].name()
+                )
+            })
+        },
+    )?;
+    let pairs = scenarios
+        .iter()
+        .flat_map(|&scenario| teachers.iter().map(move |&teacher| (scenario, teacher)));
+    Ok(pairs
+        .zip(runs)
+        .map(|((scenario, teacher), r)| cell(scenario, teacher, &r.runs, &r.ns))
+        .collect())
 }
 
 fn cell(scenario: Scenario, teacher: KTeacher, runs: &[KitchenRun], ns: &[u64]) -> KCell {
@@ -302,12 +254,8 @@ fn cell(scenario: Scenario, teacher: KTeacher, runs: &[KitchenRun], ns: &[u64]) 
         soups: MeanSe::of(&soups),
         ingredients_share: (practised > 0).then(|| ing as f64 / practised as f64),
         mean_v: vs.iter().sum::<f64>() / vs.len().max(1) as f64,
-        median_decide_us: (!ns.is_empty()).then(|| ns[ns.len() / 2] as f64 / 1000.0),
+        median_decide_us: shared::median_us(ns),
     }
-}
-
-fn opt(x: Option<f64>, digits: usize) -> String {
-    x.map_or("-".to_string(), |v| format!("{v:.digits$}"))
 }
 
 fn print_tables(
@@ -336,22 +284,17 @@ fn print_tables(
     println!("final = team soups with the unseen partner / a mastered student's with it (one game per student); AULC over rounds 1..; ing% = share of practice rounds on ingredients; fast% = on the faster-learning role");
     for sc in scenarios {
         println!("\n## kitchen {}", sc.name());
-        println!(
-            "| {:<16} | {:>13} | {:>12} | {:>5} | {:>5} | {:>5} | {:>6} | {:>6} | {:>9} |",
-            "teacher",
-            "final ± s.e.",
-            "soups ± s.e.",
-            "AULC",
-            "ing%",
-            "fast%",
-            "fast%8",
-            "mean v",
-            "decide µs"
-        );
-        println!(
-            "|{:-<18}|{:->15}|{:->14}|{:->7}|{:->7}|{:->7}|{:->8}|{:->8}|{:->11}|",
-            "", "", "", "", "", "", "", "", ""
-        );
+        shared::print_header(&[
+            ("teacher", 16),
+            ("final ± s.e.", 13),
+            ("soups ± s.e.", 12),
+            ("AULC", 5),
+            ("ing%", 5),
+            ("fast%", 5),
+            ("fast%8", 6),
+            ("mean v", 6),
+            ("decide µs", 9),
+        ]);
         for c in cells.iter().filter(|c| c.scenario == *sc) {
             let s = &c.summary;
             println!(
@@ -401,11 +344,7 @@ fn write_outputs(
     students: u64,
     args: &Args,
 ) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
-        let path = dir.join(name);
-        std::fs::write(&path, bytes).with_context(|| format!("writing {}", path.display()))
-    };
+    let out = OutDir::create(dir)?;
     let k = &args.kitchen;
     let doc = json!({
         "world": "kitchen",
@@ -422,7 +361,7 @@ fn write_outputs(
         "sigma_gamma": base.priors.sigma_gamma,
         "cells": cells.iter().map(cell_json).collect::<Vec<_>>(),
     });
-    write(
+    out.write(
         "teach-sim-kitchen.json",
         serde_json::to_string_pretty(&doc)?.as_bytes(),
     )?;
@@ -436,7 +375,7 @@ fn write_outputs(
             );
         }
     }
-    write("curves-kitchen.csv", curves.as_bytes())?;
+    out.write("curves-kitchen.csv", curves.as_bytes())?;
     let panels = scenarios
         .iter()
         .map(|sc| plot::Panel {
@@ -462,12 +401,10 @@ fn write_outputs(
         marker_label: "adaptive".into(),
         panels,
     };
-    let scene = plot::layout(&figure);
-    write("curves-kitchen.svg", plot::to_svg(&scene).as_bytes())?;
-    write("curves-kitchen.png", &plot::to_png(&scene)?)?;
+    out.write_figure("curves-kitchen", &figure)?;
     eprintln!(
         "wrote teach-sim-kitchen.json, curves-kitchen.csv, curves-kitchen.svg, curves-kitchen.png to {}",
-        dir.display()
+        out.path().display()
     );
     Ok(())
 }
