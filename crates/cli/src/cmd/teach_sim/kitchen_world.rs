@@ -5,7 +5,7 @@
 //!
 //! It shares `Args`, `shared.rs` and the plots with the abstract world; scenarios keep their
 //! abstract names (the same populations of rates and start levels, see `teaching::student`).
-//! Arguments left at their abstract-world defaults get kitchen defaults (teachers, students).
+//! Arguments left at their abstract-world defaults get kitchen defaults (the teachers).
 
 use super::shared::{self, opt, OutDir};
 use super::{plot, Args};
@@ -21,8 +21,6 @@ use teaching::{KitchenRun, ReferenceCache, Role, SessionConfig};
 /// Teachers of the kitchen world when `--teachers` is left at the abstract default.
 const KITCHEN_TEACHERS: &str =
     "thompson,drift,paper,round-robin,random,fully-assistive,random-actions";
-/// Students per scenario when `--students` is left at the abstract default.
-const KITCHEN_STUDENTS: u64 = 100;
 
 /// Options of the kitchen world (ignored by the abstract world).
 #[derive(clap::Args, Debug, Clone)]
@@ -125,11 +123,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     } else {
         args.teachers.clone()
     };
-    let students = if default_of("students") == [args.students.to_string()] {
-        KITCHEN_STUDENTS
-    } else {
-        args.students
-    };
+    // 300 per scenario by default, as in the abstract world (about 8 CPU-minutes on teaching_kitchen).
+    let students = args.students;
     if students == 0 {
         bail!("--students must be at least 1");
     }
