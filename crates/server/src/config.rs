@@ -103,6 +103,9 @@ pub struct GameSection {
 pub struct NetSection {
     /// How long a game waits, paused, for a dropped player to reconnect before it ends.
     pub reconnect_grace_ms: u64,
+    /// How long a game waits for its player's `start` before it ends (reason `start_timeout`), so a
+    /// client that connects and never plays cannot hold a game slot.
+    pub start_timeout_ms: u64,
     /// A socket that sends nothing (not even a `pong`) for this long is closed.
     pub idle_timeout_ms: u64,
     /// Period of the server's `ping` (round-trip time measurement).
@@ -148,6 +151,7 @@ impl Default for NetSection {
     fn default() -> NetSection {
         NetSection {
             reconnect_grace_ms: 30_000,
+            start_timeout_ms: 600_000,
             idle_timeout_ms: 20_000,
             ping_interval_ms: 2_000,
             max_message_bytes: 4096,
@@ -207,6 +211,12 @@ impl Config {
                 "must be at least 1",
             ));
         }
+        if n.start_timeout_ms == 0 {
+            return Err(ConfigError::invalid(
+                "net.start_timeout_ms",
+                "must be positive",
+            ));
+        }
         if n.ping_interval_ms == 0 {
             return Err(ConfigError::invalid(
                 "net.ping_interval_ms",
@@ -250,6 +260,11 @@ impl NetSection {
     /// The reconnect grace period.
     pub fn grace(&self) -> Duration {
         Duration::from_millis(self.reconnect_grace_ms)
+    }
+
+    /// How long a game waits for `start`.
+    pub fn start_timeout(&self) -> Duration {
+        Duration::from_millis(self.start_timeout_ms)
     }
 
     /// The idle timeout.

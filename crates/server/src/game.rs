@@ -111,7 +111,7 @@ pub enum Status {
 /// How a game ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ending {
-    /// `horizon`, `disconnect_timeout`, `shutdown`, `log_error`.
+    /// `horizon`, `disconnect_timeout`, `start_timeout`, `shutdown`, `log_error`.
     pub reason: String,
     /// Steps played.
     pub steps: u32,
@@ -221,6 +221,7 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
         shared: Arc::clone(&shared),
         conn: None,
         grace_deadline: None,
+        start_deadline: Some(Instant::now() + spec.start_timeout),
         started: false,
         score: 0.0,
         status: status_tx,
@@ -270,6 +271,8 @@ struct Game {
     shared: Arc<Shared>,
     conn: Option<(u64, mpsc::Sender<Outgoing>)>,
     grace_deadline: Option<Instant>,
+    /// When the game gives up waiting for `start`; cleared once it starts.
+    start_deadline: Option<Instant>,
     started: bool,
     score: f64,
     status: watch::Sender<Status>,
@@ -296,6 +299,12 @@ impl Game {
                     None => std::future::pending().await,
                 }
             };
+            let start = async {
+                match self.start_deadline {
+                    Some(d) => tokio::time::sleep_until(d).await,
+                    None => std::future::pending().await,
+                }
+            };
             tokio::select! {
                 biased;
                 _ = shutdown.changed() => break "shutdown",
@@ -313,6 +322,7 @@ impl Game {
                     }
                 }
                 _ = grace => break "disconnect_timeout",
+                _ = start => break "start_timeout",
             }
         };
         self.finish(reason).await;
@@ -404,6 +414,7 @@ impl Game {
                     return;
                 }
                 self.started = true;
+                self.start_deadline = None;
                 self.note("start", None, json!({"conn": conn, "wall_ms": now_ms()}));
                 *ticks = Some(self.new_ticks());
                 self.set_status();

@@ -35,6 +35,8 @@ pub struct GameSpec {
     pub state_every: u32,
     /// How long a disconnected player has to come back.
     pub grace: Duration,
+    /// How long the game waits for its player's `start` before it ends unplayed.
+    pub start_timeout: Duration,
     /// What each player does this round, shown to the client in `welcome` (a study's teacher sets it).
     pub roles: Option<serde_json::Value>,
     /// Facts for the log header's `meta` (participant, condition, round...).
@@ -154,6 +156,7 @@ impl GameSpec {
             seed: g.seed,
             state_every: g.state_every,
             grace: config.net.grace(),
+            start_timeout: config.net.start_timeout(),
             roles: None,
             meta: Meta::new(),
         };

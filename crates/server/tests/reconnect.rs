@@ -1,5 +1,6 @@
 //! A dropped connection pauses the game; the same token resumes it within the grace period, and past
-//! it the game ends with reason `disconnect_timeout`. Idle sockets are closed.
+//! it the game ends with reason `disconnect_timeout`. Idle sockets are closed, and a game whose player
+//! never sends `start` ends with reason `start_timeout`.
 
 mod common;
 
@@ -139,5 +140,35 @@ async fn a_silent_socket_is_closed_after_the_idle_timeout() {
         "{:?}",
         t0.elapsed()
     );
+    srv.stop().await.unwrap();
+}
+
+#[tokio::test]
+async fn a_player_who_never_starts_does_not_hold_the_game() {
+    let mut cfg = config("never-start", 1000, 10);
+    cfg.net.start_timeout_ms = 200;
+    let data = cfg.server.data.clone();
+    let srv = start(cfg).await;
+    let (_token, mut ws, welcome) = join(srv.addr).await;
+    // Connected, answering pings, but never sending `start`.
+    let end = next_of(&mut ws, "end").await;
+    assert_eq!(end["reason"], "start_timeout");
+    srv.stop().await.unwrap();
+    let (_log, s) = verified_log(&data, welcome["game_id"].as_str().unwrap());
+    assert_eq!(
+        (s.steps, s.end_reason.as_deref()),
+        (0, Some("start_timeout"))
+    );
+}
+
+#[tokio::test]
+async fn a_started_game_is_not_ended_by_the_start_timeout() {
+    let mut cfg = config("started-in-time", 30, 10);
+    cfg.net.start_timeout_ms = 100;
+    let srv = start(cfg).await;
+    let (_token, mut ws, _welcome) = join(srv.addr).await;
+    start_game(&mut ws).await;
+    let (_states, end) = play_to_end(&mut ws, 100).await;
+    assert_eq!(end["reason"], "horizon");
     srv.stop().await.unwrap();
 }

@@ -319,6 +319,7 @@ impl Study {
             // Every state in the log: the admin's live view and the export's steps table read them.
             state_every: 1,
             grace: self.app.config.net.grace(),
+            start_timeout: self.app.config.net.start_timeout(),
             roles: Some(req.roles_json()),
             meta: req.meta.clone(),
         })
