@@ -51,10 +51,20 @@ async function refresh() {
     tr.append(cell(p.participant), cell(p.condition), cell(where), cell(String(p.games_done)), cell(playing), open);
     body.append(tr);
   }
+  const errors = o.errors || [];
+  $('errors-box').hidden = errors.length === 0;
+  $('errors').replaceChildren(...errors.map((e) => Object.assign(document.createElement('li'), {
+    textContent: `${e.participant}: ${e.file}: ${e.reason}`,
+  })));
 }
 
 async function openParticipant(id) {
   const d = await api(`/admin/api/participants/${encodeURIComponent(id)}`);
+  $('release').onclick = async () => {
+    if (!window.confirm(`Release ${id}? The browser that holds it now loses access.`)) return;
+    await api(`/admin/api/participants/${encodeURIComponent(id)}/release`, { method: 'POST' });
+    openParticipant(id);
+  };
   $('detail').hidden = false;
   $('detail-id').textContent = id;
   $('resume').textContent = d.resume_link ? new URL(d.resume_link, window.location.href).href : '(none)';

@@ -7,7 +7,7 @@
 
 const $ = (id) => document.getElementById(id);
 const SECTIONS = ['loading', 'error', 'landing', 'consent', 'declined', 'instructions', 'game', 'survey', 'complete'];
-const ENTRY_KEYS = ['participant', 'PROLIFIC_PID', 'STUDY_ID', 'SESSION_ID'];
+const ENTRY_KEYS = ['participant', 'PROLIFIC_PID', 'STUDY_ID', 'SESSION_ID', 'sig'];
 const TOKEN_KEY = 'coach.token'; // the play page's key (web/protocol.js)
 
 // Exposed for the end-to-end test: the last view the server sent.

@@ -2,10 +2,12 @@
 //!
 //! Names (see [`NAMES`]) may carry parameters after a colon, comma-separated `key=value`:
 //! - `greedy:hl_temp=T` / `greedy:ll_temp=T`: the reference's Boltzmann options (probability
-//!   ∝ exp(-plan cost × T), so a larger T is greedier); `greedy:unstuck=false` turns `auto_unstuck` off.
+//!   ∝ exp(-plan cost × T), so a larger T is greedier); `greedy:unstuck=false` turns `auto_unstuck` off;
+//!   `greedy:backoff=false` turns off stepping aside for a blocking chef ([`crate::backoff`]), which
+//!   makes `greedy` the reference's model exactly.
 //!
-//! `plan:FILE` is resolved by the CLI, which reads the file and calls [`crate::FixedPlan::new`] on
-//! [`parse_plan`]'s result.
+//! `plan:FILE` and `onnx:PATH` name files: [`crate::build_with`] builds them from bytes the caller
+//! reads.
 
 use crate::greedy::{Greedy, GreedyOptions};
 use crate::simple::{RandomAgent, Stay};
@@ -45,6 +47,22 @@ pub enum BotError {
         /// The offending `key=value`.
         param: String,
         /// What is wrong.
+        why: String,
+    },
+    /// A policy file breaks the contract (docs/policies.md) or does not fit the layout.
+    #[error("policy file `{file}`: {why}")]
+    Policy {
+        /// The file as named.
+        file: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// A file named in an agent name could not be read.
+    #[error("reading `{path}`: {why}")]
+    Read {
+        /// The path as named.
+        path: String,
+        /// The reader's reason.
         why: String,
     },
     /// A fixed plan is not a JSON list of actions.
@@ -129,7 +147,10 @@ fn greedy_options(agent: &str, params: &[&str]) -> Result<GreedyOptions, BotErro
             "unstuck" => {
                 opts.auto_unstuck = v.parse().map_err(|_| bad("expected true or false"))?;
             }
-            _ => return Err(bad("known keys: hl_temp, ll_temp, unstuck")),
+            "backoff" => {
+                opts.backoff = v.parse().map_err(|_| bad("expected true or false"))?;
+            }
+            _ => return Err(bad("known keys: hl_temp, ll_temp, unstuck, backoff")),
         }
     }
     Ok(opts)

@@ -7,7 +7,17 @@
 //! optional Boltzmann choices) comes from the episode RNG, so runs match the reference's behaviour,
 //! not its numpy draws. On layouts whose only order is not three onions the reference asserts; this
 //! port plays as if the order were three onions.
+//!
+//! One addition, on by default: [`crate::backoff`]. When its next move has been into the other chef
+//! on three of the last eight steps, `greedy` steps aside off their way and waits for them to pass
+//! (the reference keeps pressing, with only `auto_unstuck`'s random one-step moves, which look like
+//! pressing from the other side); while a chef stands in the cell it wants it makes no random
+//! unsticking move; and if the same chef has not moved through two back-offs it walks round them
+//! when there is a way. None of this draws from the RNG. `greedy:backoff=false`
+//! ([`GreedyOptions::reference`]) is the reference exactly; the oracle test
+//! (`tests/greedy_oracle.rs`) checks that one (back-off changes some of its recorded choices).
 
+use crate::backoff::BackOff;
 use crate::planner::{MotionPlanner, NodeId};
 use crate::{Agent, Rng};
 use kitchen::{Action, Direction, Item, Kitchen, Pos, PotStatus, State, Tile};
@@ -23,6 +33,19 @@ pub struct GreedyOptions {
     pub ll_temp: Option<f64>,
     /// `auto_unstuck` (default true).
     pub auto_unstuck: bool,
+    /// Back off when the other chef blocks the way ([`crate::backoff`]; not in the reference;
+    /// default true).
+    pub backoff: bool,
+}
+
+impl GreedyOptions {
+    /// The reference's defaults exactly: no back-off.
+    pub fn reference() -> GreedyOptions {
+        GreedyOptions {
+            backoff: false,
+            ..GreedyOptions::default()
+        }
+    }
 }
 
 impl Default for GreedyOptions {
@@ -31,6 +54,7 @@ impl Default for GreedyOptions {
             hl_temp: None,
             ll_temp: None,
             auto_unstuck: true,
+            backoff: true,
         }
     }
 }
@@ -75,6 +99,7 @@ pub struct Greedy {
     prev: Option<Vec<(Pos, Direction)>>,
     goals: Vec<NodeId>,
     pots_scratch: Vec<Pos>,
+    backoff: BackOff,
 }
 
 impl Greedy {
@@ -87,7 +112,29 @@ impl Greedy {
             prev: None,
             goals: Vec::new(),
             pots_scratch: Vec::new(),
+            backoff: BackOff::default(),
         }
+    }
+
+    /// How many times this agent backed off from the other chef this episode.
+    pub fn backoffs(&self) -> u32 {
+        self.backoff.count()
+    }
+
+    /// Remembers this step's positions for `auto_unstuck`; returns whether they equal the last
+    /// step's.
+    fn same_as_last(&mut self, state: &State) -> bool {
+        let same = self.prev.as_ref().is_some_and(|prev| {
+            prev.len() == state.players.len()
+                && prev
+                    .iter()
+                    .zip(&state.players)
+                    .all(|(a, p)| *a == (p.pos, p.facing))
+        });
+        let prev = self.prev.get_or_insert_with(Vec::new);
+        prev.clear();
+        prev.extend(state.players.iter().map(|p| (p.pos, p.facing)));
+        same
     }
 
     /// The planner this agent plans with.
@@ -194,6 +241,30 @@ pub fn unstuck_action(kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng
 
 impl Agent for Greedy {
     fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+        let a = self.choose(kitchen, state, me, rng);
+        if self.opts.backoff {
+            self.backoff.acted(state, me, a);
+        }
+        a
+    }
+
+    fn reset(&mut self) {
+        self.prev = None;
+        self.backoff.reset();
+    }
+}
+
+impl Greedy {
+    /// This step's action (see [`Agent::act`]).
+    fn choose(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+        if self.opts.backoff {
+            if let Some(a) = self.backoff.active(kitchen, state, me) {
+                if self.opts.auto_unstuck {
+                    self.same_as_last(state);
+                }
+                return a;
+            }
+        }
         let player = &state.players[me];
         let start = self
             .planner
@@ -240,26 +311,39 @@ impl Agent for Greedy {
                 action = Action::ALL[boltzmann(&costs, t, rng)];
             }
         }
-        if self.opts.auto_unstuck {
-            let same = self.prev.as_ref().is_some_and(|prev| {
-                prev.len() == state.players.len()
-                    && prev
-                        .iter()
-                        .zip(&state.players)
-                        .all(|(a, p)| *a == (p.pos, p.facing))
-            });
-            if same {
-                action = unstuck_action(kitchen, state, me, rng);
+        if self.opts.backoff && self.backoff.stubborn(state).is_some() {
+            // Someone who does not move stands where we backed off from twice: walk round them
+            // (other players as walls) while there is a way; the planner still turns and interacts.
+            let target = self.planner.pos_facing(goal).0;
+            if target != player.pos {
+                if let Some(a) = crate::backoff::detour(kitchen, state, me, target) {
+                    action = a;
+                }
             }
-            let prev = self.prev.get_or_insert_with(Vec::new);
-            prev.clear();
-            prev.extend(state.players.iter().map(|p| (p.pos, p.facing)));
+        }
+        if self.opts.backoff {
+            if let Some(d) = action.direction() {
+                let next = player.pos.step(d);
+                if let Some(a) = self.backoff.pressing(kitchen, state, me, next) {
+                    if self.opts.auto_unstuck {
+                        self.same_as_last(state);
+                    }
+                    return a;
+                }
+            }
+        }
+        // With back-off, a chef standing in the cell we want is the back-off's business: a random
+        // step back and forth in front of them is what made the old greedy look like it was
+        // pressing into them. (Waiting while nobody moves still jiggles, as in the reference.)
+        let unstick = !self.opts.backoff
+            || action.direction().is_none_or(|d| {
+                let next = player.pos.step(d);
+                state.players.iter().all(|o| o.pos != next)
+            });
+        if self.opts.auto_unstuck && self.same_as_last(state) && unstick {
+            action = unstuck_action(kitchen, state, me, rng);
         }
         action
-    }
-
-    fn reset(&mut self) {
-        self.prev = None;
     }
 }
 

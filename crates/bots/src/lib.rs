@@ -5,9 +5,8 @@
 //! same game. Nothing here does I/O or reads a clock.
 //!
 //! Layout of the crate:
-//! - [`planner`]: the reference's single-agent motion planner (kitchen-rules.md 4.1): nodes are
-//!   (floor cell, orientation) in the reference's order, all-pairs BFS into a flat `u16` matrix, the
-//!   successor-index tie-break, optional counter goals. Built in microseconds.
+//! - [`planner`] (re-exported from its own crate): the reference's single-agent motion planner
+//!   (kitchen-rules.md 4.1).
 //! - [`simple`]: `stay`, `random` (five motion actions), `random6` (all six), [`FixedPlan`].
 //! - [`greedy`]: the reference's `GreedyHumanModel` (4.3), checked action by action against the
 //!   reference's recorded greedy episodes (`tests/greedy_oracle.rs`).
@@ -16,26 +15,36 @@
 //! - [`episode`]: the episode runner everyone reuses ([`run_episode`]).
 //! - [`factory`]: building agents by name ([`build`], [`NAMES`]) and reading fixed plans
 //!   ([`parse_plan`]).
+//! - [`onnx`]: learned partners, ONNX policies built from the model's bytes ([`OnnxPolicy`],
+//!   [`OnnxAgent`]); [`resolve`]: [`build_with`] builds `plan:FILE` and `onnx:PATH` names from bytes
+//!   a [`Resources`] reads (the shell does the I/O).
 //! - [`pyorder`]: CPython set order, needed for one of the reference's tie-breaks.
+//! - [`backoff`]: stepping aside when another chef blocks the way (used by `greedy` and every task
+//!   bot; `random` and `stay` do not plan, so they neither press on purpose nor back off).
 //!
 //! **Invariants:** pure (no I/O, no clocks, no global state); deterministic given the seed: the
 //! runner hands one RNG to the agents in player order every step. Bots never panic on a valid state
-//! of the kitchen they were built for.
+//! of the kitchen they were built for. No robot deadlocks against a pressing human in a one-tile
+//! passage (`tests/passage.rs`, `robots_get_past_a_pressing_human`).
 
 #![warn(missing_docs)]
 
+pub mod backoff;
 pub mod episode;
 pub mod factory;
 pub mod greedy;
-pub mod planner;
+pub mod onnx;
 pub mod pyorder;
+pub mod resolve;
 pub mod simple;
 pub mod task;
 
 pub use episode::{run_episode, EpisodeTotals};
 pub use factory::{build, parse_plan, BotError, NAMES};
 pub use greedy::{Greedy, GreedyOptions};
-pub use planner::{MotionPlanner, NodeId, Plan};
+pub use onnx::{OnnxAgent, OnnxPolicy};
+pub use planner::{self, MotionPlanner, NodeId, Plan};
+pub use resolve::{build_with, Cached, FileReader, NoFiles, Resources};
 pub use simple::{FixedPlan, RandomAgent, Stay};
 pub use task::{Role, TaskBot};
 
@@ -51,4 +60,9 @@ pub trait Agent: Send {
 
     /// Forgets per-episode memory (plans in progress, the last seen state).
     fn reset(&mut self) {}
+
+    /// Why the last [`act`](Agent::act) fell back to STAY, if it did (only learned agents fail).
+    fn take_failure(&mut self) -> Option<String> {
+        None
+    }
 }

@@ -2,6 +2,9 @@
 //! `*__new__greedy.json`, both players greedy), every action the reference chose deterministically
 //! must be ours too; where the reference unstuck at random (numpy), its action must be one our
 //! unstuck rule allows. The files live in ../shared, so the test skips outside CI when it is absent.
+//! It checks `GreedyOptions::reference()` (`greedy:backoff=false`): plain `greedy` also backs off
+//! from a blocking chef instead of making random unsticking moves in front of them, which the
+//! reference does not (`bots::backoff`), and that does change some of these choices.
 
 use bots::{Agent, Greedy, GreedyOptions, Rng};
 use kitchen::{Action, Kitchen, Tile};
@@ -35,7 +38,7 @@ fn greedy_matches_reference_choices() {
             .collect();
         let actions = oracle["actions"].as_array().expect("actions");
         let mut agents: Vec<Greedy> = (0..2)
-            .map(|_| Greedy::new(&kitchen, GreedyOptions::default()))
+            .map(|_| Greedy::new(&kitchen, GreedyOptions::reference()))
             .collect();
         let mut rng = Rng::seed_from_u64(0);
         let (mut checked, mut unstuck) = (0, 0);

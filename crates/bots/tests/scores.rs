@@ -109,6 +109,20 @@ fn role_experts_score_where_one_player_reaches_both_roles() {
     }
 }
 
+/// Swapped seats on the teaching kitchen: the delivery expert starts on the onion side and, once
+/// across, waits on the pot side facing the ingredients expert's path. A chef standing idle facing
+/// a cell is no press and no reason to give way (`bots::backoff`); when it was, the ingredients
+/// expert backed off from it twice per soup and the pair fell from 100 to 80.
+#[test]
+fn role_experts_in_swapped_seats_on_the_teaching_kitchen() {
+    let k = kitchen("teaching_kitchen");
+    let score = mean_score(&k, "expert-delivery", "expert-ingredients");
+    assert!(
+        score >= 90.0,
+        "teaching_kitchen: expert-delivery + expert-ingredients {score} < 90"
+    );
+}
+
 #[test]
 fn role_bots_cooperate() {
     for (name, floor) in [("cramped_room", 160.0), ("asymmetric_advantages", 300.0)] {

@@ -25,6 +25,8 @@ enum Command {
     Rollout(cmd::rollout::Args),
     /// Benchmarks (kitchen stepping, bots).
     Bench(cmd::bench::Args),
+    /// The reference's observation encodings (lossless or featurized) of given states, as JSON.
+    Encode(cmd::encode::Args),
     /// A random rollout printed as ASCII frames.
     Demo(cmd::demo::Args),
     /// The student-aware teacher as a line-oriented JSON service on stdin/stdout.
@@ -33,6 +35,8 @@ enum Command {
     TeachSim(cmd::teach_sim::Args),
     /// Play bot-against-bot episodes and write session logs.
     Play(cmd::play::Args),
+    /// ONNX policies: `coach policy example --kind mlp|conv --out F` writes a seeded random one.
+    Policy(cmd::policy::Args),
     /// Re-simulate a session log and check every recorded state, reward and event.
     Replay(cmd::replay::Args),
     /// Export a session log to another format (the reference's trajectory JSON).
@@ -43,6 +47,8 @@ enum Command {
     Loadtest(cmd::loadtest::Args),
     /// Study files and data: `coach study check FILE`, `coach study export DATA OUT_DIR`.
     Study(cmd::study::Args),
+    /// Behaviour cloning: train an MLP policy on recorded play and write it as ONNX.
+    TrainBc(cmd::train_bc::Args),
 }
 
 fn main() {
@@ -50,15 +56,18 @@ fn main() {
     let result = match cli.command {
         Command::Rollout(a) => cmd::rollout::run(a),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::Encode(a) => cmd::encode::run(a),
         Command::Demo(a) => cmd::demo::run(a),
         Command::Teacher(a) => cmd::teacher::run(a),
         Command::TeachSim(a) => cmd::teach_sim::run(a),
         Command::Play(a) => cmd::play::run(a),
+        Command::Policy(a) => cmd::policy::run(a),
         Command::Replay(a) => cmd::replay::run(a),
         Command::Export(a) => cmd::export::run(a),
         Command::Serve(a) => cmd::serve::run(a),
         Command::Loadtest(a) => cmd::loadtest::run(a),
         Command::Study(a) => cmd::study::run(a),
+        Command::TrainBc(a) => cmd::train_bc::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {}", describe(&e));

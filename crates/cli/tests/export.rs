@@ -113,32 +113,10 @@ fn a_divergent_log_is_not_exported() {
 
 /// The interpreter with overcooked_ai_py (1.1.0) importable, or None (skip) outside CI.
 fn reference_python() -> Option<String> {
-    let py = std::env::var("COACH_PYTHON").unwrap_or_else(|_| "python3".into());
-    let probe = Command::new(&py)
-        .args(["-c", "import overcooked_ai_py"])
-        .output();
-    match probe {
-        Ok(o) if o.status.success() => Some(py),
-        other => {
-            let why = match other {
-                Ok(o) => String::from_utf8_lossy(&o.stderr)
-                    .lines()
-                    .last()
-                    .unwrap_or("")
-                    .to_string(),
-                Err(e) => e.to_string(),
-            };
-            let msg = format!(
-                "`{py}` cannot import overcooked_ai_py ({why}): this test replays exports in the Python \
-                 reference; install it with `pip install overcooked-ai==1.1.0 \"numpy<2\" scipy` or set COACH_PYTHON"
-            );
-            if std::env::var_os("CI").is_some() {
-                panic!("{msg} (CI is set, so this is a failure)");
-            }
-            eprintln!("skipping: {msg}");
-            None
-        }
-    }
+    testdata::python(
+        "overcooked_ai_py",
+        "this test replays exports in the Python reference",
+    )
 }
 
 #[test]

@@ -71,3 +71,42 @@ fn exporting_a_missing_data_directory_names_it() {
     assert!(err.contains("nope"), "path not named: {err}");
     assert_eq!(err.matches("os error").count(), 1, "cause repeated: {err}");
 }
+
+#[test]
+fn export_carries_on_past_a_corrupt_record_and_lists_it() {
+    let data = scratch("study", "corrupt");
+    let good = data.join("participants/good");
+    std::fs::create_dir_all(&good).unwrap();
+    std::fs::create_dir_all(data.join("participants/bad")).unwrap();
+    // A real record for `good`: the embedded study's, as a first visit leaves it.
+    let config = std::sync::Arc::new(study::Config::embedded().unwrap());
+    let store = study::StudyStore::open(&data, config).unwrap();
+    let entry = study::Entry::from_query([("participant", "good")], &Default::default()).unwrap();
+    store.enter(&entry, 1).unwrap();
+    drop(store);
+    std::fs::write(
+        data.join("participants/bad/study.json"),
+        "{\"participant\": \"ba",
+    )
+    .unwrap();
+    let out_dir = scratch("study", "corrupt-out");
+    let out = coach(&[
+        "study",
+        "export",
+        data.to_str().unwrap(),
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("participants/bad/study.json"),
+        "{}",
+        stderr(&out)
+    );
+    let participants = std::fs::read_to_string(out_dir.join("participants.csv")).unwrap();
+    assert!(participants.contains("\ngood,"), "{participants}");
+    let errors = std::fs::read_to_string(out_dir.join("errors.csv")).unwrap();
+    assert!(
+        errors.contains("bad,participants/bad/study.json,"),
+        "{errors}"
+    );
+}

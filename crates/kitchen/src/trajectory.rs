@@ -3,7 +3,8 @@
 //! - The trajectory JSON of `AgentEvaluator.save_traj_as_json`: one list per key, one entry per
 //!   episode; states are s_0..s_{T-1} (the final state is not stored).
 //! - The human-trials CSV of `human_aware_rl` (one row per step, games grouped by `trial_id`, `state`
-//!   and `joint_action` cells holding JSON).
+//!   JSON, `joint_action` JSON or a Python literal, `layout` a Python list of rows), read as the real
+//!   2019 files are, quirks included ([`Kitchen::episode_from_human_game`]; `tests/human_trials.rs`).
 //!
 //! Reading is two-stage: text to raw data ([`TrajectoryFile`], [`HumanGame`]) with JSON values left
 //! as they are, then raw data to typed [`Episode`]s against a [`Kitchen`], which validates every state
@@ -211,6 +212,8 @@ impl Kitchen {
 /// One row of the human-trials CSV: one step of one game.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HumanStep {
+    /// The CSV line the row starts on (the header is line 1), for error messages.
+    pub row: u64,
     /// The `state` cell, parsed JSON in `to_dict` form.
     pub state: Value,
     /// The `joint_action` cell, parsed (single-quoted Python lists are accepted).
@@ -292,6 +295,7 @@ pub fn human_trials_from_csv(text: &str) -> Result<Vec<HumanGame>, Error> {
         let joint_action =
             parse_joint_action_cell(cell(Some(c_action))).map_err(|e| at("joint_action", e))?;
         let step = HumanStep {
+            row,
             state,
             joint_action,
             reward: number("reward")?,
@@ -326,9 +330,55 @@ fn parse_joint_action_cell(s: &str) -> Result<Value, String> {
     })
 }
 
+/// The name coach's layout files use for a layout named in the 2019 human data (`random3` is
+/// `counter_circuit_o_1order`, `random0` is `forced_coordination`); other names are unchanged.
+pub fn reference_layout_name(name_2019: &str) -> &str {
+    match name_2019 {
+        "random3" => "counter_circuit_o_1order",
+        "random0" => "forced_coordination",
+        other => other,
+    }
+}
+
 impl Kitchen {
+    /// Checks that a human game's `layout` cell (a Python list of grid rows) has this kitchen's
+    /// terrain. Player start digits are read as floor: the 2019 grids put them elsewhere than
+    /// today's layout files do (random3), and a recorded game starts from its first state anyway.
+    pub fn check_human_layout(&self, game: &HumanGame) -> Result<(), Error> {
+        let bad = |problem: String| Error::invalid("layout", problem);
+        let rows: Vec<String> = crate::pyliteral::parse(&game.layout)
+            .and_then(|v| v.to_json())
+            .map_err(|e| bad(e.to_string()))
+            .and_then(|v| {
+                serde_json::from_value(v).map_err(|_| bad("expected a list of grid rows".into()))
+            })?;
+        let terrain = |row: &str| -> String {
+            row.chars()
+                .map(|c| if c.is_ascii_digit() { ' ' } else { c })
+                .collect()
+        };
+        let ours: Vec<String> = self.layout().grid_string().lines().map(terrain).collect();
+        let theirs: Vec<String> = rows.iter().map(|r| terrain(r)).collect();
+        if ours != theirs {
+            return Err(bad(format!(
+                "trial {} was played on {:?}, not on layout {}'s terrain {:?}",
+                game.trial_id,
+                theirs,
+                self.layout().name,
+                ours
+            )));
+        }
+        Ok(())
+    }
+
     /// Decodes one human game: its states and joint actions against this kitchen, with its rewards.
-    /// Errors name the row's step (`steps[12].state.players[0].position: ...`).
+    /// Errors name the CSV row and field (`row 14, column state.players[0].position: ...`).
+    ///
+    /// The real 2019 data has two quirks this absorbs: `timestep` is 0 in every row, so a state's
+    /// timestep is taken as the first row's plus its row index; and `all_orders` lists all nine
+    /// recipes (a forward-compatibility conversion), so a recorded `all_orders` that contains every
+    /// one of this kitchen's orders is read as this kitchen's own. The recorded order of `objects`
+    /// is kept as it is (it is not the order the engine produces, but no rule depends on it).
     pub fn episode_from_human_game(&self, game: &HumanGame) -> Result<Episode, Error> {
         let mut ep = Episode {
             states: Vec::with_capacity(game.steps.len()),
@@ -336,15 +386,27 @@ impl Kitchen {
             rewards: Vec::with_capacity(game.steps.len()),
             dones: Vec::with_capacity(game.steps.len()),
         };
+        let own_orders = self.start_state().all_orders;
+        let mut first_timestep = 0;
         for (t, st) in game.steps.iter().enumerate() {
-            let here = format!("steps[{t}]");
-            ep.states.push(
-                self.state_from_json(&st.state)
-                    .map_err(|e| e.within(&format!("{here}.state")))?,
-            );
+            let here = format!("row {}, column ", st.row);
+            let mut state = self
+                .state_from_json(&st.state)
+                .map_err(|e| e.within(&format!("{here}state")))?;
+            if t == 0 {
+                first_timestep = state.timestep;
+            }
+            state.timestep = first_timestep + t as u32;
+            if state.all_orders != own_orders
+                && own_orders.iter().all(|r| state.all_orders.contains(r))
+                && state.bonus_orders.iter().all(|r| own_orders.contains(r))
+            {
+                state.all_orders.clone_from(&own_orders);
+            }
+            ep.states.push(state);
             ep.actions.push(
                 joint_action_from_json(&st.joint_action, self.num_players())
-                    .map_err(|e| e.within(&format!("{here}.joint_action")))?,
+                    .map_err(|e| e.within(&format!("{here}joint_action")))?,
             );
             ep.rewards.push(st.reward);
             ep.dones.push(t + 1 == game.steps.len());

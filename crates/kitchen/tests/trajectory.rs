@@ -246,6 +246,6 @@ fn bad_human_trials_csv_names_row_and_column() {
         k.episode_from_human_game(&games[0])
             .unwrap_err()
             .to_string(),
-        "steps[0].joint_action[1]: unknown action \"jump\""
+        "row 2, column joint_action[1]: unknown action \"jump\""
     );
 }

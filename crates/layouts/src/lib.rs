@@ -111,3 +111,21 @@ pub fn find(name_or_path: &str, extra_dirs: &[PathBuf]) -> Result<Layout, FindEr
         }),
     }
 }
+
+/// Most cells (width × height) of a layout that the study server plays or a study file names. The
+/// motion planner's tables grow with the square of the open cells (an 80×80 open grid cost 3.3 s
+/// and 1.1 GB per game spawn), so a bigger layout is refused up front. 32×32 fits; every
+/// built-in layout is under 100 cells.
+pub const MAX_SERVED_CELLS: usize = 1024;
+
+/// `Err` with the reason if `layout` has more than [`MAX_SERVED_CELLS`] cells.
+pub fn check_served_size(layout: &Layout) -> Result<(), String> {
+    let cells = layout.width * layout.height;
+    if cells > MAX_SERVED_CELLS {
+        return Err(format!(
+            "layout {:?} is {}x{} = {cells} cells; the server plays layouts of at most {MAX_SERVED_CELLS} cells",
+            layout.name, layout.width, layout.height
+        ));
+    }
+    Ok(())
+}

@@ -37,6 +37,8 @@ pub struct App {
     pub source: Arc<dyn GameSource>,
     /// Server counters.
     pub metrics: Arc<Metrics>,
+    /// Whether `POST /api/session` makes sessions (off under a study unless configured).
+    pub plain_sessions: std::sync::atomic::AtomicBool,
     stop: watch::Sender<bool>,
 }
 
@@ -57,11 +59,14 @@ impl App {
             metrics: Arc::clone(&metrics),
             shutdown,
         };
+        let registry = Registry::new(env, config.server.max_games);
+        registry.set_session_ttl(config.net.session_ttl());
         Ok(Arc::new(App {
-            registry: Registry::new(env, config.server.max_games),
+            registry,
             config,
             source,
             metrics,
+            plain_sessions: std::sync::atomic::AtomicBool::new(true),
             stop,
         }))
     }
@@ -127,6 +132,16 @@ pub fn router(app: Arc<App>, web: WebRoot) -> Router {
 }
 
 async fn create_session(State(app): State<Arc<App>>, body: axum::body::Bytes) -> Response {
+    if !app
+        .plain_sessions
+        .load(std::sync::atomic::Ordering::Relaxed)
+    {
+        return error(
+            StatusCode::NOT_FOUND,
+            "no_plain_games",
+            "this server runs a study: open the study link you were given (server.plain_games_in_study)",
+        );
+    }
     let participant = if body.iter().all(u8::is_ascii_whitespace) {
         None
     } else {
@@ -243,7 +258,7 @@ pub async fn start(
         let pruner = {
             let app = Arc::clone(&served);
             tokio::spawn(async move {
-                let mut every = tokio::time::interval(Duration::from_secs(60));
+                let mut every = tokio::time::interval(Duration::from_secs(5));
                 loop {
                     tokio::select! {
                         _ = every.tick() => app.registry.prune(),
@@ -256,9 +271,23 @@ pub async fn start(
             let app = Arc::clone(&served);
             async move { app.stopped().await }
         };
-        let result = axum::serve(listener, router)
-            .with_graceful_shutdown(signal)
-            .await;
+        let net = &served.config.net;
+        let fds = crate::serve::raise_fd_limit();
+        let limits = crate::serve::Limits {
+            header_read_timeout: net.header_read_timeout(),
+            per_ip: net.max_connections_per_ip,
+            total: crate::serve::total_for(fds, served.config.server.max_games),
+            rate_per_s: f64::from(net.requests_per_ip_per_s),
+            burst: f64::from(net.request_burst),
+        };
+        tracing::info!(
+            "connection limits: {} per address, {} in all; header read timeout {:?}",
+            limits.per_ip,
+            limits.total,
+            limits.header_read_timeout
+        );
+        let slots = crate::serve::Slots::new(limits);
+        let result = crate::serve::serve(listener, router, slots, signal, DRAIN).await;
         if tokio::time::timeout(DRAIN, served.registry.wait_all())
             .await
             .is_err()

@@ -75,6 +75,10 @@ pub struct ServerSection {
     pub layout_dirs: Vec<PathBuf>,
     /// Most games running at once; further sessions are refused with `server_full`.
     pub max_games: usize,
+    /// Under a study: whether `POST /api/session` (the plain game page) is open to anyone. Off by
+    /// default, so a study server serves only the study; when on, plain games get at most a
+    /// quarter of `max_games` and never a participant's place.
+    pub plain_games_in_study: bool,
 }
 
 /// `[game]`: the default game.
@@ -114,6 +118,43 @@ pub struct NetSection {
     pub max_message_bytes: usize,
     /// Largest websocket frame the transport reads at all; larger ones close the socket (code 1009).
     pub max_frame_bytes: usize,
+    /// Time a connection has to send a whole HTTP request head; also how long an idle keep-alive
+    /// connection (before any websocket upgrade) stays open.
+    pub header_read_timeout_ms: u64,
+    /// Open connections (websockets included) from one IP address; more are closed at once.
+    pub max_connections_per_ip: usize,
+    /// Sustained HTTP requests per second from one IP address; more get 429.
+    pub requests_per_ip_per_s: u32,
+    /// HTTP requests one IP address may make in a burst.
+    pub request_burst: u32,
+    /// How long a session that never played a game is kept (`POST /api/session` without a game).
+    pub session_ttl_ms: u64,
+}
+
+/// Most games at once (`server.max_games`).
+pub const MAX_GAMES: u64 = 10_000;
+/// Longest game in steps (`game.horizon`).
+pub const MAX_HORIZON: u64 = 100_000;
+/// Longest wait a game keeps a slot for: reconnect grace and start timeout (1 hour).
+pub const MAX_WAIT_MS: u64 = 3_600_000;
+/// Largest client message the protocol may accept (`net.max_message_bytes`, 64 KiB).
+pub const MAX_MESSAGE_BYTES: u64 = 65_536;
+/// Largest websocket frame the transport may read (`net.max_frame_bytes`, 1 MiB).
+pub const MAX_FRAME_BYTES: u64 = 1_048_576;
+
+/// The TOML parser's message (line, column, the offending line and the reason) with every line cut
+/// to 160 characters: the echoed source line can be a whole hostile file.
+fn parse_message(e: &toml::de::Error) -> String {
+    let cut = |l: &str| -> String {
+        if l.chars().count() > 160 {
+            l.chars().take(160).collect::<String>() + "..."
+        } else {
+            l.to_string()
+        }
+    };
+    let text = e.to_string();
+    let lines: Vec<String> = text.trim_end().lines().take(12).map(cut).collect();
+    lines.join("\n")
 }
 
 /// The layout the built-in default plays.
@@ -129,6 +170,7 @@ impl Default for ServerSection {
             web: None,
             layout_dirs: Vec::new(),
             max_games: 1000,
+            plain_games_in_study: false,
         }
     }
 }
@@ -156,6 +198,11 @@ impl Default for NetSection {
             ping_interval_ms: 2_000,
             max_message_bytes: 4096,
             max_frame_bytes: 65_536,
+            header_read_timeout_ms: 10_000,
+            max_connections_per_ip: 256,
+            requests_per_ip_per_s: 50,
+            request_burst: 200,
+            session_ttl_ms: 60_000,
         }
     }
 }
@@ -174,53 +221,88 @@ impl Config {
     pub fn parse(text: &str, path: &Path) -> Result<Config, ConfigError> {
         let config: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
+            message: parse_message(&e),
         })?;
         config.validate()?;
         Ok(config)
     }
 
-    /// Checks ranges that the types alone do not.
+    /// Checks ranges that the types alone do not: every size and time has an upper bound too, so
+    /// a typo cannot turn a limit off (docs/server-config.md lists them).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let g = &self.game;
         let n = &self.net;
+        let within = |field: &str, v: u64, lo: u64, hi: u64| {
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(ConfigError::invalid(
+                    field,
+                    format!("{v} is outside {lo}..={hi}"),
+                ))
+            }
+        };
+        within(
+            "server.max_games",
+            self.server.max_games as u64,
+            1,
+            MAX_GAMES,
+        )?;
+        within("game.horizon", u64::from(g.horizon), 1, MAX_HORIZON)?;
+        within("game.state_every", u64::from(g.state_every), 1, MAX_HORIZON)?;
+        within(
+            "net.reconnect_grace_ms",
+            n.reconnect_grace_ms,
+            0,
+            MAX_WAIT_MS,
+        )?;
+        within("net.start_timeout_ms", n.start_timeout_ms, 1, MAX_WAIT_MS)?;
+        within("net.ping_interval_ms", n.ping_interval_ms, 10, 60_000)?;
+        within("net.idle_timeout_ms", n.idle_timeout_ms, 20, 600_000)?;
+        within(
+            "net.max_message_bytes",
+            n.max_message_bytes as u64,
+            256,
+            MAX_MESSAGE_BYTES,
+        )?;
+        within(
+            "net.max_frame_bytes",
+            n.max_frame_bytes as u64,
+            256,
+            MAX_FRAME_BYTES,
+        )?;
+        within(
+            "net.header_read_timeout_ms",
+            n.header_read_timeout_ms,
+            100,
+            120_000,
+        )?;
+        within(
+            "net.max_connections_per_ip",
+            n.max_connections_per_ip as u64,
+            1,
+            100_000,
+        )?;
+        within(
+            "net.requests_per_ip_per_s",
+            u64::from(n.requests_per_ip_per_s),
+            1,
+            100_000,
+        )?;
+        within(
+            "net.request_burst",
+            u64::from(n.request_burst),
+            1,
+            1_000_000,
+        )?;
+        within("net.session_ttl_ms", n.session_ttl_ms, 1_000, 900_000)?;
         if g.layout.trim().is_empty() {
             return Err(ConfigError::invalid("game.layout", "must not be empty"));
-        }
-        if g.horizon == 0 {
-            return Err(ConfigError::invalid(
-                "game.horizon",
-                "must be at least 1 step",
-            ));
         }
         if !(1..=60_000).contains(&g.tick_ms) {
             return Err(ConfigError::invalid(
                 "game.tick_ms",
                 format!("{} is outside 1..=60000", g.tick_ms),
-            ));
-        }
-        if g.state_every == 0 {
-            return Err(ConfigError::invalid(
-                "game.state_every",
-                "must be at least 1",
-            ));
-        }
-        if self.server.max_games == 0 {
-            return Err(ConfigError::invalid(
-                "server.max_games",
-                "must be at least 1",
-            ));
-        }
-        if n.start_timeout_ms == 0 {
-            return Err(ConfigError::invalid(
-                "net.start_timeout_ms",
-                "must be positive",
-            ));
-        }
-        if n.ping_interval_ms == 0 {
-            return Err(ConfigError::invalid(
-                "net.ping_interval_ms",
-                "must be positive",
             ));
         }
         if n.idle_timeout_ms <= n.ping_interval_ms {
@@ -230,12 +312,6 @@ impl Config {
                     "{} must exceed net.ping_interval_ms ({}), or every answered socket would time out",
                     n.idle_timeout_ms, n.ping_interval_ms
                 ),
-            ));
-        }
-        if n.max_message_bytes < 256 {
-            return Err(ConfigError::invalid(
-                "net.max_message_bytes",
-                "must be at least 256",
             ));
         }
         if n.max_frame_bytes < n.max_message_bytes {
@@ -276,6 +352,16 @@ impl NetSection {
     pub fn ping_interval(&self) -> Duration {
         Duration::from_millis(self.ping_interval_ms)
     }
+
+    /// The header-read (and pre-upgrade idle) timeout.
+    pub fn header_read_timeout(&self) -> Duration {
+        Duration::from_millis(self.header_read_timeout_ms)
+    }
+
+    /// How long an unused session is kept.
+    pub fn session_ttl(&self) -> Duration {
+        Duration::from_millis(self.session_ttl_ms)
+    }
 }
 
 #[cfg(test)]
@@ -284,6 +370,17 @@ mod tests {
 
     fn parse(text: &str) -> Result<Config, ConfigError> {
         Config::parse(text, Path::new("test.toml"))
+    }
+
+    #[test]
+    fn a_huge_bad_line_is_not_echoed() {
+        let deep = format!("[game]\nlayout = {}\n", "[".repeat(100_000));
+        let e = parse(&deep).expect_err("refused").to_string();
+        assert!(e.len() < 400, "{} bytes of error: {:.200}", e.len(), e);
+        assert!(
+            e.contains("test.toml") && e.contains("line 2") && e.contains("layout"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -318,6 +415,26 @@ mod tests {
                 "net.max_frame_bytes",
             ),
             ("[nett]\n", "nett"),
+            (
+                "[net]\nmax_frame_bytes = 9200000000000000000\n",
+                "net.max_frame_bytes",
+            ),
+            (
+                "[net]\nmax_message_bytes = 1000000\nmax_frame_bytes = 2000000\n",
+                "net.max_message_bytes",
+            ),
+            ("[net]\nmax_frame_bytes = 2000000\n", "net.max_frame_bytes"),
+            (
+                "[net]\nstart_timeout_ms = 86400000\n",
+                "net.start_timeout_ms",
+            ),
+            (
+                "[net]\nreconnect_grace_ms = 86400000\n",
+                "net.reconnect_grace_ms",
+            ),
+            ("[net]\nidle_timeout_ms = 6000000\n", "net.idle_timeout_ms"),
+            ("[server]\nmax_games = 10000000\n", "server.max_games"),
+            ("[game]\nhorizon = 4000000000\n", "game.horizon"),
             ("[game\n", "test.toml"),
         ];
         for (text, needle) in cases {

@@ -181,6 +181,9 @@ pub enum SpawnError {
     /// The spec is not playable.
     #[error(transparent)]
     Spec(#[from] crate::spec::SpecError),
+    /// The layout is over [`layouts::MAX_SERVED_CELLS`].
+    #[error("{0}")]
+    TooBig(String),
     /// The log could not be created.
     #[error("creating the game log: {0}")]
     Log(#[from] std::io::Error),
@@ -189,6 +192,7 @@ pub enum SpawnError {
 /// Starts a game task for `spec`; it waits for its player to attach and send `start`.
 pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, SpawnError> {
     spec.check_players()?;
+    layouts::check_served_size(spec.kitchen.layout()).map_err(SpawnError::TooBig)?;
     // Building a planner can take a while on a big layout: not on an async worker.
     let (spec, agents) = tokio::task::spawn_blocking(move || {
         let agents = spec.build_robots();
@@ -518,6 +522,20 @@ impl Game {
                 json!({"seq": k.seq, "client_time": k.client_time, "recv_ms": round3(k.recv_ms),
                        "conn": k.conn, "superseded": superseded}),
             );
+        }
+        if let Some(thought) = self.robots.take_thought() {
+            extra.insert(
+                "think_us".into(),
+                json!(thought
+                    .think_us
+                    .iter()
+                    .map(|x| (x * 10.0).round() / 10.0)
+                    .collect::<Vec<_>>()),
+            );
+            if !thought.failures.is_empty() {
+                tracing::warn!("robot failures: {:?}", thought.failures);
+                extra.insert("robot_failures".into(), json!(thought.failures));
+            }
         }
         if let Some(miss) = robot_miss {
             let why = match miss {

@@ -14,6 +14,8 @@
 //! - [`registry`]: sessions (tokens) and which game each plays ([`GameSource`]).
 //! - [`ws`]: one websocket connection; [`protocol`]: the wire format (docs/protocol.md).
 //! - [`app`]: routes, static files, start and graceful stop; [`metrics`]: counters and `/metrics`.
+//! - [`serve`]: the accept loop and its limits (header-read timeout, per-IP connections and
+//!   request rate, open-file limit).
 //! - [`client`]: a small client for the load test and the integration tests.
 //! - [`study`]: the participant journey, its pages and the admin pages (docs/study-config.md).
 //!
@@ -30,6 +32,7 @@ pub mod metrics;
 pub mod protocol;
 pub mod registry;
 pub mod robot;
+pub mod serve;
 pub mod spec;
 pub mod study;
 pub mod ws;

@@ -3,7 +3,8 @@
 //! The file is created with `create_new` under a server-made id, so no request can name or overwrite a
 //! path. Records go through `sessionlog::Writer` straight into an unbuffered `File`: each record is one
 //! `write` of a whole line, so a crash or `kill -9` loses at most the line being written, and the
-//! reader already treats such a cut-off last line as incomplete rather than corrupt.
+//! reader already treats such a cut-off last line as incomplete rather than corrupt. A log whose
+//! header cannot be written (a full disk) is removed again, so a refused game leaves no file.
 
 use crate::spec::GameSpec;
 use kitchen::{Action, State, StepInfo};
@@ -70,8 +71,16 @@ impl GameLog {
         ] {
             header.meta.insert(k.into(), v);
         }
+        let writer = match Writer::new(file, &header) {
+            Ok(w) => w,
+            Err(e) => {
+                // No header, no log: a full disk must not leave an empty file that replay calls corrupt.
+                let _ = std::fs::remove_file(&path);
+                return Err(e);
+            }
+        };
         Ok(GameLog {
-            writer: Writer::new(file, &header)?,
+            writer,
             tally: Tally::new(header.agents.len()),
             header,
             path,

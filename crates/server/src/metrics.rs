@@ -110,6 +110,35 @@ pub struct Metrics {
     pub connections: AtomicU64,
     /// Client messages rejected with an `error`.
     pub bad_messages: AtomicU64,
+    /// Websockets refused (bad token, server full, game not startable).
+    pub refused: AtomicU64,
+    /// Limits WARN lines about refused websockets, which anyone can cause.
+    pub refused_log: LogLimiter,
+}
+
+/// At most one log line per period for something a stranger can repeat at will (bad tokens), so
+/// an attacker cannot fill the log; the line says how many were not logged since the last.
+#[derive(Debug, Default)]
+pub struct LogLimiter {
+    last: std::sync::Mutex<Option<std::time::Instant>>,
+    quiet: AtomicU64,
+}
+
+impl LogLimiter {
+    /// The period between lines.
+    pub const PERIOD: std::time::Duration = std::time::Duration::from_secs(10);
+
+    /// `Some(n)` if a line may be written now (`n` events went unlogged since the last one).
+    pub fn allow(&self) -> Option<u64> {
+        let mut last = self.last.lock().unwrap_or_else(|p| p.into_inner());
+        let now = std::time::Instant::now();
+        if last.is_some_and(|t| now.duration_since(t) < Self::PERIOD) {
+            self.quiet.fetch_add(1, Relaxed);
+            return None;
+        }
+        *last = Some(now);
+        Some(self.quiet.swap(0, Relaxed))
+    }
 }
 
 impl Metrics {
@@ -125,6 +154,7 @@ impl Metrics {
             "robot_late": self.robot_late.load(Relaxed),
             "frames_dropped": self.frames_dropped.load(Relaxed),
             "bad_messages": self.bad_messages.load(Relaxed),
+            "refused": self.refused.load(Relaxed),
             "rss_kb": rss_kb(),
             "tick_lateness": self.tick_lateness.to_json(),
         })

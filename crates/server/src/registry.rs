@@ -27,6 +27,8 @@ pub struct Session {
     pub game: Option<GameHandle>,
     /// Ids of every game this session has played, oldest first.
     pub history: Vec<String>,
+    /// Made by the server for a study participant: outside the pool anonymous sessions share.
+    pub reserved: bool,
     last_active: Instant,
 }
 
@@ -71,13 +73,21 @@ pub enum RegistryError {
 /// The map is behind a plain mutex held only for lookups; each session has its own async mutex, held
 /// while its next game is being built, so two sockets racing with one token cannot start two games and
 /// a slow robot build holds up nobody else.
+///
+/// Anonymous sessions (`POST /api/session`) and their games come from a pool of their own, so
+/// strangers who fill it never take a study participant's place: at most `max_games × 4`
+/// anonymous sessions, and at most [`Registry::set_open_games`] of their games at once.
 pub struct Registry {
     sessions: Mutex<HashMap<String, Arc<AsyncMutex<Session>>>>,
     env: GameEnv,
     max_games: usize,
+    open_games_cap: std::sync::atomic::AtomicUsize,
+    open_games: Arc<std::sync::atomic::AtomicUsize>,
+    session_ttl: std::sync::atomic::AtomicU64,
 }
 
-/// How long a session with no running game is kept after its last activity.
+/// How long a session whose game is over is kept after its last activity (its player may still
+/// reconnect to be told how the game ended).
 const SESSION_TTL: Duration = Duration::from_secs(15 * 60);
 
 impl Registry {
@@ -87,7 +97,25 @@ impl Registry {
             sessions: Mutex::new(HashMap::new()),
             env,
             max_games,
+            open_games_cap: std::sync::atomic::AtomicUsize::new(max_games),
+            open_games: Arc::new(std::sync::atomic::AtomicUsize::new(0)),
+            session_ttl: std::sync::atomic::AtomicU64::new(60_000),
         }
+    }
+
+    /// Most games of anonymous sessions at once (default: `max_games`; a study server lowers it).
+    pub fn set_open_games(&self, cap: usize) {
+        self.open_games_cap.store(cap, Relaxed);
+    }
+
+    /// How long a session that never played is kept (`net.session_ttl_ms`).
+    pub fn set_session_ttl(&self, ttl: Duration) {
+        self.session_ttl.store(ttl.as_millis() as u64, Relaxed);
+    }
+
+    /// Anonymous sessions' games running now.
+    pub fn open_games(&self) -> usize {
+        self.open_games.load(Relaxed)
     }
 
     /// The environment games are spawned in.
@@ -114,11 +142,28 @@ impl Registry {
         started.saturating_sub(ended) as usize
     }
 
-    /// Creates a session and returns its token.
+    /// Creates an anonymous session (from the open pool) and returns its token.
     pub fn create_session(&self, participant: Option<String>) -> Result<String, RegistryError> {
+        self.new_session(participant, false)
+    }
+
+    /// Creates a session outside the open pool (a study participant's) and returns its token.
+    pub fn create_reserved_session(&self, participant: String) -> Result<String, RegistryError> {
+        self.new_session(Some(participant), true)
+    }
+
+    fn new_session(
+        &self,
+        participant: Option<String>,
+        reserved: bool,
+    ) -> Result<String, RegistryError> {
         let mut map = self.map();
         // Sessions cost little, but unbounded creation would be a memory leak on request.
-        if map.len() >= self.max_games.saturating_mul(4).max(64) {
+        let open = map
+            .values()
+            .filter(|s| s.try_lock().map_or(true, |s| !s.reserved))
+            .count();
+        if !reserved && open >= self.max_games.saturating_mul(4).max(64) {
             return Err(RegistryError::Full(self.active_games()));
         }
         let token = format!("{:032x}", rand::random::<u128>());
@@ -128,6 +173,7 @@ impl Registry {
             created_ms: crate::protocol::now_ms(),
             game: None,
             history: Vec::new(),
+            reserved,
             last_active: Instant::now(),
         };
         map.insert(token.clone(), Arc::new(AsyncMutex::new(session)));
@@ -156,7 +202,18 @@ impl Registry {
         if self.active_games() >= self.max_games {
             return Err(RegistryError::Full(self.active_games()));
         }
+        if !session.reserved && self.open_games() >= self.open_games_cap.load(Relaxed) {
+            return Err(RegistryError::Full(self.active_games()));
+        }
         let handle = spawn_game(spec, &self.env).await?;
+        if !session.reserved {
+            self.open_games.fetch_add(1, Relaxed);
+            let (count, game) = (Arc::clone(&self.open_games), handle.clone());
+            tokio::spawn(async move {
+                game.ended().await;
+                count.fetch_sub(1, Relaxed);
+            });
+        }
         session.history.push(handle.id.clone());
         session.game = Some(handle.clone());
         session.last_active = Instant::now();
@@ -194,8 +251,10 @@ impl Registry {
             .collect()
     }
 
-    /// Forgets sessions idle for longer than the TTL whose game is over (or never started).
+    /// Forgets idle sessions: one that never played after `net.session_ttl_ms`, one whose game is
+    /// over after 15 minutes. Sessions with a running game stay.
     pub fn prune(&self) {
+        let unused_ttl = Duration::from_millis(self.session_ttl.load(Relaxed));
         self.map().retain(|_, slot| {
             let Ok(s) = slot.try_lock() else {
                 return true; // busy right now, so not idle
@@ -204,7 +263,12 @@ impl Registry {
                 .game
                 .as_ref()
                 .is_some_and(|g| !matches!(g.status(), Status::Ended(_)));
-            running || s.last_active.elapsed() < SESSION_TTL
+            let ttl = if s.history.is_empty() {
+                unused_ttl
+            } else {
+                SESSION_TTL
+            };
+            running || s.last_active.elapsed() < ttl
         });
     }
 

@@ -5,7 +5,8 @@
 //! [`Robots::take`] looks without waiting: if the answer is there and is for the current state it is used,
 //! otherwise the robots stay this step and the tick says so (`robot_late` in the log). A slow planner
 //! therefore costs the robot a step, never the game its timing. At most one job per game is in flight,
-//! so a slow agent cannot pile up work either.
+//! so a slow agent cannot pile up work either. The job times each robot's `act` ([`Thought`]); the game
+//! writes those times (`think_us`) and any robot failures (`robot_failures`) into the step's `extra`.
 
 use crate::spec::Seat;
 use bots::Rng;
@@ -18,6 +19,16 @@ struct Answer {
     crew: Crew,
     timestep: u32,
     actions: Vec<Action>,
+    thought: Thought,
+}
+
+/// How the robots' decisions for one step went (for the step record's `extra`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Thought {
+    /// Each robot's `act` wall time, in microseconds, in robot order.
+    pub think_us: Vec<f64>,
+    /// Robots that fell back to STAY this step, with why (`"robot index: message"`).
+    pub failures: Vec<String>,
 }
 
 /// The agents of one game, with the RNG they draw from, moved between the game task and the job.
@@ -40,7 +51,8 @@ pub struct Robots {
     kitchen: Arc<Kitchen>,
     idle: Option<Crew>,
     pending: Option<oneshot::Receiver<Answer>>,
-    ready: Option<(u32, Vec<Action>)>,
+    ready: Option<(u32, Vec<Action>, Thought)>,
+    taken: Option<Thought>,
     failed: bool,
 }
 
@@ -52,6 +64,7 @@ impl Robots {
             idle: Some(Crew { agents, rng }),
             pending: None,
             ready: None,
+            taken: None,
             failed: false,
         }
     }
@@ -66,16 +79,26 @@ impl Robots {
         let state = state.clone();
         let (tx, rx) = oneshot::channel();
         tokio::task::spawn_blocking(move || {
+            let mut thought = Thought::default();
             let actions = crew
                 .agents
                 .iter_mut()
-                .map(|(me, agent)| agent.act(&kitchen, &state, *me, &mut crew.rng))
+                .map(|(me, agent)| {
+                    let t = std::time::Instant::now();
+                    let a = agent.act(&kitchen, &state, *me, &mut crew.rng);
+                    thought.think_us.push(t.elapsed().as_secs_f64() * 1e6);
+                    if let Some(why) = agent.take_failure() {
+                        thought.failures.push(format!("robot {me}: {why}"));
+                    }
+                    a
+                })
                 .collect();
             // The game may have ended meanwhile; then nobody wants the answer.
             let _ = tx.send(Answer {
                 crew,
                 timestep: state.timestep,
                 actions,
+                thought,
             });
         });
         self.pending = Some(rx);
@@ -88,9 +111,17 @@ impl Robots {
             return Err(Miss::Failed);
         }
         match self.ready.take() {
-            Some((t, actions)) if t == timestep => Ok(actions),
+            Some((t, actions, thought)) if t == timestep => {
+                self.taken = Some(thought);
+                Ok(actions)
+            }
             _ => Err(Miss::Late),
         }
+    }
+
+    /// How the decisions last returned by [`take`](Robots::take) went (once per answer).
+    pub fn take_thought(&mut self) -> Option<Thought> {
+        self.taken.take()
     }
 
     /// Collects a finished job without waiting.
@@ -101,7 +132,7 @@ impl Robots {
         match rx.try_recv() {
             Ok(answer) => {
                 self.idle = Some(answer.crew);
-                self.ready = Some((answer.timestep, answer.actions));
+                self.ready = Some((answer.timestep, answer.actions, answer.thought));
                 self.pending = None;
             }
             Err(oneshot::error::TryRecvError::Empty) => {}

@@ -7,7 +7,7 @@
 use crate::config::{Config, ConfigError, FALLBACK_LAYOUT};
 use bots::Agent;
 use kitchen::Kitchen;
-use std::sync::Arc;
+use std::sync::{Arc, LazyLock};
 use std::time::Duration;
 
 /// A robot seat: its player index and its agent.
@@ -64,6 +64,29 @@ pub enum SpecError {
     },
 }
 
+/// Reads a `plan:`/`onnx:` file named by a robot, relative to the working directory.
+fn read_file(path: &str) -> Result<Vec<u8>, String> {
+    std::fs::read(path).map_err(|e| e.to_string())
+}
+
+/// The server's files named by robots: each ONNX policy is parsed once per process and shared by
+/// every game (parsed again only when the file's bytes change).
+pub static FILES: LazyLock<bots::Cached<bots::FileReader>> =
+    LazyLock::new(|| bots::Cached::new(read_file as bots::FileReader));
+
+/// [`FILES`] as a value, for holders of an `Arc<dyn Resources>` (the study's reference games).
+pub struct ServerFiles;
+
+impl bots::Resources for ServerFiles {
+    fn read(&self, path: &str) -> Result<Vec<u8>, String> {
+        FILES.read(path)
+    }
+
+    fn policy(&self, path: &str) -> Result<Arc<bots::OnnxPolicy>, bots::BotError> {
+        FILES.policy(path)
+    }
+}
+
 impl GameSpec {
     /// Checks player counts and that every robot builds.
     pub fn validate(&self) -> Result<(), SpecError> {
@@ -115,7 +138,7 @@ impl GameSpec {
         self.robot_indices()
             .zip(&self.robots)
             .map(|(index, name)| {
-                bots::build(name, &self.kitchen)
+                bots::build_with(name, &self.kitchen, self.horizon, &*FILES)
                     .map(|a| (index, a))
                     .map_err(|e| SpecError::Robot {
                         index,
@@ -145,6 +168,7 @@ impl GameSpec {
             }
             Err(e) => return Err(ConfigError::invalid("game.layout", e.to_string())),
         };
+        layouts::check_served_size(&layout).map_err(|e| ConfigError::invalid("game.layout", e))?;
         let kitchen =
             Kitchen::new(layout).map_err(|e| ConfigError::invalid("game.layout", e.to_string()))?;
         let spec = GameSpec {

@@ -11,6 +11,7 @@ use crate::protocol::{frame, now_ms, parse_client, ClientMsg, ProtocolError};
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade};
 use axum::extract::{Query, State};
 use axum::response::Response;
+use futures_util::SinkExt;
 use serde_json::json;
 use std::collections::{HashMap, VecDeque};
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
@@ -27,6 +28,7 @@ static NEXT_CONN: AtomicU64 = AtomicU64::new(1);
 pub async fn upgrade(
     State(app): State<Arc<App>>,
     Query(query): Query<HashMap<String, String>>,
+    slot: Option<axum::Extension<Arc<crate::serve::ConnSlot>>>,
     ws: WebSocketUpgrade,
 ) -> Response {
     let net = &app.config.net;
@@ -35,7 +37,11 @@ pub async fn upgrade(
         .max_frame_size(net.max_frame_bytes)
         .read_buffer_size(8 * 1024)
         .write_buffer_size(0)
-        .on_upgrade(move |socket| connection(app, token, socket))
+        .on_upgrade(move |socket| async move {
+            // The connection's place under the per-IP limit lasts as long as the websocket.
+            let _slot = slot;
+            connection(app, token, socket).await
+        })
 }
 
 /// Sends a close frame and waits briefly for the client's answer (the closing handshake), so the TCP
@@ -83,7 +89,12 @@ async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
                 crate::registry::RegistryError::Full(_) => "server_full",
                 crate::registry::RegistryError::Spawn(_) => "server_error",
             };
-            tracing::warn!("refusing a websocket: {e}");
+            app.metrics.refused.fetch_add(1, Relaxed);
+            if let Some(quiet) = app.metrics.refused_log.allow() {
+                tracing::warn!(
+                    "refusing a websocket: {e} ({quiet} more refused since the last line)"
+                );
+            }
             send_text(
                 &mut socket,
                 ProtocolError::new(code, e.to_string()).to_frame(),
@@ -132,6 +143,23 @@ impl Connection<'_> {
         let mut pinger =
             tokio::time::interval_at(Instant::now() + net.ping_interval(), net.ping_interval());
         pinger.set_missed_tick_behavior(MissedTickBehavior::Delay);
+        // `welcome` is the first message (docs/protocol.md): nothing the client sent is answered
+        // before it. The game puts it in the queue as soon as it sees the attach.
+        match rx.recv().await {
+            Some(Outgoing::Text(t)) => {
+                if !send_text(socket, t).await {
+                    return "send failed".into();
+                }
+            }
+            Some(Outgoing::Close(code, why)) => {
+                close(socket, code, why).await;
+                return why.into();
+            }
+            None => {
+                close(socket, 1000, "game over").await;
+                return "game over".into();
+            }
+        }
         loop {
             tokio::select! {
                 out = rx.recv() => match out {
@@ -167,13 +195,20 @@ impl Connection<'_> {
                             }
                         }
                         Some(Ok(Message::Ping(_) | Message::Pong(_))) => {}
-                        Some(Ok(Message::Close(_))) | None => return "client closed".into(),
+                        Some(Ok(Message::Close(_))) => {
+                            // The transport has queued its answer (the same code, or 1002 for a
+                            // code that may not be sent): flush it so the handshake completes.
+                            let _ = socket.flush().await;
+                            return "client closed".into();
+                        }
+                        None => return "client closed".into(),
                         Some(Err(e)) => {
-                            // Oversized frames end up here: the transport cannot resynchronise, so
-                            // the socket closes; the game pauses and the player may reconnect.
+                            // Oversized frames, invalid UTF-8 and protocol violations end up here:
+                            // the transport cannot resynchronise, so the socket closes with the
+                            // code that says why; the game pauses and the player may reconnect.
                             let text = e.to_string();
-                            if is_too_big(e) {
-                                close(socket, 1009, "message too big").await;
+                            if let Some((code, why)) = close_code_for(e) {
+                                close(socket, code, why).await;
                             }
                             return format!("socket error: {text}");
                         }
@@ -260,11 +295,17 @@ impl Connection<'_> {
     }
 }
 
-/// Whether a socket error is the transport's size limit.
-fn is_too_big(e: axum::Error) -> bool {
+/// The close code for a socket error, if the peer is still there to be told: 1009 for the
+/// transport's size limit, 1007 for a text frame that is not UTF-8, 1002 for a protocol violation
+/// (reserved opcodes or bits, a bad close frame, unmasked client frames).
+fn close_code_for(e: axum::Error) -> Option<(u16, &'static str)> {
+    use tokio_tungstenite::tungstenite::error::ProtocolError as P;
     use tokio_tungstenite::tungstenite::Error as WsError;
-    matches!(
-        e.into_inner().downcast_ref::<WsError>(),
-        Some(WsError::Capacity(_))
-    )
+    match e.into_inner().downcast_ref::<WsError>()? {
+        WsError::Capacity(_) => Some((1009, "message too big")),
+        WsError::Utf8(_) => Some((1007, "text frame is not valid UTF-8")),
+        WsError::Protocol(P::ResetWithoutClosingHandshake | P::SendAfterClosing) => None,
+        WsError::Protocol(_) => Some((1002, "protocol error")),
+        _ => None,
+    }
 }

@@ -96,7 +96,8 @@ async fn twelve_participants_walk_the_study_in_every_condition() {
     );
     let out = data.join("export");
     let written = tables.write_csv(&out).unwrap();
-    assert_eq!(written.len(), 5);
+    assert_eq!(written.len(), 6);
+    assert!(tables.errors.is_empty(), "{:?}", tables.errors);
 
     print_table(&tables);
 }

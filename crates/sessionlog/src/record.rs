@@ -103,7 +103,7 @@ impl Header {
 
 /// Whether step `t` must carry its state, given `state_every` (0 is read as 1) and the horizon.
 pub fn state_due(t: u32, state_every: u32, horizon: u32) -> bool {
-    (t + 1) % state_every.max(1) == 0 || t + 1 == horizon
+    (t + 1).is_multiple_of(state_every.max(1)) || t + 1 == horizon
 }
 
 /// One step: the joint action taken from state `t` and what it produced.

@@ -59,6 +59,9 @@ pub struct Config {
     /// `[prolific]`: whether Prolific's URL parameters are read.
     #[serde(default)]
     pub prolific: ProlificSection,
+    /// `[links]`: the study secret, signed entry links, per-participant completion codes.
+    #[serde(default)]
+    pub links: crate::links::LinksSection,
     /// `[tutorial]`: the practice game before training.
     #[serde(default)]
     pub tutorial: TutorialSection,
@@ -101,13 +104,23 @@ impl Default for StudySection {
 }
 
 /// `[completion]`.
-#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CompletionSection {
     /// Completion code shown on the last page (Prolific's `cc`); empty = none.
     pub code: String,
     /// Where the last page sends the participant (e.g. Prolific's completion URL); empty = nowhere.
     pub redirect_url: String,
+}
+
+/// The documented default code, also when `[completion]` is left out.
+impl Default for CompletionSection {
+    fn default() -> Self {
+        CompletionSection {
+            code: "COACH-DONE".into(),
+            redirect_url: String::new(),
+        }
+    }
 }
 
 /// `[admin]`: the admin token, given directly or (better) through an environment variable.

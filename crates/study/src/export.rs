@@ -3,7 +3,9 @@
 //! logs) without writing to it; [`Tables::write_csv`] writes one CSV per table.
 //!
 //! Every row carries `participant` and `condition` so each table stands on its own in R or pandas.
-//! A missing or unreadable log is an error naming the file, not a silently shorter table.
+//! A bad file does not stop the export: a record that does not parse, or a missing or unreadable
+//! log, becomes a row of the `errors` table naming the participant, the file and the reason, and
+//! everything else is exported as usual (so one cut-off record cannot hold the whole study hostage).
 
 use crate::record::{GameOutcome, Stage, StudyRecord};
 use crate::store::{list_participants, StoreError};
@@ -177,6 +179,17 @@ pub struct SurveyRow {
     pub at: u64,
 }
 
+/// One file the export could not use.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ErrorRow {
+    /// Participant id (the directory name).
+    pub participant: String,
+    /// The file, relative to the data directory (`participants/<id>/study.json`).
+    pub file: String,
+    /// Why it was skipped.
+    pub reason: String,
+}
+
 /// A study as tables.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Tables {
@@ -190,30 +203,46 @@ pub struct Tables {
     pub decisions: Vec<DecisionRow>,
     /// `surveys.csv`.
     pub surveys: Vec<SurveyRow>,
+    /// `errors.csv`: files that were skipped, and why.
+    pub errors: Vec<ErrorRow>,
 }
 
 /// Reads every participant of the data directory `data_dir` into tables (participants sorted by id,
-/// games in the order played). Finished games must have their log; pending and aborted ones need not.
+/// games in the order played). A record that cannot be read or parsed, and a finished game whose log
+/// is missing or unreadable, go into [`Tables::errors`]; only an unlistable directory is an error.
 pub fn tables(data_dir: &Path) -> Result<Tables, ExportError> {
     let mut t = Tables::default();
     for id in list_participants(data_dir)? {
         let dir = data_dir.join("participants").join(id.as_str());
         let path = dir.join("study.json");
+        let rel = |name: &str| format!("participants/{id}/{name}");
         let text = match std::fs::read_to_string(&path) {
             Ok(s) => s,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
-            Err(source) => return Err(ExportError::Io { path, source }),
+            Err(e) => {
+                t.error(id.as_str(), rel("study.json"), e.to_string());
+                continue;
+            }
         };
-        let record: StudyRecord = serde_json::from_str(&text).map_err(|e| ExportError::Parse {
-            path: path.clone(),
-            reason: e.to_string(),
-        })?;
-        add_record(&mut t, &record, &dir)?;
+        match serde_json::from_str::<StudyRecord>(&text) {
+            Ok(record) => add_record(&mut t, &record, &dir, &rel),
+            Err(e) => t.error(id.as_str(), rel("study.json"), e.to_string()),
+        }
     }
     Ok(t)
 }
 
-fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path) -> Result<(), ExportError> {
+impl Tables {
+    fn error(&mut self, participant: &str, file: String, reason: String) {
+        self.errors.push(ErrorRow {
+            participant: participant.to_string(),
+            file,
+            reason,
+        });
+    }
+}
+
+fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) -> String) {
     let pid = r.participant.to_string();
     let condition = r
         .condition
@@ -307,7 +336,14 @@ fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path) -> Result<(), ExportE
         // A finished game must have its log; an aborted one may have died before writing any.
         let log = dir.join(&g.log);
         if result.is_some() || (g.outcome.is_some() && log.is_file()) {
-            add_steps(t, &pid, &condition, g.human, &log)?;
+            if let Err(e) = add_steps(t, &pid, &condition, g.human, &log) {
+                let reason = match e {
+                    ExportError::Io { source, .. } => source.to_string(),
+                    ExportError::Parse { reason, .. } => reason,
+                    other => other.to_string(),
+                };
+                t.error(&pid, rel(&g.log), reason);
+            }
         }
     }
     if let Some(s) = &r.survey {
@@ -321,7 +357,6 @@ fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path) -> Result<(), ExportE
             });
         }
     }
-    Ok(())
 }
 
 /// Appends the steps of one log (a cut-off last line is tolerated, as the reader does).
@@ -374,8 +409,8 @@ fn add_steps(
 }
 
 impl Tables {
-    /// Writes `participants.csv`, `games.csv`, `steps.csv`, `decisions.csv`, `surveys.csv` into
-    /// `dir` (created if needed); returns the paths written.
+    /// Writes `participants.csv`, `games.csv`, `steps.csv`, `decisions.csv`, `surveys.csv` and
+    /// `errors.csv` into `dir` (created if needed); returns the paths written.
     pub fn write_csv(&self, dir: &Path) -> Result<Vec<PathBuf>, ExportError> {
         std::fs::create_dir_all(dir).map_err(|source| ExportError::Io {
             path: dir.to_path_buf(),
@@ -387,6 +422,7 @@ impl Tables {
             write_table(dir, "steps.csv", &self.steps)?,
             write_table(dir, "decisions.csv", &self.decisions)?,
             write_table(dir, "surveys.csv", &self.surveys)?,
+            write_table(dir, "errors.csv", &self.errors)?,
         ])
     }
 }
@@ -440,3 +476,4 @@ header!(GameRow: "participant", "condition", "kind", "game", "round", "attempt",
 header!(StepRow: "participant", "condition", "log", "t", "human_action", "robot_action", "sparse", "human_events", "robot_events");
 header!(DecisionRow: "participant", "condition", "game", "round", "attempt", "teacher_round", "observed", "role", "plan", "phase", "p_ingredients", "p_delivery", "v");
 header!(SurveyRow: "participant", "condition", "item", "answer", "at");
+header!(ErrorRow: "participant", "file", "reason");

@@ -369,7 +369,9 @@ impl Journey {
                 Some(_) => {}
             }
         }
-        let retry = matches!(outcome, GameOutcome::Aborted { .. }) && g.attempt < max_attempts;
+        // A game never started is offered again whatever the count: only play uses attempts.
+        let retry = matches!(outcome, GameOutcome::Aborted { .. })
+            && (g.attempt < max_attempts || outcome.never_started());
         g.started_ms.get_or_insert(at);
         g.ended_ms = Some(at);
         g.outcome = Some(outcome);
@@ -411,8 +413,18 @@ impl Journey {
             self.record.games.push(g);
         }
         if stage == Stage::Complete {
+            let c = &self.config;
+            let code = if c.links.per_participant_codes && !c.links.secret.is_empty() {
+                crate::links::completion_code(
+                    &c.completion.code,
+                    &c.links.secret,
+                    self.record.participant.as_str(),
+                )
+            } else {
+                c.completion.code.clone()
+            };
             self.record.completion = Some(Completion {
-                code: self.config.completion.code.clone(),
+                code,
                 redirect_url: self.config.completion.redirect_url.clone(),
                 at,
             });

@@ -14,6 +14,7 @@
 //! - [`journey`]: the state machine over a record ([`Journey::advance`]); [`request`]: the
 //!   [`GameRequest`] it hands the server for each game.
 //! - [`observe`]: a finished game's log to the outcome the journey records (v for training rounds).
+//! - [`links`]: signed entry links and per-participant completion codes (HMAC with the study secret).
 //! - [`assign`]: the pure balanced [`Assigner`]; [`store`]: the data directory ([`StudyStore`]).
 //! - [`export`]: the data directory to CSV tables ([`export::tables`]).
 //!
@@ -27,6 +28,7 @@ pub mod assign;
 pub mod config;
 pub mod export;
 pub mod journey;
+pub mod links;
 pub mod observe;
 pub mod participant;
 pub mod record;

@@ -202,6 +202,18 @@ pub enum GameOutcome {
     },
 }
 
+/// How an aborted game's reason starts when the participant never started it (0 steps played):
+/// such a game is offered again without using up an attempt, so leaving before `start` cannot
+/// skip a game.
+pub const NOT_STARTED: &str = "not_started: ";
+
+impl GameOutcome {
+    /// Whether this is an abort of a game that was never started (see [`NOT_STARTED`]).
+    pub fn never_started(&self) -> bool {
+        matches!(self, GameOutcome::Aborted { reason } if reason.starts_with(NOT_STARTED))
+    }
+}
+
 /// The figures of a finished game (see [`crate::observe::game_result`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GameResult {

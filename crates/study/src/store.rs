@@ -115,6 +115,9 @@ impl StudyStore {
             .open(&lock_path)
             .map_err(io(&lock_path))?;
         lock_exclusive(&lock, &lock_path)?;
+        // Temp files of saves that never finished (a crash or a full disk): the renamed-to files
+        // are intact, so the leftovers are debris. Only this process writes here now (the lock).
+        remove_temp_files(&participants);
         let log_path = root.join("assignments.jsonl");
         let (counts, by_participant) = read_assignments(&log_path, &config)?;
         let file = OpenOptions::new()
@@ -195,13 +198,22 @@ impl StudyStore {
             path: tmp.clone(),
             reason: e.to_string(),
         })?;
-        let mut f = File::create(&tmp).map_err(io(&tmp))?;
-        f.write_all(text.as_bytes()).map_err(io(&tmp))?;
-        f.write_all(b"\n").map_err(io(&tmp))?;
-        f.sync_all().map_err(io(&tmp))?;
-        drop(f);
+        let written = (|| {
+            let mut f = File::create(&tmp)?;
+            f.write_all(text.as_bytes())?;
+            f.write_all(b"\n")?;
+            f.sync_all()
+        })();
+        if let Err(e) = written {
+            // A full disk: the old record stays, and so must nothing else.
+            let _ = std::fs::remove_file(&tmp);
+            return Err(io(&tmp)(e));
+        }
         let path = dir.join("study.json");
-        std::fs::rename(&tmp, &path).map_err(io(&path))?;
+        if let Err(e) = std::fs::rename(&tmp, &path) {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(io(&path)(e));
+        }
         sync_dir(&dir)
     }
 
@@ -279,6 +291,25 @@ pub(crate) fn list_participants(root: &Path) -> Result<Vec<ParticipantId>, Store
         .collect();
     ids.sort();
     Ok(ids)
+}
+
+/// Removes `.study.json.tmp*` and `.access.key.tmp` from every participant directory.
+fn remove_temp_files(participants: &Path) {
+    let Ok(dirs) = std::fs::read_dir(participants) else {
+        return;
+    };
+    for dir in dirs.flatten() {
+        let Ok(files) = std::fs::read_dir(dir.path()) else {
+            continue;
+        };
+        for f in files.flatten() {
+            let name = f.file_name();
+            let name = name.to_string_lossy();
+            if name.starts_with(".study.json.tmp") || name == ".access.key.tmp" {
+                let _ = std::fs::remove_file(f.path());
+            }
+        }
+    }
 }
 
 /// A poisoned mutex still guards consistent data here (every critical section either completes its

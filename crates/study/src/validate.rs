@@ -145,6 +145,7 @@ fn check_games(c: &Config, layout_dirs: &[PathBuf]) -> Check {
         }
         let layout =
             layouts::find(name, layout_dirs).map_err(|e| (field.to_string(), e.to_string()))?;
+        layouts::check_served_size(&layout).map_err(|e| (field.to_string(), e))?;
         let k = Kitchen::new(layout).map_err(|e| (field.to_string(), e.to_string()))?;
         if k.num_players() != 2 {
             return Err((
@@ -155,8 +156,12 @@ fn check_games(c: &Config, layout_dirs: &[PathBuf]) -> Check {
         kitchens.insert(name.to_string(), k.clone());
         Ok(k)
     };
+    // `plan:`/`onnx:` robots are read and checked now (paths relative to the working directory), so
+    // a bad policy file is refused before the study starts. The horizon only sets the lossless
+    // urgency channel, which does not affect whether a policy fits.
+    let read = |path: &str| std::fs::read(path).map_err(|e| e.to_string());
     let robot = |field: &str, name: &str, k: &Kitchen| -> Check {
-        bots::build(name, k)
+        bots::build_with(name, k, 400, &read)
             .map(|_| ())
             .map_err(|e| (field.to_string(), e.to_string()))
     };

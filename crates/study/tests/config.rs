@@ -36,6 +36,53 @@ fn minimal_file_takes_section_defaults() {
         ["expert-delivery", "expert-ingredients"]
     );
     assert!(c.survey.is_empty());
+    assert_eq!(
+        c.completion.code, "COACH-DONE",
+        "the documented default code, also without [completion]"
+    );
+}
+
+#[test]
+fn a_layout_over_the_size_bound_is_refused_naming_the_field() {
+    let dir = std::env::temp_dir().join(format!("coach-big-layout-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("huge.layout");
+    std::fs::write(&path, big_layout(40, 40)).unwrap();
+    let text = DEFAULT_TOML.replacen(
+        "layout = \"teaching_kitchen\"\ngames = 5",
+        &format!("layout = {:?}\ngames = 5", path.display().to_string()),
+        1,
+    );
+    let e = Config::parse("big.toml", &text).unwrap_err().to_string();
+    assert!(
+        e.contains("training.layout") && e.contains("1600 cells"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An open `w`×`h` kitchen: counters around, a pot, onions, dishes and a serving spot on the edge.
+pub fn big_layout(w: usize, h: usize) -> String {
+    let mut rows = Vec::new();
+    for y in 0..h {
+        let row: String = (0..w)
+            .map(|x| match (x, y) {
+                (1, 0) => 'P',
+                (2, 0) => 'O',
+                (3, 0) => 'D',
+                (4, 0) => 'S',
+                (1, 1) => '1',
+                (2, 1) => '2',
+                _ if x == 0 || y == 0 || x == w - 1 || y == h - 1 => 'X',
+                _ => ' ',
+            })
+            .collect();
+        rows.push(row);
+    }
+    format!(
+        "{{\n\"grid\": \"\"\"{}\"\"\",\n\"start_all_orders\": [{{\"ingredients\": [\"onion\", \"onion\", \"onion\"]}}],\n}}\n",
+        rows.join("\n")
+    )
 }
 
 /// (what to replace in the default, replacement, expected text of the error)

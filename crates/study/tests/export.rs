@@ -132,7 +132,8 @@ fn tables_gather_a_synthetic_study() {
 
     let out = Scratch::new("csv");
     let paths = t.write_csv(&out.0).unwrap();
-    assert_eq!(paths.len(), 5);
+    assert_eq!(paths.len(), 6);
+    assert!(t.errors.is_empty(), "{:?}", t.errors);
     let games = std::fs::read_to_string(out.0.join("games.csv")).unwrap();
     assert_eq!(games.lines().count(), 13);
     assert!(games.starts_with("participant,condition,kind,game,round,attempt,log,"));
@@ -151,6 +152,7 @@ fn tables_gather_a_synthetic_study() {
         "steps.csv",
         "decisions.csv",
         "surveys.csv",
+        "errors.csv",
     ] {
         let full = std::fs::read_to_string(out.0.join(name)).unwrap();
         let bare = std::fs::read_to_string(out2.0.join(name)).unwrap();
@@ -159,7 +161,7 @@ fn tables_gather_a_synthetic_study() {
 }
 
 #[test]
-fn a_finished_game_without_its_log_is_an_error() {
+fn a_finished_game_without_its_log_is_listed_in_errors() {
     let dir = Scratch::new("export-missing");
     let store = StudyStore::open(&dir.0, Arc::new(Config::embedded().unwrap())).unwrap();
     let mut j = store.enter(&entry("dave"), 1).unwrap();
@@ -185,6 +187,47 @@ fn a_finished_game_without_its_log_is_an_error() {
     )
     .unwrap();
     store.save(&j).unwrap();
-    let err = export::tables(&dir.0).unwrap_err().to_string();
-    assert!(err.contains("tutorial.1.jsonl"), "{err}");
+    let t = export::tables(&dir.0).unwrap();
+    assert_eq!(t.participants.len(), 1, "the participant is still exported");
+    assert_eq!(
+        t.games.len(),
+        2,
+        "the finished tutorial and the pending round"
+    );
+    assert_eq!(t.errors.len(), 1, "{:?}", t.errors);
+    assert_eq!(t.errors[0].participant, "dave");
+    assert_eq!(t.errors[0].file, "participants/dave/tutorial.1.jsonl");
+}
+
+#[test]
+fn a_corrupt_record_is_listed_and_the_others_are_exported() {
+    let dir = Scratch::new("export-corrupt");
+    let store = StudyStore::open(&dir.0, Arc::new(Config::embedded().unwrap())).unwrap();
+    for id in ["erin", "frank", "gina"] {
+        let mut j = store.enter(&entry(id), 1).unwrap();
+        j.advance(Event::Begin, 2).unwrap();
+        store.save(&j).unwrap();
+    }
+    drop(store);
+    let record = dir.0.join("participants/frank/study.json");
+    let text = std::fs::read_to_string(&record).unwrap();
+    std::fs::write(&record, &text[..text.len() / 2]).unwrap();
+    let t = export::tables(&dir.0).expect("the export carries on past a corrupt record");
+    let ids: Vec<&str> = t
+        .participants
+        .iter()
+        .map(|p| p.participant.as_str())
+        .collect();
+    assert_eq!(ids, ["erin", "gina"]);
+    assert_eq!(t.errors.len(), 1, "{:?}", t.errors);
+    assert_eq!(t.errors[0].participant, "frank");
+    assert_eq!(t.errors[0].file, "participants/frank/study.json");
+    assert!(t.errors[0].reason.contains("EOF"), "{}", t.errors[0].reason);
+    let out = Scratch::new("export-corrupt-csv");
+    t.write_csv(&out.0).unwrap();
+    let errors = std::fs::read_to_string(out.0.join("errors.csv")).unwrap();
+    assert!(
+        errors.starts_with("participant,file,reason\nfrank,participants/frank/study.json,"),
+        "{errors}"
+    );
 }

@@ -152,3 +152,30 @@ fn a_log_naming_an_unknown_condition_is_refused() {
         "{err}"
     );
 }
+
+#[test]
+fn temp_files_of_unfinished_saves_are_removed_at_open() {
+    let dir = Scratch::new("store-tmp");
+    let store = StudyStore::open(&dir.0, config()).unwrap();
+    let j = store.enter(&entry("hana"), 1).unwrap();
+    drop(store);
+    let pdir = dir.0.join("participants/hana");
+    for junk in [".study.json.tmp0", ".study.json.tmp17", ".access.key.tmp"] {
+        std::fs::write(pdir.join(junk), "half").unwrap();
+    }
+    let store = StudyStore::open(&dir.0, config()).unwrap();
+    let mut left: Vec<String> = std::fs::read_dir(&pdir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["study.json"]);
+    assert_eq!(
+        store
+            .load(&j.record().participant)
+            .unwrap()
+            .unwrap()
+            .record(),
+        j.record()
+    );
+}

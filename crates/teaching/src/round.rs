@@ -12,7 +12,7 @@ use bots::{Agent, Rng};
 use kitchen::{Kitchen, Tile};
 use rand::SeedableRng;
 use std::collections::HashMap;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 /// Reference games averaged in the denominator of v when a round does not say otherwise.
 pub const REFERENCE_SEEDS: u32 = 5;
@@ -154,15 +154,34 @@ struct RefKey {
 }
 
 /// Reference games by (layout, agents per seat, horizon, seed); shareable across threads.
-#[derive(Debug, Default)]
+#[derive(Default)]
 pub struct ReferenceCache {
     games: Mutex<HashMap<RefKey, GameTotals>>,
+    /// Reads the files of `plan:`/`onnx:` robots (none without [`ReferenceCache::with_files`]).
+    files: Option<Arc<dyn bots::Resources + Send>>,
+}
+
+impl std::fmt::Debug for ReferenceCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ReferenceCache")
+            .field("games", &self.len())
+            .field("files", &self.files.is_some())
+            .finish()
+    }
 }
 
 impl ReferenceCache {
-    /// An empty cache.
+    /// An empty cache; its robots are `bots` names only.
     pub fn new() -> ReferenceCache {
         ReferenceCache::default()
+    }
+
+    /// An empty cache whose robots may also be `plan:FILE` / `onnx:PATH`, read through `files`.
+    pub fn with_files(files: Arc<dyn bots::Resources + Send>) -> ReferenceCache {
+        ReferenceCache {
+            files: Some(files),
+            ..ReferenceCache::default()
+        }
     }
 
     /// Number of cached games.
@@ -195,7 +214,17 @@ impl ReferenceCache {
         }
         let mut bots: Vec<Box<dyn Agent>> = agents
             .iter()
-            .map(|n| build_bot(n, kitchen))
+            .map(|n| match &self.files {
+                Some(files) if n.starts_with("plan:") || n.starts_with("onnx:") => {
+                    bots::build_with(n, kitchen, horizon as u32, files.as_ref()).map_err(|e| {
+                        TeachingError::Bot {
+                            name: n.to_string(),
+                            why: e.to_string(),
+                        }
+                    })
+                }
+                _ => build_bot(n, kitchen),
+            })
             .collect::<Result<_, _>>()?;
         let mut rng = Rng::seed_from_u64(seed);
         let totals = play(kitchen, &mut bots, horizon, &mut rng)?;

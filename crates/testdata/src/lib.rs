@@ -55,3 +55,37 @@ pub fn require_tool(tool: &str, why: &str) -> bool {
     eprintln!("skipping: {msg}");
     false
 }
+
+/// The Python interpreter (`COACH_PYTHON`, else `python3`) after running the probe `code` with it, and
+/// what the probe printed; `None` (after printing why) when the probe fails outside CI.
+///
+/// Panics when the probe fails and `CI` is set. `why` says what the test needs Python for.
+pub fn python_probe(code: &str, why: &str) -> Option<(String, String)> {
+    let py = std::env::var("COACH_PYTHON").unwrap_or_else(|_| "python3".into());
+    let failure = match std::process::Command::new(&py).args(["-c", code]).output() {
+        Ok(o) if o.status.success() => {
+            return Some((py, String::from_utf8_lossy(&o.stdout).trim().to_string()))
+        }
+        Ok(o) => String::from_utf8_lossy(&o.stderr)
+            .lines()
+            .last()
+            .unwrap_or("")
+            .to_string(),
+        Err(e) => e.to_string(),
+    };
+    let msg = format!(
+        "`{py}` cannot run `{code}` ({failure}): {why}; install tests/python/requirements.txt into a \
+         venv (as .ci/run does) and set COACH_PYTHON to its python"
+    );
+    if std::env::var_os("CI").is_some() {
+        panic!("{msg} (CI is set, so this is a failure)");
+    }
+    eprintln!("skipping: {msg}");
+    None
+}
+
+/// The Python interpreter if it imports `modules` (comma-separated, as in an `import` line); see
+/// [`python_probe`].
+pub fn python(modules: &str, why: &str) -> Option<String> {
+    python_probe(&format!("import {modules}"), why).map(|(py, _)| py)
+}

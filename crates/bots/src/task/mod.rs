@@ -14,7 +14,8 @@
 //! kitchens where a counter is a shortcut between the dispenser side and the pot side (see
 //! [`map::Map::stage`]) the ingredients expert stocks several ingredients on it, walks round once and
 //! feeds the pot from the counter. All bots move with [`nav`]: other players are obstacles, the less
-//! urgent player yields in corridors, and a stuck detector makes a random unsticking move.
+//! urgent player yields in corridors, a stuck detector makes a random unsticking move, and a bot
+//! that keeps wanting a cell someone else holds backs off out of their way ([`crate::backoff`]).
 
 mod decide;
 mod facts;
@@ -118,6 +119,29 @@ impl Agent for TaskBot {
     fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
         let player = &state.players[me];
         self.nav.observe(player.pos);
+        let a = self.choose(kitchen, state, me, rng);
+        self.nav.backoff.acted(state, me, a);
+        a
+    }
+
+    fn reset(&mut self) {
+        self.nav.reset();
+        self.phase = Phase::Stock;
+        self.handed.clear();
+        self.set_down.clear();
+        self.avoid.clear();
+        self.partner_ignores_staging = false;
+        self.last_feature.set(None);
+    }
+}
+
+impl TaskBot {
+    /// This step's action (see [`Agent::act`]).
+    fn choose(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+        let player = &state.players[me];
+        if let Some(a) = self.nav.backoff.active(kitchen, state, me) {
+            return a;
+        }
         let intent = self.decide(kitchen, state, me);
         match intent {
             Intent::Use { feature, at } => {
@@ -142,15 +166,5 @@ impl Agent for TaskBot {
                     .go_to_cell(&self.map, kitchen, state, me, spot, rng)
             }
         }
-    }
-
-    fn reset(&mut self) {
-        self.nav.reset();
-        self.phase = Phase::Stock;
-        self.handed.clear();
-        self.set_down.clear();
-        self.avoid.clear();
-        self.partner_ignores_staging = false;
-        self.last_feature.set(None);
     }
 }

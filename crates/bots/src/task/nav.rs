@@ -1,7 +1,15 @@
 //! Getting to a goal without walking into the partner: BFS over floor cells with other players as
-//! obstacles, a fallback to the reference path, yielding in corridors and a stuck detector.
+//! obstacles, a fallback to the reference path, yielding in corridors, a stuck detector, and
+//! [`crate::backoff`]: after three steps of wanting the cell someone else stands in (or is stepping
+//! into), the bot backs off to a cell off their way and waits for them to pass. Before back-off,
+//! these bots deadlocked against a person who does not yield: the yielding rule gave way only to a
+//! *more urgent* player (by held item, then seat), so a bot carrying a dish waited for an
+//! empty-handed person forever, and the stuck detector's random one-step moves just shuttled it back
+//! and forth in front of them. A person who stands still through two back-offs is walked round if
+//! there is any way round (no detour limit).
 
 use super::map::Map;
+use crate::backoff::BackOff;
 use crate::greedy::unstuck_action;
 use crate::planner::NodeId;
 use crate::Rng;
@@ -31,6 +39,8 @@ pub struct Nav {
     history: [Option<Pos>; 4],
     /// Last parking spot, kept while it stays free so idle bots do not chase a moving target.
     parked: Option<Pos>,
+    /// Backing off from someone who blocks the way.
+    pub backoff: BackOff,
 }
 
 /// The planner cell indices of every player but `me` (players off the floor grid are left out).
@@ -87,6 +97,7 @@ impl Nav {
         self.wanted_move = false;
         self.history = [None; 4];
         self.parked = None;
+        self.backoff.reset();
     }
 
     /// Cell BFS from `target` over floor; cells in `blocked` are walls. Writes into `out`.
@@ -189,24 +200,43 @@ impl Nav {
             };
         }
         let blocked = self.dist_blocked[mc];
-        if blocked != FAR && blocked <= free + DETOUR_SLACK {
+        // Round someone who does not move, however long the way round.
+        let slack = if self.backoff.stubborn(state).is_some() {
+            FAR / 2
+        } else {
+            DETOUR_SLACK
+        };
+        if blocked != FAR && blocked <= free.saturating_add(slack) {
             let step = self.descend(map, player.pos, true, &others);
+            // The target cell itself is taken, and we stand next to it: wanting it is pressing.
+            if step == Action::Stay && free == 1 {
+                if let Some(a) = self.backoff.pressing(kitchen, state, me, target) {
+                    return a;
+                }
+            }
             // Two players trying to enter the same cell collide and neither moves; after one such
             // bump the less urgent one lets the other in.
             if let Some(d) = step.direction() {
                 let ahead = player.pos.step(d);
+                if let Some(a) = self.backoff.pressing(kitchen, state, me, ahead) {
+                    return a;
+                }
                 if self.gives_way(state, me, ahead) {
                     return Action::Stay;
                 }
             }
             return step;
         }
-        // The way is through another player: the less urgent one steps aside, the other waits.
+        // The way is through another player: the less urgent one steps aside, the other waits;
+        // whoever keeps wanting the cell someone else holds backs off.
         let next = self.descend(map, player.pos, false, &[]);
         let Some(d) = next.direction() else {
             return Action::Stay;
         };
         let ahead = player.pos.step(d);
+        if let Some(a) = self.backoff.pressing(kitchen, state, me, ahead) {
+            return a;
+        }
         match state.players.iter().position(|o| o.pos == ahead) {
             None if self.gives_way(state, me, ahead) => Action::Stay,
             None => next,
@@ -226,7 +256,8 @@ impl Nav {
     }
 
     /// Whether a more urgent player next to `ahead` is facing it (about to step in): then we do not
-    /// contest the cell, since two players entering one cell collide and neither moves.
+    /// contest the cell, since two players entering one cell collide and neither moves. One who
+    /// has stood so idle while the cell was free is not about to step in ([`BackOff::may_enter`]).
     fn gives_way(&self, state: &State, me: usize, ahead: Pos) -> bool {
         let player = &state.players[me];
         state.players.iter().enumerate().any(|(j, o)| {
@@ -235,6 +266,7 @@ impl Nav {
                 && o.pos.step(o.facing) == ahead
                 && (urgency(player.held), std::cmp::Reverse(me))
                     < (urgency(o.held), std::cmp::Reverse(j))
+                && self.backoff.may_enter(state, j, ahead)
         })
     }
 

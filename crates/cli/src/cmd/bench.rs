@@ -35,6 +35,8 @@ pub enum Which {
     Teacher(super::bench_teacher::Args),
     /// Bot-pair playing speed and motion-planner build time.
     Bots(super::bench_bots::Args),
+    /// Observation encodings per second (lossless or featurized), beside the Python reference.
+    Encode(super::bench_encode::Args),
 }
 
 /// Arguments of `coach bench kitchen`.
@@ -66,6 +68,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Which::Kitchen(a) => run_kitchen(a),
         Which::Teacher(a) => super::bench_teacher::run(a),
         Which::Bots(a) => super::bench_bots::run(a),
+        Which::Encode(a) => super::bench_encode::run(a),
     }
 }
 

@@ -3,13 +3,16 @@
 //! Games are played with `bots::run_episode` in episodes of 400 steps (the reference horizon) from the
 //! layout's start state, so agent resets and the runner's per-step bookkeeping are in the timing. The
 //! planner build time is the median over many builds of the reference planner (`MotionPlanner::new`
-//! with no counter goals, as the greedy agent uses it).
+//! with no counter goals, as the greedy agent uses it). Every `act` call is timed (one clock read
+//! before and after, about 20 ns each), giving each agent's p50/p99 decision latency; agents may be
+//! `onnx:PATH` policies (write example ones with `coach policy example`).
 
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::Context;
 use bots::{Agent, MotionPlanner, Rng};
-use kitchen::Kitchen;
+use kitchen::{Action, Kitchen, State};
 use rand::SeedableRng;
 
 use super::bench::{print_figures, quantile};
@@ -24,7 +27,7 @@ pub struct Args {
     /// The layout.
     #[command(flatten)]
     pub layout: LayoutArgs,
-    /// Comma-separated agent names, one per player (see `bots::NAMES`).
+    /// Comma-separated agent names, one per player (see `bots::NAMES`; also `plan:FILE`, `onnx:PATH`).
     #[arg(long, default_value = "greedy,greedy")]
     pub agents: String,
     /// Total steps to play.
@@ -44,7 +47,7 @@ pub struct Args {
 /// Runs the benchmark.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let kitchen = a.layout.load(false)?;
-    let names: Vec<&str> = a.agents.split(',').map(str::trim).collect();
+    let names = super::play::split_agents(&a.agents);
     anyhow::ensure!(
         names.len() == kitchen.num_players(),
         "--agents names {} agents but layout {} has {} players",
@@ -52,9 +55,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         kitchen.layout().name,
         kitchen.num_players()
     );
+    let files = super::play::files();
+    let capacity = a.steps.min(10_000_000) as usize;
+    let logs: Vec<Arc<Mutex<Vec<f64>>>> = names
+        .iter()
+        .map(|_| Arc::new(Mutex::new(Vec::with_capacity(capacity))))
+        .collect();
     let mut agents: Vec<Box<dyn Agent>> = names
         .iter()
-        .map(|n| bots::build(n, &kitchen).with_context(|| format!("agent {n:?}")))
+        .zip(&logs)
+        .map(|(n, log)| {
+            let inner = bots::build_with(n, &kitchen, EPISODE as u32, &files)
+                .with_context(|| format!("agent {n:?}"))?;
+            Ok(Box::new(Timed {
+                inner,
+                ns: Arc::clone(log),
+            }) as Box<dyn Agent>)
+        })
         .collect::<anyhow::Result<_>>()?;
 
     let build_us = planner_build_us(&kitchen, a.builds.max(1));
@@ -79,11 +96,41 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let seconds = start.elapsed().as_secs_f64();
     std::hint::black_box(sparse);
     let rate = played as f64 / seconds;
+    for ag in agents.iter_mut() {
+        if let Some(why) = ag.take_failure() {
+            anyhow::bail!("an agent fell back to STAY: {why}");
+        }
+    }
+    let latency: Vec<serde_json::Value> = names
+        .iter()
+        .zip(&logs)
+        .map(|(n, log)| {
+            let mut ns = std::mem::take(&mut *log.lock().expect("lock"));
+            serde_json::json!({
+                "agent": n,
+                "calls": ns.len(),
+                "p50_us": if ns.is_empty() { f64::NAN } else { quantile(&mut ns, 0.5) / 1e3 },
+                "p99_us": if ns.is_empty() { f64::NAN } else { quantile(&mut ns, 0.99) / 1e3 },
+            })
+        })
+        .collect();
+    let latency_text: Vec<String> = latency
+        .iter()
+        .map(|l| {
+            format!(
+                "{} p50 {:.2} us, p99 {:.2} us",
+                l["agent"].as_str().unwrap_or(""),
+                l["p50_us"].as_f64().unwrap_or(f64::NAN),
+                l["p99_us"].as_f64().unwrap_or(f64::NAN)
+            )
+        })
+        .collect();
     print_figures(
         a.json,
         serde_json::json!({
             "layout": kitchen.layout().name, "agents": a.agents, "steps": played,
             "seconds": seconds, "steps_per_sec": rate, "planner_build_us": build_us,
+            "decision_latency": latency,
         }),
         || {
             format!(
@@ -94,10 +141,36 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 rate / 1e6,
                 sparse * EPISODE as f64 / played.max(1) as f64,
                 a.builds.max(1),
-            )
+            ) + &format!("; decision latency: {}", latency_text.join("; "))
         },
     );
     Ok(())
+}
+
+/// An agent whose every decision is timed, in nanoseconds.
+struct Timed {
+    inner: Box<dyn Agent>,
+    ns: Arc<Mutex<Vec<f64>>>,
+}
+
+impl Agent for Timed {
+    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+        let t = Instant::now();
+        let a = self.inner.act(kitchen, state, me, rng);
+        let ns = t.elapsed().as_nanos() as f64;
+        if let Ok(mut v) = self.ns.lock() {
+            v.push(ns);
+        }
+        a
+    }
+
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    fn take_failure(&mut self) -> Option<String> {
+        self.inner.take_failure()
+    }
 }
 
 /// Median wall time of building the reference motion planner, in microseconds.

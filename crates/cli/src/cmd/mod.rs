@@ -2,14 +2,19 @@
 
 pub mod bench;
 pub mod bench_bots;
+pub mod bench_encode;
 pub mod bench_teacher;
 pub mod demo;
+pub mod encode;
 pub mod export;
 pub mod loadtest;
 pub mod play;
+pub mod policy;
+pub mod pool;
 pub mod replay;
 pub mod rollout;
 pub mod serve;
 pub mod study;
 pub mod teach_sim;
 pub mod teacher;
+pub mod train_bc;

@@ -1,21 +1,20 @@
 //! `coach play`: bot-against-bot episodes, written as session logs.
 //!
-//! Episodes run in parallel (one scoped thread per core, pulling episode indices from a shared
-//! counter), but everything that reaches a file or stdout is independent of scheduling: episode `i`
+//! Episodes run in parallel on the cli's worker pool (`pool.rs`: one scoped thread per core,
+//! pulling episode indices in order; the first error stops it), but everything that reaches a file or stdout is independent of scheduling: episode `i`
 //! is seeded from `(seed, i)` alone, each log is written by the thread that plays it, and summaries are
 //! printed in episode order. So the same arguments give byte-identical logs and the same output.
 
 use anyhow::{bail, Context};
 use bots::{Agent, Rng};
 use indicatif::{ProgressBar, ProgressStyle};
-use kitchen::{Action, Kitchen};
+use kitchen::Kitchen;
 use rand::SeedableRng;
 use sessionlog::{Dynamics, Header, LayoutSource, Map, Recorder};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// Arguments.
@@ -25,7 +24,8 @@ pub struct Args {
     #[arg(long)]
     layout: String,
     /// One agent per player, comma-separated: a bot name (`greedy`, `random`, ... with optional
-    /// `:key=value,...` parameters) or `plan:FILE` (a JSON list of actions).
+    /// `:key=value,...` parameters), `plan:FILE` (a JSON list of actions) or `onnx:PATH` (a policy,
+    /// options after `?`: `onnx:bc.onnx?sample=argmax&temp=0.5`; docs/policies.md).
     #[arg(long)]
     agents: String,
     /// Cooking starts by itself at three ingredients (the reference's `old_dynamics=True`).
@@ -54,13 +54,17 @@ pub struct Args {
     threads: Option<usize>,
 }
 
-/// How one player is built.
-#[derive(Clone)]
-enum AgentSpec {
-    /// A name for `bots::build`.
-    Bot(String),
-    /// A fixed plan read from a file.
-    Plan(Vec<Action>),
+/// How `plan:` and `onnx:` files are read: from disk, relative to the working directory.
+pub fn read_file(path: &str) -> Result<Vec<u8>, String> {
+    std::fs::read(path).map_err(|e| e.to_string())
+}
+
+/// A file reader that parses each policy once (shared by every episode).
+pub type Files = bots::Cached<bots::FileReader>;
+
+/// A fresh [`Files`].
+pub fn files() -> Files {
+    bots::Cached::new(read_file as bots::FileReader)
 }
 
 /// The seed of episode `i`: `seed` for episode 0, then steps of the golden-ratio constant (the
@@ -71,7 +75,7 @@ pub fn episode_seed(seed: u64, i: usize) -> u64 {
 
 /// Splits `--agents`; a piece with `=` and no `:` continues the previous agent's parameters, so
 /// `greedy:hl_temp=1,ll_temp=2,random` is two agents.
-fn split_agents(arg: &str) -> Vec<String> {
+pub fn split_agents(arg: &str) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     for piece in arg.split(',') {
         match out.last_mut() {
@@ -85,23 +89,14 @@ fn split_agents(arg: &str) -> Vec<String> {
     out
 }
 
-fn agent_spec(name: &str, kitchen: &Kitchen) -> anyhow::Result<AgentSpec> {
-    if let Some(path) = name.strip_prefix("plan:") {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading plan file {path}"))?;
-        let plan = bots::parse_plan(&text).with_context(|| format!("plan file {path}"))?;
-        return Ok(AgentSpec::Plan(plan));
-    }
-    // Build once now so a bad name fails before any thread starts.
-    bots::build(name, kitchen).with_context(|| format!("agent {name:?}"))?;
-    Ok(AgentSpec::Bot(name.to_string()))
-}
-
-fn build(spec: &AgentSpec, kitchen: &Kitchen) -> anyhow::Result<Box<dyn Agent>> {
-    Ok(match spec {
-        AgentSpec::Bot(name) => bots::build(name, kitchen)?,
-        AgentSpec::Plan(plan) => Box::new(bots::FixedPlan::new(plan.clone())),
-    })
+/// Builds player `name` (`plan:FILE`, `onnx:PATH?...` or a bot name) for episodes of `horizon`.
+fn build(
+    name: &str,
+    kitchen: &Kitchen,
+    horizon: u32,
+    files: &Files,
+) -> anyhow::Result<Box<dyn Agent>> {
+    bots::build_with(name, kitchen, horizon, files).with_context(|| format!("agent {name:?}"))
 }
 
 /// The log path of episode `i` of `n`.
@@ -119,7 +114,7 @@ struct Plan<'a> {
     args: &'a Args,
     kitchen: &'a Kitchen,
     names: &'a [String],
-    specs: &'a [AgentSpec],
+    files: &'a Files,
     dynamics: Dynamics,
 }
 
@@ -152,9 +147,9 @@ fn play_one(p: &Plan, i: usize, bar: &ProgressBar) -> anyhow::Result<String> {
     let mut rec = Recorder::new(BufWriter::new(file), &header)
         .with_context(|| format!("writing {}", path.display()))?;
     let mut agents = p
-        .specs
+        .names
         .iter()
-        .map(|s| build(s, p.kitchen))
+        .map(|n| build(n, p.kitchen, args.horizon, p.files))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let mut rng = Rng::seed_from_u64(seed);
     let mut failed: Option<std::io::Error> = None;
@@ -173,6 +168,11 @@ fn play_one(p: &Plan, i: usize, bar: &ProgressBar) -> anyhow::Result<String> {
     );
     if let Some(e) = failed {
         return Err(e).with_context(|| format!("writing {}", path.display()));
+    }
+    for (n, a) in p.names.iter().zip(agents.iter_mut()) {
+        if let Some(why) = a.take_failure() {
+            bail!("episode {i}: agent {n:?} fell back to STAY: {why}");
+        }
     }
     rec.finish("horizon")
         .with_context(|| format!("writing {}", path.display()))?;
@@ -214,10 +214,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             kitchen.num_players()
         );
     }
-    let specs = names
-        .iter()
-        .map(|n| agent_spec(n, &kitchen))
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    // Build once now so a bad name or file fails before any thread starts.
+    let files = files();
+    for n in &names {
+        build(n, &kitchen, args.horizon, &files)?;
+    }
     if args.episodes > 1 {
         std::fs::create_dir_all(&args.out)
             .with_context(|| format!("creating directory {}", args.out.display()))?;
@@ -230,50 +231,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         ProgressBar::hidden()
     };
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let workers = args.threads.unwrap_or(cores).clamp(1, args.episodes);
     let plan = Plan {
         args: &args,
         kitchen: &kitchen,
         names: &names,
-        specs: &specs,
+        files: &files,
         dynamics,
     };
-    let next = AtomicUsize::new(0);
     // Finished summaries wait here until every earlier episode has printed.
     let printer = Mutex::new((0usize, BTreeMap::<usize, String>::new()));
-    let first_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    std::thread::scope(|s| {
-        for _ in 0..workers {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::SeqCst);
-                if i >= args.episodes || first_error.lock().expect("lock").is_some() {
-                    break;
-                }
-                match play_one(&plan, i, &bar) {
-                    Ok(line) => {
-                        let mut pr = printer.lock().expect("lock");
-                        pr.1.insert(i, line);
-                        while let Some(line) = {
-                            let k = pr.0;
-                            pr.1.remove(&k)
-                        } {
-                            bar.suspend(|| println!("{line}"));
-                            pr.0 += 1;
-                        }
-                    }
-                    Err(e) => {
-                        first_error.lock().expect("lock").get_or_insert(e);
-                        break;
-                    }
-                }
-            });
+    let played = super::pool::run(args.episodes, args.threads, |i| {
+        let line = play_one(&plan, i, &bar)?;
+        let mut pr = printer.lock().expect("lock");
+        pr.1.insert(i, line);
+        while let Some(line) = {
+            let k = pr.0;
+            pr.1.remove(&k)
+        } {
+            bar.suspend(|| println!("{line}"));
+            pr.0 += 1;
         }
+        Ok(())
     });
     bar.finish_and_clear();
-    if let Some(e) = first_error.into_inner().expect("lock") {
-        return Err(e);
-    }
+    played?;
     Ok(())
 }
 

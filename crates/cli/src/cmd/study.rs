@@ -22,6 +22,24 @@ enum Sub {
         #[arg(long = "layout-dir")]
         layout_dirs: Vec<PathBuf>,
     },
+    /// Print a participant's signed entry query (`participant=ID&sig=...`, `[links] signed`).
+    Link {
+        /// The participant id.
+        id: String,
+        /// The study file (the embedded default without it); the secret is its `[links]` one.
+        #[arg(long)]
+        study: Option<PathBuf>,
+    },
+    /// Check a completion code against a participant id (`[links] per_participant_codes`).
+    VerifyCode {
+        /// The participant id.
+        id: String,
+        /// The code they reported.
+        code: String,
+        /// The study file (the embedded default without it).
+        #[arg(long)]
+        study: Option<PathBuf>,
+    },
     /// Write a study data directory's tables (participants, games, steps, decisions, surveys) as CSV.
     Export {
         /// The data directory (`coach serve --data`, default ./data).
@@ -41,6 +59,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Ok(())
         }
         Sub::Export { data, out_dir } => export_tables(&data, &out_dir),
+        Sub::Link { id, study } => {
+            let (_, secret) = with_secret(study.as_deref())?;
+            let id = study::ParticipantId::new(&id).map_err(anyhow::Error::msg)?;
+            println!(
+                "participant={id}&sig={}",
+                study::links::sign(&secret, id.as_str())
+            );
+            Ok(())
+        }
+        Sub::VerifyCode { id, code, study } => {
+            let (config, secret) = with_secret(study.as_deref())?;
+            if study::links::verify_code(&config.completion.code, &secret, &id, &code) {
+                println!("ok: {code} is the completion code of {id}");
+                Ok(())
+            } else {
+                anyhow::bail!("{code:?} is not the completion code of {id:?}")
+            }
+        }
     }
 }
 
@@ -53,7 +89,39 @@ pub fn export_tables(data: &Path, out_dir: &Path) -> anyhow::Result<()> {
     for path in tables.write_csv(out_dir)? {
         println!("{}", path.display());
     }
+    // Bad files are skipped, not fatal: say so, and which (they are also in errors.csv).
+    for e in &tables.errors {
+        eprintln!("warning: skipped {}: {}", e.file, e.reason);
+    }
+    if !tables.errors.is_empty() {
+        eprintln!(
+            "warning: {} file(s) could not be exported; see errors.csv",
+            tables.errors.len()
+        );
+    }
     Ok(())
+}
+
+/// The study file and its secret (`[links] secret` or the variable `secret_env` names).
+fn with_secret(path: Option<&Path>) -> anyhow::Result<(study::Config, String)> {
+    let config = load(path, &[])?;
+    let secret = config
+        .links
+        .resolve_secret(|k| std::env::var(k).ok())
+        .with_context(|| {
+            format!(
+                "no study secret: set [links] secret or the variable {}",
+                config.links.secret_env
+            )
+        })?;
+    if secret.len() < study::links::MIN_SECRET {
+        anyhow::bail!(
+            "the study secret has {} characters; use at least {}",
+            secret.len(),
+            study::links::MIN_SECRET
+        );
+    }
+    Ok((config, secret))
 }
 
 /// The study file at `path`, or the embedded default; a bad file is an error naming field and reason.
@@ -102,6 +170,11 @@ pub fn serve(config: Config, study_file: Option<&Path>) -> anyhow::Result<()> {
     super::serve::runtime()?.block_on(async move {
         let data = config.server.data.clone();
         let web = super::serve::web_label(&config)?;
+        let plain = if config.server.plain_games_in_study {
+            "plain game at /index.html"
+        } else {
+            "plain games off: server.plain_games_in_study"
+        };
         let server = server::study::start_study(config, study).await?;
         let admin = if server.study.admin_enabled() {
             "/admin"
@@ -109,7 +182,7 @@ pub fn serve(config: Config, study_file: Option<&Path>) -> anyhow::Result<()> {
             "disabled: set COACH_ADMIN_TOKEN (or [admin] in the study file)"
         };
         eprintln!(
-            "coach serve: {name} at http://{}/ (admin {admin}; plain game at /index.html; data in {}, client from {web}); Ctrl-C to stop",
+            "coach serve: {name} at http://{}/ (admin {admin}; {plain}; data in {}, client from {web}); Ctrl-C to stop",
             server.server.addr,
             data.display()
         );

@@ -1,22 +1,25 @@
 //! `coach teach-sim`: the offline teaching experiment. Every teacher meets the same seeded simulated
-//! students in every scenario; sessions run in parallel on scoped threads, and the command prints one
-//! table per scenario and optionally writes the numbers (JSON, CSV) and learning-curve plots (SVG, PNG).
+//! students in every scenario; sessions run in parallel on the cli's worker pool, and the command
+//! prints one table per scenario and optionally writes the numbers (JSON, CSV) and learning-curve
+//! plots (SVG, PNG).
 //!
-//! Worlds: this file runs the abstract students (`teacher::sim`) through `World`; `--world kitchen`
-//! hands the same `Args` to `kitchen_world.rs`. Both worlds run, time, print and write through
-//! `shared.rs` (worker pool, decision timer, table headers, output files) and draw with `plot.rs`.
-//! Another abstract-style world can be a `World` variant (name lookup in `World::parse`, its runner
-//! in `World::run`); nothing else here knows which world it runs.
+//! A [`World`] is a family of simulated students: the abstract ones of `teacher::sim`
+//! (`abstract_world.rs`) or kitchen students playing beside bots (`kitchen_world.rs`, `--world
+//! kitchen`). A world says what one session is, what a cell of the experiment summarises, its
+//! table columns and its file contents; [`run_world`] is the one runner that parses nothing,
+//! runs every (scenario, teacher, student) session, prints the tables and writes the files for
+//! any world. `shared.rs` holds the pieces it uses (decision timer, `Table`, output files); the
+//! `plot` crate draws.
 
+mod abstract_world;
 mod kitchen_world;
-mod plot;
 mod shared;
 
-use anyhow::{bail, Context};
-use serde_json::{json, Value};
-use shared::{opt, OutDir, Timer};
-use std::path::Path;
-use teacher::sim::{self, Scenario, SimConfig, SimTeacher, StudentRun, Summary};
+use anyhow::Context;
+use serde_json::Value;
+use shared::{CellRuns, OutDir, Table, Timer};
+use std::time::Instant;
+use teacher::sim::{Scenario, Summary};
 
 /// Arguments.
 #[derive(clap::Args)]
@@ -34,13 +37,11 @@ pub struct Args {
     #[arg(long, default_value_t = 2)]
     pub init: usize,
     /// Comma-separated teachers; a strategy may carry `:map` to use estimator A; `oracle` is the
-    /// greedy reference that knows the student.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "thompson,thompson:map,drift,paper,paper-drift,round-robin,random,fully-assistive,oracle"
-    )]
-    pub teachers: Vec<String>,
+    /// greedy reference that knows the student. [default:
+    /// thompson,thompson:map,drift,paper,paper-drift,round-robin,random,fully-assistive,oracle;
+    /// kitchen world: thompson,drift,paper,round-robin,random,fully-assistive,random-actions]
+    #[arg(long, value_delimiter = ',')]
+    pub teachers: Option<Vec<String>>,
     /// Comma-separated scenarios (abstract world: sym, asym, hetero, unlearnable, lazy).
     #[arg(
         long,
@@ -65,267 +66,183 @@ pub struct Args {
     pub kitchen: kitchen_world::KitchenArgs,
 }
 
-/// A family of scenarios with its own session runner.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum World {
-    /// Task-agnostic simulated students (teacher::sim).
-    Abstract(Scenario),
-}
+/// A family of simulated students with its own sessions, columns and files.
+trait World: Sync {
+    /// A teacher this world can run.
+    type Teacher: Copy + Send + Sync;
+    /// What one student's session returns.
+    type Run: Send;
+    /// What a cell keeps beyond the common [`Summary`] and decision time.
+    type Extra;
+    /// The JSON file's name.
+    const JSON: &'static str;
+    /// The stem of the curves' CSV, SVG and PNG files.
+    const CURVES: &'static str;
+    /// Whether the runner draws a progress bar (on a terminal).
+    const PROGRESS: bool;
 
-impl World {
-    /// Resolves a scenario name in any world.
-    fn parse(name: &str) -> anyhow::Result<World> {
-        match name.parse::<Scenario>() {
-            Ok(s) => Ok(World::Abstract(s)),
-            Err(e) => bail!("--scenarios: {e}"),
-        }
-    }
-
-    fn name(&self) -> String {
-        match self {
-            World::Abstract(s) => s.name().to_string(),
-        }
-    }
-
+    /// The scenarios, in table order.
+    fn scenarios(&self) -> &[Scenario];
+    /// The teachers, in row order.
+    fn teachers(&self) -> &[Self::Teacher];
+    /// A teacher's name, as the tables and files spell it.
+    fn teacher_name(&self, teacher: Self::Teacher) -> String;
+    /// A scenario's heading (`## ...`) and the start of an error's context.
+    fn section(&self, scenario: Scenario) -> String;
     /// Runs one student's session.
-    fn run(
+    fn session(
         &self,
-        who: SimTeacher,
-        cfg: &SimConfig,
+        scenario: Scenario,
+        teacher: Self::Teacher,
         seed: u64,
         timer: &mut Timer,
-    ) -> anyhow::Result<StudentRun> {
-        match self {
-            World::Abstract(s) => Ok(sim::run_student(*s, who, cfg, seed, timer)?),
-        }
-    }
-
-    /// Sub-skills per student (for the initial-phase marker in plots).
-    fn skills(&self) -> usize {
-        match self {
-            World::Abstract(s) => s.skills(),
-        }
-    }
+    ) -> anyhow::Result<Self::Run>;
+    /// Summarises one cell's sessions (in student order).
+    fn summarise(&self, runs: &[Self::Run]) -> (Summary, Self::Extra);
+    /// The lines printed above the tables; `secs` is the wall time of all sessions.
+    fn preamble(&self, secs: f64) -> String;
+    /// The table's `(header, minimum width)` columns.
+    fn columns(&self) -> &'static [(&'static str, usize)];
+    /// One table row.
+    fn row(&self, cell: &Cell<Self>) -> Vec<String>;
+    /// One cell as JSON.
+    fn cell_json(&self, cell: &Cell<Self>) -> Value;
+    /// The JSON document around the cells.
+    fn doc(&self, cells: Vec<Value>) -> Value;
+    /// Files written between the JSON and the curves: `(name, contents)`.
+    fn tables(&self, cells: &[Cell<Self>]) -> Vec<(String, String)>;
+    /// The curves CSV's header line (without newline) and the columns before `scenario`.
+    fn curves_csv(&self) -> (&'static str, &'static str);
+    /// A panel's title and the round of its initial-phase marker.
+    fn panel(&self, scenario: Scenario) -> (String, f64);
+    /// The figure's title and y label.
+    fn figure(&self) -> (String, &'static str);
 }
 
-/// One (world, teacher) cell of the experiment.
-struct Cell {
-    world: World,
-    teacher: SimTeacher,
+/// One (scenario, teacher) cell of the experiment.
+struct Cell<W: World + ?Sized> {
+    scenario: Scenario,
+    teacher: W::Teacher,
     summary: Summary,
     median_decide_us: Option<f64>,
+    extra: W::Extra,
 }
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if args.kitchen.is_kitchen() {
-        return kitchen_world::run(&args);
-    }
     if args.students == 0 {
-        bail!("--students must be at least 1");
+        anyhow::bail!("--students must be at least 1");
     }
-    let worlds: Vec<World> = args
-        .scenarios
-        .iter()
-        .map(|s| World::parse(s))
-        .collect::<Result<_, _>>()?;
-    let teachers: Vec<SimTeacher> = args
-        .teachers
-        .iter()
-        .map(|t| t.parse().with_context(|| format!("--teachers: {t:?}")))
-        .collect::<Result<_, _>>()?;
-    let priors = shared::priors(&args)?;
-    let cfg = SimConfig {
-        init_per_skill: args.init,
-        rounds: args.rounds,
-        priors,
-    };
-    let cells = run_all(&worlds, &teachers, &cfg, &args)?;
-    print_tables(&worlds, &cells, &cfg, &args);
-    if let Some(dir) = &args.out_dir {
-        write_outputs(dir, &worlds, &cells, &cfg, &args)?;
+    if args.kitchen.is_kitchen() {
+        run_world(&kitchen_world::KitchenWorld::new(&args)?, &args)
+    } else {
+        run_world(&abstract_world::AbstractWorld::new(&args)?, &args)
     }
-    Ok(())
 }
 
-/// Runs every (world, teacher, student) session on scoped worker threads.
-fn run_all(
-    worlds: &[World],
-    teachers: &[SimTeacher],
-    cfg: &SimConfig,
-    args: &Args,
-) -> anyhow::Result<Vec<Cell>> {
+/// The one runner: every (scenario, teacher, student) session on the cli's worker pool, then the
+/// tables on stdout and, with `--out-dir`, the files.
+fn run_world<W: World>(world: &W, args: &Args) -> anyhow::Result<()> {
+    let (scenarios, teachers) = (world.scenarios(), world.teachers());
+    let started = Instant::now();
     let runs = shared::run_sessions(
-        worlds.len(),
+        scenarios.len(),
         teachers.len(),
         args.students,
         args.threads,
-        true,
-        |(w, t, i), timer| {
-            worlds[w]
-                .run(teachers[t], cfg, args.seed + i, timer)
+        W::PROGRESS,
+        |(s, t, i), timer| {
+            let seed = args.seed + i;
+            world
+                .session(scenarios[s], teachers[t], seed, timer)
                 .with_context(|| {
                     format!(
-                        "{} with {} on student seed {}",
-                        worlds[w].name(),
-                        teachers[t],
-                        args.seed + i
+                        "{} with {} on student seed {seed}",
+                        world.section(scenarios[s]),
+                        world.teacher_name(teachers[t])
                     )
                 })
         },
     )?;
-    let pairs = worlds
+    let secs = started.elapsed().as_secs_f64();
+    let pairs = scenarios
         .iter()
-        .flat_map(|&world| teachers.iter().map(move |&teacher| (world, teacher)));
-    Ok(pairs
+        .flat_map(|&scenario| teachers.iter().map(move |&teacher| (scenario, teacher)));
+    let cells: Vec<Cell<W>> = pairs
         .zip(runs)
-        .map(|((world, teacher), r)| Cell {
-            world,
-            teacher,
-            summary: sim::summarize(&r.runs),
-            median_decide_us: r.median_decide_us(),
-        })
-        .collect())
-}
-
-fn print_tables(worlds: &[World], cells: &[Cell], cfg: &SimConfig, args: &Args) {
-    println!(
-        "teach-sim: {} students per scenario (seeds {}..{}), N = {} initial practices per skill, H = {} adaptive rounds, mu_gamma = {}, sigma_gamma = {}",
-        args.students,
-        args.seed,
-        args.seed + args.students,
-        cfg.init_per_skill,
-        cfg.rounds,
-        cfg.priors.mu_gamma,
-        cfg.priors.sigma_gamma
-    );
-    for world in worlds {
-        println!("\n## {}", world.name());
-        shared::print_header(&[
-            ("teacher", 16),
-            ("final ± s.e.", 13),
-            ("AULC", 5),
-            ("mastery (hit)", 13),
-            ("fast%", 5),
-            ("fast%8", 6),
-            ("MAE", 5),
-            ("decide µs", 9),
-        ]);
-        for c in cells.iter().filter(|c| c.world == *world) {
-            let s = &c.summary;
-            println!(
-                "| {:<16} | {:>5.3} ± {:.3} | {:>5.3} | {:>6.1} ({:>3.0}%) | {:>5} | {:>6} | {:>5} | {:>9} |",
-                c.teacher.name(),
-                s.final_reward.mean,
-                s.final_reward.se,
-                s.aulc.mean,
-                s.mastery_rounds.mean,
-                100.0 * s.mastered,
-                opt(s.fast_share.map(|x| 100.0 * x), 0),
-                opt(s.fast_share_early.map(|x| 100.0 * x), 0),
-                opt(s.mae, 3),
-                opt(c.median_decide_us, 1),
-            );
-        }
-    }
-}
-
-fn cell_json(c: &Cell) -> Value {
-    let s = &c.summary;
-    json!({
-        "scenario": c.world.name(),
-        "teacher": c.teacher.name(),
-        "students": s.students,
-        "final_mean": s.final_reward.mean,
-        "final_se": s.final_reward.se,
-        "aulc": s.aulc.mean,
-        "mastery_rounds": s.mastery_rounds.mean,
-        "mastered_share": s.mastered,
-        "fast_share": s.fast_share,
-        "fast_share_first8": s.fast_share_early,
-        "mae": s.mae,
-        "median_decide_us": c.median_decide_us,
-        "mean_curve": s.mean_curve,
-    })
-}
-
-fn write_outputs(
-    dir: &Path,
-    worlds: &[World],
-    cells: &[Cell],
-    cfg: &SimConfig,
-    args: &Args,
-) -> anyhow::Result<()> {
-    let out = OutDir::create(dir)?;
-    let doc = json!({
-        "students": args.students,
-        "seed": args.seed,
-        "init_per_skill": cfg.init_per_skill,
-        "rounds": cfg.rounds,
-        "mu_gamma": cfg.priors.mu_gamma,
-        "sigma_gamma": cfg.priors.sigma_gamma,
-        "cells": cells.iter().map(cell_json).collect::<Vec<_>>(),
-    });
-    out.write(
-        "teach-sim.json",
-        serde_json::to_string_pretty(&doc)?.as_bytes(),
-    )?;
-    let mut csv = String::from(
-        "scenario,teacher,students,final_mean,final_se,aulc,mastery_rounds,mastered_share,fast_share,fast_share_first8,mae,median_decide_us\n",
-    );
-    let mut curves = String::from("scenario,teacher,round,mean_eval_reward\n");
-    for c in cells {
-        let s = &c.summary;
-        csv += &format!(
-            "{},{},{},{:.6},{:.6},{:.6},{:.3},{:.4},{},{},{},{}\n",
-            c.world.name(),
-            c.teacher.name(),
-            s.students,
-            s.final_reward.mean,
-            s.final_reward.se,
-            s.aulc.mean,
-            s.mastery_rounds.mean,
-            s.mastered,
-            opt(s.fast_share, 4),
-            opt(s.fast_share_early, 4),
-            opt(s.mae, 4),
-            opt(c.median_decide_us, 2),
-        );
-        for (r, y) in s.mean_curve.iter().enumerate() {
-            curves += &format!("{},{},{r},{y:.6}\n", c.world.name(), c.teacher.name());
-        }
-    }
-    out.write("teach-sim.csv", csv.as_bytes())?;
-    out.write("curves.csv", curves.as_bytes())?;
-    let panels: Vec<plot::Panel> = worlds
-        .iter()
-        .map(|w| plot::Panel {
-            title: format!("scenario: {}", w.name()),
-            marker: Some((cfg.init_per_skill * w.skills()) as f64),
-            series: cells
-                .iter()
-                .filter(|c| c.world == *w)
-                .map(|c| plot::Series {
-                    name: c.teacher.name(),
-                    ys: c.summary.mean_curve.clone(),
-                })
-                .collect(),
+        .map(|((scenario, teacher), r): (_, CellRuns<W::Run>)| {
+            let (summary, extra) = world.summarise(&r.runs);
+            Cell {
+                scenario,
+                teacher,
+                summary,
+                median_decide_us: r.median_decide_us(),
+                extra,
+            }
         })
         .collect();
-    let figure = plot::Figure {
-        title: format!(
-            "Mean evaluation reward with an unseen partner ({} students per scenario)",
-            args.students
-        ),
+    println!("{}", world.preamble(secs));
+    for &sc in scenarios {
+        println!("\n## {}", world.section(sc));
+        let mut table = Table::new(world.columns());
+        for c in cells.iter().filter(|c| c.scenario == sc) {
+            table.row(world.row(c));
+        }
+        print!("{}", table.render());
+    }
+    if let Some(dir) = &args.out_dir {
+        write_outputs(world, &OutDir::create(dir)?, &cells)?;
+    }
+    Ok(())
+}
+
+/// Writes the JSON, the world's tables, the curves CSV and the figure, then says which.
+fn write_outputs<W: World>(world: &W, out: &OutDir, cells: &[Cell<W>]) -> anyhow::Result<()> {
+    let doc = world.doc(cells.iter().map(|c| world.cell_json(c)).collect());
+    let mut files = vec![(W::JSON.to_string(), serde_json::to_string_pretty(&doc)?)];
+    files.extend(world.tables(cells));
+    let (header, prefix) = world.curves_csv();
+    let mut curves = format!("{header}\n");
+    for c in cells {
+        let teacher = world.teacher_name(c.teacher);
+        for (r, y) in c.summary.mean_curve.iter().enumerate() {
+            curves += &format!("{prefix}{},{teacher},{r},{y:.6}\n", c.scenario.name());
+        }
+    }
+    files.push((format!("{}.csv", W::CURVES), curves));
+    for (name, text) in &files {
+        out.write(name, text.as_bytes())?;
+    }
+    let panels = world
+        .scenarios()
+        .iter()
+        .map(|&sc| {
+            let (title, marker) = world.panel(sc);
+            ::plot::Panel {
+                title,
+                marker: Some(marker),
+                series: cells
+                    .iter()
+                    .filter(|c| c.scenario == sc)
+                    .map(|c| ::plot::Series {
+                        name: world.teacher_name(c.teacher),
+                        ys: c.summary.mean_curve.clone(),
+                    })
+                    .collect(),
+            }
+        })
+        .collect();
+    let (title, y_label) = world.figure();
+    let figure = ::plot::Figure {
+        title,
         x_label: "round".into(),
-        y_label: "mean eval reward".into(),
+        y_label: y_label.into(),
         marker_label: "adaptive".into(),
         panels,
     };
-    out.write_figure("curves", &figure)?;
-    eprintln!(
-        "wrote teach-sim.json, teach-sim.csv, curves.csv, curves.svg, curves.png to {}",
-        out.path().display()
-    );
+    out.write_figure(W::CURVES, &figure)?;
+    let mut names: Vec<String> = files.into_iter().map(|(name, _)| name).collect();
+    names.extend(["svg", "png"].map(|ext| format!("{}.{ext}", W::CURVES)));
+    eprintln!("wrote {} to {}", names.join(", "), out.path().display());
     Ok(())
 }

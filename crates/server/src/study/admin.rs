@@ -7,6 +7,7 @@
 //! - `GET /admin/api/participants/{id}`: the record, the files, a resume link
 //! - `GET /admin/api/participants/{id}/files/{name}`: one of the listed files
 //! - `GET /admin/api/participants/{id}/live`: the running game's latest state (the page polls it)
+//! - `POST /admin/api/participants/{id}/release`: drop the id's browser secret (someone else took it)
 //! - `GET /admin/api/data.tar`: assignments, every record and log, and the exported CSV tables
 //!
 //! Paths are never taken from a request: the id must be a valid participant id that has a
@@ -38,6 +39,7 @@ pub fn routes(study: Arc<Study>) -> Router {
         .route("/admin/api/participants/{id}", get(participant))
         .route("/admin/api/participants/{id}/files/{name}", get(file))
         .route("/admin/api/participants/{id}/live", get(live))
+        .route("/admin/api/participants/{id}/release", post(release))
         .route("/admin/api/data.tar", get(data_tar))
         .with_state(study)
 }
@@ -64,6 +66,10 @@ fn not_found(what: &str) -> Response {
 macro_rules! admin_only {
     ($study:expr, $headers:expr) => {
         if !$study.admin.allows(&$headers) {
+            if $study.admin.enabled() && $study.admin.attempted(&$headers) {
+                // Wrong Bearer tokens are slowed down like wrong logins.
+                $study.admin.failed_attempt().await;
+            }
             return refuse(&$study.admin);
         }
     };
@@ -76,8 +82,11 @@ async fn login(
 ) -> Response {
     let token = body["token"].as_str().unwrap_or("");
     if !study.admin.enabled() || !study.admin.token_ok(token) {
-        // Slow down guessing a little; the token's length makes guessing hopeless anyway.
-        tokio::time::sleep(std::time::Duration::from_millis(250)).await;
+        // Slow down guessing (one failed attempt at a time, server-wide); the token's length makes
+        // guessing hopeless anyway.
+        if study.admin.enabled() {
+            study.admin.failed_attempt().await;
+        }
         return refuse(&study.admin);
     }
     let set = study.admin.open_session(&headers);
@@ -104,10 +113,11 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
         .map(|(c, n)| json!({"name": c.name, "teacher": String::from(c.teacher), "count": n}))
         .collect();
     match study.summaries().await {
-        Ok(participants) => Json(json!({
+        Ok((participants, errors)) => Json(json!({
             "study": study.config.study.name,
             "conditions": conditions,
             "participants": participants,
+            "errors": errors,
             "games_active": study.app.registry.active_games(),
         }))
         .into_response(),
@@ -153,6 +163,30 @@ async fn participant(
     let resume = auth::read_secret(&dir).map(|k| format!("/study/resume?p={id}&k={k}"));
     Json(json!({"record": record, "files": listed_files(&dir), "resume_link": resume}))
         .into_response()
+}
+
+/// Releases a participant id: their secret is dropped, so the next entry with the id (the real
+/// person, after someone else took it) gets a fresh cookie and the old browser loses access. The
+/// record and its games stay.
+async fn release(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    UrlPath(id): UrlPath<String>,
+) -> Response {
+    admin_only!(study, headers);
+    let Some((id, dir)) = participant_dir(&study, &id) else {
+        return not_found("no such participant");
+    };
+    match std::fs::remove_file(dir.join(auth::SECRET_FILE)) {
+        Ok(()) => {
+            tracing::info!(participant = %id, "participant id released by the admin");
+            Json(json!({"released": true})).into_response()
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            Json(json!({"released": false, "message": "the id holds no browser"})).into_response()
+        }
+        Err(e) => StudyError::Refused(format!("releasing {id}: {e}")).into_response(),
+    }
 }
 
 async fn file(
@@ -217,7 +251,7 @@ async fn live(
         .summaries()
         .await
         .ok()
-        .and_then(|all| {
+        .and_then(|(all, _)| {
             all.into_iter()
                 .find(|p| p["participant"] == id.as_str())
                 .map(|p| p["playing"]["status"].clone())
@@ -298,6 +332,8 @@ fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<std::fs::File, String
             .map_err(io)?;
         let mut out = std::io::BufWriter::new(file);
         let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
+        // A bad record or log is listed in `tables/errors.csv`; it never stops the download.
+        let mut tables = ::study::export::tables(root).map_err(|e| e.to_string())?;
         let assignments = root.join("assignments.jsonl");
         if assignments.is_file() {
             let data = read(&assignments)?;
@@ -307,10 +343,16 @@ fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<std::fs::File, String
             let dir = root.join("participants").join(id.as_str());
             for name in listed_files(&dir) {
                 let path = format!("study-data/participants/{id}/{name}");
-                tar::append(&mut out, &path, &read(&dir.join(&name))?, mtime).map_err(io)?;
+                match std::fs::read(dir.join(&name)) {
+                    Ok(data) => tar::append(&mut out, &path, &data, mtime).map_err(io)?,
+                    Err(e) => tables.errors.push(::study::export::ErrorRow {
+                        participant: id.to_string(),
+                        file: format!("participants/{id}/{name}"),
+                        reason: format!("not archived: {e}"),
+                    }),
+                }
             }
         }
-        let tables = ::study::export::tables(root).map_err(|e| e.to_string())?;
         let csv_dir = scratch.join("tables");
         for p in tables.write_csv(&csv_dir).map_err(|e| e.to_string())? {
             let name = p

@@ -52,10 +52,16 @@ pub fn write_secret(dir: &Path) -> std::io::Result<String> {
     std::fs::create_dir_all(dir)?;
     let secret = random_secret();
     let tmp = dir.join(format!(".{SECRET_FILE}.tmp"));
-    let mut f = std::fs::File::create(&tmp)?;
-    f.write_all(secret.as_bytes())?;
-    f.sync_all()?;
-    std::fs::rename(&tmp, dir.join(SECRET_FILE))?;
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(secret.as_bytes())?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, dir.join(SECRET_FILE))
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
     Ok(secret)
 }
 
@@ -96,7 +102,13 @@ pub fn participant_cookie(headers: &HeaderMap, id: &str, secret: &str) -> String
 pub struct Admin {
     token: Option<String>,
     sessions: Mutex<HashSet<String>>,
+    /// Held, with a pause, by every failed attempt: guesses are serialised, 4 a second at most
+    /// however many connections make them, while the right token never waits.
+    fail_gate: tokio::sync::Mutex<()>,
 }
+
+/// How long each failed admin attempt (login, Bearer token, stale cookie) holds the gate.
+pub const FAIL_PAUSE: std::time::Duration = std::time::Duration::from_millis(250);
 
 impl Admin {
     /// Admin access with `token`; `None` disables the admin pages.
@@ -104,6 +116,7 @@ impl Admin {
         Admin {
             token,
             sessions: Mutex::new(HashSet::new()),
+            fail_gate: tokio::sync::Mutex::new(()),
         }
     }
 
@@ -137,6 +150,18 @@ impl Admin {
             let mut s = self.sessions.lock().unwrap_or_else(|p| p.into_inner());
             s.retain(|x| !ct_eq(x, c));
         }
+    }
+
+    /// Whether the request presents admin credentials at all (a Bearer token or an admin cookie).
+    pub fn attempted(&self, headers: &HeaderMap) -> bool {
+        headers.contains_key(axum::http::header::AUTHORIZATION)
+            || cookie(headers, ADMIN_COOKIE).is_some()
+    }
+
+    /// The pause of a failed attempt, one attempt at a time across the server.
+    pub async fn failed_attempt(&self) {
+        let _turn = self.fail_gate.lock().await;
+        tokio::time::sleep(FAIL_PAUSE).await;
     }
 
     /// Whether the request is an admin's: a bearer token or an admin session cookie.

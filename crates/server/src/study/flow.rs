@@ -43,6 +43,9 @@ pub enum StudyError {
     /// No valid participant cookie.
     #[error("no study session: open the study from the link you were given")]
     NoSession,
+    /// The study needs signed links and this one's `sig` is missing or wrong.
+    #[error("this study link is not valid: open the exact link you were given, or contact the researchers")]
+    BadLink,
     /// The event is not one a page may send, or not now.
     #[error("{0}")]
     Refused(String),
@@ -88,6 +91,16 @@ pub struct Study {
     watchers_done: Notify,
 }
 
+/// Runs a store write (it fsyncs) without holding up the worker's other tasks, game ticks among
+/// them: on a multi-thread runtime the worker hands its queue to another thread meanwhile.
+fn durable<T>(f: impl FnOnce() -> T) -> T {
+    use tokio::runtime::{Handle, RuntimeFlavor};
+    match Handle::try_current().map(|h| h.runtime_flavor()) {
+        Ok(RuntimeFlavor::MultiThread) => tokio::task::block_in_place(f),
+        _ => f(),
+    }
+}
+
 /// Wall clock in whole milliseconds (the study records' clock).
 pub(crate) fn now() -> Millis {
     crate::protocol::now_ms() as Millis
@@ -102,7 +115,10 @@ impl Study {
             app,
             admin: auth::Admin::new(admin_token),
             kitchens: Mutex::new(HashMap::new()),
-            cache: Arc::new(ReferenceCache::new()),
+            // Reference games against `onnx:`/`plan:` robots read their files like the games do.
+            cache: Arc::new(ReferenceCache::with_files(Arc::new(
+                crate::spec::ServerFiles,
+            ))),
             live: Mutex::new(HashMap::new()),
             entering: AsyncMutex::new(()),
             watchers: AtomicUsize::new(0),
@@ -143,7 +159,7 @@ impl Study {
         let before = journey.record().clone();
         journey.interrupted(now())?;
         if *journey.record() != before {
-            self.store.save(&journey)?;
+            durable(|| self.store.save(&journey))?;
         }
         let slot = Arc::new(AsyncMutex::new(Live {
             journey,
@@ -166,6 +182,17 @@ impl Study {
             &self.config.prolific,
         )?;
         let id = entry.participant.clone();
+        if self.config.links.signed {
+            let sig = params
+                .iter()
+                .find(|(k, _)| k == "sig")
+                .map(|(_, v)| v.as_str());
+            if !sig.is_some_and(|s| {
+                ::study::links::verify_link(&self.config.links.secret, id.as_str(), s)
+            }) {
+                return Err(StudyError::BadLink);
+            }
+        }
         let _guard = self.entering.lock().await;
         let dir = self.store.participant_dir(&id);
         let known = self.slot(&id)?.is_some();
@@ -178,7 +205,7 @@ impl Study {
                 None => {} // the record was saved but the secret never written: a crash; issue one
             }
         } else {
-            let journey = self.store.enter(&entry, now())?;
+            let journey = durable(|| self.store.enter(&entry, now()))?;
             self.live_map().insert(
                 id.clone(),
                 Arc::new(AsyncMutex::new(Live {
@@ -245,12 +272,12 @@ impl Study {
             }
             Event::Consent { agreed: true } if *live.journey.stage() == Stage::Consent => {
                 // Assignment (append + fsync to the assignment log) happens before consent is recorded.
-                self.store.assign(&mut live.journey, at)?;
+                durable(|| self.store.assign(&mut live.journey, at))?;
             }
             _ => {}
         }
         live.journey.advance(event, at)?;
-        self.store.save(&live.journey)?;
+        durable(|| self.store.save(&live.journey))?;
         Ok(self.view(&live))
     }
 
@@ -277,7 +304,7 @@ impl Study {
                 let t = self
                     .app
                     .registry
-                    .create_session(Some(label))
+                    .create_reserved_session(label)
                     .map_err(|e| StudyError::Game(e.to_string()))?;
                 live.token = Some(t.clone());
                 t
@@ -297,7 +324,7 @@ impl Study {
             },
             now(),
         )?;
-        self.store.save(&live.journey)?;
+        durable(|| self.store.save(&live.journey))?;
         live.game = Some(Running {
             log: req.log.clone(),
             handle: handle.clone(),
@@ -333,6 +360,7 @@ impl Study {
         }
         let layout = layouts::find(name, &self.app.config.server.layout_dirs)
             .map_err(|e| StudyError::Game(format!("layout {name:?}: {e}")))?;
+        layouts::check_served_size(&layout).map_err(StudyError::Game)?;
         let kitchen = Arc::new(
             Kitchen::new(layout).map_err(|e| StudyError::Game(format!("layout {name:?}: {e}")))?,
         );
@@ -389,6 +417,7 @@ impl Study {
             return Ok(());
         }
         let (log, game_id) = (r.log.clone(), r.handle.id.clone());
+        let handle = r.handle.clone();
         live.game = None;
         let Some(req) = live.journey.game_request().filter(|q| q.log == log) else {
             return Ok(()); // already recorded
@@ -404,7 +433,15 @@ impl Study {
             })?;
         }
         let kitchen = self.kitchen(&req.layout)?;
-        let outcome = self.outcome(path, req, kitchen).await;
+        let ending = handle.ended().await;
+        let outcome = if ending.steps == 0 && ending.reason != "horizon" {
+            // Left before `start` (or the game could not run): not an attempt at playing.
+            GameOutcome::Aborted {
+                reason: format!("{}{}", ::study::record::NOT_STARTED, ending.reason),
+            }
+        } else {
+            self.outcome(path, req, kitchen).await
+        };
         let at = now();
         let ended = |outcome| Event::GameEnded {
             log: log.clone(),
@@ -420,7 +457,7 @@ impl Study {
                 at,
             )?;
         }
-        self.store.save(&live.journey)?;
+        durable(|| self.store.save(&live.journey))?;
         Ok(())
     }
 
@@ -497,12 +534,23 @@ impl Study {
         v
     }
 
-    /// Every known participant's summary, for the admin pages.
-    pub(crate) async fn summaries(&self) -> Result<Vec<Value>, StudyError> {
+    /// Every known participant's summary, for the admin pages, and the participants whose record
+    /// could not be loaded (`{"participant", "file", "reason"}`): one bad record hides only itself.
+    pub(crate) async fn summaries(&self) -> Result<(Vec<Value>, Vec<Value>), StudyError> {
         let mut out = Vec::new();
+        let mut errors = Vec::new();
         for id in self.store.participants()? {
-            let Some(slot) = self.slot(&id)? else {
-                continue;
+            let slot = match self.slot(&id) {
+                Ok(Some(slot)) => slot,
+                Ok(None) => continue,
+                Err(e) => {
+                    errors.push(json!({
+                        "participant": id.as_str(),
+                        "file": format!("participants/{id}/study.json"),
+                        "reason": record_reason(&e),
+                    }));
+                    continue;
+                }
             };
             let live = slot.lock().await;
             let r = live.journey.record();
@@ -519,7 +567,7 @@ impl Study {
                 })),
             }));
         }
-        Ok(out)
+        Ok((out, errors))
     }
 
     /// The participant's record and the log name of their running game, for the admin pages.
@@ -533,6 +581,15 @@ impl Study {
         let live = slot.lock().await;
         let record = serde_json::to_value(live.journey.record()).unwrap_or(Value::Null);
         Ok(Some((record, live.game.as_ref().map(|g| g.log.clone()))))
+    }
+}
+
+/// Why a participant's record could not be loaded, without the server's path to it.
+fn record_reason(e: &StudyError) -> String {
+    match e {
+        StudyError::Store(::study::StoreError::Record { reason, .. }) => reason.clone(),
+        StudyError::Store(::study::StoreError::Io { source, .. }) => source.to_string(),
+        other => other.to_string(),
     }
 }
 

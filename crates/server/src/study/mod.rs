@@ -121,8 +121,24 @@ pub async fn start_study(
     let addr = config.server.addr;
     let data = config.server.data.clone();
     let plain = OneGame(GameSpec::from_config(&config)?);
+    let plain_games = config.server.plain_games_in_study;
+    let open_games = (config.server.max_games / 4).max(1);
     let app = App::new(config, Arc::new(StudySource { plain }))?;
+    // A study server serves the study: strangers get no sessions, or (when configured) a pool of
+    // their own that never takes a participant's place.
+    app.plain_sessions
+        .store(plain_games, std::sync::atomic::Ordering::Relaxed);
+    app.registry.set_open_games(open_games);
     let token = study.admin_token(|k| std::env::var(k).ok());
+    // The study secret lives in the config from here on (the journey makes completion codes with
+    // it); `LinksSection` never serialises or prints it.
+    let mut study = study;
+    let secret = study.links.resolve_secret(|k| std::env::var(k).ok());
+    study
+        .links
+        .check_secret(secret.as_deref())
+        .map_err(|e| ConfigError::invalid("links.secret", e))?;
+    study.links.secret = secret.unwrap_or_default();
     let store = ::study::StudyStore::open(data, Arc::new(study))?;
     let study = Study::new(Arc::clone(&app), store, token);
     let routes = study_router(Arc::clone(&study), web);

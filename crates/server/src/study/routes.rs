@@ -38,6 +38,7 @@ impl IntoResponse for StudyError {
             StudyError::Entry(_) => (StatusCode::BAD_REQUEST, "bad_entry"),
             StudyError::InUse => (StatusCode::CONFLICT, "id_in_use"),
             StudyError::NoSession => (StatusCode::UNAUTHORIZED, "no_session"),
+            StudyError::BadLink => (StatusCode::FORBIDDEN, "bad_link"),
             StudyError::Refused(_) | StudyError::Journey(_) => (StatusCode::CONFLICT, "refused"),
             StudyError::Store(_) => (StatusCode::INTERNAL_SERVER_ERROR, "store_error"),
             StudyError::Game(_) => (StatusCode::SERVICE_UNAVAILABLE, "game_error"),
@@ -45,11 +46,14 @@ impl IntoResponse for StudyError {
         if status.is_server_error() {
             tracing::error!("study request failed: {self}");
         }
-        (
-            status,
-            Json(json!({"error": code, "message": self.to_string()})),
-        )
-            .into_response()
+        // The data directory's errors name server paths: those stay in the server's log.
+        let message = match &self {
+            StudyError::Store(_) => "the server could not read or save your progress; please try \
+                                     again in a moment, or contact the researchers"
+                .to_string(),
+            other => other.to_string(),
+        };
+        (status, Json(json!({"error": code, "message": message}))).into_response()
     }
 }
 

@@ -31,6 +31,9 @@ pub fn config(name: &str, horizon: u32, tick_ms: u64) -> Config {
     c.game.horizon = horizon;
     c.game.tick_ms = tick_ms;
     c.game.seed = Some(7);
+    // Every test client is 127.0.0.1: the per-address request limit is tested on its own.
+    c.net.request_burst = 1_000_000;
+    c.net.requests_per_ip_per_s = 100_000;
     c
 }
 

@@ -99,6 +99,9 @@ pub fn server_config(data: &Path) -> server::Config {
     c.game.layout = "cramped_room".into();
     c.game.robots = vec!["random".into()];
     c.net.reconnect_grace_ms = 3000;
+    // Every test client is 127.0.0.1: the per-address request limit is tested on its own.
+    c.net.request_burst = 1_000_000;
+    c.net.requests_per_ip_per_s = 100_000;
     c
 }
 

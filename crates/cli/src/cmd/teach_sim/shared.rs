@@ -1,14 +1,13 @@
-//! What both teach-sim worlds do the same way: the decision timer, the prior overrides, the scoped
-//! worker pool that runs every (world, teacher, student) session, table headers and writing the
-//! output files. Each world keeps only its own sessions, columns and file contents.
+//! What both teach-sim worlds do the same way: the decision timer, the prior overrides, running
+//! every (world, teacher, student) session on the cli's worker pool (`cmd/pool.rs`), the markdown
+//! [`Table`] and writing the output files. Each world keeps only its own sessions, columns and
+//! file contents.
 
-use super::{plot, Args};
+use super::Args;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 use std::time::Instant;
 use teacher::sim::DecisionTimer;
 use teacher::Priors;
@@ -44,6 +43,17 @@ pub(super) fn priors(args: &Args) -> anyhow::Result<Priors> {
     Ok(priors)
 }
 
+/// The teacher column's minimum width: room for names like `paper-drift:map`, and the width of
+/// the tables published under `docs/teaching*`.
+pub(super) const TEACHER_WIDTH: usize = 16;
+
+/// The `--teachers` list, or the world's own default (comma-separated) when it was not given.
+pub(super) fn teacher_names(args: &Args, default: &str) -> Vec<String> {
+    args.teachers
+        .clone()
+        .unwrap_or_else(|| default.split(',').map(str::to_string).collect())
+}
+
 /// One session to run: (world index, teacher index, student offset from `--seed`).
 pub(super) type Job = (usize, usize, u64);
 
@@ -62,18 +72,17 @@ impl<R> CellRuns<R> {
     }
 }
 
-/// The median of sorted nanosecond times, in microseconds.
+/// The median of nanosecond times in microseconds, by the nearest-rank rule of
+/// `bench::quantile` (the one rule of every quantile the cli prints).
 pub(super) fn median_us(ns: &[u64]) -> Option<f64> {
-    (!ns.is_empty()).then(|| ns[ns.len() / 2] as f64 / 1000.0)
+    let mut xs: Vec<f64> = ns.iter().map(|&n| n as f64).collect();
+    (!xs.is_empty()).then(|| crate::cmd::bench::quantile(&mut xs, 0.5) / 1000.0)
 }
 
-/// One finished session and its decision times (ns), filled in by whichever worker ran it.
-type Slot<R> = Option<(R, Vec<u64>)>;
-
-/// Runs `students` sessions for every (world, teacher) pair on `threads` scoped workers (default:
-/// available parallelism) and returns the cells world-major, teacher-minor. `session` attaches
-/// its own error context; the first error stops the workers and is returned. With `progress`, a
-/// bar is drawn on stderr when it is a terminal.
+/// Runs `students` sessions for every (world, teacher) pair on `threads` workers of the cli's
+/// pool and returns the cells world-major, teacher-minor. `session` attaches its own error
+/// context; the first error stops the workers and is returned. With `progress`, a bar is drawn on
+/// stderr when it is a terminal.
 pub(super) fn run_sessions<R: Send>(
     worlds: usize,
     teachers: usize,
@@ -97,42 +106,19 @@ pub(super) fn run_sessions<R: Send>(
     } else {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
-    let threads = threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()))
-        .max(1);
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Slot<R>>> = Mutex::new((0..jobs.len()).map(|_| None).collect());
-    let first_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| loop {
-                let j = next.fetch_add(1, Ordering::Relaxed);
-                if j >= jobs.len() || first_error.lock().expect("no panics").is_some() {
-                    break;
-                }
-                let mut timer = Timer::default();
-                match session(jobs[j], &mut timer) {
-                    Ok(r) => results.lock().expect("no panics")[j] = Some((r, timer.ns)),
-                    Err(e) => *first_error.lock().expect("no panics") = Some(e),
-                }
-                bar.inc(1);
-            });
-        }
+    let results = crate::cmd::pool::run(jobs.len(), threads, |j| {
+        let mut timer = Timer::default();
+        let r = session(jobs[j], &mut timer)?;
+        bar.inc(1);
+        Ok((r, timer.ns))
     });
     bar.finish_and_clear();
-    if let Some(e) = first_error.into_inner().expect("no panics") {
-        return Err(e);
-    }
-    let mut results = results.into_inner().expect("no panics").into_iter();
+    let mut results = results?.into_iter();
     let mut cells = Vec::with_capacity(worlds * teachers);
     for _ in 0..worlds * teachers {
         let mut runs = Vec::with_capacity(n);
         let mut ns = Vec::new();
-        for _ in 0..n {
-            let (r, t) = results
-                .next()
-                .flatten()
-                .context("a session produced no result")?;
+        for (r, t) in results.by_ref().take(n) {
             runs.push(r);
             ns.extend(t);
         }
@@ -147,22 +133,67 @@ pub(super) fn opt(x: Option<f64>, digits: usize) -> String {
     x.map_or("-".to_string(), |v| format!("{v:.digits$}"))
 }
 
-/// Prints a markdown table header: the first column left-aligned, the rest right-aligned, each
-/// padded to its width, then the dashed separator line.
-pub(super) fn print_header(columns: &[(&str, usize)]) {
-    let mut head = String::from("|");
-    let mut rule = String::from("|");
-    for (i, &(name, width)) in columns.iter().enumerate() {
-        if i == 0 {
-            head += &format!(" {name:<width$} |");
-        } else {
-            head += &format!(" {name:>width$} |");
+/// A markdown table: the first column left-aligned, the rest right-aligned. Each column is as
+/// wide as its widest cell or header (counted in characters) and never narrower than its minimum,
+/// so widths are never kept apart from what they hold.
+pub(super) struct Table {
+    headers: Vec<(&'static str, usize)>,
+    rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// A table with these `(header, minimum width)` columns and no rows yet.
+    pub fn new(headers: &[(&'static str, usize)]) -> Table {
+        Table {
+            headers: headers.to_vec(),
+            rows: Vec::new(),
         }
-        rule += &"-".repeat(width + 2);
-        rule.push('|');
     }
-    println!("{head}");
-    println!("{rule}");
+
+    /// Adds a row; it has one cell per column.
+    pub fn row(&mut self, cells: Vec<String>) {
+        debug_assert_eq!(cells.len(), self.headers.len());
+        self.rows.push(cells);
+    }
+
+    /// The table as markdown lines (header, dashed rule, rows), each ending in a newline.
+    pub fn render(&self) -> String {
+        let widths: Vec<usize> = self
+            .headers
+            .iter()
+            .enumerate()
+            .map(|(i, &(name, min))| {
+                self.rows
+                    .iter()
+                    .map(|r| r[i].chars().count())
+                    .chain([name.chars().count(), min])
+                    .max()
+                    .unwrap_or(min)
+            })
+            .collect();
+        let line = |cells: &mut dyn Iterator<Item = &str>| {
+            let mut out = String::from("|");
+            for (i, (cell, &width)) in cells.zip(&widths).enumerate() {
+                if i == 0 {
+                    out += &format!(" {cell:<width$} |");
+                } else {
+                    out += &format!(" {cell:>width$} |");
+                }
+            }
+            out + "\n"
+        };
+        let mut out = line(&mut self.headers.iter().map(|h| h.0));
+        out.push('|');
+        for w in &widths {
+            out += &"-".repeat(w + 2);
+            out.push('|');
+        }
+        out.push('\n');
+        for r in &self.rows {
+            out += &line(&mut r.iter().map(String::as_str));
+        }
+        out
+    }
 }
 
 /// The `--out-dir` directory, created on open; every write names the file on failure.
@@ -184,14 +215,37 @@ impl<'a> OutDir<'a> {
     }
 
     /// Lays out `figure` and writes it as `<stem>.svg` and `<stem>.png`.
-    pub fn write_figure(&self, stem: &str, figure: &plot::Figure) -> anyhow::Result<()> {
-        let scene = plot::layout(figure);
-        self.write(&format!("{stem}.svg"), plot::to_svg(&scene).as_bytes())?;
-        self.write(&format!("{stem}.png"), &plot::to_png(&scene)?)
+    pub fn write_figure(&self, stem: &str, figure: &::plot::Figure) -> anyhow::Result<()> {
+        let scene = ::plot::layout(figure);
+        self.write(&format!("{stem}.svg"), ::plot::to_svg(&scene).as_bytes())?;
+        self.write(&format!("{stem}.png"), &::plot::to_png(&scene)?)
     }
 
     /// The directory, for the closing message.
     pub fn path(&self) -> &Path {
         self.dir
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_columns_fit_their_widest_cell_and_keep_their_minimum() {
+        let mut t = Table::new(&[("teacher", 10), ("µs", 0)]);
+        t.row(vec!["a".into(), "12345".into()]);
+        t.row(vec!["b".into(), "-".into()]);
+        assert_eq!(
+            t.render(),
+            "| teacher    |    µs |\n|------------|-------|\n| a          | 12345 |\n| b          |     - |\n"
+        );
+    }
+
+    #[test]
+    fn the_median_is_the_nearest_rank_one() {
+        assert_eq!(median_us(&[]), None);
+        assert_eq!(median_us(&[1000, 2000, 3000, 4000]), Some(2.0));
+        assert_eq!(median_us(&[1000, 2000, 3000]), Some(2.0));
     }
 }

@@ -1,8 +1,8 @@
 //! The reference's `planners_test.py` motion-planner cases on `simple_o` (kitchen-rules.md 6), plus
 //! structural checks of the planner on the classic kitchens.
 
-use bots::MotionPlanner;
 use kitchen::{Action, Direction, Kitchen, Layout, Pos};
+use planner::MotionPlanner;
 
 /// The reference's `simple_o` layout (its grid; the tests use all counters as goals, as the reference
 /// test's `counter_goals = terrain_pos_dict['X']`).
@@ -29,7 +29,7 @@ fn simple_o() -> (Layout, MotionPlanner) {
     (layout, planner)
 }
 
-fn node(p: &MotionPlanner, x: u8, y: u8, d: Direction) -> bots::NodeId {
+fn node(p: &MotionPlanner, x: u8, y: u8, d: Direction) -> planner::NodeId {
     p.node(Pos::new(x, y), d).expect("floor cell")
 }
 

@@ -1,11 +1,16 @@
 //! The reference's single-agent `MotionPlanner` (kitchen-rules.md 4.1), built from terrain alone.
 //!
+//! It is its own crate because both the scripted bots and the reference's featurized observation
+//! encoding (`encodings`, which the learned bots read) ask it for plan costs; neither should own it.
+//!
 //! Nodes are (floor cell, orientation) pairs, indexed as the reference does: floor cells in row-major
 //! order, times N, S, E, W. Every action is an edge of cost 1 (STAY and INTERACT are self-loops), so
 //! all-pairs shortest paths are one BFS per node, stored as a flat `u16` matrix. Plans are not stored:
 //! the first action of a plan is recovered on demand with the reference's tie-break (scan successors in
 //! increasing node index, take the strictly smallest remaining distance), which makes building cheap
 //! and querying O(1).
+
+#![warn(missing_docs)]
 
 use kitchen::{Action, Direction, Layout, Pos, Tile};
 

@@ -1,8 +1,12 @@
-//! Learning-curve figures for `coach teach-sim`: one panel per scenario, one line per teacher.
+//! Learning-curve figures: panels of lines (for `coach teach-sim`, one panel per scenario and one
+//! line per teacher), written as SVG and PNG.
 //!
-//! A figure is laid out once into a `Scene` of pixel-space primitives, then written twice: as SVG
-//! text and as a PNG rasterised here with the MIT-licensed font8x8 bitmap glyphs. That keeps the PNG
-//! route pure Rust with no font files, system libraries or plotting framework.
+//! It is a crate of its own so that drawing (layout, SVG, the PNG rasteriser) is not the
+//! subcommand's business: the cli hands it a [`Figure`] of plain numbers and writes the bytes.
+//! A figure is laid out once into a [`Scene`] of pixel-space primitives, then written twice: as SVG
+//! text ([`to_svg`]) and as a PNG ([`to_png`]) rasterised here with the MIT-licensed font8x8 bitmap
+//! glyphs. That keeps the PNG route pure Rust with no font files, system libraries or plotting
+//! framework. Pure: no I/O, same figure, same bytes.
 
 use font8x8::legacy::BASIC_LEGACY;
 
@@ -476,7 +480,7 @@ impl Canvas {
 }
 
 /// The scene rasterised and encoded as PNG.
-pub fn to_png(scene: &Scene) -> anyhow::Result<Vec<u8>> {
+pub fn to_png(scene: &Scene) -> Result<Vec<u8>, png::EncodingError> {
     let (w, h) = (scene.width as usize, scene.height as usize);
     let mut cv = Canvas {
         w,

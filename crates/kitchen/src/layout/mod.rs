@@ -1,6 +1,6 @@
 //! A parsed `.layout` file: terrain, start cells, orders, rewards and the resolved recipe book.
 //!
-//! Parsing is pure (text in, `Layout` or a located error out; see `Layout::parse` in `layout_parse.rs`);
+//! Parsing is pure (text in, `Layout` or a located error out; see `Layout::parse` in `layout/parse.rs`);
 //! finding files on disk is the `layouts` crate's job. The text is a Python literal (kitchen-rules.md 2.1),
 //! read by [`crate::pyliteral`].
 
@@ -11,12 +11,9 @@ use crate::pyliteral::Loc;
 use crate::recipe::{Recipe, MAX_INGREDIENTS};
 use crate::tile::Tile;
 
-// Parsing lives in sibling files (owned with this one) so that each reads in one sitting.
-#[path = "layout_grid.rs"]
+// Parsing lives in this folder's files (owned with this one) so that each reads in one sitting.
 mod grid;
-#[path = "layout_parse.rs"]
 mod parse;
-#[path = "layout_recipes.rs"]
 mod recipes;
 
 /// Shaped-reward constants (the reference's `rew_shaping_params`).

@@ -7,7 +7,7 @@
 //! line and column of the offending value (or grid cell).
 //!
 //! This file reads the top-level keys, orders and shaping constants; the grid rules are in
-//! `layout_grid.rs` and the recipe book in `layout_recipes.rs`.
+//! `grid.rs` and the recipe book in `recipes.rs`.
 
 use std::collections::BTreeMap;
 

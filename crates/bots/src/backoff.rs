@@ -1,0 +1,434 @@
+//! Backing off when someone blocks the way, as a person would.
+//!
+//! A robot whose next move has been into another chef's cell on [`press_limit`] of the last
+//! [`WINDOW`] steps (they stand where it wants to go and do not leave) stops pressing: it picks a
+//! refuge, the nearest free cell off the other chef's way, walks there (other chefs are walls), and
+//! waits until the other chef has moved on, or until a hold time runs out; then it replans. The
+//! other chef's way is guessed as a person would: they are heading through the robot, so their lane
+//! runs from the robot's cell straight on in their direction, following the corridor round bends,
+//! up to the first junction. With no side cell (a ring of corridors) the robot retreats a few cells
+//! back along the lane, and if they follow and press again it makes way afresh. If the same chef is
+//! still standing in the same cell when the robot next has to back off, the hold time doubles (up
+//! to [`HOLD_MAX`]), so a robot facing someone who never moves waits, retrying ever more rarely,
+//! instead of shuttling back and forth; after two such back-offs [`BackOff::stubborn`] names them,
+//! and the planners walk round them if there is any way ([`detour`] for `greedy`, an unlimited
+//! detour slack for the task bots).
+//!
+//! A press is a step on which the agent's plan wants the cell another chef stands in, or (when the
+//! agent tried to step into that same cell on the step before and did not get there) a cell another
+//! chef next to it is facing: two chefs stepping into one cell both stay put. A chef merely standing
+//! facing the cell is no press when we did not try to enter it (after an INTERACT, say, or while we
+//! gave way): that once made the task bots back off from a partner waiting idle next to their path.
+//!
+//! Asymmetry, so that two robots never back off from each other forever: the player in seat 0
+//! presses two steps longer before backing off than the others ([`press_limit`]). In the study the
+//! person sits in seat 0, so the robot always yields first.
+//!
+//! **Invariant:** no robot deadlocks against a pressing human in a one-tile passage
+//! (`crates/bots/tests/passage.rs`, `robots_get_past_a_pressing_human`), nor keeps pressing into or
+//! shuttling in front of one who never moves (`robots_do_not_press_or_shuttle_against_a_stubborn_human`;
+//! `reference_greedy_presses_against_a_stubborn_human` shows the criterion fails without back-off).
+//!
+//! Pure and deterministic: no randomness is drawn here, so it changes no RNG stream by itself.
+
+use kitchen::{Action, Direction, Kitchen, Pos, State, Tile};
+
+/// Steps of memory for counting presses.
+pub const WINDOW: u32 = 8;
+/// Steps waited at the refuge the first time.
+pub const HOLD_MIN: u32 = 3;
+/// The longest wait at the refuge.
+pub const HOLD_MAX: u32 = 32;
+/// How far (in steps) a refuge may be.
+const REFUGE_RADIUS: u16 = 10;
+/// How far back along the lane we retreat when there is no side cell.
+const RETREAT: u16 = 3;
+/// How many cells of the other chef's lane are guessed.
+const LANE_LEN: usize = 12;
+
+/// Presses within [`WINDOW`] steps after which player `me` backs off: 3, or 5 in seat 0.
+pub fn press_limit(me: usize) -> usize {
+    if me == 0 {
+        5
+    } else {
+        3
+    }
+}
+
+/// A back-off in progress.
+#[derive(Clone, Debug, PartialEq)]
+struct Retreat {
+    /// The chef we make way for.
+    blocker: usize,
+    /// Where they stood when we started backing off.
+    blocker_from: Pos,
+    /// Where we go.
+    refuge: Pos,
+    /// Timestep at which we give up waiting and replan.
+    until: u32,
+    /// Timestep we started.
+    since: u32,
+}
+
+/// Back-off memory of one agent (see the module docs).
+#[derive(Clone, Debug, Default)]
+pub struct BackOff {
+    /// Timesteps on which we pressed, and into whom.
+    presses: Vec<(u32, usize)>,
+    retreat: Option<Retreat>,
+    /// The last back-off: blocker, their cell, hold used (for doubling the hold).
+    last: Option<(usize, Pos, u32)>,
+    /// How many back-offs in a row were from the same chef standing in the same cell.
+    repeats: u32,
+    /// How many times we backed off this episode.
+    count: u32,
+    /// Our last move: timestep, from where, into which cell ([`BackOff::acted`]).
+    tried: Option<(u32, Pos, Pos)>,
+    /// The cell we tried to step into on the step before and did not get into.
+    stalled_into: Option<Pos>,
+    /// Every chef's cell and facing on the current step (with its timestep) and on the step
+    /// before.
+    current: Option<(u32, Vec<(Pos, Direction)>)>,
+    before: Option<Vec<(Pos, Direction)>>,
+}
+
+impl BackOff {
+    /// Forgets the episode.
+    pub fn reset(&mut self) {
+        *self = BackOff::default();
+    }
+
+    /// How many times this agent has backed off since the last reset.
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+
+    /// The chef who has made us back off at least twice from the same cell and still stands there
+    /// (they are not going to move: a planner may look for a way round them).
+    pub fn stubborn(&self, state: &State) -> Option<usize> {
+        let (j, p, _) = self.last?;
+        (self.repeats >= 2 && state.players.get(j)?.pos == p).then_some(j)
+    }
+
+    /// Whether a back-off is in progress.
+    pub fn is_active(&self) -> bool {
+        self.retreat.is_some()
+    }
+
+    /// Call first thing each step: while backing off, the action to take (towards the refuge, or
+    /// STAY there); `None` when the agent should act on its own.
+    pub fn active(&mut self, kitchen: &Kitchen, state: &State, me: usize) -> Option<Action> {
+        let now = state.timestep;
+        let pos = state.players[me].pos;
+        self.stalled_into = self
+            .tried
+            .filter(|(t, from, _)| t + 1 == now && *from == pos)
+            .map(|(_, _, cell)| cell);
+        if self.current.as_ref().map(|(t, _)| *t) != Some(now) {
+            let cur = state.players.iter().map(|p| (p.pos, p.facing)).collect();
+            self.before = self
+                .current
+                .replace((now, cur))
+                .filter(|(t, _)| t + 1 == now)
+                .map(|(_, v)| v);
+        }
+        let r = self.retreat.clone()?;
+        let Some(other) = state.players.get(r.blocker) else {
+            self.retreat = None;
+            return None;
+        };
+        let adjacent = manhattan(other.pos, pos) == 1;
+        let moved = other.pos != r.blocker_from;
+        if now >= r.until || (moved && !adjacent && now >= r.since + 2) {
+            self.retreat = None;
+            return None;
+        }
+        // They followed us and press into us again: make way afresh.
+        if moved && adjacent && other.pos.step(other.facing) == pos {
+            if let Some(refuge) = refuge(kitchen, state, me, r.blocker, other.pos) {
+                let hold = r.until.saturating_sub(now).max(HOLD_MIN);
+                self.retreat = Some(Retreat {
+                    blocker_from: other.pos,
+                    refuge,
+                    until: now + distance(kitchen, state, me, refuge) as u32 + hold,
+                    ..r
+                });
+                return Some(towards(kitchen, state, me, refuge));
+            }
+        }
+        Some(towards(kitchen, state, me, r.refuge))
+    }
+
+    /// Call with the action the agent takes this step (after [`BackOff::active`] and any
+    /// [`BackOff::pressing`]): a move that does not get anywhere is what makes a chef facing the
+    /// same cell a press on the next step.
+    pub fn acted(&mut self, state: &State, me: usize, action: Action) {
+        let pos = state.players[me].pos;
+        self.tried = action
+            .direction()
+            .map(|d| (state.timestep, pos, pos.step(d)));
+    }
+
+    /// Whether chef `j`, next to `cell` and facing it, may be about to step into it. Not if they
+    /// stood just so on the step before, while `cell` was free and we did not try to enter it:
+    /// wanting it, they would have entered it (a chef waiting idle facing a passage is not
+    /// contesting it).
+    pub fn may_enter(&self, state: &State, j: usize, cell: Pos) -> bool {
+        let (Some(before), Some(o)) = (&self.before, state.players.get(j)) else {
+            return true;
+        };
+        let still = before.get(j) == Some(&(o.pos, o.facing));
+        let was_free = before.iter().all(|(p, _)| *p != cell);
+        !(still && was_free && self.stalled_into != Some(cell))
+    }
+
+    /// Call when the agent's plan wants to step into `next` this step. If another chef stands
+    /// there, that is a press; after [`press_limit`] presses within [`WINDOW`] steps into the same
+    /// chef, the back-off starts and its first action is returned.
+    pub fn pressing(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        next: Pos,
+    ) -> Option<Action> {
+        let now = state.timestep;
+        self.presses.retain(|(t, _)| t + WINDOW > now);
+        // Someone stands in the cell, or (when we tried to step into it last step and did not get
+        // there) stands next to it facing it: they are trying to step in too, and two chefs
+        // entering one cell both stay put.
+        let blocker = state
+            .players
+            .iter()
+            .enumerate()
+            .position(|(j, o)| j != me && o.pos == next)
+            .or_else(|| {
+                let stalled = self.stalled_into == Some(next);
+                state.players.iter().enumerate().position(|(j, o)| {
+                    stalled
+                        && j != me
+                        && manhattan(o.pos, next) == 1
+                        && o.pos.step(o.facing) == next
+                })
+            })?;
+        if !self.presses.iter().any(|(t, _)| *t == now) {
+            self.presses.push((now, blocker));
+        }
+        let n = self.presses.iter().filter(|(_, j)| *j == blocker).count();
+        if n < press_limit(me) {
+            return None;
+        }
+        let refuge = refuge(kitchen, state, me, blocker, next)?;
+        let from = state.players[blocker].pos;
+        let (hold, repeats) = match self.last {
+            Some((j, p, h)) if j == blocker && p == from => {
+                ((h * 2).min(HOLD_MAX), self.repeats + 1)
+            }
+            _ => (HOLD_MIN, 1),
+        };
+        self.last = Some((blocker, from, hold));
+        self.repeats = repeats;
+        self.presses.clear();
+        self.count += 1;
+        self.retreat = Some(Retreat {
+            blocker,
+            blocker_from: from,
+            refuge,
+            until: now + distance(kitchen, state, me, refuge) as u32 + hold,
+            since: now,
+        });
+        Some(towards(kitchen, state, me, refuge))
+    }
+}
+
+fn manhattan(a: Pos, b: Pos) -> u32 {
+    (a.x.abs_diff(b.x) + a.y.abs_diff(b.y)) as u32
+}
+
+fn floor(kitchen: &Kitchen, p: Pos) -> bool {
+    (p.x as usize) < kitchen.width()
+        && (p.y as usize) < kitchen.height()
+        && kitchen.tile(p) == Tile::Floor
+}
+
+/// The other chef's lane: from the cell `from` next to ours through our cell on in their direction
+/// of travel, round bends of the corridor, up to and including the first junction.
+fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Vec<Pos> {
+    let Some(mut d) = Direction::ALL.into_iter().find(|d| from.step(*d) == mine) else {
+        return vec![mine];
+    };
+    let (mut prev, mut cur) = (from, mine);
+    let mut out = vec![from, cur];
+    while out.len() < LANE_LEN {
+        let ahead = cur.step(d);
+        let exits: Vec<Direction> = Direction::ALL
+            .into_iter()
+            .filter(|e| {
+                let q = cur.step(*e);
+                q != prev && floor(kitchen, q)
+            })
+            .collect();
+        let next = if floor(kitchen, ahead) && exits.len() == 1 {
+            d
+        } else if exits.len() == 1 {
+            exits[0]
+        } else {
+            // A junction: the lane goes on straight if it can, and we stop guessing.
+            if floor(kitchen, ahead) {
+                out.push(ahead);
+            }
+            break;
+        };
+        d = next;
+        prev = cur;
+        cur = cur.step(d);
+        if out.contains(&cur) {
+            break;
+        }
+        out.push(cur);
+    }
+    out
+}
+
+/// Floor distances from `from`, other players as walls, within [`REFUGE_RADIUS`].
+fn field(kitchen: &Kitchen, state: &State, me: usize, from: Pos) -> Vec<u16> {
+    let w = kitchen.width();
+    let mut d = vec![u16::MAX; w * kitchen.height()];
+    let idx = |p: Pos| p.y as usize * w + p.x as usize;
+    let blocked = |p: Pos| {
+        state
+            .players
+            .iter()
+            .enumerate()
+            .any(|(j, o)| j != me && o.pos == p)
+    };
+    let mut queue = std::collections::VecDeque::from([from]);
+    d[idx(from)] = 0;
+    while let Some(c) = queue.pop_front() {
+        if d[idx(c)] >= REFUGE_RADIUS {
+            continue;
+        }
+        for dir in Direction::ALL {
+            let q = c.step(dir);
+            if floor(kitchen, q) && !blocked(q) && d[idx(q)] == u16::MAX {
+                d[idx(q)] = d[idx(c)] + 1;
+                queue.push_back(q);
+            }
+        }
+    }
+    d
+}
+
+/// Steps from our cell to `to` (other players as walls; 0 if unreachable).
+fn distance(kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> u16 {
+    let d = field(kitchen, state, me, to)
+        [state.players[me].pos.y as usize * kitchen.width() + state.players[me].pos.x as usize];
+    if d == u16::MAX {
+        0
+    } else {
+        d
+    }
+}
+
+/// The nearest free cell off `blocker`'s lane and not next to them that we can reach without
+/// passing them (row-major order on ties); `None` if there is none within reach. `entry` is the
+/// cell next to ours they come from (their own, or the one we both try to enter).
+fn refuge(kitchen: &Kitchen, state: &State, me: usize, blocker: usize, entry: Pos) -> Option<Pos> {
+    let pos = state.players[me].pos;
+    let lane = lane(kitchen, entry, pos);
+    let d = field(kitchen, state, me, pos);
+    let w = kitchen.width();
+    let mut best: Option<(u16, Pos)> = None;
+    for y in 0..kitchen.height() {
+        for x in 0..w {
+            let c = d[y * w + x];
+            let p = Pos::new(x as u8, y as u8);
+            if c == u16::MAX || c == 0 || lane.contains(&p) {
+                continue;
+            }
+            // Not next to the blocker either: we would be in their way as they pass.
+            if manhattan(p, state.players[blocker].pos) <= 1 {
+                continue;
+            }
+            if best.is_none_or(|(b, _)| c < b) {
+                best = Some((c, p));
+            }
+        }
+    }
+    if best.is_none() {
+        // No side cell: retreat along the lane, a few cells (a person backs out of a corridor),
+        // or wait where we are at a dead end.
+        let idx = |p: Pos| p.y as usize * w + p.x as usize;
+        best = lane
+            .iter()
+            .filter(|p| d[idx(**p)] != u16::MAX && d[idx(**p)] <= RETREAT)
+            .max_by_key(|p| d[idx(**p)])
+            .map(|p| (d[idx(*p)], *p));
+    }
+    best.map(|(_, p)| p)
+}
+
+/// One step towards floor cell `to` with the other players as walls and no distance limit, or
+/// `None` if they wall it off (a way round someone who does not move).
+pub fn detour(kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Option<Action> {
+    let pos = state.players[me].pos;
+    if pos == to {
+        return Some(Action::Stay);
+    }
+    let w = kitchen.width();
+    let idx = |p: Pos| p.y as usize * w + p.x as usize;
+    let mut d = vec![u16::MAX; w * kitchen.height()];
+    let blocked = |p: Pos| {
+        state
+            .players
+            .iter()
+            .enumerate()
+            .any(|(j, o)| j != me && o.pos == p)
+    };
+    if blocked(to) {
+        return None;
+    }
+    let mut queue = std::collections::VecDeque::from([to]);
+    d[idx(to)] = 0;
+    while let Some(c) = queue.pop_front() {
+        for dir in Direction::ALL {
+            let q = c.step(dir);
+            if floor(kitchen, q) && !blocked(q) && d[idx(q)] == u16::MAX {
+                d[idx(q)] = d[idx(c)] + 1;
+                queue.push_back(q);
+            }
+        }
+    }
+    let here = d[idx(pos)];
+    if here == u16::MAX {
+        return None;
+    }
+    Direction::ALL
+        .into_iter()
+        .find(|dir| {
+            let q = pos.step(*dir);
+            floor(kitchen, q) && d[idx(q)] < here
+        })
+        .map(Action::from_direction)
+}
+
+/// One step towards `to` (other players as walls), STAY if there or unreachable.
+fn towards(kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Action {
+    let pos = state.players[me].pos;
+    if pos == to {
+        return Action::Stay;
+    }
+    let d = field(kitchen, state, me, to);
+    let w = kitchen.width();
+    let here = d[pos.y as usize * w + pos.x as usize];
+    for dir in Direction::ALL {
+        let q = pos.step(dir);
+        if floor(kitchen, q) {
+            let v = d[q.y as usize * w + q.x as usize];
+            if v != u16::MAX && v < here {
+                return Action::from_direction(dir);
+            }
+        }
+    }
+    Action::Stay
+}

@@ -1,0 +1,120 @@
+//! Building agents whose names point at files: `plan:FILE` and `onnx:PATH?...`.
+//!
+//! This crate does no I/O, so the caller passes [`Resources`], which reads a file's bytes; plain
+//! names go to [`crate::build`]. [`Cached`] wraps a reader and keeps each parsed policy in an `Arc`,
+//! so a server that starts many games with the same model parses it once (a changed file is parsed
+//! again: the cache compares the bytes).
+
+use crate::onnx::{self, OnnxAgent, OnnxPolicy};
+use crate::{Agent, BotError, FixedPlan};
+use kitchen::Kitchen;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+/// Where the bytes of files named in agent names come from.
+pub trait Resources: Sync {
+    /// The bytes of `path`, or why they cannot be read.
+    fn read(&self, path: &str) -> Result<Vec<u8>, String>;
+
+    /// The policy in `path`, parsed and checked.
+    fn policy(&self, path: &str) -> Result<Arc<OnnxPolicy>, BotError> {
+        let bytes = read(self, path)?;
+        OnnxPolicy::from_bytes(path, &bytes).map(Arc::new)
+    }
+}
+
+fn read<R: Resources + ?Sized>(r: &R, path: &str) -> Result<Vec<u8>, BotError> {
+    r.read(path).map_err(|why| BotError::Read {
+        path: path.to_string(),
+        why,
+    })
+}
+
+impl<F: Fn(&str) -> Result<Vec<u8>, String> + Sync> Resources for F {
+    fn read(&self, path: &str) -> Result<Vec<u8>, String> {
+        self(path)
+    }
+}
+
+/// A plain function that reads a file (the shell's `std::fs::read`, say): `Cached<FileReader>` is the
+/// usual reader of a process.
+pub type FileReader = fn(&str) -> Result<Vec<u8>, String>;
+
+/// Reads nothing: every file-backed name fails (for contexts with no files, like tests).
+pub struct NoFiles;
+
+impl Resources for NoFiles {
+    fn read(&self, _: &str) -> Result<Vec<u8>, String> {
+        Err("no files can be read here".into())
+    }
+}
+
+/// Parsed policies by path, with the bytes they were parsed from.
+type PolicyMap = HashMap<String, (Vec<u8>, Arc<OnnxPolicy>)>;
+
+/// A reader whose parsed policies are kept, keyed by path and checked against the bytes.
+pub struct Cached<R> {
+    inner: R,
+    policies: Mutex<PolicyMap>,
+}
+
+impl<R: Resources> Cached<R> {
+    /// Caches what `inner` reads.
+    pub fn new(inner: R) -> Cached<R> {
+        Cached {
+            inner,
+            policies: Mutex::new(HashMap::new()),
+        }
+    }
+}
+
+impl<R: Resources> Resources for Cached<R> {
+    fn read(&self, path: &str) -> Result<Vec<u8>, String> {
+        self.inner.read(path)
+    }
+
+    fn policy(&self, path: &str) -> Result<Arc<OnnxPolicy>, BotError> {
+        let bytes = read(&self.inner, path)?;
+        if let Some((b, p)) = self.policies.lock().ok().and_then(|m| m.get(path).cloned()) {
+            if b == bytes {
+                return Ok(p);
+            }
+        }
+        let p = Arc::new(OnnxPolicy::from_bytes(path, &bytes)?);
+        if let Ok(mut m) = self.policies.lock() {
+            m.insert(path.to_string(), (bytes, Arc::clone(&p)));
+        }
+        Ok(p)
+    }
+}
+
+/// Builds any agent: `plan:FILE`, `onnx:PATH?options` (files read through `res`), or a name for
+/// [`crate::build`]. `horizon` is the game's length (the lossless encoding's urgency channel needs it).
+pub fn build_with(
+    name: &str,
+    kitchen: &Kitchen,
+    horizon: u32,
+    res: &dyn Resources,
+) -> Result<Box<dyn Agent>, BotError> {
+    if let Some(path) = name.strip_prefix("plan:") {
+        let bytes = res.read(path).map_err(|why| BotError::BadPlan {
+            why: format!("reading plan file {path}: {why}"),
+        })?;
+        let text = String::from_utf8(bytes).map_err(|_| BotError::BadPlan {
+            why: format!("{path}: not UTF-8 text"),
+        })?;
+        let plan = crate::parse_plan(&text).map_err(|e| match e {
+            BotError::BadPlan { why } => BotError::BadPlan {
+                why: format!("{path}: {why}"),
+            },
+            other => other,
+        })?;
+        return Ok(Box::new(FixedPlan::new(plan)));
+    }
+    if let Some(rest) = name.strip_prefix("onnx:") {
+        let spec = onnx::options::parse(rest)?;
+        let policy = res.policy(&spec.path)?;
+        return Ok(Box::new(OnnxAgent::new(policy, spec, kitchen, horizon)?));
+    }
+    crate::build(name, kitchen)
+}

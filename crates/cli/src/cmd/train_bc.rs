@@ -1,0 +1,363 @@
+//! `coach train-bc`: behaviour cloning from recorded play, written as an ONNX policy file.
+//!
+//! Reads the examples (docs/bc.md): the reference's human-trials CSV (human players' steps), a
+//! study's data directory (the steps of the player the log header names `human`), or `coach play`
+//! logs (the players `--players` picks, default all). Every game must be on `--layout` with the same
+//! dynamics; games and logs of other layouts in a CSV or a directory are skipped (a CSV or a study
+//! holds many layouts), a session log named on the command line of another layout is refused. Training is the `bc` crate's; this module only reads files, prints
+//! progress and writes the result.
+
+use anyhow::{bail, Context};
+use encodings::Featurizer;
+use indicatif::{ProgressBar, ProgressStyle};
+use kitchen::trajectory::{human_trials_from_csv, reference_layout_name};
+use kitchen::{Action, Kitchen, State};
+use sessionlog::Dynamics;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// Arguments.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Where the examples come from: human-trials CSV files, session logs (`.jsonl`), directories of
+    /// logs, or a study's data directory (repeatable; read in the order given).
+    #[arg(long, required = true, num_args = 1..)]
+    data: Vec<PathBuf>,
+    /// The layout every game was played on (name or path).
+    #[arg(long)]
+    layout: String,
+    /// The games were played under the old dynamics (the 2019 human data was).
+    #[arg(long)]
+    old_dynamics: bool,
+    /// Which player indices give examples, comma-separated. Default: the players marked human (CSV
+    /// `player_i_is_human`, or `human` in a log header), or every player when none is.
+    #[arg(long, value_delimiter = ',')]
+    players: Option<Vec<usize>>,
+    /// Seed of the initial weights and the epoch shuffles.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Most epochs (the recipe's 100 by default; early stopping usually ends sooner).
+    #[arg(long, default_value_t = 100)]
+    max_epochs: usize,
+    /// Held-out games to report the trained model's accuracy on (same kinds of path as --data; not
+    /// used for training or early stopping).
+    #[arg(long, num_args = 1..)]
+    test_data: Vec<PathBuf>,
+    /// The ONNX file to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Extra directory to look for layouts in (repeatable; searched first).
+    #[arg(long)]
+    layouts_dir: Vec<PathBuf>,
+}
+
+/// What the examples are drawn from, and how many each file gave.
+struct Reader<'a> {
+    kitchen: &'a Kitchen,
+    featurizer: &'a Featurizer,
+    players: Option<&'a [usize]>,
+    data: bc::Dataset,
+}
+
+impl Reader<'_> {
+    fn players_for(&self, marked_human: &[bool]) -> Vec<usize> {
+        match self.players {
+            Some(p) => p.to_vec(),
+            None if marked_human.iter().any(|h| *h) => (0..marked_human.len())
+                .filter(|&i| marked_human[i])
+                .collect(),
+            None => (0..marked_human.len()).collect(),
+        }
+    }
+
+    fn check_players(&self, players: &[usize], n: usize) -> anyhow::Result<()> {
+        if let Some(p) = players.iter().find(|&&p| p >= n) {
+            bail!("--players {p}: the layout has {n} players");
+        }
+        Ok(())
+    }
+
+    fn add(
+        &mut self,
+        states: &[State],
+        actions: &[Vec<Action>],
+        players: &[usize],
+    ) -> anyhow::Result<usize> {
+        Ok(bc::add_episode(
+            &mut self.data,
+            self.featurizer,
+            states,
+            actions,
+            players,
+        )?)
+    }
+
+    /// A human-trials CSV: its games on our layout, the human players' steps.
+    fn csv(&mut self, path: &Path) -> anyhow::Result<String> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {name}"))?;
+        let games = human_trials_from_csv(&text).with_context(|| name.clone())?;
+        let ours = &self.kitchen.layout().name;
+        let (mut used, mut skipped, mut examples) = (0, 0, 0);
+        for game in &games {
+            if reference_layout_name(&game.layout_name) != ours.as_str() {
+                skipped += 1;
+                continue;
+            }
+            self.kitchen
+                .check_human_layout(game)
+                .with_context(|| name.clone())?;
+            let ep = self
+                .kitchen
+                .episode_from_human_game(game)
+                .with_context(|| name.clone())?;
+            let human = game.steps.first().map_or([false; 2], |s| s.player_is_human);
+            let players = self.players_for(&human);
+            self.check_players(&players, self.kitchen.num_players())?;
+            examples += self
+                .add(&ep.states, &ep.actions, &players)
+                .with_context(|| format!("{name}: trial {}", game.trial_id))?;
+            used += 1;
+        }
+        Ok(format!(
+            "{name}: {used} games on {ours}, {examples} examples ({skipped} games on other layouts skipped)"
+        ))
+    }
+
+    /// A session log: replayed from its header, the chosen players' steps. A log whose layout has
+    /// another name is refused, or with `skip_other_layouts` skipped (`Ok(None)`).
+    fn log(&mut self, path: &Path, skip_other_layouts: bool) -> anyhow::Result<Option<usize>> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {name}"))?;
+        let log = sessionlog::read(&text).with_context(|| name.clone())?;
+        let h = &log.header;
+        let ours = self.kitchen.layout();
+        if skip_other_layouts && h.layout.name != ours.name {
+            return Ok(None);
+        }
+        let (theirs, _) = sessionlog::setup(h).map_err(|d| anyhow::anyhow!("{name}: {d}"))?;
+        if h.layout.name != ours.name || theirs.layout().grid_string() != ours.grid_string() {
+            bail!(
+                "{name}: the game was played on layout {:?}, not on --layout {:?}",
+                h.layout.name,
+                ours.name
+            );
+        }
+        let old = h.dynamics == Dynamics::Old;
+        if old != ours.old_dynamics {
+            bail!(
+                "{name}: the game was played under the {} dynamics, but training is for the {} \
+                 (--old-dynamics)",
+                if old { "old" } else { "new" },
+                if ours.old_dynamics { "old" } else { "new" }
+            );
+        }
+        let mut states = Vec::with_capacity(log.steps.len() + 1);
+        sessionlog::verify_with(&log, |_, s| states.push(s.clone()))
+            .map_err(|d| anyhow::anyhow!("{name}: {d}"))?;
+        states.truncate(log.steps.len());
+        let actions: Vec<Vec<Action>> = log.steps.iter().map(|r| r.joint_action.clone()).collect();
+        let human: Vec<bool> = h.agents.iter().map(|a| a == "human").collect();
+        let players = self.players_for(&human);
+        self.check_players(&players, h.agents.len())?;
+        let n = self
+            .add(&states, &actions, &players)
+            .with_context(|| name.clone())?;
+        Ok(Some(n))
+    }
+
+    /// Every path in turn (file or directory), with one summary line each on stderr.
+    fn read_all(&mut self, paths: &[PathBuf]) -> anyhow::Result<()> {
+        for path in paths {
+            let line = if path.is_dir() {
+                self.dir(path)?
+            } else if has_ext(path, "csv") {
+                self.csv(path)?
+            } else if path.is_file() {
+                let n = self.log(path, false)?.unwrap_or(0);
+                format!("{}: {n} examples", path.display())
+            } else {
+                bail!("{}: no such file or directory", path.display());
+            };
+            eprintln!("{line}");
+        }
+        Ok(())
+    }
+
+    /// A directory: a study's `participants/*/*.jsonl`, or the `.jsonl` and `.csv` files in it.
+    fn dir(&mut self, path: &Path) -> anyhow::Result<String> {
+        let participants = path.join("participants");
+        let files = if participants.is_dir() {
+            let mut files = Vec::new();
+            for dir in sorted_entries(&participants)? {
+                if dir.is_dir() {
+                    files.extend(
+                        sorted_entries(&dir)?
+                            .into_iter()
+                            .filter(|f| has_ext(f, "jsonl")),
+                    );
+                }
+            }
+            files
+        } else {
+            sorted_entries(path)?
+                .into_iter()
+                .filter(|f| has_ext(f, "jsonl") || has_ext(f, "csv"))
+                .collect()
+        };
+        if files.is_empty() {
+            bail!(
+                "{}: no session logs (.jsonl) or CSV files found",
+                path.display()
+            );
+        }
+        let (mut logs, mut skipped, mut examples) = (0, 0, 0);
+        for f in &files {
+            if has_ext(f, "csv") {
+                eprintln!("{}", self.csv(f)?);
+            } else {
+                match self.log(f, true)? {
+                    Some(n) => {
+                        examples += n;
+                        logs += 1;
+                    }
+                    None => skipped += 1,
+                }
+            }
+        }
+        Ok(format!(
+            "{}: {logs} session logs, {examples} examples ({skipped} logs of other layouts skipped)",
+            path.display()
+        ))
+    }
+}
+
+fn has_ext(p: &Path, ext: &str) -> bool {
+    p.is_file() && p.extension().is_some_and(|e| e == ext)
+}
+
+fn sorted_entries(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut v = std::fs::read_dir(dir)
+        .with_context(|| format!("reading directory {}", dir.display()))?
+        .map(|e| e.map(|e| e.path()))
+        .collect::<Result<Vec<_>, _>>()
+        .with_context(|| format!("reading directory {}", dir.display()))?;
+    v.sort();
+    Ok(v)
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let layout = layouts::find(&args.layout, &args.layouts_dir)?;
+    let old = layout.old_dynamics || args.old_dynamics;
+    let kitchen = Kitchen::new(layout.with_old_dynamics(old)?)?;
+    let featurizer = Featurizer::new(&kitchen, 2)?;
+    let mut reader = Reader {
+        kitchen: &kitchen,
+        featurizer: &featurizer,
+        players: args.players.as_deref(),
+        data: bc::Dataset::new(featurizer.len()),
+    };
+    reader.read_all(&args.data)?;
+    let data = std::mem::replace(&mut reader.data, bc::Dataset::new(featurizer.len()));
+    reader.read_all(&args.test_data)?;
+    let test = reader.data;
+    if data.is_empty() {
+        bail!(
+            "no examples: none of the data was played on layout {}",
+            kitchen.layout().name
+        );
+    }
+    let counts = data.action_counts();
+    println!(
+        "{} examples of {} features; actions N S E W stay interact: {:?}",
+        data.len(),
+        data.dim(),
+        counts
+    );
+
+    let recipe = bc::Recipe {
+        max_epochs: args.max_epochs,
+        ..bc::Recipe::default()
+    };
+    let bar = if std::io::stderr().is_terminal() {
+        let style = ProgressStyle::with_template("{bar:40} epoch {pos}/{len} {msg}")
+            .expect("static template");
+        ProgressBar::new(recipe.max_epochs as u64).with_style(style)
+    } else {
+        ProgressBar::hidden()
+    };
+    let trained = bc::train(&data, &recipe, args.seed, |r| {
+        let line = format!(
+            "epoch {:3}: train loss {:.4} acc {:.4} | val loss {:.4} acc {:.4} | lr {:.1e}",
+            r.epoch, r.train_loss, r.train_accuracy, r.val_loss, r.val_accuracy, r.learning_rate
+        );
+        // On a terminal the bar prints the line above itself; otherwise plain stdout.
+        if bar.is_hidden() {
+            println!("{line}");
+        } else {
+            bar.println(line);
+        }
+        bar.set_message(format!("val acc {:.3}", r.val_accuracy));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    let best = trained.best();
+    let stop = match trained.stop {
+        bc::Stop::MaxEpochs => "max epochs",
+        bc::Stop::EarlyStopping => "early stopping",
+    };
+    let data_list = args
+        .data
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let mut meta: Vec<(String, String)> = vec![
+        ("coach.layout".into(), kitchen.layout().name.clone()),
+        (
+            "coach.dynamics".into(),
+            if old { "old" } else { "new" }.into(),
+        ),
+        ("coach.bc.seed".into(), args.seed.to_string()),
+        ("coach.bc.data".into(), data_list),
+        ("coach.bc.examples".into(), data.len().to_string()),
+        ("coach.bc.epochs".into(), trained.history.len().to_string()),
+        ("coach.bc.best_epoch".into(), trained.best_epoch.to_string()),
+        (
+            "coach.bc.validation_accuracy".into(),
+            format!("{:.6}", best.val_accuracy),
+        ),
+        (
+            "coach.bc.validation_loss".into(),
+            format!("{:.6}", best.val_loss),
+        ),
+    ];
+    let test_accuracy = if test.is_empty() {
+        None
+    } else {
+        Some(bc::accuracy(&trained.model, &test)?)
+    };
+    if let Some(acc) = test_accuracy {
+        meta.push(("coach.bc.test_accuracy".into(), format!("{acc:.6}")));
+        meta.push(("coach.bc.test_examples".into(), test.len().to_string()));
+    }
+    let meta_ref: Vec<(&str, &str)> = meta.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+    let bytes = bc::onnx(&trained.model, &meta_ref)?;
+    std::fs::write(&args.out, &bytes).with_context(|| format!("writing {}", args.out.display()))?;
+    println!(
+        "{}: {} epochs ({stop}), kept epoch {}: validation accuracy {:.4}, loss {:.4} \
+         ({} training, {} validation examples)",
+        args.out.display(),
+        trained.history.len(),
+        trained.best_epoch,
+        best.val_accuracy,
+        best.val_loss,
+        trained.train_examples,
+        trained.val_examples
+    );
+    if let Some(acc) = test_accuracy {
+        println!("test accuracy {acc:.4} on {} held-out examples", test.len());
+    }
+    Ok(())
+}

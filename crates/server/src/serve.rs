@@ -1,0 +1,333 @@
+//! The accept loop: HTTP/1.1 connections with the limits that keep one client from taking the
+//! server down (docs/server-config.md, `[net]`).
+//!
+//! `axum::serve` cannot set hyper's header-read timeout, so connections are served here with
+//! hyper's `http1::Builder` directly: `header_read_timeout` (with a tokio timer) closes a socket
+//! that has not sent a whole request head in time. hyper arms that timer whenever it waits for a
+//! head, so the same limit closes idle keep-alive sockets before any upgrade and slow-header
+//! ("slowloris") senders. A tower `Timeout` layer would not do: it starts only once a request has
+//! been parsed, which is exactly what these clients never let happen.
+//!
+//! On top: a per-IP connection limit and a global one (below the open-file limit, so `accept`
+//! never runs out of descriptors and `/healthz` keeps answering), a per-IP token bucket on
+//! requests (429 beyond it), a back-off when `accept` fails, and the open-file soft limit raised
+//! to the hard limit at start. A websocket keeps its connection's slot until it closes.
+
+use crate::metrics::LogLimiter;
+use axum::extract::ConnectInfo;
+use axum::http::{Request, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Router;
+use hyper::body::Incoming;
+use hyper_util::rt::{TokioIo, TokioTimer};
+use std::collections::HashMap;
+use std::convert::Infallible;
+use std::net::IpAddr;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tokio::net::TcpListener;
+use tower::ServiceExt;
+
+/// What the accept loop enforces.
+#[derive(Clone, Debug)]
+pub struct Limits {
+    /// Time a connection has to send a whole request head (also the idle keep-alive limit).
+    pub header_read_timeout: Duration,
+    /// Open connections (websockets included) from one IP address.
+    pub per_ip: usize,
+    /// Open connections in all.
+    pub total: usize,
+    /// Sustained requests per second from one IP address.
+    pub rate_per_s: f64,
+    /// Requests one IP address may make in a burst.
+    pub burst: f64,
+}
+
+/// Open connections by IP address, with both limits.
+#[derive(Debug)]
+pub struct Slots {
+    limits: Limits,
+    open: Mutex<(usize, HashMap<IpAddr, usize>)>,
+}
+
+/// One open connection's place; freed when the last holder (the connection, its websocket) drops.
+#[derive(Debug)]
+pub struct ConnSlot {
+    ip: IpAddr,
+    slots: Arc<Slots>,
+}
+
+impl Slots {
+    /// No connections yet.
+    pub fn new(limits: Limits) -> Arc<Slots> {
+        Arc::new(Slots {
+            limits,
+            open: Mutex::new((0, HashMap::new())),
+        })
+    }
+
+    /// A place for a connection from `ip`, or `None` when either limit is reached.
+    pub fn take(self: &Arc<Self>, ip: IpAddr) -> Option<Arc<ConnSlot>> {
+        let mut open = self.open.lock().unwrap_or_else(|p| p.into_inner());
+        if open.0 >= self.limits.total {
+            return None;
+        }
+        let n = open.1.entry(ip).or_insert(0);
+        if *n >= self.limits.per_ip {
+            return None;
+        }
+        *n += 1;
+        open.0 += 1;
+        Some(Arc::new(ConnSlot {
+            ip,
+            slots: Arc::clone(self),
+        }))
+    }
+
+    /// Connections open now.
+    pub fn open(&self) -> usize {
+        self.open.lock().unwrap_or_else(|p| p.into_inner()).0
+    }
+}
+
+impl Drop for ConnSlot {
+    fn drop(&mut self) {
+        let mut open = self.slots.open.lock().unwrap_or_else(|p| p.into_inner());
+        open.0 = open.0.saturating_sub(1);
+        if let Some(n) = open.1.get_mut(&self.ip) {
+            *n -= 1;
+            if *n == 0 {
+                open.1.remove(&self.ip);
+            }
+        }
+    }
+}
+
+/// Token buckets of requests by IP address.
+#[derive(Debug)]
+pub struct RateLimit {
+    rate: f64,
+    burst: f64,
+    buckets: Mutex<HashMap<IpAddr, (f64, Instant)>>,
+}
+
+impl RateLimit {
+    /// `rate` requests a second, bursts of `burst`.
+    pub fn new(rate: f64, burst: f64) -> RateLimit {
+        RateLimit {
+            rate,
+            burst,
+            buckets: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// Whether `ip` may make a request now (and counts it).
+    pub fn allow(&self, ip: IpAddr) -> bool {
+        let now = Instant::now();
+        let mut b = self.buckets.lock().unwrap_or_else(|p| p.into_inner());
+        if b.len() > 50_000 {
+            // Forget full buckets: they are the same as no bucket.
+            let (rate, burst) = (self.rate, self.burst);
+            b.retain(|_, (t, at)| *t + now.duration_since(*at).as_secs_f64() * rate < burst);
+        }
+        let (tokens, at) = b.entry(ip).or_insert((self.burst, now));
+        *tokens = (*tokens + now.duration_since(*at).as_secs_f64() * self.rate).min(self.burst);
+        *at = now;
+        if *tokens >= 1.0 {
+            *tokens -= 1.0;
+            true
+        } else {
+            false
+        }
+    }
+}
+
+/// Raises the open-file soft limit to the hard limit (at most 2^20) and logs it; returns the soft
+/// limit now in force (`None` where there is no such limit).
+#[cfg(unix)]
+pub fn raise_fd_limit() -> Option<u64> {
+    use rustix::process::{getrlimit, setrlimit, Resource, Rlimit};
+    let l = getrlimit(Resource::Nofile);
+    let hard = l.maximum.unwrap_or(1 << 20).min(1 << 20);
+    let soft = l.current.unwrap_or(hard);
+    if soft >= hard {
+        tracing::info!("open-file limit: {soft} (the hard limit)");
+        return Some(soft);
+    }
+    match setrlimit(
+        Resource::Nofile,
+        Rlimit {
+            current: Some(hard),
+            maximum: l.maximum,
+        },
+    ) {
+        Ok(()) => {
+            tracing::info!("open-file limit raised from {soft} to the hard limit {hard}");
+            Some(hard)
+        }
+        Err(e) => {
+            tracing::warn!("open-file limit stays at {soft}: raising it to {hard} failed: {e}");
+            Some(soft)
+        }
+    }
+}
+
+/// Without rlimits there is nothing to raise.
+#[cfg(not(unix))]
+pub fn raise_fd_limit() -> Option<u64> {
+    None
+}
+
+/// Connections to allow in all under an open-file limit of `fds`: a reserve stays for game logs
+/// (`max_games`), the listener and the study's files.
+pub fn total_for(fds: Option<u64>, max_games: usize) -> usize {
+    match fds {
+        Some(n) => (n as usize)
+            .saturating_sub(max_games.min(n as usize / 2) + 64)
+            .max(16),
+        None => 100_000,
+    }
+}
+
+fn too_many() -> Response {
+    let body = axum::Json(serde_json::json!({
+        "error": "rate_limited",
+        "message": "too many requests from your address; wait a moment (net.requests_per_ip_per_s)",
+    }));
+    (StatusCode::TOO_MANY_REQUESTS, [("retry-after", "1")], body).into_response()
+}
+
+/// Serves `router` on `listener` until `stop` resolves, then lets open connections finish
+/// (websockets end with their games) for at most `drain`.
+pub async fn serve(
+    listener: TcpListener,
+    router: Router,
+    slots: Arc<Slots>,
+    stop: impl std::future::Future<Output = ()>,
+    drain: Duration,
+) -> std::io::Result<()> {
+    let limits = slots.limits.clone();
+    let rate = Arc::new(RateLimit::new(limits.rate_per_s, limits.burst));
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    let mut conns = tokio::task::JoinSet::new();
+    let accept_log = LogLimiter::default();
+    let refused_log = LogLimiter::default();
+    let mut backoff = Duration::ZERO;
+    tokio::pin!(stop);
+    loop {
+        while conns.try_join_next().is_some() {}
+        let (stream, peer) = tokio::select! {
+            biased;
+            _ = &mut stop => break,
+            r = listener.accept() => match r {
+                Ok(c) => c,
+                Err(e) => {
+                    // Out of descriptors (EMFILE) or the like: wait, so the loop does not spin,
+                    // and try again; open connections finish and free theirs meanwhile.
+                    backoff = (backoff * 2).clamp(Duration::from_millis(5), Duration::from_secs(1));
+                    if let Some(quiet) = accept_log.allow() {
+                        tracing::warn!("accept error: {e}; retrying in {backoff:?} ({quiet} more since the last line)");
+                    }
+                    tokio::time::sleep(backoff).await;
+                    continue;
+                }
+            },
+        };
+        backoff = Duration::ZERO;
+        let Some(slot) = slots.take(peer.ip()) else {
+            if let Some(quiet) = refused_log.allow() {
+                tracing::warn!(
+                    "refusing a connection from {}: connection limit ({} per address, {} in all; {quiet} more since the last line)",
+                    peer.ip(),
+                    limits.per_ip,
+                    limits.total
+                );
+            }
+            drop(stream);
+            continue;
+        };
+        let _ = stream.set_nodelay(true);
+        let router = router.clone();
+        let rate = Arc::clone(&rate);
+        let mut stop_rx = stop_rx.clone();
+        let timeout = limits.header_read_timeout;
+        conns.spawn(async move {
+            let conn_slot = Arc::clone(&slot);
+            let svc = hyper::service::service_fn(move |mut req: Request<Incoming>| {
+                let router = router.clone();
+                let allowed = rate.allow(peer.ip());
+                let slot = Arc::clone(&conn_slot);
+                async move {
+                    if !allowed {
+                        return Ok::<_, Infallible>(too_many());
+                    }
+                    req.extensions_mut().insert(ConnectInfo(peer));
+                    req.extensions_mut().insert(slot);
+                    router.oneshot(req).await
+                }
+            });
+            let mut builder = hyper::server::conn::http1::Builder::new();
+            builder
+                .timer(TokioTimer::new())
+                .header_read_timeout(timeout);
+            let conn = builder
+                .serve_connection(TokioIo::new(stream), svc)
+                .with_upgrades();
+            tokio::pin!(conn);
+            tokio::select! {
+                _ = conn.as_mut() => {}
+                _ = async { drop(stop_rx.wait_for(|s| *s).await) } => {
+                    conn.as_mut().graceful_shutdown();
+                    let _ = tokio::time::timeout(drain, conn).await;
+                }
+            }
+            drop(slot);
+        });
+    }
+    drop(listener);
+    stop_tx.send_replace(true);
+    let _ = tokio::time::timeout(drain, async { while conns.join_next().await.is_some() {} }).await;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limits(per_ip: usize, total: usize) -> Limits {
+        Limits {
+            header_read_timeout: Duration::from_secs(1),
+            per_ip,
+            total,
+            rate_per_s: 1.0,
+            burst: 3.0,
+        }
+    }
+
+    #[test]
+    fn slots_count_by_address_and_in_all() {
+        let s = Slots::new(limits(2, 3));
+        let a: IpAddr = "10.0.0.1".parse().unwrap();
+        let b: IpAddr = "10.0.0.2".parse().unwrap();
+        let a1 = s.take(a).unwrap();
+        let _a2 = s.take(a).unwrap();
+        assert!(s.take(a).is_none(), "per address");
+        let _b1 = s.take(b).unwrap();
+        assert!(s.take(b).is_none(), "in all");
+        drop(a1);
+        let _b2 = s.take(b).unwrap();
+        assert_eq!(s.open(), 3);
+    }
+
+    #[test]
+    fn the_bucket_allows_a_burst_then_the_rate() {
+        let r = RateLimit::new(1.0, 3.0);
+        let ip: IpAddr = "10.0.0.1".parse().unwrap();
+        assert!((0..3).all(|_| r.allow(ip)));
+        assert!(!r.allow(ip));
+        assert!(
+            r.allow("10.0.0.9".parse().unwrap()),
+            "other addresses are not affected"
+        );
+    }
+}

@@ -1,0 +1,131 @@
+//! Participant identity: with `[links] signed` only the holder of an id's signed link can enter with
+//! it; completion codes are per participant and verify with the study secret; the admin can release
+//! an id someone else took, so the real person gets in.
+
+mod study_support;
+
+use serde_json::{json, Value};
+use study_support::*;
+
+const SECRET: &str = "the-study-secret-0123456789";
+
+async fn start_signed(name: &str) -> server::study::StudyServer {
+    let data = data_dir(name);
+    let text = study_toml(1, 20, 20).replace(
+        "[admin]",
+        &format!("[links]\nsecret = \"{SECRET}\"\nsigned = true\nper_participant_codes = true\n\n[admin]"),
+    );
+    let study = study::Config::parse("t.toml", &text).unwrap();
+    server::study::start_study(server_config(&data), study)
+        .await
+        .unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn only_signed_links_enter_and_codes_are_per_participant() {
+    let server = start_signed("signed").await;
+    let addr = server.server.addr;
+    // No sig, a wrong sig, another participant's sig: refused, and nothing is created.
+    let alice_sig = study::links::sign(SECRET, "alice");
+    for body in [
+        json!({"participant": "alice"}),
+        json!({"participant": "alice", "sig": "0".repeat(32)}),
+        json!({"participant": "alice", "sig": study::links::sign(SECRET, "bob")}),
+    ] {
+        let r = Browser::new(addr)
+            .call("POST", "/study/api/enter", body)
+            .await;
+        assert_eq!(r.status, 403, "{}", r.body);
+        assert_eq!(r.json()["error"], "bad_link");
+    }
+    assert!(!server
+        .study
+        .store
+        .participant_dir(&study::ParticipantId::new("alice").unwrap())
+        .exists());
+    let mut b = Browser::new(addr);
+    let v = b
+        .ok(
+            "POST",
+            "/study/api/enter",
+            json!({"participant": "alice", "sig": alice_sig}),
+        )
+        .await;
+    assert_eq!(v["stage"], "landing");
+    for e in [
+        json!({"event": "begin"}),
+        json!({"event": "consent", "agreed": true}),
+        json!({"event": "instructions-done"}),
+    ] {
+        b.ok("POST", "/study/api/advance", e).await;
+    }
+    let mut st = Student::new(9);
+    let (_, last) = finish(&mut b, &mut st).await;
+    assert_eq!(last["stage"], "complete", "{last}");
+    let code = last["completion"]["code"].as_str().unwrap();
+    assert_eq!(
+        code,
+        study::links::completion_code("TEST-CODE", SECRET, "alice")
+    );
+    assert!(study::links::verify_code(
+        "TEST-CODE",
+        SECRET,
+        "alice",
+        code
+    ));
+    assert!(!study::links::verify_code("TEST-CODE", SECRET, "bob", code));
+    server.stop().await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_taken_id_is_explained_and_the_admin_can_release_it() {
+    let data = data_dir("release");
+    let server = start(&data).await;
+    let addr = server.server.addr;
+    let mut squatter = Browser::new(addr);
+    squatter
+        .ok("POST", "/study/api/enter", json!({"participant": "carol"}))
+        .await;
+    let mut carol = Browser::new(addr);
+    let r = carol
+        .call("POST", "/study/api/enter", json!({"participant": "carol"}))
+        .await;
+    assert_eq!(r.status, 409);
+    assert_eq!(r.json()["error"], "id_in_use");
+    assert!(r.json()["message"]
+        .as_str()
+        .unwrap()
+        .contains("contact the researchers"));
+
+    let bearer = format!("Bearer {ADMIN}");
+    let auth = [("Authorization", bearer.as_str())];
+    let rel = request(
+        addr,
+        "POST",
+        "/admin/api/participants/carol/release",
+        "",
+        &auth,
+    )
+    .await;
+    assert_eq!(rel.status, 200, "{}", rel.body);
+    assert_eq!(rel.json()["released"], true);
+    // Without the token, nothing is released.
+    let r = request(
+        addr,
+        "POST",
+        "/admin/api/participants/carol/release",
+        "",
+        &[],
+    )
+    .await;
+    assert_eq!(r.status, 401);
+
+    let v = carol
+        .ok("POST", "/study/api/enter", json!({"participant": "carol"}))
+        .await;
+    assert_eq!(v["participant"], "carol");
+    // The squatter's cookie no longer works.
+    let r = squatter.call("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(r.status, 401, "{}", r.body);
+    server.stop().await.unwrap();
+}

@@ -1,0 +1,56 @@
+//! A participant cannot skip a game by leaving before `start`: a game never started does not use
+//! up an attempt, so it is offered again until it is played.
+
+mod study_support;
+
+use serde_json::Value;
+use server::client;
+use std::time::Duration;
+use study_support::*;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn leaving_before_start_never_skips_a_game() {
+    let data = data_dir("skip");
+    let mut cfg = server_config(&data);
+    cfg.net.reconnect_grace_ms = 100;
+    let study = study::Config::parse("t.toml", &study_toml(1, 20, 20)).unwrap();
+    let server = server::study::start_study(cfg, study).await.unwrap();
+    let addr = server.server.addr;
+    let mut b = Browser::new(addr);
+    arrive(&mut b, "skipper").await;
+    // max_attempts is 2; leave before start four times.
+    for round in 1..=4u64 {
+        let v = b.ok("GET", "/study/api/state", Value::Null).await;
+        assert_eq!(v["stage"], "tutorial", "round {round}: {v}");
+        assert_eq!(v["game"]["attempt"], round, "round {round}: {v}");
+        let p = b.ok("POST", "/study/api/play", Value::Null).await;
+        let mut ws = client::connect(addr, p["token"].as_str().unwrap())
+            .await
+            .unwrap();
+        assert_eq!(
+            client::recv(&mut ws).await.unwrap().unwrap()["type"],
+            "welcome"
+        );
+        drop(ws);
+        // The game ends after the grace period; the page then sees the next attempt.
+        let t = std::time::Instant::now();
+        loop {
+            tokio::time::sleep(Duration::from_millis(100)).await;
+            let v = b.ok("GET", "/study/api/state", Value::Null).await;
+            if v["game"]["attempt"] != round || v["stage"] != "tutorial" {
+                break;
+            }
+            assert!(t.elapsed() < LIMIT, "the abandoned game never ended");
+        }
+    }
+    let v = b.ok("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(v["stage"], "tutorial", "skipped without playing: {v}");
+    // Playing it moves on.
+    let mut st = Student::new(5);
+    let p = b.ok("POST", "/study/api/play", Value::Null).await;
+    let played = play_game(addr, p["token"].as_str().unwrap(), None, &mut st).await;
+    assert_eq!(played.reason, "horizon");
+    let v = b.ok("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(v["stage"], "training", "{v}");
+    server.stop().await.unwrap();
+}
