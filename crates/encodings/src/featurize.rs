@@ -133,10 +133,7 @@ impl Featurizer {
 
     /// Writes both players' vectors into `out` (length `2 * len()`), laid out `[player][feature]`.
     pub fn encode<E: Element>(&self, state: &State, out: &mut [E]) -> Result<(), EncodeError> {
-        crate::check_len(out.len(), 2 * self.len())?;
-        let (a, b) = out.split_at_mut(self.len());
-        self.encode_player(state, 0, a)?;
-        self.encode_player(state, 1, b)
+        crate::Encoding::encode_into(self, state, out)
     }
 
     /// Writes player `player`'s vector (length `len()`).
@@ -171,12 +168,7 @@ impl Featurizer {
         states: &[State],
         out: &mut [E],
     ) -> Result<(), EncodeError> {
-        let per = 2 * self.len();
-        crate::check_len(out.len(), states.len() * per)?;
-        for (s, o) in states.iter().zip(out.chunks_exact_mut(per)) {
-            self.encode(s, o)?;
-        }
-        Ok(())
+        crate::Encoding::encode_batch_into(self, states, out)
     }
 
     /// Player `k`'s block (the reference's `p{k}_*` features in insertion order).

@@ -109,18 +109,24 @@ pub trait Encoding {
         player: usize,
         out: &mut [E],
     ) -> Result<(), EncodeError>;
+    /// Writes both players' arrays, `[player][...]`, into `out` (length `2 * player_len()`).
+    fn encode_into<E: Element>(&self, state: &State, out: &mut [E]) -> Result<(), EncodeError> {
+        let per = self.player_len();
+        check_len(out.len(), 2 * per)?;
+        let (a, b) = out.split_at_mut(per);
+        self.encode_player_into(state, 0, a)?;
+        self.encode_player_into(state, 1, b)
+    }
     /// Writes `[state][player][...]` for every state into `out`.
     fn encode_batch_into<E: Element>(
         &self,
         states: &[State],
         out: &mut [E],
     ) -> Result<(), EncodeError> {
-        let per = self.player_len();
-        check_len(out.len(), states.len() * 2 * per)?;
-        for (s, o) in states.iter().zip(out.chunks_exact_mut(2 * per)) {
-            let (a, b) = o.split_at_mut(per);
-            self.encode_player_into(s, 0, a)?;
-            self.encode_player_into(s, 1, b)?;
+        let per = 2 * self.player_len();
+        check_len(out.len(), states.len() * per)?;
+        for (s, o) in states.iter().zip(out.chunks_exact_mut(per)) {
+            self.encode_into(s, o)?;
         }
         Ok(())
     }

@@ -137,10 +137,7 @@ impl Lossless {
 
     /// Writes both players' arrays into `out` (length `2 * len()`), laid out `[player][x][y][channel]`.
     pub fn encode<E: Element>(&self, state: &State, out: &mut [E]) -> Result<(), EncodeError> {
-        crate::check_len(out.len(), 2 * self.len())?;
-        let (a, b) = out.split_at_mut(self.len());
-        self.encode_player(state, 0, a)?;
-        self.encode_player(state, 1, b)
+        crate::Encoding::encode_into(self, state, out)
     }
 
     /// Writes player `player`'s array (length `len()`), laid out `[x][y][channel]`.
@@ -228,12 +225,7 @@ impl Lossless {
         states: &[State],
         out: &mut [E],
     ) -> Result<(), EncodeError> {
-        let per = 2 * self.len();
-        crate::check_len(out.len(), states.len() * per)?;
-        for (s, o) in states.iter().zip(out.chunks_exact_mut(per)) {
-            self.encode(s, o)?;
-        }
-        Ok(())
+        crate::Encoding::encode_batch_into(self, states, out)
     }
 }
 

@@ -2,40 +2,11 @@
 //! encode (per player, per state and in batches, as f32 and u8) states of random play on every layout
 //! in the repository's `layouts/` directory.
 
-use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
-use std::cell::Cell;
-
 use encodings::{Featurizer, Lossless};
 use kitchen::{Action, Kitchen, State, StepInfo};
 
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-/// Counts allocations made on a thread while it is armed.
-struct Counting;
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: AllocLayout) -> *mut u8 {
-        if ARMED.with(Cell::get) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: AllocLayout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: AllocLayout, new_size: usize) -> *mut u8 {
-        if ARMED.with(Cell::get) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: testdata::alloc::Counting = testdata::alloc::Counting;
 
 /// States of an episode of pseudo-random joint actions (a fixed linear congruential sequence).
 fn episode(k: &Kitchen, steps: usize) -> Vec<State> {
@@ -59,12 +30,9 @@ fn episode(k: &Kitchen, steps: usize) -> Vec<State> {
 
 #[test]
 fn the_counter_sees_an_allocation() {
-    COUNT.with(|c| c.set(0));
-    ARMED.with(|a| a.set(true));
-    let v = std::hint::black_box(vec![1u8; 8]);
-    ARMED.with(|a| a.set(false));
+    let (n, v) = testdata::alloc::allocations(|| std::hint::black_box(vec![1u8; 8]));
     drop(v);
-    assert!(COUNT.with(Cell::get) >= 1);
+    assert!(n >= 1);
 }
 
 #[test]
@@ -84,20 +52,18 @@ fn encoding_allocates_nothing_on_any_layout() {
         let mut ff = vec![0f32; 2 * featurizer.len()];
         let mut batch = vec![0f32; states.len() * 2 * featurizer.len()];
         let mut lbatch = vec![0u8; states.len() * 2 * lossless.len()];
-        COUNT.with(|c| c.set(0));
-        ARMED.with(|a| a.set(true));
-        for s in &states {
-            lossless.encode(s, &mut lf).unwrap();
-            lossless.encode(s, &mut lu).unwrap();
-            featurizer.encode(s, &mut ff).unwrap();
-            featurizer
-                .encode_player(s, 1, &mut ff[..featurizer.len()])
-                .unwrap();
-        }
-        featurizer.encode_batch(&states, &mut batch).unwrap();
-        lossless.encode_batch(&states, &mut lbatch).unwrap();
-        ARMED.with(|a| a.set(false));
-        let n = COUNT.with(Cell::get);
+        let (n, ()) = testdata::alloc::allocations(|| {
+            for s in &states {
+                lossless.encode(s, &mut lf).unwrap();
+                lossless.encode(s, &mut lu).unwrap();
+                featurizer.encode(s, &mut ff).unwrap();
+                featurizer
+                    .encode_player(s, 1, &mut ff[..featurizer.len()])
+                    .unwrap();
+            }
+            featurizer.encode_batch(&states, &mut batch).unwrap();
+            lossless.encode_batch(&states, &mut lbatch).unwrap();
+        });
         assert_eq!(n, 0, "{name}: {n} allocations while encoding");
         checked += 1;
     }

@@ -2,41 +2,12 @@
 //! thread while random joint actions are stepped on every layout in the repository's `layouts/`
 //! directory and, when present, every reference layout.
 
-use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
-use std::cell::Cell;
-
 use kitchen::{Action, Kitchen, Layout, StepInfo, MAX_PLAYERS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-/// Counts allocations made on a thread while it is armed.
-struct Counting;
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: AllocLayout) -> *mut u8 {
-        if ARMED.with(Cell::get) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: AllocLayout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: AllocLayout, new_size: usize) -> *mut u8 {
-        if ARMED.with(Cell::get) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: testdata::alloc::Counting = testdata::alloc::Counting;
 
 /// Allocations made by `steps` random steps (with a reset every 400) on one kitchen.
 fn allocations(k: &Kitchen, steps: usize, seed: u64) -> usize {
@@ -47,20 +18,19 @@ fn allocations(k: &Kitchen, steps: usize, seed: u64) -> usize {
     let mut joint = [Action::Stay; MAX_PLAYERS];
     // Draw the actions up front so only the kitchen runs while armed.
     let plan: Vec<usize> = (0..steps * n).map(|_| rng.gen_range(0..6)).collect();
-    COUNT.with(|c| c.set(0));
-    ARMED.with(|a| a.set(true));
-    for t in 0..steps {
-        if t % 400 == 399 {
-            k.reset(&mut state);
+    let (count, ()) = testdata::alloc::allocations(|| {
+        for t in 0..steps {
+            if t % 400 == 399 {
+                k.reset(&mut state);
+            }
+            for (i, a) in joint[..n].iter_mut().enumerate() {
+                *a = Action::ALL[plan[t * n + i]];
+            }
+            k.step(&mut state, &joint[..n], &mut info);
         }
-        for (i, a) in joint[..n].iter_mut().enumerate() {
-            *a = Action::ALL[plan[t * n + i]];
-        }
-        k.step(&mut state, &joint[..n], &mut info);
-    }
-    ARMED.with(|a| a.set(false));
+    });
     std::hint::black_box(&state);
-    COUNT.with(Cell::get)
+    count
 }
 
 fn layouts_in(dir: &std::path::Path) -> Vec<(String, String)> {

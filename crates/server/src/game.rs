@@ -474,17 +474,17 @@ impl Game {
 
         self.joint.fill(Action::Stay);
         self.joint[self.spec.human] = key.as_ref().map_or(Action::Stay, |k| k.action);
-        let robot_miss = match self.robots.take(self.state.timestep) {
-            Ok(actions) => {
+        let (thought, robot_miss) = match self.robots.take(self.state.timestep) {
+            Ok((actions, thought)) => {
                 for (i, a) in self.spec.robot_indices().zip(actions) {
                     self.joint[i] = a;
                 }
-                None
+                (Some(thought), None)
             }
             Err(miss) => {
                 self.counters.robot_late += 1;
                 self.metrics.robot_late.fetch_add(1, Relaxed);
-                Some(miss)
+                (None, Some(miss))
             }
         };
 
@@ -523,7 +523,7 @@ impl Game {
                        "conn": k.conn, "superseded": superseded}),
             );
         }
-        if let Some(thought) = self.robots.take_thought() {
+        if let Some(thought) = thought {
             extra.insert(
                 "think_us".into(),
                 json!(thought

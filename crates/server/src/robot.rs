@@ -52,7 +52,6 @@ pub struct Robots {
     idle: Option<Crew>,
     pending: Option<oneshot::Receiver<Answer>>,
     ready: Option<(u32, Vec<Action>, Thought)>,
-    taken: Option<Thought>,
     failed: bool,
 }
 
@@ -64,7 +63,6 @@ impl Robots {
             idle: Some(Crew { agents, rng }),
             pending: None,
             ready: None,
-            taken: None,
             failed: false,
         }
     }
@@ -104,24 +102,16 @@ impl Robots {
         self.pending = Some(rx);
     }
 
-    /// The robots' actions for the state at `timestep`, if they are ready now.
-    pub fn take(&mut self, timestep: u32) -> Result<Vec<Action>, Miss> {
+    /// The robots' actions for the state at `timestep`, with how deciding them went, if ready now.
+    pub fn take(&mut self, timestep: u32) -> Result<(Vec<Action>, Thought), Miss> {
         self.poll();
         if self.failed {
             return Err(Miss::Failed);
         }
         match self.ready.take() {
-            Some((t, actions, thought)) if t == timestep => {
-                self.taken = Some(thought);
-                Ok(actions)
-            }
+            Some((t, actions, thought)) if t == timestep => Ok((actions, thought)),
             _ => Err(Miss::Late),
         }
-    }
-
-    /// How the decisions last returned by [`take`](Robots::take) went (once per answer).
-    pub fn take_thought(&mut self) -> Option<Thought> {
-        self.taken.take()
     }
 
     /// Collects a finished job without waiting.

@@ -6,6 +6,8 @@
 
 #![warn(missing_docs)]
 
+pub mod alloc;
+
 use std::path::{Path, PathBuf};
 
 /// The repository root (two levels above this crate).

@@ -136,9 +136,7 @@ fn time_coach(enc: &impl Encoding, states: &[State], seconds: f64) -> anyhow::Re
     loop {
         let t = Instant::now();
         for s in states {
-            let (a, b) = buf.split_at_mut(enc.player_len());
-            enc.encode_player_into(s, 0, a)?;
-            enc.encode_player_into(s, 1, b)?;
+            enc.encode_into(s, &mut buf)?;
             std::hint::black_box(&buf);
         }
         passes.push(t.elapsed().as_secs_f64() * 1e6);
