@@ -75,7 +75,7 @@ pub enum BcError {
         epoch: usize,
     },
     /// A step of a game could not be encoded.
-    #[error("step {step}, player {player}: {source}")]
+    #[error("step {step}, player {player}")]
     Encode {
         /// The step (row) index in the game.
         step: usize,
@@ -93,9 +93,9 @@ pub enum BcError {
         players: usize,
     },
     /// candle failed (shapes, dtypes).
-    #[error("tensor: {0}")]
+    #[error("tensor")]
     Tensor(#[from] candle_core::Error),
     /// The ONNX file could not be written.
-    #[error("policy file: {0}")]
+    #[error("policy file")]
     PolicyFile(#[from] policyfile::PolicyFileError),
 }

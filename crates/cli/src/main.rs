@@ -70,21 +70,7 @@ fn main() {
         Command::TrainBc(a) => cmd::train_bc::run(a),
     };
     if let Err(e) = result {
-        eprintln!("error: {}", describe(&e));
+        eprintln!("error: {}", report::Chain(e.as_ref()));
         std::process::exit(1);
     }
-}
-
-/// The error and its causes on one line, skipping a cause whose text the message already holds
-/// (library errors often print their source themselves, and also return it from `source()`).
-fn describe(e: &anyhow::Error) -> String {
-    let mut msg = e.to_string();
-    for cause in e.chain().skip(1) {
-        let c = cause.to_string();
-        if !msg.contains(&c) {
-            msg.push_str(": ");
-            msg.push_str(&c);
-        }
-    }
-    msg
 }

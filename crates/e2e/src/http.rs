@@ -1,7 +1,8 @@
 //! One HTTP/1.1 request with a JSON body to a local server, and its JSON answer.
 //!
-//! Only what chromedriver needs: `Connection: close`, a `Content-Length` or chunked answer, no TLS,
-//! no redirects. Each call opens a fresh connection, which costs nothing on loopback.
+//! The bytes are made and read by the `http1` crate (shared with the server's test client); this module
+//! moves them over a blocking socket with a read timeout and decodes the body as JSON. Each call opens a
+//! fresh connection, which costs nothing on loopback.
 
 use crate::{Error, Result};
 use serde_json::Value;
@@ -22,18 +23,15 @@ pub fn request(port: u16, method: &str, path: &str, body: Option<&Value>) -> Res
         .set_read_timeout(Some(Duration::from_secs(60)))
         .map_err(io)?;
     let payload = body.map(Value::to_string).unwrap_or_default();
-    let head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\
-         Content-Type: application/json; charset=utf-8\r\nContent-Length: {}\r\n\r\n",
-        payload.len()
-    );
-    stream.write_all(head.as_bytes()).map_err(io)?;
-    stream.write_all(payload.as_bytes()).map_err(io)?;
+    let host = format!("127.0.0.1:{port}");
+    stream
+        .write_all(&http1::request(method, path, &host, &payload))
+        .map_err(io)?;
     // chromedriver may keep the connection open despite `Connection: close`, so read until the answer
     // is complete (by its Content-Length or final chunk) rather than until end of stream.
     let mut raw = Vec::new();
     let mut buf = [0u8; 16 * 1024];
-    while !is_complete(&raw) {
+    while !http1::is_complete(&raw) {
         let n = stream.read(&mut buf).map_err(io)?;
         if n == 0 {
             break;
@@ -43,76 +41,15 @@ pub fn request(port: u16, method: &str, path: &str, body: Option<&Value>) -> Res
     parse_response(&raw).map_err(|message| Error::Protocol { call, message })
 }
 
-/// Whether `raw` holds a whole response: headers plus `Content-Length` bytes, or up to the last chunk.
-fn is_complete(raw: &[u8]) -> bool {
-    let Some(split) = raw.windows(4).position(|w| w == b"\r\n\r\n") else {
-        return false;
-    };
-    let head = String::from_utf8_lossy(&raw[..split]).to_ascii_lowercase();
-    let body = &raw[split + 4..];
-    for line in head.split("\r\n") {
-        if let Some(v) = line.strip_prefix("content-length:") {
-            return v.trim().parse::<usize>().is_ok_and(|n| body.len() >= n);
-        }
-        if line.starts_with("transfer-encoding:") && line.contains("chunked") {
-            return body.starts_with(b"0\r\n\r\n")
-                || body.windows(7).any(|w| w == b"\r\n0\r\n\r\n");
-        }
-    }
-    false // neither: the body runs to the end of the stream
-}
-
 /// Splits a raw HTTP response into status and JSON body (empty body = `null`).
 fn parse_response(raw: &[u8]) -> std::result::Result<(u16, Value), String> {
-    let split = raw
-        .windows(4)
-        .position(|w| w == b"\r\n\r\n")
-        .ok_or("no end of headers")?;
-    let head = std::str::from_utf8(&raw[..split]).map_err(|e| format!("headers not UTF-8: {e}"))?;
-    let mut lines = head.split("\r\n");
-    let status_line = lines.next().unwrap_or_default();
-    let status: u16 = status_line
-        .split_whitespace()
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .ok_or_else(|| format!("bad status line {status_line:?}"))?;
-    let chunked = lines.any(|l| {
-        let l = l.to_ascii_lowercase();
-        l.starts_with("transfer-encoding:") && l.contains("chunked")
-    });
-    let mut body = raw[split + 4..].to_vec();
-    if chunked {
-        body = dechunk(&body)?;
+    let response = http1::parse(raw).map_err(|e| e.to_string())?;
+    if response.body.iter().all(u8::is_ascii_whitespace) {
+        return Ok((response.status, Value::Null));
     }
-    if body.iter().all(u8::is_ascii_whitespace) {
-        return Ok((status, Value::Null));
-    }
-    let json = serde_json::from_slice(&body).map_err(|e| format!("body is not JSON: {e}"))?;
-    Ok((status, json))
-}
-
-/// Decodes a chunked transfer-encoded body.
-fn dechunk(mut data: &[u8]) -> std::result::Result<Vec<u8>, String> {
-    let mut out = Vec::new();
-    loop {
-        let eol = data
-            .windows(2)
-            .position(|w| w == b"\r\n")
-            .ok_or("chunk size line")?;
-        let size_text = std::str::from_utf8(&data[..eol]).map_err(|_| "chunk size not text")?;
-        let size_hex = size_text.split(';').next().unwrap_or_default().trim();
-        let size =
-            usize::from_str_radix(size_hex, 16).map_err(|_| format!("chunk size {size_text:?}"))?;
-        data = &data[eol + 2..];
-        if size == 0 {
-            return Ok(out);
-        }
-        if data.len() < size {
-            return Err("chunk shorter than its size".into());
-        }
-        out.extend_from_slice(&data[..size]);
-        data = data.get(size + 2..).unwrap_or_default();
-    }
+    let json =
+        serde_json::from_slice(&response.body).map_err(|e| format!("body is not JSON: {e}"))?;
+    Ok((response.status, json))
 }
 
 #[cfg(test)]
@@ -120,22 +57,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn parses_plain_and_chunked_answers() {
+    fn answers_become_json_or_a_named_error() {
         let plain = b"HTTP/1.1 200 OK\r\nContent-Length: 12\r\n\r\n{\"value\":1}\n";
         assert_eq!(
             parse_response(plain).unwrap(),
             (200, serde_json::json!({"value": 1}))
         );
-        let chunked = b"HTTP/1.1 404 Not Found\r\nTransfer-Encoding: chunked\r\n\r\n5\r\n{\"a\":\r\n2\r\n2}\r\n0\r\n\r\n";
-        assert_eq!(
-            parse_response(chunked).unwrap(),
-            (404, serde_json::json!({"a": 2}))
-        );
+        let empty = b"HTTP/1.1 200 OK\r\nContent-Length: 0\r\n\r\n";
+        assert_eq!(parse_response(empty).unwrap(), (200, Value::Null));
         assert!(parse_response(b"HTTP/1.1 200 OK\r\n").is_err());
-        assert!(parse_response(b"HTTP/1.1 200 OK\r\n\r\nnot json").is_err());
-        assert!(is_complete(plain) && is_complete(chunked));
-        assert!(
-            !is_complete(&plain[..plain.len() - 1]) && !is_complete(&chunked[..chunked.len() - 2])
-        );
+        let not_json = parse_response(b"HTTP/1.1 200 OK\r\n\r\nnot json").unwrap_err();
+        assert!(not_json.starts_with("body is not JSON"), "{not_json}");
+        let not_utf8 = b"HTTP/1.1 200 OK\r\nTransfer-Encoding: chunked\r\n\r\n2\r\n\xffA\r\n0\r\n\r\n";
+        assert!(parse_response(not_utf8).is_err());
     }
 }

@@ -20,7 +20,7 @@ pub use session::{Key, Session};
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The socket to chromedriver failed.
-    #[error("{call}: {source}")]
+    #[error("{call}")]
     Io {
         /// The request, e.g. `POST /session`.
         call: String,

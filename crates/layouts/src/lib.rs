@@ -40,7 +40,7 @@ pub fn parse_builtin(name: &str) -> Option<Result<Layout, LayoutError>> {
 #[derive(Debug, thiserror::Error)]
 pub enum FindError {
     /// A file was found (or named as a path) but could not be read.
-    #[error("cannot read layout file {}: {source}", path.display())]
+    #[error("cannot read layout file {}", path.display())]
     Io {
         /// The file.
         path: PathBuf,

@@ -177,7 +177,7 @@ async fn create_session(State(app): State<Arc<App>>, body: axum::body::Bytes) ->
         Err(e) => error(
             StatusCode::INTERNAL_SERVER_ERROR,
             "server_error",
-            &e.to_string(),
+            &report::Chain(&e).to_string(),
         ),
     }
 }

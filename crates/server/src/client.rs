@@ -1,7 +1,8 @@
 //! A minimal client for this server, used by `coach loadtest` and the integration tests.
 //!
-//! Plain HTTP/1.1 over a `TcpStream` (one request per connection) is all the JSON endpoints need, so no
-//! HTTP client crate is pulled in; websockets use tokio-tungstenite.
+//! Plain HTTP/1.1 over a `TcpStream` (one request per connection) is all the JSON endpoints need: the
+//! bytes are made and read by the `http1` crate (shared with the browser tests' WebDriver client), and
+//! websockets use tokio-tungstenite.
 
 use futures_util::{SinkExt, StreamExt};
 use serde_json::Value;
@@ -15,7 +16,7 @@ use tokio_tungstenite::{MaybeTlsStream, WebSocketStream};
 /// A client websocket.
 pub type Socket = WebSocketStream<MaybeTlsStream<TcpStream>>;
 
-/// One HTTP request; returns the status code and the body.
+/// One HTTP request; returns the status code and the body (lossy UTF-8: a test reads it as text).
 pub async fn http(
     addr: SocketAddr,
     method: &str,
@@ -23,51 +24,18 @@ pub async fn http(
     body: &str,
 ) -> io::Result<(u16, String)> {
     let mut stream = TcpStream::connect(addr).await?;
-    let request = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\n\
-         Content-Length: {}\r\nConnection: close\r\n\r\n{body}",
-        body.len()
-    );
-    stream.write_all(request.as_bytes()).await?;
+    stream
+        .write_all(&http1::request(method, path, &addr.to_string(), body))
+        .await?;
     let mut raw = Vec::new();
     stream.read_to_end(&mut raw).await?;
-    let text = String::from_utf8_lossy(&raw);
-    let bad = |why: &str| {
-        io::Error::new(
-            io::ErrorKind::InvalidData,
-            format!("{method} {path}: {why}"),
-        )
-    };
-    let (head, body) = text
-        .split_once("\r\n\r\n")
-        .ok_or_else(|| bad("no header end"))?;
-    let status = head
-        .split_whitespace()
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .ok_or_else(|| bad("no status code"))?;
-    let chunked = head
-        .lines()
-        .any(|l| l.to_ascii_lowercase().starts_with("transfer-encoding:") && l.contains("chunked"));
-    let body = if chunked {
-        dechunk(body)
-    } else {
-        body.to_string()
-    };
-    Ok((status, body))
-}
-
-fn dechunk(mut s: &str) -> String {
-    let mut out = String::new();
-    while let Some((size, rest)) = s.split_once("\r\n") {
-        let n = usize::from_str_radix(size.trim(), 16).unwrap_or(0);
-        if n == 0 || rest.len() < n {
-            break;
-        }
-        out.push_str(&rest[..n]);
-        s = rest[n..].trim_start_matches("\r\n");
-    }
-    out
+    let response = http1::parse(&raw).map_err(|e| {
+        io::Error::new(io::ErrorKind::InvalidData, format!("{method} {path}: {e}"))
+    })?;
+    Ok((
+        response.status,
+        String::from_utf8_lossy(&response.body).into_owned(),
+    ))
 }
 
 /// `GET path` as JSON.
@@ -128,5 +96,43 @@ pub async fn recv(socket: &mut Socket) -> io::Result<Option<Value>> {
             Some(Ok(_)) => continue,
             Some(Err(e)) => return Err(io::Error::other(e)),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Serves `answer` once on a local port and returns the port's address.
+    async fn answer_once(answer: &'static [u8]) -> SocketAddr {
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let addr = listener.local_addr().unwrap();
+        tokio::spawn(async move {
+            let (mut s, _) = listener.accept().await.unwrap();
+            let mut buf = [0u8; 1024];
+            let _ = s.read(&mut buf).await;
+            s.write_all(answer).await.unwrap();
+        });
+        addr
+    }
+
+    #[tokio::test]
+    async fn a_response_that_is_not_utf8_is_read_lossily_without_a_panic() {
+        // The old client decoded lossily first and then sliced the text by the chunk's byte length:
+        // the invalid byte became a 3-byte U+FFFD and `&rest[..2]` fell inside it, a panic.
+        let addr = answer_once(
+            b"HTTP/1.1 200 OK\r\nTransfer-Encoding: chunked\r\n\r\n2\r\n\xffA\r\n0\r\n\r\n",
+        )
+        .await;
+        let (status, body) = http(addr, "GET", "/", "").await.unwrap();
+        assert_eq!((status, body.as_str()), (200, "\u{fffd}A"));
+    }
+
+    #[tokio::test]
+    async fn a_bad_response_is_an_error_naming_the_request() {
+        let addr = answer_once(b"HTTP/1.1 200 OK\r\nTransfer-Encoding: chunked\r\n\r\n9\r\nab").await;
+        let e = http(addr, "GET", "/healthz", "").await.unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::InvalidData);
+        assert!(e.to_string().starts_with("GET /healthz: "), "{e}");
     }
 }

@@ -185,7 +185,7 @@ pub enum SpawnError {
     #[error("{0}")]
     TooBig(String),
     /// The log could not be created.
-    #[error("creating the game log: {0}")]
+    #[error("creating the game log")]
     Log(#[from] std::io::Error),
 }
 

@@ -76,21 +76,14 @@ fn upper_edge_us(i: usize) -> u64 {
     }
 }
 
-/// The `q` quantile (0..=1) in ms of `[upper_edge_us, count]` buckets sorted by edge, or `None` if empty.
+/// The `q` quantile (0..=1) in ms of `[upper_edge_us, count]` buckets sorted by edge, or `None` if empty
+/// (the nearest-rank rule of `report::weighted_quantile`, as every quantile coach prints).
 pub fn percentile_ms(buckets: &[[u64; 2]], q: f64) -> Option<f64> {
-    let total: u64 = buckets.iter().map(|b| b[1]).sum();
-    if total == 0 {
-        return None;
-    }
-    let rank = ((q * total as f64).ceil() as u64).clamp(1, total);
-    let mut seen = 0;
-    for [edge, count] in buckets {
-        seen += count;
-        if seen >= rank {
-            return Some(*edge as f64 / 1000.0);
-        }
-    }
-    buckets.last().map(|b| b[0] as f64 / 1000.0)
+    let counted: Vec<(f64, u64)> = buckets
+        .iter()
+        .map(|&[edge_us, count]| (edge_us as f64 / 1000.0, count))
+        .collect();
+    report::weighted_quantile(&counted, q)
 }
 
 /// The server's counters.

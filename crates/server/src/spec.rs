@@ -160,13 +160,14 @@ impl GameSpec {
             Ok(l) => l,
             Err(e) if *g == crate::config::GameSection::default() => {
                 tracing::warn!(
-                    "default layout {:?} unavailable ({e}); using {FALLBACK_LAYOUT:?}",
-                    g.layout
+                    "default layout {:?} unavailable ({}); using {FALLBACK_LAYOUT:?}",
+                    g.layout,
+                    report::Chain(&e)
                 );
                 layouts::find(FALLBACK_LAYOUT, dirs)
-                    .map_err(|e| ConfigError::invalid("game.layout", e.to_string()))?
+                    .map_err(|e| ConfigError::invalid("game.layout", report::Chain(&e).to_string()))?
             }
-            Err(e) => return Err(ConfigError::invalid("game.layout", e.to_string())),
+            Err(e) => return Err(ConfigError::invalid("game.layout", report::Chain(&e).to_string())),
         };
         layouts::check_served_size(&layout).map_err(|e| ConfigError::invalid("game.layout", e))?;
         let kitchen =

@@ -92,12 +92,13 @@ async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
             app.metrics.refused.fetch_add(1, Relaxed);
             if let Some(quiet) = app.metrics.refused_log.allow() {
                 tracing::warn!(
-                    "refusing a websocket: {e} ({quiet} more refused since the last line)"
+                    "refusing a websocket: {} ({quiet} more refused since the last line)",
+                    report::Chain(&e)
                 );
             }
             send_text(
                 &mut socket,
-                ProtocolError::new(code, e.to_string()).to_frame(),
+                ProtocolError::new(code, report::Chain(&e).to_string()).to_frame(),
             )
             .await;
             close(&mut socket, 4001, "refused").await;

@@ -123,7 +123,7 @@ pub enum JourneyError {
         reason: String,
     },
     /// The teacher could not be built or rejected an observation.
-    #[error("teacher: {0}")]
+    #[error("teacher")]
     Teacher(#[from] teacher::TeacherError),
 }
 

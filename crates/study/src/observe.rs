@@ -20,7 +20,7 @@ pub enum ObserveError {
         reason: String,
     },
     /// The expert reference games could not be played.
-    #[error("game {log}: reference games: {source}")]
+    #[error("game {log}: reference games")]
     Reference {
         /// The request's log name.
         log: String,

@@ -144,7 +144,8 @@ fn check_games(c: &Config, layout_dirs: &[PathBuf]) -> Check {
             return Ok(k.clone());
         }
         let layout =
-            layouts::find(name, layout_dirs).map_err(|e| (field.to_string(), e.to_string()))?;
+            layouts::find(name, layout_dirs)
+            .map_err(|e| (field.to_string(), report::Chain(&e).to_string()))?;
         layouts::check_served_size(&layout).map_err(|e| (field.to_string(), e))?;
         let k = Kitchen::new(layout).map_err(|e| (field.to_string(), e.to_string()))?;
         if k.num_players() != 2 {

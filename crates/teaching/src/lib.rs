@@ -55,6 +55,6 @@ pub enum TeachingError {
     #[error("a teaching round needs a horizon of at least one step")]
     Horizon,
     /// The teacher rejected a configuration or an observation.
-    #[error("teacher: {0}")]
+    #[error("teacher")]
     Teacher(#[from] teacher::TeacherError),
 }

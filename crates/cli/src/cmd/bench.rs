@@ -148,12 +148,10 @@ pub fn print_figures(json: bool, figures: serde_json::Value, sentence: impl FnOn
     }
 }
 
-/// The `p` quantile (0 to 1) of `samples` by the nearest-rank rule (the sample of rank
-/// ceil(p n), as `server::metrics::percentile_ms` counts); sorts `samples` in place.
+/// The `p` quantile (0 to 1) of `samples` by `report::quantile`'s nearest-rank rule (the one rule of
+/// every quantile coach prints, the server's histogram included); sorts `samples` in place.
 ///
 /// Panics on an empty slice: every benchmark takes at least one sample.
 pub fn quantile(samples: &mut [f64], p: f64) -> f64 {
-    samples.sort_by(f64::total_cmp);
-    let rank = ((p * samples.len() as f64).ceil() as usize).clamp(1, samples.len());
-    samples[rank - 1]
+    report::quantile(samples, p).expect("a benchmark takes at least one sample")
 }

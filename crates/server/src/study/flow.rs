@@ -305,7 +305,7 @@ impl Study {
                     .app
                     .registry
                     .create_reserved_session(label)
-                    .map_err(|e| StudyError::Game(e.to_string()))?;
+                    .map_err(|e| StudyError::Game(report::Chain(&e).to_string()))?;
                 live.token = Some(t.clone());
                 t
             }
@@ -316,7 +316,7 @@ impl Study {
             .registry
             .assign(&token, spec)
             .await
-            .map_err(|e| StudyError::Game(e.to_string()))?;
+            .map_err(|e| StudyError::Game(report::Chain(&e).to_string()))?;
         self.link_log(id, &handle.id, &req.log);
         live.journey.advance(
             Event::GameStarted {
@@ -359,7 +359,7 @@ impl Study {
             return Ok(Arc::clone(kitchen));
         }
         let layout = layouts::find(name, &self.app.config.server.layout_dirs)
-            .map_err(|e| StudyError::Game(format!("layout {name:?}: {e}")))?;
+            .map_err(|e| StudyError::Game(format!("layout {name:?}: {}", report::Chain(&e))))?;
         layouts::check_served_size(&layout).map_err(StudyError::Game)?;
         let kitchen = Arc::new(
             Kitchen::new(layout).map_err(|e| StudyError::Game(format!("layout {name:?}: {e}")))?,
@@ -398,10 +398,10 @@ impl Study {
             match study.locked(&id).await {
                 Ok(mut live) => {
                     if let Err(e) = study.settle(&mut live).await {
-                        tracing::error!(participant = %id, log, "recording the game's end: {e}");
+                        tracing::error!(participant = %id, log, "recording the game's end: {}", report::Chain(&e));
                     }
                 }
-                Err(e) => tracing::error!(participant = %id, "recording the game's end: {e}"),
+                Err(e) => tracing::error!(participant = %id, "recording the game's end: {}", report::Chain(&e)),
             }
             study.watchers.fetch_sub(1, SeqCst);
             study.watchers_done.notify_waiters();
@@ -449,10 +449,10 @@ impl Study {
         };
         if let Err(e) = live.journey.advance(ended(outcome), at) {
             // A finished round without a usable v cannot teach: record it as cut short instead.
-            tracing::error!(participant = %id, log, "game outcome refused: {e}");
+            tracing::error!(participant = %id, log, "game outcome refused: {}", report::Chain(&e));
             live.journey.advance(
                 ended(GameOutcome::Aborted {
-                    reason: format!("outcome refused: {e}"),
+                    reason: format!("outcome refused: {}", report::Chain(&e)),
                 }),
                 at,
             )?;
@@ -482,7 +482,8 @@ impl Study {
         let seeds = teaching::round::REFERENCE_SEEDS;
         let cache = Arc::clone(&self.cache);
         let result = tokio::task::spawn_blocking(move || {
-            ::study::game_outcome(&log, &req, &kitchen, &cache, seeds).map_err(|e| e.to_string())
+            ::study::game_outcome(&log, &req, &kitchen, &cache, seeds)
+                .map_err(|e| report::Chain(&e).to_string())
         })
         .await
         .unwrap_or_else(|e| Err(format!("panicked: {e}")));
@@ -589,7 +590,7 @@ fn record_reason(e: &StudyError) -> String {
     match e {
         StudyError::Store(::study::StoreError::Record { reason, .. }) => reason.clone(),
         StudyError::Store(::study::StoreError::Io { source, .. }) => source.to_string(),
-        other => other.to_string(),
+        other => report::Chain(other).to_string(),
     }
 }
 

@@ -44,14 +44,14 @@ impl IntoResponse for StudyError {
             StudyError::Game(_) => (StatusCode::SERVICE_UNAVAILABLE, "game_error"),
         };
         if status.is_server_error() {
-            tracing::error!("study request failed: {self}");
+            tracing::error!("study request failed: {}", report::Chain(&self));
         }
         // The data directory's errors name server paths: those stay in the server's log.
         let message = match &self {
             StudyError::Store(_) => "the server could not read or save your progress; please try \
                                      again in a moment, or contact the researchers"
                 .to_string(),
-            other => other.to_string(),
+            other => report::Chain(other).to_string(),
         };
         (status, Json(json!({"error": code, "message": message}))).into_response()
     }
