@@ -225,3 +225,19 @@ fn old_dynamics_need_three_ingredient_orders() {
     ]);
     assert!(err.contains("3 ingredients"), "{err}");
 }
+
+#[test]
+fn an_unreadable_layout_prints_its_path_and_its_cause_once() {
+    let missing = std::env::temp_dir()
+        .join(format!("coach-rollout-test-{}-none", std::process::id()))
+        .join("gone.layout");
+    let path = missing.to_str().unwrap();
+    let actions = scratch("unreadable-layout", "[]");
+    let err = rollout_err(&["rollout", "--layout", path, "--actions", actions.to_str().unwrap()]);
+    // The whole message: the layouts crate's context, then the OS error, once each.
+    let cause = std::fs::read_to_string(&missing).unwrap_err();
+    assert_eq!(
+        err.trim_end(),
+        format!("error: cannot read layout file {path}: {cause}")
+    );
+}

@@ -126,7 +126,9 @@ fn dechunk(mut data: &[u8]) -> Result<Vec<u8>, String> {
             usize::from_str_radix(size_hex, 16).map_err(|_| format!("chunk size {size_text:?}"))?;
         data = &data[eol + 2..];
         if size == 0 {
-            return Ok(out);
+            // The last chunk, then optional trailer lines, then an empty line.
+            let ended = data.starts_with(b"\r\n") || data.windows(4).any(|w| w == b"\r\n\r\n");
+            return if ended { Ok(out) } else { Err(CUT_SHORT.into()) };
         }
         let chunk = data
             .get(..size)
