@@ -233,7 +233,13 @@ fn an_unreadable_layout_prints_its_path_and_its_cause_once() {
         .join("gone.layout");
     let path = missing.to_str().unwrap();
     let actions = scratch("unreadable-layout", "[]");
-    let err = rollout_err(&["rollout", "--layout", path, "--actions", actions.to_str().unwrap()]);
+    let err = rollout_err(&[
+        "rollout",
+        "--layout",
+        path,
+        "--actions",
+        actions.to_str().unwrap(),
+    ]);
     // The whole message: the layouts crate's context, then the OS error, once each.
     let cause = std::fs::read_to_string(&missing).unwrap_err();
     assert_eq!(

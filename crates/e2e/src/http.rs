@@ -68,7 +68,8 @@ mod tests {
         assert!(parse_response(b"HTTP/1.1 200 OK\r\n").is_err());
         let not_json = parse_response(b"HTTP/1.1 200 OK\r\n\r\nnot json").unwrap_err();
         assert!(not_json.starts_with("body is not JSON"), "{not_json}");
-        let not_utf8 = b"HTTP/1.1 200 OK\r\nTransfer-Encoding: chunked\r\n\r\n2\r\n\xffA\r\n0\r\n\r\n";
+        let not_utf8 =
+            b"HTTP/1.1 200 OK\r\nTransfer-Encoding: chunked\r\n\r\n2\r\n\xffA\r\n0\r\n\r\n";
         assert!(parse_response(not_utf8).is_err());
     }
 }

@@ -128,11 +128,13 @@ fn dechunk(mut data: &[u8]) -> Result<Vec<u8>, String> {
         if size == 0 {
             // The last chunk, then optional trailer lines, then an empty line.
             let ended = data.starts_with(b"\r\n") || data.windows(4).any(|w| w == b"\r\n\r\n");
-            return if ended { Ok(out) } else { Err(CUT_SHORT.into()) };
+            return if ended {
+                Ok(out)
+            } else {
+                Err(CUT_SHORT.into())
+            };
         }
-        let chunk = data
-            .get(..size)
-            .ok_or(CUT_SHORT.to_string())?;
+        let chunk = data.get(..size).ok_or(CUT_SHORT.to_string())?;
         out.extend_from_slice(chunk);
         data = data.get(size + 2..).unwrap_or_default();
     }
@@ -170,7 +172,10 @@ mod tests {
         assert!(parse(b"HTTP/1.1 200 OK\r\nContent-Length: 9\r\n\r\nshort").is_err());
         let malformed = b"HTTP/1.1 200 OK\r\nTransfer-Encoding: chunked\r\n\r\nzz\r\nab\r\n";
         assert!(parse(malformed).is_err());
-        assert!(is_complete(malformed), "no more bytes can fix a bad chunk size");
+        assert!(
+            is_complete(malformed),
+            "no more bytes can fix a bad chunk size"
+        );
         assert!(parse(b"HTTP/1.1 200 OK\r\nTransfer-Encoding: chunked\r\n\r\n9\r\nab").is_err());
         // Invalid UTF-8 inside and across chunks (the old client sliced a lossy string here and
         // panicked: U+FFFD is three bytes where the response had one).
@@ -183,8 +188,13 @@ mod tests {
 
     #[test]
     fn the_request_carries_its_body_length() {
-        let r = String::from_utf8(request("POST", "/api/session", "127.0.0.1:9", "{\"a\":\"é\"}"))
-            .unwrap();
+        let r = String::from_utf8(request(
+            "POST",
+            "/api/session",
+            "127.0.0.1:9",
+            "{\"a\":\"é\"}",
+        ))
+        .unwrap();
         assert!(r.starts_with("POST /api/session HTTP/1.1\r\nHost: 127.0.0.1:9\r\n"));
         assert!(r.contains("Content-Length: 10\r\n"), "{r}");
         assert!(r.ends_with("\r\n\r\n{\"a\":\"é\"}"));

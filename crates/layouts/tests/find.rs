@@ -85,10 +85,15 @@ fn paths_are_read_directly() {
         matches!(&e, FindError::Io { path, .. } if *path == missing),
         "{e:?}"
     );
-    assert!(
-        e.to_string()
-            .starts_with(&format!("cannot read layout file {}:", missing.display())),
-        "{e}"
+    // The error says what it was doing; the OS error is its source, printed by the caller's chain.
+    assert_eq!(
+        e.to_string(),
+        format!("cannot read layout file {}", missing.display())
+    );
+    let cause = std::error::Error::source(&e).and_then(|c| c.downcast_ref::<std::io::Error>());
+    assert_eq!(
+        cause.map(std::io::Error::kind),
+        Some(std::io::ErrorKind::NotFound)
     );
     // Something ending in .layout is a path even when it does not exist, never a name.
     assert!(matches!(

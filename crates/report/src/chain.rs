@@ -25,39 +25,29 @@ impl fmt::Display for Chain<'_> {
 mod tests {
     use super::*;
 
+    /// A context message with its cause, as a library error that prints only its own context.
     #[derive(Debug)]
-    struct Outer(std::io::Error);
+    struct Context(&'static str, Box<dyn Error + 'static>);
 
-    impl fmt::Display for Outer {
+    impl fmt::Display for Context {
         fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-            f.write_str("reading a.toml")
+            f.write_str(self.0)
         }
     }
 
-    impl Error for Outer {
+    impl Error for Context {
         fn source(&self) -> Option<&(dyn Error + 'static)> {
-            Some(&self.0)
-        }
-    }
-
-    #[derive(Debug)]
-    struct Top(Outer);
-
-    impl fmt::Display for Top {
-        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-            f.write_str("loading the study")
-        }
-    }
-
-    impl Error for Top {
-        fn source(&self) -> Option<&(dyn Error + 'static)> {
-            Some(&self.0)
+            Some(self.1.as_ref())
         }
     }
 
     #[test]
     fn prints_every_cause_once_in_order() {
-        let e = Top(Outer(std::io::Error::other("disk on fire")));
+        let io = std::io::Error::other("disk on fire");
+        let e = Context(
+            "loading the study",
+            Box::new(Context("reading a.toml", Box::new(io))),
+        );
         assert_eq!(
             Chain(&e).to_string(),
             "loading the study: reading a.toml: disk on fire"

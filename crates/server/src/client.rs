@@ -29,9 +29,8 @@ pub async fn http(
         .await?;
     let mut raw = Vec::new();
     stream.read_to_end(&mut raw).await?;
-    let response = http1::parse(&raw).map_err(|e| {
-        io::Error::new(io::ErrorKind::InvalidData, format!("{method} {path}: {e}"))
-    })?;
+    let response = http1::parse(&raw)
+        .map_err(|e| io::Error::new(io::ErrorKind::InvalidData, format!("{method} {path}: {e}")))?;
     Ok((
         response.status,
         String::from_utf8_lossy(&response.body).into_owned(),
@@ -130,7 +129,8 @@ mod tests {
 
     #[tokio::test]
     async fn a_bad_response_is_an_error_naming_the_request() {
-        let addr = answer_once(b"HTTP/1.1 200 OK\r\nTransfer-Encoding: chunked\r\n\r\n9\r\nab").await;
+        let addr =
+            answer_once(b"HTTP/1.1 200 OK\r\nTransfer-Encoding: chunked\r\n\r\n9\r\nab").await;
         let e = http(addr, "GET", "/healthz", "").await.unwrap_err();
         assert_eq!(e.kind(), io::ErrorKind::InvalidData);
         assert!(e.to_string().starts_with("GET /healthz: "), "{e}");

@@ -164,10 +164,16 @@ impl GameSpec {
                     g.layout,
                     report::Chain(&e)
                 );
-                layouts::find(FALLBACK_LAYOUT, dirs)
-                    .map_err(|e| ConfigError::invalid("game.layout", report::Chain(&e).to_string()))?
+                layouts::find(FALLBACK_LAYOUT, dirs).map_err(|e| {
+                    ConfigError::invalid("game.layout", report::Chain(&e).to_string())
+                })?
             }
-            Err(e) => return Err(ConfigError::invalid("game.layout", report::Chain(&e).to_string())),
+            Err(e) => {
+                return Err(ConfigError::invalid(
+                    "game.layout",
+                    report::Chain(&e).to_string(),
+                ))
+            }
         };
         layouts::check_served_size(&layout).map_err(|e| ConfigError::invalid("game.layout", e))?;
         let kitchen =

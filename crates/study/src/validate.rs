@@ -143,8 +143,7 @@ fn check_games(c: &Config, layout_dirs: &[PathBuf]) -> Check {
         if let Some(k) = kitchens.get(name) {
             return Ok(k.clone());
         }
-        let layout =
-            layouts::find(name, layout_dirs)
+        let layout = layouts::find(name, layout_dirs)
             .map_err(|e| (field.to_string(), report::Chain(&e).to_string()))?;
         layouts::check_served_size(&layout).map_err(|e| (field.to_string(), e))?;
         let k = Kitchen::new(layout).map_err(|e| (field.to_string(), e.to_string()))?;

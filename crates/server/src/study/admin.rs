@@ -333,7 +333,8 @@ fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<std::fs::File, String
         let mut out = std::io::BufWriter::new(file);
         let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
         // A bad record or log is listed in `tables/errors.csv`; it never stops the download.
-        let mut tables = ::study::export::tables(root).map_err(|e| report::Chain(&e).to_string())?;
+        let mut tables =
+            ::study::export::tables(root).map_err(|e| report::Chain(&e).to_string())?;
         let assignments = root.join("assignments.jsonl");
         if assignments.is_file() {
             let data = read(&assignments)?;
@@ -354,7 +355,10 @@ fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<std::fs::File, String
             }
         }
         let csv_dir = scratch.join("tables");
-        for p in tables.write_csv(&csv_dir).map_err(|e| report::Chain(&e).to_string())? {
+        for p in tables
+            .write_csv(&csv_dir)
+            .map_err(|e| report::Chain(&e).to_string())?
+        {
             let name = p
                 .file_name()
                 .and_then(|n| n.to_str())

@@ -401,7 +401,9 @@ impl Study {
                         tracing::error!(participant = %id, log, "recording the game's end: {}", report::Chain(&e));
                     }
                 }
-                Err(e) => tracing::error!(participant = %id, "recording the game's end: {}", report::Chain(&e)),
+                Err(e) => {
+                    tracing::error!(participant = %id, "recording the game's end: {}", report::Chain(&e))
+                }
             }
             study.watchers.fetch_sub(1, SeqCst);
             study.watchers_done.notify_waiters();
