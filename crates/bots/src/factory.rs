@@ -11,7 +11,7 @@
 
 use crate::greedy::{Greedy, GreedyOptions};
 use crate::simple::{RandomAgent, Stay};
-use crate::task::{Role, TaskBot};
+use crate::task::{TaskBot, TaskRole};
 use crate::Agent;
 use kitchen::{Action, Kitchen};
 
@@ -107,11 +107,11 @@ pub fn build(name: &str, kitchen: &Kitchen) -> Result<Box<dyn Agent>, BotError> 
         "ingredients" | "delivery" | "expert-ingredients" | "expert-delivery" | "expert" => {
             no_params()?;
             let (role, expert) = match base {
-                "ingredients" => (Role::Ingredients, false),
-                "delivery" => (Role::Delivery, false),
-                "expert-ingredients" => (Role::Ingredients, true),
-                "expert-delivery" => (Role::Delivery, true),
-                _ => (Role::All, true),
+                "ingredients" => (TaskRole::Ingredients, false),
+                "delivery" => (TaskRole::Delivery, false),
+                "expert-ingredients" => (TaskRole::Ingredients, true),
+                "expert-delivery" => (TaskRole::Delivery, true),
+                _ => (TaskRole::All, true),
             };
             Box::new(TaskBot::new(kitchen, role, expert))
         }

@@ -46,7 +46,7 @@ pub use onnx::{OnnxAgent, OnnxPolicy};
 pub use planner::{self, MotionPlanner, NodeId, Plan};
 pub use resolve::{build_with, Cached, FileReader, NoFiles, Resources};
 pub use simple::{FixedPlan, RandomAgent, Stay};
-pub use task::{Role, TaskBot};
+pub use task::{TaskBot, TaskRole};
 
 use kitchen::{Action, Kitchen, State};
 

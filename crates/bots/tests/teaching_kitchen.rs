@@ -3,7 +3,7 @@
 //! steps per soup than carrying onions one at a time. Both step counts are computed from planner
 //! costs (each cost is moves + final turn + the interact), not written down.
 
-use bots::{MotionPlanner, NodeId, Role, TaskBot};
+use bots::{MotionPlanner, NodeId, TaskBot, TaskRole};
 use kitchen::{Kitchen, Pos, Tile};
 
 fn kitchen() -> Kitchen {
@@ -119,7 +119,7 @@ fn either_player_can_reach_everything() {
 #[test]
 fn the_ingredients_expert_knows_the_lesson() {
     let k = kitchen();
-    let bot = TaskBot::new(&k, Role::Ingredients, true);
+    let bot = TaskBot::new(&k, TaskRole::Ingredients, true);
     let stage: Vec<Pos> = bot.map().stage.iter().map(|s| s.counter).collect();
     assert_eq!(stage.len(), 3, "three stage counters, got {stage:?}");
     for c in stage {

@@ -66,10 +66,10 @@ impl Role {
     }
 
     /// The `bots` role.
-    pub fn to_bots(self) -> bots::Role {
+    pub fn to_bots(self) -> bots::TaskRole {
         match self {
-            Role::Ingredients => bots::Role::Ingredients,
-            Role::Delivery => bots::Role::Delivery,
+            Role::Ingredients => bots::TaskRole::Ingredients,
+            Role::Delivery => bots::TaskRole::Delivery,
         }
     }
 

@@ -1,7 +1,7 @@
 //! The task bots' choice of what to do next, from the current state and the role.
 
 use super::facts::{Facts, PotFact};
-use super::{Intent, Phase, Role, TaskBot};
+use super::{Intent, Phase, TaskBot, TaskRole};
 use crate::planner::NodeId;
 use kitchen::{Item, Kitchen, Pos, PotStatus, State};
 
@@ -112,7 +112,7 @@ impl TaskBot {
         }
         // Nothing cooking: a full-task expert puts the dish down if the pots need ingredients that
         // nobody is bringing, and goes to fetch them.
-        if self.role == Role::All
+        if self.role == TaskRole::All
             && f.pending == 0
             && f.need_now > f.others_ing + f.counter_ing_mine
         {
@@ -178,7 +178,7 @@ impl TaskBot {
         }
         // Every reachable pot is full or cooking: a full-task expert frees its hands if a dish is
         // wanted now or a full pot waits to be started.
-        if self.role == Role::All {
+        if self.role == TaskRole::All {
             let dish_wanted = self.dish_errand(state, f).is_some();
             let uncooked = f
                 .pots
@@ -205,7 +205,7 @@ impl TaskBot {
     /// Whether the ingredients expert is in the stocking phase of stage-then-feed.
     fn stocking(&self, f: &Facts) -> bool {
         self.expert
-            && self.role == Role::Ingredients
+            && self.role == TaskRole::Ingredients
             && !self.map.stage.is_empty()
             && self.phase == Phase::Stock
             && f.reaches_pot
@@ -248,7 +248,7 @@ impl TaskBot {
     /// The full-task expert hands an ingredient over a counter when an idle partner on the other
     /// side would get it into a pot sooner than we would.
     fn hand_over_ingredient(&mut self, state: &State, f: &Facts) -> Option<Intent> {
-        if self.role != Role::All || self.partner_ignores_staging || state.players.len() != 2 {
+        if self.role != TaskRole::All || self.partner_ignores_staging || state.players.len() != 2 {
             return None;
         }
         let other = 1 - f.me;
@@ -289,8 +289,8 @@ impl TaskBot {
     }
 
     fn empty_handed(&mut self, state: &State, f: &Facts) -> Intent {
-        let does_delivery = self.role != Role::Ingredients;
-        let does_ingredients = self.role != Role::Delivery;
+        let does_delivery = self.role != TaskRole::Ingredients;
+        let does_ingredients = self.role != TaskRole::Delivery;
         let serving_reach = self
             .map
             .f
@@ -365,7 +365,7 @@ impl TaskBot {
         let ready_somewhere = f.pots.iter().any(|p| p.status == PotStatus::Ready);
         if ready_somewhere || start_cooking.is_none() {
             if let Some(i) = dish_intent {
-                if !(self.role == Role::All
+                if !(self.role == TaskRole::All
                     && ing_wanted > 0
                     && self.partner_should_fetch_dish(state, f))
                 {
@@ -390,7 +390,7 @@ impl TaskBot {
         let m = &self.map;
         let home = if does_ingredients && !f.reaches_pot {
             m.ing_disp.first().copied()
-        } else if self.role == Role::Delivery {
+        } else if self.role == TaskRole::Delivery {
             m.f.dish_dispensers.first().copied()
         } else {
             f.pots.iter().find(|p| p.reach).map(|p| p.pos)
@@ -462,7 +462,7 @@ impl TaskBot {
     /// Fetching an ingredient: from a dispenser, or from a counter if this bot can reach a pot.
     fn ingredient_errand(&mut self, state: &State, f: &Facts) -> Option<Intent> {
         let stage_mode = self.expert
-            && self.role == Role::Ingredients
+            && self.role == TaskRole::Ingredients
             && !self.map.stage.is_empty()
             && f.reaches_pot;
         if stage_mode {

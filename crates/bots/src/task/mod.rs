@@ -2,9 +2,9 @@
 //! across a counter to a partner who can reach what they cannot, and pick items up from counters.
 //!
 //! One engine, [`TaskBot`], plays three roles:
-//! - [`Role::Ingredients`]: fetch ingredients, fill pots, start cooking; never touch dishes or soups.
-//! - [`Role::Delivery`]: fetch dishes, take soups from pots, serve; never touch ingredients.
-//! - [`Role::All`] (expert only): whatever the team needs next, watching the partner (no second dish
+//! - [`TaskRole::Ingredients`]: fetch ingredients, fill pots, start cooking; never touch dishes or soups.
+//! - [`TaskRole::Delivery`]: fetch dishes, take soups from pots, serve; never touch ingredients.
+//! - [`TaskRole::All`] (expert only): whatever the team needs next, watching the partner (no second dish
 //!   when the partner holds one, dish-versus-ingredient split by relative distance, staging an
 //!   ingredient on a counter for an idle partner on the pot side).
 //!
@@ -29,7 +29,7 @@ use nav::Nav;
 
 /// Which part of the task a [`TaskBot`] does.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub enum Role {
+pub enum TaskRole {
     /// Fetch ingredients, fill pots, start cooking.
     Ingredients,
     /// Fetch dishes, take soup from pots, serve.
@@ -67,7 +67,7 @@ pub(crate) enum Phase {
 #[derive(Clone, Debug)]
 pub struct TaskBot {
     map: Map,
-    role: Role,
+    role: TaskRole,
     expert: bool,
     nav: Nav,
     phase: Phase,
@@ -87,12 +87,12 @@ pub struct TaskBot {
 
 impl TaskBot {
     /// A bot for `kitchen` playing `role`; `expert` picks the expert behaviour (always on for
-    /// [`Role::All`]).
-    pub fn new(kitchen: &Kitchen, role: Role, expert: bool) -> TaskBot {
+    /// [`TaskRole::All`]).
+    pub fn new(kitchen: &Kitchen, role: TaskRole, expert: bool) -> TaskBot {
         TaskBot {
             map: Map::new(kitchen),
             role,
-            expert: expert || role == Role::All,
+            expert: expert || role == TaskRole::All,
             nav: Nav::default(),
             phase: Phase::Stock,
             handed: Vec::new(),
@@ -105,7 +105,7 @@ impl TaskBot {
     }
 
     /// The role this bot plays.
-    pub fn role(&self) -> Role {
+    pub fn role(&self) -> TaskRole {
         self.role
     }
 
