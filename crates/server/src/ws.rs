@@ -96,11 +96,8 @@ async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
                     report::Chain(&e)
                 );
             }
-            send_text(
-                &mut socket,
-                ProtocolError::new(code, report::Chain(&e).to_string()).to_frame(),
-            )
-            .await;
+            let message = report::Chain(&e).to_string();
+            send_text(&mut socket, ProtocolError::new(code, message).to_frame()).await;
             close(&mut socket, 4001, "refused").await;
             return;
         }
