@@ -1,0 +1,41 @@
+"""coach's exact Overcooked-AI kitchen for Python.
+
+- ``Kitchen``: one game; ``reset(seed=...)``, ``step(joint_action)``, states as the reference's
+  ``to_dict`` dicts, ``lossless()`` / ``featurize()`` encodings as numpy arrays.
+- ``VectorKitchen``: N games stepped in one call, GIL released, across threads (a gymnasium
+  ``VectorEnv`` when gymnasium is installed).
+- ``Bot``: coach's agents (``greedy``, role bots, ``expert``, ``onnx:PATH``) acting on a state.
+- ``coach_kitchen.gym.KitchenEnv``: a gymnasium ``Env`` for one learner with a partner.
+- ``coach_kitchen.pettingzoo.KitchenParallelEnv``: a PettingZoo ``ParallelEnv``.
+- ``from_overcooked_ai`` / ``to_overcooked_ai``: conversions to and from ``overcooked_ai`` objects.
+"""
+
+from coach_kitchen._native import (
+    ACTION_NAMES,
+    EVENT_NAMES,
+    Bot,
+    Kitchen,
+    bot_names,
+    layout_names,
+)
+from coach_kitchen.convert import (
+    action_index,
+    events_from_bits,
+    from_overcooked_ai,
+    to_overcooked_ai,
+)
+from coach_kitchen.vector import VectorKitchen
+
+__all__ = [
+    "ACTION_NAMES",
+    "EVENT_NAMES",
+    "Bot",
+    "Kitchen",
+    "VectorKitchen",
+    "action_index",
+    "bot_names",
+    "events_from_bits",
+    "from_overcooked_ai",
+    "layout_names",
+    "to_overcooked_ai",
+]

@@ -1,0 +1,97 @@
+"""A PettingZoo ``ParallelEnv``: both players are agents (``agent_0``, ``agent_1``), each seeing its
+own player-centric encoding and acting with ``Discrete(6)``; both get the team's sparse reward (plus
+``shaped_reward_coef`` times their own shaped reward). Episodes are truncated at ``horizon``."""
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from coach_kitchen._native import Kitchen
+from coach_kitchen.convert import action_index
+from coach_kitchen.vector import observation_space
+
+
+class KitchenParallelEnv(ParallelEnv):
+    """Two agents in one kitchen."""
+
+    metadata = {"name": "coach_kitchen_v0", "render_modes": ["ansi"]}
+
+    def __init__(
+        self,
+        layout="cramped_room",
+        encoding="featurized",
+        horizon=400,
+        old_dynamics=None,
+        dtype=np.float32,
+        shaped_reward_coef=0.0,
+        render_mode=None,
+    ):
+        if encoding not in ("lossless", "featurized"):
+            raise ValueError(f"encoding: {encoding!r} (expected 'lossless' or 'featurized')")
+        self.kitchen = Kitchen(layout, old_dynamics=old_dynamics, horizon=int(horizon))
+        if self.kitchen.num_players != 2:
+            raise ValueError(f"layout {layout}: {self.kitchen.num_players} players (needs 2)")
+        self.encoding = encoding
+        self.dtype = np.dtype(dtype).type
+        self.horizon = int(horizon)
+        self.shaped_reward_coef = float(shaped_reward_coef)
+        self.render_mode = render_mode
+        self.possible_agents = ["agent_0", "agent_1"]
+        self.agents = []
+        shape = self._encode().shape[1:]
+        self._obs_space = observation_space(encoding, shape, self.dtype)
+        self._act_space = spaces.Discrete(6)
+        self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
+        self.action_spaces = {a: self._act_space for a in self.possible_agents}
+
+    def observation_space(self, agent):
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent):
+        return self.action_spaces[agent]
+
+    def _encode(self):
+        if self.encoding == "lossless":
+            return self.kitchen.lossless(np.dtype(self.dtype).name)
+        return self.kitchen.featurize()
+
+    def _observations(self):
+        both = self._encode()
+        return {a: both[i] for i, a in enumerate(self.possible_agents)}
+
+    def reset(self, seed=None, options=None):
+        if seed is not None:
+            for i, a in enumerate(self.possible_agents):
+                self.action_spaces[a].seed(seed + i)
+        self.kitchen.reset(seed=seed)
+        self.agents = list(self.possible_agents)
+        return self._observations(), {a: {} for a in self.agents}
+
+    def step(self, actions):
+        if not self.agents:
+            raise ValueError("step: the episode is over; call reset()")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"actions: no action for {missing}")
+        joint = [action_index(actions[a]) for a in self.possible_agents]
+        _, sparse, shaped, events = self.kitchen.step(joint, return_state=False)
+        team = float(sum(sparse))
+        rewards = {
+            a: team + self.shaped_reward_coef * shaped[i] for i, a in enumerate(self.agents)
+        }
+        truncated = self.kitchen.timestep >= self.horizon
+        obs = self._observations()
+        terms = {a: False for a in self.agents}
+        truncs = {a: truncated for a in self.agents}
+        infos = {
+            a: {"sparse_r": sparse[i], "shaped_r": shaped[i], "events": events[i]}
+            for i, a in enumerate(self.agents)
+        }
+        if truncated:
+            self.agents = []
+        return obs, rewards, terms, truncs, infos
+
+    def render(self):
+        if self.render_mode == "ansi":
+            return self.kitchen.render()
+        return None

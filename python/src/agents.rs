@@ -1,0 +1,115 @@
+//! `Bot`: one of coach's agents (`greedy`, the role bots, `expert`, `onnx:PATH`, `plan:FILE`) acting
+//! on a Python-side state, with its own seeded RNG.
+
+use crate::convert::{self, to_json};
+use crate::single::Kitchen;
+use crate::{load_kitchen, value_error};
+use bots::{Agent, Rng};
+use kitchen::Kitchen as Engine;
+use pyo3::prelude::*;
+use rand::SeedableRng;
+
+/// Reads the files `onnx:` and `plan:` names point at (the Python process's file system).
+fn read_file(path: &str) -> Result<Vec<u8>, String> {
+    std::fs::read(path).map_err(|e| e.to_string())
+}
+
+/// A coach agent for one layout.
+#[pyclass(module = "coach_kitchen._native", name = "Bot")]
+pub struct Bot {
+    name: String,
+    engine: Engine,
+    agent: Box<dyn Agent>,
+    rng: Rng,
+    seed: u64,
+}
+
+#[pymethods]
+impl Bot {
+    /// The agent `name` for `layout` (a name, a path, or a `Kitchen`), drawing from a ChaCha8 RNG
+    /// seeded with `seed`.
+    #[new]
+    #[pyo3(signature = (name, layout, seed=0, horizon=400, old_dynamics=None))]
+    fn new(
+        name: &str,
+        layout: &Bound<'_, PyAny>,
+        seed: u64,
+        horizon: u32,
+        old_dynamics: Option<bool>,
+    ) -> PyResult<Bot> {
+        let engine = match layout.downcast::<Kitchen>() {
+            Ok(k) => k.borrow().engine.clone(),
+            Err(_) => {
+                let l: String = layout
+                    .extract()
+                    .map_err(|_| value_error("layout: expected a layout name, a path or a Kitchen"))?;
+                load_kitchen(&l, old_dynamics)?
+            }
+        };
+        let files = read_file as bots::FileReader;
+        let agent = bots::build_with(name, &engine, horizon, &files)
+            .map_err(|e| value_error(format!("bot {name:?}: {e}")))?;
+        Ok(Bot {
+            name: name.to_string(),
+            engine,
+            agent,
+            rng: Rng::seed_from_u64(seed),
+            seed,
+        })
+    }
+
+    /// The action index (0-5) of player `me` in `state`: a `Kitchen` (its current state) or a
+    /// `to_dict` dict.
+    fn act(&mut self, state: &Bound<'_, PyAny>, me: usize) -> PyResult<usize> {
+        if me >= self.engine.num_players() {
+            return Err(value_error(format!(
+                "me: player {me} does not exist ({} players)",
+                self.engine.num_players()
+            )));
+        }
+        let action = match state.downcast::<Kitchen>() {
+            Ok(k) => {
+                let k = k.borrow();
+                self.agent.act(&self.engine, &k.state, me, &mut self.rng)
+            }
+            Err(_) => {
+                let v = to_json(state, "state")?;
+                let s = self
+                    .engine
+                    .state_from_json(&v)
+                    .map_err(|e| value_error(format!("state: {e}")))?;
+                self.agent.act(&self.engine, &s, me, &mut self.rng)
+            }
+        };
+        if let Some(why) = self.agent.take_failure() {
+            return Err(value_error(format!("bot {:?}: {why}", self.name)));
+        }
+        Ok(action.index())
+    }
+
+    /// The action of player `me` in the reference's form: `(dx, dy)` or `"interact"`.
+    fn act_reference(&mut self, py: Python<'_>, state: &Bound<'_, PyAny>, me: usize) -> PyResult<PyObject> {
+        let i = self.act(state, me)?;
+        convert::action_to_py(py, convert::action_index(i as i64, "action")?)
+    }
+
+    /// Forgets per-episode memory and reseeds the RNG (with `seed`, else the last seed).
+    #[pyo3(signature = (seed=None))]
+    fn reset(&mut self, seed: Option<u64>) {
+        if let Some(s) = seed {
+            self.seed = s;
+        }
+        self.rng = Rng::seed_from_u64(self.seed);
+        self.agent.reset();
+    }
+
+    /// The agent's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Bot({:?}, seed={})", self.name, self.seed)
+    }
+}

@@ -1,0 +1,224 @@
+//! `Kitchen`: one game stepped from Python, with states in the reference's `to_dict` form.
+
+use crate::convert::{self, from_json, to_json};
+use crate::obs::{Buffer, Dtype, Encoder};
+use crate::{load_kitchen, value_error};
+use kitchen::{Kitchen as Engine, State, StepInfo};
+use pyo3::prelude::*;
+use pyo3::types::PyList;
+
+/// One kitchen: a layout, its current state, and the last step's rewards and events.
+#[pyclass(module = "coach_kitchen._native", name = "Kitchen")]
+pub struct Kitchen {
+    pub(crate) engine: Engine,
+    pub(crate) state: State,
+    info: StepInfo,
+    horizon: u32,
+    seed: Option<u64>,
+    lossless: Option<Encoder>,
+    featurizer: Option<Encoder>,
+}
+
+/// The events of each of `n` agents as lists of names.
+pub(crate) fn events_to_py(py: Python<'_>, info: &StepInfo, n: usize) -> PyResult<PyObject> {
+    let per: Vec<Vec<&'static str>> = info.events[..n]
+        .iter()
+        .map(|set| set.iter().map(|e| e.name()).collect())
+        .collect();
+    Ok(PyList::new(py, per)?.into_any().unbind())
+}
+
+#[pymethods]
+impl Kitchen {
+    /// A kitchen for a layout name or path; `old_dynamics` overrides the layout's own setting.
+    #[new]
+    #[pyo3(signature = (layout, old_dynamics=None, horizon=400))]
+    fn new(layout: &str, old_dynamics: Option<bool>, horizon: u32) -> PyResult<Kitchen> {
+        let engine = load_kitchen(layout, old_dynamics)?;
+        let state = engine.start_state();
+        Ok(Kitchen {
+            engine,
+            state,
+            info: StepInfo::default(),
+            horizon,
+            seed: None,
+            lossless: None,
+            featurizer: None,
+        })
+    }
+
+    /// Puts the kitchen back at its start state and returns it (the dynamics are deterministic; the
+    /// seed is kept for agents that act on this kitchen).
+    #[pyo3(signature = (seed=None))]
+    fn reset(&mut self, py: Python<'_>, seed: Option<u64>) -> PyResult<PyObject> {
+        if seed.is_some() {
+            self.seed = seed;
+        }
+        self.engine.reset(&mut self.state);
+        self.info = StepInfo::default();
+        self.to_dict(py)
+    }
+
+    /// Advances one step; returns `(state, sparse_by_agent, shaped_by_agent, events_by_agent)`
+    /// (`state` is None when `return_state` is false, which saves building the dict).
+    #[pyo3(signature = (joint_action, return_state=true))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        joint_action: &Bound<'_, PyAny>,
+        return_state: bool,
+    ) -> PyResult<(PyObject, Vec<f64>, Vec<f64>, PyObject)> {
+        let n = self.engine.num_players();
+        let joint = convert::joint_action(joint_action, n)?;
+        self.engine.step(&mut self.state, &joint, &mut self.info);
+        let state = if return_state {
+            self.to_dict(py)?
+        } else {
+            py.None()
+        };
+        Ok((
+            state,
+            self.info.sparse[..n].to_vec(),
+            self.info.shaped[..n].to_vec(),
+            events_to_py(py, &self.info, n)?,
+        ))
+    }
+
+    /// The current state in the reference's `to_dict` form.
+    fn to_dict(&self, py: Python<'_>) -> PyResult<PyObject> {
+        from_json(py, &self.engine.state_to_json(&self.state))
+    }
+
+    /// The current state as a `to_dict` dict (assign a dict to replace it; it is checked first).
+    #[getter]
+    fn get_state(&self, py: Python<'_>) -> PyResult<PyObject> {
+        self.to_dict(py)
+    }
+
+    #[setter]
+    fn set_state(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
+        let v = to_json(state, "state")?;
+        let mut s = self
+            .engine
+            .state_from_json(&v)
+            .map_err(|e| value_error(format!("state: {e}")))?;
+        self.engine.reserve(&mut s);
+        self.state = s;
+        Ok(())
+    }
+
+    /// The lossless encoding of the current state, `[2, width, height, 26]` (float32 or uint8).
+    #[pyo3(signature = (dtype=None))]
+    fn lossless(&mut self, py: Python<'_>, dtype: Option<&Bound<'_, PyAny>>) -> PyResult<PyObject> {
+        let dtype = crate::obs::dtype(dtype, "lossless")?;
+        if self.lossless.is_none() {
+            self.lossless = Some(Encoder::new("lossless", &self.engine, self.horizon, 2)?);
+        }
+        encode(py, self.lossless.as_ref(), &self.state, dtype)
+    }
+
+    /// The featurized encoding of the current state, `[2, 96]` float32 (two pots).
+    fn featurize(&mut self, py: Python<'_>) -> PyResult<PyObject> {
+        if self.featurizer.is_none() {
+            self.featurizer = Some(Encoder::new("featurized", &self.engine, self.horizon, 2)?);
+        }
+        encode(py, self.featurizer.as_ref(), &self.state, Dtype::F32)
+    }
+
+    /// The current state as an `overcooked_ai_py` `OvercookedState` (needs `overcooked_ai`).
+    fn to_overcooked_ai(&self, py: Python<'_>) -> PyResult<PyObject> {
+        let m = py.import("overcooked_ai_py.mdp.overcooked_mdp")?;
+        let cls = m.getattr("OvercookedState")?;
+        Ok(cls.call_method1("from_dict", (self.to_dict(py)?,))?.unbind())
+    }
+
+    /// Replaces the current state with an `overcooked_ai_py` `OvercookedState` (through `to_dict`).
+    fn from_overcooked_ai(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
+        let d = state.call_method0("to_dict").map_err(|_| {
+            value_error("from_overcooked_ai: expected an OvercookedState (an object with to_dict())")
+        })?;
+        self.set_state(&d)
+    }
+
+    /// Number of players.
+    #[getter]
+    fn num_players(&self) -> usize {
+        self.engine.num_players()
+    }
+
+    /// Grid width.
+    #[getter]
+    fn width(&self) -> usize {
+        self.engine.width()
+    }
+
+    /// Grid height.
+    #[getter]
+    fn height(&self) -> usize {
+        self.engine.height()
+    }
+
+    /// The episode length the lossless urgency channel counts down from.
+    #[getter]
+    fn horizon(&self) -> u32 {
+        self.horizon
+    }
+
+    /// The current timestep.
+    #[getter]
+    fn timestep(&self) -> u64 {
+        self.state.timestep as u64
+    }
+
+    /// The layout's name.
+    #[getter]
+    fn layout_name(&self) -> String {
+        self.engine.layout().name.clone()
+    }
+
+    /// Whether the old (auto-cooking) dynamics are on.
+    #[getter]
+    fn old_dynamics(&self) -> bool {
+        self.engine.layout().old_dynamics
+    }
+
+    /// The seed last given to `reset`, if any.
+    #[getter]
+    fn seed(&self) -> Option<u64> {
+        self.seed
+    }
+
+    /// The terrain as the layout file's grid text.
+    #[getter]
+    fn grid(&self) -> String {
+        self.engine.layout().grid_string()
+    }
+
+    /// An ASCII picture of the current state.
+    fn render(&self) -> String {
+        kitchen::render_ascii(&self.engine, &self.state)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Kitchen({:?}, old_dynamics={}, timestep={})",
+            self.engine.layout().name,
+            self.engine.layout().old_dynamics,
+            self.state.timestep
+        )
+    }
+}
+
+/// Both players' arrays of `state` in a new numpy array.
+fn encode(py: Python<'_>, enc: Option<&Encoder>, state: &State, dtype: Dtype) -> PyResult<PyObject> {
+    let enc = enc.ok_or_else(|| value_error("no encoder"))?;
+    let mut shape = vec![2];
+    shape.extend(enc.player_shape());
+    let buf = Buffer::zeros(py, dtype, &shape);
+    buf.with_slice(py, |s| match s {
+        crate::obs::Slice::F32(o) => enc.encode(state, o),
+        crate::obs::Slice::U8(o) => enc.encode(state, o),
+    })?
+    .map_err(value_error)?;
+    Ok(buf.object(py))
+}
