@@ -8,6 +8,7 @@ use bots::{Agent, Rng};
 use kitchen::Kitchen as Engine;
 use pyo3::prelude::*;
 use rand::SeedableRng;
+use std::sync::Mutex;
 
 /// Reads the files `onnx:` and `plan:` names point at (the Python process's file system).
 fn read_file(path: &str) -> Result<Vec<u8>, String> {
@@ -19,7 +20,8 @@ fn read_file(path: &str) -> Result<Vec<u8>, String> {
 pub struct Bot {
     name: String,
     engine: Engine,
-    agent: Box<dyn Agent>,
+    /// Behind a lock because agents are `Send` but not `Sync` (Python objects may be shared).
+    agent: Mutex<Box<dyn Agent>>,
     rng: Rng,
     seed: u64,
 }
@@ -40,9 +42,9 @@ impl Bot {
         let engine = match layout.downcast::<Kitchen>() {
             Ok(k) => k.borrow().engine.clone(),
             Err(_) => {
-                let l: String = layout
-                    .extract()
-                    .map_err(|_| value_error("layout: expected a layout name, a path or a Kitchen"))?;
+                let l: String = layout.extract().map_err(|_| {
+                    value_error("layout: expected a layout name, a path or a Kitchen")
+                })?;
                 load_kitchen(&l, old_dynamics)?
             }
         };
@@ -52,7 +54,7 @@ impl Bot {
         Ok(Bot {
             name: name.to_string(),
             engine,
-            agent,
+            agent: Mutex::new(agent),
             rng: Rng::seed_from_u64(seed),
             seed,
         })
@@ -67,10 +69,14 @@ impl Bot {
                 self.engine.num_players()
             )));
         }
+        let mut agent = self
+            .agent
+            .lock()
+            .map_err(|_| value_error("bot: poisoned by an earlier panic"))?;
         let action = match state.downcast::<Kitchen>() {
             Ok(k) => {
                 let k = k.borrow();
-                self.agent.act(&self.engine, &k.state, me, &mut self.rng)
+                agent.act(&self.engine, &k.state, me, &mut self.rng)
             }
             Err(_) => {
                 let v = to_json(state, "state")?;
@@ -78,17 +84,22 @@ impl Bot {
                     .engine
                     .state_from_json(&v)
                     .map_err(|e| value_error(format!("state: {e}")))?;
-                self.agent.act(&self.engine, &s, me, &mut self.rng)
+                agent.act(&self.engine, &s, me, &mut self.rng)
             }
         };
-        if let Some(why) = self.agent.take_failure() {
+        if let Some(why) = agent.take_failure() {
             return Err(value_error(format!("bot {:?}: {why}", self.name)));
         }
         Ok(action.index())
     }
 
     /// The action of player `me` in the reference's form: `(dx, dy)` or `"interact"`.
-    fn act_reference(&mut self, py: Python<'_>, state: &Bound<'_, PyAny>, me: usize) -> PyResult<PyObject> {
+    fn act_reference(
+        &mut self,
+        py: Python<'_>,
+        state: &Bound<'_, PyAny>,
+        me: usize,
+    ) -> PyResult<PyObject> {
         let i = self.act(state, me)?;
         convert::action_to_py(py, convert::action_index(i as i64, "action")?)
     }
@@ -100,7 +111,9 @@ impl Bot {
             self.seed = s;
         }
         self.rng = Rng::seed_from_u64(self.seed);
-        self.agent.reset();
+        if let Ok(mut a) = self.agent.lock() {
+            a.reset();
+        }
     }
 
     /// The agent's name.

@@ -37,7 +37,7 @@ fn to_json_at(obj: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<Valu
         return Ok(kitchen::number_to_json(f));
     }
     if let Ok(s) = obj.downcast::<PyString>() {
-        return Ok(Value::String(s.to_str()?.to_string()));
+        return Ok(Value::String(s.to_cow()?.into_owned()));
     }
     if let Ok(d) = obj.downcast::<PyDict>() {
         let mut m = serde_json::Map::new();
@@ -75,7 +75,12 @@ pub fn from_json(py: Python<'_>, v: &Value) -> PyResult<PyObject> {
         Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any().unbind(),
         Value::Number(n) => match n.as_i64() {
             Some(i) => i.into_pyobject(py)?.into_any().unbind(),
-            None => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any().unbind(),
+            None => n
+                .as_f64()
+                .unwrap_or(f64::NAN)
+                .into_pyobject(py)?
+                .into_any()
+                .unbind(),
         },
         Value::String(s) => s.into_pyobject(py)?.into_any().unbind(),
         Value::Array(xs) => {
@@ -131,7 +136,9 @@ pub fn action_index(i: i64, what: &str) -> PyResult<Action> {
 /// A joint action for `players` players: a sequence of actions, one per player.
 pub fn joint_action(obj: &Bound<'_, PyAny>, players: usize) -> PyResult<Vec<Action>> {
     if obj.is_instance_of::<PyString>() {
-        return Err(value_error("joint_action: expected one action per player, got a string"));
+        return Err(value_error(
+            "joint_action: expected one action per player, got a string",
+        ));
     }
     let items: Vec<Bound<'_, PyAny>> = obj
         .try_iter()

@@ -65,7 +65,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ACTION_NAMES", ACTION_NAMES.to_vec())?;
     m.add(
         "EVENT_NAMES",
-        kitchen::Event::ALL.iter().map(|e| e.name()).collect::<Vec<_>>(),
+        kitchen::Event::ALL
+            .iter()
+            .map(|e| e.name())
+            .collect::<Vec<_>>(),
     )?;
     Ok(())
 }

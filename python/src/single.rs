@@ -129,13 +129,17 @@ impl Kitchen {
     fn to_overcooked_ai(&self, py: Python<'_>) -> PyResult<PyObject> {
         let m = py.import("overcooked_ai_py.mdp.overcooked_mdp")?;
         let cls = m.getattr("OvercookedState")?;
-        Ok(cls.call_method1("from_dict", (self.to_dict(py)?,))?.unbind())
+        Ok(cls
+            .call_method1("from_dict", (self.to_dict(py)?,))?
+            .unbind())
     }
 
     /// Replaces the current state with an `overcooked_ai_py` `OvercookedState` (through `to_dict`).
     fn from_overcooked_ai(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
         let d = state.call_method0("to_dict").map_err(|_| {
-            value_error("from_overcooked_ai: expected an OvercookedState (an object with to_dict())")
+            value_error(
+                "from_overcooked_ai: expected an OvercookedState (an object with to_dict())",
+            )
         })?;
         self.set_state(&d)
     }
@@ -210,7 +214,12 @@ impl Kitchen {
 }
 
 /// Both players' arrays of `state` in a new numpy array.
-fn encode(py: Python<'_>, enc: Option<&Encoder>, state: &State, dtype: Dtype) -> PyResult<PyObject> {
+fn encode(
+    py: Python<'_>,
+    enc: Option<&Encoder>,
+    state: &State,
+    dtype: Dtype,
+) -> PyResult<PyObject> {
     let enc = enc.ok_or_else(|| value_error("no encoder"))?;
     let mut shape = vec![2];
     shape.extend(enc.player_shape());

@@ -6,7 +6,7 @@
 
 use crate::obs::{self, Buffer, Encoder, Slice};
 use crate::{convert, load_kitchen, value_error};
-use encodings::{EncodeError, Element};
+use encodings::{Element, EncodeError};
 use kitchen::{Action, Kitchen as Engine, State, StepInfo};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -60,7 +60,13 @@ fn split<T>(mut s: &mut [T], size: usize, per: usize, pieces: usize) -> Vec<&mut
 
 impl<E: Element> Job<'_, E> {
     /// Steps (or resets, after an end) every game of the run and encodes its observation.
-    fn run(self, engine: &Engine, horizon: u32, enc: Option<&Encoder>, reset: bool) -> Result<(), EncodeError> {
+    fn run(
+        self,
+        engine: &Engine,
+        horizon: u32,
+        enc: Option<&Encoder>,
+        reset: bool,
+    ) -> Result<(), EncodeError> {
         let per = self.obs.len() / self.states.len().max(1);
         for i in 0..self.states.len() {
             let state = &mut self.states[i];
@@ -96,8 +102,16 @@ impl VectorKitchen {
         let mut rewards = self.rewards.bind(py).try_readwrite().map_err(value_error)?;
         let mut shaped = self.shaped.bind(py).try_readwrite().map_err(value_error)?;
         let mut events = self.events.bind(py).try_readwrite().map_err(value_error)?;
-        let mut term = self.terminated.bind(py).try_readwrite().map_err(value_error)?;
-        let mut trunc = self.truncated.bind(py).try_readwrite().map_err(value_error)?;
+        let mut term = self
+            .terminated
+            .bind(py)
+            .try_readwrite()
+            .map_err(value_error)?;
+        let mut trunc = self
+            .truncated
+            .bind(py)
+            .try_readwrite()
+            .map_err(value_error)?;
         let outs = Outs {
             rewards: rewards.as_slice_mut().map_err(value_error)?,
             shaped: shaped.as_slice_mut().map_err(value_error)?,
@@ -105,13 +119,16 @@ impl VectorKitchen {
             terminated: term.as_slice_mut().map_err(value_error)?,
             truncated: trunc.as_slice_mut().map_err(value_error)?,
         };
-        let result = match &self.obs {
+        // Taken out for the call so that the games can be borrowed mutably beside it.
+        let buf = self.obs.take();
+        let result = match &buf {
             None => Ok(self.run_all::<u8>(py, outs, &mut [], reset)),
-            Some(buf) => buf.with_slice(py, |s| match s {
+            Some(b) => b.with_slice(py, |s| match s {
                 Slice::F32(o) => self.run_all(py, outs, o, reset),
                 Slice::U8(o) => self.run_all(py, outs, o, reset),
             }),
         };
+        self.obs = buf;
         result?.map_err(value_error)
     }
 
@@ -176,7 +193,9 @@ impl VectorKitchen {
     }
 
     fn observation(&self, py: Python<'_>) -> PyObject {
-        self.obs.as_ref().map_or_else(|| py.None(), |b| b.object(py))
+        self.obs
+            .as_ref()
+            .map_or_else(|| py.None(), |b| b.object(py))
     }
 
     fn index(&self, i: usize) -> PyResult<usize> {
@@ -222,7 +241,9 @@ impl VectorKitchen {
             return Err(value_error("num_envs: must be at least 1"));
         }
         if num_envs > 1 << 24 {
-            return Err(value_error(format!("num_envs: {num_envs} is more than 2^24")));
+            return Err(value_error(format!(
+                "num_envs: {num_envs} is more than 2^24"
+            )));
         }
         if threads == 0 {
             return Err(value_error("threads: must be at least 1"));

@@ -12,7 +12,10 @@ use std::process::Command;
 fn venv() -> Option<PathBuf> {
     let why = match std::env::var_os("COACH_PY_VENV") {
         Some(v) if Path::new(&v).join("bin/python").is_file() => return Some(PathBuf::from(v)),
-        Some(v) => format!("COACH_PY_VENV={} has no bin/python", Path::new(&v).display()),
+        Some(v) => format!(
+            "COACH_PY_VENV={} has no bin/python",
+            Path::new(&v).display()
+        ),
         None => "COACH_PY_VENV is not set".to_string(),
     };
     let msg = format!(

@@ -1,6 +1,7 @@
 """Against the reference ``overcooked_ai`` itself: encodings equal its own, and states round-trip
 through its ``OvercookedState``."""
 
+import json
 import random
 import warnings
 
@@ -10,7 +11,7 @@ import pytest
 from coach_kitchen import Kitchen, from_overcooked_ai, to_overcooked_ai
 from conftest import need_module
 
-LAYOUTS = ["cramped_room", "asymmetric_advantages", "coordination_ring", "forced_coordination", "counter_circuit"]
+LAYOUTS = ["cramped_room", "asymmetric_advantages", "coordination_ring", "forced_coordination", "counter_circuit_o_1order"]
 
 
 @pytest.fixture(scope="module")
@@ -21,6 +22,11 @@ def oai():
     from overcooked_ai_py.planning import planners
 
     return overcooked_mdp, planners
+
+
+def plain(x):
+    """The reference's to_dict with its tuples as lists (as JSON reads them)."""
+    return json.loads(json.dumps(x))
 
 
 def random_states(layout, old, steps, seed):
@@ -87,10 +93,10 @@ def test_states_round_trip_with_overcooked_ai(oai, layout):
         k.state = d
         ref = to_overcooked_ai(k)
         assert isinstance(ref, mdp_mod.OvercookedState)
-        assert ref.to_dict() == d
+        assert plain(ref.to_dict()) == d
         back = from_overcooked_ai(ref, layout=layout)
         assert back.state == d
-        # And the reference steps a converted state to the state coach steps it to.
+    # And the reference steps a converted state to the state coach steps it to.
     k2 = Kitchen(layout)
     rnd = random.Random(9)
     ref = to_overcooked_ai(k2)
@@ -99,6 +105,6 @@ def test_states_round_trip_with_overcooked_ai(oai, layout):
         joint = [rnd.randrange(6), rnd.randrange(6)]
         ref, _ = mdp.get_state_transition(ref, tuple(actions[a] for a in joint))
         k2.step(joint)
-        assert k2.state == ref.to_dict()
+        assert k2.state == plain(ref.to_dict())
         assert k2.to_overcooked_ai() == ref
         k2.from_overcooked_ai(ref)
