@@ -153,8 +153,7 @@ impl VectorKitchen {
         let mut trunc = split(outs.truncated, size, 1, pieces).into_iter();
         let mut obs = split(obs, size, per, pieces).into_iter();
         let mut jobs = Vec::with_capacity(pieces);
-        for (k, actions) in self.actions.chunks(2 * size).enumerate().take(pieces) {
-            let _ = k;
+        for actions in self.actions.chunks(2 * size).take(pieces) {
             jobs.push(Job {
                 states: states.next().unwrap_or_default(),
                 infos: infos.next().unwrap_or_default(),

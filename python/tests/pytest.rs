@@ -1,9 +1,10 @@
-//! Builds the `coach-kitchen` wheel into the venv named by `COACH_PY_VENV` (made by `.ci/run` from
-//! `python/requirements-test.txt`) and runs the package's pytest suite, failing on any failure.
+//! Builds the `coach-kitchen` wheel with maturin, installs it into the venv named by `COACH_PY_VENV`
+//! (made by `.ci/run` from `python/requirements-test.txt`) and runs the package's pytest suite,
+//! failing on any failure.
 //!
-//! On a laptop without that venv the test prints why and skips; when `CI` is set it fails. The wheel
-//! is built by maturin into the workspace's own `target/` with the `dev` profile, so it reuses what
-//! `cargo test` already compiled.
+//! On a laptop without that venv the test prints why and skips; when `CI` is set it fails. maturin
+//! builds in the workspace's own `target/` with the `test` profile, so it reuses the dependencies
+//! `cargo test` already compiled (cargo holds no lock on `target/` while tests run).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -46,14 +47,37 @@ fn pytest_suite_passes_against_a_freshly_built_wheel() {
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| root.join("target"));
+    let wheels = target.join("wheels-pytest");
+    let _ = std::fs::remove_dir_all(&wheels);
+    // The venv's bin first, so maturin and the interpreter it finds are the venv's.
+    let mut path = vec![venv.join("bin")];
+    path.extend(std::env::split_paths(
+        &std::env::var_os("PATH").unwrap_or_default(),
+    ));
+    let path = std::env::join_paths(path).expect("PATH entries are joinable");
+    run(
+        Command::new(venv.join("bin/maturin"))
+            .args(["build", "--profile", "test", "--interpreter"])
+            .arg(&python)
+            .arg("--manifest-path")
+            .arg(crate_dir.join("Cargo.toml"))
+            .arg("--out")
+            .arg(&wheels)
+            .env("CARGO_TARGET_DIR", &target)
+            .env("PATH", &path),
+        "maturin build",
+    );
+    let wheel = std::fs::read_dir(&wheels)
+        .expect("maturin wrote its output directory")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|x| x == "whl"))
+        .expect("maturin built a wheel");
     run(
         Command::new(&python)
             .args(["-m", "pip", "install", "-q", "--disable-pip-version-check"])
-            .args(["--no-build-isolation", "--no-deps", "--force-reinstall"])
-            .arg(crate_dir)
-            .env("CARGO_TARGET_DIR", &target)
-            .env("MATURIN_PEP517_ARGS", "--profile dev"),
-        "pip install ./python",
+            .args(["--no-deps", "--force-reinstall"])
+            .arg(&wheel),
+        "pip install the wheel",
     );
     run(
         Command::new(&python)
