@@ -13,9 +13,9 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from coach_kitchen._native import Bot, Kitchen
+from coach_kitchen._encoded import EncodedKitchen
+from coach_kitchen._native import Bot
 from coach_kitchen.convert import action_index
-from coach_kitchen.vector import observation_space
 
 
 class KitchenEnv(gymnasium.Env):
@@ -37,15 +37,10 @@ class KitchenEnv(gymnasium.Env):
         shaped_reward_coef=0.0,
         render_mode=None,
     ):
-        if encoding not in ("lossless", "featurized"):
-            raise ValueError(f"encoding: {encoding!r} (expected 'lossless' or 'featurized')")
-        self.kitchen = Kitchen(layout, old_dynamics=old_dynamics, horizon=int(horizon))
-        if self.kitchen.num_players != 2:
-            raise ValueError(f"layout {layout}: {self.kitchen.num_players} players (needs 2)")
+        self._encoded = EncodedKitchen(layout, encoding, horizon, old_dynamics, dtype)
+        self.kitchen = self._encoded.kitchen
         self.encoding = encoding
-        self.dtype = np.dtype(dtype).type
-        if self.dtype is np.uint8 and encoding != "lossless":
-            raise ValueError("dtype: uint8 is only for the lossless encoding")
+        self.dtype = self._encoded.dtype
         self.horizon = int(horizon)
         self.randomize_agent_idx = bool(randomize_agent_idx)
         self.shaped_reward_coef = float(shaped_reward_coef)
@@ -56,7 +51,7 @@ class KitchenEnv(gymnasium.Env):
         else:
             self.partner = str(partner)
             self._bot = Bot(self.partner, self.kitchen, horizon=self.horizon)
-        per = observation_space(encoding, self._encode().shape[1:], self.dtype)
+        per = self._encoded.space
         self.observation_space = spaces.Box(
             np.broadcast_to(per.low, (2,) + per.shape),
             np.broadcast_to(per.high, (2,) + per.shape),
@@ -65,13 +60,8 @@ class KitchenEnv(gymnasium.Env):
         self.action_space = spaces.Discrete(6)
         self.agent_idx = 0
 
-    def _encode(self):
-        if self.encoding == "lossless":
-            return self.kitchen.lossless(np.dtype(self.dtype).name)
-        return self.kitchen.featurize()
-
     def _obs(self):
-        both = self._encode()
+        both = self._encoded.encode()
         return both if self.agent_idx == 0 else both[::-1].copy()
 
     def _info(self, sparse=(0.0, 0.0), shaped=(0.0, 0.0), events=([], [])):

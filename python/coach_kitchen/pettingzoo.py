@@ -6,9 +6,8 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from coach_kitchen._native import Kitchen
+from coach_kitchen._encoded import EncodedKitchen
 from coach_kitchen.convert import action_index
-from coach_kitchen.vector import observation_space
 
 
 class KitchenParallelEnv(ParallelEnv):
@@ -26,20 +25,16 @@ class KitchenParallelEnv(ParallelEnv):
         shaped_reward_coef=0.0,
         render_mode=None,
     ):
-        if encoding not in ("lossless", "featurized"):
-            raise ValueError(f"encoding: {encoding!r} (expected 'lossless' or 'featurized')")
-        self.kitchen = Kitchen(layout, old_dynamics=old_dynamics, horizon=int(horizon))
-        if self.kitchen.num_players != 2:
-            raise ValueError(f"layout {layout}: {self.kitchen.num_players} players (needs 2)")
+        self._encoded = EncodedKitchen(layout, encoding, horizon, old_dynamics, dtype)
+        self.kitchen = self._encoded.kitchen
         self.encoding = encoding
-        self.dtype = np.dtype(dtype).type
+        self.dtype = self._encoded.dtype
         self.horizon = int(horizon)
         self.shaped_reward_coef = float(shaped_reward_coef)
         self.render_mode = render_mode
         self.possible_agents = ["agent_0", "agent_1"]
         self.agents = []
-        shape = self._encode().shape[1:]
-        self._obs_space = observation_space(encoding, shape, self.dtype)
+        self._obs_space = self._encoded.space
         self._act_space = spaces.Discrete(6)
         self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
         self.action_spaces = {a: self._act_space for a in self.possible_agents}
@@ -50,13 +45,8 @@ class KitchenParallelEnv(ParallelEnv):
     def action_space(self, agent):
         return self.action_spaces[agent]
 
-    def _encode(self):
-        if self.encoding == "lossless":
-            return self.kitchen.lossless(np.dtype(self.dtype).name)
-        return self.kitchen.featurize()
-
     def _observations(self):
-        both = self._encode()
+        both = self._encoded.encode()
         return {a: both[i] for i, a in enumerate(self.possible_agents)}
 
     def reset(self, seed=None, options=None):

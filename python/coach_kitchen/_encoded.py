@@ -1,0 +1,29 @@
+"""A two-player ``Kitchen`` with one chosen encoding: what the gymnasium and PettingZoo envs share."""
+
+import numpy as np
+
+from coach_kitchen._native import Kitchen
+from coach_kitchen.vector import observation_space
+
+
+class EncodedKitchen:
+    """``kitchen`` plus how to encode it (``encoding``, ``dtype``) and one player's ``space``."""
+
+    def __init__(self, layout, encoding, horizon, old_dynamics, dtype):
+        if encoding not in ("lossless", "featurized"):
+            raise ValueError(f"encoding: {encoding!r} (expected 'lossless' or 'featurized')")
+        self.kitchen = Kitchen(layout, old_dynamics=old_dynamics, horizon=int(horizon))
+        if self.kitchen.num_players != 2:
+            raise ValueError(f"layout {layout}: {self.kitchen.num_players} players (needs 2)")
+        self.encoding = encoding
+        self.dtype = np.dtype(dtype).type
+        if self.dtype is np.uint8 and encoding != "lossless":
+            raise ValueError("dtype: uint8 is only for the lossless encoding")
+        self.horizon = int(horizon)
+        self.space = observation_space(encoding, self.encode().shape[1:], self.dtype)
+
+    def encode(self):
+        """Both players' encodings of the current state, ``[2, ...]``."""
+        if self.encoding == "lossless":
+            return self.kitchen.lossless(np.dtype(self.dtype).name)
+        return self.kitchen.featurize()
