@@ -27,3 +27,14 @@ class EncodedKitchen:
         if self.encoding == "lossless":
             return self.kitchen.lossless(np.dtype(self.dtype).name)
         return self.kitchen.featurize()
+
+
+def setup(env, layout, encoding, horizon, old_dynamics, dtype, shaped_reward_coef, render_mode):
+    """Sets what both envs hold: the encoded kitchen, its settings and the render mode."""
+    env._encoded = EncodedKitchen(layout, encoding, horizon, old_dynamics, dtype)
+    env.kitchen = env._encoded.kitchen
+    env.encoding = encoding
+    env.dtype = env._encoded.dtype
+    env.horizon = int(horizon)
+    env.shaped_reward_coef = float(shaped_reward_coef)
+    env.render_mode = render_mode

@@ -13,7 +13,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from coach_kitchen._encoded import EncodedKitchen
+from coach_kitchen._encoded import setup
 from coach_kitchen._native import Bot
 from coach_kitchen.convert import action_index
 
@@ -37,14 +37,8 @@ class KitchenEnv(gymnasium.Env):
         shaped_reward_coef=0.0,
         render_mode=None,
     ):
-        self._encoded = EncodedKitchen(layout, encoding, horizon, old_dynamics, dtype)
-        self.kitchen = self._encoded.kitchen
-        self.encoding = encoding
-        self.dtype = self._encoded.dtype
-        self.horizon = int(horizon)
+        setup(self, layout, encoding, horizon, old_dynamics, dtype, shaped_reward_coef, render_mode)
         self.randomize_agent_idx = bool(randomize_agent_idx)
-        self.shaped_reward_coef = float(shaped_reward_coef)
-        self.render_mode = render_mode
         if callable(partner):
             self.partner = partner
             self._bot = None

@@ -6,7 +6,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from coach_kitchen._encoded import EncodedKitchen
+from coach_kitchen._encoded import setup
 from coach_kitchen.convert import action_index
 
 
@@ -25,13 +25,7 @@ class KitchenParallelEnv(ParallelEnv):
         shaped_reward_coef=0.0,
         render_mode=None,
     ):
-        self._encoded = EncodedKitchen(layout, encoding, horizon, old_dynamics, dtype)
-        self.kitchen = self._encoded.kitchen
-        self.encoding = encoding
-        self.dtype = self._encoded.dtype
-        self.horizon = int(horizon)
-        self.shaped_reward_coef = float(shaped_reward_coef)
-        self.render_mode = render_mode
+        setup(self, layout, encoding, horizon, old_dynamics, dtype, shaped_reward_coef, render_mode)
         self.possible_agents = ["agent_0", "agent_1"]
         self.agents = []
         self._obs_space = self._encoded.space

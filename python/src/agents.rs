@@ -1,7 +1,7 @@
 //! `Bot`: one of coach's agents (`greedy`, the role bots, `expert`, `onnx:PATH`, `plan:FILE`) acting
 //! on a Python-side state, with its own seeded RNG.
 
-use crate::convert::{self, to_json};
+use crate::convert;
 use crate::single::Kitchen;
 use crate::{load_kitchen, value_error};
 use bots::{Agent, Rng};
@@ -79,11 +79,7 @@ impl Bot {
                 agent.act(&self.engine, &k.state, me, &mut self.rng)
             }
             Err(_) => {
-                let v = to_json(state, "state")?;
-                let s = self
-                    .engine
-                    .state_from_json(&v)
-                    .map_err(|e| value_error(format!("state: {e}")))?;
+                let s = convert::state(&self.engine, state)?;
                 agent.act(&self.engine, &s, me, &mut self.rng)
             }
         };

@@ -68,6 +68,17 @@ fn is_integer_like(obj: &Bound<'_, PyAny>) -> bool {
     !obj.is_instance_of::<PyFloat>() && obj.hasattr("__index__").unwrap_or(false)
 }
 
+/// A `to_dict` state read from Python and checked against `engine`'s layout, with room reserved so
+/// stepping it never allocates.
+pub fn state(engine: &kitchen::Kitchen, obj: &Bound<'_, PyAny>) -> PyResult<kitchen::State> {
+    let v = to_json(obj, "state")?;
+    let mut s = engine
+        .state_from_json(&v)
+        .map_err(|e| value_error(format!("state: {e}")))?;
+    engine.reserve(&mut s);
+    Ok(s)
+}
+
 /// JSON as plain Python objects (dicts, lists, ints, floats, strs, None).
 pub fn from_json(py: Python<'_>, v: &Value) -> PyResult<PyObject> {
     Ok(match v {

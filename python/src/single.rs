@@ -1,6 +1,6 @@
 //! `Kitchen`: one game stepped from Python, with states in the reference's `to_dict` form.
 
-use crate::convert::{self, from_json, to_json};
+use crate::convert::{self, from_json};
 use crate::obs::{Buffer, Dtype, Encoder};
 use crate::{load_kitchen, value_error};
 use kitchen::{Kitchen as Engine, State, StepInfo};
@@ -97,13 +97,7 @@ impl Kitchen {
 
     #[setter]
     fn set_state(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
-        let v = to_json(state, "state")?;
-        let mut s = self
-            .engine
-            .state_from_json(&v)
-            .map_err(|e| value_error(format!("state: {e}")))?;
-        self.engine.reserve(&mut s);
-        self.state = s;
+        self.state = convert::state(&self.engine, state)?;
         Ok(())
     }
 

@@ -394,13 +394,7 @@ impl VectorKitchen {
     /// rewritten until the next step).
     fn set_state(&mut self, i: usize, state: &Bound<'_, PyAny>) -> PyResult<()> {
         let i = self.index(i)?;
-        let v = convert::to_json(state, "state")?;
-        let mut s = self
-            .engine
-            .state_from_json(&v)
-            .map_err(|e| value_error(format!("state: {e}")))?;
-        self.engine.reserve(&mut s);
-        self.states[i] = s;
+        self.states[i] = convert::state(&self.engine, state)?;
         self.ended[i] = false;
         Ok(())
     }
