@@ -129,6 +129,8 @@ impl Kitchen {
     }
 
     /// Replaces the current state with an `overcooked_ai_py` `OvercookedState` (through `to_dict`).
+    // The issue names this method; it reads into this kitchen, so it takes `self`.
+    #[allow(clippy::wrong_self_convention)]
     fn from_overcooked_ai(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
         let d = state.call_method0("to_dict").map_err(|_| {
             value_error(

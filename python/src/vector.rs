@@ -68,9 +68,8 @@ impl<E: Element> Job<'_, E> {
         reset: bool,
     ) -> Result<(), EncodeError> {
         let per = self.obs.len() / self.states.len().max(1);
-        for i in 0..self.states.len() {
-            let state = &mut self.states[i];
-            let info = &mut self.infos[i];
+        let games = self.states.iter_mut().zip(self.infos.iter_mut());
+        for (i, (state, info)) in games.enumerate() {
             if reset || self.ended[i] {
                 engine.reset(state);
                 *info = StepInfo::default();
@@ -83,10 +82,15 @@ impl<E: Element> Job<'_, E> {
                 self.truncated[i] = end;
             }
             self.terminated[i] = false;
-            for p in 0..2 {
-                self.rewards[2 * i + p] = info.sparse[p] as f32;
-                self.shaped[2 * i + p] = info.shaped[p] as f32;
-                self.events[2 * i + p] = info.events[p].0;
+            let both = 2 * i..2 * i + 2;
+            for (r, x) in self.rewards[both.clone()].iter_mut().zip(&info.sparse) {
+                *r = *x as f32;
+            }
+            for (r, x) in self.shaped[both.clone()].iter_mut().zip(&info.shaped) {
+                *r = *x as f32;
+            }
+            for (e, x) in self.events[both].iter_mut().zip(&info.events) {
+                *e = x.0;
             }
             if let Some(enc) = enc {
                 enc.encode(state, &mut self.obs[i * per..(i + 1) * per])?;
