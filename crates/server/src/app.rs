@@ -275,16 +275,18 @@ pub async fn start(
         let fds = crate::serve::raise_fd_limit();
         let limits = crate::serve::Limits {
             header_read_timeout: net.header_read_timeout(),
+            handshake_timeout: net.handshake_timeout(),
             per_ip: net.max_connections_per_ip,
             total: crate::serve::total_for(fds, served.config.server.max_games),
             rate_per_s: f64::from(net.requests_per_ip_per_s),
             burst: f64::from(net.request_burst),
         };
         tracing::info!(
-            "connection limits: {} per address, {} in all; header read timeout {:?}",
+            "connection limits: {} per address, {} in all; header read timeout {:?}, handshake deadline {:?}",
             limits.per_ip,
             limits.total,
-            limits.header_read_timeout
+            limits.header_read_timeout,
+            limits.handshake_timeout
         );
         let slots = crate::serve::Slots::new(limits);
         let result = crate::serve::serve(listener, router, slots, signal, DRAIN).await;

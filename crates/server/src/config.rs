@@ -108,7 +108,7 @@ pub struct NetSection {
     /// How long a game waits, paused, for a dropped player to reconnect before it ends.
     pub reconnect_grace_ms: u64,
     /// How long a game waits for its player's `start` before it ends (reason `start_timeout`), so a
-    /// client that connects and never plays cannot hold a game slot.
+    /// client that connects and never plays cannot hold a game slot for long.
     pub start_timeout_ms: u64,
     /// A socket that sends nothing (not even a `pong`) for this long is closed.
     pub idle_timeout_ms: u64,
@@ -121,6 +121,9 @@ pub struct NetSection {
     /// Time a connection has to send a whole HTTP request head; also how long an idle keep-alive
     /// connection (before any websocket upgrade) stays open.
     pub header_read_timeout_ms: u64,
+    /// Time from accepting a connection to its first response (a websocket's completed upgrade),
+    /// however the client spaces its bytes; a connection that has not got there is closed.
+    pub handshake_timeout_ms: u64,
     /// Open connections (websockets included) from one IP address; more are closed at once.
     pub max_connections_per_ip: usize,
     /// Sustained HTTP requests per second from one IP address; more get 429.
@@ -137,6 +140,10 @@ pub const MAX_GAMES: u64 = 10_000;
 pub const MAX_HORIZON: u64 = 100_000;
 /// Longest wait a game keeps a slot for: reconnect grace and start timeout (1 hour).
 pub const MAX_WAIT_MS: u64 = 3_600_000;
+/// Longest a never-started game keeps its slot (`net.start_timeout_ms`, 10 minutes).
+pub const MAX_START_MS: u64 = 600_000;
+/// Longest a session that never played is kept (`net.session_ttl_ms`, 5 minutes).
+pub const MAX_SESSION_TTL_MS: u64 = 300_000;
 /// Largest client message the protocol may accept (`net.max_message_bytes`, 64 KiB).
 pub const MAX_MESSAGE_BYTES: u64 = 65_536;
 /// Largest websocket frame the transport may read (`net.max_frame_bytes`, 1 MiB).
@@ -193,16 +200,17 @@ impl Default for NetSection {
     fn default() -> NetSection {
         NetSection {
             reconnect_grace_ms: 30_000,
-            start_timeout_ms: 600_000,
+            start_timeout_ms: 60_000,
             idle_timeout_ms: 20_000,
             ping_interval_ms: 2_000,
             max_message_bytes: 4096,
             max_frame_bytes: 65_536,
             header_read_timeout_ms: 10_000,
+            handshake_timeout_ms: 5_000,
             max_connections_per_ip: 256,
             requests_per_ip_per_s: 50,
             request_burst: 200,
-            session_ttl_ms: 60_000,
+            session_ttl_ms: 30_000,
         }
     }
 }
@@ -256,7 +264,7 @@ impl Config {
             0,
             MAX_WAIT_MS,
         )?;
-        within("net.start_timeout_ms", n.start_timeout_ms, 1, MAX_WAIT_MS)?;
+        within("net.start_timeout_ms", n.start_timeout_ms, 1, MAX_START_MS)?;
         within("net.ping_interval_ms", n.ping_interval_ms, 10, 60_000)?;
         within("net.idle_timeout_ms", n.idle_timeout_ms, 20, 600_000)?;
         within(
@@ -295,7 +303,18 @@ impl Config {
             1,
             1_000_000,
         )?;
-        within("net.session_ttl_ms", n.session_ttl_ms, 1_000, 900_000)?;
+        within(
+            "net.handshake_timeout_ms",
+            n.handshake_timeout_ms,
+            100,
+            60_000,
+        )?;
+        within(
+            "net.session_ttl_ms",
+            n.session_ttl_ms,
+            1_000,
+            MAX_SESSION_TTL_MS,
+        )?;
         if g.layout.trim().is_empty() {
             return Err(ConfigError::invalid("game.layout", "must not be empty"));
         }
@@ -358,6 +377,11 @@ impl NetSection {
         Duration::from_millis(self.header_read_timeout_ms)
     }
 
+    /// The deadline from accept to a connection's first response.
+    pub fn handshake_timeout(&self) -> Duration {
+        Duration::from_millis(self.handshake_timeout_ms)
+    }
+
     /// How long an unused session is kept.
     pub fn session_ttl(&self) -> Duration {
         Duration::from_millis(self.session_ttl_ms)
@@ -381,6 +405,16 @@ mod tests {
             e.contains("test.toml") && e.contains("line 2") && e.contains("layout"),
             "{e}"
         );
+    }
+
+    /// Issue 10: a game nobody starts and a session nobody uses hold their place for seconds to a
+    /// minute, not the 10 and 15 minutes they used to.
+    #[test]
+    fn unused_places_expire_within_a_minute_by_default() {
+        let n = NetSection::default();
+        assert!(n.start_timeout() <= Duration::from_secs(60), "{n:?}");
+        assert!(n.session_ttl() <= Duration::from_secs(60), "{n:?}");
+        assert!(n.handshake_timeout() < n.header_read_timeout(), "{n:?}");
     }
 
     #[test]
@@ -427,6 +461,16 @@ mod tests {
             (
                 "[net]\nstart_timeout_ms = 86400000\n",
                 "net.start_timeout_ms",
+            ),
+            ("[net]\nstart_timeout_ms = 900000\n", "net.start_timeout_ms"),
+            ("[net]\nsession_ttl_ms = 900000\n", "net.session_ttl_ms"),
+            (
+                "[net]\nhandshake_timeout_ms = 50\n",
+                "net.handshake_timeout_ms",
+            ),
+            (
+                "[net]\nhandshake_timeout_ms = 600000\n",
+                "net.handshake_timeout_ms",
             ),
             (
                 "[net]\nreconnect_grace_ms = 86400000\n",

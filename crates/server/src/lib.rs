@@ -16,13 +16,15 @@
 //! - [`app`]: routes, static files, start and graceful stop; [`metrics`]: counters and `/metrics`.
 //! - [`serve`]: the accept loop and its limits (header-read timeout, per-IP connections and
 //!   request rate, open-file limit).
-//! - [`client`]: a small client for the load test and the integration tests.
+//! - [`client`]: a small client for the load test and the integration tests; [`abuse`]: hostile
+//!   traffic (session floods, idle and slow sockets, fuzzed messages) for the load and soak tests.
 //! - [`study`]: the participant journey, its pages and the admin pages (docs/study-config.md).
 //!
 //! **Architecture invariant:** only this crate knows HTTP and websockets; the game loop never waits on
 //! a client, a robot or a lock held by a client (keys go through a one-slot mailbox, frames through a
 //! bounded queue that drops stale states, robots answer through a oneshot that is only polled).
 
+pub mod abuse;
 pub mod app;
 pub mod client;
 pub mod config;

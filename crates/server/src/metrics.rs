@@ -156,6 +156,7 @@ impl Metrics {
             "bad_messages": self.bad_messages.load(Relaxed),
             "refused": self.refused.load(Relaxed),
             "rss_kb": rss_kb(),
+            "open_fds": open_fds(),
             "tick_lateness": self.tick_lateness.to_json(),
         })
     }
@@ -169,6 +170,13 @@ pub fn rss_kb() -> Option<u64> {
         .find_map(|l| l.strip_prefix("VmRSS:"))
         .and_then(|rest| rest.split_whitespace().next())
         .and_then(|n| n.parse().ok())
+}
+
+/// Files this process has open, from `/proc/self/fd` (None off Linux).
+pub fn open_fds() -> Option<u64> {
+    std::fs::read_dir("/proc/self/fd")
+        .ok()
+        .map(|d| d.count() as u64)
 }
 
 #[cfg(test)]

@@ -8,6 +8,10 @@
 //! ("slowloris") senders. A tower `Timeout` layer would not do: it starts only once a request has
 //! been parsed, which is exactly what these clients never let happen.
 //!
+//! A handshake deadline bounds the time from `accept` to the first response (for a websocket,
+//! the upgrade), whatever the client sends meanwhile: the header-read timeout restarts for every
+//! head, the deadline does not.
+//!
 //! On top: a per-IP connection limit and a global one (below the open-file limit, so `accept`
 //! never runs out of descriptors and `/healthz` keeps answering), a per-IP token bucket on
 //! requests (429 beyond it), a back-off when `accept` fails, and the open-file soft limit raised
@@ -22,10 +26,11 @@ use hyper::body::Incoming;
 use hyper_util::rt::{TokioIo, TokioTimer};
 use std::collections::HashMap;
 use std::convert::Infallible;
-use std::net::IpAddr;
+use std::future::Future;
+use std::net::{IpAddr, SocketAddr};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use tokio::net::TcpListener;
+use tokio::net::{TcpListener, TcpStream};
 use tower::ServiceExt;
 
 /// What the accept loop enforces.
@@ -33,6 +38,8 @@ use tower::ServiceExt;
 pub struct Limits {
     /// Time a connection has to send a whole request head (also the idle keep-alive limit).
     pub header_read_timeout: Duration,
+    /// Time from `accept` to the connection's first response (a websocket's upgrade).
+    pub handshake_timeout: Duration,
     /// Open connections (websockets included) from one IP address.
     pub per_ip: usize,
     /// Open connections in all.
@@ -189,6 +196,40 @@ pub fn total_for(fds: Option<u64>, max_games: usize) -> usize {
     }
 }
 
+/// Where connections come from: a TCP listener (or a stand-in that fails, in tests).
+pub trait Acceptor: Send {
+    /// The next connection and its peer address.
+    fn accept(&mut self) -> impl Future<Output = std::io::Result<(TcpStream, SocketAddr)>> + Send;
+}
+
+impl Acceptor for TcpListener {
+    async fn accept(&mut self) -> std::io::Result<(TcpStream, SocketAddr)> {
+        TcpListener::accept(self).await
+    }
+}
+
+/// The wait after a failed `accept`: 5 ms doubling to 1 s, back to none after a success.
+#[derive(Debug, Default)]
+pub struct Backoff(Duration);
+
+impl Backoff {
+    /// Shortest wait after a failure.
+    pub const MIN: Duration = Duration::from_millis(5);
+    /// Longest wait after a failure.
+    pub const MAX: Duration = Duration::from_secs(1);
+
+    /// The wait after one more failure.
+    pub fn failed(&mut self) -> Duration {
+        self.0 = (self.0 * 2).clamp(Self::MIN, Self::MAX);
+        self.0
+    }
+
+    /// A success: the next failure waits the shortest time again.
+    pub fn reset(&mut self) {
+        self.0 = Duration::ZERO;
+    }
+}
+
 fn too_many() -> Response {
     let body = axum::Json(serde_json::json!({
         "error": "rate_limited",
@@ -200,7 +241,7 @@ fn too_many() -> Response {
 /// Serves `router` on `listener` until `stop` resolves, then lets open connections finish
 /// (websockets end with their games) for at most `drain`.
 pub async fn serve(
-    listener: TcpListener,
+    mut listener: impl Acceptor,
     router: Router,
     slots: Arc<Slots>,
     stop: impl std::future::Future<Output = ()>,
@@ -212,7 +253,7 @@ pub async fn serve(
     let mut conns = tokio::task::JoinSet::new();
     let accept_log = LogLimiter::default();
     let refused_log = LogLimiter::default();
-    let mut backoff = Duration::ZERO;
+    let mut backoff = Backoff::default();
     tokio::pin!(stop);
     loop {
         while conns.try_join_next().is_some() {}
@@ -224,16 +265,16 @@ pub async fn serve(
                 Err(e) => {
                     // Out of descriptors (EMFILE) or the like: wait, so the loop does not spin,
                     // and try again; open connections finish and free theirs meanwhile.
-                    backoff = (backoff * 2).clamp(Duration::from_millis(5), Duration::from_secs(1));
+                    let wait = backoff.failed();
                     if let Some(quiet) = accept_log.allow() {
-                        tracing::warn!("accept error: {e}; retrying in {backoff:?} ({quiet} more since the last line)");
+                        tracing::warn!("accept error: {e}; retrying in {wait:?} ({quiet} more since the last line)");
                     }
-                    tokio::time::sleep(backoff).await;
+                    tokio::time::sleep(wait).await;
                     continue;
                 }
             },
         };
-        backoff = Duration::ZERO;
+        backoff.reset();
         let Some(slot) = slots.take(peer.ip()) else {
             if let Some(quiet) = refused_log.allow() {
                 tracing::warn!(
@@ -251,21 +292,37 @@ pub async fn serve(
         let rate = Arc::clone(&rate);
         let mut stop_rx = stop_rx.clone();
         let timeout = limits.header_read_timeout;
+        let handshake = limits.handshake_timeout;
         conns.spawn(async move {
             let conn_slot = Arc::clone(&slot);
+            let answered = Arc::new(tokio::sync::Notify::new());
+            let first = Arc::clone(&answered);
             let svc = hyper::service::service_fn(move |mut req: Request<Incoming>| {
                 let router = router.clone();
                 let allowed = rate.allow(peer.ip());
                 let slot = Arc::clone(&conn_slot);
+                let answered = Arc::clone(&answered);
                 async move {
-                    if !allowed {
-                        return Ok::<_, Infallible>(too_many());
-                    }
-                    req.extensions_mut().insert(ConnectInfo(peer));
-                    req.extensions_mut().insert(slot);
-                    router.oneshot(req).await
+                    let response = if allowed {
+                        req.extensions_mut().insert(ConnectInfo(peer));
+                        req.extensions_mut().insert(slot);
+                        router.oneshot(req).await?
+                    } else {
+                        too_many()
+                    };
+                    answered.notify_one();
+                    Ok::<_, Infallible>(response)
                 }
             });
+            // Ends (dropping the connection) only if no response was made in time.
+            let deadline = async {
+                if tokio::time::timeout(handshake, first.notified())
+                    .await
+                    .is_ok()
+                {
+                    std::future::pending::<()>().await;
+                }
+            };
             let mut builder = hyper::server::conn::http1::Builder::new();
             builder
                 .timer(TokioTimer::new())
@@ -276,6 +333,7 @@ pub async fn serve(
             tokio::pin!(conn);
             tokio::select! {
                 _ = conn.as_mut() => {}
+                _ = deadline => {}
                 _ = async { drop(stop_rx.wait_for(|s| *s).await) } => {
                     conn.as_mut().graceful_shutdown();
                     let _ = tokio::time::timeout(drain, conn).await;
@@ -297,6 +355,7 @@ mod tests {
     fn limits(per_ip: usize, total: usize) -> Limits {
         Limits {
             header_read_timeout: Duration::from_secs(1),
+            handshake_timeout: Duration::from_secs(1),
             per_ip,
             total,
             rate_per_s: 1.0,
@@ -329,5 +388,76 @@ mod tests {
             r.allow("10.0.0.9".parse().unwrap()),
             "other addresses are not affected"
         );
+    }
+
+    /// Fails `accept` with EMFILE until `until`, counting the calls, then accepts for real.
+    struct Failing {
+        real: TcpListener,
+        until: Instant,
+        calls: Arc<std::sync::atomic::AtomicUsize>,
+    }
+
+    impl Acceptor for Failing {
+        async fn accept(&mut self) -> std::io::Result<(TcpStream, SocketAddr)> {
+            if Instant::now() < self.until {
+                self.calls.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                return Err(std::io::Error::from_raw_os_error(24)); // EMFILE
+            }
+            self.real.accept().await
+        }
+    }
+
+    #[test]
+    fn the_backoff_doubles_to_a_second_and_resets() {
+        let mut b = Backoff::default();
+        let waits: Vec<u64> = (0..10).map(|_| b.failed().as_millis() as u64).collect();
+        assert_eq!(waits, [5, 10, 20, 40, 80, 160, 320, 640, 1000, 1000]);
+        b.reset();
+        assert_eq!(b.failed(), Backoff::MIN);
+    }
+
+    /// A loop that retried at once would call `accept` millions of times in 400 ms (the fake
+    /// fails without waiting); backing off from 5 ms it calls it about 7 times, then serves.
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn failing_accepts_back_off_and_then_serve() {
+        use tokio::io::{AsyncReadExt, AsyncWriteExt};
+        let real = TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let addr = real.local_addr().unwrap();
+        let calls = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let failing = Failing {
+            real,
+            until: Instant::now() + Duration::from_millis(400),
+            calls: Arc::clone(&calls),
+        };
+        let router = Router::new().route("/healthz", axum::routing::get(|| async { "ok" }));
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let server = tokio::spawn(serve(
+            failing,
+            router,
+            Slots::new(limits(8, 8)),
+            async move { drop(stop_rx.await) },
+            Duration::from_millis(100),
+        ));
+        tokio::time::sleep(Duration::from_millis(400)).await;
+        let n = calls.load(std::sync::atomic::Ordering::SeqCst);
+        assert!(
+            (3..=12).contains(&n),
+            "{n} accept calls in 400 ms of EMFILE (backing off from 5 ms gives about 7)"
+        );
+        // The loop recovers: the next connection is served, within the last wait (<= 640 ms).
+        let got = tokio::time::timeout(Duration::from_secs(3), async {
+            let mut s = TcpStream::connect(addr).await.unwrap();
+            s.write_all(b"GET /healthz HTTP/1.1\r\nhost: x\r\nconnection: close\r\n\r\n")
+                .await
+                .unwrap();
+            let mut out = String::new();
+            s.read_to_string(&mut out).await.unwrap();
+            out
+        })
+        .await
+        .expect("healthz answered after the accept errors stopped");
+        assert!(got.starts_with("HTTP/1.1 200"), "{got}");
+        stop_tx.send(()).unwrap();
+        server.await.unwrap().unwrap();
     }
 }

@@ -12,15 +12,10 @@
 
 mod study_support;
 
-use futures_util::SinkExt;
-use rand::{Rng, SeedableRng};
 use serde_json::json;
-use server::client;
+use server::{abuse, client};
 use std::time::{Duration, Instant};
 use study_support::*;
-use tokio::io::AsyncWriteExt;
-use tokio::net::TcpStream;
-use tokio_tungstenite::tungstenite::Message;
 
 fn open_fds() -> usize {
     std::fs::read_dir("/proc/self/fd").map_or(0, |d| d.count())
@@ -124,69 +119,16 @@ async fn games_complete_on_time_under_a_flood() {
     let baseline = open_fds();
     let t0 = Instant::now();
 
-    // The abuse, all at once, while the games play.
-    let flood = tokio::spawn(async move {
-        let mut refused = 0;
-        for _ in 0..2000 {
-            if client::new_session(addr, None).await.is_err() {
-                refused += 1;
-            }
-        }
-        refused
-    });
-    let idle = tokio::spawn(async move {
-        let mut held = Vec::new();
-        for _ in 0..150 {
-            if let Ok(s) = TcpStream::connect(addr).await {
-                held.push(s);
-            }
-        }
-        tokio::time::sleep(Duration::from_secs(2)).await;
-        held.len()
-    });
-    let slow = tokio::spawn(async move {
-        let mut held = Vec::new();
-        for _ in 0..150 {
-            if let Ok(s) = TcpStream::connect(addr).await {
-                held.push(s);
-            }
-        }
-        for _ in 0..10 {
-            for s in held.iter_mut() {
-                let _ = s.write_all(b"X").await;
-            }
-            tokio::time::sleep(Duration::from_millis(200)).await;
-        }
-    });
-    let fuzz = tokio::spawn(async move {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(10);
-        for _ in 0..20 {
-            let token = match client::new_session(addr, None).await {
-                Ok(t) => t,
-                Err(_) => continue,
-            };
-            let Ok(mut ws) = client::connect(addr, &token).await else {
-                continue;
-            };
-            for _ in 0..50 {
-                let n = rng.gen_range(0..200);
-                let bytes: Vec<u8> = (0..n).map(|_| rng.gen()).collect();
-                let msg = match rng.gen_range(0..4) {
-                    0 => Message::Binary(bytes.into()),
-                    1 => Message::Text(String::from_utf8_lossy(&bytes).into_owned().into()),
-                    2 => Message::Text(
-                        json!({"type": "action", "v": 1, "seq": rng.gen::<i64>(), "action": [rng.gen_range(-3..3), 9]})
-                            .to_string()
-                            .into(),
-                    ),
-                    _ => Message::Text("[".repeat(n + 1).into()),
-                };
-                if ws.send(msg).await.is_err() {
-                    break;
-                }
-            }
-        }
-    });
+    // The abuse, all at once, while the games play (the same traffic as `coach loadtest`'s modes).
+    let flood = tokio::spawn(abuse::session_flood(addr, 2000));
+    let idle = tokio::spawn(abuse::idle_sockets(addr, 150, Duration::from_secs(2)));
+    let slow = tokio::spawn(abuse::slow_headers(
+        addr,
+        150,
+        Duration::from_millis(200),
+        Duration::from_secs(2),
+    ));
+    let fuzz = tokio::spawn(abuse::fuzz_messages(addr, 20, 50, 10));
 
     let mut players = tokio::task::JoinSet::new();
     for n in 0..games {
@@ -198,9 +140,15 @@ async fn games_complete_on_time_under_a_flood() {
         assert_eq!(reason, "horizon", "game {id} did not complete");
         ids.push(id);
     }
-    let refused = flood.await.unwrap();
-    let idle_held = idle.await.unwrap();
-    slow.await.unwrap();
+    let flood = flood.await.unwrap();
+    let refused = flood.tried - flood.accepted;
+    let idle = idle.await.unwrap();
+    let idle_held = idle.accepted;
+    let slow = slow.await.unwrap();
+    assert_eq!(
+        slow.closed_by_server, slow.accepted,
+        "slow-header sockets outlived the timeout"
+    );
     fuzz.await.unwrap();
     let m = client::get_json(addr, "/metrics").await.unwrap();
     let p99 = m["tick_lateness"]["p99_ms"].as_f64().unwrap();

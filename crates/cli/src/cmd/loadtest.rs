@@ -8,13 +8,20 @@
 //!   snapshot before and after the run, so only this run's ticks count;
 //! - `rss_kb_per_game`: the server's resident memory growth with all games running, per game.
 //!
+//! Abuse modes run alongside the players for the whole run (`server::abuse`, the same traffic as
+//! the soak test): `--sessions` anonymous session posts, `--idle` silent sockets, `--slow`
+//! slow-header sockets, `--fuzzers` websockets of fuzzed messages. Under abuse the figures add
+//! `/healthz` latency (sampled every 100 ms), the server's open files (`--pid`, else `/metrics`
+//! `open_fds`) before, during and after, and with `--participant` whether a new study participant
+//! can still enter and get a game.
+//!
 //! Run the server and the load test as separate processes so their timing does not mix.
 
 use anyhow::{bail, Context};
 use rand::{Rng as _, SeedableRng};
 use serde_json::{json, Value};
-use server::client;
 use server::metrics::percentile_ms;
+use server::{abuse, client};
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
@@ -38,9 +45,36 @@ pub struct Args {
     /// start in the same millisecond.
     #[arg(long, default_value_t = 2000)]
     ramp_ms: u64,
-    /// Seed of the players' random keys.
+    /// Seed of the players' random keys (and of the fuzzed messages).
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Abuse: anonymous `POST /api/session`s sent during the run (a session flood).
+    #[arg(long, default_value_t = 0)]
+    sessions: usize,
+    /// Abuse: sockets that connect and send nothing, held for the run.
+    #[arg(long, default_value_t = 0)]
+    idle: usize,
+    /// Abuse: sockets that send a request head one byte at a time, held for the run.
+    #[arg(long, default_value_t = 0)]
+    slow: usize,
+    /// Milliseconds between a slow-header socket's bytes.
+    #[arg(long, default_value_t = 2000)]
+    slow_every_ms: u64,
+    /// Abuse: websockets that each send 50 fuzzed messages.
+    #[arg(long, default_value_t = 0)]
+    fuzzers: usize,
+    /// Once the abuse is under way, enter the study as a new participant and check a game starts.
+    #[arg(long)]
+    participant: bool,
+    /// The server's process id, to count its open files in /proc (else `/metrics` `open_fds`).
+    #[arg(long)]
+    pid: Option<u32>,
+}
+
+impl Args {
+    fn abusive(&self) -> bool {
+        self.sessions + self.idle + self.slow + self.fuzzers > 0 || self.participant
+    }
 }
 
 /// Counts shared by the player tasks.
@@ -63,8 +97,8 @@ impl Tally {
 
 /// Runs the load test and prints one JSON line.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if args.games == 0 || args.seconds <= 0.0 {
-        bail!("--games and --seconds must be positive");
+    if (args.games == 0 && !args.abusive()) || args.seconds <= 0.0 {
+        bail!("--seconds must be positive, and --games too unless an abuse mode is given");
     }
     super::serve::runtime()?.block_on(load(args))
 }
@@ -77,6 +111,8 @@ async fn load(args: Args) -> anyhow::Result<()> {
     let tally = Arc::new(Tally::default());
     let start = Instant::now();
     let deadline = start + Duration::from_secs_f64(args.seconds);
+    let fds_before = open_files(addr, args.pid).await;
+    let abuse = Abuse::spawn(&args, deadline);
     let mut players = Vec::with_capacity(args.games);
     for i in 0..args.games {
         let tally = Arc::clone(&tally);
@@ -92,10 +128,22 @@ async fn load(args: Args) -> anyhow::Result<()> {
         (start + Duration::from_millis(args.ramp_ms) + Duration::from_secs(2)).min(deadline);
     tokio::time::sleep_until(sample_at).await;
     let during = client::get_json(addr, "/metrics").await?;
+    let fds_during = open_files(addr, args.pid).await;
+    let participant = match args.participant {
+        true => Some(match participant_plays(addr, args.seed).await {
+            Ok(game) => json!({"plays": true, "game_id": game}),
+            Err(e) => json!({"plays": false, "why": e}),
+        }),
+        false => None,
+    };
     for p in players {
         let _ = p.await;
     }
+    let abused = abuse.finish().await;
     let after = client::get_json(addr, "/metrics").await?;
+    // Let the server close what the attackers left before counting its files again.
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    let fds_after = open_files(addr, args.pid).await;
 
     let lateness = bucket_diff(&before, &after);
     let mut lat =
@@ -145,8 +193,169 @@ async fn load(args: Args) -> anyhow::Result<()> {
         "robot_late": counter("robot_late"),
         "frames_dropped": counter("frames_dropped"),
     });
+    let mut report = report;
+    if args.abusive() {
+        report["abuse"] = abused;
+        report["participant"] = participant.unwrap_or(Value::Null);
+        report["open_fds"] =
+            json!({"before": fds_before, "during": fds_during, "after": fds_after});
+    }
     println!("{report}");
     Ok(())
+}
+
+/// The abuse tasks of a run and the `/healthz` sampler.
+struct Abuse {
+    tasks: Vec<(&'static str, tokio::task::JoinHandle<abuse::Outcome>)>,
+    health: Option<tokio::task::JoinHandle<Value>>,
+}
+
+impl Abuse {
+    /// Starts every abuse mode `args` asks for, to run until `deadline`.
+    fn spawn(args: &Args, deadline: Instant) -> Abuse {
+        let addr = args.addr;
+        let hold = deadline.saturating_duration_since(Instant::now());
+        let every = Duration::from_millis(args.slow_every_ms.max(1));
+        let (sessions, idle, slow, fuzzers, seed) =
+            (args.sessions, args.idle, args.slow, args.fuzzers, args.seed);
+        let mut tasks = Vec::new();
+        let mut add = |name, n: usize, f: tokio::task::JoinHandle<abuse::Outcome>| {
+            if n > 0 {
+                tasks.push((name, f));
+            } else {
+                f.abort();
+            }
+        };
+        add(
+            "sessions",
+            sessions,
+            tokio::spawn(abuse::session_flood(addr, sessions)),
+        );
+        add(
+            "idle",
+            idle,
+            tokio::spawn(abuse::idle_sockets(addr, idle, hold)),
+        );
+        add(
+            "slow",
+            slow,
+            tokio::spawn(abuse::slow_headers(addr, slow, every, hold)),
+        );
+        add(
+            "fuzzers",
+            fuzzers,
+            tokio::spawn(abuse::fuzz_messages(addr, fuzzers, 50, seed)),
+        );
+        let health = args
+            .abusive()
+            .then(|| tokio::spawn(sample_health(addr, deadline)));
+        Abuse { tasks, health }
+    }
+
+    /// Each mode's outcome and the `/healthz` figures.
+    async fn finish(self) -> Value {
+        let mut out = serde_json::Map::new();
+        for (name, task) in self.tasks {
+            let v = match task.await {
+                Ok(o) => json!(o),
+                Err(e) => json!({"error": e.to_string()}),
+            };
+            out.insert(name.to_string(), v);
+        }
+        if let Some(h) = self.health {
+            out.insert("healthz".into(), h.await.unwrap_or(Value::Null));
+        }
+        Value::Object(out)
+    }
+}
+
+/// `GET /healthz` every 100 ms until `deadline` (5 s at most each): latency p50/p99/max, failures.
+async fn sample_health(addr: SocketAddr, deadline: Instant) -> Value {
+    let (mut lat, mut failed) = (Vec::new(), 0u64);
+    while Instant::now() < deadline {
+        let t = Instant::now();
+        match tokio::time::timeout(Duration::from_secs(5), client::get_json(addr, "/healthz")).await
+        {
+            Ok(Ok(_)) => lat.push(t.elapsed().as_secs_f64()),
+            _ => failed += 1,
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    lat.sort_by(f64::total_cmp);
+    json!({
+        "ok": lat.len(),
+        "failed": failed,
+        "p50_ms": quantile(&mut lat, 0.50),
+        "p99_ms": quantile(&mut lat, 0.99),
+        "max_ms": lat.last().map(|x| (x * 1000.0 * 1000.0).round() / 1000.0),
+    })
+}
+
+/// The server's open files: `/proc/PID/fd` when the pid is given, else `/metrics` `open_fds`.
+async fn open_files(addr: SocketAddr, pid: Option<u32>) -> Option<u64> {
+    match pid {
+        Some(pid) => std::fs::read_dir(format!("/proc/{pid}/fd"))
+            .ok()
+            .map(|d| d.count() as u64),
+        None => client::get_json(addr, "/metrics").await.ok()?["open_fds"].as_u64(),
+    }
+}
+
+/// A new study participant enters, consents and asks for a game; the game's id once its
+/// websocket says `welcome`, else what went wrong.
+async fn participant_plays(addr: SocketAddr, seed: u64) -> Result<String, String> {
+    let mut cookie: Option<String> = None;
+    let id = format!("loadtest{seed}x{}", rand::random::<u32>());
+    let steps = [
+        ("/study/api/enter", json!({"participant": id})),
+        ("/study/api/advance", json!({"event": "begin"})),
+        (
+            "/study/api/advance",
+            json!({"event": "consent", "agreed": true}),
+        ),
+        ("/study/api/advance", json!({"event": "instructions-done"})),
+        ("/study/api/play", Value::Null),
+    ];
+    let mut last = Value::Null;
+    for (path, body) in steps {
+        let headers: Vec<(&str, &str)> = cookie.iter().map(|c| ("Cookie", c.as_str())).collect();
+        let body = if body.is_null() {
+            String::new()
+        } else {
+            body.to_string()
+        };
+        let (status, head, text) = client::http_with(addr, "POST", path, &headers, &body)
+            .await
+            .map_err(|e| format!("{path}: {e}"))?;
+        if status != 200 {
+            return Err(format!(
+                "{path}: status {status}: {}",
+                text.chars().take(200).collect::<String>()
+            ));
+        }
+        if let Some(set) = head.lines().find_map(|l| {
+            l.split_once(':')
+                .filter(|(k, _)| k.eq_ignore_ascii_case("set-cookie"))
+                .map(|(_, v)| v.trim().to_string())
+        }) {
+            cookie = set.split(';').next().map(str::to_string);
+        }
+        last = serde_json::from_str(&text).unwrap_or(Value::Null);
+    }
+    let token = last["token"].as_str().ok_or("/study/api/play: no token")?;
+    let mut ws = client::connect(addr, token)
+        .await
+        .map_err(|e| format!("websocket: {e}"))?;
+    let welcome = tokio::time::timeout(Duration::from_secs(10), client::recv(&mut ws))
+        .await
+        .map_err(|_| "no welcome within 10 s".to_string())?
+        .map_err(|e| format!("websocket: {e}"))?
+        .ok_or("websocket closed before welcome")?;
+    let _ = ws.close(None).await;
+    match welcome["type"].as_str() {
+        Some("welcome") => Ok(welcome["game_id"].as_str().unwrap_or("").to_string()),
+        _ => Err(format!("expected welcome, got {welcome}")),
+    }
 }
 
 /// The tick-lateness buckets recorded between two `/metrics` snapshots, as `[upper_us, count]`.

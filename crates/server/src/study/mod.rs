@@ -130,6 +130,16 @@ pub async fn start_study(
         .store(plain_games, std::sync::atomic::Ordering::Relaxed);
     app.registry.set_open_games(open_games);
     let token = study.admin_token(|k| std::env::var(k).ok());
+    // The study file's `admin.token` is checked for length when the file is read; the variable
+    // must meet the same bar.
+    if token.as_ref().is_some_and(|t| t.chars().count() < 16) {
+        let var = &study.admin.token_env;
+        return Err(ConfigError::invalid(
+            &format!("${var} (admin.token_env)"),
+            "the admin token is shorter than 16 characters, the least admin.token accepts",
+        )
+        .into());
+    }
     // The study secret lives in the config from here on (the journey makes completion codes with
     // it); `LinksSection` never serialises or prints it.
     let mut study = study;
