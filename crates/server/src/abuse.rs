@@ -78,7 +78,10 @@ async fn hold_sockets(
                 let _ = s.write_all(&bytes[at % bytes.len()..][..1]).await;
             }
             at += 1;
-            tokio::time::sleep(every.min(end - tokio::time::Instant::now())).await;
+            tokio::time::sleep(
+                every.min(end.saturating_duration_since(tokio::time::Instant::now())),
+            )
+            .await;
         }
     } else {
         tokio::time::sleep_until(end).await;

@@ -121,8 +121,8 @@ pub struct NetSection {
     /// Time a connection has to send a whole HTTP request head; also how long an idle keep-alive
     /// connection (before any websocket upgrade) stays open.
     pub header_read_timeout_ms: u64,
-    /// Time from accepting a connection to its first response (a websocket's completed upgrade),
-    /// however the client spaces its bytes; a connection that has not got there is closed.
+    /// Time from accepting a connection to its first whole request head (a websocket's upgrade
+    /// request), however the client spaces its bytes; a connection that has not sent one is closed.
     pub handshake_timeout_ms: u64,
     /// Open connections (websockets included) from one IP address; more are closed at once.
     pub max_connections_per_ip: usize,
@@ -377,7 +377,7 @@ impl NetSection {
         Duration::from_millis(self.header_read_timeout_ms)
     }
 
-    /// The deadline from accept to a connection's first response.
+    /// The deadline from accept to a connection's first whole request head.
     pub fn handshake_timeout(&self) -> Duration {
         Duration::from_millis(self.handshake_timeout_ms)
     }

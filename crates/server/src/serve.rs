@@ -8,9 +8,9 @@
 //! ("slowloris") senders. A tower `Timeout` layer would not do: it starts only once a request has
 //! been parsed, which is exactly what these clients never let happen.
 //!
-//! A handshake deadline bounds the time from `accept` to the first response (for a websocket,
-//! the upgrade), whatever the client sends meanwhile: the header-read timeout restarts for every
-//! head, the deadline does not.
+//! A handshake deadline bounds the time from `accept` to the first whole request head (for a
+//! websocket, its upgrade request), whatever the client sends meanwhile: the header-read timeout
+//! is armed anew for every head, the deadline runs once from the accept.
 //!
 //! On top: a per-IP connection limit and a global one (below the open-file limit, so `accept`
 //! never runs out of descriptors and `/healthz` keeps answering), a per-IP token bucket on
@@ -38,7 +38,7 @@ use tower::ServiceExt;
 pub struct Limits {
     /// Time a connection has to send a whole request head (also the idle keep-alive limit).
     pub header_read_timeout: Duration,
-    /// Time from `accept` to the connection's first response (a websocket's upgrade).
+    /// Time from `accept` to the connection's first whole request head (a websocket's upgrade request).
     pub handshake_timeout: Duration,
     /// Open connections (websockets included) from one IP address.
     pub per_ip: usize,
@@ -295,13 +295,15 @@ pub async fn serve(
         let handshake = limits.handshake_timeout;
         conns.spawn(async move {
             let conn_slot = Arc::clone(&slot);
-            let answered = Arc::new(tokio::sync::Notify::new());
-            let first = Arc::clone(&answered);
+            let headed = Arc::new(tokio::sync::Notify::new());
+            let first = Arc::clone(&headed);
             let svc = hyper::service::service_fn(move |mut req: Request<Incoming>| {
                 let router = router.clone();
                 let allowed = rate.allow(peer.ip());
                 let slot = Arc::clone(&conn_slot);
-                let answered = Arc::clone(&answered);
+                // A whole request head has arrived: the deadline is met (a slow handler, e.g. a
+                // study save under load, is not cut off by it).
+                headed.notify_one();
                 async move {
                     let response = if allowed {
                         req.extensions_mut().insert(ConnectInfo(peer));
@@ -310,11 +312,10 @@ pub async fn serve(
                     } else {
                         too_many()
                     };
-                    answered.notify_one();
                     Ok::<_, Infallible>(response)
                 }
             });
-            // Ends (dropping the connection) only if no response was made in time.
+            // Ends (dropping the connection) only if no request head arrived in time.
             let deadline = async {
                 if tokio::time::timeout(handshake, first.notified())
                     .await

@@ -1,7 +1,7 @@
 //! The handshake deadline (`net.handshake_timeout_ms`): a connection gets this long from `accept`
-//! to its first response, however it spaces its bytes, while the header-read timeout alone would
+//! to its first whole request head, however it spaces its bytes, while the header-read timeout alone would
 //! let a slow sender keep the socket for `header_read_timeout_ms` per head. A connection that has
-//! had its first response (a keep-alive client, a websocket) is not cut by it.
+//! sent its first request (a keep-alive client, a websocket) is not cut by it.
 
 mod common;
 

@@ -13,7 +13,7 @@
 //! slow-header sockets, `--fuzzers` websockets of fuzzed messages. Under abuse the figures add
 //! `/healthz` latency (sampled every 100 ms), the server's open files (`--pid`, else `/metrics`
 //! `open_fds`) before, during and after, and with `--participant` whether a new study participant
-//! can still enter and get a game.
+//! can still enter and get a game, 1.5 s before the end of the run.
 //!
 //! Run the server and the load test as separate processes so their timing does not mix.
 
@@ -129,12 +129,19 @@ async fn load(args: Args) -> anyhow::Result<()> {
     tokio::time::sleep_until(sample_at).await;
     let during = client::get_json(addr, "/metrics").await?;
     let fds_during = open_files(addr, args.pid).await;
-    let participant = match args.participant {
-        true => Some(match participant_plays(addr, args.seed).await {
+    // The participant comes late in the run, when a flood has had its time, while the sockets
+    // are still held.
+    let late = deadline
+        .checked_sub(Duration::from_millis(1500))
+        .unwrap_or(deadline);
+    let participant = if args.participant {
+        tokio::time::sleep_until(late).await;
+        Some(match participant_plays(addr, args.seed).await {
             Ok(game) => json!({"plays": true, "game_id": game}),
             Err(e) => json!({"plays": false, "why": e}),
-        }),
-        false => None,
+        })
+    } else {
+        None
     };
     for p in players {
         let _ = p.await;
@@ -165,7 +172,7 @@ async fn load(args: Args) -> anyhow::Result<()> {
             .unwrap_or(0)
             .saturating_sub(before[k].as_u64().unwrap_or(0))
     };
-    let report = json!({
+    let mut report = json!({
         "addr": addr.to_string(),
         "games": args.games,
         "seconds": args.seconds,
@@ -193,7 +200,6 @@ async fn load(args: Args) -> anyhow::Result<()> {
         "robot_late": counter("robot_late"),
         "frames_dropped": counter("frames_dropped"),
     });
-    let mut report = report;
     if args.abusive() {
         report["abuse"] = abused;
         report["participant"] = participant.unwrap_or(Value::Null);
@@ -219,7 +225,7 @@ impl Abuse {
         let (sessions, idle, slow, fuzzers, seed) =
             (args.sessions, args.idle, args.slow, args.fuzzers, args.seed);
         let mut tasks = Vec::new();
-        let mut add = |name, n: usize, f: tokio::task::JoinHandle<abuse::Outcome>| {
+        let mut add = |name: &'static str, n: usize, f: tokio::task::JoinHandle<abuse::Outcome>| {
             if n > 0 {
                 tasks.push((name, f));
             } else {
@@ -276,7 +282,7 @@ async fn sample_health(addr: SocketAddr, deadline: Instant) -> Value {
         let t = Instant::now();
         match tokio::time::timeout(Duration::from_secs(5), client::get_json(addr, "/healthz")).await
         {
-            Ok(Ok(_)) => lat.push(t.elapsed().as_secs_f64()),
+            Ok(Ok(_)) => lat.push(t.elapsed().as_secs_f64() * 1000.0),
             _ => failed += 1,
         }
         tokio::time::sleep(Duration::from_millis(100)).await;
@@ -287,7 +293,7 @@ async fn sample_health(addr: SocketAddr, deadline: Instant) -> Value {
         "failed": failed,
         "p50_ms": quantile(&mut lat, 0.50),
         "p99_ms": quantile(&mut lat, 0.99),
-        "max_ms": lat.last().map(|x| (x * 1000.0 * 1000.0).round() / 1000.0),
+        "max_ms": lat.last().map(|x| (x * 1000.0).round() / 1000.0),
     })
 }
 
@@ -305,7 +311,8 @@ async fn open_files(addr: SocketAddr, pid: Option<u32>) -> Option<u64> {
 /// websocket says `welcome`, else what went wrong.
 async fn participant_plays(addr: SocketAddr, seed: u64) -> Result<String, String> {
     let mut cookie: Option<String> = None;
-    let id = format!("loadtest{seed}x{}", rand::random::<u32>());
+    // Unique across runs against one data directory.
+    let id = format!("loadtest{seed}t{}", server::protocol::now_ms() as u64);
     let steps = [
         ("/study/api/enter", json!({"participant": id})),
         ("/study/api/advance", json!({"event": "begin"})),
