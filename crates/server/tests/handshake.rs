@@ -84,10 +84,6 @@ async fn a_slow_first_request_is_cut_at_the_deadline_not_the_header_timeout() {
     assert!(healthz(&mut keep).await.starts_with("HTTP/1.1 200"));
 
     // So does a websocket: the game is played long after the deadline.
-    let (_, mut ws, _) = join(addr).await;
-    tokio::time::sleep(Duration::from_millis(800)).await;
-    start_game(&mut ws).await;
-    let (_, end) = play_to_end(&mut ws, 0).await;
-    assert_eq!(end["reason"], "horizon");
+    plays_after_waiting(addr, Duration::from_millis(800)).await;
     srv.stop().await.unwrap();
 }

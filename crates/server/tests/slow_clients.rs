@@ -71,11 +71,7 @@ async fn idle_and_slow_header_sockets_are_closed_and_health_stays_up() {
     let h = server::client::get_json(addr, "/healthz").await.unwrap();
     assert_eq!(h["status"], "ok");
     // A game over a websocket lasts longer than the header timeout: only request heads are timed.
-    let (_, mut ws, _) = join(addr).await;
-    tokio::time::sleep(Duration::from_millis(800)).await;
-    start_game(&mut ws).await;
-    let (_, end) = play_to_end(&mut ws, 0).await;
-    assert_eq!(end["reason"], "horizon");
+    plays_after_waiting(addr, Duration::from_millis(800)).await;
     srv.stop().await.unwrap();
 }
 

@@ -143,3 +143,13 @@ pub fn verified_log(data: &Path, game_id: &str) -> (sessionlog::Log, sessionlog:
     let summary = sessionlog::verify(&log).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     (log, summary)
 }
+
+/// A websocket game that waits `wait` before `start` still plays to its horizon (the
+/// connection-level timeouts time request heads, not websockets).
+pub async fn plays_after_waiting(addr: SocketAddr, wait: std::time::Duration) {
+    let (_, mut ws, _) = join(addr).await;
+    tokio::time::sleep(wait).await;
+    start_game(&mut ws).await;
+    let (_, end) = play_to_end(&mut ws, 0).await;
+    assert_eq!(end["reason"], "horizon");
+}
