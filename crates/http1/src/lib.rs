@@ -10,11 +10,13 @@
 
 use std::fmt;
 
-/// A response's status code and (de-chunked) body.
+/// A response's status code, head and (de-chunked) body.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Response {
     /// The status code, e.g. 200.
     pub status: u16,
+    /// The status line and headers as text (lossy), without the blank line that ends them.
+    pub head: String,
     /// The body bytes, de-chunked and cut to `Content-Length` if the response gave one.
     pub body: Vec<u8>,
 }
@@ -33,9 +35,21 @@ impl std::error::Error for BadResponse {}
 
 /// The bytes of `method path` to `host` with a JSON `body` (may be empty), closing after the answer.
 pub fn request(method: &str, path: &str, host: &str, body: &str) -> Vec<u8> {
+    request_with(method, path, host, &[], body)
+}
+
+/// As [`request`], with extra `(name, value)` headers before the body.
+pub fn request_with(
+    method: &str,
+    path: &str,
+    host: &str,
+    headers: &[(&str, &str)],
+    body: &str,
+) -> Vec<u8> {
+    let extra: String = headers.iter().map(|(k, v)| format!("{k}: {v}\r\n")).collect();
     format!(
         "{method} {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\
-         Content-Type: application/json; charset=utf-8\r\nContent-Length: {}\r\n\r\n{body}",
+         Content-Type: application/json; charset=utf-8\r\n{extra}Content-Length: {}\r\n\r\n{body}",
         body.len()
     )
     .into_bytes()
@@ -74,7 +88,7 @@ pub fn parse(raw: &[u8]) -> Result<Response, BadResponse> {
             .to_vec(),
         Framing::ToEnd => body.to_vec(),
     };
-    Ok(Response { status, body })
+    Ok(Response { status, head, body })
 }
 
 /// How the body's end is known.
@@ -151,6 +165,7 @@ mod tests {
             parse(plain).unwrap(),
             Response {
                 status: 200,
+                head: "HTTP/1.1 200 OK\r\nContent-Length: 12".into(),
                 body: b"{\"value\":1}\n".to_vec()
             }
         );
@@ -160,6 +175,8 @@ mod tests {
         let to_end = b"HTTP/1.0 500 Oops\r\nServer: x\r\n\r\nall of it";
         assert_eq!(parse(to_end).unwrap().body, b"all of it");
         assert!(is_complete(plain) && is_complete(chunked) && !is_complete(to_end));
+        let with = String::from_utf8(request_with("POST", "/x", "h", &[("Cookie", "a=b")], "{}")).unwrap();
+        assert!(with.contains("\r\nCookie: a=b\r\nContent-Length: 2\r\n\r\n{}"), "{with}");
         assert!(
             !is_complete(&plain[..plain.len() - 1]) && !is_complete(&chunked[..chunked.len() - 2])
         );

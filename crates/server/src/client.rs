@@ -23,9 +23,27 @@ pub async fn http(
     path: &str,
     body: &str,
 ) -> io::Result<(u16, String)> {
+    let (status, _, body) = http_with(addr, method, path, &[], body).await?;
+    Ok((status, body))
+}
+
+/// One HTTP request with extra headers; returns the status code, the response head and the body.
+pub async fn http_with(
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body: &str,
+) -> io::Result<(u16, String, String)> {
     let mut stream = TcpStream::connect(addr).await?;
     stream
-        .write_all(&http1::request(method, path, &addr.to_string(), body))
+        .write_all(&http1::request_with(
+            method,
+            path,
+            &addr.to_string(),
+            headers,
+            body,
+        ))
         .await?;
     let mut raw = Vec::new();
     stream.read_to_end(&mut raw).await?;
@@ -33,6 +51,7 @@ pub async fn http(
         .map_err(|e| io::Error::new(io::ErrorKind::InvalidData, format!("{method} {path}: {e}")))?;
     Ok((
         response.status,
+        response.head,
         String::from_utf8_lossy(&response.body).into_owned(),
     ))
 }
