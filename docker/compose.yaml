@@ -1,7 +1,8 @@
 # The study server, its data volume, and (profile "https") Caddy in front of it with automatic TLS.
 #   docker compose -f docker/compose.yaml up -d --build                 # HTTP on 127.0.0.1:8080
 #   COACH_DOMAIN=study.example.org docker compose -f docker/compose.yaml --profile https up -d --build
-# See docker/README.md.
+# Needs Docker Compose v2 (the `docker compose` plugin; the old `docker-compose` v1 is not supported)
+# and BuildKit (the default builder of Docker Engine 23 and later). See docker/README.md.
 name: coach
 
 services:
@@ -47,6 +48,9 @@ services:
         condition: service_healthy
 
 volumes:
+  # A fixed name (compose would otherwise call it `coach_coach-data`): the README's `docker run`
+  # and backup commands use the same volume as compose.
   coach-data:
+    name: coach-data
   caddy-data:
   caddy-config:

@@ -6,6 +6,8 @@
 
 import { Connection } from './protocol.js';
 import { PLAYER_COLORS, cellSizeFor, drawKitchen, parseGrid, showOrders, sizeCanvas } from './render.js';
+// progress.js: game x of y, seconds left, announcements, the kitchen in words, the way back (issue 13).
+import * as progress from './progress.js';
 
 const KEYS = {
   ArrowUp: [0, -1], KeyW: [0, -1],
@@ -28,7 +30,6 @@ const params = new URLSearchParams(window.location.search);
 const conn = new Connection({ participant: params.get('participant') });
 // Inside a study (?study=1, opened by web/study/) the journey page decides what comes next.
 const STUDY = params.has('study');
-const backToStudy = () => setTimeout(() => window.location.assign('/study/'), 1500);
 
 const game = {
   grid: null,
@@ -68,8 +69,9 @@ function onMessage(msg) {
     case 'end':
       game.over = true;
       $('score').textContent = String(msg.score ?? $('score').textContent);
-      showOverlay(`Game over: ${END_REASONS[msg.reason] || msg.reason}. Final score: ${msg.score ?? '–'}. Thank you!`, false);
-      if (STUDY) backToStudy();
+      showOverlay(`Game over: ${END_REASONS[msg.reason] || msg.reason}. Final score: ${msg.score ?? '–'}.`, false);
+      if (STUDY) progress.backToStudy($('overlay-text').textContent);
+      else progress.announce($('overlay-text').textContent);
       break;
     case 'error':
       console.warn(`server error ${msg.code}: ${msg.message}`);
@@ -88,6 +90,7 @@ function onWelcome(msg) {
   $('you').style.color = PLAYER_COLORS[msg.player % PLAYER_COLORS.length];
   $('steps').textContent = String(msg.horizon - msg.tick);
   showRoles(msg.roles);
+  progress.showWelcome(msg);
   showOrders($('orders'), msg.state);
   resize();
   if (typeof msg.score === 'number') $('score').textContent = String(msg.score);
@@ -106,6 +109,7 @@ function onState(msg) {
   showOrders($('orders'), msg.state);
   $('score').textContent = String(msg.score);
   $('steps').textContent = String(msg.steps_left);
+  progress.showTimeLeft(msg.steps_left);
   if (msg.roles) showRoles(msg.roles);
   const gained = (msg.sparse || []).reduce((a, b) => a + b, 0);
   if (gained > 0) toast(`Soup served! +${gained}`);
@@ -122,16 +126,17 @@ function showRoles(roles) {
   let mine = roles;
   if (Array.isArray(roles?.labels)) {
     // A study round: {labels: [role by player], you, title, instruction}.
-    const partner = roles.labels.filter((_, i) => i !== game.player).join(', ');
-    mine = `${roles.labels[game.player]} · Robot: ${partner}`;
+    const partner = roles.labels.filter((_, i) => i !== game.player).map(progress.roleName).join(', ');
+    mine = `${progress.roleName(roles.labels[game.player])} · Robot: ${partner}`;
     if (roles.title) $('role').title = `${roles.title}. ${roles.instruction || ''}`;
   } else if (Array.isArray(roles)) mine = roles[game.player];
   else if (typeof roles === 'object') mine = roles[game.player] ?? roles[String(game.player)];
   if (mine === undefined || mine === null || mine === '') return;
   const el = $('role');
   const text = typeof mine === 'string' ? mine : mine.label ?? mine.name ?? mine.role ?? JSON.stringify(mine);
-  el.textContent = `Your role: ${text}`;
+  el.textContent = `Your job: ${text}`;
   el.hidden = false;
+  progress.announce(el.textContent);
 }
 
 function draw() {
@@ -160,7 +165,10 @@ function showStatus(state, detail) {
   el.title = detail || '';
   if (state !== 'open') $('rtt').textContent = ''; // a stale RTT would look like a live one
   if (state === 'reconnecting' && game.started && !game.over) showOverlay(`Connection lost, reconnecting… (${detail})`, false);
-  if (state === 'closed') showOverlay(detail, false);
+  if (state === 'closed') {
+    showOverlay(detail, false);
+    progress.closedNotice(detail, STUDY);
+  }
   if (state === 'open' && game.started && !game.over) hideOverlay();
 }
 
@@ -193,6 +201,10 @@ function toast(text) {
 
 window.addEventListener('keydown', (ev) => {
   if (ev.target instanceof HTMLInputElement) return;
+  if (ev.code === 'KeyT' || (ev.code === 'Enter' && ev.target === $('describe'))) {
+    if (ev.code === 'KeyT') describe();
+    return;
+  }
   if (ev.code === 'Enter' && !game.started) {
     ev.preventDefault();
     start();
@@ -212,4 +224,12 @@ window.addEventListener('keydown', (ev) => {
 $('start').addEventListener('click', start);
 window.addEventListener('resize', resize);
 
-conn.start();
+function describe() {
+  const el = $('description');
+  el.textContent = progress.describeKitchen(game.state, game.player, $('score').textContent, $('time').textContent);
+  el.hidden = false;
+}
+$('describe').addEventListener('click', describe);
+
+if (STUDY) progress.loadStudyTexts().finally(() => conn.start());
+else conn.start();

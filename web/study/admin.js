@@ -1,6 +1,11 @@
 // admin.js: the study admin page. Logs in with the admin token (exchanged for an HttpOnly session
-// cookie), lists participants and condition counts, shows a participant's record and files, and
-// watches their running game by polling its latest logged state (read-only).
+// cookie), lists participants and condition counts with a per-condition progress chart, shows a
+// participant's record (readable, and whole), their files with a replay link for each game log,
+// previews the exported CSV tables, and watches a running game by polling its latest logged state.
+//
+// Ids and seeds are shown exactly: the server may send a u64 seed as a JSON number beyond 2^53,
+// which JSON.parse would round, so responses are parsed with long integers kept as strings.
+// Times (`*_ms`, `at`) are shown in the browser's local time zone.
 
 import { cellSizeFor, drawKitchen, parseGrid, sizeCanvas } from '../render.js';
 
@@ -8,9 +13,23 @@ const $ = (id) => document.getElementById(id);
 let watching = null; // participant id whose game is polled
 let pollTimer = null;
 
+/** JSON text parsed with every integer of 16 or more digits kept as its exact string. */
+export function parseExact(text) {
+  // Only numbers in value position (after `:`, `[` or `,`, outside strings): a string token is
+  // matched first and kept as it is, so digits inside strings are never touched.
+  const safe = text.replace(/"(?:[^"\\]|\\.)*"|(-?\d{16,})(?![.\deE])/g, (m, big) => (big ? `"${big}"` : m));
+  return JSON.parse(safe);
+}
+
 async function api(path, init = {}) {
   const res = await fetch(path, { credentials: 'same-origin', ...init });
-  const data = await res.json().catch(() => ({}));
+  const text = await res.text();
+  let data = {};
+  try {
+    data = parseExact(text);
+  } catch {
+    data = {};
+  }
   if (res.status === 401) {
     showLogin();
     throw new Error('login needed');
@@ -23,20 +42,67 @@ function showLogin(message) {
   $('login').hidden = false;
   $('overview').hidden = true;
   $('detail').hidden = true;
+  $('admin-links').hidden = true;
+  $('login').querySelector('h2').focus();
   if (message) {
     $('login-error').textContent = message;
     $('login-error').hidden = false;
   }
 }
 
+/** A time in ms since the epoch (number or string) as local date and time. */
+export function localTime(ms) {
+  if (ms === null || ms === undefined || ms === '') return '';
+  const d = new Date(Number(ms));
+  if (Number.isNaN(d.getTime())) return String(ms);
+  return d.toLocaleString(undefined, { dateStyle: 'medium', timeStyle: 'medium' });
+}
+
+/** An id or seed exactly as sent (strings stay strings; numbers as their digits). */
+const exact = (v) => (v === null || v === undefined ? '' : String(v));
+
 const cell = (text) => Object.assign(document.createElement('td'), { textContent: text ?? '' });
+
+function link(text, onClick, href = '#') {
+  const a = Object.assign(document.createElement('a'), { href, textContent: text });
+  if (onClick) a.addEventListener('click', (ev) => { ev.preventDefault(); onClick(); });
+  return a;
+}
+
+function chart(o) {
+  const box = $('chart');
+  box.replaceChildren();
+  const rows = o.conditions.map((c) => {
+    const mine = o.participants.filter((p) => p.condition === c.name);
+    const complete = mine.filter((p) => p.stage === 'complete').length;
+    return { name: `${c.name} (${c.teacher})`, total: Number(c.count), complete, active: Math.max(0, Number(c.count) - complete) };
+  });
+  const most = Math.max(1, ...rows.map((r) => r.total));
+  for (const r of rows) {
+    const track = Object.assign(document.createElement('div'), { className: 'bar-track' });
+    for (const kind of ['complete', 'active']) {
+      const span = Object.assign(document.createElement('span'), { className: kind });
+      span.style.width = `${(100 * r[kind]) / most}%`;
+      track.append(span);
+    }
+    box.append(
+      Object.assign(document.createElement('span'), { textContent: r.name }),
+      track,
+      Object.assign(document.createElement('span'), { textContent: `${r.complete} complete · ${r.active} in progress` }),
+    );
+  }
+  box.setAttribute('aria-label', rows.map((r) => `${r.name}: ${r.complete} complete, ${r.active} in progress`).join('; '));
+}
 
 async function refresh() {
   const o = await api('/admin/api/overview');
+  const first = $('overview').hidden;
   $('login').hidden = true;
   $('overview').hidden = false;
+  $('admin-links').hidden = false;
   $('study-name').textContent = `Study ${o.study}`;
-  $('counts').textContent = `Assigned: ${o.conditions.map((c) => `${c.name} (${c.teacher}) ${c.count}`).join(' · ')} · games running: ${o.games_active}`;
+  $('counts').textContent = `Assigned: ${o.conditions.map((c) => `${c.name} (${c.teacher}) ${exact(c.count)}`).join(' · ')} · games running: ${exact(o.games_active)}`;
+  chart(o);
   const body = $('participants');
   body.replaceChildren();
   for (const p of o.participants) {
@@ -45,10 +111,9 @@ async function refresh() {
     const where = [p.stage, d.game && `g${d.game}`, d.round && `r${d.round}`].filter(Boolean).join(' ');
     const playing = p.playing ? `${p.playing.log} (${p.playing.status.state})` : '';
     const open = document.createElement('td');
-    const a = Object.assign(document.createElement('a'), { href: '#', textContent: 'open' });
-    a.addEventListener('click', (ev) => { ev.preventDefault(); openParticipant(p.participant); });
-    open.append(a);
-    tr.append(cell(p.participant), cell(p.condition), cell(where), cell(String(p.games_done)), cell(playing), open);
+    open.append(link('open', () => openParticipant(p.participant)));
+    tr.append(cell(exact(p.participant)), cell(p.condition), cell(where), cell(exact(p.games_done)),
+      cell(localTime(p.created_ms)), cell(localTime(p.last_ms)), cell(playing), open);
     body.append(tr);
   }
   const errors = o.errors || [];
@@ -56,6 +121,60 @@ async function refresh() {
   $('errors').replaceChildren(...errors.map((e) => Object.assign(document.createElement('li'), {
     textContent: `${e.participant}: ${e.file}: ${e.reason}`,
   })));
+  if (first) $('study-name').focus();
+}
+
+const fileUrl = (id, f) => `/admin/api/participants/${encodeURIComponent(id)}/files/${encodeURIComponent(f)}`;
+
+function slotName(s) {
+  if (!s || typeof s !== 'object') return exact(s);
+  if (s.kind === 'training') return `training g${s.game} r${s.round}`;
+  if (s.kind === 'evaluation') return `final g${s.game}`;
+  return s.kind;
+}
+
+function outcomeText(o) {
+  if (!o) return 'not finished';
+  if (o.status === 'finished') {
+    const r = o.result || o;
+    const parts = [`finished`];
+    if (r.soups !== undefined) parts.push(`${exact(r.soups)} soups`);
+    if (r.sparse_total !== undefined) parts.push(`score ${exact(r.sparse_total)}`);
+    return parts.join(', ');
+  }
+  return [o.status, o.reason].filter(Boolean).join(': ');
+}
+
+function renderRecord(id, r, files) {
+  const dl = $('summary');
+  dl.replaceChildren();
+  const stage = r.stage?.stage || r.stage;
+  const rows = [
+    ['participant', exact(r.participant)],
+    ['condition', r.condition ? `${r.condition.condition}` : '(not assigned)'],
+    ['stage', [stage, r.stage?.game && `game ${r.stage.game}`, r.stage?.round && `round ${r.stage.round}`].filter(Boolean).join(', ')],
+    ['participant seed', exact(r.seed)],
+    ['entered', localTime(r.created_ms)],
+    ['stages', (r.stage_times || []).map((s) => `${s.stage?.stage || s.stage} ${localTime(s.at)}`).join(' → ')],
+  ];
+  if (r.prolific) rows.push(['Prolific', Object.entries(r.prolific).map(([k, v]) => `${k} ${exact(v)}`).join(', ')]);
+  if (r.survey?.answers) rows.push(['survey', Object.entries(r.survey.answers).map(([k, v]) => `${k}: ${v}`).join(' · ')]);
+  for (const [k, v] of rows) {
+    dl.append(Object.assign(document.createElement('dt'), { textContent: k }), Object.assign(document.createElement('dd'), { textContent: v }));
+  }
+  const body = $('games');
+  body.replaceChildren();
+  for (const g of r.games || []) {
+    const tr = document.createElement('tr');
+    const replay = document.createElement('td');
+    if (g.log && files.includes(g.log)) {
+      replay.append(link('replay', null, `/replay.html?log=${encodeURIComponent(fileUrl(id, g.log))}`));
+    }
+    const roles = (g.roles || []).map((x, i) => (i === g.human ? `you: ${x}` : `robot: ${x}`)).join(', ');
+    tr.append(cell(slotName(g.slot)), cell(exact(g.attempt)), cell(roles), cell(g.robot), cell(exact(g.seed)),
+      cell(localTime(g.started_ms)), cell(localTime(g.ended_ms)), cell(outcomeText(g.outcome)), replay);
+    body.append(tr);
+  }
 }
 
 async function openParticipant(id) {
@@ -71,16 +190,77 @@ async function openParticipant(id) {
   const files = $('files');
   files.replaceChildren();
   for (const f of d.files) {
-    const a = Object.assign(document.createElement('a'), {
-      href: `/admin/api/participants/${encodeURIComponent(id)}/files/${encodeURIComponent(f)}`,
-      textContent: f,
-      download: `${id}-${f}`,
-    });
+    const a = Object.assign(document.createElement('a'), { href: fileUrl(id, f), textContent: f, download: `${id}-${f}` });
     files.append(a, document.createTextNode(' '));
   }
+  renderRecord(id, d.record || {}, d.files || []);
   $('record').textContent = JSON.stringify(d.record, null, 2);
+  $('detail').querySelector('h2').focus();
   watching = id;
   poll();
+}
+
+// ---- CSV preview: tables/*.csv out of the data download (a ustar archive) ----
+
+const CSV_ROWS = 8;
+
+/** The files of a tar archive whose names match `want`, as text. */
+function untar(buf, want) {
+  const bytes = new Uint8Array(buf);
+  const dec = new TextDecoder();
+  const out = [];
+  for (let at = 0; at + 512 <= bytes.length;) {
+    const header = bytes.subarray(at, at + 512);
+    if (header.every((b) => b === 0)) break;
+    const field = (from, len) => dec.decode(header.subarray(from, from + len)).replace(/\0.*$/s, '');
+    const prefix = field(345, 155);
+    const name = prefix ? `${prefix}/${field(0, 100)}` : field(0, 100);
+    const size = parseInt(field(124, 12).trim() || '0', 8);
+    if (want.test(name)) out.push({ name, text: dec.decode(bytes.subarray(at + 512, at + 512 + size)) });
+    at += 512 + Math.ceil(size / 512) * 512;
+  }
+  return out;
+}
+
+/** One CSV line's fields (quotes as RFC 4180). */
+function csvFields(line) {
+  const out = [];
+  let cur = '';
+  let quoted = false;
+  for (let i = 0; i < line.length; i += 1) {
+    const ch = line[i];
+    if (quoted) {
+      if (ch === '"' && line[i + 1] === '"') { cur += '"'; i += 1; } else if (ch === '"') quoted = false;
+      else cur += ch;
+    } else if (ch === '"') quoted = true;
+    else if (ch === ',') { out.push(cur); cur = ''; } else cur += ch;
+  }
+  out.push(cur);
+  return out;
+}
+
+async function previewCsv() {
+  const box = $('csv');
+  box.textContent = 'Loading the data download…';
+  const res = await fetch('/admin/api/data.tar', { credentials: 'same-origin' });
+  if (!res.ok) {
+    box.textContent = `The data download answered ${res.status}.`;
+    return;
+  }
+  const tables = untar(await res.arrayBuffer(), /(^|\/)tables\/[^/]+\.csv$/);
+  box.replaceChildren();
+  for (const t of tables) {
+    const lines = t.text.split('\n').filter((l) => l.length > 0);
+    const h = Object.assign(document.createElement('h4'), { textContent: `${t.name} (${Math.max(0, lines.length - 1)} rows)` });
+    const table = document.createElement('table');
+    lines.slice(0, CSV_ROWS + 1).forEach((line, i) => {
+      const tr = document.createElement('tr');
+      for (const f of csvFields(line)) tr.append(Object.assign(document.createElement(i === 0 ? 'th' : 'td'), { textContent: f }));
+      table.append(tr);
+    });
+    box.append(h, table);
+  }
+  if (tables.length === 0) box.textContent = 'The download has no tables yet.';
 }
 
 async function poll() {
@@ -97,9 +277,9 @@ async function poll() {
       const labels = (live.state.players || []).map((_, i) => (i === live.player ? 'HUMAN' : 'ROBOT'));
       drawKitchen(ctx, grid, live.state, { cell: size, you: live.player, labels });
       $('live-title').textContent = live.title || live.log;
-      $('live-tick').textContent = String(live.tick);
-      $('live-horizon').textContent = String(live.horizon);
-      $('live-score').textContent = String(live.score);
+      $('live-tick').textContent = exact(live.tick);
+      $('live-horizon').textContent = exact(live.horizon);
+      $('live-score').textContent = exact(live.score);
       $('live-status').textContent = live.status?.state || '';
     }
   } catch (e) {
@@ -125,6 +305,9 @@ $('logout').addEventListener('click', async (ev) => {
   await fetch('/admin/api/logout', { method: 'POST' });
   watching = null;
   showLogin();
+});
+$('csv-box').addEventListener('toggle', () => {
+  if ($('csv-box').open) previewCsv().catch((e) => { $('csv').textContent = String(e); });
 });
 
 refresh().catch(() => {});

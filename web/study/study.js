@@ -1,20 +1,50 @@
 // study.js: the participant's journey page. The server keeps the journey (crates/server/src/study);
-// this page only shows the stage it is told and sends what the participant did.
+// this page only shows the stage it is told and sends what the participant did. What the page says
+// comes from the study file's [texts] (GET /study/api/texts, crates/study/src/texts.rs).
 //
 // Entry: the link's query (?participant= or Prolific's PROLIFIC_PID, STUDY_ID, SESSION_ID) is posted
 // to /study/api/enter, which sets the participant's secret cookie; the ids are then dropped from the
-// address bar. Later visits (and returns from the game page) use the cookie alone.
+// address bar. Later visits (and returns from the game page) use the cookie alone. Before consent the
+// page checks the device (window size, a keyboard, a modern browser); a refusal is recorded.
+
+import { markdown } from './markdown.js';
+import { illustrate } from './illustrate.js';
 
 const $ = (id) => document.getElementById(id);
-const SECTIONS = ['loading', 'error', 'landing', 'consent', 'declined', 'instructions', 'game', 'survey', 'complete'];
+const SECTIONS = ['loading', 'error', 'device', 'switch', 'landing', 'consent', 'declined', 'instructions', 'game', 'survey', 'complete'];
 const ENTRY_KEYS = ['participant', 'PROLIFIC_PID', 'STUDY_ID', 'SESSION_ID', 'sig'];
 const TOKEN_KEY = 'coach.token'; // the play page's key (web/protocol.js)
+const REFUSED_KEY = 'coach.device-refused'; // one recorded refusal per tab
+const REDIRECT_SECONDS = 10;
 
-// Exposed for the end-to-end test: the last view the server sent.
-window.coachStudy = { view: null };
+// Exposed for the end-to-end test: the last view the server sent and the texts in use.
+window.coachStudy = { view: null, texts: null, refusal: null };
 
+// Used only when /study/api/texts cannot be read (an old server): the page still works.
+const FALLBACK_TEXTS = {
+  title: 'A cooking study',
+  landing: 'In this study you cook onion soups in a small virtual kitchen together with a robot partner.',
+  consent: 'This is a research study. Taking part is voluntary; you may stop at any time by closing this page.',
+  instructions: 'Move with the arrow keys; press Space to pick up, put down, and serve.',
+  debrief: '',
+  device: 'This study needs a computer with a keyboard.',
+  roles: {},
+  device_check: { enabled: true, min_width: 900, min_height: 600 },
+  duration: null,
+  tick_ms: 150,
+  schedule: null,
+};
+let texts = FALLBACK_TEXTS;
+
+/** The participant-facing name of role id `id`. */
+const roleName = (id) => texts.roles?.[id] || id;
+
+/** Shows section `id` alone and moves the focus to its heading (screen readers announce it). */
 function show(id) {
   for (const s of SECTIONS) $(s).hidden = s !== id;
+  const heading = $(id).querySelector('h2');
+  if (heading) heading.focus({ preventScroll: false });
+  document.title = `${heading ? heading.textContent : ''} · ${texts.title}`;
 }
 
 function fail(text) {
@@ -38,14 +68,117 @@ async function api(method, path, body) {
   return data;
 }
 
+function fillTexts() {
+  $('study-title').textContent = texts.title;
+  $('landing-text').innerHTML = markdown(texts.landing);
+  $('consent-text').innerHTML = markdown(texts.consent);
+  $('instructions-text').innerHTML = markdown(texts.instructions);
+  $('debrief-text').innerHTML = markdown(texts.debrief);
+  $('device-text').innerHTML = markdown(texts.device);
+  const facts = $('consent-facts');
+  facts.replaceChildren();
+  const rows = [
+    ['Researchers', texts.researcher],
+    ['Contact', texts.contact],
+    ['Ethics approval', texts.ethics],
+    ['Data retention', texts.retention],
+    ['Payment', texts.payment],
+  ];
+  for (const [k, v] of rows) {
+    if (!v) continue;
+    facts.append(Object.assign(document.createElement('dt'), { textContent: k }));
+    facts.append(Object.assign(document.createElement('dd'), { textContent: v }));
+  }
+  facts.hidden = facts.childElementCount === 0;
+}
+
+// ---- device check (before consent) ----
+
+/** Why this browser cannot do the study (check ids), or [] when it can. */
+function deviceProblems() {
+  const c = texts.device_check || {};
+  if (c.enabled === false) return [];
+  const problems = [];
+  if (window.innerWidth < c.min_width || window.innerHeight < c.min_height) problems.push('small-window');
+  // A phone or tablet: touch, and no fine pointer (mouse, trackpad) that comes with a keyboard.
+  const fine = window.matchMedia('(any-pointer: fine)').matches;
+  const touch = navigator.maxTouchPoints > 0 || window.matchMedia('(any-pointer: coarse)').matches;
+  if (touch && !fine) problems.push('touch-only');
+  if (!('WebSocket' in window) || !window.CSS?.supports?.('display', 'grid')) problems.push('old-browser');
+  return problems;
+}
+
+const PROBLEM_WORDS = {
+  'small-window': () => `this window is ${window.innerWidth} × ${window.innerHeight} pixels`,
+  'touch-only': () => 'this device has a touch screen and no mouse or keyboard',
+  'old-browser': () => 'this browser is too old for the game',
+};
+
+function refuseDevice(problems, participant) {
+  $('device-why').textContent = `(${problems.map((p) => PROBLEM_WORDS[p]()).join('; ')}.)`;
+  show('device');
+  const refusal = {
+    participant: participant || null,
+    reasons: problems,
+    width: window.innerWidth,
+    height: window.innerHeight,
+    user_agent: navigator.userAgent.slice(0, 300),
+  };
+  window.coachStudy.refusal = refusal;
+  if (window.sessionStorage.getItem(REFUSED_KEY)) return;
+  window.sessionStorage.setItem(REFUSED_KEY, '1');
+  api('POST', '/study/api/device-refusal', refusal).catch((e) => console.warn(e));
+}
+
+// ---- progress across the study ----
+
+const PARTS = [
+  ['consent', 'Consent'],
+  ['instructions', 'Instructions'],
+  ['tutorial', 'Practice'],
+  ['training', 'Training'],
+  ['evaluation', 'Final game'],
+  ['survey', 'Questions'],
+  ['complete', 'Done'],
+];
+
+function renderProgress(view) {
+  const nav = $('progress');
+  if (['landing', 'declined'].includes(view.stage)) {
+    nav.hidden = true;
+    return;
+  }
+  const schedule = texts.schedule;
+  const parts = PARTS.filter(([id]) => id !== 'tutorial' || !schedule || schedule.tutorial);
+  const at = parts.findIndex(([id]) => id === view.stage);
+  const list = $('parts');
+  list.replaceChildren(...parts.map(([id, name], i) => {
+    const li = Object.assign(document.createElement('li'), { textContent: name });
+    li.className = i < at ? 'done' : i === at ? 'current' : '';
+    if (i === at) li.setAttribute('aria-current', 'step');
+    return li;
+  }));
+  const p = view.progress;
+  const d = view.detail || {};
+  let where = '';
+  if (view.stage === 'training' && schedule) {
+    const n = (d.game - 1) * schedule.rounds_per_game + d.round;
+    where = `Training round ${n} of ${schedule.training_games * schedule.rounds_per_game}. `;
+  }
+  $('progress-text').textContent = p && p.total > 0 ? `${where}Games played: ${p.done} of ${p.total} (every training round is one game).` : where;
+  nav.hidden = false;
+}
+
 function render(view) {
   window.coachStudy.view = view;
-  const p = view.progress;
-  if (p && p.total > 0 && view.stage !== 'landing' && view.stage !== 'consent') {
-    $('progress').textContent = `Games: ${p.done} of ${p.total}`;
-    $('progress').hidden = false;
-  }
+  renderProgress(view);
   switch (view.stage) {
+    case 'landing':
+    case 'consent': {
+      const problems = deviceProblems();
+      if (problems.length) return refuseDevice(problems, view.participant);
+      return show(view.stage);
+    }
     case 'tutorial':
     case 'training':
     case 'evaluation':
@@ -54,6 +187,9 @@ function render(view) {
       return renderSurvey(view.survey || []);
     case 'complete':
       return renderComplete(view.completion || {});
+    case 'instructions':
+      if (!$('pictures').childElementCount) illustrate($('pictures'));
+      return show('instructions');
     default:
       if (SECTIONS.includes(view.stage)) show(view.stage);
       else fail(`unknown stage ${view.stage}`);
@@ -63,12 +199,19 @@ function render(view) {
 function renderGame(view) {
   const g = view.game;
   $('game-title').textContent = g.title;
-  $('game-instruction').textContent = g.instruction;
-  $('game-you').textContent = g.roles[g.you];
-  $('game-robot').textContent = g.roles.filter((_, i) => i !== g.you).join(', ');
+  $('game-you').textContent = roleName(g.roles[g.you]);
+  $('game-robot').textContent = g.roles.filter((_, i) => i !== g.you).map(roleName).join(', ');
+  // The server's instruction repeats the job for teaching rounds ("Your job: ..."), which the
+  // list above already says; other instructions (practice, final game, special rounds) add to it.
+  const instruction = /^your job/i.test(g.instruction || '') ? '' : g.instruction;
+  $('game-instruction').textContent = instruction || '';
+  $('game-instruction').hidden = !instruction;
+  const seconds = Math.round((g.steps * (texts.tick_ms || 150)) / 1000);
+  $('game-length').textContent = `This game lasts ${seconds} seconds. The game page shows the time left.`;
   $('game-retry').hidden = !(g.attempt > 1);
+  $('game-running').hidden = !g.running;
+  $('play').textContent = g.running ? 'Continue the game here' : 'Start the game';
   show('game');
-  $('play').focus();
 }
 
 function renderSurvey(items) {
@@ -81,6 +224,7 @@ function renderSurvey(items) {
     const legend = document.createElement('legend');
     legend.textContent = item.text + (item.required === false ? ' (optional)' : '');
     field.append(legend);
+    const problem = Object.assign(document.createElement('p'), { className: 'error item-error', hidden: true, id: `err-${item.id}` });
     if (item.kind === 'likert') {
       const row = document.createElement('div');
       row.className = 'likert';
@@ -89,6 +233,7 @@ function renderSurvey(items) {
       for (let k = 1; k <= item.scale; k += 1) {
         const label = document.createElement('label');
         const input = Object.assign(document.createElement('input'), { type: 'radio', name: item.id, value: String(k) });
+        input.setAttribute('aria-describedby', problem.id);
         label.append(input, document.createTextNode(String(k)));
         row.append(label);
       }
@@ -96,8 +241,11 @@ function renderSurvey(items) {
       field.append(row);
     } else {
       const area = Object.assign(document.createElement('textarea'), { name: item.id, rows: 4, maxLength: item.max_chars || 2000 });
+      area.setAttribute('aria-label', item.text);
+      area.setAttribute('aria-describedby', problem.id);
       field.append(area);
     }
+    field.append(problem);
     form.append(field);
   }
   show('survey');
@@ -118,15 +266,77 @@ function surveyAnswers() {
   return answers;
 }
 
+/** Marks item `id` as needing `message` (or clears it with null). */
+function markItem(id, message) {
+  const field = document.querySelector(`fieldset.item[data-id="${id}"]`);
+  if (!field) return null;
+  const p = field.querySelector('.item-error');
+  p.textContent = message || '';
+  p.hidden = !message;
+  field.classList.toggle('invalid', Boolean(message));
+  return field;
+}
+
+/** Checks the required items here, so the message sits by the question; true when all answered. */
+function checkSurvey(answers) {
+  let first = null;
+  for (const item of window.coachStudy.view.survey || []) {
+    const missing = item.required !== false && answers[item.id] === undefined;
+    const field = markItem(item.id, missing ? 'Please answer this question.' : null);
+    if (missing && !first) first = field;
+  }
+  $('survey-error').hidden = !first;
+  $('survey-error').textContent = first ? 'Please answer the questions marked above.' : '';
+  if (first) first.querySelector('input, textarea')?.focus();
+  return !first;
+}
+
+/** The server's survey error with the item's question instead of its internal id. */
+function surveyMessage(message) {
+  const m = /survey item "([^"]+)": (.*)/.exec(message || '');
+  if (!m) return message;
+  const item = (window.coachStudy.view.survey || []).find((i) => i.id === m[1]);
+  markItem(m[1], `Please check this answer (${m[2]}).`);
+  return item ? `“${item.text}”: ${m[2]}` : message;
+}
+
+let redirectTimer = null;
 function renderComplete(c) {
   $('code').textContent = c.code || '';
   $('code-line').hidden = !c.code;
+  $('copied').textContent = '';
   if (c.redirect_url) {
     $('redirect').href = c.redirect_url;
     $('redirect-line').hidden = false;
-    setTimeout(() => window.location.assign(c.redirect_url), 5000);
+    let left = REDIRECT_SECONDS;
+    $('redirect-seconds').textContent = String(left);
+    clearInterval(redirectTimer);
+    redirectTimer = setInterval(() => {
+      left -= 1;
+      $('redirect-seconds').textContent = String(left);
+      if (left <= 0) {
+        clearInterval(redirectTimer);
+        window.location.assign(c.redirect_url);
+      }
+    }, 1000);
   }
   show('complete');
+}
+
+async function copyCode() {
+  const code = $('code').textContent;
+  try {
+    await navigator.clipboard.writeText(code);
+  } catch {
+    // No clipboard permission (an http page, an old browser): select it for Ctrl+C instead.
+    const range = document.createRange();
+    range.selectNodeContents($('code'));
+    window.getSelection().removeAllRanges();
+    window.getSelection().addRange(range);
+    $('copied').textContent = 'Selected: press Ctrl+C (⌘C) to copy.';
+    return;
+  }
+  $('copied').textContent = 'Copied.';
 }
 
 async function step(event) {
@@ -134,7 +344,7 @@ async function step(event) {
     render(await api('POST', '/study/api/advance', event));
   } catch (e) {
     if (event.event === 'survey-submitted') {
-      $('survey-error').textContent = e.message;
+      $('survey-error').textContent = surveyMessage(e.message);
       $('survey-error').hidden = false;
     } else {
       fail(e.message);
@@ -158,28 +368,72 @@ $('begin').addEventListener('click', () => step({ event: 'begin' }));
 $('agree').addEventListener('click', () => step({ event: 'consent', agreed: true }));
 $('decline').addEventListener('click', () => step({ event: 'consent', agreed: false }));
 $('instructions-done').addEventListener('click', () => step({ event: 'instructions-done' }));
-$('survey-submit').addEventListener('click', () => step({ event: 'survey-submitted', answers: surveyAnswers() }));
+$('survey-submit').addEventListener('click', () => {
+  const answers = surveyAnswers();
+  if (checkSurvey(answers)) step({ event: 'survey-submitted', answers });
+});
 $('play').addEventListener('click', play);
+$('copy').addEventListener('click', copyCode);
 window.addEventListener('keydown', (ev) => {
-  if (ev.code === 'Enter' && !$('game').hidden && !$('play').disabled) play();
+  if (ev.code === 'Enter' && !$('game').hidden && !$('play').disabled && ev.target.tagName !== 'BUTTON') play();
+});
+// A window made large enough after the device check passes it without a reload.
+window.addEventListener('resize', () => {
+  const v = window.coachStudy.view;
+  if (!$('device').hidden && v && deviceProblems().length === 0) render(v);
 });
 
+/** The id an entry query names (what the server will call the participant). */
+const entryId = (entry) => entry.participant || entry.PROLIFIC_PID || '';
+
+async function enter(entry) {
+  const view = await api('POST', '/study/api/enter', entry);
+  window.history.replaceState(null, '', '/study/');
+  render(view);
+}
+
 async function main() {
+  try {
+    texts = { ...FALLBACK_TEXTS, ...(await api('GET', '/study/api/texts')) };
+  } catch (e) {
+    console.warn(`texts: ${e.message}`);
+  }
+  window.coachStudy.texts = texts;
+  fillTexts();
   const params = new URLSearchParams(window.location.search);
   const entry = {};
   for (const k of ENTRY_KEYS) if (params.has(k)) entry[k] = params.get(k);
   try {
     if (Object.keys(entry).length > 0) {
-      const view = await api('POST', '/study/api/enter', entry);
-      window.history.replaceState(null, '', '/study/');
-      render(view);
+      // Another participant already in this browser: entering would replace their cookie.
+      const current = await api('GET', '/study/api/state').catch(() => null);
+      if (current && entryId(entry) && current.participant !== entryId(entry)) {
+        for (const id of ['switch-old', 'switch-keep-id']) $(id).textContent = current.participant;
+        for (const id of ['switch-new', 'switch-go-id']) $(id).textContent = entryId(entry);
+        $('switch-keep').onclick = () => {
+          window.history.replaceState(null, '', '/study/');
+          render(current);
+        };
+        $('switch-go').onclick = () => enter(entry).catch(entryFailed);
+        show('switch');
+        return;
+      }
+      await enter(entry);
     } else {
       render(await api('GET', '/study/api/state'));
     }
   } catch (e) {
-    if (e.code === 'no_session') fail('Please open the study from the link you were given (it carries your participant id).');
-    else fail(e.message);
+    entryFailed(e);
   }
+}
+
+function entryFailed(e) {
+  if (e.code === 'no_session') fail('Please open the study from the link you were given (it carries your participant id).');
+  else if (e.code === 'id_in_use') {
+    fail('This study link is already in use in another browser or on another device. Please continue '
+      + 'there: if you have finished, your completion code is shown there. If you cannot, contact '
+      + 'the researchers; they can move your session to this browser.');
+  } else fail(e.message);
 }
 
 main();

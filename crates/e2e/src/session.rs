@@ -72,6 +72,16 @@ impl Session {
         binary: &Path,
         profile: &Path,
     ) -> Result<Session> {
+        Session::headless_chromium_sized(driver, binary, profile, (1100, 900))
+    }
+
+    /// [`Session::headless_chromium`] in a window of `(width, height)` CSS pixels.
+    pub fn headless_chromium_sized(
+        driver: &Chromedriver,
+        binary: &Path,
+        profile: &Path,
+        (width, height): (u32, u32),
+    ) -> Result<Session> {
         let flags = [
             "--headless",
             "--no-sandbox",
@@ -81,9 +91,9 @@ impl Session {
             "--disable-background-networking",
             "--disable-component-update",
             "--disable-sync",
-            "--window-size=1100,900",
         ];
         let mut args: Vec<String> = flags.iter().map(|s| s.to_string()).collect();
+        args.push(format!("--window-size={width},{height}"));
         args.push(format!("--user-data-dir={}", profile.display()));
         Session::chromium(driver, binary, &args)
     }

@@ -1,14 +1,29 @@
-//! The participant's whole journey in real headless Chromium: the entry link with a participant id,
-//! landing, consent, instructions, the tutorial, two training rounds (the role banner must say what
-//! the teacher chose), the evaluation game, the survey (a Likert point and free text) and the
-//! completion code; the admin page (login form, participant listed); then the record on disk. Games are short (50 ms ticks, 10-20 steps) so the walk
-//! takes well under a minute. Skips (saying why) without chromium/chromedriver; fails under CI.
+//! The participant's whole journey in real headless Chromium, at 1280×800 and at phone size.
+//!
+//! At 1280×800: the entry link with a participant id, landing (the computed duration), consent (the
+//! study file's texts and researcher details), instructions, the practice game, two training rounds,
+//! the final game, the survey (an unanswered question is flagged by the question, then a Likert
+//! point and free text) and the completion code with its copy button. At every stage the focus must
+//! be on the stage's heading; every game card must name the jobs with the study's labels (never a
+//! role id, "Your job" once); the play page must say which game it is and the time left, and end
+//! with a visible countdown back to the study page. A game already running (another tab) must be
+//! offered as "continue". Then two more participants in the same browser (the page must ask before
+//! replacing the first one's session) show the training labels of the other two conditions. The
+//! admin page: links hidden at login, participants listed, a seed shown exactly as on disk.
+//!
+//! At 390×844: the device check refuses before consent, and the refusal is in the data directory.
+//!
+//! Screenshots of every stage go to `target/e2e/study-*.png`. Games are short (50 ms ticks, 10-20
+//! steps). Skips (saying why) without chromium/chromedriver; fails under CI.
 
 use e2e::{which, Chromedriver, Key, Session};
 use serde_json::{json, Value};
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 const WAIT: Duration = Duration::from_secs(20);
+const ADMIN_TOKEN: &str = "e2e-admin-token-0123456789";
 
 const STUDY: &str = r#"
 [study]
@@ -43,6 +58,14 @@ partner = "greedy"
 name = "student-aware"
 teacher = "thompson"
 
+[[conditions]]
+name = "fully-assistive"
+teacher = "fully-assistive"
+
+[[conditions]]
+name = "random"
+teacher = "random"
+
 [[survey]]
 id = "helped"
 kind = "likert"
@@ -55,59 +78,136 @@ id = "comments"
 kind = "text"
 text = "Comments?"
 required = false
+
+[texts]
+researcher = "Dr E. Tester, Example University"
+contact = "study@example.org"
+ethics = "Example University ethics board, ref. E2E-001"
 "#;
 
-#[test]
-fn a_participant_walks_the_study_in_headless_chromium() {
+/// A study server, its data directory and a browser on it.
+struct Walk {
+    rt: tokio::runtime::Runtime,
+    server: Option<server::study::StudyServer>,
+    base: String,
+    data: PathBuf,
+    tmp: PathBuf,
+    shots: PathBuf,
+    config: study::Config,
+}
+
+impl Walk {
+    fn start(name: &str) -> Walk {
+        let root = testdata::repo_root();
+        let tmp = std::env::temp_dir().join(format!("coach-e2e-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&tmp);
+        let data = tmp.join("data");
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .unwrap();
+        let mut config = server::Config::default();
+        config.server.addr = "127.0.0.1:0".parse().unwrap();
+        config.server.data = data.clone();
+        config.server.web = Some(root.join("web"));
+        config.game.layout = "cramped_room".into();
+        let study = study::Config::parse("e2e-study.toml", STUDY).expect("the test study parses");
+        let server = rt
+            .block_on(server::study::start_study(config, study.clone()))
+            .expect("study server starts");
+        let base = format!("http://{}", server.server.addr);
+        let shots = root.join("target/e2e");
+        std::fs::create_dir_all(&shots).expect("create target/e2e");
+        Walk {
+            rt,
+            server: Some(server),
+            base,
+            data,
+            tmp,
+            shots,
+            config: study,
+        }
+    }
+
+    fn browser(&self, driver: &Chromedriver, profile: &str, size: (u32, u32)) -> Session {
+        Session::headless_chromium_sized(
+            driver,
+            &which("chromium").unwrap(),
+            &self.tmp.join(profile),
+            size,
+        )
+        .expect("chromium starts")
+    }
+
+    fn shot(&self, browser: &Session, name: &str) {
+        let png = browser.screenshot().unwrap();
+        assert!(png.starts_with(b"\x89PNG"), "screenshot is not a PNG");
+        std::fs::write(self.shots.join(format!("study-{name}.png")), png).unwrap();
+    }
+
+    fn stop(mut self) {
+        if let Some(s) = self.server.take() {
+            self.rt.block_on(s.stop()).unwrap();
+        }
+        let _ = std::fs::remove_dir_all(&self.tmp);
+    }
+}
+
+fn tools() -> Option<Chromedriver> {
     let why = "the end-to-end test drives the browser client in headless Chromium";
     if !testdata::require_tool("chromium", why) || !testdata::require_tool("chromedriver", why) {
-        return;
+        return None;
     }
+    Some(Chromedriver::start(&which("chromedriver").unwrap()).expect("chromedriver starts"))
+}
+
+#[test]
+fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
+    let Some(driver) = tools() else { return };
     let started = Instant::now();
-    let root = testdata::repo_root();
-    let tmp = std::env::temp_dir().join(format!("coach-e2e-study-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    let data = tmp.join("data");
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    let mut config = server::Config::default();
-    config.server.addr = "127.0.0.1:0".parse().unwrap();
-    config.server.data = data.clone();
-    config.server.web = Some(root.join("web"));
-    config.game.layout = "cramped_room".into();
-    let study = study::Config::parse("e2e-study.toml", STUDY).expect("the test study parses");
-    let running = rt
-        .block_on(server::study::start_study(config, study))
-        .expect("study server starts");
-    let base = format!("http://{}", running.server.addr);
-    let driver = Chromedriver::start(&which("chromedriver").unwrap()).expect("chromedriver starts");
-    let browser =
-        Session::headless_chromium(&driver, &which("chromium").unwrap(), &tmp.join("chrome"))
-            .expect("chromium starts");
+    let walk = Walk::start("study");
+    let browser = walk.browser(&driver, "chrome", (1280, 800));
+    let base = &walk.base;
+    let texts = study::texts::PageTexts::of(&walk.config);
 
     browser
         .goto(&format!("{base}/?participant=e2e-walker"))
         .unwrap();
-    click_when_shown(&browser, "landing", "begin");
-    click_when_shown(&browser, "consent", "agree");
-    click_when_shown(&browser, "instructions", "instructions-done");
+    at_stage(&browser, "landing");
+    let landing = text_of(&browser, "landing-text");
+    let d = texts.duration;
+    assert!(
+        landing.contains(&format!(
+            "about {} to {} minutes",
+            d.min_minutes, d.max_minutes
+        )),
+        "the landing page gives the computed duration: {landing}"
+    );
+    walk.shot(&browser, "desktop-01-landing");
+    click(&browser, "begin");
+    at_stage(&browser, "consent");
+    let consent = text_of(&browser, "consent");
+    for fact in ["Dr E. Tester", "study@example.org", "ref. E2E-001", "voluntary"] {
+        assert!(consent.contains(fact), "consent names {fact}: {consent}");
+    }
+    walk.shot(&browser, "desktop-02-consent");
+    click(&browser, "agree");
+    at_stage(&browser, "instructions");
+    walk.shot(&browser, "desktop-03-instructions");
+    click(&browser, "instructions-done");
 
     let mut games = Vec::new();
     loop {
-        // A stage past the instructions (the click's answer may still be on its way).
-        let stage = browser
-            .wait_for(
-                "location.pathname === '/study/' && document.getElementById('loading').hidden \
-                 && ['tutorial', 'training', 'evaluation', 'survey'].includes(window.coachStudy?.view?.stage) \
-                 && window.coachStudy.view.stage",
-                WAIT,
-            )
-            .expect("the journey page shows a stage");
-        match stage.as_str().unwrap() {
-            "tutorial" | "training" | "evaluation" => games.push(play_one(&browser)),
+        let stage = game_or_survey(&browser);
+        match stage.as_str() {
+            "tutorial" | "training" | "evaluation" => {
+                let n = games.len();
+                if n == 0 {
+                    second_tab_is_offered_as_continue(&browser);
+                }
+                games.push(play_one(&walk, &browser, &texts, n));
+            }
             "survey" => break,
             other => panic!("unexpected stage {other}"),
         }
@@ -118,52 +218,80 @@ fn a_participant_walks_the_study_in_headless_chromium() {
         "tutorial, 2 training rounds, evaluation: {games:?}"
     );
 
-    // The survey: a Likert point and a comment, then the completion code.
+    // The survey: Submit with the required question unanswered flags that question, by its text.
+    at_stage(&browser, "survey");
+    click(&browser, "survey-submit");
+    let flagged = browser
+        .wait_for(
+            "(() => { const f = document.querySelector('fieldset.item[data-id=\"helped\"]'); \
+             const e = f.querySelector('.item-error'); \
+             return !e.hidden && f.contains(document.activeElement) && e.textContent; })()",
+            WAIT,
+        )
+        .expect("the unanswered question is flagged beside it, with the focus in it");
+    assert!(flagged.as_str().unwrap().contains("Please answer"));
+    walk.shot(&browser, "desktop-08-survey-error");
     let radio = browser.find("input[name='helped'][value='6']").unwrap();
     browser.click(&radio).unwrap();
     let text = browser.find("textarea[name='comments']").unwrap();
     browser.send_keys(&text, "fun kitchen").unwrap();
-    let submit = browser.find("#survey-submit").unwrap();
-    browser.click(&submit).unwrap();
-    let code = browser
-        .wait_for(
-            "!document.getElementById('complete').hidden && document.getElementById('code').textContent",
-            WAIT,
-        )
-        .expect("the completion page shows the code");
-    assert_eq!(code, json!("E2E-CODE"));
+    click(&browser, "survey-submit");
+    at_stage(&browser, "complete");
+    let code = text_of(&browser, "code");
+    assert_eq!(code, "E2E-CODE");
+    click(&browser, "copy");
+    let copied = browser
+        .wait_for("document.getElementById('copied').textContent", WAIT)
+        .expect("the copy button says what it did");
+    assert!(!copied.as_str().unwrap().is_empty());
+    walk.shot(&browser, "desktop-09-complete");
 
-    // The admin page: the login form, then the participant listed as complete.
-    browser.goto(&format!("{base}/admin")).unwrap();
-    browser
-        .wait_for("!document.getElementById('login').hidden", WAIT)
-        .expect("the admin page asks for the token");
-    let token = browser.find("#token").unwrap();
-    browser
-        .send_keys(&token, "e2e-admin-token-0123456789")
-        .unwrap();
-    let login = browser.find("#login-form button").unwrap();
-    browser.click(&login).unwrap();
-    let row = browser
-        .wait_for(
-            "!document.getElementById('overview').hidden \
-             && document.getElementById('participants').textContent",
-            WAIT,
-        )
-        .expect("the admin page lists the participants");
-    let row = row.as_str().unwrap();
-    assert!(
-        row.contains("e2e-walker") && row.contains("complete"),
-        "{row}"
+    // Two more participants in this browser: the page asks before replacing the first one's
+    // session; their first training cards show the other conditions' labels.
+    let mut conditions = BTreeSet::new();
+    for who in ["e2e-second", "e2e-third"] {
+        browser
+            .goto(&format!("{base}/?participant={who}"))
+            .unwrap();
+        at_stage(&browser, "switch");
+        assert!(text_of(&browser, "switch").contains("e2e-walker"));
+        if who == "e2e-second" {
+            walk.shot(&browser, "desktop-10-switch");
+        }
+        click(&browser, "switch-go");
+        at_stage(&browser, "landing");
+        click(&browser, "begin");
+        at_stage(&browser, "consent");
+        click(&browser, "agree");
+        at_stage(&browser, "instructions");
+        click(&browser, "instructions-done");
+        assert_eq!(game_or_survey(&browser), "tutorial");
+        play_one(&walk, &browser, &texts, 99);
+        assert_eq!(game_or_survey(&browser), "training");
+        game_card_labels(&browser, &texts);
+        walk.shot(&browser, &format!("desktop-11-training-card-{who}"));
+        let record = record_of(&walk.data, who);
+        conditions.insert(record["condition"]["condition"].as_str().unwrap().to_string());
+    }
+    conditions.insert(
+        record_of(&walk.data, "e2e-walker")["condition"]["condition"]
+            .as_str()
+            .unwrap()
+            .to_string(),
     );
+    assert_eq!(
+        conditions.len(),
+        3,
+        "each participant got another condition: {conditions:?}"
+    );
+
+    admin_page(&walk, &browser);
 
     drop(browser);
     drop(driver);
-    rt.block_on(running.stop()).unwrap();
-    let record: Value = serde_json::from_str(
-        &std::fs::read_to_string(data.join("participants/e2e-walker/study.json")).unwrap(),
-    )
-    .unwrap();
+    let data = walk.data.clone();
+    let record = record_of(&data, "e2e-walker");
+    walk.stop();
     assert_eq!(record["stage"]["stage"], "complete");
     assert_eq!(
         record["survey"]["answers"],
@@ -176,34 +304,177 @@ fn a_participant_walks_the_study_in_headless_chromium() {
         .map(|g| g["outcome"]["status"].as_str().unwrap())
         .collect();
     assert_eq!(played, vec!["finished"; 4]);
-    let _ = std::fs::remove_dir_all(&tmp);
     println!(
         "study walk in Chromium took {:.1} s",
         started.elapsed().as_secs_f64()
     );
 }
 
-/// From a game stage of the journey page: checks its roles, starts the game, checks the play page's
-/// banner says the same, plays it with a few keys, and waits to be back on the journey page.
-fn play_one(browser: &Session) -> String {
+#[test]
+fn a_phone_is_asked_to_use_a_computer_and_the_refusal_is_recorded() {
+    let Some(driver) = tools() else { return };
+    let walk = Walk::start("phone");
+    let browser = walk.browser(&driver, "phone", (390, 844));
+    browser
+        .goto(&format!("{}/?participant=e2e-phone", walk.base))
+        .unwrap();
+    at_stage(&browser, "device");
+    let why = text_of(&browser, "device");
+    assert!(why.contains("computer"), "{why}");
+    walk.shot(&browser, "phone-01-device-check");
+    let path = walk.data.join(study::refusals::REFUSALS_FILE);
+    let deadline = Instant::now() + WAIT;
+    let lines = loop {
+        let lines = study::refusals::read_refusals(&walk.data).unwrap();
+        if !lines.is_empty() || Instant::now() > deadline {
+            break lines;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(lines.len(), 1, "one refusal in {}", path.display());
+    let r = &lines[0].refusal;
+    assert_eq!(r.participant.as_deref(), Some("e2e-phone"));
+    assert!(r.reasons.contains(&"small-window".to_string()), "{r:?}");
+    assert!(r.width < 900, "{r:?}");
+    // A reload shows the same page and does not record the refusal twice.
+    browser.goto(&format!("{}/study/", walk.base)).unwrap();
+    at_stage(&browser, "device");
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(study::refusals::read_refusals(&walk.data).unwrap().len(), 1);
+    drop(browser);
+    drop(driver);
+    walk.stop();
+}
+
+/// The admin page: nothing but the login before logging in; then the participants, and one
+/// participant's record with their seeds exactly as on disk and a replay link per game.
+fn admin_page(walk: &Walk, browser: &Session) {
+    browser.goto(&format!("{}/admin", walk.base)).unwrap();
+    browser
+        .wait_for("!document.getElementById('login').hidden", WAIT)
+        .expect("the admin page asks for the token");
+    let links = js(
+        browser,
+        "return document.getElementById('admin-links').hidden;",
+    );
+    assert_eq!(
+        links,
+        json!(true),
+        "no download or log-out link on the login screen"
+    );
+    walk.shot(browser, "desktop-12-admin-login");
+    let token = browser.find("#token").unwrap();
+    browser.send_keys(&token, ADMIN_TOKEN).unwrap();
+    let login = browser.find("#login-form button").unwrap();
+    browser.click(&login).unwrap();
+    let rows = browser
+        .wait_for(
+            "!document.getElementById('overview').hidden \
+             && document.getElementById('participants').textContent",
+            WAIT,
+        )
+        .expect("the admin page lists the participants");
+    let rows = rows.as_str().unwrap();
+    assert!(
+        rows.contains("e2e-walker") && rows.contains("complete"),
+        "{rows}"
+    );
+    let chart = text_of(browser, "chart");
+    assert!(chart.contains("1 complete"), "{chart}");
+    walk.shot(browser, "desktop-13-admin-overview");
+    let open = browser
+        .wait_for(
+            "[...document.querySelectorAll('#participants tr')].findIndex((tr) => tr.textContent.startsWith('e2e-walker')) + 1",
+            WAIT,
+        )
+        .unwrap();
+    let link = browser
+        .find(&format!("#participants tr:nth-child({open}) a"))
+        .unwrap();
+    browser.click(&link).unwrap();
+    let seeds = browser
+        .wait_for(
+            "!document.getElementById('detail').hidden \
+             && document.querySelectorAll('#games tr').length === 4 \
+             && [...document.querySelectorAll('#games tr')].map((tr) => tr.children[4].textContent)",
+            WAIT,
+        )
+        .expect("the participant's games are listed");
+    let on_disk: Vec<String> = record_of(&walk.data, "e2e-walker")["games"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["seed"].as_u64().expect("a u64 seed").to_string())
+        .collect();
+    assert_eq!(seeds, json!(on_disk), "seeds shown exactly as on disk");
+    let replays = js(
+        browser,
+        "return document.querySelectorAll('#games a[href^=\"/replay.html?log=\"]').length;",
+    );
+    assert_eq!(replays, json!(4), "a replay link for every game");
+    walk.shot(browser, "desktop-14-admin-participant");
+}
+
+/// A game started elsewhere (the play request of another tab) is offered as "continue here".
+fn second_tab_is_offered_as_continue(browser: &Session) {
+    js(
+        browser,
+        "window.__played = null; fetch('/study/api/play', {method: 'POST'}).then((r) => { window.__played = r.status; }); return null;",
+    );
+    browser
+        .wait_for("window.__played", WAIT)
+        .expect("the game starts");
+    browser.execute("location.reload(); return null;", json!([])).unwrap();
+    let label = browser
+        .wait_for(
+            "!document.getElementById('game').hidden && !document.getElementById('game-running').hidden \
+             && document.getElementById('play').textContent",
+            WAIT,
+        )
+        .expect("the running game is offered");
+    assert_eq!(label, json!("Continue the game here"));
+}
+
+/// The game card's labels: the study's role names (never a role id), "Your job" once, the focus
+/// on the title.
+fn game_card_labels(browser: &Session, texts: &study::texts::PageTexts) -> String {
+    at_stage(browser, "game");
     let view = js(browser, "return window.coachStudy.view;");
     let g = &view["game"];
     let you = g["roles"][g["you"].as_u64().unwrap() as usize]
         .as_str()
         .unwrap()
         .to_string();
-    let shown = js(
-        browser,
-        "return document.getElementById('game-you').textContent;",
-    );
+    let shown = text_of(browser, "game-you");
     assert_eq!(
-        shown,
-        json!(you),
-        "journey page names the participant's role"
+        shown, texts.roles[&you],
+        "the card names the participant's job ({you})"
     );
-    let title = g["title"].as_str().unwrap().to_string();
-    let play = browser.find("#play").unwrap();
-    browser.click(&play).unwrap();
+    let robot = text_of(browser, "game-robot");
+    assert!(
+        texts.roles.values().any(|v| *v == robot),
+        "the robot's job is a label, not an id: {robot}"
+    );
+    // textContent: innerText would give the label's CSS upper case.
+    let card = js(
+        browser,
+        "return document.getElementById('game').textContent;",
+    );
+    let card = card.as_str().unwrap();
+    assert_eq!(card.matches("Your job").count(), 1, "{card}");
+    assert!(card.contains("seconds"), "the card gives the length: {card}");
+    you
+}
+
+/// From a game card: checks its labels, starts the game, checks the play page (game and time
+/// left, the job banner), plays a few keys, sees the countdown back, goes back.
+fn play_one(walk: &Walk, browser: &Session, texts: &study::texts::PageTexts, n: usize) -> String {
+    let you = game_card_labels(browser, texts);
+    let title = text_of(browser, "game-title");
+    if n < 4 {
+        walk.shot(browser, &format!("desktop-{:02}-card-{n}", 4 + n));
+    }
+    click(browser, "play");
     browser
         .wait_for(
             "location.pathname === '/index.html' && window.coach && window.coach.game.grid \
@@ -211,20 +482,12 @@ fn play_one(browser: &Session) -> String {
             WAIT,
         )
         .expect("the play page shows its start button");
-    let banner = js(
-        browser,
-        "return document.getElementById('role').textContent;",
-    );
-    let banner = banner.as_str().unwrap();
+    assert_eq!(text_of(browser, "where"), title, "the play page names the game");
+    let banner = text_of(browser, "role");
     assert!(
-        banner.starts_with(&format!("Your role: {you} · Robot: ")),
+        banner.starts_with(&format!("Your job: {} · Robot: ", texts.roles[&you])),
         "{banner}"
     );
-    let overlay = js(
-        browser,
-        "return document.getElementById('overlay-text').textContent;",
-    );
-    assert!(overlay.as_str().unwrap().starts_with(&title), "{overlay}");
     browser
         .press(
             &[Key::Enter],
@@ -232,6 +495,17 @@ fn play_one(browser: &Session) -> String {
             Duration::from_millis(100),
         )
         .unwrap();
+    let time = browser
+        .wait_for(
+            "window.coach.game.started && /^\\d+:\\d\\d$/.test(document.getElementById('time').textContent) \
+             && document.getElementById('time').textContent",
+            WAIT,
+        )
+        .expect("the play page shows the time left");
+    assert!(time.as_str().unwrap().starts_with("0:"), "{time}");
+    if n == 0 {
+        walk.shot(browser, "desktop-05-play");
+    }
     browser
         .press(
             &[Key::Up, Key::Left, Key::Space],
@@ -239,21 +513,82 @@ fn play_one(browser: &Session) -> String {
             Duration::from_millis(120),
         )
         .unwrap();
+    let notice = browser
+        .wait_for(
+            "!document.getElementById('back').hidden && document.getElementById('overlay-text').textContent",
+            WAIT,
+        )
+        .expect("the end of the game says it goes back");
+    assert!(
+        notice
+            .as_str()
+            .unwrap()
+            .contains("Back to the study page in"),
+        "{notice}"
+    );
+    if n == 0 {
+        walk.shot(browser, "desktop-06-game-over");
+    }
+    click(browser, "back");
     browser
         .wait_for("location.pathname === '/study/'", WAIT)
         .expect("back on the journey page after the game");
     title
 }
 
-fn click_when_shown(browser: &Session, section: &str, button: &str) {
+/// Waits for the journey page to show a game card or the survey; its stage.
+fn game_or_survey(browser: &Session) -> String {
     browser
         .wait_for(
-            &format!("!document.getElementById('{section}').hidden"),
+            "location.pathname === '/study/' && document.getElementById('loading').hidden \
+             && ['tutorial', 'training', 'evaluation', 'survey'].includes(window.coachStudy?.view?.stage) \
+             && window.coachStudy.view.stage",
             WAIT,
         )
-        .unwrap_or_else(|e| panic!("section {section} shows: {e}"));
-    let b = browser.find(&format!("#{button}")).unwrap();
+        .expect("the journey page shows a stage")
+        .as_str()
+        .unwrap()
+        .to_string()
+}
+
+/// Waits until section `id` is shown with the focus on its heading.
+fn at_stage(browser: &Session, id: &str) {
+    browser
+        .wait_for(
+            &format!(
+                "(() => {{ const s = document.getElementById('{id}'); \
+                 return !s.hidden && document.activeElement === s.querySelector('h2'); }})()"
+            ),
+            WAIT,
+        )
+        .unwrap_or_else(|e| {
+            let focus = js(
+                browser,
+                "return document.activeElement && document.activeElement.outerHTML.slice(0, 120);",
+            );
+            panic!("section {id} shows with the focus on its heading: {e} (focus: {focus})")
+        });
+}
+
+fn click(browser: &Session, id: &str) {
+    let b = browser.find(&format!("#{id}")).unwrap();
     browser.click(&b).unwrap();
+}
+
+fn text_of(browser: &Session, id: &str) -> String {
+    js(
+        browser,
+        &format!("return document.getElementById('{id}').innerText;"),
+    )
+    .as_str()
+    .unwrap_or_default()
+    .trim()
+    .to_string()
+}
+
+fn record_of(data: &Path, who: &str) -> Value {
+    let path = data.join(format!("participants/{who}/study.json"));
+    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
 }
 
 fn js(browser: &Session, script: &str) -> Value {

@@ -76,6 +76,9 @@ pub struct Config {
     /// `[[survey]]`: the questionnaire after the evaluation, in display order.
     #[serde(default)]
     pub survey: Vec<SurveyItem>,
+    /// `[texts]`: what the participant's pages say (consent, instructions, labels, device check).
+    #[serde(default)]
+    pub texts: crate::texts::TextsSection,
 }
 
 /// `[study]`.

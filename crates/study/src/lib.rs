@@ -17,6 +17,8 @@
 //! - [`links`]: signed entry links and per-participant completion codes (HMAC with the study secret).
 //! - [`assign`]: the pure balanced [`Assigner`]; [`store`]: the data directory ([`StudyStore`]).
 //! - [`export`]: the data directory to CSV tables ([`export::tables`]).
+//! - [`texts`]: what the pages say (`[texts]`) and the study's computed duration; [`refusals`]:
+//!   the device check's refusals (`device-refusals.jsonl`).
 //!
 //! **Architecture invariant:** a participant's record is the whole truth about them and is only ever
 //! replaced whole (atomically); the assignment log is append-only; no stage is entered twice, so a
@@ -35,6 +37,8 @@ pub mod record;
 pub mod request;
 pub mod store;
 pub mod survey;
+pub mod texts;
+pub mod refusals;
 mod validate;
 
 pub use assign::{Assigner, Pick};

@@ -130,7 +130,12 @@ fn load(path: Option<&Path>, layout_dirs: &[PathBuf]) -> anyhow::Result<study::C
         Some(p) => {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            study::Config::parse_with_dirs(&p.display().to_string(), &text, layout_dirs)?
+            let mut config =
+                study::Config::parse_with_dirs(&p.display().to_string(), &text, layout_dirs)?;
+            // `[texts]` may name Markdown files, next to the study file.
+            let dir = p.parent().unwrap_or(Path::new("."));
+            config.texts.load_files(dir)?;
+            config
         }
         None => study::Config::embedded()?,
     };

@@ -6,7 +6,8 @@
 //! only what needs HTTP and tasks: cookies, the per-participant locks, spawning and watching games.
 //!
 //! - [`flow`]: [`Study`], one journey per participant behind a lock, games in and outcomes out.
-//! - [`routes`]: the participant's JSON endpoints; [`admin`]: the admin's.
+//! - [`routes`]: the participant's JSON endpoints; [`admin`]: the admin's; [`pages`]: the
+//!   study's texts and the device check's refusals (before consent, no cookie).
 //! - `auth`: participant secrets and the admin token (who may see what; read it first).
 //! - `tar`: the admin's data download.
 //!
@@ -17,6 +18,7 @@
 pub mod admin;
 mod auth;
 pub mod flow;
+pub mod pages;
 pub mod routes;
 mod tar;
 
@@ -104,6 +106,7 @@ impl StudyServer {
 /// All routes of a study server: the study's, the admin's, and the game server's.
 pub fn study_router(study: Arc<Study>, web: WebRoot) -> Router {
     let ours = routes::routes(Arc::clone(&study))
+        .merge(pages::routes(Arc::clone(&study)))
         .merge(admin::routes(Arc::clone(&study)))
         .layer(DefaultBodyLimit::max(64 * 1024));
     ours.merge(router(Arc::clone(&study.app), web))

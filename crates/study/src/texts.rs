@@ -1,0 +1,391 @@
+//! What the participant's pages say: the `[texts]` section of the study file (consent, instructions,
+//! debrief, the device-check page, the researchers' details and every role label), with defaults
+//! good enough for a pilot, and the study's expected duration computed from its games and tick.
+//!
+//! The wording belongs to the study, not to the web client: an ethics board approves one consent
+//! text for one study, so it lives (or is named) in the study file and is versioned with it. Long
+//! texts are Markdown, inline or in a file the study file names (`consent = { file = "consent.md" }`,
+//! resolved next to the study file by [`TextsSection::load_files`], the only function here that reads
+//! files). The pages render a small, safe subset of Markdown (web/study/markdown.js).
+
+use crate::config::Config;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A Markdown text: inline in the study file, or the name of a file next to it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Text {
+    /// The Markdown itself.
+    Inline(String),
+    /// `{ file = "consent.md" }`: a Markdown file, relative to the study file's directory.
+    File(TextFile),
+}
+
+/// A text's file: `{ file = "consent.md" }` (no other key).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TextFile {
+    /// The file's path.
+    pub file: PathBuf,
+}
+
+impl Text {
+    fn inline(s: &str) -> Text {
+        Text::Inline(s.to_string())
+    }
+
+    /// The Markdown, or "" for a file not yet loaded (servers load files at startup).
+    pub fn markdown(&self) -> &str {
+        match self {
+            Text::Inline(s) => s,
+            Text::File(_) => "",
+        }
+    }
+}
+
+/// `[texts]`: everything the participant reads.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TextsSection {
+    /// The study's title on every page.
+    pub title: String,
+    /// The landing page (Markdown; `{minutes}`, `{min_width}`, `{min_height}` are filled in).
+    pub landing: Text,
+    /// The consent form (Markdown), shown above the researchers' details and the agree buttons.
+    pub consent: Text,
+    /// The instructions (Markdown), shown beside the pictures of the kitchen.
+    pub instructions: Text,
+    /// The debrief on the completion page (Markdown).
+    pub debrief: Text,
+    /// The page a participant on a phone or a small window gets instead of the study (Markdown).
+    pub device: Text,
+    /// Who runs the study (shown in the consent form), e.g. "Dr A. Researcher, Univ. of X".
+    pub researcher: String,
+    /// How to reach them (e-mail address or web page).
+    pub contact: String,
+    /// The ethics approval (board and reference number).
+    pub ethics: String,
+    /// How long the data are kept, and who may see them.
+    pub retention: String,
+    /// The payment, as promised on the recruiting platform.
+    pub payment: String,
+    /// The participant-facing name of each role id the games use (`ingredients`, `delivery`,
+    /// `whole task`, `partner`, `free`, `random`); the defaults cover all of them.
+    pub roles: BTreeMap<String, String>,
+    /// `[texts.device_check]`: what the device check before consent requires.
+    pub device_check: DeviceCheck,
+}
+
+/// What the participant's computer must have; checked by the landing page before consent.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DeviceCheck {
+    /// Whether the check runs at all.
+    pub enabled: bool,
+    /// Smallest browser window width in CSS pixels.
+    pub min_width: u32,
+    /// Smallest browser window height in CSS pixels.
+    pub min_height: u32,
+}
+
+impl Default for DeviceCheck {
+    fn default() -> Self {
+        DeviceCheck {
+            enabled: true,
+            min_width: 900,
+            min_height: 600,
+        }
+    }
+}
+
+/// The default participant-facing role names, by role id.
+pub const DEFAULT_ROLES: [(&str, &str); 6] = [
+    ("ingredients", "bring onions to the pots and start them cooking"),
+    ("delivery", "serve the cooked soups with a dish"),
+    ("whole task", "cook and serve soups (everything)"),
+    ("partner", "helps you cook and serve"),
+    ("free", "anything you like: the robot can do everything"),
+    ("random", "moves at random"),
+];
+
+impl Default for TextsSection {
+    fn default() -> Self {
+        TextsSection {
+            title: "A cooking study".into(),
+            landing: Text::inline(include_str!("../texts/landing.md")),
+            consent: Text::inline(include_str!("../texts/consent.md")),
+            instructions: Text::inline(include_str!("../texts/instructions.md")),
+            debrief: Text::inline(include_str!("../texts/debrief.md")),
+            device: Text::inline(include_str!("../texts/device.md")),
+            researcher: String::new(),
+            contact: String::new(),
+            ethics: String::new(),
+            retention: String::new(),
+            payment: String::new(),
+            roles: BTreeMap::new(),
+            device_check: DeviceCheck::default(),
+        }
+    }
+}
+
+/// A `[texts]` file that could not be read.
+#[derive(Debug, thiserror::Error)]
+#[error("texts.{field}: cannot read {}: {source}", path.display())]
+pub struct TextsError {
+    /// The field naming the file, e.g. `consent`.
+    pub field: &'static str,
+    /// The file as resolved.
+    pub path: PathBuf,
+    /// Why.
+    #[source]
+    pub source: std::io::Error,
+}
+
+impl TextsSection {
+    /// Replaces every `{ file = ... }` text by the file's Markdown, resolving relative paths
+    /// against `dir` (the study file's directory).
+    pub fn load_files(&mut self, dir: &Path) -> Result<(), TextsError> {
+        let fields: [(&'static str, &mut Text); 5] = [
+            ("landing", &mut self.landing),
+            ("consent", &mut self.consent),
+            ("instructions", &mut self.instructions),
+            ("debrief", &mut self.debrief),
+            ("device", &mut self.device),
+        ];
+        for (field, text) in fields {
+            if let Text::File(f) = text {
+                let path = dir.join(&f.file);
+                let md = std::fs::read_to_string(&path).map_err(|source| TextsError {
+                    field,
+                    path: path.clone(),
+                    source,
+                })?;
+                *text = Text::Inline(md);
+            }
+        }
+        Ok(())
+    }
+
+    /// The participant-facing name of role id `role` (the id itself when neither the file nor
+    /// the defaults name it).
+    pub fn role(&self, role: &str) -> String {
+        self.roles
+            .get(role)
+            .cloned()
+            .or_else(|| {
+                DEFAULT_ROLES
+                    .iter()
+                    .find(|(id, _)| *id == role)
+                    .map(|(_, l)| l.to_string())
+            })
+            .unwrap_or_else(|| role.to_string())
+    }
+}
+
+/// How long the study takes: the games' playing time from their steps and the tick, plus time
+/// for reading, questions and the pauses between games.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Duration {
+    /// Seconds of play: every game's steps × the tick.
+    pub play_seconds: f64,
+    /// Number of games (the practice game, every training round, the final games).
+    pub games: u32,
+    /// A fast participant's whole study, in whole minutes (rounded to the nearest).
+    pub min_minutes: u32,
+    /// A slow participant's whole study, in whole minutes (rounded up).
+    pub max_minutes: u32,
+}
+
+/// Reading and answering outside the games (consent, instructions, survey): fast, slow (seconds).
+const READING_SECONDS: (f64, f64) = (60.0, 300.0);
+/// The card before each game and the walk back after it: fast, slow (seconds).
+const BETWEEN_GAMES_SECONDS: (f64, f64) = (5.0, 15.0);
+
+/// The study's duration (the landing page's "about N minutes"). The default study: 2600 steps
+/// at 150 ms are 6.5 minutes of play, 9 to 15 minutes in all; a walkthrough took 9.2.
+pub fn duration(config: &Config) -> Duration {
+    let tutorial = if config.tutorial.enabled {
+        config.tutorial.steps
+    } else {
+        0
+    };
+    let steps = u64::from(tutorial)
+        + u64::from(config.training_rounds()) * u64::from(config.training.round_steps)
+        + u64::from(config.evaluation.games) * u64::from(config.evaluation.steps);
+    let games =
+        u32::from(config.tutorial.enabled) + config.training_rounds() + config.evaluation.games;
+    let play_seconds = steps as f64 * config.study.tick_ms as f64 / 1000.0;
+    let total = |reading: f64, between: f64| play_seconds + reading + between * f64::from(games);
+    let fast = total(READING_SECONDS.0, BETWEEN_GAMES_SECONDS.0) / 60.0;
+    let slow = total(READING_SECONDS.1, BETWEEN_GAMES_SECONDS.1) / 60.0;
+    Duration {
+        play_seconds,
+        games,
+        min_minutes: fast.round().max(1.0) as u32,
+        max_minutes: slow.ceil().max(1.0) as u32,
+    }
+}
+
+/// What `GET /study/api/texts` sends the pages: every text resolved, every role named.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PageTexts {
+    /// The study's title.
+    pub title: String,
+    /// The landing page, placeholders filled in.
+    pub landing: String,
+    /// The consent form.
+    pub consent: String,
+    /// The instructions.
+    pub instructions: String,
+    /// The debrief.
+    pub debrief: String,
+    /// The device-check refusal page, placeholders filled in.
+    pub device: String,
+    /// Who runs the study ("" = not given).
+    pub researcher: String,
+    /// How to reach them.
+    pub contact: String,
+    /// The ethics approval.
+    pub ethics: String,
+    /// Data retention.
+    pub retention: String,
+    /// Payment.
+    pub payment: String,
+    /// Role id → participant-facing name, defaults included.
+    pub roles: BTreeMap<String, String>,
+    /// The device check.
+    pub device_check: DeviceCheck,
+    /// The computed duration.
+    pub duration: Duration,
+    /// Milliseconds per game step (for "seconds left").
+    pub tick_ms: u64,
+    /// The games every participant plays, for the progress indicator.
+    pub schedule: Schedule,
+}
+
+/// The games of the study, by kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Schedule {
+    /// Whether there is a practice game.
+    pub tutorial: bool,
+    /// Training games.
+    pub training_games: u32,
+    /// Rounds per training game.
+    pub rounds_per_game: u32,
+    /// Final (evaluation) games.
+    pub evaluation_games: u32,
+}
+
+impl PageTexts {
+    /// The pages' texts of study `config`.
+    pub fn of(config: &Config) -> PageTexts {
+        let t = &config.texts;
+        let d = duration(config);
+        let minutes = if d.min_minutes == d.max_minutes {
+            d.min_minutes.to_string()
+        } else {
+            format!("{} to {}", d.min_minutes, d.max_minutes)
+        };
+        let fill = |text: &Text| {
+            text.markdown()
+                .replace("{minutes}", &minutes)
+                .replace("{min_width}", &t.device_check.min_width.to_string())
+                .replace("{min_height}", &t.device_check.min_height.to_string())
+        };
+        let mut roles: BTreeMap<String, String> = DEFAULT_ROLES
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        roles.extend(t.roles.clone());
+        PageTexts {
+            title: t.title.clone(),
+            landing: fill(&t.landing),
+            consent: fill(&t.consent),
+            instructions: fill(&t.instructions),
+            debrief: fill(&t.debrief),
+            device: fill(&t.device),
+            researcher: t.researcher.clone(),
+            contact: t.contact.clone(),
+            ethics: t.ethics.clone(),
+            retention: t.retention.clone(),
+            payment: t.payment.clone(),
+            roles,
+            device_check: t.device_check.clone(),
+            duration: d,
+            tick_ms: config.study.tick_ms,
+            schedule: Schedule {
+                tutorial: config.tutorial.enabled,
+                training_games: config.training.games,
+                rounds_per_game: config.training.rounds_per_game,
+                evaluation_games: config.evaluation.games,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_study_lasts_9_to_15_minutes_with_6_5_of_play() {
+        let c = Config::embedded().unwrap();
+        let d = duration(&c);
+        // 200 + 5×2×200 + 400 steps at 150 ms.
+        assert_eq!(d.play_seconds, 390.0);
+        assert_eq!(d.games, 12);
+        assert_eq!((d.min_minutes, d.max_minutes), (9, 15));
+        let p = PageTexts::of(&c);
+        assert!(p.landing.contains("about 9 to 15 minutes"), "{}", p.landing);
+        assert!(p.device.contains("900 × 600"), "{}", p.device);
+    }
+
+    #[test]
+    fn duration_follows_the_tick_and_the_games() {
+        let mut c = Config::embedded().unwrap();
+        c.study.tick_ms = 300;
+        c.tutorial.enabled = false;
+        let d = duration(&c);
+        assert_eq!(d.play_seconds, 2400.0 * 0.3);
+        assert_eq!(d.games, 11);
+    }
+
+    #[test]
+    fn texts_come_inline_or_from_a_file_next_to_the_study_file() {
+        let text = format!(
+            "{}\n[texts]\nresearcher = \"Dr R\"\nconsent = {{ file = \"c.md\" }}\n[texts.roles]\nfree = \"play as you like\"\n",
+            crate::config::DEFAULT_TOML
+        );
+        let mut c = Config::parse("t.toml", &text).unwrap();
+        assert_eq!(c.texts.researcher, "Dr R");
+        assert_eq!(c.texts.role("free"), "play as you like");
+        assert_eq!(c.texts.role("delivery"), DEFAULT_ROLES[1].1);
+        let dir = std::env::temp_dir().join(format!("coach-texts-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let err = c.texts.load_files(&dir).unwrap_err();
+        assert_eq!(err.field, "consent");
+        assert!(err.to_string().contains("c.md"), "{err}");
+        std::fs::write(dir.join("c.md"), "**Agree?**").unwrap();
+        c.texts.load_files(&dir).unwrap();
+        assert_eq!(PageTexts::of(&c).consent, "**Agree?**");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_text_file_with_another_key_is_an_error() {
+        let text = format!(
+            "{}\n[texts]\nconsent = {{ file = \"c.md\", flie = \"d.md\" }}\n",
+            crate::config::DEFAULT_TOML
+        );
+        assert!(Config::parse("t.toml", &text).is_err());
+    }
+
+    #[test]
+    fn an_unknown_texts_key_is_an_error_naming_it() {
+        let text = format!("{}\n[texts]\nconsnet = \"x\"\n", crate::config::DEFAULT_TOML);
+        let e = Config::parse("t.toml", &text).unwrap_err();
+        assert!(e.to_string().contains("consnet"), "{e}");
+    }
+}
