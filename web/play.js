@@ -134,7 +134,7 @@ function showRoles(roles) {
   if (mine === undefined || mine === null || mine === '') return;
   const el = $('role');
   const text = typeof mine === 'string' ? mine : mine.label ?? mine.name ?? mine.role ?? JSON.stringify(mine);
-  el.textContent = `Your job: ${text}`;
+  el.textContent = `${STUDY ? 'Your job' : 'Your role'}: ${text}`; // a study names jobs ([texts.roles])
   el.hidden = false;
   progress.announce(el.textContent);
 }

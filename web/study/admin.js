@@ -15,9 +15,9 @@ let pollTimer = null;
 
 /** JSON text parsed with every integer of 16 or more digits kept as its exact string. */
 export function parseExact(text) {
-  // Only numbers in value position (after `:`, `[` or `,`, outside strings): a string token is
-  // matched first and kept as it is, so digits inside strings are never touched.
-  const safe = text.replace(/"(?:[^"\\]|\\.)*"|(-?\d{16,})(?![.\deE])/g, (m, big) => (big ? `"${big}"` : m));
+  // A string token is matched first and kept as it is, so digits inside strings are never
+  // touched; a long digit run counts only as a whole integer (not a fraction's or exponent's digits).
+  const safe = text.replace(/"(?:[^"\\]|\\.)*"|(?<![\d.eE+-])(-?\d{16,})(?![.\deE])/g, (m, big) => (big ? `"${big}"` : m));
   return JSON.parse(safe);
 }
 
@@ -27,8 +27,9 @@ async function api(path, init = {}) {
   let data = {};
   try {
     data = parseExact(text);
-  } catch {
-    data = {};
+  } catch (e) {
+    console.warn(`${path}: exact parse failed (${e}); numbers may be rounded`);
+    try { data = JSON.parse(text); } catch { data = {}; }
   }
   if (res.status === 401) {
     showLogin();

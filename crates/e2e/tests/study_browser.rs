@@ -249,12 +249,13 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
     // Two more participants in this browser: the page asks before replacing the first one's
     // session; their first training cards show the other conditions' labels.
     let mut conditions = BTreeSet::new();
-    for who in ["e2e-second", "e2e-third"] {
+    for (before, who) in [("e2e-walker", "e2e-second"), ("e2e-second", "e2e-third")] {
         browser
             .goto(&format!("{base}/?participant={who}"))
             .unwrap();
         at_stage(&browser, "switch");
-        assert!(text_of(&browser, "switch").contains("e2e-walker"));
+        let asked = text_of(&browser, "switch");
+        assert!(asked.contains(before) && asked.contains(who), "{asked}");
         if who == "e2e-second" {
             walk.shot(&browser, "desktop-10-switch");
         }
@@ -395,11 +396,15 @@ fn admin_page(walk: &Walk, browser: &Session) {
     let seeds = browser
         .wait_for(
             "!document.getElementById('detail').hidden \
-             && document.querySelectorAll('#games tr').length === 4 \
+             && document.getElementById('detail-id').textContent === 'e2e-walker' \
+             && document.querySelectorAll('#games tr').length > 0 \
              && [...document.querySelectorAll('#games tr')].map((tr) => tr.children[4].textContent)",
             WAIT,
         )
-        .expect("the participant's games are listed");
+        .unwrap_or_else(|e| {
+            let html = js(browser, "return document.getElementById('detail').outerHTML.slice(0, 3000);");
+            panic!("the participant's games are listed: {e}: {html}")
+        });
     let on_disk: Vec<String> = record_of(&walk.data, "e2e-walker")["games"]
         .as_array()
         .unwrap()
