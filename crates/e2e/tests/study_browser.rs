@@ -11,7 +11,9 @@
 //! replacing the first one's session) show the training labels of the other two conditions. The
 //! admin page: links hidden at login, participants listed, a seed shown exactly as on disk.
 //!
-//! At 390×844: the device check refuses before consent, and the refusal is in the data directory.
+//! At phone size (390×844 asked for; headless Chromium's window is never narrower than 500 px, so
+//! the page sees about 500×700): the device check refuses before consent, and the refusal is in the
+//! data directory, once per tab.
 //!
 //! Screenshots of every stage go to `target/e2e/study-*.png`. Games are short (50 ms ticks, 10-20
 //! steps). Skips (saying why) without chromium/chromedriver; fails under CI.
@@ -188,7 +190,12 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
     click(&browser, "begin");
     at_stage(&browser, "consent");
     let consent = text_of(&browser, "consent");
-    for fact in ["Dr E. Tester", "study@example.org", "ref. E2E-001", "voluntary"] {
+    for fact in [
+        "Dr E. Tester",
+        "study@example.org",
+        "ref. E2E-001",
+        "voluntary",
+    ] {
         assert!(consent.contains(fact), "consent names {fact}: {consent}");
     }
     walk.shot(&browser, "desktop-02-consent");
@@ -250,9 +257,7 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
     // session; their first training cards show the other conditions' labels.
     let mut conditions = BTreeSet::new();
     for (before, who) in [("e2e-walker", "e2e-second"), ("e2e-second", "e2e-third")] {
-        browser
-            .goto(&format!("{base}/?participant={who}"))
-            .unwrap();
+        browser.goto(&format!("{base}/?participant={who}")).unwrap();
         at_stage(&browser, "switch");
         let asked = text_of(&browser, "switch");
         assert!(asked.contains(before) && asked.contains(who), "{asked}");
@@ -272,7 +277,12 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
         game_card_labels(&browser, &texts);
         walk.shot(&browser, &format!("desktop-11-training-card-{who}"));
         let record = record_of(&walk.data, who);
-        conditions.insert(record["condition"]["condition"].as_str().unwrap().to_string());
+        conditions.insert(
+            record["condition"]["condition"]
+                .as_str()
+                .unwrap()
+                .to_string(),
+        );
     }
     conditions.insert(
         record_of(&walk.data, "e2e-walker")["condition"]["condition"]
@@ -383,6 +393,16 @@ fn admin_page(walk: &Walk, browser: &Session) {
     let chart = text_of(browser, "chart");
     assert!(chart.contains("1 complete"), "{chart}");
     walk.shot(browser, "desktop-13-admin-overview");
+    let summary = browser.find("#csv-box summary").unwrap();
+    browser.click(&summary).unwrap();
+    let tables = browser
+        .wait_for(
+            "document.querySelectorAll('#csv table').length > 0 \
+             && [...document.querySelectorAll('#csv h4')].map((h) => h.textContent).join(' | ')",
+            WAIT,
+        )
+        .expect("the CSV tables are previewed");
+    assert!(tables.as_str().unwrap().contains("games.csv"), "{tables}");
     let open = browser
         .wait_for(
             "[...document.querySelectorAll('#participants tr')].findIndex((tr) => tr.textContent.startsWith('e2e-walker')) + 1",
@@ -429,7 +449,9 @@ fn second_tab_is_offered_as_continue(browser: &Session) {
     browser
         .wait_for("window.__played", WAIT)
         .expect("the game starts");
-    browser.execute("location.reload(); return null;", json!([])).unwrap();
+    browser
+        .execute("location.reload(); return null;", json!([]))
+        .unwrap();
     let label = browser
         .wait_for(
             "!document.getElementById('game').hidden && !document.getElementById('game-running').hidden \
@@ -467,7 +489,10 @@ fn game_card_labels(browser: &Session, texts: &study::texts::PageTexts) -> Strin
     );
     let card = card.as_str().unwrap();
     assert_eq!(card.matches("Your job").count(), 1, "{card}");
-    assert!(card.contains("seconds"), "the card gives the length: {card}");
+    assert!(
+        card.contains("seconds"),
+        "the card gives the length: {card}"
+    );
     you
 }
 
@@ -487,7 +512,11 @@ fn play_one(walk: &Walk, browser: &Session, texts: &study::texts::PageTexts, n: 
             WAIT,
         )
         .expect("the play page shows its start button");
-    assert_eq!(text_of(browser, "where"), title, "the play page names the game");
+    assert_eq!(
+        text_of(browser, "where"),
+        title,
+        "the play page names the game"
+    );
     let banner = text_of(browser, "role");
     assert!(
         banner.starts_with(&format!("Your job: {} · Robot: ", texts.roles[&you])),

@@ -34,11 +34,11 @@ pub mod links;
 pub mod observe;
 pub mod participant;
 pub mod record;
+pub mod refusals;
 pub mod request;
 pub mod store;
 pub mod survey;
 pub mod texts;
-pub mod refusals;
 mod validate;
 
 pub use assign::{Assigner, Pick};

@@ -101,7 +101,8 @@ pub fn record_refusal(root: &Path, refusal: &Refusal, at: Millis) -> Result<(), 
         at,
         refusal: refusal.clone(),
     };
-    let mut text = serde_json::to_string(&line).map_err(|e| RefusalError::Invalid(e.to_string()))?;
+    let mut text =
+        serde_json::to_string(&line).map_err(|e| RefusalError::Invalid(e.to_string()))?;
     text.push('\n');
     let io = |source| RefusalError::Io {
         path: path.clone(),

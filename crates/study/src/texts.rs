@@ -102,7 +102,10 @@ impl Default for DeviceCheck {
 
 /// The default participant-facing role names, by role id.
 pub const DEFAULT_ROLES: [(&str, &str); 6] = [
-    ("ingredients", "bring onions to the pots and start them cooking"),
+    (
+        "ingredients",
+        "bring onions to the pots and start them cooking",
+    ),
     ("delivery", "serve the cooked soups with a dish"),
     ("whole task", "cook and serve soups (everything)"),
     ("partner", "helps you cook and serve"),
@@ -384,7 +387,10 @@ mod tests {
 
     #[test]
     fn an_unknown_texts_key_is_an_error_naming_it() {
-        let text = format!("{}\n[texts]\nconsnet = \"x\"\n", crate::config::DEFAULT_TOML);
+        let text = format!(
+            "{}\n[texts]\nconsnet = \"x\"\n",
+            crate::config::DEFAULT_TOML
+        );
         let e = Config::parse("t.toml", &text).unwrap_err();
         assert!(e.to_string().contains("consnet"), "{e}");
     }
