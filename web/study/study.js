@@ -77,15 +77,7 @@ function fillTexts() {
   $('device-text').innerHTML = markdown(texts.device);
   const facts = $('consent-facts');
   facts.replaceChildren();
-  const rows = [
-    ['Researchers', texts.researcher],
-    ['Contact', texts.contact],
-    ['Ethics approval', texts.ethics],
-    ['Data retention', texts.retention],
-    ['Payment', texts.payment],
-  ];
-  for (const [k, v] of rows) {
-    if (!v) continue;
+  for (const [k, v] of texts.facts || []) {
     facts.append(Object.assign(document.createElement('dt'), { textContent: k }));
     facts.append(Object.assign(document.createElement('dd'), { textContent: v }));
   }

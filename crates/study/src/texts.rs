@@ -246,16 +246,9 @@ pub struct PageTexts {
     pub debrief: String,
     /// The device-check refusal page, placeholders filled in.
     pub device: String,
-    /// Who runs the study ("" = not given).
-    pub researcher: String,
-    /// How to reach them.
-    pub contact: String,
-    /// The ethics approval.
-    pub ethics: String,
-    /// Data retention.
-    pub retention: String,
-    /// Payment.
-    pub payment: String,
+    /// The consent form's facts that are given, as (heading, text): researchers, contact, ethics
+    /// approval, data retention, payment.
+    pub facts: Vec<(String, String)>,
     /// Role id → participant-facing name, defaults included.
     pub roles: BTreeMap<String, String>,
     /// The device check.
@@ -309,11 +302,17 @@ impl PageTexts {
             instructions: fill(&t.instructions),
             debrief: fill(&t.debrief),
             device: fill(&t.device),
-            researcher: t.researcher.clone(),
-            contact: t.contact.clone(),
-            ethics: t.ethics.clone(),
-            retention: t.retention.clone(),
-            payment: t.payment.clone(),
+            facts: [
+                ("Researchers", &t.researcher),
+                ("Contact", &t.contact),
+                ("Ethics approval", &t.ethics),
+                ("Data retention", &t.retention),
+                ("Payment", &t.payment),
+            ]
+            .into_iter()
+            .filter(|(_, v)| !v.is_empty())
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect(),
             roles,
             device_check: t.device_check.clone(),
             duration: d,
@@ -362,7 +361,10 @@ mod tests {
             crate::config::DEFAULT_TOML
         );
         let mut c = Config::parse("t.toml", &text).unwrap();
-        assert_eq!(c.texts.researcher, "Dr R");
+        assert_eq!(
+            PageTexts::of(&c).facts,
+            vec![("Researchers".to_string(), "Dr R".to_string())]
+        );
         assert_eq!(c.texts.role("free"), "play as you like");
         assert_eq!(c.texts.role("delivery"), DEFAULT_ROLES[1].1);
         let dir = std::env::temp_dir().join(format!("coach-texts-{}", std::process::id()));
