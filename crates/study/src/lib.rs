@@ -17,6 +17,8 @@
 //! - [`links`]: signed entry links and per-participant completion codes (HMAC with the study secret).
 //! - [`assign`]: the pure balanced [`Assigner`]; [`store`]: the data directory ([`StudyStore`]).
 //! - [`export`]: the data directory to CSV tables ([`export::tables`]).
+//! - [`texts`]: what the pages say (`[texts]`) and the study's computed duration; [`refusals`]:
+//!   the device check's refusals (`device-refusals.jsonl`).
 //!
 //! **Architecture invariant:** a participant's record is the whole truth about them and is only ever
 //! replaced whole (atomically); the assignment log is append-only; no stage is entered twice, so a
@@ -32,9 +34,11 @@ pub mod links;
 pub mod observe;
 pub mod participant;
 pub mod record;
+pub mod refusals;
 pub mod request;
 pub mod store;
 pub mod survey;
+pub mod texts;
 mod validate;
 
 pub use assign::{Assigner, Pick};
