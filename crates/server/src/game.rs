@@ -129,6 +129,17 @@ impl Ending {
     }
 }
 
+/// The game's latest state, published every tick for watchers (the study admin's live view).
+#[derive(Clone, Debug)]
+pub struct LiveState {
+    /// Steps taken.
+    pub tick: u32,
+    /// Team score so far.
+    pub score: f64,
+    /// The kitchen state as JSON.
+    pub state: Arc<Value>,
+}
+
 /// A running (or finished) game, as connections and the registry see it. Cheap to clone.
 #[derive(Clone)]
 pub struct GameHandle {
@@ -137,9 +148,15 @@ pub struct GameHandle {
     pub(crate) ctrl: mpsc::Sender<Control>,
     pub(crate) shared: Arc<Shared>,
     status: watch::Receiver<Status>,
+    live: watch::Receiver<LiveState>,
 }
 
 impl GameHandle {
+    /// The game's latest state (the start state before the first tick).
+    pub fn live(&self) -> LiveState {
+        self.live.borrow().clone()
+    }
+
     /// The game's current status.
     pub fn status(&self) -> Status {
         self.status.borrow().clone()
@@ -211,6 +228,11 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
     robots.request(&state);
     let (ctrl_tx, ctrl_rx) = mpsc::channel(16);
     let (status_tx, status_rx) = watch::channel(Status::Waiting);
+    let (live_tx, live_rx) = watch::channel(LiveState {
+        tick: state.timestep,
+        score: 0.0,
+        state: Arc::new(kitchen.state_to_json(&state)),
+    });
     let shared = Arc::new(Shared::default());
     let n = kitchen.num_players();
     let game = Game {
@@ -229,6 +251,7 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
         started: false,
         score: 0.0,
         status: status_tx,
+        live: live_tx,
         metrics: Arc::clone(&env.metrics),
         counters: Counters::default(),
         spec,
@@ -240,6 +263,7 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
         ctrl: ctrl_tx,
         shared,
         status: status_rx,
+        live: live_rx,
     })
 }
 
@@ -280,6 +304,7 @@ struct Game {
     started: bool,
     score: f64,
     status: watch::Sender<Status>,
+    live: watch::Sender<LiveState>,
     metrics: Arc<Metrics>,
     counters: Counters,
 }
@@ -498,6 +523,11 @@ impl Game {
         self.score += self.info.sparse[..n].iter().sum::<f64>();
 
         let state_json = self.kitchen.state_to_json(&self.state);
+        self.live.send_replace(LiveState {
+            tick: self.state.timestep,
+            score: self.score,
+            state: Arc::new(state_json.clone()),
+        });
         let msg = StateMsg {
             ty: "state",
             v: protocol::VERSION,

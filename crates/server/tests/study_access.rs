@@ -26,7 +26,7 @@ async fn declining_consent_ends_politely_and_is_recorded() {
     // Nothing more can happen, and no condition was used up.
     let r = b.call("POST", "/study/api/play", Value::Null).await;
     assert_eq!(r.status, 409, "{}", r.body);
-    assert_eq!(server.study.store.counts(), vec![0, 0, 0]);
+    assert_eq!(server.study.service.store().counts(), vec![0, 0, 0]);
     server.stop().await.unwrap();
     let record: Value = serde_json::from_str(
         &std::fs::read_to_string(data.join("participants/nope/study.json")).unwrap(),

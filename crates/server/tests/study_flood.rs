@@ -4,7 +4,7 @@
 
 mod study_support;
 
-use serde_json::Value;
+use serde_json::{json, Value};
 use server::client;
 use study_support::*;
 
@@ -80,5 +80,85 @@ async fn a_full_open_pool_does_not_keep_participants_out() {
         tokio::time::sleep(std::time::Duration::from_millis(250)).await;
     }
     drop(held);
+    server.stop().await.unwrap();
+}
+
+/// The study with `new_ids_per_ip_per_minute` set to `n`.
+fn throttled_study(n: u32) -> study::Config {
+    let text = study_toml(1, 20, 20).replace(
+        "new_ids_per_ip_per_minute = 10000",
+        &format!("new_ids_per_ip_per_minute = {n}"),
+    );
+    study::Config::parse("t.toml", &text).unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn enter_is_throttled_per_address_but_returning_participants_are_not() {
+    let data = data_dir("enter-throttle");
+    let server = server::study::start_study(server_config(&data), throttled_study(5))
+        .await
+        .unwrap();
+    let addr = server.server.addr;
+    let mut first = Browser::new(addr);
+    first
+        .ok("POST", "/study/api/enter", json!({"participant": "junk0"}))
+        .await;
+    for n in 1..5 {
+        let mut b = Browser::new(addr);
+        b.ok("POST", "/study/api/enter", json!({"participant": format!("junk{n}")}))
+            .await;
+    }
+    let mut b = Browser::new(addr);
+    let r = b
+        .call("POST", "/study/api/enter", json!({"participant": "junk5"}))
+        .await;
+    assert_eq!(r.status, 429, "{}", r.body);
+    assert_eq!(r.json()["error"], "throttled", "{}", r.body);
+    assert!(!data.join("participants/junk5").exists(), "a refused id left a record");
+    // A participant coming back is not a new id.
+    let v = first
+        .ok("POST", "/study/api/enter", json!({"participant": "junk0"}))
+        .await;
+    assert_eq!(v["participant"], "junk0");
+    server.stop().await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_admin_purges_participants_who_never_played() {
+    let data = data_dir("purge");
+    let server = start(&data).await;
+    let addr = server.server.addr;
+    for n in 0..20 {
+        let mut b = Browser::new(addr);
+        b.ok("POST", "/study/api/enter", json!({"participant": format!("junk{n}")}))
+            .await;
+    }
+    let mut real = Browser::new(addr);
+    arrive(&mut real, "real").await;
+    let bearer = format!("Bearer {ADMIN}");
+    let auth = [("Authorization", bearer.as_str())];
+    // Recent visitors stay (they may be reading the landing page).
+    let r = request(addr, "POST", "/admin/api/purge", "{}", &auth).await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    assert_eq!(r.json()["purged"], 0, "{}", r.body);
+    let r = request(addr, "POST", "/admin/api/purge", r#"{"idle_minutes": 0}"#, &auth).await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    assert_eq!(r.json()["purged"], 20, "{}", r.body);
+    let o = request(addr, "GET", "/admin/api/overview", "", &auth).await.json();
+    let listed: Vec<&str> = o["participants"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["participant"].as_str().unwrap())
+        .collect();
+    assert_eq!(listed, ["real"], "{o}");
+    assert!(!data.join("participants/junk3").exists());
+    // The purged id is free again, and the real participant carries on.
+    let mut again = Browser::new(addr);
+    again
+        .ok("POST", "/study/api/enter", json!({"participant": "junk3"}))
+        .await;
+    let v = real.ok("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(v["stage"], "tutorial", "{v}");
     server.stop().await.unwrap();
 }

@@ -43,7 +43,7 @@ async fn twelve_participants_walk_the_study_in_every_condition() {
         assert_eq!(ids.len(), 8, "{id}: a game was replayed");
     }
     // Balanced assignment: 12 participants over 3 conditions.
-    assert_eq!(server.study.store.counts(), vec![4, 4, 4]);
+    assert_eq!(server.study.service.store().counts(), vec![4, 4, 4]);
 
     // The admin sees everyone complete.
     let bearer = format!("Bearer {ADMIN}");

@@ -57,7 +57,7 @@ async fn a_server_restart_resumes_the_participant() {
     play_game(b.addr, p["token"].as_str().unwrap(), None, &mut st).await;
     let before = b.ok("GET", "/study/api/state", Value::Null).await;
     assert_eq!(before["stage"], "training");
-    let condition = server.study.store.assignments()[0].condition.clone();
+    let condition = server.study.service.store().assignments()[0].condition.clone();
     let p = b.ok("POST", "/study/api/play", Value::Null).await;
     let cut = play_game(b.addr, p["token"].as_str().unwrap(), Some(5), &mut st).await;
     let cut_game = cut.game_id.clone();
@@ -84,7 +84,7 @@ async fn a_server_restart_resumes_the_participant() {
     assert!(played.iter().all(|g| g.game_id != cut_game));
     // The rest of training (4 rounds, first again) and the evaluation; the tutorial is not replayed.
     assert_eq!(played.len(), 5);
-    let assignments = server.study.store.assignments();
+    let assignments = server.study.service.store().assignments();
     assert_eq!(assignments.len(), 1);
     assert_eq!(assignments[0].condition, condition);
     server.stop().await.unwrap();

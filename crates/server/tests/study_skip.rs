@@ -54,3 +54,58 @@ async fn leaving_before_start_never_skips_a_game() {
     assert_eq!(v["stage"], "training", "{v}");
     server.stop().await.unwrap();
 }
+
+/// Connects to the game of `token`, starts it and presses nothing until it ends; returns the end.
+async fn idle_through(addr: std::net::SocketAddr, token: &str) -> Value {
+    let mut ws = client::connect(addr, token).await.unwrap();
+    assert_eq!(
+        client::recv(&mut ws).await.unwrap().unwrap()["type"],
+        "welcome"
+    );
+    client::send(&mut ws, &serde_json::json!({"type": "start", "v": 1}))
+        .await
+        .unwrap();
+    loop {
+        let m = tokio::time::timeout(LIMIT, client::recv(&mut ws))
+            .await
+            .expect("a message in time")
+            .unwrap()
+            .expect("open socket");
+        if m["type"] == "end" {
+            return m;
+        }
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_game_played_without_a_key_does_not_count_and_is_flagged() {
+    let data = data_dir("idle-play");
+    let server = start_with(&data, 1, 20, 20).await;
+    let addr = server.server.addr;
+    let mut b = Browser::new(addr);
+    arrive(&mut b, "idler").await;
+    for attempt in 1..=2u64 {
+        let v = b.ok("GET", "/study/api/state", Value::Null).await;
+        assert_eq!(v["stage"], "tutorial", "attempt {attempt}: {v}");
+        assert_eq!(v["game"]["attempt"], attempt, "{v}");
+        let p = b.ok("POST", "/study/api/play", Value::Null).await;
+        let end = idle_through(addr, p["token"].as_str().unwrap()).await;
+        assert_eq!(end["reason"], "horizon", "{end}");
+    }
+    // Both attempts used up without play: the study moves on, and the export says so.
+    let v = b.ok("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(v["stage"], "training", "{v}");
+    assert_eq!(v["played"].as_array().map(Vec::len), Some(0), "{v}");
+    let t = study::export::tables(&data).unwrap();
+    let row = &t.participants[0];
+    assert_eq!((row.skipped_games, row.flagged), (1, true), "{row:?}");
+    let tutorial: Vec<_> = t.games.iter().filter(|g| g.kind == "tutorial").collect();
+    assert_eq!(tutorial.len(), 2);
+    assert!(
+        tutorial
+            .iter()
+            .all(|g| g.status == "aborted" && g.abort_reason.starts_with("too_little_play")),
+        "{tutorial:?}"
+    );
+    server.stop().await.unwrap();
+}

@@ -90,6 +90,13 @@ pub struct StudySection {
     pub tick_ms: u64,
     /// Times a game cut short (disconnect, server restart) is offered again before it is skipped.
     pub max_attempts: u32,
+    /// The least play a game needs to count: steps in which the participant's action was not
+    /// `stay` (a key press that moved or interacted). A game played to its end with fewer is
+    /// recorded as aborted (`too_little_play`), uses an attempt, and is flagged in the export.
+    pub min_actions: u32,
+    /// New participant ids one IP address may create per minute (`/study/api/enter`), beyond the
+    /// server's general request limit; returning participants are never throttled.
+    pub new_ids_per_ip_per_minute: u32,
 }
 
 impl Default for StudySection {
@@ -99,6 +106,8 @@ impl Default for StudySection {
             seed: 20221214,
             tick_ms: 150,
             max_attempts: 2,
+            min_actions: 1,
+            new_ids_per_ip_per_minute: 30,
         }
     }
 }

@@ -59,6 +59,10 @@ pub struct ParticipantRow {
     pub completed_ms: Option<u64>,
     /// Game attempts played or pending.
     pub games: usize,
+    /// Games moved past without one counted attempt (cut short, never started, too little play).
+    pub skipped_games: usize,
+    /// Whether the participant skipped any game: check them before paying or analysing.
+    pub flagged: bool,
 }
 
 /// One game attempt.
@@ -150,8 +154,11 @@ pub struct DecisionRow {
     pub teacher_round: u32,
     /// Observations the teacher had.
     pub observed: u32,
-    /// Chosen role.
+    /// The participant's role in the round, as `games.csv`'s `human_role` says (`free` in a
+    /// fully-assistive round, `whole task` in a random-actions one).
     pub role: String,
+    /// The skill the teacher chose (`ingredients`, `delivery`); the role only in a practice round.
+    pub skill: String,
     /// `practice`, `fully-assistive`, `random-actions`.
     pub plan: String,
     /// `initial`, `adaptive`, `fixed`.
@@ -276,6 +283,8 @@ fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) ->
             .map(|c| c.at)
             .filter(|_| r.stage == Stage::Complete),
         games: r.games.len(),
+        skipped_games: r.skipped_games(),
+        flagged: r.skipped_games() > 0,
     });
     for g in &r.games {
         let (game, round) = match g.slot {
@@ -325,7 +334,8 @@ fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) ->
                 attempt: g.attempt,
                 teacher_round: d.teacher_round,
                 observed: d.observed,
-                role: d.role.clone(),
+                role: g.roles.get(g.human).cloned().unwrap_or_default(),
+                skill: d.role.clone(),
                 plan: d.plan.clone(),
                 phase: d.phase.clone(),
                 p_ingredients: d.p.first().copied(),
@@ -471,9 +481,9 @@ macro_rules! header {
     };
 }
 
-header!(ParticipantRow: "participant", "condition", "assignment_reason", "prolific_study", "prolific_session", "consent", "stage", "created_ms", "completed_ms", "games");
+header!(ParticipantRow: "participant", "condition", "assignment_reason", "prolific_study", "prolific_session", "consent", "stage", "created_ms", "completed_ms", "games", "skipped_games", "flagged");
 header!(GameRow: "participant", "condition", "kind", "game", "round", "attempt", "log", "layout", "horizon", "human", "robot", "human_role", "status", "abort_reason", "started_ms", "ended_ms", "steps", "soups", "sparse_total", "human_output", "expert_output", "v");
 header!(StepRow: "participant", "condition", "log", "t", "human_action", "robot_action", "sparse", "human_events", "robot_events");
-header!(DecisionRow: "participant", "condition", "game", "round", "attempt", "teacher_round", "observed", "role", "plan", "phase", "p_ingredients", "p_delivery", "v");
+header!(DecisionRow: "participant", "condition", "game", "round", "attempt", "teacher_round", "observed", "role", "skill", "plan", "phase", "p_ingredients", "p_delivery", "v");
 header!(SurveyRow: "participant", "condition", "item", "answer", "at");
 header!(ErrorRow: "participant", "file", "reason");

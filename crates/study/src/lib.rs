@@ -3,7 +3,8 @@
 //!
 //! The game server (crate `server`) owns HTTP, websockets and the games themselves; this crate
 //! decides *what* each participant does next and remembers what they did. It is plain data and
-//! functions, except [`store`] (files) and [`export`] (reads files, writes CSV). Nothing here
+//! functions, except [`store`], [`secrets`] and [`service`] (files) and [`export`] (reads files,
+//! writes CSV). Nothing here
 //! reads a clock: times come in as [`Millis`] from the caller.
 //!
 //! Layout:
@@ -15,7 +16,11 @@
 //!   [`GameRequest`] it hands the server for each game.
 //! - [`observe`]: a finished game's log to the outcome the journey records (v for training rounds).
 //! - [`links`]: signed entry links and per-participant completion codes (HMAC with the study secret).
-//! - [`assign`]: the pure balanced [`Assigner`]; [`store`]: the data directory ([`StudyStore`]).
+//! - [`assign`]: the pure balanced [`Assigner`]; [`store`]: the data directory ([`StudyStore`]),
+//!   whose module doc lists every file in it.
+//! - [`service`]: the synchronous [`Service`] that owns the data directory for a server: the
+//!   journeys in memory, browser secrets ([`secrets`]), log names, outcomes; [`view`]: what the
+//!   participant's page and the admin see, as serde types.
 //! - [`export`]: the data directory to CSV tables ([`export::tables`]).
 //!
 //! **Architecture invariant:** a participant's record is the whole truth about them and is only ever
@@ -33,9 +38,12 @@ pub mod observe;
 pub mod participant;
 pub mod record;
 pub mod request;
+pub mod secrets;
+pub mod service;
 pub mod store;
 pub mod survey;
 mod validate;
+pub mod view;
 
 pub use assign::{Assigner, Pick};
 pub use config::{Condition, Config, ConfigError, DEFAULT_TOML};
@@ -46,5 +54,6 @@ pub use record::{
     Assignment, GameOutcome, GameRecord, GameResult, Millis, Slot, Stage, StudyRecord,
 };
 pub use request::GameRequest;
+pub use service::{Entered, GameEnd, Service, ServiceError};
 pub use store::{StoreError, StudyStore};
 pub use survey::{Answer, ItemKind, SurveyItem};

@@ -97,15 +97,7 @@ fn mac(secret: &str, purpose: &str, id: &str) -> String {
         .collect()
 }
 
-/// Equality whose time depends only on the lengths.
-fn ct_eq(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    let mut diff = u8::from(a.len() != b.len());
-    for (i, x) in a.iter().enumerate() {
-        diff |= x ^ b.get(i).copied().unwrap_or(!x);
-    }
-    diff == 0
-}
+use crate::secrets::ct_eq;
 
 /// The `sig` of participant `id`'s link: 32 hex digits (128 bits of HMAC-SHA256).
 pub fn sign(secret: &str, id: &str) -> String {

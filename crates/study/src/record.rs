@@ -327,4 +327,24 @@ impl StudyRecord {
     pub fn current_game(&self) -> Option<&GameRecord> {
         self.games.last().filter(|g| g.outcome.is_none())
     }
+
+    /// Games of the schedule the participant moved past without one counted attempt: every
+    /// attempt ended aborted (cut short, never started, or too little play).
+    pub fn skipped_games(&self) -> usize {
+        let mut slots: Vec<Slot> = Vec::new();
+        for g in &self.games {
+            if !slots.contains(&g.slot) {
+                slots.push(g.slot);
+            }
+        }
+        slots
+            .iter()
+            .filter(|slot| {
+                let mut tries = self.games.iter().filter(|g| g.slot == **slot).peekable();
+                tries.peek().is_some()
+                    && tries.all(|g| matches!(g.outcome, Some(GameOutcome::Aborted { .. })))
+                    && self.current_game().is_none_or(|c| c.slot != **slot)
+            })
+            .count()
+    }
 }

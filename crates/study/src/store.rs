@@ -1,10 +1,17 @@
 //! The study's data directory: one directory per participant, durable records, and the assignment log.
+//! This is the one place its layout is written down; [`crate::Service`] owns every file in it.
 //!
 //! ```text
 //! <data>/study.lock                       held (flock) while a store is open: one writer per data dir
 //! <data>/assignments.jsonl                append-only, one Assignment per line, fsynced: the truth
 //! <data>/participants/<id>/study.json     the participant's StudyRecord, replaced atomically
-//! <data>/participants/<id>/<slot>.<attempt>.jsonl   session logs, written by the server
+//! <data>/participants/<id>/access.key     the browser secret (crate::secrets); never listed or served
+//! <data>/participants/<id>/<slot>.<attempt>.jsonl   the game's session log: a hard link to (or,
+//!                                         when linking fails, a copy of) games/<game_id>.jsonl
+//! <data>/participants/<id>/.study.json.tmpN, .access.key.tmp   temp files of unfinished saves,
+//!                                         removed when the store opens
+//! <data>/games/<game_id>.jsonl            every game's log, written by the server's game task
+//!                                         (the only files here the study does not write)
 //! ```
 //!
 //! Single-writer design: one process owns a data directory (the advisory lock refuses a second

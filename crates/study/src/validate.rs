@@ -38,7 +38,25 @@ fn check_numbers(c: &Config) -> Check {
             "must be at least 1 (the first attempt)",
         );
     }
+    if !(1..=10_000).contains(&c.study.new_ids_per_ip_per_minute) {
+        return bad(
+            "study.new_ids_per_ip_per_minute",
+            format!(
+                "{}; use 1 to 10000",
+                c.study.new_ids_per_ip_per_minute
+            ),
+        );
+    }
     let t = &c.training;
+    if c.study.min_actions > c.tutorial.steps.min(t.round_steps).min(c.evaluation.steps) {
+        return bad(
+            "study.min_actions",
+            format!(
+                "{} is more than the shortest game's steps: no game could ever count",
+                c.study.min_actions
+            ),
+        );
+    }
     if !(1..=100).contains(&t.games) {
         return bad("training.games", format!("{}; use 1 to 100", t.games));
     }

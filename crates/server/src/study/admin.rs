@@ -8,15 +8,23 @@
 //! - `GET /admin/api/participants/{id}/files/{name}`: one of the listed files
 //! - `GET /admin/api/participants/{id}/live`: the running game's latest state (the page polls it)
 //! - `POST /admin/api/participants/{id}/release`: drop the id's browser secret (someone else took it)
+//! - `POST /admin/api/purge` `{"idle_minutes": 10}`: delete ids that never played (no condition, no
+//!   game started) and were idle that long, so a flood of junk entries does not stay in the list
+//! - the live view reads the running game's `watch` (`GameHandle::live`), never the log
 //! - `GET /admin/api/data.tar`: assignments, every record and log, and the exported CSV tables
 //!
-//! Paths are never taken from a request: the id must be a valid participant id that has a
-//! directory, and the file name must be one of the names the server lists in that directory.
+//! Paths are never taken from a request: the id must be a valid participant id, and the file
+//! name must be one of the names the study service lists in that participant's directory. Every
+//! file operation runs in the service, on a blocking thread.
 
 use super::auth::{self, Admin};
-use super::flow::{Study, StudyError};
+use super::flow::{now, Study, StudyError};
 use super::tar;
+use crate::game::Status;
+use ::study::view::{ConditionCount, GameStatus, Playing, RecordError, Seeds, Summary};
 use ::study::ParticipantId;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use axum::extract::{Path as UrlPath, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Redirect, Response};
@@ -40,6 +48,7 @@ pub fn routes(study: Arc<Study>) -> Router {
         .route("/admin/api/participants/{id}/files/{name}", get(file))
         .route("/admin/api/participants/{id}/live", get(live))
         .route("/admin/api/participants/{id}/release", post(release))
+        .route("/admin/api/purge", post(purge))
         .route("/admin/api/data.tar", get(data_tar))
         .with_state(study)
 }
@@ -102,48 +111,91 @@ async fn logout(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response
     Json(json!({"ok": true})).into_response()
 }
 
+/// `GET /admin/api/overview`.
+#[derive(Serialize)]
+struct Overview {
+    study: String,
+    conditions: Vec<ConditionCount>,
+    participants: Vec<Summary>,
+    errors: Vec<RecordError>,
+    games_active: usize,
+}
+
+/// A game status as the admin's JSON.
+pub(crate) fn game_status(s: &Status) -> GameStatus {
+    match s {
+        Status::Waiting => GameStatus::Waiting,
+        Status::Running { step } => GameStatus::Running { step: *step },
+        Status::Paused { step } => GameStatus::Paused { step: *step },
+        Status::Ended(e) => GameStatus::Ended {
+            reason: e.reason.clone(),
+            steps: e.steps,
+            score: e.score,
+        },
+    }
+}
+
 async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
     admin_only!(study, headers);
-    let counts = study.store.counts();
-    let conditions: Vec<Value> = study
+    let listed = study
+        .blocking(|s| {
+            let counts = s.service.store().counts();
+            let (participants, errors) = s.service.summaries(now())?;
+            Ok((counts, participants, errors))
+        })
+        .await;
+    let (counts, mut participants, errors) = match listed {
+        Ok(x) => x,
+        Err(e) => return e.into_response(),
+    };
+    let running: HashMap<ParticipantId, (String, crate::game::GameHandle)> = study
+        .running()
+        .into_iter()
+        .map(|(id, log, h)| (id, (log, h)))
+        .collect();
+    for p in &mut participants {
+        if let Some((log, h)) = running.get(&p.participant) {
+            p.playing = Some(Playing {
+                log: log.clone(),
+                game_id: h.id.clone(),
+                status: game_status(&h.status()),
+            });
+        }
+    }
+    let conditions = study
         .config
         .conditions
         .iter()
         .zip(&counts)
-        .map(|(c, n)| json!({"name": c.name, "teacher": String::from(c.teacher), "count": n}))
+        .map(|(c, n)| ConditionCount {
+            name: c.name.clone(),
+            teacher: String::from(c.teacher),
+            count: *n,
+        })
         .collect();
-    match study.summaries().await {
-        Ok((participants, errors)) => Json(json!({
-            "study": study.config.study.name,
-            "conditions": conditions,
-            "participants": participants,
-            "errors": errors,
-            "games_active": study.app.registry.active_games(),
-        }))
-        .into_response(),
-        Err(e) => e.into_response(),
-    }
+    Json(Overview {
+        study: study.config.study.name.clone(),
+        conditions,
+        participants,
+        errors,
+        games_active: study.app.registry.active_games(),
+    })
+    .into_response()
 }
 
-/// The participant's directory, if `id` is a valid id that has one.
-fn participant_dir(study: &Study, id: &str) -> Option<(ParticipantId, PathBuf)> {
-    let id = ParticipantId::new(id).ok()?;
-    let dir = study.store.participant_dir(&id);
-    dir.is_dir().then_some((id, dir))
+/// `GET /admin/api/participants/{id}`.
+#[derive(Serialize)]
+struct ParticipantDetail {
+    record: ::study::StudyRecord,
+    /// The record's 64-bit seeds as strings (the record's numbers lose digits in JavaScript).
+    seeds: Seeds,
+    files: Vec<String>,
+    resume_link: Option<String>,
 }
 
-/// The files an admin may download from a participant's directory: the record and the logs.
-fn listed_files(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
-        .filter_map(|e| e.file_name().into_string().ok())
-        .filter(|n| !n.starts_with('.') && (n == "study.json" || n.ends_with(".jsonl")))
-        .collect();
-    names.sort();
-    names
+/// A valid participant id from the URL.
+fn participant_id(id: &str) -> Option<ParticipantId> {
+    ParticipantId::new(id).ok()
 }
 
 async fn participant(
@@ -152,17 +204,21 @@ async fn participant(
     UrlPath(id): UrlPath<String>,
 ) -> Response {
     admin_only!(study, headers);
-    let Some((id, dir)) = participant_dir(&study, &id) else {
+    let Some(id) = participant_id(&id) else {
         return not_found("no such participant");
     };
-    let record = match study.record_of(&id).await {
-        Ok(Some((record, _))) => record,
-        Ok(None) => Value::Null,
-        Err(e) => return e.into_response(),
-    };
-    let resume = auth::read_secret(&dir).map(|k| format!("/study/resume?p={id}&k={k}"));
-    Json(json!({"record": record, "files": listed_files(&dir), "resume_link": resume}))
-        .into_response()
+    let pid = id.clone();
+    match study.blocking(move |s| Ok(s.service.detail(&pid, now())?)).await {
+        Ok(Some(d)) => Json(ParticipantDetail {
+            seeds: Seeds::of(&d.record),
+            resume_link: d.secret.map(|k| format!("/study/resume?p={id}&k={k}")),
+            record: d.record,
+            files: d.files,
+        })
+        .into_response(),
+        Ok(None) => not_found("no such participant"),
+        Err(e) => e.into_response(),
+    }
 }
 
 /// Releases a participant id: their secret is dropped, so the next entry with the id (the real
@@ -174,18 +230,56 @@ async fn release(
     UrlPath(id): UrlPath<String>,
 ) -> Response {
     admin_only!(study, headers);
-    let Some((id, dir)) = participant_dir(&study, &id) else {
+    let Some(id) = participant_id(&id) else {
         return not_found("no such participant");
     };
-    match std::fs::remove_file(dir.join(auth::SECRET_FILE)) {
-        Ok(()) => {
+    let pid = id.clone();
+    match study.blocking(move |s| Ok(s.service.release(&pid)?)).await {
+        Ok(true) => {
             tracing::info!(participant = %id, "participant id released by the admin");
             Json(json!({"released": true})).into_response()
         }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+        Ok(false) => {
             Json(json!({"released": false, "message": "the id holds no browser"})).into_response()
         }
-        Err(e) => StudyError::Refused(format!("releasing {id}: {e}")).into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// `POST /admin/api/purge` `{"idle_minutes": n}` (default 10).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PurgeRequest {
+    #[serde(default = "default_idle_minutes")]
+    idle_minutes: u64,
+}
+
+fn default_idle_minutes() -> u64 {
+    10
+}
+
+/// Deletes participants who never played (no condition, no game started) and were idle for
+/// `idle_minutes`: junk ids from a flood of entries, or visitors who left at the landing page.
+async fn purge(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    Json(body): Json<PurgeRequest>,
+) -> Response {
+    admin_only!(study, headers);
+    let idle_ms = body.idle_minutes.saturating_mul(60_000);
+    match study
+        .blocking(move |s| Ok(s.service.purge_unplayed(now(), idle_ms)?))
+        .await
+    {
+        Ok(ids) => {
+            study.forget(&ids);
+            tracing::info!(
+                purged = ids.len(),
+                "participants who never played purged by the admin"
+            );
+            Json(json!({"purged": ids.len(), "participants": ids})).into_response()
+        }
+        Err(e) => e.into_response(),
     }
 }
 
@@ -195,14 +289,12 @@ async fn file(
     UrlPath((id, name)): UrlPath<(String, String)>,
 ) -> Response {
     admin_only!(study, headers);
-    let Some((_, dir)) = participant_dir(&study, &id) else {
+    let Some(id) = participant_id(&id) else {
         return not_found("no such participant");
     };
-    let Some(name) = listed_files(&dir).into_iter().find(|n| *n == name) else {
-        return not_found("no such file");
-    };
-    match std::fs::read(dir.join(&name)) {
-        Ok(bytes) => {
+    let n = name.clone();
+    match study.blocking(move |s| Ok(s.service.file(&id, &n)?)).await {
+        Ok(Some(bytes)) => {
             let mime = if name.ends_with(".json") {
                 "application/json"
             } else {
@@ -210,9 +302,39 @@ async fn file(
             };
             ([(header::CONTENT_TYPE, mime)], bytes).into_response()
         }
-        Err(e) => StudyError::Refused(format!("reading {name}: {e}")).into_response(),
+        Ok(None) => not_found("no such file"),
+        Err(e) => e.into_response(),
     }
 }
+
+/// `GET /admin/api/participants/{id}/live`: the running game's latest state, from the game's
+/// own watch (nothing is read from disk).
+#[derive(Serialize)]
+struct LiveView {
+    playing: bool,
+    #[serde(flatten)]
+    game: Option<LiveGame>,
+}
+
+#[derive(Serialize)]
+struct LiveGame {
+    log: String,
+    layout: Value,
+    state: Arc<Value>,
+    tick: u32,
+    horizon: u32,
+    #[serde(serialize_with = "sessionlog::num::scalar::serialize")]
+    score: f64,
+    player: usize,
+    roles: Vec<String>,
+    title: String,
+    status: GameStatus,
+}
+
+const NOT_PLAYING: LiveView = LiveView {
+    playing: false,
+    game: None,
+};
 
 async fn live(
     State(study): State<Arc<Study>>,
@@ -220,71 +342,60 @@ async fn live(
     UrlPath(id): UrlPath<String>,
 ) -> Response {
     admin_only!(study, headers);
-    let Some((id, _)) = participant_dir(&study, &id) else {
+    let Some(id) = participant_id(&id) else {
         return not_found("no such participant");
     };
-    let running = match study.record_of(&id).await {
-        Ok(Some((_, running))) => running,
-        Ok(None) => None,
+    let Some((_, log, handle)) = study.running().into_iter().find(|(p, _, _)| *p == id) else {
+        return Json(NOT_PLAYING).into_response();
+    };
+    let found = study
+        .blocking(move |s| {
+            let Some(j) = s.service.journey(&id, now())? else {
+                return Ok(None);
+            };
+            let Some(req) = j.game_request().filter(|r| r.log == log) else {
+                return Ok(None);
+            };
+            let kitchen = s.kitchen(&req.layout)?;
+            Ok(Some((req, crate::protocol::layout_json(kitchen.layout()))))
+        })
+        .await;
+    let (req, layout) = match found {
+        Ok(Some(x)) => x,
+        Ok(None) => return Json(NOT_PLAYING).into_response(),
         Err(e) => return e.into_response(),
     };
-    let Some(log) = running else {
-        return Json(json!({"playing": false})).into_response();
-    };
-    let text = std::fs::read_to_string(study.store.log_path(&id, &log)).unwrap_or_default();
-    let parsed = match sessionlog::read(&text) {
-        Ok(l) => l,
-        Err(e) => return StudyError::Refused(format!("reading {log}: {e}")).into_response(),
-    };
-    let h = &parsed.header;
-    let layout = kitchen::Layout::parse("log", &h.layout.name, &h.layout.source)
-        .map(|l| crate::protocol::layout_json(&l))
-        .unwrap_or(Value::Null);
-    let state = parsed
-        .steps
-        .iter()
-        .rev()
-        .find_map(|s| s.state.clone())
-        .unwrap_or_else(|| h.start_state.clone());
-    let score: f64 = parsed.steps.iter().flat_map(|s| &s.sparse_r_by_agent).sum();
-    let status = study
-        .summaries()
-        .await
-        .ok()
-        .and_then(|(all, _)| {
-            all.into_iter()
-                .find(|p| p["participant"] == id.as_str())
-                .map(|p| p["playing"]["status"].clone())
-        })
-        .unwrap_or(Value::Null);
-    Json(json!({
-        "playing": true,
-        "log": log,
-        "layout": layout,
-        "state": state,
-        "tick": parsed.steps.len(),
-        "horizon": h.horizon,
-        "score": score,
-        "player": h.meta.get("human"),
-        "roles": h.meta.get("roles"),
-        "title": h.meta.get("slot"),
-        "status": status,
-    }))
+    let now = handle.live();
+    Json(LiveView {
+        playing: true,
+        game: Some(LiveGame {
+            log: req.log,
+            layout,
+            state: now.state,
+            tick: now.tick,
+            horizon: req.horizon,
+            score: now.score,
+            player: req.human,
+            roles: req.roles,
+            title: req.title,
+            status: game_status(&handle.status()),
+        }),
+    })
     .into_response()
 }
 
 async fn data_tar(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
     admin_only!(study, headers);
-    let root = study.store.root().to_path_buf();
-    let ids = match study.store.participants() {
-        Ok(ids) => ids,
-        Err(e) => return StudyError::Store(e).into_response(),
-    };
-    let built = tokio::task::spawn_blocking(move || build_tar(&root, &ids)).await;
+    let built = study
+        .blocking(|s| {
+            let root = s.service.store().root().to_path_buf();
+            let files = s.service.data_files()?;
+            build_tar(&root, &files).map_err(StudyError::Refused)
+        })
+        .await;
     let file = match built {
-        Ok(Ok(file)) => tokio::fs::File::from_std(file),
-        Ok(Err(e)) => return StudyError::Refused(e).into_response(),
-        Err(e) => return StudyError::Refused(e.to_string()).into_response(),
+        Ok(file) => tokio::fs::File::from_std(file),
+        Err(e) => return e.into_response(),
     };
     // Streamed from the (already unlinked) temp file, so a big study is not held in memory.
     let stream = futures_util::stream::unfold(file, |mut f| async move {
@@ -312,9 +423,10 @@ async fn data_tar(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
         .into_response()
 }
 
-/// The archive, in an unlinked temp file open for reading: `study-data/assignments.jsonl`,
-/// `study-data/participants/<id>/<file>`, and `study-data/tables/*.csv` from `study::export`.
-fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<std::fs::File, String> {
+
+/// The archive, in an unlinked temp file open for reading: `study-data/<file>` for every file the
+/// service lists (assignments, records, logs), and `study-data/tables/*.csv` from `study::export`.
+fn build_tar(root: &Path, files: &[(String, PathBuf)]) -> Result<std::fs::File, String> {
     use std::io::{Seek, Write};
     let mtime = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -334,23 +446,20 @@ fn build_tar(root: &Path, ids: &[ParticipantId]) -> Result<std::fs::File, String
         let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
         // A bad record or log is listed in `tables/errors.csv`; it never stops the download.
         let mut tables = ::study::export::tables(root).map_err(|e| e.to_string())?;
-        let assignments = root.join("assignments.jsonl");
-        if assignments.is_file() {
-            let data = read(&assignments)?;
-            tar::append(&mut out, "study-data/assignments.jsonl", &data, mtime).map_err(io)?;
-        }
-        for id in ids {
-            let dir = root.join("participants").join(id.as_str());
-            for name in listed_files(&dir) {
-                let path = format!("study-data/participants/{id}/{name}");
-                match std::fs::read(dir.join(&name)) {
-                    Ok(data) => tar::append(&mut out, &path, &data, mtime).map_err(io)?,
-                    Err(e) => tables.errors.push(::study::export::ErrorRow {
-                        participant: id.to_string(),
-                        file: format!("participants/{id}/{name}"),
-                        reason: format!("not archived: {e}"),
-                    }),
+        for (rel, path) in files {
+            match std::fs::read(path) {
+                Ok(data) => {
+                    tar::append(&mut out, &format!("study-data/{rel}"), &data, mtime).map_err(io)?
                 }
+                Err(e) => tables.errors.push(::study::export::ErrorRow {
+                    participant: rel
+                        .strip_prefix("participants/")
+                        .and_then(|r| r.split('/').next())
+                        .unwrap_or("")
+                        .to_string(),
+                    file: rel.clone(),
+                    reason: format!("not archived: {e}"),
+                }),
             }
         }
         let csv_dir = scratch.join("tables");

@@ -2,7 +2,7 @@
 //!
 //! A participant id is not a secret (it is in the recruiter's link, and Prolific ids are visible to
 //! the researchers), so it never authenticates anyone. On a participant's first entry the server
-//! draws a 128-bit secret, stores it in `<participant dir>/access.key` and sets the cookie
+//! draws a 128-bit secret, has the study service store it (`access.key`, see `study::secrets`) and sets the cookie
 //! `coach_study=<id>.<secret>` (HttpOnly, SameSite=Lax). Every participant request must carry it;
 //! entering again with the same id from another browser is refused unless the cookie matches (the
 //! admin pages offer a resume link that sets it, for a participant who changed device). The game
@@ -14,55 +14,17 @@
 
 use axum::http::HeaderMap;
 use std::collections::HashSet;
-use std::io::Write;
-use std::path::Path;
 use std::sync::Mutex;
 
 /// The participant cookie's name.
 pub const PARTICIPANT_COOKIE: &str = "coach_study";
 /// The admin session cookie's name.
 pub const ADMIN_COOKIE: &str = "coach_admin";
-/// The file holding a participant's secret (never listed or served).
-pub const SECRET_FILE: &str = "access.key";
-
-/// Equality whose time depends only on the lengths, not on where the strings differ.
-pub fn ct_eq(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    let mut diff = u8::from(a.len() != b.len());
-    for (i, x) in a.iter().enumerate() {
-        diff |= x ^ b.get(i).copied().unwrap_or(!x);
-    }
-    diff == 0
-}
+pub use ::study::secrets::ct_eq;
 
 /// 32 hex digits from the OS-seeded CSPRNG.
 pub fn random_secret() -> String {
     format!("{:032x}", rand::random::<u128>())
-}
-
-/// The participant's stored secret, if there is one.
-pub fn read_secret(dir: &Path) -> Option<String> {
-    let s = std::fs::read_to_string(dir.join(SECRET_FILE)).ok()?;
-    let s = s.trim();
-    (!s.is_empty()).then(|| s.to_string())
-}
-
-/// Writes a fresh secret for the participant (replacing none: the caller checked there is none).
-pub fn write_secret(dir: &Path) -> std::io::Result<String> {
-    std::fs::create_dir_all(dir)?;
-    let secret = random_secret();
-    let tmp = dir.join(format!(".{SECRET_FILE}.tmp"));
-    let written = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(secret.as_bytes())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, dir.join(SECRET_FILE))
-    })();
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    Ok(secret)
 }
 
 /// The value of cookie `name` in the request.
@@ -190,16 +152,6 @@ impl Admin {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn ct_eq_compares_whole_strings() {
-        assert!(ct_eq("abc", "abc"));
-        assert!(!ct_eq("abc", "abd"));
-        assert!(!ct_eq("abc", "ab"));
-        assert!(!ct_eq("ab", "abc"));
-        assert!(!ct_eq("", "a"));
-        assert!(ct_eq("", ""));
-    }
 
     #[test]
     fn cookies_are_found_by_name() {

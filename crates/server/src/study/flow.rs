@@ -1,29 +1,25 @@
-//! The participant's journey on the server: one [`Journey`] per participant behind its own lock,
-//! games spawned from the journey's [`GameRequest`]s, and each game's log turned into its outcome.
+//! The participant's journey on the server: a thin adapter from HTTP handlers to the synchronous
+//! [`::study::Service`], which owns the data directory. Every call into the service runs on a
+//! blocking thread (`spawn_blocking`): it reads and fsyncs files, and may wait for the same
+//! participant's other request. No lock is held across a file operation on an async worker: the
+//! maps here are locked only to look up an entry, and the per-participant async lock only orders
+//! one participant's requests (play, settle) while the service does the I/O elsewhere.
 //!
-//! Every change goes through the same steps under the participant's lock: apply the event to the
-//! journey, save the record (atomically, `study::StudyStore::save`), then answer. A game is spawned
-//! only when the participant's page asks for it (`play`); its log is written under `<data>/games/`
-//! by the game task and hard-linked into the participant's directory under the journey's log name
-//! at spawn, so both names see every line as it is written. When the game ends a watcher task reads
-//! the log, computes the outcome (v for training rounds, through `study::game_outcome`) and
-//! advances the journey; a page asking for its game before the watcher got there does the same
-//! work itself (it is idempotent), so a participant never sees a finished game offered again.
+//! Games (`games` module): spawned when the participant's page asks (`play`); a watcher task
+//! records the end through the service, and a page asking before the watcher got there does the
+//! same (it is idempotent), so a participant never sees a finished game offered again.
 
 use super::auth;
+use super::throttle::Throttle;
 use crate::app::App;
-use crate::game::{GameHandle, Status};
-use crate::spec::GameSpec;
-use ::study::{
-    Entry, Event, GameOutcome, GameRequest, Journey, Millis, ParticipantId, Stage, StudyStore,
-};
+use crate::game::GameHandle;
+use ::study::view::ParticipantView;
+use ::study::{Entry, Event, Millis, ParticipantId, Service, ServiceError};
 use kitchen::Kitchen;
-use serde_json::{json, Value};
 use std::collections::HashMap;
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
-use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::net::IpAddr;
+use std::sync::atomic::AtomicUsize;
+use std::sync::{Arc, Mutex, MutexGuard};
 use teaching::ReferenceCache;
 use tokio::sync::{Mutex as AsyncMutex, Notify};
 
@@ -46,6 +42,9 @@ pub enum StudyError {
     /// The study needs signed links and this one's `sig` is missing or wrong.
     #[error("this study link is not valid: open the exact link you were given, or contact the researchers")]
     BadLink,
+    /// Too many new participant ids from this address (`study.new_ids_per_ip_per_minute`).
+    #[error("too many new participants from your network in the last minute; please wait a minute and try again")]
+    Throttled,
     /// The event is not one a page may send, or not now.
     #[error("{0}")]
     Refused(String),
@@ -60,18 +59,30 @@ pub enum StudyError {
     Game(String),
 }
 
-/// The game spawned for the participant's current game record.
-struct Running {
-    log: String,
-    handle: GameHandle,
+impl From<ServiceError> for StudyError {
+    fn from(e: ServiceError) -> Self {
+        match e {
+            ServiceError::InUse => StudyError::InUse,
+            ServiceError::Unknown => StudyError::NoSession,
+            ServiceError::Refused(m) => StudyError::Refused(m),
+            ServiceError::Journey(j) => StudyError::Journey(j),
+            ServiceError::Store(s) => StudyError::Store(s),
+        }
+    }
 }
 
-/// One participant in memory.
-struct Live {
-    journey: Journey,
+/// The game spawned for the participant's current game record.
+pub(crate) struct Running {
+    pub(crate) log: String,
+    pub(crate) handle: GameHandle,
+}
+
+/// What the server keeps per participant beside the service's journey.
+#[derive(Default)]
+pub(crate) struct Live {
     /// The registry session their games are played in (made on first `play`).
-    token: Option<String>,
-    game: Option<Running>,
+    pub(crate) token: Option<String>,
+    pub(crate) game: Option<Running>,
 }
 
 /// The study layer's shared state.
@@ -80,25 +91,16 @@ pub struct Study {
     pub app: Arc<App>,
     /// The study file.
     pub config: Arc<::study::Config>,
-    /// The study's data directory.
-    pub store: Arc<StudyStore>,
+    /// The study's data directory and journeys (call it on a blocking thread).
+    pub service: Arc<Service>,
     pub(crate) admin: auth::Admin,
+    /// Compiled layouts; locked only on blocking threads (compiling reads files).
     kitchens: Mutex<HashMap<String, Arc<Kitchen>>>,
-    cache: Arc<ReferenceCache>,
+    pub(crate) cache: Arc<ReferenceCache>,
     live: Mutex<HashMap<ParticipantId, Arc<AsyncMutex<Live>>>>,
-    entering: AsyncMutex<()>,
-    watchers: AtomicUsize,
-    watchers_done: Notify,
-}
-
-/// Runs a store write (it fsyncs) without holding up the worker's other tasks, game ticks among
-/// them: on a multi-thread runtime the worker hands its queue to another thread meanwhile.
-fn durable<T>(f: impl FnOnce() -> T) -> T {
-    use tokio::runtime::{Handle, RuntimeFlavor};
-    match Handle::try_current().map(|h| h.runtime_flavor()) {
-        Ok(RuntimeFlavor::MultiThread) => tokio::task::block_in_place(f),
-        _ => f(),
-    }
+    throttle: Throttle,
+    pub(crate) watchers: AtomicUsize,
+    pub(crate) watchers_done: Notify,
 }
 
 /// Wall clock in whole milliseconds (the study records' clock).
@@ -106,12 +108,19 @@ pub(crate) fn now() -> Millis {
     crate::protocol::now_ms() as Millis
 }
 
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
 impl Study {
-    /// The study layer over `app`, with its data in `store`; `admin_token` enables `/admin`.
-    pub fn new(app: Arc<App>, store: StudyStore, admin_token: Option<String>) -> Arc<Study> {
+    /// The study layer over `app`, with its data directory in `service`; `admin_token` enables
+    /// `/admin`.
+    pub fn new(app: Arc<App>, service: Service, admin_token: Option<String>) -> Arc<Study> {
+        let config = Arc::clone(service.config());
         Arc::new(Study {
-            config: Arc::clone(store.config()),
-            store: Arc::new(store),
+            throttle: Throttle::per_minute(config.study.new_ids_per_ip_per_minute),
+            config,
+            service: Arc::new(service),
             app,
             admin: auth::Admin::new(admin_token),
             kitchens: Mutex::new(HashMap::new()),
@@ -120,7 +129,6 @@ impl Study {
                 crate::spec::ServerFiles,
             ))),
             live: Mutex::new(HashMap::new()),
-            entering: AsyncMutex::new(()),
             watchers: AtomicUsize::new(0),
             watchers_done: Notify::new(),
         })
@@ -135,45 +143,59 @@ impl Study {
     pub async fn settled(&self) {
         loop {
             let notified = self.watchers_done.notified();
-            if self.watchers.load(SeqCst) == 0 {
+            if self.watchers.load(std::sync::atomic::Ordering::SeqCst) == 0 {
                 return;
             }
             notified.await;
         }
     }
 
-    fn live_map(&self) -> std::sync::MutexGuard<'_, HashMap<ParticipantId, Arc<AsyncMutex<Live>>>> {
-        self.live.lock().unwrap_or_else(|p| p.into_inner())
+    /// Runs `f` with the service on a blocking thread.
+    pub(crate) async fn blocking<T: Send + 'static>(
+        self: &Arc<Self>,
+        f: impl FnOnce(&Study) -> Result<T, StudyError> + Send + 'static,
+    ) -> Result<T, StudyError> {
+        let me = Arc::clone(self);
+        tokio::task::spawn_blocking(move || f(&me))
+            .await
+            .map_err(|e| StudyError::Refused(format!("the study's worker failed: {e}")))?
     }
 
-    /// The participant's in-memory slot, loading their record on first use. A record whose game was
-    /// started by an earlier server process is resumed with `interrupted` (that game is over).
-    fn slot(&self, id: &ParticipantId) -> Result<Option<Arc<AsyncMutex<Live>>>, StudyError> {
-        let mut map = self.live_map();
-        if let Some(s) = map.get(id) {
-            return Ok(Some(Arc::clone(s)));
-        }
-        let Some(mut journey) = self.store.load(id)? else {
-            return Ok(None);
-        };
-        let before = journey.record().clone();
-        journey.interrupted(now())?;
-        if *journey.record() != before {
-            durable(|| self.store.save(&journey))?;
-        }
-        let slot = Arc::new(AsyncMutex::new(Live {
-            journey,
-            token: None,
-            game: None,
-        }));
-        map.insert(id.clone(), Arc::clone(&slot));
-        Ok(Some(slot))
+    /// The participant's server-side slot (made on first use; no I/O).
+    pub(crate) fn live_slot(&self, id: &ParticipantId) -> Arc<AsyncMutex<Live>> {
+        Arc::clone(lock(&self.live).entry(id.clone()).or_default())
     }
 
-    /// A participant arriving with the entry URL's parameters. Returns their id and, for a first
-    /// visit, the secret to set as their cookie. `secret` is the one their browser sent, if any.
+    /// Forgets the server-side slots of `ids` (after a purge).
+    pub(crate) fn forget(&self, ids: &[ParticipantId]) {
+        let mut map = lock(&self.live);
+        for id in ids {
+            map.remove(id);
+        }
+    }
+
+    /// The running game of every participant that has one: (participant, log, handle).
+    pub(crate) fn running(&self) -> Vec<(ParticipantId, String, GameHandle)> {
+        let slots: Vec<_> = lock(&self.live)
+            .iter()
+            .map(|(id, s)| (id.clone(), Arc::clone(s)))
+            .collect();
+        slots
+            .into_iter()
+            .filter_map(|(id, s)| {
+                // A slot busy with a request is skipped this time; the page polls again.
+                let live = s.try_lock().ok()?;
+                let r = live.game.as_ref()?;
+                Some((id, r.log.clone(), r.handle.clone()))
+            })
+            .collect()
+    }
+
+    /// A participant arriving from `ip` with the entry URL's parameters. Returns their id and, for
+    /// a first visit, the secret to set as their cookie. `secret` is the one their browser sent.
     pub async fn enter(
-        &self,
+        self: &Arc<Self>,
+        ip: Option<IpAddr>,
         params: &[(String, String)],
         secret: Option<&str>,
     ) -> Result<(ParticipantId, Option<String>), StudyError> {
@@ -193,65 +215,52 @@ impl Study {
                 return Err(StudyError::BadLink);
             }
         }
-        let _guard = self.entering.lock().await;
-        let dir = self.store.participant_dir(&id);
-        let known = self.slot(&id)?.is_some();
-        if known {
-            match auth::read_secret(&dir) {
-                Some(stored) if secret.is_some_and(|s| auth::ct_eq(s, &stored)) => {
-                    return Ok((id, None))
+        let presented = secret.map(str::to_string);
+        let fresh = auth::random_secret();
+        let issued = fresh.clone();
+        let entered = self
+            .blocking(move |s| {
+                // Only a new id spends the address's budget; known ids are answered as before.
+                if let Some(ip) = ip {
+                    let known = s.service.store().participant_dir(&entry.participant).is_dir();
+                    if !known && !s.throttle.allow(ip, std::time::Instant::now()) {
+                        return Err(StudyError::Throttled);
+                    }
                 }
-                Some(_) => return Err(StudyError::InUse),
-                None => {} // the record was saved but the secret never written: a crash; issue one
-            }
-        } else {
-            let journey = durable(|| self.store.enter(&entry, now()))?;
-            self.live_map().insert(
-                id.clone(),
-                Arc::new(AsyncMutex::new(Live {
-                    journey,
-                    token: None,
-                    game: None,
-                })),
-            );
-        }
-        let fresh = auth::write_secret(&dir).map_err(|e| {
-            StudyError::Store(::study::StoreError::Io {
-                path: dir.clone(),
-                source: e,
+                Ok(s
+                    .service
+                    .enter(&entry, presented.as_deref(), &fresh, now())?)
             })
-        })?;
-        Ok((id, Some(fresh)))
+            .await?;
+        Ok((entered.id, entered.issued.then_some(issued)))
     }
 
     /// The participant a cookie value (`<id>.<secret>`) names, if the secret matches.
-    pub fn authenticate(&self, cookie: Option<&str>) -> Result<ParticipantId, StudyError> {
+    pub async fn authenticate(
+        self: &Arc<Self>,
+        cookie: Option<&str>,
+    ) -> Result<ParticipantId, StudyError> {
         let (id, secret) = cookie
             .and_then(|c| c.split_once('.'))
             .ok_or(StudyError::NoSession)?;
         let id = ParticipantId::new(id).map_err(|_| StudyError::NoSession)?;
-        let stored =
-            auth::read_secret(&self.store.participant_dir(&id)).ok_or(StudyError::NoSession)?;
-        if auth::ct_eq(secret, &stored) {
-            Ok(id)
-        } else {
-            Err(StudyError::NoSession)
-        }
-    }
-
-    async fn locked(
-        &self,
-        id: &ParticipantId,
-    ) -> Result<tokio::sync::OwnedMutexGuard<Live>, StudyError> {
-        let slot = self.slot(id)?.ok_or(StudyError::NoSession)?;
-        Ok(slot.lock_owned().await)
+        let secret = secret.to_string();
+        self.blocking(move |s| {
+            if s.service.authenticate(&id, &secret) {
+                Ok(id)
+            } else {
+                Err(StudyError::NoSession)
+            }
+        })
+        .await
     }
 
     /// What the participant's page shows now.
-    pub async fn state(self: &Arc<Self>, id: &ParticipantId) -> Result<Value, StudyError> {
-        let mut live = self.locked(id).await?;
-        self.settle(&mut live).await?;
-        Ok(self.view(&live))
+    pub async fn state(self: &Arc<Self>, id: &ParticipantId) -> Result<ParticipantView, StudyError> {
+        let slot = self.live_slot(id);
+        let mut live = slot.lock().await;
+        self.settle(&mut live, id).await?;
+        self.view(&live, id).await
     }
 
     /// Applies a page's event (begin, consent, instructions-done, survey-submitted).
@@ -259,102 +268,43 @@ impl Study {
         self: &Arc<Self>,
         id: &ParticipantId,
         event: Event,
-    ) -> Result<Value, StudyError> {
-        let mut live = self.locked(id).await?;
-        self.settle(&mut live).await?;
-        let at = now();
-        match &event {
-            Event::GameStarted { .. } | Event::GameEnded { .. } => {
-                return Err(StudyError::Refused(format!(
-                    "{} is the server's event, not the page's",
-                    event.name()
-                )))
-            }
-            Event::Consent { agreed: true } if *live.journey.stage() == Stage::Consent => {
-                // Assignment (append + fsync to the assignment log) happens before consent is recorded.
-                durable(|| self.store.assign(&mut live.journey, at))?;
-            }
-            _ => {}
-        }
-        live.journey.advance(event, at)?;
-        durable(|| self.store.save(&live.journey))?;
-        Ok(self.view(&live))
-    }
-
-    /// Starts (or finds) the current game; returns the token and game id for the play page.
-    pub async fn play(self: &Arc<Self>, id: &ParticipantId) -> Result<Value, StudyError> {
-        let mut live = self.locked(id).await?;
-        self.settle(&mut live).await?;
-        let Some(req) = live.journey.game_request() else {
-            return Err(StudyError::Refused(format!(
-                "there is no game at stage {}",
-                live.journey.stage().name()
-            )));
-        };
-        if let Some(r) = &live.game {
-            if r.log == req.log {
-                let token = live.token.clone().unwrap_or_default();
-                return Ok(json!({"token": token, "game_id": r.handle.id, "log": r.log}));
-            }
-        }
-        let token = match &live.token {
-            Some(t) if self.app.registry.session(t).await.is_some() => t.clone(),
-            _ => {
-                let label = format!("{STUDY_LABEL}{id}");
-                let t = self
-                    .app
-                    .registry
-                    .create_reserved_session(label)
-                    .map_err(|e| StudyError::Game(e.to_string()))?;
-                live.token = Some(t.clone());
-                t
-            }
-        };
-        let spec = self.spec_for(&req)?;
-        let handle = self
-            .app
-            .registry
-            .assign(&token, spec)
-            .await
-            .map_err(|e| StudyError::Game(e.to_string()))?;
-        self.link_log(id, &handle.id, &req.log);
-        live.journey.advance(
-            Event::GameStarted {
-                log: req.log.clone(),
-            },
-            now(),
-        )?;
-        durable(|| self.store.save(&live.journey))?;
-        live.game = Some(Running {
-            log: req.log.clone(),
-            handle: handle.clone(),
-        });
-        self.watch(id.clone(), req.log.clone(), handle.clone());
-        Ok(json!({"token": token, "game_id": handle.id, "log": req.log}))
-    }
-
-    /// The game server's spec for a study game: the study's layout, robot, seed, roles and meta.
-    fn spec_for(&self, req: &GameRequest) -> Result<GameSpec, StudyError> {
-        let kitchen = self.kitchen(&req.layout)?;
-        Ok(GameSpec {
-            kitchen,
-            horizon: req.horizon,
-            tick: Duration::from_millis(req.tick_ms),
-            human: req.human,
-            robots: req.robots(),
-            seed: Some(req.seed),
-            // Every state in the log: the admin's live view and the export's steps table read them.
-            state_every: 1,
-            grace: self.app.config.net.grace(),
-            start_timeout: self.app.config.net.start_timeout(),
-            roles: Some(req.roles_json()),
-            meta: req.meta.clone(),
+    ) -> Result<ParticipantView, StudyError> {
+        let slot = self.live_slot(id);
+        let mut live = slot.lock().await;
+        self.settle(&mut live, id).await?;
+        let pid = id.clone();
+        let running = live.game.is_some();
+        self.blocking(move |s| {
+            let j = s.service.advance(&pid, event, now())?;
+            Ok(ParticipantView::of(&j, running && j.game_request().is_some()))
         })
+        .await
     }
 
-    /// The compiled layout `name`, compiled once per server.
+    /// The page's view of the participant, with whether their current game is running.
+    pub(crate) async fn view(
+        self: &Arc<Self>,
+        live: &Live,
+        id: &ParticipantId,
+    ) -> Result<ParticipantView, StudyError> {
+        let pid = id.clone();
+        let running_log = live.game.as_ref().map(|g| g.log.clone());
+        self.blocking(move |s| {
+            let j = s
+                .service
+                .journey(&pid, now())?
+                .ok_or(StudyError::NoSession)?;
+            let running = j
+                .game_request()
+                .is_some_and(|r| running_log.as_deref() == Some(r.log.as_str()));
+            Ok(ParticipantView::of(&j, running))
+        })
+        .await
+    }
+
+    /// The compiled layout `name`, compiled once per server. Blocking threads only.
     pub(crate) fn kitchen(&self, name: &str) -> Result<Arc<Kitchen>, StudyError> {
-        let mut k = self.kitchens.lock().unwrap_or_else(|p| p.into_inner());
+        let mut k = lock(&self.kitchens);
         if let Some(kitchen) = k.get(name) {
             return Ok(Arc::clone(kitchen));
         }
@@ -366,255 +316,5 @@ impl Study {
         );
         k.insert(name.to_string(), Arc::clone(&kitchen));
         Ok(kitchen)
-    }
-
-    fn games_log(&self, game_id: &str) -> PathBuf {
-        self.app
-            .registry
-            .env()
-            .games_dir
-            .join(format!("{game_id}.jsonl"))
-    }
-
-    /// Makes the participant's `<log>` name for the game's log (a hard link: same file, two names).
-    fn link_log(&self, id: &ParticipantId, game_id: &str, log: &str) {
-        let target = self.store.log_path(id, log);
-        // A leftover from a crash between spawning and saving; its lines live on under games/.
-        let _ = std::fs::remove_file(&target);
-        if let Err(e) = std::fs::hard_link(self.games_log(game_id), &target) {
-            tracing::warn!(
-                "cannot link {}: {e}; the log is copied when the game ends",
-                target.display()
-            );
-        }
-    }
-
-    /// Records the game's end once it has ended.
-    fn watch(self: &Arc<Self>, id: ParticipantId, log: String, handle: GameHandle) {
-        self.watchers.fetch_add(1, SeqCst);
-        let study = Arc::clone(self);
-        tokio::spawn(async move {
-            handle.ended().await;
-            match study.locked(&id).await {
-                Ok(mut live) => {
-                    if let Err(e) = study.settle(&mut live).await {
-                        tracing::error!(participant = %id, log, "recording the game's end: {e}");
-                    }
-                }
-                Err(e) => tracing::error!(participant = %id, "recording the game's end: {e}"),
-            }
-            study.watchers.fetch_sub(1, SeqCst);
-            study.watchers_done.notify_waiters();
-        });
-    }
-
-    /// If the participant's game has ended, reads its log and advances the journey past it.
-    async fn settle(&self, live: &mut Live) -> Result<(), StudyError> {
-        let Some(r) = &live.game else {
-            return Ok(());
-        };
-        if !matches!(r.handle.status(), Status::Ended(_)) {
-            return Ok(());
-        }
-        let (log, game_id) = (r.log.clone(), r.handle.id.clone());
-        let handle = r.handle.clone();
-        live.game = None;
-        let Some(req) = live.journey.game_request().filter(|q| q.log == log) else {
-            return Ok(()); // already recorded
-        };
-        let id = live.journey.record().participant.clone();
-        let path = self.store.log_path(&id, &log);
-        if !path.exists() {
-            std::fs::copy(self.games_log(&game_id), &path).map_err(|e| {
-                StudyError::Store(::study::StoreError::Io {
-                    path: path.clone(),
-                    source: e,
-                })
-            })?;
-        }
-        let kitchen = self.kitchen(&req.layout)?;
-        let ending = handle.ended().await;
-        let outcome = if ending.steps == 0 && ending.reason != "horizon" {
-            // Left before `start` (or the game could not run): not an attempt at playing.
-            GameOutcome::Aborted {
-                reason: format!("{}{}", ::study::record::NOT_STARTED, ending.reason),
-            }
-        } else {
-            self.outcome(path, req, kitchen).await
-        };
-        let at = now();
-        let ended = |outcome| Event::GameEnded {
-            log: log.clone(),
-            outcome,
-        };
-        if let Err(e) = live.journey.advance(ended(outcome), at) {
-            // A finished round without a usable v cannot teach: record it as cut short instead.
-            tracing::error!(participant = %id, log, "game outcome refused: {e}");
-            live.journey.advance(
-                ended(GameOutcome::Aborted {
-                    reason: format!("outcome refused: {e}"),
-                }),
-                at,
-            )?;
-        }
-        durable(|| self.store.save(&live.journey))?;
-        Ok(())
-    }
-
-    /// The game's outcome from its log (off the async workers: reference games may be simulated).
-    async fn outcome(&self, path: PathBuf, req: GameRequest, kitchen: Arc<Kitchen>) -> GameOutcome {
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) => {
-                return GameOutcome::Aborted {
-                    reason: format!("log unreadable: {e}"),
-                }
-            }
-        };
-        let log = match sessionlog::read(&text) {
-            Ok(l) => l,
-            Err(e) => {
-                return GameOutcome::Aborted {
-                    reason: format!("log unreadable: {e}"),
-                }
-            }
-        };
-        let seeds = teaching::round::REFERENCE_SEEDS;
-        let cache = Arc::clone(&self.cache);
-        let result = tokio::task::spawn_blocking(move || {
-            ::study::game_outcome(&log, &req, &kitchen, &cache, seeds).map_err(|e| e.to_string())
-        })
-        .await
-        .unwrap_or_else(|e| Err(format!("panicked: {e}")));
-        result.unwrap_or_else(|e| GameOutcome::Aborted {
-            reason: format!("outcome: {e}"),
-        })
-    }
-
-    /// The page's view of a participant: stage, the current game's title and roles, the survey,
-    /// the completion. The condition's name is not shown (participants are blind to it).
-    fn view(&self, live: &Live) -> Value {
-        let j = &live.journey;
-        let r = j.record();
-        let stage = j.stage();
-        let mut v = json!({
-            "participant": r.participant.as_str(),
-            "stage": stage.name(),
-            "detail": stage,
-            "progress": progress(&self.config, r),
-        });
-        if let Some(req) = j.game_request() {
-            v["game"] = json!({
-                "title": req.title,
-                "instruction": req.instruction,
-                "roles": req.roles,
-                "you": req.human,
-                "kind": req.slot.kind(),
-                "attempt": req.attempt,
-                "steps": req.horizon,
-                "running": live.game.as_ref().is_some_and(|g| g.log == req.log),
-            });
-        }
-        if *stage == Stage::Survey {
-            v["survey"] = json!(self.config.survey);
-        }
-        if let Some(c) = j.completion() {
-            v["completion"] = json!({"code": c.code, "redirect_url": c.redirect_url});
-        }
-        v["played"] = r
-            .games
-            .iter()
-            .filter_map(|g| match &g.outcome {
-                Some(GameOutcome::Finished(res)) => Some(json!({
-                    "slot": g.slot.name(), "soups": res.soups, "score": res.sparse_total,
-                })),
-                _ => None,
-            })
-            .collect();
-        v
-    }
-
-    /// Every known participant's summary, for the admin pages, and the participants whose record
-    /// could not be loaded (`{"participant", "file", "reason"}`): one bad record hides only itself.
-    pub(crate) async fn summaries(&self) -> Result<(Vec<Value>, Vec<Value>), StudyError> {
-        let mut out = Vec::new();
-        let mut errors = Vec::new();
-        for id in self.store.participants()? {
-            let slot = match self.slot(&id) {
-                Ok(Some(slot)) => slot,
-                Ok(None) => continue,
-                Err(e) => {
-                    errors.push(json!({
-                        "participant": id.as_str(),
-                        "file": format!("participants/{id}/study.json"),
-                        "reason": record_reason(&e),
-                    }));
-                    continue;
-                }
-            };
-            let live = slot.lock().await;
-            let r = live.journey.record();
-            out.push(json!({
-                "participant": id.as_str(),
-                "stage": live.journey.stage().name(),
-                "detail": live.journey.stage(),
-                "condition": r.condition.as_ref().map(|a| a.condition.clone()),
-                "games_done": r.games.iter().filter(|g| g.outcome.is_some()).count(),
-                "created_ms": r.created_ms,
-                "last_ms": r.stage_times.last().map(|s| s.at),
-                "playing": live.game.as_ref().map(|g| json!({
-                    "log": g.log, "game_id": g.handle.id, "status": status_json(&g.handle.status()),
-                })),
-            }));
-        }
-        Ok((out, errors))
-    }
-
-    /// The participant's record and the log name of their running game, for the admin pages.
-    pub(crate) async fn record_of(
-        &self,
-        id: &ParticipantId,
-    ) -> Result<Option<(Value, Option<String>)>, StudyError> {
-        let Some(slot) = self.slot(id)? else {
-            return Ok(None);
-        };
-        let live = slot.lock().await;
-        let record = serde_json::to_value(live.journey.record()).unwrap_or(Value::Null);
-        Ok(Some((record, live.game.as_ref().map(|g| g.log.clone()))))
-    }
-}
-
-/// Why a participant's record could not be loaded, without the server's path to it.
-fn record_reason(e: &StudyError) -> String {
-    match e {
-        StudyError::Store(::study::StoreError::Record { reason, .. }) => reason.clone(),
-        StudyError::Store(::study::StoreError::Io { source, .. }) => source.to_string(),
-        other => other.to_string(),
-    }
-}
-
-/// Games finished and games in the whole schedule (first attempts), for a progress bar.
-fn progress(config: &::study::Config, r: &::study::StudyRecord) -> Value {
-    let total =
-        u32::from(config.tutorial.enabled) + config.training_rounds() + config.evaluation.games;
-    let done = r
-        .games
-        .iter()
-        .filter(|g| g.outcome.is_some())
-        .map(|g| g.slot)
-        .collect::<std::collections::HashSet<_>>()
-        .len();
-    json!({"done": done, "total": total})
-}
-
-/// A game status as JSON.
-pub(crate) fn status_json(s: &Status) -> Value {
-    match s {
-        Status::Waiting => json!({"state": "waiting"}),
-        Status::Running { step } => json!({"state": "running", "step": step}),
-        Status::Paused { step } => json!({"state": "paused", "step": step}),
-        Status::Ended(e) => {
-            json!({"state": "ended", "reason": e.reason, "steps": e.steps, "score": e.score})
-        }
     }
 }

@@ -2,10 +2,13 @@
 //! instructions, the games, the survey, the completion code), the admin pages, and the glue from
 //! the `study` crate's [`GameRequest`](::study::GameRequest)s to this crate's games.
 //!
-//! The `study` crate decides what a participant does next and keeps their record; this module owns
-//! only what needs HTTP and tasks: cookies, the per-participant locks, spawning and watching games.
+//! The `study` crate decides what a participant does next and owns the data directory
+//! (`study::Service`); this module owns only what needs HTTP and tasks: cookies, the entry
+//! throttle, ordering one participant's requests, spawning and watching games.
 //!
-//! - [`flow`]: [`Study`], one journey per participant behind a lock, games in and outcomes out.
+//! - [`flow`]: [`Study`], the adapter that calls the service on blocking threads.
+//! - `games`: spawning a study game, watching its end.
+//! - `throttle`: the per-address budget of new participant ids.
 //! - [`routes`]: the participant's JSON endpoints; [`admin`]: the admin's.
 //! - `auth`: participant secrets and the admin token (who may see what; read it first).
 //! - `tar`: the admin's data download.
@@ -17,10 +20,13 @@
 pub mod admin;
 mod auth;
 pub mod flow;
+mod games;
 pub mod routes;
 mod tar;
+mod throttle;
 
 pub use flow::{Study, StudyError};
+pub use games::PlayTicket;
 
 use crate::app::{router, start, App, RunningServer, StartError, WebRoot};
 use crate::config::{Config, ConfigError};
@@ -139,8 +145,17 @@ pub async fn start_study(
         .check_secret(secret.as_deref())
         .map_err(|e| ConfigError::invalid("links.secret", e))?;
     study.links.secret = secret.unwrap_or_default();
-    let store = ::study::StudyStore::open(data, Arc::new(study))?;
-    let study = Study::new(Arc::clone(&app), store, token);
+    // Opening reads the assignment log and cleans temp files: not on an async worker.
+    let config = Arc::new(study);
+    let service = tokio::task::spawn_blocking(move || ::study::Service::open(data, config))
+        .await
+        .map_err(|e| {
+            ::study::StoreError::Io {
+                path: std::path::PathBuf::from("<data>"),
+                source: std::io::Error::other(e.to_string()),
+            }
+        })??;
+    let study = Study::new(Arc::clone(&app), service, token);
     let routes = study_router(Arc::clone(&study), web);
     let server = start(app, routes, addr)
         .await

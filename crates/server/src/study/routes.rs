@@ -2,7 +2,8 @@
 //! all they talk to, and every one but `enter` needs the participant cookie (see `auth`).
 //!
 //! - `GET /` → `/study/` (keeping the query string: the entry link's ids)
-//! - `POST /study/api/enter` `{"participant": ..}` or Prolific's `PROLIFIC_PID`, `STUDY_ID`, `SESSION_ID`
+//! - `POST /study/api/enter` `{"participant": ..}` or Prolific's `PROLIFIC_PID`, `STUDY_ID`, `SESSION_ID`;
+//!   a new id spends one of the address's `study.new_ids_per_ip_per_minute` (429 `throttled` past it)
 //! - `GET /study/api/state`: stage, current game, survey items, completion
 //! - `POST /study/api/advance` a `study::Event`: `begin`, `consent` `{agreed}`, `instructions-done`,
 //!   `survey-submitted` `{answers}`
@@ -11,13 +12,16 @@
 
 use super::auth;
 use super::flow::{Study, StudyError};
-use axum::extract::{Query, RawQuery, State};
+use super::games::PlayTicket;
+use ::study::view::ParticipantView;
+use axum::extract::{ConnectInfo, Query, RawQuery, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde_json::{json, Value};
 use std::collections::HashMap;
+use std::net::SocketAddr;
 use std::sync::Arc;
 
 /// The participant routes.
@@ -39,6 +43,7 @@ impl IntoResponse for StudyError {
             StudyError::InUse => (StatusCode::CONFLICT, "id_in_use"),
             StudyError::NoSession => (StatusCode::UNAUTHORIZED, "no_session"),
             StudyError::BadLink => (StatusCode::FORBIDDEN, "bad_link"),
+            StudyError::Throttled => (StatusCode::TOO_MANY_REQUESTS, "throttled"),
             StudyError::Refused(_) | StudyError::Journey(_) => (StatusCode::CONFLICT, "refused"),
             StudyError::Store(_) => (StatusCode::INTERNAL_SERVER_ERROR, "store_error"),
             StudyError::Game(_) => (StatusCode::SERVICE_UNAVAILABLE, "game_error"),
@@ -64,12 +69,18 @@ async fn root(RawQuery(q): RawQuery) -> Redirect {
     }
 }
 
-fn participant(study: &Study, headers: &HeaderMap) -> Result<::study::ParticipantId, StudyError> {
-    study.authenticate(auth::cookie(headers, auth::PARTICIPANT_COOKIE))
+async fn participant(
+    study: &Arc<Study>,
+    headers: &HeaderMap,
+) -> Result<::study::ParticipantId, StudyError> {
+    study
+        .authenticate(auth::cookie(headers, auth::PARTICIPANT_COOKIE))
+        .await
 }
 
 async fn enter(
     State(study): State<Arc<Study>>,
+    peer: Option<axum::Extension<ConnectInfo<SocketAddr>>>,
     headers: HeaderMap,
     Json(params): Json<HashMap<String, Value>>,
 ) -> Result<Response, StudyError> {
@@ -84,12 +95,13 @@ async fn enter(
     let cookie = auth::cookie(&headers, auth::PARTICIPANT_COOKIE);
     let (id, fresh) = study
         .enter(
+            peer.map(|p| p.0 .0.ip()),
             &pairs,
             cookie.and_then(|c| c.split_once('.')).map(|(_, s)| s),
         )
         .await?;
-    let mut view = study.state(&id).await?;
-    let mut res = Json(view.take()).into_response();
+    let view = study.state(&id).await?;
+    let mut res = Json(view).into_response();
     if let Some(secret) = fresh {
         let set = auth::participant_cookie(&headers, id.as_str(), &secret);
         if let Ok(v) = set.parse() {
@@ -102,8 +114,8 @@ async fn enter(
 async fn state(
     State(study): State<Arc<Study>>,
     headers: HeaderMap,
-) -> Result<Json<Value>, StudyError> {
-    let id = participant(&study, &headers)?;
+) -> Result<Json<ParticipantView>, StudyError> {
+    let id = participant(&study, &headers).await?;
     Ok(Json(study.state(&id).await?))
 }
 
@@ -111,16 +123,16 @@ async fn advance(
     State(study): State<Arc<Study>>,
     headers: HeaderMap,
     Json(event): Json<::study::Event>,
-) -> Result<Json<Value>, StudyError> {
-    let id = participant(&study, &headers)?;
+) -> Result<Json<ParticipantView>, StudyError> {
+    let id = participant(&study, &headers).await?;
     Ok(Json(study.advance(&id, event).await?))
 }
 
 async fn play(
     State(study): State<Arc<Study>>,
     headers: HeaderMap,
-) -> Result<Json<Value>, StudyError> {
-    let id = participant(&study, &headers)?;
+) -> Result<Json<PlayTicket>, StudyError> {
+    let id = participant(&study, &headers).await?;
     Ok(Json(study.play(&id).await?))
 }
 
@@ -133,7 +145,7 @@ async fn resume(
         return Err(StudyError::NoSession);
     };
     let cookie = format!("{p}.{k}");
-    let id = study.authenticate(Some(&cookie))?;
+    let id = study.authenticate(Some(&cookie)).await?;
     let set = auth::participant_cookie(&headers, id.as_str(), k);
     let mut res = Redirect::to("/study/").into_response();
     if let Ok(v) = set.parse() {

@@ -27,6 +27,8 @@ name = "test-study"
 seed = 7
 tick_ms = 20
 max_attempts = 2
+# Every test client is 127.0.0.1: the entry throttle is tested on its own (study_flood.rs).
+new_ids_per_ip_per_minute = 10000
 
 [completion]
 code = "TEST-CODE"

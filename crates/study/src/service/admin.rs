@@ -1,0 +1,152 @@
+//! What the admin reads and changes in the data directory: every participant's summary (a bad
+//! record is listed, never fatal), the files of one participant, releasing an id (dropping its
+//! browser secret) and purging ids that never played.
+
+use super::{lock, Service, ServiceError};
+use crate::participant::ParticipantId;
+use crate::record::{Millis, StudyRecord};
+use crate::secrets;
+use crate::store::StoreError;
+use crate::view::{RecordError, Summary};
+
+/// A participant's record and what the admin may do with it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Detail {
+    /// The record.
+    pub record: StudyRecord,
+    /// Files the admin may download (the record and the logs).
+    pub files: Vec<String>,
+    /// The browser secret, for a resume link; `None` when released.
+    pub secret: Option<String>,
+}
+
+impl Service {
+    /// Every participant's summary, sorted by id, and the participants whose record could not be
+    /// loaded.
+    pub fn summaries(&self, at: Millis) -> Result<(Vec<Summary>, Vec<RecordError>), ServiceError> {
+        let mut out = Vec::new();
+        let mut errors = Vec::new();
+        for id in self.store.participants()? {
+            match self.journey(&id, at) {
+                Ok(Some(j)) => out.push(Summary::of(&j)),
+                Ok(None) => {}
+                Err(e) => errors.push(RecordError {
+                    participant: id.to_string(),
+                    file: format!("participants/{id}/study.json"),
+                    reason: record_reason(&e),
+                }),
+            }
+        }
+        Ok((out, errors))
+    }
+
+    /// The participant's record, files and secret, if they have a directory and a record.
+    pub fn detail(&self, id: &ParticipantId, at: Millis) -> Result<Option<Detail>, ServiceError> {
+        let Some(j) = self.journey(id, at)? else {
+            return Ok(None);
+        };
+        let dir = self.store.participant_dir(id);
+        Ok(Some(Detail {
+            record: j.record().clone(),
+            files: listed_files(&dir),
+            secret: secrets::read(&dir),
+        }))
+    }
+
+    /// One of the participant's listed files; `Ok(None)` when `name` is not one of them. Paths are
+    /// never taken from the caller: `name` must equal a listed name.
+    pub fn file(&self, id: &ParticipantId, name: &str) -> Result<Option<Vec<u8>>, ServiceError> {
+        let dir = self.store.participant_dir(id);
+        if !listed_files(&dir).iter().any(|n| n == name) {
+            return Ok(None);
+        }
+        let path = dir.join(name);
+        std::fs::read(&path)
+            .map(Some)
+            .map_err(|source| StoreError::Io { path, source }.into())
+    }
+
+    /// Drops the participant's browser secret, so the next entry with the id gets a fresh one and
+    /// the old browser loses access; the record stays. `Ok(false)` when the id held no browser.
+    pub fn release(&self, id: &ParticipantId) -> Result<bool, ServiceError> {
+        let dir = self.store.participant_dir(id);
+        secrets::remove(&dir).map_err(|source| StoreError::Io { path: dir, source }.into())
+    }
+
+    /// Deletes every participant who never played: no condition assigned, no game started, and
+    /// no activity for `idle_ms` before `at`. Returns who was purged. Records that cannot be read
+    /// are kept (the admin sees them in the errors list).
+    pub fn purge_unplayed(
+        &self,
+        at: Millis,
+        idle_ms: Millis,
+    ) -> Result<Vec<ParticipantId>, ServiceError> {
+        let _turn = lock(&self.entering);
+        let mut purged = Vec::new();
+        for id in self.store.participants()? {
+            let Ok(Some(slot)) = self.slot(&id, at) else {
+                continue;
+            };
+            let journey = lock(&slot);
+            let r = journey.record();
+            let last = r.stage_times.last().map_or(r.created_ms, |s| s.at);
+            let never_played = r.condition.is_none()
+                && r.games.iter().all(|g| g.started_ms.is_none())
+                && at.saturating_sub(last) >= idle_ms;
+            if !never_played {
+                continue;
+            }
+            let dir = self.store.participant_dir(&id);
+            std::fs::remove_dir_all(&dir).map_err(|source| StoreError::Io {
+                path: dir.clone(),
+                source,
+            })?;
+            lock(&self.journeys).remove(&id);
+            purged.push(id);
+        }
+        Ok(purged)
+    }
+}
+
+impl Service {
+    /// Every file of the data download: `assignments.jsonl` and each participant's listed files,
+    /// as (path relative to the data directory, path on disk).
+    pub fn data_files(&self) -> Result<Vec<(String, std::path::PathBuf)>, ServiceError> {
+        let root = self.store.root();
+        let mut out = Vec::new();
+        let assignments = root.join("assignments.jsonl");
+        if assignments.is_file() {
+            out.push(("assignments.jsonl".to_string(), assignments));
+        }
+        for id in self.store.participants()? {
+            let dir = self.store.participant_dir(&id);
+            for name in listed_files(&dir) {
+                out.push((format!("participants/{id}/{name}"), dir.join(&name)));
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The files an admin may download from a participant's directory: the record and the logs.
+pub(crate) fn listed_files(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| !n.starts_with('.') && (n == "study.json" || n.ends_with(".jsonl")))
+        .collect();
+    names.sort();
+    names
+}
+
+/// Why a participant's record could not be loaded, without the server's path to it.
+fn record_reason(e: &ServiceError) -> String {
+    match e {
+        ServiceError::Store(StoreError::Record { reason, .. }) => reason.clone(),
+        ServiceError::Store(StoreError::Io { source, .. }) => source.to_string(),
+        other => other.to_string(),
+    }
+}

@@ -1,0 +1,155 @@
+//! A game's start and end as the data directory sees them: the participant's name for the log
+//! (a hard link to the game's log under `games/`, or a copy when linking fails), and the outcome
+//! the journey records, including the least-play rule (`study.min_actions`).
+
+use super::{Service, ServiceError};
+use crate::journey::{Event, Journey};
+use crate::observe::game_outcome;
+use crate::participant::ParticipantId;
+use crate::record::{GameOutcome, Millis, NOT_STARTED};
+use crate::request::GameRequest;
+use crate::store::StoreError;
+use kitchen::{Action, Kitchen};
+use std::path::Path;
+use std::sync::Arc;
+use teaching::ReferenceCache;
+
+/// How the game server says a game ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GameEnd {
+    /// The end reason (`horizon`, `disconnect_timeout`, `start_timeout`...).
+    pub reason: String,
+    /// Steps played.
+    pub steps: u32,
+}
+
+/// Compiles a layout by name (the server's layout directories), for reference games.
+pub type KitchenSource<'a> = &'a dyn Fn(&str) -> Result<Arc<Kitchen>, String>;
+
+/// How an aborted game's reason starts when the participant played too little for it to count.
+pub const TOO_LITTLE_PLAY: &str = "too_little_play: ";
+
+impl Service {
+    /// Records that the current game `log` was spawned with its log at `games_log`: the
+    /// participant's directory gets the name `log` for the same file (a hard link), and the
+    /// journey the start.
+    pub fn game_started(
+        &self,
+        id: &ParticipantId,
+        log: &str,
+        games_log: &Path,
+        at: Millis,
+    ) -> Result<Journey, ServiceError> {
+        self.with(id, at, |journey| {
+            let target = self.store.log_path(id, log);
+            // A leftover from a crash between spawning and saving; its lines live on under games/.
+            let _ = std::fs::remove_file(&target);
+            // Not fatal: without the link the log is copied when the game ends.
+            let _ = std::fs::hard_link(games_log, &target);
+            journey.advance(
+                Event::GameStarted {
+                    log: log.to_string(),
+                },
+                at,
+            )?;
+            self.store.save(journey)?;
+            Ok(journey.clone())
+        })
+    }
+
+    /// Records the end of game `log` (whose log is at `games_log`), computing its outcome: v for a
+    /// training round, and `aborted` for a game never started or played too little. Does nothing
+    /// when the journey has moved past `log` already (the call is idempotent).
+    pub fn game_ended(
+        &self,
+        id: &ParticipantId,
+        log: &str,
+        end: &GameEnd,
+        games_log: &Path,
+        kitchens: KitchenSource<'_>,
+        cache: &ReferenceCache,
+        at: Millis,
+    ) -> Result<Journey, ServiceError> {
+        self.with(id, at, |journey| {
+            let Some(req) = journey.game_request().filter(|q| q.log == log) else {
+                return Ok(journey.clone());
+            };
+            let path = self.store.log_path(id, log);
+            if !path.exists() {
+                std::fs::copy(games_log, &path).map_err(|source| StoreError::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+            }
+            let outcome = if end.steps == 0 && end.reason != "horizon" {
+                // Left before `start` (or the game could not run): not an attempt at playing.
+                GameOutcome::Aborted {
+                    reason: format!("{NOT_STARTED}{}", end.reason),
+                }
+            } else {
+                self.outcome(&path, &req, kitchens, cache)
+            };
+            let ended = |outcome| Event::GameEnded {
+                log: log.to_string(),
+                outcome,
+            };
+            if let Err(e) = journey.advance(ended(outcome), at) {
+                // A finished round without a usable v cannot teach: record it as cut short instead.
+                journey.advance(
+                    ended(GameOutcome::Aborted {
+                        reason: format!("outcome refused: {e}"),
+                    }),
+                    at,
+                )?;
+            }
+            self.store.save(journey)?;
+            Ok(journey.clone())
+        })
+    }
+
+    /// The game's outcome from its log at `path`.
+    fn outcome(
+        &self,
+        path: &Path,
+        req: &GameRequest,
+        kitchens: KitchenSource<'_>,
+        cache: &ReferenceCache,
+    ) -> GameOutcome {
+        let aborted = |reason: String| GameOutcome::Aborted { reason };
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) => return aborted(format!("log unreadable: {e}")),
+        };
+        let log = match sessionlog::read(&text) {
+            Ok(l) => l,
+            Err(e) => return aborted(format!("log unreadable: {e}")),
+        };
+        let kitchen = match kitchens(&req.layout) {
+            Ok(k) => k,
+            Err(e) => return aborted(format!("outcome: {e}")),
+        };
+        let seeds = teaching::round::REFERENCE_SEEDS;
+        let outcome = match game_outcome(&log, req, &kitchen, cache, seeds) {
+            Ok(o) => o,
+            Err(e) => return aborted(format!("outcome: {e}")),
+        };
+        let needed = self.config().study.min_actions;
+        let acted = actions_of(&log, req.human);
+        match outcome {
+            GameOutcome::Finished(_) if acted < needed => aborted(format!(
+                "{TOO_LITTLE_PLAY}{acted} actions, study.min_actions is {needed}"
+            )),
+            other => other,
+        }
+    }
+}
+
+/// Steps of `log` in which player `human` did something other than stay.
+pub fn actions_of(log: &sessionlog::Log, human: usize) -> u32 {
+    let n = log
+        .steps
+        .iter()
+        .filter(|s| s.joint_action.get(human).is_some_and(|a| *a != Action::Stay))
+        .count();
+    u32::try_from(n).unwrap_or(u32::MAX)
+}

@@ -1,0 +1,229 @@
+//! The study as one synchronous service over its data directory: [`Service`] owns every file in it
+//! (records, browser secrets, the participants' log names, the assignment log; the layout is in
+//! [`crate::store`]'s module doc) and the in-memory cache of journeys.
+//!
+//! Every method may read or write files and may wait for another participant's operation to
+//! finish, so callers on an async runtime run it on a blocking thread (the server does, through
+//! `spawn_blocking`). Inside, one mutex per participant serialises that participant's changes
+//! (apply the event, save the record, answer); the map of participants is locked only to find or
+//! insert an entry, never across a file operation.
+//!
+//! - this file: entering, authenticating, page events, the cache;
+//! - `games`: a game's start (its log name) and end (its outcome, the least-play rule);
+//! - `admin`: summaries, the participant's files, releasing and purging ids.
+
+mod admin;
+mod games;
+
+pub use admin::Detail;
+pub use games::{actions_of, GameEnd, KitchenSource, TOO_LITTLE_PLAY};
+
+use crate::journey::{Event, Journey, JourneyError};
+use crate::participant::{Entry, ParticipantId};
+use crate::record::{Millis, Stage};
+use crate::secrets;
+use crate::store::{StoreError, StudyStore};
+use crate::Config;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+/// What a service call can fail with.
+#[derive(Debug, thiserror::Error)]
+pub enum ServiceError {
+    /// This participant id already started in another browser (no matching secret).
+    #[error("this participant id has already started the study in another browser; please continue there, or contact the researchers")]
+    InUse,
+    /// No such participant (or no record for them).
+    #[error("no study session: open the study from the link you were given")]
+    Unknown,
+    /// The event is not one a page may send, or not now.
+    #[error("{0}")]
+    Refused(String),
+    /// The journey refused the event.
+    #[error(transparent)]
+    Journey(#[from] JourneyError),
+    /// The data directory failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// One participant's journey in memory.
+type Slot = Arc<Mutex<Journey>>;
+
+/// The study's data directory and its participants, for one process.
+pub struct Service {
+    store: StudyStore,
+    journeys: Mutex<HashMap<ParticipantId, Slot>>,
+    entering: Mutex<()>,
+}
+
+impl std::fmt::Debug for Service {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Service")
+            .field("store", &self.store)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A poisoned mutex still guards consistent data here (a journey is replaced whole or not at all),
+/// so recover the guard rather than panic.
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// How an entry went.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Entered {
+    /// The participant.
+    pub id: ParticipantId,
+    /// Whether the offered secret was stored (the caller sets it as the browser's cookie).
+    pub issued: bool,
+    /// Whether this entry created the participant's record.
+    pub created: bool,
+}
+
+impl Service {
+    /// Opens the data directory `root` for the study `config` (see [`StudyStore::open`]).
+    pub fn open(root: impl Into<PathBuf>, config: Arc<Config>) -> Result<Service, StoreError> {
+        Ok(Service::over(StudyStore::open(root, config)?))
+    }
+
+    /// The service over an open store.
+    pub fn over(store: StudyStore) -> Service {
+        Service {
+            store,
+            journeys: Mutex::new(HashMap::new()),
+            entering: Mutex::new(()),
+        }
+    }
+
+    /// The study file.
+    pub fn config(&self) -> &Arc<Config> {
+        self.store.config()
+    }
+
+    /// The data directory underneath.
+    pub fn store(&self) -> &StudyStore {
+        &self.store
+    }
+
+    /// The participant's slot, loading their record on first use. A record whose game was started
+    /// by an earlier process is resumed with `interrupted` (that game is over).
+    fn slot(&self, id: &ParticipantId, at: Millis) -> Result<Option<Slot>, ServiceError> {
+        if let Some(s) = lock(&self.journeys).get(id) {
+            return Ok(Some(Arc::clone(s)));
+        }
+        let Some(mut journey) = self.store.load(id)? else {
+            return Ok(None);
+        };
+        let before = journey.record().clone();
+        journey.interrupted(at)?;
+        if *journey.record() != before {
+            self.store.save(&journey)?;
+        }
+        // Two loaders of the same id: the first one in wins, the other's copy is dropped.
+        let mut map = lock(&self.journeys);
+        let slot = map
+            .entry(id.clone())
+            .or_insert_with(|| Arc::new(Mutex::new(journey)));
+        Ok(Some(Arc::clone(slot)))
+    }
+
+    /// Runs `f` on the participant's journey under their lock.
+    fn with<T>(
+        &self,
+        id: &ParticipantId,
+        at: Millis,
+        f: impl FnOnce(&mut Journey) -> Result<T, ServiceError>,
+    ) -> Result<T, ServiceError> {
+        let slot = self.slot(id, at)?.ok_or(ServiceError::Unknown)?;
+        let mut journey = lock(&slot);
+        f(&mut journey)
+    }
+
+    /// A participant arriving with `entry`. `presented` is the secret their browser sent, if any;
+    /// `fresh` is stored as their secret when they have none yet (a first visit), in which case
+    /// [`Entered::issued`] is set. Another browser's entry with a taken id is [`ServiceError::InUse`].
+    pub fn enter(
+        &self,
+        entry: &Entry,
+        presented: Option<&str>,
+        fresh: &str,
+        at: Millis,
+    ) -> Result<Entered, ServiceError> {
+        let _turn = lock(&self.entering);
+        let id = entry.participant.clone();
+        let dir = self.store.participant_dir(&id);
+        let created = match self.slot(&id, at)? {
+            Some(_) => {
+                match secrets::read(&dir) {
+                    Some(stored) if presented.is_some_and(|s| secrets::ct_eq(s, &stored)) => {
+                        return Ok(Entered {
+                            id,
+                            issued: false,
+                            created: false,
+                        })
+                    }
+                    Some(_) => return Err(ServiceError::InUse),
+                    None => {} // a record without a secret: a crash before it was written, or released
+                }
+                false
+            }
+            None => {
+                let journey = self.store.enter(entry, at)?;
+                lock(&self.journeys).insert(id.clone(), Arc::new(Mutex::new(journey)));
+                true
+            }
+        };
+        secrets::write(&dir, fresh).map_err(|source| StoreError::Io {
+            path: dir.clone(),
+            source,
+        })?;
+        Ok(Entered {
+            id,
+            issued: true,
+            created,
+        })
+    }
+
+    /// Whether `secret` is participant `id`'s.
+    pub fn authenticate(&self, id: &ParticipantId, secret: &str) -> bool {
+        secrets::read(&self.store.participant_dir(id))
+            .is_some_and(|stored| secrets::ct_eq(secret, &stored))
+    }
+
+    /// The participant's journey now (a copy), if they have a record.
+    pub fn journey(&self, id: &ParticipantId, at: Millis) -> Result<Option<Journey>, ServiceError> {
+        Ok(match self.slot(id, at)? {
+            Some(slot) => Some(lock(&slot).clone()),
+            None => None,
+        })
+    }
+
+    /// Applies a page's event (begin, consent, instructions-done, survey-submitted) and saves it.
+    /// Agreeing to consent assigns the condition first (appended to the assignment log).
+    pub fn advance(
+        &self,
+        id: &ParticipantId,
+        event: Event,
+        at: Millis,
+    ) -> Result<Journey, ServiceError> {
+        if let Event::GameStarted { .. } | Event::GameEnded { .. } = &event {
+            return Err(ServiceError::Refused(format!(
+                "{} is the server's event, not the page's",
+                event.name()
+            )));
+        }
+        self.with(id, at, |journey| {
+            if matches!(event, Event::Consent { agreed: true })
+                && *journey.stage() == Stage::Consent
+            {
+                self.store.assign(journey, at)?;
+            }
+            journey.advance(event, at)?;
+            self.store.save(journey)?;
+            Ok(journey.clone())
+        })
+    }
+}

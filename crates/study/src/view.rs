@@ -1,0 +1,266 @@
+//! What the study shows, as serde types: the participant's page ([`ParticipantView`]) and the
+//! admin's tables ([`Summary`], [`RecordError`], [`ConditionCount`], [`Seeds`]). Built from a
+//! journey alone, so the server only adds what it knows about running games ([`Playing`]).
+//!
+//! Numbers that may be non-finite go through `sessionlog::num` (so `inf` reads `"inf"`, never
+//! `null`); 64-bit seeds, which JavaScript cannot hold exactly, are strings.
+
+use crate::config::Config;
+use crate::journey::Journey;
+use crate::participant::ParticipantId;
+use crate::record::{GameOutcome, Millis, Stage, StudyRecord};
+use crate::survey::SurveyItem;
+use serde::Serialize;
+
+/// The participant page's view: stage, the current game, the survey, the completion. The
+/// condition's name is not shown (participants are blind to it).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParticipantView {
+    /// The participant id.
+    pub participant: ParticipantId,
+    /// The stage kind's name (`training`, `survey`...).
+    pub stage: &'static str,
+    /// The stage with its game numbers.
+    pub detail: Stage,
+    /// Games finished and games in the schedule.
+    pub progress: Progress,
+    /// The current game, at a game stage.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub game: Option<GameView>,
+    /// The questionnaire, at the survey stage.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub survey: Option<Vec<SurveyItem>>,
+    /// The completion code and redirect, once complete.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub completion: Option<CompletionView>,
+    /// The games finished so far.
+    pub played: Vec<PlayedView>,
+}
+
+/// Games finished (distinct slots) and games in the whole schedule (first attempts).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Progress {
+    /// Slots with an outcome.
+    pub done: usize,
+    /// Slots in the schedule.
+    pub total: u32,
+}
+
+/// The current game as the page shows it before and while it is played.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GameView {
+    /// Heading, e.g. `Training game 2 of 5, round 1 of 2`.
+    pub title: String,
+    /// What to do this game.
+    pub instruction: String,
+    /// Role label per player index.
+    pub roles: Vec<String>,
+    /// The participant's player index.
+    pub you: usize,
+    /// `tutorial`, `training`, `evaluation`.
+    pub kind: &'static str,
+    /// 1-based attempt.
+    pub attempt: u32,
+    /// Length in steps.
+    pub steps: u32,
+    /// Whether the server has a game running for it.
+    pub running: bool,
+}
+
+/// The completion shown at the end.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct CompletionView {
+    /// The code (may be empty).
+    pub code: String,
+    /// Where to go (may be empty).
+    pub redirect_url: String,
+}
+
+/// One finished game, for the page's list.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PlayedView {
+    /// The slot's name (`training-g1-r2`).
+    pub slot: String,
+    /// Soups delivered.
+    pub soups: u32,
+    /// Team score.
+    #[serde(serialize_with = "sessionlog::num::scalar::serialize")]
+    pub score: f64,
+}
+
+impl ParticipantView {
+    /// The view of `journey`; `running` says whether its current game is being played now.
+    pub fn of(journey: &Journey, running: bool) -> ParticipantView {
+        let r = journey.record();
+        let stage = journey.stage();
+        let game = journey.game_request().map(|req| GameView {
+            title: req.title,
+            instruction: req.instruction,
+            roles: req.roles,
+            you: req.human,
+            kind: req.slot.kind(),
+            attempt: req.attempt,
+            steps: req.horizon,
+            running,
+        });
+        let played = r
+            .games
+            .iter()
+            .filter_map(|g| match &g.outcome {
+                Some(GameOutcome::Finished(res)) => Some(PlayedView {
+                    slot: g.slot.name(),
+                    soups: res.soups,
+                    score: res.sparse_total,
+                }),
+                _ => None,
+            })
+            .collect();
+        ParticipantView {
+            participant: r.participant.clone(),
+            stage: stage.name(),
+            detail: stage.clone(),
+            progress: progress(journey.config(), r),
+            game,
+            survey: (*stage == Stage::Survey).then(|| journey.config().survey.clone()),
+            completion: journey.completion().map(|c| CompletionView {
+                code: c.code.clone(),
+                redirect_url: c.redirect_url.clone(),
+            }),
+            played,
+        }
+    }
+}
+
+fn progress(config: &Config, r: &StudyRecord) -> Progress {
+    let total =
+        u32::from(config.tutorial.enabled) + config.training_rounds() + config.evaluation.games;
+    let done = r
+        .games
+        .iter()
+        .filter(|g| g.outcome.is_some())
+        .map(|g| g.slot)
+        .collect::<std::collections::HashSet<_>>()
+        .len();
+    Progress { done, total }
+}
+
+/// One participant in the admin's overview.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// The participant id.
+    pub participant: ParticipantId,
+    /// The stage kind's name.
+    pub stage: &'static str,
+    /// The stage with its game numbers.
+    pub detail: Stage,
+    /// The condition, once assigned.
+    pub condition: Option<String>,
+    /// Game attempts with an outcome.
+    pub games_done: usize,
+    /// Games whose every attempt ended without counting (see [`StudyRecord::skipped_games`]).
+    pub skipped_games: usize,
+    /// When the record was created.
+    pub created_ms: Millis,
+    /// When the last stage was entered.
+    pub last_ms: Option<Millis>,
+    /// The running game, filled in by the server.
+    pub playing: Option<Playing>,
+}
+
+impl Summary {
+    /// The summary of `journey` (no running game).
+    pub fn of(journey: &Journey) -> Summary {
+        let r = journey.record();
+        Summary {
+            participant: r.participant.clone(),
+            stage: journey.stage().name(),
+            detail: journey.stage().clone(),
+            condition: r.condition.as_ref().map(|a| a.condition.clone()),
+            games_done: r.games.iter().filter(|g| g.outcome.is_some()).count(),
+            skipped_games: r.skipped_games(),
+            created_ms: r.created_ms,
+            last_ms: r.stage_times.last().map(|s| s.at),
+            playing: None,
+        }
+    }
+}
+
+/// A running game, as the admin sees it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Playing {
+    /// The game's log name in the participant's directory.
+    pub log: String,
+    /// The server's game id.
+    pub game_id: String,
+    /// Where the game is.
+    pub status: GameStatus,
+}
+
+/// Where a game is in its life (the server's game status, as JSON).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "state", rename_all = "kebab-case")]
+pub enum GameStatus {
+    /// Waiting for the player's `start`.
+    Waiting,
+    /// Ticking.
+    Running {
+        /// Steps taken.
+        step: u32,
+    },
+    /// Paused: the player's connection dropped.
+    Paused {
+        /// Steps taken.
+        step: u32,
+    },
+    /// Over.
+    Ended {
+        /// The end reason.
+        reason: String,
+        /// Steps played.
+        steps: u32,
+        /// Team score.
+        #[serde(serialize_with = "sessionlog::num::scalar::serialize")]
+        score: f64,
+    },
+}
+
+/// A participant whose record could not be loaded: listed, never fatal to the others.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct RecordError {
+    /// The participant id (the directory's name).
+    pub participant: String,
+    /// The file, relative to the data directory.
+    pub file: String,
+    /// Why, without the server's path.
+    pub reason: String,
+}
+
+/// One condition and how many participants it has.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct ConditionCount {
+    /// Condition name.
+    pub name: String,
+    /// Its teacher strategy.
+    pub teacher: String,
+    /// Participants assigned so far.
+    pub count: u32,
+}
+
+/// A record's 64-bit seeds as decimal strings (JavaScript numbers lose digits above 2^53).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Seeds {
+    /// The participant's seed.
+    pub participant: String,
+    /// Each game attempt's robot seed, in record order.
+    pub games: Vec<String>,
+}
+
+impl Seeds {
+    /// The seeds of `record`.
+    pub fn of(record: &StudyRecord) -> Seeds {
+        Seeds {
+            participant: record.seed.to_string(),
+            games: record.games.iter().map(|g| g.seed.to_string()).collect(),
+        }
+    }
+}
