@@ -105,8 +105,12 @@ async fn enter_is_throttled_per_address_but_returning_participants_are_not() {
         .await;
     for n in 1..5 {
         let mut b = Browser::new(addr);
-        b.ok("POST", "/study/api/enter", json!({"participant": format!("junk{n}")}))
-            .await;
+        b.ok(
+            "POST",
+            "/study/api/enter",
+            json!({"participant": format!("junk{n}")}),
+        )
+        .await;
     }
     let mut b = Browser::new(addr);
     let r = b
@@ -114,7 +118,10 @@ async fn enter_is_throttled_per_address_but_returning_participants_are_not() {
         .await;
     assert_eq!(r.status, 429, "{}", r.body);
     assert_eq!(r.json()["error"], "throttled", "{}", r.body);
-    assert!(!data.join("participants/junk5").exists(), "a refused id left a record");
+    assert!(
+        !data.join("participants/junk5").exists(),
+        "a refused id left a record"
+    );
     // A participant coming back is not a new id.
     let v = first
         .ok("POST", "/study/api/enter", json!({"participant": "junk0"}))
@@ -130,8 +137,12 @@ async fn the_admin_purges_participants_who_never_played() {
     let addr = server.server.addr;
     for n in 0..20 {
         let mut b = Browser::new(addr);
-        b.ok("POST", "/study/api/enter", json!({"participant": format!("junk{n}")}))
-            .await;
+        b.ok(
+            "POST",
+            "/study/api/enter",
+            json!({"participant": format!("junk{n}")}),
+        )
+        .await;
     }
     let mut real = Browser::new(addr);
     arrive(&mut real, "real").await;
@@ -141,10 +152,19 @@ async fn the_admin_purges_participants_who_never_played() {
     let r = request(addr, "POST", "/admin/api/purge", "{}", &auth).await;
     assert_eq!(r.status, 200, "{}", r.body);
     assert_eq!(r.json()["purged"], 0, "{}", r.body);
-    let r = request(addr, "POST", "/admin/api/purge", r#"{"idle_minutes": 0}"#, &auth).await;
+    let r = request(
+        addr,
+        "POST",
+        "/admin/api/purge",
+        r#"{"idle_minutes": 0}"#,
+        &auth,
+    )
+    .await;
     assert_eq!(r.status, 200, "{}", r.body);
     assert_eq!(r.json()["purged"], 20, "{}", r.body);
-    let o = request(addr, "GET", "/admin/api/overview", "", &auth).await.json();
+    let o = request(addr, "GET", "/admin/api/overview", "", &auth)
+        .await
+        .json();
     let listed: Vec<&str> = o["participants"]
         .as_array()
         .unwrap()

@@ -57,7 +57,9 @@ async fn a_server_restart_resumes_the_participant() {
     play_game(b.addr, p["token"].as_str().unwrap(), None, &mut st).await;
     let before = b.ok("GET", "/study/api/state", Value::Null).await;
     assert_eq!(before["stage"], "training");
-    let condition = server.study.service.store().assignments()[0].condition.clone();
+    let condition = server.study.service.store().assignments()[0]
+        .condition
+        .clone();
     let p = b.ok("POST", "/study/api/play", Value::Null).await;
     let cut = play_game(b.addr, p["token"].as_str().unwrap(), Some(5), &mut st).await;
     let cut_game = cut.game_id.clone();

@@ -41,10 +41,7 @@ fn check_numbers(c: &Config) -> Check {
     if !(1..=10_000).contains(&c.study.new_ids_per_ip_per_minute) {
         return bad(
             "study.new_ids_per_ip_per_minute",
-            format!(
-                "{}; use 1 to 10000",
-                c.study.new_ids_per_ip_per_minute
-            ),
+            format!("{}; use 1 to 10000", c.study.new_ids_per_ip_per_minute),
         );
     }
     let t = &c.training;

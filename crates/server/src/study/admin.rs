@@ -23,14 +23,14 @@ use super::tar;
 use crate::game::Status;
 use ::study::view::{ConditionCount, GameStatus, Playing, RecordError, Seeds, Summary};
 use ::study::ParticipantId;
-use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 use axum::extract::{Path as UrlPath, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -208,7 +208,10 @@ async fn participant(
         return not_found("no such participant");
     };
     let pid = id.clone();
-    match study.blocking(move |s| Ok(s.service.detail(&pid, now())?)).await {
+    match study
+        .blocking(move |s| Ok(s.service.detail(&pid, now())?))
+        .await
+    {
         Ok(Some(d)) => Json(ParticipantDetail {
             seeds: Seeds::of(&d.record),
             resume_link: d.secret.map(|k| format!("/study/resume?p={id}&k={k}")),
@@ -320,6 +323,7 @@ struct LiveView {
 struct LiveGame {
     log: String,
     layout: Value,
+    #[serde(serialize_with = "shared_value")]
     state: Arc<Value>,
     tick: u32,
     horizon: u32,
@@ -329,6 +333,11 @@ struct LiveGame {
     roles: Vec<String>,
     title: String,
     status: GameStatus,
+}
+
+/// The game's shared state JSON, serialised without a copy.
+fn shared_value<S: serde::Serializer>(v: &Arc<Value>, s: S) -> Result<S::Ok, S::Error> {
+    v.as_ref().serialize(s)
 }
 
 const NOT_PLAYING: LiveView = LiveView {
@@ -422,7 +431,6 @@ async fn data_tar(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
     )
         .into_response()
 }
-
 
 /// The archive, in an unlinked temp file open for reading: `study-data/<file>` for every file the
 /// service lists (assignments, records, logs), and `study-data/tables/*.csv` from `study::export`.

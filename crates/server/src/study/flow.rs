@@ -222,13 +222,16 @@ impl Study {
             .blocking(move |s| {
                 // Only a new id spends the address's budget; known ids are answered as before.
                 if let Some(ip) = ip {
-                    let known = s.service.store().participant_dir(&entry.participant).is_dir();
+                    let known = s
+                        .service
+                        .store()
+                        .participant_dir(&entry.participant)
+                        .is_dir();
                     if !known && !s.throttle.allow(ip, std::time::Instant::now()) {
                         return Err(StudyError::Throttled);
                     }
                 }
-                Ok(s
-                    .service
+                Ok(s.service
                     .enter(&entry, presented.as_deref(), &fresh, now())?)
             })
             .await?;
@@ -256,7 +259,10 @@ impl Study {
     }
 
     /// What the participant's page shows now.
-    pub async fn state(self: &Arc<Self>, id: &ParticipantId) -> Result<ParticipantView, StudyError> {
+    pub async fn state(
+        self: &Arc<Self>,
+        id: &ParticipantId,
+    ) -> Result<ParticipantView, StudyError> {
         let slot = self.live_slot(id);
         let mut live = slot.lock().await;
         self.settle(&mut live, id).await?;
@@ -276,7 +282,10 @@ impl Study {
         let running = live.game.is_some();
         self.blocking(move |s| {
             let j = s.service.advance(&pid, event, now())?;
-            Ok(ParticipantView::of(&j, running && j.game_request().is_some()))
+            Ok(ParticipantView::of(
+                &j,
+                running && j.game_request().is_some(),
+            ))
         })
         .await
     }

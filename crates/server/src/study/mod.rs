@@ -149,11 +149,9 @@ pub async fn start_study(
     let config = Arc::new(study);
     let service = tokio::task::spawn_blocking(move || ::study::Service::open(data, config))
         .await
-        .map_err(|e| {
-            ::study::StoreError::Io {
-                path: std::path::PathBuf::from("<data>"),
-                source: std::io::Error::other(e.to_string()),
-            }
+        .map_err(|e| ::study::StoreError::Io {
+            path: std::path::PathBuf::from("<data>"),
+            source: std::io::Error::other(e.to_string()),
         })??;
     let study = Study::new(Arc::clone(&app), service, token);
     let routes = study_router(Arc::clone(&study), web);

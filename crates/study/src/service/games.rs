@@ -149,7 +149,11 @@ pub fn actions_of(log: &sessionlog::Log, human: usize) -> u32 {
     let n = log
         .steps
         .iter()
-        .filter(|s| s.joint_action.get(human).is_some_and(|a| *a != Action::Stay))
+        .filter(|s| {
+            s.joint_action
+                .get(human)
+                .is_some_and(|a| *a != Action::Stay)
+        })
         .count();
     u32::try_from(n).unwrap_or(u32::MAX)
 }
