@@ -40,7 +40,8 @@ async fn only_signed_links_enter_and_codes_are_per_participant() {
     }
     assert!(!server
         .study
-        .store
+        .service
+        .store()
         .participant_dir(&study::ParticipantId::new("alice").unwrap())
         .exists());
     let mut b = Browser::new(addr);
