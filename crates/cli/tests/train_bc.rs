@@ -290,7 +290,9 @@ fn pandas_python() -> Option<(String, PathBuf)> {
 
 #[test]
 fn the_full_2019_training_data_converts_and_every_game_replays_under_the_old_dynamics() {
-    use kitchen::trajectory::{human_trials_from_csv, reference_layout_name};
+    use trajectories::{
+        check_human_layout, episode_from_human_game, human_trials_from_csv, reference_layout_name,
+    };
     let Some((py, data_dir)) = pandas_python() else {
         return;
     };
@@ -315,8 +317,8 @@ fn the_full_2019_training_data_converts_and_every_game_replays_under_the_old_dyn
             .with_old_dynamics(true)
             .unwrap();
         let k = kitchen::Kitchen::new(layout).unwrap();
-        k.check_human_layout(game).unwrap();
-        let ep = k.episode_from_human_game(game).unwrap();
+        check_human_layout(&k, game).unwrap();
+        let ep = episode_from_human_game(&k, game).unwrap();
         let canonical = |s: &kitchen::State| {
             let mut c = s.clone();
             c.objects.sort_by_key(|o| (o.pos.y, o.pos.x));

@@ -17,7 +17,6 @@
 //! - [`pyliteral`]: the Python-literal parser `.layout` files need.
 //! - [`kitchen`]: the compiled kitchen and the step function (interacts, movement, cooking, rewards).
 //! - [`json`]: the reference's `to_dict` state form, actions and joint actions, both ways.
-//! - [`trajectory`]: the reference's trajectory JSON and the human-trials CSV, as plain data.
 //! - [`render`]: ASCII frames of a state, for the terminal demo and debugging.
 //!
 //! **Invariants:** the crate does no I/O, keeps no global state and uses no clock; `step` does not
@@ -36,7 +35,6 @@ pub mod recipe;
 pub mod render;
 pub mod state;
 pub mod tile;
-pub mod trajectory;
 
 mod error;
 mod interact;

@@ -268,6 +268,10 @@ pub struct Condition {
     /// The robot under the `random-actions` label.
     #[serde(default = "default_random_robot")]
     pub random_robot: String,
+    /// Who plays the condition's games and how people are grouped (`crate::pairing`); absent: one
+    /// participant beside the robots.
+    #[serde(default)]
+    pub pairing: Option<crate::pairing::Pairing>,
 }
 
 fn default_estimator() -> EstimatorName {

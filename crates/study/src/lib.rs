@@ -17,6 +17,8 @@
 //! - [`links`]: signed entry links and per-participant completion codes (HMAC with the study secret).
 //! - [`assign`]: the pure balanced [`Assigner`]; [`store`]: the data directory ([`StudyStore`]).
 //! - [`export`]: the data directory to CSV tables ([`export::tables`]).
+//! - [`pairing`]: a condition's seats (people and robots), wait and fallback; [`lobby`]: the pure
+//!   waiting room that groups arriving participants by condition and fires fallbacks on time.
 //!
 //! **Architecture invariant:** a participant's record is the whole truth about them and is only ever
 //! replaced whole (atomically); the assignment log is append-only; no stage is entered twice, so a
@@ -29,7 +31,9 @@ pub mod config;
 pub mod export;
 pub mod journey;
 pub mod links;
+pub mod lobby;
 pub mod observe;
+pub mod pairing;
 pub mod participant;
 pub mod record;
 pub mod request;

@@ -193,6 +193,12 @@ fn check_games(c: &Config, layout_dirs: &[PathBuf]) -> Check {
     }
     let k = kitchen("evaluation.layout", &c.evaluation.layout)?;
     human("evaluation.human", c.evaluation.human)?;
+    for (i, p) in c.conditions.iter().enumerate() {
+        if let Some(p) = &p.pairing {
+            let field = format!("conditions[{i}].pairing");
+            crate::pairing::check(p, &field, k.num_players(), &|f, r| robot(f, r, &k))?;
+        }
+    }
     let partner = &c.evaluation.partner;
     robot("evaluation.partner", partner, &k)?;
     if c.tutorial.enabled && &c.tutorial.robot == partner {

@@ -7,6 +7,9 @@
 #![warn(missing_docs)]
 
 pub mod alloc;
+mod json;
+
+pub use json::json_diff;
 
 use std::path::{Path, PathBuf};
 

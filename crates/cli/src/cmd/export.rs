@@ -7,11 +7,18 @@
 //! kitchen-rules.md 3.2), which `AgentEvaluator.load_traj_from_json` reads. The log is verified by
 //! replay first, and the states come from the replay, so a log written with `--state-every K > 1`
 //! exports every state s_0..s_{T-1} all the same, and a divergent log is never exported.
+//!
+//! `--to human-trials-csv DATA OUT.csv` writes the reference's raw human-trials CSV, one row per step
+//! of every game in DATA (a study's data directory, a directory of logs, or one log):
+//! [`human_trials`].
+
+mod human_trials;
 
 use anyhow::{bail, Context};
-use kitchen::trajectory::Episode;
-use sessionlog::Dynamics;
-use std::path::PathBuf;
+use kitchen::{Kitchen, State};
+use sessionlog::{Dynamics, Log, VerifySummary};
+use std::path::{Path, PathBuf};
+use trajectories::{trajectory_from_episodes, Episode};
 
 /// Target formats.
 #[derive(Copy, Clone, Debug, clap::ValueEnum)]
@@ -20,6 +27,8 @@ pub enum Format {
     OvercookedAi,
     /// A study's data directory as CSV tables, one per kind.
     Csv,
+    /// The reference's raw human-trials CSV (one row per step, every game in DATA).
+    HumanTrialsCsv,
 }
 
 /// Arguments.
@@ -28,23 +37,26 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum)]
     to: Format,
-    /// The session log to export (with `--to csv`: the study's data directory).
+    /// The session log to export (with `--to csv`: the study's data directory; with
+    /// `--to human-trials-csv`: a study's data directory, a directory of logs or one log).
     file: PathBuf,
     /// Where to write the result (with `--to csv`: a directory for the tables).
     out: PathBuf,
 }
 
-/// Runs the subcommand.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    if let Format::Csv = args.to {
-        return super::study::export_tables(&args.file, &args.out);
-    }
-    let name = args.file.display().to_string();
-    let text = std::fs::read_to_string(&args.file).with_context(|| format!("reading {name}"))?;
+/// A log read and verified by replay: the kitchen and every state s_0..s_T.
+struct Replayed {
+    log: Log,
+    kitchen: Kitchen,
+    states: Vec<State>,
+    summary: VerifySummary,
+}
+
+/// Reads `path` and replays it from its header; a log that does not replay is an error.
+fn replay(path: &Path) -> anyhow::Result<Replayed> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {name}"))?;
     let log = sessionlog::read(&text).with_context(|| name.clone())?;
-    if log.steps.is_empty() {
-        bail!("{name}: the log has no steps, so there is no trajectory to export");
-    }
     let mut states = Vec::with_capacity(log.steps.len() + 1);
     let mut kitchen = None;
     let summary = sessionlog::verify_with(&log, |k, s| {
@@ -53,6 +65,34 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })
     .with_context(|| format!("{name}: not exported, the log does not replay"))?;
     let kitchen = kitchen.context("replay produced no kitchen")?;
+    Ok(Replayed {
+        log,
+        kitchen,
+        states,
+        summary,
+    })
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.to {
+        Format::Csv => super::study::export_tables(&args.file, &args.out),
+        Format::HumanTrialsCsv => human_trials::run(&args.file, &args.out),
+        Format::OvercookedAi => overcooked_ai(&args.file, &args.out),
+    }
+}
+
+fn overcooked_ai(file: &Path, out: &Path) -> anyhow::Result<()> {
+    let name = file.display().to_string();
+    let Replayed {
+        log,
+        kitchen,
+        mut states,
+        summary,
+    } = replay(file)?;
+    if log.steps.is_empty() {
+        bail!("{name}: the log has no steps, so there is no trajectory to export");
+    }
     // The trajectory holds s_0..s_{T-1}: the state before each action, not the final one.
     states.pop();
     let n = log.steps.len();
@@ -66,9 +106,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .collect(),
         dones: (0..n).map(|t| t + 1 == n).collect(),
     };
-    let traj = kitchen.trajectory_from_episodes(&[episode], log.header.horizon as u64);
+    let traj = trajectory_from_episodes(&kitchen, &[episode], log.header.horizon as u64);
     let json = serde_json::to_string(&traj.to_json())?;
-    std::fs::write(&args.out, json).with_context(|| format!("writing {}", args.out.display()))?;
+    std::fs::write(out, json).with_context(|| format!("writing {}", out.display()))?;
     if log.header.dynamics == Dynamics::Old {
         eprintln!(
             "warning: {name} uses old dynamics, which the trajectory format cannot record: \
@@ -82,7 +122,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "exported {n} steps of {} (score {}) to {}",
         log.header.layout.name,
         sessionlog::num::show(summary.tally.sparse_total()),
-        args.out.display()
+        out.display()
     );
     Ok(())
 }

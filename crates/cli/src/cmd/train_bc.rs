@@ -10,7 +10,9 @@
 use anyhow::{bail, Context};
 use encodings::Featurizer;
 use indicatif::{ProgressBar, ProgressStyle};
-use kitchen::trajectory::{human_trials_from_csv, reference_layout_name};
+use trajectories::{
+    check_human_layout, episode_from_human_game, human_trials_from_csv, reference_layout_name,
+};
 use kitchen::{Action, Kitchen, State};
 use sessionlog::Dynamics;
 use std::io::IsTerminal;
@@ -104,12 +106,9 @@ impl Reader<'_> {
                 skipped += 1;
                 continue;
             }
-            self.kitchen
-                .check_human_layout(game)
+            check_human_layout(self.kitchen, game)
                 .with_context(|| name.clone())?;
-            let ep = self
-                .kitchen
-                .episode_from_human_game(game)
+            let ep = episode_from_human_game(self.kitchen, game)
                 .with_context(|| name.clone())?;
             let human = game.steps.first().map_or([false; 2], |s| s.player_is_human);
             let players = self.players_for(&human);
@@ -186,25 +185,7 @@ impl Reader<'_> {
 
     /// A directory: a study's `participants/*/*.jsonl`, or the `.jsonl` and `.csv` files in it.
     fn dir(&mut self, path: &Path) -> anyhow::Result<String> {
-        let participants = path.join("participants");
-        let files = if participants.is_dir() {
-            let mut files = Vec::new();
-            for dir in sorted_entries(&participants)? {
-                if dir.is_dir() {
-                    files.extend(
-                        sorted_entries(&dir)?
-                            .into_iter()
-                            .filter(|f| has_ext(f, "jsonl")),
-                    );
-                }
-            }
-            files
-        } else {
-            sorted_entries(path)?
-                .into_iter()
-                .filter(|f| has_ext(f, "jsonl") || has_ext(f, "csv"))
-                .collect()
-        };
+        let files = data_files(path, &["jsonl", "csv"])?;
         if files.is_empty() {
             bail!(
                 "{}: no session logs (.jsonl) or CSV files found",
@@ -230,6 +211,29 @@ impl Reader<'_> {
             path.display()
         ))
     }
+}
+
+/// The files of a data directory: a study's `participants/*/*.jsonl` (participants in name order),
+/// or else the files in `dir` whose extension is one of `exts`, sorted.
+pub(super) fn data_files(dir: &Path, exts: &[&str]) -> anyhow::Result<Vec<PathBuf>> {
+    let participants = dir.join("participants");
+    if !participants.is_dir() {
+        return Ok(sorted_entries(dir)?
+            .into_iter()
+            .filter(|f| exts.iter().any(|e| has_ext(f, e)))
+            .collect());
+    }
+    let mut files = Vec::new();
+    for d in sorted_entries(&participants)? {
+        if d.is_dir() {
+            files.extend(
+                sorted_entries(&d)?
+                    .into_iter()
+                    .filter(|f| has_ext(f, "jsonl")),
+            );
+        }
+    }
+    Ok(files)
 }
 
 fn has_ext(p: &Path, ext: &str) -> bool {

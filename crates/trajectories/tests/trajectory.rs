@@ -3,7 +3,10 @@
 mod common;
 
 use common::{oracle_path, reference_kitchen};
-use kitchen::trajectory::{human_trials_from_csv, TrajectoryFile};
+use trajectories::{
+    episode_from_human_game, episode_from_trajectory, human_trials_from_csv, trajectory_from_episodes,
+    TrajectoryFile,
+};
 use kitchen::{joint_action_from_json, StepInfo};
 use serde_json::{json, Value};
 
@@ -20,7 +23,7 @@ fn the_reference_trajectory_imports_replays_and_exports() {
     let file = TrajectoryFile::from_json_str(&text).unwrap();
     assert_eq!(file.num_episodes(), 1);
     let k = reference_kitchen("mdp_test", false).unwrap();
-    let ep = k.episode_from_trajectory(&file, 0).unwrap();
+    let ep = episode_from_trajectory(&k, &file, 0).unwrap();
     assert_eq!((ep.states.len(), ep.actions.len()), (1500, 1500));
     assert_eq!(ep.dones.iter().filter(|d| **d).count(), 1);
     // Replaying the actions reproduces every recorded state and reward.
@@ -33,7 +36,7 @@ fn the_reference_trajectory_imports_replays_and_exports() {
     }
     // Export gives back the same file, key by key (mdp_params modulo the ingredient order the
     // layout file happened to write its orders in).
-    let out = k.trajectory_from_episodes(&[ep], 1500).to_json();
+    let out = trajectory_from_episodes(&k, &[ep], 1500).to_json();
     let orig: Value = serde_json::from_str(&text).unwrap();
     for key in [
         "ep_states",
@@ -85,12 +88,12 @@ fn bad_trajectories_name_the_episode_step_and_field() {
     let mut file = TrajectoryFile::from_json_str(&text).unwrap();
     file.ep_actions[0][5] = json!([[0, 0], "jump"]);
     assert_eq!(
-        k.episode_from_trajectory(&file, 0).unwrap_err().to_string(),
+        episode_from_trajectory(&k, &file, 0).unwrap_err().to_string(),
         "ep_actions[0][5][1]: unknown action \"jump\""
     );
     file.ep_states[0][7]["players"][0]["position"] = json!([0, 0]);
     assert_eq!(
-        k.episode_from_trajectory(&file, 0).unwrap_err().to_string(),
+        episode_from_trajectory(&k, &file, 0).unwrap_err().to_string(),
         "ep_states[0][7].players[0].position: (0, 0) is Counter, not floor"
     );
     let err = TrajectoryFile::from_json_str("{\"ep_states\": 3}")
@@ -194,7 +197,7 @@ fn human_trials_csv_groups_games_and_replays() {
         assert_eq!(game.steps.len(), 400);
         assert_eq!(game.steps[0].player_is_human, [true, false]);
         assert_eq!(game.steps[0].player_ids[1], "worker_b");
-        let ep = k.episode_from_human_game(game).unwrap();
+        let ep = episode_from_human_game(&k, game).unwrap();
         let mut s = ep.states[0].clone();
         let mut info = StepInfo::default();
         for t in 0..ep.actions.len() {
@@ -243,7 +246,7 @@ fn bad_human_trials_csv_names_row_and_column() {
     );
     let games = human_trials_from_csv(&bad_action).unwrap();
     assert_eq!(
-        k.episode_from_human_game(&games[0])
+        episode_from_human_game(&k, &games[0])
             .unwrap_err()
             .to_string(),
         "row 2, column joint_action[1]: unknown action \"jump\""

@@ -4,7 +4,9 @@
 mod common;
 
 use common::reference_kitchen;
-use kitchen::trajectory::{human_trials_from_csv, reference_layout_name};
+use trajectories::{
+    check_human_layout, episode_from_human_game, human_trials_from_csv, reference_layout_name,
+};
 use kitchen::{State, StepInfo};
 
 /// The state with the quirks of the 2019 data taken out: objects in position order.
@@ -38,9 +40,9 @@ fn every_real_trial_replays_from_its_first_state_under_the_old_dynamics() {
         let name = reference_layout_name(&game.layout_name);
         let k = reference_kitchen(name, true).unwrap();
         // The recorded grid has the layout's terrain (start cells differ for random3).
-        k.check_human_layout(game).unwrap();
+        check_human_layout(&k, game).unwrap();
         assert!(game.steps.iter().all(|s| s.player_is_human == [true, true]));
-        let ep = k.episode_from_human_game(game).unwrap();
+        let ep = episode_from_human_game(&k, game).unwrap();
         let mut s = ep.states[0].clone();
         let mut info = StepInfo::default();
         for t in 0..ep.actions.len() {
@@ -74,7 +76,39 @@ fn a_trial_on_other_terrain_is_refused() {
         return;
     };
     let games = human_trials_from_csv(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let err = k.check_human_layout(&games[0]).unwrap_err().to_string();
+    let err = check_human_layout(&k, &games[0]).unwrap_err().to_string();
     assert!(err.starts_with("layout: trial 76 was played on"), "{err}");
-    k.check_human_layout(&games[2]).unwrap();
+    check_human_layout(&k, &games[2]).unwrap();
 }
+
+#[test]
+fn writing_the_real_trials_gives_back_their_cells_as_written() {
+    let Some(path) = testdata::reference("human/dummy_2019_hh_trials.csv") else {
+        return;
+    };
+    let text = std::fs::read_to_string(&path).unwrap();
+    let games = human_trials_from_csv(&text).unwrap();
+    let written = trajectories::human_trials_to_csv(&games).unwrap();
+    // One line per row in both files, so even the row numbers agree.
+    assert_eq!(human_trials_from_csv(&written).unwrap(), games);
+    let cells = |t: &str| -> Vec<csv::StringRecord> {
+        csv::Reader::from_reader(t.as_bytes())
+            .records()
+            .map(Result::unwrap)
+            .collect()
+    };
+    let (orig, ours) = (cells(&text), cells(&written));
+    assert_eq!(orig.len(), ours.len());
+    for (row, (a, b)) in orig.iter().zip(&ours).enumerate() {
+        for (c, name) in trajectories::human::COLUMNS.iter().enumerate() {
+            // The 2019 file's cur_gameloop went through a float column ("3.0"); coach writes "3".
+            let (x, y) = (&a[c], &b[c]);
+            if *name == "cur_gameloop" {
+                assert_eq!(x.parse::<f64>().unwrap(), y.parse::<f64>().unwrap());
+            } else {
+                assert_eq!(x, y, "row {}, column {name}", row + 2);
+            }
+        }
+    }
+}
+
