@@ -20,8 +20,17 @@ fn scratch(name: &str) -> PathBuf {
 /// plus 1 to 3 ms of jitter).
 fn study_log(log: &Path, agents: &str, seed: &str, people: &[usize], meta: Value) {
     ok(&[
-        "play", "--layout", "cramped_room", "--agents", agents, "--horizon", "200", "--seed", seed,
-        "--out", log.to_str().unwrap(),
+        "play",
+        "--layout",
+        "cramped_room",
+        "--agents",
+        agents,
+        "--horizon",
+        "200",
+        "--seed",
+        seed,
+        "--out",
+        log.to_str().unwrap(),
     ]);
     let mut lines = json_lines(log);
     let header = &mut lines[0];
@@ -33,7 +42,9 @@ fn study_log(log: &Path, agents: &str, seed: &str, people: &[usize], meta: Value
         header["meta"][k] = v.clone();
     }
     let mut out = vec![lines[0].to_string()];
-    out.push(json!({"type": "note", "t": 0, "kind": "start", "extra": {"wall_ms": 1000.0}}).to_string());
+    out.push(
+        json!({"type": "note", "t": 0, "kind": "start", "extra": {"wall_ms": 1000.0}}).to_string(),
+    );
     for mut rec in lines.into_iter().skip(1) {
         if rec["type"] == "step" {
             let t = rec["t"].as_u64().unwrap();
@@ -63,10 +74,28 @@ fn study_dir(d: &Path) -> PathBuf {
         std::fs::create_dir_all(data.join("participants").join(p)).unwrap();
     }
     let part = |p: &str, f: &str| data.join("participants").join(p).join(f);
-    study_log(&part("p1", "eval.0.jsonl"), "greedy,random6", "1", &[0], json!({}));
-    study_log(&part("p2", "eval.0.jsonl"), "greedy,greedy", "2", &[1], json!({}));
+    study_log(
+        &part("p1", "eval.0.jsonl"),
+        "greedy,random6",
+        "1",
+        &[0],
+        json!({}),
+    );
+    study_log(
+        &part("p2", "eval.0.jsonl"),
+        "greedy,greedy",
+        "2",
+        &[1],
+        json!({}),
+    );
     let both = json!({"game_id": 7, "created_ms": 5, "participants": ["p3", "p4"]});
-    study_log(&part("p3", "eval.0.jsonl"), "greedy,greedy", "3", &[0, 1], both);
+    study_log(
+        &part("p3", "eval.0.jsonl"),
+        "greedy,greedy",
+        "3",
+        &[0, 1],
+        both,
+    );
     std::fs::hard_link(part("p3", "eval.0.jsonl"), part("p4", "eval.0.jsonl")).unwrap();
     data
 }
@@ -91,8 +120,18 @@ fn a_study_exports_one_trial_per_game_with_people_and_robots_marked() {
     assert_eq!(
         summary,
         [
-            ("participants/p1/eval.0", [true, false], ["p1", "random6"], 200),
-            ("participants/p2/eval.0", [false, true], ["greedy", "p2"], 200),
+            (
+                "participants/p1/eval.0",
+                [true, false],
+                ["p1", "random6"],
+                200
+            ),
+            (
+                "participants/p2/eval.0",
+                [false, true],
+                ["greedy", "p2"],
+                200
+            ),
             ("participants/p3/eval.0", [true, true], ["p3", "p4"], 200),
         ]
     );
@@ -121,12 +160,18 @@ fn a_study_exports_one_trial_per_game_with_people_and_robots_marked() {
             .map(|r| r.as_f64().unwrap())
             .sum();
         score += reward;
-        assert_eq!((s.reward, s.score, s.cur_gameloop), (reward, score, t as i64));
+        assert_eq!(
+            (s.reward, s.score, s.cur_gameloop),
+            (reward, score, t as i64)
+        );
         let elapsed = (100 * (t + 1) + t % 3 + 1) as f64 / 1000.0;
         assert_eq!(s.time_elapsed, elapsed, "row {t}");
         assert_eq!(s.time_left, (20.0 - elapsed).round(), "row {t}");
     }
-    assert!(score > 0.0, "the game should score, to check the score column");
+    assert!(
+        score > 0.0,
+        "the game should score, to check the score column"
+    );
 }
 
 #[test]
@@ -134,15 +179,31 @@ fn play_logs_export_as_robot_games_and_bad_logs_are_named() {
     let d = scratch("play");
     let logs = d.join("logs");
     ok(&[
-        "play", "--layout", "cramped_room", "--agents", "greedy,random6", "--horizon", "60",
-        "--episodes", "2", "--seed", "4", "--out", logs.to_str().unwrap(),
+        "play",
+        "--layout",
+        "cramped_room",
+        "--agents",
+        "greedy,random6",
+        "--horizon",
+        "60",
+        "--episodes",
+        "2",
+        "--seed",
+        "4",
+        "--out",
+        logs.to_str().unwrap(),
     ]);
     let games = export(&logs, &d.join("out.csv"));
     let ids: Vec<(&str, [bool; 2], &str, f64)> = games
         .iter()
         .map(|g| {
             let s = &g.steps[0];
-            (g.trial_id.as_str(), s.player_is_human, s.player_ids[1].as_str(), s.time_elapsed)
+            (
+                g.trial_id.as_str(),
+                s.player_is_human,
+                s.player_ids[1].as_str(),
+                s.time_elapsed,
+            )
         })
         .collect();
     // No clock in a bot run: times are ticks of the server's default 150 ms.
@@ -167,7 +228,10 @@ fn play_logs_export_as_robot_games_and_bad_logs_are_named() {
     ]);
     assert!(!out.status.success());
     let e = stderr(&out);
-    assert!(e.contains("episode-0001.jsonl") && e.contains("does not replay"), "{e}");
+    assert!(
+        e.contains("episode-0001.jsonl") && e.contains("does not replay"),
+        "{e}"
+    );
     assert!(!d.join("bad.csv").exists());
 }
 
@@ -178,8 +242,15 @@ fn train_bc_reads_the_export_back_taking_the_people_s_steps() {
     let csv = d.join("out.csv");
     export(&data, &csv);
     let out = coach(&[
-        "train-bc", "--data", csv.to_str().unwrap(), "--layout", "cramped_room", "--max-epochs",
-        "1", "--out", d.join("bc.onnx").to_str().unwrap(),
+        "train-bc",
+        "--data",
+        csv.to_str().unwrap(),
+        "--layout",
+        "cramped_room",
+        "--max-epochs",
+        "1",
+        "--out",
+        d.join("bc.onnx").to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     // p1's seat 0, p2's seat 1 and both seats of p3 and p4's game: 200 + 200 + 400.
@@ -200,8 +271,19 @@ fn the_export_loads_and_replays_with_the_reference_s_readers() {
     let data = study_dir(&d);
     let logs = d.join("logs");
     ok(&[
-        "play", "--layout", "coordination_ring", "--agents", "greedy,greedy", "--horizon", "300",
-        "--episodes", "2", "--seed", "9", "--out", logs.to_str().unwrap(),
+        "play",
+        "--layout",
+        "coordination_ring",
+        "--agents",
+        "greedy,greedy",
+        "--horizon",
+        "300",
+        "--episodes",
+        "2",
+        "--seed",
+        "9",
+        "--out",
+        logs.to_str().unwrap(),
     ]);
     let script =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/python/check_human_trials.py");

@@ -166,10 +166,7 @@ pub(crate) fn check(
         }
     }
     if p.group_size() >= 2 && !(1..=3600).contains(&p.wait_s) {
-        return bad(
-            "wait_s",
-            format!("{} seconds; use 1 to 3600", p.wait_s),
-        );
+        return bad("wait_s", format!("{} seconds; use 1 to 3600", p.wait_s));
     }
     if let Fallback::Robot(name) = &p.fallback {
         robot(&format!("{field}.fallback"), name)?;

@@ -123,7 +123,10 @@ fn groups_form_in_arrival_order_within_a_condition_and_fallbacks_fire_at_the_tim
             | LobbyEvent::Left { at, .. }
             | LobbyEvent::Fallback { at, .. } => *at,
         };
-        assert!(at >= last_at, "{e:?} happens before an earlier event at {last_at}");
+        assert!(
+            at >= last_at,
+            "{e:?} happens before an earlier event at {last_at}"
+        );
         last_at = at;
         match e {
             LobbyEvent::Waiting {
@@ -184,7 +187,11 @@ fn groups_form_in_arrival_order_within_a_condition_and_fallbacks_fire_at_the_tim
                     .position(|w| w.0 == index(participant))
                     .unwrap();
                 assert_eq!(*waited_ms, wait[c.as_str()]);
-                assert_eq!(*at, waiting[i].2 + wait[c.as_str()], "fired off the timeout");
+                assert_eq!(
+                    *at,
+                    waiting[i].2 + wait[c.as_str()],
+                    "fired off the timeout"
+                );
                 let expected = match c.as_str() {
                     "pairs" => Fallback::Robot("greedy".into()),
                     _ => Fallback::Retry,
@@ -199,7 +206,10 @@ fn groups_form_in_arrival_order_within_a_condition_and_fallbacks_fire_at_the_tim
     // The run exercised every path (numbers for this seed; the asserts above hold for any seed).
     for c in ["pairs", "trios"] {
         assert!(groups.get(c).copied().unwrap_or(0) >= 2, "{c}: {groups:?}");
-        assert!(fallbacks.get(c).copied().unwrap_or(0) >= 1, "{c}: {fallbacks:?}");
+        assert!(
+            fallbacks.get(c).copied().unwrap_or(0) >= 1,
+            "{c}: {fallbacks:?}"
+        );
     }
     assert!(leaves >= 3, "{leaves} leaves");
     eprintln!("groups {groups:?}, fallbacks {fallbacks:?}, leaves {leaves}");
@@ -225,7 +235,14 @@ fn a_late_call_still_stamps_the_fallback_at_its_deadline() {
     );
     let ev = lobby.expire(200_000).unwrap();
     assert!(
-        matches!(&ev[..], [LobbyEvent::Fallback { at: 121_000, waited_ms: 60_000, .. }]),
+        matches!(
+            &ev[..],
+            [LobbyEvent::Fallback {
+                at: 121_000,
+                waited_ms: 60_000,
+                ..
+            }]
+        ),
         "{ev:?}"
     );
 }
@@ -236,9 +253,21 @@ fn leaving_and_rejoining_goes_to_the_back_of_the_queue() {
     lobby.join(pid(1), "trios", 0).unwrap();
     lobby.join(pid(2), "trios", 1_000).unwrap();
     let w = lobby.wait(&pid(2)).unwrap();
-    assert_eq!((w.condition.as_str(), w.since, w.missing), ("trios", 1_000, 1));
+    assert_eq!(
+        (w.condition.as_str(), w.since, w.missing),
+        ("trios", 1_000, 1)
+    );
     let ev = lobby.leave(&pid(1), 5_000).unwrap();
-    assert!(matches!(&ev[..], [LobbyEvent::Left { waited_ms: 5_000, .. }]), "{ev:?}");
+    assert!(
+        matches!(
+            &ev[..],
+            [LobbyEvent::Left {
+                waited_ms: 5_000,
+                ..
+            }]
+        ),
+        "{ev:?}"
+    );
     assert_eq!(lobby.wait(&pid(1)), None);
     lobby.join(pid(1), "trios", 6_000).unwrap();
     let ev = lobby.join(pid(3), "trios", 7_000).unwrap();
@@ -254,7 +283,10 @@ fn leaving_and_rejoining_goes_to_the_back_of_the_queue() {
     // A leave after the wait ran out is answered by the fallback.
     lobby.join(pid(4), "trios", 10_000).unwrap();
     let ev = lobby.leave(&pid(4), 55_000).unwrap();
-    assert!(matches!(&ev[..], [LobbyEvent::Fallback { at: 55_000, .. }]), "{ev:?}");
+    assert!(
+        matches!(&ev[..], [LobbyEvent::Fallback { at: 55_000, .. }]),
+        "{ev:?}"
+    );
 }
 
 #[test]
@@ -314,8 +346,16 @@ fn the_study_file_gives_each_grouping_condition_a_room() {
 #[test]
 fn bad_pairing_keys_name_the_file_and_the_key() {
     for (pairing, field, says) in [
-        ("seats = [\"human\"]", "conditions[2].pairing.seats", "1 seats"),
-        ("seats = [\"greedy\", \"stay\"]", "conditions[2].pairing.seats", "no \"human\""),
+        (
+            "seats = [\"human\"]",
+            "conditions[2].pairing.seats",
+            "1 seats",
+        ),
+        (
+            "seats = [\"greedy\", \"stay\"]",
+            "conditions[2].pairing.seats",
+            "no \"human\"",
+        ),
         (
             "seats = [\"human\", \"human\"]\nwait_s = 0",
             "conditions[2].pairing.wait_s",
@@ -340,6 +380,9 @@ fn bad_pairing_keys_name_the_file_and_the_key() {
         let e = Config::parse("study.toml", &with_pairing(pairing)).unwrap_err();
         let text = e.to_string();
         assert!(text.starts_with("study.toml"), "{text}");
-        assert!(text.contains(field) && text.contains(says), "{pairing}: {text}");
+        assert!(
+            text.contains(field) && text.contains(says),
+            "{pairing}: {text}"
+        );
     }
 }

@@ -100,7 +100,8 @@ pub fn episode_from_trajectory(
         .iter()
         .enumerate()
         .map(|(t, v)| {
-            kitchen.state_from_json(v)
+            kitchen
+                .state_from_json(v)
                 .map_err(|err| err.within(&format!("ep_states[{e}][{t}]")))
         })
         .collect::<Result<Vec<_>, _>>()?;
@@ -171,7 +172,11 @@ pub fn mdp_params(kitchen: &Kitchen) -> Value {
 }
 
 /// Writes episodes in the reference's trajectory form (`horizon` goes into `env_params`).
-pub fn trajectory_from_episodes(kitchen: &Kitchen, episodes: &[Episode], horizon: u64) -> TrajectoryFile {
+pub fn trajectory_from_episodes(
+    kitchen: &Kitchen,
+    episodes: &[Episode],
+    horizon: u64,
+) -> TrajectoryFile {
     let mut f = TrajectoryFile {
         ep_states: Vec::new(),
         ep_actions: Vec::new(),
@@ -198,4 +203,3 @@ pub fn trajectory_from_episodes(kitchen: &Kitchen, episodes: &[Episode], horizon
     }
     f
 }
-

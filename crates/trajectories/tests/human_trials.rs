@@ -4,10 +4,10 @@
 mod common;
 
 use common::reference_kitchen;
+use kitchen::{State, StepInfo};
 use trajectories::{
     check_human_layout, episode_from_human_game, human_trials_from_csv, reference_layout_name,
 };
-use kitchen::{State, StepInfo};
 
 /// The state with the quirks of the 2019 data taken out: objects in position order.
 fn canonical(s: &State) -> State {
@@ -111,4 +111,3 @@ fn writing_the_real_trials_gives_back_their_cells_as_written() {
         }
     }
 }
-

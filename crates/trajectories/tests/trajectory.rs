@@ -3,12 +3,12 @@
 mod common;
 
 use common::{oracle_path, reference_kitchen};
-use trajectories::{
-    episode_from_human_game, episode_from_trajectory, human_trials_from_csv, trajectory_from_episodes,
-    TrajectoryFile,
-};
 use kitchen::{joint_action_from_json, StepInfo};
 use serde_json::{json, Value};
+use trajectories::{
+    episode_from_human_game, episode_from_trajectory, human_trials_from_csv,
+    trajectory_from_episodes, TrajectoryFile,
+};
 
 fn read(rel: &str) -> Option<String> {
     let path = oracle_path(rel)?;
@@ -88,12 +88,16 @@ fn bad_trajectories_name_the_episode_step_and_field() {
     let mut file = TrajectoryFile::from_json_str(&text).unwrap();
     file.ep_actions[0][5] = json!([[0, 0], "jump"]);
     assert_eq!(
-        episode_from_trajectory(&k, &file, 0).unwrap_err().to_string(),
+        episode_from_trajectory(&k, &file, 0)
+            .unwrap_err()
+            .to_string(),
         "ep_actions[0][5][1]: unknown action \"jump\""
     );
     file.ep_states[0][7]["players"][0]["position"] = json!([0, 0]);
     assert_eq!(
-        episode_from_trajectory(&k, &file, 0).unwrap_err().to_string(),
+        episode_from_trajectory(&k, &file, 0)
+            .unwrap_err()
+            .to_string(),
         "ep_states[0][7].players[0].position: (0, 0) is Counter, not floor"
     );
     let err = TrajectoryFile::from_json_str("{\"ep_states\": 3}")

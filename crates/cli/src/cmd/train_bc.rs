@@ -10,13 +10,13 @@
 use anyhow::{bail, Context};
 use encodings::Featurizer;
 use indicatif::{ProgressBar, ProgressStyle};
-use trajectories::{
-    check_human_layout, episode_from_human_game, human_trials_from_csv, reference_layout_name,
-};
 use kitchen::{Action, Kitchen, State};
 use sessionlog::Dynamics;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use trajectories::{
+    check_human_layout, episode_from_human_game, human_trials_from_csv, reference_layout_name,
+};
 
 /// Arguments.
 #[derive(clap::Args)]
@@ -106,10 +106,8 @@ impl Reader<'_> {
                 skipped += 1;
                 continue;
             }
-            check_human_layout(self.kitchen, game)
-                .with_context(|| name.clone())?;
-            let ep = episode_from_human_game(self.kitchen, game)
-                .with_context(|| name.clone())?;
+            check_human_layout(self.kitchen, game).with_context(|| name.clone())?;
+            let ep = episode_from_human_game(self.kitchen, game).with_context(|| name.clone())?;
             let human = game.steps.first().map_or([false; 2], |s| s.player_is_human);
             let players = self.players_for(&human);
             self.check_players(&players, self.kitchen.num_players())?;

@@ -80,7 +80,12 @@ pub fn check_human_layout(kitchen: &Kitchen, game: &HumanGame) -> Result<(), Err
             .map(|c| if c.is_ascii_digit() { ' ' } else { c })
             .collect()
     };
-    let ours: Vec<String> = kitchen.layout().grid_string().lines().map(terrain).collect();
+    let ours: Vec<String> = kitchen
+        .layout()
+        .grid_string()
+        .lines()
+        .map(terrain)
+        .collect();
     let theirs: Vec<String> = rows.iter().map(|r| terrain(r)).collect();
     if ours != theirs {
         return Err(bad(format!(

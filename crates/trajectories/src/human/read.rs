@@ -87,4 +87,3 @@ fn parse_joint_action_cell(s: &str) -> Result<Value, String> {
         serde_json::from_str(&s.replace('\'', "\"")).map_err(|_| format!("invalid JSON: {first}"))
     })
 }
-

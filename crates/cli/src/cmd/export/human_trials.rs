@@ -24,9 +24,7 @@ use anyhow::{bail, Context};
 use sessionlog::record::Map;
 use std::collections::HashSet;
 use std::path::Path;
-use trajectories::{
-    human_trials_to_csv, joint_action_value, layout_cell, HumanGame, HumanStep,
-};
+use trajectories::{human_trials_to_csv, joint_action_value, layout_cell, HumanGame, HumanStep};
 
 /// The tick assumed for logs that record none (the server's default `tick_ms`).
 const DEFAULT_TICK_MS: f64 = 150.0;
