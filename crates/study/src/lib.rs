@@ -24,6 +24,8 @@
 //! - [`export`]: the data directory to CSV tables ([`export::tables`]).
 //! - [`texts`]: what the pages say (`[texts]`) and the study's computed duration; [`refusals`]:
 //!   the device check's refusals (`device-refusals.jsonl`).
+//! - [`pairing`]: a condition's seats (people and robots), wait and fallback; [`lobby`]: the pure
+//!   waiting room that groups arriving participants by condition and fires fallbacks on time.
 //!
 //! **Architecture invariant:** a participant's record is the whole truth about them and is only ever
 //! replaced whole (atomically); the assignment log is append-only; no stage is entered twice, so a
@@ -36,7 +38,9 @@ pub mod config;
 pub mod export;
 pub mod journey;
 pub mod links;
+pub mod lobby;
 pub mod observe;
+pub mod pairing;
 pub mod participant;
 pub mod record;
 pub mod refusals;

@@ -23,6 +23,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("testdata", 0),
     ("layouts", 1),
     ("sessionlog", 1),
+    ("trajectories", 1),
     ("teaching", 1),
     ("bc", 1),
     ("study", 2),
@@ -43,6 +44,7 @@ const PURE_CORE: &[&str] = &[
     "teacher",
     "teaching",
     "bc",
+    "trajectories",
 ];
 
 /// Names of I/O and clock APIs a pure crate's code must not use.
