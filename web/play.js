@@ -15,10 +15,14 @@ const KEYS = {
   Space: 'interact',
 };
 const COLOR_NAMES = ['blue', 'orange', 'green', 'purple', 'pink', 'teal'];
+// Every `EndReason` the server can send (crates/server/tests/wire_schema.rs checks the list).
 const END_REASONS = {
   horizon: 'time is up',
   disconnect_timeout: 'the connection was lost for too long',
+  start_timeout: 'the game was not started in time',
   shutdown: 'the server stopped',
+  log_error: 'the server could not record the game',
+  aborted: 'the game stopped because of a server error',
   no_game: 'there is no game for this session',
 };
 
@@ -59,16 +63,13 @@ function onMessage(msg) {
     case 'state':
       onState(msg);
       break;
-    case 'paused':
-      showOverlay(`Paused: ${msg.reason || 'waiting'}`, false);
-      break;
     case 'resumed':
       if (game.started) hideOverlay();
       break;
     case 'end':
       game.over = true;
-      $('score').textContent = String(msg.score ?? $('score').textContent);
-      showOverlay(`Game over: ${END_REASONS[msg.reason] || msg.reason}. Final score: ${msg.score ?? '–'}. Thank you!`, false);
+      $('score').textContent = String(msg.score);
+      showOverlay(`Game over: ${END_REASONS[msg.reason] || msg.reason}. Final score: ${msg.score}. Thank you!`, false);
       if (STUDY) backToStudy();
       break;
     case 'error':
@@ -90,10 +91,10 @@ function onWelcome(msg) {
   showRoles(msg.roles);
   showOrders($('orders'), msg.state);
   resize();
-  if (typeof msg.score === 'number') $('score').textContent = String(msg.score);
+  $('score').textContent = String(msg.score);
   // The server says whether the game runs; a `start` lost with a dropped socket is asked for again.
   game.started = false;
-  if (msg.started ?? msg.tick > 0) markStarted();
+  if (msg.started) markStarted();
   else if (msg.roles?.title) showOverlay(`${msg.roles.title}. ${msg.roles.instruction || ''} Ready when you are.`, true);
   else showOverlay(`Kitchen: ${msg.layout.name.replaceAll('_', ' ')}. Ready when you are.`, true);
 }
@@ -106,9 +107,9 @@ function onState(msg) {
   showOrders($('orders'), msg.state);
   $('score').textContent = String(msg.score);
   $('steps').textContent = String(msg.steps_left);
-  if (msg.roles) showRoles(msg.roles);
-  const gained = (msg.sparse || []).reduce((a, b) => a + b, 0);
-  if (gained > 0) toast(`Soup served! +${gained}`);
+  // Rewards are numbers, or "inf"/"-inf"/"nan" (docs/protocol.md): Number() reads all of them.
+  const gained = msg.sparse.reduce((a, b) => a + Number(b), 0);
+  if (gained > 0) toast(`Soup served! +${gained === Infinity ? '∞' : gained}`);
   draw();
 }
 
@@ -117,20 +118,13 @@ function markStarted() {
   if (!game.over) hideOverlay();
 }
 
+// `roles` is null or {labels: [role by player], title?, instruction?} (docs/protocol.md).
 function showRoles(roles) {
-  if (roles === undefined || roles === null || game.player === null) return;
-  let mine = roles;
-  if (Array.isArray(roles?.labels)) {
-    // A study round: {labels: [role by player], you, title, instruction}.
-    const partner = roles.labels.filter((_, i) => i !== game.player).join(', ');
-    mine = `${roles.labels[game.player]} · Robot: ${partner}`;
-    if (roles.title) $('role').title = `${roles.title}. ${roles.instruction || ''}`;
-  } else if (Array.isArray(roles)) mine = roles[game.player];
-  else if (typeof roles === 'object') mine = roles[game.player] ?? roles[String(game.player)];
-  if (mine === undefined || mine === null || mine === '') return;
+  if (roles === null) return;
   const el = $('role');
-  const text = typeof mine === 'string' ? mine : mine.label ?? mine.name ?? mine.role ?? JSON.stringify(mine);
-  el.textContent = `Your role: ${text}`;
+  const partners = roles.labels.filter((_, i) => i !== game.player).join(', ');
+  el.textContent = `Your role: ${roles.labels[game.player]} · Robot: ${partners}`;
+  if (roles.title) el.title = `${roles.title}. ${roles.instruction || ''}`;
   el.hidden = false;
 }
 

@@ -64,17 +64,6 @@ export function parseGrid(rows) {
   return { width, height: rows.length, cells, starts };
 }
 
-/** Extracts the grid rows from a `.layout` file's text (the `"grid": """..."""` entry). */
-export function gridRowsFromLayoutText(text) {
-  const rows = (g) => g.split('\n').map((r) => r.trim()).filter((r) => r.length > 0);
-  const triple = /["']grid["']\s*:\s*("""|''')([\s\S]*?)\1/.exec(text);
-  if (triple) return rows(triple[2]);
-  // A one-line string with `\n` escapes is legal Python too.
-  const single = /["']grid["']\s*:\s*(["'])((?:\\.|(?!\1)[^\\\n])*)\1/.exec(text);
-  if (single) return rows(single[2].replace(/\\n/g, '\n'));
-  throw new Error('layout text: no "grid": """...""" entry found');
-}
-
 /** The cell size in CSS pixels that fits a grid into `maxW` x `maxH`, between 24 and 110. */
 export function cellSizeFor(grid, maxW, maxH) {
   const c = Math.floor(Math.min(maxW / grid.width, maxH / grid.height));

@@ -2,7 +2,7 @@
 // state, labels). Open /selfcheck.html in a browser; the end-to-end test does and reads
 // `window.selfcheck`.
 
-import { gridRowsFromLayoutText, orderLabels, parseGrid } from './render.js';
+import { orderLabels, parseGrid } from './render.js';
 import { describeActions, describeEvents, describeNotes, parseSessionLog, rewardValue } from './sessionlog.js';
 
 const results = [];
@@ -43,7 +43,7 @@ const state = (t) => ({
 });
 // A log of 7 steps keeping a state every 3 steps: after steps 2 and 5, and the last (6).
 function makeLog(cutOff) {
-  const lines = [{ type: 'header', format: 'coach-session-log', version: 1, layout: { name: 'cramped_room', source: LAYOUT },
+  const lines = [{ type: 'header', format: 'coach-session-log', version: 1, layout: { name: 'cramped_room', source: LAYOUT, grid: ['XXPXX', 'O  2O', 'X1  X', 'XDXSX'] },
     agents: ['human', 'stay'], horizon: 7, state_every: 3, start_state: state(0), meta: {} }];
   for (let t = 0; t < 7; t++) {
     const rec = { type: 'step', t, joint_action: [t === 1 ? 'interact' : [0, -1], [0, 0]],
@@ -67,10 +67,11 @@ check('parseGrid names the bad row', () => {
   throwsWith(() => parseGrid(['XXX', 'X X', 'XX']), 'row 2');
   throwsWith(() => parseGrid(['XXX', 'XqX', 'XXX']), "'q'");
 });
-check('gridRowsFromLayoutText strips the indentation', () => {
-  eq(gridRowsFromLayoutText(LAYOUT), ['XXPXX', 'O  2O', 'X1  X', 'XDXSX'], 'rows');
-  eq(gridRowsFromLayoutText('{"grid": "XPX\\nO1S\\nXDX"}'), ['XPX', 'O1S', 'XDX'], 'one-line form');
-  throwsWith(() => gridRowsFromLayoutText('{"terrain": "XX"}'), 'grid');
+check('parseSessionLog names a header without the terrain', () => {
+  const [head, ...rest] = makeLog(false).split('\n');
+  const h = JSON.parse(head);
+  delete h.layout.grid;
+  throwsWith(() => parseSessionLog([JSON.stringify(h), ...rest].join('\n')), 'layout.grid');
 });
 check('parseSessionLog: frames, scores and the nearest recorded state', () => {
   const log = parseSessionLog(makeLog(false));

@@ -5,7 +5,7 @@
 // A step record carries its state only every `state_every` steps, so each frame also names the
 // nearest frame that has a recorded state; the viewer shows that one and says so.
 
-import { gridRowsFromLayoutText, parseGrid } from './render.js';
+import { parseGrid } from './render.js';
 
 /**
  * Parses the text of a `.jsonl` log. Throws an Error naming the line when a line is not JSON or the
@@ -39,8 +39,11 @@ export function parseSessionLog(text) {
     else warnings.push(`line ${i + 1}: unknown record type ${JSON.stringify(rec.type)}; ignored`);
   });
   if (!header) throw new Error('line 1: no header record (is this a coach session log?)');
-  if (!header.layout || typeof header.layout.source !== 'string') throw new Error('header: no layout.source text');
-  const grid = parseGrid(gridRowsFromLayoutText(header.layout.source));
+  // The writer puts the parsed terrain in the header (docs/session-log.md), so no layout parser lives here.
+  if (!Array.isArray(header.layout?.grid)) {
+    throw new Error('header: no layout.grid (a log written before coach recorded the terrain; `coach replay` still verifies it)');
+  }
+  const grid = parseGrid(header.layout.grid);
 
   const frames = [{ t: null, state: header.start_state ?? null, step: null }];
   for (const s of steps) frames.push({ t: s.t, state: s.state ?? null, step: s });

@@ -97,7 +97,11 @@ async fn start_server(data: &Path, web: &Path) -> server::RunningServer {
     config.game.state_every = 1;
     // The config's game, plus roles as a study's teacher would set them (the client shows its own).
     let mut spec = server::GameSpec::from_config(&config).expect("game spec");
-    spec.roles = Some(json!(["fetch onions", "cook and serve"]));
+    spec.roles = Some(server::protocol::Roles {
+        labels: vec!["fetch onions".into(), "cook and serve".into()],
+        title: None,
+        instruction: None,
+    });
     let app = server::App::new(config, Arc::new(server::OneGame(spec))).expect("app");
     let router = server::router(Arc::clone(&app), server::WebRoot::Dir(web.to_path_buf()));
     let addr = "127.0.0.1:0".parse().unwrap();
@@ -137,7 +141,11 @@ fn play(browser: &Session, base: &str, palette: &Palette, shot: &Path) -> Vec<(u
         browser,
         "return document.getElementById('role').textContent;",
     );
-    assert_eq!(role, json!("Your role: fetch onions"), "role banner");
+    assert_eq!(
+        role,
+        json!("Your role: fetch onions · Robot: cook and serve"),
+        "role banner"
+    );
     let token = js(browser, "return sessionStorage.getItem('coach.token');");
     assert!(
         token.as_str().is_some_and(|t| t.len() >= 16),

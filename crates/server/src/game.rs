@@ -13,27 +13,19 @@
 
 use crate::logfile::GameLog;
 use crate::metrics::Metrics;
-use crate::protocol::{self, frame, now_ms, StateMsg};
+use crate::outbox::{self, Outgoing};
+use crate::protocol::{self, now_ms, EndMsg, ResumeReason, ResumedMsg, ServerMsg, StateMsg, V};
 use crate::robot::{Miss, Robots};
 use crate::spec::GameSpec;
 use bots::Rng;
 use kitchen::{Action, Kitchen, State, StepInfo};
 use rand::SeedableRng;
-use serde_json::{json, Value};
+use serde_json::json;
+use sessionlog::{nums, EndReason, Num};
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
 use tokio::sync::{mpsc, watch};
 use tokio::time::{Instant, Interval, MissedTickBehavior};
-
-/// A message for a connection: a text frame, or the request to close.
-#[derive(Debug)]
-pub enum Outgoing {
-    /// A JSON text frame.
-    Text(String),
-    /// Close the socket with this code and reason.
-    Close(u16, &'static str),
-}
 
 /// What connections tell the game.
 #[derive(Debug)]
@@ -42,7 +34,7 @@ pub(crate) enum Control {
     Attach {
         conn: u64,
         token: String,
-        tx: mpsc::Sender<Outgoing>,
+        tx: outbox::Sender,
     },
     /// That socket closed.
     Detach { conn: u64, reason: String },
@@ -111,8 +103,8 @@ pub enum Status {
 /// How a game ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ending {
-    /// `horizon`, `disconnect_timeout`, `start_timeout`, `shutdown`, `log_error`.
-    pub reason: String,
+    /// Why it ended.
+    pub reason: EndReason,
     /// Steps played.
     pub steps: u32,
     /// Team score.
@@ -122,10 +114,13 @@ pub struct Ending {
 impl Ending {
     /// The `end` message.
     pub fn to_frame(&self) -> String {
-        frame(
-            "end",
-            json!({"reason": self.reason, "score": self.score, "steps": self.steps}),
-        )
+        ServerMsg::End(EndMsg {
+            v: V,
+            reason: self.reason,
+            score: Num(self.score),
+            steps: self.steps,
+        })
+        .to_frame()
     }
 }
 
@@ -155,7 +150,7 @@ impl GameHandle {
             if rx.changed().await.is_err() {
                 // The task is gone without an end status (it panicked).
                 return Ending {
-                    reason: "aborted".into(),
+                    reason: EndReason::Aborted,
                     steps: 0,
                     score: 0.0,
                 };
@@ -215,7 +210,7 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
     let n = kitchen.num_players();
     let game = Game {
         id: id.clone(),
-        layout_json: protocol::layout_json(kitchen.layout()),
+        layout: protocol::LayoutMsg::of(kitchen.layout()),
         kitchen,
         state,
         info: StepInfo::default(),
@@ -266,14 +261,14 @@ struct Game {
     id: String,
     spec: GameSpec,
     kitchen: Arc<Kitchen>,
-    layout_json: Value,
+    layout: protocol::LayoutMsg,
     state: State,
     info: StepInfo,
     joint: Vec<Action>,
     log: GameLog,
     robots: Robots,
     shared: Arc<Shared>,
-    conn: Option<(u64, mpsc::Sender<Outgoing>)>,
+    conn: Option<(u64, outbox::Sender)>,
     grace_deadline: Option<Instant>,
     /// When the game gives up waiting for `start`; cleared once it starts.
     start_deadline: Option<Instant>,
@@ -289,7 +284,7 @@ impl Game {
         let mut ticks: Option<Interval> = None;
         let reason = loop {
             if *shutdown.borrow() {
-                break "shutdown";
+                break EndReason::Shutdown;
             }
             let tick = async {
                 match ticks.as_mut() {
@@ -311,22 +306,22 @@ impl Game {
             };
             tokio::select! {
                 biased;
-                _ = shutdown.changed() => break "shutdown",
+                _ = shutdown.changed() => break EndReason::Shutdown,
                 cmd = ctrl.recv() => match cmd {
                     Some(cmd) => self.control(cmd, &mut ticks),
-                    None => break "shutdown",
+                    None => break EndReason::Shutdown,
                 },
                 scheduled = tick => {
                     if let Err(e) = self.tick(scheduled) {
                         tracing::error!(game = %self.id, "writing the log failed: {e}");
-                        break "log_error";
+                        break EndReason::LogError;
                     }
                     if self.state.timestep >= self.spec.horizon {
-                        break "horizon";
+                        break EndReason::Horizon;
                     }
                 }
-                _ = grace => break "disconnect_timeout",
-                _ = start => break "start_timeout",
+                _ = grace => break EndReason::DisconnectTimeout,
+                _ = start => break EndReason::StartTimeout,
             }
         };
         self.finish(reason).await;
@@ -343,19 +338,22 @@ impl Game {
         i
     }
 
-    fn note(&mut self, kind: &str, message: Option<String>, extra: Value) {
-        if let Err(e) = self.log.note(self.state.timestep, kind, message, extra) {
+    fn note(&mut self, kind: &str, message: Option<String>, extra: serde_json::Value) {
+        if let Err(e) = self.log.note(kind, message, extra) {
             tracing::error!(game = %self.id, "writing a note failed: {e}");
         }
     }
 
-    fn send(&mut self, text: String) {
-        if let Some((_, tx)) = &self.conn {
-            if let Err(mpsc::error::TrySendError::Full(_)) = tx.try_send(Outgoing::Text(text)) {
-                // The client reads too slowly; the next state frame supersedes this one anyway.
-                self.counters.frames_dropped += 1;
-                self.metrics.frames_dropped.fetch_add(1, Relaxed);
-            }
+    /// Queues `out` for the player's connection, if one is open (a full queue drops a stale state).
+    fn send(&mut self, out: Outgoing) {
+        let Some((_, tx)) = &self.conn else { return };
+        let dropped = tx.push(out);
+        if dropped > 0 {
+            // The client reads too slowly; a newer state superseded the dropped one.
+            self.counters.frames_dropped += dropped;
+            self.metrics
+                .frames_dropped
+                .fetch_add(u64::from(dropped), Relaxed);
         }
     }
 
@@ -363,12 +361,10 @@ impl Game {
         match cmd {
             Control::Attach { conn, token, tx } => {
                 if let Some((old, old_tx)) = self.conn.take() {
-                    let _ =
-                        old_tx.try_send(Outgoing::Close(4002, "replaced by a newer connection"));
+                    old_tx.push(Outgoing::Close(4002, "replaced by a newer connection"));
                     self.note("replaced", None, json!({"old_conn": old, "conn": conn}));
                 }
-                let welcome = self.welcome(&token);
-                let _ = tx.try_send(Outgoing::Text(welcome));
+                tx.push(Outgoing::Control(self.welcome(&token).to_frame()));
                 self.conn = Some((conn, tx));
                 self.grace_deadline = None;
                 if let Some(at) = self.counters.paused_at.take() {
@@ -381,7 +377,11 @@ impl Game {
                     );
                     if self.started {
                         self.note("resume", None, json!({"wall_ms": now_ms()}));
-                        self.send(frame("resumed", json!({"reason": "reconnected"})));
+                        let resumed = ServerMsg::Resumed(ResumedMsg {
+                            v: V,
+                            reason: ResumeReason::Reconnected,
+                        });
+                        self.send(Outgoing::Control(resumed.to_frame()));
                         *ticks = Some(self.new_ticks());
                         self.set_status();
                     }
@@ -436,23 +436,21 @@ impl Game {
         self.status.send_replace(s);
     }
 
-    fn welcome(&self, token: &str) -> String {
-        frame(
-            "welcome",
-            json!({
-                "token": token,
-                "game_id": self.id,
-                "player": self.spec.human,
-                "layout": self.layout_json,
-                "horizon": self.spec.horizon,
-                "tick_ms": kitchen::number_to_json(self.spec.tick.as_secs_f64() * 1000.0),
-                "tick": self.steps(),
-                "state": self.kitchen.state_to_json(&self.state),
-                "score": self.score,
-                "started": self.started,
-                "roles": self.spec.roles,
-            }),
-        )
+    fn welcome(&self, token: &str) -> ServerMsg {
+        ServerMsg::Welcome(protocol::Welcome {
+            v: V,
+            token: token.to_string(),
+            game_id: self.id.clone(),
+            player: self.spec.human,
+            layout: self.layout.clone(),
+            horizon: self.spec.horizon,
+            tick_ms: Num(self.spec.tick.as_secs_f64() * 1000.0),
+            tick: self.steps(),
+            state: self.kitchen.state_to_json(&self.state),
+            score: Num(self.score),
+            started: self.started,
+            roles: self.spec.roles.clone(),
+        })
     }
 
     /// One step. Only the log write can fail.
@@ -499,19 +497,18 @@ impl Game {
 
         let state_json = self.kitchen.state_to_json(&self.state);
         let msg = StateMsg {
-            ty: "state",
-            v: protocol::VERSION,
+            v: V,
             tick: self.state.timestep,
-            server_time: wall,
-            state: &state_json,
-            score: self.score,
+            server_time: Num(wall),
+            state: state_json,
+            score: Num(self.score),
             steps_left: self.spec.horizon.saturating_sub(self.state.timestep),
-            sparse: &self.info.sparse[..n],
+            sparse: nums(&self.info.sparse[..n]),
             events: StateMsg::events_of(&self.info.events[..n]),
             ack_seq: key.as_ref().map(|k| k.seq),
         };
-        let text = serde_json::to_string(&msg).unwrap_or_default();
-        self.send(text);
+        self.send(Outgoing::State(protocol::state_frame(&msg)));
+        let state_json = msg.state;
 
         let mut extra = serde_json::Map::new();
         extra.insert("wall_ms".into(), json!(round3(wall)));
@@ -550,13 +547,12 @@ impl Game {
                 json!(rtts.iter().map(|x| round3(*x)).collect::<Vec<_>>()),
             );
         }
-        self.log
-            .step(t, &self.joint, &self.info, state_json, extra)?;
+        self.log.step(&self.joint, &self.info, state_json, extra)?;
         self.set_status();
         Ok(())
     }
 
-    async fn finish(mut self, reason: &str) {
+    async fn finish(mut self, reason: EndReason) {
         if let Some(at) = self.counters.paused_at.take() {
             self.counters.paused_ms += at.elapsed().as_secs_f64() * 1000.0;
         }
@@ -569,7 +565,7 @@ impl Game {
             "paused_ms": round3(self.counters.paused_ms),
         });
         let ending = Ending {
-            reason: reason.to_string(),
+            reason,
             steps: self.steps(),
             score: self.score,
         };
@@ -579,10 +575,9 @@ impl Game {
         self.status.send_replace(Status::Ended(ending.clone()));
         self.metrics.games_ended.fetch_add(1, Relaxed);
         if let Some((_, tx)) = self.conn.take() {
-            // The game is over, so waiting a little for a slow client costs nothing.
-            let wait = Duration::from_secs(1);
-            let _ = tokio::time::timeout(wait, tx.send(Outgoing::Text(ending.to_frame()))).await;
-            let _ = tokio::time::timeout(wait, tx.send(Outgoing::Close(1000, "game over"))).await;
+            // Control frames are never dropped: the client gets the end, then the close.
+            tx.push(Outgoing::Control(ending.to_frame()));
+            tx.push(Outgoing::Close(1000, "game over"));
         }
     }
 }

@@ -12,7 +12,8 @@
 //! - [`robot`]: the robots' thinking, off the tick path.
 //! - [`logfile`]: the game's log file, one flushed line per record.
 //! - [`registry`]: sessions (tokens) and which game each plays ([`GameSource`]).
-//! - [`ws`]: one websocket connection; [`protocol`]: the wire format (docs/protocol.md).
+//! - [`ws`]: one websocket connection; [`protocol`]: the typed wire messages (docs/protocol.md);
+//!   [`outbox`]: a connection's send queue.
 //! - [`app`]: routes, static files, start and graceful stop; [`metrics`]: counters and `/metrics`.
 //! - [`serve`]: the accept loop and its limits (header-read timeout, per-IP connections and
 //!   request rate, open-file limit).
@@ -21,7 +22,7 @@
 //!
 //! **Architecture invariant:** only this crate knows HTTP and websockets; the game loop never waits on
 //! a client, a robot or a lock held by a client (keys go through a one-slot mailbox, frames through a
-//! bounded queue that drops stale states, robots answer through a oneshot that is only polled).
+//! queue that, when full, drops the oldest queued state and never a control frame, robots answer through a oneshot that is only polled).
 
 pub mod app;
 pub mod client;
@@ -29,6 +30,7 @@ pub mod config;
 pub mod game;
 pub mod logfile;
 pub mod metrics;
+pub mod outbox;
 pub mod protocol;
 pub mod registry;
 pub mod robot;

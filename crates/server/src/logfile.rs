@@ -1,24 +1,24 @@
 //! A game's session log on disk: `<data>/games/<game_id>.jsonl`, in the sessionlog format.
 //!
 //! The file is created with `create_new` under a server-made id, so no request can name or overwrite a
-//! path. Records go through `sessionlog::Writer` straight into an unbuffered `File`: each record is one
-//! `write` of a whole line, so a crash or `kill -9` loses at most the line being written, and the
-//! reader already treats such a cut-off last line as incomplete rather than corrupt. A log whose
-//! header cannot be written (a full disk) is removed again, so a refused game leaves no file.
+//! path. Records go through `sessionlog::Recorder` (the one log writer, shared with `coach play`)
+//! straight into an unbuffered `File`: each record is one `write` of a whole line, so a crash or
+//! `kill -9` loses at most the line being written, and the reader already treats such a cut-off last
+//! line as incomplete rather than corrupt. A log whose header cannot be written (a full disk) is
+//! removed again, so a refused game leaves no file. This module adds only that file handling and the
+//! server's facts in the header's `meta`.
 
 use crate::spec::GameSpec;
 use kitchen::{Action, State, StepInfo};
 use serde_json::{json, Value};
-use sessionlog::{Dynamics, Header, LayoutSource, Map, NoteRecord, StepRecord, Tally, Writer};
+use sessionlog::{EndReason, Header, Map, Recorder};
 use std::fs::{File, OpenOptions};
 use std::io;
 use std::path::{Path, PathBuf};
 
-/// The open log of one game, with the running totals its end record needs.
+/// The open log of one game.
 pub struct GameLog {
-    writer: Writer<File>,
-    tally: Tally,
-    header: Header,
+    recorder: Option<Recorder<File>>,
     path: PathBuf,
 }
 
@@ -36,22 +36,13 @@ impl GameLog {
             .write(true)
             .create_new(true)
             .open(&path)?;
-        let layout = spec.kitchen.layout();
-        let mut header = Header::new(
-            LayoutSource {
-                name: layout.name.clone(),
-                source: layout.source.clone(),
-            },
-            if layout.old_dynamics {
-                Dynamics::Old
-            } else {
-                Dynamics::New
-            },
+        let mut header = Header::for_game(
+            &spec.kitchen,
             Some(seed),
             spec.agent_names(),
             spec.horizon,
             spec.state_every,
-            spec.kitchen.state_to_json(start),
+            start,
         );
         header.meta = spec.meta.clone();
         for (k, v) in [
@@ -71,20 +62,17 @@ impl GameLog {
         ] {
             header.meta.insert(k.into(), v);
         }
-        let writer = match Writer::new(file, &header) {
-            Ok(w) => w,
+        match Recorder::new(file, &header) {
+            Ok(r) => Ok(GameLog {
+                recorder: Some(r),
+                path,
+            }),
             Err(e) => {
                 // No header, no log: a full disk must not leave an empty file that replay calls corrupt.
                 let _ = std::fs::remove_file(&path);
-                return Err(e);
+                Err(e)
             }
-        };
-        Ok(GameLog {
-            writer,
-            tally: Tally::new(header.agents.len()),
-            header,
-            path,
-        })
+        }
     }
 
     /// Where the log is.
@@ -92,45 +80,37 @@ impl GameLog {
         &self.path
     }
 
-    /// Appends step `t`; `state` (the state after it) is kept only when the format says it is due.
+    fn recorder(&mut self) -> io::Result<&mut Recorder<File>> {
+        self.recorder.as_mut().ok_or_else(ended)
+    }
+
+    /// Appends the next step; `state` (the state after it) is kept only when the format says it is due.
     pub fn step(
         &mut self,
-        t: u32,
         joint: &[Action],
         info: &StepInfo,
         state: Value,
         extra: Map,
     ) -> io::Result<()> {
-        let due = self.header.state_due(t);
-        let mut r = StepRecord::from_step(t, joint, info, due.then_some(state));
-        r.extra = extra;
-        self.writer.step(&r)?;
-        self.tally.add(&r);
-        Ok(())
+        self.recorder()?
+            .step_with_state(joint, info, move || state, extra)
     }
 
-    /// Appends a note at step count `t`.
-    pub fn note(
-        &mut self,
-        t: u32,
-        kind: &str,
-        message: Option<String>,
-        extra: Value,
-    ) -> io::Result<()> {
-        self.writer.note(&NoteRecord {
-            t,
-            kind: kind.to_string(),
-            message,
-            extra: into_map(extra),
-        })
+    /// Appends a note at the current step count.
+    pub fn note(&mut self, kind: &str, message: Option<String>, extra: Value) -> io::Result<()> {
+        self.recorder()?.note(kind, message, into_map(extra))
     }
 
-    /// Appends the end record with the totals.
-    pub fn end(&mut self, reason: &str, extra: Value) -> io::Result<()> {
-        let mut end = self.tally.end(reason);
-        end.extra = into_map(extra);
-        self.writer.end(&end)
+    /// Appends the end record with the totals; nothing may follow it.
+    pub fn end(&mut self, reason: EndReason, extra: Value) -> io::Result<()> {
+        let rec = self.recorder.take().ok_or_else(ended)?;
+        rec.finish_with_extra(reason, into_map(extra)).map(|_| ())
     }
+}
+
+/// Writing after the end record.
+fn ended() -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidInput, "the log has its end record")
 }
 
 fn into_map(v: Value) -> Map {

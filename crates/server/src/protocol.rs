@@ -5,13 +5,14 @@
 //! `error` message while the game goes on.
 
 use kitchen::{Action, EventSet, Layout};
-use serde::Serialize;
-use serde_json::{json, Value};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use sessionlog::{EndReason, Num};
 
 /// The protocol version, sent as `"v"` in every message and required in every client message.
 pub const VERSION: u64 = 1;
 
-/// A message from the client, validated.
+/// A message from the client, validated by [`parse_client`] (which names the field in error).
 #[derive(Clone, Debug, PartialEq)]
 pub enum ClientMsg {
     /// The player's latest key.
@@ -39,18 +40,23 @@ pub enum ClientMsg {
     Start,
 }
 
+impl ClientMsg {
+    /// The `type` of every client message.
+    pub const TYPES: [&'static str; 4] = ["action", "ping", "pong", "start"];
+}
+
 /// Why a client message was rejected: a stable `code` and a human-readable `message`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ProtocolError {
-    /// `bad_json`, `bad_message`, `bad_version`, `unknown_type`, `too_large`, `bad_action`, `binary`...
-    pub code: &'static str,
+    /// The stable code.
+    pub code: ErrorCode,
     /// What exactly was wrong.
     pub message: String,
 }
 
 impl ProtocolError {
     /// An error with this code and message.
-    pub fn new(code: &'static str, message: impl Into<String>) -> ProtocolError {
+    pub fn new(code: ErrorCode, message: impl Into<String>) -> ProtocolError {
         ProtocolError {
             code,
             message: message.into(),
@@ -59,8 +65,12 @@ impl ProtocolError {
 
     /// The `error` message for the client.
     pub fn to_frame(&self) -> String {
-        json!({"type": "error", "v": VERSION, "code": self.code, "message": self.message})
-            .to_string()
+        ServerMsg::Error(ErrorMsg {
+            v: V,
+            code: self.code,
+            message: self.message.clone(),
+        })
+        .to_frame()
     }
 }
 
@@ -68,7 +78,7 @@ impl ProtocolError {
 pub fn parse_client(text: &str, max_bytes: usize) -> Result<ClientMsg, ProtocolError> {
     if text.len() > max_bytes {
         return Err(ProtocolError::new(
-            "too_large",
+            ErrorCode::TooLarge,
             format!(
                 "message of {} bytes exceeds the limit of {max_bytes}",
                 text.len()
@@ -76,19 +86,19 @@ pub fn parse_client(text: &str, max_bytes: usize) -> Result<ClientMsg, ProtocolE
         ));
     }
     let value: Value = serde_json::from_str(text)
-        .map_err(|e| ProtocolError::new("bad_json", format!("not JSON: {e}")))?;
+        .map_err(|e| ProtocolError::new(ErrorCode::BadJson, format!("not JSON: {e}")))?;
     let obj = value
         .as_object()
-        .ok_or_else(|| ProtocolError::new("bad_message", "a message must be a JSON object"))?;
+        .ok_or_else(|| ProtocolError::new(ErrorCode::BadMessage, "a message must be a JSON object"))?;
     let ty = obj
         .get("type")
         .and_then(Value::as_str)
-        .ok_or_else(|| ProtocolError::new("bad_message", "field `type` (a string) is missing"))?;
+        .ok_or_else(|| ProtocolError::new(ErrorCode::BadMessage, "field `type` (a string) is missing"))?;
     match obj.get("v").and_then(Value::as_u64) {
         Some(VERSION) => {}
         other => {
             return Err(ProtocolError::new(
-                "bad_version",
+                ErrorCode::BadVersion,
                 format!("field `v` must be {VERSION}, got {other:?}"),
             ))
         }
@@ -97,12 +107,12 @@ pub fn parse_client(text: &str, max_bytes: usize) -> Result<ClientMsg, ProtocolE
     match ty {
         "action" => {
             let seq = field("seq").and_then(Value::as_u64).ok_or_else(|| {
-                ProtocolError::new("bad_action", "`seq` must be a non-negative integer")
+                ProtocolError::new(ErrorCode::BadAction, "`seq` must be a non-negative integer")
             })?;
             let client_time = field("client_time")
                 .and_then(Value::as_f64)
                 .ok_or_else(|| {
-                    ProtocolError::new("bad_action", "`client_time` must be a number (ms)")
+                    ProtocolError::new(ErrorCode::BadAction, "`client_time` must be a number (ms)")
                 })?;
             let action = parse_action(field("action").unwrap_or(&Value::Null))?;
             Ok(ClientMsg::Action {
@@ -118,7 +128,7 @@ pub fn parse_client(text: &str, max_bytes: usize) -> Result<ClientMsg, ProtocolE
         "pong" => {
             let id = field("id").and_then(Value::as_u64).ok_or_else(|| {
                 ProtocolError::new(
-                    "bad_message",
+                    ErrorCode::BadMessage,
                     "`pong` needs the integer `id` of the server's ping",
                 )
             })?;
@@ -126,7 +136,7 @@ pub fn parse_client(text: &str, max_bytes: usize) -> Result<ClientMsg, ProtocolE
         }
         "start" => Ok(ClientMsg::Start),
         other => Err(ProtocolError::new(
-            "unknown_type",
+            ErrorCode::UnknownType,
             format!("unknown message type {:?}", truncate(other, 40)),
         )),
     }
@@ -136,7 +146,7 @@ pub fn parse_client(text: &str, max_bytes: usize) -> Result<ClientMsg, ProtocolE
 fn parse_action(v: &Value) -> Result<Action, ProtocolError> {
     kitchen::action_from_json(v).map_err(|_| {
         ProtocolError::new(
-            "bad_action",
+            ErrorCode::BadAction,
             format!(
                 "`action` must be [dx, dy] (one of [0,-1] [0,1] [1,0] [-1,0] [0,0]) or \"interact\"; got {}",
                 truncate(&v.to_string(), 40)
@@ -152,65 +162,324 @@ fn truncate(s: &str, n: usize) -> &str {
     }
 }
 
-/// The layout as `welcome` sends it: name, size, and the grid as row strings (digits = start cells).
-pub fn layout_json(layout: &Layout) -> Value {
-    let mut rows: Vec<Vec<char>> = (0..layout.height)
-        .map(|y| {
-            (0..layout.width)
-                .map(|x| layout.tiles[y * layout.width + x].to_char())
-                .collect()
-        })
-        .collect();
-    for (k, p) in layout.start_positions.iter().enumerate() {
-        if let Some(c) = rows
-            .get_mut(p.y as usize)
-            .and_then(|r| r.get_mut(p.x as usize))
-        {
-            *c = char::from_digit(k as u32 + 1, 10).unwrap_or(' ');
-        }
+/// `"v"` in every message: always [`VERSION`]; reading any other value is an error.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct V;
+
+impl Serialize for V {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u64(VERSION)
     }
-    json!({
-        "name": layout.name,
-        "width": layout.width,
-        "height": layout.height,
-        "grid": rows.into_iter().map(|r| r.into_iter().collect::<String>()).collect::<Vec<_>>(),
-    })
 }
 
-/// The per-tick `state` message; serialized directly (no intermediate `Value`) since it is the hot path.
-#[derive(Serialize)]
-pub struct StateMsg<'a> {
-    /// Always `"state"`.
-    #[serde(rename = "type")]
-    pub ty: &'static str,
+impl<'de> Deserialize<'de> for V {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<V, D::Error> {
+        match u64::deserialize(d)? {
+            VERSION => Ok(V),
+            other => Err(serde::de::Error::custom(format_args!(
+                "`v` must be {VERSION}, got {other}"
+            ))),
+        }
+    }
+}
+
+/// A message from the server. Every number in it is a [`Num`], so a non-finite one travels as
+/// `"inf"`/`"-inf"`/`"nan"` ([`kitchen::number_to_json`]), never as `null`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ServerMsg {
+    /// The first message on every connection.
+    Welcome(Welcome),
+    /// One tick's state.
+    State(StateMsg),
+    /// The game is over; the socket closes next.
+    End(EndMsg),
+    /// A client message was ignored, or the connection is refused.
+    Error(ErrorMsg),
+    /// The server's round-trip probe.
+    Ping(PingMsg),
+    /// The answer to the client's `ping`.
+    Pong(PongMsg),
+    /// After a reconnect's `welcome`: the game ticks again.
+    Resumed(ResumedMsg),
+}
+
+impl ServerMsg {
+    /// The `type` of every server message, in declaration order.
+    pub const TYPES: [&'static str; 7] =
+        ["welcome", "state", "end", "error", "ping", "pong", "resumed"];
+
+    /// The JSON text frame.
+    pub fn to_frame(&self) -> String {
+        // Serializing these types cannot fail: string keys, no maps with non-string keys.
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+}
+
+/// The `state` frame of `msg`, the same text as `ServerMsg::State(msg).to_frame()` without moving
+/// the state (the game logs it next).
+pub fn state_frame(msg: &StateMsg) -> String {
+    #[derive(Serialize)]
+    struct Tagged<'a> {
+        #[serde(rename = "type")]
+        ty: &'static str,
+        #[serde(flatten)]
+        body: &'a StateMsg,
+    }
+    serde_json::to_string(&Tagged {
+        ty: "state",
+        body: msg,
+    })
+    .unwrap_or_default()
+}
+
+/// The layout as `welcome` sends it: name, size, and the parsed terrain.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayoutMsg {
+    /// Layout name.
+    pub name: String,
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// One string per row ([`sessionlog::terrain_rows`]: tile characters, digits = start cells).
+    pub grid: Vec<String>,
+}
+
+impl LayoutMsg {
+    /// The message form of `layout`.
+    pub fn of(layout: &Layout) -> LayoutMsg {
+        LayoutMsg {
+            name: layout.name.clone(),
+            width: layout.width,
+            height: layout.height,
+            grid: sessionlog::terrain_rows(layout),
+        }
+    }
+}
+
+/// [`LayoutMsg`] as a JSON value (the admin's live view embeds it).
+pub fn layout_json(layout: &Layout) -> Value {
+    serde_json::to_value(LayoutMsg::of(layout)).unwrap_or(Value::Null)
+}
+
+/// What each player does this round (a study's teacher sets it), shown by the client.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Roles {
+    /// The role of each player, by player index (the client shows its own and its partners').
+    pub labels: Vec<String>,
+    /// A heading for the round, e.g. "Training game 1 of 3, round 2 of 4".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub title: Option<String>,
+    /// What the player is asked to do this round.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub instruction: Option<String>,
+}
+
+/// `welcome`: who the connection plays, the layout and where the game is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Welcome {
     /// [`VERSION`].
-    pub v: u64,
+    pub v: V,
+    /// The session token (reconnect with it).
+    pub token: String,
+    /// The game's id (its log's name).
+    pub game_id: String,
+    /// The player index this connection controls.
+    pub player: usize,
+    /// Layout and terrain.
+    pub layout: LayoutMsg,
+    /// Game length in steps.
+    pub horizon: u32,
+    /// Tick period.
+    pub tick_ms: Num,
+    /// Steps taken so far.
+    pub tick: u32,
+    /// The current state, `to_dict` form.
+    pub state: Value,
+    /// Team score so far.
+    pub score: Num,
+    /// Whether the game has started ticking.
+    pub started: bool,
+    /// The round's roles, or `null`.
+    #[serde(default)]
+    pub roles: Option<Roles>,
+}
+
+/// `state`: the state after one tick.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateMsg {
+    /// [`VERSION`].
+    pub v: V,
     /// Steps taken so far (the state is the one after step `tick - 1`).
     pub tick: u32,
     /// Server wall clock (ms since the Unix epoch) when this tick fired.
-    pub server_time: f64,
+    pub server_time: Num,
     /// The state, `to_dict` form.
-    pub state: &'a Value,
+    pub state: Value,
     /// Team score so far (sum of sparse rewards).
-    pub score: f64,
+    pub score: Num,
     /// Steps until the horizon.
     pub steps_left: u32,
     /// Sparse reward by agent, this step.
-    pub sparse: &'a [f64],
+    pub sparse: Vec<Num>,
     /// `[event, agent]` pairs that fired this step.
-    pub events: Vec<(&'static str, usize)>,
+    pub events: Vec<(String, usize)>,
     /// The last action `seq` applied this tick, if one was.
     pub ack_seq: Option<u64>,
 }
 
-impl StateMsg<'_> {
+impl StateMsg {
     /// The `[name, agent]` list of a step's events.
-    pub fn events_of(events: &[EventSet]) -> Vec<(&'static str, usize)> {
+    pub fn events_of(events: &[EventSet]) -> Vec<(String, usize)> {
         events
             .iter()
             .enumerate()
-            .flat_map(|(agent, set)| set.iter().map(move |e| (e.name(), agent)))
+            .flat_map(|(agent, set)| set.iter().map(move |e| (e.name().to_string(), agent)))
             .collect()
+    }
+}
+
+/// `end`: how the game ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EndMsg {
+    /// [`VERSION`].
+    pub v: V,
+    /// Why it ended.
+    pub reason: EndReason,
+    /// Team score.
+    pub score: Num,
+    /// Steps played.
+    pub steps: u32,
+}
+
+/// `error`: a stable code and what exactly was wrong.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErrorMsg {
+    /// [`VERSION`].
+    pub v: V,
+    /// The error's code.
+    pub code: ErrorCode,
+    /// Human-readable detail.
+    pub message: String,
+}
+
+/// `ping` from the server: answer with `pong` and the same `id`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PingMsg {
+    /// [`VERSION`].
+    pub v: V,
+    /// Echo it in the `pong`.
+    pub id: u64,
+    /// Server wall clock, ms.
+    pub server_time: Num,
+}
+
+/// `pong` from the server: the client's `id` and `client_time` echoed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PongMsg {
+    /// [`VERSION`].
+    pub v: V,
+    /// The client's `id`, echoed (any JSON).
+    pub id: Value,
+    /// The client's `client_time`, echoed (any JSON).
+    pub client_time: Value,
+    /// Server wall clock, ms.
+    pub server_time: Num,
+}
+
+/// `resumed`: the game ticks again.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResumedMsg {
+    /// [`VERSION`].
+    pub v: V,
+    /// Why.
+    pub reason: ResumeReason,
+}
+
+/// Why a paused game resumed.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResumeReason {
+    /// The player's connection came back.
+    Reconnected,
+}
+
+/// The code of an `error` message (docs/protocol.md lists them all; a test checks it).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorCode {
+    /// Not JSON.
+    BadJson,
+    /// Not an object, no `type`, a `pong` without `id`.
+    BadMessage,
+    /// `v` missing or not [`VERSION`].
+    BadVersion,
+    /// A `type` the server does not know.
+    UnknownType,
+    /// Over the message size limit.
+    TooLarge,
+    /// A bad `action`, `seq` or `client_time`.
+    BadAction,
+    /// `seq` not above the previous one.
+    BadSeq,
+    /// A binary frame.
+    Binary,
+    /// The token names no session.
+    BadToken,
+    /// No room for another game.
+    ServerFull,
+    /// The game could not be created.
+    ServerError,
+}
+
+impl ErrorCode {
+    /// Every code, in declaration order.
+    pub const ALL: [ErrorCode; 11] = [
+        ErrorCode::BadJson,
+        ErrorCode::BadMessage,
+        ErrorCode::BadVersion,
+        ErrorCode::UnknownType,
+        ErrorCode::TooLarge,
+        ErrorCode::BadAction,
+        ErrorCode::BadSeq,
+        ErrorCode::Binary,
+        ErrorCode::BadToken,
+        ErrorCode::ServerFull,
+        ErrorCode::ServerError,
+    ];
+
+    /// The wire spelling, e.g. `"bad_json"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ErrorCode::BadJson => "bad_json",
+            ErrorCode::BadMessage => "bad_message",
+            ErrorCode::BadVersion => "bad_version",
+            ErrorCode::UnknownType => "unknown_type",
+            ErrorCode::TooLarge => "too_large",
+            ErrorCode::BadAction => "bad_action",
+            ErrorCode::BadSeq => "bad_seq",
+            ErrorCode::Binary => "binary",
+            ErrorCode::BadToken => "bad_token",
+            ErrorCode::ServerFull => "server_full",
+            ErrorCode::ServerError => "server_error",
+        }
+    }
+}
+
+impl std::fmt::Display for ErrorCode {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 
@@ -222,23 +491,12 @@ pub fn now_ms() -> f64 {
         .unwrap_or(0.0)
 }
 
-/// A server message of `ty` with extra fields from a JSON object.
-pub fn frame(ty: &str, fields: Value) -> String {
-    let mut m = serde_json::Map::new();
-    m.insert("type".into(), json!(ty));
-    m.insert("v".into(), json!(VERSION));
-    if let Value::Object(f) = fields {
-        m.extend(f);
-    }
-    Value::Object(m).to_string()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn code(text: &str) -> &'static str {
-        parse_client(text, 4096).expect_err(text).code
+        parse_client(text, 4096).expect_err(text).code.as_str()
     }
 
     #[test]

@@ -38,7 +38,7 @@ pub struct GameSpec {
     /// How long the game waits for its player's `start` before it ends unplayed.
     pub start_timeout: Duration,
     /// What each player does this round, shown to the client in `welcome` (a study's teacher sets it).
-    pub roles: Option<serde_json::Value>,
+    pub roles: Option<crate::protocol::Roles>,
     /// Facts for the log header's `meta` (participant, condition, round...).
     pub meta: Meta,
 }

@@ -6,20 +6,22 @@
 //! Every bad message is answered with an `error` and otherwise ignored.
 
 use crate::app::App;
-use crate::game::{Control, Ending, GameHandle, Key, Outgoing};
-use crate::protocol::{frame, now_ms, parse_client, ClientMsg, ProtocolError};
+use crate::game::{Control, Ending, GameHandle, Key};
+use crate::outbox::{self, Outgoing};
+use crate::protocol::{
+    now_ms, parse_client, ClientMsg, ErrorCode, PingMsg, PongMsg, ProtocolError, ServerMsg, V,
+};
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade};
 use axum::extract::{Query, State};
 use axum::response::Response;
 use futures_util::SinkExt;
-use serde_json::json;
+use sessionlog::{EndReason, Num};
 use std::collections::{HashMap, VecDeque};
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::sync::Arc;
-use tokio::sync::mpsc;
 use tokio::time::{Instant, MissedTickBehavior};
 
-/// Frames queued for one client before the game starts dropping states for it.
+/// State frames queued for one client before the game drops the oldest for a newer one.
 const SEND_QUEUE: usize = 8;
 
 static NEXT_CONN: AtomicU64 = AtomicU64::new(1);
@@ -75,7 +77,7 @@ async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
         Ok(Err(last)) => {
             // Nothing (more) to play: say how the last game ended.
             let ending = last.unwrap_or(Ending {
-                reason: "no_game".into(),
+                reason: EndReason::NoGame,
                 steps: 0,
                 score: 0.0,
             });
@@ -85,9 +87,9 @@ async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
         }
         Err(e) => {
             let code = match e {
-                crate::registry::RegistryError::BadToken => "bad_token",
-                crate::registry::RegistryError::Full(_) => "server_full",
-                crate::registry::RegistryError::Spawn(_) => "server_error",
+                crate::registry::RegistryError::BadToken => ErrorCode::BadToken,
+                crate::registry::RegistryError::Full(_) => ErrorCode::ServerFull,
+                crate::registry::RegistryError::Spawn(_) => ErrorCode::ServerError,
             };
             app.metrics.refused.fetch_add(1, Relaxed);
             if let Some(quiet) = app.metrics.refused_log.allow() {
@@ -105,7 +107,7 @@ async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
         }
     };
     let conn = NEXT_CONN.fetch_add(1, Relaxed);
-    let (tx, rx) = mpsc::channel(SEND_QUEUE);
+    let (tx, rx) = outbox::channel(SEND_QUEUE);
     let attach = Control::Attach { conn, token, tx };
     if game.ctrl.send(attach).await.is_err() {
         // The game ended between the lookup and now.
@@ -137,7 +139,7 @@ struct Connection<'a> {
 
 impl Connection<'_> {
     /// Serves the socket until it closes; returns why.
-    async fn run(&mut self, socket: &mut WebSocket, mut rx: mpsc::Receiver<Outgoing>) -> String {
+    async fn run(&mut self, socket: &mut WebSocket, mut rx: outbox::Receiver) -> String {
         let net = &self.app.config.net;
         let mut last_heard = Instant::now();
         let mut pinger =
@@ -146,7 +148,7 @@ impl Connection<'_> {
         // `welcome` is the first message (docs/protocol.md): nothing the client sent is answered
         // before it. The game puts it in the queue as soon as it sees the attach.
         match rx.recv().await {
-            Some(Outgoing::Text(t)) => {
+            Some(Outgoing::State(t) | Outgoing::Control(t)) => {
                 if !send_text(socket, t).await {
                     return "send failed".into();
                 }
@@ -163,7 +165,7 @@ impl Connection<'_> {
         loop {
             tokio::select! {
                 out = rx.recv() => match out {
-                    Some(Outgoing::Text(t)) => {
+                    Some(Outgoing::State(t) | Outgoing::Control(t)) => {
                         if !send_text(socket, t).await {
                             return "send failed".into();
                         }
@@ -188,7 +190,7 @@ impl Connection<'_> {
                             }
                         }
                         Some(Ok(Message::Binary(_))) => {
-                            let e = ProtocolError::new("binary", "binary frames are not part of the protocol");
+                            let e = ProtocolError::new(ErrorCode::Binary, "binary frames are not part of the protocol");
                             self.app.metrics.bad_messages.fetch_add(1, Relaxed);
                             if !send_text(socket, e.to_frame()).await {
                                 return "send failed".into();
@@ -225,7 +227,8 @@ impl Connection<'_> {
                         self.pings.pop_front();
                     }
                     self.pings.push_back((id, Instant::now()));
-                    if !send_text(socket, frame("ping", json!({"id": id, "server_time": now_ms()}))).await {
+                    let ping = ServerMsg::Ping(PingMsg { v: V, id, server_time: Num(now_ms()) });
+                    if !send_text(socket, ping.to_frame()).await {
                         return "send failed".into();
                     }
                 }
@@ -252,7 +255,7 @@ impl Connection<'_> {
                 if self.last_seq.is_some_and(|last| seq <= last) {
                     self.app.metrics.bad_messages.fetch_add(1, Relaxed);
                     let e = ProtocolError::new(
-                        "bad_seq",
+                        ErrorCode::BadSeq,
                         format!(
                             "seq {seq} is not above the last one ({})",
                             self.last_seq.unwrap_or(0)
@@ -270,10 +273,15 @@ impl Connection<'_> {
                 });
                 None
             }
-            ClientMsg::Ping { id, client_time } => Some(frame(
-                "pong",
-                json!({"id": id, "client_time": client_time, "server_time": now_ms()}),
-            )),
+            ClientMsg::Ping { id, client_time } => Some(
+                ServerMsg::Pong(PongMsg {
+                    v: V,
+                    id,
+                    client_time,
+                    server_time: Num(now_ms()),
+                })
+                .to_frame(),
+            ),
             ClientMsg::Pong { id } => {
                 if let Some(i) = self.pings.iter().position(|(p, _)| *p == id) {
                     let (_, sent) = self.pings.remove(i).unwrap_or((id, Instant::now()));

@@ -6,7 +6,8 @@
 //! The format is specified in `docs/session-log.md`.
 //!
 //! Layout:
-//! - [`record`]: the record types and the single step-to-record conversion;
+//! - [`record`]: the record types, the single step-to-record conversion and the one header builder
+//!   ([`Header::for_game`]); [`EndReason`] says why a game stopped; [`num`]: how numbers are spelled;
 //! - [`writer`]: [`Writer`] appends and flushes one line per record; [`Recorder`] drives it from a game loop;
 //! - [`reader`]: [`read`] parses a log, naming line and field on error, tolerating a cut-off last line;
 //! - [`verify`](mod@verify): [`verify()`] replays a log with the kitchen and names the first divergence.
@@ -16,16 +17,19 @@
 #![warn(missing_docs)]
 
 pub mod num;
+mod reason;
 pub mod reader;
 pub mod record;
 pub mod verify;
 mod wire;
 pub mod writer;
 
+pub use num::Num;
+pub use reason::EndReason;
 pub use reader::{read, Log, LogError, Truncated};
 pub use record::{
-    Dynamics, EndRecord, Header, LayoutSource, Map, NoteRecord, Record, StepRecord, Tally,
-    COACH_VERSION, FORMAT, VERSION,
+    terrain_rows, Dynamics, EndRecord, Header, LayoutSource, Map, NoteRecord, Record, StepRecord,
+    Tally, COACH_VERSION, FORMAT, VERSION,
 };
 pub use verify::{setup, verify, verify_with, Divergence, Place, Problem, VerifySummary};
 pub use writer::{Recorder, Writer};

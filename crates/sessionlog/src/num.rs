@@ -4,7 +4,8 @@
 //! keeps logs readable and matches the reference's own JSON. JSON has no infinity, and a layout with
 //! `order_bonus = inf` can pay one, so non-finite values are written as the strings `"inf"`, `"-inf"`
 //! and `"nan"`, and read back. The spelling itself is the kitchen's ([`kitchen::number_to_json`]), so
-//! every JSON coach writes agrees; this module adapts it to serde and to messages.
+//! every JSON coach writes agrees; this module adapts it to serde and to messages. [`Num`] is the
+//! number type of every `f64` the server puts on the wire, so none can reach a browser as `null`.
 
 use kitchen::json::non_finite_from_name;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
@@ -26,35 +27,59 @@ fn serialize_one<S: Serializer>(x: f64, s: S) -> Result<S::Ok, S::Error> {
     serde::Serialize::serialize(&kitchen::number_to_json(x), s)
 }
 
-/// A reward wrapper for (de)serializing through the rules above.
-struct Reward(f64);
+/// An `f64` that (de)serializes through [`kitchen::number_to_json`]: `20`, `0.5`, `"inf"`, `"nan"`.
+#[derive(Copy, Clone, Debug, Default, PartialEq, PartialOrd)]
+pub struct Num(pub f64);
 
-impl serde::Serialize for Reward {
+impl From<f64> for Num {
+    fn from(x: f64) -> Num {
+        Num(x)
+    }
+}
+
+impl From<Num> for f64 {
+    fn from(x: Num) -> f64 {
+        x.0
+    }
+}
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(&show(self.0))
+    }
+}
+
+/// The numbers of `xs` as [`Num`]s.
+pub fn nums(xs: &[f64]) -> Vec<Num> {
+    xs.iter().copied().map(Num).collect()
+}
+
+impl serde::Serialize for Num {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         serialize_one(self.0, s)
     }
 }
 
-impl<'de> serde::Deserialize<'de> for Reward {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Reward, D::Error> {
+impl<'de> serde::Deserialize<'de> for Num {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Num, D::Error> {
         struct V;
         impl Visitor<'_> for V {
-            type Value = Reward;
+            type Value = Num;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
                 f.write_str("a number or one of \"inf\", \"-inf\", \"nan\"")
             }
-            fn visit_i64<E>(self, v: i64) -> Result<Reward, E> {
-                Ok(Reward(v as f64))
+            fn visit_i64<E>(self, v: i64) -> Result<Num, E> {
+                Ok(Num(v as f64))
             }
-            fn visit_u64<E>(self, v: u64) -> Result<Reward, E> {
-                Ok(Reward(v as f64))
+            fn visit_u64<E>(self, v: u64) -> Result<Num, E> {
+                Ok(Num(v as f64))
             }
-            fn visit_f64<E>(self, v: f64) -> Result<Reward, E> {
-                Ok(Reward(v))
+            fn visit_f64<E>(self, v: f64) -> Result<Num, E> {
+                Ok(Num(v))
             }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<Reward, E> {
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Num, E> {
                 non_finite_from_name(v)
-                    .map(Reward)
+                    .map(Num)
                     .ok_or_else(|| E::invalid_value(de::Unexpected::Str(v), &self))
             }
         }
@@ -73,7 +98,7 @@ pub mod scalar {
 
     /// Reads one reward.
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        <Reward as serde::Deserialize>::deserialize(d).map(|r| r.0)
+        <Num as serde::Deserialize>::deserialize(d).map(|r| r.0)
     }
 }
 
@@ -85,7 +110,7 @@ pub mod list {
     pub fn serialize<S: Serializer>(xs: &[f64], s: S) -> Result<S::Ok, S::Error> {
         let mut seq = s.serialize_seq(Some(xs.len()))?;
         for x in xs {
-            seq.serialize_element(&Reward(*x))?;
+            seq.serialize_element(&Num(*x))?;
         }
         seq.end()
     }
@@ -100,7 +125,7 @@ pub mod list {
             }
             fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<Vec<f64>, A::Error> {
                 let mut v = Vec::new();
-                while let Some(Reward(x)) = a.next_element()? {
+                while let Some(Num(x)) = a.next_element()? {
                     v.push(x);
                 }
                 Ok(v)

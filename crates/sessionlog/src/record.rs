@@ -5,8 +5,8 @@
 //! to a [`StepRecord`] lives here, in [`StepRecord::from_step`], and is used both when writing and when
 //! verifying, so the two can never disagree about what a record means.
 
-use crate::{num, wire};
-use kitchen::{Action, Event, EventSet, StepInfo};
+use crate::{num, wire, EndReason};
+use kitchen::{Action, Event, EventSet, Kitchen, Layout, State, StepInfo};
 use serde::{Deserialize, Serialize};
 
 /// The value of the header's `format` field.
@@ -38,6 +38,42 @@ pub struct LayoutSource {
     pub name: String,
     /// The layout file's full text.
     pub source: String,
+    /// The parsed terrain, one string per row ([`terrain_rows`]), so viewers need no layout parser.
+    /// Absent in logs written before it was added; readers then have only `source`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub grid: Vec<String>,
+}
+
+impl LayoutSource {
+    /// The name, text and parsed terrain of `layout`.
+    pub fn of(layout: &Layout) -> LayoutSource {
+        LayoutSource {
+            name: layout.name.clone(),
+            source: layout.source.clone(),
+            grid: terrain_rows(layout),
+        }
+    }
+}
+
+/// The terrain as rows of tile characters (`X O T P D S`, space), with start cells as digits `1..n`.
+pub fn terrain_rows(layout: &Layout) -> Vec<String> {
+    let mut rows: Vec<Vec<char>> = (0..layout.height)
+        .map(|y| {
+            (0..layout.width)
+                .map(|x| layout.tiles[y * layout.width + x].to_char())
+                .collect()
+        })
+        .collect();
+    for (k, p) in layout.start_positions.iter().enumerate() {
+        let digit = char::from_digit(k as u32 + 1, 10).unwrap_or(' ');
+        if let Some(c) = rows
+            .get_mut(p.y as usize)
+            .and_then(|r| r.get_mut(p.x as usize))
+        {
+            *c = digit;
+        }
+    }
+    rows.into_iter().map(|r| r.into_iter().collect()).collect()
 }
 
 /// The first line of every log: everything needed to replay the game.
@@ -93,6 +129,33 @@ impl Header {
             start_state,
             meta: Map::new(),
         }
+    }
+
+    /// The header of a game on `kitchen` from `start`: layout (with its terrain) and dynamics from the
+    /// kitchen, the rest as given. The one place a header is built from a kitchen.
+    pub fn for_game(
+        kitchen: &Kitchen,
+        seed: Option<u64>,
+        agents: Vec<String>,
+        horizon: u32,
+        state_every: u32,
+        start: &State,
+    ) -> Header {
+        let layout = kitchen.layout();
+        let dynamics = if layout.old_dynamics {
+            Dynamics::Old
+        } else {
+            Dynamics::New
+        };
+        Header::new(
+            LayoutSource::of(layout),
+            dynamics,
+            seed,
+            agents,
+            horizon,
+            state_every,
+            kitchen.state_to_json(start),
+        )
     }
 
     /// Whether step `t`'s record must carry the state after it.
@@ -172,8 +235,8 @@ pub struct NoteRecord {
 pub struct EndRecord {
     /// Number of step records.
     pub steps: u32,
-    /// Why the game ended: `horizon`, `disconnect_timeout`, `shutdown`, `aborted` (others allowed).
-    pub reason: String,
+    /// Why the game ended.
+    pub reason: EndReason,
     /// Sum of all sparse rewards (the score).
     #[serde(with = "num::scalar")]
     pub sparse_total: f64,
@@ -255,10 +318,10 @@ impl Tally {
     }
 
     /// The end record for these totals.
-    pub fn end(&self, reason: &str) -> EndRecord {
+    pub fn end(&self, reason: EndReason) -> EndRecord {
         EndRecord {
             steps: self.steps,
-            reason: reason.to_string(),
+            reason,
             sparse_total: self.sparse_total(),
             sparse_by_agent: self.sparse_by_agent.clone(),
             shaped_by_agent: self.shaped_by_agent.clone(),

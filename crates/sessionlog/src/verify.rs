@@ -77,7 +77,7 @@ pub struct VerifySummary {
     /// Totals over the replayed steps.
     pub tally: Tally,
     /// The end record's reason, if the log has one.
-    pub end_reason: Option<String>,
+    pub end_reason: Option<crate::EndReason>,
     /// Whether the last line had been cut off.
     pub truncated: bool,
 }
@@ -112,6 +112,11 @@ pub fn setup(header: &Header) -> Result<(Kitchen, State), Divergence> {
         .with_old_dynamics(header.dynamics == Dynamics::Old)
         .map_err(|e| invalid(Place::Header, "dynamics", e))?;
     let kitchen = Kitchen::new(layout).map_err(|e| invalid(Place::Header, "layout", e))?;
+    let grid = &header.layout.grid;
+    if !grid.is_empty() && *grid != crate::terrain_rows(kitchen.layout()) {
+        let why = "does not match the terrain of layout.source (viewers draw this grid)";
+        return Err(invalid(Place::Header, "layout.grid", why));
+    }
     if header.agents.len() != kitchen.num_players() {
         return Err(invalid(
             Place::Header,
@@ -182,7 +187,7 @@ pub fn verify_with(
     }
     if let Some(end) = &log.end {
         let e = Place::End;
-        let expect = tally.end(&end.reason);
+        let expect = tally.end(end.reason);
         if end.steps != expect.steps {
             let (l, r) = (end.steps.to_string(), expect.steps.to_string());
             return Err(mismatch(e, "steps".into(), l, r));
@@ -212,7 +217,7 @@ pub fn verify_with(
         steps: log.steps.len() as u32,
         states_checked,
         tally,
-        end_reason: log.end.as_ref().map(|e| e.reason.clone()),
+        end_reason: log.end.as_ref().map(|e| e.reason),
         truncated: log.truncated.is_some(),
     })
 }

@@ -6,6 +6,7 @@
 //! [`StepRecord`], adds the state when due, keeps the totals, and writes the end record.
 
 use crate::record::{EndRecord, Header, Map, NoteRecord, StepRecord, Tally};
+use crate::EndReason;
 use kitchen::{Action, Kitchen, State, StepInfo};
 use serde::Serialize;
 use std::io::{self, Write};
@@ -120,10 +121,21 @@ impl<W: Write> Recorder<W> {
         after: &State,
         extra: Map,
     ) -> io::Result<()> {
+        self.step_with_state(joint, info, || kitchen.state_to_json(after), extra)
+    }
+
+    /// Like [`Recorder::step_with_extra`] for a caller that has the state's JSON already (the
+    /// server sends it to the browser): `state` is called only when the format keeps this step's state.
+    pub fn step_with_state(
+        &mut self,
+        joint: &[Action],
+        info: &StepInfo,
+        state: impl FnOnce() -> serde_json::Value,
+        extra: Map,
+    ) -> io::Result<()> {
         let t = self.tally.steps;
         let due = crate::record::state_due(t, self.state_every, self.horizon);
-        let state = due.then(|| kitchen.state_to_json(after));
-        let mut r = StepRecord::from_step(t, joint, info, state);
+        let mut r = StepRecord::from_step(t, joint, info, due.then(state));
         r.extra = extra;
         self.writer.step(&r)?;
         self.tally.add(&r);
@@ -147,12 +159,16 @@ impl<W: Write> Recorder<W> {
     }
 
     /// Writes the end record with the totals and `reason`; returns the sink and the record.
-    pub fn finish(self, reason: &str) -> io::Result<(W, EndRecord)> {
+    pub fn finish(self, reason: EndReason) -> io::Result<(W, EndRecord)> {
         self.finish_with_extra(reason, Map::new())
     }
 
     /// Like [`Recorder::finish`], with free-form `extra` fields on the end record.
-    pub fn finish_with_extra(mut self, reason: &str, extra: Map) -> io::Result<(W, EndRecord)> {
+    pub fn finish_with_extra(
+        mut self,
+        reason: EndReason,
+        extra: Map,
+    ) -> io::Result<(W, EndRecord)> {
         let mut end = self.tally.end(reason);
         end.extra = extra;
         self.writer.end(&end)?;

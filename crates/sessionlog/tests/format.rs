@@ -41,7 +41,7 @@ fn a_recorded_game_reads_back_and_verifies() {
     assert!(s.complete());
     let end = log.end.as_ref().unwrap();
     assert_eq!(end.shaped_by_agent, s.tally.shaped_by_agent);
-    assert_eq!(end.reason, "horizon");
+    assert_eq!(end.reason, sessionlog::EndReason::Horizon);
     // Random play on cramped_room pots onions now and then: the check covers non-zero rewards.
     assert!(s.tally.shaped_by_agent.iter().sum::<f64>() > 0.0);
 }
@@ -383,7 +383,7 @@ fn the_writer_refuses_records_after_the_end() {
     let mut w = Writer::new(Vec::new(), &h).unwrap();
     let end = EndRecord {
         steps: 0,
-        reason: "aborted".into(),
+        reason: sessionlog::EndReason::Aborted,
         sparse_total: f64::INFINITY,
         sparse_by_agent: vec![f64::INFINITY, 0.0],
         shaped_by_agent: vec![0.5, -1.0],
@@ -427,7 +427,7 @@ fn server_extras_and_notes_survive_and_do_not_affect_replay() {
     }
     let mut extra = Map::new();
     extra.insert("wall_seconds".into(), json!(0.45));
-    let (out, end) = rec.finish_with_extra("horizon", extra).unwrap();
+    let (out, end) = rec.finish_with_extra(sessionlog::EndReason::Horizon, extra).unwrap();
     let log = read(&String::from_utf8(out).unwrap()).unwrap();
     assert_eq!(log.header.meta["participant"], "P07");
     assert_eq!(log.steps[2].extra["ack_seq"], 4);

@@ -44,9 +44,9 @@ pub fn game_outcome(
             reason: "no end record".into(),
         });
     };
-    if end.reason != "horizon" {
+    if end.reason != sessionlog::EndReason::Horizon {
         return Ok(GameOutcome::Aborted {
-            reason: end.reason.clone(),
+            reason: end.reason.to_string(),
         });
     }
     let mut result = GameResult {

@@ -10,7 +10,7 @@ use bots::{Agent, Rng};
 use indicatif::{ProgressBar, ProgressStyle};
 use kitchen::Kitchen;
 use rand::SeedableRng;
-use sessionlog::{Dynamics, Header, LayoutSource, Map, Recorder};
+use sessionlog::{EndReason, Header, Map, Recorder};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, IsTerminal};
@@ -115,7 +115,6 @@ struct Plan<'a> {
     kitchen: &'a Kitchen,
     names: &'a [String],
     files: &'a Files,
-    dynamics: Dynamics,
 }
 
 /// Plays episode `i`, writes its log, and returns its summary line.
@@ -123,18 +122,13 @@ fn play_one(p: &Plan, i: usize, bar: &ProgressBar) -> anyhow::Result<String> {
     let args = p.args;
     let seed = episode_seed(args.seed, i);
     let start = p.kitchen.start_state();
-    let layout = p.kitchen.layout();
-    let mut header = Header::new(
-        LayoutSource {
-            name: layout.name.clone(),
-            source: layout.source.clone(),
-        },
-        p.dynamics,
+    let mut header = Header::for_game(
+        p.kitchen,
         Some(seed),
         p.names.to_vec(),
         args.horizon,
         args.state_every,
-        p.kitchen.state_to_json(&start),
+        &start,
     );
     let mut meta = Map::new();
     meta.insert("writer".into(), "coach play".into());
@@ -174,7 +168,7 @@ fn play_one(p: &Plan, i: usize, bar: &ProgressBar) -> anyhow::Result<String> {
             bail!("episode {i}: agent {n:?} fell back to STAY: {why}");
         }
     }
-    rec.finish("horizon")
+    rec.finish(EndReason::Horizon)
         .with_context(|| format!("writing {}", path.display()))?;
     let shaped: Vec<String> = totals
         .shaped_by_agent
@@ -198,11 +192,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let layout = layouts::find(&args.layout, &args.layouts_dir)?;
     let old = layout.old_dynamics || args.old_dynamics;
     let layout = layout.with_old_dynamics(old)?;
-    let dynamics = if layout.old_dynamics {
-        Dynamics::Old
-    } else {
-        Dynamics::New
-    };
     let kitchen = Kitchen::new(layout)?;
     let names = split_agents(&args.agents);
     if names.len() != kitchen.num_players() {
@@ -236,7 +225,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         kitchen: &kitchen,
         names: &names,
         files: &files,
-        dynamics,
     };
     // Finished summaries wait here until every earlier episode has printed.
     let printer = Mutex::new((0usize, BTreeMap::<usize, String>::new()));

@@ -347,7 +347,11 @@ impl Study {
             state_every: 1,
             grace: self.app.config.net.grace(),
             start_timeout: self.app.config.net.start_timeout(),
-            roles: Some(req.roles_json()),
+            roles: Some(crate::protocol::Roles {
+                labels: req.roles.clone(),
+                title: Some(req.title.clone()),
+                instruction: Some(req.instruction.clone()),
+            }),
             meta: req.meta.clone(),
         })
     }
@@ -434,7 +438,7 @@ impl Study {
         }
         let kitchen = self.kitchen(&req.layout)?;
         let ending = handle.ended().await;
-        let outcome = if ending.steps == 0 && ending.reason != "horizon" {
+        let outcome = if ending.steps == 0 && ending.reason != sessionlog::EndReason::Horizon {
             // Left before `start` (or the game could not run): not an attempt at playing.
             GameOutcome::Aborted {
                 reason: format!("{}{}", ::study::record::NOT_STARTED, ending.reason),

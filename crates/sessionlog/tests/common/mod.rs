@@ -26,10 +26,7 @@ pub fn kitchen() -> Kitchen {
 
 /// A header for `horizon` steps on cramped_room.
 pub fn header(k: &Kitchen, horizon: u32, state_every: u32) -> Header {
-    let layout = LayoutSource {
-        name: "cramped_room".into(),
-        source: CRAMPED.into(),
-    };
+    let layout = LayoutSource::of(k.layout());
     let start = k.state_to_json(&k.start_state());
     let agents = vec!["random".to_string(), "random".to_string()];
     Header::new(
@@ -61,7 +58,7 @@ pub fn random_log(seed: u64, horizon: u32, steps: u32, state_every: u32, end: bo
         }
     }
     if end {
-        String::from_utf8(rec.finish("horizon").unwrap().0).unwrap()
+        String::from_utf8(rec.finish(sessionlog::EndReason::Horizon).unwrap().0).unwrap()
     } else {
         // No end record, as when the writer crashed between steps.
         String::from_utf8(rec.into_inner()).unwrap()

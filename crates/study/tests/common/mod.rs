@@ -56,6 +56,7 @@ pub fn play_log(req: &GameRequest, human_bot: &str, path: &std::path::Path) -> s
         sessionlog::LayoutSource {
             name: req.layout.clone(),
             source: source.to_string(),
+            grid: Vec::new(),
         },
         sessionlog::Dynamics::New,
         Some(req.seed),
@@ -77,7 +78,7 @@ pub fn play_log(req: &GameRequest, human_bot: &str, path: &std::path::Path) -> s
             rec.step(&kitchen, joint, info, after).unwrap();
         },
     );
-    let (bytes, _) = rec.finish("horizon").unwrap();
+    let (bytes, _) = rec.finish(sessionlog::EndReason::Horizon).unwrap();
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
     std::fs::write(path, &bytes).unwrap();
     sessionlog::read(std::str::from_utf8(&bytes).unwrap()).unwrap()
