@@ -21,7 +21,8 @@ use bots::Rng;
 use kitchen::{Action, Kitchen, State, StepInfo};
 use rand::SeedableRng;
 use serde_json::json;
-use sessionlog::{nums, EndReason, Num};
+use sessionlog::num::nums;
+use sessionlog::{EndReason, Num};
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 use std::sync::{Arc, Mutex};
 use tokio::sync::{mpsc, watch};
@@ -486,7 +487,6 @@ impl Game {
             }
         };
 
-        let t = self.state.timestep;
         self.kitchen
             .step(&mut self.state, &self.joint, &mut self.info);
         if self.state.timestep < self.spec.horizon {

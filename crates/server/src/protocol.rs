@@ -87,13 +87,12 @@ pub fn parse_client(text: &str, max_bytes: usize) -> Result<ClientMsg, ProtocolE
     }
     let value: Value = serde_json::from_str(text)
         .map_err(|e| ProtocolError::new(ErrorCode::BadJson, format!("not JSON: {e}")))?;
-    let obj = value
-        .as_object()
-        .ok_or_else(|| ProtocolError::new(ErrorCode::BadMessage, "a message must be a JSON object"))?;
-    let ty = obj
-        .get("type")
-        .and_then(Value::as_str)
-        .ok_or_else(|| ProtocolError::new(ErrorCode::BadMessage, "field `type` (a string) is missing"))?;
+    let obj = value.as_object().ok_or_else(|| {
+        ProtocolError::new(ErrorCode::BadMessage, "a message must be a JSON object")
+    })?;
+    let ty = obj.get("type").and_then(Value::as_str).ok_or_else(|| {
+        ProtocolError::new(ErrorCode::BadMessage, "field `type` (a string) is missing")
+    })?;
     match obj.get("v").and_then(Value::as_u64) {
         Some(VERSION) => {}
         other => {
@@ -206,15 +205,15 @@ pub enum ServerMsg {
 
 impl ServerMsg {
     /// The `type` of every server message, in declaration order.
-    pub const TYPES: [&'static str; 7] =
-        ["welcome", "state", "end", "error", "ping", "pong", "resumed"];
+    pub const TYPES: [&'static str; 7] = [
+        "welcome", "state", "end", "error", "ping", "pong", "resumed",
+    ];
 
     /// The JSON text frame.
     pub fn to_frame(&self) -> String {
         // Serializing these types cannot fail: string keys, no maps with non-string keys.
         serde_json::to_string(self).unwrap_or_default()
     }
-
 }
 
 /// The `state` frame of `msg`, the same text as `ServerMsg::State(msg).to_frame()` without moving

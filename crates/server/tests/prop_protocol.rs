@@ -60,7 +60,11 @@ fn check(text: &str, limit: usize) -> Result<(), TestCaseError> {
         Ok(ClientMsg::Action { client_time, .. }) => prop_assert!(client_time.is_finite()),
         Ok(_) => {}
         Err(e) => {
-            prop_assert!(CODES.contains(&e.code), "undocumented code {}", e.code);
+            prop_assert!(
+                CODES.contains(&e.code.as_str()),
+                "undocumented code {}",
+                e.code
+            );
             let frame: serde_json::Value = serde_json::from_str(&e.to_frame()).unwrap();
             prop_assert_eq!(&frame["type"], "error");
             prop_assert!(
@@ -68,7 +72,7 @@ fn check(text: &str, limit: usize) -> Result<(), TestCaseError> {
                 "long message"
             );
             if text.len() > limit {
-                prop_assert_eq!(e.code, "too_large");
+                prop_assert_eq!(e.code.as_str(), "too_large");
             }
         }
     }

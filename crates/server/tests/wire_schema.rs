@@ -13,7 +13,9 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 fn repo_file(rel: &str) -> String {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel);
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()))
 }
 
@@ -31,7 +33,11 @@ fn python_literal(v: &Value) -> String {
         Value::Object(o) => format!(
             "{{{}}}",
             o.iter()
-                .map(|(k, v)| format!("{}: {}", serde_json::to_string(k).unwrap(), python_literal(v)))
+                .map(|(k, v)| format!(
+                    "{}: {}",
+                    serde_json::to_string(k).unwrap(),
+                    python_literal(v)
+                ))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -97,8 +103,12 @@ async fn an_infinite_reward_reaches_the_client_as_inf_not_null() {
     assert_eq!(paid["score"], "inf", "{paid}");
     assert_eq!(end["score"], "inf", "{end}");
     for m in states.iter().chain([&end]) {
-        assert!(!m["score"].is_null(), "a score reached the wire as null: {m}");
-        let typed: ServerMsg = serde_json::from_value(m.clone()).unwrap_or_else(|e| panic!("{e}: {m}"));
+        assert!(
+            !m["score"].is_null(),
+            "a score reached the wire as null: {m}"
+        );
+        let typed: ServerMsg =
+            serde_json::from_value(m.clone()).unwrap_or_else(|e| panic!("{e}: {m}"));
         if let ServerMsg::State(s) = typed {
             assert!(s.sparse.iter().all(|x| !x.0.is_nan()), "{m}");
         }
@@ -118,7 +128,9 @@ async fn an_infinite_reward_reaches_the_client_as_inf_not_null() {
 #[test]
 fn play_js_names_every_end_reason() {
     let js = repo_file("web/play.js");
-    let start = js.find("const END_REASONS = {").expect("END_REASONS in web/play.js");
+    let start = js
+        .find("const END_REASONS = {")
+        .expect("END_REASONS in web/play.js");
     let block = &js[start..start + js[start..].find("};").expect("END_REASONS ends")];
     for r in EndReason::ALL {
         assert!(
@@ -134,14 +146,17 @@ fn json_blocks(md: &str) -> Vec<Value> {
         .skip(1)
         .map(|b| {
             let body = &b[..b.find("```").expect("closed code block")];
-            serde_json::from_str(body).unwrap_or_else(|e| panic!("docs example is not JSON ({e}): {body}"))
+            serde_json::from_str(body)
+                .unwrap_or_else(|e| panic!("docs example is not JSON ({e}): {body}"))
         })
         .collect()
 }
 
 /// The table rows of `section` (from its `## ` heading to the next), by their first cell.
 fn table_rows<'a>(md: &'a str, section: &str) -> Vec<(&'a str, &'a str)> {
-    let start = md.find(&format!("## {section}\n")).unwrap_or_else(|| panic!("no section {section}"));
+    let start = md
+        .find(&format!("## {section}\n"))
+        .unwrap_or_else(|| panic!("no section {section}"));
     let body = &md[start + 3..];
     let body = &body[..body.find("\n## ").unwrap_or(body.len())];
     body.lines()
@@ -158,13 +173,27 @@ fn protocol_doc_matches_the_types() {
     let md = repo_file("docs/protocol.md");
     let server_rows = table_rows(&md, "Server → client");
     let client_rows = table_rows(&md, "Client → server");
-    let names = |rows: &[(&str, &str)]| rows.iter().map(|r| r.0.to_string()).collect::<BTreeSet<_>>();
+    let names = |rows: &[(&str, &str)]| {
+        rows.iter()
+            .map(|r| r.0.to_string())
+            .collect::<BTreeSet<_>>()
+    };
     let set = |xs: &[&str]| xs.iter().map(|x| x.to_string()).collect::<BTreeSet<_>>();
-    assert_eq!(names(&server_rows), set(&ServerMsg::TYPES), "server message types in the doc's table");
-    assert_eq!(names(&client_rows), set(&ClientMsg::TYPES), "client message types in the doc's table");
+    assert_eq!(
+        names(&server_rows),
+        set(&ServerMsg::TYPES),
+        "server message types in the doc's table"
+    );
+    assert_eq!(
+        names(&client_rows),
+        set(&ClientMsg::TYPES),
+        "client message types in the doc's table"
+    );
 
     let examples_at = md.find("## Examples\n").expect("an Examples section");
-    let split = md.find("### Server → client examples").expect("server examples");
+    let split = md
+        .find("### Server → client examples")
+        .expect("server examples");
     let client_examples = json_blocks(&md[examples_at..split]);
     let server_examples = json_blocks(&md[split..]);
     let mut examples = BTreeSet::new();
@@ -173,23 +202,38 @@ fn protocol_doc_matches_the_types() {
         .map(|e| (false, e))
         .chain(server_examples.into_iter().map(|e| (true, e)));
     for (from_server, ex) in tagged {
-        let ty = ex["type"].as_str().unwrap_or_else(|| panic!("example without type: {ex}")).to_string();
+        let ty = ex["type"]
+            .as_str()
+            .unwrap_or_else(|| panic!("example without type: {ex}"))
+            .to_string();
         let row = if from_server {
-            let r = server_rows.iter().find(|r| r.0 == ty).unwrap_or_else(|| panic!("unknown server type `{ty}`"));
+            let r = server_rows
+                .iter()
+                .find(|r| r.0 == ty)
+                .unwrap_or_else(|| panic!("unknown server type `{ty}`"));
             let typed: ServerMsg = serde_json::from_value(ex.clone())
                 .unwrap_or_else(|e| panic!("docs example of `{ty}` does not parse: {e}: {ex}"));
             let back: Value = serde_json::from_str(&typed.to_frame()).unwrap();
-            assert_eq!(back, ex, "docs example of `{ty}` does not write back the same");
+            assert_eq!(
+                back, ex,
+                "docs example of `{ty}` does not write back the same"
+            );
             r.1
         } else {
-            let r = client_rows.iter().find(|r| r.0 == ty).unwrap_or_else(|| panic!("unknown client type `{ty}`"));
+            let r = client_rows
+                .iter()
+                .find(|r| r.0 == ty)
+                .unwrap_or_else(|| panic!("unknown client type `{ty}`"));
             parse_client(&ex.to_string(), 4096)
                 .unwrap_or_else(|e| panic!("docs example of `{ty}` is refused: {e:?}"));
             r.1
         };
         for field in ex.as_object().unwrap().keys() {
             if field != "type" && field != "v" {
-                assert!(row.contains(&format!("`{field}`")), "`{ty}` table row does not list field `{field}`");
+                assert!(
+                    row.contains(&format!("`{field}`")),
+                    "`{ty}` table row does not list field `{field}`"
+                );
             }
         }
         examples.insert((from_server, ty));
@@ -199,16 +243,25 @@ fn protocol_doc_matches_the_types() {
         .map(|t| (true, t.to_string()))
         .chain(ClientMsg::TYPES.iter().map(|t| (false, t.to_string())))
         .collect();
-    assert_eq!(examples, all, "every message type has an example in docs/protocol.md");
+    assert_eq!(
+        examples, all,
+        "every message type has an example in docs/protocol.md"
+    );
 
     let end_row = server_rows.iter().find(|r| r.0 == "end").unwrap().1;
     for r in EndReason::ALL {
-        assert!(end_row.contains(&format!("`{r}`")), "the `end` row does not list reason `{r}`");
+        assert!(
+            end_row.contains(&format!("`{r}`")),
+            "the `end` row does not list reason `{r}`"
+        );
     }
     let codes = &md[md.find("Error codes:").expect("an error code list")..];
     let codes = &codes[..codes.find("\n\n").unwrap_or(codes.len())];
     for c in ErrorCode::ALL {
-        assert!(codes.contains(&format!("`{c}`")), "error code `{c}` is not documented");
+        assert!(
+            codes.contains(&format!("`{c}`")),
+            "error code `{c}` is not documented"
+        );
     }
 }
 
@@ -228,5 +281,8 @@ fn the_state_frame_is_the_typed_state_message() {
     let text = server::protocol::state_frame(&msg);
     assert_eq!(text, ServerMsg::State(msg).to_frame());
     let v: Value = serde_json::from_str(&text).unwrap();
-    assert_eq!((&v["score"], &v["sparse"]), (&json!("-inf"), &json!(["nan", 20])));
+    assert_eq!(
+        (&v["score"], &v["sparse"]),
+        (&json!("-inf"), &json!(["nan", 20]))
+    );
 }

@@ -17,16 +17,16 @@
 #![warn(missing_docs)]
 
 pub mod num;
-mod reason;
 pub mod reader;
+mod reason;
 pub mod record;
 pub mod verify;
 mod wire;
 pub mod writer;
 
 pub use num::Num;
-pub use reason::EndReason;
 pub use reader::{read, Log, LogError, Truncated};
+pub use reason::EndReason;
 pub use record::{
     terrain_rows, Dynamics, EndRecord, Header, LayoutSource, Map, NoteRecord, Record, StepRecord,
     Tally, COACH_VERSION, FORMAT, VERSION,

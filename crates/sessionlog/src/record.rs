@@ -57,23 +57,7 @@ impl LayoutSource {
 
 /// The terrain as rows of tile characters (`X O T P D S`, space), with start cells as digits `1..n`.
 pub fn terrain_rows(layout: &Layout) -> Vec<String> {
-    let mut rows: Vec<Vec<char>> = (0..layout.height)
-        .map(|y| {
-            (0..layout.width)
-                .map(|x| layout.tiles[y * layout.width + x].to_char())
-                .collect()
-        })
-        .collect();
-    for (k, p) in layout.start_positions.iter().enumerate() {
-        let digit = char::from_digit(k as u32 + 1, 10).unwrap_or(' ');
-        if let Some(c) = rows
-            .get_mut(p.y as usize)
-            .and_then(|r| r.get_mut(p.x as usize))
-        {
-            *c = digit;
-        }
-    }
-    rows.into_iter().map(|r| r.into_iter().collect()).collect()
+    layout.grid_string().split('\n').map(String::from).collect()
 }
 
 /// The first line of every log: everything needed to replay the game.

@@ -427,7 +427,9 @@ fn server_extras_and_notes_survive_and_do_not_affect_replay() {
     }
     let mut extra = Map::new();
     extra.insert("wall_seconds".into(), json!(0.45));
-    let (out, end) = rec.finish_with_extra(sessionlog::EndReason::Horizon, extra).unwrap();
+    let (out, end) = rec
+        .finish_with_extra(sessionlog::EndReason::Horizon, extra)
+        .unwrap();
     let log = read(&String::from_utf8(out).unwrap()).unwrap();
     assert_eq!(log.header.meta["participant"], "P07");
     assert_eq!(log.steps[2].extra["ack_seq"], 4);
