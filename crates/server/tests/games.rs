@@ -57,7 +57,7 @@ async fn a_whole_game_is_played_and_its_log_verifies() {
     let (log, summary) = verified_log(&data, welcome["game_id"].as_str().unwrap());
     assert!(summary.complete());
     assert_eq!(summary.steps, 20);
-    assert_eq!(summary.end_reason.as_deref(), Some("horizon"));
+    assert_eq!(summary.end_reason.map(|r| r.as_str()), Some("horizon"));
     assert_eq!(
         log.header.agents,
         vec!["human".to_string(), "random".to_string()]
@@ -154,7 +154,7 @@ async fn shutdown_ends_running_games_and_flushes_their_logs() {
     stopping.await.unwrap().unwrap();
     assert_eq!(app.registry.active_games(), 0);
     let (log, s) = verified_log(&data, welcome["game_id"].as_str().unwrap());
-    assert_eq!(s.end_reason.as_deref(), Some("shutdown"));
+    assert_eq!(s.end_reason.map(|r| r.as_str()), Some("shutdown"));
     assert!(s.steps >= 5 && s.steps < 100_000);
     assert_eq!(log.end.unwrap().steps, s.steps);
 }

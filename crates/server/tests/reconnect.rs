@@ -44,7 +44,10 @@ async fn reconnecting_within_grace_resumes_the_same_game_at_the_same_step() {
     srv.stop().await.unwrap();
 
     let (log, s) = verified_log(&data, welcome["game_id"].as_str().unwrap());
-    assert_eq!((s.steps, s.end_reason.as_deref()), (40, Some("horizon")));
+    assert_eq!(
+        (s.steps, s.end_reason.map(|r| r.as_str())),
+        (40, Some("horizon"))
+    );
     let kinds: Vec<(&str, u32)> = log.notes.iter().map(|n| (n.kind.as_str(), n.t)).collect();
     let t = at as u32;
     assert_eq!(
@@ -86,7 +89,7 @@ async fn past_the_grace_period_the_game_ends_with_the_reason_logged() {
     );
     srv.stop().await.unwrap();
     let (log, s) = verified_log(&data, welcome["game_id"].as_str().unwrap());
-    assert_eq!(s.end_reason.as_deref(), Some("disconnect_timeout"));
+    assert_eq!(s.end_reason.map(|r| r.as_str()), Some("disconnect_timeout"));
     assert!(s.steps >= 3 && s.steps < 1000);
     assert!(log.notes.iter().any(|n| n.kind == "disconnect"));
 }
@@ -156,7 +159,7 @@ async fn a_player_who_never_starts_does_not_hold_the_game() {
     srv.stop().await.unwrap();
     let (_log, s) = verified_log(&data, welcome["game_id"].as_str().unwrap());
     assert_eq!(
-        (s.steps, s.end_reason.as_deref()),
+        (s.steps, s.end_reason.map(|r| r.as_str())),
         (0, Some("start_timeout"))
     );
 }
