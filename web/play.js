@@ -17,10 +17,14 @@ const KEYS = {
   Space: 'interact',
 };
 const COLOR_NAMES = ['blue', 'orange', 'green', 'purple', 'pink', 'teal'];
+// Every `EndReason` the server can send (crates/server/tests/wire_schema.rs checks the list).
 const END_REASONS = {
   horizon: 'time is up',
   disconnect_timeout: 'the connection was lost for too long',
+  start_timeout: 'the game was not started in time',
   shutdown: 'the server stopped',
+  log_error: 'the server could not record the game',
+  aborted: 'the game stopped because of a server error',
   no_game: 'there is no game for this session',
 };
 
@@ -60,16 +64,13 @@ function onMessage(msg) {
     case 'state':
       onState(msg);
       break;
-    case 'paused':
-      showOverlay(`Paused: ${msg.reason || 'waiting'}`, false);
-      break;
     case 'resumed':
       if (game.started) hideOverlay();
       break;
     case 'end':
       game.over = true;
-      $('score').textContent = String(msg.score ?? $('score').textContent);
-      showOverlay(`Game over: ${END_REASONS[msg.reason] || msg.reason}. Final score: ${msg.score ?? '–'}.`, false);
+      $('score').textContent = String(msg.score);
+      showOverlay(`Game over: ${END_REASONS[msg.reason] || msg.reason}. Final score: ${msg.score}.`, false);
       if (STUDY) progress.backToStudy($('overlay-text').textContent);
       else progress.announce($('overlay-text').textContent);
       break;
@@ -93,10 +94,10 @@ function onWelcome(msg) {
   progress.showWelcome(msg);
   showOrders($('orders'), msg.state);
   resize();
-  if (typeof msg.score === 'number') $('score').textContent = String(msg.score);
+  $('score').textContent = String(msg.score);
   // The server says whether the game runs; a `start` lost with a dropped socket is asked for again.
   game.started = false;
-  if (msg.started ?? msg.tick > 0) markStarted();
+  if (msg.started) markStarted();
   else if (msg.roles?.title) showOverlay(`${msg.roles.title}. ${msg.roles.instruction || ''} Ready when you are.`, true);
   else showOverlay(`Kitchen: ${msg.layout.name.replaceAll('_', ' ')}. Ready when you are.`, true);
 }
@@ -111,8 +112,9 @@ function onState(msg) {
   $('steps').textContent = String(msg.steps_left);
   progress.showTimeLeft(msg.steps_left);
   if (msg.roles) showRoles(msg.roles);
-  const gained = (msg.sparse || []).reduce((a, b) => a + b, 0);
-  if (gained > 0) toast(`Soup served! +${gained}`);
+  // Rewards are numbers, or "inf"/"-inf"/"nan" (docs/protocol.md): Number() reads all of them.
+  const gained = msg.sparse.reduce((a, b) => a + Number(b), 0);
+  if (gained > 0) toast(`Soup served! +${gained === Infinity ? '∞' : gained}`);
   draw();
 }
 
@@ -121,20 +123,14 @@ function markStarted() {
   if (!game.over) hideOverlay();
 }
 
+// `roles` is null or {labels: [role by player], title?, instruction?} (docs/protocol.md).
 function showRoles(roles) {
   if (roles === undefined || roles === null || game.player === null) return;
-  let mine = roles;
-  if (Array.isArray(roles?.labels)) {
-    // A study round: {labels: [role by player], you, title, instruction}.
-    const partner = roles.labels.filter((_, i) => i !== game.player).map(progress.roleName).join(', ');
-    mine = `${progress.roleName(roles.labels[game.player])} · Robot: ${partner}`;
-    if (roles.title) $('role').title = `${roles.title}. ${roles.instruction || ''}`;
-  } else if (Array.isArray(roles)) mine = roles[game.player];
-  else if (typeof roles === 'object') mine = roles[game.player] ?? roles[String(game.player)];
-  if (mine === undefined || mine === null || mine === '') return;
   const el = $('role');
-  const text = typeof mine === 'string' ? mine : mine.label ?? mine.name ?? mine.role ?? JSON.stringify(mine);
-  el.textContent = `${STUDY ? 'Your job' : 'Your role'}: ${text}`; // a study names jobs ([texts.roles])
+  const partners = roles.labels.filter((_, i) => i !== game.player).map(progress.roleName).join(', ');
+  // A study names jobs ([texts.roles]); a plain game names roles.
+  el.textContent = `${STUDY ? 'Your job' : 'Your role'}: ${progress.roleName(roles.labels[game.player])} · Robot: ${partners}`;
+  if (roles.title) el.title = `${roles.title}. ${roles.instruction || ''}`;
   el.hidden = false;
   progress.announce(el.textContent);
 }

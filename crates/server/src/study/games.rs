@@ -103,7 +103,11 @@ impl Study {
             state_every: 1,
             grace: self.app.config.net.grace(),
             start_timeout: self.app.config.net.start_timeout(),
-            roles: Some(req.roles_json()),
+            roles: Some(crate::protocol::Roles {
+                labels: req.roles.clone(),
+                title: Some(req.title.clone()),
+                instruction: Some(req.instruction.clone()),
+            }),
             meta: req.meta.clone(),
         })
     }
@@ -151,7 +155,7 @@ impl Study {
         live.game = None;
         let pid = id.clone();
         let end = GameEnd {
-            reason: ending.reason.clone(),
+            reason: ending.reason,
             steps: ending.steps,
         };
         self.blocking(move |s| {

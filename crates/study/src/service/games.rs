@@ -17,8 +17,8 @@ use teaching::ReferenceCache;
 /// How the game server says a game ended.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct GameEnd {
-    /// The end reason (`horizon`, `disconnect_timeout`, `start_timeout`...).
-    pub reason: String,
+    /// Why the game ended.
+    pub reason: sessionlog::EndReason,
     /// Steps played.
     pub steps: u32,
 }
@@ -81,7 +81,7 @@ impl Service {
                     source,
                 })?;
             }
-            let outcome = if end.steps == 0 && end.reason != "horizon" {
+            let outcome = if end.steps == 0 && end.reason != sessionlog::EndReason::Horizon {
                 // Left before `start` (or the game could not run): not an attempt at playing.
                 GameOutcome::Aborted {
                     reason: format!("{NOT_STARTED}{}", end.reason),
