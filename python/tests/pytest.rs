@@ -3,7 +3,7 @@
 //! failing on any failure.
 //!
 //! On a laptop without that venv the test prints why and skips; when `CI` is set it fails. maturin
-//! builds in the workspace's own `target/` with the `test` profile, so it reuses the dependencies
+//! builds in the workspace's own `target/` with the `dev` profile, so it reuses the dependencies
 //! `cargo test` already compiled (cargo holds no lock on `target/` while tests run).
 
 use std::path::{Path, PathBuf};
@@ -57,7 +57,7 @@ fn pytest_suite_passes_against_a_freshly_built_wheel() {
     let path = std::env::join_paths(path).expect("PATH entries are joinable");
     run(
         Command::new(venv.join("bin/maturin"))
-            .args(["build", "--profile", "test", "--interpreter"])
+            .args(["build", "--profile", "dev", "--interpreter"])
             .arg(&python)
             .arg("--manifest-path")
             .arg(crate_dir.join("Cargo.toml"))

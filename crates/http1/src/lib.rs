@@ -46,7 +46,10 @@ pub fn request_with(
     headers: &[(&str, &str)],
     body: &str,
 ) -> Vec<u8> {
-    let extra: String = headers.iter().map(|(k, v)| format!("{k}: {v}\r\n")).collect();
+    let extra: String = headers
+        .iter()
+        .map(|(k, v)| format!("{k}: {v}\r\n"))
+        .collect();
     format!(
         "{method} {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\
          Content-Type: application/json; charset=utf-8\r\n{extra}Content-Length: {}\r\n\r\n{body}",
@@ -175,8 +178,12 @@ mod tests {
         let to_end = b"HTTP/1.0 500 Oops\r\nServer: x\r\n\r\nall of it";
         assert_eq!(parse(to_end).unwrap().body, b"all of it");
         assert!(is_complete(plain) && is_complete(chunked) && !is_complete(to_end));
-        let with = String::from_utf8(request_with("POST", "/x", "h", &[("Cookie", "a=b")], "{}")).unwrap();
-        assert!(with.contains("\r\nCookie: a=b\r\nContent-Length: 2\r\n\r\n{}"), "{with}");
+        let with =
+            String::from_utf8(request_with("POST", "/x", "h", &[("Cookie", "a=b")], "{}")).unwrap();
+        assert!(
+            with.contains("\r\nCookie: a=b\r\nContent-Length: 2\r\n\r\n{}"),
+            "{with}"
+        );
         assert!(
             !is_complete(&plain[..plain.len() - 1]) && !is_complete(&chunked[..chunked.len() - 2])
         );

@@ -133,7 +133,7 @@ pub struct LiveState {
     /// Team score so far.
     pub score: f64,
     /// The kitchen state as JSON.
-    pub state: Arc<Value>,
+    pub state: Arc<serde_json::Value>,
 }
 
 /// A running (or finished) game, as connections and the registry see it. Cheap to clone.

@@ -55,7 +55,7 @@ fn protocol_corpus() {
         server::protocol::parse_client(t, 4096)
             .map(drop)
             .map_err(|e| {
-                assert!(!e.code.is_empty(), "{e:?} has no code");
+                assert!(!e.code.as_str().is_empty(), "{e:?} has no code");
                 e.message
             })
     });

@@ -268,7 +268,7 @@ impl Lobby {
                 false
             });
         }
-        due.sort_by(|a, b| event_key(a).cmp(&event_key(b)));
+        due.sort_by_key(event_key);
         due
     }
 

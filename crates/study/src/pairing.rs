@@ -136,13 +136,16 @@ impl From<Fallback> for String {
     }
 }
 
+/// A check that a robot name builds: `(field, name)` to `(field path, why)` on failure.
+pub(crate) type RobotCheck<'a> = &'a dyn Fn(&str, &str) -> Result<(), (String, String)>;
+
 /// Checks a condition's pairing at `field` (`conditions[1].pairing`) for a layout of `players`
 /// players; `robot(field, name)` checks that a robot name builds.
 pub(crate) fn check(
     p: &Pairing,
     field: &str,
     players: usize,
-    robot: &dyn Fn(&str, &str) -> Result<(), (String, String)>,
+    robot: RobotCheck<'_>,
 ) -> Result<(), (String, String)> {
     let bad = |key: &str, why: String| Err((format!("{field}.{key}"), why));
     if p.seats.len() != players {

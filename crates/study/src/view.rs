@@ -214,8 +214,8 @@ pub enum GameStatus {
     },
     /// Over.
     Ended {
-        /// The end reason.
-        reason: String,
+        /// Why it ended.
+        reason: sessionlog::EndReason,
         /// Steps played.
         steps: u32,
         /// Team score.

@@ -59,7 +59,7 @@ fn simulate(seed: u64) -> (Vec<LobbyEvent>, Vec<&'static str>) {
         }
     }
     let mut events = Vec::new();
-    let mut retried = vec![false; 40];
+    let mut retried = [false; 40];
     loop {
         let next = plan.keys().next().copied();
         let deadline = lobby.next_deadline();
@@ -109,7 +109,33 @@ fn index(p: &ParticipantId) -> usize {
 
 #[test]
 fn groups_form_in_arrival_order_within_a_condition_and_fallbacks_fire_at_the_timeout() {
-    let (events, condition) = simulate(7);
+    // The asserts in `check` hold for any seed; over these seeds every path is taken.
+    let (mut groups, mut fallbacks, mut leaves) = (HashMap::new(), HashMap::new(), 0);
+    for seed in 0..8 {
+        let (g, f, l) = check(seed);
+        for (c, n) in g {
+            *groups.entry(c).or_insert(0) += n;
+        }
+        for (c, n) in f {
+            *fallbacks.entry(c).or_insert(0) += n;
+        }
+        leaves += l;
+    }
+    for c in ["pairs", "trios"] {
+        assert!(groups.get(c).copied().unwrap_or(0) >= 2, "{c}: {groups:?}");
+        assert!(
+            fallbacks.get(c).copied().unwrap_or(0) >= 1,
+            "{c}: {fallbacks:?}"
+        );
+    }
+    assert!(leaves >= 3, "{leaves} leaves");
+    eprintln!("groups {groups:?}, fallbacks {fallbacks:?}, leaves {leaves}");
+}
+
+/// Runs one seeded simulation, checks every event against the rules, and counts groups and
+/// fallbacks by condition, and leaves.
+fn check(seed: u64) -> (HashMap<String, usize>, HashMap<String, usize>, usize) {
+    let (events, condition) = simulate(seed);
     let size = HashMap::from([("pairs", 2), ("trios", 3)]);
     let wait = HashMap::from([("pairs", 60_000), ("trios", 45_000)]);
     // Who is waiting, per the events alone: participant -> (condition, since), in arrival order.
@@ -202,17 +228,11 @@ fn groups_form_in_arrival_order_within_a_condition_and_fallbacks_fire_at_the_tim
             }
         }
     }
-    assert!(waiting.is_empty(), "still waiting at the end: {waiting:?}");
-    // The run exercised every path (numbers for this seed; the asserts above hold for any seed).
-    for c in ["pairs", "trios"] {
-        assert!(groups.get(c).copied().unwrap_or(0) >= 2, "{c}: {groups:?}");
-        assert!(
-            fallbacks.get(c).copied().unwrap_or(0) >= 1,
-            "{c}: {fallbacks:?}"
-        );
-    }
-    assert!(leaves >= 3, "{leaves} leaves");
-    eprintln!("groups {groups:?}, fallbacks {fallbacks:?}, leaves {leaves}");
+    assert!(
+        waiting.is_empty(),
+        "seed {seed}: still waiting at the end: {waiting:?}"
+    );
+    (groups, fallbacks, leaves)
 }
 
 #[test]

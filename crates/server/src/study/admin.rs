@@ -128,7 +128,7 @@ pub(crate) fn game_status(s: &Status) -> GameStatus {
         Status::Running { step } => GameStatus::Running { step: *step },
         Status::Paused { step } => GameStatus::Paused { step: *step },
         Status::Ended(e) => GameStatus::Ended {
-            reason: e.reason.clone(),
+            reason: e.reason,
             steps: e.steps,
             score: e.score,
         },
@@ -453,7 +453,8 @@ fn build_tar(root: &Path, files: &[(String, PathBuf)]) -> Result<std::fs::File, 
         let mut out = std::io::BufWriter::new(file);
         let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
         // A bad record or log is listed in `tables/errors.csv`; it never stops the download.
-        let mut tables = ::study::export::tables(root).map_err(|e| report::Chain(&e).to_string())?;
+        let mut tables =
+            ::study::export::tables(root).map_err(|e| report::Chain(&e).to_string())?;
         for (rel, path) in files {
             match std::fs::read(path) {
                 Ok(data) => {

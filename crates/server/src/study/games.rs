@@ -157,11 +157,12 @@ impl Study {
         let end = GameEnd {
             reason: ending.reason,
             steps: ending.steps,
+            games_log,
         };
         self.blocking(move |s| {
             let kitchens = |name: &str| s.kitchen(name).map_err(|e| e.to_string());
             s.service
-                .game_ended(&pid, &log, &end, &games_log, &kitchens, &s.cache, now())?;
+                .game_ended(&pid, &log, &end, &kitchens, &s.cache, now())?;
             Ok(())
         })
         .await

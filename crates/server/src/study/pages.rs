@@ -33,7 +33,7 @@ pub fn routes(study: Arc<Study>) -> Router {
 }
 
 async fn refusal(State(study): State<Arc<Study>>, Json(r): Json<Refusal>) -> Response {
-    let root = study.store.root().to_path_buf();
+    let root = study.service.store().root().to_path_buf();
     let at = now();
     let written = tokio::task::spawn_blocking(move || record_refusal(&root, &r, at)).await;
     match written {

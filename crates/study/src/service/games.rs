@@ -21,6 +21,9 @@ pub struct GameEnd {
     pub reason: sessionlog::EndReason,
     /// Steps played.
     pub steps: u32,
+    /// Where the server wrote the game's log (copied into the participant's directory if the
+    /// link is missing).
+    pub games_log: std::path::PathBuf,
 }
 
 /// Compiles a layout by name (the server's layout directories), for reference games.
@@ -57,7 +60,7 @@ impl Service {
         })
     }
 
-    /// Records the end of game `log` (whose log is at `games_log`), computing its outcome: v for a
+    /// Records the end of game `log` (whose log is at `end.games_log`), computing its outcome: v for a
     /// training round, and `aborted` for a game never started or played too little. Does nothing
     /// when the journey has moved past `log` already (the call is idempotent).
     pub fn game_ended(
@@ -65,7 +68,6 @@ impl Service {
         id: &ParticipantId,
         log: &str,
         end: &GameEnd,
-        games_log: &Path,
         kitchens: KitchenSource<'_>,
         cache: &ReferenceCache,
         at: Millis,
@@ -76,7 +78,7 @@ impl Service {
             };
             let path = self.store.log_path(id, log);
             if !path.exists() {
-                std::fs::copy(games_log, &path).map_err(|source| StoreError::Io {
+                std::fs::copy(&end.games_log, &path).map_err(|source| StoreError::Io {
                     path: path.clone(),
                     source,
                 })?;

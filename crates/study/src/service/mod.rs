@@ -195,10 +195,7 @@ impl Service {
 
     /// The participant's journey now (a copy), if they have a record.
     pub fn journey(&self, id: &ParticipantId, at: Millis) -> Result<Option<Journey>, ServiceError> {
-        Ok(match self.slot(id, at)? {
-            Some(slot) => Some(lock(&slot).clone()),
-            None => None,
-        })
+        Ok(self.slot(id, at)?.map(|slot| lock(&slot).clone()))
     }
 
     /// Applies a page's event (begin, consent, instructions-done, survey-submitted) and saves it.
