@@ -1,5 +1,7 @@
-//! `VectorKitchen`: N games of one layout stepped in one call, with the GIL released, across the
-//! threads of one rayon pool, writing into numpy arrays this object owns.
+//! `VectorKitchen`: N games of one layout stepped in one call, with the GIL released, writing into
+//! numpy arrays this object owns. The games are split into one contiguous run per thread: the calling
+//! thread steps the first run and a rayon pool of `threads - 1` workers the others; below
+//! [`min_games`] games per thread the call stays on the calling thread (waking a worker costs more).
 //!
 //! Autoreset follows gymnasium's default next-step rule: the step after a game ends resets it
 //! (its actions are ignored, its rewards are 0 and its observation is the start state's).
@@ -10,7 +12,6 @@ use encodings::{Element, EncodeError};
 use kitchen::{Action, Kitchen as Engine, State, StepInfo};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use rayon::prelude::*;
 
 /// N kitchens of one layout and their output buffers.
 #[pyclass(module = "coach_kitchen._native", name = "VectorKitchen")]
@@ -29,8 +30,11 @@ pub struct VectorKitchen {
     events: Py<PyArray2<u32>>,
     terminated: Py<PyArray1<bool>>,
     truncated: Py<PyArray1<bool>>,
+    /// `threads - 1` workers (the calling thread steps one run of games itself); None for 1 thread.
     pool: Option<rayon::ThreadPool>,
     threads: usize,
+    /// The fewest games a thread takes: below that, waking a worker costs more than it saves.
+    min_games: usize,
 }
 
 /// The output slices of one contiguous run of games.
@@ -144,7 +148,7 @@ impl VectorKitchen {
         reset: bool,
     ) -> Result<(), EncodeError> {
         let n = self.states.len();
-        let pieces = self.threads.min(n).max(1);
+        let pieces = self.threads.min(n / self.min_games).max(1);
         let size = n.div_ceil(pieces);
         let per = obs.len() / n;
         let mut states = split(&mut self.states, size, 1, pieces).into_iter();
@@ -174,15 +178,24 @@ impl VectorKitchen {
         let engine = &self.engine;
         let horizon = self.horizon;
         let enc = self.encoder.as_ref();
-        let pool = self.pool.as_ref();
-        py.allow_threads(move || match pool {
-            Some(pool) => pool.install(|| {
-                jobs.into_par_iter()
-                    .try_for_each(|j| j.run(engine, horizon, enc, reset))
-            }),
-            None => jobs
-                .into_iter()
-                .try_for_each(|j| j.run(engine, horizon, enc, reset)),
+        let pool = self.pool.as_ref().filter(|_| jobs.len() > 1);
+        py.allow_threads(move || {
+            let rest = jobs.split_off(1);
+            let Some(first) = jobs.pop() else {
+                return Ok(());
+            };
+            let Some(pool) = pool else {
+                return first.run(engine, horizon, enc, reset);
+            };
+            // The calling thread runs the first run itself while the pool's workers take the rest.
+            let mut results: Vec<Result<(), EncodeError>> = rest.iter().map(|_| Ok(())).collect();
+            pool.in_place_scope(|s| {
+                for (job, out) in rest.into_iter().zip(results.iter_mut()) {
+                    s.spawn(move |_| *out = job.run(engine, horizon, enc, reset));
+                }
+                first.run(engine, horizon, enc, reset)
+            })?;
+            results.into_iter().collect()
         })
     }
 
@@ -210,6 +223,16 @@ impl VectorKitchen {
                 self.states.len()
             )))
         }
+    }
+}
+
+/// The fewest games worth handing to one more thread with `enc` (waking a worker takes some
+/// microseconds; a game takes ~0.06 us to step, ~0.2 us more to encode lossless, ~1 us featurized).
+fn min_games(enc: Option<&Encoder>) -> usize {
+    match enc {
+        None => 512,
+        Some(Encoder::Lossless(_)) => 128,
+        Some(Encoder::Featurized(_)) => 32,
     }
 }
 
@@ -280,13 +303,14 @@ impl VectorKitchen {
         let pool = if threads > 1 {
             Some(
                 rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
+                    .num_threads(threads - 1)
                     .build()
                     .map_err(value_error)?,
             )
         } else {
             None
         };
+        let min_games = min_games(encoder.as_ref());
         let start = engine.start_state();
         let mut v = VectorKitchen {
             states: vec![start; num_envs],
@@ -303,6 +327,7 @@ impl VectorKitchen {
             truncated: PyArray1::from_vec(py, vec![false; num_envs]).unbind(),
             pool,
             threads,
+            min_games,
             engine,
         };
         for s in &mut v.states {
@@ -332,9 +357,12 @@ impl VectorKitchen {
                 actions.shape()
             )));
         }
-        let view = actions.as_array();
-        for ((i, p), &a) in view.indexed_iter() {
-            self.actions[2 * i + p] = convert::action_index(a, &format!("actions[{i}, {p}]"))?;
+        // Row-major, like `self.actions`; the name of a bad entry is formatted only on error.
+        for (k, (slot, &a)) in self.actions.iter_mut().zip(actions.as_array()).enumerate() {
+            *slot = match usize::try_from(a).ok().and_then(Action::from_index) {
+                Some(x) => x,
+                None => convert::action_index(a, &format!("actions[{}, {}]", k / 2, k % 2))?,
+            };
         }
         self.advance(py, false)?;
         Ok(self.returns(py))
