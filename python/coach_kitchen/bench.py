@@ -9,7 +9,8 @@ For every N, thread count and encoding (none, lossless uint8, featurized float32
 its ``featurize_state`` and ``lossless_state_encoding`` (needs ``overcooked_ai``), and JaxMARL's
 overcooked with ``jit(vmap(step))`` on CPU when ``--jaxmarl-python`` names an interpreter with ``jax``
 and ``jaxmarl`` (their own venv: jax needs numpy 2, overcooked_ai numpy < 2), pinned to one core with
-``taskset`` for the 1-thread rows. Ratios are against those baselines.
+``taskset`` for the 1-thread rows, timed just before the row it is compared with. Ratios are against
+those baselines; the last column is the 1-minute load average after the row.
 """
 
 import argparse
@@ -175,40 +176,41 @@ def main(argv=None):
             ref = reference_baselines(args.layout, args.seconds * 2)
         except ImportError as e:
             print(f"reference not timed: {e}")
-    jax = {}
-    if args.jaxmarl_python:
-        for t in threads:
-            cmd = [args.jaxmarl_python, os.path.abspath(__file__), "--jaxmarl-only",
-                   "--sizes", args.sizes, "--seconds", str(args.seconds * 2)]
-            if t == 1 and shutil.which("taskset"):
-                cmd = ["taskset", "-c", "0"] + cmd
-            elif t > 2:
-                continue
-            r = subprocess.run(cmd, capture_output=True, text=True)
-            if r.returncode != 0:
-                print(f"JaxMARL not timed on {t} core(s): {r.stderr.strip().splitlines()[-1:]}")
-                continue
-            for n, v in json.loads(r.stdout.strip().splitlines()[-1]).items():
-                jax[(int(n), t)] = v
+    def jaxmarl(n, t):
+        """JaxMARL's steps/s at N = n on t cores, timed now (beside the cell it is compared with)."""
+        if not args.jaxmarl_python or t > 2:
+            return None
+        cmd = [args.jaxmarl_python, os.path.abspath(__file__), "--jaxmarl-only",
+               "--sizes", str(n), "--seconds", str(args.seconds * 2)]
+        if t == 1 and shutil.which("taskset"):
+            cmd = ["taskset", "-c", "0"] + cmd
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            print(f"JaxMARL not timed at N={n} on {t} core(s): {r.stderr.strip().splitlines()[-1:]}")
+            return None
+        return json.loads(r.stdout.strip().splitlines()[-1])[str(n)]
+
     if ref:
         print(f"reference OvercookedEnv.step: {fmt(ref['env_step'])} steps/s; featurize_state: "
               f"{fmt(ref['featurize_state'])} states/s; lossless_state_encoding: "
               f"{fmt(ref['lossless_state_encoding'])} states/s")
-    if jax:
-        print("JaxMARL overcooked (jit+vmap, CPU, with obs): "
-              + ", ".join(f"N={n} {t} core(s): {fmt(v)}/s" for (n, t), v in sorted(jax.items())))
-    header = "| N | threads | no obs | lossless (uint8) | featurized (f32) | no obs / ref env | lossless / JaxMARL | featurized / ref featurize |"
+    header = ("| N | threads | no obs | lossless (uint8) | featurized (f32) | JaxMARL | no obs / ref env "
+              "| lossless / JaxMARL | featurized / ref featurize | load |")
     print(header)
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for n in sizes:
         for t in threads:
+            # The baseline of each row is timed right before it, under the same load.
+            jx = jaxmarl(n, t)
             raw = bench_vector(args.layout, n, t, None, args.seconds)
             ll = bench_vector(args.layout, n, t, "lossless", args.seconds)
             ft = bench_vector(args.layout, n, t, "featurized", args.seconds)
             r1 = f"{raw / ref['env_step']:.0f}x" if ref else "-"
-            r2 = f"{ll / jax[(n, t)]:.1f}x" if (n, t) in jax else "-"
+            r2 = f"{ll / jx:.1f}x" if jx else "-"
             r3 = f"{ft / ref['featurize_state']:.0f}x" if ref else "-"
-            print(f"| {n} | {t} | {fmt(raw)} | {fmt(ll)} | {fmt(ft)} | {r1} | {r2} | {r3} |", flush=True)
+            load = f"{os.getloadavg()[0]:.1f}"
+            print(f"| {n} | {t} | {fmt(raw)} | {fmt(ll)} | {fmt(ft)} | {fmt(jx) if jx else '-'} | {r1} "
+                  f"| {r2} | {r3} | {load} |", flush=True)
     return 0
 
 
