@@ -226,13 +226,14 @@ impl VectorKitchen {
     }
 }
 
-/// The fewest games worth handing to one more thread with `enc` (waking a worker takes some
-/// microseconds; a game takes ~0.06 us to step, ~0.2 us more to encode lossless, ~1 us featurized).
+/// The fewest games worth handing to one more thread with `enc`: waking a pool worker took ~100 us
+/// on the 2-core VM this was measured on, and a game takes ~0.06 us to step, ~0.14 us with the
+/// lossless encoding and ~1 us featurized, so a thread's run must take a few hundred us to pay.
 fn min_games(enc: Option<&Encoder>) -> usize {
     match enc {
-        None => 512,
-        Some(Encoder::Lossless(_)) => 128,
-        Some(Encoder::Featurized(_)) => 32,
+        None => 4096,
+        Some(Encoder::Lossless(_)) => 512,
+        Some(Encoder::Featurized(_)) => 128,
     }
 }
 
