@@ -116,27 +116,43 @@ def test_vector_kitchen_autoresets_on_the_next_step():
     assert (v.timesteps == 1).all()
 
 
-@pytest.mark.parametrize("encoding", [None, "lossless", "featurized"])
-def test_threads_do_not_change_results(encoding):
+# (encoding, num_envs, horizon, steps): 37 games stay on the calling thread; the larger counts give
+# each of 3 threads at least its minimum run (4096 / 512 / 128 games), so the pool steps games too.
+THREAD_CASES = [
+    (None, 37, 400, 450),
+    ("lossless", 37, 400, 450),
+    ("featurized", 37, 400, 450),
+    (None, 3 * 4096 + 5, 10, 25),
+    ("lossless", 3 * 512 + 5, 10, 25),
+    ("featurized", 3 * 128 + 5, 10, 25),
+]
+
+
+@pytest.mark.parametrize("encoding,n,horizon,steps", THREAD_CASES)
+def test_threads_do_not_change_results(encoding, n, horizon, steps):
     rng = np.random.default_rng(0)
-    acts = [rng.integers(0, 6, size=(37, 2)) for _ in range(450)]
+    acts = [rng.integers(0, 6, size=(n, 2)) for _ in range(steps)]
     outs = []
     for threads in [1, 2, 3]:
-        v = VectorKitchen("coordination_ring", 37, encoding=encoding, threads=threads, horizon=400)
+        v = VectorKitchen("coordination_ring", n, encoding=encoding, threads=threads, horizon=horizon)
         v.reset()
-        total = np.zeros((37, 2))
-        shaped = np.zeros((37, 2))
+        total = np.zeros((n, 2))
+        shaped = np.zeros((n, 2))
         for a in acts:
-            obs, r, _, _, info = v.step(a)
+            obs, r, _, trunc, info = v.step(a)
             total += r
             shaped += info["shaped_r_by_agent"]
-        outs.append((total, shaped, None if obs is None else obs.copy(), v.state(36)))
+        outs.append((total, shaped, None if obs is None else obs.copy(), v.state(n - 1), v.state(n // 2),
+                     trunc.copy(), v.timesteps))
     for o in outs[1:]:
         np.testing.assert_array_equal(o[0], outs[0][0])
         np.testing.assert_array_equal(o[1], outs[0][1])
         if encoding:
             np.testing.assert_array_equal(o[2], outs[0][2])
         assert o[3] == outs[0][3]
+        assert o[4] == outs[0][4]
+        np.testing.assert_array_equal(o[5], outs[0][5])
+        np.testing.assert_array_equal(o[6], outs[0][6])
 
 
 def test_vector_matches_single_kitchens_rewards_and_events():
