@@ -107,6 +107,11 @@ fn index(p: &ParticipantId) -> usize {
     p.to_string()[1..].parse().unwrap()
 }
 
+/// Where `p` stands in the waiting list (they must be in it).
+fn position(waiting: &[(usize, String, Millis)], p: &ParticipantId) -> usize {
+    waiting.iter().position(|w| w.0 == index(p)).unwrap()
+}
+
 #[test]
 fn groups_form_in_arrival_order_within_a_condition_and_fallbacks_fire_at_the_timeout() {
     // The asserts in `check` hold for any seed; over these seeds every path is taken.
@@ -193,10 +198,7 @@ fn check(seed: u64) -> (HashMap<String, usize>, HashMap<String, usize>, usize) {
                 at,
                 ..
             } => {
-                let i = waiting
-                    .iter()
-                    .position(|w| w.0 == index(participant))
-                    .unwrap();
+                let i = position(&waiting, participant);
                 assert_eq!(*waited_ms, at - waiting[i].2);
                 waiting.remove(i);
                 leaves += 1;
@@ -208,10 +210,7 @@ fn check(seed: u64) -> (HashMap<String, usize>, HashMap<String, usize>, usize) {
                 waited_ms,
                 at,
             } => {
-                let i = waiting
-                    .iter()
-                    .position(|w| w.0 == index(participant))
-                    .unwrap();
+                let i = position(&waiting, participant);
                 assert_eq!(*waited_ms, wait[c.as_str()]);
                 assert_eq!(
                     *at,

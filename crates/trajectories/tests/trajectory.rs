@@ -110,24 +110,8 @@ fn bad_trajectories_name_the_episode_step_and_field() {
 /// (pandas index column, single-quoted joint actions with `'INTERACT'`).
 fn csv_from_episodes(episodes: &[(&str, &Value)]) -> String {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record([
-        "",
-        "state",
-        "joint_action",
-        "reward",
-        "time_left",
-        "score",
-        "time_elapsed",
-        "cur_gameloop",
-        "layout",
-        "layout_name",
-        "trial_id",
-        "player_0_id",
-        "player_1_id",
-        "player_0_is_human",
-        "player_1_is_human",
-    ])
-    .unwrap();
+    w.write_record(std::iter::once("").chain(trajectories::human::COLUMNS))
+        .unwrap();
     let steps = episodes[0].1["actions"].as_array().unwrap().len();
     let mut row = 0;
     for t in 0..steps {
