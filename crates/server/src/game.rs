@@ -132,8 +132,8 @@ pub struct LiveState {
     pub tick: u32,
     /// Team score so far.
     pub score: f64,
-    /// The kitchen state as JSON.
-    pub state: Arc<serde_json::Value>,
+    /// The kitchen state (updated in place with `State::clone_from`, so publishing never allocates).
+    pub state: State,
 }
 
 /// A running (or finished) game, as connections and the registry see it. Cheap to clone.
@@ -227,7 +227,7 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
     let (live_tx, live_rx) = watch::channel(LiveState {
         tick: state.timestep,
         score: 0.0,
-        state: Arc::new(kitchen.state_to_json(&state)),
+        state: state.clone(),
     });
     let shared = Arc::new(Shared::default());
     let n = kitchen.num_players();
@@ -520,12 +520,12 @@ impl Game {
         let n = self.joint.len();
         self.score += self.info.sparse[..n].iter().sum::<f64>();
 
-        let state_json = self.kitchen.state_to_json(&self.state);
-        self.live.send_replace(LiveState {
-            tick: self.state.timestep,
-            score: self.score,
-            state: Arc::new(state_json.clone()),
+        self.live.send_modify(|live| {
+            live.tick = self.state.timestep;
+            live.score = self.score;
+            live.state.clone_from(&self.state);
         });
+        let state_json = self.kitchen.state_to_json(&self.state);
         let msg = StateMsg {
             v: V,
             tick: self.state.timestep,

@@ -366,10 +366,11 @@ async fn live(
                 return Ok(None);
             };
             let kitchen = s.kitchen(&req.layout)?;
-            Ok(Some((req, crate::protocol::layout_json(kitchen.layout()))))
+            let layout = crate::protocol::layout_json(kitchen.layout());
+            Ok(Some((req, layout, kitchen)))
         })
         .await;
-    let (req, layout) = match found {
+    let (req, layout, kitchen) = match found {
         Ok(Some(x)) => x,
         Ok(None) => return Json(NOT_PLAYING).into_response(),
         Err(e) => return e.into_response(),
@@ -380,7 +381,7 @@ async fn live(
         game: Some(LiveGame {
             log: req.log,
             layout,
-            state: now.state,
+            state: Arc::new(kitchen.state_to_json(&now.state)),
             tick: now.tick,
             horizon: req.horizon,
             score: now.score,
