@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::PathBuf;
 use std::str::FromStr;
-use teacher::{EstimatorKind, Strategy};
+use teacher::EstimatorKind;
+use teaching::{Curriculum, RobotPlan};
 
 /// The embedded default study file, used when the server is given none.
 pub const DEFAULT_TOML: &str = include_str!("../default-study.toml");
@@ -263,8 +264,8 @@ impl Default for EvaluationSection {
 pub struct Condition {
     /// Name used in records, exports and assignment counts.
     pub name: String,
-    /// The teacher's strategy (a `teacher::Strategy` name, labels included).
-    pub teacher: StrategyName,
+    /// The rounds' rule: a teacher strategy or a baseline label (`teaching::Curriculum`).
+    pub teacher: CurriculumName,
     /// The teacher's estimator (`filter` or `map`).
     #[serde(default = "default_estimator")]
     pub estimator: EstimatorName,
@@ -306,9 +307,9 @@ impl Condition {
     /// Every robot this condition can put beside the participant in training.
     pub fn robots(&self) -> Vec<String> {
         match self.teacher.0.plan() {
-            teacher::Plan::FullyAssistive => vec![self.assist_robot.clone()],
-            teacher::Plan::RandomActions => vec![self.random_robot.clone()],
-            teacher::Plan::Practice => teaching::Role::ALL
+            RobotPlan::FullyAssistive => vec![self.assist_robot.clone()],
+            RobotPlan::RandomActions => vec![self.random_robot.clone()],
+            RobotPlan::Practice => teaching::Role::ALL
                 .iter()
                 .map(|r| teaching::partner_for(*r, self.robot_expert).to_string())
                 .collect(),
@@ -316,22 +317,22 @@ impl Condition {
     }
 }
 
-/// A strategy name in the file, checked by the teacher crate.
+/// A teacher strategy or baseline name in the file, checked by the teaching crate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
-pub struct StrategyName(pub Strategy);
+pub struct CurriculumName(pub Curriculum);
 
-impl TryFrom<String> for StrategyName {
+impl TryFrom<String> for CurriculumName {
     type Error = String;
     fn try_from(s: String) -> Result<Self, String> {
-        Strategy::from_str(&s)
-            .map(StrategyName)
+        Curriculum::from_str(&s)
+            .map(CurriculumName)
             .map_err(|e| e.to_string())
     }
 }
 
-impl From<StrategyName> for String {
-    fn from(s: StrategyName) -> String {
+impl From<CurriculumName> for String {
+    fn from(s: CurriculumName) -> String {
         s.0.name().to_string()
     }
 }

@@ -18,8 +18,8 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use teacher::{Phase, Plan, Teacher, TeacherConfig};
-use teaching::Role;
+use teacher::{Phase, Teacher, TeacherConfig};
+use teaching::{RobotPlan, Role};
 
 /// Something the participant (or the game server) did.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -483,15 +483,15 @@ impl Journey {
                 let cond = self.condition().ok_or(JourneyError::NotAssigned)?;
                 let role = Role::from_index(decision.skill).unwrap_or(Role::Ingredients);
                 let (robot, roles) = match cond.teacher.0.plan() {
-                    Plan::Practice => (
+                    RobotPlan::Practice => (
                         teaching::partner_for(role, cond.robot_expert).to_string(),
                         seat(t.human, role.name(), role.other().name()),
                     ),
-                    Plan::FullyAssistive => (
+                    RobotPlan::FullyAssistive => (
                         cond.assist_robot.clone(),
                         seat(t.human, "free", "whole task"),
                     ),
-                    Plan::RandomActions => (
+                    RobotPlan::RandomActions => (
                         cond.random_robot.clone(),
                         seat(t.human, "whole task", "random"),
                     ),
@@ -538,7 +538,7 @@ impl Journey {
         let cond = self.condition().ok_or(JourneyError::NotAssigned)?;
         let mut teacher = Teacher::new(TeacherConfig {
             skills: Role::ALL.len(),
-            strategy: cond.teacher.0,
+            strategy: cond.teacher.0.strategy(),
             estimator: cond.estimator.0,
             init_per_skill: cond.init_per_skill,
             priors: teacher::Priors::default(),
@@ -562,12 +562,7 @@ impl Journey {
             role: Role::from_index(d.skill)
                 .map_or("?", Role::name)
                 .to_string(),
-            plan: match d.plan {
-                Plan::Practice => "practice",
-                Plan::FullyAssistive => "fully-assistive",
-                Plan::RandomActions => "random-actions",
-            }
-            .into(),
+            plan: cond.teacher.0.plan().name().into(),
             phase: match d.phase {
                 Phase::Initial => "initial",
                 Phase::Adaptive => "adaptive",

@@ -199,9 +199,9 @@ fn check_games(c: &Config, layout_dirs: &[PathBuf]) -> Check {
     for (i, cond) in c.conditions.iter().enumerate() {
         for r in cond.robots() {
             let field = match cond.teacher.0.plan() {
-                teacher::Plan::FullyAssistive => format!("conditions[{i}].assist_robot"),
-                teacher::Plan::RandomActions => format!("conditions[{i}].random_robot"),
-                teacher::Plan::Practice => format!("conditions[{i}].robot_expert"),
+                teaching::RobotPlan::FullyAssistive => format!("conditions[{i}].assist_robot"),
+                teaching::RobotPlan::RandomActions => format!("conditions[{i}].random_robot"),
+                teaching::RobotPlan::Practice => format!("conditions[{i}].robot_expert"),
             };
             robot(&field, &r, &k)?;
         }

@@ -10,9 +10,16 @@ fn embedded_default_is_valid_and_as_documented() {
         c.condition_names(),
         ["student-aware", "fully-assistive", "random"]
     );
-    assert_eq!(c.conditions[0].teacher.0, teacher::Strategy::Thompson);
-    assert_eq!(c.conditions[1].teacher.0, teacher::Strategy::FullyAssistive);
-    assert_eq!(c.conditions[2].teacher.0, teacher::Strategy::Random);
+    use teaching::Curriculum;
+    assert_eq!(
+        c.conditions[0].teacher.0,
+        Curriculum::Teach(teacher::Strategy::Thompson)
+    );
+    assert_eq!(c.conditions[1].teacher.0, Curriculum::FullyAssistive);
+    assert_eq!(
+        c.conditions[2].teacher.0,
+        Curriculum::Teach(teacher::Strategy::Random)
+    );
     assert_eq!((c.training.games, c.evaluation.games), (5, 1));
     assert_eq!(c.training_rounds(), 10);
     assert_eq!(c.evaluation.partner, "greedy");
@@ -87,7 +94,7 @@ pub fn big_layout(w: usize, h: usize) -> String {
 
 /// (what to replace in the default, replacement, expected text of the error)
 const BAD: &[(&str, &str, &str)] = &[
-    ("teacher = \"fully-assistive\"", "teacher = \"thomson\"", "conditions[1].teacher: unknown strategy \"thomson\" (known: thompson,"),
+    ("teacher = \"fully-assistive\"", "teacher = \"thomson\"", "conditions[1].teacher: unknown teacher \"thomson\"; use one of thompson,"),
     ("tick_ms = 150", "tick_ms = 150\ntick = 3", "study.tick: unknown field `tick`"),
     ("name = \"random\"\nteacher = \"random\"", "name = \"random\"\nteacher = \"random\"\nestimator = \"kalman\"", "conditions[2].estimator: unknown estimator \"kalman\""),
     ("tick_ms = 150", "tick_ms = 5", "study.tick_ms: 5 ms; use 20 to 2000"),

@@ -9,7 +9,8 @@
 //! - `belief`: priors and the Gaussian belief over (α, γ) that estimators produce.
 //! - `map` (estimator A, T-SKIRT-style MAP) and `filter` (estimator B, Laplace–Kalman).
 //! - `decision`: the paper's gain, the counterfactual gain and Thompson sampling.
-//! - `teacher`: the `Teacher` a task drives (`observe`, `decide`), strategies and labels.
+//! - `teacher`: the `Teacher` a task drives (`observe`, `decide`) and its strategies; what the robot
+//!   does in a round (practice or a baseline label) is the task's business (`teaching::Curriculum`).
 //! - `sim`: abstract simulated students and the offline experiment.
 //!
 //! Architecture invariant: no I/O, no clocks, no global state; every random choice takes an RNG.
@@ -27,6 +28,4 @@ pub mod sim;
 pub mod teacher;
 
 pub use belief::{Belief, Priors};
-pub use teacher::{
-    Decision, EstimatorKind, Phase, Plan, Strategy, Teacher, TeacherConfig, TeacherError,
-};
+pub use teacher::{Decision, EstimatorKind, Phase, Strategy, Teacher, TeacherConfig, TeacherError};

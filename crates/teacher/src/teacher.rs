@@ -28,23 +28,17 @@ pub enum Strategy {
     RoundRobin,
     /// A uniformly random skill every round.
     Random,
-    /// Label: the robot does the whole task (skills are cycled nominally; the task interprets it).
-    FullyAssistive,
-    /// Label: the robot acts at random (skills are cycled nominally; the task interprets it).
-    RandomActions,
 }
 
 impl Strategy {
     /// Every strategy, in display order.
-    pub const ALL: [Strategy; 8] = [
+    pub const ALL: [Strategy; 6] = [
         Strategy::Thompson,
         Strategy::Drift,
         Strategy::Paper,
         Strategy::PaperDrift,
         Strategy::RoundRobin,
         Strategy::Random,
-        Strategy::FullyAssistive,
-        Strategy::RandomActions,
     ];
 
     /// The command-line name.
@@ -56,8 +50,6 @@ impl Strategy {
             Strategy::Thompson => "thompson",
             Strategy::RoundRobin => "round-robin",
             Strategy::Random => "random",
-            Strategy::FullyAssistive => "fully-assistive",
-            Strategy::RandomActions => "random-actions",
         }
     }
 
@@ -67,15 +59,6 @@ impl Strategy {
             self,
             Strategy::Paper | Strategy::PaperDrift | Strategy::Drift | Strategy::Thompson
         )
-    }
-
-    /// What the robot does under this strategy.
-    pub fn plan(self) -> Plan {
-        match self {
-            Strategy::FullyAssistive => Plan::FullyAssistive,
-            Strategy::RandomActions => Plan::RandomActions,
-            _ => Plan::Practice,
-        }
     }
 
     /// Whether the estimator models a learning rate (false only for the literal paper rule).
@@ -130,17 +113,6 @@ impl FromStr for EstimatorKind {
     }
 }
 
-/// What the robot is asked to do in the coming round.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Plan {
-    /// Partially assistive: the student does role `skill`, the robot the others.
-    Practice,
-    /// The robot does the whole task.
-    FullyAssistive,
-    /// The robot acts at random.
-    RandomActions,
-}
-
 /// Whether a decision came from the fixed initial schedule or from the strategy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Phase {
@@ -148,7 +120,7 @@ pub enum Phase {
     Initial,
     /// After the initial phase, chosen by an adaptive strategy.
     Adaptive,
-    /// A non-adaptive strategy's fixed schedule (round-robin, random, the two labels).
+    /// A non-adaptive strategy's fixed schedule (round-robin, random).
     Fixed,
 }
 
@@ -159,8 +131,6 @@ pub struct Decision {
     pub skill: usize,
     /// Current mastery estimates E[P_k], one per skill.
     pub p: Vec<f64>,
-    /// What the robot does.
-    pub plan: Plan,
     /// Initial schedule or strategy.
     pub phase: Phase,
 }
@@ -183,7 +153,9 @@ pub enum TeacherError {
     #[error("bad teacher configuration: {0}")]
     BadConfig(String),
     /// A strategy name that does not exist.
-    #[error("unknown strategy {0:?} (known: thompson, drift, paper, paper-drift, round-robin, random, fully-assistive, random-actions)")]
+    #[error(
+        "unknown strategy {0:?} (known: thompson, drift, paper, paper-drift, round-robin, random)"
+    )]
     UnknownStrategy(String),
     /// An estimator name that does not exist.
     #[error("unknown estimator {0:?} (known: filter, map)")]
@@ -358,13 +330,11 @@ impl Teacher {
         let k = self.config.skills;
         let p = beliefs.iter().map(|b| b.proficiency(la.beta)).collect();
         let strategy = self.config.strategy;
-        let plan = strategy.plan();
         if self.in_initial_phase() {
             let skill = (self.round % k as u64) as usize;
             return Decision {
                 skill,
                 p,
-                plan,
                 phase: Phase::Initial,
             };
         }
@@ -385,14 +355,11 @@ impl Teacher {
                 argmax_weighted(&g, &self.weights)
             }
             Strategy::Random => rng.gen_range(0..k),
-            Strategy::RoundRobin | Strategy::FullyAssistive | Strategy::RandomActions => {
-                (self.round % k as u64) as usize
-            }
+            Strategy::RoundRobin => (self.round % k as u64) as usize,
         };
         Decision {
             skill,
             p,
-            plan,
             phase: if strategy.is_adaptive() {
                 Phase::Adaptive
             } else {

@@ -4,7 +4,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use teacher::sim::{run_student, summarize, NoTimer, Scenario, SimConfig, SimTeacher};
-use teacher::{EstimatorKind, Phase, Plan, Strategy, Teacher, TeacherConfig, TeacherError};
+use teacher::{EstimatorKind, Phase, Strategy, Teacher, TeacherConfig, TeacherError};
 
 #[test]
 fn bad_observations_and_configs_are_errors_not_panics() {
@@ -61,24 +61,24 @@ fn initial_phase_interleaves_every_skill_then_hands_over() {
 }
 
 #[test]
-fn fixed_schedules_and_labels() {
+fn round_robin_is_a_fixed_schedule() {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    for (s, plan) in [
-        (Strategy::RoundRobin, Plan::Practice),
-        (Strategy::FullyAssistive, Plan::FullyAssistive),
-        (Strategy::RandomActions, Plan::RandomActions),
-    ] {
-        let mut t = Teacher::new(TeacherConfig::new(2, s)).expect("valid");
-        for r in 0..5 {
-            let d = t.decide(&mut rng);
-            assert_eq!(
-                (d.skill, d.plan, d.phase),
-                (r % 2, plan, Phase::Fixed),
-                "{s}"
-            );
-            t.observe(d.skill, 0.5).expect("valid");
-        }
+    let mut t = Teacher::new(TeacherConfig::new(2, Strategy::RoundRobin)).expect("valid");
+    for r in 0..5 {
+        let d = t.decide(&mut rng);
+        assert_eq!((d.skill, d.phase), (r % 2, Phase::Fixed));
+        t.observe(d.skill, 0.5).expect("valid");
     }
+}
+
+#[test]
+fn the_labels_are_not_teacher_strategies() {
+    for label in ["fully-assistive", "random-actions"] {
+        assert!(label.parse::<Strategy>().is_err(), "{label}");
+    }
+    let who: SimTeacher = "fully-assistive:map".parse().expect("the sim's baseline");
+    assert_eq!(who, SimTeacher::FullyAssistive(EstimatorKind::Map));
+    assert_eq!(who.to_string(), "fully-assistive:map");
 }
 
 #[test]

@@ -6,6 +6,8 @@
 //! the same robot. The task-agnostic teacher (crate `teacher`) turns the v's into the next role.
 //!
 //! Layout:
+//! - [`curriculum`]: a condition's rule for the rounds: a teacher strategy or one of the paper's
+//!   two baselines (fully assistive, random actions), and what the robot does under it.
 //! - [`role`]: the two roles and how output is counted from per-agent events ([`role_output`],
 //!   which the study server reuses on logged games).
 //! - [`round`]: one round ([`run_round`]), v ([`observation_v`]) and the cached reference games.
@@ -14,11 +16,13 @@
 //!
 //! Invariant: pure (no I/O, no clocks); every random choice draws from a seeded [`bots::Rng`].
 
+pub mod curriculum;
 pub mod role;
 pub mod round;
 pub mod session;
 pub mod student;
 
+pub use curriculum::{Curriculum, RobotPlan, UnknownCurriculum};
 pub use role::{role_output, Role};
 pub use round::{
     natural_seat, observation_v, partner_for, play, run_round, GameTotals, ReferenceCache,

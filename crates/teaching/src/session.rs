@@ -6,6 +6,7 @@
 //! evaluation games each have their own seed derived from the student seed, and evaluation game r
 //! has the same seed under every teacher, so teachers are compared on common random numbers.
 
+use crate::curriculum::{Curriculum, RobotPlan};
 use crate::role::Role;
 use crate::round::{natural_seat, run_round, ReferenceCache, TeachingRound, MASTERED_STUDENT};
 use crate::student::{KitchenStudent, Practice};
@@ -15,7 +16,7 @@ use kitchen::Kitchen;
 use rand::{Rng as _, SeedableRng};
 use teacher::sim::run::stream_seed;
 use teacher::sim::{DecisionTimer, Scenario, StudentRun};
-use teacher::{EstimatorKind, Plan, Priors, Strategy, Teacher, TeacherConfig};
+use teacher::{EstimatorKind, Priors, Teacher, TeacherConfig};
 
 /// The evaluation partner that takes a plain role bot of a role drawn at random per game.
 pub const RANDOM_ROLE: &str = "random-role";
@@ -138,14 +139,14 @@ pub fn evaluate(
     })
 }
 
-/// Runs one student (seed `seed` of `scenario`) through a session with `strategy`; `timer` wraps
+/// Runs one student (seed `seed` of `scenario`) through a session under `curriculum`; `timer` wraps
 /// every decision.
 #[allow(clippy::too_many_arguments)]
 pub fn run_session<T: DecisionTimer>(
     kitchen: &Kitchen,
     cache: &ReferenceCache,
     scenario: Scenario,
-    strategy: Strategy,
+    curriculum: Curriculum,
     cfg: &SessionConfig,
     seed: u64,
     timer: &mut T,
@@ -159,7 +160,7 @@ pub fn run_session<T: DecisionTimer>(
     let eval_seed = |r: usize| stream_seed(seed, scenario, 1000 + r as u64);
     let mut teacher = Teacher::new(TeacherConfig {
         skills: 2,
-        strategy,
+        strategy: curriculum.strategy(),
         estimator: cfg.estimator,
         init_per_skill: cfg.init_per_skill,
         priors: cfg.priors,
@@ -178,23 +179,24 @@ pub fn run_session<T: DecisionTimer>(
                 skills: 2,
             },
         ))?;
-        let (agent, spec, practice): (Box<dyn Agent>, TeachingRound, Practice) = match d.plan {
-            Plan::Practice => (
-                Box::new(student.role_agent(kitchen, role)),
-                TeachingRound::partially_assistive(role, cfg.robot_expert, cfg.horizon),
-                Practice::Role(role),
-            ),
-            Plan::FullyAssistive => (
-                Box::new(student.full_task_agent(kitchen)),
-                TeachingRound::with_robot(role, "expert", cfg.horizon),
-                Practice::Assisted,
-            ),
-            Plan::RandomActions => (
-                Box::new(student.full_task_agent(kitchen)),
-                TeachingRound::with_robot(role, "random6", cfg.horizon),
-                Practice::Solo,
-            ),
-        };
+        let (agent, spec, practice): (Box<dyn Agent>, TeachingRound, Practice) =
+            match curriculum.plan() {
+                RobotPlan::Practice => (
+                    Box::new(student.role_agent(kitchen, role)),
+                    TeachingRound::partially_assistive(role, cfg.robot_expert, cfg.horizon),
+                    Practice::Role(role),
+                ),
+                RobotPlan::FullyAssistive => (
+                    Box::new(student.full_task_agent(kitchen)),
+                    TeachingRound::with_robot(role, "expert", cfg.horizon),
+                    Practice::Assisted,
+                ),
+                RobotPlan::RandomActions => (
+                    Box::new(student.full_task_agent(kitchen)),
+                    TeachingRound::with_robot(role, "random6", cfg.horizon),
+                    Practice::Solo,
+                ),
+            };
         let spec = TeachingRound {
             reference_seeds: cfg.reference_seeds,
             student_seat: natural_seat(kitchen, role),
@@ -219,7 +221,7 @@ pub fn run_session<T: DecisionTimer>(
         run: StudentRun {
             curve,
             choices,
-            adaptive_start: if strategy.is_adaptive() {
+            adaptive_start: if curriculum.strategy().is_adaptive() {
                 cfg.init_per_skill * 2
             } else {
                 0

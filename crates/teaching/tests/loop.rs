@@ -8,6 +8,7 @@ use rand::SeedableRng;
 use teacher::sim::{NoTimer, Scenario};
 use teacher::Strategy;
 use teaching::*;
+use teaching::{Curriculum, RobotPlan};
 
 fn kitchen() -> Kitchen {
     let layout = layouts::parse_builtin("teaching_kitchen")
@@ -107,7 +108,7 @@ fn rounds_are_deterministic() {
         &k,
         &cache,
         Scenario::Sym,
-        Strategy::Thompson,
+        Curriculum::Teach(Strategy::Thompson),
         &short(),
         5,
         &mut NoTimer,
@@ -117,7 +118,7 @@ fn rounds_are_deterministic() {
         &k,
         &ReferenceCache::new(),
         Scenario::Sym,
-        Strategy::Thompson,
+        Curriculum::Teach(Strategy::Thompson),
         &short(),
         5,
         &mut NoTimer,
@@ -240,7 +241,7 @@ fn short() -> SessionConfig {
 fn a_short_teaching_loop_runs_end_to_end() {
     let k = kitchen();
     let cache = ReferenceCache::new();
-    for strategy in Strategy::ALL {
+    for strategy in Curriculum::all() {
         let run = run_session(
             &k,
             &cache,
@@ -255,11 +256,11 @@ fn a_short_teaching_loop_runs_end_to_end() {
         assert_eq!(run.v.len(), 5);
         assert!(run.v.iter().all(|v| (0.0..=1.0).contains(v)));
         let practised = run.run.choices.iter().flatten().count();
-        match strategy {
-            Strategy::FullyAssistive | Strategy::RandomActions => {
+        match strategy.plan() {
+            RobotPlan::FullyAssistive | RobotPlan::RandomActions => {
                 assert_eq!(practised, 0, "{strategy}")
             }
-            _ => assert_eq!(practised, 5, "{strategy}"),
+            RobotPlan::Practice => assert_eq!(practised, 5, "{strategy}"),
         }
     }
 }

@@ -21,7 +21,7 @@ pub struct Args {
     /// Number of sub-skills K.
     #[arg(long)]
     pub skills: usize,
-    /// Strategy: thompson, drift, paper, paper-drift, round-robin, random, fully-assistive, random-actions.
+    /// Strategy: thompson, drift, paper, paper-drift, round-robin, random.
     #[arg(long, default_value = "thompson")]
     pub strategy: String,
     /// Estimator: filter (Laplace–Kalman) or map (T-SKIRT-style MAP).

@@ -5,17 +5,21 @@
 use super::student::{Scenario, Student};
 use crate::belief::Priors;
 use crate::numerics::sigmoid;
-use crate::teacher::{EstimatorKind, Plan, Strategy, Teacher, TeacherConfig, TeacherError};
+use crate::teacher::{EstimatorKind, Strategy, Teacher, TeacherConfig, TeacherError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::fmt;
 use std::str::FromStr;
 
-/// A teacher in the simulation: a real strategy with an estimator, or the oracle reference.
+/// A teacher in the simulation: a real strategy with an estimator, the fully-assistive baseline, or
+/// the oracle reference.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SimTeacher {
     /// A crate strategy with the given estimator.
     Policy(Strategy, EstimatorKind),
+    /// The paper's fully-assistive baseline: the robot does the whole task every round, so the student
+    /// only watches (skills are cycled round-robin for the estimator, which still observes).
+    FullyAssistive(EstimatorKind),
     /// Greedy on the true one-step gain with forgetting (knows the student; an upper reference, myopic).
     Oracle,
 }
@@ -26,6 +30,8 @@ impl SimTeacher {
         match self {
             SimTeacher::Policy(s, EstimatorKind::Filter) => s.name().to_string(),
             SimTeacher::Policy(s, e) => format!("{}:{}", s.name(), e.name()),
+            SimTeacher::FullyAssistive(EstimatorKind::Filter) => FULLY_ASSISTIVE.to_string(),
+            SimTeacher::FullyAssistive(e) => format!("{FULLY_ASSISTIVE}:{}", e.name()),
             SimTeacher::Oracle => "oracle".to_string(),
         }
     }
@@ -39,7 +45,7 @@ impl fmt::Display for SimTeacher {
 
 impl FromStr for SimTeacher {
     type Err = TeacherError;
-    /// `oracle`, or a strategy name optionally followed by `:filter` or `:map`.
+    /// `oracle`, or a strategy name or `fully-assistive`, optionally followed by `:filter` or `:map`.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         if s == "oracle" {
             return Ok(SimTeacher::Oracle);
@@ -48,23 +54,20 @@ impl FromStr for SimTeacher {
             Some((n, e)) => (n, e.parse()?),
             None => (s, EstimatorKind::Filter),
         };
-        let strategy: Strategy = name.parse()?;
-        check_abstract(strategy)?;
-        Ok(SimTeacher::Policy(strategy, est))
+        match name {
+            FULLY_ASSISTIVE => Ok(SimTeacher::FullyAssistive(est)),
+            "random-actions" => Err(TeacherError::BadConfig(
+                "random-actions has no abstract-world model (a robot acting at random is a kitchen \
+                 notion); use it with the kitchen teaching loop"
+                    .into(),
+            )),
+            _ => Ok(SimTeacher::Policy(name.parse()?, est)),
+        }
     }
 }
 
-/// Rejects strategies that have no abstract-world model.
-fn check_abstract(strategy: Strategy) -> Result<(), TeacherError> {
-    if strategy == Strategy::RandomActions {
-        return Err(TeacherError::BadConfig(
-            "random-actions has no abstract-world model (a robot acting at random is a kitchen notion); \
-             use it with the kitchen teaching loop"
-                .into(),
-        ));
-    }
-    Ok(())
-}
+/// The fully-assistive baseline's name, as in the kitchen's `teaching::Curriculum`.
+const FULLY_ASSISTIVE: &str = "fully-assistive";
 
 /// Session shape and the teacher's priors.
 #[derive(Debug, Clone, PartialEq)]
@@ -156,26 +159,29 @@ pub fn run_student<T: DecisionTimer>(
     let mut teacher_rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, scenario, 1));
     let k = scenario.skills();
     let total = cfg.total_rounds(k);
-    let mut teacher = match who {
-        SimTeacher::Policy(strategy, estimator) => Some({
-            check_abstract(strategy)?;
-            Teacher::new(TeacherConfig {
-                skills: k,
-                strategy,
-                estimator,
-                init_per_skill: cfg.init_per_skill,
-                priors: cfg.priors,
-                role_weights: Vec::new(),
-            })?
-        }),
-        SimTeacher::Oracle => None,
+    let (strategy, estimator) = match who {
+        SimTeacher::Policy(strategy, estimator) => (Some(strategy), estimator),
+        SimTeacher::FullyAssistive(estimator) => (Some(Strategy::RoundRobin), estimator),
+        SimTeacher::Oracle => (None, EstimatorKind::Filter),
+    };
+    let assisted = matches!(who, SimTeacher::FullyAssistive(_));
+    let mut teacher = match strategy {
+        Some(strategy) => Some(Teacher::new(TeacherConfig {
+            skills: k,
+            strategy,
+            estimator,
+            init_per_skill: cfg.init_per_skill,
+            priors: cfg.priors,
+            role_weights: Vec::new(),
+        })?),
+        None => None,
     };
     let mut curve = Vec::with_capacity(total + 1);
     curve.push(student.eval_reward());
     let mut choices = Vec::with_capacity(total);
     let mut err_sum = 0.0;
     for r in 0..total {
-        let (skill, plan) = match &mut teacher {
+        let skill = match &mut teacher {
             Some(t) => {
                 let d = timer.time(|| t.decide(&mut teacher_rng));
                 let truth = student.proficiency();
@@ -185,28 +191,23 @@ pub fn run_student<T: DecisionTimer>(
                         .map(|(a, b)| (a - b).abs())
                         .sum::<f64>()
                         / k as f64;
-                (d.skill, d.plan)
+                d.skill
             }
             None => {
                 // The oracle's initial phase is the same interleaved schedule, so totals match.
-                let skill = if r < cfg.init_per_skill * k {
+                if r < cfg.init_per_skill * k {
                     r % k
                 } else {
                     oracle_choice(&student)
-                };
-                (skill, Plan::Practice)
+                }
             }
         };
-        let v = match plan {
-            Plan::FullyAssistive => {
-                choices.push(None);
-                student.assisted(&mut world)
-            }
-            // RandomActions was rejected above; the arm only keeps the match exhaustive.
-            Plan::Practice | Plan::RandomActions => {
-                choices.push(Some(skill));
-                student.practise(skill, &mut world)
-            }
+        let v = if assisted {
+            choices.push(None);
+            student.assisted(&mut world)
+        } else {
+            choices.push(Some(skill));
+            student.practise(skill, &mut world)
         };
         if let Some(t) = &mut teacher {
             t.observe(skill, v)?;

@@ -12,7 +12,8 @@ use super::{Args, Cell, World};
 use anyhow::{bail, Context};
 use serde_json::{json, Value};
 use teacher::sim::{self, MeanSe, Scenario, Summary};
-use teacher::{EstimatorKind, Strategy};
+use teacher::EstimatorKind;
+use teaching::Curriculum;
 use teaching::{KitchenRun, ReferenceCache, Role, SessionConfig};
 
 /// Teachers of the kitchen world when `--teachers` is not given.
@@ -50,10 +51,10 @@ impl KitchenArgs {
     }
 }
 
-/// A kitchen teacher: a strategy with an estimator.
+/// A kitchen teacher: a curriculum (a strategy or a baseline) with an estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct KTeacher {
-    strategy: Strategy,
+    strategy: Curriculum,
     estimator: EstimatorKind,
 }
 
