@@ -4,12 +4,12 @@
 //! verifies. `COACH_SOAK_GAMES=N` plays more (the longer run; `coach loadtest` is the tool for a
 //! server elsewhere).
 //!
-//! The lateness bound is 50 ms by default (`COACH_SOAK_P99_MS` sets another). The attackers, the 200
-//! players and the server share one process and, in CI, two cores. With the study's files behind
-//! `spawn_blocking`, p99 is bimodal across runs on an idle 2-core machine: 5-7 ms in about half,
-//! 17-36 ms in the rest (8 runs), so the 10 ms bar of a server measured from another process is not
-//! asserted here, and a 25 ms bound failed about one run in three. The bound still catches the class
-//! of bug this test found (fsyncs on the tick's worker: 187 ms).
+//! The lateness bound is the 10 ms (`COACH_SOAK_P99_MS` sets another). The attackers, the 200
+//! players and the server share one process and, in CI, two cores, and the games tick at the default
+//! study's 150 ms. On an idle 2-core machine p99 was 2.1-8.6 ms over 19 runs of this debug build
+//! (median 3 ms). At the other tests' 20 ms tick the same 200 games are 10,000 steps a second and saturate
+//! both cores (p99 16-33 ms): that measures the CPU, not the server's scheduling. The bound catches
+//! the class of bug this test found (fsyncs on the tick's worker: 187 ms).
 
 mod study_support;
 
@@ -115,7 +115,11 @@ async fn games_complete_on_time_under_a_flood() {
     cfg.net.header_read_timeout_ms = 500;
     // Every client here is 127.0.0.1, players included: the per-address limits are tested alone.
     cfg.net.max_connections_per_ip = 5000;
-    let study = study::Config::parse("soak.toml", &study_toml(1, 20, 20)).unwrap();
+    // The default study's tick (150 ms), as participants play; the other tests' 20 ms tick would be
+    // 10,000 steps a second for 200 games, a CPU-saturation test of a debug build, not a soak.
+    let toml = study_toml(1, 20, 20).replace("tick_ms = 20\n", "tick_ms = 150\n");
+    assert!(toml.contains("tick_ms = 150\n"));
+    let study = study::Config::parse("soak.toml", &toml).unwrap();
     let (addr, stop, thread) = server_thread(cfg, study);
     let baseline = open_fds();
     let t0 = Instant::now();
@@ -161,7 +165,7 @@ async fn games_complete_on_time_under_a_flood() {
     let bound: f64 = std::env::var("COACH_SOAK_P99_MS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(50.0);
+        .unwrap_or(10.0);
     assert!(
         p99 < bound,
         "p99 tick lateness {p99} ms (bound {bound} ms): {m}"
