@@ -27,6 +27,12 @@ fn train(data: &[&Path], extra: &[&str], out: &Path) -> std::process::Output {
     coach(&args)
 }
 
+/// `coach train-bc` on one human-trials CSV, for cramped_room under the old dynamics (the 2019 data).
+fn train_on_cramped_room(csv: &Path, epochs: &str, out: &Path) -> std::process::Output {
+    let extra = ["--layout", "cramped_room", "--old-dynamics", "--max-epochs", epochs];
+    train(&[csv], &extra, out)
+}
+
 #[test]
 fn play_logs_train_a_policy_and_the_same_seed_gives_the_same_bytes() {
     let d = dir("play");
@@ -256,17 +262,7 @@ fn the_real_2019_trials_train_on_cramped_room_under_the_old_dynamics() {
         return;
     };
     let d = dir("real");
-    let out = train(
-        &[&csv],
-        &[
-            "--layout",
-            "cramped_room",
-            "--old-dynamics",
-            "--max-epochs",
-            "2",
-        ],
-        &d.join("m.onnx"),
-    );
+    let out = train_on_cramped_room(&csv, "2", &d.join("m.onnx"));
     assert!(out.status.success(), "{}", stderr(&out));
     // Trial 110: 1143 rows, both players human.
     assert!(
@@ -339,17 +335,7 @@ fn the_full_2019_training_data_converts_and_every_game_replays_under_the_old_dyn
     }
     assert_eq!(rows, 46_729);
     // And train-bc reads it: the 8 cramped_room games, both players.
-    let out = train(
-        &[&csv],
-        &[
-            "--layout",
-            "cramped_room",
-            "--old-dynamics",
-            "--max-epochs",
-            "1",
-        ],
-        &d.join("m.onnx"),
-    );
+    let out = train_on_cramped_room(&csv, "1", &d.join("m.onnx"));
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(
         stderr(&out).contains("8 games on cramped_room"),

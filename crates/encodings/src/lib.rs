@@ -132,45 +132,33 @@ pub trait Encoding {
     }
 }
 
-impl Encoding for Lossless {
-    fn kind(&self) -> Kind {
-        Kind::Lossless
-    }
-    fn player_shape(&self) -> Vec<usize> {
-        self.shape().to_vec()
-    }
-    fn player_len(&self) -> usize {
-        self.len()
-    }
-    fn encode_player_into<E: Element>(
-        &self,
-        state: &State,
-        player: usize,
-        out: &mut [E],
-    ) -> Result<(), EncodeError> {
-        self.encode_player(state, player, out)
-    }
+/// `Encoding` for an encoder whose inherent `shape`, `len` and `encode_player` already say it all.
+macro_rules! delegate_encoding {
+    ($ty:ty, $kind:expr) => {
+        impl Encoding for $ty {
+            fn kind(&self) -> Kind {
+                $kind
+            }
+            fn player_shape(&self) -> Vec<usize> {
+                self.shape().to_vec()
+            }
+            fn player_len(&self) -> usize {
+                self.len()
+            }
+            fn encode_player_into<E: Element>(
+                &self,
+                state: &State,
+                player: usize,
+                out: &mut [E],
+            ) -> Result<(), EncodeError> {
+                self.encode_player(state, player, out)
+            }
+        }
+    };
 }
 
-impl Encoding for Featurizer {
-    fn kind(&self) -> Kind {
-        Kind::Featurized
-    }
-    fn player_shape(&self) -> Vec<usize> {
-        self.shape().to_vec()
-    }
-    fn player_len(&self) -> usize {
-        self.len()
-    }
-    fn encode_player_into<E: Element>(
-        &self,
-        state: &State,
-        player: usize,
-        out: &mut [E],
-    ) -> Result<(), EncodeError> {
-        self.encode_player(state, player, out)
-    }
-}
+delegate_encoding!(Lossless, Kind::Lossless);
+delegate_encoding!(Featurizer, Kind::Featurized);
 
 /// Fails unless the kitchen has exactly two players (the reference asserts so).
 fn require_two_players(kitchen: &Kitchen) -> Result<(), EncodeError> {

@@ -46,11 +46,6 @@ impl GameRequest {
         vec![self.robot.clone()]
     }
 
-    /// The roles as the JSON the `welcome` message carries: `{"labels": [...], "you": index}`.
-    pub fn roles_json(&self) -> serde_json::Value {
-        serde_json::json!({ "labels": self.roles, "you": self.human, "title": self.title, "instruction": self.instruction })
-    }
-
     /// The request for a pending game record.
     pub(crate) fn from_record(
         config: &Config,

@@ -12,7 +12,7 @@ use kitchen::{Action, Kitchen, StepInfo, MAX_PLAYERS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::rollout::LayoutArgs;
+use super::layout_args::LayoutArgs;
 
 /// Steps per episode between resets (the reference's default horizon).
 const EPISODE: u64 = 400;

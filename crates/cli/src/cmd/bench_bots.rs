@@ -16,7 +16,7 @@ use kitchen::{Action, Kitchen, State};
 use rand::SeedableRng;
 
 use super::bench::{print_figures, quantile};
-use super::rollout::LayoutArgs;
+use super::layout_args::LayoutArgs;
 
 /// Steps per episode (the reference's default horizon).
 const EPISODE: usize = 400;

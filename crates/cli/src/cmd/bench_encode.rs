@@ -21,7 +21,7 @@ use serde_json::Value;
 
 use super::bench::{print_figures, quantile};
 use super::encode::{read_states, KindArg};
-use super::rollout::LayoutArgs;
+use super::layout_args::LayoutArgs;
 
 /// Arguments of `coach bench encode`.
 #[derive(clap::Args)]

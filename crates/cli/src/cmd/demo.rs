@@ -5,7 +5,7 @@ use kitchen::{action_to_json, render_ascii, Action, StepInfo};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::rollout::LayoutArgs;
+use super::layout_args::LayoutArgs;
 
 /// Arguments.
 #[derive(clap::Args)]

@@ -15,20 +15,14 @@ use kitchen::{Kitchen, State};
 use serde::Serialize;
 use serde_json::Value;
 
-use super::rollout::load_kitchen;
+use super::layout_args::KitchenArgs;
 
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Layout name (looked up in --layouts-dir, ./layouts, then the built-in set) or a .layout path.
-    #[arg(long)]
-    pub layout: String,
-    /// Extra directory to look for NAME.layout in (repeatable; searched first).
-    #[arg(long = "layouts-dir")]
-    pub layouts_dir: Vec<PathBuf>,
-    /// Use the old dynamics (cooking starts by itself at three ingredients).
-    #[arg(long)]
-    pub old_dynamics: bool,
+    /// The kitchen whose states are encoded.
+    #[command(flatten)]
+    pub kitchen: KitchenArgs,
     /// JSON array of states in the reference's `to_dict` form.
     #[arg(long)]
     pub states: PathBuf,
@@ -99,7 +93,7 @@ pub fn read_states(kitchen: &Kitchen, path: &PathBuf) -> anyhow::Result<Vec<Stat
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let kitchen = load_kitchen(&args.layout, &args.layouts_dir, args.old_dynamics)?;
+    let kitchen = args.kitchen.load()?;
     let states = read_states(&kitchen, &args.states)?;
     let file = args.states.display().to_string();
     let at = |i: usize| format!("states file {file}: state {i}");

@@ -7,6 +7,7 @@ pub mod bench_teacher;
 pub mod demo;
 pub mod encode;
 pub mod export;
+pub mod layout_args;
 pub mod loadtest;
 pub mod play;
 pub mod policy;

@@ -9,7 +9,7 @@ use anyhow::Context;
 use rand::SeedableRng;
 use std::path::PathBuf;
 
-use super::rollout::LayoutArgs;
+use super::layout_args::LayoutArgs;
 
 /// Arguments of `coach policy`.
 #[derive(clap::Args)]

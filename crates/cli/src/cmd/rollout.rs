@@ -6,22 +6,18 @@
 
 use std::path::PathBuf;
 
+use super::layout_args::KitchenArgs;
+
 use anyhow::{bail, Context};
-use kitchen::{joint_action_from_json, number_to_json, Event, Kitchen, StepInfo};
+use kitchen::{joint_action_from_json, number_to_json, Event, StepInfo};
 use serde_json::{json, Value};
 
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Layout name (looked up in --layouts-dir, ./layouts, then the built-in set) or a .layout path.
-    #[arg(long)]
-    pub layout: String,
-    /// Extra directory to look for NAME.layout in (repeatable; searched first).
-    #[arg(long = "layouts-dir")]
-    pub layouts_dir: Vec<PathBuf>,
-    /// Use the old dynamics (cooking starts by itself at three ingredients).
-    #[arg(long)]
-    pub old_dynamics: bool,
+    /// The kitchen to roll out in.
+    #[command(flatten)]
+    pub kitchen: KitchenArgs,
     /// Start from this state (reference `to_dict` JSON) instead of the layout's start state.
     #[arg(long)]
     pub start_state: Option<PathBuf>,
@@ -31,34 +27,6 @@ pub struct Args {
     /// Write the result here instead of standard output.
     #[arg(long)]
     pub out: Option<PathBuf>,
-}
-
-/// The layout arguments the benchmarks and the demo share (`--layout`, default `cramped_room`, and
-/// `--layouts-dir`); `coach rollout` spells its own because there `--layout` is required.
-#[derive(clap::Args)]
-pub struct LayoutArgs {
-    /// Layout name or .layout path.
-    #[arg(long, default_value = "cramped_room")]
-    pub layout: String,
-    /// Extra directory to look for NAME.layout in (repeatable).
-    #[arg(long = "layouts-dir")]
-    pub layouts_dir: Vec<PathBuf>,
-}
-
-impl LayoutArgs {
-    /// Loads the named layout as a kitchen (see [`load_kitchen`]).
-    pub fn load(&self, old_dynamics: bool) -> anyhow::Result<Kitchen> {
-        load_kitchen(&self.layout, &self.layouts_dir, old_dynamics)
-    }
-}
-
-/// Loads the layout named on the command line, with `--old-dynamics` applied, as a kitchen.
-pub fn load_kitchen(layout: &str, dirs: &[PathBuf], old_dynamics: bool) -> anyhow::Result<Kitchen> {
-    let mut layout = layouts::find(layout, dirs)?;
-    if old_dynamics {
-        layout = layout.with_old_dynamics(true)?;
-    }
-    Ok(Kitchen::new(layout)?)
 }
 
 fn read_json(path: &PathBuf, what: &str) -> anyhow::Result<Value> {
@@ -88,7 +56,7 @@ fn numbers_json(xs: &[f64]) -> Value {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let kitchen = load_kitchen(&args.layout, &args.layouts_dir, args.old_dynamics)?;
+    let kitchen = args.kitchen.load()?;
     let n = kitchen.num_players();
     let mut state = match &args.start_state {
         Some(path) => {
