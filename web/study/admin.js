@@ -2,6 +2,8 @@
 // cookie), lists participants and condition counts with a per-condition progress chart, shows a
 // participant's record (readable, and whole), their files with a replay link for each game log,
 // previews the exported CSV tables, and watches a running game by polling its latest logged state.
+// Two buttons change data, each after a confirmation: release an id (a participant's page) and purge
+// the participants who never played (the overview; the server allows a few purges a minute).
 //
 // Ids and seeds are shown exactly: the server may send a u64 seed as a JSON number beyond 2^53,
 // which JSON.parse would round, so responses are parsed with long integers kept as strings.
@@ -306,6 +308,37 @@ $('logout').addEventListener('click', async (ev) => {
   await fetch('/admin/api/logout', { method: 'POST' });
   watching = null;
   showLogin();
+});
+/** Who a purge with `minutes` of idleness would delete now, from the overview's list. */
+export function purgeCandidates(participants, minutes, nowMs) {
+  return participants.filter((p) => !p.condition && Number(p.games_done) === 0 && !p.playing
+    && nowMs - Number(p.last_ms ?? p.created_ms) >= minutes * 60000);
+}
+
+$('purge-form').addEventListener('submit', async (ev) => {
+  ev.preventDefault();
+  const out = $('purge-result');
+  const minutes = Number($('purge-minutes').value);
+  if (!Number.isInteger(minutes) || minutes < 0) {
+    out.textContent = 'Give the idle time as a whole number of minutes.';
+    return;
+  }
+  const o = await api('/admin/api/overview');
+  const n = purgeCandidates(o.participants, minutes, Date.now()).length;
+  const ask = `Delete every participant who never played and was idle for ${minutes} minutes or more `
+    + `(about ${n} now)? Their directories are removed; this cannot be undone.`;
+  if (!window.confirm(ask)) return;
+  try {
+    const r = await api('/admin/api/purge', {
+      method: 'POST',
+      headers: { 'Content-Type': 'application/json' },
+      body: JSON.stringify({ idle_minutes: minutes }),
+    });
+    out.textContent = `Purged ${exact(r.purged)} participant(s)${r.participants.length ? `: ${r.participants.join(', ')}` : ''}.`;
+  } catch (e) {
+    out.textContent = `Not purged: ${e.message}`;
+  }
+  refresh().catch(() => {});
 });
 $('csv-box').addEventListener('toggle', () => {
   if ($('csv-box').open) previewCsv().catch((e) => { $('csv').textContent = String(e); });

@@ -380,7 +380,9 @@ const entryId = (entry) => entry.participant || entry.PROLIFIC_PID || '';
 
 async function enter(entry) {
   const view = await api('POST', '/study/api/enter', entry);
-  window.history.replaceState(null, '', '/study/');
+  // A finished participant in another browser is shown their completion without a session: keep
+  // their link in the address bar, so a reload shows it again.
+  if (view.stage !== 'complete') window.history.replaceState(null, '', '/study/');
   render(view);
 }
 
@@ -423,8 +425,8 @@ function entryFailed(e) {
   if (e.code === 'no_session') fail('Please open the study from the link you were given (it carries your participant id).');
   else if (e.code === 'id_in_use') {
     fail('This study link is already in use in another browser or on another device. Please continue '
-      + 'there: if you have finished, your completion code is shown there. If you cannot, contact '
-      + 'the researchers; they can move your session to this browser.');
+      + 'there. If you cannot, contact the researchers; they can move your session to this browser. '
+      + '(Once you have finished, your link shows your completion code in any browser.)');
   } else fail(e.message);
 }
 

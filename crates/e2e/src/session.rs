@@ -9,6 +9,19 @@ use std::time::{Duration, Instant};
 /// The element key of the W3C WebDriver protocol.
 const ELEMENT: &str = "element-6066-11e4-a52e-4f735466cecf";
 
+/// Chromium's flags for every test browser: headless, no sandbox or GPU, no background traffic
+/// (updates, sync, QUIC).
+const HEADLESS_FLAGS: [&str; 8] = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+];
+
 /// A key the tests press (W3C WebDriver key code points).
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Key {
@@ -53,8 +66,13 @@ impl Session {
             "browserName": "chrome",
             "goog:chromeOptions": {"binary": binary.to_string_lossy(), "args": args},
         }}});
+        Session::create(driver, &caps)
+    }
+
+    /// A session with the given W3C capabilities.
+    fn create(driver: &Chromedriver, caps: &Value) -> Result<Session> {
         let port = driver.port();
-        let v = call(port, "POST", "/session", Some(&caps))?;
+        let v = call(port, "POST", "/session", Some(caps))?;
         let id = v["sessionId"]
             .as_str()
             .ok_or_else(|| Error::Protocol {
@@ -82,20 +100,37 @@ impl Session {
         profile: &Path,
         (width, height): (u32, u32),
     ) -> Result<Session> {
-        let flags = [
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-        ];
-        let mut args: Vec<String> = flags.iter().map(|s| s.to_string()).collect();
+        let mut args: Vec<String> = HEADLESS_FLAGS.iter().map(|s| s.to_string()).collect();
         args.push(format!("--window-size={width},{height}"));
         args.push(format!("--user-data-dir={}", profile.display()));
         Session::chromium(driver, binary, &args)
+    }
+
+    /// Headless Chromium emulating a phone through chromedriver's `mobileEmulation`: a viewport of
+    /// `(width, height)` CSS pixels at `pixel_ratio`, touch events and the given `user_agent` (a
+    /// headless window alone cannot be made narrower than about 500 px).
+    pub fn headless_chromium_mobile(
+        driver: &Chromedriver,
+        binary: &Path,
+        profile: &Path,
+        (width, height): (u32, u32),
+        pixel_ratio: f64,
+        user_agent: &str,
+    ) -> Result<Session> {
+        let mut args: Vec<String> = HEADLESS_FLAGS.iter().map(|s| s.to_string()).collect();
+        args.push(format!("--user-data-dir={}", profile.display()));
+        let caps = json!({"capabilities": {"alwaysMatch": {
+            "browserName": "chrome",
+            "goog:chromeOptions": {
+                "binary": binary.to_string_lossy(),
+                "args": args,
+                "mobileEmulation": {
+                    "deviceMetrics": {"width": width, "height": height, "pixelRatio": pixel_ratio, "touch": true},
+                    "userAgent": user_agent,
+                },
+            },
+        }}});
+        Session::create(driver, &caps)
     }
 
     fn cmd(&self, method: &str, rel: &str, body: Option<&Value>) -> Result<Value> {

@@ -11,9 +11,10 @@
 //! replacing the first one's session) show the training labels of the other two conditions. The
 //! admin page: links hidden at login, participants listed, a seed shown exactly as on disk.
 //!
-//! At phone size (390×844 asked for; headless Chromium's window is never narrower than 500 px, so
-//! the page sees about 500×700): the device check refuses before consent, and the refusal is in the
-//! data directory, once per tab.
+//! At phone size (390×844 at pixel ratio 3 with a phone's user agent and touch, through chromedriver's
+//! `mobileEmulation`: a headless window alone is never narrower than about 500 px): the device check
+//! refuses before consent, and the refusal (true size, touch only) is in the data directory, once
+//! per tab.
 //!
 //! Screenshots of every stage go to `target/e2e/study-*.png`. Games are short (50 ms ticks, 10-20
 //! steps). Skips (saying why) without chromium/chromedriver; fails under CI.
@@ -23,6 +24,10 @@ use serde_json::{json, Value};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+
+/// The user agent of the emulated phone (Safari on an iPhone 14).
+const PHONE_UA: &str = "Mozilla/5.0 (iPhone; CPU iPhone OS 17_0 like Mac OS X) AppleWebKit/605.1.15 \
+                        (KHTML, like Gecko) Version/17.0 Mobile/15E148 Safari/604.1";
 
 const WAIT: Duration = Duration::from_secs(20);
 const ADMIN_TOKEN: &str = "e2e-admin-token-0123456789";
@@ -325,7 +330,15 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
 fn a_phone_is_asked_to_use_a_computer_and_the_refusal_is_recorded() {
     let Some(driver) = tools() else { return };
     let walk = Walk::start("phone");
-    let browser = walk.browser(&driver, "phone", (390, 844));
+    let browser = Session::headless_chromium_mobile(
+        &driver,
+        &which("chromium").unwrap(),
+        &walk.tmp.join("phone"),
+        (390, 844),
+        3.0,
+        PHONE_UA,
+    )
+    .expect("chromium starts emulating a phone");
     browser
         .goto(&format!("{}/?participant=e2e-phone", walk.base))
         .unwrap();
@@ -346,7 +359,9 @@ fn a_phone_is_asked_to_use_a_computer_and_the_refusal_is_recorded() {
     let r = &lines[0].refusal;
     assert_eq!(r.participant.as_deref(), Some("e2e-phone"));
     assert!(r.reasons.contains(&"small-window".to_string()), "{r:?}");
-    assert!(r.width < 900, "{r:?}");
+    assert!(r.reasons.contains(&"touch-only".to_string()), "{r:?}");
+    assert_eq!((r.width, r.height), (390, 844), "the phone's true size: {r:?}");
+    assert!(r.user_agent.contains("iPhone"), "{r:?}");
     // A reload shows the same page and does not record the refusal twice.
     browser.goto(&format!("{}/study/", walk.base)).unwrap();
     at_stage(&browser, "device");

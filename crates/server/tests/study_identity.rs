@@ -1,6 +1,7 @@
 //! Participant identity: with `[links] signed` only the holder of an id's signed link can enter with
-//! it; completion codes are per participant and verify with the study secret; the admin can release
-//! an id someone else took, so the real person gets in.
+//! it; completion codes are per participant and verify with the study secret; a finished participant
+//! opening their link in another browser is shown their code; the admin can release an id someone
+//! else took, so the real person gets in.
 
 mod study_support;
 
@@ -75,6 +76,27 @@ async fn only_signed_links_enter_and_codes_are_per_participant() {
         code
     ));
     assert!(!study::links::verify_code("TEST-CODE", SECRET, "bob", code));
+
+    // Finished, then her signed link in another browser (no cookie): her code, not "in use", and
+    // no session (the new browser still cannot read her state); an unsigned guess stays refused.
+    let mut other = Browser::new(addr);
+    let r = other
+        .call(
+            "POST",
+            "/study/api/enter",
+            json!({"participant": "alice", "sig": alice_sig}),
+        )
+        .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    assert_eq!(r.json()["stage"], "complete", "{}", r.body);
+    assert_eq!(r.json()["completion"]["code"], code, "{}", r.body);
+    assert!(r.header("set-cookie").is_none(), "no session is issued");
+    let r = other.call("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(r.status, 401, "{}", r.body);
+    let r = Browser::new(addr)
+        .call("POST", "/study/api/enter", json!({"participant": "alice"}))
+        .await;
+    assert_eq!(r.status, 403, "{}", r.body);
     server.stop().await.unwrap();
 }
 

@@ -9,7 +9,8 @@
 //! - `GET /admin/api/participants/{id}/live`: the running game's latest state (the page polls it)
 //! - `POST /admin/api/participants/{id}/release`: drop the id's browser secret (someone else took it)
 //! - `POST /admin/api/purge` `{"idle_minutes": 10}`: delete ids that never played (no condition, no
-//!   game started) and were idle that long, so a flood of junk entries does not stay in the list
+//!   game started) and were idle that long, so a flood of junk entries does not stay in the list;
+//!   at most `auth::PURGES_PER_MINUTE` a minute server-wide (429 `throttled` past it)
 //! - the live view reads the running game's `watch` (`GameHandle::live`), never the log
 //! - `GET /admin/api/data.tar`: assignments, every record and log, and the exported CSV tables
 //!
@@ -18,6 +19,7 @@
 //! file operation runs in the service, on a blocking thread.
 
 use super::auth::{self, Admin};
+pub use super::auth::PURGES_PER_MINUTE;
 use super::flow::{now, Study, StudyError};
 use super::tar;
 use crate::game::Status;
@@ -269,6 +271,11 @@ async fn purge(
     Json(body): Json<PurgeRequest>,
 ) -> Response {
     admin_only!(study, headers);
+    if !study.admin.allow_purge(std::time::Instant::now()) {
+        let body = json!({"error": "throttled", "message": format!(
+            "at most {} purges a minute; try again in a moment", auth::PURGES_PER_MINUTE)});
+        return (StatusCode::TOO_MANY_REQUESTS, Json(body)).into_response();
+    }
     let idle_ms = body.idle_minutes.saturating_mul(60_000);
     match study
         .blocking(move |s| Ok(s.service.purge_unplayed(now(), idle_ms)?))

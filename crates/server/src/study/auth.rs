@@ -67,7 +67,12 @@ pub struct Admin {
     /// Held, with a pause, by every failed attempt: guesses are serialised, 4 a second at most
     /// however many connections make them, while the right token never waits.
     fail_gate: tokio::sync::Mutex<()>,
+    /// The purge button's budget, one for the whole server ([`PURGES_PER_MINUTE`]).
+    purges: super::throttle::Throttle,
 }
+
+/// Purges the admin may start per minute: each walks every participant's directory.
+pub const PURGES_PER_MINUTE: u32 = 3;
 
 /// How long each failed admin attempt (login, Bearer token, stale cookie) holds the gate.
 pub const FAIL_PAUSE: std::time::Duration = std::time::Duration::from_millis(250);
@@ -79,7 +84,15 @@ impl Admin {
             token,
             sessions: Mutex::new(HashSet::new()),
             fail_gate: tokio::sync::Mutex::new(()),
+            purges: super::throttle::Throttle::per_minute(PURGES_PER_MINUTE),
         }
+    }
+
+    /// Whether a purge may start at `now` (spending one of the minute's [`PURGES_PER_MINUTE`]).
+    pub fn allow_purge(&self, now: std::time::Instant) -> bool {
+        // One budget for the whole server, kept under a fixed key of the per-address buckets.
+        self.purges
+            .allow(std::net::Ipv4Addr::UNSPECIFIED.into(), now)
     }
 
     /// Whether an admin token is configured.

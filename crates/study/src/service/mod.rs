@@ -144,7 +144,9 @@ impl Service {
 
     /// A participant arriving with `entry`. `presented` is the secret their browser sent, if any;
     /// `fresh` is stored as their secret when they have none yet (a first visit), in which case
-    /// [`Entered::issued`] is set. Another browser's entry with a taken id is [`ServiceError::InUse`].
+    /// [`Entered::issued`] is set. Another browser's entry with a taken id is [`ServiceError::InUse`],
+    /// unless that participant has completed the study: then the entry is answered (their
+    /// completion), with no secret issued.
     pub fn enter(
         &self,
         entry: &Entry,
@@ -156,9 +158,19 @@ impl Service {
         let id = entry.participant.clone();
         let dir = self.store.participant_dir(&id);
         let created = match self.slot(&id, at)? {
-            Some(_) => {
+            Some(slot) => {
                 match secrets::read(&dir) {
                     Some(stored) if presented.is_some_and(|s| secrets::ct_eq(s, &stored)) => {
+                        return Ok(Entered {
+                            id,
+                            issued: false,
+                            created: false,
+                        })
+                    }
+                    // A finished participant in another browser: the entry (a signed link when
+                    // the study signs them, checked before this call) is shown their completion,
+                    // without a session; nothing is left to change.
+                    Some(_) if *lock(&slot).stage() == Stage::Complete => {
                         return Ok(Entered {
                             id,
                             issued: false,
