@@ -29,6 +29,7 @@ const FALLBACK_TEXTS = {
   debrief: '',
   device: 'This study needs a computer with a keyboard.',
   roles: {},
+  tasks: {},
   device_check: { enabled: true, min_width: 900, min_height: 600 },
   duration: null,
   tick_ms: 150,
@@ -200,11 +201,54 @@ function renderGame(view) {
   $('game-instruction').hidden = !instruction;
   const seconds = Math.round((g.steps * (texts.tick_ms || 150)) / 1000);
   $('game-length').textContent = `This game lasts ${seconds} seconds. The game page shows the time left.`;
-  $('game-retry').hidden = !(g.attempt > 1);
+  const checklist = renderTasks(g);
+  $('game-retry').hidden = !(g.attempt > 1) || checklist;
   $('game-running').hidden = !g.running;
   $('play').textContent = g.running ? 'Continue the game here' : 'Start the game';
   show('game');
 }
+
+// ---- the practice game's checklist (the server checks it from the game's kitchen events) ----
+
+/** Lists the practice game's tasks, ticking those the server found done; true when one is shown. */
+function renderTasks(g) {
+  const tasks = g.tasks || [];
+  const done = new Set(g.tasks_done || []);
+  $('game-tasks').hidden = tasks.length === 0;
+  $('task-list').replaceChildren(...tasks.map((t) => {
+    const li = Object.assign(document.createElement('li'), { textContent: (texts.tasks || {})[t] || t });
+    if (done.has(t)) {
+      li.className = 'done';
+      li.append(Object.assign(document.createElement('span'), { className: 'sr-only', textContent: ' (done)' }));
+    }
+    return li;
+  }));
+  $('tasks-again').hidden = !(tasks.length > 0 && g.attempt > 1 && done.size < tasks.length);
+  renderSkip(g);
+  return tasks.length > 0 && g.attempt > 1;
+}
+
+let skipTimer = null;
+/** The skip button, shown from the study's `tutorial.skip_after_s` on (the server has the last word). */
+function renderSkip(g) {
+  clearTimeout(skipTimer);
+  const at = g.skip_at_ms === undefined ? null : Number(g.skip_at_ms);
+  $('skip-box').hidden = at === null || g.running;
+  if (at === null) return;
+  const wait = Math.ceil((at - Date.now()) / 1000);
+  $('skip').disabled = wait > 0;
+  $('skip-wait').textContent = wait > 0 ? `(possible in ${wait} s)` : '';
+  if (wait > 0) skipTimer = setTimeout(() => renderSkip(g), 1000);
+}
+
+$('skip').addEventListener('click', async () => {
+  if (!window.confirm('Skip the practice game and go on to the training games?')) return;
+  try {
+    render(await api('POST', '/study/api/advance', { event: 'tutorial-skipped' }));
+  } catch (e) {
+    $('skip-wait').textContent = e.message;
+  }
+});
 
 function renderSurvey(items) {
   const form = $('survey-form');

@@ -187,6 +187,12 @@ pub struct TutorialSection {
     pub robot: String,
     /// The participant's player index.
     pub human: usize,
+    /// The checklist the participant must do in the practice game, in order (`crate::tutorial`);
+    /// a game that leaves one undone is offered again. Empty: no checklist.
+    pub tasks: Vec<crate::tutorial::TutorialTask>,
+    /// Seconds after the practice game is first offered from which the participant may skip it
+    /// (an unfinished checklist included); absent: never.
+    pub skip_after_s: Option<u32>,
 }
 
 impl Default for TutorialSection {
@@ -197,6 +203,8 @@ impl Default for TutorialSection {
             steps: 200,
             robot: "stay".into(),
             human: 0,
+            tasks: Vec::new(),
+            skip_after_s: None,
         }
     }
 }

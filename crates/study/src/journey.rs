@@ -46,6 +46,8 @@ pub enum Event {
         /// How it ended.
         outcome: GameOutcome,
     },
+    /// Skipped the practice game (allowed from `tutorial.skip_after_s` on, before an attempt starts).
+    TutorialSkipped,
     /// Submitted the questionnaire.
     SurveySubmitted {
         /// Answer by item id.
@@ -62,6 +64,7 @@ impl Event {
             Event::InstructionsDone => "instructions-done",
             Event::GameStarted { .. } => "game-started",
             Event::GameEnded { .. } => "game-ended",
+            Event::TutorialSkipped => "tutorial-skipped",
             Event::SurveySubmitted { .. } => "survey-submitted",
         }
     }
@@ -133,6 +136,9 @@ pub struct Journey {
     config: Arc<Config>,
     record: StudyRecord,
 }
+
+/// The aborted reason of a practice game the participant skipped.
+pub const SKIPPED: &str = "skipped by the participant";
 
 /// Seed stream of the teacher's draws (kept apart from the robots' game seeds).
 const TEACHER_STREAM: u64 = 0x7465_6163_6865_7200;
@@ -324,6 +330,7 @@ impl Journey {
             (s, Event::GameEnded { log, outcome }) if s.slot().is_some() => {
                 self.end_game(log, outcome, at)
             }
+            (Stage::Tutorial, Event::TutorialSkipped) => self.skip_tutorial(at),
             (Stage::Survey, Event::SurveySubmitted { answers }) => {
                 check_answers(&self.config.survey, &answers)?;
                 self.record.survey = Some(SurveyResponse { answers, at });
@@ -351,6 +358,7 @@ impl Journey {
         at: Millis,
     ) -> Result<(), JourneyError> {
         let max_attempts = self.config.study.max_attempts;
+        let tasks = self.config.tutorial.tasks.len();
         let g = self.current_mut(&log)?;
         if let (Slot::Training { .. }, GameOutcome::Finished(r)) = (g.slot, &outcome) {
             match r.v {
@@ -369,9 +377,15 @@ impl Journey {
                 Some(_) => {}
             }
         }
-        // A game never started is offered again whatever the count: only play uses attempts.
-        let retry = matches!(outcome, GameOutcome::Aborted { .. })
-            && (g.attempt < max_attempts || outcome.never_started());
+        // A game never started is offered again whatever the count: only play uses attempts. A
+        // practice game that left a checklist task undone is offered again until it is done (or
+        // skipped, where the study allows it).
+        let unchecked = g.slot == Slot::Tutorial
+            && tasks > 0
+            && !matches!(&outcome, GameOutcome::Finished(r) if r.tasks_done.len() >= tasks);
+        let retry = unchecked
+            || matches!(outcome, GameOutcome::Aborted { .. })
+                && (g.attempt < max_attempts || outcome.never_started());
         g.started_ms.get_or_insert(at);
         g.ended_ms = Some(at);
         g.outcome = Some(outcome);
@@ -382,6 +396,53 @@ impl Journey {
             return Ok(());
         }
         let next = self.after(slot);
+        self.enter(next, at)
+    }
+
+    /// When the participant may skip the practice game (`tutorial.skip_after_s` after it was first
+    /// offered); `None` when the study does not allow it or the stage is not the tutorial.
+    pub fn tutorial_skip_at(&self) -> Option<Millis> {
+        let after_s = self.config.tutorial.skip_after_s?;
+        if self.record.stage != Stage::Tutorial {
+            return None;
+        }
+        let offered = self
+            .record
+            .stage_times
+            .iter()
+            .find(|s| s.stage == Stage::Tutorial)?
+            .at;
+        Some(offered.saturating_add(u64::from(after_s) * 1000))
+    }
+
+    /// Skips the practice game: its pending attempt is recorded as aborted (`skipped`).
+    fn skip_tutorial(&mut self, at: Millis) -> Result<(), JourneyError> {
+        let refuse = |why: String| JourneyError::Record {
+            participant: self.record.participant.to_string(),
+            reason: why,
+        };
+        let Some(from) = self.tutorial_skip_at() else {
+            return Err(refuse("this study does not allow skipping the practice game".into()));
+        };
+        if at < from {
+            return Err(refuse(format!(
+                "the practice game can be skipped in {} s",
+                (from - at).div_ceil(1000)
+            )));
+        }
+        let Some(g) = self.record.games.last_mut().filter(|g| g.outcome.is_none()) else {
+            return Err(refuse("no practice game is pending".into()));
+        };
+        if g.started_ms.is_some() {
+            return Err(refuse(
+                "the practice game is being played; finish or leave it first".into(),
+            ));
+        }
+        g.ended_ms = Some(at);
+        g.outcome = Some(GameOutcome::Aborted {
+            reason: SKIPPED.into(),
+        });
+        let next = self.after(Slot::Tutorial);
         self.enter(next, at)
     }
 

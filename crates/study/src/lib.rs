@@ -22,6 +22,7 @@
 //!   journeys in memory, browser secrets ([`secrets`]), log names, outcomes; [`view`]: what the
 //!   participant's page and the admin see, as serde types.
 //! - [`export`]: the data directory to CSV tables ([`export::tables`]).
+//! - [`tutorial`]: the practice game's checklist and its check from the game's kitchen events.
 //! - [`texts`]: what the pages say (`[texts]`) and the study's computed duration; [`refusals`]:
 //!   the device check's refusals (`device-refusals.jsonl`).
 //! - [`pairing`]: a condition's seats (people and robots), wait and fallback; [`lobby`]: the pure
@@ -50,6 +51,7 @@ pub mod service;
 pub mod store;
 pub mod survey;
 pub mod texts;
+pub mod tutorial;
 mod validate;
 pub mod view;
 

@@ -56,7 +56,15 @@ pub fn game_outcome(
         human_output: None,
         expert_output: None,
         v: None,
+        tasks_done: Vec::new(),
     };
+    if request.slot == Slot::Tutorial {
+        result.tasks_done = crate::tutorial::tasks_done(
+            &request.tasks,
+            log.steps.iter().map(|s| s.events_by_agent.as_slice()),
+            request.human,
+        );
+    }
     if let (Slot::Training { .. }, Some(role)) = (request.slot, &request.observed_role) {
         let role: Role = role.parse().map_err(|reason| ObserveError::Role {
             log: request.log.clone(),

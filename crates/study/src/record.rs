@@ -232,6 +232,9 @@ pub struct GameResult {
     /// The teacher's observation v ∈ [0, 1] (required for training rounds).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub v: Option<f64>,
+    /// The practice game's checklist tasks the participant did, in order (tutorial only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tasks_done: Vec<crate::tutorial::TutorialTask>,
 }
 
 /// One attempt at one game of the schedule.

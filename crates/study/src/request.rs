@@ -38,6 +38,9 @@ pub struct GameRequest {
     pub instruction: String,
     /// Facts for the log header's `meta` (study, participant, condition, slot, role, plan...).
     pub meta: serde_json::Map<String, serde_json::Value>,
+    /// The checklist the practice game checks (`tutorial.tasks`; empty for other games).
+    #[serde(default)]
+    pub tasks: Vec<crate::tutorial::TutorialTask>,
 }
 
 impl GameRequest {
@@ -61,6 +64,11 @@ impl GameRequest {
         let plan = g.decision.as_ref().map(|d| d.plan.as_str());
         let you = g.roles.get(g.human).cloned().unwrap_or_default();
         let (title, instruction) = match g.slot {
+            Slot::Tutorial if !config.tutorial.tasks.is_empty() => (
+                "Practice game".to_string(),
+                "Learn the controls: do each step of the checklist in order; this game does not count."
+                    .to_string(),
+            ),
             Slot::Tutorial => (
                 "Practice game".to_string(),
                 "Learn the controls: cook onion soups and serve them; this game does not count."
@@ -129,6 +137,11 @@ impl GameRequest {
             title,
             instruction,
             meta,
+            tasks: if g.slot == Slot::Tutorial {
+                config.tutorial.tasks.clone()
+            } else {
+                Vec::new()
+            },
         }
     }
 }

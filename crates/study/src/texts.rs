@@ -74,6 +74,9 @@ pub struct TextsSection {
     /// The participant-facing name of each role id the games use (`ingredients`, `delivery`,
     /// `whole task`, `partner`, `free`, `random`); the defaults cover all of them.
     pub roles: BTreeMap<String, String>,
+    /// The practice game's checklist, by task id (`pick-up-onion`, `put-onion-in-pot`,
+    /// `pick-up-dish`, `pick-up-soup`, `serve-soup`); the defaults cover all of them.
+    pub tasks: BTreeMap<String, String>,
     /// `[texts.device_check]`: what the device check before consent requires.
     pub device_check: DeviceCheck,
 }
@@ -128,6 +131,7 @@ impl Default for TextsSection {
             retention: String::new(),
             payment: String::new(),
             roles: BTreeMap::new(),
+            tasks: BTreeMap::new(),
             device_check: DeviceCheck::default(),
         }
     }
@@ -251,6 +255,8 @@ pub struct PageTexts {
     pub facts: Vec<(String, String)>,
     /// Role id → participant-facing name, defaults included.
     pub roles: BTreeMap<String, String>,
+    /// Tutorial task id → the checklist's line, defaults included.
+    pub tasks: BTreeMap<String, String>,
     /// The device check.
     pub device_check: DeviceCheck,
     /// The computed duration.
@@ -295,6 +301,11 @@ impl PageTexts {
             .map(|(k, v)| (k.to_string(), v.to_string()))
             .collect();
         roles.extend(t.roles.clone());
+        let mut tasks: BTreeMap<String, String> = crate::tutorial::TutorialTask::ALL
+            .iter()
+            .map(|k| (k.id().to_string(), k.default_label().to_string()))
+            .collect();
+        tasks.extend(t.tasks.clone());
         PageTexts {
             title: t.title.clone(),
             landing: fill(&t.landing),
@@ -314,6 +325,7 @@ impl PageTexts {
             .map(|(k, v)| (k.to_string(), v.clone()))
             .collect(),
             roles,
+            tasks,
             device_check: t.device_check.clone(),
             duration: d,
             tick_ms: config.study.tick_ms,

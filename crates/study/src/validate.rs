@@ -73,10 +73,49 @@ fn check_numbers(c: &Config) -> Check {
             return bad(field, format!("{n} steps; use 1 to 100000"));
         }
     }
+    check_tutorial(c)?;
     if !(1..=100).contains(&c.evaluation.games) {
         return bad(
             "evaluation.games",
             format!("{}; use 1 to 100", c.evaluation.games),
+        );
+    }
+    Ok(())
+}
+
+/// The practice game's checklist, its skip time and its texts.
+fn check_tutorial(c: &Config) -> Check {
+    let t = &c.tutorial;
+    if !t.enabled && (!t.tasks.is_empty() || t.skip_after_s.is_some()) {
+        let field = if t.tasks.is_empty() {
+            "tutorial.skip_after_s"
+        } else {
+            "tutorial.tasks"
+        };
+        return bad(field, "needs tutorial.enabled = true (there is no practice game)");
+    }
+    for (i, task) in t.tasks.iter().enumerate() {
+        if t.tasks[..i].contains(task) {
+            return bad(
+                &format!("tutorial.tasks[{i}]"),
+                format!("{:?} is listed twice", task.id()),
+            );
+        }
+    }
+    if let Some(s) = t.skip_after_s.filter(|s| *s > 3600) {
+        return bad(
+            "tutorial.skip_after_s",
+            format!("{s} s; use 0 to 3600"),
+        );
+    }
+    let ids: Vec<&str> = crate::tutorial::TutorialTask::ALL
+        .iter()
+        .map(|t| t.id())
+        .collect();
+    if let Some(k) = c.texts.tasks.keys().find(|k| !ids.contains(&k.as_str())) {
+        return bad(
+            &format!("texts.tasks.{k}"),
+            format!("not a tutorial task; the tasks are {}", ids.join(", ")),
         );
     }
     Ok(())
@@ -193,6 +232,18 @@ fn check_games(c: &Config, layout_dirs: &[PathBuf]) -> Check {
         let k = kitchen("tutorial.layout", &c.tutorial.layout)?;
         human("tutorial.human", c.tutorial.human)?;
         robot("tutorial.robot", &c.tutorial.robot, &k)?;
+        for (i, task) in c.tutorial.tasks.iter().enumerate() {
+            if let Some(t) = task.needs().iter().find(|t| !k.layout().tiles.contains(t)) {
+                return bad(
+                    &format!("tutorial.tasks[{i}]"),
+                    format!(
+                        "{:?} needs a tile of kind {t:?}, and layout {:?} has none",
+                        task.id(),
+                        c.tutorial.layout
+                    ),
+                );
+            }
+        }
     }
     let k = kitchen("training.layout", &c.training.layout)?;
     human("training.human", c.training.human)?;

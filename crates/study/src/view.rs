@@ -10,6 +10,7 @@ use crate::journey::Journey;
 use crate::participant::ParticipantId;
 use crate::record::{GameOutcome, Millis, Stage, StudyRecord};
 use crate::survey::SurveyItem;
+use crate::tutorial::TutorialTask;
 use serde::Serialize;
 
 /// The participant page's view: stage, the current game, the survey, the completion. The
@@ -63,6 +64,15 @@ pub struct GameView {
     pub attempt: u32,
     /// Length in steps.
     pub steps: u32,
+    /// The practice game's checklist, in order (empty for other games or without one).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub tasks: Vec<TutorialTask>,
+    /// The checklist tasks done in the last finished attempt (the server's check of its log).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub tasks_done: Vec<TutorialTask>,
+    /// From when (ms since the epoch, server clock) the practice game may be skipped, if ever.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skip_at_ms: Option<Millis>,
     /// Whether the server has a game running for it.
     pub running: bool,
 }
@@ -101,6 +111,13 @@ impl ParticipantView {
             kind: req.slot.kind(),
             attempt: req.attempt,
             steps: req.horizon,
+            tasks_done: if req.tasks.is_empty() {
+                Vec::new()
+            } else {
+                last_tasks_done(r)
+            },
+            tasks: req.tasks,
+            skip_at_ms: journey.tutorial_skip_at(),
             running,
         });
         let played = r
@@ -129,6 +146,20 @@ impl ParticipantView {
             played,
         }
     }
+}
+
+/// The checklist tasks of the last finished practice game.
+fn last_tasks_done(r: &StudyRecord) -> Vec<TutorialTask> {
+    r.games
+        .iter()
+        .rev()
+        .find_map(|g| match (&g.slot, &g.outcome) {
+            (crate::record::Slot::Tutorial, Some(GameOutcome::Finished(res))) => {
+                Some(res.tasks_done.clone())
+            }
+            _ => None,
+        })
+        .unwrap_or_default()
 }
 
 fn progress(config: &Config, r: &StudyRecord) -> Progress {

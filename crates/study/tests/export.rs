@@ -177,6 +177,7 @@ fn a_finished_game_without_its_log_is_listed_in_errors() {
         human_output: None,
         expert_output: None,
         v: None,
+        tasks_done: Vec::new(),
     });
     j.advance(
         Event::GameEnded {

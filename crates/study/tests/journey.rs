@@ -28,6 +28,7 @@ fn finished(v: Option<f64>) -> GameOutcome {
         human_output: None,
         expert_output: None,
         v,
+        tasks_done: Vec::new(),
     })
 }
 
