@@ -229,16 +229,21 @@ function renderTasks(g) {
 }
 
 let skipTimer = null;
+/** Milliseconds the skip button stays disabled after the card appears, so a click meant for the
+ * play page's "back" button (at the same place) cannot land on it. */
+const SKIP_GUARD_MS = 1500;
 /** The skip button, shown from the study's `tutorial.skip_after_s` on (the server has the last word). */
-function renderSkip(g) {
+function renderSkip(g, shownAt = Date.now()) {
   clearTimeout(skipTimer);
   const at = g.skip_at_ms === undefined ? null : Number(g.skip_at_ms);
   $('skip-box').hidden = at === null || g.running;
   if (at === null) return;
-  const wait = Math.ceil((at - Date.now()) / 1000);
-  $('skip').disabled = wait > 0;
+  const now = Date.now();
+  const wait = Math.ceil((at - now) / 1000);
+  const guarded = now - shownAt < SKIP_GUARD_MS;
+  $('skip').disabled = wait > 0 || guarded;
   $('skip-wait').textContent = wait > 0 ? `(possible in ${wait} s)` : '';
-  if (wait > 0) skipTimer = setTimeout(() => renderSkip(g), 1000);
+  if (wait > 0 || guarded) skipTimer = setTimeout(() => renderSkip(g, shownAt), guarded && wait <= 0 ? SKIP_GUARD_MS : 1000);
 }
 
 $('skip').addEventListener('click', async () => {

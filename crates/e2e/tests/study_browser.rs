@@ -46,8 +46,10 @@ token = "e2e-admin-token-0123456789"
 
 [tutorial]
 layout = "cramped_room"
-steps = 10
+steps = 40
 robot = "stay"
+tasks = ["pick-up-onion", "put-onion-in-pot"]
+skip_after_s = 0
 
 [training]
 layout = "teaching_kitchen"
@@ -218,6 +220,10 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
                 if n == 0 {
                     second_tab_is_offered_as_continue(&browser);
                 }
+                if n == 1 && stage == "tutorial" {
+                    skip_practice(&walk, &browser, true);
+                    continue;
+                }
                 games.push(play_one(&walk, &browser, &texts, n));
             }
             "survey" => break,
@@ -278,6 +284,8 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
         click(&browser, "instructions-done");
         assert_eq!(game_or_survey(&browser), "tutorial");
         play_one(&walk, &browser, &texts, 99);
+        assert_eq!(game_or_survey(&browser), "tutorial");
+        skip_practice(&walk, &browser, false);
         assert_eq!(game_or_survey(&browser), "training");
         game_card_labels(&browser, &texts);
         walk.shot(&browser, &format!("desktop-11-training-card-{who}"));
@@ -319,7 +327,15 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
         .iter()
         .map(|g| g["outcome"]["status"].as_str().unwrap())
         .collect();
-    assert_eq!(played, vec!["finished"; 4]);
+    // The practice game twice: played (the onion only), then skipped.
+    assert_eq!(
+        played,
+        ["finished", "aborted", "finished", "finished", "finished"]
+    );
+    assert_eq!(
+        record["games"][1]["outcome"]["reason"],
+        study::journey::SKIPPED
+    );
     println!(
         "study walk in Chromium took {:.1} s",
         started.elapsed().as_secs_f64()
@@ -408,6 +424,23 @@ fn admin_page(walk: &Walk, browser: &Session) {
     let chart = text_of(browser, "chart");
     assert!(chart.contains("1 complete"), "{chart}");
     walk.shot(browser, "desktop-13-admin-overview");
+    // The purge button asks first (saying how many it would delete), then reports; every
+    // participant here consented, so none goes.
+    js(
+        browser,
+        "window.__asked = null; window.confirm = (m) => { window.__asked = m; return true; }; \
+         document.getElementById('purge-minutes').value = '0'; return null;",
+    );
+    click(browser, "purge");
+    let purged = browser
+        .wait_for("document.getElementById('purge-result').textContent", WAIT)
+        .expect("the purge reports");
+    assert_eq!(purged, json!("Purged 0 participant(s)."));
+    let asked = js(browser, "return window.__asked;");
+    assert!(
+        asked.as_str().unwrap().contains("(about 0 now)"),
+        "{asked}"
+    );
     let summary = browser.find("#csv-box summary").unwrap();
     browser.click(&summary).unwrap();
     let tables = browser
@@ -453,6 +486,57 @@ fn admin_page(walk: &Walk, browser: &Session) {
     );
     assert_eq!(replays, json!(4), "a replay link for every game");
     walk.shot(browser, "desktop-14-admin-participant");
+}
+
+/// Back at the practice card after a game that cannot have done the second checklist task (the
+/// walk's keys at most pick up an onion): the card ticks what the server recorded for that game
+/// and asks again; the participant skips.
+fn skip_practice(walk: &Walk, browser: &Session, shot: bool) {
+    let ticked = browser
+        .wait_for(
+            "!document.getElementById('game-tasks').hidden && !document.getElementById('tasks-again').hidden \
+             && [...document.querySelectorAll('#task-list li')].map((li) => `${li.className}:${li.textContent}`)",
+            WAIT,
+        )
+        .unwrap_or_else(|e| {
+            let dump = js(
+                browser,
+                "return JSON.stringify(window.coachStudy.view) + ' | ' + document.getElementById('game').outerHTML.slice(0, 2500);",
+            );
+            let record = record_of(&walk.data, "e2e-walker");
+            panic!("the checklist shows what the server found done: {e}: {dump}\n{record}")
+        });
+    let ticked: Vec<String> = serde_json::from_value(ticked).unwrap();
+    assert_eq!(ticked.len(), 2, "{ticked:?}");
+    let who = js(browser, "return window.coachStudy.view.participant;");
+    let record = record_of(&walk.data, who.as_str().unwrap());
+    let recorded = &record["games"].as_array().unwrap().iter().rev().find(|g| g["outcome"]["status"] == "finished").unwrap()["outcome"]["tasks_done"];
+    let onion = recorded == &json!(["pick-up-onion"]);
+    assert!(onion || recorded.is_null(), "at most the onion: {recorded}");
+    let mark = if onion { "done:" } else { ":" };
+    assert!(ticked[0].starts_with(&format!("{mark}Pick up an onion")), "{ticked:?} vs {recorded}");
+    assert!(ticked[1].starts_with(":Put it in the pot"), "{ticked:?}");
+    if shot {
+        walk.shot(browser, "desktop-04b-practice-checklist");
+    }
+    js(browser, "window.confirm = () => true; return null;");
+    browser
+        .wait_for(
+            "!document.getElementById('skip-box').hidden && !document.getElementById('skip').disabled",
+            WAIT,
+        )
+        .unwrap_or_else(|e| {
+            let dump = js(
+                browser,
+                "return JSON.stringify(window.coachStudy.view) + ' | ' + document.getElementById('skip-box').outerHTML;",
+            );
+            let record = record_of(&walk.data, "e2e-walker");
+            panic!("skipping is allowed at once (skip_after_s = 0): {e}: {dump}\n{}", record["games"])
+        });
+    click(browser, "skip");
+    browser
+        .wait_for("window.coachStudy.view.stage !== 'tutorial'", WAIT)
+        .expect("skipping moves on");
 }
 
 /// A game started elsewhere (the play request of another tab) is offered as "continue here".

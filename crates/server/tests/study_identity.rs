@@ -12,10 +12,15 @@ const SECRET: &str = "the-study-secret-0123456789";
 
 async fn start_signed(name: &str) -> server::study::StudyServer {
     let data = data_dir(name);
-    let text = study_toml(1, 20, 20).replace(
-        "[admin]",
-        &format!("[links]\nsecret = \"{SECRET}\"\nsigned = true\nper_participant_codes = true\n\n[admin]"),
-    );
+    let text = study_toml(1, 20, 20)
+        .replace(
+            "[admin]",
+            &format!("[links]\nsecret = \"{SECRET}\"\nsigned = true\nper_participant_codes = true\n\n[admin]"),
+        )
+        .replace(
+            "code = \"TEST-CODE\"",
+            "code = \"TEST-CODE\"\nredirect_url = \"https://example.org/done?cc={code}\"",
+        );
     let study = study::Config::parse("t.toml", &text).unwrap();
     server::study::start_study(server_config(&data), study)
         .await
@@ -76,6 +81,11 @@ async fn only_signed_links_enter_and_codes_are_per_participant() {
         code
     ));
     assert!(!study::links::verify_code("TEST-CODE", SECRET, "bob", code));
+    assert_eq!(
+        last["completion"]["redirect_url"],
+        format!("https://example.org/done?cc={code}"),
+        "the redirect carries this participant's code"
+    );
 
     // Finished, then her signed link in another browser (no cookie): her code, not "in use", and
     // no session (the new browser still cannot read her state); an unsigned guess stays refused.

@@ -121,7 +121,8 @@ impl Default for StudySection {
 pub struct CompletionSection {
     /// Completion code shown on the last page (Prolific's `cc`); empty = none.
     pub code: String,
-    /// Where the last page sends the participant (e.g. Prolific's completion URL); empty = nowhere.
+    /// Where the last page sends the participant (e.g. Prolific's completion URL), `{code}` replaced
+    /// by the participant's completion code; empty = nowhere.
     pub redirect_url: String,
 }
 

@@ -484,9 +484,11 @@ impl Journey {
             } else {
                 c.completion.code.clone()
             };
+            // `{code}` in the redirect is this participant's code (per-participant codes differ).
+            let redirect_url = self.config.completion.redirect_url.replace("{code}", &code);
             self.record.completion = Some(Completion {
                 code,
-                redirect_url: self.config.completion.redirect_url.clone(),
+                redirect_url,
                 at,
             });
         }
