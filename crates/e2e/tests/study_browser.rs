@@ -26,7 +26,8 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// The user agent of the emulated phone (Safari on an iPhone 14).
-const PHONE_UA: &str = "Mozilla/5.0 (iPhone; CPU iPhone OS 17_0 like Mac OS X) AppleWebKit/605.1.15 \
+const PHONE_UA: &str =
+    "Mozilla/5.0 (iPhone; CPU iPhone OS 17_0 like Mac OS X) AppleWebKit/605.1.15 \
                         (KHTML, like Gecko) Version/17.0 Mobile/15E148 Safari/604.1";
 
 const WAIT: Duration = Duration::from_secs(20);
@@ -376,7 +377,11 @@ fn a_phone_is_asked_to_use_a_computer_and_the_refusal_is_recorded() {
     assert_eq!(r.participant.as_deref(), Some("e2e-phone"));
     assert!(r.reasons.contains(&"small-window".to_string()), "{r:?}");
     assert!(r.reasons.contains(&"touch-only".to_string()), "{r:?}");
-    assert_eq!((r.width, r.height), (390, 844), "the phone's true size: {r:?}");
+    assert_eq!(
+        (r.width, r.height),
+        (390, 844),
+        "the phone's true size: {r:?}"
+    );
     assert!(r.user_agent.contains("iPhone"), "{r:?}");
     // A reload shows the same page and does not record the refusal twice.
     browser.goto(&format!("{}/study/", walk.base)).unwrap();
@@ -437,10 +442,7 @@ fn admin_page(walk: &Walk, browser: &Session) {
         .expect("the purge reports");
     assert_eq!(purged, json!("Purged 0 participant(s)."));
     let asked = js(browser, "return window.__asked;");
-    assert!(
-        asked.as_str().unwrap().contains("(about 0 now)"),
-        "{asked}"
-    );
+    assert!(asked.as_str().unwrap().contains("(about 0 now)"), "{asked}");
     let summary = browser.find("#csv-box summary").unwrap();
     browser.click(&summary).unwrap();
     let tables = browser
@@ -510,11 +512,20 @@ fn skip_practice(walk: &Walk, browser: &Session, shot: bool) {
     assert_eq!(ticked.len(), 2, "{ticked:?}");
     let who = js(browser, "return window.coachStudy.view.participant;");
     let record = record_of(&walk.data, who.as_str().unwrap());
-    let recorded = &record["games"].as_array().unwrap().iter().rev().find(|g| g["outcome"]["status"] == "finished").unwrap()["outcome"]["tasks_done"];
+    let recorded = &record["games"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .rev()
+        .find(|g| g["outcome"]["status"] == "finished")
+        .unwrap()["outcome"]["tasks_done"];
     let onion = recorded == &json!(["pick-up-onion"]);
     assert!(onion || recorded.is_null(), "at most the onion: {recorded}");
     let mark = if onion { "done:" } else { ":" };
-    assert!(ticked[0].starts_with(&format!("{mark}Pick up an onion")), "{ticked:?} vs {recorded}");
+    assert!(
+        ticked[0].starts_with(&format!("{mark}Pick up an onion")),
+        "{ticked:?} vs {recorded}"
+    );
     assert!(ticked[1].starts_with(":Put it in the pot"), "{ticked:?}");
     if shot {
         walk.shot(browser, "desktop-04b-practice-checklist");

@@ -33,7 +33,10 @@ async fn purges_are_for_admins_and_throttled_and_keep_those_who_played() {
     let r = request(addr, "POST", "/admin/api/purge", body, &auth).await;
     assert_eq!(r.status, 200, "{}", r.body);
     assert_eq!(r.json()["purged"], 3, "{}", r.body);
-    assert!(data.join("participants/real").is_dir(), "a consented participant stays");
+    assert!(
+        data.join("participants/real").is_dir(),
+        "a consented participant stays"
+    );
     let budget = server::study::admin::PURGES_PER_MINUTE;
     for _ in 1..budget {
         let r = request(addr, "POST", "/admin/api/purge", body, &auth).await;
@@ -41,11 +44,22 @@ async fn purges_are_for_admins_and_throttled_and_keep_those_who_played() {
         assert_eq!(r.json()["purged"], 0, "{}", r.body);
     }
     let r = request(addr, "POST", "/admin/api/purge", body, &auth).await;
-    assert_eq!(r.status, 429, "purge {} in a minute: {}", budget + 1, r.body);
+    assert_eq!(
+        r.status,
+        429,
+        "purge {} in a minute: {}",
+        budget + 1,
+        r.body
+    );
     assert_eq!(r.json()["error"], "throttled");
     assert!(r.json()["message"].as_str().unwrap().contains("a minute"));
     // A malformed request is refused with a reason, not a panic.
     let r = request(addr, "POST", "/admin/api/purge", r#"{"idle": 1}"#, &auth).await;
-    assert!(r.status == 400 || r.status == 422, "{} {}", r.status, r.body);
+    assert!(
+        r.status == 400 || r.status == 422,
+        "{} {}",
+        r.status,
+        r.body
+    );
     server.stop().await.unwrap();
 }

@@ -17,7 +17,10 @@ fn tutorial_study() -> study::Config {
          tasks = [\"pick-up-onion\", \"put-onion-in-pot\", \"pick-up-dish\"]\nskip_after_s = 0\n",
         1,
     );
-    assert!(text.contains("pick-up-dish"), "the test study's [tutorial] moved");
+    assert!(
+        text.contains("pick-up-dish"),
+        "the test study's [tutorial] moved"
+    );
     study::Config::parse("tutorial.toml", &text).unwrap()
 }
 

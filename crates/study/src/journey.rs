@@ -422,7 +422,9 @@ impl Journey {
             reason: why,
         };
         let Some(from) = self.tutorial_skip_at() else {
-            return Err(refuse("this study does not allow skipping the practice game".into()));
+            return Err(refuse(
+                "this study does not allow skipping the practice game".into(),
+            ));
         };
         if at < from {
             return Err(refuse(format!(

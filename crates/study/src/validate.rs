@@ -92,7 +92,10 @@ fn check_tutorial(c: &Config) -> Check {
         } else {
             "tutorial.tasks"
         };
-        return bad(field, "needs tutorial.enabled = true (there is no practice game)");
+        return bad(
+            field,
+            "needs tutorial.enabled = true (there is no practice game)",
+        );
     }
     for (i, task) in t.tasks.iter().enumerate() {
         if t.tasks[..i].contains(task) {
@@ -103,10 +106,7 @@ fn check_tutorial(c: &Config) -> Check {
         }
     }
     if let Some(s) = t.skip_after_s.filter(|s| *s > 3600) {
-        return bad(
-            "tutorial.skip_after_s",
-            format!("{s} s; use 0 to 3600"),
-        );
+        return bad("tutorial.skip_after_s", format!("{s} s; use 0 to 3600"));
     }
     let ids: Vec<&str> = crate::tutorial::TutorialTask::ALL
         .iter()

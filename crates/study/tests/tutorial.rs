@@ -18,7 +18,10 @@ fn config(extra: &str) -> Arc<Config> {
         &format!("{TASKS}{extra}"),
         1,
     );
-    assert!(text.contains("pick-up-dish"), "the default file's [tutorial] moved");
+    assert!(
+        text.contains("pick-up-dish"),
+        "the default file's [tutorial] moved"
+    );
     Arc::new(Config::parse("t.toml", &text).unwrap())
 }
 
@@ -48,7 +51,10 @@ fn at_tutorial(config: &Arc<Config>) -> Journey {
 /// Plays the current practice game to its end having done `done`.
 fn play(j: &mut Journey, done: &[TutorialTask], at: u64) -> Stage {
     let req = j.game_request().unwrap();
-    assert_eq!(req.tasks, [PickUpOnion, PutOnionInPot, PickUpDish, ServeSoup]);
+    assert_eq!(
+        req.tasks,
+        [PickUpOnion, PutOnionInPot, PickUpDish, ServeSoup]
+    );
     let log = req.log.clone();
     j.advance(Event::GameStarted { log: log.clone() }, at)
         .unwrap();
@@ -61,7 +67,8 @@ fn play(j: &mut Journey, done: &[TutorialTask], at: u64) -> Stage {
         v: None,
         tasks_done: done.to_vec(),
     });
-    j.advance(Event::GameEnded { log, outcome }, at + 1).unwrap()
+    j.advance(Event::GameEnded { log, outcome }, at + 1)
+        .unwrap()
 }
 
 #[test]
@@ -71,7 +78,10 @@ fn an_unfinished_checklist_is_offered_again_until_done() {
     assert_eq!(play(&mut j, &[PickUpOnion], 10), Stage::Tutorial);
     assert_eq!(play(&mut j, &[], 20), Stage::Tutorial);
     // Past study.max_attempts (2): the checklist is not an attempt budget.
-    assert_eq!(play(&mut j, &[PickUpOnion, PutOnionInPot, PickUpDish], 30), Stage::Tutorial);
+    assert_eq!(
+        play(&mut j, &[PickUpOnion, PutOnionInPot, PickUpDish], 30),
+        Stage::Tutorial
+    );
     let view = view::ParticipantView::of(&j, false);
     let g = view.game.unwrap();
     assert_eq!(g.attempt, 4);
@@ -111,8 +121,13 @@ fn skipping_is_allowed_from_skip_after_s_and_only_before_a_game_starts() {
     assert!(early.to_string().contains("skipped in 1 s"), "{early}");
     assert_eq!(play(&mut j, &[PickUpOnion], 10), Stage::Tutorial);
     let req = j.game_request().unwrap();
-    j.advance(Event::GameStarted { log: req.log.clone() }, 40_000)
-        .unwrap();
+    j.advance(
+        Event::GameStarted {
+            log: req.log.clone(),
+        },
+        40_000,
+    )
+    .unwrap();
     let playing = j.advance(Event::TutorialSkipped, 40_001).unwrap_err();
     assert!(playing.to_string().contains("being played"), "{playing}");
     // Cut short after study.max_attempts: still the checklist's, offered again, then skipped.
@@ -156,8 +171,14 @@ fn bad_checklists_are_refused_naming_the_key() {
             "tasks = [\"pick-up-onion\", \"pick-up-onion\"]\n",
             "tutorial.tasks[1]: \"pick-up-onion\" is listed twice",
         ),
-        ("tasks = [\"juggle\"]\n", "tutorial.tasks[0]: unknown variant `juggle`"),
-        ("skip_after_s = 4000\n", "tutorial.skip_after_s: 4000 s; use 0 to 3600"),
+        (
+            "tasks = [\"juggle\"]\n",
+            "tutorial.tasks[0]: unknown variant `juggle`",
+        ),
+        (
+            "skip_after_s = 4000\n",
+            "tutorial.skip_after_s: 4000 s; use 0 to 3600",
+        ),
     ];
     for (line, want) in cases {
         let text = DEFAULT_TOML.replacen("human = 0\n", &format!("human = 0\n{line}"), 1);
@@ -175,14 +196,20 @@ fn bad_checklists_are_refused_naming_the_key() {
         format!("{DEFAULT_TOML}\n[texts.tasks]\njuggle = \"Juggle three onions.\"\n")
     };
     let err = Config::parse("t.toml", &text).unwrap_err().to_string();
-    assert!(err.contains("texts.tasks.juggle: not a tutorial task"), "{err}");
+    assert!(
+        err.contains("texts.tasks.juggle: not a tutorial task"),
+        "{err}"
+    );
     let text = DEFAULT_TOML.replacen(
         "[tutorial]\nenabled = true",
         "[tutorial]\nenabled = false\ntasks = [\"pick-up-onion\"]",
         1,
     );
     let err = Config::parse("t.toml", &text).unwrap_err().to_string();
-    assert!(err.contains("tutorial.tasks: needs tutorial.enabled"), "{err}");
+    assert!(
+        err.contains("tutorial.tasks: needs tutorial.enabled"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -196,7 +223,7 @@ fn a_layout_without_the_tiles_of_a_task_is_refused() {
         "[tutorial]\nenabled = true\nlayout = \"tomatoes\"\ntasks = [\"pick-up-dish\", \"put-onion-in-pot\"]",
         1,
     );
-    let err = Config::parse_with_dirs("t.toml", &text, &[dir.0.clone()])
+    let err = Config::parse_with_dirs("t.toml", &text, std::slice::from_ref(&dir.0))
         .unwrap_err()
         .to_string();
     assert!(

@@ -18,8 +18,8 @@
 //! name must be one of the names the study service lists in that participant's directory. Every
 //! file operation runs in the service, on a blocking thread.
 
-use super::auth::{self, Admin};
 pub use super::auth::PURGES_PER_MINUTE;
+use super::auth::{self, Admin};
 use super::flow::{now, Study, StudyError};
 use super::tar;
 use crate::game::Status;
