@@ -20,6 +20,8 @@ services:
     environment:
       RUST_LOG: ${RUST_LOG:-info}
       COACH_ADMIN_TOKEN: ${COACH_ADMIN_TOKEN:-}
+      # The study secret, for `[links] signed` / `per_participant_codes` (docs/study-config.md).
+      COACH_STUDY_SECRET: ${COACH_STUDY_SECRET:-}
     # Time for every running game to write its end record after SIGTERM.
     stop_grace_period: 30s
     healthcheck:

@@ -500,14 +500,7 @@ fn skip_practice(walk: &Walk, browser: &Session, shot: bool) {
              && [...document.querySelectorAll('#task-list li')].map((li) => `${li.className}:${li.textContent}`)",
             WAIT,
         )
-        .unwrap_or_else(|e| {
-            let dump = js(
-                browser,
-                "return JSON.stringify(window.coachStudy.view) + ' | ' + document.getElementById('game').outerHTML.slice(0, 2500);",
-            );
-            let record = record_of(&walk.data, "e2e-walker");
-            panic!("the checklist shows what the server found done: {e}: {dump}\n{record}")
-        });
+        .expect("the checklist shows what the server found done");
     let ticked: Vec<String> = serde_json::from_value(ticked).unwrap();
     assert_eq!(ticked.len(), 2, "{ticked:?}");
     let who = js(browser, "return window.coachStudy.view.participant;");
@@ -536,14 +529,7 @@ fn skip_practice(walk: &Walk, browser: &Session, shot: bool) {
             "!document.getElementById('skip-box').hidden && !document.getElementById('skip').disabled",
             WAIT,
         )
-        .unwrap_or_else(|e| {
-            let dump = js(
-                browser,
-                "return JSON.stringify(window.coachStudy.view) + ' | ' + document.getElementById('skip-box').outerHTML;",
-            );
-            let record = record_of(&walk.data, "e2e-walker");
-            panic!("skipping is allowed at once (skip_after_s = 0): {e}: {dump}\n{}", record["games"])
-        });
+        .expect("skipping is allowed at once (skip_after_s = 0)");
     click(browser, "skip");
     browser
         .wait_for("window.coachStudy.view.stage !== 'tutorial'", WAIT)
@@ -649,6 +635,7 @@ fn play_one(walk: &Walk, browser: &Session, texts: &study::texts::PageTexts, n: 
     assert!(time.as_str().unwrap().starts_with("0:"), "{time}");
     if n == 0 {
         walk.shot(browser, "desktop-05-play");
+        play_page_speaks_only_when_it_matters(browser);
     }
     browser
         .press(
@@ -678,6 +665,42 @@ fn play_one(walk: &Walk, browser: &Session, texts: &study::texts::PageTexts, n: 
         .wait_for("location.pathname === '/study/'", WAIT)
         .expect("back on the journey page after the game");
     title
+}
+
+/// The play page's accessibility: the only live regions are the announcer (role, game over) and the
+/// kitchen's description (not the score panel, which changes every tick); the canvas has a text
+/// alternative, and "Describe the kitchen" says in words where the participant is.
+fn play_page_speaks_only_when_it_matters(browser: &Session) {
+    let live = js(
+        browser,
+        "return [...document.querySelectorAll('[aria-live]')].map((e) => e.id);",
+    );
+    assert_eq!(live, json!(["announce", "description"]), "live regions");
+    let label = js(
+        browser,
+        "return document.getElementById('kitchen').getAttribute('aria-label');",
+    );
+    assert!(
+        label.as_str().unwrap().contains("described in words"),
+        "{label}"
+    );
+    // A script click keeps the keyboard focus where the game's keys go.
+    js(
+        browser,
+        "document.getElementById('describe').click(); return null;",
+    );
+    let said = browser
+        .wait_for(
+            "!document.getElementById('description').hidden && document.getElementById('description').textContent",
+            WAIT,
+        )
+        .expect("the kitchen is described in words");
+    assert!(
+        said.as_str()
+            .unwrap()
+            .contains("You are at column 2, row 3"),
+        "{said}"
+    );
 }
 
 /// Waits for the journey page to show a game card or the survey; its stage.

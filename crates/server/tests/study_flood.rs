@@ -162,6 +162,25 @@ async fn the_admin_purges_participants_who_never_played() {
     .await;
     assert_eq!(r.status, 200, "{}", r.body);
     assert_eq!(r.json()["purged"], 20, "{}", r.body);
+    // Purges are for admins only, and a few a minute server-wide: without the token nothing is
+    // spent; the minute's third goes through, the fourth is refused.
+    let r = request(addr, "POST", "/admin/api/purge", "{}", &[]).await;
+    assert_eq!(r.status, 401, "{}", r.body);
+    assert_eq!(server::study::admin::PURGES_PER_MINUTE, 3);
+    let r = request(addr, "POST", "/admin/api/purge", "{}", &auth).await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    let r = request(addr, "POST", "/admin/api/purge", "{}", &auth).await;
+    assert_eq!(r.status, 429, "{}", r.body);
+    assert_eq!(r.json()["error"], "throttled");
+    assert!(r.json()["message"].as_str().unwrap().contains("a minute"));
+    // A malformed request is refused with a reason, not a panic.
+    let r = request(addr, "POST", "/admin/api/purge", r#"{"idle": 1}"#, &auth).await;
+    assert!(
+        r.status == 400 || r.status == 422,
+        "{} {}",
+        r.status,
+        r.body
+    );
     let o = request(addr, "GET", "/admin/api/overview", "", &auth)
         .await
         .json();

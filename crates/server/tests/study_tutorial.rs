@@ -33,7 +33,7 @@ const ALL_TASKS: [Action; 10] = [
 /// Plays the practice game of `token` pressing `keys`, one per state, then nothing; returns the end.
 async fn press(addr: std::net::SocketAddr, token: &str, keys: &[Action]) -> Value {
     let mut ws = client::connect(addr, token).await.unwrap();
-    let welcome = client::recv(&mut ws).await.unwrap().unwrap();
+    let welcome = next(&mut ws).await;
     assert_eq!(welcome["type"], "welcome", "{welcome}");
     assert_eq!(welcome["player"], 0);
     client::send(&mut ws, &json!({"type": "start", "v": 1}))
@@ -42,11 +42,7 @@ async fn press(addr: std::net::SocketAddr, token: &str, keys: &[Action]) -> Valu
     let mut keys = keys.iter();
     let mut seq = 0;
     loop {
-        let m = tokio::time::timeout(LIMIT, client::recv(&mut ws))
-            .await
-            .expect("a message in time")
-            .unwrap()
-            .expect("open socket");
+        let m = next(&mut ws).await;
         match m["type"].as_str() {
             Some("state") => {
                 if let Some(a) = keys.next() {

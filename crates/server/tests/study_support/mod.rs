@@ -396,7 +396,8 @@ pub async fn play_game(
     }
 }
 
-async fn next(ws: &mut Socket) -> Value {
+/// The next message of `ws` (within [`LIMIT`]).
+pub async fn next(ws: &mut Socket) -> Value {
     tokio::time::timeout(LIMIT, client::recv(ws))
         .await
         .expect("a message in time")
