@@ -143,6 +143,7 @@ function outcomeText(o) {
     const parts = [`finished`];
     if (r.soups !== undefined) parts.push(`${exact(r.soups)} soups`);
     if (r.sparse_total !== undefined) parts.push(`score ${exact(r.sparse_total)}`);
+    if (r.tasks_done && r.tasks_done.length) parts.push(`checklist: ${r.tasks_done.join(', ')}`);
     return parts.join(', ');
   }
   return [o.status, o.reason].filter(Boolean).join(': ');

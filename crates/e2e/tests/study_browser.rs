@@ -7,9 +7,13 @@
 //! be on the stage's heading; every game card must name the jobs with the study's labels (never a
 //! role id, "Your job" once); the play page must say which game it is and the time left, and end
 //! with a visible countdown back to the study page. A game already running (another tab) must be
-//! offered as "continue". Then two more participants in the same browser (the page must ask before
-//! replacing the first one's session) show the training labels of the other two conditions. The
-//! admin page: links hidden at login, participants listed, a seed shown exactly as on disk.
+//! offered as "continue". The practice game's checklist shows what the server found done, and the
+//! participant skips it; the play page's live regions, canvas label and kitchen description are
+//! checked once. The finished participant's link in another browser shows the code. Then two more
+//! participants in the same browser (the page must ask before replacing the first one's session)
+//! show the training labels of the other two conditions. The
+//! admin page: links hidden at login, participants listed, the purge button (asks, then reports), a
+//! seed shown exactly as on disk, the practice attempts' outcomes.
 //!
 //! At phone size (390×844 at pixel ratio 3 with a phone's user agent and touch, through chromedriver's
 //! `mobileEmulation`: a headless window alone is never narrower than about 500 px): the device check
@@ -265,6 +269,21 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
     assert!(!copied.as_str().unwrap().is_empty());
     walk.shot(&browser, "desktop-09-complete");
 
+    // The same link in another browser (no cookie): the completion, not "already in use", and
+    // again after a reload.
+    let other = walk.browser(&driver, "other", (1280, 800));
+    other
+        .goto(&format!("{base}/?participant=e2e-walker"))
+        .unwrap();
+    at_stage(&other, "complete");
+    assert_eq!(text_of(&other, "code"), "E2E-CODE");
+    other
+        .execute("location.reload(); return null;", json!([]))
+        .unwrap();
+    at_stage(&other, "complete");
+    assert_eq!(text_of(&other, "code"), "E2E-CODE");
+    drop(other);
+
     // Two more participants in this browser: the page asks before replacing the first one's
     // session; their first training cards show the other conditions' labels.
     let mut conditions = BTreeSet::new();
@@ -486,7 +505,20 @@ fn admin_page(walk: &Walk, browser: &Session) {
         browser,
         "return document.querySelectorAll('#games a[href^=\"/replay.html?log=\"]').length;",
     );
-    assert_eq!(replays, json!(4), "a replay link for every game");
+    assert_eq!(replays, json!(4), "a replay link for every game played");
+    // The practice game's two attempts: what the checklist found, then the skip.
+    let outcomes = js(
+        browser,
+        "return [...document.querySelectorAll('#games tr')].map((tr) => tr.children[7].textContent);",
+    );
+    let recorded = &record_of(&walk.data, "e2e-walker")["games"][0]["outcome"]["tasks_done"];
+    let first = outcomes[0].as_str().unwrap();
+    assert_eq!(
+        first.contains("checklist: pick-up-onion"),
+        !recorded.is_null(),
+        "{first} vs {recorded}"
+    );
+    assert_eq!(outcomes[1], json!("aborted: skipped by the participant"));
     walk.shot(browser, "desktop-14-admin-participant");
 }
 
