@@ -29,6 +29,7 @@ const FALLBACK_TEXTS = {
   debrief: '',
   device: 'This study needs a computer with a keyboard.',
   roles: {},
+  tasks: {},
   device_check: { enabled: true, min_width: 900, min_height: 600 },
   duration: null,
   tick_ms: 150,
@@ -200,11 +201,59 @@ function renderGame(view) {
   $('game-instruction').hidden = !instruction;
   const seconds = Math.round((g.steps * (texts.tick_ms || 150)) / 1000);
   $('game-length').textContent = `This game lasts ${seconds} seconds. The game page shows the time left.`;
-  $('game-retry').hidden = !(g.attempt > 1);
+  const checklist = renderTasks(g);
+  $('game-retry').hidden = !(g.attempt > 1) || checklist;
   $('game-running').hidden = !g.running;
   $('play').textContent = g.running ? 'Continue the game here' : 'Start the game';
   show('game');
 }
+
+// ---- the practice game's checklist (the server checks it from the game's kitchen events) ----
+
+/** Lists the practice game's tasks, ticking those the server found done; true when one is shown. */
+function renderTasks(g) {
+  const tasks = g.tasks || [];
+  const done = new Set(g.tasks_done || []);
+  $('game-tasks').hidden = tasks.length === 0;
+  $('task-list').replaceChildren(...tasks.map((t) => {
+    const li = Object.assign(document.createElement('li'), { textContent: (texts.tasks || {})[t] || t });
+    if (done.has(t)) {
+      li.className = 'done';
+      li.append(Object.assign(document.createElement('span'), { className: 'sr-only', textContent: ' (done)' }));
+    }
+    return li;
+  }));
+  $('tasks-again').hidden = !(tasks.length > 0 && g.attempt > 1 && done.size < tasks.length);
+  renderSkip(g);
+  return tasks.length > 0 && g.attempt > 1;
+}
+
+let skipTimer = null;
+/** Milliseconds the skip button stays disabled after the card appears, so a click meant for the
+ * play page's "back" button (at the same place) cannot land on it. */
+const SKIP_GUARD_MS = 1500;
+/** The skip button, shown from the study's `tutorial.skip_after_s` on (the server has the last word). */
+function renderSkip(g, shownAt = Date.now()) {
+  clearTimeout(skipTimer);
+  const at = g.skip_at_ms === undefined ? null : Number(g.skip_at_ms);
+  $('skip-box').hidden = at === null || g.running;
+  if (at === null) return;
+  const now = Date.now();
+  const wait = Math.ceil((at - now) / 1000);
+  const guarded = now - shownAt < SKIP_GUARD_MS;
+  $('skip').disabled = wait > 0 || guarded;
+  $('skip-wait').textContent = wait > 0 ? `(possible in ${wait} s)` : '';
+  if (wait > 0 || guarded) skipTimer = setTimeout(() => renderSkip(g, shownAt), guarded && wait <= 0 ? SKIP_GUARD_MS : 1000);
+}
+
+$('skip').addEventListener('click', async () => {
+  if (!window.confirm('Skip the practice game and go on to the training games?')) return;
+  try {
+    render(await api('POST', '/study/api/advance', { event: 'tutorial-skipped' }));
+  } catch (e) {
+    $('skip-wait').textContent = e.message;
+  }
+});
 
 function renderSurvey(items) {
   const form = $('survey-form');
@@ -380,7 +429,9 @@ const entryId = (entry) => entry.participant || entry.PROLIFIC_PID || '';
 
 async function enter(entry) {
   const view = await api('POST', '/study/api/enter', entry);
-  window.history.replaceState(null, '', '/study/');
+  // A finished participant in another browser is shown their completion without a session: keep
+  // their link in the address bar, so a reload shows it again.
+  if (view.stage !== 'complete') window.history.replaceState(null, '', '/study/');
   render(view);
 }
 
@@ -423,8 +474,8 @@ function entryFailed(e) {
   if (e.code === 'no_session') fail('Please open the study from the link you were given (it carries your participant id).');
   else if (e.code === 'id_in_use') {
     fail('This study link is already in use in another browser or on another device. Please continue '
-      + 'there: if you have finished, your completion code is shown there. If you cannot, contact '
-      + 'the researchers; they can move your session to this browser.');
+      + 'there. If you cannot, contact the researchers; they can move your session to this browser. '
+      + '(Once you have finished, your link shows your completion code in any browser.)');
   } else fail(e.message);
 }
 

@@ -7,13 +7,18 @@
 //! be on the stage's heading; every game card must name the jobs with the study's labels (never a
 //! role id, "Your job" once); the play page must say which game it is and the time left, and end
 //! with a visible countdown back to the study page. A game already running (another tab) must be
-//! offered as "continue". Then two more participants in the same browser (the page must ask before
-//! replacing the first one's session) show the training labels of the other two conditions. The
-//! admin page: links hidden at login, participants listed, a seed shown exactly as on disk.
+//! offered as "continue". The practice game's checklist shows what the server found done, and the
+//! participant skips it; the play page's live regions, canvas label and kitchen description are
+//! checked once. The finished participant's link in another browser shows the code. Then two more
+//! participants in the same browser (the page must ask before replacing the first one's session)
+//! show the training labels of the other two conditions. The
+//! admin page: links hidden at login, participants listed, the purge button (asks, then reports), a
+//! seed shown exactly as on disk, the practice attempts' outcomes.
 //!
-//! At phone size (390×844 asked for; headless Chromium's window is never narrower than 500 px, so
-//! the page sees about 500×700): the device check refuses before consent, and the refusal is in the
-//! data directory, once per tab.
+//! At phone size (390×844 at pixel ratio 3 with a phone's user agent and touch, through chromedriver's
+//! `mobileEmulation`: a headless window alone is never narrower than about 500 px): the device check
+//! refuses before consent, and the refusal (true size, touch only) is in the data directory, once
+//! per tab.
 //!
 //! Screenshots of every stage go to `target/e2e/study-*.png`. Games are short (50 ms ticks, 10-20
 //! steps). Skips (saying why) without chromium/chromedriver; fails under CI.
@@ -23,6 +28,11 @@ use serde_json::{json, Value};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+
+/// The user agent of the emulated phone (Safari on an iPhone 14).
+const PHONE_UA: &str =
+    "Mozilla/5.0 (iPhone; CPU iPhone OS 17_0 like Mac OS X) AppleWebKit/605.1.15 \
+                        (KHTML, like Gecko) Version/17.0 Mobile/15E148 Safari/604.1";
 
 const WAIT: Duration = Duration::from_secs(20);
 const ADMIN_TOKEN: &str = "e2e-admin-token-0123456789";
@@ -41,8 +51,10 @@ token = "e2e-admin-token-0123456789"
 
 [tutorial]
 layout = "cramped_room"
-steps = 10
+steps = 40
 robot = "stay"
+tasks = ["pick-up-onion", "put-onion-in-pot"]
+skip_after_s = 0
 
 [training]
 layout = "teaching_kitchen"
@@ -213,6 +225,10 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
                 if n == 0 {
                     second_tab_is_offered_as_continue(&browser);
                 }
+                if n == 1 && stage == "tutorial" {
+                    skip_practice(&walk, &browser, true);
+                    continue;
+                }
                 games.push(play_one(&walk, &browser, &texts, n));
             }
             "survey" => break,
@@ -253,6 +269,21 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
     assert!(!copied.as_str().unwrap().is_empty());
     walk.shot(&browser, "desktop-09-complete");
 
+    // The same link in another browser (no cookie): the completion, not "already in use", and
+    // again after a reload.
+    let other = walk.browser(&driver, "other", (1280, 800));
+    other
+        .goto(&format!("{base}/?participant=e2e-walker"))
+        .unwrap();
+    at_stage(&other, "complete");
+    assert_eq!(text_of(&other, "code"), "E2E-CODE");
+    other
+        .execute("location.reload(); return null;", json!([]))
+        .unwrap();
+    at_stage(&other, "complete");
+    assert_eq!(text_of(&other, "code"), "E2E-CODE");
+    drop(other);
+
     // Two more participants in this browser: the page asks before replacing the first one's
     // session; their first training cards show the other conditions' labels.
     let mut conditions = BTreeSet::new();
@@ -273,6 +304,8 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
         click(&browser, "instructions-done");
         assert_eq!(game_or_survey(&browser), "tutorial");
         play_one(&walk, &browser, &texts, 99);
+        assert_eq!(game_or_survey(&browser), "tutorial");
+        skip_practice(&walk, &browser, false);
         assert_eq!(game_or_survey(&browser), "training");
         game_card_labels(&browser, &texts);
         walk.shot(&browser, &format!("desktop-11-training-card-{who}"));
@@ -314,7 +347,15 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
         .iter()
         .map(|g| g["outcome"]["status"].as_str().unwrap())
         .collect();
-    assert_eq!(played, vec!["finished"; 4]);
+    // The practice game twice: played (the onion only), then skipped.
+    assert_eq!(
+        played,
+        ["finished", "aborted", "finished", "finished", "finished"]
+    );
+    assert_eq!(
+        record["games"][1]["outcome"]["reason"],
+        study::journey::SKIPPED
+    );
     println!(
         "study walk in Chromium took {:.1} s",
         started.elapsed().as_secs_f64()
@@ -325,7 +366,15 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
 fn a_phone_is_asked_to_use_a_computer_and_the_refusal_is_recorded() {
     let Some(driver) = tools() else { return };
     let walk = Walk::start("phone");
-    let browser = walk.browser(&driver, "phone", (390, 844));
+    let browser = Session::headless_chromium_mobile(
+        &driver,
+        &which("chromium").unwrap(),
+        &walk.tmp.join("phone"),
+        (390, 844),
+        3.0,
+        PHONE_UA,
+    )
+    .expect("chromium starts emulating a phone");
     browser
         .goto(&format!("{}/?participant=e2e-phone", walk.base))
         .unwrap();
@@ -346,7 +395,13 @@ fn a_phone_is_asked_to_use_a_computer_and_the_refusal_is_recorded() {
     let r = &lines[0].refusal;
     assert_eq!(r.participant.as_deref(), Some("e2e-phone"));
     assert!(r.reasons.contains(&"small-window".to_string()), "{r:?}");
-    assert!(r.width < 900, "{r:?}");
+    assert!(r.reasons.contains(&"touch-only".to_string()), "{r:?}");
+    assert_eq!(
+        (r.width, r.height),
+        (390, 844),
+        "the phone's true size: {r:?}"
+    );
+    assert!(r.user_agent.contains("iPhone"), "{r:?}");
     // A reload shows the same page and does not record the refusal twice.
     browser.goto(&format!("{}/study/", walk.base)).unwrap();
     at_stage(&browser, "device");
@@ -393,6 +448,20 @@ fn admin_page(walk: &Walk, browser: &Session) {
     let chart = text_of(browser, "chart");
     assert!(chart.contains("1 complete"), "{chart}");
     walk.shot(browser, "desktop-13-admin-overview");
+    // The purge button asks first (saying how many it would delete), then reports; every
+    // participant here consented, so none goes.
+    js(
+        browser,
+        "window.__asked = null; window.confirm = (m) => { window.__asked = m; return true; }; \
+         document.getElementById('purge-minutes').value = '0'; return null;",
+    );
+    click(browser, "purge");
+    let purged = browser
+        .wait_for("document.getElementById('purge-result').textContent", WAIT)
+        .expect("the purge reports");
+    assert_eq!(purged, json!("Purged 0 participant(s)."));
+    let asked = js(browser, "return window.__asked;");
+    assert!(asked.as_str().unwrap().contains("(about 0 now)"), "{asked}");
     let summary = browser.find("#csv-box summary").unwrap();
     browser.click(&summary).unwrap();
     let tables = browser
@@ -436,8 +505,67 @@ fn admin_page(walk: &Walk, browser: &Session) {
         browser,
         "return document.querySelectorAll('#games a[href^=\"/replay.html?log=\"]').length;",
     );
-    assert_eq!(replays, json!(4), "a replay link for every game");
+    assert_eq!(replays, json!(4), "a replay link for every game played");
+    // The practice game's two attempts: what the checklist found, then the skip.
+    let outcomes = js(
+        browser,
+        "return [...document.querySelectorAll('#games tr')].map((tr) => tr.children[7].textContent);",
+    );
+    let recorded = &record_of(&walk.data, "e2e-walker")["games"][0]["outcome"]["tasks_done"];
+    let first = outcomes[0].as_str().unwrap();
+    assert_eq!(
+        first.contains("checklist: pick-up-onion"),
+        !recorded.is_null(),
+        "{first} vs {recorded}"
+    );
+    assert_eq!(outcomes[1], json!("aborted: skipped by the participant"));
     walk.shot(browser, "desktop-14-admin-participant");
+}
+
+/// Back at the practice card after a game that cannot have done the second checklist task (the
+/// walk's keys at most pick up an onion): the card ticks what the server recorded for that game
+/// and asks again; the participant skips.
+fn skip_practice(walk: &Walk, browser: &Session, shot: bool) {
+    let ticked = browser
+        .wait_for(
+            "!document.getElementById('game-tasks').hidden && !document.getElementById('tasks-again').hidden \
+             && [...document.querySelectorAll('#task-list li')].map((li) => `${li.className}:${li.textContent}`)",
+            WAIT,
+        )
+        .expect("the checklist shows what the server found done");
+    let ticked: Vec<String> = serde_json::from_value(ticked).unwrap();
+    assert_eq!(ticked.len(), 2, "{ticked:?}");
+    let who = js(browser, "return window.coachStudy.view.participant;");
+    let record = record_of(&walk.data, who.as_str().unwrap());
+    let recorded = &record["games"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .rev()
+        .find(|g| g["outcome"]["status"] == "finished")
+        .unwrap()["outcome"]["tasks_done"];
+    let onion = recorded == &json!(["pick-up-onion"]);
+    assert!(onion || recorded.is_null(), "at most the onion: {recorded}");
+    let mark = if onion { "done:" } else { ":" };
+    assert!(
+        ticked[0].starts_with(&format!("{mark}Pick up an onion")),
+        "{ticked:?} vs {recorded}"
+    );
+    assert!(ticked[1].starts_with(":Put it in the pot"), "{ticked:?}");
+    if shot {
+        walk.shot(browser, "desktop-04b-practice-checklist");
+    }
+    js(browser, "window.confirm = () => true; return null;");
+    browser
+        .wait_for(
+            "!document.getElementById('skip-box').hidden && !document.getElementById('skip').disabled",
+            WAIT,
+        )
+        .expect("skipping is allowed at once (skip_after_s = 0)");
+    click(browser, "skip");
+    browser
+        .wait_for("window.coachStudy.view.stage !== 'tutorial'", WAIT)
+        .expect("skipping moves on");
 }
 
 /// A game started elsewhere (the play request of another tab) is offered as "continue here".
@@ -539,6 +667,7 @@ fn play_one(walk: &Walk, browser: &Session, texts: &study::texts::PageTexts, n: 
     assert!(time.as_str().unwrap().starts_with("0:"), "{time}");
     if n == 0 {
         walk.shot(browser, "desktop-05-play");
+        play_page_speaks_only_when_it_matters(browser);
     }
     browser
         .press(
@@ -568,6 +697,42 @@ fn play_one(walk: &Walk, browser: &Session, texts: &study::texts::PageTexts, n: 
         .wait_for("location.pathname === '/study/'", WAIT)
         .expect("back on the journey page after the game");
     title
+}
+
+/// The play page's accessibility: the only live regions are the announcer (role, game over) and the
+/// kitchen's description (not the score panel, which changes every tick); the canvas has a text
+/// alternative, and "Describe the kitchen" says in words where the participant is.
+fn play_page_speaks_only_when_it_matters(browser: &Session) {
+    let live = js(
+        browser,
+        "return [...document.querySelectorAll('[aria-live]')].map((e) => e.id);",
+    );
+    assert_eq!(live, json!(["announce", "description"]), "live regions");
+    let label = js(
+        browser,
+        "return document.getElementById('kitchen').getAttribute('aria-label');",
+    );
+    assert!(
+        label.as_str().unwrap().contains("described in words"),
+        "{label}"
+    );
+    // A script click keeps the keyboard focus where the game's keys go.
+    js(
+        browser,
+        "document.getElementById('describe').click(); return null;",
+    );
+    let said = browser
+        .wait_for(
+            "!document.getElementById('description').hidden && document.getElementById('description').textContent",
+            WAIT,
+        )
+        .expect("the kitchen is described in words");
+    assert!(
+        said.as_str()
+            .unwrap()
+            .contains("You are at column 2, row 3"),
+        "{said}"
+    );
 }
 
 /// Waits for the journey page to show a game card or the survey; its stage.

@@ -1,6 +1,7 @@
 //! Participant identity: with `[links] signed` only the holder of an id's signed link can enter with
-//! it; completion codes are per participant and verify with the study secret; the admin can release
-//! an id someone else took, so the real person gets in.
+//! it; completion codes are per participant and verify with the study secret; a finished participant
+//! opening their link in another browser is shown their code; the admin can release an id someone
+//! else took, so the real person gets in.
 
 mod study_support;
 
@@ -11,10 +12,15 @@ const SECRET: &str = "the-study-secret-0123456789";
 
 async fn start_signed(name: &str) -> server::study::StudyServer {
     let data = data_dir(name);
-    let text = study_toml(1, 20, 20).replace(
-        "[admin]",
-        &format!("[links]\nsecret = \"{SECRET}\"\nsigned = true\nper_participant_codes = true\n\n[admin]"),
-    );
+    let text = study_toml(1, 20, 20)
+        .replace(
+            "[admin]",
+            &format!("[links]\nsecret = \"{SECRET}\"\nsigned = true\nper_participant_codes = true\n\n[admin]"),
+        )
+        .replace(
+            "code = \"TEST-CODE\"",
+            "code = \"TEST-CODE\"\nredirect_url = \"https://example.org/done?cc={code}\"",
+        );
     let study = study::Config::parse("t.toml", &text).unwrap();
     server::study::start_study(server_config(&data), study)
         .await
@@ -75,6 +81,32 @@ async fn only_signed_links_enter_and_codes_are_per_participant() {
         code
     ));
     assert!(!study::links::verify_code("TEST-CODE", SECRET, "bob", code));
+    assert_eq!(
+        last["completion"]["redirect_url"],
+        format!("https://example.org/done?cc={code}"),
+        "the redirect carries this participant's code"
+    );
+
+    // Finished, then her signed link in another browser (no cookie): her code, not "in use", and
+    // no session (the new browser still cannot read her state); an unsigned guess stays refused.
+    let mut other = Browser::new(addr);
+    let r = other
+        .call(
+            "POST",
+            "/study/api/enter",
+            json!({"participant": "alice", "sig": alice_sig}),
+        )
+        .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    assert_eq!(r.json()["stage"], "complete", "{}", r.body);
+    assert_eq!(r.json()["completion"]["code"], code, "{}", r.body);
+    assert!(r.header("set-cookie").is_none(), "no session is issued");
+    let r = other.call("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(r.status, 401, "{}", r.body);
+    let r = Browser::new(addr)
+        .call("POST", "/study/api/enter", json!({"participant": "alice"}))
+        .await;
+    assert_eq!(r.status, 403, "{}", r.body);
     server.stop().await.unwrap();
 }
 

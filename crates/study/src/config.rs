@@ -122,7 +122,8 @@ impl Default for StudySection {
 pub struct CompletionSection {
     /// Completion code shown on the last page (Prolific's `cc`); empty = none.
     pub code: String,
-    /// Where the last page sends the participant (e.g. Prolific's completion URL); empty = nowhere.
+    /// Where the last page sends the participant (e.g. Prolific's completion URL), `{code}` replaced
+    /// by the participant's completion code; empty = nowhere.
     pub redirect_url: String,
 }
 
@@ -188,6 +189,12 @@ pub struct TutorialSection {
     pub robot: String,
     /// The participant's player index.
     pub human: usize,
+    /// The checklist the participant must do in the practice game, in order (`crate::tutorial`);
+    /// a game that leaves one undone is offered again. Empty: no checklist.
+    pub tasks: Vec<crate::tutorial::TutorialTask>,
+    /// Seconds after the practice game is first offered from which the participant may skip it
+    /// (an unfinished checklist included); absent: never.
+    pub skip_after_s: Option<u32>,
 }
 
 impl Default for TutorialSection {
@@ -198,6 +205,8 @@ impl Default for TutorialSection {
             steps: 200,
             robot: "stay".into(),
             human: 0,
+            tasks: Vec::new(),
+            skip_after_s: None,
         }
     }
 }
