@@ -189,6 +189,19 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
         .goto(&format!("{base}/?participant=e2e-walker"))
         .unwrap();
     at_stage(&browser, "landing");
+    // The contrast check finds light grey on white (2.85:1), and then it is gone again.
+    js(
+        &browser,
+        "const p = document.createElement('p'); p.id = 'pale'; p.textContent = 'pale'; \
+         p.style.color = '#999'; p.style.background = '#fff'; \
+         document.getElementById('landing').append(p);",
+    );
+    let pale = contrast_failures(&browser, "landing");
+    assert!(
+        pale.len() == 1 && pale[0].contains("\"pale\" 2.85:1"),
+        "{pale:?}"
+    );
+    js(&browser, "document.getElementById('pale').remove();");
     let landing = text_of(&browser, "landing-text");
     let d = texts.duration;
     assert!(
@@ -767,6 +780,50 @@ fn at_stage(browser: &Session, id: &str) {
             );
             panic!("section {id} shows with the focus on its heading: {e} (focus: {focus})")
         });
+    let low = contrast_failures(browser, id);
+    assert!(low.is_empty(), "section {id}: text below WCAG AA contrast: {low:?}");
+}
+
+/// The visible text of section `id` whose colour contrast against its background is below WCAG 2
+/// AA (4.5:1, or 3:1 for large text); disabled controls are exempt, as WCAG exempts them.
+fn contrast_failures(browser: &Session, id: &str) -> Vec<String> {
+    let script = format!(
+        r#"
+const parse = c => {{ const m = /^rgba?\(([^)]+)\)$/.exec(c); if (!m) return null;
+  const p = m[1].split(',').map(Number); return [p[0], p[1], p[2], p.length > 3 ? p[3] : 1]; }};
+const lin = v => {{ v /= 255; return v <= 0.03928 ? v / 12.92 : Math.pow((v + 0.055) / 1.055, 2.4); }};
+const lum = c => 0.2126 * lin(c[0]) + 0.7152 * lin(c[1]) + 0.0722 * lin(c[2]);
+const over = (top, under) => [0, 1, 2].map(i => top[i] * top[3] + under[i] * (1 - top[3])).concat([1]);
+const background = el => {{
+  const layers = [];
+  for (let e = el; e; e = e.parentElement) {{
+    const c = parse(getComputedStyle(e).backgroundColor);
+    if (c && c[3] > 0) {{ layers.push(c); if (c[3] >= 1) break; }}
+  }}
+  let bg = [255, 255, 255, 1];
+  for (let i = layers.length - 1; i >= 0; i--) bg = over(layers[i], bg);
+  return bg;
+}};
+const low = [];
+for (const el of document.getElementById('{id}').querySelectorAll('*')) {{
+  const cs = getComputedStyle(el);
+  const own = [...el.childNodes].some(n => n.nodeType === 3 && n.textContent.trim());
+  if (!own || el.disabled || el.getClientRects().length === 0) continue;
+  if (cs.visibility === 'hidden' || Number(cs.opacity) === 0) continue;
+  const fg0 = parse(cs.color); if (!fg0) continue;
+  const bg = background(el), fg = over(fg0, bg);
+  const [a, b] = [lum(fg), lum(bg)];
+  const ratio = (Math.max(a, b) + 0.05) / (Math.min(a, b) + 0.05);
+  const size = parseFloat(cs.fontSize), bold = Number(cs.fontWeight) >= 700;
+  const need = size >= 24 || (bold && size >= 18.66) ? 3 : 4.5;
+  if (ratio < need) low.push(`${{el.tagName.toLowerCase()}} "${{el.textContent.trim().slice(0, 40)}}" ${{ratio.toFixed(2)}}:1 (${{cs.color}} on rgb(${{bg.slice(0, 3).map(Math.round)}}))`);
+}}
+return low;"#
+    );
+    js(browser, &script)
+        .as_array()
+        .map(|a| a.iter().map(|v| v.as_str().unwrap_or("?").to_string()).collect())
+        .unwrap_or_default()
 }
 
 fn click(browser: &Session, id: &str) {
