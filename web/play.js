@@ -26,6 +26,7 @@ const END_REASONS = {
   log_error: 'the server could not record the game',
   aborted: 'the game stopped because of a server error',
   no_game: 'there is no game for this session',
+  partner_left: 'your partner left the game',
 };
 
 const $ = (id) => document.getElementById(id);
@@ -46,6 +47,7 @@ const game = {
   ctx: null,
   sentThisTick: false,
   sent: [], // the last actions sent, {seq, action}: for the end-to-end test and debugging
+  people: [], // [{player, connected}] for every index a person plays (welcome, then `partner`)
 };
 // Exposed for the end-to-end test and for debugging from the console; never read by the page itself.
 window.coach = { game, conn };
@@ -67,6 +69,9 @@ function onMessage(msg) {
     case 'resumed':
       if (game.started) hideOverlay();
       break;
+    case 'partner':
+      onPartner(msg);
+      break;
     case 'end':
       game.over = true;
       $('score').textContent = String(msg.score);
@@ -87,6 +92,8 @@ function onWelcome(msg) {
   game.player = msg.player;
   game.tick = msg.tick;
   game.state = msg.state;
+  game.people = msg.people || [];
+  showPartners();
   $('you').textContent = `P${msg.player + 1} (${COLOR_NAMES[msg.player % COLOR_NAMES.length]})`;
   $('you').style.color = PLAYER_COLORS[msg.player % PLAYER_COLORS.length];
   $('steps').textContent = String(msg.horizon - msg.tick);
@@ -97,6 +104,7 @@ function onWelcome(msg) {
   $('score').textContent = String(msg.score);
   // The server says whether the game runs; a `start` lost with a dropped socket is asked for again.
   game.started = false;
+  game.ready = false;
   if (msg.started) markStarted();
   else if (msg.roles?.title) showOverlay(`${msg.roles.title}. ${msg.roles.instruction || ''} Ready when you are.`, true);
   else showOverlay(`Kitchen: ${msg.layout.name.replaceAll('_', ' ')}. Ready when you are.`, true);
@@ -127,9 +135,10 @@ function markStarted() {
 function showRoles(roles) {
   if (roles === undefined || roles === null || game.player === null) return;
   const el = $('role');
-  const partners = roles.labels.filter((_, i) => i !== game.player).map(progress.roleName).join(', ');
+  const others = roles.labels.map((r, i) => [r, i]).filter(([, i]) => i !== game.player);
+  const partners = others.map(([r, i]) => `${isPerson(i) ? 'Partner' : 'Robot'}: ${progress.roleName(r)}`).join(' · ');
   // A study names jobs ([texts.roles]); a plain game names roles.
-  el.textContent = `${STUDY ? 'Your job' : 'Your role'}: ${progress.roleName(roles.labels[game.player])} · Robot: ${partners}`;
+  el.textContent = `${STUDY ? 'Your job' : 'Your role'}: ${progress.roleName(roles.labels[game.player])} · ${partners}`;
   if (roles.title) el.title = `${roles.title}. ${roles.instruction || ''}`;
   el.hidden = false;
   progress.announce(el.textContent);
@@ -137,11 +146,47 @@ function showRoles(roles) {
 
 function draw() {
   if (!game.grid || !game.ctx) return;
-  // Everyone but the human is a robot partner (docs/protocol.md: one human per game).
+  // Every other index is a robot, or a person partner (welcome's `people`).
   const players = game.state?.players || [];
   const robot = (i) => (players.length === 2 ? 'ROBOT' : `ROBOT ${i + 1}`);
-  const labels = players.map((_, i) => (i === game.player ? 'YOU' : robot(i)));
+  const other = (i) => (isPerson(i) ? (players.length === 2 ? 'PARTNER' : `PARTNER ${i + 1}`) : robot(i));
+  const labels = players.map((_, i) => (i === game.player ? 'YOU' : other(i)));
   drawKitchen(game.ctx, game.grid, game.state, { cell: game.cell, you: game.player, labels });
+}
+
+function isPerson(i) {
+  return game.people.some((p) => p.player === i);
+}
+
+// `partner`: {player, connected, grace_ms}: another person of this game dropped or came back.
+function onPartner(msg) {
+  const p = game.people.find((x) => x.player === msg.player);
+  if (p) p.connected = msg.connected;
+  else game.people.push({ player: msg.player, connected: msg.connected });
+  showPartners();
+  if (game.over) return;
+  if (!msg.connected) {
+    const s = Math.round(msg.grace_ms / 1000);
+    showOverlay(`Your partner (P${msg.player + 1}) lost their connection. Waiting up to ${s} s for them to come back…`, false);
+  } else if (game.started && game.people.every((x) => x.connected)) hideOverlay();
+  else if (!game.started && !game.ready) showOverlay('Your partner is here. Ready when you are.', true);
+}
+
+// One line naming the chef of each other person and whether they are connected.
+function showPartners() {
+  let el = $('partner');
+  const others = game.people.filter((p) => p.player !== game.player);
+  if (!el) {
+    if (others.length === 0) return;
+    el = document.createElement('p');
+    el.id = 'partner';
+    el.setAttribute('aria-live', 'polite');
+    $('role').after(el);
+  }
+  el.textContent = others
+    .map((p) => `Partner: P${p.player + 1} (${COLOR_NAMES[p.player % COLOR_NAMES.length]}), ${p.connected ? 'connected' : 'disconnected'}`)
+    .join(' · ');
+  el.hidden = others.length === 0;
 }
 
 function resize() {
@@ -183,7 +228,11 @@ function hideOverlay() {
 function start() {
   if (game.started || !conn.isOpen()) return;
   conn.sendStart();
-  markStarted();
+  // A game of several people ticks once everyone is ready; the first state marks it started.
+  if (game.people.length > 1) {
+    game.ready = true;
+    showOverlay('Waiting for your partner to be ready…', false);
+  } else markStarted();
 }
 
 let toastTimer = null;

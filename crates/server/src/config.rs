@@ -91,8 +91,10 @@ pub struct GameSection {
     pub horizon: u32,
     /// Tick period in milliseconds: one step per tick.
     pub tick_ms: u64,
-    /// Player index the human controls.
+    /// Player index the human controls (one person per game; `humans` names several).
     pub human: usize,
+    /// Player indices played by people, one session each (empty = just `human`).
+    pub humans: Vec<usize>,
     /// Agent names (as `bots::build` knows them) for the other player indices, in index order.
     pub robots: Vec<String>,
     /// Seed of the robots' random choices; `None` draws a fresh seed per game (always logged).
@@ -189,6 +191,7 @@ impl Default for GameSection {
             horizon: 400,
             tick_ms: 150,
             human: 0,
+            humans: Vec::new(),
             robots: vec!["expert".to_string()],
             seed: None,
             state_every: 1,

@@ -1,8 +1,11 @@
 //! One game: its own tokio task, ticking at a fixed period, authoritative over the state.
 //!
 //! The task owns the state, the robots and the log. Connections talk to it through a [`GameHandle`]:
-//! the player's latest key goes into a one-slot mailbox ([`Shared::input`], the newest key overwrites an
-//! unread one, so keys cannot pile up), control events (attach, detach, start) through a small channel.
+//! each person's latest key goes into their own one-slot mailbox ([`Shared::input`], the newest key
+//! overwrites an unread one, so keys cannot pile up), control events (attach, detach, start) through a
+//! small channel. A game may have several people ([`GameSpec::humans`]): it starts when all of them
+//! have sent `start`, pauses while any of them is away, and ends when one stays away past the grace
+//! (the end names who left; the others are told `partner_left`).
 //! Each tick takes whatever key is in the slot (none = stay), asks the robots for what they prepared
 //! off the tick path, steps the kitchen once, logs the step, sends the state, and asks the robots to
 //! think about the new state.
@@ -22,6 +25,7 @@ use kitchen::{Action, Kitchen, State, StepInfo};
 use rand::SeedableRng;
 use serde_json::json;
 use sessionlog::num::nums;
+use sessionlog::input::{KeyRecord, RttRecord};
 use sessionlog::{EndReason, Num};
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 use std::sync::{Arc, Mutex};
@@ -34,13 +38,18 @@ pub(crate) enum Control {
     /// A socket for this game's player is open; frames for it go to `tx`.
     Attach {
         conn: u64,
+        player: usize,
         token: String,
         tx: outbox::Sender,
     },
     /// That socket closed.
-    Detach { conn: u64, reason: String },
+    Detach {
+        conn: u64,
+        player: usize,
+        reason: String,
+    },
     /// The player sent `start`.
-    Start { conn: u64 },
+    Start { conn: u64, player: usize },
 }
 
 /// The player's key as it arrived, waiting for the next tick.
@@ -53,7 +62,21 @@ pub(crate) struct Key {
     pub conn: u64,
 }
 
-/// What connections write and the game task reads, without a channel.
+impl Key {
+    /// The key as the step record keeps it.
+    fn record(&self, player: Option<usize>, superseded: u32) -> KeyRecord {
+        KeyRecord {
+            player,
+            seq: self.seq,
+            client_time: self.client_time,
+            recv_ms: round3(self.recv_ms),
+            conn: self.conn,
+            superseded,
+        }
+    }
+}
+
+/// What one person's connections write and the game task reads, without a channel.
 #[derive(Default)]
 pub(crate) struct Shared {
     /// The latest key not yet applied.
@@ -85,14 +108,14 @@ impl Shared {
 /// Where a game is in its life.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Status {
-    /// Waiting for the player's `start`.
+    /// Waiting for every person's `start`.
     Waiting,
     /// Ticking.
     Running {
         /// Steps taken.
         step: u32,
     },
-    /// Paused because the player's connection dropped.
+    /// Paused because a person's connection dropped.
     Paused {
         /// Steps taken.
         step: u32,
@@ -110,9 +133,30 @@ pub struct Ending {
     pub steps: u32,
     /// Team score.
     pub score: f64,
+    /// Player indices whose person stayed away past the grace (empty unless someone left).
+    pub left: Vec<usize>,
 }
 
 impl Ending {
+    /// An ending without anyone having left.
+    pub fn new(reason: EndReason, steps: u32, score: f64) -> Ending {
+        Ending {
+            reason,
+            steps,
+            score,
+            left: Vec::new(),
+        }
+    }
+
+    /// The ending as the person at `player` sees it: `partner_left` when someone else left.
+    pub fn for_player(&self, player: usize) -> Ending {
+        let mut e = self.clone();
+        if !e.left.is_empty() && !e.left.contains(&player) {
+            e.reason = EndReason::PartnerLeft;
+        }
+        e
+    }
+
     /// The `end` message.
     pub fn to_frame(&self) -> String {
         ServerMsg::End(EndMsg {
@@ -120,6 +164,7 @@ impl Ending {
             reason: self.reason,
             score: Num(self.score),
             steps: self.steps,
+            left: self.left.clone(),
         })
         .to_frame()
     }
@@ -142,7 +187,8 @@ pub struct GameHandle {
     /// Server-generated id; also the log's file name.
     pub id: String,
     pub(crate) ctrl: mpsc::Sender<Control>,
-    pub(crate) shared: Arc<Shared>,
+    /// Each player index's mailbox (only people's are used).
+    shared: Arc<[Shared]>,
     status: watch::Receiver<Status>,
     live: watch::Receiver<LiveState>,
 }
@@ -151,6 +197,11 @@ impl GameHandle {
     /// The game's latest state (the start state before the first tick).
     pub fn live(&self) -> LiveState {
         self.live.borrow().clone()
+    }
+
+    /// The mailbox of the person at `player` (`None` past the last index).
+    pub(crate) fn input(&self, player: usize) -> Option<&Shared> {
+        self.shared.get(player)
     }
 
     /// The game's current status.
@@ -167,11 +218,7 @@ impl GameHandle {
             }
             if rx.changed().await.is_err() {
                 // The task is gone without an end status (it panicked).
-                return Ending {
-                    reason: EndReason::Aborted,
-                    steps: 0,
-                    score: 0.0,
-                };
+                return Ending::new(EndReason::Aborted, 0, 0.0);
             }
         }
     }
@@ -229,8 +276,9 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
         score: 0.0,
         state: state.clone(),
     });
-    let shared = Arc::new(Shared::default());
     let n = kitchen.num_players();
+    let shared: Arc<[Shared]> = (0..n).map(|_| Shared::default()).collect();
+    let seats = spec.humans.iter().map(|&p| Seat::new(p)).collect();
     let game = Game {
         id: id.clone(),
         layout: protocol::LayoutMsg::of(kitchen.layout()),
@@ -241,8 +289,8 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
         log,
         robots,
         shared: Arc::clone(&shared),
-        conn: None,
-        grace_deadline: None,
+        seats,
+        left: Vec::new(),
         start_deadline: Some(Instant::now() + spec.start_timeout),
         started: false,
         score: 0.0,
@@ -282,6 +330,32 @@ struct Counters {
     paused_at: Option<Instant>,
 }
 
+/// One person's place in the game.
+struct Seat {
+    /// Their player index.
+    player: usize,
+    /// Their open socket, if any.
+    conn: Option<(u64, outbox::Sender)>,
+    /// When the game ends unless they are back (set while they are away).
+    grace_deadline: Option<Instant>,
+    /// When they went away.
+    away_at: Option<Instant>,
+    /// They sent `start`.
+    ready: bool,
+}
+
+impl Seat {
+    fn new(player: usize) -> Seat {
+        Seat {
+            player,
+            conn: None,
+            grace_deadline: None,
+            away_at: None,
+            ready: false,
+        }
+    }
+}
+
 struct Game {
     id: String,
     spec: GameSpec,
@@ -292,9 +366,11 @@ struct Game {
     joint: Vec<Action>,
     log: GameLog,
     robots: Robots,
-    shared: Arc<Shared>,
-    conn: Option<(u64, outbox::Sender)>,
-    grace_deadline: Option<Instant>,
+    shared: Arc<[Shared]>,
+    /// The people, in player order.
+    seats: Vec<Seat>,
+    /// Who stayed away past the grace (set when that ends the game).
+    left: Vec<usize>,
     /// When the game gives up waiting for `start`; cleared once it starts.
     start_deadline: Option<Instant>,
     started: bool,
@@ -318,8 +394,9 @@ impl Game {
                     None => std::future::pending().await,
                 }
             };
-            let grace = async {
-                match self.grace_deadline {
+            let grace_at = self.seats.iter().filter_map(|s| s.grace_deadline).min();
+            let grace = async move {
+                match grace_at {
                     Some(d) => tokio::time::sleep_until(d).await,
                     None => std::future::pending().await,
                 }
@@ -346,7 +423,16 @@ impl Game {
                         break EndReason::Horizon;
                     }
                 }
-                _ = grace => break EndReason::DisconnectTimeout,
+                _ = grace => {
+                    let now = Instant::now();
+                    self.left = self
+                        .seats
+                        .iter()
+                        .filter(|s| s.grace_deadline.is_some_and(|d| d <= now))
+                        .map(|s| s.player)
+                        .collect();
+                    break EndReason::DisconnectTimeout;
+                }
                 _ = start => break EndReason::StartTimeout,
             }
         };
@@ -370,91 +456,197 @@ impl Game {
         }
     }
 
-    /// Queues `out` for the player's connection, if one is open (a full queue drops a stale state).
-    fn send(&mut self, out: Outgoing) {
-        let Some((_, tx)) = &self.conn else { return };
-        let dropped = tx.push(out);
-        if dropped > 0 {
-            // The client reads too slowly; a newer state superseded the dropped one.
-            self.counters.frames_dropped += dropped;
-            self.metrics
-                .frames_dropped
-                .fetch_add(u64::from(dropped), Relaxed);
+    /// Queues `frame` for every open connection, or for every one but `except`'s.
+    fn send_all(&mut self, frame: impl Fn() -> Outgoing, except: Option<usize>) {
+        for seat in self.seats.iter().filter(|s| Some(s.player) != except) {
+            if let Some((_, tx)) = &seat.conn {
+                push(&mut self.counters, &self.metrics, tx, frame());
+            }
         }
+    }
+
+    /// Tells the other people of a game of several that `player` dropped or came back.
+    fn tell_partners(&mut self, player: usize, connected: bool) {
+        if self.seats.len() < 2 {
+            return;
+        }
+        let grace_ms = if connected {
+            0
+        } else {
+            self.spec.grace.as_millis() as u64
+        };
+        let frame = ServerMsg::Partner(protocol::PartnerMsg {
+            v: V,
+            player,
+            connected,
+            grace_ms,
+        })
+        .to_frame();
+        self.send_all(|| Outgoing::Control(frame.clone()), Some(player));
+    }
+
+    fn seat(&mut self, player: usize) -> Option<&mut Seat> {
+        self.seats.iter_mut().find(|s| s.player == player)
+    }
+
+    /// The seat of `player` if `conn` is its open socket.
+    fn seat_on(&mut self, player: usize, conn: u64) -> Option<&mut Seat> {
+        self.seat(player)
+            .filter(|s| s.conn.as_ref().map(|c| c.0) == Some(conn))
+    }
+
+    fn all_connected(&self) -> bool {
+        self.seats.iter().all(|s| s.conn.is_some())
     }
 
     fn control(&mut self, cmd: Control, ticks: &mut Option<Interval>) {
         match cmd {
-            Control::Attach { conn, token, tx } => {
-                if let Some((old, old_tx)) = self.conn.take() {
-                    old_tx.push(Outgoing::Close(4002, "replaced by a newer connection"));
-                    self.note("replaced", None, json!({"old_conn": old, "conn": conn}));
-                }
-                tx.push(Outgoing::Control(self.welcome(&token).to_frame()));
-                self.conn = Some((conn, tx));
-                self.grace_deadline = None;
-                if let Some(at) = self.counters.paused_at.take() {
-                    let ms = at.elapsed().as_secs_f64() * 1000.0;
-                    self.counters.paused_ms += ms;
-                    self.note(
-                        "reconnect",
-                        None,
-                        json!({"conn": conn, "paused_ms": ms, "wall_ms": now_ms()}),
-                    );
-                    if self.started {
-                        self.note("resume", None, json!({"wall_ms": now_ms()}));
-                        let resumed = ServerMsg::Resumed(ResumedMsg {
-                            v: V,
-                            reason: ResumeReason::Reconnected,
-                        });
-                        self.send(Outgoing::Control(resumed.to_frame()));
-                        *ticks = Some(self.new_ticks());
-                        self.set_status();
-                    }
-                } else {
-                    self.note("connect", None, json!({"conn": conn, "wall_ms": now_ms()}));
-                }
-            }
-            Control::Detach { conn, reason } => {
-                if self.conn.as_ref().map(|c| c.0) != Some(conn) {
-                    return; // an old, already replaced socket
-                }
-                self.conn = None;
-                self.counters.disconnects += 1;
-                self.counters.paused_at = Some(Instant::now());
-                self.grace_deadline = Some(Instant::now() + self.spec.grace);
-                let grace_ms = self.spec.grace.as_millis() as u64;
-                self.note(
-                    "disconnect",
-                    Some(reason),
-                    json!({"conn": conn, "grace_ms": grace_ms, "wall_ms": now_ms()}),
-                );
-                if self.started {
-                    *ticks = None;
-                    self.note(
-                        "pause",
-                        Some("player disconnected".into()),
-                        json!({"wall_ms": now_ms()}),
-                    );
-                    self.set_status();
-                }
-            }
-            Control::Start { conn } => {
-                if self.started || self.conn.as_ref().map(|c| c.0) != Some(conn) {
-                    return;
-                }
-                self.started = true;
-                self.start_deadline = None;
-                self.note("start", None, json!({"conn": conn, "wall_ms": now_ms()}));
-                *ticks = Some(self.new_ticks());
-                self.set_status();
-            }
+            Control::Attach {
+                conn,
+                player,
+                token,
+                tx,
+            } => self.attach(conn, player, &token, tx, ticks),
+            Control::Detach {
+                conn,
+                player,
+                reason,
+            } => self.detach(conn, player, reason, ticks),
+            Control::Start { conn, player } => self.start(conn, player, ticks),
         }
+    }
+
+    fn attach(
+        &mut self,
+        conn: u64,
+        player: usize,
+        token: &str,
+        tx: outbox::Sender,
+        ticks: &mut Option<Interval>,
+    ) {
+        let Some(seat) = self.seat(player) else {
+            tx.push(Outgoing::Close(4001, "not a person's seat in this game"));
+            return;
+        };
+        let old = seat.conn.replace((conn, tx));
+        let away = seat.away_at.take();
+        seat.grace_deadline = None;
+        if let Some((old, old_tx)) = old {
+            old_tx.push(Outgoing::Close(4002, "replaced by a newer connection"));
+            self.note(
+                "replaced",
+                None,
+                json!({"old_conn": old, "conn": conn, "player": player}),
+            );
+        }
+        let welcome = self.welcome(token, player).to_frame();
+        if let Some((_, tx)) = self.seat(player).and_then(|s| s.conn.as_ref()) {
+            tx.push(Outgoing::Control(welcome));
+        }
+        let Some(at) = away else {
+            self.note(
+                "connect",
+                None,
+                json!({"conn": conn, "player": player, "wall_ms": now_ms()}),
+            );
+            self.tell_partners(player, true);
+            return;
+        };
+        let ms = at.elapsed().as_secs_f64() * 1000.0;
+        self.note(
+            "reconnect",
+            None,
+            json!({"conn": conn, "player": player, "paused_ms": ms, "wall_ms": now_ms()}),
+        );
+        self.tell_partners(player, true);
+        if !self.all_connected() {
+            return;
+        }
+        if let Some(at) = self.counters.paused_at.take() {
+            self.counters.paused_ms += at.elapsed().as_secs_f64() * 1000.0;
+        }
+        if self.started {
+            self.note("resume", None, json!({"wall_ms": now_ms()}));
+            let resumed = ServerMsg::Resumed(ResumedMsg {
+                v: V,
+                reason: ResumeReason::Reconnected,
+            })
+            .to_frame();
+            self.send_all(|| Outgoing::Control(resumed.clone()), None);
+            *ticks = Some(self.new_ticks());
+            self.set_status();
+        }
+    }
+
+    fn detach(&mut self, conn: u64, player: usize, reason: String, ticks: &mut Option<Interval>) {
+        let grace = self.spec.grace;
+        let Some(seat) = self.seat_on(player, conn) else {
+            return; // an old, already replaced socket
+        };
+        seat.conn = None;
+        seat.away_at = Some(Instant::now());
+        seat.grace_deadline = Some(Instant::now() + grace);
+        self.counters.disconnects += 1;
+        self.counters.paused_at.get_or_insert_with(Instant::now);
+        let grace_ms = grace.as_millis() as u64;
+        self.note(
+            "disconnect",
+            Some(reason),
+            json!({"conn": conn, "player": player, "grace_ms": grace_ms, "wall_ms": now_ms()}),
+        );
+        self.tell_partners(player, false);
+        if self.started && ticks.is_some() {
+            *ticks = None;
+            self.note(
+                "pause",
+                Some("player disconnected".into()),
+                json!({"player": player, "wall_ms": now_ms()}),
+            );
+            self.set_status();
+        }
+    }
+
+    fn start(&mut self, conn: u64, player: usize, ticks: &mut Option<Interval>) {
+        if self.started {
+            return;
+        }
+        let several = self.seats.len() > 1;
+        let Some(seat) = self.seat_on(player, conn).filter(|s| !s.ready) else {
+            return;
+        };
+        seat.ready = true;
+        if several {
+            self.note(
+                "ready",
+                None,
+                json!({"conn": conn, "player": player, "wall_ms": now_ms()}),
+            );
+        }
+        if !self.seats.iter().all(|s| s.ready) {
+            return;
+        }
+        self.started = true;
+        self.start_deadline = None;
+        self.note(
+            "start",
+            None,
+            json!({"conn": conn, "player": player, "wall_ms": now_ms()}),
+        );
+        if self.all_connected() {
+            *ticks = Some(self.new_ticks());
+        } else {
+            self.note(
+                "pause",
+                Some("player disconnected".into()),
+                json!({"wall_ms": now_ms()}),
+            );
+        }
+        self.set_status();
     }
 
     fn set_status(&self) {
         let step = self.steps();
-        let s = match (self.started, self.conn.is_some()) {
+        let s = match (self.started, self.all_connected()) {
             (false, _) => Status::Waiting,
             (true, true) => Status::Running { step },
             (true, false) => Status::Paused { step },
@@ -462,12 +654,12 @@ impl Game {
         self.status.send_replace(s);
     }
 
-    fn welcome(&self, token: &str) -> ServerMsg {
+    fn welcome(&self, token: &str, player: usize) -> ServerMsg {
         ServerMsg::Welcome(protocol::Welcome {
             v: V,
             token: token.to_string(),
             game_id: self.id.clone(),
-            player: self.spec.human,
+            player,
             layout: self.layout.clone(),
             horizon: self.spec.horizon,
             tick_ms: Num(self.spec.tick.as_secs_f64() * 1000.0),
@@ -476,6 +668,14 @@ impl Game {
             score: Num(self.score),
             started: self.started,
             roles: self.spec.roles.clone(),
+            people: self
+                .seats
+                .iter()
+                .map(|s| protocol::Person {
+                    player: s.player,
+                    connected: s.conn.is_some(),
+                })
+                .collect(),
         })
     }
 
@@ -486,18 +686,26 @@ impl Game {
         let late = fired.saturating_duration_since(scheduled);
         self.metrics.tick_lateness.record(late);
 
-        let key = self
-            .shared
-            .input
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .take();
-        let superseded = self.shared.superseded.swap(0, Relaxed);
-        let rtts =
-            std::mem::take(&mut *self.shared.rtt_ms.lock().unwrap_or_else(|p| p.into_inner()));
-
         self.joint.fill(Action::Stay);
-        self.joint[self.spec.human] = key.as_ref().map_or(Action::Stay, |k| k.action);
+        let several = self.seats.len() > 1;
+        let mut keys = Vec::new();
+        let mut rtts = Vec::new();
+        for seat in &self.seats {
+            let (p, shared) = (seat.player, &self.shared[seat.player]);
+            let key = shared.input.lock().unwrap_or_else(|e| e.into_inner()).take();
+            let superseded = shared.superseded.swap(0, Relaxed);
+            let ms = std::mem::take(&mut *shared.rtt_ms.lock().unwrap_or_else(|e| e.into_inner()));
+            if let Some(k) = key {
+                self.joint[p] = k.action;
+                keys.push((p, k.record(several.then_some(p), superseded)));
+            }
+            if !ms.is_empty() {
+                rtts.push(RttRecord {
+                    player: p,
+                    ms: ms.into_iter().map(round3).collect(),
+                });
+            }
+        }
         let (thought, robot_miss) = match self.robots.take(self.state.timestep) {
             Ok((actions, thought)) => {
                 for (i, a) in self.spec.robot_indices().zip(actions) {
@@ -526,7 +734,8 @@ impl Game {
             live.state.clone_from(&self.state);
         });
         let state_json = self.kitchen.state_to_json(&self.state);
-        let msg = StateMsg {
+        let mut frame = String::new();
+        let mut msg = StateMsg {
             v: V,
             tick: self.state.timestep,
             server_time: Num(wall),
@@ -535,20 +744,32 @@ impl Game {
             steps_left: self.spec.horizon.saturating_sub(self.state.timestep),
             sparse: nums(&self.info.sparse[..n]),
             events: StateMsg::events_of(&self.info.events[..n]),
-            ack_seq: key.as_ref().map(|k| k.seq),
+            ack_seq: None,
         };
-        self.send(Outgoing::State(protocol::state_frame(&msg)));
+        // Each person's frame acknowledges their own key.
+        for seat in &self.seats {
+            let Some((_, tx)) = &seat.conn else {
+                continue;
+            };
+            let ack = keys.iter().find(|k| k.0 == seat.player).map(|k| k.1.seq);
+            if ack != msg.ack_seq || frame.is_empty() {
+                msg.ack_seq = ack;
+                frame = protocol::state_frame(&msg);
+            }
+            push(&mut self.counters, &self.metrics, tx, Outgoing::State(frame.clone()));
+        }
         let state_json = msg.state;
 
         let mut extra = serde_json::Map::new();
         extra.insert("wall_ms".into(), json!(round3(wall)));
         extra.insert("late_ms".into(), json!(round3(late.as_secs_f64() * 1000.0)));
-        if let Some(k) = &key {
-            extra.insert(
-                "key".into(),
-                json!({"seq": k.seq, "client_time": k.client_time, "recv_ms": round3(k.recv_ms),
-                       "conn": k.conn, "superseded": superseded}),
-            );
+        if several {
+            if !keys.is_empty() {
+                let keys: Vec<_> = keys.into_iter().map(|k| k.1).collect();
+                extra.insert("keys".into(), json!(keys));
+            }
+        } else if let Some((_, k)) = keys.pop() {
+            extra.insert("key".into(), json!(k));
         }
         if let Some(thought) = thought {
             extra.insert(
@@ -571,11 +792,12 @@ impl Game {
             };
             extra.insert("robot".into(), json!(why));
         }
-        if !rtts.is_empty() {
-            extra.insert(
-                "rtt_ms".into(),
-                json!(rtts.iter().map(|x| round3(*x)).collect::<Vec<_>>()),
-            );
+        if several {
+            if !rtts.is_empty() {
+                extra.insert("rtts".into(), json!(rtts));
+            }
+        } else if let Some(r) = rtts.pop() {
+            extra.insert("rtt_ms".into(), json!(r.ms));
         }
         self.log.step(&self.joint, &self.info, state_json, extra)?;
         self.set_status();
@@ -586,7 +808,7 @@ impl Game {
         if let Some(at) = self.counters.paused_at.take() {
             self.counters.paused_ms += at.elapsed().as_secs_f64() * 1000.0;
         }
-        let extra = json!({
+        let mut extra = json!({
             "game_id": self.id,
             "wall_ms": now_ms(),
             "robot_late": self.counters.robot_late,
@@ -594,21 +816,39 @@ impl Game {
             "disconnects": self.counters.disconnects,
             "paused_ms": round3(self.counters.paused_ms),
         });
+        if !self.left.is_empty() {
+            extra["left"] = json!(self.left);
+        }
         let ending = Ending {
             reason,
             steps: self.steps(),
             score: self.score,
+            left: std::mem::take(&mut self.left),
         };
         if let Err(e) = self.log.end(reason, extra) {
             tracing::error!(game = %self.id, "writing the end record failed: {e}");
         }
         self.status.send_replace(Status::Ended(ending.clone()));
         self.metrics.games_ended.fetch_add(1, Relaxed);
-        if let Some((_, tx)) = self.conn.take() {
-            // Control frames are never dropped: the client gets the end, then the close.
-            tx.push(Outgoing::Control(ending.to_frame()));
-            tx.push(Outgoing::Close(1000, "game over"));
+        for seat in &mut self.seats {
+            if let Some((_, tx)) = seat.conn.take() {
+                // Control frames are never dropped: the client gets the end, then the close.
+                tx.push(Outgoing::Control(ending.for_player(seat.player).to_frame()));
+                tx.push(Outgoing::Close(1000, "game over"));
+            }
         }
+    }
+}
+
+/// Queues `out` for `tx` (a full queue drops a stale state), counting what it dropped.
+fn push(counters: &mut Counters, metrics: &Metrics, tx: &outbox::Sender, out: Outgoing) {
+    let dropped = tx.push(out);
+    if dropped > 0 {
+        // The client reads too slowly; a newer state superseded the dropped one.
+        counters.frames_dropped += dropped;
+        metrics
+            .frames_dropped
+            .fetch_add(u64::from(dropped), Relaxed);
     }
 }
 

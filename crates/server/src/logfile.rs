@@ -56,7 +56,8 @@ impl GameLog {
                 "tick_ms",
                 kitchen::number_to_json(spec.tick.as_secs_f64() * 1000.0),
             ),
-            ("human", json!(spec.human)),
+            ("human", json!(spec.humans.first().copied().unwrap_or(0))),
+            ("humans", json!(spec.humans)),
             ("reconnect_grace_ms", json!(spec.grace.as_millis() as u64)),
             ("created_ms", json!(crate::protocol::now_ms())),
         ] {

@@ -201,12 +201,14 @@ pub enum ServerMsg {
     Pong(PongMsg),
     /// After a reconnect's `welcome`: the game ticks again.
     Resumed(ResumedMsg),
+    /// In a game of several people: another person's connection dropped or came back.
+    Partner(PartnerMsg),
 }
 
 impl ServerMsg {
     /// The `type` of every server message, in declaration order.
-    pub const TYPES: [&'static str; 7] = [
-        "welcome", "state", "end", "error", "ping", "pong", "resumed",
+    pub const TYPES: [&'static str; 8] = [
+        "welcome", "state", "end", "error", "ping", "pong", "resumed", "partner",
     ];
 
     /// The JSON text frame.
@@ -307,6 +309,33 @@ pub struct Welcome {
     /// The round's roles, or `null`.
     #[serde(default)]
     pub roles: Option<Roles>,
+    /// Every player index a person plays (this connection's included), with its connection state.
+    #[serde(default)]
+    pub people: Vec<Person>,
+}
+
+/// A player index played by a person, and whether their connection is open now.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Person {
+    /// The player index.
+    pub player: usize,
+    /// Whether that person's socket is open.
+    pub connected: bool,
+}
+
+/// `partner`: another person of the game dropped or came back.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PartnerMsg {
+    /// [`VERSION`].
+    pub v: V,
+    /// The partner's player index.
+    pub player: usize,
+    /// Whether their socket is open now.
+    pub connected: bool,
+    /// When they are away, milliseconds until the game ends without them (0 when connected).
+    pub grace_ms: u64,
 }
 
 /// `state`: the state after one tick.
@@ -356,6 +385,9 @@ pub struct EndMsg {
     pub score: Num,
     /// Steps played.
     pub steps: u32,
+    /// The player indices whose person stayed away past the grace (empty unless someone left).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub left: Vec<usize>,
 }
 
 /// `error`: a stable code and what exactly was wrong.

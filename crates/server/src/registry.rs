@@ -25,6 +25,8 @@ pub struct Session {
     pub created_ms: f64,
     /// The game being played, or the last one played.
     pub game: Option<GameHandle>,
+    /// The player index this session plays in `game`.
+    pub player: usize,
     /// Ids of every game this session has played, oldest first.
     pub history: Vec<String>,
     /// Made by the server for a study participant: outside the pool anonymous sessions share.
@@ -84,6 +86,14 @@ pub struct Registry {
     open_games_cap: std::sync::atomic::AtomicUsize,
     open_games: Arc<std::sync::atomic::AtomicUsize>,
     session_ttl: std::sync::atomic::AtomicU64,
+    /// A plain game of several people that has free seats: the next session to connect takes one.
+    table: Mutex<Option<Table>>,
+}
+
+/// A game of several people still waiting for some of them: its handle and the free player indices.
+struct Table {
+    game: GameHandle,
+    free: std::collections::VecDeque<usize>,
 }
 
 /// How long a session whose game is over is kept after its last activity (its player may still
@@ -100,6 +110,7 @@ impl Registry {
             open_games_cap: std::sync::atomic::AtomicUsize::new(max_games),
             open_games: Arc::new(std::sync::atomic::AtomicUsize::new(0)),
             session_ttl: std::sync::atomic::AtomicU64::new(60_000),
+            table: Mutex::new(None),
         }
     }
 
@@ -172,6 +183,7 @@ impl Registry {
             participant,
             created_ms: crate::protocol::now_ms(),
             game: None,
+            player: 0,
             history: Vec::new(),
             reserved,
             last_active: Instant::now(),
@@ -187,11 +199,82 @@ impl Registry {
         Some(s.clone())
     }
 
-    /// Starts `spec` as the session's current game (the study layer's entry point).
+    /// Starts `spec` as the session's current game, playing its first person's index (the study
+    /// layer's entry point).
     pub async fn assign(&self, token: &str, spec: GameSpec) -> Result<GameHandle, RegistryError> {
         let slot = self.slot(token)?;
         let mut session = slot.lock().await;
         self.assign_locked(&mut session, spec).await
+    }
+
+    /// Starts `spec` as the current game of several sessions: `tokens[i]` plays `spec.humans[i]`.
+    pub async fn assign_group(
+        &self,
+        tokens: &[String],
+        spec: GameSpec,
+    ) -> Result<GameHandle, RegistryError> {
+        if tokens.len() != spec.humans.len() {
+            return Err(RegistryError::Spawn(SpawnError::Spec(
+                crate::spec::SpecError::Human(format!(
+                    "{} sessions for a game of {} people",
+                    tokens.len(),
+                    spec.humans.len()
+                )),
+            )));
+        }
+        let slots = tokens
+            .iter()
+            .map(|t| self.slot(t))
+            .collect::<Result<Vec<_>, _>>()?;
+        let seats = spec.humans.clone();
+        let mut first = slots[0].lock().await;
+        let handle = self.assign_locked(&mut first, spec).await?;
+        drop(first);
+        for (slot, &player) in slots.iter().zip(&seats).skip(1) {
+            let mut s = slot.lock().await;
+            Self::seat(&mut s, &handle, player);
+        }
+        Ok(handle)
+    }
+
+    /// Puts a session at `player` of `game`.
+    fn seat(session: &mut Session, game: &GameHandle, player: usize) {
+        session.history.push(game.id.clone());
+        session.game = Some(game.clone());
+        session.player = player;
+        session.last_active = Instant::now();
+    }
+
+    /// Seats the session at a free place of the open plain game of several people, if there is one
+    /// still waiting to start; otherwise starts `spec` and opens its other places.
+    async fn join_table(
+        &self,
+        session: &mut Session,
+        spec: GameSpec,
+    ) -> Result<GameHandle, RegistryError> {
+        {
+            let mut table = self.table.lock().unwrap_or_else(|p| p.into_inner());
+            if let Some(t) = table.as_mut() {
+                if t.game.status() == Status::Waiting {
+                    if let Some(player) = t.free.pop_front() {
+                        let game = t.game.clone();
+                        if t.free.is_empty() {
+                            *table = None;
+                        }
+                        Self::seat(session, &game, player);
+                        return Ok(game);
+                    }
+                }
+                *table = None;
+            }
+        }
+        let free = spec.humans[1..].iter().copied().collect();
+        let game = self.assign_locked(session, spec).await?;
+        *self.table.lock().unwrap_or_else(|p| p.into_inner()) = Some(Table {
+            game: game.clone(),
+            free,
+        });
+        Ok(game)
     }
 
     async fn assign_locked(
@@ -205,6 +288,7 @@ impl Registry {
         if !session.reserved && self.open_games() >= self.open_games_cap.load(Relaxed) {
             return Err(RegistryError::Full(self.active_games()));
         }
+        let player = spec.humans.first().copied().unwrap_or(0);
         let handle = spawn_game(spec, &self.env).await?;
         if !session.reserved {
             self.open_games.fetch_add(1, Relaxed);
@@ -214,31 +298,33 @@ impl Registry {
                 count.fetch_sub(1, Relaxed);
             });
         }
-        session.history.push(handle.id.clone());
-        session.game = Some(handle.clone());
-        session.last_active = Instant::now();
+        Self::seat(session, &handle, player);
         Ok(handle)
     }
 
-    /// The game a connecting session should join: its running game, else the next one from `source`.
-    /// `Ok(Err(ending))` when the session has nothing more to play (with its last game's ending, if any).
+    /// The game a connecting session should join and the player index it plays there: its running
+    /// game, else the next one from `source` (a spec of several people seats sessions in turn at one
+    /// game). `Ok(Err(ending))` when the session has nothing more to play (with its last game's
+    /// ending as that session's person sees it, if any).
     pub async fn game_for(
         &self,
         token: &str,
         source: &dyn GameSource,
-    ) -> Result<Result<GameHandle, Option<Ending>>, RegistryError> {
+    ) -> Result<Result<(GameHandle, usize), Option<Ending>>, RegistryError> {
         let slot = self.slot(token)?;
         let mut session = slot.lock().await;
         session.last_active = Instant::now();
         let last = match session.game.as_ref().map(|g| (g, g.status())) {
-            Some((_, Status::Ended(e))) => Some(e),
-            Some((g, _)) => return Ok(Ok(g.clone())),
+            Some((_, Status::Ended(e))) => Some(e.for_player(session.player)),
+            Some((g, _)) => return Ok(Ok((g.clone(), session.player))),
             None => None,
         };
-        match source.next_game(&session) {
-            Some(spec) => self.assign_locked(&mut session, spec).await.map(Ok),
-            None => Ok(Err(last)),
-        }
+        let game = match source.next_game(&session) {
+            Some(spec) if spec.humans.len() > 1 => self.join_table(&mut session, spec).await?,
+            Some(spec) => self.assign_locked(&mut session, spec).await?,
+            None => return Ok(Err(last)),
+        };
+        Ok(Ok((game, session.player)))
     }
 
     /// Every game that has not ended.

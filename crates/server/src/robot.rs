@@ -73,6 +73,12 @@ impl Robots {
         let Some(mut crew) = self.idle.take() else {
             return;
         };
+        if crew.agents.is_empty() {
+            // Only people play: nothing to think about, no job.
+            self.idle = Some(crew);
+            self.ready = Some((state.timestep, Vec::new(), Thought::default()));
+            return;
+        }
         let kitchen = Arc::clone(&self.kitchen);
         let state = state.clone();
         let (tx, rx) = oneshot::channel();

@@ -25,8 +25,8 @@ pub struct GameSpec {
     pub horizon: u32,
     /// Tick period (one step per tick).
     pub tick: Duration,
-    /// Player index the human controls.
-    pub human: usize,
+    /// Player indices people control, ascending, at least one; each person has their own session.
+    pub humans: Vec<usize>,
     /// Agent names for the other indices, in index order (`bots::build` names).
     pub robots: Vec<String>,
     /// Seed of the robots' random choices; `None` draws one at spawn (the log records it).
@@ -94,37 +94,55 @@ impl GameSpec {
         self.build_robots().map(|_| ())
     }
 
-    /// Checks that the human index and the robot count fit the layout.
+    /// Checks that the human indices and the robot count fit the layout.
     pub fn check_players(&self) -> Result<(), SpecError> {
         let n = self.kitchen.num_players();
-        if self.human >= n {
+        let name = &self.kitchen.layout().name;
+        if self.humans.is_empty() {
+            return Err(SpecError::Human("no player index is a person".into()));
+        }
+        if let Some(h) = self.humans.iter().find(|&&h| h >= n) {
             return Err(SpecError::Human(format!(
-                "human index {} but layout {:?} has {n} players",
-                self.human,
-                self.kitchen.layout().name
+                "human index {h} but layout {name:?} has {n} players"
             )));
         }
-        if self.robots.len() + 1 != n {
+        if self.humans.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(SpecError::Human(format!(
+                "human indices {:?} must be ascending without repeats",
+                self.humans
+            )));
+        }
+        if self.robots.len() + self.humans.len() != n {
             return Err(SpecError::Players(format!(
-                "{} robot(s) given but layout {:?} has {n} players (one is the human)",
+                "{} robot(s) given but layout {name:?} has {n} players ({} of them people)",
                 self.robots.len(),
-                self.kitchen.layout().name
+                self.humans.len()
             )));
         }
         Ok(())
     }
 
+    /// Whether player index `i` is a person.
+    pub fn is_human(&self, i: usize) -> bool {
+        self.humans.contains(&i)
+    }
+
+    /// The number of players.
+    pub fn players(&self) -> usize {
+        self.robots.len() + self.humans.len()
+    }
+
     /// Player indices of the robots, in order.
     pub fn robot_indices(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..self.robots.len() + 1).filter(move |&i| i != self.human)
+        (0..self.players()).filter(move |&i| !self.is_human(i))
     }
 
     /// Who plays each index, for the log header: `"human"` or the robot's agent name.
     pub fn agent_names(&self) -> Vec<String> {
-        let mut names = Vec::with_capacity(self.robots.len() + 1);
+        let mut names = Vec::with_capacity(self.players());
         let mut robots = self.robots.iter();
-        for i in 0..self.robots.len() + 1 {
-            if i == self.human {
+        for i in 0..self.players() {
+            if self.is_human(i) {
                 names.push("human".to_string());
             } else if let Some(r) = robots.next() {
                 names.push(r.clone());
@@ -182,7 +200,11 @@ impl GameSpec {
             kitchen: Arc::new(kitchen),
             horizon: g.horizon,
             tick: config.tick(),
-            human: g.human,
+            humans: if g.humans.is_empty() {
+                vec![g.human]
+            } else {
+                g.humans.clone()
+            },
             robots: g.robots.clone(),
             seed: g.seed,
             state_every: g.state_every,
@@ -191,8 +213,15 @@ impl GameSpec {
             roles: None,
             meta: Meta::new(),
         };
+        if !g.humans.is_empty() && g.human != 0 {
+            return Err(ConfigError::invalid(
+                "game.humans",
+                "give either `human` (one person) or `humans` (a list), not both",
+            ));
+        }
         spec.validate().map_err(|e| {
             let field = match e {
+                SpecError::Human(_) if !g.humans.is_empty() => "game.humans",
                 SpecError::Human(_) => "game.human",
                 SpecError::Players(_) | SpecError::Robot { .. } => "game.robots",
             };

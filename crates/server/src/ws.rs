@@ -72,15 +72,11 @@ async fn send_text(socket: &mut WebSocket, text: String) -> bool {
 
 async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
     app.metrics.connections.fetch_add(1, Relaxed);
-    let game = match app.registry.game_for(&token, app.source.as_ref()).await {
-        Ok(Ok(game)) => game,
+    let (game, player) = match app.registry.game_for(&token, app.source.as_ref()).await {
+        Ok(Ok(found)) => found,
         Ok(Err(last)) => {
             // Nothing (more) to play: say how the last game ended.
-            let ending = last.unwrap_or(Ending {
-                reason: EndReason::NoGame,
-                steps: 0,
-                score: 0.0,
-            });
+            let ending = last.unwrap_or(Ending::new(EndReason::NoGame, 0, 0.0));
             send_text(&mut socket, ending.to_frame()).await;
             close(&mut socket, 1000, "no game to play").await;
             return;
@@ -106,10 +102,16 @@ async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
     };
     let conn = NEXT_CONN.fetch_add(1, Relaxed);
     let (tx, rx) = outbox::channel(SEND_QUEUE);
-    let attach = Control::Attach { conn, token, tx };
+    let attach = Control::Attach {
+        conn,
+        player,
+        token,
+        tx,
+    };
     if game.ctrl.send(attach).await.is_err() {
         // The game ended between the lookup and now.
-        send_text(&mut socket, game.ended().await.to_frame()).await;
+        let ending = game.ended().await.for_player(player);
+        send_text(&mut socket, ending.to_frame()).await;
         close(&mut socket, 1000, "game over").await;
         return;
     }
@@ -117,19 +119,29 @@ async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
         app: &app,
         game: &game,
         conn,
+        player,
         last_seq: None,
         pings: VecDeque::new(),
         next_ping: 1,
     }
     .run(&mut socket, rx)
     .await;
-    let _ = game.ctrl.send(Control::Detach { conn, reason }).await;
+    let _ = game
+        .ctrl
+        .send(Control::Detach {
+            conn,
+            player,
+            reason,
+        })
+        .await;
 }
 
 struct Connection<'a> {
     app: &'a App,
     game: &'a GameHandle,
     conn: u64,
+    /// The player index this connection's person plays.
+    player: usize,
     last_seq: Option<u64>,
     pings: VecDeque<(u64, Instant)>,
     next_ping: u64,
@@ -262,13 +274,15 @@ impl Connection<'_> {
                     return Some(e.to_frame());
                 }
                 self.last_seq = Some(seq);
-                self.game.shared.put_key(Key {
-                    seq,
-                    action,
-                    client_time,
-                    recv_ms,
-                    conn: self.conn,
-                });
+                if let Some(input) = self.game.input(self.player) {
+                    input.put_key(Key {
+                        seq,
+                        action,
+                        client_time,
+                        recv_ms,
+                        conn: self.conn,
+                    });
+                }
                 None
             }
             ClientMsg::Ping { id, client_time } => Some(
@@ -283,9 +297,9 @@ impl Connection<'_> {
             ClientMsg::Pong { id } => {
                 if let Some(i) = self.pings.iter().position(|(p, _)| *p == id) {
                     let (_, sent) = self.pings.remove(i).unwrap_or((id, Instant::now()));
-                    self.game
-                        .shared
-                        .put_rtt(sent.elapsed().as_secs_f64() * 1000.0);
+                    if let Some(input) = self.game.input(self.player) {
+                        input.put_rtt(sent.elapsed().as_secs_f64() * 1000.0);
+                    }
                 }
                 None
             }
@@ -293,7 +307,10 @@ impl Connection<'_> {
                 let _ = self
                     .game
                     .ctrl
-                    .send(Control::Start { conn: self.conn })
+                    .send(Control::Start {
+                        conn: self.conn,
+                        player: self.player,
+                    })
                     .await;
                 None
             }

@@ -8,6 +8,7 @@
 //! Layout:
 //! - [`record`]: the record types, the single step-to-record conversion and the one header builder
 //!   ([`Header::for_game`]); [`EndReason`] says why a game stopped; [`num`]: how numbers are spelled;
+//! - [`input`]: each person's keys and round-trip times in a step's `extra`, one person or several;
 //! - [`writer`]: [`Writer`] appends and flushes one line per record; [`Recorder`] drives it from a game loop;
 //! - [`reader`]: [`read`] parses a log, naming line and field on error, tolerating a cut-off last line;
 //! - [`verify`](mod@verify): [`verify()`] replays a log with the kitchen and names the first divergence.
@@ -16,6 +17,7 @@
 
 #![warn(missing_docs)]
 
+pub mod input;
 pub mod num;
 pub mod reader;
 mod reason;

@@ -25,11 +25,14 @@ pub enum EndReason {
     Aborted,
     /// Only on the wire: the session has no game (left) to play.
     NoGame,
+    /// Only on the wire, to a person who stayed: their partner's connection stayed away longer than
+    /// the grace (the log's end record says `disconnect_timeout` and names the seat in `left`).
+    PartnerLeft,
 }
 
 impl EndReason {
     /// Every reason, in declaration order.
-    pub const ALL: [EndReason; 7] = [
+    pub const ALL: [EndReason; 8] = [
         EndReason::Horizon,
         EndReason::DisconnectTimeout,
         EndReason::StartTimeout,
@@ -37,6 +40,7 @@ impl EndReason {
         EndReason::LogError,
         EndReason::Aborted,
         EndReason::NoGame,
+        EndReason::PartnerLeft,
     ];
 
     /// The wire spelling, e.g. `"start_timeout"`.
@@ -49,6 +53,7 @@ impl EndReason {
             EndReason::LogError => "log_error",
             EndReason::Aborted => "aborted",
             EndReason::NoGame => "no_game",
+            EndReason::PartnerLeft => "partner_left",
         }
     }
 }

@@ -96,7 +96,7 @@ impl Study {
             kitchen,
             horizon: req.horizon,
             tick: Duration::from_millis(req.tick_ms),
-            human: req.human,
+            humans: vec![req.human],
             robots: req.robots(),
             seed: Some(req.seed),
             // Every state in the log: the export's steps table reads them.
