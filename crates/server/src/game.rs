@@ -24,8 +24,8 @@ use bots::Rng;
 use kitchen::{Action, Kitchen, State, StepInfo};
 use rand::SeedableRng;
 use serde_json::json;
-use sessionlog::num::nums;
 use sessionlog::input::{KeyRecord, RttRecord};
+use sessionlog::num::nums;
 use sessionlog::{EndReason, Num};
 use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 use std::sync::{Arc, Mutex};
@@ -692,7 +692,11 @@ impl Game {
         let mut rtts = Vec::new();
         for seat in &self.seats {
             let (p, shared) = (seat.player, &self.shared[seat.player]);
-            let key = shared.input.lock().unwrap_or_else(|e| e.into_inner()).take();
+            let key = shared
+                .input
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .take();
             let superseded = shared.superseded.swap(0, Relaxed);
             let ms = std::mem::take(&mut *shared.rtt_ms.lock().unwrap_or_else(|e| e.into_inner()));
             if let Some(k) = key {
@@ -756,7 +760,12 @@ impl Game {
                 msg.ack_seq = ack;
                 frame = protocol::state_frame(&msg);
             }
-            push(&mut self.counters, &self.metrics, tx, Outgoing::State(frame.clone()));
+            push(
+                &mut self.counters,
+                &self.metrics,
+                tx,
+                Outgoing::State(frame.clone()),
+            );
         }
         let state_json = msg.state;
 

@@ -99,12 +99,20 @@ mod tests {
 
     #[test]
     fn reads_the_one_person_form() {
-        let e = map(json!({"key": {"seq": 3, "client_time": 1.5, "recv_ms": 2.0, "conn": 7,
-                                   "superseded": 0}, "rtt_ms": [31.5]}));
+        let e = map(
+            json!({"key": {"seq": 3, "client_time": 1.5, "recv_ms": 2.0, "conn": 7,
+                                   "superseded": 0}, "rtt_ms": [31.5]}),
+        );
         let keys = keys_of(&e, 1).unwrap();
         assert_eq!(keys.len(), 1);
         assert_eq!((keys[0].0, keys[0].1.seq), (1, 3));
-        assert_eq!(rtts_of(&e, 1).unwrap()[0], RttRecord { player: 1, ms: vec![31.5] });
+        assert_eq!(
+            rtts_of(&e, 1).unwrap()[0],
+            RttRecord {
+                player: 1,
+                ms: vec![31.5]
+            }
+        );
     }
 
     #[test]
@@ -114,14 +122,19 @@ mod tests {
             {"player": 1, "seq": 9, "client_time": 4.0, "recv_ms": 2.5, "conn": 8, "superseded": 0}],
             "rtts": [{"player": 1, "ms": [12.0, 14.0]}]}));
         let keys = keys_of(&e, 0).unwrap();
-        assert_eq!(keys.iter().map(|k| (k.0, k.1.seq)).collect::<Vec<_>>(), [(0, 3), (1, 9)]);
+        assert_eq!(
+            keys.iter().map(|k| (k.0, k.1.seq)).collect::<Vec<_>>(),
+            [(0, 3), (1, 9)]
+        );
         assert_eq!(rtts_of(&e, 0).unwrap()[0].player, 1);
     }
 
     #[test]
     fn names_the_bad_field() {
-        let e = map(json!({"keys": [{"seq": 3, "client_time": 1.5, "recv_ms": 2.0, "conn": 7,
-                                     "superseded": 0}]}));
+        let e = map(
+            json!({"keys": [{"seq": 3, "client_time": 1.5, "recv_ms": 2.0, "conn": 7,
+                                     "superseded": 0}]}),
+        );
         assert!(keys_of(&e, 0).unwrap_err().to_string().contains("`keys`"));
         let e = map(json!({"rtt_ms": "fast"}));
         assert!(rtts_of(&e, 0).unwrap_err().to_string().contains("`rtt_ms`"));
