@@ -1,7 +1,10 @@
 //! `coach loadtest`: many simulated players against a running `coach serve`, one JSON line of figures.
 //!
 //! Each player creates a session, opens the websocket, sends `start`, then presses a random key every
-//! tick and answers pings; when a game ends it starts another, until the time is up. Figures:
+//! tick and answers pings; when a game ends it starts another, until the time is up. With
+//! `--humans-per-game N` every game has N simulated people, each on their own session and socket (the
+//! server must be started with `[game] humans` naming N seats; it seats consecutive sessions at one
+//! game), so `--games G` opens G × N sockets. Figures:
 //! - `state_latency_ms`: arrival time minus the `server_time` the tick stamped into the state message
 //!   (same machine, same clock);
 //! - `tick_lateness_ms`: from the server's own histogram (`GET /metrics`), the difference between a
@@ -35,9 +38,13 @@ pub struct Args {
     /// Server address.
     #[arg(long, default_value = "127.0.0.1:8080")]
     addr: SocketAddr,
-    /// Simulated players (= concurrent games).
+    /// Concurrent games.
     #[arg(long, default_value_t = 10)]
     games: usize,
+    /// Simulated people per game, each with their own session and socket (the server's `[game]
+    /// humans` must name as many seats).
+    #[arg(long, default_value_t = 1)]
+    humans_per_game: usize,
     /// How long to run.
     #[arg(long, default_value_t = 30.0)]
     seconds: f64,
@@ -100,6 +107,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if (args.games == 0 && !args.abusive()) || args.seconds <= 0.0 {
         bail!("--seconds must be positive, and --games too unless an abuse mode is given");
     }
+    if args.humans_per_game == 0 {
+        bail!("--humans-per-game must be at least 1");
+    }
     super::serve::runtime()?.block_on(load(args))
 }
 
@@ -113,14 +123,16 @@ async fn load(args: Args) -> anyhow::Result<()> {
     let deadline = start + Duration::from_secs_f64(args.seconds);
     let fds_before = open_files(addr, args.pid).await;
     let abuse = Abuse::spawn(&args, deadline);
-    let mut players = Vec::with_capacity(args.games);
-    for i in 0..args.games {
+    let people = args.games * args.humans_per_game;
+    let humans = args.humans_per_game;
+    let mut players = Vec::with_capacity(people);
+    for i in 0..people {
         let tally = Arc::clone(&tally);
-        let join_at = start + Duration::from_millis(args.ramp_ms * i as u64 / args.games as u64);
+        let join_at = start + Duration::from_millis(args.ramp_ms * i as u64 / people as u64);
         let seed = args.seed.wrapping_add(i as u64);
         players.push(tokio::spawn(async move {
             tokio::time::sleep_until(join_at).await;
-            player(addr, seed, deadline, &tally).await;
+            player(addr, seed, humans, deadline, &tally).await;
         }));
     }
     // Sample memory once everyone has joined and played a little.
@@ -175,9 +187,11 @@ async fn load(args: Args) -> anyhow::Result<()> {
     let mut report = json!({
         "addr": addr.to_string(),
         "games": args.games,
+        "humans_per_game": args.humans_per_game,
+        "sockets": people,
         "seconds": args.seconds,
         "ramp_ms": args.ramp_ms,
-        "games_completed": tally.completed.load(Relaxed),
+        "games_completed": tally.completed.load(Relaxed) / humans as u64,
         "errors": tally.errors.load(Relaxed),
         "first_error": *tally.first_error.lock().unwrap_or_else(|p| p.into_inner()),
         "state_messages": tally.states.load(Relaxed),
@@ -391,10 +405,10 @@ fn quantile(lat: &mut [f64], q: f64) -> Option<f64> {
 }
 
 /// One simulated participant: plays games back to back until `deadline`.
-async fn player(addr: SocketAddr, seed: u64, deadline: Instant, tally: &Tally) {
+async fn player(addr: SocketAddr, seed: u64, humans: usize, deadline: Instant, tally: &Tally) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     while Instant::now() < deadline {
-        match play_one(addr, &mut rng, deadline, tally).await {
+        match play_one(addr, &mut rng, humans, deadline, tally).await {
             Ok(true) => {
                 tally.completed.fetch_add(1, Relaxed);
             }
@@ -411,6 +425,7 @@ async fn player(addr: SocketAddr, seed: u64, deadline: Instant, tally: &Tally) {
 async fn play_one(
     addr: SocketAddr,
     rng: &mut rand_chacha::ChaCha8Rng,
+    humans: usize,
     deadline: Instant,
     tally: &Tally,
 ) -> anyhow::Result<bool> {
@@ -421,6 +436,13 @@ async fn play_one(
         .context("closed before welcome")?;
     if welcome["type"] != "welcome" {
         bail!("expected welcome, got {welcome}");
+    }
+    let seats = welcome["people"].as_array().map_or(1, Vec::len);
+    if seats != humans {
+        bail!(
+            "the server's games have {seats} person seat(s) but --humans-per-game is {humans} \
+             (set `[game] humans` in the server's config)"
+        );
     }
     let tick_ms = welcome["tick_ms"].as_f64().unwrap_or(150.0).max(1.0);
     client::send(&mut ws, &json!({"type": "start", "v": 1})).await?;
