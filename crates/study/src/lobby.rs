@@ -15,7 +15,7 @@
 use crate::pairing::{Fallback, Pairing};
 use crate::participant::ParticipantId;
 use crate::record::Millis;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 /// One condition's rules in the room.
@@ -41,7 +41,7 @@ impl Room {
 }
 
 /// Something that happened in the room, for the caller to log and act on.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum LobbyEvent {
     /// A participant started waiting.
@@ -88,6 +88,18 @@ pub enum LobbyEvent {
         /// The deadline: arrival plus `wait_ms`.
         at: Millis,
     },
+}
+
+impl LobbyEvent {
+    /// The participants the event is about (a group names all its members).
+    pub fn participants(&self) -> Vec<&ParticipantId> {
+        match self {
+            LobbyEvent::Waiting { participant, .. }
+            | LobbyEvent::Left { participant, .. }
+            | LobbyEvent::Fallback { participant, .. } => vec![participant],
+            LobbyEvent::Grouped { members, .. } => members.iter().collect(),
+        }
+    }
 }
 
 /// A call the room cannot honour.

@@ -75,6 +75,10 @@ impl From<ServiceError> for StudyError {
 pub(crate) struct Running {
     pub(crate) log: String,
     pub(crate) handle: GameHandle,
+    /// The player index the participant plays in it.
+    pub(crate) seat: usize,
+    /// The registry token the participant plays it with.
+    pub(crate) token: String,
 }
 
 /// What the server keeps per participant beside the service's journey.
@@ -101,6 +105,8 @@ pub struct Study {
     throttle: Throttle,
     pub(crate) watchers: AtomicUsize,
     pub(crate) watchers_done: Notify,
+    /// The waiting room of conditions whose games need several people.
+    pub(crate) room: super::room::Room,
 }
 
 /// Wall clock in whole milliseconds (the study records' clock).
@@ -117,7 +123,8 @@ impl Study {
     /// `/admin`.
     pub fn new(app: Arc<App>, service: Service, admin_token: Option<String>) -> Arc<Study> {
         let config = Arc::clone(service.config());
-        Arc::new(Study {
+        let study = Arc::new(Study {
+            room: super::room::Room::new(&config),
             throttle: Throttle::per_minute(config.study.new_ids_per_ip_per_minute),
             config,
             service: Arc::new(service),
@@ -131,7 +138,9 @@ impl Study {
             live: Mutex::new(HashMap::new()),
             watchers: AtomicUsize::new(0),
             watchers_done: Notify::new(),
-        })
+        });
+        study.start_room_timer();
+        study
     }
 
     /// Whether the admin pages are enabled (an admin token is configured).

@@ -3,8 +3,10 @@
 //! recorded by a watcher task (or by the next page request, whichever comes first).
 
 use super::flow::{now, Live, Running, Study, StudyError, STUDY_LABEL};
+use super::room::{robots_for, Place};
 use crate::game::{GameHandle, Status};
 use crate::spec::GameSpec;
+use ::study::pairing::{Fallback, Pairing};
 use ::study::{GameEnd, GameRequest, ParticipantId};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -24,13 +26,15 @@ pub struct PlayTicket {
 }
 
 impl Study {
-    /// Starts (or finds) the current game; returns the token and game id for the play page.
+    /// Starts (or finds) the current game; returns the token and game id for the play page. A game
+    /// played with a partner needs the participant to have been grouped in the waiting room (or
+    /// given a robot fallback there); the group's first member to ask spawns the one game.
     pub async fn play(self: &Arc<Self>, id: &ParticipantId) -> Result<PlayTicket, StudyError> {
         let slot = self.live_slot(id);
         let mut live = slot.lock().await;
         self.settle(&mut live, id).await?;
         let pid = id.clone();
-        let (req, spec) = self
+        let (req, spec, pairing) = self
             .blocking(move |s| {
                 let j = s
                     .service
@@ -43,43 +47,31 @@ impl Study {
                     )));
                 };
                 let spec = s.spec_for(&req)?;
-                Ok((req, spec))
+                Ok((req, spec, super::room::pairing_for(s, &pid)?))
             })
             .await?;
         if let Some(r) = &live.game {
             if r.log == req.log {
                 return Ok(PlayTicket {
-                    token: live.token.clone().unwrap_or_default(),
+                    token: r.token.clone(),
                     game_id: r.handle.id.clone(),
                     log: r.log.clone(),
                 });
             }
         }
-        let token = match &live.token {
-            Some(t) if self.app.registry.session(t).await.is_some() => t.clone(),
-            _ => {
-                let label = format!("{STUDY_LABEL}{id}");
-                let t = self
-                    .app
-                    .registry
-                    .create_reserved_session(label)
-                    .map_err(|e| StudyError::Game(report::Chain(&e).to_string()))?;
-                live.token = Some(t.clone());
-                t
-            }
+        let (handle, token, seat) = match pairing {
+            None => self.solo(id, &mut live, spec).await?,
+            Some(p) => self.with_partners(id, &mut live, &req, spec, &p).await?,
         };
-        let handle = self
-            .app
-            .registry
-            .assign(&token, spec)
-            .await
-            .map_err(|e| StudyError::Game(report::Chain(&e).to_string()))?;
+        self.room.clear(id);
         let (pid, log, games_log) = (id.clone(), req.log.clone(), self.games_log(&handle.id));
         self.blocking(move |s| Ok(s.service.game_started(&pid, &log, &games_log, now())?))
             .await?;
         live.game = Some(Running {
             log: req.log.clone(),
             handle: handle.clone(),
+            seat,
+            token: token.clone(),
         });
         self.watch(id.clone(), handle.clone());
         Ok(PlayTicket {
@@ -87,6 +79,106 @@ impl Study {
             game_id: handle.id,
             log: req.log,
         })
+    }
+
+    /// Spawns `spec` in the participant's own registry session: (game, token, seat).
+    async fn solo(
+        &self,
+        id: &ParticipantId,
+        live: &mut Live,
+        spec: GameSpec,
+    ) -> Result<(GameHandle, String, usize), StudyError> {
+        let token = match &live.token {
+            Some(t) if self.app.registry.session(t).await.is_some() => t.clone(),
+            _ => {
+                let t = self.reserved_session(id)?;
+                live.token = Some(t.clone());
+                t
+            }
+        };
+        let seat = spec.humans.first().copied().unwrap_or(0);
+        let handle = self
+            .app
+            .registry
+            .assign(&token, spec)
+            .await
+            .map_err(|e| StudyError::Game(report::Chain(&e).to_string()))?;
+        Ok((handle, token, seat))
+    }
+
+    fn reserved_session(&self, id: &ParticipantId) -> Result<String, StudyError> {
+        self.app
+            .registry
+            .create_reserved_session(format!("{STUDY_LABEL}{id}"))
+            .map_err(|e| StudyError::Game(report::Chain(&e).to_string()))
+    }
+
+    /// The game of a pairing condition: the group's shared game at this member's seat, or the
+    /// robot fallback's game; refused while the participant has neither.
+    async fn with_partners(
+        &self,
+        id: &ParticipantId,
+        live: &mut Live,
+        req: &GameRequest,
+        mut spec: GameSpec,
+        p: &Pairing,
+    ) -> Result<(GameHandle, String, usize), StudyError> {
+        let humans = p.human_seats();
+        match self.room.place(id) {
+            Some(Place::Grouped { group, index }) => {
+                let mut game = group.game.lock().await;
+                if game.is_none() {
+                    spec.humans = humans.clone();
+                    spec.robots = robots_for(p, &humans, "");
+                    spec.meta
+                        .insert("participants".into(), serde_json::json!(group.members));
+                    let tokens = group
+                        .members
+                        .iter()
+                        .map(|m| self.reserved_session(m))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    let handle = self
+                        .app
+                        .registry
+                        .assign_group(&tokens, spec)
+                        .await
+                        .map_err(|e| StudyError::Game(report::Chain(&e).to_string()))?;
+                    *game = Some((handle, tokens));
+                }
+                let (handle, tokens) = game
+                    .as_ref()
+                    .ok_or_else(|| StudyError::Game("the group's game is gone".into()))?;
+                let token = tokens.get(index).cloned().unwrap_or_default();
+                Ok((handle.clone(), token, humans[index.min(humans.len() - 1)]))
+            }
+            Some(Place::Fallback {
+                fallback: Fallback::Robot(name),
+                ..
+            }) => {
+                let me = if humans.contains(&req.human) {
+                    req.human
+                } else {
+                    humans[0]
+                };
+                spec.humans = vec![me];
+                spec.robots = robots_for(p, &[me], &name);
+                spec.meta.insert(
+                    "fallback".into(),
+                    serde_json::json!(format!("robot:{name}")),
+                );
+                self.solo(id, live, spec).await
+            }
+            Some(Place::Fallback {
+                fallback: Fallback::End(code),
+                ..
+            }) => Err(StudyError::Refused(format!(
+                "no partner could be found in time; thank you for taking part. Your completion \
+                 code is {code}"
+            ))),
+            _ => Err(StudyError::Refused(
+                "this game is played with a partner: wait for one in the waiting room first".into(),
+            )),
+        }
     }
 
     /// The game server's spec for a study game: the study's layout, robot, seed, roles and meta.
@@ -150,7 +242,7 @@ impl Study {
         if !matches!(r.handle.status(), Status::Ended(_)) {
             return Ok(());
         }
-        let ending = r.handle.ended().await;
+        let ending = r.handle.ended().await.for_player(r.seat);
         let (log, games_log) = (r.log.clone(), self.games_log(&r.handle.id));
         live.game = None;
         let pid = id.clone();

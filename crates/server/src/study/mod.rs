@@ -7,7 +7,8 @@
 //! throttle, ordering one participant's requests, spawning and watching games.
 //!
 //! - [`flow`]: [`Study`], the adapter that calls the service on blocking threads.
-//! - `games`: spawning a study game, watching its end.
+//! - `games`: spawning a study game, watching its end; `room`: the waiting room for games of
+//!   several people.
 //! - `throttle`: the per-address budget of new participant ids.
 //! - [`routes`]: the participant's JSON endpoints; [`admin`]: the admin's; [`pages`]: the
 //!   study's texts and the device check's refusals (before consent, no cookie).
@@ -23,12 +24,14 @@ mod auth;
 pub mod flow;
 mod games;
 pub mod pages;
+mod room;
 pub mod routes;
 mod tar;
 mod throttle;
 
 pub use flow::{Study, StudyError};
 pub use games::PlayTicket;
+pub use room::WaitView;
 
 use crate::app::{router, start, App, RunningServer, StartError, WebRoot};
 use crate::config::{Config, ConfigError};

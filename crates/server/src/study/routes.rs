@@ -8,6 +8,8 @@
 //! - `POST /study/api/advance` a `study::Event`: `begin`, `consent` `{agreed}`, `instructions-done`,
 //!   `survey-submitted` `{answers}`
 //! - `POST /study/api/play`: starts (or finds) the current game; `{token, game_id}` for `/ws`
+//! - `POST /study/api/wait` `{"leave": bool}`: joins (or leaves) the waiting room of a game played
+//!   with a partner; `GET /study/api/wait`: where the participant stands there (the page polls)
 //! - `GET /study/resume?p=ID&k=SECRET`: the admin's resume link for a participant on a new device
 
 use super::auth;
@@ -32,6 +34,7 @@ pub fn routes(study: Arc<Study>) -> Router {
         .route("/study/api/state", get(state))
         .route("/study/api/advance", post(advance))
         .route("/study/api/play", post(play))
+        .route("/study/api/wait", get(wait_state).post(wait))
         .route("/study/resume", get(resume))
         .with_state(study)
 }
@@ -134,6 +137,32 @@ async fn play(
 ) -> Result<Json<PlayTicket>, StudyError> {
     let id = participant(&study, &headers).await?;
     Ok(Json(study.play(&id).await?))
+}
+
+/// `POST /study/api/wait`'s body.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WaitRequest {
+    /// Leave the room instead of joining it.
+    #[serde(default)]
+    leave: bool,
+}
+
+async fn wait(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    Json(req): Json<WaitRequest>,
+) -> Result<Json<super::WaitView>, StudyError> {
+    let id = participant(&study, &headers).await?;
+    Ok(Json(study.wait(&id, req.leave).await?))
+}
+
+async fn wait_state(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+) -> Result<Json<super::WaitView>, StudyError> {
+    let id = participant(&study, &headers).await?;
+    Ok(Json(study.wait_state(&id).await?))
 }
 
 async fn resume(

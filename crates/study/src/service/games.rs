@@ -89,7 +89,7 @@ impl Service {
                     reason: format!("{NOT_STARTED}{}", end.reason),
                 }
             } else {
-                self.outcome(&path, &req, kitchens, cache)
+                self.outcome(id, &path, &req, kitchens, cache)
             };
             let ended = |outcome| Event::GameEnded {
                 log: log.to_string(),
@@ -112,6 +112,7 @@ impl Service {
     /// The game's outcome from its log at `path`.
     fn outcome(
         &self,
+        id: &ParticipantId,
         path: &Path,
         req: &GameRequest,
         kitchens: KitchenSource<'_>,
@@ -136,7 +137,7 @@ impl Service {
             Err(e) => return aborted(format!("outcome: {e}")),
         };
         let needed = self.config().study.min_actions;
-        let acted = actions_of(&log, req.human);
+        let acted = actions_of(&log, seat_of(&log, id).unwrap_or(req.human));
         match outcome {
             GameOutcome::Finished(_) if acted < needed => aborted(format!(
                 "{TOO_LITTLE_PLAY}{acted} actions, study.min_actions is {needed}"
@@ -144,6 +145,21 @@ impl Service {
             other => other,
         }
     }
+}
+
+/// The player index `id` played, from the server's header: their place in `meta.participants`
+/// (a game of several people) at that index of `meta.humans`, else the one `meta.humans` entry.
+fn seat_of(log: &sessionlog::Log, id: &ParticipantId) -> Option<usize> {
+    let meta = &log.header.meta;
+    let humans: Vec<usize> = serde_json::from_value(meta.get("humans")?.clone()).ok()?;
+    let index = match meta.get("participants") {
+        Some(p) => serde_json::from_value::<Vec<String>>(p.clone())
+            .ok()?
+            .iter()
+            .position(|p| p == id.as_str())?,
+        None => 0,
+    };
+    humans.get(index).copied()
 }
 
 /// Steps of `log` in which player `human` did something other than stay.

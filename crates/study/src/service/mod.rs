@@ -10,10 +10,12 @@
 //!
 //! - this file: entering, authenticating, page events, the cache;
 //! - `games`: a game's start (its log name) and end (its outcome, the least-play rule);
-//! - `admin`: summaries, the participant's files, releasing and purging ids.
+//! - `admin`: summaries, the participant's files, releasing and purging ids;
+//! - `lobby`: the waiting room's events in each participant's `lobby.jsonl`.
 
 mod admin;
 mod games;
+mod lobby;
 
 pub use admin::Detail;
 pub use games::{actions_of, GameEnd, KitchenSource, TOO_LITTLE_PLAY};

@@ -1,0 +1,307 @@
+//! The waiting room on the server: participants whose evaluation game needs several people (their
+//! condition's `pairing` seats two or more `"human"`s) wait here for a group.
+//!
+//! The rules are the pure [`::study::lobby::Lobby`]'s; this module supplies its clock, a timer task
+//! that calls [`Lobby::expire`] at [`Lobby::next_deadline`] so fallbacks fire on time, the page's
+//! view ([`WaitView`], polled through `GET /study/api/wait`), and what each event means for the
+//! participant's next game ([`Place`]). Every event is written to the participants' `lobby.jsonl`
+//! through the service. A group's game is spawned once, by the first member who asks to play, and
+//! every member plays their own seat of it (`games`).
+
+use super::flow::{now, Study, StudyError};
+use crate::game::GameHandle;
+use ::study::lobby::{Lobby, LobbyEvent};
+use ::study::pairing::{Fallback, Pairing, Seat};
+use ::study::{Millis, ParticipantId, Slot};
+use serde::Serialize;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, MutexGuard, Weak};
+use tokio::sync::{Mutex as AsyncMutex, Notify};
+
+/// A group that formed in the room and the game it plays.
+pub(crate) struct Group {
+    /// The members in seat order (arrival order).
+    pub(crate) members: Vec<ParticipantId>,
+    /// The group's game, once a member asked to play: its handle and every member's token.
+    pub(crate) game: AsyncMutex<Option<(GameHandle, Vec<String>)>>,
+}
+
+/// Where a participant stands in the room.
+#[derive(Clone)]
+pub(crate) enum Place {
+    /// Waiting since `since`.
+    Waiting { since: Millis },
+    /// In a group, as member `index`.
+    Grouped { group: Arc<Group>, index: usize },
+    /// Nobody came in time.
+    Fallback { fallback: Fallback },
+    /// They left the room.
+    Left,
+}
+
+/// The room's state on the server.
+pub(crate) struct Room {
+    lobby: Mutex<Lobby>,
+    places: Mutex<HashMap<ParticipantId, Place>>,
+    /// Wakes the timer when a deadline may have moved.
+    wake: Notify,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+impl Room {
+    /// The rooms of `config`'s conditions.
+    pub(crate) fn new(config: &::study::Config) -> Room {
+        Room {
+            lobby: Mutex::new(Lobby::for_study(config)),
+            places: Mutex::new(HashMap::new()),
+            wake: Notify::new(),
+        }
+    }
+
+    /// Where `id` stands, if they ever entered the room.
+    pub(crate) fn place(&self, id: &ParticipantId) -> Option<Place> {
+        lock(&self.places).get(id).cloned()
+    }
+
+    /// Takes a played group or fallback off the participant, so their next game waits afresh.
+    pub(crate) fn clear(&self, id: &ParticipantId) {
+        lock(&self.places).remove(id);
+    }
+
+    /// Applies the room's events to the participants' places.
+    fn apply(&self, events: &[LobbyEvent]) {
+        let mut places = lock(&self.places);
+        for e in events {
+            match e {
+                LobbyEvent::Waiting {
+                    participant, at, ..
+                } => {
+                    places.insert(participant.clone(), Place::Waiting { since: *at });
+                }
+                LobbyEvent::Grouped { members, .. } => {
+                    let group = Arc::new(Group {
+                        members: members.clone(),
+                        game: AsyncMutex::new(None),
+                    });
+                    for (index, m) in members.iter().enumerate() {
+                        let group = Arc::clone(&group);
+                        places.insert(m.clone(), Place::Grouped { group, index });
+                    }
+                }
+                LobbyEvent::Left { participant, .. } => {
+                    places.insert(participant.clone(), Place::Left);
+                }
+                LobbyEvent::Fallback {
+                    participant,
+                    fallback,
+                    ..
+                } => {
+                    let place = Place::Fallback {
+                        fallback: fallback.clone(),
+                    };
+                    places.insert(participant.clone(), place);
+                }
+            }
+        }
+    }
+}
+
+/// What the page shows while a participant waits.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct WaitView {
+    /// `waiting`, `grouped` (play now), `fallback`, `left`, or `none` (not in the room).
+    pub state: &'static str,
+    /// Milliseconds waited so far (or in all, once the wait is over).
+    pub waited_ms: Millis,
+    /// The wait before the fallback, in seconds.
+    pub wait_s: u32,
+    /// People per game, the participant included.
+    pub group_size: usize,
+    /// The fallback given (`robot:<name>`, `retry`, `end:<code>`), once it was.
+    pub fallback: Option<String>,
+}
+
+/// The condition's pairing when `id`'s current game is an evaluation game played by several people.
+pub(crate) fn pairing_for(
+    study: &Study,
+    id: &ParticipantId,
+) -> Result<Option<Pairing>, StudyError> {
+    let j = study
+        .service
+        .journey(id, now())?
+        .ok_or(StudyError::NoSession)?;
+    let at_evaluation = j
+        .game_request()
+        .is_some_and(|r| matches!(r.slot, Slot::Evaluation { .. }));
+    let Some(a) = j.record().condition.as_ref().filter(|_| at_evaluation) else {
+        return Ok(None);
+    };
+    Ok(study
+        .config
+        .conditions
+        .iter()
+        .find(|c| c.name == a.condition)
+        .and_then(|c| c.pairing.clone())
+        .filter(|p| p.group_size() >= 2))
+}
+
+/// The robots of a game that `humans` of the pairing's seats play; the other human seats get `fill`.
+pub(crate) fn robots_for(p: &Pairing, humans: &[usize], fill: &str) -> Vec<String> {
+    p.seats
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !humans.contains(i))
+        .map(|(_, s)| match s {
+            Seat::Human => fill.to_string(),
+            Seat::Robot(name) => name.clone(),
+        })
+        .collect()
+}
+
+impl Study {
+    /// Joins (or, with `leave`, leaves) the waiting room of the participant's condition.
+    pub async fn wait(
+        self: &Arc<Self>,
+        id: &ParticipantId,
+        leave: bool,
+    ) -> Result<WaitView, StudyError> {
+        let pid = id.clone();
+        let pairing = self
+            .blocking(move |s| pairing_for(s, &pid))
+            .await?
+            .ok_or_else(|| {
+                StudyError::Refused("your current game is not one played with a partner".into())
+            })?;
+        let cond = self
+            .participant_condition(id)
+            .await?
+            .ok_or(StudyError::NoSession)?;
+        let place = self.room.place(id);
+        let at = now();
+        let events = {
+            let mut lobby = lock(&self.room.lobby);
+            if leave {
+                match &place {
+                    Some(Place::Waiting { .. }) => lobby.leave(id, at),
+                    _ => Ok(Vec::new()),
+                }
+            } else {
+                match &place {
+                    // Already placed: asking again changes nothing (the page polls).
+                    Some(Place::Waiting { .. } | Place::Grouped { .. }) => Ok(Vec::new()),
+                    Some(Place::Fallback { fallback }) if *fallback != Fallback::Retry => {
+                        Ok(Vec::new())
+                    }
+                    _ => lobby.join(id.clone(), &cond, at),
+                }
+            }
+        }
+        .map_err(|e| StudyError::Refused(e.to_string()))?;
+        self.room_events(events).await?;
+        Ok(self.wait_view(id, &pairing))
+    }
+
+    /// The waiting room as the participant's page shows it.
+    pub async fn wait_state(self: &Arc<Self>, id: &ParticipantId) -> Result<WaitView, StudyError> {
+        let pid = id.clone();
+        match self.blocking(move |s| pairing_for(s, &pid)).await? {
+            Some(p) => Ok(self.wait_view(id, &p)),
+            None => Ok(WaitView {
+                state: "none",
+                waited_ms: 0,
+                wait_s: 0,
+                group_size: 1,
+                fallback: None,
+            }),
+        }
+    }
+
+    fn wait_view(&self, id: &ParticipantId, p: &Pairing) -> WaitView {
+        let t = now();
+        let (state, waited_ms, fallback) = match self.room.place(id) {
+            None => ("none", 0, None),
+            Some(Place::Waiting { since, .. }) => ("waiting", t.saturating_sub(since), None),
+            Some(Place::Grouped { .. }) => ("grouped", 0, None),
+            Some(Place::Fallback { fallback }) => {
+                ("fallback", p.wait_ms(), Some(fallback.to_string()))
+            }
+            Some(Place::Left) => ("left", 0, None),
+        };
+        WaitView {
+            state,
+            waited_ms,
+            wait_s: p.wait_s,
+            group_size: p.group_size(),
+            fallback,
+        }
+    }
+
+    async fn participant_condition(
+        self: &Arc<Self>,
+        id: &ParticipantId,
+    ) -> Result<Option<String>, StudyError> {
+        let pid = id.clone();
+        self.blocking(move |s| {
+            Ok(s.service
+                .journey(&pid, now())?
+                .and_then(|j| j.record().condition.as_ref().map(|a| a.condition.clone())))
+        })
+        .await
+    }
+
+    /// Applies and records the room's events, and tells the timer the deadlines may have moved.
+    async fn room_events(self: &Arc<Self>, events: Vec<LobbyEvent>) -> Result<(), StudyError> {
+        self.room.wake.notify_one();
+        if events.is_empty() {
+            return Ok(());
+        }
+        self.room.apply(&events);
+        self.blocking(move |s| Ok(s.service.log_lobby(&events)?))
+            .await
+    }
+
+    /// Starts the task that fires the room's fallbacks on time; it ends with the server.
+    pub(crate) fn start_room_timer(self: &Arc<Self>) {
+        let Ok(rt) = tokio::runtime::Handle::try_current() else {
+            return; // no runtime (a unit test building the study): no timer
+        };
+        let weak: Weak<Study> = Arc::downgrade(self);
+        let mut shutdown = self.app.registry.env().shutdown.clone();
+        rt.spawn(async move {
+            loop {
+                let Some(study) = weak.upgrade() else { return };
+                let next = lock(&study.room.lobby).next_deadline();
+                let wake = study.room.wake.notified();
+                let sleep = async {
+                    match next {
+                        Some(at) => {
+                            let ms = at.saturating_sub(now());
+                            tokio::time::sleep(std::time::Duration::from_millis(ms)).await
+                        }
+                        None => std::future::pending().await,
+                    }
+                };
+                // Holding only a weak reference while asleep, so a dropped study ends the task.
+                let study = Arc::downgrade(&study);
+                tokio::select! {
+                    _ = shutdown.changed() => return,
+                    _ = wake => continue,
+                    _ = sleep => {}
+                }
+                let Some(study) = study.upgrade() else { return };
+                let events = lock(&study.room.lobby).expire(now());
+                match events {
+                    Ok(events) => {
+                        if let Err(e) = study.room_events(events).await {
+                            tracing::error!("recording waiting-room events: {}", report::Chain(&e));
+                        }
+                    }
+                    Err(e) => tracing::error!("waiting room: {e}"),
+                }
+            }
+        });
+    }
+}

@@ -1,0 +1,51 @@
+//! The waiting room's record: every [`LobbyEvent`] about a participant (their waits, the group they
+//! joined, leaving, a fallback) appended as one JSON line to `<participant dir>/lobby.jsonl`, and
+//! read back for the page and the export. The room itself is [`crate::lobby`]; the server drives it.
+
+use super::{Service, ServiceError};
+use crate::lobby::LobbyEvent;
+use crate::participant::ParticipantId;
+use crate::store::StoreError;
+use std::io::Write;
+
+/// The file name of a participant's waiting-room events.
+pub const LOBBY_LOG: &str = "lobby.jsonl";
+
+impl Service {
+    /// Appends each event to the file of every participant it names (flushed to disk).
+    pub fn log_lobby(&self, events: &[LobbyEvent]) -> Result<(), ServiceError> {
+        for event in events {
+            let line = serde_json::to_string(event).unwrap_or_default();
+            for id in event.participants() {
+                let path = self.store.participant_dir(id).join(LOBBY_LOG);
+                let io = |source| StoreError::Io {
+                    path: path.clone(),
+                    source,
+                };
+                let mut f = std::fs::OpenOptions::new()
+                    .create(true)
+                    .append(true)
+                    .open(&path)
+                    .map_err(io)?;
+                f.write_all(format!("{line}\n").as_bytes()).map_err(io)?;
+                f.sync_data().map_err(io)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The participant's waiting-room events, oldest first (none when they never waited). A line
+    /// cut off by a crash is skipped.
+    pub fn lobby_events(&self, id: &ParticipantId) -> Result<Vec<LobbyEvent>, ServiceError> {
+        let path = self.store.participant_dir(id).join(LOBBY_LOG);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+            Err(source) => return Err(StoreError::Io { path, source }.into()),
+        };
+        Ok(text
+            .lines()
+            .filter_map(|l| serde_json::from_str(l).ok())
+            .collect())
+    }
+}
