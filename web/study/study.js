@@ -9,6 +9,7 @@
 
 import { markdown } from './markdown.js';
 import { illustrate } from './illustrate.js';
+import { waitForPartner } from './waiting.js';
 
 const $ = (id) => document.getElementById(id);
 const SECTIONS = ['loading', 'error', 'device', 'switch', 'landing', 'consent', 'declined', 'instructions', 'game', 'survey', 'complete'];
@@ -347,6 +348,11 @@ async function step(event) {
 async function play() {
   $('play').disabled = true;
   try {
+    // A game with a partner: the waiting room first (waiting.js).
+    if (!(await waitForPartner(api, $('game')))) {
+      $('play').disabled = false;
+      return;
+    }
     const { token } = await api('POST', '/study/api/play');
     window.sessionStorage.setItem(TOKEN_KEY, token);
     window.location.assign('/index.html?study=1');

@@ -13,6 +13,8 @@ use std::time::{Duration, Instant};
 use study_support::*;
 
 const PEOPLE: usize = 40;
+/// The participant who leaves their partner mid-game for good.
+const LEAVER: usize = 3;
 
 fn pairs_toml() -> String {
     let base = study_toml(1, 10, 40);
@@ -99,6 +101,19 @@ async fn participant(addr: std::net::SocketAddr, i: usize, delay: Duration) -> O
     } else {
         assert_eq!(play.status, 200, "{id}: {}", play.body);
         let token = play.json()["token"].as_str().unwrap().to_string();
+        // Participant 3 leaves their pair for good: the partner is told and moves on.
+        if i == LEAVER && state == "grouped" {
+            let cut = play_game(addr, &token, Some(8), &mut st).await;
+            let last = b.ok("GET", "/study/api/state", Value::Null).await;
+            return Outcome {
+                id,
+                state,
+                fallback,
+                seen_after,
+                played: Some(cut),
+                last,
+            };
+        }
         // Every fifth participant loses their socket mid-game and comes back with the same token.
         if i % 5 == 0 {
             let cut = play_game(addr, &token, Some(8), &mut st).await;
@@ -158,7 +173,7 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
         j.record().condition.as_ref().unwrap().condition.clone()
     };
     let mut groups: BTreeMap<String, Vec<String>> = BTreeMap::new();
-    let (mut grouped, mut fell_back) = (0, 0);
+    let (mut grouped, mut fell_back, mut partner_left) = (0, 0, 0);
     for o in &outcomes {
         let pid = study::ParticipantId::new(&o.id).unwrap();
         let events = service.lobby_events(&pid).unwrap();
@@ -194,10 +209,11 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
                     .or_default()
                     .push(o.id.clone());
                 assert!(
-                    ["horizon", "partner_left"].contains(&played.reason.as_str()),
+                    ["horizon", "partner_left", "dropped"].contains(&played.reason.as_str()),
                     "{}: {played:?}",
                     o.id
                 );
+                partner_left += usize::from(played.reason == "partner_left");
             }
             "fallback" => {
                 fell_back += 1;
@@ -227,13 +243,21 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
             }
             other => panic!("{}: the wait ended as {other}", o.id),
         }
-        if o.played.is_some() {
+        if o.played.as_ref().is_some_and(|p| p.reason != "dropped") {
             assert_eq!(o.last["stage"], "complete", "{}: {}", o.id, o.last);
         }
     }
     println!(
         "{grouped} grouped, {fell_back} fallbacks, {} shared games",
         groups.len()
+    );
+    // The leaver's partner (if the leaver was grouped) was told and finished the study.
+    let leaver_grouped = outcomes[LEAVER].state == "grouped";
+    assert_eq!(
+        partner_left,
+        usize::from(leaver_grouped),
+        "{:?}",
+        outcomes[LEAVER]
     );
     assert!(
         grouped >= 10 && fell_back >= 4,
@@ -260,4 +284,18 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
     let tables = study::export::tables(&data).unwrap();
     assert!(tables.errors.is_empty(), "{:?}", tables.errors);
     assert_eq!(tables.participants.len(), PEOPLE);
+    // The fallback is flagged per participant; everyone waited once.
+    for o in &outcomes {
+        let row = tables
+            .participants
+            .iter()
+            .find(|r| r.participant == o.id)
+            .unwrap();
+        assert_eq!(row.waits, 1, "{row:?}");
+        assert_eq!(
+            row.fallback,
+            o.fallback.clone().unwrap_or_default(),
+            "{row:?}"
+        );
+    }
 }

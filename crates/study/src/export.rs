@@ -7,6 +7,7 @@
 //! log, becomes a row of the `errors` table naming the participant, the file and the reason, and
 //! everything else is exported as usual (so one cut-off record cannot hold the whole study hostage).
 
+use crate::lobby::{read_events, LobbyEvent, LOBBY_LOG};
 use crate::record::{GameOutcome, Stage, StudyRecord};
 use crate::store::{list_participants, StoreError};
 use serde::Serialize;
@@ -63,6 +64,11 @@ pub struct ParticipantRow {
     pub skipped_games: usize,
     /// Whether the participant skipped any game: check them before paying or analysing.
     pub flagged: bool,
+    /// Times they waited in the waiting room for a partner.
+    pub waits: usize,
+    /// The waiting room's fallback they got (`robot:<name>`, `retry`, `end:<code>`), if any: their
+    /// game with a partner was not played with one.
+    pub fallback: String,
 }
 
 /// One game attempt.
@@ -251,6 +257,14 @@ impl Tables {
 
 fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) -> String) {
     let pid = r.participant.to_string();
+    let lobby = match std::fs::read_to_string(dir.join(LOBBY_LOG)) {
+        Ok(text) => read_events(&text),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+        Err(e) => {
+            t.error(&pid, rel(LOBBY_LOG), e.to_string());
+            Vec::new()
+        }
+    };
     let condition = r
         .condition
         .as_ref()
@@ -285,6 +299,18 @@ fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) ->
         games: r.games.len(),
         skipped_games: r.skipped_games(),
         flagged: r.skipped_games() > 0,
+        waits: lobby
+            .iter()
+            .filter(|e| matches!(e, LobbyEvent::Waiting { .. }))
+            .count(),
+        fallback: lobby
+            .iter()
+            .rev()
+            .find_map(|e| match e {
+                LobbyEvent::Fallback { fallback, .. } => Some(fallback.to_string()),
+                _ => None,
+            })
+            .unwrap_or_default(),
     });
     for g in &r.games {
         let (game, round) = match g.slot {
@@ -481,7 +507,7 @@ macro_rules! header {
     };
 }
 
-header!(ParticipantRow: "participant", "condition", "assignment_reason", "prolific_study", "prolific_session", "consent", "stage", "created_ms", "completed_ms", "games", "skipped_games", "flagged");
+header!(ParticipantRow: "participant", "condition", "assignment_reason", "prolific_study", "prolific_session", "consent", "stage", "created_ms", "completed_ms", "games", "skipped_games", "flagged", "waits", "fallback");
 header!(GameRow: "participant", "condition", "kind", "game", "round", "attempt", "log", "layout", "horizon", "human", "robot", "human_role", "status", "abort_reason", "started_ms", "ended_ms", "steps", "soups", "sparse_total", "human_output", "expert_output", "v");
 header!(StepRow: "participant", "condition", "log", "t", "human_action", "robot_action", "sparse", "human_events", "robot_events");
 header!(DecisionRow: "participant", "condition", "game", "round", "attempt", "teacher_round", "observed", "role", "skill", "plan", "phase", "p_ingredients", "p_delivery", "v");

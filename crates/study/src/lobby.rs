@@ -102,6 +102,16 @@ impl LobbyEvent {
     }
 }
 
+/// The file in a participant's directory that keeps their [`LobbyEvent`]s, one JSON line each.
+pub const LOBBY_LOG: &str = "lobby.jsonl";
+
+/// The events of a `lobby.jsonl` text, oldest first; a line cut off by a crash is skipped.
+pub fn read_events(text: &str) -> Vec<LobbyEvent> {
+    text.lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect()
+}
+
 /// A call the room cannot honour.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum LobbyError {

@@ -89,7 +89,7 @@ impl Service {
                     reason: format!("{NOT_STARTED}{}", end.reason),
                 }
             } else {
-                self.outcome(id, &path, &req, kitchens, cache)
+                self.outcome(id, &path, &req, end.reason, kitchens, cache)
             };
             let ended = |outcome| Event::GameEnded {
                 log: log.to_string(),
@@ -115,6 +115,7 @@ impl Service {
         id: &ParticipantId,
         path: &Path,
         req: &GameRequest,
+        reason: sessionlog::EndReason,
         kitchens: KitchenSource<'_>,
         cache: &ReferenceCache,
     ) -> GameOutcome {
@@ -127,6 +128,20 @@ impl Service {
             Ok(l) => l,
             Err(e) => return aborted(format!("log unreadable: {e}")),
         };
+        // A partner who left for good ended the game early: not the participant's failure, so the
+        // game counts as played (its log's end names who left) and the journey moves on.
+        if let (sessionlog::EndReason::PartnerLeft, Some(end)) = (reason, &log.end) {
+            if !matches!(req.slot, crate::record::Slot::Training { .. }) {
+                return GameOutcome::Finished(crate::record::GameResult {
+                    steps: end.steps,
+                    soups: end.soups,
+                    sparse_total: end.sparse_total,
+                    human_output: None,
+                    expert_output: None,
+                    v: None,
+                });
+            }
+        }
         let kitchen = match kitchens(&req.layout) {
             Ok(k) => k,
             Err(e) => return aborted(format!("outcome: {e}")),

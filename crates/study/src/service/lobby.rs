@@ -3,13 +3,10 @@
 //! read back for the page and the export. The room itself is [`crate::lobby`]; the server drives it.
 
 use super::{Service, ServiceError};
-use crate::lobby::LobbyEvent;
+use crate::lobby::{read_events, LobbyEvent, LOBBY_LOG};
 use crate::participant::ParticipantId;
 use crate::store::StoreError;
 use std::io::Write;
-
-/// The file name of a participant's waiting-room events.
-pub const LOBBY_LOG: &str = "lobby.jsonl";
 
 impl Service {
     /// Appends each event to the file of every participant it names (flushed to disk).
@@ -43,9 +40,6 @@ impl Service {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
             Err(source) => return Err(StoreError::Io { path, source }.into()),
         };
-        Ok(text
-            .lines()
-            .filter_map(|l| serde_json::from_str(l).ok())
-            .collect())
+        Ok(read_events(&text))
     }
 }
