@@ -130,8 +130,13 @@ impl Study {
                 if game.is_none() {
                     spec.humans = humans.clone();
                     spec.robots = robots_for(p, &humans, "");
+                    // By player index, as the human-trials export reads it (null for a robot).
+                    let mut by_seat = vec![serde_json::Value::Null; p.seats.len()];
+                    for (&seat, m) in humans.iter().zip(&group.members) {
+                        by_seat[seat] = serde_json::json!(m);
+                    }
                     spec.meta
-                        .insert("participants".into(), serde_json::json!(group.members));
+                        .insert("participants".into(), serde_json::Value::Array(by_seat));
                     let tokens = group
                         .members
                         .iter()

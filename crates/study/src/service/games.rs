@@ -162,19 +162,14 @@ impl Service {
     }
 }
 
-/// The player index `id` played, from the server's header: their place in `meta.participants`
-/// (a game of several people) at that index of `meta.humans`, else the one `meta.humans` entry.
+/// The player index `id` played, from the server's header: their index in `meta.participants` (a
+/// game of several people, by player index), else the game's one person (`meta.humans`).
 fn seat_of(log: &sessionlog::Log, id: &ParticipantId) -> Option<usize> {
     let meta = &log.header.meta;
-    let humans: Vec<usize> = serde_json::from_value(meta.get("humans")?.clone()).ok()?;
-    let index = match meta.get("participants") {
-        Some(p) => serde_json::from_value::<Vec<String>>(p.clone())
-            .ok()?
-            .iter()
-            .position(|p| p == id.as_str())?,
-        None => 0,
-    };
-    humans.get(index).copied()
+    if let Some(p) = meta.get("participants").and_then(|p| p.as_array()) {
+        return p.iter().position(|p| p.as_str() == Some(id.as_str()));
+    }
+    meta.get("humans")?.get(0)?.as_u64().map(|h| h as usize)
 }
 
 /// Steps of `log` in which player `human` did something other than stay.
