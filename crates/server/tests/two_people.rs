@@ -160,3 +160,36 @@ async fn past_the_grace_the_game_ends_naming_who_left_and_the_other_is_told() {
     let gone = log.notes.iter().find(|n| n.kind == "disconnect").unwrap();
     assert_eq!(gone.extra["player"], 1);
 }
+
+#[test]
+fn bad_person_seats_are_refused_naming_the_key() {
+    let refused = |f: &dyn Fn(&mut server::Config)| {
+        let mut cfg = two_people("pair-bad", 10, 1000);
+        f(&mut cfg);
+        server::GameSpec::from_config(&cfg)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    let e = refused(&|c| c.game.humans = vec![1, 1]);
+    assert!(
+        e.starts_with("game.humans") && e.contains("ascending"),
+        "{e}"
+    );
+    let e = refused(&|c| c.game.humans = vec![0, 2]);
+    assert!(
+        e.starts_with("game.humans") && e.contains("2 players"),
+        "{e}"
+    );
+    let e = refused(&|c| c.game.human = 1);
+    assert!(
+        e.starts_with("game.humans") && e.contains("not both"),
+        "{e}"
+    );
+    let e = refused(&|c| c.game.robots = vec!["greedy".into()]);
+    assert!(e.starts_with("game.robots"), "{e}");
+    // The old single `human` key still works.
+    let mut one = config("pair-one", 10, 10);
+    one.game.human = 1;
+    assert_eq!(server::GameSpec::from_config(&one).unwrap().humans, [1]);
+}
