@@ -87,7 +87,8 @@ pub struct Registry {
     open_games: Arc<std::sync::atomic::AtomicUsize>,
     session_ttl: std::sync::atomic::AtomicU64,
     /// A plain game of several people that has free seats: the next session to connect takes one.
-    table: Mutex<Option<Table>>,
+    /// Held across the spawn, so two sessions arriving together cannot each open a table.
+    table: AsyncMutex<Option<Table>>,
 }
 
 /// A game of several people still waiting for some of them: its handle and the free player indices.
@@ -110,7 +111,7 @@ impl Registry {
             open_games_cap: std::sync::atomic::AtomicUsize::new(max_games),
             open_games: Arc::new(std::sync::atomic::AtomicUsize::new(0)),
             session_ttl: std::sync::atomic::AtomicU64::new(60_000),
-            table: Mutex::new(None),
+            table: AsyncMutex::new(None),
         }
     }
 
@@ -252,25 +253,23 @@ impl Registry {
         session: &mut Session,
         spec: GameSpec,
     ) -> Result<GameHandle, RegistryError> {
-        {
-            let mut table = self.table.lock().unwrap_or_else(|p| p.into_inner());
-            if let Some(t) = table.as_mut() {
-                if t.game.status() == Status::Waiting {
-                    if let Some(player) = t.free.pop_front() {
-                        let game = t.game.clone();
-                        if t.free.is_empty() {
-                            *table = None;
-                        }
-                        Self::seat(session, &game, player);
-                        return Ok(game);
+        let mut table = self.table.lock().await;
+        if let Some(t) = table.as_mut() {
+            if t.game.status() == Status::Waiting {
+                if let Some(player) = t.free.pop_front() {
+                    let game = t.game.clone();
+                    if t.free.is_empty() {
+                        *table = None;
                     }
+                    Self::seat(session, &game, player);
+                    return Ok(game);
                 }
-                *table = None;
             }
+            *table = None;
         }
         let free = spec.humans[1..].iter().copied().collect();
         let game = self.assign_locked(session, spec).await?;
-        *self.table.lock().unwrap_or_else(|p| p.into_inner()) = Some(Table {
+        *table = Some(Table {
             game: game.clone(),
             free,
         });
