@@ -115,7 +115,7 @@ async fn participant(addr: std::net::SocketAddr, i: usize, delay: Duration) -> O
             };
         }
         // Every fifth participant loses their socket mid-game and comes back with the same token.
-        if i % 5 == 0 {
+        if i.is_multiple_of(5) {
             let cut = play_game(addr, &token, Some(8), &mut st).await;
             assert_eq!(cut.reason, "dropped");
         }

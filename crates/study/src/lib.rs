@@ -33,6 +33,7 @@
 
 #![warn(missing_docs)]
 
+mod append;
 pub mod assign;
 pub mod config;
 pub mod export;

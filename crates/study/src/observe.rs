@@ -49,14 +49,7 @@ pub fn game_outcome(
             reason: end.reason.to_string(),
         });
     }
-    let mut result = GameResult {
-        steps: end.steps,
-        soups: end.soups,
-        sparse_total: end.sparse_total,
-        human_output: None,
-        expert_output: None,
-        v: None,
-    };
+    let mut result = GameResult::of_end(end);
     if let (Slot::Training { .. }, Some(role)) = (request.slot, &request.observed_role) {
         let role: Role = role.parse().map_err(|reason| ObserveError::Role {
             log: request.log.clone(),

@@ -234,6 +234,20 @@ pub struct GameResult {
     pub v: Option<f64>,
 }
 
+impl GameResult {
+    /// The team's totals from a log's end record (no teaching figures).
+    pub fn of_end(end: &sessionlog::EndRecord) -> GameResult {
+        GameResult {
+            steps: end.steps,
+            soups: end.soups,
+            sparse_total: end.sparse_total,
+            human_output: None,
+            expert_output: None,
+            v: None,
+        }
+    }
+}
+
 /// One attempt at one game of the schedule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GameRecord {

@@ -8,7 +8,6 @@
 
 use crate::record::Millis;
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The refusals file in a study's data directory.
@@ -101,21 +100,11 @@ pub fn record_refusal(root: &Path, refusal: &Refusal, at: Millis) -> Result<(), 
         at,
         refusal: refusal.clone(),
     };
-    let mut text =
-        serde_json::to_string(&line).map_err(|e| RefusalError::Invalid(e.to_string()))?;
-    text.push('\n');
-    let io = |source| RefusalError::Io {
+    let text = serde_json::to_string(&line).map_err(|e| RefusalError::Invalid(e.to_string()))?;
+    crate::append::append_line(&path, &text, false).map_err(|source| RefusalError::Io {
         path: path.clone(),
         source,
-    };
-    let mut f = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&path)
-        .map_err(io)?;
-    // One write of one whole line: concurrent appends do not interleave within a line.
-    f.write_all(text.as_bytes()).map_err(io)?;
-    Ok(())
+    })
 }
 
 /// Every refusal recorded in data directory `root` (none when the file does not exist yet);

@@ -14,6 +14,11 @@ use std::sync::atomic::Ordering::SeqCst;
 use std::sync::Arc;
 use std::time::Duration;
 
+/// A game the registry could not start or seat.
+fn game_error(e: crate::registry::RegistryError) -> StudyError {
+    StudyError::Game(report::Chain(&e).to_string())
+}
+
 /// What the play page needs to open the game's websocket.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct PlayTicket {
@@ -102,7 +107,7 @@ impl Study {
             .registry
             .assign(&token, spec)
             .await
-            .map_err(|e| StudyError::Game(report::Chain(&e).to_string()))?;
+            .map_err(game_error)?;
         Ok((handle, token, seat))
     }
 
@@ -110,7 +115,7 @@ impl Study {
         self.app
             .registry
             .create_reserved_session(format!("{STUDY_LABEL}{id}"))
-            .map_err(|e| StudyError::Game(report::Chain(&e).to_string()))
+            .map_err(game_error)
     }
 
     /// The game of a pairing condition: the group's shared game at this member's seat, or the
@@ -147,7 +152,7 @@ impl Study {
                         .registry
                         .assign_group(&tokens, spec)
                         .await
-                        .map_err(|e| StudyError::Game(report::Chain(&e).to_string()))?;
+                        .map_err(game_error)?;
                     *game = Some((handle, tokens));
                 }
                 let (handle, tokens) = game

@@ -132,14 +132,7 @@ impl Service {
         // game counts as played (its log's end names who left) and the journey moves on.
         if let (sessionlog::EndReason::PartnerLeft, Some(end)) = (reason, &log.end) {
             if !matches!(req.slot, crate::record::Slot::Training { .. }) {
-                return GameOutcome::Finished(crate::record::GameResult {
-                    steps: end.steps,
-                    soups: end.soups,
-                    sparse_total: end.sparse_total,
-                    human_output: None,
-                    expert_output: None,
-                    v: None,
-                });
+                return GameOutcome::Finished(crate::record::GameResult::of_end(end));
             }
         }
         let kitchen = match kitchens(&req.layout) {

@@ -6,7 +6,6 @@ use super::{Service, ServiceError};
 use crate::lobby::{read_events, LobbyEvent, LOBBY_LOG};
 use crate::participant::ParticipantId;
 use crate::store::StoreError;
-use std::io::Write;
 
 impl Service {
     /// Appends each event to the file of every participant it names (flushed to disk).
@@ -15,17 +14,8 @@ impl Service {
             let line = serde_json::to_string(event).unwrap_or_default();
             for id in event.participants() {
                 let path = self.store.participant_dir(id).join(LOBBY_LOG);
-                let io = |source| StoreError::Io {
-                    path: path.clone(),
-                    source,
-                };
-                let mut f = std::fs::OpenOptions::new()
-                    .create(true)
-                    .append(true)
-                    .open(&path)
-                    .map_err(io)?;
-                f.write_all(format!("{line}\n").as_bytes()).map_err(io)?;
-                f.sync_data().map_err(io)?;
+                crate::append::append_line(&path, &line, true)
+                    .map_err(|source| StoreError::Io { path, source })?;
             }
         }
         Ok(())
