@@ -106,6 +106,7 @@ function onWelcome(msg) {
   game.started = false;
   game.ready = false;
   if (msg.started) markStarted();
+  if (msg.started && game.people.some((p) => !p.connected)) showOverlay('Your partner lost their connection. Waiting for them to come back…', false);
   else if (msg.roles?.title) showOverlay(`${msg.roles.title}. ${msg.roles.instruction || ''} Ready when you are.`, true);
   else showOverlay(`Kitchen: ${msg.layout.name.replaceAll('_', ' ')}. Ready when you are.`, true);
 }
