@@ -266,6 +266,28 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
     // Each shared game has exactly its two members, both of whom played it.
     for (game, members) in &groups {
         assert_eq!(members.len(), 2, "game {game}: {members:?}");
+        // The one log is in both members' directories, naming each at their seat.
+        for m in members {
+            let dir = data.join("participants").join(m);
+            let shared = std::fs::read_dir(&dir)
+                .unwrap()
+                .filter_map(|e| {
+                    let path = e.ok()?.path();
+                    let name = path.file_name()?.to_str()?.to_string();
+                    if !name.ends_with(".jsonl") || name == "lobby.jsonl" {
+                        return None;
+                    }
+                    sessionlog::read(&std::fs::read_to_string(&path).ok()?).ok()
+                })
+                .find(|log| log.header.meta["game_id"] == game.as_str())
+                .unwrap_or_else(|| panic!("{m}: no link to game {game}"));
+            let seats = &shared.header.meta["participants"];
+            assert!(
+                seats.as_array().unwrap().contains(&json!(m)),
+                "{m}: {seats}"
+            );
+            assert_eq!(shared.header.agents, ["human", "human"]);
+        }
     }
     let ids: HashSet<_> = outcomes.iter().map(|o| o.id.clone()).collect();
     assert_eq!(ids.len(), PEOPLE);
