@@ -49,15 +49,7 @@ pub fn game_outcome(
             reason: end.reason.to_string(),
         });
     }
-    let mut result = GameResult {
-        steps: end.steps,
-        soups: end.soups,
-        sparse_total: end.sparse_total,
-        human_output: None,
-        expert_output: None,
-        v: None,
-        tasks_done: Vec::new(),
-    };
+    let mut result = GameResult::of_end(end);
     if request.slot == Slot::Tutorial {
         result.tasks_done = crate::tutorial::tasks_done(
             &request.tasks,

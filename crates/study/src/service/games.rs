@@ -89,7 +89,7 @@ impl Service {
                     reason: format!("{NOT_STARTED}{}", end.reason),
                 }
             } else {
-                self.outcome(&path, &req, kitchens, cache)
+                self.outcome(id, &path, &req, end.reason, kitchens, cache)
             };
             let ended = |outcome| Event::GameEnded {
                 log: log.to_string(),
@@ -112,8 +112,10 @@ impl Service {
     /// The game's outcome from its log at `path`.
     fn outcome(
         &self,
+        id: &ParticipantId,
         path: &Path,
         req: &GameRequest,
+        reason: sessionlog::EndReason,
         kitchens: KitchenSource<'_>,
         cache: &ReferenceCache,
     ) -> GameOutcome {
@@ -126,6 +128,13 @@ impl Service {
             Ok(l) => l,
             Err(e) => return aborted(format!("log unreadable: {e}")),
         };
+        // A partner who left for good ended the game early: not the participant's failure, so the
+        // game counts as played (its log's end names who left) and the journey moves on.
+        if let (sessionlog::EndReason::PartnerLeft, Some(end)) = (reason, &log.end) {
+            if !matches!(req.slot, crate::record::Slot::Training { .. }) {
+                return GameOutcome::Finished(crate::record::GameResult::of_end(end));
+            }
+        }
         let kitchen = match kitchens(&req.layout) {
             Ok(k) => k,
             Err(e) => return aborted(format!("outcome: {e}")),
@@ -136,7 +145,7 @@ impl Service {
             Err(e) => return aborted(format!("outcome: {e}")),
         };
         let needed = self.config().study.min_actions;
-        let acted = actions_of(&log, req.human);
+        let acted = actions_of(&log, seat_of(&log, id).unwrap_or(req.human));
         match outcome {
             GameOutcome::Finished(_) if acted < needed => aborted(format!(
                 "{TOO_LITTLE_PLAY}{acted} actions, study.min_actions is {needed}"
@@ -144,6 +153,16 @@ impl Service {
             other => other,
         }
     }
+}
+
+/// The player index `id` played, from the server's header: their index in `meta.participants` (a
+/// game of several people, by player index), else the game's one person (`meta.humans`).
+fn seat_of(log: &sessionlog::Log, id: &ParticipantId) -> Option<usize> {
+    let meta = &log.header.meta;
+    if let Some(p) = meta.get("participants").and_then(|p| p.as_array()) {
+        return p.iter().position(|p| p.as_str() == Some(id.as_str()));
+    }
+    meta.get("humans")?.get(0)?.as_u64().map(|h| h as usize)
 }
 
 /// Steps of `log` in which player `human` did something other than stay.
