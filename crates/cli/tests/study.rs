@@ -79,7 +79,7 @@ fn export_carries_on_past_a_corrupt_record_and_lists_it() {
     std::fs::create_dir_all(&good).unwrap();
     std::fs::create_dir_all(data.join("participants/bad")).unwrap();
     // A real record for `good`: the embedded study's, as a first visit leaves it.
-    let config = std::sync::Arc::new(study::Config::embedded().unwrap());
+    let config = std::sync::Arc::new(study::StudyConfig::embedded().unwrap());
     let store = study::StudyStore::open(&data, config).unwrap();
     let entry = study::Entry::from_query([("participant", "good")], &Default::default()).unwrap();
     store.enter(&entry, 1).unwrap();

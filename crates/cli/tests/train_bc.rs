@@ -29,7 +29,13 @@ fn train(data: &[&Path], extra: &[&str], out: &Path) -> std::process::Output {
 
 /// `coach train-bc` on one human-trials CSV, for cramped_room under the old dynamics (the 2019 data).
 fn train_on_cramped_room(csv: &Path, epochs: &str, out: &Path) -> std::process::Output {
-    let extra = ["--layout", "cramped_room", "--old-dynamics", "--max-epochs", epochs];
+    let extra = [
+        "--layout",
+        "cramped_room",
+        "--old-dynamics",
+        "--max-epochs",
+        epochs,
+    ];
     train(&[csv], &extra, out)
 }
 

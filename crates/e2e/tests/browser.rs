@@ -86,7 +86,7 @@ fn play_and_replay_in_headless_chromium() {
 
 /// A server on a free port playing cramped_room against a `stay` robot, with roles for the banner.
 async fn start_server(data: &Path, web: &Path) -> server::RunningServer {
-    let mut config = server::Config::default();
+    let mut config = server::ServerConfig::default();
     config.server.data = data.to_path_buf();
     config.game.layout = "cramped_room".into();
     config.game.horizon = HORIZON;

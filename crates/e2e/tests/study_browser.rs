@@ -107,7 +107,7 @@ struct Walk {
     data: PathBuf,
     tmp: PathBuf,
     shots: PathBuf,
-    config: study::Config,
+    config: study::StudyConfig,
 }
 
 impl Walk {
@@ -121,12 +121,13 @@ impl Walk {
             .enable_all()
             .build()
             .unwrap();
-        let mut config = server::Config::default();
+        let mut config = server::ServerConfig::default();
         config.server.addr = "127.0.0.1:0".parse().unwrap();
         config.server.data = data.clone();
         config.server.web = Some(root.join("web"));
         config.game.layout = "cramped_room".into();
-        let study = study::Config::parse("e2e-study.toml", STUDY).expect("the test study parses");
+        let study =
+            study::StudyConfig::parse("e2e-study.toml", STUDY).expect("the test study parses");
         let server = rt
             .block_on(server::study::start_study(config, study.clone()))
             .expect("study server starts");
@@ -781,7 +782,10 @@ fn at_stage(browser: &Session, id: &str) {
             panic!("section {id} shows with the focus on its heading: {e} (focus: {focus})")
         });
     let low = contrast_failures(browser, id);
-    assert!(low.is_empty(), "section {id}: text below WCAG AA contrast: {low:?}");
+    assert!(
+        low.is_empty(),
+        "section {id}: text below WCAG AA contrast: {low:?}"
+    );
 }
 
 /// The visible text of section `id` whose colour contrast against its background is below WCAG 2
@@ -822,7 +826,11 @@ return low;"#
     );
     js(browser, &script)
         .as_array()
-        .map(|a| a.iter().map(|v| v.as_str().unwrap_or("?").to_string()).collect())
+        .map(|a| {
+            a.iter()
+                .map(|v| v.as_str().unwrap_or("?").to_string())
+                .collect()
+        })
         .unwrap_or_default()
 }
 

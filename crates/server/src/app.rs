@@ -4,7 +4,7 @@
 //! everything else. [`router`] returns a plain axum `Router` so a study layer can `merge` its own pages
 //! (consent, survey, admin) next to these.
 
-use crate::config::{Config, ConfigError};
+use crate::config::{ConfigError, ServerConfig};
 use crate::game::GameEnv;
 use crate::metrics::Metrics;
 use crate::registry::{GameSource, OneGame, Registry, RegistryError};
@@ -30,7 +30,7 @@ mod assets {
 /// Everything the handlers share.
 pub struct App {
     /// The validated configuration.
-    pub config: Config,
+    pub config: ServerConfig,
     /// Sessions and their games.
     pub registry: Registry,
     /// Which game a connecting session plays.
@@ -44,7 +44,7 @@ pub struct App {
 
 impl App {
     /// Application state for `config`, with games from `source`; creates `<data>/games`.
-    pub fn new(config: Config, source: Arc<dyn GameSource>) -> Result<Arc<App>, ConfigError> {
+    pub fn new(config: ServerConfig, source: Arc<dyn GameSource>) -> Result<Arc<App>, ConfigError> {
         let games_dir = config.server.data.join("games");
         std::fs::create_dir_all(&games_dir).map_err(|e| {
             ConfigError::invalid(
@@ -72,7 +72,7 @@ impl App {
     }
 
     /// Application state playing the config's `[game]` in every session.
-    pub fn from_config(config: Config) -> Result<Arc<App>, ConfigError> {
+    pub fn from_config(config: ServerConfig) -> Result<Arc<App>, ConfigError> {
         let spec = GameSpec::from_config(&config)?;
         App::new(config, Arc::new(OneGame(spec)))
     }
@@ -99,7 +99,7 @@ pub enum WebRoot {
 
 impl WebRoot {
     /// `server.web` if set (it must exist), else `./web` if it exists, else the embedded copy.
-    pub fn resolve(config: &Config) -> Result<WebRoot, ConfigError> {
+    pub fn resolve(config: &ServerConfig) -> Result<WebRoot, ConfigError> {
         match &config.server.web {
             Some(dir) if dir.is_dir() => Ok(WebRoot::Dir(dir.clone())),
             Some(dir) => Err(ConfigError::invalid(
@@ -303,7 +303,7 @@ pub async fn start(
 }
 
 /// Validates `config` and starts the default server (one game per session) on `config.server.addr`.
-pub async fn start_default(config: Config) -> Result<RunningServer, StartError> {
+pub async fn start_default(config: ServerConfig) -> Result<RunningServer, StartError> {
     let web = WebRoot::resolve(&config)?;
     let addr = config.server.addr;
     let app = App::from_config(config)?;
@@ -318,7 +318,7 @@ pub async fn start_default(config: Config) -> Result<RunningServer, StartError> 
 pub enum StartError {
     /// Bad configuration.
     #[error(transparent)]
-    Config(#[from] ConfigError),
+    ServerConfig(#[from] ConfigError),
     /// The address could not be bound.
     #[error("cannot listen on {0}: {1}")]
     Bind(SocketAddr, std::io::Error),

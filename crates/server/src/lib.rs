@@ -42,7 +42,7 @@ pub mod study;
 pub mod ws;
 
 pub use app::{router, start, start_default, App, RunningServer, StartError, WebRoot};
-pub use config::{Config, ConfigError};
+pub use config::{ConfigError, ServerConfig};
 pub use game::{spawn_game, Ending, GameEnv, GameHandle, SpawnError, Status};
 pub use registry::{GameSource, OneGame, Registry, RegistryError, Session};
 pub use spec::{GameSpec, Meta, SpecError};

@@ -4,7 +4,7 @@
 //! `GameSpec` per round, and hands it to [`crate::spawn_game`]. The server's default (one game per
 //! session from the `[game]` config) is just one such spec.
 
-use crate::config::{Config, ConfigError, FALLBACK_LAYOUT};
+use crate::config::{ConfigError, ServerConfig, FALLBACK_LAYOUT};
 use bots::Agent;
 use kitchen::Kitchen;
 use std::sync::{Arc, LazyLock};
@@ -171,7 +171,7 @@ impl GameSpec {
     ///
     /// When the config asks for the built-in default layout and this build does not have it yet, the
     /// fallback layout is used and a warning is logged; any other missing layout is an error.
-    pub fn from_config(config: &Config) -> Result<GameSpec, ConfigError> {
+    pub fn from_config(config: &ServerConfig) -> Result<GameSpec, ConfigError> {
         let g = &config.game;
         let dirs = &config.server.layout_dirs;
         let layout = match layouts::find(&g.layout, dirs) {

@@ -5,13 +5,13 @@ mod study_support;
 
 use study_support::*;
 
-fn study_with_env(var: &str) -> study::Config {
+fn study_with_env(var: &str) -> study::StudyConfig {
     let text = study_toml(1, 10, 10).replace(
         &format!("token = \"{ADMIN}\""),
         &format!("token_env = \"{var}\""),
     );
     assert!(text.contains(var), "the study file names the variable");
-    study::Config::parse("admin.toml", &text).unwrap()
+    study::StudyConfig::parse("admin.toml", &text).unwrap()
 }
 
 #[tokio::test]

@@ -139,7 +139,8 @@ fn bad_game_configs_name_the_field() {
 
 #[test]
 fn the_built_in_default_is_playable() {
-    let spec = server::GameSpec::from_config(&server::Config::default()).expect("default spec");
+    let spec =
+        server::GameSpec::from_config(&server::ServerConfig::default()).expect("default spec");
     assert_eq!(spec.robots, ["expert"]);
     assert_eq!((spec.horizon, spec.tick.as_millis()), (400, 150));
 }

@@ -52,7 +52,7 @@ async fn a_full_disk_leaves_no_debris_and_shows_no_paths() {
     let data = data_dir("full-disk");
     let mut cfg = server_config(&data);
     cfg.server.plain_games_in_study = true;
-    let study = study::Config::parse("t.toml", &study_toml(2, 40, 40)).unwrap();
+    let study = study::StudyConfig::parse("t.toml", &study_toml(2, 40, 40)).unwrap();
     let server = server::study::start_study(cfg, study).await.unwrap();
     let addr = server.server.addr;
     let mut alice = Browser::new(addr);

@@ -82,11 +82,13 @@ fn layout_corpus() {
 #[test]
 fn study_file_corpus() {
     let (ok, refused) = replay("study_file", |t| {
-        study::Config::parse("fuzz.toml", t).map(drop).map_err(|e| {
-            let e = e.to_string();
-            assert!(e.contains("fuzz.toml"), "{e:?} does not name the file");
-            e
-        })
+        study::StudyConfig::parse("fuzz.toml", t)
+            .map(drop)
+            .map_err(|e| {
+                let e = e.to_string();
+                assert!(e.contains("fuzz.toml"), "{e:?} does not name the file");
+                e
+            })
     });
     assert!(ok >= 1 && refused > 0, "{ok} accepted");
 }

@@ -76,8 +76,8 @@ async fn participant(addr: std::net::SocketAddr, n: usize) -> (String, String) {
 /// The server in a runtime of its own (its own worker threads), as in production, so the test's
 /// clients do not run on the server's workers.
 fn server_thread(
-    cfg: server::Config,
-    study: study::Config,
+    cfg: server::ServerConfig,
+    study: study::StudyConfig,
 ) -> (
     std::net::SocketAddr,
     tokio::sync::oneshot::Sender<()>,
@@ -119,7 +119,7 @@ async fn games_complete_on_time_under_a_flood() {
     // 10,000 steps a second for 200 games, a CPU-saturation test of a debug build, not a soak.
     let toml = study_toml(1, 20, 20).replace("tick_ms = 20\n", "tick_ms = 150\n");
     assert!(toml.contains("tick_ms = 150\n"));
-    let study = study::Config::parse("soak.toml", &toml).unwrap();
+    let study = study::StudyConfig::parse("soak.toml", &toml).unwrap();
     let (addr, stop, thread) = server_thread(cfg, study);
     let baseline = open_fds();
     let t0 = Instant::now();

@@ -250,7 +250,7 @@ async fn without_a_token_the_admin_pages_do_not_exist() {
         &format!("token = \"{ADMIN}\""),
         "token_env = \"COACH_TEST_UNSET_TOKEN_VAR\"",
     );
-    let study = study::Config::parse("t.toml", &text).unwrap();
+    let study = study::StudyConfig::parse("t.toml", &text).unwrap();
     let server = server::study::start_study(server_config(&data), study)
         .await
         .unwrap();

@@ -34,7 +34,7 @@ async fn a_full_open_pool_does_not_keep_participants_out() {
     cfg.server.plain_games_in_study = true;
     cfg.server.max_games = 8; // open pool: 2 games, 64 sessions
     cfg.net.session_ttl_ms = 1000;
-    let study = study::Config::parse("t.toml", &study_toml(1, 20, 20)).unwrap();
+    let study = study::StudyConfig::parse("t.toml", &study_toml(1, 20, 20)).unwrap();
     let server = server::study::start_study(cfg, study).await.unwrap();
     let addr = server.server.addr;
     // Fill the open pool: sessions until refused, and games that never start.
@@ -84,12 +84,12 @@ async fn a_full_open_pool_does_not_keep_participants_out() {
 }
 
 /// The study with `new_ids_per_ip_per_minute` set to `n`.
-fn throttled_study(n: u32) -> study::Config {
+fn throttled_study(n: u32) -> study::StudyConfig {
     let text = study_toml(1, 20, 20).replace(
         "new_ids_per_ip_per_minute = 10000",
         &format!("new_ids_per_ip_per_minute = {n}"),
     );
-    study::Config::parse("t.toml", &text).unwrap()
+    study::StudyConfig::parse("t.toml", &text).unwrap()
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

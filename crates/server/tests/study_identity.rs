@@ -21,7 +21,7 @@ async fn start_signed(name: &str) -> server::study::StudyServer {
             "code = \"TEST-CODE\"",
             "code = \"TEST-CODE\"\nredirect_url = \"https://example.org/done?cc={code}\"",
         );
-    let study = study::Config::parse("t.toml", &text).unwrap();
+    let study = study::StudyConfig::parse("t.toml", &text).unwrap();
     server::study::start_study(server_config(&data), study)
         .await
         .unwrap()

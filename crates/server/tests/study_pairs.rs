@@ -139,7 +139,8 @@ async fn participant(addr: std::net::SocketAddr, i: usize, delay: Duration) -> O
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_on_time() {
     let data = data_dir("pairs");
-    let study = study::Config::parse("pairs.toml", &pairs_toml()).expect("the pairs study parses");
+    let study =
+        study::StudyConfig::parse("pairs.toml", &pairs_toml()).expect("the pairs study parses");
     let server = server::study::start_study(server_config(&data), study)
         .await
         .expect("study server starts");
@@ -164,7 +165,7 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
 
     let service = study::Service::open(
         &data,
-        std::sync::Arc::new(study::Config::parse("pairs.toml", &pairs_toml()).unwrap()),
+        std::sync::Arc::new(study::StudyConfig::parse("pairs.toml", &pairs_toml()).unwrap()),
     )
     .expect("the data directory reopens");
     let condition_of = |id: &str| -> String {

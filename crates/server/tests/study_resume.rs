@@ -105,19 +105,20 @@ async fn a_game_running_at_a_crash_is_recorded_interrupted_and_offered_again() {
     // The data a crashed server leaves: a record whose tutorial was started and never ended.
     let data = data_dir("crash");
     let text = study_toml(2, 40, 40);
-    let config = std::sync::Arc::new(study::Config::parse("t.toml", &text).unwrap());
+    let config = std::sync::Arc::new(study::StudyConfig::parse("t.toml", &text).unwrap());
     {
         let store = study::StudyStore::open(&data, config).unwrap();
         let entry =
             study::Entry::from_query([("participant", "crashed")], &Default::default()).unwrap();
         let mut j = store.enter(&entry, 1).unwrap();
-        j.advance(study::Event::Begin, 2).unwrap();
+        j.advance(study::JourneyEvent::Begin, 2).unwrap();
         store.assign(&mut j, 3).unwrap();
-        j.advance(study::Event::Consent { agreed: true }, 3)
+        j.advance(study::JourneyEvent::Consent { agreed: true }, 3)
             .unwrap();
-        j.advance(study::Event::InstructionsDone, 4).unwrap();
+        j.advance(study::JourneyEvent::InstructionsDone, 4).unwrap();
         let log = j.game_request().unwrap().log;
-        j.advance(study::Event::GameStarted { log }, 5).unwrap();
+        j.advance(study::JourneyEvent::GameStarted { log }, 5)
+            .unwrap();
         store.save(&j).unwrap();
     }
     let secret = "0123456789abcdef0123456789abcdef";

@@ -13,7 +13,7 @@ async fn leaving_before_start_never_skips_a_game() {
     let data = data_dir("skip");
     let mut cfg = server_config(&data);
     cfg.net.reconnect_grace_ms = 100;
-    let study = study::Config::parse("t.toml", &study_toml(1, 20, 20)).unwrap();
+    let study = study::StudyConfig::parse("t.toml", &study_toml(1, 20, 20)).unwrap();
     let server = server::study::start_study(cfg, study).await.unwrap();
     let addr = server.server.addr;
     let mut b = Browser::new(addr);

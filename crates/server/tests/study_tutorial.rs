@@ -10,7 +10,7 @@ use serde_json::{json, Value};
 use server::client;
 use study_support::*;
 
-fn tutorial_study() -> study::Config {
+fn tutorial_study() -> study::StudyConfig {
     let text = study_toml(1, 20, 20).replacen(
         "[tutorial]\nlayout = \"cramped_room\"\nsteps = 15\n",
         "[tutorial]\nlayout = \"cramped_room\"\nsteps = 25\n\
@@ -21,7 +21,7 @@ fn tutorial_study() -> study::Config {
         text.contains("pick-up-dish"),
         "the test study's [tutorial] moved"
     );
-    study::Config::parse("tutorial.toml", &text).unwrap()
+    study::StudyConfig::parse("tutorial.toml", &text).unwrap()
 }
 
 /// Cramped room, player 0 from (1, 2): up, face the onions, take one; right, face the pot, put it

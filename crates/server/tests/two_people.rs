@@ -10,7 +10,7 @@ use server::client::{self, Socket};
 use sessionlog::input::keys_of;
 use std::time::Duration;
 
-fn two_people(name: &str, horizon: u32, grace_ms: u64) -> server::Config {
+fn two_people(name: &str, horizon: u32, grace_ms: u64) -> server::ServerConfig {
     let mut cfg = config(name, horizon, 10);
     cfg.game.humans = vec![0, 1];
     cfg.game.robots = vec![];
@@ -163,7 +163,7 @@ async fn past_the_grace_the_game_ends_naming_who_left_and_the_other_is_told() {
 
 #[test]
 fn bad_person_seats_are_refused_naming_the_key() {
-    let refused = |f: &dyn Fn(&mut server::Config)| {
+    let refused = |f: &dyn Fn(&mut server::ServerConfig)| {
         let mut cfg = two_people("pair-bad", 10, 1000);
         f(&mut cfg);
         server::GameSpec::from_config(&cfg)

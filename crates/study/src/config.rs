@@ -1,6 +1,6 @@
 //! The study file (TOML, docs/study-config.md): what every participant goes through, under which
-//! conditions, and what they are asked at the end. [`Config::parse`] rejects a bad file with the
-//! file, line, field path and reason; [`Config::embedded`] is the embedded `default-study.toml`.
+//! conditions, and what they are asked at the end. [`StudyConfig::parse`] rejects a bad file with the
+//! file, line, field path and reason; [`StudyConfig::embedded`] is the embedded `default-study.toml`.
 //!
 //! Unknown keys are errors, not ignored: a misspelt `round_step` silently falling back to a default
 //! would run a whole study with the wrong game length. Names that other crates own (strategies,
@@ -21,7 +21,7 @@ pub const DEFAULT_TOML: &str = include_str!("../default-study.toml");
 /// A study file that cannot be used: where (file, line, field) and why.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub struct ConfigError {
-    /// The file name (or `<default>`) given to [`Config::parse`].
+    /// The file name (or `<default>`) given to [`StudyConfig::parse`].
     pub origin: String,
     /// 1-based line of the offending text, when the TOML parser knows it.
     pub line: Option<usize>,
@@ -47,7 +47,7 @@ impl fmt::Display for ConfigError {
 /// The whole study file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Config {
+pub struct StudyConfig {
     /// `[study]`: name, seed, tick.
     #[serde(default)]
     pub study: StudySection,
@@ -366,27 +366,27 @@ impl From<EstimatorName> for String {
     }
 }
 
-impl Config {
+impl StudyConfig {
     /// The embedded default study (`default-study.toml`), checked like any other file (its layouts
     /// are looked up at run time, so a broken `./layouts` file of the same name is reported, not hidden).
-    pub fn embedded() -> Result<Config, ConfigError> {
-        Config::parse("<default>", DEFAULT_TOML)
+    pub fn embedded() -> Result<StudyConfig, ConfigError> {
+        StudyConfig::parse("<default>", DEFAULT_TOML)
     }
 
     /// Parses and checks a study file; layouts are looked up as `layouts::find` does with no extra
     /// directories (`./layouts`, then the built-in set).
-    pub fn parse(origin: &str, text: &str) -> Result<Config, ConfigError> {
-        Config::parse_with_dirs(origin, text, &[])
+    pub fn parse(origin: &str, text: &str) -> Result<StudyConfig, ConfigError> {
+        StudyConfig::parse_with_dirs(origin, text, &[])
     }
 
-    /// Like [`Config::parse`], also searching `layout_dirs` (the server's `layout_dirs`) for layouts.
+    /// Like [`StudyConfig::parse`], also searching `layout_dirs` (the server's `layout_dirs`) for layouts.
     pub fn parse_with_dirs(
         origin: &str,
         text: &str,
         layout_dirs: &[PathBuf],
-    ) -> Result<Config, ConfigError> {
+    ) -> Result<StudyConfig, ConfigError> {
         let de = toml::Deserializer::new(text);
-        let config: Config = serde_path_to_error::deserialize(de).map_err(|e| {
+        let config: StudyConfig = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
             ConfigError {

@@ -9,7 +9,7 @@
 //! offered again. The teacher itself is rebuilt from the record's observations whenever it must
 //! decide, with a draw seeded by (participant seed, round), so the record alone reproduces it.
 
-use crate::config::{Condition, Config};
+use crate::config::{Condition, StudyConfig};
 use crate::participant::Entry;
 use crate::record::*;
 use crate::request::{mix, GameRequest};
@@ -24,7 +24,7 @@ use teaching::{RobotPlan, Role};
 /// Something the participant (or the game server) did.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "event", rename_all = "kebab-case")]
-pub enum Event {
+pub enum JourneyEvent {
     /// Left the landing page for the consent form.
     Begin,
     /// Answered the consent form (agreeing needs a condition: see [`Journey::assign`]).
@@ -55,17 +55,17 @@ pub enum Event {
     },
 }
 
-impl Event {
+impl JourneyEvent {
     /// The event's name, for error messages.
     pub fn name(&self) -> &'static str {
         match self {
-            Event::Begin => "begin",
-            Event::Consent { .. } => "consent",
-            Event::InstructionsDone => "instructions-done",
-            Event::GameStarted { .. } => "game-started",
-            Event::GameEnded { .. } => "game-ended",
-            Event::TutorialSkipped => "tutorial-skipped",
-            Event::SurveySubmitted { .. } => "survey-submitted",
+            JourneyEvent::Begin => "begin",
+            JourneyEvent::Consent { .. } => "consent",
+            JourneyEvent::InstructionsDone => "instructions-done",
+            JourneyEvent::GameStarted { .. } => "game-started",
+            JourneyEvent::GameEnded { .. } => "game-ended",
+            JourneyEvent::TutorialSkipped => "tutorial-skipped",
+            JourneyEvent::SurveySubmitted { .. } => "survey-submitted",
         }
     }
 }
@@ -133,7 +133,7 @@ pub enum JourneyError {
 /// One participant's progress through the study.
 #[derive(Clone, Debug)]
 pub struct Journey {
-    config: Arc<Config>,
+    config: Arc<StudyConfig>,
     record: StudyRecord,
 }
 
@@ -145,7 +145,7 @@ const TEACHER_STREAM: u64 = 0x7465_6163_6865_7200;
 
 impl Journey {
     /// A new participant on the landing page.
-    pub fn new(config: Arc<Config>, entry: &Entry, at: Millis) -> Journey {
+    pub fn new(config: Arc<StudyConfig>, entry: &Entry, at: Millis) -> Journey {
         let seed = mix(
             config.study.seed,
             fnv1a(entry.participant.as_str().as_bytes()),
@@ -174,7 +174,7 @@ impl Journey {
 
     /// Continues from a stored record; refuses a record of another study or version, or one whose
     /// condition the study file no longer has.
-    pub fn resume(config: Arc<Config>, record: StudyRecord) -> Result<Journey, JourneyError> {
+    pub fn resume(config: Arc<StudyConfig>, record: StudyRecord) -> Result<Journey, JourneyError> {
         let bad = |reason: String| JourneyError::Record {
             participant: record.participant.to_string(),
             reason,
@@ -208,7 +208,7 @@ impl Journey {
     }
 
     /// The study file this journey follows.
-    pub fn config(&self) -> &Config {
+    pub fn config(&self) -> &StudyConfig {
         &self.config
     }
 
@@ -251,7 +251,7 @@ impl Journey {
     }
 
     /// Applies one event at time `at`; on error nothing changes.
-    pub fn advance(&mut self, event: Event, at: Millis) -> Result<Stage, JourneyError> {
+    pub fn advance(&mut self, event: JourneyEvent, at: Millis) -> Result<Stage, JourneyError> {
         let mut next = self.clone();
         next.apply(event, at)?;
         *self = next;
@@ -265,7 +265,7 @@ impl Journey {
             Some(g) if g.started_ms.is_some() => {
                 let log = g.log.clone();
                 self.advance(
-                    Event::GameEnded {
+                    JourneyEvent::GameEnded {
                         log,
                         outcome: GameOutcome::Aborted {
                             reason: "interrupted".into(),
@@ -289,15 +289,15 @@ impl Journey {
         self.record.completion.as_ref()
     }
 
-    fn apply(&mut self, event: Event, at: Millis) -> Result<(), JourneyError> {
-        let wrong = |e: &Event, s: &Stage| JourneyError::WrongStage {
+    fn apply(&mut self, event: JourneyEvent, at: Millis) -> Result<(), JourneyError> {
+        let wrong = |e: &JourneyEvent, s: &Stage| JourneyError::WrongStage {
             event: e.name(),
             stage: s.name(),
         };
         let stage = self.record.stage.clone();
         match (&stage, event) {
-            (Stage::Landing, Event::Begin) => self.enter(Stage::Consent, at),
-            (Stage::Consent, Event::Consent { agreed }) => {
+            (Stage::Landing, JourneyEvent::Begin) => self.enter(Stage::Consent, at),
+            (Stage::Consent, JourneyEvent::Consent { agreed }) => {
                 if agreed && self.record.condition.is_none() {
                     return Err(JourneyError::NotAssigned);
                 }
@@ -311,7 +311,7 @@ impl Journey {
                     at,
                 )
             }
-            (Stage::Instructions, Event::InstructionsDone) => {
+            (Stage::Instructions, JourneyEvent::InstructionsDone) => {
                 let first = if self.config.tutorial.enabled {
                     Slot::Tutorial
                 } else {
@@ -319,7 +319,7 @@ impl Journey {
                 };
                 self.enter(first.stage(), at)
             }
-            (s, Event::GameStarted { log }) if s.slot().is_some() => {
+            (s, JourneyEvent::GameStarted { log }) if s.slot().is_some() => {
                 let g = self.current_mut(&log)?;
                 if g.started_ms.is_some() {
                     return Err(JourneyError::AlreadyStarted(log));
@@ -327,11 +327,11 @@ impl Journey {
                 g.started_ms = Some(at);
                 Ok(())
             }
-            (s, Event::GameEnded { log, outcome }) if s.slot().is_some() => {
+            (s, JourneyEvent::GameEnded { log, outcome }) if s.slot().is_some() => {
                 self.end_game(log, outcome, at)
             }
-            (Stage::Tutorial, Event::TutorialSkipped) => self.skip_tutorial(at),
-            (Stage::Survey, Event::SurveySubmitted { answers }) => {
+            (Stage::Tutorial, JourneyEvent::TutorialSkipped) => self.skip_tutorial(at),
+            (Stage::Survey, JourneyEvent::SurveySubmitted { answers }) => {
                 check_answers(&self.config.survey, &answers)?;
                 self.record.survey = Some(SurveyResponse { answers, at });
                 self.enter(Stage::Complete, at)

@@ -8,7 +8,7 @@
 //! reads a clock: times come in as [`Millis`] from the caller.
 //!
 //! Layout:
-//! - [`config`]: the TOML study file ([`Config::parse`], [`Config::embedded`]); `validate`: its checks.
+//! - [`config`]: the TOML study file ([`StudyConfig::parse`], [`StudyConfig::embedded`]); `validate`: its checks.
 //! - [`survey`]: questionnaire items and the check of answers.
 //! - [`participant`]: participant ids from `?participant=` or Prolific's parameters ([`Entry`]).
 //! - [`record`]: the participant's record (`study.json`): stages, games, decisions, answers.
@@ -57,8 +57,8 @@ mod validate;
 pub mod view;
 
 pub use assign::{Assigner, Pick};
-pub use config::{Condition, Config, ConfigError, DEFAULT_TOML};
-pub use journey::{Event, Journey, JourneyError};
+pub use config::{Condition, ConfigError, StudyConfig, DEFAULT_TOML};
+pub use journey::{Journey, JourneyError, JourneyEvent};
 pub use observe::{game_outcome, ObserveError};
 pub use participant::{Entry, EntryError, ParticipantId, ProlificIds};
 pub use record::{

@@ -176,7 +176,7 @@ impl Lobby {
     }
 
     /// The rooms of a study: one per condition whose pairing seats two or more people.
-    pub fn for_study(c: &crate::Config) -> Lobby {
+    pub fn for_study(c: &crate::StudyConfig) -> Lobby {
         Lobby::new(c.conditions.iter().filter_map(|cond| {
             let room = Room::for_pairing(cond.pairing.as_ref()?)?;
             Some((cond.name.clone(), room))

@@ -3,7 +3,7 @@
 //! to `<participant dir>/<log>`; everything the analysis needs to know about the game is in `meta`,
 //! which goes into the log header.
 
-use crate::config::Config;
+use crate::config::StudyConfig;
 use crate::record::{GameRecord, Slot, StudyRecord};
 use serde::{Deserialize, Serialize};
 
@@ -51,7 +51,7 @@ impl GameRequest {
 
     /// The request for a pending game record.
     pub(crate) fn from_record(
-        config: &Config,
+        config: &StudyConfig,
         record: &StudyRecord,
         g: &GameRecord,
     ) -> GameRequest {

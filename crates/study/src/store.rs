@@ -26,7 +26,7 @@
 //! wins, and [`StudyStore::assign`] hands the participant the logged condition when they return.
 
 use crate::assign::Assigner;
-use crate::config::Config;
+use crate::config::StudyConfig;
 use crate::journey::{Journey, JourneyError};
 use crate::participant::{Entry, ParticipantId};
 use crate::record::{Assignment, Millis, StudyRecord};
@@ -91,7 +91,7 @@ struct Assignments {
 /// A study's data directory, open for writing.
 pub struct StudyStore {
     root: PathBuf,
-    config: Arc<Config>,
+    config: Arc<StudyConfig>,
     assigner: Assigner,
     assignments: Mutex<Assignments>,
     entering: Mutex<()>,
@@ -110,7 +110,10 @@ impl std::fmt::Debug for StudyStore {
 impl StudyStore {
     /// Opens (creating if needed) the data directory `root` for the study `config`: takes the lock,
     /// reads the assignment log (dropping a cut-off last line) and checks it names only known conditions.
-    pub fn open(root: impl Into<PathBuf>, config: Arc<Config>) -> Result<StudyStore, StoreError> {
+    pub fn open(
+        root: impl Into<PathBuf>,
+        config: Arc<StudyConfig>,
+    ) -> Result<StudyStore, StoreError> {
         let root = root.into();
         let participants = root.join("participants");
         std::fs::create_dir_all(&participants).map_err(io(&participants))?;
@@ -154,7 +157,7 @@ impl StudyStore {
     }
 
     /// The study file the store serves.
-    pub fn config(&self) -> &Arc<Config> {
+    pub fn config(&self) -> &Arc<StudyConfig> {
         &self.config
     }
 
@@ -328,7 +331,7 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 /// Reads the assignment log; a cut-off last line (a crash mid-append) is cut from the file.
 fn read_assignments(
     path: &Path,
-    config: &Config,
+    config: &StudyConfig,
 ) -> Result<(Vec<u32>, HashMap<ParticipantId, Assignment>), StoreError> {
     let mut counts = vec![0u32; config.conditions.len()];
     let mut by_participant = HashMap::new();

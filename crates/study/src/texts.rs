@@ -8,7 +8,7 @@
 //! resolved next to the study file by [`TextsSection::load_files`], the only function here that reads
 //! files). The pages render a small, safe subset of Markdown (web/study/markdown.js).
 
-use crate::config::Config;
+use crate::config::StudyConfig;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -212,7 +212,7 @@ const BETWEEN_GAMES_SECONDS: (f64, f64) = (5.0, 15.0);
 
 /// The study's duration (the landing page's "about N minutes"). The default study: 2600 steps
 /// at 150 ms are 6.5 minutes of play, 9 to 15 minutes in all; a walkthrough took 9.2.
-pub fn duration(config: &Config) -> Duration {
+pub fn duration(config: &StudyConfig) -> Duration {
     let tutorial = if config.tutorial.enabled {
         config.tutorial.steps
     } else {
@@ -282,7 +282,7 @@ pub struct Schedule {
 
 impl PageTexts {
     /// The pages' texts of study `config`.
-    pub fn of(config: &Config) -> PageTexts {
+    pub fn of(config: &StudyConfig) -> PageTexts {
         let t = &config.texts;
         let d = duration(config);
         let minutes = if d.min_minutes == d.max_minutes {
@@ -345,7 +345,7 @@ mod tests {
 
     #[test]
     fn the_default_study_lasts_9_to_15_minutes_with_6_5_of_play() {
-        let c = Config::embedded().unwrap();
+        let c = StudyConfig::embedded().unwrap();
         let d = duration(&c);
         // 200 + 5×2×200 + 400 steps at 150 ms.
         assert_eq!(d.play_seconds, 390.0);
@@ -358,7 +358,7 @@ mod tests {
 
     #[test]
     fn duration_follows_the_tick_and_the_games() {
-        let mut c = Config::embedded().unwrap();
+        let mut c = StudyConfig::embedded().unwrap();
         c.study.tick_ms = 300;
         c.tutorial.enabled = false;
         let d = duration(&c);
@@ -372,7 +372,7 @@ mod tests {
             "{}\n[texts]\nresearcher = \"Dr R\"\nconsent = {{ file = \"c.md\" }}\n[texts.roles]\nfree = \"play as you like\"\n",
             crate::config::DEFAULT_TOML
         );
-        let mut c = Config::parse("t.toml", &text).unwrap();
+        let mut c = StudyConfig::parse("t.toml", &text).unwrap();
         assert_eq!(
             PageTexts::of(&c).facts,
             vec![("Researchers".to_string(), "Dr R".to_string())]
@@ -396,7 +396,7 @@ mod tests {
             "{}\n[texts]\nconsent = {{ file = \"c.md\", flie = \"d.md\" }}\n",
             crate::config::DEFAULT_TOML
         );
-        assert!(Config::parse("t.toml", &text).is_err());
+        assert!(StudyConfig::parse("t.toml", &text).is_err());
     }
 
     #[test]
@@ -405,7 +405,7 @@ mod tests {
             "{}\n[texts]\nconsnet = \"x\"\n",
             crate::config::DEFAULT_TOML
         );
-        let e = Config::parse("t.toml", &text).unwrap_err();
+        let e = StudyConfig::parse("t.toml", &text).unwrap_err();
         assert!(e.to_string().contains("consnet"), "{e}");
     }
 }

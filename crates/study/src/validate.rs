@@ -1,8 +1,8 @@
 //! The checks a study file must pass after it has parsed: ranges, cross-field rules, and the names
 //! that other crates own (layouts through `layouts::find`, robots through `bots::build` on the
-//! layout they will play). Errors are (field path, reason); [`crate::Config::parse`] adds the file.
+//! layout they will play). Errors are (field path, reason); [`crate::StudyConfig::parse`] adds the file.
 
-use crate::config::Config;
+use crate::config::StudyConfig;
 use kitchen::Kitchen;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -14,7 +14,7 @@ fn bad(field: &str, reason: impl Into<String>) -> Check {
 }
 
 /// Every check, in file order, stopping at the first problem.
-pub(crate) fn check(c: &Config, layout_dirs: &[PathBuf]) -> Check {
+pub(crate) fn check(c: &StudyConfig, layout_dirs: &[PathBuf]) -> Check {
     check_numbers(c)?;
     check_people(c)?;
     check_conditions(c)?;
@@ -22,7 +22,7 @@ pub(crate) fn check(c: &Config, layout_dirs: &[PathBuf]) -> Check {
     check_games(c, layout_dirs)
 }
 
-fn check_numbers(c: &Config) -> Check {
+fn check_numbers(c: &StudyConfig) -> Check {
     if c.study.name.trim().is_empty() {
         return bad("study.name", "must not be empty");
     }
@@ -84,7 +84,7 @@ fn check_numbers(c: &Config) -> Check {
 }
 
 /// The practice game's checklist, its skip time and its texts.
-fn check_tutorial(c: &Config) -> Check {
+fn check_tutorial(c: &StudyConfig) -> Check {
     let t = &c.tutorial;
     if !t.enabled && (!t.tasks.is_empty() || t.skip_after_s.is_some()) {
         let field = if t.tasks.is_empty() {
@@ -121,7 +121,7 @@ fn check_tutorial(c: &Config) -> Check {
     Ok(())
 }
 
-fn check_people(c: &Config) -> Check {
+fn check_people(c: &StudyConfig) -> Check {
     let url = &c.completion.redirect_url;
     if !(url.is_empty() || url.starts_with("https://") || url.starts_with("http://")) {
         return bad(
@@ -158,7 +158,7 @@ fn check_people(c: &Config) -> Check {
     Ok(())
 }
 
-fn check_conditions(c: &Config) -> Check {
+fn check_conditions(c: &StudyConfig) -> Check {
     if c.conditions.is_empty() {
         return bad("conditions", "a study needs at least one condition");
     }
@@ -191,7 +191,7 @@ fn check_conditions(c: &Config) -> Check {
 }
 
 /// Resolves every layout once and builds every robot on the layout it plays.
-fn check_games(c: &Config, layout_dirs: &[PathBuf]) -> Check {
+fn check_games(c: &StudyConfig, layout_dirs: &[PathBuf]) -> Check {
     let mut kitchens: HashMap<String, Kitchen> = HashMap::new();
     let mut kitchen = |field: &str, name: &str| -> Result<Kitchen, (String, String)> {
         if let Some(k) = kitchens.get(name) {

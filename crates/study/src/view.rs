@@ -5,7 +5,7 @@
 //! Numbers that may be non-finite go through `sessionlog::num` (so `inf` reads `"inf"`, never
 //! `null`); 64-bit seeds, which JavaScript cannot hold exactly, are strings.
 
-use crate::config::Config;
+use crate::config::StudyConfig;
 use crate::journey::Journey;
 use crate::participant::ParticipantId;
 use crate::record::{GameOutcome, Millis, Stage, StudyRecord};
@@ -162,7 +162,7 @@ fn last_tasks_done(r: &StudyRecord) -> Vec<TutorialTask> {
         .unwrap_or_default()
 }
 
-fn progress(config: &Config, r: &StudyRecord) -> Progress {
+fn progress(config: &StudyConfig, r: &StudyRecord) -> Progress {
     let total =
         u32::from(config.tutorial.enabled) + config.training_rounds() + config.evaluation.games;
     let done = r

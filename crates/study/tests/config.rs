@@ -1,11 +1,11 @@
 //! The study file: the embedded default is valid, and each kind of bad file is rejected with the
 //! field path and the reason.
 
-use study::{Config, DEFAULT_TOML};
+use study::{StudyConfig, DEFAULT_TOML};
 
 #[test]
 fn embedded_default_is_valid_and_as_documented() {
-    let c = Config::embedded().unwrap();
+    let c = StudyConfig::embedded().unwrap();
     assert_eq!(
         c.condition_names(),
         ["student-aware", "fully-assistive", "random"]
@@ -32,7 +32,7 @@ fn embedded_default_is_valid_and_as_documented() {
 
 #[test]
 fn minimal_file_takes_section_defaults() {
-    let c = Config::parse(
+    let c = StudyConfig::parse(
         "min.toml",
         "[[conditions]]\nname = \"rr\"\nteacher = \"round-robin\"\n",
     )
@@ -60,7 +60,9 @@ fn a_layout_over_the_size_bound_is_refused_naming_the_field() {
         &format!("layout = {:?}\ngames = 5", path.display().to_string()),
         1,
     );
-    let e = Config::parse("big.toml", &text).unwrap_err().to_string();
+    let e = StudyConfig::parse("big.toml", &text)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("training.layout") && e.contains("1600 cells"),
         "{e}"
@@ -127,7 +129,7 @@ fn bad_files_name_field_and_reason() {
         } else {
             want
         };
-        let err = Config::parse("study.toml", &text)
+        let err = StudyConfig::parse("study.toml", &text)
             .expect_err(want)
             .to_string();
         assert!(err.starts_with("study.toml"), "{err}");
@@ -143,7 +145,7 @@ fn syntax_errors_give_the_line() {
         .position(|l| l.starts_with("seed ="))
         .unwrap()
         + 1;
-    let err = Config::parse("study.toml", &text).unwrap_err();
+    let err = StudyConfig::parse("study.toml", &text).unwrap_err();
     assert_eq!(err.line, Some(line), "{err}");
     assert!(
         err.to_string().starts_with(&format!("study.toml:{line}:")),
@@ -153,11 +155,11 @@ fn syntax_errors_give_the_line() {
 
 #[test]
 fn missing_conditions_are_rejected() {
-    let err = Config::parse("s.toml", "[study]\nname = \"x\"\n")
+    let err = StudyConfig::parse("s.toml", "[study]\nname = \"x\"\n")
         .unwrap_err()
         .to_string();
     assert!(err.contains("conditions"), "{err}");
-    let err = Config::parse("s.toml", "conditions = []\n")
+    let err = StudyConfig::parse("s.toml", "conditions = []\n")
         .unwrap_err()
         .to_string();
     assert!(
@@ -168,7 +170,7 @@ fn missing_conditions_are_rejected() {
 
 #[test]
 fn admin_token_from_file_or_environment() {
-    let c = Config::embedded().unwrap();
+    let c = StudyConfig::embedded().unwrap();
     assert_eq!(
         c.admin_token(|k| (k == "COACH_ADMIN_TOKEN").then(|| "s3cret-s3cret-s3cret".to_string()))
             .as_deref(),
@@ -181,6 +183,6 @@ fn admin_token_from_file_or_environment() {
         "token = \"0123456789abcdef\"",
         1,
     );
-    let c = Config::parse("s.toml", &text).unwrap();
+    let c = StudyConfig::parse("s.toml", &text).unwrap();
     assert_eq!(c.admin_token(|_| None).as_deref(), Some("0123456789abcdef"));
 }

@@ -12,14 +12,15 @@ use study::*;
 fn run_participant(store: &StudyStore, id: &str) -> Journey {
     let cache = teaching::ReferenceCache::new();
     let mut j = store.enter(&entry(id), 1).unwrap();
-    j.advance(Event::Begin, 2).unwrap();
+    j.advance(JourneyEvent::Begin, 2).unwrap();
     store.assign(&mut j, 3).unwrap();
-    j.advance(Event::Consent { agreed: true }, 4).unwrap();
-    j.advance(Event::InstructionsDone, 5).unwrap();
+    j.advance(JourneyEvent::Consent { agreed: true }, 4)
+        .unwrap();
+    j.advance(JourneyEvent::InstructionsDone, 5).unwrap();
     let mut at = 10;
     while let Some(req) = j.game_request() {
         j.advance(
-            Event::GameStarted {
+            JourneyEvent::GameStarted {
                 log: req.log.clone(),
             },
             at,
@@ -31,7 +32,7 @@ fn run_participant(store: &StudyStore, id: &str) -> Journey {
         let kitchen = kitchen::Kitchen::new(layouts::find(&req.layout, &[]).unwrap()).unwrap();
         let outcome = game_outcome(&log, &req, &kitchen, &cache, 2).unwrap();
         j.advance(
-            Event::GameEnded {
+            JourneyEvent::GameEnded {
                 log: req.log.clone(),
                 outcome,
             },
@@ -50,7 +51,8 @@ fn run_participant(store: &StudyStore, id: &str) -> Journey {
         answers.insert(item.to_string(), Answer::Point(k as u32 + 3));
     }
     answers.insert("comments".into(), Answer::Text("fun, \"really\"".into()));
-    j.advance(Event::SurveySubmitted { answers }, at).unwrap();
+    j.advance(JourneyEvent::SurveySubmitted { answers }, at)
+        .unwrap();
     store.save(&j).unwrap();
     j
 }
@@ -64,14 +66,15 @@ fn tables_gather_a_synthetic_study() {
         .replacen("round_steps = 200", "round_steps = 60", 1)
         .replacen("steps = 200", "steps = 30", 1)
         .replacen("steps = 400", "steps = 60", 1);
-    let config = Arc::new(Config::parse("short.toml", &text).unwrap());
+    let config = Arc::new(StudyConfig::parse("short.toml", &text).unwrap());
     let store = StudyStore::open(&dir.0, Arc::clone(&config)).unwrap();
     let a = run_participant(&store, "alice");
     let b = run_participant(&store, "bob");
     // A third participant who declined: a participants row, nothing else.
     let mut c = store.enter(&entry("carol"), 1).unwrap();
-    c.advance(Event::Begin, 2).unwrap();
-    c.advance(Event::Consent { agreed: false }, 3).unwrap();
+    c.advance(JourneyEvent::Begin, 2).unwrap();
+    c.advance(JourneyEvent::Consent { agreed: false }, 3)
+        .unwrap();
     store.save(&c).unwrap();
     drop(store);
 
@@ -163,12 +166,13 @@ fn tables_gather_a_synthetic_study() {
 #[test]
 fn a_finished_game_without_its_log_is_listed_in_errors() {
     let dir = Scratch::new("export-missing");
-    let store = StudyStore::open(&dir.0, Arc::new(Config::embedded().unwrap())).unwrap();
+    let store = StudyStore::open(&dir.0, Arc::new(StudyConfig::embedded().unwrap())).unwrap();
     let mut j = store.enter(&entry("dave"), 1).unwrap();
-    j.advance(Event::Begin, 2).unwrap();
+    j.advance(JourneyEvent::Begin, 2).unwrap();
     store.assign(&mut j, 3).unwrap();
-    j.advance(Event::Consent { agreed: true }, 4).unwrap();
-    j.advance(Event::InstructionsDone, 5).unwrap();
+    j.advance(JourneyEvent::Consent { agreed: true }, 4)
+        .unwrap();
+    j.advance(JourneyEvent::InstructionsDone, 5).unwrap();
     let req = j.game_request().unwrap();
     let outcome = GameOutcome::Finished(GameResult {
         steps: 1,
@@ -180,7 +184,7 @@ fn a_finished_game_without_its_log_is_listed_in_errors() {
         tasks_done: Vec::new(),
     });
     j.advance(
-        Event::GameEnded {
+        JourneyEvent::GameEnded {
             log: req.log.clone(),
             outcome,
         },
@@ -203,10 +207,10 @@ fn a_finished_game_without_its_log_is_listed_in_errors() {
 #[test]
 fn a_corrupt_record_is_listed_and_the_others_are_exported() {
     let dir = Scratch::new("export-corrupt");
-    let store = StudyStore::open(&dir.0, Arc::new(Config::embedded().unwrap())).unwrap();
+    let store = StudyStore::open(&dir.0, Arc::new(StudyConfig::embedded().unwrap())).unwrap();
     for id in ["erin", "frank", "gina"] {
         let mut j = store.enter(&entry(id), 1).unwrap();
-        j.advance(Event::Begin, 2).unwrap();
+        j.advance(JourneyEvent::Begin, 2).unwrap();
         store.save(&j).unwrap();
     }
     drop(store);

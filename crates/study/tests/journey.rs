@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use study::*;
 
-fn assignment(config: &Config, id: &str, name: &str) -> Assignment {
+fn assignment(config: &StudyConfig, id: &str, name: &str) -> Assignment {
     let (index, _) = config.condition(name).unwrap();
     Assignment {
         participant: ParticipantId::new(id).unwrap(),
@@ -34,20 +34,21 @@ fn finished(v: Option<f64>) -> GameOutcome {
 
 /// Landing to instructions-done for a participant in `condition`.
 fn to_tutorial(condition: &str, id: &str) -> Journey {
-    let config = Arc::new(Config::embedded().unwrap());
+    let config = Arc::new(StudyConfig::embedded().unwrap());
     let mut j = Journey::new(Arc::clone(&config), &entry(id), 1);
-    assert_eq!(j.advance(Event::Begin, 2).unwrap(), Stage::Consent);
+    assert_eq!(j.advance(JourneyEvent::Begin, 2).unwrap(), Stage::Consent);
     assert_eq!(
-        j.advance(Event::Consent { agreed: true }, 3),
+        j.advance(JourneyEvent::Consent { agreed: true }, 3),
         Err(JourneyError::NotAssigned)
     );
     j.assign(assignment(&config, id, condition)).unwrap();
     assert_eq!(
-        j.advance(Event::Consent { agreed: true }, 4).unwrap(),
+        j.advance(JourneyEvent::Consent { agreed: true }, 4)
+            .unwrap(),
         Stage::Instructions
     );
     assert_eq!(
-        j.advance(Event::InstructionsDone, 5).unwrap(),
+        j.advance(JourneyEvent::InstructionsDone, 5).unwrap(),
         Stage::Tutorial
     );
     j
@@ -57,7 +58,7 @@ fn to_tutorial(condition: &str, id: &str) -> Journey {
 fn play(j: &mut Journey, v: f64, at: u64) -> Stage {
     let req = j.game_request().expect("a game stage has a request");
     j.advance(
-        Event::GameStarted {
+        JourneyEvent::GameStarted {
             log: req.log.clone(),
         },
         at,
@@ -65,7 +66,7 @@ fn play(j: &mut Journey, v: f64, at: u64) -> Stage {
     .unwrap();
     let v = matches!(req.slot, Slot::Training { .. }).then_some(v);
     j.advance(
-        Event::GameEnded {
+        JourneyEvent::GameEnded {
             log: req.log,
             outcome: finished(v),
         },
@@ -128,7 +129,7 @@ fn whole_journey_student_aware() {
     let before = j.record().clone();
     let err = j
         .advance(
-            Event::SurveySubmitted {
+            JourneyEvent::SurveySubmitted {
                 answers: answers.clone(),
             },
             400,
@@ -143,7 +144,8 @@ fn whole_journey_student_aware() {
     answers.insert("roles_clear".into(), Answer::Point(7));
     answers.insert("teammate".into(), Answer::Point(1));
     assert_eq!(
-        j.advance(Event::SurveySubmitted { answers }, 401).unwrap(),
+        j.advance(JourneyEvent::SurveySubmitted { answers }, 401)
+            .unwrap(),
         Stage::Complete
     );
     assert_eq!(j.stage(), &Stage::Complete);
@@ -158,7 +160,7 @@ fn whole_journey_student_aware() {
     assert_eq!(names.first(), Some(&"landing"));
     assert_eq!(names.last(), Some(&"complete"));
     assert_eq!(
-        j.advance(Event::Begin, 500).unwrap_err(),
+        j.advance(JourneyEvent::Begin, 500).unwrap_err(),
         JourneyError::WrongStage {
             event: "begin",
             stage: "complete"
@@ -185,11 +187,12 @@ fn labels_pick_the_robot() {
 
 #[test]
 fn declining_ends_politely_and_is_recorded() {
-    let config = Arc::new(Config::embedded().unwrap());
+    let config = Arc::new(StudyConfig::embedded().unwrap());
     let mut j = Journey::new(config, &entry("p3"), 1);
-    j.advance(Event::Begin, 2).unwrap();
+    j.advance(JourneyEvent::Begin, 2).unwrap();
     assert_eq!(
-        j.advance(Event::Consent { agreed: false }, 3).unwrap(),
+        j.advance(JourneyEvent::Consent { agreed: false }, 3)
+            .unwrap(),
         Stage::Declined
     );
     assert_eq!(
@@ -197,7 +200,9 @@ fn declining_ends_politely_and_is_recorded() {
         Some((false, 3))
     );
     assert!(j.record().condition.is_none() && j.game_request().is_none() && j.stage().is_final());
-    assert!(j.advance(Event::Consent { agreed: true }, 4).is_err());
+    assert!(j
+        .advance(JourneyEvent::Consent { agreed: true }, 4)
+        .is_err());
 }
 
 #[test]
@@ -209,7 +214,7 @@ fn resume_continues_and_never_replays() {
     let pending = j.game_request().unwrap();
     let json = serde_json::to_string(j.record()).unwrap();
     let record: StudyRecord = serde_json::from_str(&json).unwrap();
-    let mut back = Journey::resume(Arc::new(Config::embedded().unwrap()), record).unwrap();
+    let mut back = Journey::resume(Arc::new(StudyConfig::embedded().unwrap()), record).unwrap();
     assert_eq!(
         back.game_request().unwrap(),
         pending,
@@ -217,7 +222,7 @@ fn resume_continues_and_never_replays() {
     );
     let err = back
         .advance(
-            Event::GameEnded {
+            JourneyEvent::GameEnded {
                 log: done.clone(),
                 outcome: finished(Some(1.0)),
             },
@@ -225,13 +230,13 @@ fn resume_continues_and_never_replays() {
         )
         .unwrap_err();
     assert!(matches!(err, JourneyError::NotCurrentGame { .. }), "{err}");
-    let other = study::config::Config::parse(
+    let other = study::config::StudyConfig::parse(
         "x.toml",
         &study::DEFAULT_TOML.replacen("name = \"coach\"", "name = \"other\"", 1),
     )
     .unwrap();
     assert!(Journey::resume(Arc::new(other), j.record().clone()).is_err());
-    let cfg = Arc::new(Config::embedded().unwrap());
+    let cfg = Arc::new(StudyConfig::embedded().unwrap());
     assert!(matches!(
         back.assign(assignment(&cfg, "p4", "random")),
         Err(JourneyError::AlreadyAssigned { .. })
@@ -246,7 +251,7 @@ fn aborted_games_are_retried_then_skipped() {
     play(&mut j, 0.0, 10);
     let first = j.game_request().unwrap();
     j.advance(
-        Event::GameStarted {
+        JourneyEvent::GameStarted {
             log: first.log.clone(),
         },
         11,
@@ -254,7 +259,7 @@ fn aborted_games_are_retried_then_skipped() {
     .unwrap();
     assert!(matches!(
         j.advance(
-            Event::GameStarted {
+            JourneyEvent::GameStarted {
                 log: first.log.clone()
             },
             12
@@ -279,7 +284,7 @@ fn aborted_games_are_retried_then_skipped() {
     // max_attempts = 2: the second abort skips the round, and the teacher saw nothing from it.
     assert_eq!(
         j.advance(
-            Event::GameEnded {
+            JourneyEvent::GameEnded {
                 log: second.log,
                 outcome: aborted
             },
@@ -301,7 +306,7 @@ fn aborted_games_are_retried_then_skipped() {
     let req = j.game_request().unwrap();
     let err = j
         .advance(
-            Event::GameEnded {
+            JourneyEvent::GameEnded {
                 log: req.log.clone(),
                 outcome: finished(None),
             },
@@ -311,7 +316,7 @@ fn aborted_games_are_retried_then_skipped() {
     assert!(matches!(err, JourneyError::Observation { .. }), "{err}");
     let err = j
         .advance(
-            Event::GameEnded {
+            JourneyEvent::GameEnded {
                 log: req.log,
                 outcome: finished(Some(1.5)),
             },

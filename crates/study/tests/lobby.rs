@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::{BTreeMap, HashMap};
 use study::lobby::{Lobby, LobbyError, LobbyEvent, Room};
 use study::pairing::Fallback;
-use study::{Config, Millis, ParticipantId};
+use study::{Millis, ParticipantId, StudyConfig};
 
 fn pid(i: usize) -> ParticipantId {
     ParticipantId::new(&format!("p{i:02}")).unwrap()
@@ -346,7 +346,7 @@ fn with_pairing(pairing: &str) -> String {
 
 #[test]
 fn the_study_file_gives_each_grouping_condition_a_room() {
-    let c = Config::parse(
+    let c = StudyConfig::parse(
         "study.toml",
         &with_pairing("seats = [\"human\", \"human\"]\nwait_s = 90\nfallback = \"end:NOPARTNER\""),
     )
@@ -396,7 +396,7 @@ fn bad_pairing_keys_name_the_file_and_the_key() {
             "not a fallback",
         ),
     ] {
-        let e = Config::parse("study.toml", &with_pairing(pairing)).unwrap_err();
+        let e = StudyConfig::parse("study.toml", &with_pairing(pairing)).unwrap_err();
         let text = e.to_string();
         assert!(text.starts_with("study.toml"), "{text}");
         assert!(

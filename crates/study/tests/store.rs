@@ -5,10 +5,10 @@ mod common;
 
 use common::{entry, Scratch};
 use std::sync::Arc;
-use study::{Assigner, Config, StudyStore};
+use study::{Assigner, StudyConfig, StudyStore};
 
-fn config() -> Arc<Config> {
-    Arc::new(Config::embedded().unwrap())
+fn config() -> Arc<StudyConfig> {
+    Arc::new(StudyConfig::embedded().unwrap())
 }
 
 #[test]

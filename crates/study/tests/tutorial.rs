@@ -12,7 +12,7 @@ use study::*;
 const TASKS: &str = "[tutorial]\nenabled = true\nlayout = \"cramped_room\"\nsteps = 200\nrobot = \"stay\"\nhuman = 0\n\
                      tasks = [\"pick-up-onion\", \"put-onion-in-pot\", \"pick-up-dish\", \"serve-soup\"]\n";
 
-fn config(extra: &str) -> Arc<Config> {
+fn config(extra: &str) -> Arc<StudyConfig> {
     let text = DEFAULT_TOML.replacen(
         "[tutorial]\nenabled = true\nlayout = \"cramped_room\"\nsteps = 200\nrobot = \"stay\"\nhuman = 0\n",
         &format!("{TASKS}{extra}"),
@@ -22,13 +22,13 @@ fn config(extra: &str) -> Arc<Config> {
         text.contains("pick-up-dish"),
         "the default file's [tutorial] moved"
     );
-    Arc::new(Config::parse("t.toml", &text).unwrap())
+    Arc::new(StudyConfig::parse("t.toml", &text).unwrap())
 }
 
 /// A participant at the practice game, which was first offered at t = 5 ms.
-fn at_tutorial(config: &Arc<Config>) -> Journey {
+fn at_tutorial(config: &Arc<StudyConfig>) -> Journey {
     let mut j = Journey::new(Arc::clone(config), &entry("t1"), 1);
-    j.advance(Event::Begin, 2).unwrap();
+    j.advance(JourneyEvent::Begin, 2).unwrap();
     let (index, _) = config.condition("random").unwrap();
     j.assign(Assignment {
         participant: ParticipantId::new("t1").unwrap(),
@@ -40,9 +40,10 @@ fn at_tutorial(config: &Arc<Config>) -> Journey {
         at: 3,
     })
     .unwrap();
-    j.advance(Event::Consent { agreed: true }, 4).unwrap();
+    j.advance(JourneyEvent::Consent { agreed: true }, 4)
+        .unwrap();
     assert_eq!(
-        j.advance(Event::InstructionsDone, 5).unwrap(),
+        j.advance(JourneyEvent::InstructionsDone, 5).unwrap(),
         Stage::Tutorial
     );
     j
@@ -56,7 +57,7 @@ fn play(j: &mut Journey, done: &[TutorialTask], at: u64) -> Stage {
         [PickUpOnion, PutOnionInPot, PickUpDish, ServeSoup]
     );
     let log = req.log.clone();
-    j.advance(Event::GameStarted { log: log.clone() }, at)
+    j.advance(JourneyEvent::GameStarted { log: log.clone() }, at)
         .unwrap();
     let outcome = GameOutcome::Finished(GameResult {
         steps: 200,
@@ -67,7 +68,7 @@ fn play(j: &mut Journey, done: &[TutorialTask], at: u64) -> Stage {
         v: None,
         tasks_done: done.to_vec(),
     });
-    j.advance(Event::GameEnded { log, outcome }, at + 1)
+    j.advance(JourneyEvent::GameEnded { log, outcome }, at + 1)
         .unwrap()
 }
 
@@ -87,7 +88,7 @@ fn an_unfinished_checklist_is_offered_again_until_done() {
     assert_eq!(g.attempt, 4);
     assert_eq!(g.tasks_done, [PickUpOnion, PutOnionInPot, PickUpDish]);
     assert_eq!(g.skip_at_ms, None, "skipping is not allowed by default");
-    let refused = j.advance(Event::TutorialSkipped, 1_000_000);
+    let refused = j.advance(JourneyEvent::TutorialSkipped, 1_000_000);
     assert!(refused.is_err(), "{refused:?}");
     let all = [PickUpOnion, PutOnionInPot, PickUpDish, ServeSoup];
     assert_eq!(
@@ -117,22 +118,26 @@ fn skipping_is_allowed_from_skip_after_s_and_only_before_a_game_starts() {
     let c = config("skip_after_s = 30\n");
     let mut j = at_tutorial(&c);
     assert_eq!(j.tutorial_skip_at(), Some(5 + 30_000));
-    let early = j.advance(Event::TutorialSkipped, 5 + 29_999).unwrap_err();
+    let early = j
+        .advance(JourneyEvent::TutorialSkipped, 5 + 29_999)
+        .unwrap_err();
     assert!(early.to_string().contains("skipped in 1 s"), "{early}");
     assert_eq!(play(&mut j, &[PickUpOnion], 10), Stage::Tutorial);
     let req = j.game_request().unwrap();
     j.advance(
-        Event::GameStarted {
+        JourneyEvent::GameStarted {
             log: req.log.clone(),
         },
         40_000,
     )
     .unwrap();
-    let playing = j.advance(Event::TutorialSkipped, 40_001).unwrap_err();
+    let playing = j
+        .advance(JourneyEvent::TutorialSkipped, 40_001)
+        .unwrap_err();
     assert!(playing.to_string().contains("being played"), "{playing}");
     // Cut short after study.max_attempts: still the checklist's, offered again, then skipped.
     j.advance(
-        Event::GameEnded {
+        JourneyEvent::GameEnded {
             log: req.log,
             outcome: GameOutcome::Aborted {
                 reason: "disconnect".into(),
@@ -142,7 +147,7 @@ fn skipping_is_allowed_from_skip_after_s_and_only_before_a_game_starts() {
     )
     .unwrap();
     assert_eq!(
-        j.advance(Event::TutorialSkipped, 40_003).unwrap(),
+        j.advance(JourneyEvent::TutorialSkipped, 40_003).unwrap(),
         Stage::Training { game: 1, round: 1 }
     );
     let skipped = j
@@ -182,7 +187,7 @@ fn bad_checklists_are_refused_naming_the_key() {
     ];
     for (line, want) in cases {
         let text = DEFAULT_TOML.replacen("human = 0\n", &format!("human = 0\n{line}"), 1);
-        let err = Config::parse("t.toml", &text).unwrap_err().to_string();
+        let err = StudyConfig::parse("t.toml", &text).unwrap_err().to_string();
         assert!(err.contains(want), "{want:?} in {err}");
     }
     let text = DEFAULT_TOML.replacen(
@@ -195,7 +200,7 @@ fn bad_checklists_are_refused_naming_the_key() {
     } else {
         format!("{DEFAULT_TOML}\n[texts.tasks]\njuggle = \"Juggle three onions.\"\n")
     };
-    let err = Config::parse("t.toml", &text).unwrap_err().to_string();
+    let err = StudyConfig::parse("t.toml", &text).unwrap_err().to_string();
     assert!(
         err.contains("texts.tasks.juggle: not a tutorial task"),
         "{err}"
@@ -205,7 +210,7 @@ fn bad_checklists_are_refused_naming_the_key() {
         "[tutorial]\nenabled = false\ntasks = [\"pick-up-onion\"]",
         1,
     );
-    let err = Config::parse("t.toml", &text).unwrap_err().to_string();
+    let err = StudyConfig::parse("t.toml", &text).unwrap_err().to_string();
     assert!(
         err.contains("tutorial.tasks: needs tutorial.enabled"),
         "{err}"
@@ -223,7 +228,7 @@ fn a_layout_without_the_tiles_of_a_task_is_refused() {
         "[tutorial]\nenabled = true\nlayout = \"tomatoes\"\ntasks = [\"pick-up-dish\", \"put-onion-in-pot\"]",
         1,
     );
-    let err = Config::parse_with_dirs("t.toml", &text, std::slice::from_ref(&dir.0))
+    let err = StudyConfig::parse_with_dirs("t.toml", &text, std::slice::from_ref(&dir.0))
         .unwrap_err()
         .to_string();
     assert!(

@@ -4,7 +4,7 @@
 //! and Ctrl-C end every game with reason `shutdown` and wait for the end records before exiting.
 
 use anyhow::Context;
-use server::{Config, WebRoot};
+use server::{ServerConfig, WebRoot};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -42,8 +42,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_writer(std::io::stderr)
         .try_init();
     let mut config = match &args.config {
-        Some(path) => Config::load(path)?,
-        None => Config::default(),
+        Some(path) => ServerConfig::load(path)?,
+        None => ServerConfig::default(),
     };
     if let Some(a) = args.addr {
         config.server.addr = a;
@@ -83,7 +83,7 @@ pub(crate) fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
 }
 
 /// Where the browser client is served from, for the start-up line (fails like the server would).
-pub(crate) fn web_label(config: &Config) -> anyhow::Result<String> {
+pub(crate) fn web_label(config: &ServerConfig) -> anyhow::Result<String> {
     Ok(match WebRoot::resolve(config)? {
         WebRoot::Dir(d) => d.display().to_string(),
         WebRoot::Embedded => "embedded copy".to_string(),

@@ -2,7 +2,7 @@
 //! side of `coach serve` (which serves a study unless `--game-only`).
 
 use anyhow::Context;
-use server::Config;
+use server::ServerConfig;
 use std::path::{Path, PathBuf};
 
 /// Command-line options of `coach study`.
@@ -103,7 +103,7 @@ pub fn export_tables(data: &Path, out_dir: &Path) -> anyhow::Result<()> {
 }
 
 /// The study file and its secret (`[links] secret` or the variable `secret_env` names).
-fn with_secret(path: Option<&Path>) -> anyhow::Result<(study::Config, String)> {
+fn with_secret(path: Option<&Path>) -> anyhow::Result<(study::StudyConfig, String)> {
     let config = load(path, &[])?;
     let secret = config
         .links
@@ -125,24 +125,24 @@ fn with_secret(path: Option<&Path>) -> anyhow::Result<(study::Config, String)> {
 }
 
 /// The study file at `path`, or the embedded default; a bad file is an error naming field and reason.
-fn load(path: Option<&Path>, layout_dirs: &[PathBuf]) -> anyhow::Result<study::Config> {
+fn load(path: Option<&Path>, layout_dirs: &[PathBuf]) -> anyhow::Result<study::StudyConfig> {
     let config = match path {
         Some(p) => {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
             let mut config =
-                study::Config::parse_with_dirs(&p.display().to_string(), &text, layout_dirs)?;
+                study::StudyConfig::parse_with_dirs(&p.display().to_string(), &text, layout_dirs)?;
             // `[texts]` may name Markdown files, next to the study file.
             let dir = p.parent().unwrap_or(Path::new("."));
             config.texts.load_files(dir)?;
             config
         }
-        None => study::Config::embedded()?,
+        None => study::StudyConfig::embedded()?,
     };
     Ok(config)
 }
 
-fn summarize(s: &study::Config) {
+fn summarize(s: &study::StudyConfig) {
     let t = &s.training;
     println!(
         "  tick {} ms; tutorial: {}; training: {} game(s) x {} round(s) x {} steps on {}; evaluation: {} x {} steps with {:?}",
@@ -167,7 +167,7 @@ fn summarize(s: &study::Config) {
 }
 
 /// `coach serve` with a study: the study file (or the embedded default) on the server `config`.
-pub fn serve(config: Config, study_file: Option<&Path>) -> anyhow::Result<()> {
+pub fn serve(config: ServerConfig, study_file: Option<&Path>) -> anyhow::Result<()> {
     let study = load(study_file, &config.server.layout_dirs)?;
     let name = study_file.map_or("the embedded default study".to_string(), |p| {
         p.display().to_string()

@@ -14,7 +14,7 @@ use super::throttle::Throttle;
 use crate::app::App;
 use crate::game::GameHandle;
 use ::study::view::ParticipantView;
-use ::study::{Entry, Event, Millis, ParticipantId, Service, ServiceError};
+use ::study::{Entry, JourneyEvent, Millis, ParticipantId, Service, ServiceError};
 use kitchen::Kitchen;
 use std::collections::HashMap;
 use std::net::IpAddr;
@@ -94,7 +94,7 @@ pub struct Study {
     /// The game server underneath.
     pub app: Arc<App>,
     /// The study file.
-    pub config: Arc<::study::Config>,
+    pub config: Arc<::study::StudyConfig>,
     /// The study's data directory and journeys (call it on a blocking thread).
     pub service: Arc<Service>,
     pub(crate) admin: auth::Admin,
@@ -282,7 +282,7 @@ impl Study {
     pub async fn advance(
         self: &Arc<Self>,
         id: &ParticipantId,
-        event: Event,
+        event: JourneyEvent,
     ) -> Result<ParticipantView, StudyError> {
         let slot = self.live_slot(id);
         let mut live = slot.lock().await;

@@ -34,7 +34,7 @@ pub use games::PlayTicket;
 pub use room::WaitView;
 
 use crate::app::{router, start, App, RunningServer, StartError, WebRoot};
-use crate::config::{Config, ConfigError};
+use crate::config::{ConfigError, ServerConfig};
 use crate::registry::{GameSource, OneGame, Session};
 use crate::spec::GameSpec;
 use axum::extract::DefaultBodyLimit;
@@ -74,7 +74,7 @@ pub enum StudyStartError {
 
 impl From<ConfigError> for StudyStartError {
     fn from(e: ConfigError) -> Self {
-        StudyStartError::Server(StartError::Config(e))
+        StudyStartError::Server(StartError::ServerConfig(e))
     }
 }
 
@@ -125,8 +125,8 @@ pub fn study_router(study: Arc<Study>, web: WebRoot) -> Router {
 /// study data goes into `server.data`, next to `games/`). The admin token is read from the study
 /// file or the environment variable it names.
 pub async fn start_study(
-    config: Config,
-    study: ::study::Config,
+    config: ServerConfig,
+    study: ::study::StudyConfig,
 ) -> Result<StudyServer, StudyStartError> {
     config.validate()?;
     let web = WebRoot::resolve(&config)?;

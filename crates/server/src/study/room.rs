@@ -53,7 +53,7 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 
 impl Room {
     /// The rooms of `config`'s conditions.
-    pub(crate) fn new(config: &::study::Config) -> Room {
+    pub(crate) fn new(config: &::study::StudyConfig) -> Room {
         Room {
             lobby: Mutex::new(Lobby::for_study(config)),
             places: Mutex::new(HashMap::new()),

@@ -5,7 +5,7 @@
 //! - `POST /study/api/enter` `{"participant": ..}` or Prolific's `PROLIFIC_PID`, `STUDY_ID`, `SESSION_ID`;
 //!   a new id spends one of the address's `study.new_ids_per_ip_per_minute` (429 `throttled` past it)
 //! - `GET /study/api/state`: stage, current game, survey items, completion
-//! - `POST /study/api/advance` a `study::Event`: `begin`, `consent` `{agreed}`, `instructions-done`,
+//! - `POST /study/api/advance` a `study::JourneyEvent`: `begin`, `consent` `{agreed}`, `instructions-done`,
 //!   `survey-submitted` `{answers}`
 //! - `POST /study/api/play`: starts (or finds) the current game; `{token, game_id}` for `/ws`
 //! - `POST /study/api/wait` `{"leave": bool}`: joins (or leaves) the waiting room of a game played
@@ -125,7 +125,7 @@ async fn state(
 async fn advance(
     State(study): State<Arc<Study>>,
     headers: HeaderMap,
-    Json(event): Json<::study::Event>,
+    Json(event): Json<::study::JourneyEvent>,
 ) -> Result<Json<ParticipantView>, StudyError> {
     let id = participant(&study, &headers).await?;
     Ok(Json(study.advance(&id, event).await?))

@@ -4,7 +4,7 @@
 
 use serde_json::{json, Value};
 use server::client::{self, Socket};
-use server::{Config, RunningServer};
+use server::{RunningServer, ServerConfig};
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -22,8 +22,8 @@ pub fn data_dir(name: &str) -> PathBuf {
 }
 
 /// A config for tests: cramped_room against a random robot, `horizon` steps of `tick_ms`.
-pub fn config(name: &str, horizon: u32, tick_ms: u64) -> Config {
-    let mut c = Config::default();
+pub fn config(name: &str, horizon: u32, tick_ms: u64) -> ServerConfig {
+    let mut c = ServerConfig::default();
     c.server.addr = "127.0.0.1:0".parse().unwrap();
     c.server.data = data_dir(name);
     c.game.layout = "cramped_room".into();
@@ -38,7 +38,7 @@ pub fn config(name: &str, horizon: u32, tick_ms: u64) -> Config {
 }
 
 /// Starts a server for `config`.
-pub async fn start(config: Config) -> RunningServer {
+pub async fn start(config: ServerConfig) -> RunningServer {
     server::start_default(config).await.expect("server starts")
 }
 

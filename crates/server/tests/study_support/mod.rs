@@ -93,8 +93,8 @@ pub fn data_dir(name: &str) -> PathBuf {
 }
 
 /// The server config of the tests: port 0, `data`, a short reconnect grace.
-pub fn server_config(data: &Path) -> server::Config {
-    let mut c = server::Config::default();
+pub fn server_config(data: &Path) -> server::ServerConfig {
+    let mut c = server::ServerConfig::default();
     c.server.addr = "127.0.0.1:0".parse().unwrap();
     c.server.data = data.to_path_buf();
     c.server.max_games = 64;
@@ -111,7 +111,7 @@ pub fn server_config(data: &Path) -> server::Config {
 /// evaluation of `eval` steps.
 pub async fn start_with(data: &Path, games: u32, round: u32, eval: u32) -> StudyServer {
     let text = study_toml(games, round, eval);
-    let study = study::Config::parse("test-study.toml", &text).expect("test study parses");
+    let study = study::StudyConfig::parse("test-study.toml", &text).expect("test study parses");
     start_study(server_config(data), study)
         .await
         .expect("study server starts")

@@ -3,7 +3,7 @@
 //! the journey records, including the least-play rule (`study.min_actions`).
 
 use super::{Service, ServiceError};
-use crate::journey::{Event, Journey};
+use crate::journey::{Journey, JourneyEvent};
 use crate::observe::game_outcome;
 use crate::participant::ParticipantId;
 use crate::record::{GameOutcome, Millis, NOT_STARTED};
@@ -50,7 +50,7 @@ impl Service {
             // Not fatal: without the link the log is copied when the game ends.
             let _ = std::fs::hard_link(games_log, &target);
             journey.advance(
-                Event::GameStarted {
+                JourneyEvent::GameStarted {
                     log: log.to_string(),
                 },
                 at,
@@ -91,7 +91,7 @@ impl Service {
             } else {
                 self.outcome(id, &path, &req, end.reason, kitchens, cache)
             };
-            let ended = |outcome| Event::GameEnded {
+            let ended = |outcome| JourneyEvent::GameEnded {
                 log: log.to_string(),
                 outcome,
             };

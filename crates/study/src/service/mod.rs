@@ -20,12 +20,12 @@ mod lobby;
 pub use admin::Detail;
 pub use games::{actions_of, GameEnd, KitchenSource, TOO_LITTLE_PLAY};
 
-use crate::journey::{Event, Journey, JourneyError};
+use crate::journey::{Journey, JourneyError, JourneyEvent};
 use crate::participant::{Entry, ParticipantId};
 use crate::record::{Millis, Stage};
 use crate::secrets;
 use crate::store::{StoreError, StudyStore};
-use crate::Config;
+use crate::StudyConfig;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -87,7 +87,7 @@ pub struct Entered {
 
 impl Service {
     /// Opens the data directory `root` for the study `config` (see [`StudyStore::open`]).
-    pub fn open(root: impl Into<PathBuf>, config: Arc<Config>) -> Result<Service, StoreError> {
+    pub fn open(root: impl Into<PathBuf>, config: Arc<StudyConfig>) -> Result<Service, StoreError> {
         Ok(Service::over(StudyStore::open(root, config)?))
     }
 
@@ -101,7 +101,7 @@ impl Service {
     }
 
     /// The study file.
-    pub fn config(&self) -> &Arc<Config> {
+    pub fn config(&self) -> &Arc<StudyConfig> {
         self.store.config()
     }
 
@@ -217,17 +217,17 @@ impl Service {
     pub fn advance(
         &self,
         id: &ParticipantId,
-        event: Event,
+        event: JourneyEvent,
         at: Millis,
     ) -> Result<Journey, ServiceError> {
-        if let Event::GameStarted { .. } | Event::GameEnded { .. } = &event {
+        if let JourneyEvent::GameStarted { .. } | JourneyEvent::GameEnded { .. } = &event {
             return Err(ServiceError::Refused(format!(
                 "{} is the server's event, not the page's",
                 event.name()
             )));
         }
         self.with(id, at, |journey| {
-            if matches!(event, Event::Consent { agreed: true })
+            if matches!(event, JourneyEvent::Consent { agreed: true })
                 && *journey.stage() == Stage::Consent
             {
                 self.store.assign(journey, at)?;
