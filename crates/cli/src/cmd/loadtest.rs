@@ -139,7 +139,11 @@ async fn load(args: Args) -> anyhow::Result<()> {
     let sample_at =
         (start + Duration::from_millis(args.ramp_ms) + Duration::from_secs(2)).min(deadline);
     tokio::time::sleep_until(sample_at).await;
-    let during = client::get_json(addr, "/metrics").await?;
+    // A server whose connections are all taken (the idle-socket probe) may refuse this one: the
+    // report then has no memory figure rather than no report.
+    let during = client::get_json(addr, "/metrics")
+        .await
+        .unwrap_or(Value::Null);
     let fds_during = open_files(addr, args.pid).await;
     // The participant comes late in the run, when a flood has had its time, while the sockets
     // are still held.
@@ -159,7 +163,7 @@ async fn load(args: Args) -> anyhow::Result<()> {
         let _ = p.await;
     }
     let abused = abuse.finish().await;
-    let after = client::get_json(addr, "/metrics").await?;
+    let after = metrics_once_free(addr).await?;
     // Let the server close what the attackers left before counting its files again.
     tokio::time::sleep(Duration::from_secs(2)).await;
     let fds_after = open_files(addr, args.pid).await;
@@ -222,6 +226,21 @@ async fn load(args: Args) -> anyhow::Result<()> {
     }
     println!("{report}");
     Ok(())
+}
+
+/// `/metrics` once the server takes a connection again: the attackers are gone, so a server that
+/// still refuses after 15 s is an error.
+async fn metrics_once_free(addr: SocketAddr) -> anyhow::Result<Value> {
+    let give_up = Instant::now() + Duration::from_secs(15);
+    loop {
+        match client::get_json(addr, "/metrics").await {
+            Ok(m) => return Ok(m),
+            Err(e) if Instant::now() >= give_up => {
+                return Err(e).context("reading /metrics after the run (15 s of retries)")
+            }
+            Err(_) => tokio::time::sleep(Duration::from_millis(250)).await,
+        }
+    }
 }
 
 /// The abuse tasks of a run and the `/healthz` sampler.
