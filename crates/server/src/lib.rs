@@ -16,7 +16,7 @@
 //!   [`outbox`]: a connection's send queue.
 //! - [`app`]: routes, static files, start and graceful stop; [`metrics`]: counters and `/metrics`.
 //! - [`serve`]: the accept loop and its limits (header-read timeout, per-IP connections and
-//!   request rate, open-file limit).
+//!   request rate, open-file limit; silent sockets give way to clients that speak).
 //! - [`client`]: a small client for the load test and the integration tests; [`abuse`]: hostile
 //!   traffic (session floods, idle and slow sockets, fuzzed messages) for the load and soak tests.
 //! - [`study`]: the participant journey, its pages and the admin pages (docs/study-config.md).

@@ -15,7 +15,9 @@
 //! On top: a per-IP connection limit and a global one (below the open-file limit, so `accept`
 //! never runs out of descriptors and `/healthz` keeps answering), a per-IP token bucket on
 //! requests (429 beyond it), a back-off when `accept` fails, and the open-file soft limit raised
-//! to the hard limit at start. A websocket keeps its connection's slot until it closes.
+//! to the hard limit at start. A websocket keeps its connection's slot until it closes. When the
+//! global limit is reached, the oldest connection that has not yet sent a request head
+//! ([`Unheaded`]) is closed to make room, so silent sockets cannot lock out clients that speak.
 
 use crate::metrics::LogLimiter;
 use axum::extract::ConnectInfo;
@@ -73,19 +75,29 @@ impl Slots {
         })
     }
 
-    /// A place for a connection from `ip`, or `None` when either limit is reached.
-    pub fn take(self: &Arc<Self>, ip: IpAddr) -> Option<Arc<ConnSlot>> {
+    /// A place for a connection from `ip`, or which limit is reached.
+    pub fn take(self: &Arc<Self>, ip: IpAddr) -> Result<Arc<ConnSlot>, Full> {
+        self.take_with(ip, false)
+    }
+
+    /// A place for a connection from `ip` beyond the limit in all (one that evicted another
+    /// connection, whose place is about to be freed); the per-address limit still holds.
+    pub fn take_over(self: &Arc<Self>, ip: IpAddr) -> Result<Arc<ConnSlot>, Full> {
+        self.take_with(ip, true)
+    }
+
+    fn take_with(self: &Arc<Self>, ip: IpAddr, over: bool) -> Result<Arc<ConnSlot>, Full> {
         let mut open = self.open.lock().unwrap_or_else(|p| p.into_inner());
-        if open.0 >= self.limits.total {
-            return None;
+        let n = open.1.get(&ip).copied().unwrap_or(0);
+        if n >= self.limits.per_ip {
+            return Err(Full::Address);
         }
-        let n = open.1.entry(ip).or_insert(0);
-        if *n >= self.limits.per_ip {
-            return None;
+        if open.0 >= self.limits.total && !over {
+            return Err(Full::Total);
         }
-        *n += 1;
+        *open.1.entry(ip).or_insert(0) += 1;
         open.0 += 1;
-        Some(Arc::new(ConnSlot {
+        Ok(Arc::new(ConnSlot {
             ip,
             slots: Arc::clone(self),
         }))
@@ -94,6 +106,69 @@ impl Slots {
     /// Connections open now.
     pub fn open(&self) -> usize {
         self.open.lock().unwrap_or_else(|p| p.into_inner()).0
+    }
+}
+
+/// Which connection limit refused a connection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Full {
+    /// The address has `per_ip` connections open.
+    Address,
+    /// The server has `total` connections open.
+    Total,
+}
+
+/// Connections that have not yet sent a whole request head, oldest first. When every place is
+/// taken, the oldest of them gives its place to the newcomer: a socket that has said nothing is the
+/// cheapest to drop, and a flood of them cannot keep out a client that speaks (`/healthz`, a
+/// participant). Each entry is a signal its connection's task waits on.
+#[derive(Debug, Default)]
+pub struct Unheaded {
+    inner: Mutex<(
+        u64,
+        std::collections::BTreeMap<u64, Arc<tokio::sync::Notify>>,
+    )>,
+}
+
+impl Unheaded {
+    /// Registers a new connection; returns its id and the signal that evicts it.
+    pub fn add(&self) -> (u64, Arc<tokio::sync::Notify>) {
+        let mut inner = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        let id = inner.0;
+        inner.0 += 1;
+        let evict = Arc::new(tokio::sync::Notify::new());
+        inner.1.insert(id, Arc::clone(&evict));
+        (id, evict)
+    }
+
+    /// Connection `id` sent a request head or ended: it can no longer be evicted.
+    pub fn remove(&self, id: u64) {
+        self.inner
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .1
+            .remove(&id);
+    }
+
+    /// Signals the oldest connection still without a request head to close; false if there is none.
+    pub fn evict_oldest(&self) -> bool {
+        let oldest = self
+            .inner
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .1
+            .pop_first();
+        oldest.map(|(_, evict)| evict.notify_one()).is_some()
+    }
+
+    /// Connections without a request head now.
+    pub fn len(&self) -> usize {
+        self.inner.lock().unwrap_or_else(|p| p.into_inner()).1.len()
+    }
+
+    /// Whether every connection has sent a request head.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 }
 
@@ -254,6 +329,7 @@ pub async fn serve(
     let accept_log = LogLimiter::default();
     let refused_log = LogLimiter::default();
     let mut backoff = Backoff::default();
+    let unheaded = Arc::new(Unheaded::default());
     tokio::pin!(stop);
     loop {
         while conns.try_join_next().is_some() {}
@@ -275,7 +351,11 @@ pub async fn serve(
             },
         };
         backoff.reset();
-        let Some(slot) = slots.take(peer.ip()) else {
+        let taken = match slots.take(peer.ip()) {
+            Err(Full::Total) if unheaded.evict_oldest() => slots.take_over(peer.ip()),
+            other => other,
+        };
+        let Ok(slot) = taken else {
             if let Some(quiet) = refused_log.allow() {
                 tracing::warn!(
                     "refusing a connection from {}: connection limit ({} per address, {} in all; {quiet} more since the last line)",
@@ -293,17 +373,21 @@ pub async fn serve(
         let mut stop_rx = stop_rx.clone();
         let timeout = limits.header_read_timeout;
         let handshake = limits.handshake_timeout;
+        let unheaded = Arc::clone(&unheaded);
+        let (id, evicted) = unheaded.add();
         conns.spawn(async move {
             let conn_slot = Arc::clone(&slot);
             let headed = Arc::new(tokio::sync::Notify::new());
             let first = Arc::clone(&headed);
+            let spoke = Arc::clone(&unheaded);
             let svc = hyper::service::service_fn(move |mut req: Request<Incoming>| {
                 let router = router.clone();
                 let allowed = rate.allow(peer.ip());
                 let slot = Arc::clone(&conn_slot);
                 // A whole request head has arrived: the deadline is met (a slow handler, e.g. a
-                // study save under load, is not cut off by it).
+                // study save under load, is not cut off by it), and the connection keeps its place.
                 headed.notify_one();
+                spoke.remove(id);
                 async move {
                     let response = if allowed {
                         req.extensions_mut().insert(ConnectInfo(peer));
@@ -335,11 +419,13 @@ pub async fn serve(
             tokio::select! {
                 _ = conn.as_mut() => {}
                 _ = deadline => {}
+                _ = evicted.notified() => {}
                 _ = async { drop(stop_rx.wait_for(|s| *s).await) } => {
                     conn.as_mut().graceful_shutdown();
                     let _ = tokio::time::timeout(drain, conn).await;
                 }
             }
+            unheaded.remove(id);
             drop(slot);
         });
     }
@@ -371,9 +457,19 @@ mod tests {
         let b: IpAddr = "10.0.0.2".parse().unwrap();
         let a1 = s.take(a).unwrap();
         let _a2 = s.take(a).unwrap();
-        assert!(s.take(a).is_none(), "per address");
+        assert_eq!(s.take(a).err(), Some(Full::Address), "per address");
         let _b1 = s.take(b).unwrap();
-        assert!(s.take(b).is_none(), "in all");
+        assert_eq!(s.take(b).err(), Some(Full::Total), "in all");
+        let over = s
+            .take_over(b)
+            .expect("past the limit in all, for an eviction");
+        assert_eq!(s.open(), 4);
+        drop(over);
+        assert_eq!(
+            s.take_over(a).err(),
+            Some(Full::Address),
+            "never past the address's"
+        );
         drop(a1);
         let _b2 = s.take(b).unwrap();
         assert_eq!(s.open(), 3);
@@ -389,6 +485,76 @@ mod tests {
             r.allow("10.0.0.9".parse().unwrap()),
             "other addresses are not affected"
         );
+    }
+
+    /// Every place taken by sockets that never speak: a client that sends a request still gets an
+    /// answer, because the oldest silent socket gives up its place (before, it was refused until a
+    /// silent socket's handshake deadline passed).
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn silent_sockets_give_their_places_to_a_client_that_speaks() {
+        use tokio::io::{AsyncReadExt, AsyncWriteExt};
+        let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let addr = listener.local_addr().unwrap();
+        let router = Router::new().route("/healthz", axum::routing::get(|| async { "ok" }));
+        let mut l = limits(100, 4);
+        l.handshake_timeout = Duration::from_secs(30);
+        l.header_read_timeout = Duration::from_secs(30);
+        let slots = Slots::new(l);
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let server = tokio::spawn(serve(
+            listener,
+            router,
+            Arc::clone(&slots),
+            async move { drop(stop_rx.await) },
+            Duration::from_millis(100),
+        ));
+        let full = |slots: Arc<Slots>| async move {
+            let t = Instant::now();
+            while slots.open() < 4 {
+                assert!(
+                    t.elapsed() < Duration::from_secs(3),
+                    "the silent sockets were accepted"
+                );
+                tokio::time::sleep(Duration::from_millis(10)).await;
+            }
+        };
+        let mut silent = Vec::new();
+        for _ in 0..4 {
+            silent.push(TcpStream::connect(addr).await.unwrap());
+        }
+        for round in 0..3 {
+            // Full again: the answered client's place was freed, a new silent socket takes it.
+            if round > 0 {
+                silent.push(TcpStream::connect(addr).await.unwrap());
+            }
+            full(Arc::clone(&slots)).await;
+            let got = tokio::time::timeout(Duration::from_secs(3), async {
+                let mut s = TcpStream::connect(addr).await.unwrap();
+                s.write_all(b"GET /healthz HTTP/1.1\r\nhost: x\r\nconnection: close\r\n\r\n")
+                    .await
+                    .unwrap();
+                let mut out = String::new();
+                let _ = s.read_to_string(&mut out).await;
+                out
+            })
+            .await
+            .expect("an answer in time");
+            assert!(got.starts_with("HTTP/1.1 200"), "round {round}: {got:?}");
+        }
+        // The three oldest silent sockets were closed by the server; the four newest still wait.
+        for (i, s) in silent.iter_mut().enumerate() {
+            let mut buf = [0u8; 1];
+            let r = tokio::time::timeout(Duration::from_millis(300), s.read(&mut buf)).await;
+            match i {
+                0..=2 => assert!(
+                    matches!(r, Ok(Ok(0)) | Ok(Err(_))),
+                    "socket {i} closed: {r:?}"
+                ),
+                _ => assert!(r.is_err(), "socket {i} is still open: {r:?}"),
+            }
+        }
+        stop_tx.send(()).unwrap();
+        server.await.unwrap().unwrap();
     }
 
     /// Fails `accept` with EMFILE until `until`, counting the calls, then accepts for real.

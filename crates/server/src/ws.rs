@@ -70,6 +70,24 @@ async fn send_text(socket: &mut WebSocket, text: String) -> bool {
     socket.send(Message::Text(text.into())).await.is_ok()
 }
 
+/// Sends one item of the game's queue to the socket; returns why the connection ends, if it does
+/// (a close the game asked for, the game's end, or a failed send).
+async fn forward(socket: &mut WebSocket, out: Option<Outgoing>) -> Option<String> {
+    match out {
+        Some(Outgoing::State(t) | Outgoing::Control(t)) => {
+            (!send_text(socket, t).await).then(|| "send failed".into())
+        }
+        Some(Outgoing::Close(code, why)) => {
+            close(socket, code, why).await;
+            Some(why.into())
+        }
+        None => {
+            close(socket, 1000, "game over").await;
+            Some("game over".into())
+        }
+    }
+}
+
 async fn connection(app: Arc<App>, token: String, mut socket: WebSocket) {
     app.metrics.connections.fetch_add(1, Relaxed);
     let (game, player) = match app.registry.game_for(&token, app.source.as_ref()).await {
@@ -157,37 +175,13 @@ impl Connection<'_> {
         pinger.set_missed_tick_behavior(MissedTickBehavior::Delay);
         // `welcome` is the first message (docs/protocol.md): nothing the client sent is answered
         // before it. The game puts it in the queue as soon as it sees the attach.
-        match rx.recv().await {
-            Some(Outgoing::State(t) | Outgoing::Control(t)) => {
-                if !send_text(socket, t).await {
-                    return "send failed".into();
-                }
-            }
-            Some(Outgoing::Close(code, why)) => {
-                close(socket, code, why).await;
-                return why.into();
-            }
-            None => {
-                close(socket, 1000, "game over").await;
-                return "game over".into();
-            }
+        if let Some(why) = forward(socket, rx.recv().await).await {
+            return why;
         }
         loop {
             tokio::select! {
-                out = rx.recv() => match out {
-                    Some(Outgoing::State(t) | Outgoing::Control(t)) => {
-                        if !send_text(socket, t).await {
-                            return "send failed".into();
-                        }
-                    }
-                    Some(Outgoing::Close(code, why)) => {
-                        close(socket, code, why).await;
-                        return why.into();
-                    }
-                    None => {
-                        close(socket, 1000, "game over").await;
-                        return "game over".into();
-                    }
+                out = rx.recv() => if let Some(why) = forward(socket, out).await {
+                    return why;
                 },
                 msg = socket.recv() => {
                     last_heard = Instant::now();
