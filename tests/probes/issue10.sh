@@ -48,7 +48,8 @@ PY
 
 # 2. 2,000 idle sockets (and 10 games) under a 1,024-descriptor limit: does /healthz answer?
 rm -rf "$work/idle"; start 1024 --game-only --data "$work/idle" || exit 1
-"$drv" loadtest --addr "$addr" --games 10 --idle 2000 --seconds 20 --pid "$pid" \
+# A server that has stopped serving never answers the driver: give it 90 s in all.
+timeout 90 "$drv" loadtest --addr "$addr" --games 10 --idle 2000 --seconds 20 --pid "$pid" \
   >"$work/idle.json" 2>"$work/idle.err"
 status=$?
 cpu=$(ps -o time= -p "$pid" 2>/dev/null | tr -d ' ')
@@ -58,7 +59,8 @@ import json, sys
 try:
     r = json.load(open(sys.argv[1]))
 except Exception:
-    print(f"idle: loadtest failed (exit {sys.argv[2]}): {open(sys.argv[4]).read().strip()[:200]}"); sys.exit()
+    why = "killed after 90 s: the server never answered" if sys.argv[2] == "124" else open(sys.argv[4]).read().strip()[:200]
+    print(f"idle: loadtest failed (exit {sys.argv[2]}): {why}"); sys.exit()
 a = r["abuse"]; h = a["healthz"]; f = r["open_fds"]
 print(f"idle: sockets opened {a['idle']['accepted']}/2000, closed by server {a['idle']['closed_by_server']}; "
       f"healthz ok {h['ok']} failed {h['failed']} p50 {h['p50_ms']} ms p99 {h['p99_ms']} ms; "

@@ -141,8 +141,10 @@ async fn load(args: Args) -> anyhow::Result<()> {
     tokio::time::sleep_until(sample_at).await;
     // A server whose connections are all taken (the idle-socket probe) may refuse this one: the
     // report then has no memory figure rather than no report.
-    let during = client::get_json(addr, "/metrics")
+    let during = tokio::time::timeout(Duration::from_secs(5), client::get_json(addr, "/metrics"))
         .await
+        .ok()
+        .and_then(Result::ok)
         .unwrap_or(Value::Null);
     let fds_during = open_files(addr, args.pid).await;
     // The participant comes late in the run, when a flood has had its time, while the sockets
@@ -233,7 +235,11 @@ async fn load(args: Args) -> anyhow::Result<()> {
 async fn metrics_once_free(addr: SocketAddr) -> anyhow::Result<Value> {
     let give_up = Instant::now() + Duration::from_secs(15);
     loop {
-        match client::get_json(addr, "/metrics").await {
+        let got = tokio::time::timeout(Duration::from_secs(2), client::get_json(addr, "/metrics"))
+            .await
+            .map_err(|_| anyhow::anyhow!("no answer in 2 s"))
+            .and_then(|r| r.map_err(anyhow::Error::from));
+        match got {
             Ok(m) => return Ok(m),
             Err(e) if Instant::now() >= give_up => {
                 return Err(e).context("reading /metrics after the run (15 s of retries)")
