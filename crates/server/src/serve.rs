@@ -487,12 +487,24 @@ mod tests {
         );
     }
 
+    /// `GET /healthz` on a new connection: the whole response, or what came before it was closed.
+    async fn healthz(addr: SocketAddr) -> String {
+        use tokio::io::{AsyncReadExt, AsyncWriteExt};
+        let mut s = TcpStream::connect(addr).await.unwrap();
+        s.write_all(b"GET /healthz HTTP/1.1\r\nhost: x\r\nconnection: close\r\n\r\n")
+            .await
+            .unwrap();
+        let mut out = String::new();
+        let _ = s.read_to_string(&mut out).await;
+        out
+    }
+
     /// Every place taken by sockets that never speak: a client that sends a request still gets an
     /// answer, because the oldest silent socket gives up its place (before, it was refused until a
     /// silent socket's handshake deadline passed).
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn silent_sockets_give_their_places_to_a_client_that_speaks() {
-        use tokio::io::{AsyncReadExt, AsyncWriteExt};
+        use tokio::io::AsyncReadExt;
         let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
         let router = Router::new().route("/healthz", axum::routing::get(|| async { "ok" }));
@@ -528,17 +540,9 @@ mod tests {
                 silent.push(TcpStream::connect(addr).await.unwrap());
             }
             full(Arc::clone(&slots)).await;
-            let got = tokio::time::timeout(Duration::from_secs(3), async {
-                let mut s = TcpStream::connect(addr).await.unwrap();
-                s.write_all(b"GET /healthz HTTP/1.1\r\nhost: x\r\nconnection: close\r\n\r\n")
-                    .await
-                    .unwrap();
-                let mut out = String::new();
-                let _ = s.read_to_string(&mut out).await;
-                out
-            })
-            .await
-            .expect("an answer in time");
+            let got = tokio::time::timeout(Duration::from_secs(3), healthz(addr))
+                .await
+                .expect("an answer in time");
             assert!(got.starts_with("HTTP/1.1 200"), "round {round}: {got:?}");
         }
         // The three oldest silent sockets were closed by the server; the four newest still wait.
@@ -587,7 +591,6 @@ mod tests {
     /// fails without waiting); backing off from 5 ms it calls it about 7 times, then serves.
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn failing_accepts_back_off_and_then_serve() {
-        use tokio::io::{AsyncReadExt, AsyncWriteExt};
         let real = TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = real.local_addr().unwrap();
         let calls = Arc::new(std::sync::atomic::AtomicUsize::new(0));
@@ -612,17 +615,9 @@ mod tests {
             "{n} accept calls in 400 ms of EMFILE (backing off from 5 ms gives about 7)"
         );
         // The loop recovers: the next connection is served, within the last wait (<= 640 ms).
-        let got = tokio::time::timeout(Duration::from_secs(3), async {
-            let mut s = TcpStream::connect(addr).await.unwrap();
-            s.write_all(b"GET /healthz HTTP/1.1\r\nhost: x\r\nconnection: close\r\n\r\n")
-                .await
-                .unwrap();
-            let mut out = String::new();
-            s.read_to_string(&mut out).await.unwrap();
-            out
-        })
-        .await
-        .expect("healthz answered after the accept errors stopped");
+        let got = tokio::time::timeout(Duration::from_secs(3), healthz(addr))
+            .await
+            .expect("healthz answered after the accept errors stopped");
         assert!(got.starts_with("HTTP/1.1 200"), "{got}");
         stop_tx.send(()).unwrap();
         server.await.unwrap().unwrap();
