@@ -160,16 +160,6 @@ impl Unheaded {
             .pop_first();
         oldest.map(|(_, evict)| evict.notify_one()).is_some()
     }
-
-    /// Connections without a request head now.
-    pub fn len(&self) -> usize {
-        self.inner.lock().unwrap_or_else(|p| p.into_inner()).1.len()
-    }
-
-    /// Whether every connection has sent a request head.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
 }
 
 impl Drop for ConnSlot {
