@@ -750,7 +750,9 @@ impl Game {
             events: StateMsg::events_of(&self.info.events[..n]),
             ack_seq: None,
         };
-        // Each person's frame acknowledges their own key.
+        // Each person's frame acknowledges their own key; the last one open gets the frame itself
+        // (one person: no copy).
+        let mut open = self.seats.iter().filter(|s| s.conn.is_some()).count();
         for seat in &self.seats {
             let Some((_, tx)) = &seat.conn else {
                 continue;
@@ -760,12 +762,13 @@ impl Game {
                 msg.ack_seq = ack;
                 frame = protocol::state_frame(&msg);
             }
-            push(
-                &mut self.counters,
-                &self.metrics,
-                tx,
-                Outgoing::State(frame.clone()),
-            );
+            open -= 1;
+            let out = if open == 0 {
+                std::mem::take(&mut frame)
+            } else {
+                frame.clone()
+            };
+            push(&mut self.counters, &self.metrics, tx, Outgoing::State(out));
         }
         let state_json = msg.state;
 
