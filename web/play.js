@@ -277,5 +277,17 @@ function describe() {
 }
 $('describe').addEventListener('click', describe);
 
+// Leaving for another page may keep this one, frozen, in the back/forward cache with its socket
+// open: the server would still count the participant as here (a partner's game would not pause).
+// So the socket is closed on the way out, and a page shown again from the cache starts afresh.
+window.addEventListener('pagehide', (ev) => {
+  if (!ev.persisted) return; // an unloaded page's socket closes with it
+  conn.finished = true; // no reconnect from the cache
+  conn.ws?.close(1000, 'page hidden');
+});
+window.addEventListener('pageshow', (ev) => {
+  if (ev.persisted) window.location.reload();
+});
+
 if (STUDY) progress.loadStudyTexts().finally(() => conn.start());
 else conn.start();

@@ -4,6 +4,8 @@
 // stands (GET /study/api/wait, once a second: the server's per-address limits apply) until a partner
 // is found or the condition's fallback is given; meanwhile it shows the time waited and a button to
 // stop waiting. Pressing the page's play button again rejoins (a new wait, at the back of the queue).
+// A game that already runs (the participant comes back to it from another page or tab) is continued
+// without the room: joining again would make them wait as a new arrival beside their running game.
 
 const POLL_MS = 1000;
 
@@ -33,6 +35,7 @@ function elements(section) {
 export async function waitForPartner(api, section) {
   const first = await api('GET', '/study/api/wait');
   if (first.group_size < 2) return true;
+  if (first.state === 'none' && (await api('GET', '/study/api/state')).game?.running) return true;
   const { status, leave } = elements(section);
   status.hidden = false;
   leave.hidden = false;

@@ -23,18 +23,19 @@
 //! Screenshots of every stage go to `target/e2e/study-*.png`. Games are short (50 ms ticks, 10-20
 //! steps). Skips (saying why) without chromium/chromedriver; fails under CI.
 
-use e2e::{which, Chromedriver, Key, Session};
-use serde_json::{json, Value};
+mod support;
+
+use e2e::{which, Key, Session};
+use serde_json::json;
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+use support::*;
 
 /// The user agent of the emulated phone (Safari on an iPhone 14).
 const PHONE_UA: &str =
     "Mozilla/5.0 (iPhone; CPU iPhone OS 17_0 like Mac OS X) AppleWebKit/605.1.15 \
                         (KHTML, like Gecko) Version/17.0 Mobile/15E148 Safari/604.1";
 
-const WAIT: Duration = Duration::from_secs(20);
 const ADMIN_TOKEN: &str = "e2e-admin-token-0123456789";
 
 const STUDY: &str = r#"
@@ -99,89 +100,11 @@ contact = "study@example.org"
 ethics = "Example University ethics board, ref. E2E-001"
 "#;
 
-/// A study server, its data directory and a browser on it.
-struct Walk {
-    rt: tokio::runtime::Runtime,
-    server: Option<server::study::StudyServer>,
-    base: String,
-    data: PathBuf,
-    tmp: PathBuf,
-    shots: PathBuf,
-    config: study::StudyConfig,
-}
-
-impl Walk {
-    fn start(name: &str) -> Walk {
-        let root = testdata::repo_root();
-        let tmp = std::env::temp_dir().join(format!("coach-e2e-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&tmp);
-        let data = tmp.join("data");
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(2)
-            .enable_all()
-            .build()
-            .unwrap();
-        let mut config = server::ServerConfig::default();
-        config.server.addr = "127.0.0.1:0".parse().unwrap();
-        config.server.data = data.clone();
-        config.server.web = Some(root.join("web"));
-        config.game.layout = "cramped_room".into();
-        let study =
-            study::StudyConfig::parse("e2e-study.toml", STUDY).expect("the test study parses");
-        let server = rt
-            .block_on(server::study::start_study(config, study.clone()))
-            .expect("study server starts");
-        let base = format!("http://{}", server.server.addr);
-        let shots = root.join("target/e2e");
-        std::fs::create_dir_all(&shots).expect("create target/e2e");
-        Walk {
-            rt,
-            server: Some(server),
-            base,
-            data,
-            tmp,
-            shots,
-            config: study,
-        }
-    }
-
-    fn browser(&self, driver: &Chromedriver, profile: &str, size: (u32, u32)) -> Session {
-        Session::headless_chromium_sized(
-            driver,
-            &which("chromium").unwrap(),
-            &self.tmp.join(profile),
-            size,
-        )
-        .expect("chromium starts")
-    }
-
-    fn shot(&self, browser: &Session, name: &str) {
-        let png = browser.screenshot().unwrap();
-        assert!(png.starts_with(b"\x89PNG"), "screenshot is not a PNG");
-        std::fs::write(self.shots.join(format!("study-{name}.png")), png).unwrap();
-    }
-
-    fn stop(mut self) {
-        if let Some(s) = self.server.take() {
-            self.rt.block_on(s.stop()).unwrap();
-        }
-        let _ = std::fs::remove_dir_all(&self.tmp);
-    }
-}
-
-fn tools() -> Option<Chromedriver> {
-    let why = "the end-to-end test drives the browser client in headless Chromium";
-    if !testdata::require_tool("chromium", why) || !testdata::require_tool("chromedriver", why) {
-        return None;
-    }
-    Some(Chromedriver::start(&which("chromedriver").unwrap()).expect("chromedriver starts"))
-}
-
 #[test]
 fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
     let Some(driver) = tools() else { return };
     let started = Instant::now();
-    let walk = Walk::start("study");
+    let walk = Walk::start("study", "e2e-study.toml", STUDY, "study-");
     let browser = walk.browser(&driver, "chrome", (1280, 800));
     let base = &walk.base;
     let texts = study::texts::PageTexts::of(&walk.config);
@@ -379,7 +302,7 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
 #[test]
 fn a_phone_is_asked_to_use_a_computer_and_the_refusal_is_recorded() {
     let Some(driver) = tools() else { return };
-    let walk = Walk::start("phone");
+    let walk = Walk::start("phone", "e2e-study.toml", STUDY, "study-");
     let browser = Session::headless_chromium_mobile(
         &driver,
         &which("chromium").unwrap(),
@@ -747,116 +670,4 @@ fn play_page_speaks_only_when_it_matters(browser: &Session) {
             .contains("You are at column 2, row 3"),
         "{said}"
     );
-}
-
-/// Waits for the journey page to show a game card or the survey; its stage.
-fn game_or_survey(browser: &Session) -> String {
-    browser
-        .wait_for(
-            "location.pathname === '/study/' && document.getElementById('loading').hidden \
-             && ['tutorial', 'training', 'evaluation', 'survey'].includes(window.coachStudy?.view?.stage) \
-             && window.coachStudy.view.stage",
-            WAIT,
-        )
-        .expect("the journey page shows a stage")
-        .as_str()
-        .unwrap()
-        .to_string()
-}
-
-/// Waits until section `id` is shown with the focus on its heading.
-fn at_stage(browser: &Session, id: &str) {
-    browser
-        .wait_for(
-            &format!(
-                "(() => {{ const s = document.getElementById('{id}'); \
-                 return !s.hidden && document.activeElement === s.querySelector('h2'); }})()"
-            ),
-            WAIT,
-        )
-        .unwrap_or_else(|e| {
-            let focus = js(
-                browser,
-                "return document.activeElement && document.activeElement.outerHTML.slice(0, 120);",
-            );
-            panic!("section {id} shows with the focus on its heading: {e} (focus: {focus})")
-        });
-    let low = contrast_failures(browser, id);
-    assert!(
-        low.is_empty(),
-        "section {id}: text below WCAG AA contrast: {low:?}"
-    );
-}
-
-/// The visible text of section `id` whose colour contrast against its background is below WCAG 2
-/// AA (4.5:1, or 3:1 for large text); disabled controls are exempt, as WCAG exempts them.
-fn contrast_failures(browser: &Session, id: &str) -> Vec<String> {
-    let script = format!(
-        r#"
-const parse = c => {{ const m = /^rgba?\(([^)]+)\)$/.exec(c); if (!m) return null;
-  const p = m[1].split(',').map(Number); return [p[0], p[1], p[2], p.length > 3 ? p[3] : 1]; }};
-const lin = v => {{ v /= 255; return v <= 0.03928 ? v / 12.92 : Math.pow((v + 0.055) / 1.055, 2.4); }};
-const lum = c => 0.2126 * lin(c[0]) + 0.7152 * lin(c[1]) + 0.0722 * lin(c[2]);
-const over = (top, under) => [0, 1, 2].map(i => top[i] * top[3] + under[i] * (1 - top[3])).concat([1]);
-const background = el => {{
-  const layers = [];
-  for (let e = el; e; e = e.parentElement) {{
-    const c = parse(getComputedStyle(e).backgroundColor);
-    if (c && c[3] > 0) {{ layers.push(c); if (c[3] >= 1) break; }}
-  }}
-  let bg = [255, 255, 255, 1];
-  for (let i = layers.length - 1; i >= 0; i--) bg = over(layers[i], bg);
-  return bg;
-}};
-const low = [];
-for (const el of document.getElementById('{id}').querySelectorAll('*')) {{
-  const cs = getComputedStyle(el);
-  const own = [...el.childNodes].some(n => n.nodeType === 3 && n.textContent.trim());
-  if (!own || el.disabled || el.getClientRects().length === 0) continue;
-  if (cs.visibility === 'hidden' || Number(cs.opacity) === 0) continue;
-  const fg0 = parse(cs.color); if (!fg0) continue;
-  const bg = background(el), fg = over(fg0, bg);
-  const [a, b] = [lum(fg), lum(bg)];
-  const ratio = (Math.max(a, b) + 0.05) / (Math.min(a, b) + 0.05);
-  const size = parseFloat(cs.fontSize), bold = Number(cs.fontWeight) >= 700;
-  const need = size >= 24 || (bold && size >= 18.66) ? 3 : 4.5;
-  if (ratio < need) low.push(`${{el.tagName.toLowerCase()}} "${{el.textContent.trim().slice(0, 40)}}" ${{ratio.toFixed(2)}}:1 (${{cs.color}} on rgb(${{bg.slice(0, 3).map(Math.round)}}))`);
-}}
-return low;"#
-    );
-    js(browser, &script)
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .map(|v| v.as_str().unwrap_or("?").to_string())
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
-fn click(browser: &Session, id: &str) {
-    let b = browser.find(&format!("#{id}")).unwrap();
-    browser.click(&b).unwrap();
-}
-
-fn text_of(browser: &Session, id: &str) -> String {
-    js(
-        browser,
-        &format!("return document.getElementById('{id}').innerText;"),
-    )
-    .as_str()
-    .unwrap_or_default()
-    .trim()
-    .to_string()
-}
-
-fn record_of(data: &Path, who: &str) -> Value {
-    let path = data.join(format!("participants/{who}/study.json"));
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
-}
-
-fn js(browser: &Session, script: &str) -> Value {
-    browser
-        .execute(script, json!([]))
-        .unwrap_or_else(|e| panic!("{script}: {e}"))
 }
