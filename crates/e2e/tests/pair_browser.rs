@@ -105,7 +105,7 @@ fn two_people_meet_in_the_waiting_room_and_play_one_game_in_headless_chromium() 
 
     // The second one arrives: both are grouped and both pages open the game.
     click(&b, "play");
-    let [pa, pb] = [&a, &b].map(|s| on_play_page(s, "connected"));
+    let [pa, pb] = [&a, &b].map(on_play_page);
     assert_eq!(
         (pa.you.as_str(), pb.you.as_str()),
         ("P1 (blue)", "P2 (orange)")
@@ -191,7 +191,7 @@ fn two_people_meet_in_the_waiting_room_and_play_one_game_in_headless_chromium() 
         .expect("the study page offers the running game");
     assert_eq!(label, json!("Continue the game here"));
     click(&b, "play");
-    let back = on_play_page(&b, "connected");
+    let back = on_play_page(&b);
     assert_eq!(back.you, "P2 (orange)");
     for s in [&a, &b] {
         s.wait_for(
@@ -298,19 +298,17 @@ struct PlayPage {
     banner: String,
 }
 
-/// Waits for the play page to have its game and the partner line to end with `state`.
-fn on_play_page(browser: &Session, state: &str) -> PlayPage {
+/// Waits for the play page to have its game and to show the partner connected.
+fn on_play_page(browser: &Session) -> PlayPage {
     browser
         .wait_for(
-            &format!(
-                "location.pathname === '/index.html' && window.coach && window.coach.game.grid \
-                 && document.getElementById('partner')?.textContent.endsWith(', {state}')"
-            ),
+            "location.pathname === '/index.html' && window.coach && window.coach.game.grid \
+                 && document.getElementById('partner')?.textContent.endsWith(', connected')",
             WAIT,
         )
         .unwrap_or_else(|e| {
             panic!(
-                "the play page shows the partner {state}: {e} ({})",
+                "the play page shows the partner connected: {e} ({})",
                 page(browser)
             )
         });
@@ -335,22 +333,10 @@ fn to_the_final_game(walk: &Walk, browser: &Session, who: &str) {
     browser
         .goto(&format!("{}/?participant={who}", walk.base))
         .unwrap();
-    at_stage(browser, "landing");
-    click(browser, "begin");
-    at_stage(browser, "consent");
-    click(browser, "agree");
-    at_stage(browser, "instructions");
-    click(browser, "instructions-done");
+    through_consent(browser);
     while game_or_survey(browser) == "training" {
         at_stage(browser, "game");
-        click(browser, "play");
-        browser
-            .wait_for(
-                "location.pathname === '/index.html' && window.coach && window.coach.game.grid \
-                 && !document.getElementById('start').hidden",
-                WAIT,
-            )
-            .expect("the training round's play page shows its start button");
+        open_play_page(browser);
         press(browser, &[Key::Enter]);
         browser
             .wait_for("window.coach.game.started", WAIT)

@@ -233,12 +233,7 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
             walk.shot(&browser, "desktop-10-switch");
         }
         click(&browser, "switch-go");
-        at_stage(&browser, "landing");
-        click(&browser, "begin");
-        at_stage(&browser, "consent");
-        click(&browser, "agree");
-        at_stage(&browser, "instructions");
-        click(&browser, "instructions-done");
+        through_consent(&browser);
         assert_eq!(game_or_survey(&browser), "tutorial");
         play_one(&walk, &browser, &texts, 99);
         assert_eq!(game_or_survey(&browser), "tutorial");
@@ -569,14 +564,7 @@ fn play_one(walk: &Walk, browser: &Session, texts: &study::texts::PageTexts, n: 
     if n < 4 {
         walk.shot(browser, &format!("desktop-{:02}-card-{n}", 4 + n));
     }
-    click(browser, "play");
-    browser
-        .wait_for(
-            "location.pathname === '/index.html' && window.coach && window.coach.game.grid \
-             && !document.getElementById('start').hidden",
-            WAIT,
-        )
-        .expect("the play page shows its start button");
+    open_play_page(browser);
     assert_eq!(
         text_of(browser, "where"),
         title,

@@ -187,6 +187,29 @@ return low;"#
         .unwrap_or_default()
 }
 
+/// From the landing page to the first game card: begin, agree to the consent, read the
+/// instructions (each stage shown with the focus on its heading).
+pub fn through_consent(browser: &Session) {
+    at_stage(browser, "landing");
+    click(browser, "begin");
+    at_stage(browser, "consent");
+    click(browser, "agree");
+    at_stage(browser, "instructions");
+    click(browser, "instructions-done");
+}
+
+/// From a game card: presses its start button and waits for the play page's own start button.
+pub fn open_play_page(browser: &Session) {
+    click(browser, "play");
+    browser
+        .wait_for(
+            "location.pathname === '/index.html' && window.coach && window.coach.game.grid \
+             && !document.getElementById('start').hidden",
+            WAIT,
+        )
+        .unwrap_or_else(|e| panic!("the play page shows its start button: {e}"));
+}
+
 /// Clicks the element with id `id`.
 pub fn click(browser: &Session, id: &str) {
     let b = browser.find(&format!("#{id}")).unwrap();
