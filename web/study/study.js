@@ -344,6 +344,14 @@ function surveyMessage(message) {
 
 let redirectTimer = null;
 function renderComplete(c) {
+  let sorry = document.getElementById('no-partner-line');
+  if (!sorry) {
+    sorry = document.createElement('p');
+    sorry.id = 'no-partner-line';
+    sorry.textContent = 'No partner could be found in time, so the study ends here. Thank you for taking part.';
+    $('code-line').before(sorry);
+  }
+  sorry.hidden = !c.no_partner;
   $('code').textContent = c.code || '';
   $('code-line').hidden = !c.code;
   $('copied').textContent = '';
@@ -399,6 +407,9 @@ async function play() {
   try {
     // A game with a partner: the waiting room first (waiting.js).
     if (!(await waitForPartner(api, $('game')))) {
+      // An `end:<code>` fallback ended the journey: show the completion page.
+      const now = await api('GET', '/study/api/state');
+      if (now.stage === 'complete') render(now);
       $('play').disabled = false;
       return;
     }

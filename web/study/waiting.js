@@ -57,11 +57,16 @@ export async function waitForPartner(api, section) {
     status.textContent = 'A partner is here: starting the game.';
     return true;
   }
+  if (view.state === 'none' || view.fallback?.startsWith('end:')) {
+    // `end:<code>`: the server ended the journey with the fallback's code; the caller shows it.
+    status.textContent = 'No partner came in time: the study ends here. Thank you for waiting.';
+    return false;
+  }
   if (view.fallback === 'retry') {
     status.textContent = 'No partner came in time. Press the button to wait again.';
     return false;
   }
-  // `robot:<name>` plays now with a robot partner; `end:<code>`: the server's answer to play says it.
-  status.textContent = view.fallback?.startsWith('robot:') ? 'No partner came in time: you play with a robot partner.' : 'No partner came in time.';
+  // `robot:<name>` plays now with a robot partner.
+  status.textContent = 'No partner came in time: you play with a robot partner.';
   return true;
 }

@@ -95,8 +95,11 @@ async fn participant(addr: std::net::SocketAddr, i: usize, delay: Duration) -> O
     let fallback = wait["fallback"].as_str().map(str::to_string);
     let play = b.call("POST", "/study/api/play", Value::Null).await;
     let played = if fallback.as_deref().is_some_and(|f| f.starts_with("end:")) {
+        // The fallback ended the journey: no game to play, the completion has the fallback's code.
         assert_eq!(play.status, 409, "{id}: {}", play.body);
-        assert!(play.body.contains("NO-PARTNER"), "{id}: {}", play.body);
+        let v = b.ok("GET", "/study/api/state", Value::Null).await;
+        assert_eq!(v["stage"], "complete", "{id}: {v}");
+        assert_eq!(v["completion"]["code"], "NO-PARTNER", "{id}: {v}");
         None
     } else {
         assert_eq!(play.status, 200, "{id}: {}", play.body);

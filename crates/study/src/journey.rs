@@ -48,6 +48,13 @@ pub enum JourneyEvent {
     },
     /// Skipped the practice game (allowed from `tutorial.skip_after_s` on, before an attempt starts).
     TutorialSkipped,
+    /// Nobody came to play the current game with the participant, and the condition's fallback is
+    /// `end:<code>`: the pending game is recorded aborted and the journey ends with this code (the
+    /// server's event, from the waiting room).
+    NoPartner {
+        /// The fallback's completion code.
+        code: String,
+    },
     /// Submitted the questionnaire.
     SurveySubmitted {
         /// Answer by item id.
@@ -65,6 +72,7 @@ impl JourneyEvent {
             JourneyEvent::GameStarted { .. } => "game-started",
             JourneyEvent::GameEnded { .. } => "game-ended",
             JourneyEvent::TutorialSkipped => "tutorial-skipped",
+            JourneyEvent::NoPartner { .. } => "no-partner",
             JourneyEvent::SurveySubmitted { .. } => "survey-submitted",
         }
     }
@@ -331,6 +339,9 @@ impl Journey {
                 self.end_game(log, outcome, at)
             }
             (Stage::Tutorial, JourneyEvent::TutorialSkipped) => self.skip_tutorial(at),
+            (s, JourneyEvent::NoPartner { code }) if s.slot().is_some() => {
+                self.no_partner(code, at)
+            }
             (Stage::Survey, JourneyEvent::SurveySubmitted { answers }) => {
                 check_answers(&self.config.survey, &answers)?;
                 self.record.survey = Some(SurveyResponse { answers, at });
@@ -448,6 +459,46 @@ impl Journey {
         self.enter(next, at)
     }
 
+    /// Ends the journey with the waiting room's `end:<code>` fallback: the pending game is recorded
+    /// aborted ([`NO_PARTNER`]) and the participant goes to the completion page with `code`, without
+    /// the survey.
+    fn no_partner(&mut self, code: String, at: Millis) -> Result<(), JourneyError> {
+        let refuse = |why: &str| JourneyError::Record {
+            participant: self.record.participant.to_string(),
+            reason: why.to_string(),
+        };
+        if code.trim().is_empty() {
+            return Err(refuse("a no-partner end needs a completion code"));
+        }
+        let Some(g) = self.record.games.last_mut().filter(|g| g.outcome.is_none()) else {
+            return Err(refuse("no game is pending"));
+        };
+        if g.started_ms.is_some() {
+            return Err(refuse(
+                "the game is being played; a no-partner end is only for a game nobody started",
+            ));
+        }
+        let fallback = crate::pairing::Fallback::End(code.clone()).to_string();
+        g.ended_ms = Some(at);
+        g.outcome = Some(GameOutcome::Aborted {
+            reason: format!("{NO_PARTNER}nobody came in time; the fallback is {fallback}"),
+        });
+        self.enter(Stage::Complete, at)?;
+        if let Some(c) = self.record.completion.as_mut() {
+            c.code = code;
+            // `{code}` in the redirect is the fallback's code; a redirect without `{code}` would hand
+            // over the study's own code, so the page shows the fallback's code and sends nobody.
+            let url = &self.config.completion.redirect_url;
+            c.redirect_url = if url.contains("{code}") {
+                url.replace("{code}", &c.code)
+            } else {
+                String::new()
+            };
+            c.fallback = Some(fallback);
+        }
+        Ok(())
+    }
+
     /// The stage after `slot`'s game.
     fn after(&self, slot: Slot) -> Stage {
         let t = &self.config.training;
@@ -492,6 +543,7 @@ impl Journey {
                 code,
                 redirect_url,
                 at,
+                fallback: None,
             });
         }
         self.record.stage_times.push(StageTime {

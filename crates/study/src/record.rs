@@ -207,6 +207,10 @@ pub enum GameOutcome {
 /// skip a game.
 pub const NOT_STARTED: &str = "not_started: ";
 
+/// How the aborted reason of a game starts when nobody came to play it with the participant and
+/// the condition's fallback ended their journey (`end:<code>`).
+pub const NO_PARTNER: &str = "no_partner: ";
+
 impl GameOutcome {
     /// Whether this is an abort of a game that was never started (see [`NOT_STARTED`]).
     pub fn never_started(&self) -> bool {
@@ -305,6 +309,10 @@ pub struct Completion {
     pub redirect_url: String,
     /// When.
     pub at: Millis,
+    /// The waiting room's fallback that ended the journey here (`end:<code>`), when it did: the
+    /// code is the fallback's, not the study's, and the evaluation was not played.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fallback: Option<String>,
 }
 
 /// The whole record of one participant.

@@ -84,6 +84,9 @@ pub struct CompletionView {
     pub code: String,
     /// Where to go (may be empty).
     pub redirect_url: String,
+    /// Whether the journey ended because nobody came to play with the participant (the waiting
+    /// room's `end:<code>` fallback): the page says so above the code.
+    pub no_partner: bool,
 }
 
 /// One finished game, for the page's list.
@@ -142,6 +145,7 @@ impl ParticipantView {
             completion: journey.completion().map(|c| CompletionView {
                 code: c.code.clone(),
                 redirect_url: c.redirect_url.clone(),
+                no_partner: c.fallback.is_some(),
             }),
             played,
         }

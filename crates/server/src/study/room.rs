@@ -252,15 +252,39 @@ impl Study {
         .await
     }
 
-    /// Applies and records the room's events, and tells the timer the deadlines may have moved.
+    /// Records and applies the room's events (an `end:<code>` fallback ends the participant's
+    /// journey), and tells the timer the deadlines may have moved.
     async fn room_events(self: &Arc<Self>, events: Vec<LobbyEvent>) -> Result<(), StudyError> {
         self.room.wake.notify_one();
         if events.is_empty() {
             return Ok(());
         }
+        // Recorded (and an `end:` journey ended) before the places change, so a page that sees its
+        // fallback finds its journey already at the completion.
+        let logged = events.clone();
+        let recorded = self
+            .blocking(move |s| {
+            s.service.log_lobby(&logged)?;
+            // `end:<code>`: the journey ends here, so the page's next poll shows the completion.
+            for e in &logged {
+                if let LobbyEvent::Fallback {
+                    participant,
+                    fallback: Fallback::End(code),
+                    at,
+                    ..
+                } = e
+                {
+                    if let Err(e) = s.service.no_partner(participant, code, *at) {
+                        tracing::error!(%participant, "ending the journey without a partner: {}", report::Chain(&e));
+                    }
+                }
+            }
+            Ok(())
+        })
+        .await;
+        // Applied even when recording failed: the room has moved on either way.
         self.room.apply(&events);
-        self.blocking(move |s| Ok(s.service.log_lobby(&events)?))
-            .await
+        recorded
     }
 
     /// Starts the task that fires the room's fallbacks on time; it ends with the server.

@@ -201,6 +201,22 @@ impl Service {
         })
     }
 
+    /// Ends the participant's journey with the waiting room's `end:<code>` fallback (see
+    /// [`JourneyEvent::NoPartner`]) and saves it.
+    pub fn no_partner(
+        &self,
+        id: &ParticipantId,
+        code: &str,
+        at: Millis,
+    ) -> Result<Journey, ServiceError> {
+        self.with(id, at, |journey| {
+            let code = code.to_string();
+            journey.advance(JourneyEvent::NoPartner { code }, at)?;
+            self.store.save(journey)?;
+            Ok(journey.clone())
+        })
+    }
+
     /// Whether `secret` is participant `id`'s.
     pub fn authenticate(&self, id: &ParticipantId, secret: &str) -> bool {
         secrets::read(&self.store.participant_dir(id))
@@ -220,7 +236,10 @@ impl Service {
         event: JourneyEvent,
         at: Millis,
     ) -> Result<Journey, ServiceError> {
-        if let JourneyEvent::GameStarted { .. } | JourneyEvent::GameEnded { .. } = &event {
+        if let JourneyEvent::GameStarted { .. }
+        | JourneyEvent::GameEnded { .. }
+        | JourneyEvent::NoPartner { .. } = &event
+        {
             return Err(ServiceError::Refused(format!(
                 "{} is the server's event, not the page's",
                 event.name()
