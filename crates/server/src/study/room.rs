@@ -136,16 +136,19 @@ pub(crate) fn pairing_for(
     let at_evaluation = j
         .game_request()
         .is_some_and(|r| matches!(r.slot, Slot::Evaluation { .. }));
-    let Some(a) = j.record().condition.as_ref().filter(|_| at_evaluation) else {
-        return Ok(None);
-    };
-    Ok(study
+    Ok(condition_pairing(study, &j).filter(|_| at_evaluation))
+}
+
+/// The pairing of the journey's condition when its games need several people, whatever the stage.
+fn condition_pairing(study: &Study, j: &::study::Journey) -> Option<Pairing> {
+    let a = j.record().condition.as_ref()?;
+    study
         .config
         .conditions
         .iter()
         .find(|c| c.name == a.condition)
         .and_then(|c| c.pairing.clone())
-        .filter(|p| p.group_size() >= 2))
+        .filter(|p| p.group_size() >= 2)
 }
 
 /// The robots of a game that `humans` of the pairing's seats play; the other human seats get `fill`.
@@ -207,7 +210,24 @@ impl Study {
     /// The waiting room as the participant's page shows it.
     pub async fn wait_state(self: &Arc<Self>, id: &ParticipantId) -> Result<WaitView, StudyError> {
         let pid = id.clone();
-        match self.blocking(move |s| pairing_for(s, &pid)).await? {
+        let ended = matches!(
+            self.room.place(id),
+            Some(Place::Fallback {
+                fallback: Fallback::End(_)
+            })
+        );
+        let pairing = self
+            .blocking(move |s| {
+                let j = s.service.journey(&pid, now())?.ok_or(StudyError::NoSession)?;
+                // After an `end:` fallback the journey has no game, but the page still sees its wait's end.
+                match pairing_for(s, &pid)? {
+                    Some(p) => Ok(Some(p)),
+                    None if ended => Ok(condition_pairing(s, &j)),
+                    None => Ok(None),
+                }
+            })
+            .await?;
+        match pairing {
             Some(p) => Ok(self.wait_view(id, &p)),
             None => Ok(WaitView {
                 state: "none",
