@@ -58,9 +58,10 @@ async fn alone_in_an_end_condition_reaches_the_completion_with_the_fallbacks_cod
     assert_eq!(play.status, 409, "{}", play.body);
     server.stop().await.expect("the server stops");
 
-    let service = study::Service::open(&data, std::sync::Arc::new(
-        study::StudyConfig::parse("pairs.toml", &text).unwrap(),
-    ))
+    let service = study::Service::open(
+        &data,
+        std::sync::Arc::new(study::StudyConfig::parse("pairs.toml", &text).unwrap()),
+    )
     .unwrap();
     let pid = study::ParticipantId::new("alone-1").unwrap();
     let j = service.journey(&pid, 0).unwrap().unwrap();

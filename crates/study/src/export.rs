@@ -98,6 +98,9 @@ pub struct GameRow {
     pub robot: String,
     /// The participant's role label.
     pub human_role: String,
+    /// In a training round played in turn: the member the teacher taught (this participant in
+    /// their own round; empty when trained alone).
+    pub student: String,
     /// `finished`, `aborted` or `pending`.
     pub status: String,
     /// Abort reason.
@@ -340,6 +343,11 @@ fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) ->
             human: g.human,
             robot: g.robot.clone(),
             human_role: g.roles.get(g.human).cloned().unwrap_or_default(),
+            student: g
+                .student
+                .as_ref()
+                .map(|s| s.to_string())
+                .unwrap_or_default(),
             status: status.to_string(),
             abort_reason,
             started_ms: g.started_ms,
@@ -508,7 +516,7 @@ macro_rules! header {
 }
 
 header!(ParticipantRow: "participant", "condition", "assignment_reason", "prolific_study", "prolific_session", "consent", "stage", "created_ms", "completed_ms", "games", "skipped_games", "flagged", "waits", "fallback");
-header!(GameRow: "participant", "condition", "kind", "game", "round", "attempt", "log", "layout", "horizon", "human", "robot", "human_role", "status", "abort_reason", "started_ms", "ended_ms", "steps", "soups", "sparse_total", "human_output", "expert_output", "v");
+header!(GameRow: "participant", "condition", "kind", "game", "round", "attempt", "log", "layout", "horizon", "human", "robot", "human_role", "student", "status", "abort_reason", "started_ms", "ended_ms", "steps", "soups", "sparse_total", "human_output", "expert_output", "v");
 header!(StepRow: "participant", "condition", "log", "t", "human_action", "robot_action", "sparse", "human_events", "robot_events");
 header!(DecisionRow: "participant", "condition", "game", "round", "attempt", "teacher_round", "observed", "role", "skill", "plan", "phase", "p_ingredients", "p_delivery", "v");
 header!(SurveyRow: "participant", "condition", "item", "answer", "at");

@@ -10,7 +10,7 @@
 //! decide, with a draw seeded by (participant seed, round), so the record alone reproduces it.
 
 use crate::config::{Condition, StudyConfig};
-use crate::participant::Entry;
+use crate::participant::{Entry, ParticipantId};
 use crate::record::*;
 use crate::request::{mix, GameRequest};
 use crate::survey::{check_answers, Answer, AnswerError};
@@ -55,6 +55,32 @@ pub enum JourneyEvent {
         /// The fallback's completion code.
         code: String,
     },
+    /// The waiting room grouped the participant to train in turn (`pairing.training = "in-turn"`,
+    /// at the first training round; the server's event): the group, in seat order, and the player
+    /// index each member plays.
+    Grouped {
+        /// The members, first arrival first (this participant among them).
+        members: Vec<ParticipantId>,
+        /// The player index of each member.
+        seats: Vec<usize>,
+    },
+    /// The current game is shared by a group and was spawned with these settings (the server's
+    /// event, before anyone starts it): its real robot seed, this participant's seat and the roles
+    /// shown, which a partner round learns only from the student's choice.
+    SharedGame {
+        /// The shared game's seed.
+        seed: u64,
+        /// This participant's player index in it.
+        human: usize,
+        /// Role label per player index.
+        roles: Vec<String>,
+    },
+    /// A member of the participant's in-turn group left for good (the server's event): they train
+    /// alone with the robot teacher from now on. A no-op when there is no group or it broke up.
+    PartnerGone {
+        /// Why (the shared game's end reason).
+        reason: String,
+    },
     /// Submitted the questionnaire.
     SurveySubmitted {
         /// Answer by item id.
@@ -73,6 +99,9 @@ impl JourneyEvent {
             JourneyEvent::GameEnded { .. } => "game-ended",
             JourneyEvent::TutorialSkipped => "tutorial-skipped",
             JourneyEvent::NoPartner { .. } => "no-partner",
+            JourneyEvent::Grouped { .. } => "grouped",
+            JourneyEvent::SharedGame { .. } => "shared-game",
+            JourneyEvent::PartnerGone { .. } => "partner-gone",
             JourneyEvent::SurveySubmitted { .. } => "survey-submitted",
         }
     }
@@ -176,6 +205,7 @@ impl Journey {
             games: Vec::new(),
             survey: None,
             completion: None,
+            group: None,
         };
         Journey { config, record }
     }
@@ -342,6 +372,15 @@ impl Journey {
             (s, JourneyEvent::NoPartner { code }) if s.slot().is_some() => {
                 self.no_partner(code, at)
             }
+            (Stage::Training { .. }, JourneyEvent::Grouped { members, seats }) => {
+                self.grouped(members, seats, at)
+            }
+            (s, JourneyEvent::SharedGame { seed, human, roles }) if s.slot().is_some() => {
+                let g = self.unstarted("a shared game's settings")?;
+                (g.seed, g.human, g.roles) = (seed, human, roles);
+                Ok(())
+            }
+            (_, JourneyEvent::PartnerGone { reason }) => self.partner_gone(reason, at),
             (Stage::Survey, JourneyEvent::SurveySubmitted { answers }) => {
                 check_answers(&self.config.survey, &answers)?;
                 self.record.survey = Some(SurveyResponse { answers, at });
@@ -371,7 +410,10 @@ impl Journey {
         let max_attempts = self.config.study.max_attempts;
         let tasks = self.config.tutorial.tasks.len();
         let g = self.current_mut(&log)?;
-        if let (Slot::Training { .. }, GameOutcome::Finished(r)) = (g.slot, &outcome) {
+        // A partner round (no decision) teaches nothing and has no v.
+        let decided = g.decision.is_some();
+        if let (Slot::Training { .. }, GameOutcome::Finished(r), true) = (g.slot, &outcome, decided)
+        {
             match r.v {
                 None => {
                     return Err(JourneyError::Observation {
@@ -499,6 +541,107 @@ impl Journey {
         Ok(())
     }
 
+    /// The pending game, refused when there is none or it is being played (`what` is refused).
+    fn unstarted(&mut self, what: &str) -> Result<&mut GameRecord, JourneyError> {
+        let participant = self.record.participant.to_string();
+        let refuse = |reason: String| JourneyError::Record {
+            participant: participant.clone(),
+            reason,
+        };
+        match self.record.games.last_mut() {
+            Some(g) if g.outcome.is_none() && g.started_ms.is_none() => Ok(g),
+            Some(g) if g.outcome.is_none() => {
+                Err(refuse(format!("{what}: game {:?} is being played", g.log)))
+            }
+            _ => Err(refuse(format!("{what}: no game is pending"))),
+        }
+    }
+
+    /// Prepares the pending game again (its attempt unchanged) after the group changed.
+    fn reprepare(&mut self, what: &str) -> Result<(), JourneyError> {
+        let (slot, attempt) = {
+            let g = self.unstarted(what)?;
+            (g.slot, g.attempt)
+        };
+        let again = self.prepare(slot, attempt)?;
+        if let Some(g) = self.record.games.last_mut() {
+            *g = again;
+        }
+        Ok(())
+    }
+
+    /// Records the in-turn group the room formed; the pending round becomes the group's.
+    fn grouped(
+        &mut self,
+        members: Vec<ParticipantId>,
+        seats: Vec<usize>,
+        at: Millis,
+    ) -> Result<(), JourneyError> {
+        let refuse = |reason: String| JourneyError::Record {
+            participant: self.record.participant.to_string(),
+            reason,
+        };
+        if let Some(g) = &self.record.group {
+            if g.members == members && g.seats == seats {
+                return Ok(()); // told twice
+            }
+            return Err(refuse("already has a group to train with".into()));
+        }
+        if !self.pairing().is_some_and(|p| p.in_turn()) {
+            return Err(refuse(
+                "the condition does not train in turn (pairing.training is not \"in-turn\")".into(),
+            ));
+        }
+        let Some(index) = members.iter().position(|m| *m == self.record.participant) else {
+            return Err(refuse("the group does not include this participant".into()));
+        };
+        if seats.len() != members.len() {
+            return Err(refuse(format!(
+                "{} seats for a group of {}",
+                seats.len(),
+                members.len()
+            )));
+        }
+        self.unstarted("grouping")?;
+        self.record.group = Some(GroupRecord {
+            members,
+            seats,
+            index,
+            formed_ms: at,
+            left_ms: None,
+            left_reason: None,
+        });
+        self.reprepare("grouping")
+    }
+
+    /// The group broke up: the participant trains alone from now on (their pending round too).
+    fn partner_gone(&mut self, reason: String, at: Millis) -> Result<(), JourneyError> {
+        let Some(g) = self.record.group.as_mut().filter(|g| g.active()) else {
+            return Ok(());
+        };
+        g.left_ms = Some(at);
+        g.left_reason = Some(reason);
+        let pending = self
+            .record
+            .current_game()
+            .is_some_and(|g| g.started_ms.is_none() && matches!(g.slot, Slot::Training { .. }));
+        if pending {
+            self.reprepare("a partner leaving")?;
+        }
+        Ok(())
+    }
+
+    /// The condition's pairing, if it has one.
+    fn pairing(&self) -> Option<&crate::pairing::Pairing> {
+        self.condition()?.pairing.as_ref()
+    }
+
+    /// The group this participant trains with in turn now, if any.
+    pub fn training_group(&self) -> Option<&GroupRecord> {
+        let g = self.record.group.as_ref().filter(|g| g.active())?;
+        self.pairing().filter(|p| p.in_turn()).map(|_| g)
+    }
+
     /// The stage after `slot`'s game.
     fn after(&self, slot: Slot) -> Stage {
         let t = &self.config.training;
@@ -568,6 +711,7 @@ impl Journey {
             roles[human] = h.to_string();
             roles
         };
+        let mut student = None;
         let (layout, horizon, human, robot, roles, decision) = match slot {
             Slot::Tutorial => {
                 let t = &c.tutorial;
@@ -593,34 +737,67 @@ impl Journey {
             }
             Slot::Training { game, round } => {
                 let t = &c.training;
-                let decision = match self.reuse_decision(slot) {
-                    Some(d) => d,
-                    None => self.decide((game - 1) * t.rounds_per_game + (round - 1))?,
-                };
+                let teacher_round = (game - 1) * t.rounds_per_game + (round - 1);
                 let cond = self.condition().ok_or(JourneyError::NotAssigned)?;
-                let role = Role::from_index(decision.skill).unwrap_or(Role::Ingredients);
-                let (robot, roles) = match cond.teacher.0.plan() {
-                    RobotPlan::Practice => (
-                        teaching::partner_for(role, cond.robot_expert).to_string(),
-                        seat(t.human, role.name(), role.other().name()),
-                    ),
-                    RobotPlan::FullyAssistive => (
-                        cond.assist_robot.clone(),
-                        seat(t.human, "free", "whole task"),
-                    ),
-                    RobotPlan::RandomActions => (
-                        cond.random_robot.clone(),
-                        seat(t.human, "whole task", "random"),
-                    ),
-                };
-                (
-                    t.layout.clone(),
-                    t.round_steps,
-                    t.human,
-                    robot,
-                    roles,
-                    Some(decision),
-                )
+                // In turn: member `student_of(round)` is taught; the others play beside them.
+                let turn = self.training_group().map(|g| {
+                    let k = crate::pairing::student_of(teacher_round + 1, g.members.len());
+                    (g.members[k].clone(), g.seats[g.index], k == g.index)
+                });
+                if let Some((taught, me, false)) = turn {
+                    // A partner round: the role comes with the shared game (`SharedGame`).
+                    let n = self.pairing().map_or(2, |p| p.seats.len());
+                    student = Some(taught);
+                    let roles = vec!["partner".to_string(); n];
+                    (
+                        t.layout.clone(),
+                        t.round_steps,
+                        me,
+                        String::new(),
+                        roles,
+                        None,
+                    )
+                } else {
+                    let decision = match self.reuse_decision(slot) {
+                        Some(d) => d,
+                        None => self.decide(teacher_round)?,
+                    };
+                    let role = Role::from_index(decision.skill).unwrap_or(Role::Ingredients);
+                    let me = turn.as_ref().map_or(t.human, |(_, me, _)| *me);
+                    student = turn.map(|(taught, _, _)| taught);
+                    let (robot, roles) = match cond.teacher.0.plan() {
+                        // Alone or in turn, the robot is the one the teacher pairs with this role: it
+                        // plays beside a student alone, and is the expert reference of v in turn.
+                        RobotPlan::Practice => {
+                            let n = self
+                                .pairing()
+                                .filter(|_| student.is_some())
+                                .map_or(2, |p| p.seats.len());
+                            let mut roles = vec![role.other().name().to_string(); n];
+                            roles[me] = role.name().to_string();
+                            (
+                                teaching::partner_for(role, cond.robot_expert).to_string(),
+                                roles,
+                            )
+                        }
+                        RobotPlan::FullyAssistive => (
+                            cond.assist_robot.clone(),
+                            seat(t.human, "free", "whole task"),
+                        ),
+                        RobotPlan::RandomActions => (
+                            cond.random_robot.clone(),
+                            seat(t.human, "whole task", "random"),
+                        ),
+                    };
+                    (
+                        t.layout.clone(),
+                        t.round_steps,
+                        me,
+                        robot,
+                        roles,
+                        Some(decision),
+                    )
+                }
             }
         };
         Ok(GameRecord {
@@ -634,6 +811,7 @@ impl Journey {
             roles,
             seed,
             decision,
+            student,
             started_ms: None,
             ended_ms: None,
             outcome: None,

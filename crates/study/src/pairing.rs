@@ -3,7 +3,8 @@
 //! what they get when nobody comes. The waiting room that acts on them is [`crate::lobby`].
 //!
 //! The group size is not a key of its own: it is the number of `human` seats, so the two cannot
-//! disagree.
+//! disagree. With `training = "in-turn"` the group also plays the training rounds together, and
+//! [`student_of`] says whom the robot teacher teaches in each round.
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -21,6 +22,39 @@ pub struct Pairing {
     /// What a participant still without a group after `wait_s` gets.
     #[serde(default = "default_fallback")]
     pub fallback: Fallback,
+    /// How the condition's training rounds are played: alone beside the robot, or together with
+    /// the teacher teaching the members in turn.
+    #[serde(default)]
+    pub training: Training,
+}
+
+/// `pairing.training`: who plays the condition's training rounds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Training {
+    /// Each participant trains alone beside the robot teacher's robot (only the evaluation is
+    /// played with people).
+    #[default]
+    Alone,
+    /// The group trains together, human with human, and the robot teacher teaches the members
+    /// in turn (see [`student_of`]); the group forms at the first training round.
+    InTurn,
+}
+
+impl Training {
+    /// The key's value as written in the study file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Training::Alone => "alone",
+            Training::InTurn => "in-turn",
+        }
+    }
+}
+
+/// The member (0-based, in seat order) the teacher teaches in training round `round` (1-based over
+/// all rounds) of a group of `size`: member `(round - 1) % size`.
+pub fn student_of(round: u32, size: usize) -> usize {
+    (round.saturating_sub(1) as usize) % size.max(1)
 }
 
 fn default_wait_s() -> u32 {
@@ -37,6 +71,11 @@ impl Pairing {
         (0..self.seats.len())
             .filter(|&i| self.seats[i] == Seat::Human)
             .collect()
+    }
+
+    /// Whether the group trains together, the teacher teaching its members in turn.
+    pub fn in_turn(&self) -> bool {
+        self.training == Training::InTurn && self.group_size() >= 2
     }
 
     /// How many people one game needs: the number of `human` seats.
@@ -177,6 +216,58 @@ pub(crate) fn check(
     Ok(())
 }
 
+/// Checks `training = "in-turn"` at `field` (`conditions[1].pairing`): the condition's teacher must
+/// choose roles (`plan` is practice, not a baseline), the group must be two or more people, and the
+/// seats must fit the training layout's `players`; `robot(field, name)` checks a robot seat builds
+/// on that layout.
+pub(crate) fn check_in_turn(
+    p: &Pairing,
+    field: &str,
+    plan: teaching::RobotPlan,
+    players: usize,
+    robot: RobotCheck<'_>,
+) -> Result<(), (String, String)> {
+    if p.training != Training::InTurn {
+        return Ok(());
+    }
+    let bad = |key: &str, why: String| Err((format!("{field}.{key}"), why));
+    if plan != teaching::RobotPlan::Practice {
+        return bad(
+            "training",
+            format!(
+                "\"in-turn\" needs a teacher that chooses each student's role; the baseline {:?} \
+                 has no roles to teach in turn (use training = \"alone\")",
+                plan.name()
+            ),
+        );
+    }
+    if p.group_size() < 2 {
+        return bad(
+            "training",
+            format!(
+                "\"in-turn\" needs two or more \"human\" seats to take turns; the seats have {}",
+                p.group_size()
+            ),
+        );
+    }
+    if p.seats.len() != players {
+        return bad(
+            "seats",
+            format!(
+                "{} seats, but the training layout has {players} players; \"in-turn\" plays the \
+                 training rounds with these seats",
+                p.seats.len()
+            ),
+        );
+    }
+    for (i, s) in p.seats.iter().enumerate() {
+        if let Seat::Robot(name) = s {
+            robot(&format!("{field}.seats[{i}]"), name)?;
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,5 +290,20 @@ mod tests {
                 .unwrap();
         assert_eq!(p.human_seats(), [0, 2]);
         assert_eq!((p.group_size(), p.wait_ms()), (2, 120_000));
+        assert_eq!(p.training, Training::Alone);
+        assert!(!p.in_turn());
+    }
+
+    #[test]
+    fn members_are_taught_in_turn() {
+        let two: Vec<usize> = (1..=5).map(|r| student_of(r, 2)).collect();
+        assert_eq!(two, [0, 1, 0, 1, 0]);
+        let three: Vec<usize> = (1..=7).map(|r| student_of(r, 3)).collect();
+        assert_eq!(three, [0, 1, 2, 0, 1, 2, 0]);
+        let p: Pairing =
+            toml::from_str("seats = [\"human\", \"human\"]\ntraining = \"in-turn\"").unwrap();
+        assert!(p.in_turn());
+        let e = toml::from_str::<Pairing>("seats = [\"human\"]\ntraining = \"turns\"").unwrap_err();
+        assert!(e.to_string().contains("turns"), "{e}");
     }
 }

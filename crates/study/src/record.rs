@@ -277,9 +277,14 @@ pub struct GameRecord {
     pub roles: Vec<String>,
     /// Seed of the robot's random choices.
     pub seed: u64,
-    /// The teacher's decision (training rounds).
+    /// The teacher's decision (training rounds; none in a partner round).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub decision: Option<DecisionRecord>,
+    /// In a training round played in turn (`pairing.training = "in-turn"`): the member the teacher
+    /// teaches this round. This participant when it is theirs; another member in a partner round,
+    /// where this participant plays the complementary role and is not observed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub student: Option<ParticipantId>,
     /// When the game was announced as started.
     #[serde(default)]
     pub started_ms: Option<Millis>,
@@ -346,6 +351,37 @@ pub struct StudyRecord {
     pub survey: Option<SurveyResponse>,
     /// The completion shown.
     pub completion: Option<Completion>,
+    /// The group the participant trains with in turn (`pairing.training = "in-turn"`), once it formed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub group: Option<GroupRecord>,
+}
+
+/// A group that trains together in turn: formed once, in the waiting room at the first training
+/// round, and kept for the later rounds and the evaluation.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GroupRecord {
+    /// The members in seat order (arrival order), this participant among them.
+    pub members: Vec<ParticipantId>,
+    /// The player index each member plays, in member order.
+    pub seats: Vec<usize>,
+    /// This participant's place in `members`.
+    pub index: usize,
+    /// When the group formed.
+    pub formed_ms: Millis,
+    /// When a member left for good; from then on this participant trains alone with the robot
+    /// teacher (and waits for a new partner before a game played with people).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left_ms: Option<Millis>,
+    /// Why the group broke up (the game's end reason).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left_reason: Option<String>,
+}
+
+impl GroupRecord {
+    /// Whether the group still plays together.
+    pub fn active(&self) -> bool {
+        self.left_ms.is_none()
+    }
 }
 
 impl StudyRecord {

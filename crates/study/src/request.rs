@@ -74,13 +74,22 @@ impl GameRequest {
                     "Training game {game} of {}, round {round} of {}",
                     t.games, t.rounds_per_game
                 );
+                // In turn (`g.student`), the other role is played by a person, not the robot.
+                let (other, learning) = match (&g.student, plan) {
+                    (Some(_), None) => ("Your partner", "Your partner is the one learning this round. "),
+                    (Some(_), Some(_)) => ("Your partner", ""),
+                    (None, _) => ("The robot", ""),
+                };
                 let what = match plan {
                     Some("fully-assistive") => "The robot can do the whole task this round; play as you like.".to_string(),
                     Some("random-actions") => "Do the whole task: the robot moves at random this round.".to_string(),
-                    _ if you == "ingredients" => {
-                        "Your job: bring ingredients to the pots and start them cooking. The robot serves.".to_string()
-                    }
-                    _ => "Your job: take cooked soup to the serving counter with a dish. The robot fills the pots.".to_string(),
+                    _ if you == "ingredients" => format!(
+                        "{learning}Your job: bring ingredients to the pots and start them cooking. {other} serves."
+                    ),
+                    _ if you == "delivery" => format!(
+                        "{learning}Your job: take cooked soup to the serving counter with a dish. {other} fills the pots."
+                    ),
+                    _ => format!("{learning}Your job is shown when the game starts."),
                 };
                 (title, what)
             }
@@ -109,6 +118,9 @@ impl GameRequest {
             Slot::Tutorial => {}
         }
         put("attempt", g.attempt.into());
+        if let Some(student) = &g.student {
+            put("student", student.to_string().into());
+        }
         put("roles", serde_json::json!(g.roles));
         if let Some(d) = &g.decision {
             put("teacher_round", d.teacher_round.into());

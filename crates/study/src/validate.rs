@@ -248,6 +248,14 @@ fn check_games(c: &StudyConfig, layout_dirs: &[PathBuf]) -> Check {
     let k = kitchen("training.layout", &c.training.layout)?;
     human("training.human", c.training.human)?;
     for (i, cond) in c.conditions.iter().enumerate() {
+        if let Some(p) = &cond.pairing {
+            let field = format!("conditions[{i}].pairing");
+            let plan = cond.teacher.0.plan();
+            let players = k.num_players();
+            crate::pairing::check_in_turn(p, &field, plan, players, &|f, r| robot(f, r, &k))?;
+        }
+    }
+    for (i, cond) in c.conditions.iter().enumerate() {
         for r in cond.robots() {
             let field = match cond.teacher.0.plan() {
                 teaching::RobotPlan::FullyAssistive => format!("conditions[{i}].assist_robot"),

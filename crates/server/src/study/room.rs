@@ -218,7 +218,10 @@ impl Study {
         );
         let pairing = self
             .blocking(move |s| {
-                let j = s.service.journey(&pid, now())?.ok_or(StudyError::NoSession)?;
+                let j = s
+                    .service
+                    .journey(&pid, now())?
+                    .ok_or(StudyError::NoSession)?;
                 // After an `end:` fallback the journey has no game, but the page still sees its wait's end.
                 match pairing_for(s, &pid)? {
                     Some(p) => Ok(Some(p)),

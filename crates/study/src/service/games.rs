@@ -72,6 +72,7 @@ impl Service {
         cache: &ReferenceCache,
         at: Millis,
     ) -> Result<Journey, ServiceError> {
+        let student = self.students_outcome(id, log, at)?;
         self.with(id, at, |journey| {
             let Some(req) = journey.game_request().filter(|q| q.log == log) else {
                 return Ok(journey.clone());
@@ -89,7 +90,15 @@ impl Service {
                     reason: format!("{NOT_STARTED}{}", end.reason),
                 }
             } else {
-                self.outcome(id, &path, &req, end.reason, kitchens, cache)
+                let own = self.outcome(id, &path, &req, end.reason, kitchens, cache);
+                match student {
+                    // A partner round played to its end counts as the student's round counts, so
+                    // the group's attempts stay in step.
+                    Some(theirs) if end.reason == sessionlog::EndReason::Horizon => {
+                        follow(theirs, own)
+                    }
+                    _ => own,
+                }
             };
             let ended = |outcome| JourneyEvent::GameEnded {
                 log: log.to_string(),
@@ -107,6 +116,35 @@ impl Service {
             self.store.save(journey)?;
             Ok(journey.clone())
         })
+    }
+
+    /// In a partner round (`log` is `id`'s current game, taught to another member), the outcome
+    /// the student's record has for the same round and attempt, if it has one yet.
+    fn students_outcome(
+        &self,
+        id: &ParticipantId,
+        log: &str,
+        at: Millis,
+    ) -> Result<Option<GameOutcome>, ServiceError> {
+        let Some(mine) = self.journey(id, at)? else {
+            return Ok(None);
+        };
+        let Some(g) = mine.record().current_game().filter(|g| g.log == log) else {
+            return Ok(None);
+        };
+        let Some(student) = g.student.as_ref().filter(|s| *s != id) else {
+            return Ok(None);
+        };
+        let Some(theirs) = self.journey(student, at)? else {
+            return Ok(None);
+        };
+        Ok(theirs
+            .record()
+            .games
+            .iter()
+            .rev()
+            .find(|t| t.slot == g.slot && t.attempt == g.attempt)
+            .and_then(|t| t.outcome.clone()))
     }
 
     /// The game's outcome from its log at `path`.
@@ -152,6 +190,25 @@ impl Service {
             )),
             other => other,
         }
+    }
+}
+
+/// A partner round's outcome given the student's: finished (the team's totals, `own`'s when it
+/// has them) when the student's round counted, else aborted with the student's reason.
+fn follow(theirs: GameOutcome, own: GameOutcome) -> GameOutcome {
+    match (theirs, own) {
+        (GameOutcome::Finished(_), own @ GameOutcome::Finished(_)) => own,
+        (GameOutcome::Finished(t), GameOutcome::Aborted { .. }) => {
+            GameOutcome::Finished(crate::record::GameResult {
+                human_output: None,
+                expert_output: None,
+                v: None,
+                ..t
+            })
+        }
+        (GameOutcome::Aborted { reason }, _) => GameOutcome::Aborted {
+            reason: format!("{reason} (in the student's round)"),
+        },
     }
 }
 

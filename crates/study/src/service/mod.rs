@@ -209,9 +209,33 @@ impl Service {
         code: &str,
         at: Millis,
     ) -> Result<Journey, ServiceError> {
+        let code = code.to_string();
+        self.server_event(id, JourneyEvent::NoPartner { code }, at)
+    }
+
+    /// Applies one of the server's group events (`no-partner`, `grouped`, `shared-game`,
+    /// `partner-gone`) and saves it; a game's start and end have their own calls.
+    pub fn server_event(
+        &self,
+        id: &ParticipantId,
+        event: JourneyEvent,
+        at: Millis,
+    ) -> Result<Journey, ServiceError> {
+        let ours = matches!(
+            event,
+            JourneyEvent::NoPartner { .. }
+                | JourneyEvent::Grouped { .. }
+                | JourneyEvent::SharedGame { .. }
+                | JourneyEvent::PartnerGone { .. }
+        );
+        if !ours {
+            return Err(ServiceError::Refused(format!(
+                "{} is not one of the server's group events",
+                event.name()
+            )));
+        }
         self.with(id, at, |journey| {
-            let code = code.to_string();
-            journey.advance(JourneyEvent::NoPartner { code }, at)?;
+            journey.advance(event, at)?;
             self.store.save(journey)?;
             Ok(journey.clone())
         })
@@ -238,7 +262,10 @@ impl Service {
     ) -> Result<Journey, ServiceError> {
         if let JourneyEvent::GameStarted { .. }
         | JourneyEvent::GameEnded { .. }
-        | JourneyEvent::NoPartner { .. } = &event
+        | JourneyEvent::NoPartner { .. }
+        | JourneyEvent::Grouped { .. }
+        | JourneyEvent::SharedGame { .. }
+        | JourneyEvent::PartnerGone { .. } = &event
         {
             return Err(ServiceError::Refused(format!(
                 "{} is the server's event, not the page's",
