@@ -1,5 +1,7 @@
 //! Journeys shaped by the waiting room, over real HTTP and websockets: a participant alone in a
-//! condition whose fallback is `end:<code>` reaches the completion page with that code.
+//! condition whose fallback is `end:<code>` reaches the completion page with that code, and two
+//! participants of an in-turn condition train together, the robot teacher teaching them in turn,
+//! and play the evaluation together.
 
 mod study_support;
 
@@ -92,4 +94,204 @@ async fn alone_in_an_end_condition_reaches_the_completion_with_the_fallbacks_cod
         ("evaluation", "aborted")
     );
     assert!(game.abort_reason.contains("end:NO-PARTNER"), "{game:?}");
+}
+
+/// A simulated participant who plays every game through the page's calls: before a game the page
+/// looks at the waiting room and waits there when the game needs it. Returns every game played.
+async fn journey(addr: std::net::SocketAddr, id: &str, seed: u64) -> (Vec<Played>, Value) {
+    let mut b = Browser::new(addr);
+    let mut st = Student::new(seed);
+    arrive(&mut b, id).await;
+    let mut played = Vec::new();
+    loop {
+        let v = b.ok("GET", "/study/api/state", Value::Null).await;
+        match v["stage"].as_str().unwrap() {
+            "tutorial" | "training" | "evaluation" => {
+                let w = b.ok("GET", "/study/api/wait", Value::Null).await;
+                if w["group_size"].as_u64() >= Some(2) {
+                    let joined = Instant::now();
+                    let mut w = b.ok("POST", "/study/api/wait", json!({})).await;
+                    while w["state"] == "waiting" {
+                        assert!(joined.elapsed() < LIMIT, "{id}: still waiting: {w}");
+                        tokio::time::sleep(Duration::from_millis(50)).await;
+                        w = b.ok("GET", "/study/api/wait", Value::Null).await;
+                    }
+                    assert_eq!(w["state"], "grouped", "{id}: {w}");
+                }
+                let p = b.ok("POST", "/study/api/play", Value::Null).await;
+                let token = p["token"].as_str().unwrap().to_string();
+                played.push(play_game(addr, &token, None, &mut st).await);
+            }
+            "survey" => {
+                let answers = json!({"event": "survey-submitted", "answers": {"helped": 5}});
+                b.ok("POST", "/study/api/advance", answers).await;
+            }
+            "complete" => return (played, v),
+            other => panic!("{id}: unexpected stage {other}: {v}"),
+        }
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn two_people_train_in_turn_and_play_the_evaluation_together() {
+    let data = data_dir("turns-in-turn");
+    let text = paired_toml("training = \"in-turn\"", "end:NO-PARTNER")
+        .replace("teacher = \"random\"", "teacher = \"thompson\"")
+        .replace("wait_s = 1", "wait_s = 30")
+        .replace("games = 1\nrounds_per_game", "games = 2\nrounds_per_game");
+    let config = study::StudyConfig::parse("turns.toml", &text).expect("the study parses");
+    let rounds = config.training_rounds();
+    assert_eq!(rounds, 4);
+    let server = server::study::start_study(server_config(&data), config)
+        .await
+        .expect("study server starts");
+    let addr = server.server.addr;
+    let a = tokio::spawn(journey(addr, "turn-a", 1));
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let b = tokio::spawn(journey(addr, "turn-b", 2));
+    let (played_a, last_a) = a.await.unwrap();
+    let (played_b, last_b) = b.await.unwrap();
+    server.stop().await.expect("the server stops");
+    for last in [&last_a, &last_b] {
+        assert_eq!(last["completion"]["code"], "TEST-CODE", "{last}");
+    }
+    // The tutorial alone, then every training round and the evaluation in the same games.
+    assert_eq!(played_a.len(), 1 + rounds as usize + 1, "{played_a:?}");
+    assert_eq!(played_b.len(), played_a.len(), "{played_b:?}");
+    assert_ne!(
+        played_a[0].game_id, played_b[0].game_id,
+        "the tutorial is played alone"
+    );
+    for (x, y) in played_a[1..].iter().zip(&played_b[1..]) {
+        assert_eq!(x.game_id, y.game_id, "a shared game: {x:?} {y:?}");
+        assert_eq!(x.reason, "horizon", "{x:?}");
+    }
+
+    let service = study::Service::open(
+        &data,
+        std::sync::Arc::new(study::StudyConfig::parse("turns.toml", &text).unwrap()),
+    )
+    .unwrap();
+    let record = |id: &str| {
+        let pid = study::ParticipantId::new(id).unwrap();
+        service.journey(&pid, 0).unwrap().unwrap().record().clone()
+    };
+    let (ra, rb) = (record("turn-a"), record("turn-b"));
+    let ids = ["turn-a", "turn-b"];
+    for (me, r) in [&ra, &rb].into_iter().enumerate() {
+        let group = r.group.as_ref().expect("the group is recorded");
+        assert_eq!(
+            group.members,
+            ids.map(|i| study::ParticipantId::new(i).unwrap())
+        );
+        assert_eq!(
+            (group.index, group.seats.clone(), group.left_ms),
+            (me, vec![0, 1], None)
+        );
+        let training: Vec<_> = r
+            .games
+            .iter()
+            .filter(|g| matches!(g.slot, study::Slot::Training { .. }))
+            .collect();
+        assert_eq!(
+            training.len(),
+            rounds as usize,
+            "one attempt per round: {training:?}"
+        );
+        let mut observed = 0;
+        for (k, g) in training.iter().enumerate() {
+            let student = ids[k % 2];
+            assert_eq!(
+                g.student.as_ref().map(|s| s.as_str()),
+                Some(student),
+                "{g:?}"
+            );
+            assert_eq!(g.human, me, "each plays their own seat: {g:?}");
+            let Some(study::GameOutcome::Finished(res)) = &g.outcome else {
+                panic!("round {k} not finished: {g:?}")
+            };
+            if student == ids[me] {
+                let d = g
+                    .decision
+                    .as_ref()
+                    .expect("the student's round has a decision");
+                assert_eq!(d.observed, observed, "only their own rounds were observed");
+                assert!(res.v.is_some(), "{g:?}");
+                assert_eq!(g.roles[me], d.role);
+                observed += 1;
+            } else {
+                assert!(
+                    g.decision.is_none() && res.v.is_none(),
+                    "a partner round: {g:?}"
+                );
+            }
+        }
+    }
+    // The partner's record has the shared game's real seed and roles (the student's).
+    for (k, (ga, gb)) in ra
+        .games
+        .iter()
+        .zip(&rb.games)
+        .filter(|(g, _)| !matches!(g.slot, study::Slot::Tutorial))
+        .enumerate()
+    {
+        assert_eq!((ga.slot, ga.log.as_str()), (gb.slot, gb.log.as_str()));
+        assert_eq!(ga.seed, gb.seed, "game {k}: one shared seed");
+        assert_eq!(
+            ga.roles, gb.roles,
+            "game {k}: the same roles on both screens"
+        );
+        // Both directories link the same log, which names the student of a training round.
+        let log_of = |id: &str| {
+            let path = data.join("participants").join(id).join(&ga.log);
+            sessionlog::read(&std::fs::read_to_string(&path).unwrap()).unwrap()
+        };
+        let (la, lb) = (log_of("turn-a"), log_of("turn-b"));
+        assert_eq!(la.header.meta["game_id"], lb.header.meta["game_id"]);
+        assert_eq!(la.header.meta["participants"], json!(ids));
+        assert_eq!(la.header.agents, ["human", "human"]);
+        if let Some(student) = &ga.student {
+            assert_eq!(la.header.meta["student"], student.as_str());
+        }
+    }
+    // Each person waited once, at the first training round.
+    for id in ids {
+        let events = service
+            .lobby_events(&study::ParticipantId::new(id).unwrap())
+            .unwrap();
+        let waits = events
+            .iter()
+            .filter(|e| matches!(e, study::lobby::LobbyEvent::Waiting { .. }))
+            .count();
+        assert_eq!(waits, 1, "{id}: {events:?}");
+    }
+    for entry in std::fs::read_dir(data.join("games")).unwrap() {
+        let path = entry.unwrap().path();
+        let log = sessionlog::read(&std::fs::read_to_string(&path).unwrap())
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        sessionlog::verify(&log).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    }
+    let tables = study::export::tables(&data).unwrap();
+    assert!(tables.errors.is_empty(), "{:?}", tables.errors);
+    let students: Vec<(String, String)> = tables
+        .games
+        .iter()
+        .filter(|g| g.kind == "training")
+        .map(|g| (g.participant.clone(), g.student.clone()))
+        .collect();
+    let expect: Vec<(String, String)> = ids
+        .iter()
+        .flat_map(|p| (0..rounds as usize).map(move |k| (p.to_string(), ids[k % 2].to_string())))
+        .collect();
+    assert_eq!(students, expect);
+    let decisions: Vec<&str> = tables
+        .decisions
+        .iter()
+        .map(|d| d.participant.as_str())
+        .collect();
+    assert_eq!(
+        decisions,
+        ["turn-a", "turn-a", "turn-b", "turn-b"],
+        "a decision per own round"
+    );
 }

@@ -102,6 +102,13 @@ impl LobbyEvent {
     }
 }
 
+/// The room where condition `condition`'s in-turn groups form (at the first training round): apart
+/// from its evaluation room, so people who train together are never grouped with people who
+/// wait for an evaluation game.
+pub fn training_room(condition: &str) -> String {
+    format!("{condition}/training")
+}
+
 /// The file in a participant's directory that keeps their [`LobbyEvent`]s, one JSON line each.
 pub const LOBBY_LOG: &str = "lobby.jsonl";
 
@@ -175,11 +182,20 @@ impl Lobby {
         }
     }
 
-    /// The rooms of a study: one per condition whose pairing seats two or more people.
+    /// The rooms of a study: one per condition whose pairing seats two or more people, named as
+    /// the condition, and a second one ([`training_room`]) where an in-turn condition's groups form
+    /// at the first training round.
     pub fn for_study(c: &crate::StudyConfig) -> Lobby {
-        Lobby::new(c.conditions.iter().filter_map(|cond| {
-            let room = Room::for_pairing(cond.pairing.as_ref()?)?;
-            Some((cond.name.clone(), room))
+        Lobby::new(c.conditions.iter().flat_map(|cond| {
+            let p = cond.pairing.as_ref();
+            let room = p.and_then(Room::for_pairing);
+            let training = room
+                .clone()
+                .filter(|_| p.is_some_and(|p| p.in_turn()))
+                .map(|r| (training_room(&cond.name), r));
+            room.map(|r| (cond.name.clone(), r))
+                .into_iter()
+                .chain(training)
         }))
     }
 

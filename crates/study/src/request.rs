@@ -41,6 +41,10 @@ pub struct GameRequest {
     /// The checklist the practice game checks (`tutorial.tasks`; empty for other games).
     #[serde(default)]
     pub tasks: Vec<crate::tutorial::TutorialTask>,
+    /// In a training round played in turn: the member the teacher teaches (see
+    /// [`GameRecord::student`]).
+    #[serde(default)]
+    pub student: Option<crate::participant::ParticipantId>,
 }
 
 impl GameRequest {
@@ -149,6 +153,7 @@ impl GameRequest {
             } else {
                 Vec::new()
             },
+            student: g.student.clone(),
         }
     }
 }

@@ -79,6 +79,8 @@ pub(crate) struct Running {
     pub(crate) seat: usize,
     /// The registry token the participant plays it with.
     pub(crate) token: String,
+    /// In an in-turn round: the member taught in it.
+    pub(crate) student: Option<super::room::Taught>,
 }
 
 /// What the server keeps per participant beside the service's journey.

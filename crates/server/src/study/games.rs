@@ -3,11 +3,12 @@
 //! recorded by a watcher task (or by the next page request, whichever comes first).
 
 use super::flow::{now, Live, Running, Study, StudyError, STUDY_LABEL};
-use super::room::{robots_for, Place};
+use super::room::{robots_for, Place, Shared, Taught};
 use crate::game::{GameHandle, Status};
 use crate::spec::GameSpec;
 use ::study::pairing::{Fallback, Pairing};
-use ::study::{GameEnd, GameRequest, ParticipantId};
+use ::study::record::GroupRecord;
+use ::study::{GameEnd, GameRequest, JourneyEvent, ParticipantId, Slot};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering::SeqCst;
@@ -17,6 +18,16 @@ use std::time::Duration;
 /// A game the registry could not start or seat.
 fn game_error(e: crate::registry::RegistryError) -> StudyError {
     StudyError::Game(report::Chain(&e).to_string())
+}
+
+/// How long a member waits for the student of an in-turn round to reach it.
+const READY: Duration = Duration::from_secs(3);
+
+/// A game with no student (not an in-turn round).
+fn with_no_student(
+    (handle, token, seat): (GameHandle, String, usize),
+) -> (GameHandle, String, usize, Option<Taught>) {
+    (handle, token, seat, None)
 }
 
 /// What the play page needs to open the game's websocket.
@@ -39,7 +50,7 @@ impl Study {
         let mut live = slot.lock().await;
         self.settle(&mut live, id).await?;
         let pid = id.clone();
-        let (req, spec, pairing) = self
+        let (req, spec, pairing, team) = self
             .blocking(move |s| {
                 let j = s
                     .service
@@ -52,7 +63,8 @@ impl Study {
                     )));
                 };
                 let spec = s.spec_for(&req)?;
-                Ok((req, spec, super::room::pairing_for(s, &pid)?))
+                let team = super::room::team_for(s, &pid)?;
+                Ok((req, spec, super::room::pairing_for(s, &pid)?, team))
             })
             .await?;
         if let Some(r) = &live.game {
@@ -64,9 +76,12 @@ impl Study {
                 });
             }
         }
-        let (handle, token, seat) = match pairing {
-            None => self.solo(id, &mut live, spec).await?,
-            Some(p) => self.with_partners(id, &mut live, &req, spec, &p).await?,
+        let (handle, token, seat, student) = match (team, pairing) {
+            (Some((p, group)), _) => self.in_turn(id, &req, spec, &p, &group).await?,
+            (None, None) => with_no_student(self.solo(id, &mut live, spec).await?),
+            (None, Some((p, _))) => {
+                with_no_student(self.with_partners(id, &mut live, &req, spec, &p).await?)
+            }
         };
         self.room.clear(id);
         let (pid, log, games_log) = (id.clone(), req.log.clone(), self.games_log(&handle.id));
@@ -77,6 +92,7 @@ impl Study {
             handle: handle.clone(),
             seat,
             token: token.clone(),
+            student,
         });
         self.watch(id.clone(), handle.clone());
         Ok(PlayTicket {
@@ -121,7 +137,7 @@ impl Study {
     /// The game of a pairing condition: the group's shared game at this member's seat, or the
     /// robot fallback's game; refused while the participant has neither.
     async fn with_partners(
-        &self,
+        self: &Arc<Self>,
         id: &ParticipantId,
         live: &mut Live,
         req: &GameRequest,
@@ -133,33 +149,25 @@ impl Study {
             Some(Place::Grouped { group, index }) => {
                 let mut game = group.game.lock().await;
                 if game.is_none() {
-                    spec.humans = humans.clone();
-                    spec.robots = robots_for(p, &humans, "");
-                    // By player index, as the human-trials export reads it (null for a robot).
-                    let mut by_seat = vec![serde_json::Value::Null; p.seats.len()];
-                    for (&seat, m) in humans.iter().zip(&group.members) {
-                        by_seat[seat] = serde_json::json!(m);
-                    }
-                    spec.meta
-                        .insert("participants".into(), serde_json::Value::Array(by_seat));
-                    let tokens = group
-                        .members
-                        .iter()
-                        .map(|m| self.reserved_session(m))
-                        .collect::<Result<Vec<_>, _>>()?;
-                    let handle = self
-                        .app
-                        .registry
-                        .assign_group(&tokens, spec)
-                        .await
-                        .map_err(game_error)?;
-                    *game = Some((handle, tokens));
+                    let seats = &humans[..group.members.len().min(humans.len())];
+                    *game = Some(self.shared(spec, p, &group.members, seats, id).await?);
                 }
                 let (handle, tokens) = game
                     .as_ref()
                     .ok_or_else(|| StudyError::Game("the group's game is gone".into()))?;
                 let token = tokens.get(index).cloned().unwrap_or_default();
                 Ok((handle.clone(), token, humans[index.min(humans.len() - 1)]))
+            }
+            // The first training round of an in-turn condition: train alone, as without pairing.
+            Some(Place::Fallback {
+                fallback: Fallback::Robot(name),
+                ..
+            }) if matches!(req.slot, Slot::Training { .. }) => {
+                spec.meta.insert(
+                    "fallback".into(),
+                    serde_json::json!(format!("robot:{name}")),
+                );
+                self.solo(id, live, spec).await
             }
             Some(Place::Fallback {
                 fallback: Fallback::Robot(name),
@@ -189,6 +197,161 @@ impl Study {
                 "this game is played with a partner: wait for one in the waiting room first".into(),
             )),
         }
+    }
+
+    /// Spawns one game for `members`, member i at player index `seats[i]` (the other seats are the
+    /// pairing's robots), from `owner`'s spec; every other member's pending record is told the
+    /// game's real seed, their seat and the roles. Returns the game and every member's token.
+    async fn shared(
+        self: &Arc<Self>,
+        mut spec: GameSpec,
+        p: &Pairing,
+        members: &[ParticipantId],
+        seats: &[usize],
+        owner: &ParticipantId,
+    ) -> Result<(GameHandle, Vec<String>), StudyError> {
+        spec.humans = seats.to_vec();
+        spec.robots = robots_for(p, seats, "");
+        // By player index, as the human-trials export reads it (null for a robot).
+        let mut by_seat = vec![serde_json::Value::Null; p.seats.len()];
+        for (&seat, m) in seats.iter().zip(members) {
+            if let Some(slot) = by_seat.get_mut(seat) {
+                *slot = serde_json::json!(m);
+            }
+        }
+        spec.meta
+            .insert("participants".into(), serde_json::Value::Array(by_seat));
+        let tokens = members
+            .iter()
+            .map(|m| self.reserved_session(m))
+            .collect::<Result<Vec<_>, _>>()?;
+        let seed = spec.seed.unwrap_or_default();
+        let roles = spec
+            .roles
+            .as_ref()
+            .map(|r| r.labels.clone())
+            .unwrap_or_default();
+        let handle = self
+            .app
+            .registry
+            .assign_group(&tokens, spec)
+            .await
+            .map_err(game_error)?;
+        let others: Vec<(ParticipantId, usize)> = members
+            .iter()
+            .zip(seats)
+            .filter(|(m, _)| *m != owner)
+            .map(|(m, &seat)| (m.clone(), seat))
+            .collect();
+        self.blocking(move |s| {
+            for (m, human) in others {
+                let roles = roles.clone();
+                let event = JourneyEvent::SharedGame { seed, human, roles };
+                if let Err(e) = s.service.server_event(&m, event, now()) {
+                    tracing::warn!(participant = %m, "recording the shared game: {}", report::Chain(&e));
+                }
+            }
+            Ok(())
+        })
+        .await?;
+        Ok((handle, tokens))
+    }
+
+    /// The current game of an in-turn group: one shared game per round, spawned by the first
+    /// member who asks, from the student's request in a training round (their teacher chose the
+    /// roles) or the asker's in the evaluation. Returns (game, token, seat, the student).
+    async fn in_turn(
+        self: &Arc<Self>,
+        id: &ParticipantId,
+        req: &GameRequest,
+        spec: GameSpec,
+        p: &Pairing,
+        group: &GroupRecord,
+    ) -> Result<(GameHandle, String, usize, Option<Taught>), StudyError> {
+        let team = self.room.team(&group.members);
+        let mut games = team.games.lock().await;
+        if !games.contains_key(&req.log) {
+            let (owner, spec, student) = match (&req.slot, &req.student) {
+                (Slot::Training { .. }, Some(sid)) => {
+                    let sreq = self.ready(id, sid, &req.log).await?;
+                    let seat = group
+                        .members
+                        .iter()
+                        .position(|m| m == sid)
+                        .and_then(|i| group.seats.get(i).copied())
+                        .unwrap_or(sreq.human);
+                    let student = Taught {
+                        id: sid.clone(),
+                        seat,
+                        log: sreq.log.clone(),
+                    };
+                    let spec = if sid == id {
+                        spec
+                    } else {
+                        self.blocking(move |s| s.spec_for(&sreq)).await?
+                    };
+                    (sid.clone(), spec, Some(student))
+                }
+                _ => (id.clone(), spec, None),
+            };
+            let (handle, tokens) = self
+                .shared(spec, p, &group.members, &group.seats, &owner)
+                .await?;
+            games.insert(
+                req.log.clone(),
+                Shared {
+                    handle,
+                    tokens,
+                    student,
+                },
+            );
+        }
+        let g = &games[&req.log];
+        let token = g.tokens.get(group.index).cloned().unwrap_or_default();
+        let seat = group.seats.get(group.index).copied().unwrap_or(req.human);
+        Ok((g.handle.clone(), token, seat, g.student.clone()))
+    }
+
+    /// The student's request for the round `log`, waiting up to [`READY`] for their journey to
+    /// reach it (their last round's end may still be being recorded). A student who is not there
+    /// by then has left the group's pace: `id` goes on alone (the group breaks up for them).
+    async fn ready(
+        self: &Arc<Self>,
+        id: &ParticipantId,
+        student: &ParticipantId,
+        log: &str,
+    ) -> Result<GameRequest, StudyError> {
+        let started = std::time::Instant::now();
+        loop {
+            let sid = student.clone();
+            let theirs = self
+                .blocking(move |s| {
+                    Ok(s.service
+                        .journey(&sid, now())?
+                        .and_then(|j| j.game_request()))
+                })
+                .await?;
+            if let Some(r) = theirs.filter(|r| r.log == log) {
+                return Ok(r);
+            }
+            if started.elapsed() >= READY {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        let pid = id.clone();
+        self.blocking(move |s| {
+            let reason = "the partner was not at the same round".to_string();
+            s.service
+                .server_event(&pid, JourneyEvent::PartnerGone { reason }, now())?;
+            Ok(())
+        })
+        .await?;
+        Err(StudyError::Refused(
+            "your partner is not playing this round, so you go on training alone with the robot; \
+             press play again"
+                .into(),
+        ))
     }
 
     /// The game server's spec for a study game: the study's layout, robot, seed, roles and meta.
@@ -252,8 +415,16 @@ impl Study {
         if !matches!(r.handle.status(), Status::Ended(_)) {
             return Ok(());
         }
-        let ending = r.handle.ended().await.for_player(r.seat);
+        let ended = r.handle.ended().await;
+        let ending = ended.for_player(r.seat);
         let (log, games_log) = (r.log.clone(), self.games_log(&r.handle.id));
+        // A partner round follows the student's: the student's end is recorded first.
+        let student = r
+            .student
+            .clone()
+            .filter(|t| t.id != *id)
+            .map(|t| (ended.for_player(t.seat), t));
+        let in_team = r.student.is_some() || self.in_team(id).await?;
         live.game = None;
         let pid = id.clone();
         let end = GameEnd {
@@ -263,9 +434,37 @@ impl Study {
         };
         self.blocking(move |s| {
             let kitchens = |name: &str| s.kitchen(name).map_err(|e| e.to_string());
+            if let Some((theirs, t)) = student {
+                let end = GameEnd {
+                    reason: theirs.reason,
+                    steps: theirs.steps,
+                    games_log: end.games_log.clone(),
+                };
+                s.service
+                    .game_ended(&t.id, &t.log, &end, &kitchens, &s.cache, now())?;
+            }
             s.service
                 .game_ended(&pid, &log, &end, &kitchens, &s.cache, now())?;
+            // Someone of an in-turn group left for good (or never came): the group breaks up, and
+            // each member trains alone with the robot teacher from here on.
+            use sessionlog::EndReason::{DisconnectTimeout, PartnerLeft, StartTimeout};
+            if in_team && matches!(end.reason, PartnerLeft | DisconnectTimeout | StartTimeout) {
+                let reason = end.reason.to_string();
+                s.service
+                    .server_event(&pid, JourneyEvent::PartnerGone { reason }, now())?;
+            }
             Ok(())
+        })
+        .await
+    }
+
+    /// Whether `id` plays with an in-turn group now.
+    async fn in_team(self: &Arc<Self>, id: &ParticipantId) -> Result<bool, StudyError> {
+        let pid = id.clone();
+        self.blocking(move |s| {
+            Ok(s.service
+                .journey(&pid, now())?
+                .is_some_and(|j| j.training_group().is_some()))
         })
         .await
     }

@@ -12,6 +12,7 @@ use super::flow::{now, Study, StudyError};
 use crate::game::GameHandle;
 use ::study::lobby::{Lobby, LobbyEvent};
 use ::study::pairing::{Fallback, Pairing, Seat};
+use ::study::record::GroupRecord;
 use ::study::{Millis, ParticipantId, Slot};
 use serde::Serialize;
 use std::collections::HashMap;
@@ -24,6 +25,36 @@ pub(crate) struct Group {
     pub(crate) members: Vec<ParticipantId>,
     /// The group's game, once a member asked to play: its handle and every member's token.
     pub(crate) game: AsyncMutex<Option<(GameHandle, Vec<String>)>>,
+}
+
+/// A group that trains in turn (`pairing.training = "in-turn"`), on the server: formed once in the
+/// room (its members and seats are in every member's record, so a restart rebuilds it), it plays
+/// one shared game per round, by the round's log name (the same in every member's directory: the
+/// group's rounds and attempts stay in step).
+#[derive(Default)]
+pub(crate) struct Team {
+    pub(crate) games: AsyncMutex<HashMap<String, Shared>>,
+}
+
+/// One shared game of a team.
+#[derive(Clone)]
+pub(crate) struct Shared {
+    pub(crate) handle: GameHandle,
+    /// Every member's token, in member order.
+    pub(crate) tokens: Vec<String>,
+    /// The member taught in it (a training round).
+    pub(crate) student: Option<Taught>,
+}
+
+/// The student of a shared training round: whose end is recorded first, so the partners' rounds
+/// follow theirs.
+#[derive(Clone, Debug)]
+pub(crate) struct Taught {
+    pub(crate) id: ParticipantId,
+    /// Their player index.
+    pub(crate) seat: usize,
+    /// The round's log name in their directory.
+    pub(crate) log: String,
 }
 
 /// Where a participant stands in the room.
@@ -43,6 +74,8 @@ pub(crate) enum Place {
 pub(crate) struct Room {
     lobby: Mutex<Lobby>,
     places: Mutex<HashMap<ParticipantId, Place>>,
+    /// The in-turn groups, by their members.
+    teams: Mutex<HashMap<Vec<ParticipantId>, Arc<Team>>>,
     /// Wakes the timer when a deadline may have moved.
     wake: Notify,
 }
@@ -57,6 +90,7 @@ impl Room {
         Room {
             lobby: Mutex::new(Lobby::for_study(config)),
             places: Mutex::new(HashMap::new()),
+            teams: Mutex::new(HashMap::new()),
             wake: Notify::new(),
         }
     }
@@ -64,6 +98,11 @@ impl Room {
     /// Where `id` stands, if they ever entered the room.
     pub(crate) fn place(&self, id: &ParticipantId) -> Option<Place> {
         lock(&self.places).get(id).cloned()
+    }
+
+    /// The server side of the in-turn group `members` (made on first use).
+    pub(crate) fn team(&self, members: &[ParticipantId]) -> Arc<Team> {
+        Arc::clone(lock(&self.teams).entry(members.to_vec()).or_default())
     }
 
     /// Takes a played group or fallback off the participant, so their next game waits afresh.
@@ -124,19 +163,50 @@ pub struct WaitView {
     pub fallback: Option<String>,
 }
 
-/// The condition's pairing when `id`'s current game is an evaluation game played by several people.
+/// The condition's pairing and the room to wait in when `id`'s current game needs the waiting
+/// room: an evaluation game played by several people (unless an in-turn group plays it), or the
+/// first training round of an in-turn condition, where its group forms.
 pub(crate) fn pairing_for(
     study: &Study,
     id: &ParticipantId,
-) -> Result<Option<Pairing>, StudyError> {
+) -> Result<Option<(Pairing, String)>, StudyError> {
     let j = study
         .service
         .journey(id, now())?
         .ok_or(StudyError::NoSession)?;
-    let at_evaluation = j
+    let (Some(p), Some(req), Some(a)) = (
+        condition_pairing(study, &j),
+        j.game_request(),
+        j.record().condition.as_ref(),
+    ) else {
+        return Ok(None);
+    };
+    Ok(match req.slot {
+        Slot::Evaluation { .. } if j.training_group().is_none() => Some((p, a.condition.clone())),
+        Slot::Training { game: 1, round: 1 } if p.in_turn() && j.record().group.is_none() => {
+            Some((p, ::study::lobby::training_room(&a.condition)))
+        }
+        _ => None,
+    })
+}
+
+/// The in-turn group that plays `id`'s current game with them (a training round or an
+/// evaluation game), if they have one.
+pub(crate) fn team_for(
+    study: &Study,
+    id: &ParticipantId,
+) -> Result<Option<(Pairing, GroupRecord)>, StudyError> {
+    let j = study
+        .service
+        .journey(id, now())?
+        .ok_or(StudyError::NoSession)?;
+    let game = j
         .game_request()
-        .is_some_and(|r| matches!(r.slot, Slot::Evaluation { .. }));
-    Ok(condition_pairing(study, &j).filter(|_| at_evaluation))
+        .is_some_and(|r| !matches!(r.slot, Slot::Tutorial));
+    Ok(match (condition_pairing(study, &j), j.training_group()) {
+        (Some(p), Some(g)) if game => Some((p, g.clone())),
+        _ => None,
+    })
 }
 
 /// The pairing of the journey's condition when its games need several people, whatever the stage.
@@ -172,16 +242,12 @@ impl Study {
         leave: bool,
     ) -> Result<WaitView, StudyError> {
         let pid = id.clone();
-        let pairing = self
+        let (pairing, room) = self
             .blocking(move |s| pairing_for(s, &pid))
             .await?
             .ok_or_else(|| {
                 StudyError::Refused("your current game is not one played with a partner".into())
             })?;
-        let cond = self
-            .participant_condition(id)
-            .await?
-            .ok_or(StudyError::NoSession)?;
         let place = self.room.place(id);
         let at = now();
         let events = {
@@ -198,7 +264,7 @@ impl Study {
                     Some(Place::Fallback { fallback }) if *fallback != Fallback::Retry => {
                         Ok(Vec::new())
                     }
-                    _ => lobby.join(id.clone(), &cond, at),
+                    _ => lobby.join(id.clone(), &room, at),
                 }
             }
         }
@@ -210,22 +276,18 @@ impl Study {
     /// The waiting room as the participant's page shows it.
     pub async fn wait_state(self: &Arc<Self>, id: &ParticipantId) -> Result<WaitView, StudyError> {
         let pid = id.clone();
-        let ended = matches!(
-            self.room.place(id),
-            Some(Place::Fallback {
-                fallback: Fallback::End(_)
-            })
-        );
+        let placed = self.room.place(id).is_some();
         let pairing = self
             .blocking(move |s| {
                 let j = s
                     .service
                     .journey(&pid, now())?
                     .ok_or(StudyError::NoSession)?;
-                // After an `end:` fallback the journey has no game, but the page still sees its wait's end.
+                // A wait that ended (an in-turn group recorded, an `end:` fallback's completion)
+                // no longer needs the room, but the page still sees how it ended until it plays.
                 match pairing_for(s, &pid)? {
-                    Some(p) => Ok(Some(p)),
-                    None if ended => Ok(condition_pairing(s, &j)),
+                    Some((p, _)) => Ok(Some(p)),
+                    None if placed => Ok(condition_pairing(s, &j)),
                     None => Ok(None),
                 }
             })
@@ -262,19 +324,6 @@ impl Study {
         }
     }
 
-    async fn participant_condition(
-        self: &Arc<Self>,
-        id: &ParticipantId,
-    ) -> Result<Option<String>, StudyError> {
-        let pid = id.clone();
-        self.blocking(move |s| {
-            Ok(s.service
-                .journey(&pid, now())?
-                .and_then(|j| j.record().condition.as_ref().map(|a| a.condition.clone())))
-        })
-        .await
-    }
-
     /// Records and applies the room's events (an `end:<code>` fallback ends the participant's
     /// journey), and tells the timer the deadlines may have moved.
     async fn room_events(self: &Arc<Self>, events: Vec<LobbyEvent>) -> Result<(), StudyError> {
@@ -288,6 +337,15 @@ impl Study {
         let recorded = self
             .blocking(move |s| {
             s.service.log_lobby(&logged)?;
+            for e in &logged {
+                // An in-turn group formed: every member's record keeps it (and its seats).
+                if let LobbyEvent::Grouped {
+                    condition, members, ..
+                } = e
+                {
+                    s.record_team(condition, members);
+                }
+            }
             // `end:<code>`: the journey ends here, so the page's next poll shows the completion.
             for e in &logged {
                 if let LobbyEvent::Fallback {
@@ -308,6 +366,27 @@ impl Study {
         // Applied even when recording failed: the room has moved on either way.
         self.room.apply(&events);
         recorded
+    }
+
+    /// Records a group formed in the room `room` in its members' journeys when it is an in-turn
+    /// condition's training room (blocking: it writes their records).
+    fn record_team(&self, room: &str, members: &[ParticipantId]) {
+        let Some(p) = self.config.conditions.iter().find_map(|c| {
+            let p = c.pairing.as_ref().filter(|p| p.in_turn())?;
+            (::study::lobby::training_room(&c.name) == room).then_some(p)
+        }) else {
+            return;
+        };
+        let seats: Vec<usize> = p.human_seats().into_iter().take(members.len()).collect();
+        for m in members {
+            let event = ::study::JourneyEvent::Grouped {
+                members: members.to_vec(),
+                seats: seats.clone(),
+            };
+            if let Err(e) = self.service.server_event(m, event, now()) {
+                tracing::error!(participant = %m, "recording the group: {}", report::Chain(&e));
+            }
+        }
     }
 
     /// Starts the task that fires the room's fallbacks on time; it ends with the server.
