@@ -53,11 +53,11 @@ export async function waitForPartner(api, section) {
     status.textContent = 'You stopped waiting. Press the button to wait for a partner again.';
     return false;
   }
-  if (view.state === 'grouped') {
+  if (view.state === 'grouped' || view.state === 'none') {
     status.textContent = 'A partner is here: starting the game.';
     return true;
   }
-  if (view.state === 'none' || view.fallback?.startsWith('end:')) {
+  if (view.fallback?.startsWith('end:')) {
     // `end:<code>`: the server ended the journey with the fallback's code; the caller shows it.
     status.textContent = 'No partner came in time: the study ends here. Thank you for waiting.';
     return false;

@@ -116,7 +116,10 @@ async fn journey(addr: std::net::SocketAddr, id: &str, seed: u64) -> (Vec<Played
                         tokio::time::sleep(Duration::from_millis(50)).await;
                         w = b.ok("GET", "/study/api/wait", Value::Null).await;
                     }
-                    assert_eq!(w["state"], "grouped", "{id}: {w}");
+                    let robot = w["fallback"]
+                        .as_str()
+                        .is_some_and(|f| f.starts_with("robot:"));
+                    assert!(w["state"] == "grouped" || robot, "{id}: {w}");
                 }
                 let p = b.ok("POST", "/study/api/play", Value::Null).await;
                 let token = p["token"].as_str().unwrap().to_string();
@@ -293,5 +296,105 @@ async fn two_people_train_in_turn_and_play_the_evaluation_together() {
         decisions,
         ["turn-a", "turn-a", "turn-b", "turn-b"],
         "a decision per own round"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_partner_leaving_for_good_leaves_the_stayer_training_alone() {
+    let data = data_dir("turns-leave");
+    let text = paired_toml("training = \"in-turn\"", "robot:greedy")
+        .replace("teacher = \"random\"", "teacher = \"thompson\"")
+        .replace("wait_s = 1", "wait_s = 5")
+        .replace("games = 1\nrounds_per_game", "games = 2\nrounds_per_game");
+    let config = study::StudyConfig::parse("turns.toml", &text).expect("the study parses");
+    let server = server::study::start_study(server_config(&data), config)
+        .await
+        .expect("study server starts");
+    let addr = server.server.addr;
+    let stayer = tokio::spawn(journey(addr, "stay-a", 3));
+    // The leaver plays the tutorial and the first round, then drops in the second and never returns.
+    let mut b = Browser::new(addr);
+    let mut st = Student::new(4);
+    arrive(&mut b, "leave-b").await;
+    let p = b.ok("POST", "/study/api/play", Value::Null).await;
+    play_game(addr, p["token"].as_str().unwrap(), None, &mut st).await;
+    let mut w = b.ok("POST", "/study/api/wait", json!({})).await;
+    while w["state"] == "waiting" {
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        w = b.ok("GET", "/study/api/wait", Value::Null).await;
+    }
+    assert_eq!(w["state"], "grouped", "{w}");
+    let p = b.ok("POST", "/study/api/play", Value::Null).await;
+    let first = play_game(addr, p["token"].as_str().unwrap(), None, &mut st).await;
+    assert_eq!(first.reason, "horizon");
+    let p = b.ok("POST", "/study/api/play", Value::Null).await;
+    let cut = play_game(addr, p["token"].as_str().unwrap(), Some(3), &mut st).await;
+    assert_eq!(cut.reason, "dropped");
+    let (played, last) = stayer.await.unwrap();
+    assert_eq!(last["stage"], "complete", "{last}");
+    assert!(
+        played.iter().any(|p| p.reason == "partner_left"),
+        "{played:?}"
+    );
+    server.stop().await.expect("the server stops");
+
+    let service = study::Service::open(
+        &data,
+        std::sync::Arc::new(study::StudyConfig::parse("turns.toml", &text).unwrap()),
+    )
+    .unwrap();
+    let record = |id: &str| {
+        let pid = study::ParticipantId::new(id).unwrap();
+        service.journey(&pid, 0).unwrap().unwrap().record().clone()
+    };
+    let (ra, rb) = (record("stay-a"), record("leave-b"));
+    for r in [&ra, &rb] {
+        let g = r.group.as_ref().unwrap();
+        assert!(
+            g.left_ms.is_some(),
+            "{}: the group broke up: {g:?}",
+            r.participant
+        );
+    }
+    let training: Vec<_> = ra
+        .games
+        .iter()
+        .filter(|g| matches!(g.slot, study::Slot::Training { .. }))
+        .collect();
+    // Round 1 with b, round 2 with b cut short, then round 2 again and the rest alone.
+    assert_eq!(training.len(), 5, "{training:?}");
+    assert!(matches!(
+        &training[1].outcome,
+        Some(study::GameOutcome::Aborted { .. })
+    ));
+    assert!(training[0].student.is_some() && training[1].student.is_some());
+    for (k, g) in training.iter().enumerate().skip(2) {
+        assert_eq!(g.student, None, "alone after the partner left: {g:?}");
+        assert!(
+            g.robot.starts_with("expert-"),
+            "the robot teacher's robot: {g:?}"
+        );
+        let d = g.decision.as_ref().expect("the stayer's teacher decides");
+        assert!(matches!(&g.outcome, Some(study::GameOutcome::Finished(r)) if r.v.is_some()));
+        // Every observation of their own earlier rounds (with b or alone) is kept.
+        let before = training[..k]
+            .iter()
+            .filter(|t| t.decision.is_some())
+            .filter(
+                |t| matches!(&t.outcome, Some(study::GameOutcome::Finished(r)) if r.v.is_some()),
+            )
+            .count();
+        assert_eq!(d.observed as usize, before, "{d:?}");
+    }
+    let tables = study::export::tables(&data).unwrap();
+    assert!(tables.errors.is_empty(), "{:?}", tables.errors);
+    let row = tables
+        .participants
+        .iter()
+        .find(|r| r.participant == "stay-a")
+        .unwrap();
+    assert_eq!(
+        row.fallback, "robot:greedy",
+        "the evaluation was played with a robot: {row:?}"
     );
 }
