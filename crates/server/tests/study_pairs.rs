@@ -9,7 +9,7 @@ mod study_support;
 use rand::{Rng as _, SeedableRng};
 use serde_json::{json, Value};
 use std::collections::{BTreeMap, HashSet};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use study_support::*;
 
 const PEOPLE: usize = 40;
@@ -55,19 +55,6 @@ struct Outcome {
     played: Option<Played>,
     /// The study's last view.
     last: Value,
-}
-
-/// Joins the waiting room and polls it until the wait is over.
-async fn wait_for_partner(b: &mut Browser) -> (Value, Duration) {
-    let joined = Instant::now();
-    let first = b.ok("POST", "/study/api/wait", json!({})).await;
-    let mut v = first;
-    while v["state"] == "waiting" {
-        assert!(joined.elapsed() < LIMIT, "still waiting: {v}");
-        tokio::time::sleep(Duration::from_millis(50)).await;
-        v = b.ok("GET", "/study/api/wait", Value::Null).await;
-    }
-    (v, joined.elapsed())
 }
 
 async fn participant(addr: std::net::SocketAddr, i: usize, delay: Duration) -> Outcome {

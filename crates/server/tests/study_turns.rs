@@ -6,7 +6,7 @@
 mod study_support;
 
 use serde_json::{json, Value};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use study_support::*;
 
 /// The test study with one condition whose evaluation needs two people, `wait_s` 1 and `fallback`.
@@ -44,13 +44,7 @@ async fn alone_in_an_end_condition_reaches_the_completion_with_the_fallbacks_cod
             other => panic!("unexpected stage {other}: {v}"),
         }
     }
-    let joined = Instant::now();
-    let mut w = b.ok("POST", "/study/api/wait", json!({})).await;
-    while w["state"] == "waiting" {
-        assert!(joined.elapsed() < LIMIT, "still waiting: {w}");
-        tokio::time::sleep(Duration::from_millis(50)).await;
-        w = b.ok("GET", "/study/api/wait", Value::Null).await;
-    }
+    let (w, _) = wait_for_partner(&mut b).await;
     // The page's next look finds the journey at its end, with the fallback's code and no survey.
     let v = b.ok("GET", "/study/api/state", Value::Null).await;
     assert_eq!(v["stage"], "complete", "wait {w}, state {v}");
@@ -60,14 +54,8 @@ async fn alone_in_an_end_condition_reaches_the_completion_with_the_fallbacks_cod
     assert_eq!(play.status, 409, "{}", play.body);
     server.stop().await.expect("the server stops");
 
-    let service = study::Service::open(
-        &data,
-        std::sync::Arc::new(study::StudyConfig::parse("pairs.toml", &text).unwrap()),
-    )
-    .unwrap();
-    let pid = study::ParticipantId::new("alone-1").unwrap();
-    let j = service.journey(&pid, 0).unwrap().unwrap();
-    let r = j.record();
+    let service = reopen(&data, &text);
+    let r = &record_of(&service, "alone-1");
     assert!(r.survey.is_none());
     let c = r.completion.as_ref().unwrap();
     assert_eq!(
@@ -96,6 +84,22 @@ async fn alone_in_an_end_condition_reaches_the_completion_with_the_fallbacks_cod
     assert!(game.abort_reason.contains("end:NO-PARTNER"), "{game:?}");
 }
 
+/// The data directory `data` of the study `text`, opened again after its server stopped.
+fn reopen(data: &std::path::Path, text: &str) -> study::Service {
+    let config = study::StudyConfig::parse("study.toml", text).expect("the study parses");
+    study::Service::open(data, std::sync::Arc::new(config)).expect("the data directory reopens")
+}
+
+/// Participant `id`'s record.
+fn record_of(service: &study::Service, id: &str) -> study::StudyRecord {
+    let pid = study::ParticipantId::new(id).unwrap();
+    let j = service
+        .journey(&pid, 0)
+        .unwrap()
+        .expect("the participant has a record");
+    j.record().clone()
+}
+
 /// A simulated participant who plays every game through the page's calls: before a game the page
 /// looks at the waiting room and waits there when the game needs it. Returns every game played.
 async fn journey(addr: std::net::SocketAddr, id: &str, seed: u64) -> (Vec<Played>, Value) {
@@ -109,13 +113,7 @@ async fn journey(addr: std::net::SocketAddr, id: &str, seed: u64) -> (Vec<Played
             "tutorial" | "training" | "evaluation" => {
                 let w = b.ok("GET", "/study/api/wait", Value::Null).await;
                 if w["group_size"].as_u64() >= Some(2) {
-                    let joined = Instant::now();
-                    let mut w = b.ok("POST", "/study/api/wait", json!({})).await;
-                    while w["state"] == "waiting" {
-                        assert!(joined.elapsed() < LIMIT, "{id}: still waiting: {w}");
-                        tokio::time::sleep(Duration::from_millis(50)).await;
-                        w = b.ok("GET", "/study/api/wait", Value::Null).await;
-                    }
+                    let (w, _) = wait_for_partner(&mut b).await;
                     let robot = w["fallback"]
                         .as_str()
                         .is_some_and(|f| f.starts_with("robot:"));
@@ -170,15 +168,8 @@ async fn two_people_train_in_turn_and_play_the_evaluation_together() {
         assert_eq!(x.reason, "horizon", "{x:?}");
     }
 
-    let service = study::Service::open(
-        &data,
-        std::sync::Arc::new(study::StudyConfig::parse("turns.toml", &text).unwrap()),
-    )
-    .unwrap();
-    let record = |id: &str| {
-        let pid = study::ParticipantId::new(id).unwrap();
-        service.journey(&pid, 0).unwrap().unwrap().record().clone()
-    };
+    let service = reopen(&data, &text);
+    let record = |id: &str| record_of(&service, id);
     let (ra, rb) = (record("turn-a"), record("turn-b"));
     let ids = ["turn-a", "turn-b"];
     for (me, r) in [&ra, &rb].into_iter().enumerate() {
@@ -318,11 +309,7 @@ async fn a_partner_leaving_for_good_leaves_the_stayer_training_alone() {
     arrive(&mut b, "leave-b").await;
     let p = b.ok("POST", "/study/api/play", Value::Null).await;
     play_game(addr, p["token"].as_str().unwrap(), None, &mut st).await;
-    let mut w = b.ok("POST", "/study/api/wait", json!({})).await;
-    while w["state"] == "waiting" {
-        tokio::time::sleep(Duration::from_millis(50)).await;
-        w = b.ok("GET", "/study/api/wait", Value::Null).await;
-    }
+    let (w, _) = wait_for_partner(&mut b).await;
     assert_eq!(w["state"], "grouped", "{w}");
     let p = b.ok("POST", "/study/api/play", Value::Null).await;
     let first = play_game(addr, p["token"].as_str().unwrap(), None, &mut st).await;
@@ -338,15 +325,8 @@ async fn a_partner_leaving_for_good_leaves_the_stayer_training_alone() {
     );
     server.stop().await.expect("the server stops");
 
-    let service = study::Service::open(
-        &data,
-        std::sync::Arc::new(study::StudyConfig::parse("turns.toml", &text).unwrap()),
-    )
-    .unwrap();
-    let record = |id: &str| {
-        let pid = study::ParticipantId::new(id).unwrap();
-        service.journey(&pid, 0).unwrap().unwrap().record().clone()
-    };
+    let service = reopen(&data, &text);
+    let record = |id: &str| record_of(&service, id);
     let (ra, rb) = (record("stay-a"), record("leave-b"));
     for r in [&ra, &rb] {
         let g = r.group.as_ref().unwrap();

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::entry;
+use common::{entry, finished};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use study::*;
@@ -18,18 +18,6 @@ fn assignment(config: &StudyConfig, id: &str, name: &str) -> Assignment {
         sequence: 0,
         at: 5,
     }
-}
-
-fn finished(v: Option<f64>) -> GameOutcome {
-    GameOutcome::Finished(GameResult {
-        steps: 200,
-        soups: 2,
-        sparse_total: 40.0,
-        human_output: None,
-        expert_output: None,
-        v,
-        tasks_done: Vec::new(),
-    })
 }
 
 /// Landing to instructions-done for a participant in `condition`.

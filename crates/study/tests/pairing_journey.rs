@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::entry;
+use common::{entry, finished};
 use std::sync::Arc;
 use study::*;
 
@@ -38,20 +38,8 @@ fn study_text(redirect: &str, teacher: &str, extra: &str) -> String {
     )
 }
 
-fn finished(v: Option<f64>) -> GameOutcome {
-    GameOutcome::Finished(GameResult {
-        steps: 200,
-        soups: 2,
-        sparse_total: 40.0,
-        human_output: None,
-        expert_output: None,
-        v,
-        tasks_done: Vec::new(),
-    })
-}
-
-/// A participant of `config`'s only condition, played up to the first evaluation game.
-fn at_evaluation(config: &Arc<StudyConfig>, id: &str) -> Journey {
+/// A participant of `config`'s only condition ("pairs"), consented and past the instructions.
+fn consented(config: &Arc<StudyConfig>, id: &str) -> Journey {
     let mut j = Journey::new(Arc::clone(config), &entry(id), 1);
     j.advance(JourneyEvent::Begin, 2).unwrap();
     j.assign(Assignment {
@@ -67,25 +55,25 @@ fn at_evaluation(config: &Arc<StudyConfig>, id: &str) -> Journey {
     j.advance(JourneyEvent::Consent { agreed: true }, 4)
         .unwrap();
     j.advance(JourneyEvent::InstructionsDone, 5).unwrap();
+    j
+}
+
+/// Plays the current game from `at` to the end with `outcome`.
+fn play(j: &mut Journey, outcome: GameOutcome, at: u64) {
+    let log = j.game_request().expect("a game stage").log;
+    j.advance(JourneyEvent::GameStarted { log: log.clone() }, at)
+        .unwrap();
+    j.advance(JourneyEvent::GameEnded { log, outcome }, at + 1)
+        .unwrap();
+}
+
+/// A participant of `config`'s only condition, played up to the first evaluation game.
+fn at_evaluation(config: &Arc<StudyConfig>, id: &str) -> Journey {
+    let mut j = consented(config, id);
     let mut at = 10;
     while !matches!(j.stage(), Stage::Evaluation { .. }) {
-        let req = j.game_request().expect("a game stage");
-        j.advance(
-            JourneyEvent::GameStarted {
-                log: req.log.clone(),
-            },
-            at,
-        )
-        .unwrap();
-        let v = matches!(req.slot, Slot::Training { .. }).then_some(0.5);
-        j.advance(
-            JourneyEvent::GameEnded {
-                log: req.log,
-                outcome: finished(v),
-            },
-            at + 1,
-        )
-        .unwrap();
+        let training = matches!(j.game_request().unwrap().slot, Slot::Training { .. });
+        play(&mut j, finished(training.then_some(0.5)), at);
         at += 10;
     }
     j
@@ -223,37 +211,8 @@ fn in_turn_pair() -> (Journey, Journey) {
     let text = study_text("", "thompson", "training = \"in-turn\"");
     let config = Arc::new(StudyConfig::parse("pairs.toml", &text).unwrap());
     let mut pair = ["turn-a", "turn-b"].map(|id| {
-        let mut j = Journey::new(Arc::clone(&config), &entry(id), 1);
-        j.advance(JourneyEvent::Begin, 2).unwrap();
-        j.assign(Assignment {
-            participant: ParticipantId::new(id).unwrap(),
-            condition: "pairs".into(),
-            index: 0,
-            reason: "test".into(),
-            counts: vec![0],
-            sequence: 0,
-            at: 3,
-        })
-        .unwrap();
-        j.advance(JourneyEvent::Consent { agreed: true }, 4)
-            .unwrap();
-        j.advance(JourneyEvent::InstructionsDone, 5).unwrap();
-        let req = j.game_request().unwrap();
-        j.advance(
-            JourneyEvent::GameStarted {
-                log: req.log.clone(),
-            },
-            6,
-        )
-        .unwrap();
-        j.advance(
-            JourneyEvent::GameEnded {
-                log: req.log,
-                outcome: finished(None),
-            },
-            7,
-        )
-        .unwrap();
+        let mut j = consented(&config, id);
+        play(&mut j, finished(None), 6);
         assert_eq!(j.stage(), &Stage::Training { game: 1, round: 1 });
         j
     });
@@ -290,17 +249,7 @@ fn play_round(student: &mut Journey, partner: &mut Journey, v: f64, at: u64) {
         )
         .unwrap();
     for (j, v) in [(student, Some(v)), (partner, None)] {
-        let log = j.game_request().unwrap().log;
-        j.advance(JourneyEvent::GameStarted { log: log.clone() }, at + 1)
-            .unwrap();
-        j.advance(
-            JourneyEvent::GameEnded {
-                log,
-                outcome: finished(v),
-            },
-            at + 2,
-        )
-        .unwrap();
+        play(j, finished(v), at + 1);
     }
 }
 
@@ -429,21 +378,7 @@ fn a_partner_leaving_for_good_leaves_the_stayer_training_alone() {
 #[test]
 fn grouping_is_refused_outside_an_in_turn_condition() {
     let config = paired_study("");
-    let mut j = Journey::new(Arc::clone(&config), &entry("solo-1"), 1);
-    j.advance(JourneyEvent::Begin, 2).unwrap();
-    j.assign(Assignment {
-        participant: ParticipantId::new("solo-1").unwrap(),
-        condition: "pairs".into(),
-        index: 0,
-        reason: "test".into(),
-        counts: vec![0],
-        sequence: 0,
-        at: 3,
-    })
-    .unwrap();
-    j.advance(JourneyEvent::Consent { agreed: true }, 4)
-        .unwrap();
-    j.advance(JourneyEvent::InstructionsDone, 5).unwrap();
+    let mut j = consented(&config, "solo-1");
     let grouped = JourneyEvent::Grouped {
         members: vec![
             ParticipantId::new("solo-1").unwrap(),
@@ -456,17 +391,7 @@ fn grouping_is_refused_outside_an_in_turn_condition() {
         matches!(e, JourneyError::WrongStage { .. }),
         "tutorial: {e}"
     );
-    let log = j.game_request().unwrap().log;
-    j.advance(JourneyEvent::GameStarted { log: log.clone() }, 7)
-        .unwrap();
-    j.advance(
-        JourneyEvent::GameEnded {
-            log,
-            outcome: finished(None),
-        },
-        8,
-    )
-    .unwrap();
+    play(&mut j, finished(None), 7);
     assert_eq!(j.stage(), &Stage::Training { game: 1, round: 1 });
     let e = j.advance(grouped, 9).unwrap_err().to_string();
     assert!(e.contains("does not train in turn"), "{e}");

@@ -271,9 +271,14 @@ impl Study {
         let team = self.room.team(&group.members);
         let mut games = team.games.lock().await;
         if !games.contains_key(&req.log) {
+            // Every member must be at this game, so each record can take the shared settings.
+            let others = self.ready(id, &group.members, &req.log).await?;
             let (owner, spec, student) = match (&req.slot, &req.student) {
                 (Slot::Training { .. }, Some(sid)) => {
-                    let sreq = self.ready(id, sid, &req.log).await?;
+                    let sreq = match others.iter().find(|(m, _)| m == sid) {
+                        Some((_, r)) => r.clone(),
+                        None => req.clone(),
+                    };
                     let seat = group
                         .members
                         .iter()
@@ -312,27 +317,37 @@ impl Study {
         Ok((g.handle.clone(), token, seat, g.student.clone()))
     }
 
-    /// The student's request for the round `log`, waiting up to [`READY`] for their journey to
-    /// reach it (their last round's end may still be being recorded). A student who is not there
-    /// by then has left the group's pace: `id` goes on alone (the group breaks up for them).
+    /// The other members' requests for the game `log`, waiting up to [`READY`] for their
+    /// journeys to reach it (their last game's end may still be being recorded). When one is not
+    /// there by then, the group has lost its pace: `id` goes on alone (the group breaks up for them).
     async fn ready(
         self: &Arc<Self>,
         id: &ParticipantId,
-        student: &ParticipantId,
+        members: &[ParticipantId],
         log: &str,
-    ) -> Result<GameRequest, StudyError> {
+    ) -> Result<Vec<(ParticipantId, GameRequest)>, StudyError> {
         let started = std::time::Instant::now();
+        let others: Vec<ParticipantId> = members.iter().filter(|m| *m != id).cloned().collect();
         loop {
-            let sid = student.clone();
+            let ids = others.clone();
             let theirs = self
                 .blocking(move |s| {
-                    Ok(s.service
-                        .journey(&sid, now())?
-                        .and_then(|j| j.game_request()))
+                    let mut found = Vec::new();
+                    for m in ids {
+                        let req = s.service.journey(&m, now())?.and_then(|j| j.game_request());
+                        found.push((m, req));
+                    }
+                    Ok(found)
                 })
                 .await?;
-            if let Some(r) = theirs.filter(|r| r.log == log) {
-                return Ok(r);
+            if theirs
+                .iter()
+                .all(|(_, r)| r.as_ref().is_some_and(|r| r.log == log))
+            {
+                return Ok(theirs
+                    .into_iter()
+                    .filter_map(|(m, r)| Some((m, r?)))
+                    .collect());
             }
             if started.elapsed() >= READY {
                 break;
@@ -341,16 +356,14 @@ impl Study {
         }
         let pid = id.clone();
         self.blocking(move |s| {
-            let reason = "the partner was not at the same round".to_string();
+            let reason = "the partner was not at the same game".to_string();
             s.service
                 .server_event(&pid, JourneyEvent::PartnerGone { reason }, now())?;
             Ok(())
         })
         .await?;
         Err(StudyError::Refused(
-            "your partner is not playing this round, so you go on training alone with the robot; \
-             press play again"
-                .into(),
+            "your partner is not at this game, so you go on alone: press play again".into(),
         ))
     }
 

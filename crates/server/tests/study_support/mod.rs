@@ -448,3 +448,16 @@ pub async fn finish(b: &mut Browser, student: &mut Student) -> (Vec<Played>, Val
         }
     }
 }
+
+/// Joins the waiting room and polls it until the wait is over.
+pub async fn wait_for_partner(b: &mut Browser) -> (Value, Duration) {
+    let joined = std::time::Instant::now();
+    let first = b.ok("POST", "/study/api/wait", json!({})).await;
+    let mut v = first;
+    while v["state"] == "waiting" {
+        assert!(joined.elapsed() < LIMIT, "still waiting: {v}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        v = b.ok("GET", "/study/api/wait", Value::Null).await;
+    }
+    (v, joined.elapsed())
+}

@@ -28,6 +28,19 @@ impl Drop for Scratch {
     }
 }
 
+/// A game played to its end, with the teacher's observation `v` (training) or none.
+pub fn finished(v: Option<f64>) -> study::GameOutcome {
+    study::GameOutcome::Finished(study::GameResult {
+        steps: 200,
+        soups: 2,
+        sparse_total: 40.0,
+        human_output: None,
+        expert_output: None,
+        v,
+        tasks_done: Vec::new(),
+    })
+}
+
 pub fn entry(id: &str) -> Entry {
     Entry {
         participant: ParticipantId::new(id).unwrap(),
