@@ -636,9 +636,16 @@ impl Journey {
         self.condition()?.pairing.as_ref()
     }
 
-    /// The group this participant trains with in turn now, if any.
+    /// The group this participant trains with in turn now, if any (a group whose seats do not fit
+    /// its members, as no journey records, counts as none).
     pub fn training_group(&self) -> Option<&GroupRecord> {
-        let g = self.record.group.as_ref().filter(|g| g.active())?;
+        let fits = |g: &&GroupRecord| g.index < g.members.len() && g.seats.len() == g.members.len();
+        let g = self
+            .record
+            .group
+            .as_ref()
+            .filter(|g| g.active())
+            .filter(fits)?;
         self.pairing().filter(|p| p.in_turn()).map(|_| g)
     }
 
@@ -774,7 +781,9 @@ impl Journey {
                                 .filter(|_| student.is_some())
                                 .map_or(2, |p| p.seats.len());
                             let mut roles = vec![role.other().name().to_string(); n];
-                            roles[me] = role.name().to_string();
+                            if let Some(mine) = roles.get_mut(me) {
+                                *mine = role.name().to_string();
+                            }
                             (
                                 teaching::partner_for(role, cond.robot_expert).to_string(),
                                 roles,
