@@ -260,7 +260,7 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
         // The one log is in both members' directories, naming each at their seat.
         for m in members {
             let dir = data.join("participants").join(m);
-            let shared = std::fs::read_dir(&dir)
+            let (name, shared) = std::fs::read_dir(&dir)
                 .unwrap()
                 .filter_map(|e| {
                     let path = e.ok()?.path();
@@ -268,16 +268,34 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
                     if !name.ends_with(".jsonl") || name == "lobby.jsonl" {
                         return None;
                     }
-                    sessionlog::read(&std::fs::read_to_string(&path).ok()?).ok()
+                    Some((
+                        name,
+                        sessionlog::read(&std::fs::read_to_string(&path).ok()?).ok()?,
+                    ))
                 })
-                .find(|log| log.header.meta["game_id"] == game.as_str())
+                .find(|(_, log)| log.header.meta["game_id"] == game.as_str())
                 .unwrap_or_else(|| panic!("{m}: no link to game {game}"));
             let seats = &shared.header.meta["participants"];
-            assert!(
-                seats.as_array().unwrap().contains(&json!(m)),
-                "{m}: {seats}"
-            );
+            let seat = seats
+                .as_array()
+                .unwrap()
+                .iter()
+                .position(|p| *p == json!(m))
+                .unwrap_or_else(|| panic!("{m}: {seats}"));
             assert_eq!(shared.header.agents, ["human", "human"]);
+            // The member's record has the shared game's real seed and their own seat.
+            let record = service
+                .journey(&study::ParticipantId::new(m).unwrap(), 0)
+                .unwrap()
+                .unwrap()
+                .record()
+                .clone();
+            let g = record.games.iter().find(|g| g.log == name).unwrap();
+            assert_eq!(
+                (Some(g.seed), g.human),
+                (shared.header.seed, seat),
+                "{m}: {g:?}"
+            );
         }
     }
     let ids: HashSet<_> = outcomes.iter().map(|o| o.id.clone()).collect();

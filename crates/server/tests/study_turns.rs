@@ -244,6 +244,11 @@ async fn two_people_train_in_turn_and_play_the_evaluation_together() {
         assert_eq!(la.header.meta["game_id"], lb.header.meta["game_id"]);
         assert_eq!(la.header.meta["participants"], json!(ids));
         assert_eq!(la.header.agents, ["human", "human"]);
+        assert_eq!(
+            la.header.seed,
+            Some(ga.seed),
+            "game {k}: the records have the game's seed"
+        );
         if let Some(student) = &ga.student {
             assert_eq!(la.header.meta["student"], student.as_str());
         }

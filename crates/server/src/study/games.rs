@@ -150,7 +150,7 @@ impl Study {
                 let mut game = group.game.lock().await;
                 if game.is_none() {
                     let seats = &humans[..group.members.len().min(humans.len())];
-                    *game = Some(self.shared(spec, p, &group.members, seats, id).await?);
+                    *game = Some(self.shared(spec, p, &group.members, seats).await?);
                 }
                 let (handle, tokens) = game
                     .as_ref()
@@ -200,15 +200,14 @@ impl Study {
     }
 
     /// Spawns one game for `members`, member i at player index `seats[i]` (the other seats are the
-    /// pairing's robots), from `owner`'s spec; every other member's pending record is told the
-    /// game's real seed, their seat and the roles. Returns the game and every member's token.
+    /// pairing's robots), from one member's spec; every member's pending record is told the game's
+    /// real seed, their seat and the roles. Returns the game and every member's token.
     async fn shared(
         self: &Arc<Self>,
         mut spec: GameSpec,
         p: &Pairing,
         members: &[ParticipantId],
         seats: &[usize],
-        owner: &ParticipantId,
     ) -> Result<(GameHandle, Vec<String>), StudyError> {
         spec.humans = seats.to_vec();
         spec.robots = robots_for(p, seats, "");
@@ -237,14 +236,14 @@ impl Study {
             .assign_group(&tokens, spec)
             .await
             .map_err(game_error)?;
-        let others: Vec<(ParticipantId, usize)> = members
+        // Every member, the spawner too: member i may not be at the seat their request planned.
+        let all: Vec<(ParticipantId, usize)> = members
             .iter()
             .zip(seats)
-            .filter(|(m, _)| *m != owner)
             .map(|(m, &seat)| (m.clone(), seat))
             .collect();
         self.blocking(move |s| {
-            for (m, human) in others {
+            for (m, human) in all {
                 let roles = roles.clone();
                 let event = JourneyEvent::SharedGame { seed, human, roles };
                 if let Err(e) = s.service.server_event(&m, event, now()) {
@@ -273,7 +272,7 @@ impl Study {
         if !games.contains_key(&req.log) {
             // Every member must be at this game, so each record can take the shared settings.
             let others = self.ready(id, &group.members, &req.log).await?;
-            let (owner, spec, student) = match (&req.slot, &req.student) {
+            let (spec, student) = match (&req.slot, &req.student) {
                 (Slot::Training { .. }, Some(sid)) => {
                     let sreq = match others.iter().find(|(m, _)| m == sid) {
                         Some((_, r)) => r.clone(),
@@ -295,13 +294,11 @@ impl Study {
                     } else {
                         self.blocking(move |s| s.spec_for(&sreq)).await?
                     };
-                    (sid.clone(), spec, Some(student))
+                    (spec, Some(student))
                 }
-                _ => (id.clone(), spec, None),
+                _ => (spec, None),
             };
-            let (handle, tokens) = self
-                .shared(spec, p, &group.members, &group.seats, &owner)
-                .await?;
+            let (handle, tokens) = self.shared(spec, p, &group.members, &group.seats).await?;
             games.insert(
                 req.log.clone(),
                 Shared {
