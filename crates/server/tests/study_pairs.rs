@@ -63,17 +63,7 @@ async fn participant(addr: std::net::SocketAddr, i: usize, delay: Duration) -> O
     let mut st = Student::new(5000 + i as u64);
     let id = format!("pair-{i:02}");
     arrive(&mut b, &id).await;
-    loop {
-        let v = b.ok("GET", "/study/api/state", Value::Null).await;
-        match v["stage"].as_str().unwrap() {
-            "tutorial" | "training" => {
-                let p = b.ok("POST", "/study/api/play", Value::Null).await;
-                play_game(addr, p["token"].as_str().unwrap(), None, &mut st).await;
-            }
-            "evaluation" => break,
-            other => panic!("{id}: unexpected stage {other}: {v}"),
-        }
-    }
+    play_to_evaluation(&mut b, &id, &mut st).await;
     // Before the room: playing is refused.
     let early = b.call("POST", "/study/api/play", Value::Null).await;
     assert_eq!(early.status, 409, "{id}: {}", early.body);

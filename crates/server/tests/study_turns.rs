@@ -33,17 +33,7 @@ async fn alone_in_an_end_condition_reaches_the_completion_with_the_fallbacks_cod
     let mut b = Browser::new(addr);
     let mut st = Student::new(77);
     arrive(&mut b, "alone-1").await;
-    loop {
-        let v = b.ok("GET", "/study/api/state", Value::Null).await;
-        match v["stage"].as_str().unwrap() {
-            "tutorial" | "training" => {
-                let p = b.ok("POST", "/study/api/play", Value::Null).await;
-                play_game(addr, p["token"].as_str().unwrap(), None, &mut st).await;
-            }
-            "evaluation" => break,
-            other => panic!("unexpected stage {other}: {v}"),
-        }
-    }
+    play_to_evaluation(&mut b, "alone-1", &mut st).await;
     let (w, _) = wait_for_partner(&mut b).await;
     // The page's next look finds the journey at its end, with the fallback's code and no survey.
     let v = b.ok("GET", "/study/api/state", Value::Null).await;

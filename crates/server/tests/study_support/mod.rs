@@ -461,3 +461,18 @@ pub async fn wait_for_partner(b: &mut Browser) -> (Value, Duration) {
     }
     (v, joined.elapsed())
 }
+
+/// Plays the tutorial and every training game alone, up to the evaluation stage.
+pub async fn play_to_evaluation(b: &mut Browser, id: &str, st: &mut Student) {
+    loop {
+        let v = b.ok("GET", "/study/api/state", Value::Null).await;
+        match v["stage"].as_str().unwrap() {
+            "tutorial" | "training" => {
+                let p = b.ok("POST", "/study/api/play", Value::Null).await;
+                play_game(b.addr, p["token"].as_str().unwrap(), None, st).await;
+            }
+            "evaluation" => return,
+            other => panic!("{id}: unexpected stage {other}: {v}"),
+        }
+    }
+}
