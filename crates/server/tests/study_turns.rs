@@ -373,3 +373,48 @@ async fn a_partner_leaving_for_good_leaves_the_stayer_training_alone() {
         "the evaluation was played with a robot: {row:?}"
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn alone_at_the_first_in_turn_round_a_robot_fallback_trains_alone() {
+    let data = data_dir("turns-robot");
+    let text = paired_toml("training = \"in-turn\"", "robot:greedy")
+        .replace("teacher = \"random\"", "teacher = \"thompson\"");
+    let config = study::StudyConfig::parse("turns.toml", &text).expect("the study parses");
+    let rounds = config.training_rounds() as usize;
+    let server = server::study::start_study(server_config(&data), config)
+        .await
+        .expect("study server starts");
+    let (played, last) = journey(server.server.addr, "solo-a", 5).await;
+    server.stop().await.expect("the server stops");
+    assert_eq!(last["completion"]["code"], "TEST-CODE", "{last}");
+    assert_eq!(played.len(), 1 + rounds + 1, "{played:?}");
+    let service = reopen(&data, &text);
+    let r = record_of(&service, "solo-a");
+    assert!(r.group.is_none(), "no group formed");
+    let training: Vec<_> = r
+        .games
+        .iter()
+        .filter(|g| matches!(g.slot, study::Slot::Training { .. }))
+        .collect();
+    assert_eq!(training.len(), rounds);
+    for g in &training {
+        assert_eq!(g.student, None, "trained alone: {g:?}");
+        assert!(
+            g.decision.is_some() && g.robot.starts_with("expert-"),
+            "{g:?}"
+        );
+    }
+    // The first round's log says the robot stood in; the participant waited again before the
+    // evaluation (and got the fallback again), and the export flags it.
+    let first = data.join("participants/solo-a").join(&training[0].log);
+    let log = sessionlog::read(&std::fs::read_to_string(first).unwrap()).unwrap();
+    assert_eq!(log.header.meta["fallback"], "robot:greedy");
+    let tables = study::export::tables(&data).unwrap();
+    assert!(tables.errors.is_empty(), "{:?}", tables.errors);
+    let row = &tables.participants[0];
+    assert_eq!(
+        (row.waits, row.fallback.as_str()),
+        (2, "robot:greedy"),
+        "{row:?}"
+    );
+}

@@ -241,6 +241,7 @@ impl Study {
         id: &ParticipantId,
         leave: bool,
     ) -> Result<WaitView, StudyError> {
+        self.settle_now(id).await?;
         let pid = id.clone();
         let (pairing, room) = self
             .blocking(move |s| pairing_for(s, &pid))
@@ -275,6 +276,7 @@ impl Study {
 
     /// The waiting room as the participant's page shows it.
     pub async fn wait_state(self: &Arc<Self>, id: &ParticipantId) -> Result<WaitView, StudyError> {
+        self.settle_now(id).await?;
         let pid = id.clone();
         let placed = self.room.place(id).is_some();
         let pairing = self
@@ -302,6 +304,14 @@ impl Study {
                 fallback: None,
             }),
         }
+    }
+
+    /// Records the participant's last game if it ended and its watcher has not yet, so the room
+    /// sees the game they are at now.
+    async fn settle_now(self: &Arc<Self>, id: &ParticipantId) -> Result<(), StudyError> {
+        let slot = self.live_slot(id);
+        let mut live = slot.lock().await;
+        self.settle(&mut live, id).await
     }
 
     fn wait_view(&self, id: &ParticipantId, p: &Pairing) -> WaitView {
