@@ -338,10 +338,13 @@ async fn a_partner_leaving_for_good_leaves_the_stayer_training_alone() {
         .collect();
     // Round 1 with b, round 2 with b cut short, then round 2 again and the rest alone.
     assert_eq!(training.len(), 5, "{training:?}");
-    assert!(matches!(
-        &training[1].outcome,
-        Some(study::GameOutcome::Aborted { .. })
-    ));
+    // Cut short by the partner: offered again without using up an attempt.
+    assert!(
+        matches!(&training[1].outcome, Some(o @ study::GameOutcome::Aborted { reason })
+            if reason.starts_with(study::record::PARTNER_GONE) && o.free_retry()),
+        "{:?}",
+        training[1]
+    );
     assert!(training[0].student.is_some() && training[1].student.is_some());
     for (k, g) in training.iter().enumerate().skip(2) {
         assert_eq!(g.student, None, "alone after the partner left: {g:?}");

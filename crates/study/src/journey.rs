@@ -430,7 +430,8 @@ impl Journey {
                 Some(_) => {}
             }
         }
-        // A game never started is offered again whatever the count: only play uses attempts. A
+        // A game never started (or a round a partner left) is offered again whatever the count:
+        // only the participant's own play uses attempts. A
         // practice game that left a checklist task undone is offered again until it is done (or
         // skipped, where the study allows it).
         let unchecked = g.slot == Slot::Tutorial
@@ -438,7 +439,7 @@ impl Journey {
             && !matches!(&outcome, GameOutcome::Finished(r) if r.tasks_done.len() >= tasks);
         let retry = unchecked
             || matches!(outcome, GameOutcome::Aborted { .. })
-                && (g.attempt < max_attempts || outcome.never_started());
+                && (g.attempt < max_attempts || outcome.free_retry());
         g.started_ms.get_or_insert(at);
         g.ended_ms = Some(at);
         g.outcome = Some(outcome);

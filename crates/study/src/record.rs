@@ -211,10 +211,21 @@ pub const NOT_STARTED: &str = "not_started: ";
 /// the condition's fallback ended their journey (`end:<code>`).
 pub const NO_PARTNER: &str = "no_partner: ";
 
+/// How an aborted training round's reason starts when the participant's partner left it for good:
+/// not the participant's doing, so it is offered again (alone) without using up an attempt.
+pub const PARTNER_GONE: &str = "partner_gone: ";
+
 impl GameOutcome {
     /// Whether this is an abort of a game that was never started (see [`NOT_STARTED`]).
     pub fn never_started(&self) -> bool {
         matches!(self, GameOutcome::Aborted { reason } if reason.starts_with(NOT_STARTED))
+    }
+
+    /// Whether this abort does not use up an attempt: a game never started, or a round the
+    /// participant's partner left ([`PARTNER_GONE`]).
+    pub fn free_retry(&self) -> bool {
+        self.never_started()
+            || matches!(self, GameOutcome::Aborted { reason } if reason.starts_with(PARTNER_GONE))
     }
 }
 

@@ -172,6 +172,8 @@ impl Service {
             if !matches!(req.slot, crate::record::Slot::Training { .. }) {
                 return GameOutcome::Finished(crate::record::GameResult::of_end(end));
             }
+            // A training round cut short teaches nothing: offered again, alone, for free.
+            return aborted(format!("{}{reason}", crate::record::PARTNER_GONE));
         }
         let kitchen = match kitchens(&req.layout) {
             Ok(k) => k,
