@@ -163,6 +163,14 @@ pub struct WaitView {
     pub fallback: Option<String>,
 }
 
+/// The participant's journey now (blocking).
+fn journey_of(study: &Study, id: &ParticipantId) -> Result<::study::Journey, StudyError> {
+    study
+        .service
+        .journey(id, now())?
+        .ok_or(StudyError::NoSession)
+}
+
 /// The condition's pairing and the room to wait in when `id`'s current game needs the waiting
 /// room: an evaluation game played by several people (unless an in-turn group plays it), or the
 /// first training round of an in-turn condition, where its group forms.
@@ -170,10 +178,7 @@ pub(crate) fn pairing_for(
     study: &Study,
     id: &ParticipantId,
 ) -> Result<Option<(Pairing, String)>, StudyError> {
-    let j = study
-        .service
-        .journey(id, now())?
-        .ok_or(StudyError::NoSession)?;
+    let j = journey_of(study, id)?;
     let (Some(p), Some(req), Some(a)) = (
         condition_pairing(study, &j),
         j.game_request(),
@@ -196,10 +201,7 @@ pub(crate) fn team_for(
     study: &Study,
     id: &ParticipantId,
 ) -> Result<Option<(Pairing, GroupRecord)>, StudyError> {
-    let j = study
-        .service
-        .journey(id, now())?
-        .ok_or(StudyError::NoSession)?;
+    let j = journey_of(study, id)?;
     let game = j
         .game_request()
         .is_some_and(|r| !matches!(r.slot, Slot::Tutorial));
@@ -281,10 +283,7 @@ impl Study {
         let placed = self.room.place(id).is_some();
         let pairing = self
             .blocking(move |s| {
-                let j = s
-                    .service
-                    .journey(&pid, now())?
-                    .ok_or(StudyError::NoSession)?;
+                let j = journey_of(s, &pid)?;
                 // A wait that ended (an in-turn group recorded, an `end:` fallback's completion)
                 // no longer needs the room, but the page still sees how it ended until it plays.
                 match pairing_for(s, &pid)? {
