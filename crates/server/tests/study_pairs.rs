@@ -9,7 +9,7 @@ mod study_support;
 use rand::{Rng as _, SeedableRng};
 use serde_json::{json, Value};
 use std::collections::{BTreeMap, HashSet};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use study_support::*;
 
 const PEOPLE: usize = 40;
@@ -57,36 +57,13 @@ struct Outcome {
     last: Value,
 }
 
-/// Joins the waiting room and polls it until the wait is over.
-async fn wait_for_partner(b: &mut Browser) -> (Value, Duration) {
-    let joined = Instant::now();
-    let first = b.ok("POST", "/study/api/wait", json!({})).await;
-    let mut v = first;
-    while v["state"] == "waiting" {
-        assert!(joined.elapsed() < LIMIT, "still waiting: {v}");
-        tokio::time::sleep(Duration::from_millis(50)).await;
-        v = b.ok("GET", "/study/api/wait", Value::Null).await;
-    }
-    (v, joined.elapsed())
-}
-
 async fn participant(addr: std::net::SocketAddr, i: usize, delay: Duration) -> Outcome {
     tokio::time::sleep(delay).await;
     let mut b = Browser::new(addr);
     let mut st = Student::new(5000 + i as u64);
     let id = format!("pair-{i:02}");
     arrive(&mut b, &id).await;
-    loop {
-        let v = b.ok("GET", "/study/api/state", Value::Null).await;
-        match v["stage"].as_str().unwrap() {
-            "tutorial" | "training" => {
-                let p = b.ok("POST", "/study/api/play", Value::Null).await;
-                play_game(addr, p["token"].as_str().unwrap(), None, &mut st).await;
-            }
-            "evaluation" => break,
-            other => panic!("{id}: unexpected stage {other}: {v}"),
-        }
-    }
+    play_to_evaluation(&mut b, &id, &mut st).await;
     // Before the room: playing is refused.
     let early = b.call("POST", "/study/api/play", Value::Null).await;
     assert_eq!(early.status, 409, "{id}: {}", early.body);
@@ -95,8 +72,11 @@ async fn participant(addr: std::net::SocketAddr, i: usize, delay: Duration) -> O
     let fallback = wait["fallback"].as_str().map(str::to_string);
     let play = b.call("POST", "/study/api/play", Value::Null).await;
     let played = if fallback.as_deref().is_some_and(|f| f.starts_with("end:")) {
+        // The fallback ended the journey: no game to play, the completion has the fallback's code.
         assert_eq!(play.status, 409, "{id}: {}", play.body);
-        assert!(play.body.contains("NO-PARTNER"), "{id}: {}", play.body);
+        let v = b.ok("GET", "/study/api/state", Value::Null).await;
+        assert_eq!(v["stage"], "complete", "{id}: {v}");
+        assert_eq!(v["completion"]["code"], "NO-PARTNER", "{id}: {v}");
         None
     } else {
         assert_eq!(play.status, 200, "{id}: {}", play.body);
@@ -270,7 +250,7 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
         // The one log is in both members' directories, naming each at their seat.
         for m in members {
             let dir = data.join("participants").join(m);
-            let shared = std::fs::read_dir(&dir)
+            let (name, shared) = std::fs::read_dir(&dir)
                 .unwrap()
                 .filter_map(|e| {
                     let path = e.ok()?.path();
@@ -278,16 +258,34 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
                     if !name.ends_with(".jsonl") || name == "lobby.jsonl" {
                         return None;
                     }
-                    sessionlog::read(&std::fs::read_to_string(&path).ok()?).ok()
+                    Some((
+                        name,
+                        sessionlog::read(&std::fs::read_to_string(&path).ok()?).ok()?,
+                    ))
                 })
-                .find(|log| log.header.meta["game_id"] == game.as_str())
+                .find(|(_, log)| log.header.meta["game_id"] == game.as_str())
                 .unwrap_or_else(|| panic!("{m}: no link to game {game}"));
             let seats = &shared.header.meta["participants"];
-            assert!(
-                seats.as_array().unwrap().contains(&json!(m)),
-                "{m}: {seats}"
-            );
+            let seat = seats
+                .as_array()
+                .unwrap()
+                .iter()
+                .position(|p| *p == json!(m))
+                .unwrap_or_else(|| panic!("{m}: {seats}"));
             assert_eq!(shared.header.agents, ["human", "human"]);
+            // The member's record has the shared game's real seed and their own seat.
+            let record = service
+                .journey(&study::ParticipantId::new(m).unwrap(), 0)
+                .unwrap()
+                .unwrap()
+                .record()
+                .clone();
+            let g = record.games.iter().find(|g| g.log == name).unwrap();
+            assert_eq!(
+                (Some(g.seed), g.human),
+                (shared.header.seed, seat),
+                "{m}: {g:?}"
+            );
         }
     }
     let ids: HashSet<_> = outcomes.iter().map(|o| o.id.clone()).collect();

@@ -207,10 +207,25 @@ pub enum GameOutcome {
 /// skip a game.
 pub const NOT_STARTED: &str = "not_started: ";
 
+/// How the aborted reason of a game starts when nobody came to play it with the participant and
+/// the condition's fallback ended their journey (`end:<code>`).
+pub const NO_PARTNER: &str = "no_partner: ";
+
+/// How an aborted training round's reason starts when the participant's partner left it for good:
+/// not the participant's doing, so it is offered again (alone) without using up an attempt.
+pub const PARTNER_GONE: &str = "partner_gone: ";
+
 impl GameOutcome {
     /// Whether this is an abort of a game that was never started (see [`NOT_STARTED`]).
     pub fn never_started(&self) -> bool {
         matches!(self, GameOutcome::Aborted { reason } if reason.starts_with(NOT_STARTED))
+    }
+
+    /// Whether this abort does not use up an attempt: a game never started, or a round the
+    /// participant's partner left ([`PARTNER_GONE`]).
+    pub fn free_retry(&self) -> bool {
+        self.never_started()
+            || matches!(self, GameOutcome::Aborted { reason } if reason.starts_with(PARTNER_GONE))
     }
 }
 
@@ -273,9 +288,14 @@ pub struct GameRecord {
     pub roles: Vec<String>,
     /// Seed of the robot's random choices.
     pub seed: u64,
-    /// The teacher's decision (training rounds).
+    /// The teacher's decision (training rounds; none in a partner round).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub decision: Option<DecisionRecord>,
+    /// In a training round played in turn (`pairing.training = "in-turn"`): the member the teacher
+    /// teaches this round. This participant when it is theirs; another member in a partner round,
+    /// where this participant plays the complementary role and is not observed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub student: Option<ParticipantId>,
     /// When the game was announced as started.
     #[serde(default)]
     pub started_ms: Option<Millis>,
@@ -305,6 +325,10 @@ pub struct Completion {
     pub redirect_url: String,
     /// When.
     pub at: Millis,
+    /// The waiting room's fallback that ended the journey here (`end:<code>`), when it did: the
+    /// code is the fallback's, not the study's, and the evaluation was not played.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fallback: Option<String>,
 }
 
 /// The whole record of one participant.
@@ -338,6 +362,37 @@ pub struct StudyRecord {
     pub survey: Option<SurveyResponse>,
     /// The completion shown.
     pub completion: Option<Completion>,
+    /// The group the participant trains with in turn (`pairing.training = "in-turn"`), once it formed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub group: Option<GroupRecord>,
+}
+
+/// A group that trains together in turn: formed once, in the waiting room at the first training
+/// round, and kept for the later rounds and the evaluation.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GroupRecord {
+    /// The members in seat order (arrival order), this participant among them.
+    pub members: Vec<ParticipantId>,
+    /// The player index each member plays, in member order.
+    pub seats: Vec<usize>,
+    /// This participant's place in `members`.
+    pub index: usize,
+    /// When the group formed.
+    pub formed_ms: Millis,
+    /// When a member left for good; from then on this participant trains alone with the robot
+    /// teacher (and waits for a new partner before a game played with people).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left_ms: Option<Millis>,
+    /// Why the group broke up (the game's end reason).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left_reason: Option<String>,
+}
+
+impl GroupRecord {
+    /// Whether the group still plays together.
+    pub fn active(&self) -> bool {
+        self.left_ms.is_none()
+    }
 }
 
 impl StudyRecord {

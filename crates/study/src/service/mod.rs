@@ -201,6 +201,46 @@ impl Service {
         })
     }
 
+    /// Ends the participant's journey with the waiting room's `end:<code>` fallback (see
+    /// [`JourneyEvent::NoPartner`]) and saves it.
+    pub fn no_partner(
+        &self,
+        id: &ParticipantId,
+        code: &str,
+        at: Millis,
+    ) -> Result<Journey, ServiceError> {
+        let code = code.to_string();
+        self.server_event(id, JourneyEvent::NoPartner { code }, at)
+    }
+
+    /// Applies one of the server's group events (`no-partner`, `grouped`, `shared-game`,
+    /// `partner-gone`) and saves it; a game's start and end have their own calls.
+    pub fn server_event(
+        &self,
+        id: &ParticipantId,
+        event: JourneyEvent,
+        at: Millis,
+    ) -> Result<Journey, ServiceError> {
+        let ours = matches!(
+            event,
+            JourneyEvent::NoPartner { .. }
+                | JourneyEvent::Grouped { .. }
+                | JourneyEvent::SharedGame { .. }
+                | JourneyEvent::PartnerGone { .. }
+        );
+        if !ours {
+            return Err(ServiceError::Refused(format!(
+                "{} is not one of the server's group events",
+                event.name()
+            )));
+        }
+        self.with(id, at, |journey| {
+            journey.advance(event, at)?;
+            self.store.save(journey)?;
+            Ok(journey.clone())
+        })
+    }
+
     /// Whether `secret` is participant `id`'s.
     pub fn authenticate(&self, id: &ParticipantId, secret: &str) -> bool {
         secrets::read(&self.store.participant_dir(id))
@@ -220,7 +260,13 @@ impl Service {
         event: JourneyEvent,
         at: Millis,
     ) -> Result<Journey, ServiceError> {
-        if let JourneyEvent::GameStarted { .. } | JourneyEvent::GameEnded { .. } = &event {
+        if let JourneyEvent::GameStarted { .. }
+        | JourneyEvent::GameEnded { .. }
+        | JourneyEvent::NoPartner { .. }
+        | JourneyEvent::Grouped { .. }
+        | JourneyEvent::SharedGame { .. }
+        | JourneyEvent::PartnerGone { .. } = &event
+        {
             return Err(ServiceError::Refused(format!(
                 "{} is the server's event, not the page's",
                 event.name()
