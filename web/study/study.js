@@ -195,6 +195,10 @@ function renderGame(view) {
   $('game-title').textContent = g.title;
   $('game-you').textContent = roleName(g.roles[g.you]);
   $('game-robot').textContent = g.roles.filter((_, i) => i !== g.you).map(roleName).join(', ');
+  // Played with a person, the other chef is "your partner", not a robot.
+  const people = new Set(g.people || []);
+  const withPeople = g.roles.every((_, i) => i === g.you || people.has(i));
+  $('game-others').textContent = withPeople ? 'Your partner' : 'The robot';
   // The server's instruction repeats the job for teaching rounds ("Your job: ..."), which the
   // list above already says; other instructions (practice, final game, special rounds) add to it.
   const instruction = /^your job/i.test(g.instruction || '') ? '' : g.instruction;

@@ -56,6 +56,10 @@ export async function waitForPartner(api, section) {
     status.textContent = 'You stopped waiting. Press the button to wait for a partner again.';
     return false;
   }
+  if (view.state === 'playing') {
+    status.textContent = 'Your game is running: continuing it.';
+    return true;
+  }
   if (view.state === 'grouped' || view.state === 'none') {
     status.textContent = 'A partner is here: starting the game.';
     return true;

@@ -81,6 +81,13 @@ fn two_people_meet_in_the_waiting_room_and_play_one_game_in_headless_chromium() 
     let b = walk.browser(&driver, "second", (1280, 800));
     to_the_final_game(&walk, &a, FIRST);
     to_the_final_game(&walk, &b, SECOND);
+    // Played with a person: the card names the other chef "your partner", and both do the whole task.
+    for s in [&a, &b] {
+        let others = text_of(s, "game-others"); // innerText: as styled (upper case)
+        assert!(others.eq_ignore_ascii_case("your partner"), "{others}");
+        let (you, other) = (text_of(s, "game-you"), text_of(s, "game-robot"));
+        assert_eq!(you, other, "both people do the whole task");
+    }
 
     // The first one waits: the time waited grows while the page polls.
     click(&a, "play");
@@ -112,6 +119,8 @@ fn two_people_meet_in_the_waiting_room_and_play_one_game_in_headless_chromium() 
     );
     assert_eq!(pa.partner, "Partner: P2 (orange), connected");
     assert_eq!(pb.partner, "Partner: P1 (blue), connected");
+    let job = |p: &PlayPage| p.banner.split(" · ").next().unwrap_or_default().to_string();
+    assert_eq!(job(&pa), job(&pb), "both banners give the same job");
     for p in [&pa, &pb] {
         assert!(
             p.banner.starts_with("Your job: ") && p.banner.contains(" · Partner: "),

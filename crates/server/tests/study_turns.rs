@@ -1,7 +1,8 @@
 //! Journeys shaped by the waiting room, over real HTTP and websockets: a participant alone in a
 //! condition whose fallback is `end:<code>` reaches the completion page with that code, and two
 //! participants of an in-turn condition train together, the robot teacher teaching them in turn,
-//! and play the evaluation together.
+//! and play the evaluation together. Joining the room again while the group's game runs queues
+//! nobody.
 
 mod study_support;
 
@@ -420,4 +421,39 @@ async fn alone_at_the_first_in_turn_round_a_robot_fallback_trains_alone() {
         (2, "robot:greedy"),
         "{row:?}"
     );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn joining_the_room_while_the_groups_game_runs_is_not_a_new_arrival() {
+    let data = data_dir("turns-rejoin");
+    let text = paired_toml("", "retry").replace("wait_s = 1", "wait_s = 30");
+    let config = study::StudyConfig::parse("pairs.toml", &text).expect("the study parses");
+    let server = server::study::start_study(server_config(&data), config)
+        .await
+        .expect("study server starts");
+    let addr = server.server.addr;
+    let (mut a, mut b) = (Browser::new(addr), Browser::new(addr));
+    for (br, id, seed) in [(&mut a, "rejoin-a", 5), (&mut b, "rejoin-b", 6)] {
+        arrive(br, id).await;
+        play_to_evaluation(br, id, &mut Student::new(seed)).await;
+    }
+    b.ok("POST", "/study/api/wait", json!({})).await;
+    let (w, _) = wait_for_partner(&mut a).await;
+    assert_eq!(w["state"], "grouped", "{w}");
+    let ticket = a.ok("POST", "/study/api/play", Value::Null).await;
+    // Back on the study page with the game running (another tab, the back button): asking to wait
+    // again answers `playing` and queues nobody.
+    for _ in 0..2 {
+        let again = a.ok("POST", "/study/api/wait", json!({})).await;
+        assert_eq!(again["state"], "playing", "{again}");
+    }
+    let same = a.ok("POST", "/study/api/play", Value::Null).await;
+    assert_eq!(same["game_id"], ticket["game_id"], "{same}");
+    server.stop().await.expect("the server stops");
+    let lobby = std::fs::read_to_string(data.join("participants/rejoin-a/lobby.jsonl")).unwrap();
+    let kinds: Vec<Value> = lobby
+        .lines()
+        .map(|l| serde_json::from_str::<Value>(l).unwrap()["kind"].clone())
+        .collect();
+    assert_eq!(kinds, ["waiting", "grouped"], "{lobby}");
 }

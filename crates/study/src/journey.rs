@@ -10,6 +10,7 @@
 //! decide, with a draw seeded by (participant seed, round), so the record alone reproduces it.
 
 use crate::config::{Condition, StudyConfig};
+use crate::pairing::Seat;
 use crate::participant::{Entry, ParticipantId};
 use crate::record::*;
 use crate::request::{mix, GameRequest};
@@ -637,6 +638,20 @@ impl Journey {
         self.condition()?.pairing.as_ref()
     }
 
+    /// The player indices people play in the current game as planned: the participant's own,
+    /// or every `"human"` seat when the condition pairs people for it (empty with no game).
+    pub fn people(&self) -> Vec<usize> {
+        let Some(g) = self.record.current_game() else {
+            return Vec::new();
+        };
+        let paired = match g.slot {
+            Slot::Evaluation { .. } => self.pairing().filter(|p| p.group_size() >= 2),
+            Slot::Training { .. } => self.training_group().and(self.pairing()),
+            Slot::Tutorial => None,
+        };
+        paired.map_or_else(|| vec![g.human], |p| p.human_seats())
+    }
+
     /// The group this participant trains with in turn now, if any (a group whose seats do not fit
     /// its members, as no journey records, counts as none).
     pub fn training_group(&self) -> Option<&GroupRecord> {
@@ -734,12 +749,24 @@ impl Journey {
             }
             Slot::Evaluation { .. } => {
                 let e = &c.evaluation;
+                // Played with people, each of them does the whole task; robots help.
+                let roles = match self.pairing().filter(|p| p.group_size() >= 2) {
+                    Some(p) => p
+                        .seats
+                        .iter()
+                        .map(|s| match s {
+                            Seat::Human => "whole task".to_string(),
+                            Seat::Robot(_) => "partner".to_string(),
+                        })
+                        .collect(),
+                    None => seat(e.human, "whole task", "partner"),
+                };
                 (
                     e.layout.clone(),
                     e.steps,
                     e.human,
                     e.partner.clone(),
-                    seat(e.human, "whole task", "partner"),
+                    roles,
                     None,
                 )
             }

@@ -58,6 +58,8 @@ pub struct GameView {
     pub roles: Vec<String>,
     /// The participant's player index.
     pub you: usize,
+    /// The player indices people play, as planned; the others are robots.
+    pub people: Vec<usize>,
     /// `tutorial`, `training`, `evaluation`.
     pub kind: &'static str,
     /// 1-based attempt.
@@ -111,6 +113,7 @@ impl ParticipantView {
             instruction: req.instruction,
             roles: req.roles,
             you: req.human,
+            people: journey.people(),
             kind: req.slot.kind(),
             attempt: req.attempt,
             steps: req.horizon,

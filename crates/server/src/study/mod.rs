@@ -31,7 +31,7 @@ mod throttle;
 
 pub use flow::{Study, StudyError};
 pub use games::PlayTicket;
-pub use room::WaitView;
+pub use room::{WaitState, WaitView};
 
 use crate::app::{router, start, App, RunningServer, StartError, WebRoot};
 use crate::config::{ConfigError, ServerConfig};

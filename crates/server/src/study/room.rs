@@ -148,11 +148,29 @@ impl Room {
     }
 }
 
+/// Where a participant stands in the waiting room, as the page reads it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WaitState {
+    /// Waiting for the rest of their group.
+    Waiting,
+    /// In a group: play now.
+    Grouped,
+    /// Their game is running: continue it (never a new arrival).
+    Playing,
+    /// Nobody came in time; the view's `fallback` says what they get.
+    Fallback,
+    /// They left the room.
+    Left,
+    /// Not in the room.
+    None,
+}
+
 /// What the page shows while a participant waits.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct WaitView {
-    /// `waiting`, `grouped` (play now), `fallback`, `left`, or `none` (not in the room).
-    pub state: &'static str,
+    /// Where the participant stands.
+    pub state: WaitState,
     /// Milliseconds waited so far (or in all, once the wait is over).
     pub waited_ms: Millis,
     /// The wait before the fallback, in seconds.
@@ -243,7 +261,7 @@ impl Study {
         id: &ParticipantId,
         leave: bool,
     ) -> Result<WaitView, StudyError> {
-        self.settle_now(id).await?;
+        let running = self.settle_now(id).await?;
         let pid = id.clone();
         let (pairing, room) = self
             .blocking(move |s| pairing_for(s, &pid))
@@ -251,6 +269,14 @@ impl Study {
             .ok_or_else(|| {
                 StudyError::Refused("your current game is not one played with a partner".into())
             })?;
+        if running {
+            // Their game is being played (another tab, or back after leaving the page): joining
+            // again would make them a new arrival, and could group them into a second game.
+            return Ok(WaitView {
+                state: WaitState::Playing,
+                ..self.wait_view(id, &pairing)
+            });
+        }
         let place = self.room.place(id);
         let at = now();
         let events = {
@@ -296,7 +322,7 @@ impl Study {
         match pairing {
             Some(p) => Ok(self.wait_view(id, &p)),
             None => Ok(WaitView {
-                state: "none",
+                state: WaitState::None,
                 waited_ms: 0,
                 wait_s: 0,
                 group_size: 1,
@@ -307,22 +333,27 @@ impl Study {
 
     /// Records the participant's last game if it ended and its watcher has not yet, so the room
     /// sees the game they are at now.
-    async fn settle_now(self: &Arc<Self>, id: &ParticipantId) -> Result<(), StudyError> {
+    /// Records the participant's game's end if it has ended; returns whether a game of theirs is
+    /// still being played.
+    async fn settle_now(self: &Arc<Self>, id: &ParticipantId) -> Result<bool, StudyError> {
         let slot = self.live_slot(id);
         let mut live = slot.lock().await;
-        self.settle(&mut live, id).await
+        self.settle(&mut live, id).await?;
+        Ok(live.game.is_some())
     }
 
     fn wait_view(&self, id: &ParticipantId, p: &Pairing) -> WaitView {
         let t = now();
         let (state, waited_ms, fallback) = match self.room.place(id) {
-            None => ("none", 0, None),
-            Some(Place::Waiting { since, .. }) => ("waiting", t.saturating_sub(since), None),
-            Some(Place::Grouped { .. }) => ("grouped", 0, None),
-            Some(Place::Fallback { fallback }) => {
-                ("fallback", p.wait_ms(), Some(fallback.to_string()))
+            None => (WaitState::None, 0, None),
+            Some(Place::Waiting { since, .. }) => {
+                (WaitState::Waiting, t.saturating_sub(since), None)
             }
-            Some(Place::Left) => ("left", 0, None),
+            Some(Place::Grouped { .. }) => (WaitState::Grouped, 0, None),
+            Some(Place::Fallback { fallback }) => {
+                (WaitState::Fallback, p.wait_ms(), Some(fallback.to_string()))
+            }
+            Some(Place::Left) => (WaitState::Left, 0, None),
         };
         WaitView {
             state,
