@@ -172,9 +172,9 @@ pub struct DecisionRow {
     pub plan: String,
     /// `initial`, `adaptive`, `fixed`.
     pub phase: String,
-    /// E[P] for ingredients before the round.
+    /// E\[P\] for ingredients before the round.
     pub p_ingredients: Option<f64>,
-    /// E[P] for delivery before the round.
+    /// E\[P\] for delivery before the round.
     pub p_delivery: Option<f64>,
     /// The v the round then produced (empty if aborted or pending).
     pub v: Option<f64>,

@@ -183,7 +183,7 @@ pub struct DecisionRecord {
     pub plan: String,
     /// `initial`, `adaptive` or `fixed`.
     pub phase: String,
-    /// The teacher's mastery estimates E[P_k] before the round, by skill index.
+    /// The teacher's mastery estimates E\[P_k\] before the round, by skill index.
     pub p: Vec<f64>,
     /// Observations the teacher had when it decided.
     pub observed: u32,
@@ -229,7 +229,7 @@ impl GameOutcome {
     }
 }
 
-/// The figures of a finished game (see [`crate::observe::game_result`]).
+/// The figures of a finished game (see [`crate::observe::game_outcome`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GameResult {
     /// Steps played.
