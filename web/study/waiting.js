@@ -50,6 +50,11 @@ export async function waitForPartner(api, section) {
     status.textContent = `Waiting for a partner… ${s} s so far (at most ${view.wait_s} s).`;
     await new Promise((r) => setTimeout(r, POLL_MS));
     if (!stopped) view = await api('GET', '/study/api/wait');
+    // The room forgot them (the server restarted, which empties it): they join again, as a new
+    // arrival, rather than being sent to a game nobody was found for.
+    if (!stopped && view.state === 'none' && view.group_size >= 2) {
+      view = await api('POST', '/study/api/wait', {});
+    }
   }
   leave.hidden = true;
   if (stopped || view.state === 'left') {

@@ -2,7 +2,7 @@
 //! condition whose fallback is `end:<code>` reaches the completion page with that code, and two
 //! participants of an in-turn condition train together, the robot teacher teaching them in turn,
 //! and play the evaluation together. Joining the room again while the group's game runs queues
-//! nobody.
+//! nobody; a restart empties the room, and the page can tell and join again.
 
 mod study_support;
 
@@ -456,4 +456,39 @@ async fn joining_the_room_while_the_groups_game_runs_is_not_a_new_arrival() {
         .map(|l| serde_json::from_str::<Value>(l).unwrap()["kind"].clone())
         .collect();
     assert_eq!(kinds, ["waiting", "grouped"], "{lobby}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_restart_empties_the_room_and_the_waiting_page_joins_again() {
+    let data = data_dir("turns-restart");
+    let text = paired_toml("", "retry").replace("wait_s = 1", "wait_s = 30");
+    let config = study::StudyConfig::parse("pairs.toml", &text).expect("the study parses");
+    let server = server::study::start_study(server_config(&data), config.clone())
+        .await
+        .expect("study server starts");
+    let mut a = Browser::new(server.server.addr);
+    arrive(&mut a, "restart-a").await;
+    play_to_evaluation(&mut a, "restart-a", &mut Student::new(9)).await;
+    let w = a.ok("POST", "/study/api/wait", json!({})).await;
+    assert_eq!(w["state"], "waiting", "{w}");
+    server.stop().await.expect("the server stops");
+
+    let server = server::study::start_study(server_config(&data), config)
+        .await
+        .expect("study server starts again");
+    a.addr = server.server.addr;
+    // What waiting.js reads as "the room forgot me": no place, a game that needs a partner.
+    let lost = a.ok("GET", "/study/api/wait", Value::Null).await;
+    assert_eq!(
+        (&lost["state"], &lost["group_size"]),
+        (&json!("none"), &json!(2)),
+        "{lost}"
+    );
+    let play = a.call("POST", "/study/api/play", Value::Null).await;
+    assert_eq!(play.status, 409, "no game before a partner: {}", play.body);
+    let again = a.ok("POST", "/study/api/wait", json!({})).await;
+    assert_eq!(again["state"], "waiting", "{again}");
+    server.stop().await.expect("the server stops");
+    let lobby = std::fs::read_to_string(data.join("participants/restart-a/lobby.jsonl")).unwrap();
+    assert_eq!(lobby.lines().count(), 2, "two waits on disk: {lobby}");
 }
