@@ -146,9 +146,12 @@ function renderProgress(view) {
   const parts = PARTS.filter(([id]) => id !== 'tutorial' || !schedule || schedule.tutorial);
   const at = parts.findIndex(([id]) => id === view.stage);
   const list = $('parts');
+  // Ended for want of a partner (`end:<code>`): the final game and the questions were not done.
+  const noPartner = Boolean(view.completion?.no_partner);
+  const skipped = (id) => noPartner && (id === 'evaluation' || id === 'survey');
   list.replaceChildren(...parts.map(([id, name], i) => {
     const li = Object.assign(document.createElement('li'), { textContent: name });
-    li.className = i < at ? 'done' : i === at ? 'current' : '';
+    li.className = i < at && !skipped(id) ? 'done' : i === at ? 'current' : '';
     if (i === at) li.setAttribute('aria-current', 'step');
     return li;
   }));
@@ -159,7 +162,9 @@ function renderProgress(view) {
     const n = (d.game - 1) * schedule.rounds_per_game + d.round;
     where = `Training round ${n} of ${schedule.training_games * schedule.rounds_per_game}. `;
   }
-  $('progress-text').textContent = p && p.total > 0 ? `${where}Games played: ${p.done} of ${p.total} (every training round is one game).` : where;
+  if (noPartner) where = 'The final game could not be played: no partner came in time. ';
+  const played = p && p.total > 0 && !noPartner;
+  $('progress-text').textContent = played ? `${where}Games played: ${p.done} of ${p.total} (every training round is one game).` : where;
   nav.hidden = false;
 }
 
@@ -356,6 +361,7 @@ function renderComplete(c) {
     $('code-line').before(sorry);
   }
   sorry.hidden = !c.no_partner;
+  $('finished-line').hidden = Boolean(c.no_partner);
   $('code').textContent = c.code || '';
   $('code-line').hidden = !c.code;
   $('copied').textContent = '';

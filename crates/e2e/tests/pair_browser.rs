@@ -12,7 +12,8 @@
 //! disconnected, and the game resumes when they are back. Both reach the survey and the completion
 //! code. The shared log (linked into both participants' directories) names both in
 //! `meta.participants`, holds each browser's keys under its own seat, and verifies; the study's
-//! export lists the game for both.
+//! export lists the game for both. Alone in a condition whose fallback is `end:<code>`, the page
+//! goes from the wait to the completion page with that code and says why.
 //!
 //! Screenshots: `target/e2e/pair-*.png`. 50 ms ticks, a 40-step training round, a 200-step final
 //! game. Skips (saying why) without chromium/chromedriver; fails under CI.
@@ -451,4 +452,54 @@ fn keys_under_their_seats(log: &sessionlog::Log, sent: &[HashMap<u64, Value>; 2]
         applied[0] > 0 && applied[1] > 0,
         "keys applied by seat: {applied:?}"
     );
+}
+
+#[test]
+fn alone_in_a_condition_that_ends_without_a_partner_the_page_shows_the_fallbacks_code() {
+    let Some(driver) = tools() else { return };
+    let study = STUDY.replace("wait_s = 30", "wait_s = 1").replace(
+        "fallback = \"robot:greedy\"",
+        "fallback = \"end:NO-PARTNER\"",
+    );
+    let walk = Walk::start("pairs-end", "e2e-pairs-end.toml", &study, "pair-");
+    let a = walk.browser(&driver, "alone", (1280, 800));
+    to_the_final_game(&walk, &a, "pair-alone");
+    click(&a, "play");
+    // After the wait, the study ends there: the completion page, the fallback's code, why, no survey.
+    at_stage(&a, "complete");
+    assert_eq!(text_of(&a, "code"), "NO-PARTNER");
+    let why = js(
+        &a,
+        "const p = document.getElementById('no-partner-line'); return p && !p.hidden ? p.textContent : '';",
+    );
+    assert!(
+        why.as_str()
+            .unwrap_or_default()
+            .contains("No partner could be found"),
+        "{why}"
+    );
+    let finished = js(
+        &a,
+        "return document.getElementById('finished-line').hidden;",
+    );
+    assert_eq!(finished, json!(true), "no 'you have finished' beside it");
+    let ticked = js(
+        &a,
+        "return [...document.querySelectorAll('#parts li.done')].map((li) => li.textContent);",
+    );
+    assert_eq!(
+        ticked,
+        json!(["Consent", "Instructions", "Training"]),
+        "not the final game or questions"
+    );
+    walk.shot(&a, "no-partner");
+    let record = record_of(&walk.data, "pair-alone");
+    assert_eq!(
+        record["completion"]["fallback"], "end:NO-PARTNER",
+        "{record}"
+    );
+    assert!(record["survey"].is_null(), "no survey: {record}");
+    drop(a);
+    drop(driver);
+    walk.stop();
 }
