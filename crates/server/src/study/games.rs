@@ -269,6 +269,9 @@ impl Study {
     ) -> Result<(GameHandle, String, usize, Option<Taught>), StudyError> {
         let team = self.room.team(&group.members);
         let mut games = team.games.lock().await;
+        // Ended rounds are done with (each member's own `Running` keeps what settling needs), so a
+        // long study's teams do not grow a game per round.
+        games.retain(|log, g| *log == req.log || !matches!(g.handle.status(), Status::Ended(_)));
         if !games.contains_key(&req.log) {
             // Every member must be at this game, so each record can take the shared settings.
             let others = self.ready(id, &group.members, &req.log).await?;

@@ -30,7 +30,7 @@ pub(crate) struct Group {
 /// A group that trains in turn (`pairing.training = "in-turn"`), on the server: formed once in the
 /// room (its members and seats are in every member's record, so a restart rebuilds it), it plays
 /// one shared game per round, by the round's log name (the same in every member's directory: the
-/// group's rounds and attempts stay in step).
+/// group's rounds and attempts stay in step); a round's entry goes once it ended.
 #[derive(Default)]
 pub(crate) struct Team {
     pub(crate) games: AsyncMutex<HashMap<String, Shared>>,
