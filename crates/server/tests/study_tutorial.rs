@@ -130,4 +130,27 @@ async fn the_server_checks_the_practice_checklist_from_the_kitchen_events() {
         .await;
     assert_eq!(r.status, 409, "not at the tutorial any more: {}", r.body);
     server.stop().await.unwrap();
+
+    // games.csv says what each practice attempt did: the first attempts, then the skipped one.
+    let tables = study::export::tables(&data).unwrap();
+    let practice = |who: &str| -> Vec<(String, String)> {
+        let rows = tables
+            .games
+            .iter()
+            .filter(|g| g.participant == who && g.kind == "tutorial");
+        rows.map(|g| (g.status.clone(), g.tasks_done.clone()))
+            .collect()
+    };
+    let row = |status: &str, done: &str| (status.to_string(), done.to_string());
+    assert_eq!(
+        practice("all-tasks"),
+        [row(
+            "finished",
+            "pick-up-onion;put-onion-in-pot;pick-up-dish"
+        )]
+    );
+    assert_eq!(
+        practice("onion-only"),
+        [row("finished", "pick-up-onion"), row("aborted", "")]
+    );
 }

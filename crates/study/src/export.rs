@@ -121,6 +121,8 @@ pub struct GameRow {
     pub expert_output: Option<f64>,
     /// The teacher's observation.
     pub v: Option<f64>,
+    /// A practice game's checklist tasks found done in its log, `;`-separated (empty otherwise).
+    pub tasks_done: String,
 }
 
 /// One step of one logged game.
@@ -358,6 +360,10 @@ fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) ->
             human_output: result.and_then(|x| x.human_output),
             expert_output: result.and_then(|x| x.expert_output),
             v: result.and_then(|x| x.v),
+            tasks_done: result.map_or_else(String::new, |x| {
+                let ids: Vec<&str> = x.tasks_done.iter().map(|t| t.id()).collect();
+                ids.join(";")
+            }),
         });
         if let Some(d) = &g.decision {
             t.decisions.push(DecisionRow {
