@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{coach, ok, scratch, stderr};
+use common::{coach, export_human_trials, ok, scratch, stderr};
 use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::process::{Child, Command, Stdio};
@@ -115,15 +115,7 @@ fn people_play_together_their_games_train_a_partner_and_a_study_can_serve_it() {
 
     // The field's format: one row per step, both players people.
     let csv = dir.join("human-trials.csv");
-    ok(&[
-        "export",
-        "--to",
-        "human-trials-csv",
-        games.to_str().unwrap(),
-        csv.to_str().unwrap(),
-    ]);
-    let trials = trajectories::human_trials_from_csv(&std::fs::read_to_string(&csv).unwrap())
-        .expect("coach reads its export back");
+    let trials = export_human_trials(&games, &csv);
     let finished: Vec<_> = trials.iter().filter(|g| g.steps.len() == 60).collect();
     assert!(
         finished.len() >= 2,

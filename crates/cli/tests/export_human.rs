@@ -5,10 +5,9 @@
 
 mod common;
 
-use common::{coach, json_lines, ok, stderr};
+use common::{coach, export_human_trials, json_lines, ok, stderr};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use trajectories::{human_trials_from_csv, HumanGame};
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch("export_human", name)
@@ -55,17 +54,6 @@ fn study_log(log: &Path, agents: &str, seed: &str, people: &[usize], meta: Value
     std::fs::write(log, out.join("\n") + "\n").unwrap();
 }
 
-fn export(data: &Path, out: &Path) -> Vec<HumanGame> {
-    ok(&[
-        "export",
-        "--to",
-        "human-trials-csv",
-        data.to_str().unwrap(),
-        out.to_str().unwrap(),
-    ]);
-    human_trials_from_csv(&std::fs::read_to_string(out).unwrap()).unwrap()
-}
-
 /// A study directory: p1 plays seat 0 beside random6, p2 seat 1 beside greedy, and p3 and p4 share
 /// one game (the same log linked into both directories).
 fn study_dir(d: &Path) -> PathBuf {
@@ -104,7 +92,7 @@ fn study_dir(d: &Path) -> PathBuf {
 fn a_study_exports_one_trial_per_game_with_people_and_robots_marked() {
     let d = scratch("study");
     let data = study_dir(&d);
-    let games = export(&data, &d.join("out.csv"));
+    let games = export_human_trials(&data, &d.join("out.csv"));
     let summary: Vec<(&str, [bool; 2], [&str; 2], usize)> = games
         .iter()
         .map(|g| {
@@ -193,7 +181,7 @@ fn play_logs_export_as_robot_games_and_bad_logs_are_named() {
         "--out",
         logs.to_str().unwrap(),
     ]);
-    let games = export(&logs, &d.join("out.csv"));
+    let games = export_human_trials(&logs, &d.join("out.csv"));
     let ids: Vec<(&str, [bool; 2], &str, f64)> = games
         .iter()
         .map(|g| {
@@ -240,7 +228,7 @@ fn train_bc_reads_the_export_back_taking_the_people_s_steps() {
     let d = scratch("train");
     let data = study_dir(&d);
     let csv = d.join("out.csv");
-    export(&data, &csv);
+    export_human_trials(&data, &csv);
     let out = coach(&[
         "train-bc",
         "--data",
@@ -289,7 +277,7 @@ fn the_export_loads_and_replays_with_the_reference_s_readers() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/python/check_human_trials.py");
     for (tag, dir) in [("study", &data), ("play", &logs)] {
         let csv = d.join(format!("{tag}.csv"));
-        export(dir, &csv);
+        export_human_trials(dir, &csv);
         let out = std::process::Command::new(&py)
             .arg(&script)
             .arg(&csv)

@@ -70,3 +70,16 @@ pub fn json_lines(path: &Path) -> Vec<Value> {
         .map(|l| serde_json::from_str(l).unwrap())
         .collect()
 }
+
+/// `coach export --to human-trials-csv DATA OUT`, which must succeed; the games coach reads back.
+pub fn export_human_trials(data: &Path, out: &Path) -> Vec<trajectories::HumanGame> {
+    ok(&[
+        "export",
+        "--to",
+        "human-trials-csv",
+        data.to_str().unwrap(),
+        out.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(out).unwrap();
+    trajectories::human_trials_from_csv(&text).expect("coach reads its export back")
+}
