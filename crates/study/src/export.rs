@@ -38,7 +38,7 @@ pub enum ExportError {
 }
 
 /// One participant.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct ParticipantRow {
     /// Participant id.
     pub participant: String,
@@ -72,7 +72,7 @@ pub struct ParticipantRow {
 }
 
 /// One game attempt.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct GameRow {
     /// Participant id.
     pub participant: String,
@@ -126,7 +126,7 @@ pub struct GameRow {
 }
 
 /// One step of one logged game.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct StepRow {
     /// Participant id.
     pub participant: String,
@@ -149,7 +149,7 @@ pub struct StepRow {
 }
 
 /// One teacher decision (one training round attempt).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct DecisionRow {
     /// Participant id.
     pub participant: String,
@@ -183,7 +183,7 @@ pub struct DecisionRow {
 }
 
 /// One survey answer.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct SurveyRow {
     /// Participant id.
     pub participant: String,
@@ -198,7 +198,7 @@ pub struct SurveyRow {
 }
 
 /// One file the export could not use.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct ErrorRow {
     /// Participant id (the directory name).
     pub participant: String,
@@ -478,7 +478,7 @@ impl Tables {
 }
 
 /// Writes one table; an empty table still gets its header row.
-fn write_table<R: Serialize + HeaderOf>(
+fn write_table<R: Serialize + Default>(
     dir: &Path,
     name: &str,
     rows: &[R],
@@ -488,13 +488,19 @@ fn write_table<R: Serialize + HeaderOf>(
         path: path.clone(),
         reason,
     };
-    let mut w = csv::WriterBuilder::new()
-        .has_headers(!rows.is_empty())
-        .from_path(&path)
-        .map_err(|e| fail(e.to_string()))?;
+    let mut w = csv::Writer::from_path(&path).map_err(|e| fail(e.to_string()))?;
     if rows.is_empty() {
-        w.write_record(R::header())
+        // serde names the columns only with a row: take them from a default row's header.
+        let mut probe = csv::Writer::from_writer(Vec::new());
+        probe
+            .serialize(R::default())
             .map_err(|e| fail(e.to_string()))?;
+        let probe = probe.into_inner().map_err(|e| fail(e.to_string()))?;
+        let header = csv::Reader::from_reader(probe.as_slice())
+            .headers()
+            .map_err(|e| fail(e.to_string()))?
+            .clone();
+        w.write_record(&header).map_err(|e| fail(e.to_string()))?;
     }
     for r in rows {
         w.serialize(r).map_err(|e| fail(e.to_string()))?;
@@ -505,25 +511,3 @@ fn write_table<R: Serialize + HeaderOf>(
     })?;
     Ok(path)
 }
-
-/// The column names of a row type, for a table with no rows (serde only emits them with a row).
-trait HeaderOf {
-    fn header() -> &'static [&'static str];
-}
-
-macro_rules! header {
-    ($t:ty: $($c:literal),* $(,)?) => {
-        impl HeaderOf for $t {
-            fn header() -> &'static [&'static str] {
-                &[$($c),*]
-            }
-        }
-    };
-}
-
-header!(ParticipantRow: "participant", "condition", "assignment_reason", "prolific_study", "prolific_session", "consent", "stage", "created_ms", "completed_ms", "games", "skipped_games", "flagged", "waits", "fallback");
-header!(GameRow: "participant", "condition", "kind", "game", "round", "attempt", "log", "layout", "horizon", "human", "robot", "human_role", "student", "status", "abort_reason", "started_ms", "ended_ms", "steps", "soups", "sparse_total", "human_output", "expert_output", "v");
-header!(StepRow: "participant", "condition", "log", "t", "human_action", "robot_action", "sparse", "human_events", "robot_events");
-header!(DecisionRow: "participant", "condition", "game", "round", "attempt", "teacher_round", "observed", "role", "skill", "plan", "phase", "p_ingredients", "p_delivery", "v");
-header!(SurveyRow: "participant", "condition", "item", "answer", "at");
-header!(ErrorRow: "participant", "file", "reason");
