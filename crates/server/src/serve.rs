@@ -510,13 +510,11 @@ mod tests {
             async move { drop(stop_rx.await) },
             Duration::from_millis(100),
         ));
-        let full = |slots: Arc<Slots>| async move {
+        // Waits until `n` places are taken (`what` says what that means if it never happens).
+        let open = |slots: Arc<Slots>, n: usize, what: &'static str| async move {
             let t = Instant::now();
-            while slots.open() < 4 {
-                assert!(
-                    t.elapsed() < Duration::from_secs(3),
-                    "the silent sockets were accepted"
-                );
+            while slots.open() != n {
+                assert!(t.elapsed() < Duration::from_secs(10), "{what}");
                 tokio::time::sleep(Duration::from_millis(10)).await;
             }
         };
@@ -529,11 +527,19 @@ mod tests {
             if round > 0 {
                 silent.push(TcpStream::connect(addr).await.unwrap());
             }
-            full(Arc::clone(&slots)).await;
+            open(Arc::clone(&slots), 4, "the silent sockets were accepted").await;
             let got = tokio::time::timeout(Duration::from_secs(3), healthz(addr))
                 .await
                 .expect("an answer in time");
             assert!(got.starts_with("HTTP/1.1 200"), "round {round}: {got:?}");
+            // The answered client's place is freed before the next silent socket comes (else that
+            // one would take a silent socket's place, not the freed one).
+            open(
+                Arc::clone(&slots),
+                3,
+                "the answered client's place was freed",
+            )
+            .await;
         }
         // The three oldest silent sockets were closed by the server; the four newest still wait.
         for (i, s) in silent.iter_mut().enumerate() {
