@@ -158,28 +158,21 @@ impl Study {
                 let token = tokens.get(index).cloned().unwrap_or_default();
                 Ok((handle.clone(), token, humans[index.min(humans.len() - 1)]))
             }
-            // The first training round of an in-turn condition: train alone, as without pairing.
-            Some(Place::Fallback {
-                fallback: Fallback::Robot(name),
-                ..
-            }) if matches!(req.slot, Slot::Training { .. }) => {
-                spec.meta.insert(
-                    "fallback".into(),
-                    serde_json::json!(format!("robot:{name}")),
-                );
-                self.solo(id, live, spec).await
-            }
             Some(Place::Fallback {
                 fallback: Fallback::Robot(name),
                 ..
             }) => {
-                let me = if humans.contains(&req.human) {
-                    req.human
-                } else {
-                    humans[0]
-                };
-                spec.humans = vec![me];
-                spec.robots = robots_for(p, &[me], &name);
+                // At the first round of an in-turn training the participant trains alone, as
+                // without pairing; in the evaluation the robot takes the missing people's seats.
+                if !matches!(req.slot, Slot::Training { .. }) {
+                    let me = if humans.contains(&req.human) {
+                        req.human
+                    } else {
+                        humans[0]
+                    };
+                    spec.humans = vec![me];
+                    spec.robots = robots_for(p, &[me], &name);
+                }
                 spec.meta.insert(
                     "fallback".into(),
                     serde_json::json!(format!("robot:{name}")),
