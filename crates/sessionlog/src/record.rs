@@ -115,6 +115,19 @@ impl Header {
         }
     }
 
+    /// The participant at player index `seat` of a study game several people played
+    /// (`meta.participants`, by player index, null for a robot).
+    pub fn participant_at(&self, seat: usize) -> Option<&str> {
+        self.meta.get("participants")?.get(seat)?.as_str()
+    }
+
+    /// The player index participant `id` played in a study game several people played
+    /// (their index in `meta.participants`).
+    pub fn seat_of_participant(&self, id: &str) -> Option<usize> {
+        let seats = self.meta.get("participants")?.as_array()?;
+        seats.iter().position(|p| p.as_str() == Some(id))
+    }
+
     /// The header of a game on `kitchen` from `start`: layout (with its terrain) and dynamics from the
     /// kitchen, the rest as given. The one place a header is built from a kitchen.
     pub fn for_game(

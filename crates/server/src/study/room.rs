@@ -198,7 +198,7 @@ pub(crate) fn pairing_for(
 ) -> Result<Option<(Pairing, String)>, StudyError> {
     let j = journey_of(study, id)?;
     let (Some(p), Some(req), Some(a)) = (
-        condition_pairing(study, &j),
+        condition_pairing(&j),
         j.game_request(),
         j.record().condition.as_ref(),
     ) else {
@@ -223,21 +223,17 @@ pub(crate) fn team_for(
     let game = j
         .game_request()
         .is_some_and(|r| !matches!(r.slot, Slot::Tutorial));
-    Ok(match (condition_pairing(study, &j), j.training_group()) {
+    Ok(match (condition_pairing(&j), j.training_group()) {
         (Some(p), Some(g)) if game => Some((p, g.clone())),
         _ => None,
     })
 }
 
 /// The pairing of the journey's condition when its games need several people, whatever the stage.
-fn condition_pairing(study: &Study, j: &::study::Journey) -> Option<Pairing> {
-    let a = j.record().condition.as_ref()?;
-    study
-        .config
-        .conditions
-        .iter()
-        .find(|c| c.name == a.condition)
-        .and_then(|c| c.pairing.clone())
+fn condition_pairing(j: &::study::Journey) -> Option<Pairing> {
+    j.condition()?
+        .pairing
+        .clone()
         .filter(|p| p.group_size() >= 2)
 }
 
@@ -314,7 +310,7 @@ impl Study {
                 // no longer needs the room, but the page still sees how it ended until it plays.
                 match pairing_for(s, &pid)? {
                     Some((p, _)) => Ok(Some(p)),
-                    None if placed => Ok(condition_pairing(s, &j)),
+                    None if placed => Ok(condition_pairing(&j)),
                     None => Ok(None),
                 }
             })

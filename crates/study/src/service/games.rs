@@ -217,11 +217,11 @@ fn follow(theirs: GameOutcome, own: GameOutcome) -> GameOutcome {
 /// The player index `id` played, from the server's header: their index in `meta.participants` (a
 /// game of several people, by player index), else the game's one person (`meta.humans`).
 fn seat_of(log: &sessionlog::Log, id: &ParticipantId) -> Option<usize> {
-    let meta = &log.header.meta;
-    if let Some(p) = meta.get("participants").and_then(|p| p.as_array()) {
-        return p.iter().position(|p| p.as_str() == Some(id.as_str()));
+    let h = &log.header;
+    if h.meta.contains_key("participants") {
+        return h.seat_of_participant(id.as_str());
     }
-    meta.get("humans")?.get(0)?.as_u64().map(|h| h as usize)
+    h.meta.get("humans")?.get(0)?.as_u64().map(|h| h as usize)
 }
 
 /// Steps of `log` in which player `human` did something other than stay.

@@ -109,13 +109,7 @@ fn to_game(r: &Replayed, trial_id: &str, participant: Option<&str>) -> anyhow::R
     }
     // A game several people played names them per seat (`meta.participants`); otherwise the one
     // person is the study directory's participant, or `meta.participant`.
-    let per_seat = |i: usize| {
-        h.meta
-            .get("participants")
-            .and_then(|v| v.get(i))
-            .and_then(|v| v.as_str())
-            .map(str::to_string)
-    };
+    let per_seat = |i: usize| h.participant_at(i).map(str::to_string);
     let person = participant
         .map(str::to_string)
         .or_else(|| {
