@@ -4,12 +4,15 @@
 //! verifies. `COACH_SOAK_GAMES=N` plays more (the longer run; `coach loadtest` is the tool for a
 //! server elsewhere).
 //!
-//! The lateness bound is the 10 ms (`COACH_SOAK_P99_MS` sets another). The attackers, the 200
-//! players and the server share one process and, in CI, two cores, and the games tick at the default
-//! study's 150 ms. On an idle 2-core machine p99 was 2.1-8.6 ms over 19 runs of this debug build
-//! (median 3 ms). At the other tests' 20 ms tick the same 200 games are 10,000 steps a second and saturate
-//! both cores (p99 16-33 ms): that measures the CPU, not the server's scheduling. The bound catches
-//! the class of bug this test found (fsyncs on the tick's worker: 187 ms).
+//! The lateness bound is 50 ms by default: it catches the class of bug this test found (fsyncs on
+//! the tick's worker: 187 ms) and is not a speed target. The 10 ms bar is a figure, printed
+//! here and by `coach loadtest` (release build, a server of its own); `COACH_SOAK_P99_MS=10` applies
+//! it to this run. The attackers, the 200 players and the server share one process and, in CI, two
+//! cores, and the games tick at the default study's 150 ms. On an idle 2-core machine p99 was
+//! 2.1-8.6 ms over 19 runs of this debug build (median 3 ms), but a fresh-clone CI run once measured
+//! 11 ms: with the 10 ms bar as the default this test failed on the machine, not the server. At the
+//! other tests' 20 ms tick the same 200 games are 10,000 steps a second and saturate both cores (p99
+//! 16-33 ms).
 
 mod study_support;
 
@@ -165,7 +168,7 @@ async fn games_complete_on_time_under_a_flood() {
     let bound: f64 = std::env::var("COACH_SOAK_P99_MS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(10.0);
+        .unwrap_or(50.0);
     assert!(
         p99 < bound,
         "p99 tick lateness {p99} ms (bound {bound} ms): {m}"
