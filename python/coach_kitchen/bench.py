@@ -11,6 +11,11 @@ overcooked with ``jit(vmap(step))`` on CPU when ``--jaxmarl-python`` names an in
 and ``jaxmarl`` (their own venv: jax needs numpy 2, overcooked_ai numpy < 2), pinned to one core with
 ``taskset`` for the 1-thread rows, timed just before the row it is compared with. Ratios are against
 those baselines; the last column is the 1-minute load average after the row.
+
+A second table times the learner-plus-partner path: ``VectorKitchen(..., partner="greedy")`` with
+seeded random learner actions, the partner's decisions made in Rust inside the same call, against a
+Python loop over the same games of ``Bot.act`` (the partner) and ``Kitchen.step`` (plus
+``Kitchen.featurize`` for the featurized column), timed right before each row.
 """
 
 import argparse
@@ -52,6 +57,51 @@ def bench_vector(layout, n, threads, encoding, seconds):
             env.step(batches[k[0] % 16])
             k[0] += 1
         return 8 * n
+
+    return timed(run, seconds)
+
+
+def bench_partner(layout, n, threads, encoding, seconds):
+    """Steps/s of ``n`` games of a random learner beside native greedy partners."""
+    from coach_kitchen import VectorKitchen
+
+    env = VectorKitchen(layout, n, encoding=encoding, threads=threads, partner="greedy")
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    batches = [rng.integers(0, 6, size=n, dtype=np.int64) for _ in range(16)]
+    k = [0]
+
+    def run():
+        for _ in range(8):
+            env.step(batches[k[0] % 16])
+            k[0] += 1
+        return 8 * n
+
+    return timed(run, seconds)
+
+
+def bench_partner_loop(layout, n, encoding, seconds):
+    """Steps/s of the same games stepped by a Python loop of ``Bot.act`` and ``Kitchen.step``
+    (``Kitchen.featurize`` too when ``encoding`` is featurized), at most 64 games."""
+    from coach_kitchen import Bot, Kitchen
+
+    n = min(n, 64)
+    ks = [Kitchen(layout) for _ in range(n)]
+    bots = [Bot("greedy", k, seed=i) for i, k in enumerate(ks)]
+    rnd = random.Random(0)
+    mine = [rnd.randrange(6) for _ in range(1024)]
+    j = [0]
+
+    def run():
+        for k, b in zip(ks, bots):
+            if k.timestep >= 400:
+                k.reset()
+                b.reset()
+            k.step([mine[j[0] % 1024], b.act(k, 1)], return_state=False)
+            if encoding == "featurized":
+                k.featurize()
+            j[0] += 1
+        return n
 
     return timed(run, seconds)
 
@@ -175,7 +225,12 @@ def main(argv=None):
         try:
             ref = reference_baselines(args.layout, args.seconds * 2)
         except ImportError as e:
-            print(f"reference not timed: {e}")
+            print(f"reference not timed: overcooked_ai is not installed ({e}); "
+                  "pip install 'coach-kitchen[reference]' (overcooked-ai 1.1.0, numpy<2, scipy)")
+        except AttributeError as e:
+            # overcooked-ai 1.1.0 uses np.Inf, which numpy 2 removed.
+            print(f"reference not timed: overcooked_ai 1.1.0 does not run on numpy "
+                  f"{np.__version__} ({e}); it needs numpy<2: pip install 'coach-kitchen[reference]'")
     def jaxmarl(n, t):
         """JaxMARL's steps/s at N = n on t cores, timed now (beside the cell it is compared with)."""
         if not args.jaxmarl_python or t > 2:
@@ -211,6 +266,21 @@ def main(argv=None):
             load = f"{os.getloadavg()[0]:.1f}"
             print(f"| {n} | {t} | {fmt(raw)} | {fmt(ll)} | {fmt(ft)} | {fmt(jx) if jx else '-'} | {r1} "
                   f"| {r2} | {r3} | {load} |", flush=True)
+    print()
+    print("learner + greedy partner: VectorKitchen(partner='greedy') against a Python loop of "
+          "Bot.act + Kitchen.step over the same games")
+    print("| N | threads | batched, no obs | Python loop, no obs | ratio | batched, featurized "
+          "| Python loop + featurize | ratio | load |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for n in sizes:
+        for t in threads:
+            loop_raw = bench_partner_loop(args.layout, n, None, args.seconds)
+            raw = bench_partner(args.layout, n, t, None, args.seconds)
+            loop_ft = bench_partner_loop(args.layout, n, "featurized", args.seconds)
+            ft = bench_partner(args.layout, n, t, "featurized", args.seconds)
+            load = f"{os.getloadavg()[0]:.1f}"
+            print(f"| {n} | {t} | {fmt(raw)} | {fmt(loop_raw)} | {raw / loop_raw:.1f}x | {fmt(ft)} "
+                  f"| {fmt(loop_ft)} | {ft / loop_ft:.1f}x | {load} |", flush=True)
     return 0
 
 

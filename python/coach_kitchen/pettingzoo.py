@@ -6,14 +6,14 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from coach_kitchen._encoded import setup
+from coach_kitchen._encoded import render, setup
 from coach_kitchen.convert import action_index
 
 
 class KitchenParallelEnv(ParallelEnv):
     """Two agents in one kitchen."""
 
-    metadata = {"name": "coach_kitchen_v0", "render_modes": ["ansi"]}
+    metadata = {"name": "coach_kitchen_v0", "render_modes": ["ansi", "rgb_array"], "render_fps": 8}
 
     def __init__(
         self,
@@ -76,6 +76,4 @@ class KitchenParallelEnv(ParallelEnv):
         return obs, rewards, terms, truncs, infos
 
     def render(self):
-        if self.render_mode == "ansi":
-            return self.kitchen.render()
-        return None
+        return render(self)

@@ -1,9 +1,13 @@
 """``VectorKitchen``: N kitchens stepped in one call from Rust, as a gymnasium ``VectorEnv``.
 
-Actions are an ``[N, 2]`` integer array of action indices. ``step`` returns
-``(observations [N, 2, ...] or None, sparse rewards [N, 2], terminations [N], truncations [N], infos)``
-with the shaped rewards and event bitsets in ``infos``. The arrays belong to the object and are
-overwritten by the next call (copy what you keep). Autoreset is gymnasium's default (next step).
+Self-play (no ``partner``): actions are ``[N, 2]`` action indices and observations ``[N, 2, ...]``.
+With ``partner="greedy"`` (any coach agent name, ``onnx:PATH`` included) a native bot per game plays
+the seat that is not ``learner``, inside the same Rust call: actions are the learner's ``[N]`` and
+observations ``[N, ...]``, the ``onnx:`` contract's input. Either way ``step`` returns
+``(observations or None, team sparse rewards [N], terminations [N], truncations [N], infos)`` with
+``infos["sparse_r_by_agent"]`` / ``["shaped_r_by_agent"]`` ``[N, 2]`` and ``infos["events"]``.
+The arrays belong to the object and are overwritten by the next call (copy what you keep).
+Autoreset is gymnasium's default (next step).
 """
 
 import numpy as np
@@ -28,12 +32,13 @@ except ImportError:  # the package works without gymnasium, minus the spaces
     _NEXT_STEP = "NextStep"
 
 
-def observation_space(encoding, player_shape, dtype):
-    """The gymnasium ``Box`` of one player's observation."""
+def observation_space(encoding, player_shape, dtype, bound):
+    """The gymnasium ``Box`` of one player's observation; ``bound`` is the layout's finite bound on
+    every value's magnitude (``obs_bound``)."""
     if dtype == np.uint8:
         return spaces.Box(0, 255, shape=tuple(player_shape), dtype=np.uint8)
-    low = 0.0 if encoding == "lossless" else -np.inf
-    return spaces.Box(low, np.inf, shape=tuple(player_shape), dtype=np.float32)
+    low = 0.0 if encoding == "lossless" else -float(bound)
+    return spaces.Box(low, float(bound), shape=tuple(player_shape), dtype=np.float32)
 
 
 def _dtype(encoding, dtype):
@@ -46,7 +51,10 @@ class VectorKitchen(_Base):
     """``num_envs`` kitchens of ``layout``, stepped by a pool of ``threads`` threads.
 
     ``encoding`` is None (no observation, the fastest), ``"lossless"`` or ``"featurized"``;
-    ``dtype`` is float32 (default) or uint8 for lossless.
+    ``dtype`` is float32 (default) or uint8 for lossless. ``partner`` (a coach agent name) makes it
+    single-learner: the partner plays seat ``1 - learner`` in every game, stepped in Rust. ``start``
+    is ``"fixed"`` (the layout's start state) or ``"random"`` (players on random floor cells, seeded
+    per game by ``reset(seed=...)``).
     """
 
     metadata = {"autoreset_mode": _NEXT_STEP, "render_modes": []}
@@ -61,6 +69,9 @@ class VectorKitchen(_Base):
         old_dynamics=None,
         dtype=None,
         num_pots=2,
+        partner=None,
+        learner=0,
+        start="fixed",
     ):
         dt = _dtype(encoding, dtype)
         self._native = _native.VectorKitchen(
@@ -72,28 +83,42 @@ class VectorKitchen(_Base):
             old_dynamics=old_dynamics,
             dtype=None if dt is None else np.dtype(dt).name,
             num_pots=int(num_pots),
+            partner=partner,
+            learner=int(learner),
+            start=start,
         )
         self.num_envs = int(num_envs)
+        self.partner = partner
+        self.learner = int(learner)
+        self.start = start
+        seats = () if partner is not None else (2,)
         self.encoding = encoding
         self.horizon = int(horizon)
         self.dtype = dt
         self._np_random = np.random.default_rng()
         if spaces is not None:
-            self.single_action_space = spaces.MultiDiscrete([6, 6])
-            self.action_space = spaces.MultiDiscrete(np.full((self.num_envs, 2), 6))
+            if partner is None:
+                self.single_action_space = spaces.MultiDiscrete([6, 6])
+                self.action_space = spaces.MultiDiscrete(np.full((self.num_envs, 2), 6))
+            else:
+                self.single_action_space = spaces.Discrete(6)
+                self.action_space = spaces.MultiDiscrete(np.full((self.num_envs,), 6))
             if encoding is None:
                 self.single_observation_space = None
                 self.observation_space = None
             else:
-                per = observation_space(encoding, self._native.player_shape, dt)
+                per = observation_space(
+                    encoding, self._native.player_shape, dt, self._native.obs_bound
+                )
+                self.single_player_observation_space = per
                 self.single_observation_space = spaces.Box(
-                    np.broadcast_to(per.low, (2,) + per.shape),
-                    np.broadcast_to(per.high, (2,) + per.shape),
+                    np.broadcast_to(per.low, seats + per.shape),
+                    np.broadcast_to(per.high, seats + per.shape),
                     dtype=per.dtype,
                 )
                 self.observation_space = spaces.Box(
-                    np.broadcast_to(per.low, (self.num_envs, 2) + per.shape),
-                    np.broadcast_to(per.high, (self.num_envs, 2) + per.shape),
+                    np.broadcast_to(per.low, (self.num_envs,) + seats + per.shape),
+                    np.broadcast_to(per.high, (self.num_envs,) + seats + per.shape),
                     dtype=per.dtype,
                 )
 
@@ -104,13 +129,16 @@ class VectorKitchen(_Base):
 
     def _infos(self):
         return {
+            "sparse_r_by_agent": self._native.sparse_rewards,
             "shaped_r_by_agent": self._native.shaped_rewards,
             "events": self._native.events,
         }
 
     def reset(self, *, seed=None, options=None):
-        """Resets every kitchen; ``seed`` (an int or one int per env) seeds ``sample_actions`` and
-        the action space (the kitchen's dynamics themselves are deterministic)."""
+        """Resets every kitchen; ``seed`` (an int, game i then gets ``seed + i``, or one int per env)
+        seeds ``sample_actions``, the action space, each game's partner bot and its random start
+        (the kitchen's dynamics themselves are deterministic)."""
+        seeds = None
         if seed is not None:
             if np.ndim(seed) == 0:
                 seeds = [int(seed) + i for i in range(self.num_envs)]
@@ -122,19 +150,33 @@ class VectorKitchen(_Base):
             if spaces is not None:
                 self.action_space.seed(seeds[0])
                 self.single_action_space.seed(seeds[0])
-        obs = self._native.reset()
+        obs = self._native.reset(None if seeds is None else [s % 2**64 for s in seeds])
         return obs, self._infos()
 
+    def reset_ended(self):
+        """Resets only the games that ended at the last step (same-step autoreset); returns the
+        observations."""
+        return self._native.reset_ended()
+
     def sample_actions(self):
-        """Uniformly random ``[N, 2]`` action indices from the generator ``reset(seed=...)`` seeded."""
-        return self._np_random.integers(0, 6, size=(self.num_envs, 2), dtype=np.int64)
+        """Uniformly random action indices (``[N, 2]``, or ``[N]`` with a partner) from the
+        generator ``reset(seed=...)`` seeded."""
+        shape = (self.num_envs,) if self.partner is not None else (self.num_envs, 2)
+        return self._np_random.integers(0, 6, size=shape, dtype=np.int64)
 
     def step(self, actions):
-        """Steps every kitchen by ``actions`` (``[N, 2]`` integer indices 0-5)."""
+        """Steps every kitchen by ``actions`` (``[N, 2]`` integer indices 0-5; ``[N]``, the
+        learner's, with a partner)."""
         a = np.asarray(actions)
         if a.dtype.kind not in "iu":
             raise ValueError(f"actions: dtype {a.dtype}, expected integer action indices")
-        if a.shape != (self.num_envs, 2):
+        if self.partner is not None:
+            if a.shape != (self.num_envs,):
+                raise ValueError(
+                    f"actions: shape {a.shape}, expected ({self.num_envs},) (num_envs; the partner "
+                    "plays the other seat)"
+                )
+        elif a.shape != (self.num_envs, 2):
             raise ValueError(
                 f"actions: shape {a.shape}, expected ({self.num_envs}, 2) (num_envs, players)"
             )
@@ -149,6 +191,11 @@ class VectorKitchen(_Base):
     def set_state(self, i, state):
         """Replaces kitchen ``i``'s state with a ``to_dict`` dict."""
         self._native.set_state(i, state)
+
+    @property
+    def sparse_rewards(self):
+        """The last call's per-agent sparse rewards, ``[N, 2]``."""
+        return self._native.sparse_rewards
 
     @property
     def shaped_rewards(self):
@@ -167,3 +214,44 @@ class VectorKitchen(_Base):
 
     def close(self, **kwargs):
         """Nothing to release (the pool goes with the object)."""
+
+
+def make_vector(
+    num_envs=1,
+    layout="cramped_room",
+    partner="greedy",
+    encoding="lossless",
+    horizon=400,
+    old_dynamics=None,
+    dtype=None,
+    start="fixed",
+    threads=1,
+    learner=0,
+    render_mode=None,
+    **unsupported,
+):
+    """``gymnasium.make_vec("coach/Kitchen-v0", num_envs=N, vectorization_mode="vector_entry_point")``:
+    ``KitchenEnv``'s settings as one ``VectorKitchen`` with a native partner per game."""
+    if unsupported:
+        raise ValueError(
+            f"coach/Kitchen-v0 vector entry point: {sorted(unsupported)} not supported "
+            "(use vectorization_mode='sync' for KitchenEnv's other options)"
+        )
+    if render_mode is not None:
+        raise ValueError("render_mode: VectorKitchen does not render (render one game with Kitchen)")
+    if callable(partner):
+        raise ValueError("partner: a Python callable needs KitchenEnv; the vector path takes bot names")
+    if dtype is not None and np.dtype(dtype) == np.float32:
+        dtype = None
+    return VectorKitchen(
+        layout,
+        num_envs,
+        encoding=encoding,
+        threads=threads,
+        horizon=horizon,
+        old_dynamics=old_dynamics,
+        dtype=dtype,
+        partner=partner,
+        learner=learner,
+        start=start,
+    )

@@ -15,6 +15,7 @@
 //! - [`vector`]: `VectorKitchen`, N games stepped in one call with the GIL released, on one pool.
 //! - [`obs`]: which encoding a caller asked for and the numpy buffers it is written into.
 //! - [`agents`]: `Bot`, a coach agent acting on a Python-side state.
+//! - [`starts`]: seeded random start states.
 //!
 //! **Invariants:** bad input from Python (an unknown layout, a wrong action, a wrong array shape, a
 //! malformed state dict) raises a Python exception naming what and where; nothing here panics on it.
@@ -22,7 +23,9 @@
 pub mod agents;
 pub mod convert;
 pub mod obs;
+pub mod picture;
 pub mod single;
+pub mod starts;
 pub mod vector;
 
 use pyo3::exceptions::PyValueError;

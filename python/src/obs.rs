@@ -56,6 +56,19 @@ impl Encoder {
         }
     }
 
+    /// Writes player `player`'s array into `out`.
+    pub fn encode_player<E: Element>(
+        &self,
+        state: &State,
+        player: usize,
+        out: &mut [E],
+    ) -> Result<(), EncodeError> {
+        match self {
+            Encoder::Lossless(e) => e.encode_player(state, player, out),
+            Encoder::Featurized(e) => e.encode_player(state, player, out),
+        }
+    }
+
     /// Writes both players' arrays, `[player][...]`, into `out`.
     pub fn encode<E: Element>(&self, state: &State, out: &mut [E]) -> Result<(), EncodeError> {
         match self {
@@ -63,6 +76,24 @@ impl Encoder {
             Encoder::Featurized(e) => e.encode_into(state, out),
         }
     }
+}
+
+/// A finite bound on the magnitude of every value either encoding writes for `kitchen`: positions
+/// and deltas are below the grid's sides, counts at most the pot's capacity, cook times at most the
+/// longest recipe time, and the rest are 0/1 masks.
+pub fn bound(kitchen: &Kitchen) -> f32 {
+    let times = kitchen.layout().recipes.times;
+    let longest = times.iter().flatten().copied().max().unwrap_or(0) as usize;
+    [
+        kitchen.width(),
+        kitchen.height(),
+        longest,
+        kitchen.max_ingredients(),
+        1,
+    ]
+    .into_iter()
+    .max()
+    .unwrap_or(1) as f32
 }
 
 /// Reads a dtype name (`"float32"`, `"uint8"`; numpy dtypes too, through `str`).

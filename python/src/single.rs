@@ -2,10 +2,13 @@
 
 use crate::convert::{self, from_json};
 use crate::obs::{Buffer, Dtype, Encoder};
+use crate::starts::{self, Start};
 use crate::{load_kitchen, value_error};
+use bots::Rng;
 use kitchen::{Kitchen as Engine, State, StepInfo};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
+use rand::SeedableRng;
 
 /// One kitchen: a layout, its current state, and the last step's rewards and events.
 #[pyclass(module = "coach_kitchen._native", name = "Kitchen")]
@@ -15,6 +18,8 @@ pub struct Kitchen {
     info: StepInfo,
     horizon: u32,
     seed: Option<u64>,
+    start: Start,
+    rng: Rng,
     lossless: Option<Encoder>,
     featurizer: Option<Encoder>,
 }
@@ -30,10 +35,17 @@ pub(crate) fn events_to_py(py: Python<'_>, info: &StepInfo, n: usize) -> PyResul
 
 #[pymethods]
 impl Kitchen {
-    /// A kitchen for a layout name or path; `old_dynamics` overrides the layout's own setting.
+    /// A kitchen for a layout name or path; `old_dynamics` overrides the layout's own setting;
+    /// `start="random"` makes `reset` put the players on random floor cells (seeded by `reset`).
     #[new]
-    #[pyo3(signature = (layout, old_dynamics=None, horizon=400))]
-    fn new(layout: &str, old_dynamics: Option<bool>, horizon: u32) -> PyResult<Kitchen> {
+    #[pyo3(signature = (layout, old_dynamics=None, horizon=400, start="fixed"))]
+    fn new(
+        layout: &str,
+        old_dynamics: Option<bool>,
+        horizon: u32,
+        start: &str,
+    ) -> PyResult<Kitchen> {
+        let start = Start::parse(start).map_err(value_error)?;
         let engine = load_kitchen(layout, old_dynamics)?;
         let state = engine.start_state();
         Ok(Kitchen {
@@ -42,19 +54,22 @@ impl Kitchen {
             info: StepInfo::default(),
             horizon,
             seed: None,
+            start,
+            rng: Rng::seed_from_u64(0),
             lossless: None,
             featurizer: None,
         })
     }
 
-    /// Puts the kitchen back at its start state and returns it (the dynamics are deterministic; the
-    /// seed is kept for agents that act on this kitchen).
+    /// Puts the kitchen back at its start state (a random one, drawn from a ChaCha8 RNG that `seed`
+    /// reseeds, with `start="random"`) and returns it.
     #[pyo3(signature = (seed=None))]
     fn reset(&mut self, py: Python<'_>, seed: Option<u64>) -> PyResult<PyObject> {
-        if seed.is_some() {
+        if let Some(s) = seed {
             self.seed = seed;
+            self.rng = Rng::seed_from_u64(s);
         }
-        self.engine.reset(&mut self.state);
+        starts::reset(&self.engine, &mut self.state, self.start, &mut self.rng);
         self.info = StepInfo::default();
         self.to_dict(py)
     }
@@ -164,6 +179,12 @@ impl Kitchen {
         self.horizon
     }
 
+    /// A finite bound on every encoded value's magnitude for this layout.
+    #[getter]
+    fn obs_bound(&self) -> f32 {
+        crate::obs::bound(&self.engine)
+    }
+
     /// The current timestep.
     #[getter]
     fn timestep(&self) -> u64 {
@@ -194,9 +215,24 @@ impl Kitchen {
         self.engine.layout().grid_string()
     }
 
-    /// An ASCII picture of the current state.
+    /// An ASCII picture of the current state, players numbered 0 and 1 as the API numbers them.
     fn render(&self) -> String {
-        kitchen::render_ascii(&self.engine, &self.state)
+        kitchen::render_ascii_numbered(&self.engine, &self.state, 0)
+    }
+
+    /// An RGB picture of the current state, `[height * cell, width * cell, 3]` uint8, drawn like the
+    /// web client's canvas.
+    #[pyo3(signature = (cell=48))]
+    fn render_rgb(&self, py: Python<'_>, cell: usize) -> PyResult<PyObject> {
+        if !(8..=256).contains(&cell) {
+            return Err(value_error(format!(
+                "cell: {cell} pixels (expected 8 to 256)"
+            )));
+        }
+        let (h, w, px) = crate::picture::draw(&self.engine, &self.state, cell);
+        use numpy::PyArrayMethods;
+        let arr = numpy::PyArray1::from_vec(py, px);
+        Ok(arr.reshape([h, w, 3])?.into_any().unbind())
     }
 
     fn __repr__(&self) -> String {

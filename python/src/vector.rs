@@ -3,15 +3,24 @@
 //! thread steps the first run and a rayon pool of `threads - 1` workers the others; below
 //! [`min_games`] games per thread the call stays on the calling thread (waking a worker costs more).
 //!
+//! In self-play both seats are the caller's (actions `[N, 2]`, observations `[N, 2, ...]`); with a
+//! `partner`, a coach agent per game (`bots::build_with`) plays the other seat inside the same call,
+//! so the caller gives the learner's actions `[N]` and gets its observations `[N, ...]`. Rewards are
+//! the team's sparse reward `[N]`; the per-agent ones are separate arrays.
+//!
 //! Autoreset follows gymnasium's default next-step rule: the step after a game ends resets it
 //! (its actions are ignored, its rewards are 0 and its observation is the start state's).
 
 use crate::obs::{self, Buffer, Encoder, Slice};
+use crate::starts::{self, Start};
 use crate::{convert, load_kitchen, value_error};
-use encodings::{Element, EncodeError};
+use bots::{Agent, Rng};
+use encodings::Element;
 use kitchen::{Action, Kitchen as Engine, State, StepInfo};
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
+use rand::SeedableRng;
+use std::sync::Mutex;
 
 /// N kitchens of one layout and their output buffers.
 #[pyclass(module = "coach_kitchen._native", name = "VectorKitchen")]
@@ -25,11 +34,25 @@ pub struct VectorKitchen {
     horizon: u32,
     encoder: Option<Encoder>,
     obs: Option<Buffer>,
+    /// The team's sparse reward per game, `[N]`.
+    team: Py<PyArray1<f32>>,
     rewards: Py<PyArray2<f32>>,
     shaped: Py<PyArray2<f32>>,
     events: Py<PyArray2<u32>>,
     terminated: Py<PyArray1<bool>>,
     truncated: Py<PyArray1<bool>>,
+    /// One partner agent per game (learner-plus-partner mode), empty in self-play; behind a lock
+    /// because agents are `Send` but not `Sync` (only `&mut self` methods touch them).
+    agents: Mutex<Vec<Box<dyn Agent>>>,
+    /// The partner's name, if any.
+    partner: Option<String>,
+    /// The learner's seat in learner-plus-partner mode.
+    learner: usize,
+    /// Each game's partner RNG.
+    rngs: Vec<Rng>,
+    /// Each game's start-state RNG.
+    start_rngs: Vec<Rng>,
+    start: Start,
     /// `threads - 1` workers (the calling thread steps one run of games itself); None for 1 thread.
     pool: Option<rayon::ThreadPool>,
     threads: usize,
@@ -37,12 +60,40 @@ pub struct VectorKitchen {
     min_games: usize,
 }
 
-/// The output slices of one contiguous run of games.
+/// What every run of games shares.
+#[derive(Copy, Clone)]
+struct Ctx<'a> {
+    engine: &'a Engine,
+    horizon: u32,
+    enc: Option<&'a Encoder>,
+    /// The learner's seat when a partner plays the other (then only the learner is encoded).
+    learner: Option<usize>,
+    start: Start,
+    mode: Mode,
+}
+
+/// What one call does to the games.
+#[derive(Copy, Clone, PartialEq, Eq)]
+enum Mode {
+    /// Step every game (resetting the ones that ended at the last call).
+    Step,
+    /// Reset every game.
+    ResetAll,
+    /// Reset the games that ended at the last call and leave the others as they are.
+    ResetEnded,
+}
+
+/// The output slices of one contiguous run of games, starting at game `first`.
 struct Job<'a, E> {
+    first: usize,
     states: &'a mut [State],
     infos: &'a mut [StepInfo],
     ended: &'a mut [bool],
-    actions: &'a [Action],
+    actions: &'a mut [Action],
+    agents: &'a mut [Box<dyn Agent>],
+    rngs: &'a mut [Rng],
+    start_rngs: &'a mut [Rng],
+    team: &'a mut [f32],
     rewards: &'a mut [f32],
     shaped: &'a mut [f32],
     events: &'a mut [u32],
@@ -63,25 +114,35 @@ fn split<T>(mut s: &mut [T], size: usize, per: usize, pieces: usize) -> Vec<&mut
 }
 
 impl<E: Element> Job<'_, E> {
-    /// Steps (or resets, after an end) every game of the run and encodes its observation.
-    fn run(
-        self,
-        engine: &Engine,
-        horizon: u32,
-        enc: Option<&Encoder>,
-        reset: bool,
-    ) -> Result<(), EncodeError> {
+    /// Steps (or resets, after an end) every game of the run and encodes its observation; the
+    /// partner (if any) acts first, on the state before the step.
+    fn run(self, cx: Ctx<'_>) -> Result<(), String> {
         let per = self.obs.len() / self.states.len().max(1);
         let games = self.states.iter_mut().zip(self.infos.iter_mut());
         for (i, (state, info)) in games.enumerate() {
-            if reset || self.ended[i] {
-                engine.reset(state);
+            if cx.mode == Mode::ResetEnded && !self.ended[i] {
+                continue;
+            }
+            if cx.mode == Mode::ResetAll || self.ended[i] {
+                let rng = &mut self.start_rngs[i];
+                starts::reset(cx.engine, state, cx.start, rng);
                 *info = StepInfo::default();
                 self.ended[i] = false;
                 self.truncated[i] = false;
+                if let Some(a) = self.agents.get_mut(i) {
+                    a.reset();
+                }
             } else {
-                engine.step(state, &self.actions[2 * i..2 * i + 2], info);
-                let end = state.timestep >= horizon;
+                if let (Some(me), Some(agent)) = (cx.learner, self.agents.get_mut(i)) {
+                    let other = 1 - me;
+                    let a = agent.act(cx.engine, state, other, &mut self.rngs[i]);
+                    if let Some(why) = agent.take_failure() {
+                        return Err(format!("game {}: partner: {why}", self.first + i));
+                    }
+                    self.actions[2 * i + other] = a;
+                }
+                cx.engine.step(state, &self.actions[2 * i..2 * i + 2], info);
+                let end = state.timestep >= cx.horizon;
                 self.ended[i] = end;
                 self.truncated[i] = end;
             }
@@ -90,14 +151,20 @@ impl<E: Element> Job<'_, E> {
             for (r, x) in self.rewards[both.clone()].iter_mut().zip(&info.sparse) {
                 *r = *x as f32;
             }
+            self.team[i] = (info.sparse[0] + info.sparse[1]) as f32;
             for (r, x) in self.shaped[both.clone()].iter_mut().zip(&info.shaped) {
                 *r = *x as f32;
             }
             for (e, x) in self.events[both].iter_mut().zip(&info.events) {
                 *e = x.0;
             }
-            if let Some(enc) = enc {
-                enc.encode(state, &mut self.obs[i * per..(i + 1) * per])?;
+            if let Some(enc) = cx.enc {
+                let out = &mut self.obs[i * per..(i + 1) * per];
+                let r = match cx.learner {
+                    Some(me) => enc.encode_player(state, me, out),
+                    None => enc.encode(state, out),
+                };
+                r.map_err(|e| format!("game {}: {e}", self.first + i))?;
             }
         }
         Ok(())
@@ -106,7 +173,8 @@ impl<E: Element> Job<'_, E> {
 
 impl VectorKitchen {
     /// Runs every game once (a step, or a reset of all when `reset`), the GIL released.
-    fn advance(&mut self, py: Python<'_>, reset: bool) -> PyResult<()> {
+    fn advance(&mut self, py: Python<'_>, mode: Mode) -> PyResult<()> {
+        let mut team = self.team.bind(py).try_readwrite().map_err(value_error)?;
         let mut rewards = self.rewards.bind(py).try_readwrite().map_err(value_error)?;
         let mut shaped = self.shaped.bind(py).try_readwrite().map_err(value_error)?;
         let mut events = self.events.bind(py).try_readwrite().map_err(value_error)?;
@@ -121,6 +189,7 @@ impl VectorKitchen {
             .try_readwrite()
             .map_err(value_error)?;
         let outs = Outs {
+            team: team.as_slice_mut().map_err(value_error)?,
             rewards: rewards.as_slice_mut().map_err(value_error)?,
             shaped: shaped.as_slice_mut().map_err(value_error)?,
             events: events.as_slice_mut().map_err(value_error)?,
@@ -130,10 +199,10 @@ impl VectorKitchen {
         // Taken out for the call so that the games can be borrowed mutably beside it.
         let buf = self.obs.take();
         let result = match &buf {
-            None => Ok(self.run_all::<u8>(py, outs, &mut [], reset)),
+            None => Ok(self.run_all::<u8>(py, outs, &mut [], mode)),
             Some(b) => b.with_slice(py, |s| match s {
-                Slice::F32(o) => self.run_all(py, outs, o, reset),
-                Slice::U8(o) => self.run_all(py, outs, o, reset),
+                Slice::F32(o) => self.run_all(py, outs, o, mode),
+                Slice::U8(o) => self.run_all(py, outs, o, mode),
             }),
         };
         self.obs = buf;
@@ -145,15 +214,25 @@ impl VectorKitchen {
         py: Python<'_>,
         outs: Outs<'_>,
         obs: &mut [E],
-        reset: bool,
-    ) -> Result<(), EncodeError> {
+        mode: Mode,
+    ) -> Result<(), String> {
         let n = self.states.len();
         let pieces = self.threads.min(n / self.min_games).max(1);
         let size = n.div_ceil(pieces);
         let per = obs.len() / n;
+        let agents_vec = self
+            .agents
+            .get_mut()
+            .map_err(|_| "partner: poisoned by an earlier panic".to_string())?;
+        let has_agents = !agents_vec.is_empty() as usize;
         let mut states = split(&mut self.states, size, 1, pieces).into_iter();
         let mut infos = split(&mut self.infos, size, 1, pieces).into_iter();
         let mut ended = split(&mut self.ended, size, 1, pieces).into_iter();
+        let mut actions = split(&mut self.actions, size, 2, pieces).into_iter();
+        let mut agents = split(agents_vec, size, has_agents, pieces).into_iter();
+        let mut rngs = split(&mut self.rngs, size, 1, pieces).into_iter();
+        let mut start_rngs = split(&mut self.start_rngs, size, 1, pieces).into_iter();
+        let mut team = split(outs.team, size, 1, pieces).into_iter();
         let mut rewards = split(outs.rewards, size, 2, pieces).into_iter();
         let mut shaped = split(outs.shaped, size, 2, pieces).into_iter();
         let mut events = split(outs.events, size, 2, pieces).into_iter();
@@ -161,12 +240,17 @@ impl VectorKitchen {
         let mut trunc = split(outs.truncated, size, 1, pieces).into_iter();
         let mut obs = split(obs, size, per, pieces).into_iter();
         let mut jobs = Vec::with_capacity(pieces);
-        for actions in self.actions.chunks(2 * size).take(pieces) {
+        for k in 0..pieces.min(n.div_ceil(size)) {
             jobs.push(Job {
+                first: k * size,
                 states: states.next().unwrap_or_default(),
                 infos: infos.next().unwrap_or_default(),
                 ended: ended.next().unwrap_or_default(),
-                actions,
+                actions: actions.next().unwrap_or_default(),
+                agents: agents.next().unwrap_or_default(),
+                rngs: rngs.next().unwrap_or_default(),
+                start_rngs: start_rngs.next().unwrap_or_default(),
+                team: team.next().unwrap_or_default(),
                 rewards: rewards.next().unwrap_or_default(),
                 shaped: shaped.next().unwrap_or_default(),
                 events: events.next().unwrap_or_default(),
@@ -175,9 +259,14 @@ impl VectorKitchen {
                 obs: obs.next().unwrap_or_default(),
             });
         }
-        let engine = &self.engine;
-        let horizon = self.horizon;
-        let enc = self.encoder.as_ref();
+        let cx = Ctx {
+            engine: &self.engine,
+            horizon: self.horizon,
+            enc: self.encoder.as_ref(),
+            learner: self.partner.as_ref().map(|_| self.learner),
+            start: self.start,
+            mode,
+        };
         let pool = self.pool.as_ref().filter(|_| jobs.len() > 1);
         py.allow_threads(move || {
             let rest = jobs.split_off(1);
@@ -185,15 +274,15 @@ impl VectorKitchen {
                 return Ok(());
             };
             let Some(pool) = pool else {
-                return first.run(engine, horizon, enc, reset);
+                return first.run(cx);
             };
             // The calling thread runs the first run itself while the pool's workers take the rest.
-            let mut results: Vec<Result<(), EncodeError>> = rest.iter().map(|_| Ok(())).collect();
+            let mut results: Vec<Result<(), String>> = rest.iter().map(|_| Ok(())).collect();
             pool.in_place_scope(|s| {
                 for (job, out) in rest.into_iter().zip(results.iter_mut()) {
-                    s.spawn(move |_| *out = job.run(engine, horizon, enc, reset));
+                    s.spawn(move |_| *out = job.run(cx));
                 }
-                first.run(engine, horizon, enc, reset)
+                first.run(cx)
             })?;
             results.into_iter().collect()
         })
@@ -202,7 +291,7 @@ impl VectorKitchen {
     fn returns(&self, py: Python<'_>) -> (PyObject, PyObject, PyObject, PyObject) {
         (
             self.observation(py),
-            self.rewards.clone_ref(py).into_any(),
+            self.team.clone_ref(py).into_any(),
             self.terminated.clone_ref(py).into_any(),
             self.truncated.clone_ref(py).into_any(),
         )
@@ -224,21 +313,31 @@ impl VectorKitchen {
             )))
         }
     }
+
+    /// Reseeds game `i`'s partner and start RNGs from `seed`.
+    fn seed_game(&mut self, i: usize, seed: u64) {
+        self.rngs[i] = Rng::seed_from_u64(seed);
+        let mut s = Rng::seed_from_u64(seed);
+        s.set_stream(1);
+        self.start_rngs[i] = s;
+    }
 }
 
 /// The fewest games worth handing to one more thread with `enc`: waking a pool worker took ~100 us
 /// on the 2-core VM this was measured on, and a game takes ~0.06 us to step, ~0.14 us with the
 /// lossless encoding and ~1 us featurized, so a thread's run must take a few hundred us to pay.
-fn min_games(enc: Option<&Encoder>) -> usize {
-    match enc {
-        None => 4096,
-        Some(Encoder::Lossless(_)) => 512,
-        Some(Encoder::Featurized(_)) => 128,
+/// A partner bot's decision (~0.2 us for greedy, more for a learned policy) counts like an encoding.
+fn min_games(enc: Option<&Encoder>, partner: bool) -> usize {
+    match (enc, partner) {
+        (None, false) => 4096,
+        (None, true) | (Some(Encoder::Lossless(_)), _) => 512,
+        (Some(Encoder::Featurized(_)), _) => 128,
     }
 }
 
 /// The per-game output slices of one call.
 struct Outs<'a> {
+    team: &'a mut [f32],
     rewards: &'a mut [f32],
     shaped: &'a mut [f32],
     events: &'a mut [u32],
@@ -246,12 +345,19 @@ struct Outs<'a> {
     truncated: &'a mut [bool],
 }
 
+/// Reads the files `onnx:` and `plan:` names point at (the Python process's file system).
+fn read_file(path: &str) -> Result<Vec<u8>, String> {
+    std::fs::read(path).map_err(|e| e.to_string())
+}
+
 #[pymethods]
 impl VectorKitchen {
     /// `num_envs` kitchens of `layout`; `encoding` is None, "lossless" or "featurized"; `threads`
-    /// is the size of the pool that steps them (1: the calling thread only).
+    /// is the size of the pool that steps them (1: the calling thread only); `partner` (a coach
+    /// agent name) plays the seat that is not `learner` in every game; `start` is "fixed" or
+    /// "random".
     #[new]
-    #[pyo3(signature = (layout, num_envs, encoding=None, horizon=400, threads=1, old_dynamics=None, dtype=None, num_pots=2))]
+    #[pyo3(signature = (layout, num_envs, encoding=None, horizon=400, threads=1, old_dynamics=None, dtype=None, num_pots=2, partner=None, learner=0, start="fixed"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -263,6 +369,9 @@ impl VectorKitchen {
         old_dynamics: Option<bool>,
         dtype: Option<&Bound<'_, PyAny>>,
         num_pots: usize,
+        partner: Option<&str>,
+        learner: usize,
+        start: &str,
     ) -> PyResult<VectorKitchen> {
         if num_envs == 0 {
             return Err(value_error("num_envs: must be at least 1"));
@@ -278,6 +387,12 @@ impl VectorKitchen {
         if horizon == 0 {
             return Err(value_error("horizon: must be at least 1"));
         }
+        if learner > 1 {
+            return Err(value_error(format!(
+                "learner: seat {learner} (expected 0 or 1)"
+            )));
+        }
+        let start = Start::parse(start).map_err(value_error)?;
         let engine = load_kitchen(layout, old_dynamics)?;
         if engine.num_players() != 2 {
             return Err(value_error(format!(
@@ -285,6 +400,7 @@ impl VectorKitchen {
                 engine.num_players()
             )));
         }
+        let seats = if partner.is_some() { 1 } else { 2 };
         let (encoder, obs) = match encoding {
             None => {
                 if dtype.is_some() {
@@ -295,10 +411,27 @@ impl VectorKitchen {
             Some(name) => {
                 let enc = Encoder::new(name, &engine, horizon, num_pots)?;
                 let dt = obs::dtype(dtype, name)?;
-                let mut shape = vec![num_envs, 2];
+                let mut shape = vec![num_envs];
+                if seats == 2 {
+                    shape.push(2);
+                }
                 shape.extend(enc.player_shape());
                 let buf = Buffer::zeros(py, dt, &shape);
                 (Some(enc), Some(buf))
+            }
+        };
+        let agents = match partner {
+            None => Vec::new(),
+            Some(name) => {
+                let files = bots::Cached::new(read_file as bots::FileReader);
+                let mut v = Vec::with_capacity(num_envs);
+                for _ in 0..num_envs {
+                    v.push(
+                        bots::build_with(name, &engine, horizon, &files)
+                            .map_err(|e| value_error(format!("partner {name:?}: {e}")))?,
+                    );
+                }
+                v
             }
         };
         let pool = if threads > 1 {
@@ -311,62 +444,140 @@ impl VectorKitchen {
         } else {
             None
         };
-        let min_games = min_games(encoder.as_ref());
-        let start = engine.start_state();
+        let min_games = min_games(encoder.as_ref(), partner.is_some());
+        let start_state = engine.start_state();
         let mut v = VectorKitchen {
-            states: vec![start; num_envs],
+            states: vec![start_state; num_envs],
             infos: vec![StepInfo::default(); num_envs],
             ended: vec![false; num_envs],
             actions: vec![Action::Stay; 2 * num_envs],
             horizon,
             encoder,
             obs,
+            team: PyArray1::zeros(py, [num_envs], false).unbind(),
             rewards: PyArray2::zeros(py, [num_envs, 2], false).unbind(),
             shaped: PyArray2::zeros(py, [num_envs, 2], false).unbind(),
             events: PyArray2::zeros(py, [num_envs, 2], false).unbind(),
             terminated: PyArray1::from_vec(py, vec![false; num_envs]).unbind(),
             truncated: PyArray1::from_vec(py, vec![false; num_envs]).unbind(),
+            agents: Mutex::new(agents),
+            partner: partner.map(str::to_string),
+            learner,
+            rngs: Vec::with_capacity(num_envs),
+            start_rngs: Vec::with_capacity(num_envs),
+            start,
             pool,
             threads,
             min_games,
             engine,
         };
+        for i in 0..num_envs {
+            v.rngs.push(Rng::seed_from_u64(i as u64));
+            v.start_rngs.push(Rng::seed_from_u64(i as u64));
+            v.seed_game(i, i as u64);
+        }
         for s in &mut v.states {
             v.engine.reserve(s);
         }
         Ok(v)
     }
 
-    /// Resets every game to the start state; returns the observations (None without an encoding).
-    fn reset(&mut self, py: Python<'_>) -> PyResult<PyObject> {
-        self.advance(py, true)?;
+    /// Resets every game (to the start state, or a random one with `start="random"`); `seeds`
+    /// (one per game) reseed each game's partner and start RNGs. Returns the observations (None
+    /// without an encoding).
+    #[pyo3(signature = (seeds=None))]
+    fn reset(&mut self, py: Python<'_>, seeds: Option<Vec<u64>>) -> PyResult<PyObject> {
+        if let Some(seeds) = seeds {
+            if seeds.len() != self.states.len() {
+                return Err(value_error(format!(
+                    "seeds: {} seeds for {} envs",
+                    seeds.len(),
+                    self.states.len()
+                )));
+            }
+            for (i, s) in seeds.into_iter().enumerate() {
+                self.seed_game(i, s);
+            }
+        }
+        self.advance(py, Mode::ResetAll)?;
         Ok(self.observation(py))
     }
 
-    /// Steps every game by `actions` (`[N, 2]` int64 action indices); returns
-    /// `(observations, sparse rewards [N, 2], terminated [N], truncated [N])`, the arrays this object
-    /// owns (overwritten by the next call).
+    /// Resets only the games that ended at the last step (same-step autoreset, as SB3's `VecEnv`
+    /// does); their rewards become 0 and their observations the new start's. Returns the
+    /// observations.
+    fn reset_ended(&mut self, py: Python<'_>) -> PyResult<PyObject> {
+        self.advance(py, Mode::ResetEnded)?;
+        Ok(self.observation(py))
+    }
+
+    /// Steps every game by `actions`: `[N, 2]` int64 action indices in self-play, `[N]` (the
+    /// learner's) with a partner. Returns `(observations, team sparse rewards [N], terminated [N],
+    /// truncated [N])`, the arrays this object owns (overwritten by the next call).
     fn step(
         &mut self,
         py: Python<'_>,
-        actions: PyReadonlyArray2<'_, i64>,
+        actions: PyReadonlyArrayDyn<'_, i64>,
     ) -> PyResult<(PyObject, PyObject, PyObject, PyObject)> {
         let n = self.states.len();
-        if actions.shape() != [n, 2] {
-            return Err(value_error(format!(
-                "actions: shape {:?}, expected [{n}, 2] (num_envs, players)",
-                actions.shape()
-            )));
+        let view = actions.as_array();
+        if self.partner.is_some() {
+            if actions.shape() != [n] {
+                return Err(value_error(format!(
+                    "actions: shape {:?}, expected [{n}] (num_envs; the partner plays the other seat)",
+                    actions.shape()
+                )));
+            }
+            let me = self.learner;
+            for (i, &a) in view.iter().enumerate() {
+                self.actions[2 * i + me] =
+                    match usize::try_from(a).ok().and_then(Action::from_index) {
+                        Some(x) => x,
+                        None => convert::action_index(a, &format!("actions[{i}]"))?,
+                    };
+            }
+        } else {
+            if actions.shape() != [n, 2] {
+                return Err(value_error(format!(
+                    "actions: shape {:?}, expected [{n}, 2] (num_envs, players)",
+                    actions.shape()
+                )));
+            }
+            // Row-major, like `self.actions`; the name of a bad entry is formatted only on error.
+            for (k, (slot, &a)) in self.actions.iter_mut().zip(view.iter()).enumerate() {
+                *slot = match usize::try_from(a).ok().and_then(Action::from_index) {
+                    Some(x) => x,
+                    None => convert::action_index(a, &format!("actions[{}, {}]", k / 2, k % 2))?,
+                };
+            }
         }
-        // Row-major, like `self.actions`; the name of a bad entry is formatted only on error.
-        for (k, (slot, &a)) in self.actions.iter_mut().zip(actions.as_array()).enumerate() {
-            *slot = match usize::try_from(a).ok().and_then(Action::from_index) {
-                Some(x) => x,
-                None => convert::action_index(a, &format!("actions[{}, {}]", k / 2, k % 2))?,
-            };
-        }
-        self.advance(py, false)?;
+        self.advance(py, Mode::Step)?;
         Ok(self.returns(py))
+    }
+
+    /// The partner's agent name (None in self-play).
+    #[getter]
+    fn partner(&self) -> Option<String> {
+        self.partner.clone()
+    }
+
+    /// The learner's seat (with a partner).
+    #[getter]
+    fn learner(&self) -> usize {
+        self.learner
+    }
+
+    /// Per-agent sparse rewards of the last call, `[N, 2]` float32.
+    #[getter]
+    fn sparse_rewards(&self, py: Python<'_>) -> PyObject {
+        self.rewards.clone_ref(py).into_any()
+    }
+
+    /// A finite bound on every observation value's magnitude (the largest of the grid's sides,
+    /// the longest cook time and the most ingredients a pot takes).
+    #[getter]
+    fn obs_bound(&self) -> f32 {
+        crate::obs::bound(&self.engine)
     }
 
     /// Number of games.
@@ -393,7 +604,8 @@ impl VectorKitchen {
         self.encoder.as_ref().map(Encoder::player_shape)
     }
 
-    /// The observation buffer `[N, 2, ...]` (None without an encoding).
+    /// The observation buffer: `[N, 2, ...]` in self-play, `[N, ...]` with a partner (None without
+    /// an encoding).
     #[getter]
     fn observations(&self, py: Python<'_>) -> PyObject {
         self.observation(py)

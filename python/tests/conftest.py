@@ -6,10 +6,25 @@ pettingzoo) skips with the reason on a laptop and fails when ``CI`` is set.
 
 import os
 import pathlib
+import sys
 
 import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
+SOURCE = REPO / "python"
+
+# The tests are of the installed package, never the source tree (which has no `_native`): drop
+# python/ from the import path, whatever directory pytest was started in.
+sys.path[:] = [
+    p for p in sys.path if pathlib.Path(p or os.getcwd()).resolve() != SOURCE.resolve()
+]
+import coach_kitchen  # noqa: E402
+
+if pathlib.Path(coach_kitchen.__file__).resolve().parent == (SOURCE / "coach_kitchen").resolve():
+    raise ImportError(
+        "coach_kitchen was imported from the source tree; install it (pip install ./python) and "
+        "run pytest from outside python/"
+    )
 SHARED = pathlib.Path(os.environ.get("COACH_SHARED", REPO.parent / "shared"))
 
 

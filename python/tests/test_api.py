@@ -105,7 +105,8 @@ def test_vector_kitchen_autoresets_on_the_next_step():
     a = np.ones((3, 2), dtype=np.int64)
     for t in range(5):
         obs, r, term, trunc, info = v.step(a)
-        assert r.shape == (3, 2) and info["shaped_r_by_agent"].shape == (3, 2)
+        assert r.shape == (3,) and info["shaped_r_by_agent"].shape == (3, 2)
+        assert info["sparse_r_by_agent"].shape == (3, 2)
         assert not term.any()
         assert trunc.all() == (t == 4)
     assert (v.timesteps == 5).all()
@@ -140,7 +141,7 @@ def test_threads_do_not_change_results(encoding, n, horizon, steps):
         shaped = np.zeros((n, 2))
         for a in acts:
             obs, r, _, trunc, info = v.step(a)
-            total += r
+            total += info["sparse_r_by_agent"]
             shaped += info["shaped_r_by_agent"]
         outs.append((total, shaped, None if obs is None else obs.copy(), v.state(n - 1), v.state(n // 2),
                      trunc.copy(), v.timesteps))
@@ -165,7 +166,8 @@ def test_vector_matches_single_kitchens_rewards_and_events():
         _, r, _, _, info = v.step(a)
         for i, k in enumerate(ks):
             _, sparse, shaped, events = k.step(list(a[i]))
-            assert list(r[i]) == sparse and list(info["shaped_r_by_agent"][i]) == shaped
+            assert list(info["sparse_r_by_agent"][i]) == sparse and r[i] == sum(sparse)
+            assert list(info["shaped_r_by_agent"][i]) == shaped
             assert [events_from_bits(b) for b in info["events"][i]] == events
 
 
@@ -218,7 +220,8 @@ def test_gymnasium_check_env():
         env = KitchenEnv("cramped_room", horizon=50, **kw)
         check_env(env, skip_render_check=True)
         obs, info = env.reset(seed=3)
-        assert obs.shape[0] == 2 and info["agent_idx"] in (0, 1)
+        assert obs.shape == ((96,) if kw["encoding"] == "featurized" else (5, 4, 26))
+        assert info["agent_idx"] in (0, 1)
         done = False
         steps = 0
         while not done:
@@ -232,14 +235,20 @@ def test_gym_agent_index_and_observation_order():
     need_module("gymnasium")
     from coach_kitchen.gym import KitchenEnv
 
-    env = KitchenEnv("cramped_room", partner="stay", encoding="featurized", randomize_agent_idx=True)
+    env = KitchenEnv("cramped_room", partner="stay", encoding="featurized", randomize_agent_idx=True,
+                     observation="both")
+    alone = KitchenEnv("cramped_room", partner="stay", encoding="featurized", randomize_agent_idx=True)
     seen = set()
     for seed in range(20):
         obs, info = env.reset(seed=seed)
+        assert obs.shape == (2, 96)
         both = env.kitchen.featurize()
         np.testing.assert_array_equal(obs[0], both[info["agent_idx"]])
         np.testing.assert_array_equal(obs[1], both[info["other_agent_env_idx"]])
         seen.add(info["agent_idx"])
+        mine, info2 = alone.reset(seed=seed)
+        assert mine.shape == (96,) and info2["agent_idx"] == info["agent_idx"]
+        np.testing.assert_array_equal(mine, both[info["agent_idx"]])
     assert seen == {0, 1}
 
 
@@ -258,6 +267,7 @@ def test_vector_kitchen_is_a_gymnasium_vector_env():
     gym = need_module("gymnasium")
     v = VectorKitchen("cramped_room", 4, encoding="lossless", dtype="uint8")
     assert isinstance(v, gym.vector.VectorEnv)
+    assert v.single_observation_space.shape == (2, 5, 4, 26)
     obs, _ = v.reset(seed=0)
     assert v.observation_space.contains(obs)
     assert obs.dtype == np.uint8 and obs.shape == (4, 2, 5, 4, 26)

@@ -49,6 +49,6 @@ pub use json::{
 pub use kitchen::{Kitchen, PotStatus, StepInfo, MAX_PLAYERS};
 pub use layout::{Layout, RecipeBook, Shaping};
 pub use recipe::{Ingredient, Recipe, MAX_INGREDIENTS};
-pub use render::render_ascii;
+pub use render::{render_ascii, render_ascii_numbered};
 pub use state::{Item, Object, Player, Soup, State};
 pub use tile::Tile;

@@ -48,6 +48,11 @@ fn describe(k: &Kitchen, item: &Item) -> String {
 
 /// Draws `state` on the kitchen's grid, followed by a legend of players and pots.
 pub fn render_ascii(k: &Kitchen, state: &State) -> String {
+    render_ascii_numbered(k, state, 1)
+}
+
+/// [`render_ascii`] with players numbered from `first` (0 for APIs that index players from 0).
+pub fn render_ascii_numbered(k: &Kitchen, state: &State, first: usize) -> String {
     let mut out = String::new();
     for y in 0..k.height() {
         for x in 0..k.width() {
@@ -55,7 +60,7 @@ pub fn render_ascii(k: &Kitchen, state: &State) -> String {
             let cell =
                 if let Some((i, pl)) = state.players.iter().enumerate().find(|(_, q)| q.pos == p) {
                     let held = pl.held.as_ref().map_or(' ', item_char);
-                    format!("{}{}{}", arrow(pl.facing), i + 1, held)
+                    format!("{}{}{}", arrow(pl.facing), i + first, held)
                 } else {
                     let t = k.tile(p);
                     match (t, state.object_at(p)) {
@@ -88,7 +93,7 @@ pub fn render_ascii(k: &Kitchen, state: &State) -> String {
         let _ = writeln!(
             out,
             "player {} at ({}, {}) facing {:?}, holding {held}",
-            i + 1,
+            i + first,
             pl.pos.x,
             pl.pos.y,
             pl.facing

@@ -1,0 +1,124 @@
+"""Real (small) training runs: SB3 PPO and RLlib PPO on cramped_room through coach_kitchen's fast
+path, each exported to ONNX and loaded by `coach play`, and a learning check: SB3 PPO self-play
+reaches a team score above random play within a fixed budget.
+
+Budgets (the printed figures go to docs/python.md): SB3 and RLlib smoke runs of a few thousand
+agent-steps; the learning check `COACH_LEARN_STEPS` agent-steps (default 200,000, ~1-2 min on the
+2-core machine). `COACH_TRAIN_LONG=1` runs the longer check (2,000,000 agent-steps).
+"""
+
+import json
+import os
+import time
+
+import numpy as np
+import pytest
+
+from conftest import need_module
+
+LAYOUT = "cramped_room"
+
+
+def sb3_act(model):
+    return lambda obs: model.predict(obs, deterministic=False)[0]
+
+
+def test_sb3_ppo_self_play_and_partner_train_export_and_play(tmp_path, coach_play):
+    need_module("torch")
+    need_module("stable_baselines3")
+    import torch
+    from stable_baselines3 import PPO
+
+    from coach_kitchen import Bot, Kitchen
+    from coach_kitchen.sb3 import KitchenVecEnv, export_onnx
+
+    torch.set_num_threads(1)
+    for partner, encoding in [(None, "featurized"), ("greedy", "lossless")]:
+        env = KitchenVecEnv(LAYOUT, num_games=4, partner=partner, encoding=encoding, horizon=100,
+                            shaped_reward_coef=1.0)
+        model = PPO("MlpPolicy", env, n_steps=128, batch_size=256, n_epochs=2, seed=0, device="cpu")
+        t0 = time.perf_counter()
+        model.learn(total_timesteps=4096)
+        dt = time.perf_counter() - t0
+        print(f"SB3 PPO {partner or 'self-play'} {encoding}: {model.num_timesteps} agent-steps "
+              f"in {dt:.1f} s ({model.num_timesteps / dt:.0f} steps/s)")
+        assert model.num_timesteps >= 4096
+        assert len(model.ep_info_buffer) > 0, "SB3 saw finished episodes through the VecEnv"
+        path = export_onnx(model, tmp_path / f"sb3-{encoding}.onnx", encoding=encoding)
+        log = coach_play(path)
+        assert '"onnx:' in log
+        # The same file as a coach Bot plays the same contract from Python.
+        k = Kitchen(LAYOUT)
+        assert 0 <= Bot(f"onnx:{path}", k).act(k, 0) < 6
+
+
+def test_rllib_ppo_self_play_trains_exports_and_plays(tmp_path, coach_play):
+    need_module("torch")
+    ray = need_module("ray")
+    from ray.rllib.algorithms.ppo import PPOConfig
+
+    from coach_kitchen.rllib import export_onnx, register
+
+    name = register()
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        config = (
+            PPOConfig()
+            .environment(name, env_config={"layout": LAYOUT, "num_games": 4, "horizon": 100,
+                                           "shaped_reward_coef": 1.0})
+            .framework("torch")
+            .env_runners(num_env_runners=0, rollout_fragment_length=100)
+            .learners(num_learners=0)
+            .training(train_batch_size_per_learner=1600, minibatch_size=400, num_epochs=2)
+            .multi_agent(policies={"shared"}, policy_mapping_fn=lambda aid, *a, **k: "shared")
+            .debugging(seed=0)
+        )
+        algo = config.build_algo()
+        t0 = time.perf_counter()
+        steps = 0
+        for _ in range(3):
+            result = algo.train()
+            steps = result["env_runners"]["num_agent_steps_sampled_lifetime"]
+            steps = sum(steps.values()) if isinstance(steps, dict) else steps
+        dt = time.perf_counter() - t0
+        print(f"RLlib PPO self-play: {steps} agent-steps in {dt:.1f} s ({steps / dt:.0f} steps/s)")
+        assert steps >= 3000
+        module = algo.get_module("shared")
+        path = export_onnx(module, tmp_path / "rllib.onnx")
+        assert '"onnx:' in coach_play(path)
+        algo.stop()
+    finally:
+        ray.shutdown()
+
+
+def test_sb3_self_play_learns_to_beat_random_play():
+    need_module("torch")
+    need_module("stable_baselines3")
+    import torch
+    from stable_baselines3 import PPO
+
+    from coach_kitchen.evaluate import random_act, team_scores
+    from coach_kitchen.sb3 import KitchenVecEnv
+
+    torch.set_num_threads(1)
+    long = os.environ.get("COACH_TRAIN_LONG") == "1"
+    budget = int(os.environ.get("COACH_LEARN_STEPS", 2_000_000 if long else 200_000))
+    env = KitchenVecEnv(LAYOUT, num_games=16, encoding="featurized", shaped_reward_coef=1.0)
+    model = PPO("MlpPolicy", env, n_steps=200, batch_size=800, n_epochs=4, learning_rate=1e-3,
+                gamma=0.99, gae_lambda=0.95, ent_coef=0.01, seed=0, device="cpu")
+    before = team_scores(sb3_act(model), LAYOUT, num_games=32, seed=1)
+    rand = team_scores(random_act(1), LAYOUT, num_games=32, seed=1)
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=budget)
+    dt = time.perf_counter() - t0
+    after = team_scores(sb3_act(model), LAYOUT, num_games=32, seed=1)
+    print(json.dumps({
+        "budget_agent_steps": budget, "seconds": round(dt, 1),
+        "steps_per_s": round(model.num_timesteps / dt), "random_mean": rand.mean(),
+        "before_mean": before.mean(), "after_mean": after.mean(), "after_std": after.std(),
+    }))
+    # Random play delivers (almost) nothing on cramped_room; the trained pair must beat it by
+    # more than the games' spread, over 32 held-out evaluation games.
+    se = after.std(ddof=1) / np.sqrt(len(after))
+    assert after.mean() > rand.mean() + 2 * se, (after.mean(), rand.mean(), se)
+    assert after.mean() >= 20, "at least one soup per game on average"
