@@ -8,9 +8,10 @@ from coach_kitchen.vector import VectorKitchen
 
 
 def team_scores(act, layout="cramped_room", num_games=32, horizon=400, encoding="featurized",
-                partner=None, seed=0, start="fixed"):
-    """Each game's team sparse return over one episode: ``act`` plays both seats (self-play), or
-    the learner's seat 0 beside ``partner`` (a coach agent name)."""
+                partner=None, seed=0, start="fixed", shaped_reward_coef=0.0):
+    """Each game's team return over one episode (sparse, plus ``shaped_reward_coef`` times the
+    team's shaped reward): ``act`` plays both seats (self-play), or the learner's seat 0 beside
+    ``partner`` (a coach agent name)."""
     v = VectorKitchen(layout, num_games, encoding=encoding, horizon=horizon, partner=partner,
                       start=start)
     obs, _ = v.reset(seed=seed)
@@ -21,8 +22,10 @@ def team_scores(act, layout="cramped_room", num_games=32, horizon=400, encoding=
             a = np.asarray(act(flat), dtype=np.int64).reshape(num_games, 2)
         else:
             a = np.asarray(act(obs), dtype=np.int64).reshape(num_games)
-        obs, r, _, _, _ = v.step(a)
+        obs, r, _, _, info = v.step(a)
         total += r
+        if shaped_reward_coef:
+            total += shaped_reward_coef * info["shaped_r_by_agent"].sum(axis=1)
     return total
 
 

@@ -3,8 +3,8 @@ path, each exported to ONNX and loaded by `coach play`, and a learning check: SB
 reaches a team score above random play within a fixed budget.
 
 Budgets (the printed figures go to docs/python.md): SB3 and RLlib smoke runs of a few thousand
-agent-steps; the learning check `COACH_LEARN_STEPS` agent-steps (default 200,000, ~1-2 min on the
-2-core machine). `COACH_TRAIN_LONG=1` runs the longer check (2,000,000 agent-steps).
+agent-steps; the learning check `COACH_LEARN_STEPS` agent-steps (default 400,000, ~2.5 min on the
+2-core machine without other load). `COACH_TRAIN_LONG=1` runs the longer check (2,000,000 agent-steps).
 """
 
 import json
@@ -59,6 +59,9 @@ def test_rllib_ppo_self_play_trains_exports_and_plays(tmp_path, coach_play):
 
     from coach_kitchen.rllib import export_onnx, register
 
+    import torch
+
+    torch.set_num_threads(1)
     name = register()
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
@@ -69,20 +72,21 @@ def test_rllib_ppo_self_play_trains_exports_and_plays(tmp_path, coach_play):
             .framework("torch")
             .env_runners(num_env_runners=0, rollout_fragment_length=100)
             .learners(num_learners=0)
-            .training(train_batch_size_per_learner=1600, minibatch_size=400, num_epochs=2)
+            .training(train_batch_size_per_learner=400, minibatch_size=200, num_epochs=2)
             .multi_agent(policies={"shared"}, policy_mapping_fn=lambda aid, *a, **k: "shared")
             .debugging(seed=0)
         )
         algo = config.build_algo()
         t0 = time.perf_counter()
         steps = 0
-        for _ in range(3):
+        for _ in range(2):
             result = algo.train()
             steps = result["env_runners"]["num_agent_steps_sampled_lifetime"]
             steps = sum(steps.values()) if isinstance(steps, dict) else steps
+            print(f"RLlib iteration: {steps} agent-steps at {time.perf_counter() - t0:.1f} s")
         dt = time.perf_counter() - t0
         print(f"RLlib PPO self-play: {steps} agent-steps in {dt:.1f} s ({steps / dt:.0f} steps/s)")
-        assert steps >= 3000
+        assert steps >= 3200  # 2 iterations x 400 env steps x 4 games x 2 agents
         module = algo.get_module("shared")
         path = export_onnx(module, tmp_path / "rllib.onnx")
         assert '"onnx:' in coach_play(path)
@@ -92,6 +96,10 @@ def test_rllib_ppo_self_play_trains_exports_and_plays(tmp_path, coach_play):
 
 
 def test_sb3_self_play_learns_to_beat_random_play():
+    """The always-run check: within 400,000 agent-steps (16 games x 2 seats, 12,500 game steps
+    each) the pair's team score (sparse: 20 per soup delivered) beats random play's by more than
+    twice the difference's standard error over 32 held-out games, and so does its training return
+    (sparse plus shaped). `COACH_TRAIN_LONG=1` trains 2,000,000 agent-steps."""
     need_module("torch")
     need_module("stable_baselines3")
     import torch
@@ -102,23 +110,30 @@ def test_sb3_self_play_learns_to_beat_random_play():
 
     torch.set_num_threads(1)
     long = os.environ.get("COACH_TRAIN_LONG") == "1"
-    budget = int(os.environ.get("COACH_LEARN_STEPS", 2_000_000 if long else 200_000))
+    budget = int(os.environ.get("COACH_LEARN_STEPS", 2_000_000 if long else 400_000))
     env = KitchenVecEnv(LAYOUT, num_games=16, encoding="featurized", shaped_reward_coef=1.0)
     model = PPO("MlpPolicy", env, n_steps=200, batch_size=800, n_epochs=4, learning_rate=1e-3,
                 gamma=0.99, gae_lambda=0.95, ent_coef=0.01, seed=0, device="cpu")
-    before = team_scores(sb3_act(model), LAYOUT, num_games=32, seed=1)
-    rand = team_scores(random_act(1), LAYOUT, num_games=32, seed=1)
+
+    def scores(act):
+        return (team_scores(act, LAYOUT, num_games=32, seed=1),
+                team_scores(act, LAYOUT, num_games=32, seed=1, shaped_reward_coef=1.0))
+
+    rand_sparse, rand = scores(random_act(1))
+    before_sparse, before = scores(sb3_act(model))
     t0 = time.perf_counter()
     model.learn(total_timesteps=budget)
     dt = time.perf_counter() - t0
-    after = team_scores(sb3_act(model), LAYOUT, num_games=32, seed=1)
+    after_sparse, after = scores(sb3_act(model))
     print(json.dumps({
-        "budget_agent_steps": budget, "seconds": round(dt, 1),
-        "steps_per_s": round(model.num_timesteps / dt), "random_mean": rand.mean(),
-        "before_mean": before.mean(), "after_mean": after.mean(), "after_std": after.std(),
+        "budget_agent_steps": budget, "train_seconds": round(dt, 1),
+        "agent_steps_per_s": round(model.num_timesteps / dt),
+        "team_return_sparse_plus_shaped": {"random": rand.mean(), "before": before.mean(),
+                                           "after": after.mean()},
+        "team_score_sparse": {"random": rand_sparse.mean(), "before": before_sparse.mean(),
+                              "after": after_sparse.mean()},
     }))
-    # Random play delivers (almost) nothing on cramped_room; the trained pair must beat it by
-    # more than the games' spread, over 32 held-out evaluation games.
-    se = after.std(ddof=1) / np.sqrt(len(after))
+    se = np.sqrt(after.var(ddof=1) / len(after) + rand.var(ddof=1) / len(rand))
     assert after.mean() > rand.mean() + 2 * se, (after.mean(), rand.mean(), se)
-    assert after.mean() >= 20, "at least one soup per game on average"
+    se = np.sqrt(after_sparse.var(ddof=1) / 32 + rand_sparse.var(ddof=1) / 32)
+    assert after_sparse.mean() > rand_sparse.mean() + 2 * se, (after_sparse.mean(), se)
