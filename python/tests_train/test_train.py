@@ -52,6 +52,39 @@ def test_sb3_ppo_self_play_and_partner_train_export_and_play(tmp_path, coach_pla
         assert 0 <= Bot(f"onnx:{path}", k).act(k, 0) < 6
 
 
+def test_kitchen_env_policy_exports_with_the_policies_md_recipe(tmp_path, coach_play):
+    """The issue's case: SB3 on the gymnasium KitchenEnv, exported exactly as docs/policies.md says
+    (`th.zeros(1, 96)`, no reshaping), plays in `coach play`."""
+    need_module("torch")
+    need_module("stable_baselines3")
+    import onnx
+    import torch as th
+    from stable_baselines3 import PPO
+
+    from coach_kitchen.gym import KitchenEnv
+
+    env = KitchenEnv(LAYOUT, partner="greedy", encoding="featurized", horizon=100)
+    model = PPO("MlpPolicy", env, n_steps=256, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=256)
+
+    class Logits(th.nn.Module):
+        def __init__(self, policy):
+            super().__init__()
+            self.policy = policy
+
+        def forward(self, obs):
+            return self.policy.get_distribution(obs).distribution.logits
+
+    path = str(tmp_path / "ppo.onnx")
+    th.onnx.export(Logits(model.policy.eval()), th.zeros(1, 96), path,
+                   input_names=["obs"], output_names=["logits"],
+                   dynamic_axes={"obs": {0: "N"}, "logits": {0: "N"}}, opset_version=13, dynamo=False)
+    m = onnx.load(path)
+    m.metadata_props.add(key="coach.encoding", value="featurized")
+    onnx.save(m, path)
+    assert '"onnx:' in coach_play(path)
+
+
 def test_rllib_ppo_self_play_trains_exports_and_plays(tmp_path, coach_play):
     need_module("torch")
     ray = need_module("ray")
