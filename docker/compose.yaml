@@ -17,6 +17,11 @@ services:
       - "127.0.0.1:8080:8080"
     volumes:
       - coach-data:/data
+      # trusted_proxies = Caddy's address below (docker/README.md, "Behind Caddy").
+      - ./server.toml:/app/server.toml:ro
+    command: ["serve", "--config", "/app/server.toml", "--addr", "0.0.0.0:8080", "--data", "/data"]
+    networks:
+      coach-net:
     environment:
       RUST_LOG: ${RUST_LOG:-info}
       COACH_ADMIN_TOKEN: ${COACH_ADMIN_TOKEN:-}
@@ -41,6 +46,10 @@ services:
       - "443:443/udp"
     environment:
       COACH_DOMAIN: ${COACH_DOMAIN:-localhost}
+    # A fixed address: the one server.toml trusts to say who the client is.
+    networks:
+      coach-net:
+        ipv4_address: 172.28.0.10
     volumes:
       - ./Caddyfile:/etc/caddy/Caddyfile:ro
       - caddy-data:/data
@@ -48,6 +57,13 @@ services:
     depends_on:
       coach:
         condition: service_healthy
+
+networks:
+  # A fixed subnet, so Caddy's address (trusted in server.toml) is known in advance.
+  coach-net:
+    ipam:
+      config:
+        - subnet: 172.28.0.0/24
 
 volumes:
   # A fixed name (compose would otherwise call it `coach_coach-data`): the README's `docker run`

@@ -1,6 +1,6 @@
 //! Hostile traffic for load and soak tests: the kinds of client issue 10 showed could take a
 //! server down (anonymous session floods, idle and slow-header sockets, fuzzed websocket
-//! messages). `coach loadtest` and the soak test drive the same code, so what the test asserts is
+//! messages, slow request bodies). `coach loadtest` and the soak test drive the same code, so what the test asserts is
 //! what an operator can rerun against a real server. Every random choice takes a seed.
 
 use crate::client;
@@ -103,6 +103,62 @@ pub async fn idle_sockets(addr: SocketAddr, n: usize, hold: Duration) -> Outcome
 pub async fn slow_headers(addr: SocketAddr, n: usize, every: Duration, hold: Duration) -> Outcome {
     let head: &[u8] = b"GET /healthz HTTP/1.1\r\nHost: slow\r\nX-Pad: ";
     hold_sockets(addr, n, hold, Some((head, every))).await
+}
+
+/// `n` sockets that each send a whole `POST path` head with `Content-Length: 2000`, then one byte
+/// of the body every `every`, for `hold` (issue 22's drip-feed). `closed_by_server` counts the
+/// sockets the server closed; `accepted` those it answered 408 first.
+pub async fn slow_bodies(
+    addr: SocketAddr,
+    path: &str,
+    n: usize,
+    every: Duration,
+    hold: Duration,
+) -> Outcome {
+    let head = format!(
+        "POST {path} HTTP/1.1\r\nHost: slow\r\nContent-Type: application/json\r\n\
+         Content-Length: 2000\r\n\r\n{{"
+    );
+    let mut held = Vec::with_capacity(n);
+    for _ in 0..n {
+        if let Ok(mut s) = TcpStream::connect(addr).await {
+            if s.write_all(head.as_bytes()).await.is_ok() {
+                held.push((s, Vec::new(), false));
+            }
+        }
+    }
+    let mut out = Outcome {
+        tried: n,
+        ..Outcome::default()
+    };
+    let end = tokio::time::Instant::now() + hold;
+    while tokio::time::Instant::now() < end {
+        for (s, got, closed) in held.iter_mut().filter(|h| !h.2) {
+            let _ = s.write_all(b" ").await;
+            let mut buf = [0u8; 512];
+            while let Ok(r) = tokio::time::timeout(Duration::from_millis(1), s.read(&mut buf)).await
+            {
+                match r {
+                    Ok(0) | Err(_) => {
+                        *closed = true;
+                        break;
+                    }
+                    Ok(k) => got.extend_from_slice(&buf[..k]),
+                }
+            }
+        }
+        tokio::time::sleep(every.min(end.saturating_duration_since(tokio::time::Instant::now())))
+            .await;
+    }
+    for (s, got, closed) in held.iter_mut() {
+        if *closed || is_closed(s).await {
+            out.closed_by_server += 1;
+        }
+        if got.starts_with(b"HTTP/1.1 408") {
+            out.accepted += 1;
+        }
+    }
+    out
 }
 
 /// `sockets` websockets (each on a fresh anonymous session) sending `per_socket` random messages:

@@ -39,8 +39,13 @@ pub struct App {
     pub metrics: Arc<Metrics>,
     /// Whether `POST /api/session` makes sessions (off under a study unless configured).
     pub plain_sessions: std::sync::atomic::AtomicBool,
+    /// Whether a request carries the admin's credentials (set by a study server; `/metrics`).
+    pub admin_check: std::sync::OnceLock<AdminCheck>,
     stop: watch::Sender<bool>,
 }
+
+/// A test of a request's headers for the admin's credentials.
+pub type AdminCheck = Box<dyn Fn(&axum::http::HeaderMap) -> bool + Send + Sync>;
 
 impl App {
     /// Application state for `config`, with games from `source`; creates `<data>/games`.
@@ -67,6 +72,7 @@ impl App {
             source,
             metrics,
             plain_sessions: std::sync::atomic::AtomicBool::new(true),
+            admin_check: std::sync::OnceLock::new(),
             stop,
         }))
     }
@@ -190,8 +196,39 @@ async fn healthz(State(app): State<Arc<App>>) -> Json<Value> {
     Json(json!({"status": "ok", "games_active": app.registry.active_games()}))
 }
 
-async fn metrics(State(app): State<Arc<App>>) -> Json<Value> {
-    Json(app.metrics.to_json())
+/// `GET /metrics`, for whom `server.metrics` allows: with `loopback`, a request whose TCP peer and
+/// client are loopback addresses and that carries no forwarding header (so not one relayed by a
+/// local proxy), or one with the admin token; with `admin`, only the latter.
+async fn metrics(
+    State(app): State<Arc<App>>,
+    peer: Option<axum::Extension<axum::extract::ConnectInfo<SocketAddr>>>,
+    client: Option<axum::Extension<crate::ClientAddr>>,
+    headers: axum::http::HeaderMap,
+) -> Response {
+    use crate::config::MetricsAccess;
+    let admin = app.admin_check.get().is_some_and(|check| check(&headers));
+    let local = || {
+        let peer_local = peer.as_ref().is_some_and(|p| p.0 .0.ip().is_loopback());
+        let client_local = client.as_ref().is_some_and(|c| c.0 .0.is_loopback());
+        let forwarded = headers.contains_key("x-forwarded-for")
+            || headers.contains_key(header::FORWARDED)
+            || headers.contains_key("x-real-ip");
+        peer_local && client_local && !forwarded
+    };
+    let allowed = match app.config.server.metrics {
+        MetricsAccess::Open => true,
+        MetricsAccess::Loopback => admin || local(),
+        MetricsAccess::Admin => admin,
+    };
+    if allowed {
+        Json(app.metrics.to_json()).into_response()
+    } else {
+        error(
+            StatusCode::FORBIDDEN,
+            "metrics_forbidden",
+            "the metrics are for the operator: from this host, or with the admin token (server.metrics)",
+        )
+    }
 }
 
 async fn embedded(uri: Uri) -> Response {
@@ -271,22 +308,23 @@ pub async fn start(
             let app = Arc::clone(&served);
             async move { app.stopped().await }
         };
-        let net = &served.config.net;
         let fds = crate::serve::raise_fd_limit();
-        let limits = crate::serve::Limits {
-            header_read_timeout: net.header_read_timeout(),
-            handshake_timeout: net.handshake_timeout(),
-            per_ip: net.max_connections_per_ip,
-            total: crate::serve::total_for(fds, served.config.server.max_games),
-            rate_per_s: f64::from(net.requests_per_ip_per_s),
-            burst: f64::from(net.request_burst),
-        };
+        let limits = crate::serve::Limits::from_config(
+            &served.config,
+            crate::serve::total_for(fds, served.config.server.max_games),
+        );
         tracing::info!(
-            "connection limits: {} per address, {} in all; header read timeout {:?}, handshake deadline {:?}",
+            "connection limits: {} per address, {} in all; header read timeout {:?}, handshake deadline {:?}, body deadline {:?}; trusted proxies: {}",
             limits.per_ip,
             limits.total,
             limits.header_read_timeout,
-            limits.handshake_timeout
+            limits.handshake_timeout,
+            limits.body_timeout,
+            if served.config.net.trusted_proxies.is_empty() {
+                "none".to_string()
+            } else {
+                served.config.net.trusted_proxies.join(", ")
+            }
         );
         let slots = crate::serve::Slots::new(limits);
         let result = crate::serve::serve(listener, router, slots, signal, DRAIN).await;

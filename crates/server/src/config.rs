@@ -79,6 +79,25 @@ pub struct ServerSection {
     /// default, so a study server serves only the study; when on, plain games get at most a
     /// quarter of `max_games` and never a participant's place.
     pub plain_games_in_study: bool,
+    /// Who may read `GET /metrics`: `loopback` (default: a local, unproxied request or the admin
+    /// token), `admin` (the admin token only) or `open` (anyone).
+    pub metrics: MetricsAccess,
+    /// Sources allowed to frame the participant pages (CSP `frame-ancestors`); empty = `'none'`.
+    /// The admin pages are never framed.
+    pub frame_ancestors: Vec<String>,
+}
+
+/// Who may read `GET /metrics` (`server.metrics`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MetricsAccess {
+    /// A request from a loopback address that came through no proxy, or one with the admin token.
+    #[default]
+    Loopback,
+    /// Only a request with the admin token (`Authorization: Bearer`).
+    Admin,
+    /// Anyone.
+    Open,
 }
 
 /// `[game]`: the default game.
@@ -134,6 +153,22 @@ pub struct NetSection {
     pub request_burst: u32,
     /// How long a session that never played a game is kept (`POST /api/session` without a game).
     pub session_ttl_ms: u64,
+    /// Reverse proxies whose `X-Forwarded-For`/`Forwarded` name the client (addresses or CIDR
+    /// ranges, IPv4 or IPv6); empty = the TCP peer is always the client.
+    pub trusted_proxies: Vec<String>,
+    /// Time a request body has, from its head, to arrive completely; a late one gets 408.
+    pub body_timeout_ms: u64,
+    /// Least rate, after the first second, at which a request body must arrive (else 408).
+    pub body_min_bytes_per_s: u64,
+    /// Largest request head (request line and headers) of one connection; larger gets 431.
+    pub max_head_bytes: usize,
+    /// Bytes all connections together may hold in request heads not yet complete; the connection
+    /// whose bytes would pass it is closed.
+    pub pending_head_bytes: usize,
+    /// Sustained websocket messages a second one socket may send (control frames included).
+    pub ws_messages_per_s: u32,
+    /// Websocket messages one socket may send in a burst; past the rate it is closed with 1008.
+    pub ws_message_burst: u32,
 }
 
 /// Most games at once (`server.max_games`).
@@ -180,6 +215,8 @@ impl Default for ServerSection {
             layout_dirs: Vec::new(),
             max_games: 1000,
             plain_games_in_study: false,
+            metrics: MetricsAccess::Loopback,
+            frame_ancestors: Vec::new(),
         }
     }
 }
@@ -214,6 +251,13 @@ impl Default for NetSection {
             requests_per_ip_per_s: 50,
             request_burst: 200,
             session_ttl_ms: 30_000,
+            trusted_proxies: Vec::new(),
+            body_timeout_ms: 10_000,
+            body_min_bytes_per_s: 500,
+            max_head_bytes: 65_536,
+            pending_head_bytes: 16 << 20,
+            ws_messages_per_s: 60,
+            ws_message_burst: 240,
         }
     }
 }
@@ -318,6 +362,51 @@ impl ServerConfig {
             1_000,
             MAX_SESSION_TTL_MS,
         )?;
+        within("net.body_timeout_ms", n.body_timeout_ms, 500, 60_000)?;
+        within(
+            "net.body_min_bytes_per_s",
+            n.body_min_bytes_per_s,
+            1,
+            100_000_000,
+        )?;
+        within(
+            "net.max_head_bytes",
+            n.max_head_bytes as u64,
+            8192,
+            1_048_576,
+        )?;
+        within(
+            "net.pending_head_bytes",
+            n.pending_head_bytes as u64,
+            n.max_head_bytes as u64,
+            1 << 30,
+        )?;
+        within(
+            "net.ws_messages_per_s",
+            u64::from(n.ws_messages_per_s),
+            1,
+            100_000,
+        )?;
+        within(
+            "net.ws_message_burst",
+            u64::from(n.ws_message_burst),
+            1,
+            1_000_000,
+        )?;
+        crate::client_addr::TrustedProxies::parse(&n.trusted_proxies)
+            .map_err(|e| ConfigError::invalid("net.trusted_proxies", e))?;
+        for (i, a) in self.server.frame_ancestors.iter().enumerate() {
+            let ok = !a.is_empty()
+                && a.len() <= 200
+                && a.bytes()
+                    .all(|b| b.is_ascii_graphic() && b != b';' && b != b',');
+            if !ok {
+                return Err(ConfigError::invalid(
+                    &format!("server.frame_ancestors[{i}]"),
+                    format!("{a:?} is not a CSP source (e.g. \"https://app.example.org\" or \"'self'\")"),
+                ));
+            }
+        }
         if g.layout.trim().is_empty() {
             return Err(ConfigError::invalid("game.layout", "must not be empty"));
         }
@@ -383,6 +472,11 @@ impl NetSection {
     /// The deadline from accept to a connection's first whole request head.
     pub fn handshake_timeout(&self) -> Duration {
         Duration::from_millis(self.handshake_timeout_ms)
+    }
+
+    /// The time a request body has to arrive.
+    pub fn body_timeout(&self) -> Duration {
+        Duration::from_millis(self.body_timeout_ms)
     }
 
     /// How long an unused session is kept.
@@ -483,6 +577,18 @@ mod tests {
             ("[server]\nmax_games = 10000000\n", "server.max_games"),
             ("[game]\nhorizon = 4000000000\n", "game.horizon"),
             ("[game\n", "test.toml"),
+            (
+                "[net]\ntrusted_proxies = [\"10.0.0.0/40\"]\n",
+                "net.trusted_proxies",
+            ),
+            ("[net]\nbody_timeout_ms = 600000\n", "net.body_timeout_ms"),
+            ("[net]\nmax_head_bytes = 100\n", "net.max_head_bytes"),
+            ("[net]\nws_messages_per_s = 0\n", "net.ws_messages_per_s"),
+            ("[server]\nmetrics = \"public\"\n", "metrics"),
+            (
+                "[server]\nframe_ancestors = [\"a; script-src *\"]\n",
+                "server.frame_ancestors[0]",
+            ),
         ];
         for (text, needle) in cases {
             let e = parse(text).expect_err(text).to_string();

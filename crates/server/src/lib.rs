@@ -16,7 +16,11 @@
 //!   [`outbox`]: a connection's send queue.
 //! - [`app`]: routes, static files, start and graceful stop; [`metrics`]: counters and `/metrics`.
 //! - [`serve`]: the accept loop and its limits (header-read timeout, per-IP connections and
-//!   request rate, open-file limit; silent sockets give way to clients that speak).
+//!   request rate, open-file limit; silent sockets give way to clients that speak);
+//!   [`client_addr`]: who the client is behind a trusted proxy ([`ClientAddr`], the request
+//!   extension every per-address limit reads); [`limiter`]: the one bounded per-address rate
+//!   limiter; [`slow_body`]: request bodies with a deadline; [`head_budget`]: the bytes held in
+//!   unfinished request heads; [`security_headers`]: the CSP and friends on every response.
 //! - [`client`]: a small client for the load test and the integration tests; [`abuse`]: hostile
 //!   traffic (session floods, idle and slow sockets, fuzzed messages) for the load and soak tests.
 //! - [`study`]: the participant journey, its pages and the admin pages (docs/study-config.md).
@@ -28,20 +32,26 @@
 pub mod abuse;
 pub mod app;
 pub mod client;
+pub mod client_addr;
 pub mod config;
 pub mod game;
+pub mod head_budget;
+pub mod limiter;
 pub mod logfile;
 pub mod metrics;
 pub mod outbox;
 pub mod protocol;
 pub mod registry;
 pub mod robot;
+pub mod security_headers;
 pub mod serve;
+pub mod slow_body;
 pub mod spec;
 pub mod study;
 pub mod ws;
 
 pub use app::{router, start, start_default, App, RunningServer, StartError, WebRoot};
+pub use client_addr::ClientAddr;
 pub use config::{ConfigError, ServerConfig};
 pub use game::{spawn_game, Ending, GameEnv, GameHandle, SpawnError, Status};
 pub use registry::{GameSource, OneGame, Registry, RegistryError, Session};

@@ -19,9 +19,13 @@
 //! global limit is reached, the oldest connection that has not yet sent a request head
 //! ([`Unheaded`]) is closed to make room, so silent sockets cannot lock out clients that speak.
 
+use crate::client_addr::{BadForwarded, ClientAddr, TrustedProxies};
+use crate::head_budget::{Counted, HeadBudget, HeadState};
+use crate::limiter::Limiter;
 use crate::metrics::LogLimiter;
+use crate::slow_body::TimedBody;
 use axum::extract::ConnectInfo;
-use axum::http::{Request, StatusCode};
+use axum::http::{header, HeaderValue, Request, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Router;
 use hyper::body::Incoming;
@@ -50,7 +54,49 @@ pub struct Limits {
     pub rate_per_s: f64,
     /// Requests one IP address may make in a burst.
     pub burst: f64,
+    /// Time a request body has, from its head, to arrive completely (then 408).
+    pub body_timeout: Duration,
+    /// Least rate, after the first [`BODY_GRACE`], at which a body must arrive (then 408).
+    pub body_min_bytes_per_s: u64,
+    /// Largest request head of one connection (hyper's read buffer; larger heads get 431).
+    pub max_head_bytes: usize,
+    /// Bytes all connections together may hold in unfinished request heads.
+    pub pending_head_bytes: usize,
+    /// Peers whose forwarding headers name the client ([`crate::client_addr`]).
+    pub trusted: TrustedProxies,
+    /// The participant pages' CSP `frame-ancestors` sources (`'none'` when empty).
+    pub frame_ancestors: String,
 }
+
+impl Limits {
+    /// The limits the config asks for, with `total` connections in all.
+    pub fn from_config(config: &crate::ServerConfig, total: usize) -> Limits {
+        let net = &config.net;
+        let ancestors = &config.server.frame_ancestors;
+        Limits {
+            header_read_timeout: net.header_read_timeout(),
+            handshake_timeout: net.handshake_timeout(),
+            per_ip: net.max_connections_per_ip,
+            total,
+            rate_per_s: f64::from(net.requests_per_ip_per_s),
+            burst: f64::from(net.request_burst),
+            body_timeout: net.body_timeout(),
+            body_min_bytes_per_s: net.body_min_bytes_per_s,
+            max_head_bytes: net.max_head_bytes,
+            pending_head_bytes: net.pending_head_bytes,
+            // Validated with the config.
+            trusted: TrustedProxies::parse(&net.trusted_proxies).unwrap_or_default(),
+            frame_ancestors: if ancestors.is_empty() {
+                "'none'".to_string()
+            } else {
+                ancestors.join(" ")
+            },
+        }
+    }
+}
+
+/// How long a request body may take before the minimum rate applies.
+pub const BODY_GRACE: Duration = Duration::from_secs(1);
 
 /// Open connections by IP address, with both limits.
 #[derive(Debug)]
@@ -62,7 +108,11 @@ pub struct Slots {
 /// One open connection's place; freed when the last holder (the connection, its websocket) drops.
 #[derive(Debug)]
 pub struct ConnSlot {
-    ip: IpAddr,
+    /// The address it counts under (`None`: a trusted proxy's connection, counted in all only).
+    ip: Option<IpAddr>,
+    /// Whether it counts in the limit in all (a connection does; a client's request through a
+    /// trusted proxy does not, its proxy's connection already does).
+    total: bool,
     slots: Arc<Slots>,
 }
 
@@ -86,21 +136,55 @@ impl Slots {
         self.take_with(ip, true)
     }
 
+    /// A place in all for a connection from trusted proxy: its requests are counted under their
+    /// clients' addresses ([`Slots::take_client`]), not the proxy's.
+    pub fn take_proxied(self: &Arc<Self>, over: bool) -> Result<Arc<ConnSlot>, Full> {
+        self.take_inner(None, true, over)
+    }
+
+    /// A place under client `ip`'s per-address limit for one request that came through a trusted
+    /// proxy (and its websocket, if it becomes one); not counted in all.
+    pub fn take_client(self: &Arc<Self>, ip: IpAddr) -> Result<Arc<ConnSlot>, Full> {
+        self.take_inner(Some(ip), false, true)
+    }
+
     fn take_with(self: &Arc<Self>, ip: IpAddr, over: bool) -> Result<Arc<ConnSlot>, Full> {
+        self.take_inner(Some(ip), true, over)
+    }
+
+    fn take_inner(
+        self: &Arc<Self>,
+        ip: Option<IpAddr>,
+        total: bool,
+        over: bool,
+    ) -> Result<Arc<ConnSlot>, Full> {
         let mut open = self.open.lock().unwrap_or_else(|p| p.into_inner());
-        let n = open.1.get(&ip).copied().unwrap_or(0);
-        if n >= self.limits.per_ip {
-            return Err(Full::Address);
+        if let Some(ip) = ip {
+            let n = open.1.get(&ip).copied().unwrap_or(0);
+            if n >= self.limits.per_ip {
+                return Err(Full::Address);
+            }
         }
-        if open.0 >= self.limits.total && !over {
+        if total && open.0 >= self.limits.total && !over {
             return Err(Full::Total);
         }
-        *open.1.entry(ip).or_insert(0) += 1;
-        open.0 += 1;
+        if let Some(ip) = ip {
+            *open.1.entry(ip).or_insert(0) += 1;
+        }
+        if total {
+            open.0 += 1;
+        }
         Ok(Arc::new(ConnSlot {
             ip,
+            total,
             slots: Arc::clone(self),
         }))
+    }
+
+    /// Places taken under `ip`'s per-address limit now.
+    pub fn open_from(&self, ip: IpAddr) -> usize {
+        let open = self.open.lock().unwrap_or_else(|p| p.into_inner());
+        open.1.get(&ip).copied().unwrap_or(0)
     }
 
     /// Connections open now.
@@ -165,51 +249,16 @@ impl Unheaded {
 impl Drop for ConnSlot {
     fn drop(&mut self) {
         let mut open = self.slots.open.lock().unwrap_or_else(|p| p.into_inner());
-        open.0 = open.0.saturating_sub(1);
-        if let Some(n) = open.1.get_mut(&self.ip) {
-            *n -= 1;
-            if *n == 0 {
-                open.1.remove(&self.ip);
+        if self.total {
+            open.0 = open.0.saturating_sub(1);
+        }
+        if let Some(ip) = self.ip {
+            if let Some(n) = open.1.get_mut(&ip) {
+                *n -= 1;
+                if *n == 0 {
+                    open.1.remove(&ip);
+                }
             }
-        }
-    }
-}
-
-/// Token buckets of requests by IP address.
-#[derive(Debug)]
-pub struct RateLimit {
-    rate: f64,
-    burst: f64,
-    buckets: Mutex<HashMap<IpAddr, (f64, Instant)>>,
-}
-
-impl RateLimit {
-    /// `rate` requests a second, bursts of `burst`.
-    pub fn new(rate: f64, burst: f64) -> RateLimit {
-        RateLimit {
-            rate,
-            burst,
-            buckets: Mutex::new(HashMap::new()),
-        }
-    }
-
-    /// Whether `ip` may make a request now (and counts it).
-    pub fn allow(&self, ip: IpAddr) -> bool {
-        let now = Instant::now();
-        let mut b = self.buckets.lock().unwrap_or_else(|p| p.into_inner());
-        if b.len() > 50_000 {
-            // Forget full buckets: they are the same as no bucket.
-            let (rate, burst) = (self.rate, self.burst);
-            b.retain(|_, (t, at)| *t + now.duration_since(*at).as_secs_f64() * rate < burst);
-        }
-        let (tokens, at) = b.entry(ip).or_insert((self.burst, now));
-        *tokens = (*tokens + now.duration_since(*at).as_secs_f64() * self.rate).min(self.burst);
-        *at = now;
-        if *tokens >= 1.0 {
-            *tokens -= 1.0;
-            true
-        } else {
-            false
         }
     }
 }
@@ -303,17 +352,126 @@ fn too_many() -> Response {
     (StatusCode::TOO_MANY_REQUESTS, [("retry-after", "1")], body).into_response()
 }
 
+fn too_many_connections() -> Response {
+    let body = axum::Json(serde_json::json!({
+        "error": "too_many_connections",
+        "message": "too many open connections from your address (net.max_connections_per_ip)",
+    }));
+    (StatusCode::TOO_MANY_REQUESTS, [("retry-after", "1")], body).into_response()
+}
+
+fn bad_forwarded(e: &BadForwarded) -> Response {
+    let body = axum::Json(serde_json::json!({"error": "bad_forwarded", "message": e.to_string()}));
+    (StatusCode::BAD_REQUEST, body).into_response()
+}
+
+fn late_body() -> Response {
+    let body = axum::Json(serde_json::json!({
+        "error": "body_timeout",
+        "message": crate::slow_body::LateBody.to_string(),
+    }));
+    (StatusCode::REQUEST_TIMEOUT, body).into_response()
+}
+
+/// What a connection's requests share.
+struct Shared {
+    router: Router,
+    limits: Limits,
+    slots: Arc<Slots>,
+    rate: Limiter,
+}
+
+/// Serves one request: resolves its client, applies the per-address limits, times its body,
+/// and adds the security headers.
+async fn request(
+    shared: &Shared,
+    peer: SocketAddr,
+    conn_slot: &Arc<ConnSlot>,
+    mut req: Request<Incoming>,
+) -> Response {
+    let path = req.uri().path().to_string();
+    let limits = &shared.limits;
+    let proxied = limits.trusted.trusts(peer.ip());
+    let mut response = match limits.trusted.client(peer.ip(), req.headers()) {
+        Err(e) => bad_forwarded(&e),
+        Ok(client) => {
+            let slot = if proxied {
+                shared.slots.take_client(client).ok()
+            } else {
+                Some(Arc::clone(conn_slot))
+            };
+            match slot {
+                None => too_many_connections(),
+                Some(_) if !shared.rate.allow(client, Instant::now()) => too_many(),
+                Some(slot) => {
+                    req.extensions_mut().insert(ConnectInfo(peer));
+                    req.extensions_mut().insert(ClientAddr(client));
+                    req.extensions_mut().insert(slot);
+                    let (req, watch) = {
+                        let (parts, body) = req.into_parts();
+                        let (body, watch) =
+                            TimedBody::new(body, limits.body_timeout, limits.body_min_bytes_per_s);
+                        (Request::from_parts(parts, body), watch)
+                    };
+                    let response = match shared.router.clone().oneshot(req).await {
+                        Ok(r) => r,
+                        Err(e) => match e {},
+                    };
+                    if watch.late() {
+                        let mut r = late_body();
+                        r.headers_mut()
+                            .insert(header::CONNECTION, HeaderValue::from_static("close"));
+                        r
+                    } else if !watch.done() && response.status() != StatusCode::SWITCHING_PROTOCOLS
+                    {
+                        // The handler left the body unread: hyper would have to read it, with no
+                        // timer, before the next request; close instead.
+                        let mut r = response;
+                        r.headers_mut()
+                            .insert(header::CONNECTION, HeaderValue::from_static("close"));
+                        r
+                    } else {
+                        response
+                    }
+                }
+            }
+        }
+    };
+    if response.status() != StatusCode::SWITCHING_PROTOCOLS {
+        crate::security_headers::add(response.headers_mut(), &path, &limits.frame_ancestors);
+    }
+    response
+}
+
 /// Serves `router` on `listener` until `stop` resolves, then lets open connections finish
 /// (websockets end with their games) for at most `drain`.
 pub async fn serve(
-    mut listener: impl Acceptor,
+    listener: impl Acceptor,
     router: Router,
     slots: Arc<Slots>,
     stop: impl std::future::Future<Output = ()>,
     drain: Duration,
 ) -> std::io::Result<()> {
+    let heads = HeadBudget::new(slots.limits.pending_head_bytes);
+    serve_with(listener, router, slots, heads, stop, drain).await
+}
+
+/// [`serve`] with the head budget given (a test reads it).
+pub async fn serve_with(
+    mut listener: impl Acceptor,
+    router: Router,
+    slots: Arc<Slots>,
+    heads: Arc<HeadBudget>,
+    stop: impl std::future::Future<Output = ()>,
+    drain: Duration,
+) -> std::io::Result<()> {
     let limits = slots.limits.clone();
-    let rate = Arc::new(RateLimit::new(limits.rate_per_s, limits.burst));
+    let shared = Arc::new(Shared {
+        router,
+        limits: limits.clone(),
+        slots: Arc::clone(&slots),
+        rate: Limiter::new(limits.rate_per_s, limits.burst),
+    });
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     let mut conns = tokio::task::JoinSet::new();
     let accept_log = LogLimiter::default();
@@ -341,8 +499,19 @@ pub async fn serve(
             },
         };
         backoff.reset();
-        let taken = match slots.take(peer.ip()) {
-            Err(Full::Total) if unheaded.evict_oldest() => slots.take_over(peer.ip()),
+        // A trusted proxy's connection counts in all; its requests count under their clients.
+        let proxied = limits.trusted.trusts(peer.ip());
+        let take = |over: bool| {
+            if proxied {
+                slots.take_proxied(over)
+            } else if over {
+                slots.take_over(peer.ip())
+            } else {
+                slots.take(peer.ip())
+            }
+        };
+        let taken = match take(false) {
+            Err(Full::Total) if unheaded.evict_oldest() => take(true),
             other => other,
         };
         let Ok(slot) = taken else {
@@ -358,34 +527,34 @@ pub async fn serve(
             continue;
         };
         let _ = stream.set_nodelay(true);
-        let router = router.clone();
-        let rate = Arc::clone(&rate);
+        let shared = Arc::clone(&shared);
         let mut stop_rx = stop_rx.clone();
         let timeout = limits.header_read_timeout;
         let handshake = limits.handshake_timeout;
+        let max_head = limits.max_head_bytes;
         let unheaded = Arc::clone(&unheaded);
         let (id, evicted) = unheaded.add();
+        let head = HeadState::new(Arc::clone(&heads));
         conns.spawn(async move {
             let conn_slot = Arc::clone(&slot);
             let headed = Arc::new(tokio::sync::Notify::new());
             let first = Arc::clone(&headed);
             let spoke = Arc::clone(&unheaded);
-            let svc = hyper::service::service_fn(move |mut req: Request<Incoming>| {
-                let router = router.clone();
-                let allowed = rate.allow(peer.ip());
+            let counted = Counted::new(stream, Arc::clone(&head));
+            let svc = hyper::service::service_fn(move |req: Request<Incoming>| {
+                let shared = Arc::clone(&shared);
                 let slot = Arc::clone(&conn_slot);
+                let head = Arc::clone(&head);
                 // A whole request head has arrived: the deadline is met (a slow handler, e.g. a
                 // study save under load, is not cut off by it), and the connection keeps its place.
                 headed.notify_one();
                 spoke.remove(id);
+                head.headed();
                 async move {
-                    let response = if allowed {
-                        req.extensions_mut().insert(ConnectInfo(peer));
-                        req.extensions_mut().insert(slot);
-                        router.oneshot(req).await?
-                    } else {
-                        too_many()
-                    };
+                    let response = request(&shared, peer, &slot, req).await;
+                    if response.status() != StatusCode::SWITCHING_PROTOCOLS {
+                        head.next_head();
+                    }
                     Ok::<_, Infallible>(response)
                 }
             });
@@ -401,9 +570,10 @@ pub async fn serve(
             let mut builder = hyper::server::conn::http1::Builder::new();
             builder
                 .timer(TokioTimer::new())
-                .header_read_timeout(timeout);
+                .header_read_timeout(timeout)
+                .max_buf_size(max_head);
             let conn = builder
-                .serve_connection(TokioIo::new(stream), svc)
+                .serve_connection(TokioIo::new(counted), svc)
                 .with_upgrades();
             tokio::pin!(conn);
             tokio::select! {
@@ -437,6 +607,12 @@ mod tests {
             total,
             rate_per_s: 1.0,
             burst: 3.0,
+            body_timeout: Duration::from_secs(10),
+            body_min_bytes_per_s: 500,
+            max_head_bytes: 65_536,
+            pending_head_bytes: 1 << 20,
+            trusted: TrustedProxies::default(),
+            frame_ancestors: "'none'".into(),
         }
     }
 
@@ -465,16 +641,24 @@ mod tests {
         assert_eq!(s.open(), 3);
     }
 
+    /// Behind a trusted proxy, the proxy's connections count in all only and each request counts
+    /// under its client's address.
     #[test]
-    fn the_bucket_allows_a_burst_then_the_rate() {
-        let r = RateLimit::new(1.0, 3.0);
-        let ip: IpAddr = "10.0.0.1".parse().unwrap();
-        assert!((0..3).all(|_| r.allow(ip)));
-        assert!(!r.allow(ip));
-        assert!(
-            r.allow("10.0.0.9".parse().unwrap()),
-            "other addresses are not affected"
-        );
+    fn proxied_connections_count_in_all_and_requests_by_client() {
+        let s = Slots::new(limits(2, 3));
+        let c: IpAddr = "203.0.113.1".parse().unwrap();
+        let conns: Vec<_> = (0..3).map(|_| s.take_proxied(false).unwrap()).collect();
+        assert_eq!(s.take_proxied(false).err(), Some(Full::Total));
+        let r1 = s.take_client(c).unwrap();
+        let _r2 = s.take_client(c).unwrap();
+        assert_eq!(s.take_client(c).err(), Some(Full::Address), "per client");
+        assert!(s.take_client("203.0.113.2".parse().unwrap()).is_ok());
+        assert_eq!(s.open(), 3, "requests do not count in all");
+        assert_eq!(s.open_from(c), 2);
+        drop(r1);
+        assert_eq!(s.open_from(c), 1);
+        drop(conns);
+        assert_eq!(s.open(), 0);
     }
 
     /// `GET /healthz` on a new connection: the whole response, or what came before it was closed.
@@ -552,6 +736,70 @@ mod tests {
                 ),
                 _ => assert!(r.is_err(), "socket {i} is still open: {r:?}"),
             }
+        }
+        stop_tx.send(()).unwrap();
+        server.await.unwrap().unwrap();
+    }
+
+    /// Issue 22: unfinished heads held memory without a bound in all (200 of 390 KB took the RSS
+    /// from 15 to 93 MB). Twenty connections each send 12 KB of a head and stop: the bytes held
+    /// never pass the 64 KiB budget, the connections that would pass it are closed, a small
+    /// request is still answered, and the bytes are given back as connections end.
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn unfinished_heads_share_one_budget() {
+        use tokio::io::{AsyncReadExt, AsyncWriteExt};
+        let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let addr = listener.local_addr().unwrap();
+        let router = Router::new().route("/healthz", axum::routing::get(|| async { "ok" }));
+        let mut l = limits(100, 100);
+        l.handshake_timeout = Duration::from_secs(30);
+        l.header_read_timeout = Duration::from_secs(30);
+        l.max_head_bytes = 16 * 1024;
+        let budget = HeadBudget::new(64 * 1024);
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let server = tokio::spawn(serve_with(
+            listener,
+            router,
+            Slots::new(l),
+            Arc::clone(&budget),
+            async move { drop(stop_rx.await) },
+            Duration::from_millis(100),
+        ));
+        let mut held = Vec::new();
+        let part = format!(
+            "GET / HTTP/1.1\r\nhost: x\r\nx-pad: {}",
+            "a".repeat(12 * 1024)
+        );
+        for _ in 0..20 {
+            let mut s = TcpStream::connect(addr).await.unwrap();
+            let _ = s.write_all(part.as_bytes()).await;
+            held.push(s);
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        let mut closed = 0;
+        for s in held.iter_mut() {
+            let mut buf = [0u8; 64];
+            match tokio::time::timeout(Duration::from_millis(300), s.read(&mut buf)).await {
+                Ok(Ok(0)) | Ok(Err(_)) => closed += 1,
+                _ => {}
+            }
+        }
+        assert!(budget.peak() <= 64 * 1024, "peak {} bytes", budget.peak());
+        assert!(closed >= 10, "{closed} of 20 closed");
+        assert!(closed < 20, "the first ones fit in the budget");
+        let got = tokio::time::timeout(Duration::from_secs(3), healthz(addr))
+            .await
+            .expect("an answer");
+        assert!(got.starts_with("HTTP/1.1 200"), "{got}");
+        drop(held);
+        let t = Instant::now();
+        while budget.held() != 0 {
+            assert!(
+                t.elapsed() < Duration::from_secs(10),
+                "{} held",
+                budget.held()
+            );
+            tokio::time::sleep(Duration::from_millis(10)).await;
         }
         stop_tx.send(()).unwrap();
         server.await.unwrap().unwrap();

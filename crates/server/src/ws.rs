@@ -24,6 +24,9 @@ use tokio::time::{Instant, MissedTickBehavior};
 /// State frames queued for one client before the game drops the oldest for a newer one.
 const SEND_QUEUE: usize = 8;
 
+/// How long a socket that sent an over-size frame stays open after its 1009 close frame.
+const OVERSIZE_LINGER: std::time::Duration = std::time::Duration::from_millis(500);
+
 static NEXT_CONN: AtomicU64 = AtomicU64::new(1);
 
 /// `GET /ws?token=...`: upgrades, then runs the connection.
@@ -178,6 +181,11 @@ impl Connection<'_> {
         if let Some(why) = forward(socket, rx.recv().await).await {
             return why;
         }
+        let (rate, burst) = (
+            f64::from(net.ws_messages_per_s),
+            f64::from(net.ws_message_burst),
+        );
+        let mut budget = crate::limiter::Bucket::full(burst, std::time::Instant::now());
         loop {
             tokio::select! {
                 out = rx.recv() => if let Some(why) = forward(socket, out).await {
@@ -185,6 +193,15 @@ impl Connection<'_> {
                 },
                 msg = socket.recv() => {
                     last_heard = Instant::now();
+                    // Every frame the client sends, pings included, spends from the socket's
+                    // budget (`net.ws_messages_per_s`); past it the socket is closed with 1008.
+                    if matches!(msg, Some(Ok(_)))
+                        && budget.take(rate, burst, std::time::Instant::now()).is_err()
+                    {
+                        self.app.metrics.bad_messages.fetch_add(1, Relaxed);
+                        close(socket, 1008, "too many messages (net.ws_messages_per_s)").await;
+                        return "message rate".into();
+                    }
                     match msg {
                         Some(Ok(Message::Text(t))) => {
                             if let Some(reply) = self.handle(t.as_str()).await {
@@ -215,6 +232,13 @@ impl Connection<'_> {
                             let text = e.to_string();
                             if let Some((code, why)) = close_code_for(e) {
                                 close(socket, code, why).await;
+                                if code == 1009 {
+                                    // The transport stopped at the frame's header, so the rest of
+                                    // the frame is unread: dropping the socket now would reset the
+                                    // connection before the client reads the close frame. Give it
+                                    // a moment to arrive (issue 22: "a 70 KB frame resets").
+                                    tokio::time::sleep(OVERSIZE_LINGER).await;
+                                }
                             }
                             return format!("socket error: {text}");
                         }

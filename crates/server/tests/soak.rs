@@ -116,6 +116,8 @@ async fn games_complete_on_time_under_a_flood() {
     // Strangers get plain games too, from their own pool (a quarter of max_games).
     cfg.server.plain_games_in_study = true;
     cfg.net.header_read_timeout_ms = 500;
+    // Slow bodies are cut after a second (1 s + bytes / 500 B/s; they drip 5 B/s).
+    cfg.net.body_timeout_ms = 2000;
     // Every client here is 127.0.0.1, players included: the per-address limits are tested alone.
     cfg.net.max_connections_per_ip = 5000;
     // The default study's tick (150 ms), as participants play; the other tests' 20 ms tick would be
@@ -137,6 +139,13 @@ async fn games_complete_on_time_under_a_flood() {
         Duration::from_secs(2),
     ));
     let fuzz = tokio::spawn(abuse::fuzz_messages(addr, 20, 50, 10));
+    let bodies = tokio::spawn(abuse::slow_bodies(
+        addr,
+        "/study/api/device-refusal",
+        100,
+        Duration::from_millis(200),
+        Duration::from_secs(4),
+    ));
 
     let mut players = tokio::task::JoinSet::new();
     for n in 0..games {
@@ -158,6 +167,12 @@ async fn games_complete_on_time_under_a_flood() {
         "slow-header sockets outlived the timeout"
     );
     fuzz.await.unwrap();
+    let bodies = bodies.await.unwrap();
+    assert_eq!(
+        (bodies.accepted, bodies.closed_by_server),
+        (bodies.tried, bodies.tried),
+        "every slow body got 408 and was closed (net.body_timeout_ms)"
+    );
     let m = client::get_json(addr, "/metrics").await.unwrap();
     let p99 = m["tick_lateness"]["p99_ms"].as_f64().unwrap();
     println!(

@@ -52,7 +52,29 @@ pub fn routes(study: Arc<Study>) -> Router {
         .route("/admin/api/participants/{id}/release", post(release))
         .route("/admin/api/purge", post(purge))
         .route("/admin/api/data.tar", get(data_tar))
+        .layer(axum::middleware::from_fn_with_state(
+            Arc::clone(&study),
+            slow_failures,
+        ))
         .with_state(study)
+}
+
+/// A refused login, Bearer token or stale admin cookie waits [`auth::FAIL_PAUSE`], after the
+/// earlier failures of the same client address ([`crate::ClientAddr`]): guessing is slow, and a
+/// flood of wrong tokens from one address does not delay the admin's request from another.
+async fn slow_failures(
+    State(study): State<Arc<Study>>,
+    req: axum::extract::Request,
+    next: axum::middleware::Next,
+) -> Response {
+    let tried = req.uri().path() == "/admin/api/login" || study.admin.attempted(req.headers());
+    let client = req.extensions().get::<crate::ClientAddr>().map(|c| c.0);
+    let res = next.run(req).await;
+    if tried && study.admin.enabled() && res.status() == StatusCode::UNAUTHORIZED {
+        let client = client.unwrap_or(std::net::Ipv4Addr::UNSPECIFIED.into());
+        study.admin.failed_attempt(client).await;
+    }
+    res
 }
 
 fn refuse(admin: &Admin) -> Response {
@@ -77,10 +99,7 @@ fn not_found(what: &str) -> Response {
 macro_rules! admin_only {
     ($study:expr, $headers:expr) => {
         if !$study.admin.allows(&$headers) {
-            if $study.admin.enabled() && $study.admin.attempted(&$headers) {
-                // Wrong Bearer tokens are slowed down like wrong logins.
-                $study.admin.failed_attempt().await;
-            }
+            // Wrong Bearer tokens are slowed down like wrong logins (`slow_failures`).
             return refuse(&$study.admin);
         }
     };
@@ -93,11 +112,8 @@ async fn login(
 ) -> Response {
     let token = body["token"].as_str().unwrap_or("");
     if !study.admin.enabled() || !study.admin.token_ok(token) {
-        // Slow down guessing (one failed attempt at a time, server-wide); the token's length makes
-        // guessing hopeless anyway.
-        if study.admin.enabled() {
-            study.admin.failed_attempt().await;
-        }
+        // Slowed down per client address (`slow_failures`); the token's length makes guessing
+        // hopeless anyway.
         return refuse(&study.admin);
     }
     let set = study.admin.open_session(&headers);

@@ -64,11 +64,21 @@ pub fn participant_cookie(headers: &HeaderMap, id: &str, secret: &str) -> String
 pub struct Admin {
     token: Option<String>,
     sessions: Mutex<HashSet<String>>,
-    /// Held, with a pause, by every failed attempt: guesses are serialised, 4 a second at most
-    /// however many connections make them, while the right token never waits.
-    fail_gate: tokio::sync::Mutex<()>,
+    /// Failed attempts by client address: each waits its address's turn, 4 a second at most per
+    /// address however many connections make them, while other addresses (the real admin's)
+    /// and the right token never wait for them.
+    failures: crate::limiter::Limiter,
     /// The purge button's budget, one for the whole server ([`PURGES_PER_MINUTE`]).
-    purges: super::throttle::Throttle,
+    purges: crate::limiter::Limiter,
+}
+
+/// Whether the request's `Authorization: Bearer` is `token` (compared in constant time).
+pub fn bearer_is(headers: &HeaderMap, token: &str) -> bool {
+    headers
+        .get(axum::http::header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "))
+        .is_some_and(|t| ct_eq(t.trim(), token))
 }
 
 /// Purges the admin may start per minute: each walks every participant's directory.
@@ -83,8 +93,8 @@ impl Admin {
         Admin {
             token,
             sessions: Mutex::new(HashSet::new()),
-            fail_gate: tokio::sync::Mutex::new(()),
-            purges: super::throttle::Throttle::per_minute(PURGES_PER_MINUTE),
+            failures: crate::limiter::Limiter::new(1.0 / FAIL_PAUSE.as_secs_f64(), 1.0),
+            purges: crate::limiter::Limiter::per_minute(PURGES_PER_MINUTE),
         }
     }
 
@@ -133,9 +143,18 @@ impl Admin {
             || cookie(headers, ADMIN_COOKIE).is_some()
     }
 
-    /// The pause of a failed attempt, one attempt at a time across the server.
-    pub async fn failed_attempt(&self) {
-        let _turn = self.fail_gate.lock().await;
+    /// The pause of a failed attempt from `client`: [`FAIL_PAUSE`], after the address's earlier
+    /// failures (one a [`FAIL_PAUSE`] per address; other addresses are not delayed).
+    pub async fn failed_attempt(&self, client: std::net::IpAddr) {
+        loop {
+            match self
+                .failures
+                .check(client, tokio::time::Instant::now().into_std())
+            {
+                Ok(()) => break,
+                Err(wait) => tokio::time::sleep(wait).await,
+            }
+        }
         tokio::time::sleep(FAIL_PAUSE).await;
     }
 

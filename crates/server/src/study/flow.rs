@@ -10,9 +10,9 @@
 //! same (it is idempotent), so a participant never sees a finished game offered again.
 
 use super::auth;
-use super::throttle::Throttle;
 use crate::app::App;
 use crate::game::GameHandle;
+use crate::limiter::Limiter;
 use ::study::view::ParticipantView;
 use ::study::{Entry, JourneyEvent, Millis, ParticipantId, Service, ServiceError};
 use kitchen::Kitchen;
@@ -104,7 +104,8 @@ pub struct Study {
     kitchens: Mutex<HashMap<String, Arc<Kitchen>>>,
     pub(crate) cache: Arc<ReferenceCache>,
     live: Mutex<HashMap<ParticipantId, Arc<AsyncMutex<Live>>>>,
-    throttle: Throttle,
+    /// New ids per client address (`study.new_ids_per_ip_per_minute`).
+    throttle: Limiter,
     pub(crate) watchers: AtomicUsize,
     pub(crate) watchers_done: Notify,
     /// The waiting room of conditions whose games need several people.
@@ -125,9 +126,15 @@ impl Study {
     /// `/admin`.
     pub fn new(app: Arc<App>, service: Service, admin_token: Option<String>) -> Arc<Study> {
         let config = Arc::clone(service.config());
+        if let Some(token) = admin_token.clone() {
+            // `/metrics` takes the admin token too (`server.metrics`); a copy of the token, not
+            // the study, so the app holds no reference to the study.
+            let check: crate::app::AdminCheck = Box::new(move |h| auth::bearer_is(h, &token));
+            let _ = app.admin_check.set(check);
+        }
         let study = Arc::new(Study {
             room: super::room::Room::new(&config),
-            throttle: Throttle::per_minute(config.study.new_ids_per_ip_per_minute),
+            throttle: Limiter::per_minute(config.study.new_ids_per_ip_per_minute),
             config,
             service: Arc::new(service),
             app,

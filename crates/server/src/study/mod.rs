@@ -9,7 +9,8 @@
 //! - [`flow`]: [`Study`], the adapter that calls the service on blocking threads.
 //! - `games`: spawning a study game, watching its end; `room`: the waiting room for games of
 //!   several people.
-//! - `throttle`: the per-address budget of new participant ids.
+//! - the per-address budget of new participant ids is a [`crate::limiter::Limiter`] keyed by the
+//!   request's [`crate::ClientAddr`].
 //! - [`routes`]: the participant's JSON endpoints; [`admin`]: the admin's; [`pages`]: the
 //!   study's texts and the device check's refusals (before consent, no cookie).
 //! - `auth`: participant secrets and the admin token (who may see what; read it first).
@@ -27,7 +28,6 @@ pub mod pages;
 mod room;
 pub mod routes;
 mod tar;
-mod throttle;
 
 pub use flow::{Study, StudyError};
 pub use games::PlayTicket;

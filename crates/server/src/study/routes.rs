@@ -16,14 +16,13 @@ use super::auth;
 use super::flow::{Study, StudyError};
 use super::games::PlayTicket;
 use ::study::view::ParticipantView;
-use axum::extract::{ConnectInfo, Query, RawQuery, State};
+use axum::extract::{Query, RawQuery, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde_json::{json, Value};
 use std::collections::HashMap;
-use std::net::SocketAddr;
 use std::sync::Arc;
 
 /// The participant routes.
@@ -83,7 +82,7 @@ async fn participant(
 
 async fn enter(
     State(study): State<Arc<Study>>,
-    peer: Option<axum::Extension<ConnectInfo<SocketAddr>>>,
+    client: Option<axum::Extension<crate::ClientAddr>>,
     headers: HeaderMap,
     Json(params): Json<HashMap<String, Value>>,
 ) -> Result<Response, StudyError> {
@@ -98,7 +97,7 @@ async fn enter(
     let cookie = auth::cookie(&headers, auth::PARTICIPANT_COOKIE);
     let (id, fresh) = study
         .enter(
-            peer.map(|p| p.0 .0.ip()),
+            client.map(|c| c.0 .0),
             &pairs,
             cookie.and_then(|c| c.split_once('.')).map(|(_, s)| s),
         )
