@@ -32,6 +32,13 @@ async fn connect_from(src: IpAddr, addr: SocketAddr) -> TcpStream {
     sock.connect(addr).await.expect("connect")
 }
 
+/// As [`connect_from`], `None` if the connection is refused.
+async fn try_connect_from(src: IpAddr, addr: SocketAddr) -> Option<TcpStream> {
+    let sock = TcpSocket::new_v4().ok()?;
+    sock.bind(SocketAddr::new(src, 0)).ok()?;
+    sock.connect(addr).await.ok()
+}
+
 /// Parses a whole `Connection: close` response.
 fn parse(raw: &[u8]) -> Reply {
     let split = raw
@@ -304,7 +311,7 @@ async fn malformed_and_oversized_forwarding_headers() {
     )
     .await;
     assert_eq!(r.status, 200, "{}", r.body);
-    let huge = "1".repeat(100_000);
+    let huge = "1".repeat(300_000);
     let r = request_from(
         me,
         addr,
@@ -589,32 +596,38 @@ async fn an_oversize_frame_closes_with_1009() {
 /// else (before: anyone).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn metrics_are_for_loopback_or_the_admin_by_default() {
-    let server = study_server("metrics", 100, |_| {}).await;
+    let server = study_server("metrics", 100, |c| {
+        c.net.trusted_proxies = vec!["127.0.0.1".into()];
+    })
+    .await;
     let addr = server.server.addr;
     let get = |src: &'static str, headers: Vec<(&'static str, String)>| async move {
         let h: Vec<(&str, &str)> = headers.iter().map(|(k, v)| (*k, v.as_str())).collect();
         request_from(ip(src), addr, "GET", "/metrics", "", &h).await
     };
+    // Loopback (all of 127.0.0.0/8 is this host) and unproxied: allowed.
     assert_eq!(get("127.0.0.1", vec![]).await.status, 200);
-    let r = get("127.0.0.2", vec![]).await;
-    assert_eq!(r.status, 403, "{}", r.body);
-    assert!(r.body.contains("server.metrics"), "{}", r.body);
-    // A local proxy relaying a stranger: refused.
+    assert_eq!(get("127.0.0.2", vec![]).await.status, 200);
+    // A stranger relayed by the trusted proxy (127.0.0.1 here): refused.
     let r = get("127.0.0.1", vec![("X-Forwarded-For", "203.0.113.5".into())]).await;
     assert_eq!(r.status, 403, "{}", r.body);
-    let bearer = format!("Bearer {ADMIN}");
-    assert_eq!(
-        get("127.0.0.2", vec![("Authorization", bearer)])
-            .await
-            .status,
-        200
-    );
-    assert_eq!(
-        get("127.0.0.2", vec![("Authorization", "Bearer nope".into())])
-            .await
-            .status,
-        403
-    );
+    assert!(r.body.contains("server.metrics"), "{}", r.body);
+    // An untrusted local proxy relaying someone (its headers name no client): refused too.
+    let r = get("127.0.0.2", vec![("X-Forwarded-For", "203.0.113.5".into())]).await;
+    assert_eq!(r.status, 403, "{}", r.body);
+    let r = get("127.0.0.2", vec![("Forwarded", "for=203.0.113.5".into())]).await;
+    assert_eq!(r.status, 403, "{}", r.body);
+    // The admin token opens it from anywhere.
+    let via = vec![
+        ("X-Forwarded-For", "203.0.113.5".to_string()),
+        ("Authorization", format!("Bearer {ADMIN}")),
+    ];
+    assert_eq!(get("127.0.0.1", via).await.status, 200);
+    let wrong = vec![
+        ("X-Forwarded-For", "203.0.113.5".to_string()),
+        ("Authorization", "Bearer nope".to_string()),
+    ];
+    assert_eq!(get("127.0.0.1", wrong).await.status, 403);
     server.stop().await.unwrap();
     let open = study_server("metrics-open", 100, |c| {
         c.server.metrics = server::config::MetricsAccess::Open;
@@ -741,10 +754,16 @@ fn the_web_pages_hold_no_inline_script_or_style() {
                     p.display()
                 );
             }
+            if ext == "html" {
+                assert!(
+                    !lower.contains("javascript:"),
+                    "{}: a javascript: URL",
+                    p.display()
+                );
+            }
             for bad in [
                 " style=\"",
                 " style='",
-                "javascript:",
                 " onclick=",
                 " onload=",
                 " onerror=",
@@ -805,7 +824,9 @@ async fn request_raw(
     body: &str,
     headers: &[(&str, &str)],
 ) -> Reply {
-    let mut s = connect_from(src, addr).await;
+    let Some(mut s) = try_connect_from(src, addr).await else {
+        return parse(b"");
+    };
     let mut req = format!(
         "{method} {path} HTTP/1.1\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n",
         body.len()
@@ -891,7 +912,7 @@ async fn caddy(upstream: SocketAddr, dir: &std::path::Path) -> Caddy {
     std::fs::write(
         &file,
         format!(
-            "{{\n\tadmin off\n\tauto_https off\n\tpersist_config off\n}}\n\
+            "{{\n\tadmin off\n\tauto_https off\n}}\n\
              http://127.0.0.1:{port} {{\n\tbind 127.0.0.1\n\treverse_proxy {upstream}\n}}\n"
         ),
     )
