@@ -512,6 +512,9 @@ mod tests {
         assert!(n.start_timeout() <= Duration::from_secs(60), "{n:?}");
         assert!(n.session_ttl() <= Duration::from_secs(60), "{n:?}");
         assert!(n.handshake_timeout() < n.header_read_timeout(), "{n:?}");
+        // Issue 22: a body has at most 15 s by default, and the proxy list starts empty.
+        assert!(n.body_timeout() <= Duration::from_secs(15), "{n:?}");
+        assert!(n.trusted_proxies.is_empty());
     }
 
     #[test]
