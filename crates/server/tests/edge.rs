@@ -575,16 +575,31 @@ async fn a_socket_past_its_message_rate_is_closed_with_1008() {
 async fn an_oversize_frame_closes_with_1009() {
     let server = plain_server("ws-big", |_| {}).await;
     let addr = server.addr;
-    for _ in 0..3 {
+    // 70 KB as in the issue, and 4 MB: a client still writing when the server stops reading.
+    for size in [70_000, 70_000, 4_000_000] {
         let token = server::client::new_session(addr, None).await.unwrap();
-        let mut ws = server::client::connect(addr, &token).await.unwrap();
+        let ws = server::client::connect(addr, &token).await.unwrap();
+        let (mut tx, mut rx) = ws.split();
         let big = format!(
             "{{\"v\":1,\"type\":\"ping\",\"id\":1,\"pad\":\"{}\"}}",
-            "x".repeat(70_000)
+            "x".repeat(size)
         );
-        ws.send(Message::text(big)).await.unwrap();
-        let (code, _) = close_code(&mut ws).await;
-        assert_eq!(code, Some(1009));
+        let writer = tokio::spawn(async move { tx.send(Message::text(big)).await.is_ok() });
+        let code = loop {
+            match tokio::time::timeout(LIMIT, rx.next())
+                .await
+                .expect("in time")
+            {
+                Some(Ok(Message::Close(f))) => break f.map(|f| u16::from(f.code)),
+                Some(Ok(_)) => {}
+                Some(Err(e)) => {
+                    panic!("{size} bytes: the connection failed before a close frame: {e}")
+                }
+                None => break None,
+            }
+        };
+        assert_eq!(code, Some(1009), "{size} bytes");
+        writer.abort();
     }
     server.stop().await.unwrap();
 }
