@@ -119,43 +119,41 @@ pub async fn slow_bodies(
         "POST {path} HTTP/1.1\r\nHost: slow\r\nContent-Type: application/json\r\n\
          Content-Length: 2000\r\n\r\n{{"
     );
-    let mut held = Vec::with_capacity(n);
+    let end = tokio::time::Instant::now() + hold;
+    let mut drips = tokio::task::JoinSet::new();
     for _ in 0..n {
-        if let Ok(mut s) = TcpStream::connect(addr).await {
-            if s.write_all(head.as_bytes()).await.is_ok() {
-                held.push((s, Vec::new(), false));
-            }
+        let Ok(mut s) = TcpStream::connect(addr).await else {
+            continue;
+        };
+        if s.write_all(head.as_bytes()).await.is_err() {
+            continue;
         }
+        // One task a socket: a byte every `every`, reading whatever the server answers.
+        drips.spawn(async move {
+            let mut got = Vec::new();
+            let mut buf = [0u8; 512];
+            let mut tick = tokio::time::interval(every);
+            let closed = loop {
+                tokio::select! {
+                    r = s.read(&mut buf) => match r {
+                        Ok(0) | Err(_) => break true,
+                        Ok(k) => got.extend_from_slice(&buf[..k]),
+                    },
+                    _ = tick.tick() => { let _ = s.write_all(b" ").await; }
+                    _ = tokio::time::sleep_until(end) => break is_closed(&mut s).await,
+                }
+            };
+            (got.starts_with(b"HTTP/1.1 408"), closed)
+        });
     }
     let mut out = Outcome {
         tried: n,
         ..Outcome::default()
     };
-    let end = tokio::time::Instant::now() + hold;
-    while tokio::time::Instant::now() < end {
-        for (s, got, closed) in held.iter_mut().filter(|h| !h.2) {
-            let _ = s.write_all(b" ").await;
-            let mut buf = [0u8; 512];
-            while let Ok(r) = tokio::time::timeout(Duration::from_millis(1), s.read(&mut buf)).await
-            {
-                match r {
-                    Ok(0) | Err(_) => {
-                        *closed = true;
-                        break;
-                    }
-                    Ok(k) => got.extend_from_slice(&buf[..k]),
-                }
-            }
-        }
-        tokio::time::sleep(every.min(end.saturating_duration_since(tokio::time::Instant::now())))
-            .await;
-    }
-    for (s, got, closed) in held.iter_mut() {
-        if *closed || is_closed(s).await {
-            out.closed_by_server += 1;
-        }
-        if got.starts_with(b"HTTP/1.1 408") {
-            out.accepted += 1;
+    while let Some(r) = drips.join_next().await {
+        if let Ok((answered, closed)) = r {
+            out.accepted += usize::from(answered);
+            out.closed_by_server += usize::from(closed);
         }
     }
     out
