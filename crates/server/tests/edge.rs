@@ -504,23 +504,6 @@ async fn plain_server(name: &str, edit: impl FnOnce(&mut ServerConfig)) -> serve
     server::start_default(c).await.expect("server starts")
 }
 
-/// The first close frame the socket receives, skipping other messages (None: the connection
-/// ended without one), and how many text messages came before it.
-async fn close_code(ws: &mut server::client::Socket) -> (Option<u16>, usize) {
-    let mut texts = 0;
-    loop {
-        match tokio::time::timeout(LIMIT, ws.next())
-            .await
-            .expect("in time")
-        {
-            Some(Ok(Message::Close(frame))) => return (frame.map(|f| u16::from(f.code)), texts),
-            Some(Ok(Message::Text(_))) => texts += 1,
-            Some(Ok(_)) => {}
-            Some(Err(_)) | None => return (None, texts),
-        }
-    }
-}
-
 /// 20,000 pings on one socket: past `net.ws_message_burst` at `net.ws_messages_per_s` the
 /// server closes it with 1008 (before: every one was answered).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
