@@ -106,8 +106,9 @@ pub async fn slow_headers(addr: SocketAddr, n: usize, every: Duration, hold: Dur
 }
 
 /// `n` sockets that each send a whole `POST path` head with `Content-Length: 2000`, then one byte
-/// of the body every `every`, for `hold` (issue 22's drip-feed). `closed_by_server` counts the
-/// sockets the server closed; `accepted` those it answered 408 first.
+/// of the body every `every`, for `hold` (issue 22's drip-feed). `tried` counts the sockets whose
+/// head went out (a connection refused at accept is none of them), `closed_by_server` those the
+/// server closed, `accepted` those it answered 408 first.
 pub async fn slow_bodies(
     addr: SocketAddr,
     path: &str,
@@ -119,7 +120,6 @@ pub async fn slow_bodies(
         "POST {path} HTTP/1.1\r\nHost: slow\r\nContent-Type: application/json\r\n\
          Content-Length: 2000\r\n\r\n{{"
     );
-    let end = tokio::time::Instant::now() + hold;
     let mut drips = tokio::task::JoinSet::new();
     for _ in 0..n {
         let Ok(mut s) = TcpStream::connect(addr).await else {
@@ -128,7 +128,9 @@ pub async fn slow_bodies(
         if s.write_all(head.as_bytes()).await.is_err() {
             continue;
         }
-        // One task a socket: a byte every `every`, reading whatever the server answers.
+        // One task a socket: a byte every `every` for `hold` from its head, reading whatever the
+        // server answers.
+        let end = tokio::time::Instant::now() + hold;
         drips.spawn(async move {
             let mut got = Vec::new();
             let mut buf = [0u8; 512];
@@ -147,7 +149,7 @@ pub async fn slow_bodies(
         });
     }
     let mut out = Outcome {
-        tried: n,
+        tried: drips.len(),
         ..Outcome::default()
     };
     while let Some(r) = drips.join_next().await {

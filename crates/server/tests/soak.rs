@@ -173,6 +173,7 @@ async fn games_complete_on_time_under_a_flood() {
         (bodies.tried, bodies.tried),
         "every slow body got 408 and was closed (net.body_timeout_ms)"
     );
+    assert!(bodies.tried > 0, "some slow bodies got their heads in");
     let m = client::get_json(addr, "/metrics").await.unwrap();
     let p99 = m["tick_lateness"]["p99_ms"].as_f64().unwrap();
     println!(
