@@ -1,6 +1,6 @@
 //! Hostile traffic for load and soak tests: the kinds of client issue 10 showed could take a
 //! server down (anonymous session floods, idle and slow-header sockets, fuzzed websocket
-//! messages). `coach loadtest` and the soak test drive the same code, so what the test asserts is
+//! messages, slow request bodies). `coach loadtest` and the soak test drive the same code, so what the test asserts is
 //! what an operator can rerun against a real server. Every random choice takes a seed.
 
 use crate::client;
@@ -103,6 +103,62 @@ pub async fn idle_sockets(addr: SocketAddr, n: usize, hold: Duration) -> Outcome
 pub async fn slow_headers(addr: SocketAddr, n: usize, every: Duration, hold: Duration) -> Outcome {
     let head: &[u8] = b"GET /healthz HTTP/1.1\r\nHost: slow\r\nX-Pad: ";
     hold_sockets(addr, n, hold, Some((head, every))).await
+}
+
+/// `n` sockets that each send a whole `POST path` head with `Content-Length: 2000`, then one byte
+/// of the body every `every`, for `hold` (issue 22's drip-feed). `tried` counts the sockets whose
+/// head went out (a connection refused at accept is none of them), `closed_by_server` those the
+/// server closed, `accepted` those it answered 408 first.
+pub async fn slow_bodies(
+    addr: SocketAddr,
+    path: &str,
+    n: usize,
+    every: Duration,
+    hold: Duration,
+) -> Outcome {
+    let head = format!(
+        "POST {path} HTTP/1.1\r\nHost: slow\r\nContent-Type: application/json\r\n\
+         Content-Length: 2000\r\n\r\n{{"
+    );
+    let mut drips = tokio::task::JoinSet::new();
+    for _ in 0..n {
+        let Ok(mut s) = TcpStream::connect(addr).await else {
+            continue;
+        };
+        if s.write_all(head.as_bytes()).await.is_err() {
+            continue;
+        }
+        // One task a socket: a byte every `every` for `hold` from its head, reading whatever the
+        // server answers.
+        let end = tokio::time::Instant::now() + hold;
+        drips.spawn(async move {
+            let mut got = Vec::new();
+            let mut buf = [0u8; 512];
+            let mut tick = tokio::time::interval(every);
+            let closed = loop {
+                tokio::select! {
+                    r = s.read(&mut buf) => match r {
+                        Ok(0) | Err(_) => break true,
+                        Ok(k) => got.extend_from_slice(&buf[..k]),
+                    },
+                    _ = tick.tick() => { let _ = s.write_all(b" ").await; }
+                    _ = tokio::time::sleep_until(end) => break is_closed(&mut s).await,
+                }
+            };
+            (got.starts_with(b"HTTP/1.1 408"), closed)
+        });
+    }
+    let mut out = Outcome {
+        tried: drips.len(),
+        ..Outcome::default()
+    };
+    while let Some(r) = drips.join_next().await {
+        if let Ok((answered, closed)) = r {
+            out.accepted += usize::from(answered);
+            out.closed_by_server += usize::from(closed);
+        }
+    }
+    out
 }
 
 /// `sockets` websockets (each on a fresh anonymous session) sending `per_socket` random messages:
