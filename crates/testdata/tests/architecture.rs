@@ -20,6 +20,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("plot", 0),
     ("report", 0),
     ("http1", 0),
+    ("analysis", 0),
     ("testdata", 0),
     ("layouts", 1),
     ("sessionlog", 1),
