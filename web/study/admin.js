@@ -78,9 +78,12 @@ function chart(o) {
   const rows = o.conditions.map((c) => {
     const mine = o.participants.filter((p) => p.condition === c.name);
     const complete = mine.filter((p) => p.stage === 'complete').length;
-    return { name: `${c.name} (${c.teacher})`, total: Number(c.count), complete, active: Math.max(0, Number(c.count) - complete) };
+    const target = c.target == null ? null : Number(c.target);
+    return { name: `${c.name} (${c.teacher})`, total: Number(c.count), complete, active: Math.max(0, Number(c.count) - complete), target };
   });
-  const most = Math.max(1, ...rows.map((r) => r.total));
+  // With `study.target_per_condition` a bar is full at the target; without one, at the largest count.
+  const most = Math.max(1, ...rows.map((r) => r.total), ...rows.map((r) => r.target || 0));
+  const of = (r) => (r.target == null ? '' : ` of ${r.target}`);
   for (const r of rows) {
     const track = Object.assign(document.createElement('div'), { className: 'bar-track' });
     for (const kind of ['complete', 'active']) {
@@ -91,10 +94,10 @@ function chart(o) {
     box.append(
       Object.assign(document.createElement('span'), { textContent: r.name }),
       track,
-      Object.assign(document.createElement('span'), { textContent: `${r.complete} complete · ${r.active} in progress` }),
+      Object.assign(document.createElement('span'), { textContent: `${r.complete} complete · ${r.active} in progress${of(r)}` }),
     );
   }
-  box.setAttribute('aria-label', rows.map((r) => `${r.name}: ${r.complete} complete, ${r.active} in progress`).join('; '));
+  box.setAttribute('aria-label', rows.map((r) => `${r.name}: ${r.complete} complete, ${r.active} in progress${of(r)}`).join('; '));
 }
 
 async function refresh() {
@@ -347,3 +350,26 @@ $('csv-box').addEventListener('toggle', () => {
 
 refresh().catch(() => {});
 setInterval(() => { if (!$('overview').hidden) refresh().catch(() => {}); }, 5000);
+
+// ---- Results: the report of `coach study report` from the live data (GET, on demand) ----
+$('results-refresh').addEventListener('click', async () => {
+  const button = $('results-refresh');
+  button.disabled = true;
+  button.textContent = 'Making the report…';
+  try {
+    const res = await fetch('/admin/api/report.html', { credentials: 'same-origin' });
+    if (res.status === 401) { showLogin(); return; }
+    const html = await res.text();
+    if (!res.ok) throw new Error(`report: ${res.status}`);
+    // A sandboxed frame with no script and no same-origin rights: the report is only looked at.
+    $('results').srcdoc = html;
+    $('results').hidden = false;
+  } catch (e) {
+    $('results').hidden = true;
+    console.warn(e);
+    alert(`The report could not be made: ${e.message}`);
+  } finally {
+    button.disabled = false;
+    button.textContent = 'Make the report again';
+  }
+});

@@ -65,6 +65,7 @@ async function api(method, path, body) {
   if (!res.ok) {
     const err = new Error(data.message || `${path} answered ${res.status}`);
     err.code = data.error;
+    err.data = data;
     throw err;
   }
   return data;
@@ -406,6 +407,8 @@ async function step(event) {
     if (event.event === 'survey-submitted') {
       $('survey-error').textContent = surveyMessage(e.message);
       $('survey-error').hidden = false;
+    } else if (e.code === 'study_full') {
+      studyFull(e.data.full);
     } else {
       fail(e.message);
     }
@@ -497,8 +500,21 @@ async function main() {
   }
 }
 
+/** The "this study is full" page (`study.target_per_condition`): `[full]`'s code and redirect. */
+function studyFull(full) {
+  const code = (full && full.code) || '';
+  const url = (full && full.redirect_url) || '';
+  let text = 'Thank you for your interest. This study already has all the participants it needs, '
+    + 'so you cannot take part in it any more. Please return it on the platform you came from.';
+  if (code) text += ` Your code: ${code}`;
+  if (url) text += ' You will be sent back in 10 seconds.';
+  fail(text);
+  if (url && /^https?:\/\//.test(url)) setTimeout(() => window.location.assign(url), 10000);
+}
+
 function entryFailed(e) {
-  if (e.code === 'no_session') fail('Please open the study from the link you were given (it carries your participant id).');
+  if (e.code === 'study_full') studyFull(e.data && e.data.full);
+  else if (e.code === 'no_session') fail('Please open the study from the link you were given (it carries your participant id).');
   else if (e.code === 'id_in_use') {
     fail('This study link is already in use in another browser or on another device. Please continue '
       + 'there. If you cannot, contact the researchers; they can move your session to this browser. '

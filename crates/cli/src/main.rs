@@ -45,7 +45,7 @@ enum Command {
     Serve(cmd::serve::Args),
     /// Simulated players against a running server; prints tick lateness, state latency, memory.
     Loadtest(cmd::loadtest::Args),
-    /// Study files and data: `coach study check FILE`, `coach study export DATA OUT_DIR`.
+    /// Study files and data: `coach study check FILE`, `export DATA OUT_DIR`, `simulate`, `report DATA --out DIR`.
     Study(cmd::study::Args),
     /// Behaviour cloning: train an MLP policy on recorded play and write it as ONNX.
     TrainBc(cmd::train_bc::Args),

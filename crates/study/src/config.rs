@@ -54,6 +54,9 @@ pub struct StudyConfig {
     /// `[completion]`: what the participant gets at the end.
     #[serde(default)]
     pub completion: CompletionSection,
+    /// `[full]`: what a participant turned away by a full study gets (`study.target_per_condition`).
+    #[serde(default)]
+    pub full: FullSection,
     /// `[admin]`: the token of the admin pages.
     #[serde(default)]
     pub admin: AdminSection,
@@ -101,6 +104,11 @@ pub struct StudySection {
     /// New participant ids one IP address may create per minute (`/study/api/enter`), beyond the
     /// server's general request limit; returning participants are never throttled.
     pub new_ids_per_ip_per_minute: u32,
+    /// Participants wanted per condition: assignment fills the conditions below it, and once every
+    /// condition has this many, new ids get the "this study is full" page (`[full]`). Absent: no
+    /// limit. Everyone assigned counts, also who left midway.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_per_condition: Option<u32>,
 }
 
 impl Default for StudySection {
@@ -112,6 +120,7 @@ impl Default for StudySection {
             max_attempts: 2,
             min_actions: 1,
             new_ids_per_ip_per_minute: 30,
+            target_per_condition: None,
         }
     }
 }
@@ -135,6 +144,18 @@ impl Default for CompletionSection {
             redirect_url: String::new(),
         }
     }
+}
+
+/// `[full]`: the page of a participant who arrives when every condition has reached
+/// `study.target_per_condition` (a recruiting platform's "returned" flow).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FullSection {
+    /// The code shown on the page (e.g. Prolific's code for returned or screened-out
+    /// participants); empty = none.
+    pub code: String,
+    /// Where the page sends the participant, `{code}` replaced by the code; empty = nowhere.
+    pub redirect_url: String,
 }
 
 /// `[admin]`: the admin token, given directly or (better) through an environment variable.

@@ -22,9 +22,12 @@
 //!   journeys in memory, browser secrets ([`secrets`]), log names, outcomes; [`view`]: what the
 //!   participant's page and the admin see, as serde types.
 //! - [`export`]: the data directory to CSV tables ([`export::tables`]).
+//! - [`results`]: the paper's measures and statistics from a data directory (`report.json`,
+//!   `measures.csv`, `report.html`; crate `analysis` counts and tests).
 //! - [`tutorial`]: the practice game's checklist and its check from the game's kitchen events.
 //! - [`texts`]: what the pages say (`[texts]`) and the study's computed duration; [`refusals`]:
 //!   the device check's refusals (`device-refusals.jsonl`).
+//! - [`full`]: the refusals of a full study (`study.target_per_condition`, `full-refusals.jsonl`).
 //! - [`pairing`]: a condition's seats (people and robots), wait and fallback; [`lobby`]: the pure
 //!   waiting room that groups arriving participants by condition and fires fallbacks on time.
 //!
@@ -38,6 +41,7 @@ mod append;
 pub mod assign;
 pub mod config;
 pub mod export;
+pub mod full;
 pub mod journey;
 pub mod links;
 pub mod lobby;
@@ -47,6 +51,7 @@ pub mod participant;
 pub mod record;
 pub mod refusals;
 pub mod request;
+pub mod results;
 pub mod secrets;
 pub mod service;
 pub mod store;

@@ -69,6 +69,9 @@ pub enum StoreError {
         /// Why.
         reason: String,
     },
+    /// Every condition has reached `study.target_per_condition`.
+    #[error("this study is full: every condition has its {0} participants")]
+    Full(u32),
     /// The journey refused (e.g. a record of another study).
     #[error(transparent)]
     Journey(#[from] JourneyError),
@@ -237,7 +240,11 @@ impl StudyStore {
                 Some(existing) => existing.clone(),
                 None => {
                     let sequence = a.by_participant.len() as u64;
-                    let pick = self.assigner.pick(&a.counts, sequence);
+                    let target = self.config.study.target_per_condition;
+                    let pick = self
+                        .assigner
+                        .pick_toward(&a.counts, sequence, target)
+                        .ok_or(StoreError::Full(target.unwrap_or(0)))?;
                     let assignment = Assignment {
                         participant: id.clone(),
                         condition: self.config.conditions[pick.index].name.clone(),
@@ -265,6 +272,12 @@ impl StudyStore {
         journey.assign(assignment.clone())?;
         self.save(journey)?;
         Ok(assignment)
+    }
+
+    /// Whether every condition has reached `study.target_per_condition` (never without one).
+    pub fn is_full(&self) -> bool {
+        let target = self.config.study.target_per_condition;
+        self.assigner.full(&lock(&self.assignments).counts, target)
     }
 
     /// Participants per condition so far (study-file order).

@@ -44,6 +44,12 @@ fn check_numbers(c: &StudyConfig) -> Check {
             format!("{}; use 1 to 10000", c.study.new_ids_per_ip_per_minute),
         );
     }
+    if c.study.target_per_condition == Some(0) {
+        return bad(
+            "study.target_per_condition",
+            "0 would turn everyone away; use at least 1, or leave it out for no limit",
+        );
+    }
     let t = &c.training;
     if c.study.min_actions > c.tutorial.steps.min(t.round_steps).min(c.evaluation.steps) {
         return bad(
@@ -127,6 +133,13 @@ fn check_people(c: &StudyConfig) -> Check {
         return bad(
             "completion.redirect_url",
             format!("{url:?} is not an http(s) URL"),
+        );
+    }
+    let full = &c.full.redirect_url;
+    if !(full.is_empty() || full.starts_with("https://") || full.starts_with("http://")) {
+        return bad(
+            "full.redirect_url",
+            format!("{full:?} is not an http(s) URL"),
         );
     }
     if c.prolific.required && !c.prolific.enabled {

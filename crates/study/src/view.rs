@@ -282,6 +282,8 @@ pub struct ConditionCount {
     pub teacher: String,
     /// Participants assigned so far.
     pub count: u32,
+    /// `study.target_per_condition`, the bar's full length (`None`: no target).
+    pub target: Option<u32>,
 }
 
 /// A record's 64-bit seeds as decimal strings (JavaScript numbers lose digits above 2^53).

@@ -179,24 +179,15 @@ pub fn run_session<T: DecisionTimer>(
                 skills: 2,
             },
         ))?;
-        let (agent, spec, practice): (Box<dyn Agent>, TeachingRound, Practice) =
-            match curriculum.plan() {
-                RobotPlan::Practice => (
-                    Box::new(student.role_agent(kitchen, role)),
-                    TeachingRound::partially_assistive(role, cfg.robot_expert, cfg.horizon),
-                    Practice::Role(role),
-                ),
-                RobotPlan::FullyAssistive => (
-                    Box::new(student.full_task_agent(kitchen)),
-                    TeachingRound::with_robot(role, "expert", cfg.horizon),
-                    Practice::Assisted,
-                ),
-                RobotPlan::RandomActions => (
-                    Box::new(student.full_task_agent(kitchen)),
-                    TeachingRound::with_robot(role, "random6", cfg.horizon),
-                    Practice::Solo,
-                ),
-            };
+        let (agent, practice) = student.plays(kitchen, curriculum.plan(), role);
+        let agent: Box<dyn Agent> = agent;
+        let spec = match curriculum.plan() {
+            RobotPlan::Practice => {
+                TeachingRound::partially_assistive(role, cfg.robot_expert, cfg.horizon)
+            }
+            RobotPlan::FullyAssistive => TeachingRound::with_robot(role, "expert", cfg.horizon),
+            RobotPlan::RandomActions => TeachingRound::with_robot(role, "random6", cfg.horizon),
+        };
         let spec = TeachingRound {
             reference_seeds: cfg.reference_seeds,
             student_seat: natural_seat(kitchen, role),

@@ -114,6 +114,30 @@ impl KitchenStudent {
         FullTaskStudent::new(Role::ALL.map(|r| self.role_agent(kitchen, r)))
     }
 
+    /// How the student plays a teaching round under `plan` when the teacher chose `role`, and what
+    /// it then learns from: its role only beside the robot (partially assistive), or the whole task
+    /// beside a robot that does everything (fully assistive) or acts at random. One rule for
+    /// `run_session` (teach-sim) and the study rehearsal (`coach study simulate`).
+    pub fn plays(
+        &self,
+        kitchen: &Kitchen,
+        plan: crate::RobotPlan,
+        role: Role,
+    ) -> (Box<dyn Agent + Send>, Practice) {
+        match plan {
+            crate::RobotPlan::Practice => (
+                Box::new(self.role_agent(kitchen, role)),
+                Practice::Role(role),
+            ),
+            crate::RobotPlan::FullyAssistive => {
+                (Box::new(self.full_task_agent(kitchen)), Practice::Assisted)
+            }
+            crate::RobotPlan::RandomActions => {
+                (Box::new(self.full_task_agent(kitchen)), Practice::Solo)
+            }
+        }
+    }
+
     /// Learns from a round just played (call after its observation was taken).
     pub fn learn(&mut self, practice: Practice, rng: &mut Rng) {
         let share = match practice {

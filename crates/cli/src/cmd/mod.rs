@@ -15,6 +15,7 @@ pub mod pool;
 pub mod replay;
 pub mod rollout;
 pub mod serve;
+pub mod simulate;
 pub mod study;
 pub mod teach_sim;
 pub mod teacher;

@@ -1,4 +1,5 @@
-//! `coach study`: check a study file, export a study's data directory to CSV tables; and the study
+//! `coach study`: check a study file, export a study's data directory to CSV tables, write its
+//! report (`report`), rehearse it with simulated participants (`simulate`); and the study
 //! side of `coach serve` (which serves a study unless `--game-only`).
 
 use anyhow::Context;
@@ -47,6 +48,16 @@ enum Sub {
         /// Where the CSV files go (created if needed).
         out_dir: PathBuf,
     },
+    /// Rehearse the study: N simulated participants through the real server (docs/running-a-study.md).
+    Simulate(super::simulate::Args),
+    /// Write a study's result: report.html, report.json and measures.csv (docs/running-a-study.md).
+    Report {
+        /// The data directory (`coach serve --data`, default ./data).
+        data: PathBuf,
+        /// Where the report goes (created if needed).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// Runs `coach study`.
@@ -59,6 +70,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Ok(())
         }
         Sub::Export { data, out_dir } => export_tables(&data, &out_dir),
+        Sub::Report { data, out } => write_report(&data, &out),
+        Sub::Simulate(a) => super::simulate::run(a),
         Sub::Link { id, study } => {
             let (_, secret) = with_secret(study.as_deref())?;
             let id = study::ParticipantId::new(&id).map_err(anyhow::Error::msg)?;
@@ -102,6 +115,53 @@ pub fn export_tables(data: &Path, out_dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Writes `report.html`, `report.json` and `measures.csv` of the study in `data` into `out` and
+/// prints the evaluation's table.
+pub fn write_report(data: &Path, out: &Path) -> anyhow::Result<()> {
+    if !data.join("participants").is_dir() {
+        anyhow::bail!(
+            "{}: not a study data directory (no participants/)",
+            data.display()
+        );
+    }
+    let results = study::results::read(data)
+        .with_context(|| format!("reading the study in {}", data.display()))?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let files = results.files();
+    for (name, text) in [
+        ("report.json", &files.json),
+        ("measures.csv", &files.csv),
+        ("report.html", &files.html),
+    ] {
+        let path = out.join(name);
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+        println!("{}", path.display());
+    }
+    let r = &results.report;
+    println!(
+        "{} completed participants, {} excluded",
+        r.participants, r.excluded
+    );
+    for c in &r.conditions {
+        let ci = c
+            .evaluation
+            .ci95
+            .map_or("-".to_string(), |[a, b]| format!("[{a:.1}, {b:.1}]"));
+        println!(
+            "  {:<20} n {:>3}  evaluation {:>6.1} {ci:<16} strategy: training {:>4.0}%, evaluation {:>4.0}%",
+            c.name,
+            c.n,
+            c.evaluation.mean,
+            100.0 * c.strategy.found_in_training,
+            100.0 * c.strategy.used_in_evaluation
+        );
+    }
+    for p in &results.problems {
+        eprintln!("warning: not used: {p}");
+    }
+    Ok(())
+}
+
 /// The study file and its secret (`[links] secret` or the variable `secret_env` names).
 fn with_secret(path: Option<&Path>) -> anyhow::Result<(study::StudyConfig, String)> {
     let config = load(path, &[])?;
@@ -122,6 +182,11 @@ fn with_secret(path: Option<&Path>) -> anyhow::Result<(study::StudyConfig, Strin
         );
     }
     Ok((config, secret))
+}
+
+/// The study file at `path` (its `[texts]` files read), or the embedded default.
+pub(crate) fn load_study(path: Option<&Path>) -> anyhow::Result<study::StudyConfig> {
+    load(path, &[])
 }
 
 /// The study file at `path`, or the embedded default; a bad file is an error naming field and reason.

@@ -52,6 +52,7 @@ pub fn routes(study: Arc<Study>) -> Router {
         .route("/admin/api/participants/{id}/release", post(release))
         .route("/admin/api/purge", post(purge))
         .route("/admin/api/data.tar", get(data_tar))
+        .route("/admin/api/report.html", get(report_html))
         .with_state(study)
 }
 
@@ -173,6 +174,7 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
             name: c.name.clone(),
             teacher: String::from(c.teacher),
             count: *n,
+            target: study.config.study.target_per_condition,
         })
         .collect();
     Json(Overview {
@@ -399,6 +401,36 @@ async fn live(
         }),
     })
     .into_response()
+}
+
+/// `GET /admin/api/report.html`: `coach study report`'s page from the live data directory (the
+/// admin's Results section). Read on demand: it reads every log. Served sandboxed: the page has no
+/// script, and the header keeps it from running any if opened on its own.
+async fn report_html(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
+    admin_only!(study, headers);
+    let built = study
+        .blocking(|s| {
+            let root = s.service.store().root().to_path_buf();
+            ::study::results::read(&root)
+                .map(|r| r.files().html)
+                .map_err(StudyError::Store)
+        })
+        .await;
+    match built {
+        Ok(html) => (
+            [
+                (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+                (
+                    header::CONTENT_SECURITY_POLICY,
+                    "sandbox; default-src 'none'; style-src 'unsafe-inline'; img-src data:",
+                ),
+                (header::CACHE_CONTROL, "no-store"),
+            ],
+            html,
+        )
+            .into_response(),
+        Err(e) => e.into_response(),
+    }
 }
 
 async fn data_tar(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {

@@ -42,6 +42,14 @@ pub enum StudyError {
     /// The study needs signed links and this one's `sig` is missing or wrong.
     #[error("this study link is not valid: open the exact link you were given, or contact the researchers")]
     BadLink,
+    /// Every condition has its `study.target_per_condition` participants: the `[full]` page.
+    #[error("this study is full: thank you for your interest")]
+    Full {
+        /// `[full] code`.
+        code: String,
+        /// `[full] redirect_url` with `{code}` replaced.
+        redirect_url: String,
+    },
     /// Too many new participant ids from this address (`study.new_ids_per_ip_per_minute`).
     #[error("too many new participants from your network in the last minute; please wait a minute and try again")]
     Throttled,
@@ -63,6 +71,11 @@ impl From<ServiceError> for StudyError {
     fn from(e: ServiceError) -> Self {
         match e {
             ServiceError::InUse => StudyError::InUse,
+            // The route fills in the `[full]` page (`Study::full`).
+            ServiceError::Full => StudyError::Full {
+                code: String::new(),
+                redirect_url: String::new(),
+            },
             ServiceError::Unknown => StudyError::NoSession,
             ServiceError::Refused(m) => StudyError::Refused(m),
             ServiceError::Journey(j) => StudyError::Journey(j),
@@ -143,6 +156,20 @@ impl Study {
         });
         study.start_room_timer();
         study
+    }
+
+    /// `err` with the `[full]` page's code and redirect filled in, when it is the full study's.
+    pub(crate) fn full(&self, err: StudyError) -> StudyError {
+        match err {
+            StudyError::Full { .. } => {
+                let f = &self.config.full;
+                StudyError::Full {
+                    code: f.code.clone(),
+                    redirect_url: f.redirect_url.replace("{code}", &f.code),
+                }
+            }
+            other => other,
+        }
     }
 
     /// Whether the admin pages are enabled (an admin token is configured).
@@ -245,7 +272,8 @@ impl Study {
                 Ok(s.service
                     .enter(&entry, presented.as_deref(), &fresh, now())?)
             })
-            .await?;
+            .await
+            .map_err(|e| self.full(e))?;
         Ok((entered.id, entered.issued.then_some(issued)))
     }
 

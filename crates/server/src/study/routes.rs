@@ -44,6 +44,7 @@ impl IntoResponse for StudyError {
         let (status, code) = match &self {
             StudyError::Entry(_) => (StatusCode::BAD_REQUEST, "bad_entry"),
             StudyError::InUse => (StatusCode::CONFLICT, "id_in_use"),
+            StudyError::Full { .. } => (StatusCode::FORBIDDEN, "study_full"),
             StudyError::NoSession => (StatusCode::UNAUTHORIZED, "no_session"),
             StudyError::BadLink => (StatusCode::FORBIDDEN, "bad_link"),
             StudyError::Throttled => (StatusCode::TOO_MANY_REQUESTS, "throttled"),
@@ -61,6 +62,18 @@ impl IntoResponse for StudyError {
                 .to_string(),
             other => report::Chain(other).to_string(),
         };
+        if let StudyError::Full {
+            code: c,
+            redirect_url,
+        } = &self
+        {
+            let full = json!({"code": c, "redirect_url": redirect_url});
+            return (
+                status,
+                Json(json!({"error": code, "message": message, "full": full})),
+            )
+                .into_response();
+        }
         (status, Json(json!({"error": code, "message": message}))).into_response()
     }
 }
@@ -128,7 +141,8 @@ async fn advance(
     Json(event): Json<::study::JourneyEvent>,
 ) -> Result<Json<ParticipantView>, StudyError> {
     let id = participant(&study, &headers).await?;
-    Ok(Json(study.advance(&id, event).await?))
+    let view = study.advance(&id, event).await.map_err(|e| study.full(e))?;
+    Ok(Json(view))
 }
 
 async fn play(

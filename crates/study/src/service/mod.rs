@@ -39,6 +39,9 @@ pub enum ServiceError {
     /// No such participant (or no record for them).
     #[error("no study session: open the study from the link you were given")]
     Unknown,
+    /// Every condition has its `study.target_per_condition` participants (the refusal is recorded).
+    #[error("this study is full: thank you for your interest")]
+    Full,
     /// The event is not one a page may send, or not now.
     #[error("{0}")]
     Refused(String),
@@ -185,6 +188,10 @@ impl Service {
                 false
             }
             None => {
+                if self.store.is_full() {
+                    self.refuse_full(&id, "enter", at)?;
+                    return Err(ServiceError::Full);
+                }
                 let journey = self.store.enter(entry, at)?;
                 lock(&self.journeys).insert(id.clone(), Arc::new(Mutex::new(journey)));
                 true
@@ -241,6 +248,22 @@ impl Service {
         })
     }
 
+    /// Records that `id` was turned away at `stage` because the study is full.
+    fn refuse_full(&self, id: &ParticipantId, stage: &str, at: Millis) -> Result<(), ServiceError> {
+        let refusal = crate::full::FullRefusal {
+            at,
+            participant: id.clone(),
+            stage: stage.to_string(),
+        };
+        let root = self.store.root();
+        crate::full::record(root, &refusal).map_err(|source| {
+            ServiceError::Store(StoreError::Io {
+                path: root.join(crate::full::FULL_FILE),
+                source,
+            })
+        })
+    }
+
     /// Whether `secret` is participant `id`'s.
     pub fn authenticate(&self, id: &ParticipantId, secret: &str) -> bool {
         secrets::read(&self.store.participant_dir(id))
@@ -276,7 +299,15 @@ impl Service {
             if matches!(event, JourneyEvent::Consent { agreed: true })
                 && *journey.stage() == Stage::Consent
             {
-                self.store.assign(journey, at)?;
+                match self.store.assign(journey, at) {
+                    Err(StoreError::Full(_)) => {
+                        self.refuse_full(id, "consent", at)?;
+                        return Err(ServiceError::Full);
+                    }
+                    other => {
+                        other?;
+                    }
+                }
             }
             journey.advance(event, at)?;
             self.store.save(journey)?;
