@@ -53,7 +53,8 @@ fn statistics_match_scipy() {
     let Some(py) = testdata::python("scipy", "the statistics' cross-check against scipy") else {
         return;
     };
-    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/python/stats_reference.py");
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/python/stats_reference.py");
     let input: Vec<Value> = cases()
         .iter()
         .map(|(a, b, p)| match p {

@@ -185,7 +185,8 @@ fn a_rehearsal_completes_every_condition_and_its_report_reads_the_same_in_python
     let Some(py) = testdata::python("scipy", "the independent reading of the logs (scipy)") else {
         return;
     };
-    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/python/check_report.py");
+    let script =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/python/check_report.py");
     let check = std::process::Command::new(py)
         .arg(&script)
         .arg(&data)
