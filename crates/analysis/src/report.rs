@@ -189,6 +189,9 @@ pub struct Report {
     pub effects: Vec<EffectReport>,
 }
 
+/// One round's role counts and P values, by skill.
+type RoundTally = (BTreeMap<String, usize>, BTreeMap<String, Vec<f64>>);
+
 fn share(flags: impl Iterator<Item = bool>) -> f64 {
     let v: Vec<f64> = flags.map(|b| if b { 1.0 } else { 0.0 }).collect();
     stats::mean(&v)
@@ -232,8 +235,7 @@ pub fn compute(study: &str, conditions: &[String], all: &[ParticipantMeasures]) 
                 }
             })
             .collect();
-        let mut rounds: BTreeMap<u32, (BTreeMap<String, usize>, BTreeMap<String, Vec<f64>>)> =
-            BTreeMap::new();
+        let mut rounds: BTreeMap<u32, RoundTally> = BTreeMap::new();
         for p in &ps {
             for d in &p.decisions {
                 let (roles, pp) = rounds.entry(d.round).or_default();

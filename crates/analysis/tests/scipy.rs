@@ -15,7 +15,10 @@ fn close(what: &str, ours: f64, theirs: f64, tol: f64) {
 
 /// Samples of the kinds a study gives: scores in steps of 20 (many ties), small samples without
 /// ties (the exact U), unequal sizes and spreads, an effect in the other direction.
-fn cases() -> Vec<(Vec<f64>, Vec<f64>, Option<(f64, u64)>)> {
+/// Two samples and, optionally, an effect size and n to compute the power at.
+type Case = (Vec<f64>, Vec<f64>, Option<(f64, u64)>);
+
+fn cases() -> Vec<Case> {
     let soups = |xs: &[u32]| xs.iter().map(|&x| 20.0 * x as f64).collect::<Vec<_>>();
     vec![
         (
