@@ -28,6 +28,42 @@ fn a_bad_study_file_is_refused_with_line_and_field() {
 }
 
 #[test]
+fn study_check_finds_layouts_in_layouts_dir_and_keeps_the_old_spelling() {
+    let dir = scratch("study", "layouts-dir");
+    let layouts = dir.join("layouts");
+    std::fs::create_dir_all(&layouts).unwrap();
+    let repo_layouts = concat!(env!("CARGO_MANIFEST_DIR"), "/../../layouts");
+    std::fs::copy(
+        format!("{repo_layouts}/teaching_kitchen.layout"),
+        layouts.join("shape_check_kitchen.layout"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(DEFAULT_STUDY).unwrap();
+    assert!(text.contains("layout = \"teaching_kitchen\""));
+    let file = dir.join("study.toml");
+    std::fs::write(
+        &file,
+        text.replace(
+            "layout = \"teaching_kitchen\"",
+            "layout = \"shape_check_kitchen\"",
+        ),
+    )
+    .unwrap();
+    let (file, layouts) = (file.to_str().unwrap(), layouts.to_str().unwrap());
+    let without = coach(&["study", "check", file]);
+    assert!(!without.status.success());
+    assert!(
+        stderr(&without).contains("shape_check_kitchen"),
+        "{}",
+        stderr(&without)
+    );
+    for flag in ["--layouts-dir", "--layout-dir"] {
+        let out = ok(&["study", "check", file, flag, layouts]);
+        assert!(out.contains(": ok: study"), "{flag}: {out}");
+    }
+}
+
+#[test]
 fn both_export_commands_write_the_same_tables() {
     let data = scratch("study", "data");
     std::fs::create_dir_all(data.join("participants")).unwrap();

@@ -18,8 +18,9 @@ enum Sub {
     Check {
         /// The study file.
         file: PathBuf,
-        /// Extra directories searched for `.layout` files (as the server's `layout_dirs`).
-        #[arg(long = "layout-dir")]
+        /// Extra directories searched for `.layout` files (as the server's `layout_dirs`);
+        /// `--layout-dir` is the old spelling, still accepted.
+        #[arg(long = "layouts-dir", alias = "layout-dir")]
         layout_dirs: Vec<PathBuf>,
     },
     /// Print a participant's signed entry query (`participant=ID&sig=...`, `[links] signed`).
