@@ -3,13 +3,21 @@
 //! Layering: a crate's `[dependencies]` name only workspace crates on lower layers, and inside layer 0
 //! only along the arrows `bots ─► encodings ─► planner ─► kitchen`. Pure core: the kitchen, planner,
 //! encodings, bots, teacher, teaching and bc sources name no file, network, process, environment or
-//! clock API. A new crate fails the test until it is given a layer here and in ARCHITECTURE.md.
+//! clock API. The Python package (`python/`) is a shell over kitchen, encodings, bots and layouts: it
+//! adapts their types and copies none of their rules (it implements none of their traits and reads no
+//! clock). A new crate fails the test until it is given a layer here and in ARCHITECTURE.md.
+//!
+//! Sources are read as Rust, not text: each file is parsed with `syn`, every `use` tree is flattened
+//! into its paths (`use std::{fs, io}` is `std::fs` and `std::io`), and every path in the code, in
+//! attributes and in macro arguments is checked, so comments and string literals never count.
 
+use proc_macro2::{Spacing, TokenStream, TokenTree};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use syn::visit::Visit;
 
 /// Every workspace crate's layer, as ARCHITECTURE.md draws it (`e2e` and `testdata` are test support:
-/// `e2e` sits beside the server it drives, `testdata` at the bottom).
+/// `e2e` sits beside the server it drives, `testdata` at the bottom; `python` is a shell beside the cli).
 const LAYERS: &[(&str, u8)] = &[
     ("kitchen", 0),
     ("planner", 0),
@@ -30,6 +38,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("server", 3),
     ("e2e", 3),
     ("cli", 4),
+    ("python", 4),
 ];
 
 /// Layer 0's arrows, lowest first: each may use the ones before it; other layer-0 crates use none.
@@ -86,24 +95,190 @@ fn workspace_deps(manifest: &str, workspace: &BTreeMap<&str, u8>) -> Vec<String>
     deps
 }
 
-/// The lines of `code` (comments cut off) that name an [`IMPURE`] API, as `line: api`.
-fn impure_uses(code: &str) -> Vec<String> {
-    let mut found = Vec::new();
-    for (i, line) in code.lines().enumerate() {
-        let code = line.split("//").next().unwrap_or_default();
-        for api in IMPURE.iter().filter(|api| code.contains(*api)) {
-            found.push(format!("{}: {api}", i + 1));
-        }
+/// The workspace crates the Python package adapts; it depends on no other.
+const PYTHON_ADAPTS: &[&str] = &["kitchen", "encodings", "bots", "layouts"];
+
+/// The core's traits: implementing one in the Python package would be a rule (an agent, an
+/// encoding, a timer) written outside the crate that owns it.
+const CORE_TRAITS: &[&str] = &["Agent", "Resources", "Encoding", "Element", "DecisionTimer"];
+
+/// The clock APIs the Python package must not read (its timing is the Python side's bench).
+const CLOCKS: &[&str] = &["std::time::Instant", "Instant::now", "SystemTime", "tokio"];
+
+/// Every path a source names, with its line: each `use` tree flattened into its paths, every path
+/// in code, types, patterns and attributes, and the `a::b` paths spelled in macro arguments.
+#[derive(Default)]
+struct Paths {
+    /// `(line, segments)`; a glob import ends in `*`.
+    found: Vec<(usize, Vec<String>)>,
+    /// `(line, trait path)` of every `impl Trait for Type`.
+    impls: Vec<(usize, Vec<String>)>,
+}
+
+impl Paths {
+    /// Parses `code` as a Rust file and collects its paths.
+    fn of(code: &str) -> Result<Paths, syn::Error> {
+        let file = syn::parse_file(code)?;
+        let mut paths = Paths::default();
+        paths.visit_file(&file);
+        Ok(paths)
     }
-    found
+
+    fn use_tree(&mut self, prefix: &mut Vec<String>, tree: &syn::UseTree) {
+        let (line, last) = match tree {
+            syn::UseTree::Path(p) => {
+                prefix.push(p.ident.to_string());
+                self.use_tree(prefix, &p.tree);
+                prefix.pop();
+                return;
+            }
+            syn::UseTree::Group(g) => {
+                for t in &g.items {
+                    self.use_tree(prefix, t);
+                }
+                return;
+            }
+            syn::UseTree::Name(n) => (n.ident.span().start().line, n.ident.to_string()),
+            syn::UseTree::Rename(r) => (r.ident.span().start().line, r.ident.to_string()),
+            syn::UseTree::Glob(g) => (g.star_token.span.start().line, "*".to_string()),
+        };
+        let mut path = prefix.clone();
+        if last != "self" {
+            path.push(last);
+        }
+        self.found.push((line, path));
+    }
+
+    /// The `a::b::c` paths spelled in a macro's tokens (groups included).
+    fn tokens(&mut self, tokens: TokenStream) {
+        let mut path: Vec<String> = Vec::new();
+        let mut line = 0;
+        let mut colons = 0;
+        fn flush(path: &mut Vec<String>, line: usize, found: &mut Vec<(usize, Vec<String>)>) {
+            if path.len() > 1 {
+                found.push((line, std::mem::take(path)));
+            }
+            path.clear();
+        }
+        for tree in tokens {
+            match tree {
+                TokenTree::Ident(ident) => {
+                    if colons != 2 {
+                        flush(&mut path, line, &mut self.found);
+                    }
+                    if path.is_empty() {
+                        line = ident.span().start().line;
+                    }
+                    path.push(ident.to_string());
+                    colons = 0;
+                }
+                TokenTree::Punct(p) if p.as_char() == ':' => {
+                    colons = if colons == 1 || p.spacing() == Spacing::Joint {
+                        colons + 1
+                    } else {
+                        3
+                    };
+                }
+                TokenTree::Group(g) => {
+                    flush(&mut path, line, &mut self.found);
+                    colons = 0;
+                    self.tokens(g.stream());
+                }
+                _ => {
+                    flush(&mut path, line, &mut self.found);
+                    colons = 0;
+                }
+            }
+        }
+        flush(&mut path, line, &mut self.found);
+    }
+
+    /// The lines that name one of `apis` (each an `a::b` path: it matches any path holding those
+    /// segments in a row), as `line: api`.
+    fn naming(&self, apis: &[&str]) -> Vec<String> {
+        let mut hits = Vec::new();
+        for (line, path) in &self.found {
+            for api in apis {
+                let want: Vec<&str> = api.split("::").collect();
+                if path
+                    .windows(want.len())
+                    .any(|w| w.iter().zip(&want).all(|(a, b)| a == b))
+                {
+                    hits.push(format!("{line}: {api}"));
+                }
+            }
+        }
+        hits
+    }
+}
+
+fn segments(path: &syn::Path) -> Vec<String> {
+    path.segments.iter().map(|s| s.ident.to_string()).collect()
+}
+
+impl<'ast> Visit<'ast> for Paths {
+    fn visit_item_use(&mut self, item: &'ast syn::ItemUse) {
+        self.use_tree(&mut Vec::new(), &item.tree);
+    }
+
+    fn visit_item_extern_crate(&mut self, item: &'ast syn::ItemExternCrate) {
+        let line = item.ident.span().start().line;
+        self.found.push((line, vec![item.ident.to_string()]));
+    }
+
+    fn visit_path(&mut self, path: &'ast syn::Path) {
+        if let Some(first) = path.segments.first() {
+            self.found
+                .push((first.ident.span().start().line, segments(path)));
+        }
+        syn::visit::visit_path(self, path);
+    }
+
+    fn visit_macro(&mut self, mac: &'ast syn::Macro) {
+        self.tokens(mac.tokens.clone());
+        syn::visit::visit_macro(self, mac);
+    }
+
+    fn visit_item_impl(&mut self, item: &'ast syn::ItemImpl) {
+        if let Some((path, _)) = &item.trait_ {
+            let line = item.impl_token.span.start().line;
+            self.impls.push((line, segments(path)));
+        }
+        syn::visit::visit_item_impl(self, item);
+    }
+}
+
+/// The lines of `code` that name an [`IMPURE`] API, as `line: api`; `Err` if it is not Rust.
+fn impure_uses(code: &str) -> Result<Vec<String>, syn::Error> {
+    Ok(Paths::of(code)?.naming(IMPURE))
+}
+
+/// Every source of `dir`, parsed, as (file, its paths); a file that does not parse fails the test.
+fn parsed_sources(dir: &Path) -> Vec<(PathBuf, Paths)> {
+    let mut files = Vec::new();
+    sources(dir, &mut files);
+    assert!(!files.is_empty(), "{} has no sources", dir.display());
+    files
+        .into_iter()
+        .map(|file| {
+            let text = std::fs::read_to_string(&file).expect("source file");
+            let paths =
+                Paths::of(&text).unwrap_or_else(|e| panic!("{}: not Rust: {e}", file.display()));
+            (file, paths)
+        })
+        .collect()
 }
 
 #[test]
 fn crates_use_only_lower_layers_and_layer_zero_follows_the_arrows() {
     let layers: BTreeMap<&str, u8> = LAYERS.iter().copied().collect();
     let mut broken = Vec::new();
-    for entry in std::fs::read_dir(crates_dir()).expect("crates/") {
-        let dir = entry.expect("crates/ entry").path();
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(crates_dir())
+        .expect("crates/")
+        .map(|entry| entry.expect("crates/ entry").path())
+        .collect();
+    dirs.push(crates_dir().join("../python"));
+    for dir in dirs {
         let Ok(text) = std::fs::read_to_string(dir.join("Cargo.toml")) else {
             continue;
         };
@@ -148,12 +323,8 @@ fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
 fn the_pure_core_names_no_io_or_clock_api() {
     let mut found = Vec::new();
     for name in PURE_CORE {
-        let mut files = Vec::new();
-        sources(&crates_dir().join(name).join("src"), &mut files);
-        assert!(!files.is_empty(), "crates/{name}/src has no sources");
-        for file in files {
-            let text = std::fs::read_to_string(&file).expect("source file");
-            for hit in impure_uses(&text) {
+        for (file, paths) in parsed_sources(&crates_dir().join(name).join("src")) {
+            for hit in paths.naming(IMPURE) {
                 found.push(format!("{}:{hit}", file.display()));
             }
         }
@@ -166,14 +337,95 @@ fn the_pure_core_names_no_io_or_clock_api() {
 }
 
 #[test]
+fn the_python_package_adapts_types_and_copies_no_rules() {
+    let python = crates_dir().join("../python");
+    let layers: BTreeMap<&str, u8> = LAYERS.iter().copied().collect();
+    let manifest = std::fs::read_to_string(python.join("Cargo.toml")).expect("python/Cargo.toml");
+    let deps = workspace_deps(&manifest, &layers);
+    let mut found: Vec<String> = deps
+        .iter()
+        .filter(|d| !PYTHON_ADAPTS.contains(&d.as_str()))
+        .map(|d| format!("python/Cargo.toml: depends on {d}, which it does not adapt"))
+        .collect();
+    for adapted in PYTHON_ADAPTS {
+        if !deps.iter().any(|d| d == adapted) {
+            found.push(format!("python/Cargo.toml: does not depend on {adapted}"));
+        }
+    }
+    for (file, paths) in parsed_sources(&python.join("src")) {
+        for hit in paths.naming(CLOCKS) {
+            found.push(format!("{}:{hit} (a clock)", file.display()));
+        }
+        for (line, tr) in &paths.impls {
+            if tr.last().is_some_and(|t| CORE_TRAITS.contains(&t.as_str())) {
+                found.push(format!(
+                    "{}:{line}: implements {} (a rule of the core)",
+                    file.display(),
+                    tr.join("::")
+                ));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "python/ copies rules:\n{}",
+        found.join("\n")
+    );
+}
+
+#[test]
 fn the_checks_catch_what_they_look_for() {
     let layers: BTreeMap<&str, u8> = LAYERS.iter().copied().collect();
     let manifest = "[dependencies]\nserver = { workspace = true }\nserde = \"1\"\n\
                     [dev-dependencies]\nstudy = { workspace = true }\n";
     assert_eq!(workspace_deps(manifest, &layers), ["server"]);
-    let code = "fn f() {}\nlet t = std::time::Instant::now(); // SystemTime in a comment\n";
+    let code =
+        "fn f() {}\nfn g() { let t = std::time::Instant::now(); } // SystemTime in a comment\n";
     assert_eq!(
-        impure_uses(code),
+        impure_uses(code).unwrap(),
         ["2: std::time::Instant", "2: Instant::now"]
+    );
+}
+
+#[test]
+fn a_use_group_a_call_path_and_a_macro_argument_are_caught() {
+    // A grouped `use`, which a text match for `std::fs` misses.
+    assert_eq!(impure_uses("use std::{fs, io};\n").unwrap(), ["1: std::fs"]);
+    assert_eq!(
+        impure_uses("use std::{\n    io::Write,\n    time::{Duration, Instant as Clock},\n};\n")
+            .unwrap(),
+        ["3: std::time::Instant"]
+    );
+    assert_eq!(impure_uses("use std::fs::*;\n").unwrap(), ["1: std::fs"]);
+    // A full path in a call, a type and a macro's arguments.
+    let code = "fn f() -> Vec<u8> {\n    ::std::fs::read(\"x\").unwrap()\n}\n\
+                fn g(_: std::net::TcpStream) {}\n\
+                fn h() { println!(\"{:?}\", std::env::var(\"HOME\")); }\n\
+                #[tokio::main]\nasync fn m() {}\n";
+    assert_eq!(
+        impure_uses(code).unwrap(),
+        ["2: std::fs", "4: std::net", "5: std::env", "6: tokio"]
+    );
+    // Comments and strings are not code; a harmless `std::time` is not a clock.
+    let clean = "// use std::fs;\n/// std::env::var\nfn f() -> &'static str { \"std::fs\" }\n\
+                 use std::time::Duration;\nuse crate::tokio_like::Thing;\n";
+    assert_eq!(impure_uses(clean).unwrap(), Vec::<String>::new());
+    // What is not Rust is an error, never a pass.
+    assert!(impure_uses("fn (").is_err());
+}
+
+#[test]
+fn an_agent_written_in_the_adapter_is_caught() {
+    let code =
+        "impl bots::Agent for Mine {}\nimpl Clone for Mine { fn clone(&self) -> Self { *self } }\n";
+    let paths = Paths::of(code).unwrap();
+    let traits: Vec<_> = paths
+        .impls
+        .iter()
+        .map(|(l, t)| (*l, t.join("::")))
+        .collect();
+    assert_eq!(
+        traits,
+        [(1, "bots::Agent".to_string()), (2, "Clone".to_string())]
     );
 }
