@@ -458,7 +458,7 @@ fn build_tar(root: &Path, files: &[(String, PathBuf)]) -> Result<std::fs::File, 
             .write(true)
             .open(&tar_path)
             .map_err(io)?;
-        let mut out = std::io::BufWriter::new(file);
+        let mut out = tar::Archive::new(std::io::BufWriter::new(file));
         let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
         // A bad record or log is listed in `tables/errors.csv`; it never stops the download.
         let mut tables =
@@ -492,6 +492,7 @@ fn build_tar(root: &Path, files: &[(String, PathBuf)]) -> Result<std::fs::File, 
             tar::append(&mut out, &path, &read(&p)?, mtime).map_err(io)?;
         }
         tar::finish(&mut out).map_err(io)?;
+        let mut out = out.into_inner().map_err(io)?;
         out.flush().map_err(io)?;
         let mut file = out.into_inner().map_err(|e| e.to_string())?;
         file.rewind().map_err(io)?;
