@@ -13,10 +13,14 @@
 //! - [`round`]: one round ([`run_round`]), v ([`observation_v`]) and the cached reference games.
 //! - [`student`]: simulated kitchen students whose competence per role grows with practice.
 //! - [`session`]: the whole loop for one student and one teacher, with the unseen-partner evaluation.
+//! - [`experiment`]: the offline experiment of `coach teach-sim` (every teacher, scenario and seeded
+//!   student; the abstract and the kitchen world), its tables, JSON, CSV and figure. The shell runs
+//!   the sessions, times the decisions and writes the files.
 //!
 //! Invariant: pure (no I/O, no clocks); every random choice draws from a seeded [`bots::Rng`].
 
 pub mod curriculum;
+pub mod experiment;
 pub mod role;
 pub mod round;
 pub mod session;

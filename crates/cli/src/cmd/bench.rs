@@ -12,6 +12,7 @@ use kitchen::{Action, Kitchen, StepInfo, MAX_PLAYERS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::bench_figures::print_figures;
 use super::layout_args::LayoutArgs;
 
 /// Steps per episode between resets (the reference's default horizon).
@@ -26,7 +27,8 @@ pub struct Args {
 }
 
 /// The benchmarks. Each variant's arguments and code live in their own file (`bench_bots.rs`,
-/// `bench_teacher.rs`); a new benchmark is one variant here and one match arm in [`run`].
+/// `bench_teacher.rs`, `bench_encode.rs`), which use only `bench_figures.rs`, never this one; a new
+/// benchmark is one variant here and one match arm in [`run`].
 #[derive(clap::Subcommand)]
 pub enum Which {
     /// Kitchen stepping speed with random joint actions.
@@ -137,21 +139,4 @@ fn run_kitchen(a: KitchenArgs) -> anyhow::Result<()> {
         },
     );
     Ok(())
-}
-
-/// Prints a benchmark's result: the figures as one JSON line with `--json`, else the sentence.
-pub fn print_figures(json: bool, figures: serde_json::Value, sentence: impl FnOnce() -> String) {
-    if json {
-        println!("{figures}");
-    } else {
-        println!("{}", sentence());
-    }
-}
-
-/// The `p` quantile (0 to 1) of `samples` by `report::quantile`'s nearest-rank rule (the one rule of
-/// every quantile coach prints, the server's histogram included); sorts `samples` in place.
-///
-/// Panics on an empty slice: every benchmark takes at least one sample.
-pub fn quantile(samples: &mut [f64], p: f64) -> f64 {
-    report::quantile(samples, p).expect("a benchmark takes at least one sample")
 }

@@ -15,7 +15,7 @@ use bots::{Agent, MotionPlanner, Rng};
 use kitchen::{Action, Kitchen, State};
 use rand::SeedableRng;
 
-use super::bench::{print_figures, quantile};
+use super::bench_figures::print_figures;
 use super::layout_args::LayoutArgs;
 
 /// Steps per episode (the reference's default horizon).
@@ -109,8 +109,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             serde_json::json!({
                 "agent": n,
                 "calls": ns.len(),
-                "p50_us": if ns.is_empty() { f64::NAN } else { quantile(&mut ns, 0.5) / 1e3 },
-                "p99_us": if ns.is_empty() { f64::NAN } else { quantile(&mut ns, 0.99) / 1e3 },
+                "p50_us": report::quantile(&mut ns, 0.5).map_or(f64::NAN, |q| q / 1e3),
+                "p99_us": report::quantile(&mut ns, 0.99).map_or(f64::NAN, |q| q / 1e3),
             })
         })
         .collect();
@@ -184,5 +184,5 @@ fn planner_build_us(kitchen: &Kitchen, builds: usize) -> f64 {
             us
         })
         .collect();
-    quantile(&mut times, 0.5)
+    report::quantile(&mut times, 0.5).unwrap_or(f64::NAN)
 }

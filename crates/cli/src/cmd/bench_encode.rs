@@ -19,7 +19,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
-use super::bench::{print_figures, quantile};
+use super::bench_figures::print_figures;
 use super::encode::{read_states, KindArg};
 use super::layout_args::LayoutArgs;
 
@@ -146,7 +146,7 @@ fn time_coach(enc: &impl Encoding, states: &[State], seconds: f64) -> anyhow::Re
     }
     let total = start.elapsed().as_secs_f64();
     let rate = (passes.len() * states.len()) as f64 / total;
-    Ok((rate, quantile(&mut passes, 0.5)))
+    Ok((rate, report::quantile(&mut passes, 0.5).unwrap_or(f64::NAN)))
 }
 
 /// The reference's encodings per second on the same states (one run of `encode_reference.py bench`).

@@ -12,7 +12,7 @@ use std::time::Instant;
 use teacher::sim::Student;
 use teacher::{EstimatorKind, Strategy, Teacher, TeacherConfig};
 
-use super::bench::{print_figures, quantile};
+use super::bench_figures::print_figures;
 
 /// Arguments.
 #[derive(clap::Args)]
@@ -74,7 +74,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         us.push(start.elapsed().as_nanos() as f64 / 1000.0);
         black_box(d);
     }
-    let (median, p99) = (quantile(&mut us, 0.5), quantile(&mut us, 0.99));
+    let mut q = |p| report::quantile(&mut us, p).unwrap_or(f64::NAN);
+    let (median, p99) = (q(0.5), q(0.99));
     print_figures(
         args.json,
         serde_json::json!({

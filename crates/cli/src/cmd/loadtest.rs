@@ -208,9 +208,9 @@ async fn load(args: Args) -> anyhow::Result<()> {
             "ticks": lateness.iter().map(|b| b[1]).sum::<u64>(),
         },
         "state_latency_ms": {
-            "p50": quantile(&mut lat, 0.50),
-            "p99": quantile(&mut lat, 0.99),
-            "max": lat.last().map(|x| (x * 1000.0).round() / 1000.0),
+            "p50": report::quantile(&mut lat, 0.50).map(ms3),
+            "p99": report::quantile(&mut lat, 0.99).map(ms3),
+            "max": lat.last().copied().map(ms3),
         },
         "games_during": active,
         "rss_kb_before": rss(&before),
@@ -330,9 +330,9 @@ async fn sample_health(addr: SocketAddr, deadline: Instant) -> Value {
     json!({
         "ok": lat.len(),
         "failed": failed,
-        "p50_ms": quantile(&mut lat, 0.50),
-        "p99_ms": quantile(&mut lat, 0.99),
-        "max_ms": lat.last().map(|x| (x * 1000.0).round() / 1000.0),
+        "p50_ms": report::quantile(&mut lat, 0.50).map(ms3),
+        "p99_ms": report::quantile(&mut lat, 0.99).map(ms3),
+        "max_ms": lat.last().copied().map(ms3),
     })
 }
 
@@ -424,9 +424,9 @@ fn bucket_diff(before: &Value, after: &Value) -> Vec<[u64; 2]> {
         .collect()
 }
 
-/// The `q` quantile of the latencies in ms to three decimals (None without samples).
-fn quantile(lat: &mut [f64], q: f64) -> Option<f64> {
-    (!lat.is_empty()).then(|| (super::bench::quantile(lat, q) * 1000.0).round() / 1000.0)
+/// A latency in ms to three decimals, as the load test prints them.
+fn ms3(ms: f64) -> f64 {
+    (ms * 1000.0).round() / 1000.0
 }
 
 /// One simulated participant: plays games back to back until `deadline`.

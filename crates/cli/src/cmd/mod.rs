@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod bench_bots;
 pub mod bench_encode;
+pub mod bench_figures;
 pub mod bench_teacher;
 pub mod demo;
 pub mod encode;

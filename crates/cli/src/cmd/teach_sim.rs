@@ -1,25 +1,21 @@
-//! `coach teach-sim`: the offline teaching experiment. Every teacher meets the same seeded simulated
-//! students in every scenario; sessions run in parallel on the cli's worker pool, and the command
-//! prints one table per scenario and optionally writes the numbers (JSON, CSV) and learning-curve
-//! plots (SVG, PNG).
+//! `coach teach-sim`: the offline teaching experiment of `teaching::experiment`, run by the shell.
+//! Every teacher meets the same seeded simulated students in every scenario; sessions run in
+//! parallel on the cli's worker pool, and the command prints one table per scenario and optionally
+//! writes the numbers (JSON, CSV) and learning-curve plots (SVG, PNG).
 //!
-//! A [`World`] is a family of simulated students: the abstract ones of `teacher::sim`
-//! (`abstract_world.rs`) or kitchen students playing beside bots (`kitchen_world.rs`, `--world
-//! kitchen`). A world says what one session is, what a cell of the experiment summarises, its
-//! table columns and its file contents; [`run_world`] is the one runner that parses nothing,
-//! runs every (scenario, teacher, student) session, prints the tables and writes the files for
-//! any world. `shared.rs` holds the pieces it uses (decision timer, `Table`, output files); the
-//! `plot` crate draws.
+//! The worlds (abstract students, or kitchen students with `--world kitchen`), their tables, JSON,
+//! CSV and figure are the `teaching` crate's, pure. This module is what only a shell does:
+//! `worlds.rs` builds a world from the arguments (finding the layout on disk), [`run_world`] runs
+//! every (scenario, teacher, student) session with a clock on the decisions, and `shared.rs` has
+//! the decision timer, the worker pool's progress bar and the output directory.
 
-mod abstract_world;
-mod kitchen_world;
 mod shared;
+mod worlds;
 
 use anyhow::Context;
-use serde_json::Value;
-use shared::{CellRuns, OutDir, Table, Timer};
+use shared::{CellRuns, OutDir};
 use std::time::Instant;
-use teacher::sim::{Scenario, Summary};
+use teaching::experiment::{self, Cell, World};
 
 /// Arguments.
 #[derive(clap::Args)]
@@ -61,71 +57,9 @@ pub struct Args {
     /// Write teach-sim.json, teach-sim.csv, curves.csv, curves.svg and curves.png here.
     #[arg(long)]
     pub out_dir: Option<std::path::PathBuf>,
-    /// `--world kitchen` and its options (kitchen students; see teach_sim/kitchen_world.rs).
+    /// `--world kitchen` and its options (kitchen students; see teach_sim/worlds.rs).
     #[command(flatten)]
-    pub kitchen: kitchen_world::KitchenArgs,
-}
-
-/// A family of simulated students with its own sessions, columns and files.
-trait World: Sync {
-    /// A teacher this world can run.
-    type Teacher: Copy + Send + Sync;
-    /// What one student's session returns.
-    type Run: Send;
-    /// What a cell keeps beyond the common [`Summary`] and decision time.
-    type Extra;
-    /// The JSON file's name.
-    const JSON: &'static str;
-    /// The stem of the curves' CSV, SVG and PNG files.
-    const CURVES: &'static str;
-    /// Whether the runner draws a progress bar (on a terminal).
-    const PROGRESS: bool;
-
-    /// The scenarios, in table order.
-    fn scenarios(&self) -> &[Scenario];
-    /// The teachers, in row order.
-    fn teachers(&self) -> &[Self::Teacher];
-    /// A teacher's name, as the tables and files spell it.
-    fn teacher_name(&self, teacher: Self::Teacher) -> String;
-    /// A scenario's heading (`## ...`) and the start of an error's context.
-    fn section(&self, scenario: Scenario) -> String;
-    /// Runs one student's session.
-    fn session(
-        &self,
-        scenario: Scenario,
-        teacher: Self::Teacher,
-        seed: u64,
-        timer: &mut Timer,
-    ) -> anyhow::Result<Self::Run>;
-    /// Summarises one cell's sessions (in student order).
-    fn summarise(&self, runs: &[Self::Run]) -> (Summary, Self::Extra);
-    /// The lines printed above the tables; `secs` is the wall time of all sessions.
-    fn preamble(&self, secs: f64) -> String;
-    /// The table's `(header, minimum width)` columns.
-    fn columns(&self) -> &'static [(&'static str, usize)];
-    /// One table row.
-    fn row(&self, cell: &Cell<Self>) -> Vec<String>;
-    /// One cell as JSON.
-    fn cell_json(&self, cell: &Cell<Self>) -> Value;
-    /// The JSON document around the cells.
-    fn doc(&self, cells: Vec<Value>) -> Value;
-    /// Files written between the JSON and the curves: `(name, contents)`.
-    fn tables(&self, cells: &[Cell<Self>]) -> Vec<(String, String)>;
-    /// The curves CSV's header line (without newline) and the columns before `scenario`.
-    fn curves_csv(&self) -> (&'static str, &'static str);
-    /// A panel's title and the round of its initial-phase marker.
-    fn panel(&self, scenario: Scenario) -> (String, f64);
-    /// The figure's title and y label.
-    fn figure(&self) -> (String, &'static str);
-}
-
-/// One (scenario, teacher) cell of the experiment.
-struct Cell<W: World + ?Sized> {
-    scenario: Scenario,
-    teacher: W::Teacher,
-    summary: Summary,
-    median_decide_us: Option<f64>,
-    extra: W::Extra,
+    pub kitchen: worlds::KitchenArgs,
 }
 
 /// Runs the subcommand.
@@ -134,9 +68,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         anyhow::bail!("--students must be at least 1");
     }
     if args.kitchen.is_kitchen() {
-        run_world(&kitchen_world::KitchenWorld::new(&args)?, &args)
+        run_world(&worlds::kitchen_world(&args)?, &args)
     } else {
-        run_world(&abstract_world::AbstractWorld::new(&args)?, &args)
+        run_world(&worlds::abstract_world(&args)?, &args)
     }
 }
 
@@ -165,31 +99,15 @@ fn run_world<W: World>(world: &W, args: &Args) -> anyhow::Result<()> {
         },
     )?;
     let secs = started.elapsed().as_secs_f64();
-    let pairs = scenarios
-        .iter()
-        .flat_map(|&scenario| teachers.iter().map(move |&teacher| (scenario, teacher)));
-    let cells: Vec<Cell<W>> = pairs
-        .zip(runs)
-        .map(|((scenario, teacher), r): (_, CellRuns<W::Run>)| {
-            let (summary, extra) = world.summarise(&r.runs);
-            Cell {
-                scenario,
-                teacher,
-                summary,
-                median_decide_us: r.median_decide_us(),
-                extra,
-            }
+    let runs = runs
+        .into_iter()
+        .map(|r: CellRuns<W::Run>| {
+            let median = r.median_decide_us();
+            (r.runs, median)
         })
         .collect();
-    println!("{}", world.preamble(secs));
-    for &sc in scenarios {
-        println!("\n## {}", world.section(sc));
-        let mut table = Table::new(world.columns());
-        for c in cells.iter().filter(|c| c.scenario == sc) {
-            table.row(world.row(c));
-        }
-        print!("{}", table.render());
-    }
+    let cells = experiment::cells(world, runs);
+    print!("{}", experiment::report(world, &cells, secs));
     if let Some(dir) = &args.out_dir {
         write_outputs(world, &OutDir::create(dir)?, &cells)?;
     }
@@ -198,49 +116,11 @@ fn run_world<W: World>(world: &W, args: &Args) -> anyhow::Result<()> {
 
 /// Writes the JSON, the world's tables, the curves CSV and the figure, then says which.
 fn write_outputs<W: World>(world: &W, out: &OutDir, cells: &[Cell<W>]) -> anyhow::Result<()> {
-    let doc = world.doc(cells.iter().map(|c| world.cell_json(c)).collect());
-    let mut files = vec![(W::JSON.to_string(), serde_json::to_string_pretty(&doc)?)];
-    files.extend(world.tables(cells));
-    let (header, prefix) = world.curves_csv();
-    let mut curves = format!("{header}\n");
-    for c in cells {
-        let teacher = world.teacher_name(c.teacher);
-        for (r, y) in c.summary.mean_curve.iter().enumerate() {
-            curves += &format!("{prefix}{},{teacher},{r},{y:.6}\n", c.scenario.name());
-        }
-    }
-    files.push((format!("{}.csv", W::CURVES), curves));
+    let files = experiment::files(world, cells)?;
     for (name, text) in &files {
         out.write(name, text.as_bytes())?;
     }
-    let panels = world
-        .scenarios()
-        .iter()
-        .map(|&sc| {
-            let (title, marker) = world.panel(sc);
-            ::plot::Panel {
-                title,
-                marker: Some(marker),
-                series: cells
-                    .iter()
-                    .filter(|c| c.scenario == sc)
-                    .map(|c| ::plot::Series {
-                        name: world.teacher_name(c.teacher),
-                        ys: c.summary.mean_curve.clone(),
-                    })
-                    .collect(),
-            }
-        })
-        .collect();
-    let (title, y_label) = world.figure();
-    let figure = ::plot::Figure {
-        title,
-        x_label: "round".into(),
-        y_label: y_label.into(),
-        marker_label: "adaptive".into(),
-        panels,
-    };
-    out.write_figure(W::CURVES, &figure)?;
+    out.write_figure(W::CURVES, &experiment::figure(world, cells))?;
     let mut names: Vec<String> = files.into_iter().map(|(name, _)| name).collect();
     names.extend(["svg", "png"].map(|ext| format!("{}.{ext}", W::CURVES)));
     eprintln!("wrote {} to {}", names.join(", "), out.path().display());

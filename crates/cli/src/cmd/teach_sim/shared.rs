@@ -1,7 +1,7 @@
-//! What both teach-sim worlds do the same way: the decision timer, the prior overrides, running
-//! every (world, teacher, student) session on the cli's worker pool (`cmd/pool.rs`), the markdown
-//! [`Table`] and writing the output files. Each world keeps only its own sessions, columns and
-//! file contents.
+//! What the shell does the same way for both teach-sim worlds: the decision timer (the clock), the
+//! prior overrides and teacher lists of the arguments, running every (world, teacher, student)
+//! session on the cli's worker pool (`cmd/pool.rs`) and writing the output files. The worlds, the
+//! markdown table and the files' contents are `teaching::experiment`'s.
 
 use super::Args;
 use anyhow::Context;
@@ -43,10 +43,6 @@ pub(super) fn priors(args: &Args) -> anyhow::Result<Priors> {
     Ok(priors)
 }
 
-/// The teacher column's minimum width: room for names like `paper-drift:map`, and the width of
-/// the tables published under `docs/teaching*`.
-pub(super) const TEACHER_WIDTH: usize = 16;
-
 /// The `--teachers` list, or the world's own default (comma-separated) when it was not given.
 pub(super) fn teacher_names(args: &Args, default: &str) -> Vec<String> {
     args.teachers
@@ -73,10 +69,10 @@ impl<R> CellRuns<R> {
 }
 
 /// The median of nanosecond times in microseconds, by the nearest-rank rule of
-/// `bench::quantile` (the one rule of every quantile the cli prints).
+/// `report::quantile` (the one rule of every quantile the cli prints).
 pub(super) fn median_us(ns: &[u64]) -> Option<f64> {
     let mut xs: Vec<f64> = ns.iter().map(|&n| n as f64).collect();
-    (!xs.is_empty()).then(|| crate::cmd::bench::quantile(&mut xs, 0.5) / 1000.0)
+    report::quantile(&mut xs, 0.5).map(|q| q / 1000.0)
 }
 
 /// Runs `students` sessions for every (world, teacher) pair on `threads` workers of the cli's
@@ -128,74 +124,6 @@ pub(super) fn run_sessions<R: Send>(
     Ok(cells)
 }
 
-/// A number with `digits` decimals, or `-` when absent.
-pub(super) fn opt(x: Option<f64>, digits: usize) -> String {
-    x.map_or("-".to_string(), |v| format!("{v:.digits$}"))
-}
-
-/// A markdown table: the first column left-aligned, the rest right-aligned. Each column is as
-/// wide as its widest cell or header (counted in characters) and never narrower than its minimum,
-/// so widths are never kept apart from what they hold.
-pub(super) struct Table {
-    headers: Vec<(&'static str, usize)>,
-    rows: Vec<Vec<String>>,
-}
-
-impl Table {
-    /// A table with these `(header, minimum width)` columns and no rows yet.
-    pub fn new(headers: &[(&'static str, usize)]) -> Table {
-        Table {
-            headers: headers.to_vec(),
-            rows: Vec::new(),
-        }
-    }
-
-    /// Adds a row; it has one cell per column.
-    pub fn row(&mut self, cells: Vec<String>) {
-        debug_assert_eq!(cells.len(), self.headers.len());
-        self.rows.push(cells);
-    }
-
-    /// The table as markdown lines (header, dashed rule, rows), each ending in a newline.
-    pub fn render(&self) -> String {
-        let widths: Vec<usize> = self
-            .headers
-            .iter()
-            .enumerate()
-            .map(|(i, &(name, min))| {
-                self.rows
-                    .iter()
-                    .map(|r| r[i].chars().count())
-                    .chain([name.chars().count(), min])
-                    .max()
-                    .unwrap_or(min)
-            })
-            .collect();
-        let line = |cells: &mut dyn Iterator<Item = &str>| {
-            let mut out = String::from("|");
-            for (i, (cell, &width)) in cells.zip(&widths).enumerate() {
-                if i == 0 {
-                    out += &format!(" {cell:<width$} |");
-                } else {
-                    out += &format!(" {cell:>width$} |");
-                }
-            }
-            out + "\n"
-        };
-        let mut out = line(&mut self.headers.iter().map(|h| h.0));
-        out.push('|');
-        for w in &widths {
-            out += &"-".repeat(w + 2);
-            out.push('|');
-        }
-        out.push('\n');
-        for r in &self.rows {
-            out += &line(&mut r.iter().map(String::as_str));
-        }
-        out
-    }
-}
-
 /// The `--out-dir` directory, created on open; every write names the file on failure.
 pub(super) struct OutDir<'a> {
     dir: &'a Path,
@@ -230,17 +158,6 @@ impl<'a> OutDir<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn table_columns_fit_their_widest_cell_and_keep_their_minimum() {
-        let mut t = Table::new(&[("teacher", 10), ("µs", 0)]);
-        t.row(vec!["a".into(), "12345".into()]);
-        t.row(vec!["b".into(), "-".into()]);
-        assert_eq!(
-            t.render(),
-            "| teacher    |    µs |\n|------------|-------|\n| a          | 12345 |\n| b          |     - |\n"
-        );
-    }
 
     #[test]
     fn the_median_is_the_nearest_rank_one() {

@@ -1,79 +1,32 @@
-//! `coach teach-sim --world kitchen`: the teaching experiment with kitchen students. The teacher
-//! picks a role each round, the simulated student plays it beside the robot on a real kitchen, and
-//! v comes from the game (crate `teaching`); after every round the student plays the whole task
-//! beside an unseen partner, and that game's soups (over a mastered student's) are the curve.
+//! The kitchen world: the teaching experiment with kitchen students (`coach teach-sim --world
+//! kitchen`). The teacher picks a role each round, the simulated student plays it beside the robot
+//! on a real kitchen, and v comes from the game ([`crate::run_session`]); after every round the
+//! student plays the whole task beside an unseen partner, and that game's soups (over a mastered
+//! student's) are the curve.
 //!
-//! It is a [`World`] run by the same runner as the abstract world; scenarios keep their
-//! abstract names (the same populations of rates and start levels, see `teaching::student`).
-//! Without `--teachers`, the kitchen world runs its own teacher list.
+//! Scenarios keep their abstract names (the same populations of rates and start levels, see
+//! [`crate::student`]).
 
-use super::shared::{self, opt, Timer};
-use super::{Args, Cell, World};
-use anyhow::{bail, Context};
+use super::table::{opt, TEACHER_WIDTH};
+use super::{Cell, World};
+use crate::{Curriculum, KitchenRun, ReferenceCache, Role, SessionConfig, TeachingError};
 use serde_json::{json, Value};
-use teacher::sim::{self, MeanSe, Scenario, Summary};
+use teacher::sim::{self, DecisionTimer, MeanSe, Scenario, Summary};
 use teacher::EstimatorKind;
-use teaching::Curriculum;
-use teaching::{KitchenRun, ReferenceCache, Role, SessionConfig};
-
-/// Teachers of the kitchen world when `--teachers` is not given.
-const KITCHEN_TEACHERS: &str =
-    "thompson,drift,paper,round-robin,random,fully-assistive,random-actions";
-
-/// Options of the kitchen world (ignored by the abstract world).
-#[derive(clap::Args, Debug, Clone)]
-pub struct KitchenArgs {
-    /// Which students: `abstract` (teacher::sim) or `kitchen` (bots playing a kitchen).
-    #[arg(long, default_value = "abstract", value_parser = ["abstract", "kitchen"])]
-    pub world: String,
-    /// Kitchen world: layout name or path.
-    #[arg(long, default_value = "teaching_kitchen")]
-    pub layout: String,
-    /// Kitchen world: steps per round and per evaluation game.
-    #[arg(long, default_value_t = 400)]
-    pub horizon: usize,
-    /// Kitchen world: the unseen evaluation partner, a bot name or `random-role` (the plain bot of
-    /// a role drawn per game; training partners are the role experts).
-    #[arg(long, default_value = "random-role")]
-    pub eval_partner: String,
-    /// Kitchen world: the robot plays the plain role bot instead of the role expert.
-    #[arg(long)]
-    pub plain_robot: bool,
-    /// Kitchen world: reference games per expert mean (v's denominator, the evaluation's normaliser).
-    #[arg(long, default_value_t = 5)]
-    pub reference_seeds: u32,
-}
-
-impl KitchenArgs {
-    /// Whether the kitchen world was asked for.
-    pub fn is_kitchen(&self) -> bool {
-        self.world == "kitchen"
-    }
-}
 
 /// A kitchen teacher: a curriculum (a strategy or a baseline) with an estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct KTeacher {
-    strategy: Curriculum,
-    estimator: EstimatorKind,
+pub struct KitchenTeacher {
+    /// The rounds' rule.
+    pub strategy: Curriculum,
+    /// The teacher's estimator.
+    pub estimator: EstimatorKind,
 }
 
-impl KTeacher {
-    fn parse(s: &str) -> anyhow::Result<KTeacher> {
-        if s == "oracle" {
-            bail!("--teachers: the kitchen world has no oracle (it would need the true gain of a game)");
-        }
-        let (name, est) = match s.split_once(':') {
-            Some((n, e)) => (n, e.parse::<EstimatorKind>()?),
-            None => (s, EstimatorKind::Filter),
-        };
-        Ok(KTeacher {
-            strategy: name.parse().with_context(|| format!("--teachers: {s:?}"))?,
-            estimator: est,
-        })
-    }
-
-    fn name(&self) -> String {
+impl KitchenTeacher {
+    /// The name the tables and files use: the curriculum, with `:estimator` unless it is the
+    /// default filter.
+    pub fn name(&self) -> String {
         match self.estimator {
             EstimatorKind::Filter => self.strategy.name().to_string(),
             e => format!("{}:{}", self.strategy.name(), e.name()),
@@ -82,84 +35,34 @@ impl KTeacher {
 }
 
 /// What a kitchen cell keeps beyond the common summary.
-pub(super) struct KitchenExtra {
+pub struct KitchenExtra {
     soups: MeanSe,
     ingredients_share: Option<f64>,
     mean_v: f64,
 }
 
-/// The kitchen world for one run of the subcommand.
-pub(super) struct KitchenWorld {
-    kitchen: ::kitchen::Kitchen,
-    cache: ReferenceCache,
-    scenarios: Vec<Scenario>,
-    teachers: Vec<KTeacher>,
-    base: SessionConfig,
-    layout: String,
-    students: u64,
-    seed: u64,
+/// The kitchen world for one run of the experiment.
+pub struct KitchenWorld {
+    /// The compiled two-player kitchen every game is played on.
+    pub kitchen: kitchen::Kitchen,
+    /// The reference games behind v, shared by every session.
+    pub cache: ReferenceCache,
+    /// The scenarios, in table order.
+    pub scenarios: Vec<Scenario>,
+    /// The teachers, in row order.
+    pub teachers: Vec<KitchenTeacher>,
+    /// Every session's settings (each teacher sets its own estimator).
+    pub base: SessionConfig,
+    /// The layout's name, as given.
+    pub layout: String,
+    /// Students per scenario.
+    pub students: u64,
+    /// The first student's seed.
+    pub seed: u64,
 }
 
 impl KitchenWorld {
-    /// Parses the teachers, scenarios, layout and partners of `args` and compiles the kitchen.
-    pub fn new(args: &Args) -> anyhow::Result<KitchenWorld> {
-        let k = &args.kitchen;
-        // 300 per scenario by default, as in the abstract world (about 8 CPU-minutes on
-        // teaching_kitchen).
-        let teachers: Vec<KTeacher> = shared::teacher_names(args, KITCHEN_TEACHERS)
-            .iter()
-            .map(|t| KTeacher::parse(t))
-            .collect::<Result<_, _>>()?;
-        let scenarios: Vec<Scenario> = args
-            .scenarios
-            .iter()
-            .map(|s| {
-                s.parse::<Scenario>()
-                    .map_err(anyhow::Error::msg)
-                    .context("--scenarios")
-            })
-            .collect::<Result<_, _>>()?;
-        let layout =
-            layouts::find(&k.layout, &[]).with_context(|| format!("--layout {}", k.layout))?;
-        let kitchen = ::kitchen::Kitchen::new(layout)
-            .with_context(|| format!("compiling layout {}", k.layout))?;
-        if kitchen.num_players() != 2 {
-            bail!(
-                "--layout {}: a teaching round needs a two-player kitchen, this one has {}",
-                k.layout,
-                kitchen.num_players()
-            );
-        }
-        if k.horizon == 0 {
-            bail!("--horizon must be at least 1");
-        }
-        if k.eval_partner != teaching::RANDOM_ROLE {
-            bots::build(&k.eval_partner, &kitchen)
-                .with_context(|| format!("--eval-partner {}", k.eval_partner))?;
-        }
-        let base = SessionConfig {
-            init_per_skill: args.init,
-            rounds: args.rounds,
-            priors: shared::priors(args)?,
-            estimator: EstimatorKind::Filter,
-            horizon: k.horizon,
-            robot_expert: !k.plain_robot,
-            eval_partner: k.eval_partner.clone(),
-            reference_seeds: k.reference_seeds.max(1),
-            eval_every_round: true,
-        };
-        Ok(KitchenWorld {
-            kitchen,
-            cache: ReferenceCache::new(),
-            scenarios,
-            teachers,
-            base,
-            layout: k.layout.clone(),
-            students: args.students,
-            seed: args.seed,
-        })
-    }
-
+    /// What the robot plays, in words.
     fn robot(&self) -> &'static str {
         if self.base.robot_expert {
             "role experts"
@@ -170,9 +73,10 @@ impl KitchenWorld {
 }
 
 impl World for KitchenWorld {
-    type Teacher = KTeacher;
+    type Teacher = KitchenTeacher;
     type Run = KitchenRun;
     type Extra = KitchenExtra;
+    type Error = TeachingError;
     const JSON: &'static str = "teach-sim-kitchen.json";
     const CURVES: &'static str = "curves-kitchen";
     const PROGRESS: bool = false;
@@ -181,11 +85,11 @@ impl World for KitchenWorld {
         &self.scenarios
     }
 
-    fn teachers(&self) -> &[KTeacher] {
+    fn teachers(&self) -> &[KitchenTeacher] {
         &self.teachers
     }
 
-    fn teacher_name(&self, teacher: KTeacher) -> String {
+    fn teacher_name(&self, teacher: KitchenTeacher) -> String {
         teacher.name()
     }
 
@@ -193,18 +97,18 @@ impl World for KitchenWorld {
         format!("kitchen {}", scenario.name())
     }
 
-    fn session(
+    fn session<T: DecisionTimer>(
         &self,
         scenario: Scenario,
-        teacher: KTeacher,
+        teacher: KitchenTeacher,
         seed: u64,
-        timer: &mut Timer,
-    ) -> anyhow::Result<KitchenRun> {
+        timer: &mut T,
+    ) -> Result<KitchenRun, TeachingError> {
         let cfg = SessionConfig {
             estimator: teacher.estimator,
             ..self.base.clone()
         };
-        Ok(teaching::run_session(
+        crate::run_session(
             &self.kitchen,
             &self.cache,
             scenario,
@@ -212,7 +116,7 @@ impl World for KitchenWorld {
             &cfg,
             seed,
             timer,
-        )?)
+        )
     }
 
     fn summarise(&self, runs: &[KitchenRun]) -> (Summary, KitchenExtra) {
@@ -258,7 +162,7 @@ impl World for KitchenWorld {
 
     fn columns(&self) -> &'static [(&'static str, usize)] {
         &[
-            ("teacher", shared::TEACHER_WIDTH),
+            ("teacher", TEACHER_WIDTH),
             ("final ± s.e.", 13),
             ("soups ± s.e.", 12),
             ("AULC", 5),

@@ -2,59 +2,31 @@
 //! asym, hetero, unlearnable, lazy), with the `oracle` reference teacher. Its files are
 //! `teach-sim.json`, `teach-sim.csv` and `curves.{csv,svg,png}` (`docs/teaching/`).
 
-use super::shared::{self, opt, Timer};
-use super::{Args, Cell, World};
-use anyhow::Context;
+use super::table::{opt, TEACHER_WIDTH};
+use super::{Cell, World};
 use serde_json::{json, Value};
-use teacher::sim::{self, Scenario, SimConfig, SimTeacher, StudentRun, Summary};
+use teacher::sim::{self, DecisionTimer, Scenario, SimConfig, SimTeacher, StudentRun, Summary};
+use teacher::TeacherError;
 
-/// Teachers of the abstract world when `--teachers` is not given.
-const TEACHERS: &str =
-    "thompson,thompson:map,drift,paper,paper-drift,round-robin,random,fully-assistive,oracle";
-
-/// The abstract world for one run of the subcommand.
-pub(super) struct AbstractWorld {
-    scenarios: Vec<Scenario>,
-    teachers: Vec<SimTeacher>,
-    cfg: SimConfig,
-    students: u64,
-    seed: u64,
-}
-
-impl AbstractWorld {
-    /// Parses the scenarios, teachers and priors of `args`.
-    pub fn new(args: &Args) -> anyhow::Result<AbstractWorld> {
-        let scenarios = args
-            .scenarios
-            .iter()
-            .map(|s| {
-                s.parse::<Scenario>()
-                    .map_err(|e| anyhow::anyhow!("--scenarios: {e}"))
-            })
-            .collect::<Result<_, _>>()?;
-        let teachers = shared::teacher_names(args, TEACHERS)
-            .iter()
-            .map(|t| t.parse().with_context(|| format!("--teachers: {t:?}")))
-            .collect::<Result<_, _>>()?;
-        let cfg = SimConfig {
-            init_per_skill: args.init,
-            rounds: args.rounds,
-            priors: shared::priors(args)?,
-        };
-        Ok(AbstractWorld {
-            scenarios,
-            teachers,
-            cfg,
-            students: args.students,
-            seed: args.seed,
-        })
-    }
+/// The abstract world for one run of the experiment.
+pub struct AbstractWorld {
+    /// The scenarios, in table order.
+    pub scenarios: Vec<Scenario>,
+    /// The teachers, in row order.
+    pub teachers: Vec<SimTeacher>,
+    /// The initial phase, rounds and priors of every session.
+    pub cfg: SimConfig,
+    /// Students per scenario.
+    pub students: u64,
+    /// The first student's seed (students use seed..seed+students).
+    pub seed: u64,
 }
 
 impl World for AbstractWorld {
     type Teacher = SimTeacher;
     type Run = StudentRun;
     type Extra = ();
+    type Error = TeacherError;
     const JSON: &'static str = "teach-sim.json";
     const CURVES: &'static str = "curves";
     const PROGRESS: bool = true;
@@ -75,14 +47,14 @@ impl World for AbstractWorld {
         scenario.name().to_string()
     }
 
-    fn session(
+    fn session<T: DecisionTimer>(
         &self,
         scenario: Scenario,
         teacher: SimTeacher,
         seed: u64,
-        timer: &mut Timer,
-    ) -> anyhow::Result<StudentRun> {
-        Ok(sim::run_student(scenario, teacher, &self.cfg, seed, timer)?)
+        timer: &mut T,
+    ) -> Result<StudentRun, TeacherError> {
+        sim::run_student(scenario, teacher, &self.cfg, seed, timer)
     }
 
     fn summarise(&self, runs: &[StudentRun]) -> (Summary, ()) {
@@ -105,7 +77,7 @@ impl World for AbstractWorld {
 
     fn columns(&self) -> &'static [(&'static str, usize)] {
         &[
-            ("teacher", shared::TEACHER_WIDTH),
+            ("teacher", TEACHER_WIDTH),
             ("final ± s.e.", 13),
             ("AULC", 5),
             ("mastery (hit)", 13),
