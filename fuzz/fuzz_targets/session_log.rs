@@ -2,9 +2,5 @@
 //! files that may be cut off or edited).
 #![no_main]
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    if let Ok(text) = std::str::from_utf8(data) {
-        if let Ok(log) = sessionlog::read(text) {
-            let _ = sessionlog::verify(&log);
-        }
-    }
+    let _ = fuzzing::session_log(data);
 });

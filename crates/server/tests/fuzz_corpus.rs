@@ -1,12 +1,14 @@
 //! Replays every file of `fuzz/corpus/<target>/` through the same entry point as the cargo-fuzz
-//! target of that name (fuzz/fuzz_targets/), so every `cargo test` runs the corpus on stable: no
-//! input may panic, and every refusal must say where (origin, line or code). The targets parse
-//! input of four crates; they are replayed here, in one place, because the server is the crate
-//! that depends on all four. A longer fuzz run is `.ci/fuzz SECONDS`.
+//! target of that name (`fuzzing::<target>`, which fuzz/fuzz_targets/ call too), so every `cargo test`
+//! runs the corpus on stable: no input may panic, and every refusal must say where (origin, line or
+//! code; the entries check it). The targets parse input of four crates; they are replayed here, in
+//! one place, because the server is the crate that depends on all four. A longer fuzz run is
+//! `.ci/fuzz SECONDS`.
 
+use fuzzing::Outcome;
 use std::path::{Path, PathBuf};
 
-fn corpus(target: &str) -> Vec<(PathBuf, String)> {
+fn corpus(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../fuzz/corpus")
         .join(target);
@@ -23,23 +25,24 @@ fn corpus(target: &str) -> Vec<(PathBuf, String)> {
     );
     files
         .into_iter()
-        .filter_map(|p| {
+        .map(|p| {
             let bytes = std::fs::read(&p).unwrap();
-            // The targets skip input that is not UTF-8, as every entry point takes text.
-            String::from_utf8(bytes).ok().map(|t| (p, t))
+            (p, bytes)
         })
         .collect()
 }
 
-/// Runs `f` on every file; a panic fails the test naming the file. Returns (accepted, refused).
-fn replay(target: &str, f: impl Fn(&str) -> Result<(), String>) -> (usize, usize) {
+/// Runs the target's entry on every file; a panic fails the test naming the file. Returns
+/// (accepted, refused); input that is not UTF-8 is skipped by the entry, as by the fuzz target.
+fn replay(target: &str, entry: fn(&[u8]) -> Outcome) -> (usize, usize) {
     let (mut ok, mut refused) = (0, 0);
-    for (path, text) in corpus(target) {
-        let got = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(&text)));
+    for (path, bytes) in corpus(target) {
+        let got = std::panic::catch_unwind(|| entry(&bytes));
         match got {
             Err(_) => panic!("{target}: {} panics", path.display()),
-            Ok(Ok(())) => ok += 1,
-            Ok(Err(e)) => {
+            Ok(Outcome::NotText) => {}
+            Ok(Outcome::Accepted) => ok += 1,
+            Ok(Outcome::Refused(e)) => {
                 assert!(!e.trim().is_empty(), "{}: an empty error", path.display());
                 refused += 1;
             }
@@ -51,14 +54,7 @@ fn replay(target: &str, f: impl Fn(&str) -> Result<(), String>) -> (usize, usize
 
 #[test]
 fn protocol_corpus() {
-    let (ok, refused) = replay("protocol", |t| {
-        server::protocol::parse_client(t, 4096)
-            .map(drop)
-            .map_err(|e| {
-                assert!(!e.code.as_str().is_empty(), "{e:?} has no code");
-                e.message
-            })
-    });
+    let (ok, refused) = replay("protocol", fuzzing::protocol);
     assert!(
         ok > 0 && refused > 0,
         "the corpus has good and bad messages"
@@ -67,44 +63,39 @@ fn protocol_corpus() {
 
 #[test]
 fn layout_corpus() {
-    let (ok, refused) = replay("layout", |t| {
-        kitchen::Layout::parse("fuzz.layout", "fuzz", t)
-            .map(drop)
-            .map_err(|e| {
-                let e = e.to_string();
-                assert!(e.contains("fuzz.layout"), "{e:?} does not name the file");
-                e
-            })
-    });
+    let (ok, refused) = replay("layout", fuzzing::layout);
     assert!(ok >= 6 && refused > 0, "{ok} accepted");
 }
 
 #[test]
 fn study_file_corpus() {
-    let (ok, refused) = replay("study_file", |t| {
-        study::StudyConfig::parse("fuzz.toml", t)
-            .map(drop)
-            .map_err(|e| {
-                let e = e.to_string();
-                assert!(e.contains("fuzz.toml"), "{e:?} does not name the file");
-                e
-            })
-    });
+    let (ok, refused) = replay("study_file", fuzzing::study_file);
     assert!(ok >= 1 && refused > 0, "{ok} accepted");
 }
 
 #[test]
 fn session_log_corpus() {
-    let (ok, refused) = replay("session_log", |t| match sessionlog::read(t) {
-        Ok(log) => {
-            // What the reader accepts, the replay check must judge without panicking.
-            let _ = sessionlog::verify(&log);
-            Ok(())
-        }
-        Err(e) => {
-            assert!(e.line >= 1 || t.trim().is_empty(), "{e:?} names no line");
-            Err(e.to_string())
-        }
-    });
+    let (ok, refused) = replay("session_log", fuzzing::session_log);
     assert!(ok >= 4 && refused > 0, "{ok} accepted");
+}
+
+#[test]
+fn the_entries_check_what_a_refusal_says() {
+    assert_eq!(fuzzing::layout(&[0xff, 0xfe]), Outcome::NotText);
+    let Outcome::Refused(e) = fuzzing::layout(b"not a layout") else {
+        panic!("garbage accepted as a layout");
+    };
+    assert!(e.contains("fuzz.layout"), "{e}");
+    let Outcome::Refused(e) = fuzzing::study_file(b"[study]\nname = 3\n") else {
+        panic!("a bad study file accepted");
+    };
+    assert!(e.contains("fuzz.toml"), "{e}");
+    assert!(matches!(
+        fuzzing::protocol(b"{\"type\": \"nope\"}"),
+        Outcome::Refused(_)
+    ));
+    assert!(matches!(
+        fuzzing::session_log(b"{\"not\": \"a header\"}\n"),
+        Outcome::Refused(_)
+    ));
 }

@@ -16,8 +16,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use syn::visit::Visit;
 
-/// Every workspace crate's layer, as ARCHITECTURE.md draws it (`e2e` and `testdata` are test support:
-/// `e2e` sits beside the server it drives, `testdata` at the bottom; `python` is a shell beside the cli).
+/// Every workspace crate's layer, as ARCHITECTURE.md draws it (`e2e`, `fuzzing` and `testdata` are test
+/// support: `e2e` sits beside the server it drives, `fuzzing` beside the cli as it feeds the parsers
+/// of every layer, `testdata` at the bottom; `python` is a shell beside the cli).
 const LAYERS: &[(&str, u8)] = &[
     ("kitchen", 0),
     ("planner", 0),
@@ -39,6 +40,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("e2e", 3),
     ("cli", 4),
     ("python", 4),
+    ("fuzzing", 4),
 ];
 
 /// Layer 0's arrows, lowest first: each may use the ones before it; other layer-0 crates use none.
