@@ -23,6 +23,9 @@ export function parseExact(text) {
   return JSON.parse(safe);
 }
 
+/** A state-changing admin request: JSON, as the server requires of them (with the page's Origin). */
+const POST_JSON = { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{}' };
+
 async function api(path, init = {}) {
   const res = await fetch(path, { credentials: 'same-origin', ...init });
   const text = await res.text();
@@ -185,12 +188,16 @@ async function openParticipant(id) {
   const d = await api(`/admin/api/participants/${encodeURIComponent(id)}`);
   $('release').onclick = async () => {
     if (!window.confirm(`Release ${id}? The browser that holds it now loses access.`)) return;
-    await api(`/admin/api/participants/${encodeURIComponent(id)}/release`, { method: 'POST' });
+    await api(`/admin/api/participants/${encodeURIComponent(id)}/release`, POST_JSON);
     openParticipant(id);
+  };
+  $('make-resume').onclick = async () => {
+    const r = await api(`/admin/api/participants/${encodeURIComponent(id)}/resume-link`, POST_JSON);
+    $('resume').textContent = new URL(r.resume_link, window.location.href).href;
   };
   $('detail').hidden = false;
   $('detail-id').textContent = id;
-  $('resume').textContent = d.resume_link ? new URL(d.resume_link, window.location.href).href : '(none)';
+  $('resume').textContent = '';
   const files = $('files');
   files.replaceChildren();
   for (const f of d.files) {
@@ -306,7 +313,7 @@ $('login-form').addEventListener('submit', async (ev) => {
 });
 $('logout').addEventListener('click', async (ev) => {
   ev.preventDefault();
-  await fetch('/admin/api/logout', { method: 'POST' });
+  await fetch('/admin/api/logout', POST_JSON);
   watching = null;
   showLogin();
 });

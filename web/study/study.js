@@ -456,9 +456,9 @@ const entryId = (entry) => entry.participant || entry.PROLIFIC_PID || '';
 
 async function enter(entry) {
   const view = await api('POST', '/study/api/enter', entry);
-  // A finished participant in another browser is shown their completion without a session: keep
-  // their link in the address bar, so a reload shows it again.
-  if (view.stage !== 'complete') window.history.replaceState(null, '', '/study/');
+  // The platform's ids (and a link's signature) leave the address bar once entered, so they do not
+  // stay in the history, a screenshot or a shared screen.
+  window.history.replaceState(null, '', '/study/');
   render(view);
 }
 

@@ -110,3 +110,36 @@ fn export_carries_on_past_a_corrupt_record_and_lists_it() {
         "{errors}"
     );
 }
+
+/// `coach study link` signs the study's name and every parameter it prints (issue 22).
+#[test]
+fn study_links_sign_the_study_and_every_platform_parameter() {
+    let dir = scratch("study", "links");
+    let file = |name: &str| {
+        let path = dir.join(format!("{name}.toml"));
+        let text = std::fs::read_to_string(DEFAULT_STUDY).unwrap().replacen(
+            "[completion]",
+            "[links]\nsecret = \"a-test-secret-0123456789\"\nsigned = true\n\n[completion]",
+            1,
+        );
+        let text = text.replacen("name = \"", &format!("name = \"{name}-"), 1);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let (a, b) = (file("a"), file("b"));
+    let link = |f: &std::path::Path, extra: &[&str]| {
+        let mut args = vec!["study", "link", "alice", "--study", f.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        ok(&args).trim().to_string()
+    };
+    let plain = link(&a, &[]);
+    assert!(plain.starts_with("participant=alice&sig=v2-"), "{plain}");
+    assert_ne!(plain, link(&b, &[]), "another study's link differs");
+    let prolific = link(&a, &["--study-id", "s1", "--session-id", "x1"]);
+    assert!(
+        prolific.starts_with("PROLIFIC_PID=alice&STUDY_ID=s1&SESSION_ID=x1&sig=v2-"),
+        "{prolific}"
+    );
+    let other = link(&a, &["--study-id", "s1", "--session-id", "x2"]);
+    assert_ne!(prolific.rsplit('=').next(), other.rsplit('=').next(), "SESSION_ID is signed");
+}

@@ -113,6 +113,9 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
         .goto(&format!("{base}/?participant=e2e-walker"))
         .unwrap();
     at_stage(&browser, "landing");
+    // The platform's ids leave the address bar once entered (history.replaceState).
+    let search = browser.execute("return location.search;", json!([])).unwrap();
+    assert_eq!(search, json!(""), "the id is gone from the address bar");
     // The contrast check finds light grey on white (2.85:1), and then it is gone again.
     js(
         &browser,
@@ -206,19 +209,17 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
     assert!(!copied.as_str().unwrap().is_empty());
     walk.shot(&browser, "desktop-09-complete");
 
-    // The same link in another browser (no cookie): the completion, not "already in use", and
-    // again after a reload.
+    // The same link in another browser (no cookie): the completion, not "already in use", but
+    // without the code (unsigned links: the id is no proof, issue 22), and the id leaves the
+    // address bar as after every entry.
     let other = walk.browser(&driver, "other", (1280, 800));
     other
         .goto(&format!("{base}/?participant=e2e-walker"))
         .unwrap();
     at_stage(&other, "complete");
-    assert_eq!(text_of(&other, "code"), "E2E-CODE");
-    other
-        .execute("location.reload(); return null;", json!([]))
-        .unwrap();
-    at_stage(&other, "complete");
-    assert_eq!(text_of(&other, "code"), "E2E-CODE");
+    assert_eq!(text_of(&other, "code"), "");
+    let search = other.execute("return location.search;", json!([])).unwrap();
+    assert_eq!(search, json!(""), "the id is gone from the address bar");
     drop(other);
 
     // Two more participants in this browser: the page asks before replacing the first one's

@@ -50,6 +50,9 @@ pub(crate) enum Control {
     },
     /// The player sent `start`.
     Start { conn: u64, player: usize },
+    /// Someone else needs the place: end now with `start_timeout` if nobody has started the game
+    /// and no socket is open on it (an unopened study ticket); otherwise ignored.
+    Expire,
 }
 
 /// The player's key as it arrived, waiting for the next tick.
@@ -207,6 +210,12 @@ impl GameHandle {
     /// The game's current status.
     pub fn status(&self) -> Status {
         self.status.borrow().clone()
+    }
+
+    /// Asks the game to end now (reason `start_timeout`) if it has not started and no socket is
+    /// open on it; a started or opened game ignores it. See [`GameHandle::ended`] for the outcome.
+    pub fn expire_unopened(&self) {
+        let _ = self.ctrl.try_send(Control::Expire);
     }
 
     /// Waits until the game has ended and written its end record.
@@ -513,6 +522,11 @@ impl Game {
                 reason,
             } => self.detach(conn, player, reason, ticks),
             Control::Start { conn, player } => self.start(conn, player, ticks),
+            Control::Expire => {
+                if !self.started && self.seats.iter().all(|s| s.conn.is_none()) {
+                    self.start_deadline = Some(Instant::now());
+                }
+            }
         }
     }
 

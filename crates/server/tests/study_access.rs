@@ -92,12 +92,13 @@ async fn a_participant_id_alone_grants_nothing() {
     let bearer = format!("Bearer {ADMIN}");
     let d = request(
         addr,
-        "GET",
-        "/admin/api/participants/alice",
-        "",
+        "POST",
+        "/admin/api/participants/alice/resume-link",
+        "{}",
         &[("Authorization", &bearer)],
     )
     .await;
+    assert_eq!(d.status, 200, "{}", d.body);
     let link = d.json()["resume_link"].as_str().unwrap().to_string();
     let mut phone = Browser::new(addr);
     let r = phone.call("GET", &link, Value::Null).await;

@@ -32,11 +32,12 @@ async fn only_signed_links_enter_and_codes_are_per_participant() {
     let server = start_signed("signed").await;
     let addr = server.server.addr;
     // No sig, a wrong sig, another participant's sig: refused, and nothing is created.
-    let alice_sig = study::links::sign(SECRET, "alice");
+    let sign = |id: &str| study::links::sign_entry(SECRET, "test-study", [("participant", id)]);
+    let alice_sig = sign("alice");
     for body in [
         json!({"participant": "alice"}),
-        json!({"participant": "alice", "sig": "0".repeat(32)}),
-        json!({"participant": "alice", "sig": study::links::sign(SECRET, "bob")}),
+        json!({"participant": "alice", "sig": format!("v2-{}", "0".repeat(32))}),
+        json!({"participant": "alice", "sig": sign("bob")}),
     ] {
         let r = Browser::new(addr)
             .call("POST", "/study/api/enter", body)

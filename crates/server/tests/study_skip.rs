@@ -1,5 +1,7 @@
-//! A participant cannot skip a game by leaving before `start`: a game never started does not use
-//! up an attempt, so it is offered again until it is played.
+//! Games a participant does not play: one never started (the ticket opened and left before `start`)
+//! uses an attempt like one cut short, so asking again and again cannot go on without end (issue
+//! 22); once `max_attempts` are used the game is skipped and the export flags the participant. A
+//! game played without a key does not count either.
 
 mod study_support;
 
@@ -9,7 +11,7 @@ use std::time::Duration;
 use study_support::*;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn leaving_before_start_never_skips_a_game() {
+async fn leaving_before_start_uses_an_attempt_and_is_flagged() {
     let data = data_dir("skip");
     let mut cfg = server_config(&data);
     cfg.net.reconnect_grace_ms = 100;
@@ -18,8 +20,8 @@ async fn leaving_before_start_never_skips_a_game() {
     let addr = server.server.addr;
     let mut b = Browser::new(addr);
     arrive(&mut b, "skipper").await;
-    // max_attempts is 2; leave before start four times.
-    for round in 1..=4u64 {
+    // max_attempts is 2; leave before start twice.
+    for round in 1..=2u64 {
         let v = b.ok("GET", "/study/api/state", Value::Null).await;
         assert_eq!(v["stage"], "tutorial", "round {round}: {v}");
         assert_eq!(v["game"]["attempt"], round, "round {round}: {v}");
@@ -43,15 +45,27 @@ async fn leaving_before_start_never_skips_a_game() {
             assert!(t.elapsed() < LIMIT, "the abandoned game never ended");
         }
     }
+    // Both attempts used without playing: the study moves on, and the export flags it.
     let v = b.ok("GET", "/study/api/state", Value::Null).await;
-    assert_eq!(v["stage"], "tutorial", "skipped without playing: {v}");
-    // Playing it moves on.
+    assert_eq!(v["stage"], "training", "{v}");
+    let t = study::export::tables(&data).unwrap();
+    let row = &t.participants[0];
+    assert_eq!((row.skipped_games, row.flagged), (1, true), "{row:?}");
+    let tutorial: Vec<_> = t.games.iter().filter(|g| g.kind == "tutorial").collect();
+    assert_eq!(tutorial.len(), 2);
+    assert!(
+        tutorial
+            .iter()
+            .all(|g| g.status == "aborted" && g.abort_reason.starts_with("not_started: ")),
+        "{tutorial:?}"
+    );
+    // Their empty logs are not kept.
+    assert!(!data.join("participants/skipper/tutorial.1.jsonl").exists());
+    // The next game plays as usual.
     let mut st = Student::new(5);
     let p = b.ok("POST", "/study/api/play", Value::Null).await;
     let played = play_game(addr, p["token"].as_str().unwrap(), None, &mut st).await;
     assert_eq!(played.reason, "horizon");
-    let v = b.ok("GET", "/study/api/state", Value::Null).await;
-    assert_eq!(v["stage"], "training", "{v}");
     server.stop().await.unwrap();
 }
 

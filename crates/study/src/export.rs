@@ -477,7 +477,30 @@ impl Tables {
     }
 }
 
-/// Writes one table; an empty table still gets its header row.
+/// A CSV cell as coach writes it: a cell a spreadsheet would read as a formula (it starts with
+/// `=`, `+`, `-`, `@`, a tab or a carriage return) gets a leading `'` (OWASP's rule against CSV
+/// injection), unless it is a plain number such as `-1` or `+2.5e-3`, which stays a number. The
+/// JSON records keep the original text (docs/study-config.md, "Export").
+pub fn safe_cell(cell: &str) -> std::borrow::Cow<'_, str> {
+    let risky = cell.starts_with(['=', '+', '-', '@', '\t', '\r']);
+    if risky && !plain_number(cell) {
+        std::borrow::Cow::Owned(format!("'{cell}"))
+    } else {
+        std::borrow::Cow::Borrowed(cell)
+    }
+}
+
+/// Whether `s` is a decimal number (sign, digits, point, exponent) and nothing else: `inf` and
+/// `NaN`, which Rust would parse, are not.
+fn plain_number(s: &str) -> bool {
+    s.chars()
+        .all(|c| c.is_ascii_digit() || matches!(c, '+' | '-' | '.' | 'e' | 'E'))
+        && s.chars().any(|c| c.is_ascii_digit())
+        && s.parse::<f64>().is_ok()
+}
+
+/// Writes one table; an empty table still gets its header row. Every cell goes through
+/// [`safe_cell`].
 fn write_table<R: Serialize + Default>(
     dir: &Path,
     name: &str,
@@ -488,26 +511,51 @@ fn write_table<R: Serialize + Default>(
         path: path.clone(),
         reason,
     };
-    let mut w = csv::Writer::from_path(&path).map_err(|e| fail(e.to_string()))?;
+    // serde names the columns and spells the cells; the rows are written to memory first and
+    // read back as plain records, so each cell can be made safe before it reaches the file.
+    let mut plain = csv::Writer::from_writer(Vec::new());
     if rows.is_empty() {
         // serde names the columns only with a row: take them from a default row's header.
-        let mut probe = csv::Writer::from_writer(Vec::new());
-        probe
+        plain
             .serialize(R::default())
             .map_err(|e| fail(e.to_string()))?;
-        let probe = probe.into_inner().map_err(|e| fail(e.to_string()))?;
-        let header = csv::Reader::from_reader(probe.as_slice())
-            .headers()
-            .map_err(|e| fail(e.to_string()))?
-            .clone();
-        w.write_record(&header).map_err(|e| fail(e.to_string()))?;
     }
     for r in rows {
-        w.serialize(r).map_err(|e| fail(e.to_string()))?;
+        plain.serialize(r).map_err(|e| fail(e.to_string()))?;
+    }
+    let plain = plain.into_inner().map_err(|e| fail(e.to_string()))?;
+    let mut read = csv::Reader::from_reader(plain.as_slice());
+    let mut w = csv::Writer::from_path(&path).map_err(|e| fail(e.to_string()))?;
+    let header = read.headers().map_err(|e| fail(e.to_string()))?.clone();
+    w.write_record(&header).map_err(|e| fail(e.to_string()))?;
+    if !rows.is_empty() {
+        for record in read.records() {
+            let record = record.map_err(|e| fail(e.to_string()))?;
+            let cells: Vec<_> = record.iter().map(safe_cell).collect();
+            w.write_record(cells.iter().map(|c| c.as_bytes()))
+                .map_err(|e| fail(e.to_string()))?;
+        }
     }
     w.flush().map_err(|source| ExportError::Io {
         path: path.clone(),
         source,
     })?;
     Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::safe_cell;
+
+    #[test]
+    fn formula_cells_are_escaped_and_numbers_are_not() {
+        let payload = r#"=HYPERLINK("https://evil.example/?x="&A1,"click")"#;
+        assert_eq!(safe_cell(payload), format!("'{payload}"));
+        for risky in ["+1+2", "-2+3", "-", "@SUM(A1)", "\tx", "\rx", "-inf", "+NaN", "--1"] {
+            assert!(safe_cell(risky).starts_with('\''), "{risky:?}");
+        }
+        for fine in ["-1", "+2.5e-3", "-0.25", "12", "", "hello", "a=b", "'=x"] {
+            assert_eq!(safe_cell(fine), fine, "{fine:?}");
+        }
+    }
 }

@@ -202,10 +202,16 @@ pub enum GameOutcome {
     },
 }
 
-/// How an aborted game's reason starts when the participant never started it (0 steps played):
-/// such a game is offered again without using up an attempt, so leaving before `start` cannot
-/// skip a game.
+/// How an aborted game's reason starts when the participant never started their own game (0 steps
+/// played: the ticket was never opened, or they left before `start`). It uses an attempt like a
+/// game cut short, so asking for games and never playing them cannot go on without end; once
+/// `max_attempts` are used the game is skipped and the participant flagged (the export's
+/// `skipped_games`).
 pub const NOT_STARTED: &str = "not_started: ";
+
+/// How an aborted game's reason starts when a game of several people never started: someone else
+/// may not have come, so it is offered again without using up an attempt.
+pub const NOT_STARTED_SHARED: &str = "not_started_shared: ";
 
 /// How the aborted reason of a game starts when nobody came to play it with the participant and
 /// the condition's fallback ended their journey (`end:<code>`).
@@ -216,16 +222,19 @@ pub const NO_PARTNER: &str = "no_partner: ";
 pub const PARTNER_GONE: &str = "partner_gone: ";
 
 impl GameOutcome {
-    /// Whether this is an abort of a game that was never started (see [`NOT_STARTED`]).
+    /// Whether this is an abort of a game that was never started (see [`NOT_STARTED`] and
+    /// [`NOT_STARTED_SHARED`]).
     pub fn never_started(&self) -> bool {
-        matches!(self, GameOutcome::Aborted { reason } if reason.starts_with(NOT_STARTED))
+        matches!(self, GameOutcome::Aborted { reason }
+            if reason.starts_with(NOT_STARTED) || reason.starts_with(NOT_STARTED_SHARED))
     }
 
-    /// Whether this abort does not use up an attempt: a game never started, or a round the
-    /// participant's partner left ([`PARTNER_GONE`]).
+    /// Whether this abort does not use up an attempt: a game of several people that never
+    /// started ([`NOT_STARTED_SHARED`]), or a round the participant's partner left
+    /// ([`PARTNER_GONE`]). A participant's own game never started does use one ([`NOT_STARTED`]).
     pub fn free_retry(&self) -> bool {
-        self.never_started()
-            || matches!(self, GameOutcome::Aborted { reason } if reason.starts_with(PARTNER_GONE))
+        matches!(self, GameOutcome::Aborted { reason }
+            if reason.starts_with(NOT_STARTED_SHARED) || reason.starts_with(PARTNER_GONE))
     }
 }
 

@@ -13,10 +13,19 @@ use std::path::{Path, PathBuf};
 /// The refusals file in a study's data directory.
 pub const REFUSALS_FILE: &str = "device-refusals.jsonl";
 
-/// Longest participant id, user agent or reason kept (longer ones are refused, not cut).
-const MAX_FIELD: usize = 300;
+/// Longest user agent kept, in bytes (longer ones are refused, not cut).
+pub const MAX_USER_AGENT: usize = 400;
+/// Longest reason, in bytes (the page's ids are short words such as `small-window`).
+pub const MAX_REASON: usize = 32;
 /// Most reasons one refusal may list.
-const MAX_REASONS: usize = 8;
+pub const MAX_REASONS: usize = 8;
+/// Longest line written, in bytes (the fields' caps keep a line under it; escaping could not).
+pub const MAX_LINE: usize = 1024;
+/// The refusals file's cap: past it, refusals are counted in the server's log, not written.
+pub const MAX_FILE: u64 = 2 * 1024 * 1024;
+/// Bytes one client address may add to the file while the server runs (the server keeps the
+/// count; docs/study-config.md).
+pub const MAX_PER_ADDRESS: u64 = 64 * 1024;
 
 /// What the page reports when its device check fails.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -49,9 +58,13 @@ pub struct RefusalLine {
 /// Why a refusal was not recorded.
 #[derive(Debug, thiserror::Error)]
 pub enum RefusalError {
-    /// The report itself is unusable (a field too long, no reason, too many reasons).
+    /// The report itself is unusable (a field too long, no reason, too many reasons, a
+    /// participant id that is not one).
     #[error("device refusal: {0}")]
     Invalid(String),
+    /// The file (or this address's share of it) is full.
+    #[error("device refusal: {0}")]
+    Full(String),
     /// The file could not be written.
     #[error("device refusal: {}: {source}", path.display())]
     Io {
@@ -64,47 +77,76 @@ pub enum RefusalError {
 }
 
 impl Refusal {
-    /// Checks the bounds of a report from a browser.
+    /// Checks the bounds of a report from a browser: the participant id's syntax (as an entry
+    /// link's), each field's length, and the reasons' count.
     pub fn check(&self) -> Result<(), RefusalError> {
-        let long = |what: &str, s: &str| {
-            (s.chars().count() > MAX_FIELD).then(|| {
-                RefusalError::Invalid(format!("{what} is longer than {MAX_FIELD} characters"))
-            })
-        };
+        let invalid = |m: String| Err(RefusalError::Invalid(m));
         if self.reasons.is_empty() || self.reasons.len() > MAX_REASONS {
-            return Err(RefusalError::Invalid(format!(
+            return invalid(format!(
                 "reasons: between 1 and {MAX_REASONS} expected, got {}",
                 self.reasons.len()
-            )));
+            ));
         }
-        let fields = self
-            .participant
-            .iter()
-            .map(|p| ("participant", p.as_str()))
-            .chain(std::iter::once(("user_agent", self.user_agent.as_str())))
-            .chain(self.reasons.iter().map(|r| ("reasons[]", r.as_str())));
-        for (what, s) in fields {
-            if let Some(e) = long(what, s) {
-                return Err(e);
+        if let Some(p) = &self.participant {
+            if let Err(why) = crate::ParticipantId::new(p) {
+                return invalid(format!("participant {why}"));
             }
+        }
+        if self.user_agent.len() > MAX_USER_AGENT {
+            return invalid(format!(
+                "user_agent is longer than {MAX_USER_AGENT} bytes"
+            ));
+        }
+        if let Some(r) = self.reasons.iter().find(|r| r.is_empty() || r.len() > MAX_REASON) {
+            return invalid(format!(
+                "reasons[]: {} bytes; between 1 and {MAX_REASON} expected",
+                r.len()
+            ));
         }
         Ok(())
     }
+
+    /// The line this refusal, received at `at`, is stored as (without the newline); refused past
+    /// [`MAX_LINE`] bytes.
+    pub fn line(&self, at: Millis) -> Result<String, RefusalError> {
+        self.check()?;
+        let line = RefusalLine {
+            at,
+            refusal: self.clone(),
+        };
+        let text =
+            serde_json::to_string(&line).map_err(|e| RefusalError::Invalid(e.to_string()))?;
+        if text.len() > MAX_LINE {
+            return Err(RefusalError::Invalid(format!(
+                "the report takes {} bytes; at most {MAX_LINE}",
+                text.len()
+            )));
+        }
+        Ok(text)
+    }
 }
 
-/// Appends `refusal`, received at `at`, to the refusals file of data directory `root`.
-pub fn record_refusal(root: &Path, refusal: &Refusal, at: Millis) -> Result<(), RefusalError> {
-    refusal.check()?;
+/// Appends `refusal`, received at `at`, to the refusals file of data directory `root`, unless the
+/// file has reached [`MAX_FILE`]. Returns the bytes written (the line and its newline).
+pub fn record_refusal(root: &Path, refusal: &Refusal, at: Millis) -> Result<u64, RefusalError> {
+    let text = refusal.line(at)?;
     let path = root.join(REFUSALS_FILE);
-    let line = RefusalLine {
-        at,
-        refusal: refusal.clone(),
+    let size = match std::fs::metadata(&path) {
+        Ok(m) => m.len(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => 0,
+        Err(source) => return Err(RefusalError::Io { path, source }),
     };
-    let text = serde_json::to_string(&line).map_err(|e| RefusalError::Invalid(e.to_string()))?;
+    let bytes = text.len() as u64 + 1;
+    if size + bytes > MAX_FILE {
+        return Err(RefusalError::Full(format!(
+            "{REFUSALS_FILE} has reached its cap of {MAX_FILE} bytes"
+        )));
+    }
     crate::append::append_line(&path, &text, false).map_err(|source| RefusalError::Io {
         path: path.clone(),
         source,
-    })
+    })?;
+    Ok(bytes)
 }
 
 /// Every refusal recorded in data directory `root` (none when the file does not exist yet);
@@ -154,9 +196,43 @@ mod tests {
     }
 
     #[test]
+    fn a_bad_participant_id_or_a_long_reason_is_refused_and_lines_stay_short() {
+        let mut r = phone();
+        r.participant = Some("../../etc".into());
+        assert!(r.check().unwrap_err().to_string().contains("participant"));
+        r.participant = Some("x".repeat(300));
+        assert!(r.check().is_err());
+        let mut r = phone();
+        r.reasons = vec!["r".repeat(MAX_REASON + 1)];
+        assert!(r.check().unwrap_err().to_string().contains("reasons"));
+        // Every field at its cap, with characters JSON escapes: still one short line, or refused.
+        let mut r = phone();
+        r.participant = Some("p".repeat(64));
+        r.reasons = vec!["r".repeat(MAX_REASON); MAX_REASONS];
+        r.user_agent = "u".repeat(MAX_USER_AGENT);
+        assert!(r.line(1).unwrap().len() <= MAX_LINE);
+        r.user_agent = "\u{1}".repeat(MAX_USER_AGENT);
+        assert!(r.line(1).unwrap_err().to_string().contains("bytes"));
+    }
+
+    #[test]
+    fn the_file_stops_at_its_cap() {
+        let dir = std::env::temp_dir().join(format!("coach-refusals-cap-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(REFUSALS_FILE);
+        std::fs::write(&path, vec![b'x'; (MAX_FILE - 10) as usize]).unwrap();
+        assert!(matches!(
+            record_refusal(&dir, &phone(), 1),
+            Err(RefusalError::Full(_))
+        ));
+        assert_eq!(std::fs::metadata(&path).unwrap().len(), MAX_FILE - 10);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn an_oversized_or_empty_report_is_refused_with_the_field_named() {
         let mut r = phone();
-        r.user_agent = "x".repeat(MAX_FIELD + 1);
+        r.user_agent = "x".repeat(MAX_USER_AGENT + 1);
         assert!(r.check().unwrap_err().to_string().contains("user_agent"));
         let mut r = phone();
         r.reasons.clear();

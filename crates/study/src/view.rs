@@ -38,6 +38,24 @@ pub struct ParticipantView {
     pub played: Vec<PlayedView>,
 }
 
+impl ParticipantView {
+    /// What anyone but the participant may learn from their id: that it has finished. The
+    /// completion code, redirect and scores are left out (the page then says the id is done).
+    pub fn finished_only(self) -> ParticipantView {
+        ParticipantView {
+            game: None,
+            survey: None,
+            completion: self.completion.map(|_| CompletionView {
+                code: String::new(),
+                redirect_url: String::new(),
+                no_partner: false,
+            }),
+            played: Vec::new(),
+            ..self
+        }
+    }
+}
+
 /// Games finished (distinct slots) and games in the whole schedule (first attempts).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct Progress {

@@ -10,6 +10,11 @@ use study::*;
 
 /// Drives one participant through the whole study, the participant's seat played by bots.
 fn run_participant(store: &StudyStore, id: &str) -> Journey {
+    run_with_comment(store, id, "fun, \"really\"")
+}
+
+/// As [`run_participant`], with `comment` as the free-text survey answer.
+fn run_with_comment(store: &StudyStore, id: &str, comment: &str) -> Journey {
     let cache = teaching::ReferenceCache::new();
     let mut j = store.enter(&entry(id), 1).unwrap();
     j.advance(JourneyEvent::Begin, 2).unwrap();
@@ -50,7 +55,7 @@ fn run_participant(store: &StudyStore, id: &str) -> Journey {
     {
         answers.insert(item.to_string(), Answer::Point(k as u32 + 3));
     }
-    answers.insert("comments".into(), Answer::Text("fun, \"really\"".into()));
+    answers.insert("comments".into(), Answer::Text(comment.into()));
     j.advance(JourneyEvent::SurveySubmitted { answers }, at)
         .unwrap();
     store.save(&j).unwrap();
@@ -234,5 +239,52 @@ fn a_corrupt_record_is_listed_and_the_others_are_exported() {
     assert!(
         errors.starts_with("participant,file,reason\nfrank,participants/frank/study.json,"),
         "{errors}"
+    );
+}
+
+/// The issue's formula payload: a spreadsheet opening `surveys.csv` must not run it, while the
+/// record keeps the participant's exact words and numbers stay numbers.
+#[test]
+fn a_formula_in_a_survey_answer_is_escaped_in_the_csv_and_kept_in_the_record() {
+    let payload = r#"=HYPERLINK("https://evil.example/?x="&A1,"click")"#;
+    let dir = Scratch::new("export-formula");
+    let text = DEFAULT_TOML
+        .replacen("games = 5", "games = 1", 1)
+        .replacen("round_steps = 200", "round_steps = 20", 1)
+        .replacen("steps = 200", "steps = 10", 1)
+        .replacen("steps = 400", "steps = 20", 1);
+    let config = Arc::new(StudyConfig::parse("short.toml", &text).unwrap());
+    let store = StudyStore::open(&dir.0, Arc::clone(&config)).unwrap();
+    run_with_comment(&store, "mallory", payload);
+    run_with_comment(&store, "-1", "-2");
+    drop(store);
+    let record = std::fs::read_to_string(dir.0.join("participants/mallory/study.json")).unwrap();
+    let record: serde_json::Value = serde_json::from_str(&record).unwrap();
+    assert_eq!(record["survey"]["answers"]["comments"], payload, "the record keeps it");
+    let t = export::tables(&dir.0).unwrap();
+    let out = Scratch::new("export-formula-csv");
+    t.write_csv(&out.0).unwrap();
+    let mut csv = csv::Reader::from_path(out.0.join("surveys.csv")).unwrap();
+    let cells: Vec<(String, String, String)> = csv
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            (r[0].to_string(), r[2].to_string(), r[3].to_string())
+        })
+        .collect();
+    let comment = |who: &str| {
+        cells
+            .iter()
+            .find(|(p, item, _)| p == who && item == "comments")
+            .map(|(_, _, a)| a.clone())
+            .unwrap()
+    };
+    assert_eq!(comment("mallory"), format!("'{payload}"));
+    assert_eq!(comment("-1"), "-2", "a plain number stays a number");
+    assert!(cells.iter().any(|(p, _, _)| p == "-1"), "an id that is a number stays as is");
+    let raw = std::fs::read_to_string(out.0.join("surveys.csv")).unwrap();
+    assert!(
+        !raw.lines().any(|l| l.split(',').any(|c| c.trim_start_matches('"').starts_with('='))),
+        "no cell starts with '=':\n{raw}"
     );
 }

@@ -22,10 +22,18 @@ enum Sub {
         #[arg(long = "layout-dir")]
         layout_dirs: Vec<PathBuf>,
     },
-    /// Print a participant's signed entry query (`participant=ID&sig=...`, `[links] signed`).
+    /// Print a participant's signed entry query (`participant=ID&sig=v2-...`, `[links] signed`);
+    /// with `--study-id` and `--session-id`, Prolific's form (`PROLIFIC_PID=ID&STUDY_ID=..&
+    /// SESSION_ID=..&sig=..`). The signature covers the study's name and every parameter printed.
     Link {
         /// The participant id.
         id: String,
+        /// Prolific's `STUDY_ID` (with `--session-id`): print a Prolific link.
+        #[arg(long, requires = "session_id")]
+        study_id: Option<String>,
+        /// Prolific's `SESSION_ID` (with `--study-id`).
+        #[arg(long, requires = "study_id")]
+        session_id: Option<String>,
         /// The study file (the embedded default without it); the secret is its `[links]` one.
         #[arg(long)]
         study: Option<PathBuf>,
@@ -59,13 +67,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Ok(())
         }
         Sub::Export { data, out_dir } => export_tables(&data, &out_dir),
-        Sub::Link { id, study } => {
-            let (_, secret) = with_secret(study.as_deref())?;
-            let id = study::ParticipantId::new(&id).map_err(anyhow::Error::msg)?;
-            println!(
-                "participant={id}&sig={}",
-                study::links::sign(&secret, id.as_str())
-            );
+        Sub::Link {
+            id,
+            study_id,
+            session_id,
+            study,
+        } => {
+            let (config, secret) = with_secret(study.as_deref())?;
+            println!("{}", link_query(&config, &secret, &id, study_id, session_id)?);
             Ok(())
         }
         Sub::VerifyCode { id, code, study } => {
@@ -78,6 +87,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         }
     }
+}
+
+/// The signed entry query of participant `id` (Prolific's form when the study and session ids are
+/// given); every value must pass the id syntax, as the server's entry checks it.
+fn link_query(
+    config: &study::StudyConfig,
+    secret: &str,
+    id: &str,
+    study_id: Option<String>,
+    session_id: Option<String>,
+) -> anyhow::Result<String> {
+    let mut params: Vec<(&str, String)> = match (study_id, session_id) {
+        (Some(st), Some(se)) => vec![("PROLIFIC_PID", id.into()), ("STUDY_ID", st), ("SESSION_ID", se)],
+        _ => vec![("participant", id.into())],
+    };
+    for (k, v) in &params {
+        study::ParticipantId::new(v).map_err(|why| anyhow::anyhow!("{k} {why}"))?;
+    }
+    let sig = study::links::sign_entry(
+        secret,
+        &config.study.name,
+        params.iter().map(|(k, v)| (*k, v.as_str())),
+    );
+    params.push(("sig", sig));
+    Ok(params
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join("&"))
 }
 
 /// Writes a study data directory's tidy tables as CSV files in `out_dir` and lists them.

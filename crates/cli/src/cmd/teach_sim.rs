@@ -204,9 +204,12 @@ fn write_outputs<W: World>(world: &W, out: &OutDir, cells: &[Cell<W>]) -> anyhow
     let (header, prefix) = world.curves_csv();
     let mut curves = format!("{header}\n");
     for c in cells {
+        // Coach's own names, but through the CSV rule all the same (docs/study-config.md, "Export").
         let teacher = world.teacher_name(c.teacher);
+        let teacher = study::export::safe_cell(&teacher);
+        let scenario = study::export::safe_cell(c.scenario.name());
         for (r, y) in c.summary.mean_curve.iter().enumerate() {
-            curves += &format!("{prefix}{},{teacher},{r},{y:.6}\n", c.scenario.name());
+            curves += &format!("{prefix}{scenario},{teacher},{r},{y:.6}\n");
         }
     }
     files.push((format!("{}.csv", W::CURVES), curves));

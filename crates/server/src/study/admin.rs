@@ -4,7 +4,9 @@
 //! - `GET /admin` → `/study/admin.html` (the page; it holds no data itself)
 //! - `POST /admin/api/login` `{"token": ..}` → session cookie; `POST /admin/api/logout`
 //! - `GET /admin/api/overview`: counts per condition, every participant's stage, running games
-//! - `GET /admin/api/participants/{id}`: the record, the files, a resume link
+//! - `GET /admin/api/participants/{id}`: the record and the files
+//! - `POST /admin/api/participants/{id}/resume-link`: a resume link for the participant (good once,
+//!   for [`RESUME_VALID_MS`]; a new one replaces the last)
 //! - `GET /admin/api/participants/{id}/files/{name}`: one of the listed files
 //! - `GET /admin/api/participants/{id}/live`: the running game's latest state (the page polls it)
 //! - `POST /admin/api/participants/{id}/release`: drop the id's browser secret (someone else took it)
@@ -13,6 +15,10 @@
 //!   at most `auth::PURGES_PER_MINUTE` a minute server-wide (429 `throttled` past it)
 //! - the live view reads the running game's `watch` (`GameHandle::live`), never the log
 //! - `GET /admin/api/data.tar`: assignments, every record and log, and the exported CSV tables
+//!
+//! Every `POST` (login aside, which needs the token itself) must send a JSON content type and come
+//! from the admin page's own origin (`auth::admin_write_ok`): the admin cookie is `SameSite`, and a
+//! page on another port of the same host is the same site, so the cookie alone proves nothing.
 //!
 //! Paths are never taken from a request: the id must be a valid participant id, and the file
 //! name must be one of the names the study service lists in that participant's directory. Every
@@ -50,6 +56,7 @@ pub fn routes(study: Arc<Study>) -> Router {
         .route("/admin/api/participants/{id}/files/{name}", get(file))
         .route("/admin/api/participants/{id}/live", get(live))
         .route("/admin/api/participants/{id}/release", post(release))
+        .route("/admin/api/participants/{id}/resume-link", post(resume_link))
         .route("/admin/api/purge", post(purge))
         .route("/admin/api/data.tar", get(data_tar))
         .with_state(study)
@@ -72,6 +79,19 @@ fn not_found(what: &str) -> Response {
         Json(json!({"error": "not_found", "message": what})),
     )
         .into_response()
+}
+
+/// How long a resume link made on the admin page stays good (if not used first): 24 hours.
+pub const RESUME_VALID_MS: u64 = 24 * 60 * 60 * 1000;
+
+/// A state-changing admin request from anywhere but the admin page itself: 403 `cross_origin`.
+macro_rules! same_origin_only {
+    ($headers:expr) => {
+        if let Err(why) = auth::admin_write_ok(&$headers) {
+            let body = json!({"error": "cross_origin", "message": why});
+            return (StatusCode::FORBIDDEN, Json(body)).into_response();
+        }
+    };
 }
 
 macro_rules! admin_only {
@@ -109,6 +129,7 @@ async fn login(
 }
 
 async fn logout(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
+    same_origin_only!(headers);
     study.admin.close_session(&headers);
     Json(json!({"ok": true})).into_response()
 }
@@ -192,7 +213,6 @@ struct ParticipantDetail {
     /// The record's 64-bit seeds as strings (the record's numbers lose digits in JavaScript).
     seeds: Seeds,
     files: Vec<String>,
-    resume_link: Option<String>,
 }
 
 /// A valid participant id from the URL.
@@ -216,7 +236,6 @@ async fn participant(
     {
         Ok(Some(d)) => Json(ParticipantDetail {
             seeds: Seeds::of(&d.record),
-            resume_link: d.secret.map(|k| format!("/study/resume?p={id}&k={k}")),
             record: d.record,
             files: d.files,
         })
@@ -235,6 +254,7 @@ async fn release(
     UrlPath(id): UrlPath<String>,
 ) -> Response {
     admin_only!(study, headers);
+    same_origin_only!(headers);
     let Some(id) = participant_id(&id) else {
         return not_found("no such participant");
     };
@@ -247,6 +267,29 @@ async fn release(
         Ok(false) => {
             Json(json!({"released": false, "message": "the id holds no browser"})).into_response()
         }
+        Err(e) => e.into_response(),
+    }
+}
+
+/// Makes a resume link for the participant: `{"resume_link": "/study/resume?p=..&r=..",
+/// "expires_ms": ..}`. Only the newest link is good, once, for [`RESUME_VALID_MS`]; using it
+/// gives the browser a fresh session and the browser that held the id loses it.
+async fn resume_link(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    UrlPath(id): UrlPath<String>,
+) -> Response {
+    admin_only!(study, headers);
+    same_origin_only!(headers);
+    let Some(id) = participant_id(&id) else {
+        return not_found("no such participant");
+    };
+    match study.resume_link(&id, RESUME_VALID_MS).await {
+        Ok(Some((link, expires))) => {
+            tracing::info!(participant = %id, "resume link made by the admin");
+            Json(json!({"resume_link": link, "expires_ms": expires})).into_response()
+        }
+        Ok(None) => not_found("no such participant"),
         Err(e) => e.into_response(),
     }
 }
@@ -271,6 +314,7 @@ async fn purge(
     Json(body): Json<PurgeRequest>,
 ) -> Response {
     admin_only!(study, headers);
+    same_origin_only!(headers);
     if !study.admin.allow_purge(std::time::Instant::now()) {
         let body = json!({"error": "throttled", "message": format!(
             "at most {} purges a minute; try again in a moment", auth::PURGES_PER_MINUTE)});

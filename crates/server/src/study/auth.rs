@@ -60,6 +60,58 @@ pub fn participant_cookie(headers: &HeaderMap, id: &str, secret: &str) -> String
     )
 }
 
+/// Whether the request comes from a page of this same origin: its `Origin` names the `Host` it was
+/// sent to (any scheme: behind a TLS proxy the server sees plain HTTP), or the browser says
+/// `Sec-Fetch-Site: same-origin`. A page on another port or another name of the same site is not
+/// the same origin, even though its requests carry the site's `SameSite` cookies.
+pub fn same_origin(headers: &HeaderMap) -> bool {
+    let get = |name: &str| headers.get(name).and_then(|v| v.to_str().ok());
+    if let Some(site) = get("sec-fetch-site") {
+        if !site.eq_ignore_ascii_case("same-origin") {
+            return false;
+        }
+        if get("origin").is_none() {
+            return true;
+        }
+    }
+    let (Some(origin), Some(host)) = (get("origin"), get("host")) else {
+        return false;
+    };
+    origin
+        .split_once("://")
+        .is_some_and(|(_, authority)| authority.eq_ignore_ascii_case(host.trim()))
+}
+
+/// Whether the request says its body is JSON (`Content-Type: application/json`, parameters
+/// allowed). A cross-site HTML form cannot send that without a CORS preflight, which the server
+/// never answers.
+pub fn json_body(headers: &HeaderMap) -> bool {
+    headers
+        .get(axum::http::header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.split(';').next())
+        .is_some_and(|m| m.trim().eq_ignore_ascii_case("application/json"))
+}
+
+/// Whether a state-changing admin request may go on: a JSON body, and either the same origin
+/// ([`same_origin`]) or no browser involved (a `Bearer` token with neither `Origin` nor
+/// `Sec-Fetch-Site`: a script, which no other page can make a browser send). `Err` says why not.
+pub fn admin_write_ok(headers: &HeaderMap) -> Result<(), &'static str> {
+    if !json_body(headers) {
+        return Err("state-changing admin requests must send Content-Type: application/json");
+    }
+    let browser = headers.contains_key("origin") || headers.contains_key("sec-fetch-site");
+    let bearer = headers
+        .get(axum::http::header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.starts_with("Bearer "));
+    if same_origin(headers) || (!browser && bearer) {
+        Ok(())
+    } else {
+        Err("state-changing admin requests must come from the admin page itself (same origin)")
+    }
+}
+
 /// The admin side: the token and the sessions opened with it.
 pub struct Admin {
     token: Option<String>,
@@ -172,6 +224,41 @@ mod tests {
         h.insert("cookie", "a=1; coach_study=p1.xyz; b=2".parse().unwrap());
         assert_eq!(cookie(&h, PARTICIPANT_COOKIE), Some("p1.xyz"));
         assert_eq!(cookie(&h, "missing"), None);
+    }
+
+    #[test]
+    fn only_same_origin_json_writes_pass() {
+        let h = |pairs: &[(&str, &str)]| {
+            let mut h = HeaderMap::new();
+            for (k, v) in pairs {
+                h.insert(
+                    axum::http::HeaderName::from_bytes(k.as_bytes()).unwrap(),
+                    v.parse().unwrap(),
+                );
+            }
+            h
+        };
+        let json = ("content-type", "application/json");
+        let host = ("host", "127.0.0.1:8080");
+        assert!(admin_write_ok(&h(&[json, host, ("origin", "http://127.0.0.1:8080")])).is_ok());
+        assert!(admin_write_ok(&h(&[json, host, ("origin", "https://127.0.0.1:8080")])).is_ok());
+        assert!(admin_write_ok(&h(&[json, host, ("sec-fetch-site", "same-origin")])).is_ok());
+        // Another port of the same host, another name, a null origin, a same-site fetch.
+        for bad in [
+            vec![json, host, ("origin", "http://127.0.0.1:9090")],
+            vec![json, host, ("origin", "http://127.0.0.2:8080")],
+            vec![json, host, ("origin", "null")],
+            vec![json, host, ("sec-fetch-site", "same-site")],
+            vec![json, host, ("sec-fetch-site", "same-site"), ("origin", "http://127.0.0.1:8080")],
+            vec![json, host],
+            vec![("content-type", "text/plain"), host, ("origin", "http://127.0.0.1:8080")],
+        ] {
+            assert!(admin_write_ok(&h(&bad)).is_err(), "{bad:?}");
+        }
+        // A script with the token (no browser headers) may write; a browser page with it may not.
+        let bearer = ("authorization", "Bearer x");
+        assert!(admin_write_ok(&h(&[json, host, bearer])).is_ok());
+        assert!(admin_write_ok(&h(&[json, host, bearer, ("origin", "http://evil:1")])).is_err());
     }
 
     #[test]

@@ -39,15 +39,21 @@ pub enum StudyError {
     /// No valid participant cookie.
     #[error("no study session: open the study from the link you were given")]
     NoSession,
-    /// The study needs signed links and this one's `sig` is missing or wrong.
-    #[error("this study link is not valid: open the exact link you were given, or contact the researchers")]
-    BadLink,
+    /// The study needs signed links and this one's `sig` is missing, wrong, or of the old format.
+    #[error(transparent)]
+    BadLink(#[from] ::study::links::LinkError),
+    /// A resume link that is not the researcher's outstanding one (or expired, or used).
+    #[error("{0}")]
+    BadResume(String),
     /// Too many new participant ids from this address (`study.new_ids_per_ip_per_minute`).
     #[error("too many new participants from your network in the last minute; please wait a minute and try again")]
     Throttled,
     /// The event is not one a page may send, or not now.
     #[error("{0}")]
     Refused(String),
+    /// The participant repeats something too often (the waiting room's joins and leaves).
+    #[error("{0}")]
+    TooFast(String),
     /// The journey refused the event.
     #[error(transparent)]
     Journey(#[from] ::study::JourneyError),
@@ -57,6 +63,17 @@ pub enum StudyError {
     /// The game could not be started.
     #[error("the game could not be started: {0}")]
     Game(String),
+    /// The server failed inside (a worker panicked): logged in full, answered with no detail.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+/// A blocking worker's result: a panicked (or cancelled) worker is the server's fault, an
+/// [`StudyError::Internal`], never a refusal of the participant's request.
+pub(crate) fn joined<T>(
+    r: Result<Result<T, StudyError>, tokio::task::JoinError>,
+) -> Result<T, StudyError> {
+    r.map_err(|e| StudyError::Internal(format!("the study's worker failed: {e}")))?
 }
 
 impl From<ServiceError> for StudyError {
@@ -67,6 +84,7 @@ impl From<ServiceError> for StudyError {
             ServiceError::Refused(m) => StudyError::Refused(m),
             ServiceError::Journey(j) => StudyError::Journey(j),
             ServiceError::Store(s) => StudyError::Store(s),
+            e @ ServiceError::BadResume(_) => StudyError::BadResume(e.to_string()),
         }
     }
 }
@@ -81,6 +99,8 @@ pub(crate) struct Running {
     pub(crate) token: String,
     /// In an in-turn round: the member taught in it.
     pub(crate) student: Option<super::room::Taught>,
+    /// When the ticket was handed out.
+    pub(crate) issued: std::time::Instant,
 }
 
 /// What the server keeps per participant beside the service's journey.
@@ -167,9 +187,7 @@ impl Study {
         f: impl FnOnce(&Study) -> Result<T, StudyError> + Send + 'static,
     ) -> Result<T, StudyError> {
         let me = Arc::clone(self);
-        tokio::task::spawn_blocking(move || f(&me))
-            .await
-            .map_err(|e| StudyError::Refused(format!("the study's worker failed: {e}")))?
+        joined(tokio::task::spawn_blocking(move || f(&me)).await)
     }
 
     /// The participant's server-side slot (made on first use; no I/O).
@@ -202,29 +220,54 @@ impl Study {
             .collect()
     }
 
-    /// A participant arriving from `ip` with the entry URL's parameters. Returns their id and, for
-    /// a first visit, the secret to set as their cookie. `secret` is the one their browser sent.
+    /// The games of participants other than `me` still waiting for their first `start` whose
+    /// ticket was handed out at least `older_than` ago: the ones a full server may expire (a
+    /// game ignores it once a socket is open on it).
+    pub(crate) fn unopened_tickets(
+        &self,
+        me: &ParticipantId,
+        older_than: std::time::Duration,
+    ) -> Vec<GameHandle> {
+        let slots: Vec<_> = lock(&self.live)
+            .iter()
+            .filter(|(id, _)| *id != me)
+            .map(|(_, s)| Arc::clone(s))
+            .collect();
+        slots
+            .into_iter()
+            .filter_map(|s| {
+                let live = s.try_lock().ok()?;
+                let r = live.game.as_ref()?;
+                let waiting = matches!(r.handle.status(), crate::game::Status::Waiting);
+                (waiting && r.issued.elapsed() >= older_than).then(|| r.handle.clone())
+            })
+            .collect()
+    }
+
+    /// A participant arriving from `ip` with the entry URL's parameters. Returns their id, for a
+    /// first visit the secret to set as their cookie, and whether the browser holds their
+    /// session (see [`::study::Entered::session`]). `secret` is the one their browser sent.
     pub async fn enter(
         self: &Arc<Self>,
         ip: Option<IpAddr>,
         params: &[(String, String)],
         secret: Option<&str>,
-    ) -> Result<(ParticipantId, Option<String>), StudyError> {
+    ) -> Result<(ParticipantId, Option<String>, bool), StudyError> {
         let entry = Entry::from_query(
             params.iter().map(|(k, v)| (k.as_str(), v.as_str())),
             &self.config.prolific,
         )?;
-        let id = entry.participant.clone();
         if self.config.links.signed {
             let sig = params
                 .iter()
                 .find(|(k, _)| k == "sig")
                 .map(|(_, v)| v.as_str());
-            if !sig.is_some_and(|s| {
-                ::study::links::verify_link(&self.config.links.secret, id.as_str(), s)
-            }) {
-                return Err(StudyError::BadLink);
-            }
+            ::study::links::verify_entry(
+                &self.config.links.secret,
+                &self.config.study.name,
+                params.iter().map(|(k, v)| (k.as_str(), v.as_str())),
+                sig,
+            )?;
         }
         let presented = secret.map(str::to_string);
         let fresh = auth::random_secret();
@@ -246,7 +289,40 @@ impl Study {
                     .enter(&entry, presented.as_deref(), &fresh, now())?)
             })
             .await?;
-        Ok((entered.id, entered.issued.then_some(issued)))
+        Ok((
+            entered.id,
+            entered.issued.then_some(issued),
+            entered.session,
+        ))
+    }
+
+    /// Makes a resume link for participant `id`, good once within `valid_ms`: the path and its
+    /// expiry (ms since the epoch), or `None` for an id without a record.
+    pub async fn resume_link(
+        self: &Arc<Self>,
+        id: &ParticipantId,
+        valid_ms: Millis,
+    ) -> Result<Option<(String, Millis)>, StudyError> {
+        let token = auth::random_secret();
+        let (pid, t) = (id.clone(), token.clone());
+        let expires = self
+            .blocking(move |s| Ok(s.service.issue_resume(&pid, &t, now(), valid_ms)?))
+            .await?;
+        Ok(expires.map(|e| (format!("/study/resume?p={id}&r={token}"), e)))
+    }
+
+    /// Uses up participant `id`'s resume link `token`: returns the browser secret to set as the
+    /// cookie (a fresh one; the browser that held the id before loses it).
+    pub async fn redeem_resume(
+        self: &Arc<Self>,
+        id: &ParticipantId,
+        token: &str,
+    ) -> Result<String, StudyError> {
+        let fresh = auth::random_secret();
+        let (pid, t, f) = (id.clone(), token.to_string(), fresh.clone());
+        self.blocking(move |s| Ok(s.service.redeem_resume(&pid, &t, &f, now())?))
+            .await?;
+        Ok(fresh)
     }
 
     /// The participant a cookie value (`<id>.<secret>`) names, if the secret matches.
@@ -336,5 +412,27 @@ impl Study {
         );
         k.insert(name.to_string(), Arc::clone(&kitchen));
         Ok(kitchen)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use axum::response::IntoResponse;
+
+    /// A panicked worker is a 500 that names nothing of the panic (issue 25): the participant is
+    /// not told their request was refused, and the panic's text stays in the server's log.
+    #[tokio::test]
+    async fn a_panicked_worker_is_an_internal_error_with_no_detail() {
+        let r: Result<Result<(), StudyError>, _> =
+            tokio::task::spawn_blocking(|| panic!("secret detail /srv/data")).await;
+        let e = joined(r).unwrap_err();
+        assert!(matches!(e, StudyError::Internal(_)), "{e:?}");
+        let res = e.into_response();
+        assert_eq!(res.status(), axum::http::StatusCode::INTERNAL_SERVER_ERROR);
+        let body = axum::body::to_bytes(res.into_body(), 1 << 16).await.unwrap();
+        let body = String::from_utf8_lossy(&body);
+        assert!(body.contains("internal_error"), "{body}");
+        assert!(!body.contains("secret detail") && !body.contains("/srv"), "{body}");
     }
 }

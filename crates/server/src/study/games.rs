@@ -30,6 +30,12 @@ fn with_no_student(
     (handle, token, seat, None)
 }
 
+/// How old a never-opened ticket must be before a full server may expire it: a quarter of
+/// `net.start_timeout_ms`, at most 10 s (the page opens its ticket at once).
+fn unopened_grace(start_timeout: Duration) -> Duration {
+    (start_timeout / 4).min(Duration::from_secs(10))
+}
+
 /// What the play page needs to open the game's websocket.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct PlayTicket {
@@ -93,6 +99,7 @@ impl Study {
             seat,
             token: token.clone(),
             student,
+            issued: std::time::Instant::now(),
         });
         self.watch(id.clone(), handle.clone());
         Ok(PlayTicket {
@@ -118,13 +125,42 @@ impl Study {
             }
         };
         let seat = spec.humans.first().copied().unwrap_or(0);
-        let handle = self
-            .app
-            .registry
-            .assign(&token, spec)
-            .await
-            .map_err(game_error)?;
+        let handle = match self.app.registry.assign(&token, spec.clone()).await {
+            Err(crate::registry::RegistryError::Full(_)) if self.expire_unopened(id).await => {
+                self.app.registry.assign(&token, spec).await
+            }
+            other => other,
+        }
+        .map_err(game_error)?;
         Ok((handle, token, seat))
+    }
+
+    /// The server is full: ends other participants' tickets that were never opened (handed out at
+    /// least [`unopened_grace`] ago, nobody connected, not started), so asking for games and
+    /// never playing them cannot hold every place. Each such game ends as `start_timeout` and uses
+    /// its participant's attempt. Returns whether a place was freed.
+    async fn expire_unopened(&self, me: &ParticipantId) -> bool {
+        let grace = unopened_grace(self.app.config.net.start_timeout());
+        let tickets = self.unopened_tickets(me, grace);
+        if tickets.is_empty() {
+            return false;
+        }
+        for t in &tickets {
+            t.expire_unopened();
+        }
+        let first = futures_util::future::select_all(tickets.iter().map(|t| Box::pin(t.ended())));
+        if tokio::time::timeout(Duration::from_secs(1), first).await.is_err() {
+            return false; // every one of them was opened in the meantime
+        }
+        // The end status comes a moment before the place is counted free.
+        let max = self.app.config.server.max_games;
+        for _ in 0..100 {
+            if self.app.registry.active_games() < max {
+                return true;
+            }
+            tokio::time::sleep(Duration::from_millis(2)).await;
+        }
+        false
     }
 
     fn reserved_session(&self, id: &ParticipantId) -> Result<String, StudyError> {

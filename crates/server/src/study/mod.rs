@@ -37,7 +37,8 @@ use crate::app::{router, start, App, RunningServer, StartError, WebRoot};
 use crate::config::{ConfigError, ServerConfig};
 use crate::registry::{GameSource, OneGame, Session};
 use crate::spec::GameSpec;
-use axum::extract::DefaultBodyLimit;
+use axum::extract::{ConnectInfo, DefaultBodyLimit};
+use std::net::{IpAddr, SocketAddr};
 use axum::Router;
 use std::sync::Arc;
 
@@ -110,6 +111,13 @@ impl StudyServer {
         }
         result
     }
+}
+
+/// The client's address for the study's per-address budgets (new ids, device refusals): the TCP
+/// peer's today, the unspecified address when unknown. The one place to change when the server
+/// learns its clients' addresses from a trusted proxy.
+pub(crate) fn client_ip(peer: Option<&ConnectInfo<SocketAddr>>) -> IpAddr {
+    peer.map_or(IpAddr::V4(std::net::Ipv4Addr::UNSPECIFIED), |p| p.0.ip())
 }
 
 /// All routes of a study server: the study's, the admin's, and the game server's.

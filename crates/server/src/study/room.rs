@@ -78,7 +78,13 @@ pub(crate) struct Room {
     teams: Mutex<HashMap<Vec<ParticipantId>, Arc<Team>>>,
     /// Wakes the timer when a deadline may have moved.
     wake: Notify,
+    /// Each participant's joins and leaves ([`MOVES_PER_MINUTE`]).
+    moves: super::throttle::Throttle<ParticipantId>,
 }
+
+/// Joins and leaves of the waiting room one participant may make per minute (a burst of as many):
+/// each is a line in their `lobby.jsonl`, so a client toggling in a loop is refused (429) past it.
+pub(crate) const MOVES_PER_MINUTE: u32 = 12;
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
@@ -92,6 +98,7 @@ impl Room {
             places: Mutex::new(HashMap::new()),
             teams: Mutex::new(HashMap::new()),
             wake: Notify::new(),
+            moves: super::throttle::Throttle::per_minute(MOVES_PER_MINUTE),
         }
     }
 
@@ -275,22 +282,29 @@ impl Study {
         }
         let place = self.room.place(id);
         let at = now();
+        // Whether the call changes anything (a join or a leave, each a line in lobby.jsonl).
+        let moves = if leave {
+            matches!(place, Some(Place::Waiting { .. }))
+        } else {
+            match &place {
+                // Already placed: asking again changes nothing (the page polls).
+                Some(Place::Waiting { .. } | Place::Grouped { .. }) => false,
+                Some(Place::Fallback { fallback }) => *fallback == Fallback::Retry,
+                _ => true,
+            }
+        };
+        if moves && !self.room.moves.allow(id.clone(), std::time::Instant::now()) {
+            return Err(StudyError::TooFast(format!(
+                "you joined and left the waiting room too often (at most {MOVES_PER_MINUTE} a \
+                 minute); please wait a minute"
+            )));
+        }
         let events = {
             let mut lobby = lock(&self.room.lobby);
-            if leave {
-                match &place {
-                    Some(Place::Waiting { .. }) => lobby.leave(id, at),
-                    _ => Ok(Vec::new()),
-                }
-            } else {
-                match &place {
-                    // Already placed: asking again changes nothing (the page polls).
-                    Some(Place::Waiting { .. } | Place::Grouped { .. }) => Ok(Vec::new()),
-                    Some(Place::Fallback { fallback }) if *fallback != Fallback::Retry => {
-                        Ok(Vec::new())
-                    }
-                    _ => lobby.join(id.clone(), &room, at),
-                }
+            match (moves, leave) {
+                (false, _) => Ok(Vec::new()),
+                (true, true) => lobby.leave(id, at),
+                (true, false) => lobby.join(id.clone(), &room, at),
             }
         }
         .map_err(|e| StudyError::Refused(e.to_string()))?;

@@ -10,7 +10,13 @@
 //! - `POST /study/api/play`: starts (or finds) the current game; `{token, game_id}` for `/ws`
 //! - `POST /study/api/wait` `{"leave": bool}`: joins (or leaves) the waiting room of a game played
 //!   with a partner; `GET /study/api/wait`: where the participant stands there (the page polls)
-//! - `GET /study/resume?p=ID&k=SECRET`: the admin's resume link for a participant on a new device
+//! - `GET /study/resume?p=ID&r=TOKEN`: the researcher's resume link for a participant on a new
+//!   device (made on the admin page; good once, until it expires). A browser that holds another
+//!   participant's session is asked first (a page whose form posts the same to
+//!   `POST /study/resume`, same origin only); the old `k=<the participant's secret>` links are
+//!   refused, so nobody can hand a victim their own session (session fixation).
+//! - a finished participant's link in a browser without their session answers only that the id has
+//!   finished (`ParticipantView::finished_only`), unless the study signs its links
 
 use super::auth;
 use super::flow::{Study, StudyError};
@@ -35,7 +41,7 @@ pub fn routes(study: Arc<Study>) -> Router {
         .route("/study/api/advance", post(advance))
         .route("/study/api/play", post(play))
         .route("/study/api/wait", get(wait_state).post(wait))
-        .route("/study/resume", get(resume))
+        .route("/study/resume", get(resume).post(resume_confirmed))
         .with_state(study)
 }
 
@@ -45,10 +51,17 @@ impl IntoResponse for StudyError {
             StudyError::Entry(_) => (StatusCode::BAD_REQUEST, "bad_entry"),
             StudyError::InUse => (StatusCode::CONFLICT, "id_in_use"),
             StudyError::NoSession => (StatusCode::UNAUTHORIZED, "no_session"),
-            StudyError::BadLink => (StatusCode::FORBIDDEN, "bad_link"),
-            StudyError::Throttled => (StatusCode::TOO_MANY_REQUESTS, "throttled"),
+            StudyError::BadLink(::study::links::LinkError::OldFormat) => {
+                (StatusCode::FORBIDDEN, "old_link")
+            }
+            StudyError::BadLink(_) => (StatusCode::FORBIDDEN, "bad_link"),
+            StudyError::BadResume(_) => (StatusCode::FORBIDDEN, "bad_resume"),
+            StudyError::Throttled | StudyError::TooFast(_) => {
+                (StatusCode::TOO_MANY_REQUESTS, "throttled")
+            }
             StudyError::Refused(_) | StudyError::Journey(_) => (StatusCode::CONFLICT, "refused"),
             StudyError::Store(_) => (StatusCode::INTERNAL_SERVER_ERROR, "store_error"),
+            StudyError::Internal(_) => (StatusCode::INTERNAL_SERVER_ERROR, "internal_error"),
             StudyError::Game(_) => (StatusCode::SERVICE_UNAVAILABLE, "game_error"),
         };
         if status.is_server_error() {
@@ -58,6 +71,9 @@ impl IntoResponse for StudyError {
         let message = match &self {
             StudyError::Store(_) => "the server could not read or save your progress; please try \
                                      again in a moment, or contact the researchers"
+                .to_string(),
+            StudyError::Internal(_) => "the server failed; please try again in a moment, or \
+                                        contact the researchers"
                 .to_string(),
             other => report::Chain(other).to_string(),
         };
@@ -96,14 +112,18 @@ async fn enter(
         .collect();
     // A cookie of this same participant is their proof of having started here.
     let cookie = auth::cookie(&headers, auth::PARTICIPANT_COOKIE);
-    let (id, fresh) = study
+    let (id, fresh, session) = study
         .enter(
-            peer.map(|p| p.0 .0.ip()),
+            Some(super::client_ip(peer.as_ref().map(|p| &p.0))),
             &pairs,
             cookie.and_then(|c| c.split_once('.')).map(|(_, s)| s),
         )
         .await?;
-    let view = study.state(&id).await?;
+    let mut view = study.state(&id).await?;
+    // A finished id in a browser without its session: the code goes only through a signed link.
+    if !session && !study.config.links.signed {
+        view = view.finished_only();
+    }
     let mut res = Json(view).into_response();
     if let Some(secret) = fresh {
         let set = auth::participant_cookie(&headers, id.as_str(), &secret);
@@ -170,15 +190,86 @@ async fn resume(
     headers: HeaderMap,
     Query(q): Query<HashMap<String, String>>,
 ) -> Result<Response, StudyError> {
-    let (Some(p), Some(k)) = (q.get("p"), q.get("k")) else {
-        return Err(StudyError::NoSession);
+    let (id, token) = resume_params(&q)?;
+    // Another participant's session in this browser: ask before replacing it.
+    if let Ok(current) = participant(&study, &headers).await {
+        if current != id {
+            return Ok(confirm_switch(&current, &id, &token));
+        }
+    }
+    switched(&study, &headers, &id, &token).await
+}
+
+/// `POST /study/resume` (the confirmation page's form): the switch, from this origin only.
+async fn resume_confirmed(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    axum::Form(q): axum::Form<HashMap<String, String>>,
+) -> Result<Response, StudyError> {
+    if !auth::same_origin(&headers) {
+        return Err(StudyError::BadResume(
+            "a resume link can only be confirmed on this study's own page".into(),
+        ));
+    }
+    let (id, token) = resume_params(&q)?;
+    switched(&study, &headers, &id, &token).await
+}
+
+/// The participant and token of a resume link; the old `k=` links are refused with a message.
+fn resume_params(
+    q: &HashMap<String, String>,
+) -> Result<(::study::ParticipantId, String), StudyError> {
+    let bad = |m: &str| StudyError::BadResume(m.to_string());
+    if q.contains_key("k") && !q.contains_key("r") {
+        return Err(bad("this resume link is of an old kind that is no longer accepted: ask the \
+                        researchers for a new one"));
+    }
+    let (Some(p), Some(r)) = (q.get("p"), q.get("r")) else {
+        return Err(bad("this resume link is incomplete: open the exact link you were given"));
     };
-    let cookie = format!("{p}.{k}");
-    let id = study.authenticate(Some(&cookie)).await?;
-    let set = auth::participant_cookie(&headers, id.as_str(), k);
+    let id = ::study::ParticipantId::new(p).map_err(|_| bad("this resume link is not valid"))?;
+    if r.len() != 32 || !r.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return Err(bad("this resume link is not valid"));
+    }
+    Ok((id, r.clone()))
+}
+
+/// Uses up the resume link and gives the browser the participant's (fresh) session.
+async fn switched(
+    study: &Arc<Study>,
+    headers: &HeaderMap,
+    id: &::study::ParticipantId,
+    token: &str,
+) -> Result<Response, StudyError> {
+    let secret = study.redeem_resume(id, token).await?;
+    tracing::info!(participant = %id, "resume link used");
+    let set = auth::participant_cookie(headers, id.as_str(), &secret);
     let mut res = Redirect::to("/study/").into_response();
     if let Ok(v) = set.parse() {
         res.headers_mut().insert(header::SET_COOKIE, v);
     }
     Ok(res)
+}
+
+/// The page asking a browser that takes part as `current` whether to become `id` (no script: a
+/// form that posts the link back, and a link to stay). Ids and the token are `[A-Za-z0-9_-]`.
+fn confirm_switch(current: &::study::ParticipantId, id: &::study::ParticipantId, token: &str) -> Response {
+    let page = format!(
+        "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Switch participant?</title>\
+         <link rel=\"stylesheet\" href=\"/study/study.css\"></head><body><main>\
+         <h1>Switch participant?</h1>\
+         <p>This browser is taking part in the study as <code>{current}</code>. The link you opened \
+         moves the session of <code>{id}</code> here; <code>{current}</code> would then no longer be \
+         open in this browser.</p>\
+         <form method=\"post\" action=\"/study/resume\">\
+         <input type=\"hidden\" name=\"p\" value=\"{id}\"><input type=\"hidden\" name=\"r\" value=\"{token}\">\
+         <p><button type=\"submit\">Continue as {id}</button> or <a href=\"/study/\">stay {current}</a></p>\
+         </form></main></body></html>"
+    );
+    (
+        StatusCode::OK,
+        [(header::CONTENT_TYPE, "text/html; charset=utf-8")],
+        page,
+    )
+        .into_response()
 }

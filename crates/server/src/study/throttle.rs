@@ -1,33 +1,35 @@
-//! The budget of new participant ids per IP address (`study.new_ids_per_ip_per_minute`): a token
-//! bucket per address that refills over a minute, so a script cannot fill the participant list,
-//! while a lab with many participants behind one address still gets a minute's worth at once.
-//! Returning participants never spend from it.
+//! Token buckets that refill over a minute, one per key: the budget of new participant ids per IP
+//! address (`study.new_ids_per_ip_per_minute`), so a script cannot fill the participant list while
+//! a lab with many participants behind one address still gets a minute's worth at once (returning
+//! participants never spend from it); and each participant's joins and leaves of the waiting
+//! room (`room`), so one client cannot grow its `lobby.jsonl` without end.
 
 use std::collections::HashMap;
+use std::hash::Hash;
 use std::net::IpAddr;
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// Addresses remembered at most; past this, full buckets are forgotten first.
+/// Keys remembered at most; past this, full buckets are forgotten first.
 const MAX_ADDRESSES: usize = 10_000;
 
-/// Per-address token buckets.
-pub struct Throttle {
+/// Token buckets by key (an address by default).
+pub struct Throttle<K = IpAddr> {
     per_minute: f64,
-    buckets: Mutex<HashMap<IpAddr, (f64, Instant)>>,
+    buckets: Mutex<HashMap<K, (f64, Instant)>>,
 }
 
-impl Throttle {
-    /// `n` new ids per address per minute (burst `n`).
-    pub fn per_minute(n: u32) -> Throttle {
+impl<K: Hash + Eq + Clone> Throttle<K> {
+    /// `n` per key per minute (burst `n`).
+    pub fn per_minute(n: u32) -> Throttle<K> {
         Throttle {
             per_minute: f64::from(n.max(1)),
             buckets: Mutex::new(HashMap::new()),
         }
     }
 
-    /// Whether `ip` may create a new id at `now` (spending one if so).
-    pub fn allow(&self, ip: IpAddr, now: Instant) -> bool {
+    /// Whether `ip` (the key) may spend one at `now` (spending it if so).
+    pub fn allow(&self, ip: K, now: Instant) -> bool {
         let cap = self.per_minute;
         let refill = |(tokens, at): (f64, Instant)| {
             let dt = now.saturating_duration_since(at).as_secs_f64();

@@ -286,13 +286,16 @@ impl Journey {
                 Some(_) => {}
             }
         }
-        // A game never started (or a round a partner left) is offered again whatever the count:
-        // only the participant's own play uses attempts. A
-        // practice game that left a checklist task undone is offered again until it is done (or
-        // skipped, where the study allows it).
+        // A game of several people that never started (or a round a partner left) is offered
+        // again whatever the count: the others may be at fault. The participant's own game never
+        // started uses an attempt, like one cut short. A practice game that left a checklist task
+        // undone is offered again until it is done (or skipped, where the study allows it), unless
+        // it was never started `max_attempts` times: asking for it and never playing cannot go on
+        // without end.
         let unchecked = g.slot == Slot::Tutorial
             && tasks > 0
-            && !matches!(&outcome, GameOutcome::Finished(r) if r.tasks_done.len() >= tasks);
+            && !matches!(&outcome, GameOutcome::Finished(r) if r.tasks_done.len() >= tasks)
+            && !(outcome.never_started() && !outcome.free_retry() && g.attempt >= max_attempts);
         let retry = unchecked
             || matches!(outcome, GameOutcome::Aborted { .. })
                 && (g.attempt < max_attempts || outcome.free_retry());

@@ -73,6 +73,46 @@ impl Service {
         secrets::remove(&dir).map_err(|source| StoreError::Io { path: dir, source }.into())
     }
 
+    /// Makes `token` the participant's one outstanding resume link (replacing an earlier one),
+    /// good until `at + valid_ms`; returns that expiry, or `Ok(None)` for an id without a record.
+    pub fn issue_resume(
+        &self,
+        id: &ParticipantId,
+        token: &str,
+        at: Millis,
+        valid_ms: Millis,
+    ) -> Result<Option<Millis>, ServiceError> {
+        if self.slot(id, at)?.is_none() {
+            return Ok(None);
+        }
+        let dir = self.store.participant_dir(id);
+        let expires = at.saturating_add(valid_ms);
+        secrets::write_resume(&dir, token, expires)
+            .map_err(|source| StoreError::Io { path: dir, source })?;
+        Ok(Some(expires))
+    }
+
+    /// Uses up the participant's resume link `token` at `at`: their browser secret becomes
+    /// `fresh`, so the browser that held the id until now loses it. A token that is not the
+    /// outstanding one (made up, used, or the participant's own cookie secret) or has expired is
+    /// [`ServiceError::BadResume`].
+    pub fn redeem_resume(
+        &self,
+        id: &ParticipantId,
+        token: &str,
+        fresh: &str,
+        at: Millis,
+    ) -> Result<(), ServiceError> {
+        let _turn = lock(&self.entering);
+        if self.slot(id, at)?.is_none() {
+            return Err(ServiceError::BadResume(secrets::ResumeRefusal::Unknown));
+        }
+        let dir = self.store.participant_dir(id);
+        secrets::take_resume(&dir, token, at).map_err(ServiceError::BadResume)?;
+        secrets::write(&dir, fresh).map_err(|source| StoreError::Io { path: dir, source })?;
+        Ok(())
+    }
+
     /// Deletes every participant who never played: no condition assigned, no game started, and
     /// no activity for `idle_ms` before `at`. Returns who was purged. Records that cannot be read
     /// are kept (the admin sees them in the errors list).

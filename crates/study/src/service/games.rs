@@ -6,7 +6,7 @@ use super::{Service, ServiceError};
 use crate::journey::{Journey, JourneyEvent};
 use crate::observe::game_outcome;
 use crate::participant::ParticipantId;
-use crate::record::{GameOutcome, Millis, NOT_STARTED};
+use crate::record::{GameOutcome, Millis, NOT_STARTED, NOT_STARTED_SHARED};
 use crate::request::GameRequest;
 use crate::store::StoreError;
 use kitchen::{Action, Kitchen};
@@ -78,16 +78,21 @@ impl Service {
                 return Ok(journey.clone());
             };
             let path = self.store.log_path(id, log);
-            if !path.exists() {
+            let never_started = end.steps == 0 && end.reason != sessionlog::EndReason::Horizon;
+            if !never_started && !path.exists() {
                 std::fs::copy(&end.games_log, &path).map_err(|source| StoreError::Io {
                     path: path.clone(),
                     source,
                 })?;
             }
-            let outcome = if end.steps == 0 && end.reason != sessionlog::EndReason::Horizon {
-                // Left before `start` (or the game could not run): not an attempt at playing.
+            let outcome = if never_started {
+                // The ticket was never opened, or they left before `start` (or the game could not
+                // run). Its own game uses an attempt; a game of several people does not.
+                let shared = shared_game(&path, &end.games_log);
+                drop_empty_log(&path, &end.games_log);
+                let prefix = if shared { NOT_STARTED_SHARED } else { NOT_STARTED };
                 GameOutcome::Aborted {
-                    reason: format!("{NOT_STARTED}{}", end.reason),
+                    reason: format!("{prefix}{}", end.reason),
                 }
             } else {
                 let own = self.outcome(id, &path, &req, end.reason, kitchens, cache);
@@ -191,6 +196,28 @@ impl Service {
                 "{TOO_LITTLE_PLAY}{acted} actions, study.min_actions is {needed}"
             )),
             other => other,
+        }
+    }
+}
+
+/// Whether the game logged at `ours` (or, without that link, `games_log`) seats several people: its
+/// header names them (`meta.participants`). An unreadable log counts as the participant's own.
+fn shared_game(ours: &Path, games_log: &Path) -> bool {
+    let text = std::fs::read_to_string(ours).or_else(|_| std::fs::read_to_string(games_log));
+    text.ok()
+        .and_then(|t| sessionlog::read(&t).ok())
+        .is_some_and(|l| l.header.meta.contains_key("participants"))
+}
+
+/// A game never started leaves no log: the participant's name for it goes, and the server's file
+/// under `games/` too once no other participant's name links to it (Unix; elsewhere it stays).
+fn drop_empty_log(ours: &Path, games_log: &Path) {
+    let _ = std::fs::remove_file(ours);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if std::fs::metadata(games_log).is_ok_and(|m| m.nlink() == 1) {
+            let _ = std::fs::remove_file(games_log);
         }
     }
 }

@@ -48,6 +48,12 @@ pub enum ServiceError {
     /// The data directory failed.
     #[error(transparent)]
     Store(#[from] StoreError),
+    /// A resume link that is not the researcher's outstanding one for the id, or has expired.
+    #[error("{}", match .0 {
+        secrets::ResumeRefusal::Unknown => "this resume link is not valid (it may have been used already): ask the researchers for a new one",
+        secrets::ResumeRefusal::Expired => "this resume link has expired: ask the researchers for a new one",
+    })]
+    BadResume(secrets::ResumeRefusal),
 }
 
 /// One participant's journey in memory.
@@ -83,6 +89,9 @@ pub struct Entered {
     pub issued: bool,
     /// Whether this entry created the participant's record.
     pub created: bool,
+    /// Whether the browser holds the participant's session (its secret matched, or was just
+    /// issued); `false` for a finished participant's link opened in another browser.
+    pub session: bool,
 }
 
 impl Service {
@@ -147,8 +156,9 @@ impl Service {
     /// A participant arriving with `entry`. `presented` is the secret their browser sent, if any;
     /// `fresh` is stored as their secret when they have none yet (a first visit), in which case
     /// [`Entered::issued`] is set. Another browser's entry with a taken id is [`ServiceError::InUse`],
-    /// unless that participant has completed the study: then the entry is answered (their
-    /// completion), with no secret issued.
+    /// unless that participant has completed the study: then the entry is answered with no secret
+    /// issued and [`Entered::session`] unset (the caller shows only that the id has finished,
+    /// unless the entry link was signed).
     pub fn enter(
         &self,
         entry: &Entry,
@@ -167,6 +177,7 @@ impl Service {
                             id,
                             issued: false,
                             created: false,
+                            session: true,
                         })
                     }
                     // A finished participant in another browser: the entry (a signed link when
@@ -177,6 +188,7 @@ impl Service {
                             id,
                             issued: false,
                             created: false,
+                            session: false,
                         })
                     }
                     Some(_) => return Err(ServiceError::InUse),
@@ -198,6 +210,7 @@ impl Service {
             id,
             issued: true,
             created,
+            session: true,
         })
     }
 

@@ -42,7 +42,7 @@ pub fn human_trials_to_csv(games: &[HumanGame]) -> Result<String, Error> {
             let mut action = String::new();
             python_style(&s.joint_action, '\'', &mut action);
             let human = |b: bool| if b { "True" } else { "False" };
-            w.write_record([
+            let cells = [
                 state.as_str(),
                 &action,
                 &py_float(s.reward),
@@ -57,8 +57,10 @@ pub fn human_trials_to_csv(games: &[HumanGame]) -> Result<String, Error> {
                 &s.player_ids[1],
                 human(s.player_is_human[0]),
                 human(s.player_is_human[1]),
-            ])
-            .map_err(failed)?;
+            ];
+            let cells: Vec<_> = cells.iter().map(|c| safe_cell(c)).collect();
+            w.write_record(cells.iter().map(|c| c.as_bytes()))
+                .map_err(failed)?;
         }
     }
     let bytes = w.into_inner().map_err(|e| Error::Syntax {
@@ -69,6 +71,37 @@ pub fn human_trials_to_csv(games: &[HumanGame]) -> Result<String, Error> {
         what: "human-trials CSV".into(),
         message: e.to_string(),
     })
+}
+
+/// A cell as written: text a spreadsheet would take for a formula (it starts with `=`, `+`, `-`,
+/// `@`, a tab or a carriage return) gets a leading `'` (OWASP's rule against CSV injection); plain
+/// numbers such as `-1` stay numbers. Only free text can trigger it here (player ids, trial ids,
+/// layout names); [`super::read`] takes the `'` off again, so the file round-trips. The same rule
+/// as the study export's (`study::export::safe_cell`, docs/study-config.md).
+pub fn safe_cell(cell: &str) -> std::borrow::Cow<'_, str> {
+    if risky(cell) {
+        std::borrow::Cow::Owned(format!("'{cell}"))
+    } else {
+        std::borrow::Cow::Borrowed(cell)
+    }
+}
+
+/// A cell as read back: [`safe_cell`] undone (the `'` is dropped only where it would have been
+/// added).
+pub(crate) fn unescape_cell(cell: &str) -> &str {
+    match cell.strip_prefix('\'') {
+        Some(rest) if risky(rest) => rest,
+        _ => cell,
+    }
+}
+
+fn risky(cell: &str) -> bool {
+    let number = cell
+        .chars()
+        .all(|c| c.is_ascii_digit() || matches!(c, '+' | '-' | '.' | 'e' | 'E'))
+        && cell.chars().any(|c| c.is_ascii_digit())
+        && cell.parse::<f64>().is_ok();
+    cell.starts_with(['=', '+', '-', '@', '\t', '\r']) && !number
 }
 
 /// A layout's `layout` cell: its grid rows (player start digits included) as a Python list.
@@ -158,6 +191,40 @@ fn python_style(v: &Value, quote: char, out: &mut String) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn formula_text_is_escaped_numbers_stay_and_the_file_round_trips() {
+        use super::super::{read::human_trials_from_csv, HumanGame, HumanStep};
+        let payload = r#"=HYPERLINK("https://evil.example/?x="&A1,"click")"#;
+        let game = HumanGame {
+            trial_id: "-7x".into(),
+            layout_name: "@cramped".into(),
+            layout: "['X']".into(),
+            steps: vec![HumanStep {
+                row: 2,
+                state: serde_json::json!({"a": 1}),
+                joint_action: serde_json::json!([[0, -1], "INTERACT"]),
+                reward: -1.0,
+                time_left: 1.5,
+                score: 0.0,
+                time_elapsed: 0.0,
+                cur_gameloop: -1,
+                player_ids: [payload.into(), "-1".into()],
+                player_is_human: [true, false],
+            }],
+        };
+        let text = human_trials_to_csv(std::slice::from_ref(&game)).unwrap();
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        let row = r.records().next().unwrap().unwrap();
+        let at = |name: &str| &row[COLUMNS.iter().position(|c| *c == name).unwrap()];
+        assert_eq!(at("player_0_id"), format!("'{payload}"));
+        assert_eq!(at("trial_id"), "'-7x");
+        assert_eq!(at("layout_name"), "'@cramped");
+        assert_eq!(at("player_1_id"), "-1", "a number stays a number");
+        assert_eq!(at("reward"), "-1.0");
+        assert_eq!(at("cur_gameloop"), "-1");
+        assert_eq!(human_trials_from_csv(&text).unwrap(), vec![game]);
+    }
+
     use super::*;
     use serde_json::json;
 

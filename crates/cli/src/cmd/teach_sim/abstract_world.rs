@@ -174,8 +174,8 @@ impl World for AbstractWorld {
             let s = &c.summary;
             csv += &format!(
                 "{},{},{},{:.6},{:.6},{:.6},{:.3},{:.4},{},{},{},{}\n",
-                c.scenario.name(),
-                c.teacher.name(),
+                study::export::safe_cell(c.scenario.name()),
+                study::export::safe_cell(&c.teacher.name()),
                 s.students,
                 s.final_reward.mean,
                 s.final_reward.se,
