@@ -125,13 +125,13 @@ impl Study {
             }
         };
         let seat = spec.humans.first().copied().unwrap_or(0);
-        let handle = match self.app.registry.assign(&token, spec.clone()).await {
-            Err(crate::registry::RegistryError::Full(_)) if self.expire_unopened(id).await => {
-                self.app.registry.assign(&token, spec).await
-            }
-            other => other,
+        let mut handle = self.app.registry.assign(&token, spec.clone()).await;
+        if matches!(handle, Err(crate::registry::RegistryError::Full(_)))
+            && self.expire_unopened(id).await
+        {
+            handle = self.app.registry.assign(&token, spec).await;
         }
-        .map_err(game_error)?;
+        let handle = handle.map_err(game_error)?;
         Ok((handle, token, seat))
     }
 
