@@ -141,5 +141,9 @@ fn study_links_sign_the_study_and_every_platform_parameter() {
         "{prolific}"
     );
     let other = link(&a, &["--study-id", "s1", "--session-id", "x2"]);
-    assert_ne!(prolific.rsplit('=').next(), other.rsplit('=').next(), "SESSION_ID is signed");
+    assert_ne!(
+        prolific.rsplit('=').next(),
+        other.rsplit('=').next(),
+        "SESSION_ID is signed"
+    );
 }

@@ -114,7 +114,9 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
         .unwrap();
     at_stage(&browser, "landing");
     // The platform's ids leave the address bar once entered (history.replaceState).
-    let search = browser.execute("return location.search;", json!([])).unwrap();
+    let search = browser
+        .execute("return location.search;", json!([]))
+        .unwrap();
     assert_eq!(search, json!(""), "the id is gone from the address bar");
     // The contrast check finds light grey on white (2.85:1), and then it is gone again.
     js(

@@ -88,7 +88,11 @@ async fn unstarted_games_cannot_hold_every_place() {
         first.push(t["game_id"].as_str().unwrap().to_string());
         hogs.push(b);
     }
-    assert_eq!(server.server.app.registry.active_games(), 4, "every place is held");
+    assert_eq!(
+        server.server.app.registry.active_games(),
+        4,
+        "every place is held"
+    );
     // Past a quarter of the start timeout, an unopened ticket gives way to a participant who plays.
     tokio::time::sleep(Duration::from_millis(400)).await;
     let mut fifth = Browser::new(addr);
@@ -118,7 +122,9 @@ async fn unstarted_games_cannot_hold_every_place() {
         .as_array()
         .unwrap()
         .iter()
-        .filter(|g| g["slot"]["kind"] == "tutorial" || g["log"].as_str().unwrap().starts_with("tutorial"))
+        .filter(|g| {
+            g["slot"]["kind"] == "tutorial" || g["log"].as_str().unwrap().starts_with("tutorial")
+        })
         .collect();
     assert_eq!(tutorial.len(), 2, "{r}");
     for g in &tutorial {
@@ -257,7 +263,14 @@ async fn a_finished_id_shows_strangers_no_code_and_the_export_escapes_formulas()
 
     // data.tar: the CSV escapes the formula, the record keeps it.
     let bearer = format!("Bearer {ADMIN}");
-    let tar = request(addr, "GET", "/admin/api/data.tar", "", &[("Authorization", &bearer)]).await;
+    let tar = request(
+        addr,
+        "GET",
+        "/admin/api/data.tar",
+        "",
+        &[("Authorization", &bearer)],
+    )
+    .await;
     assert_eq!(tar.status, 200);
     server.stop().await.unwrap();
     let files = untar(tar.body.as_bytes());
@@ -278,12 +291,21 @@ fn untar(mut b: &[u8]) -> std::collections::HashMap<String, String> {
     let mut out = std::collections::HashMap::new();
     while b.len() >= 512 && b[0] != 0 {
         let field = |r: std::ops::Range<usize>| {
-            String::from_utf8_lossy(&b[r]).trim_end_matches('\0').to_string()
+            String::from_utf8_lossy(&b[r])
+                .trim_end_matches('\0')
+                .to_string()
         };
         let (name, prefix) = (field(0..100), field(345..500));
         let size = usize::from_str_radix(field(124..135).trim(), 8).unwrap();
-        let path = if prefix.is_empty() { name } else { format!("{prefix}/{name}") };
-        out.insert(path, String::from_utf8_lossy(&b[512..512 + size]).to_string());
+        let path = if prefix.is_empty() {
+            name
+        } else {
+            format!("{prefix}/{name}")
+        };
+        out.insert(
+            path,
+            String::from_utf8_lossy(&b[512..512 + size]).to_string(),
+        );
         b = &b[512 + size.div_ceil(512) * 512..];
     }
     out
@@ -299,9 +321,22 @@ async fn admin_writes_from_another_origin_are_refused() {
     let addr = server.server.addr;
     let mut victim = Browser::new(addr);
     arrive(&mut victim, "victim").await;
-    let login = request(addr, "POST", "/admin/api/login", &json!({"token": ADMIN}).to_string(), &[]).await;
+    let login = request(
+        addr,
+        "POST",
+        "/admin/api/login",
+        &json!({"token": ADMIN}).to_string(),
+        &[],
+    )
+    .await;
     assert_eq!(login.status, 200);
-    let admin = login.header("set-cookie").unwrap().split(';').next().unwrap().to_string();
+    let admin = login
+        .header("set-cookie")
+        .unwrap()
+        .split(';')
+        .next()
+        .unwrap()
+        .to_string();
     let evil_origin = format!("Origin: http://127.0.0.1:{}", addr.port() + 1);
     let release = "POST /admin/api/participants/victim/release HTTP/1.1";
     for (headers, what) in [
@@ -361,14 +396,33 @@ async fn only_the_researchers_resume_links_move_a_session() {
 
     // The researcher makes a resume link for the victim, who opens it on a new device.
     let bearer = format!("Bearer {ADMIN}");
-    let made = request(addr, "POST", "/admin/api/participants/victim/resume-link", "{}", &[("Authorization", &bearer)]).await;
+    let made = request(
+        addr,
+        "POST",
+        "/admin/api/participants/victim/resume-link",
+        "{}",
+        &[("Authorization", &bearer)],
+    )
+    .await;
     assert_eq!(made.status, 200, "{}", made.body);
     let link = made.json()["resume_link"].as_str().unwrap().to_string();
-    assert!(!link.contains(victim.cookie.as_deref().unwrap().rsplit('.').next().unwrap()));
+    assert!(!link.contains(
+        victim
+            .cookie
+            .as_deref()
+            .unwrap()
+            .rsplit('.')
+            .next()
+            .unwrap()
+    ));
     // Opened in Mallory's browser: asked first, nothing switched, the link not used up.
     let r = mallory.call("GET", &link, Value::Null).await;
     assert_eq!(r.status, 200, "{}", r.body);
-    assert!(r.body.contains("Switch participant?") && r.body.contains("mallory"), "{}", r.body);
+    assert!(
+        r.body.contains("Switch participant?") && r.body.contains("mallory"),
+        "{}",
+        r.body
+    );
     assert!(r.header("set-cookie").is_none());
     // A cross-origin post of the confirmation is refused.
     let (p, token) = link.split_once("p=").unwrap().1.split_once("&r=").unwrap();
@@ -376,27 +430,53 @@ async fn only_the_researchers_resume_links_move_a_session() {
     let post = |origin: String| {
         format!("POST /study/resume HTTP/1.1\r\nContent-Type: application/x-www-form-urlencoded\r\n{origin}")
     };
-    let r = raw_from(ATTACKER, addr, &post(format!("Origin: http://127.0.0.1:{}", addr.port() + 1)), &form).await;
+    let r = raw_from(
+        ATTACKER,
+        addr,
+        &post(format!("Origin: http://127.0.0.1:{}", addr.port() + 1)),
+        &form,
+    )
+    .await;
     assert_eq!(r.status, 403, "{}", r.body);
     // The new device (no session): switched, and the old browser loses the id.
     let mut phone = Browser::new(addr);
     let r = phone.call("GET", &link, Value::Null).await;
     assert_eq!(r.status, 303, "{}", r.body);
-    assert_eq!(phone.ok("GET", "/study/api/state", Value::Null).await["participant"], "victim");
+    assert_eq!(
+        phone.ok("GET", "/study/api/state", Value::Null).await["participant"],
+        "victim"
+    );
     let r = victim.call("GET", "/study/api/state", Value::Null).await;
-    assert_eq!(r.status, 401, "the old browser's session is gone: {}", r.body);
+    assert_eq!(
+        r.status, 401,
+        "the old browser's session is gone: {}",
+        r.body
+    );
     // Good for one use.
     let r = Browser::new(addr).call("GET", &link, Value::Null).await;
     assert_eq!(r.status, 403, "{}", r.body);
     // The confirmation form, from the study's own page, switches Mallory's browser to a new link.
-    let made = request(addr, "POST", "/admin/api/participants/victim/resume-link", "{}", &[("Authorization", &bearer)]).await;
+    let made = request(
+        addr,
+        "POST",
+        "/admin/api/participants/victim/resume-link",
+        "{}",
+        &[("Authorization", &bearer)],
+    )
+    .await;
     let link = made.json()["resume_link"].as_str().unwrap().to_string();
     let (p, token) = link.split_once("p=").unwrap().1.split_once("&r=").unwrap();
     let cookie = mallory.cookie.clone().unwrap();
-    let head = format!("{}\r\nCookie: {cookie}", post(format!("Origin: http://{addr}")));
+    let head = format!(
+        "{}\r\nCookie: {cookie}",
+        post(format!("Origin: http://{addr}"))
+    );
     let r = raw_from("127.0.0.1", addr, &head, &format!("p={p}&r={token}")).await;
     assert_eq!(r.status, 303, "{}", r.body);
-    assert!(r.header("set-cookie").unwrap().starts_with("coach_study=victim."));
+    assert!(r
+        .header("set-cookie")
+        .unwrap()
+        .starts_with("coach_study=victim."));
     server.stop().await.unwrap();
 }
 
@@ -405,14 +485,19 @@ async fn only_the_researchers_resume_links_move_a_session() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn signed_links_cover_the_study_and_prolific_ids() {
     let data = data_dir("signed-v2");
-    let toml = with_links(&study_toml(1, 10, 10), &format!("secret = \"{SECRET}\"\nsigned = true"));
+    let toml = with_links(
+        &study_toml(1, 10, 10),
+        &format!("secret = \"{SECRET}\"\nsigned = true"),
+    );
     let server = start_custom(&data, &toml, 64, 60_000).await;
     let addr = server.server.addr;
-    let ids = [("PROLIFIC_PID", "pp1"), ("STUDY_ID", "st1"), ("SESSION_ID", "se1")];
+    let ids = [
+        ("PROLIFIC_PID", "pp1"),
+        ("STUDY_ID", "st1"),
+        ("SESSION_ID", "se1"),
+    ];
     let sig = study::links::sign_entry(SECRET, "test-study", ids);
-    let body = |study_id: &str, session: &str, sig: &str| {
-        json!({"PROLIFIC_PID": "pp1", "STUDY_ID": study_id, "SESSION_ID": session, "sig": sig})
-    };
+    let body = |study_id: &str, session: &str, sig: &str| json!({"PROLIFIC_PID": "pp1", "STUDY_ID": study_id, "SESSION_ID": session, "sig": sig});
     let other_study = study::links::sign_entry(SECRET, "another-study", ids);
     for (b, what) in [
         (body("st2", "se1", &sig), "forged STUDY_ID"),
@@ -426,11 +511,19 @@ async fn signed_links_cover_the_study_and_prolific_ids() {
     // A link of the first format: the HMAC of the id alone, 32 hex digits.
     let old = "0123456789abcdef0123456789abcdef";
     let r = Browser::new(addr)
-        .call("POST", "/study/api/enter", json!({"participant": "alice", "sig": old}))
+        .call(
+            "POST",
+            "/study/api/enter",
+            json!({"participant": "alice", "sig": old}),
+        )
         .await;
     assert_eq!(r.status, 403, "{}", r.body);
     assert_eq!(r.json()["error"], "old_link");
-    assert!(r.json()["message"].as_str().unwrap().contains("new link"), "{}", r.body);
+    assert!(
+        r.json()["message"].as_str().unwrap().contains("new link"),
+        "{}",
+        r.body
+    );
     let v = Browser::new(addr)
         .ok("POST", "/study/api/enter", body("st1", "se1", &sig))
         .await;
@@ -460,7 +553,9 @@ async fn joining_and_leaving_the_room_is_limited_per_participant() {
     play_to_evaluation(&mut b, "toggler", &mut st).await;
     let (mut ok, mut limited) = (0, 0);
     for i in 0..60 {
-        let r = b.call("POST", "/study/api/wait", json!({"leave": i % 2 == 1})).await;
+        let r = b
+            .call("POST", "/study/api/wait", json!({"leave": i % 2 == 1}))
+            .await;
         match r.status {
             200 => ok += 1,
             429 => limited += 1,

@@ -551,7 +551,9 @@ mod tests {
     fn formula_cells_are_escaped_and_numbers_are_not() {
         let payload = r#"=HYPERLINK("https://evil.example/?x="&A1,"click")"#;
         assert_eq!(safe_cell(payload), format!("'{payload}"));
-        for risky in ["+1+2", "-2+3", "-", "@SUM(A1)", "\tx", "\rx", "-inf", "+NaN", "--1"] {
+        for risky in [
+            "+1+2", "-2+3", "-", "@SUM(A1)", "\tx", "\rx", "-inf", "+NaN", "--1",
+        ] {
             assert!(safe_cell(risky).starts_with('\''), "{risky:?}");
         }
         for fine in ["-1", "+2.5e-3", "-0.25", "12", "", "hello", "a=b", "'=x"] {

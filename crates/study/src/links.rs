@@ -214,24 +214,59 @@ mod tests {
     #[test]
     fn a_signature_covers_the_study_and_every_platform_parameter() {
         let s = "a-study-secret-0123456789";
-        let link = [("PROLIFIC_PID", "p1"), ("STUDY_ID", "s1"), ("SESSION_ID", "x1")];
+        let link = [
+            ("PROLIFIC_PID", "p1"),
+            ("STUDY_ID", "s1"),
+            ("SESSION_ID", "x1"),
+        ];
         let sig = sign_entry(s, "study-a", link);
         assert_eq!(verify_entry(s, "study-a", link, Some(&sig)), Ok(()));
         // Another study sharing the secret, a forged STUDY_ID or SESSION_ID, a dropped one.
-        assert_eq!(verify_entry(s, "study-b", link, Some(&sig)), Err(LinkError::Wrong));
-        let forged = [("PROLIFIC_PID", "p1"), ("STUDY_ID", "s2"), ("SESSION_ID", "x1")];
-        assert_eq!(verify_entry(s, "study-a", forged, Some(&sig)), Err(LinkError::Wrong));
-        let forged = [("PROLIFIC_PID", "p1"), ("STUDY_ID", "s1"), ("SESSION_ID", "x2")];
-        assert_eq!(verify_entry(s, "study-a", forged, Some(&sig)), Err(LinkError::Wrong));
+        assert_eq!(
+            verify_entry(s, "study-b", link, Some(&sig)),
+            Err(LinkError::Wrong)
+        );
+        let forged = [
+            ("PROLIFIC_PID", "p1"),
+            ("STUDY_ID", "s2"),
+            ("SESSION_ID", "x1"),
+        ];
+        assert_eq!(
+            verify_entry(s, "study-a", forged, Some(&sig)),
+            Err(LinkError::Wrong)
+        );
+        let forged = [
+            ("PROLIFIC_PID", "p1"),
+            ("STUDY_ID", "s1"),
+            ("SESSION_ID", "x2"),
+        ];
+        assert_eq!(
+            verify_entry(s, "study-a", forged, Some(&sig)),
+            Err(LinkError::Wrong)
+        );
         let dropped = [("PROLIFIC_PID", "p1"), ("STUDY_ID", "s1")];
-        assert_eq!(verify_entry(s, "study-a", dropped, Some(&sig)), Err(LinkError::Wrong));
+        assert_eq!(
+            verify_entry(s, "study-a", dropped, Some(&sig)),
+            Err(LinkError::Wrong)
+        );
         // The order of the query does not matter; other parameters are not signed.
-        let reordered = [("SESSION_ID", "x1"), ("sig", "z"), ("PROLIFIC_PID", "p1"), ("STUDY_ID", "s1")];
+        let reordered = [
+            ("SESSION_ID", "x1"),
+            ("sig", "z"),
+            ("PROLIFIC_PID", "p1"),
+            ("STUDY_ID", "s1"),
+        ];
         assert_eq!(verify_entry(s, "study-a", reordered, Some(&sig)), Ok(()));
         // A first-format link (HMAC of the id alone, 32 hex digits) is told apart.
         let old = &mac(s, "coach-link", "p1")[..32];
-        assert_eq!(verify_entry(s, "study-a", link, Some(old)), Err(LinkError::OldFormat));
-        assert_eq!(verify_entry(s, "study-a", link, None), Err(LinkError::Missing));
+        assert_eq!(
+            verify_entry(s, "study-a", link, Some(old)),
+            Err(LinkError::OldFormat)
+        );
+        assert_eq!(
+            verify_entry(s, "study-a", link, None),
+            Err(LinkError::Missing)
+        );
         assert!(LinkError::OldFormat.to_string().contains("new link"));
     }
 

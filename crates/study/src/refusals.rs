@@ -93,11 +93,13 @@ impl Refusal {
             }
         }
         if self.user_agent.len() > MAX_USER_AGENT {
-            return invalid(format!(
-                "user_agent is longer than {MAX_USER_AGENT} bytes"
-            ));
+            return invalid(format!("user_agent is longer than {MAX_USER_AGENT} bytes"));
         }
-        if let Some(r) = self.reasons.iter().find(|r| r.is_empty() || r.len() > MAX_REASON) {
+        if let Some(r) = self
+            .reasons
+            .iter()
+            .find(|r| r.is_empty() || r.len() > MAX_REASON)
+        {
             return invalid(format!(
                 "reasons[]: {} bytes; between 1 and {MAX_REASON} expected",
                 r.len()

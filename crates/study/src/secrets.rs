@@ -116,12 +116,25 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         assert_eq!(take_resume(&dir, "t", 0), Err(ResumeRefusal::Unknown));
         write_resume(&dir, "token-a", 100).unwrap();
-        assert_eq!(take_resume(&dir, "token-b", 50), Err(ResumeRefusal::Unknown));
+        assert_eq!(
+            take_resume(&dir, "token-b", 50),
+            Err(ResumeRefusal::Unknown)
+        );
         assert_eq!(take_resume(&dir, "token-a", 50), Ok(()));
-        assert_eq!(take_resume(&dir, "token-a", 50), Err(ResumeRefusal::Unknown), "used");
+        assert_eq!(
+            take_resume(&dir, "token-a", 50),
+            Err(ResumeRefusal::Unknown),
+            "used"
+        );
         write_resume(&dir, "token-c", 100).unwrap();
-        assert_eq!(take_resume(&dir, "token-c", 100), Err(ResumeRefusal::Expired));
-        assert_eq!(take_resume(&dir, "token-c", 10), Err(ResumeRefusal::Unknown));
+        assert_eq!(
+            take_resume(&dir, "token-c", 100),
+            Err(ResumeRefusal::Expired)
+        );
+        assert_eq!(
+            take_resume(&dir, "token-c", 10),
+            Err(ResumeRefusal::Unknown)
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -260,7 +260,10 @@ fn a_formula_in_a_survey_answer_is_escaped_in_the_csv_and_kept_in_the_record() {
     drop(store);
     let record = std::fs::read_to_string(dir.0.join("participants/mallory/study.json")).unwrap();
     let record: serde_json::Value = serde_json::from_str(&record).unwrap();
-    assert_eq!(record["survey"]["answers"]["comments"], payload, "the record keeps it");
+    assert_eq!(
+        record["survey"]["answers"]["comments"], payload,
+        "the record keeps it"
+    );
     let t = export::tables(&dir.0).unwrap();
     let out = Scratch::new("export-formula-csv");
     t.write_csv(&out.0).unwrap();
@@ -281,10 +284,15 @@ fn a_formula_in_a_survey_answer_is_escaped_in_the_csv_and_kept_in_the_record() {
     };
     assert_eq!(comment("mallory"), format!("'{payload}"));
     assert_eq!(comment("-1"), "-2", "a plain number stays a number");
-    assert!(cells.iter().any(|(p, _, _)| p == "-1"), "an id that is a number stays as is");
+    assert!(
+        cells.iter().any(|(p, _, _)| p == "-1"),
+        "an id that is a number stays as is"
+    );
     let raw = std::fs::read_to_string(out.0.join("surveys.csv")).unwrap();
     assert!(
-        !raw.lines().any(|l| l.split(',').any(|c| c.trim_start_matches('"').starts_with('='))),
+        !raw.lines().any(|l| l
+            .split(',')
+            .any(|c| c.trim_start_matches('"').starts_with('='))),
         "no cell starts with '=':\n{raw}"
     );
 }

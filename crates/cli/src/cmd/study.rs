@@ -74,7 +74,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             study,
         } => {
             let (config, secret) = with_secret(study.as_deref())?;
-            println!("{}", link_query(&config, &secret, &id, study_id, session_id)?);
+            println!(
+                "{}",
+                link_query(&config, &secret, &id, study_id, session_id)?
+            );
             Ok(())
         }
         Sub::VerifyCode { id, code, study } => {
@@ -99,7 +102,11 @@ fn link_query(
     session_id: Option<String>,
 ) -> anyhow::Result<String> {
     let mut params: Vec<(&str, String)> = match (study_id, session_id) {
-        (Some(st), Some(se)) => vec![("PROLIFIC_PID", id.into()), ("STUDY_ID", st), ("SESSION_ID", se)],
+        (Some(st), Some(se)) => vec![
+            ("PROLIFIC_PID", id.into()),
+            ("STUDY_ID", st),
+            ("SESSION_ID", se),
+        ],
         _ => vec![("participant", id.into())],
     };
     for (k, v) in &params {

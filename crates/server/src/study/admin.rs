@@ -56,7 +56,10 @@ pub fn routes(study: Arc<Study>) -> Router {
         .route("/admin/api/participants/{id}/files/{name}", get(file))
         .route("/admin/api/participants/{id}/live", get(live))
         .route("/admin/api/participants/{id}/release", post(release))
-        .route("/admin/api/participants/{id}/resume-link", post(resume_link))
+        .route(
+            "/admin/api/participants/{id}/resume-link",
+            post(resume_link),
+        )
         .route("/admin/api/purge", post(purge))
         .route("/admin/api/data.tar", get(data_tar))
         .with_state(study)

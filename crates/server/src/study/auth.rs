@@ -249,9 +249,18 @@ mod tests {
             vec![json, host, ("origin", "http://127.0.0.2:8080")],
             vec![json, host, ("origin", "null")],
             vec![json, host, ("sec-fetch-site", "same-site")],
-            vec![json, host, ("sec-fetch-site", "same-site"), ("origin", "http://127.0.0.1:8080")],
+            vec![
+                json,
+                host,
+                ("sec-fetch-site", "same-site"),
+                ("origin", "http://127.0.0.1:8080"),
+            ],
             vec![json, host],
-            vec![("content-type", "text/plain"), host, ("origin", "http://127.0.0.1:8080")],
+            vec![
+                ("content-type", "text/plain"),
+                host,
+                ("origin", "http://127.0.0.1:8080"),
+            ],
         ] {
             assert!(admin_write_ok(&h(&bad)).is_err(), "{bad:?}");
         }

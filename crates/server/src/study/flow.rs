@@ -430,9 +430,14 @@ mod tests {
         assert!(matches!(e, StudyError::Internal(_)), "{e:?}");
         let res = e.into_response();
         assert_eq!(res.status(), axum::http::StatusCode::INTERNAL_SERVER_ERROR);
-        let body = axum::body::to_bytes(res.into_body(), 1 << 16).await.unwrap();
+        let body = axum::body::to_bytes(res.into_body(), 1 << 16)
+            .await
+            .unwrap();
         let body = String::from_utf8_lossy(&body);
         assert!(body.contains("internal_error"), "{body}");
-        assert!(!body.contains("secret detail") && !body.contains("/srv"), "{body}");
+        assert!(
+            !body.contains("secret detail") && !body.contains("/srv"),
+            "{body}"
+        );
     }
 }

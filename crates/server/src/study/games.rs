@@ -149,7 +149,10 @@ impl Study {
             t.expire_unopened();
         }
         let first = futures_util::future::select_all(tickets.iter().map(|t| Box::pin(t.ended())));
-        if tokio::time::timeout(Duration::from_secs(1), first).await.is_err() {
+        if tokio::time::timeout(Duration::from_secs(1), first)
+            .await
+            .is_err()
+        {
             return false; // every one of them was opened in the meantime
         }
         // The end status comes a moment before the place is counted free.

@@ -38,8 +38,8 @@ use crate::config::{ConfigError, ServerConfig};
 use crate::registry::{GameSource, OneGame, Session};
 use crate::spec::GameSpec;
 use axum::extract::{ConnectInfo, DefaultBodyLimit};
-use std::net::{IpAddr, SocketAddr};
 use axum::Router;
+use std::net::{IpAddr, SocketAddr};
 use std::sync::Arc;
 
 /// The server's game source under a study: study sessions get games only through the journey

@@ -221,11 +221,15 @@ fn resume_params(
 ) -> Result<(::study::ParticipantId, String), StudyError> {
     let bad = |m: &str| StudyError::BadResume(m.to_string());
     if q.contains_key("k") && !q.contains_key("r") {
-        return Err(bad("this resume link is of an old kind that is no longer accepted: ask the \
-                        researchers for a new one"));
+        return Err(bad(
+            "this resume link is of an old kind that is no longer accepted: ask the \
+                        researchers for a new one",
+        ));
     }
     let (Some(p), Some(r)) = (q.get("p"), q.get("r")) else {
-        return Err(bad("this resume link is incomplete: open the exact link you were given"));
+        return Err(bad(
+            "this resume link is incomplete: open the exact link you were given",
+        ));
     };
     let id = ::study::ParticipantId::new(p).map_err(|_| bad("this resume link is not valid"))?;
     if r.len() != 32 || !r.bytes().all(|b| b.is_ascii_hexdigit()) {
@@ -253,7 +257,11 @@ async fn switched(
 
 /// The page asking a browser that takes part as `current` whether to become `id` (no script: a
 /// form that posts the link back, and a link to stay). Ids and the token are `[A-Za-z0-9_-]`.
-fn confirm_switch(current: &::study::ParticipantId, id: &::study::ParticipantId, token: &str) -> Response {
+fn confirm_switch(
+    current: &::study::ParticipantId,
+    id: &::study::ParticipantId,
+    token: &str,
+) -> Response {
     let page = format!(
         "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Switch participant?</title>\
          <link rel=\"stylesheet\" href=\"/study/study.css\"></head><body><main>\

@@ -90,7 +90,11 @@ impl Service {
                 // run). Its own game uses an attempt; a game of several people does not.
                 let shared = shared_game(&path, &end.games_log);
                 drop_empty_log(&path, &end.games_log);
-                let prefix = if shared { NOT_STARTED_SHARED } else { NOT_STARTED };
+                let prefix = if shared {
+                    NOT_STARTED_SHARED
+                } else {
+                    NOT_STARTED
+                };
                 GameOutcome::Aborted {
                     reason: format!("{prefix}{}", end.reason),
                 }
