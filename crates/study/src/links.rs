@@ -27,7 +27,7 @@ pub struct LinksSection {
     /// The secret itself (at least 16 characters; prefer the variable). Never serialised.
     #[serde(skip_serializing)]
     pub secret: String,
-    /// Entry needs `sig`, the HMAC of the participant id.
+    /// Entry needs `sig`, the HMAC of the study and the link's platform parameters ([`sign_entry`]).
     pub signed: bool,
     /// The completion code is per participant: `<completion.code>-<12 hex digits>`.
     pub per_participant_codes: bool,

@@ -6,9 +6,12 @@
 //! <data>/assignments.jsonl                append-only, one Assignment per line, fsynced: the truth
 //! <data>/participants/<id>/study.json     the participant's StudyRecord, replaced atomically
 //! <data>/participants/<id>/access.key     the browser secret (crate::secrets); never listed or served
+//! <data>/participants/<id>/resume.key     the researcher's outstanding resume link: token and expiry
+//!                                         (crate::secrets), deleted when used; never listed or served
 //! <data>/participants/<id>/<slot>.<attempt>.jsonl   the game's session log: a hard link to (or,
 //!                                         when linking fails, a copy of) games/<game_id>.jsonl
-//! <data>/participants/<id>/.study.json.tmpN, .access.key.tmp   temp files of unfinished saves,
+//! <data>/participants/<id>/.study.json.tmpN, .access.key.tmp, .resume.key.tmp   temp files of
+//!                                         unfinished saves,
 //!                                         removed when the store opens
 //! <data>/games/<game_id>.jsonl            every game's log, written by the server's game task
 //!                                         (the only files here the study does not write)
@@ -303,7 +306,8 @@ pub(crate) fn list_participants(root: &Path) -> Result<Vec<ParticipantId>, Store
     Ok(ids)
 }
 
-/// Removes `.study.json.tmp*` and `.access.key.tmp` from every participant directory.
+/// Removes `.study.json.tmp*`, `.access.key.tmp` and `.resume.key.tmp` from every participant
+/// directory.
 fn remove_temp_files(participants: &Path) {
     let Ok(dirs) = std::fs::read_dir(participants) else {
         return;
@@ -315,7 +319,10 @@ fn remove_temp_files(participants: &Path) {
         for f in files.flatten() {
             let name = f.file_name();
             let name = name.to_string_lossy();
-            if name.starts_with(".study.json.tmp") || name == ".access.key.tmp" {
+            if name.starts_with(".study.json.tmp")
+                || name == ".access.key.tmp"
+                || name == ".resume.key.tmp"
+            {
                 let _ = std::fs::remove_file(f.path());
             }
         }
