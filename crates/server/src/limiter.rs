@@ -2,7 +2,8 @@
 //!
 //! Every per-address budget of the server is one of these: the accept loop's requests
 //! (`net.requests_per_ip_per_s`, `net.request_burst`), the study's new ids
-//! (`study.new_ids_per_ip_per_minute`), the admin's failed logins and its purge button. One module,
+//! (`study.new_ids_per_ip_per_minute`), the admin's failed logins and its purge button, and (keyed by
+//! participant) the waiting room's joins and leaves. One module,
 //! so the rule ("a bucket of `burst` tokens refilling at `rate` a second; a request spends one") and
 //! the memory bound are written once.
 //!
@@ -17,6 +18,7 @@
 //! new buckets at all. Nothing scans the table: each call is O(1).
 
 use std::collections::HashMap;
+use std::hash::Hash;
 use std::net::IpAddr;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -38,6 +40,23 @@ pub fn key_of(ip: IpAddr) -> IpAddr {
         },
     }
 }
+
+/// What a limiter keeps buckets by: a client address (IPv6 by its /64, [`key_of`]) or another
+/// key, such as a participant id for the waiting room's joins and leaves.
+pub trait LimitKey: Hash + Eq + Clone {
+    /// The key whose bucket this one spends from.
+    fn bucket_key(self) -> Self {
+        self
+    }
+}
+
+impl LimitKey for IpAddr {
+    fn bucket_key(self) -> Self {
+        key_of(self)
+    }
+}
+
+impl LimitKey for study::ParticipantId {}
 
 /// One token bucket (the limiter's entry; also a websocket's own message budget).
 #[derive(Clone, Copy, Debug)]
@@ -70,35 +89,45 @@ impl Bucket {
     }
 }
 
-#[derive(Debug, Default)]
-struct Table {
-    current: HashMap<IpAddr, Bucket>,
-    previous: HashMap<IpAddr, Bucket>,
+#[derive(Debug)]
+struct Table<K> {
+    current: HashMap<K, Bucket>,
+    previous: HashMap<K, Bucket>,
 }
 
-/// Token buckets by address: `burst` tokens, refilled at `rate` a second.
+impl<K> Default for Table<K> {
+    fn default() -> Self {
+        Table {
+            current: HashMap::new(),
+            previous: HashMap::new(),
+        }
+    }
+}
+
+/// Token buckets by key (a client address unless said otherwise): `burst` tokens, refilled at
+/// `rate` a second.
 #[derive(Debug)]
-pub struct Limiter {
+pub struct Limiter<K = IpAddr> {
     rate: f64,
     burst: f64,
     capacity: usize,
-    table: Mutex<Table>,
+    table: Mutex<Table<K>>,
 }
 
-impl Limiter {
+impl<K: LimitKey> Limiter<K> {
     /// `rate` tokens a second, at most `burst` at once, [`DEFAULT_CAPACITY`] addresses.
-    pub fn new(rate: f64, burst: f64) -> Limiter {
+    pub fn new(rate: f64, burst: f64) -> Limiter<K> {
         Limiter::with_capacity(rate, burst, DEFAULT_CAPACITY)
     }
 
     /// `n` a minute, all of them at once if unused (the study's budgets).
-    pub fn per_minute(n: u32) -> Limiter {
+    pub fn per_minute(n: u32) -> Limiter<K> {
         let n = f64::from(n.max(1));
         Limiter::new(n / 60.0, n)
     }
 
     /// As [`Limiter::new`], remembering at most `capacity` addresses (at least 2).
-    pub fn with_capacity(rate: f64, burst: f64, capacity: usize) -> Limiter {
+    pub fn with_capacity(rate: f64, burst: f64, capacity: usize) -> Limiter<K> {
         Limiter {
             rate: rate.max(f64::MIN_POSITIVE),
             burst: burst.max(1.0),
@@ -109,8 +138,8 @@ impl Limiter {
 
     /// Spends one of `ip`'s tokens at `now`; if it has none, how long until it has one (nothing
     /// is spent then).
-    pub fn check(&self, ip: IpAddr, now: Instant) -> Result<(), Duration> {
-        let key = key_of(ip);
+    pub fn check(&self, ip: K, now: Instant) -> Result<(), Duration> {
+        let key = ip.bucket_key();
         let mut t = self.table.lock().unwrap_or_else(|p| p.into_inner());
         let old = match t.current.get(&key) {
             Some(b) => Some(*b),
@@ -127,7 +156,7 @@ impl Limiter {
     }
 
     /// Whether `ip` may go ahead at `now` (spending a token if so).
-    pub fn allow(&self, ip: IpAddr, now: Instant) -> bool {
+    pub fn allow(&self, ip: K, now: Instant) -> bool {
         self.check(ip, now).is_ok()
     }
 
@@ -141,7 +170,7 @@ impl Limiter {
     /// the hash table's control byte).
     pub fn table_bytes(&self) -> usize {
         let t = self.table.lock().unwrap_or_else(|p| p.into_inner());
-        let slot = std::mem::size_of::<(IpAddr, Bucket)>() + 1;
+        let slot = std::mem::size_of::<(K, Bucket)>() + 1;
         (t.current.capacity() + t.previous.capacity()) * slot
     }
 
@@ -157,7 +186,7 @@ mod tests {
 
     #[test]
     fn a_burst_then_the_rate_per_address() {
-        let l = Limiter::new(1.0, 3.0);
+        let l = Limiter::<IpAddr>::new(1.0, 3.0);
         let a: IpAddr = "10.0.0.1".parse().unwrap();
         let t0 = Instant::now();
         assert!((0..3).all(|_| l.allow(a, t0)));
@@ -170,7 +199,7 @@ mod tests {
 
     #[test]
     fn per_minute_refills_over_the_minute() {
-        let l = Limiter::per_minute(3);
+        let l = Limiter::<IpAddr>::per_minute(3);
         let a: IpAddr = "10.0.0.1".parse().unwrap();
         let t0 = Instant::now();
         assert!((0..3).all(|_| l.allow(a, t0)));
@@ -180,7 +209,7 @@ mod tests {
 
     #[test]
     fn ipv6_is_keyed_by_its_64_prefix() {
-        let l = Limiter::new(1.0, 2.0);
+        let l = Limiter::<IpAddr>::new(1.0, 2.0);
         let t0 = Instant::now();
         assert!(l.allow("2001:db8:1:2::1".parse().unwrap(), t0));
         assert!(l.allow("2001:db8:1:2:ffff::9".parse().unwrap(), t0));
@@ -201,7 +230,7 @@ mod tests {
     /// A client seen again survives any number of newcomers; a spent bucket stays spent.
     #[test]
     fn a_returning_address_keeps_its_bucket_under_rotation() {
-        let l = Limiter::with_capacity(0.001, 2.0, 100);
+        let l = Limiter::<IpAddr>::with_capacity(0.001, 2.0, 100);
         let t0 = Instant::now();
         let me: IpAddr = "192.0.2.1".parse().unwrap();
         assert!(l.allow(me, t0) && l.allow(me, t0));
@@ -220,7 +249,7 @@ mod tests {
     /// every address that was not full again: a million entries.)
     #[test]
     fn a_million_addresses_keep_the_table_bounded() {
-        let l = Limiter::new(50.0, 200.0);
+        let l = Limiter::<IpAddr>::new(50.0, 200.0);
         let t0 = Instant::now();
         let mut most = 0;
         let mut most_bytes = 0;

@@ -477,7 +477,8 @@ impl Tables {
     }
 }
 
-/// Writes one table; an empty table still gets its header row.
+/// Writes one table; an empty table still gets its header row. Every cell goes through
+/// [`report::safe_cell`].
 fn write_table<R: Serialize + Default>(
     dir: &Path,
     name: &str,
@@ -488,22 +489,30 @@ fn write_table<R: Serialize + Default>(
         path: path.clone(),
         reason,
     };
-    let mut w = csv::Writer::from_path(&path).map_err(|e| fail(e.to_string()))?;
+    // serde names the columns and spells the cells; the rows are written to memory first and
+    // read back as plain records, so each cell can be made safe before it reaches the file.
+    let mut plain = csv::Writer::from_writer(Vec::new());
     if rows.is_empty() {
         // serde names the columns only with a row: take them from a default row's header.
-        let mut probe = csv::Writer::from_writer(Vec::new());
-        probe
+        plain
             .serialize(R::default())
             .map_err(|e| fail(e.to_string()))?;
-        let probe = probe.into_inner().map_err(|e| fail(e.to_string()))?;
-        let header = csv::Reader::from_reader(probe.as_slice())
-            .headers()
-            .map_err(|e| fail(e.to_string()))?
-            .clone();
-        w.write_record(&header).map_err(|e| fail(e.to_string()))?;
     }
     for r in rows {
-        w.serialize(r).map_err(|e| fail(e.to_string()))?;
+        plain.serialize(r).map_err(|e| fail(e.to_string()))?;
+    }
+    let plain = plain.into_inner().map_err(|e| fail(e.to_string()))?;
+    let mut read = csv::Reader::from_reader(plain.as_slice());
+    let mut w = csv::Writer::from_path(&path).map_err(|e| fail(e.to_string()))?;
+    let header = read.headers().map_err(|e| fail(e.to_string()))?.clone();
+    w.write_record(&header).map_err(|e| fail(e.to_string()))?;
+    if !rows.is_empty() {
+        for record in read.records() {
+            let record = record.map_err(|e| fail(e.to_string()))?;
+            let cells: Vec<_> = record.iter().map(report::safe_cell).collect();
+            w.write_record(cells.iter().map(|c| c.as_bytes()))
+                .map_err(|e| fail(e.to_string()))?;
+        }
     }
     w.flush().map_err(|source| ExportError::Io {
         path: path.clone(),

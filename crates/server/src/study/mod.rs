@@ -39,6 +39,7 @@ use crate::registry::{GameSource, OneGame, Session};
 use crate::spec::GameSpec;
 use axum::extract::DefaultBodyLimit;
 use axum::Router;
+use std::net::IpAddr;
 use std::sync::Arc;
 
 /// The server's game source under a study: study sessions get games only through the journey
@@ -110,6 +111,13 @@ impl StudyServer {
         }
         result
     }
+}
+
+/// The client's address for the study's per-address budgets (new ids, device refusals): the
+/// [`crate::ClientAddr`] the accept loop resolved (behind a trusted proxy, the forwarded client),
+/// the unspecified address when unknown.
+pub(crate) fn client_ip(client: Option<&crate::ClientAddr>) -> IpAddr {
+    client.map_or(IpAddr::V4(std::net::Ipv4Addr::UNSPECIFIED), |c| c.0)
 }
 
 /// All routes of a study server: the study's, the admin's, and the game server's.
