@@ -73,6 +73,12 @@ function onMessage(msg) {
       onPartner(msg);
       break;
     case 'end':
+      // Inside a study, the end of a game this page never showed (it ended while the page was
+      // away, e.g. brought back by the Back button): nothing to see here, back to the study.
+      if (STUDY && !game.grid) {
+        goBackToStudy();
+        break;
+      }
       game.over = true;
       $('score').textContent = String(msg.score);
       showOverlay(`Game over: ${END_REASONS[msg.reason] || msg.reason}. Final score: ${msg.score}.`, false);
@@ -106,7 +112,9 @@ function onWelcome(msg) {
   game.started = false;
   game.ready = false;
   if (msg.started) markStarted();
+  // A game already running (continued in a second tab, or after a reconnect) shows no Start box.
   if (msg.started && game.people.some((p) => !p.connected)) showOverlay('Your partner lost their connection. Waiting for them to come back…', false);
+  else if (msg.started) hideOverlay();
   else if (msg.roles?.title) showOverlay(`${msg.roles.title}. ${msg.roles.instruction || ''} Ready when you are.`, true);
   else showOverlay(`Kitchen: ${msg.layout.name.replaceAll('_', ' ')}. Ready when you are.`, true);
 }
@@ -139,10 +147,13 @@ function showRoles(roles) {
   const others = roles.labels.map((r, i) => [r, i]).filter(([, i]) => i !== game.player);
   const partners = others.map(([r, i]) => `${isPerson(i) ? 'Partner' : 'Robot'}: ${progress.roleName(r)}`).join(' · ');
   // A study names jobs ([texts.roles]); a plain game names roles.
-  el.textContent = `${STUDY ? 'Your job' : 'Your role'}: ${progress.roleName(roles.labels[game.player])} · ${partners}`;
+  const text = `${STUDY ? 'Your job' : 'Your role'}: ${progress.roleName(roles.labels[game.player])} · ${partners}`;
+  const changed = el.textContent !== text || el.hidden;
+  el.textContent = text;
   if (roles.title) el.title = `${roles.title}. ${roles.instruction || ''}`;
   el.hidden = false;
   progress.announce(el.textContent);
+  if (changed) resize(); // a banner that now wraps takes room from the kitchen
 }
 
 function draw() {
@@ -193,7 +204,9 @@ function showPartners() {
 function resize() {
   if (!game.grid) return;
   const maxW = Math.min(window.innerWidth - 32, 1100);
-  const maxH = window.innerHeight - 230;
+  // Everything on the page but the kitchen (a job banner on two lines included) stays in view.
+  const around = document.body.getBoundingClientRect().height - canvas.getBoundingClientRect().height;
+  const maxH = Math.max(96, window.innerHeight - around - 8);
   game.cell = cellSizeFor(game.grid, maxW, maxH);
   game.ctx = sizeCanvas(canvas, game.grid, game.cell);
   draw();
@@ -209,6 +222,12 @@ function showStatus(state, detail) {
   if (state === 'reconnecting' && game.started && !game.over) showOverlay(`Connection lost, reconnecting… (${detail})`, false);
   if (state === 'closed') {
     showOverlay(detail, false);
+    // Inside a study a session the server no longer knows (the game ended or is gone, e.g. the
+    // Back button brought this page back) has nothing to continue: back to the study page.
+    if (STUDY && !game.over && /expired/.test(detail || '')) {
+      goBackToStudy();
+      return;
+    }
     progress.closedNotice(detail, STUDY);
   }
   if (state === 'open' && game.started && !game.over) hideOverlay();
@@ -289,5 +308,15 @@ window.addEventListener('pageshow', (ev) => {
   if (ev.persisted) window.location.reload();
 });
 
-if (STUDY) progress.loadStudyTexts().finally(() => conn.start());
+/** Inside a study, replaces this page by the study page (it decides what comes next). */
+function goBackToStudy() {
+  conn.finished = true;
+  window.location.replace('/study/');
+}
+
+// Inside a study a game's token comes only from the study page (POST /study/api/play), and is
+// dropped when the game ends: without one (the Back button after a game, a stale tab) there is no
+// game to join here, and asking the plain game server for one would only fail again and again.
+if (STUDY && !window.sessionStorage.getItem('coach.token')) goBackToStudy();
+else if (STUDY) progress.loadStudyTexts().finally(() => conn.start());
 else conn.start();

@@ -58,7 +58,7 @@ function play() {
   if (!view.log) return;
   if (view.frame >= view.log.frames.length - 1) show(0);
   view.playing = true;
-  $('play').textContent = '⏸ pause';
+  $('play').textContent = '‖ pause'; // U+2016: in every common font (⏸ is not)
   tickLater();
 }
 

@@ -104,14 +104,15 @@ async function refresh() {
   $('overview').hidden = false;
   $('admin-links').hidden = false;
   $('study-name').textContent = `Study ${o.study}`;
-  $('counts').textContent = `Assigned: ${o.conditions.map((c) => `${c.name} (${c.teacher}) ${exact(c.count)}`).join(' · ')} · games running: ${exact(o.games_active)}`;
+  $('counts').textContent = `Assigned: ${o.conditions.map((c) => `${c.name} (${c.teacher}) ${exact(c.count)}`).join(' · ')} · games running: ${exact(o.games_active)} · turned away by the device check: ${exact(o.device_refusals ?? 0)} (device_refusals.csv)`;
   chart(o);
   const body = $('participants');
   body.replaceChildren();
   for (const p of o.participants) {
     const tr = document.createElement('tr');
     const d = p.detail || {};
-    const where = [p.stage, d.game && `g${d.game}`, d.round && `r${d.round}`].filter(Boolean).join(' ');
+    const where = [p.stage, d.game && `g${d.game}`, d.round && `r${d.round}`].filter(Boolean).join(' ')
+      + (p.device_refused ? ' (device refused)' : '');
     const playing = p.playing ? `${p.playing.log} (${p.playing.status.state})` : '';
     const open = document.createElement('td');
     open.append(link('open', () => openParticipant(p.participant)));
@@ -312,7 +313,7 @@ $('logout').addEventListener('click', async (ev) => {
 });
 /** Who a purge with `minutes` of idleness would delete now, from the overview's list. */
 export function purgeCandidates(participants, minutes, nowMs) {
-  return participants.filter((p) => !p.condition && Number(p.games_done) === 0 && !p.playing
+  return participants.filter((p) => !p.condition && Number(p.games_done) === 0 && !p.playing && !p.device_refused
     && nowMs - Number(p.last_ms ?? p.created_ms) >= minutes * 60000);
 }
 

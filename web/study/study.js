@@ -149,9 +149,12 @@ function renderProgress(view) {
   // Ended for want of a partner (`end:<code>`): the final game and the questions were not done.
   const noPartner = Boolean(view.completion?.no_partner);
   const skipped = (id) => noPartner && (id === 'evaluation' || id === 'survey');
+  // A part with a game moved past without a counted attempt is marked skipped, not done.
+  const unplayed = new Set(view.progress?.skipped_kinds || []);
   list.replaceChildren(...parts.map(([id, name], i) => {
     const li = Object.assign(document.createElement('li'), { textContent: name });
-    li.className = i < at && !skipped(id) ? 'done' : i === at ? 'current' : '';
+    const past = i < at && !skipped(id);
+    li.className = past && unplayed.has(id) ? 'skipped' : past ? 'done' : i === at ? 'current' : '';
     if (i === at) li.setAttribute('aria-current', 'step');
     return li;
   }));
@@ -164,12 +167,23 @@ function renderProgress(view) {
   }
   if (noPartner) where = 'The final game could not be played: no partner came in time. ';
   const played = p && p.total > 0 && !noPartner;
-  $('progress-text').textContent = played ? `${where}Games played: ${p.done} of ${p.total} (every training round is one game).` : where;
+  const notPlayed = p && p.skipped > 0 ? ` ${p.skipped} not played.` : '';
+  $('progress-text').textContent = played ? `${where}Games played: ${p.done} of ${p.total} (every training round is one game).${notPlayed}` : where;
   nav.hidden = false;
+}
+
+/** The last game played, in words: the team's score and the participant's own part. */
+function lastGame(view, id) {
+  const g = (view.played || []).at(-1);
+  const el = $(id);
+  el.textContent = g ? `Your last game: ${g.soups} ${g.soups === 1 ? 'soup' : 'soups'} served, score ${g.score}. ${g.line || ''}`.trim() : '';
+  el.hidden = !g;
 }
 
 function render(view) {
   window.coachStudy.view = view;
+  lastGame(view, 'last-game');
+  lastGame(view, 'last-game-done');
   renderProgress(view);
   switch (view.stage) {
     case 'landing':
@@ -187,6 +201,8 @@ function render(view) {
     case 'complete':
       return renderComplete(view.completion || {});
     case 'instructions':
+      // The condition's own wording of the training and the final game, when the server sends it.
+      if (view.instructions) $('instructions-text').innerHTML = markdown(view.instructions);
       if (!$('pictures').childElementCount) illustrate($('pictures'));
       return show('instructions');
     default:
@@ -210,7 +226,9 @@ function renderGame(view) {
   $('game-instruction').textContent = instruction || '';
   $('game-instruction').hidden = !instruction;
   const seconds = Math.round((g.steps * (texts.tick_ms || 150)) / 1000);
-  $('game-length').textContent = `This game lasts ${seconds} seconds. The game page shows the time left.`;
+  const limit = texts.start_timeout_ms ? Math.round(texts.start_timeout_ms / 1000) : null;
+  const startBy = limit ? ` Once the game page is open, press Start within ${limit} seconds, or the game is called off and offered again.` : '';
+  $('game-length').textContent = `This game lasts ${seconds} seconds. The game page shows the time left.${startBy}`;
   const checklist = renderTasks(g);
   $('game-retry').hidden = !(g.attempt > 1) || checklist;
   $('game-running').hidden = !g.running;
@@ -361,7 +379,11 @@ function renderComplete(c) {
     $('code-line').before(sorry);
   }
   sorry.hidden = !c.no_partner;
-  $('finished-line').hidden = Boolean(c.no_partner);
+  $('ended-line').hidden = !c.attempts_ran_out;
+  $('finished-line').hidden = Boolean(c.no_partner || c.attempts_ran_out);
+  // A link from a recruiting platform: say where the code goes.
+  $('platform-line').textContent = c.platform ? `Enter this code on ${c.platform} to finish and be paid.` : '';
+  $('platform-line').hidden = !(c.platform && c.code);
   $('code').textContent = c.code || '';
   $('code-line').hidden = !c.code;
   $('copied').textContent = '';

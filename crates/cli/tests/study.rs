@@ -110,3 +110,48 @@ fn export_carries_on_past_a_corrupt_record_and_lists_it() {
         "{errors}"
     );
 }
+
+#[test]
+fn strict_check_fails_on_each_launch_placeholder_and_plain_check_warns() {
+    // Plain: ok, with a warning per placeholder on stderr.
+    let out = coach(&["study", "check", DEFAULT_STUDY]);
+    assert!(out.status.success());
+    let err = stderr(&out);
+    for field in [
+        "texts.consent",
+        "texts.researcher",
+        "texts.contact",
+        "texts.ethics",
+        "completion.code",
+        "completion.redirect_url",
+    ] {
+        assert!(err.contains(&format!("warning: {DEFAULT_STUDY}: {field}: ")), "{field}: {err}");
+    }
+    assert!(err.contains("COACH-DONE"), "{err}");
+    // Strict: refused, naming each one.
+    let out = coach(&["study", "check", "--strict", DEFAULT_STUDY]);
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    assert!(err.contains("6 launch placeholder(s)"), "{err}");
+    assert!(err.contains("texts.ethics") && err.contains("completion.redirect_url"), "{err}");
+    // A study file ready to launch passes --strict, and the summary tells pairing and the real
+    // final partner.
+    let dir = scratch("study", "strict");
+    std::fs::write(dir.join("consent.md"), "**Our approved consent.**").unwrap();
+    let text = std::fs::read_to_string(DEFAULT_STUDY)
+        .unwrap()
+        .replace(
+            "code = \"COACH-DONE\"\nredirect_url = \"\"",
+            "code = \"C1\"\nredirect_url = \"https://app.prolific.com/submissions/complete?cc={code}\"",
+        )
+        + "\n[[conditions]]\nname = \"pairs\"\nteacher = \"random\"\n[conditions.pairing]\nseats = [\"human\", \"human\"]\n\n\
+           [texts]\nresearcher = \"Dr R\"\ncontact = \"r@x.example\"\nethics = \"Board 7\"\nconsent = { file = \"consent.md\" }\n";
+    let file = dir.join("study.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = ok(&["study", "check", "--strict", file.to_str().unwrap()]);
+    assert!(out.contains("condition \"student-aware\": teacher thompson; final game with \"greedy\""), "{out}");
+    assert!(
+        out.contains("condition \"pairs\": teacher random; final game with seats [human, human] (pairing: 2 people, wait 120 s, fallback robot:greedy, training alone)"),
+        "{out}"
+    );
+}

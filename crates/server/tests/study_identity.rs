@@ -116,9 +116,8 @@ async fn a_taken_id_is_explained_and_the_admin_can_release_it() {
     let server = start(&data).await;
     let addr = server.server.addr;
     let mut squatter = Browser::new(addr);
-    squatter
-        .ok("POST", "/study/api/enter", json!({"participant": "carol"}))
-        .await;
+    // Consented, so the id is held (before consent it would move to the next browser).
+    arrive(&mut squatter, "carol").await;
     let mut carol = Browser::new(addr);
     let r = carol
         .call("POST", "/study/api/enter", json!({"participant": "carol"}))
@@ -161,4 +160,69 @@ async fn a_taken_id_is_explained_and_the_admin_can_release_it() {
     let r = squatter.call("GET", "/study/api/state", Value::Null).await;
     assert_eq!(r.status, 401, "{}", r.body);
     server.stop().await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_phone_then_the_computer_moves_the_id_and_keeps_the_refusal() {
+    let data = data_dir("phone-move");
+    let server = start(&data).await;
+    let addr = server.server.addr;
+    // The phone enters, and its device check is refused (recorded).
+    let mut phone = Browser::new(addr);
+    let v = phone
+        .ok("POST", "/study/api/enter", json!({"participant": "dora"}))
+        .await;
+    assert_eq!(v["stage"], "landing");
+    let refusal = json!({"participant": "dora", "reasons": ["small-window", "touch-only"],
+        "width": 390, "height": 844, "user_agent": "iPhone"});
+    let r = phone
+        .call("POST", "/study/api/device-refusal", refusal)
+        .await;
+    assert_eq!(r.status, 204, "{}", r.body);
+    // The same link on the computer: in, not "already in use".
+    let mut computer = Browser::new(addr);
+    let r = computer
+        .call("POST", "/study/api/enter", json!({"participant": "dora"}))
+        .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    assert!(r.header("set-cookie").is_some(), "a session for the computer");
+    let r = phone.call("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(r.status, 401, "the phone's session is gone: {}", r.body);
+    arrive_from_landing(&mut computer).await;
+    // The admin sees the refusal on the id, counts it, keeps it from a purge and downloads it.
+    let bearer = format!("Bearer {ADMIN}");
+    let auth = [("Authorization", bearer.as_str())];
+    let o = request(addr, "GET", "/admin/api/overview", "", &auth).await;
+    assert_eq!(o.status, 200, "{}", o.body);
+    let o = o.json();
+    assert_eq!(o["device_refusals"], 1, "{o}");
+    assert_eq!(o["participants"][0]["device_refused"], true, "{o}");
+    let tar = request(addr, "GET", "/admin/api/data.tar", "", &auth).await;
+    assert_eq!(tar.status, 200);
+    assert!(tar.body.contains("study-data/device-refusals.jsonl"));
+    assert!(tar.body.contains("study-data/tables/device_refusals.csv"));
+    assert!(tar.body.contains("small-window;touch-only"), "the refusal's row");
+    // Consented on the computer: a third browser is refused, and says who to contact.
+    let r = Browser::new(addr)
+        .call("POST", "/study/api/enter", json!({"participant": "dora"}))
+        .await;
+    assert_eq!(r.status, 409, "{}", r.body);
+    assert_eq!(r.json()["error"], "id_in_use");
+    let lines = study::refusals::read_refusals(&data).unwrap();
+    assert_eq!(lines.len(), 1, "the refusal stays recorded");
+    server.stop().await.unwrap();
+}
+
+/// From the landing page: begins and consents.
+async fn arrive_from_landing(b: &mut Browser) {
+    b.ok("POST", "/study/api/advance", json!({"event": "begin"}))
+        .await;
+    let v = b
+        .ok(
+            "POST",
+            "/study/api/advance",
+            json!({"event": "consent", "agreed": true}),
+        )
+        .await;
+    assert_eq!(v["stage"], "instructions", "{v}");
 }

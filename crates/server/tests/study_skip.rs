@@ -109,3 +109,59 @@ async fn a_game_played_without_a_key_does_not_count_and_is_flagged() {
     );
     server.stop().await.unwrap();
 }
+
+/// Connects to the game of `token` and leaves before pressing Start; waits until the page's
+/// state moves past `attempt`.
+async fn leave_unstarted(b: &mut Browser, addr: std::net::SocketAddr, attempt: u64) {
+    let p = b.ok("POST", "/study/api/play", Value::Null).await;
+    let mut ws = client::connect(addr, p["token"].as_str().unwrap())
+        .await
+        .unwrap();
+    assert_eq!(
+        client::recv(&mut ws).await.unwrap().unwrap()["type"],
+        "welcome"
+    );
+    drop(ws);
+    let t = std::time::Instant::now();
+    loop {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        let v = b.ok("GET", "/study/api/state", Value::Null).await;
+        if v["game"]["attempt"] != attempt {
+            break;
+        }
+        assert!(t.elapsed() < LIMIT, "the abandoned game never ended");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn never_started_then_idle_is_offered_again_and_the_progress_tells_the_truth() {
+    let data = data_dir("unstarted-idle");
+    let mut cfg = server_config(&data);
+    cfg.net.reconnect_grace_ms = 100;
+    let study = study::StudyConfig::parse("t.toml", &study_toml(1, 20, 20)).unwrap();
+    let server = server::study::start_study(cfg, study).await.unwrap();
+    let addr = server.server.addr;
+    let mut b = Browser::new(addr);
+    arrive(&mut b, "sleeper").await;
+    // Never started (no attempt used), then idle through it (the first attempt).
+    leave_unstarted(&mut b, addr, 1).await;
+    let p = b.ok("POST", "/study/api/play", Value::Null).await;
+    idle_through(addr, p["token"].as_str().unwrap()).await;
+    let v = b.ok("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(v["stage"], "tutorial", "offered again: {v}");
+    assert_eq!(v["game"]["attempt"], 3, "{v}");
+    assert_eq!(v["progress"]["done"], 0, "nothing played yet: {v}");
+    assert_eq!(v["progress"]["skipped"], 0, "{v}");
+    // The second idle game uses the last attempt: on to training, the practice marked skipped.
+    let p = b.ok("POST", "/study/api/play", Value::Null).await;
+    idle_through(addr, p["token"].as_str().unwrap()).await;
+    let v = b.ok("GET", "/study/api/state", Value::Null).await;
+    assert_eq!(v["stage"], "training", "{v}");
+    assert_eq!(v["progress"]["done"], 0, "{v}");
+    assert_eq!(v["progress"]["skipped"], 1, "{v}");
+    assert_eq!(v["progress"]["skipped_kinds"], serde_json::json!(["tutorial"]), "{v}");
+    // The card's start limit comes with the texts.
+    let t = b.ok("GET", "/study/api/texts", Value::Null).await;
+    assert_eq!(t["start_timeout_ms"], server.server.app.config.net.start_timeout_ms, "{t}");
+    server.stop().await.unwrap();
+}

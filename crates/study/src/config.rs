@@ -101,6 +101,48 @@ pub struct StudySection {
     /// New participant ids one IP address may create per minute (`/study/api/enter`), beyond the
     /// server's general request limit; returning participants are never throttled.
     pub new_ids_per_ip_per_minute: u32,
+    /// What happens when a game's `max_attempts` run out without one that counts.
+    pub when_attempts_run_out: AttemptsRule,
+}
+
+/// The rule for a game whose every attempt was used up without one that counts (cut short, or too
+/// little play): `offer-again`, `move-on` (flagged in the export) or `end:<completion code>`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub enum AttemptsRule {
+    /// The game is offered again, however many attempts it takes.
+    OfferAgain,
+    /// The participant moves on to the next game; the game counts as skipped (flagged).
+    #[default]
+    MoveOn,
+    /// The journey ends politely with this completion code (the survey is not shown).
+    End(String),
+}
+
+impl TryFrom<String> for AttemptsRule {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        match s.as_str() {
+            "offer-again" => Ok(AttemptsRule::OfferAgain),
+            "move-on" => Ok(AttemptsRule::MoveOn),
+            _ => match s.strip_prefix("end:") {
+                Some(code) if !code.trim().is_empty() => Ok(AttemptsRule::End(code.to_string())),
+                _ => Err(format!(
+                    "{s:?} is not a rule; use \"offer-again\", \"move-on\" or \"end:<completion code>\""
+                )),
+            },
+        }
+    }
+}
+
+impl From<AttemptsRule> for String {
+    fn from(r: AttemptsRule) -> String {
+        match r {
+            AttemptsRule::OfferAgain => "offer-again".into(),
+            AttemptsRule::MoveOn => "move-on".into(),
+            AttemptsRule::End(code) => format!("end:{code}"),
+        }
+    }
 }
 
 impl Default for StudySection {
@@ -112,6 +154,7 @@ impl Default for StudySection {
             max_attempts: 2,
             min_actions: 1,
             new_ids_per_ip_per_minute: 30,
+            when_attempts_run_out: AttemptsRule::MoveOn,
         }
     }
 }
@@ -294,6 +337,9 @@ pub struct Condition {
     /// participant beside the robots.
     #[serde(default)]
     pub pairing: Option<crate::pairing::Pairing>,
+    /// `[conditions.texts]`: this condition's `{training}` and `{final_partner}` wording.
+    #[serde(default)]
+    pub texts: crate::texts::ConditionTexts,
 }
 
 fn default_estimator() -> EstimatorName {

@@ -69,6 +69,9 @@ pub struct ParticipantRow {
     /// The waiting room's fallback they got (`robot:<name>`, `retry`, `end:<code>`), if any: their
     /// game with a partner was not played with one.
     pub fallback: String,
+    /// Times the device check refused this id's browser (a phone, a small window) before it got
+    /// this far.
+    pub device_refusals: usize,
 }
 
 /// One game attempt.
@@ -94,8 +97,13 @@ pub struct GameRow {
     pub horizon: u32,
     /// Participant's player index.
     pub human: usize,
-    /// Robot's `bots` name.
+    /// The robots that played beside the participant (`bots` names, comma-separated; empty
+    /// when only people did).
     pub robot: String,
+    /// Who played the other seats: participant ids or robot names, `;`-separated in player order.
+    pub partner: String,
+    /// What each partner is, `participant` or `robot`, `;`-separated like `partner`.
+    pub partner_kind: String,
     /// The participant's role label.
     pub human_role: String,
     /// In a training round played in turn: the member the teacher taught (this participant in
@@ -138,14 +146,35 @@ pub struct StepRow {
     pub t: u32,
     /// Participant's action.
     pub human_action: String,
-    /// Robot's action.
+    /// The robot's action (empty when the other seat is a person).
     pub robot_action: String,
+    /// The other participant's action, when a person played the other seat.
+    pub partner_action: String,
     /// Team sparse reward this step.
     pub sparse: f64,
     /// Participant's events, `;`-separated.
     pub human_events: String,
-    /// Robot's events, `;`-separated.
+    /// The robot's events, `;`-separated (empty when the other seat is a person).
     pub robot_events: String,
+    /// The other participant's events, `;`-separated, when a person played the other seat.
+    pub partner_events: String,
+}
+
+/// One device-check refusal (`device-refusals.jsonl`): a recruit sent away before consent.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RefusalRow {
+    /// The participant id of the entry link (unverified), if it had one.
+    pub participant: String,
+    /// When it was recorded (ms since epoch, server clock).
+    pub at: u64,
+    /// The page's reasons, `;`-separated (`small-window`, `touch-only`, `old-browser`).
+    pub reasons: String,
+    /// Window width in CSS pixels.
+    pub width: u32,
+    /// Window height in CSS pixels.
+    pub height: u32,
+    /// The browser's user agent.
+    pub user_agent: String,
 }
 
 /// One teacher decision (one training round attempt).
@@ -221,6 +250,8 @@ pub struct Tables {
     pub decisions: Vec<DecisionRow>,
     /// `surveys.csv`.
     pub surveys: Vec<SurveyRow>,
+    /// `device_refusals.csv`: the device check's refusals.
+    pub device_refusals: Vec<RefusalRow>,
     /// `errors.csv`: files that were skipped, and why.
     pub errors: Vec<ErrorRow>,
 }
@@ -246,6 +277,36 @@ pub fn tables(data_dir: &Path) -> Result<Tables, ExportError> {
             Ok(record) => add_record(&mut t, &record, &dir, &rel),
             Err(e) => t.error(id.as_str(), rel("study.json"), e.to_string()),
         }
+    }
+    match crate::refusals::read_refusals(data_dir) {
+        Ok(lines) => {
+            t.device_refusals = lines
+                .into_iter()
+                .map(|l| RefusalRow {
+                    participant: l.refusal.participant.unwrap_or_default(),
+                    at: l.at,
+                    reasons: l.refusal.reasons.join(";"),
+                    width: l.refusal.width,
+                    height: l.refusal.height,
+                    user_agent: l.refusal.user_agent,
+                })
+                .collect();
+            for p in &mut t.participants {
+                p.device_refusals = t
+                    .device_refusals
+                    .iter()
+                    .filter(|r| r.participant == p.participant)
+                    .count();
+            }
+        }
+        Err(reason) => t.error(
+            "",
+            crate::refusals::REFUSALS_FILE.to_string(),
+            // The reason names the server's path: keep only what follows it.
+            reason
+                .split_once(": ")
+                .map_or(reason.clone(), |(_, r)| r.to_string()),
+        ),
     }
     Ok(t)
 }
@@ -316,6 +377,7 @@ fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) ->
                 _ => None,
             })
             .unwrap_or_default(),
+        device_refusals: 0, // counted once the refusals are read
     });
     for g in &r.games {
         let (game, round) = match g.slot {
@@ -344,6 +406,8 @@ fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) ->
             horizon: g.horizon,
             human: g.human,
             robot: g.robot.clone(),
+            partner: partner_names(g).0,
+            partner_kind: partner_names(g).1,
             human_role: g.roles.get(g.human).cloned().unwrap_or_default(),
             student: g
                 .student
@@ -409,6 +473,21 @@ fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) ->
     }
 }
 
+/// A game's partners as (`;`-separated names, `;`-separated kinds); a record from before
+/// partners were noted names its robot.
+fn partner_names(g: &crate::record::GameRecord) -> (String, String) {
+    if g.partners.is_empty() {
+        return if g.robot.is_empty() {
+            (String::new(), String::new())
+        } else {
+            (g.robot.clone(), "robot".into())
+        };
+    }
+    let names: Vec<&str> = g.partners.iter().map(|p| p.name.as_str()).collect();
+    let kinds: Vec<&str> = g.partners.iter().map(|p| p.kind.name()).collect();
+    (names.join(";"), kinds.join(";"))
+}
+
 /// Appends the steps of one log (a cut-off last line is tolerated, as the reader does).
 fn add_steps(
     t: &mut Tables,
@@ -430,6 +509,8 @@ fn add_steps(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let robot = 1 - human.min(1);
+    // The other seat is a person's in a game several people played: their keys are no robot's.
+    let person = log.header.agents.get(robot).is_some_and(|a| a == "human");
     let action = |s: &sessionlog::StepRecord, i: usize| {
         s.joint_action
             .get(i)
@@ -449,18 +530,29 @@ fn add_steps(
             log: name.clone(),
             t: s.t,
             human_action: action(s, human),
-            robot_action: action(s, robot),
             sparse: s.sparse_r_by_agent.iter().sum(),
             human_events: events(s, human),
-            robot_events: events(s, robot),
+            ..if person {
+                StepRow {
+                    partner_action: action(s, robot),
+                    partner_events: events(s, robot),
+                    ..StepRow::default()
+                }
+            } else {
+                StepRow {
+                    robot_action: action(s, robot),
+                    robot_events: events(s, robot),
+                    ..StepRow::default()
+                }
+            }
         });
     }
     Ok(())
 }
 
 impl Tables {
-    /// Writes `participants.csv`, `games.csv`, `steps.csv`, `decisions.csv`, `surveys.csv` and
-    /// `errors.csv` into `dir` (created if needed); returns the paths written.
+    /// Writes `participants.csv`, `games.csv`, `steps.csv`, `decisions.csv`, `surveys.csv`,
+    /// `device_refusals.csv` and `errors.csv` into `dir` (created if needed); returns the paths written.
     pub fn write_csv(&self, dir: &Path) -> Result<Vec<PathBuf>, ExportError> {
         std::fs::create_dir_all(dir).map_err(|source| ExportError::Io {
             path: dir.to_path_buf(),
@@ -472,6 +564,7 @@ impl Tables {
             write_table(dir, "steps.csv", &self.steps)?,
             write_table(dir, "decisions.csv", &self.decisions)?,
             write_table(dir, "surveys.csv", &self.surveys)?,
+            write_table(dir, "device_refusals.csv", &self.device_refusals)?,
             write_table(dir, "errors.csv", &self.errors)?,
         ])
     }

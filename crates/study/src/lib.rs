@@ -68,3 +68,4 @@ pub use request::GameRequest;
 pub use service::{Entered, GameEnd, Service, ServiceError};
 pub use store::{StoreError, StudyStore};
 pub use survey::{Answer, ItemKind, SurveyItem};
+pub use validate::launch_warnings;

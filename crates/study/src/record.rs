@@ -250,6 +250,49 @@ pub struct GameResult {
     /// The practice game's checklist tasks the participant did, in order (tutorial only).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub tasks_done: Vec<crate::tutorial::TutorialTask>,
+    /// What each player did, counted from the log's kitchen events (for the participant's
+    /// line after the game about their own part).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parts: Vec<PlayerPart>,
+}
+
+/// One player's part in a game, from the log's kitchen events.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlayerPart {
+    /// The player index.
+    pub player: usize,
+    /// Onions they put in pots (`potting_onion`).
+    pub onions_potted: u32,
+    /// Soups they put on a dish (`soup_pickup`).
+    pub soups_dished: u32,
+    /// Soups they served (`soup_delivery`).
+    pub soups_served: u32,
+}
+
+impl PlayerPart {
+    /// Every player's part in `log`.
+    pub fn of_log(log: &sessionlog::Log) -> Vec<PlayerPart> {
+        let n = log.header.agents.len();
+        let mut parts: Vec<PlayerPart> = (0..n)
+            .map(|player| PlayerPart {
+                player,
+                ..PlayerPart::default()
+            })
+            .collect();
+        for s in &log.steps {
+            for (i, events) in s.events_by_agent.iter().enumerate().take(n) {
+                for e in events.iter() {
+                    match e {
+                        kitchen::Event::PottingOnion => parts[i].onions_potted += 1,
+                        kitchen::Event::SoupPickup => parts[i].soups_dished += 1,
+                        kitchen::Event::SoupDelivery => parts[i].soups_served += 1,
+                        _ => {}
+                    }
+                }
+            }
+        }
+        parts
+    }
 }
 
 impl GameResult {
@@ -263,6 +306,7 @@ impl GameResult {
             expert_output: None,
             v: None,
             tasks_done: Vec::new(),
+            parts: Vec::new(),
         }
     }
 }
@@ -296,6 +340,10 @@ pub struct GameRecord {
     /// where this participant plays the complementary role and is not observed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub student: Option<ParticipantId>,
+    /// Who played the other seats, from the game's log header when it was spawned (empty before
+    /// that): a participant (by id) or a robot (by name), per player index.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub partners: Vec<Partner>,
     /// When the game was announced as started.
     #[serde(default)]
     pub started_ms: Option<Millis>,
@@ -305,6 +353,62 @@ pub struct GameRecord {
     /// How it ended; `None` while pending or running.
     #[serde(default)]
     pub outcome: Option<GameOutcome>,
+}
+
+/// Who played one of the other seats of a game.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Partner {
+    /// The player index.
+    pub player: usize,
+    /// `participant` or `robot`.
+    pub kind: PartnerKind,
+    /// The participant's id, or the robot's `bots` name.
+    pub name: String,
+}
+
+/// What kind of player a partner is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PartnerKind {
+    /// Another participant of the study.
+    Participant,
+    /// A robot.
+    Robot,
+}
+
+impl PartnerKind {
+    /// `participant` or `robot`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PartnerKind::Participant => "participant",
+            PartnerKind::Robot => "robot",
+        }
+    }
+}
+
+/// The partners of player `me` in a game with log header `h`: every other seat, a participant
+/// when the header's `agents` says `human` (named by `meta.participants`), else that robot.
+pub fn partners_in(h: &sessionlog::Header, me: usize) -> Vec<Partner> {
+    h.agents
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != me)
+        .map(|(i, a)| {
+            if a == "human" {
+                Partner {
+                    player: i,
+                    kind: PartnerKind::Participant,
+                    name: h.participant_at(i).unwrap_or_default().to_string(),
+                }
+            } else {
+                Partner {
+                    player: i,
+                    kind: PartnerKind::Robot,
+                    name: a.clone(),
+                }
+            }
+        })
+        .collect()
 }
 
 /// The survey answers.
@@ -329,6 +433,10 @@ pub struct Completion {
     /// code is the fallback's, not the study's, and the evaluation was not played.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fallback: Option<String>,
+    /// The game whose attempts ran out when the study's `when_attempts_run_out` is `end:<code>`
+    /// (its slot name): the journey ended there with that code.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attempts_ran_out: Option<String>,
 }
 
 /// The whole record of one participant.

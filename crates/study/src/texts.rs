@@ -103,6 +103,93 @@ impl Default for DeviceCheck {
     }
 }
 
+/// A condition's own wording (`[conditions.texts]`): what fills the `{training}` and
+/// `{final_partner}` placeholders of the landing page, consent and instructions for its
+/// participants. Left out, each follows from the condition's teacher and pairing.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConditionTexts {
+    /// What the training games are (Markdown, one sentence or a few), after "In the training games".
+    pub training: Option<String>,
+    /// Who the final game is with, e.g. "a new robot partner".
+    pub final_partner: Option<String>,
+}
+
+/// The note under a consent whose researcher, contact or ethics details are missing (gone once
+/// all three are set).
+pub const PILOT_NOTE: &str = "*This is a pilot text: the researchers running this study have not \
+filled in their {missing} in the study file yet (`[texts]` in the study file, docs/study-config.md).*";
+
+/// The default `{training}` of each kind of condition.
+fn default_training(c: &crate::config::Condition) -> String {
+    use teaching::RobotPlan;
+    let in_turn = c
+        .pairing
+        .as_ref()
+        .is_some_and(|p| p.training == crate::pairing::Training::InTurn);
+    match c.teacher.0.plan() {
+        RobotPlan::Practice if in_turn => "you train together with another participant, and the \
+            robot teacher gives one of you a job each round, either *bringing onions to the pots* \
+            or *serving the soups*, and the other the other job. The game page always says what \
+            your job is."
+            .into(),
+        RobotPlan::Practice => "the robot is your teacher. Each round it gives you one job, either \
+            *bringing onions to the pots* or *serving the soups*, and does the other job itself. \
+            The game page always says what your job is."
+            .into(),
+        RobotPlan::FullyAssistive => "the robot can do the whole task by itself (cooking and \
+            serving): play however you like beside it, and watch how it works. There is no job to \
+            do in these games."
+            .into(),
+        RobotPlan::RandomActions => "the robot moves at random: cook and serve the soups yourself \
+            as well as you can."
+            .into(),
+    }
+}
+
+/// The default `{final_partner}` of a condition: a person when its final game seats people.
+fn default_final_partner(c: &crate::config::Condition) -> String {
+    let people = c.pairing.as_ref().map_or(1, |p| p.group_size());
+    if people < 2 {
+        return "a new robot partner".into();
+    }
+    match c.pairing.as_ref().map(|p| &p.fallback) {
+        Some(crate::pairing::Fallback::Robot(_)) => {
+            "another participant of the study (or a robot, if nobody comes in time)".into()
+        }
+        _ => "another participant of the study".into(),
+    }
+}
+
+/// The `{training}` and `{final_partner}` of condition `c`: its own texts, else the defaults.
+pub fn condition_placeholders(c: &crate::config::Condition) -> (String, String) {
+    (
+        c.texts.training.clone().unwrap_or_else(|| default_training(c)),
+        c.texts
+            .final_partner
+            .clone()
+            .unwrap_or_else(|| default_final_partner(c)),
+    )
+}
+
+/// The placeholders before a condition is known (landing, consent): the conditions' own when
+/// they all agree, else wording true of each.
+fn neutral_placeholders(config: &StudyConfig) -> (String, String) {
+    let all: Vec<(String, String)> = config.conditions.iter().map(condition_placeholders).collect();
+    let same = |f: fn(&(String, String)) -> &String| all.windows(2).all(|w| f(&w[0]) == f(&w[1]));
+    let training = match all.first() {
+        Some(first) if same(|p| &p.0) => first.0.clone(),
+        _ => "a robot plays with you; the game page always says what your job is, and what the \
+              robot does."
+            .into(),
+    };
+    let final_partner = match all.first() {
+        Some(first) if same(|p| &p.1) => first.1.clone(),
+        _ => "a new partner (a robot, or another participant of the study)".into(),
+    };
+    (training, final_partner)
+}
+
 /// The default participant-facing role names, by role id.
 pub const DEFAULT_ROLES: [(&str, &str); 6] = [
     (
@@ -203,6 +290,9 @@ pub struct Duration {
     pub min_minutes: u32,
     /// A slow participant's whole study, in whole minutes (rounded up).
     pub max_minutes: u32,
+    /// The longest a participant may wait in the waiting room for partners, in seconds (the
+    /// condition with the most: `wait_s` before each game played with people); in `max_minutes`.
+    pub wait_seconds: f64,
 }
 
 /// Reading and answering outside the games (consent, instructions, survey): fast, slow (seconds).
@@ -224,14 +314,25 @@ pub fn duration(config: &StudyConfig) -> Duration {
     let games =
         u32::from(config.tutorial.enabled) + config.training_rounds() + config.evaluation.games;
     let play_seconds = steps as f64 * config.study.tick_ms as f64 / 1000.0;
+    // A group forms once for training in turn, and a room is joined before each final game.
+    let wait_seconds = config
+        .conditions
+        .iter()
+        .filter_map(|c| c.pairing.as_ref().filter(|p| p.group_size() >= 2))
+        .map(|p| {
+            let waits = config.evaluation.games + u32::from(p.in_turn());
+            f64::from(p.wait_s) * f64::from(waits)
+        })
+        .fold(0.0, f64::max);
     let total = |reading: f64, between: f64| play_seconds + reading + between * f64::from(games);
     let fast = total(READING_SECONDS.0, BETWEEN_GAMES_SECONDS.0) / 60.0;
-    let slow = total(READING_SECONDS.1, BETWEEN_GAMES_SECONDS.1) / 60.0;
+    let slow = (total(READING_SECONDS.1, BETWEEN_GAMES_SECONDS.1) + wait_seconds) / 60.0;
     Duration {
         play_seconds,
         games,
         min_minutes: fast.round().max(1.0) as u32,
         max_minutes: slow.ceil().max(1.0) as u32,
+        wait_seconds,
     }
 }
 
@@ -265,6 +366,9 @@ pub struct PageTexts {
     pub tick_ms: u64,
     /// The games every participant plays, for the progress indicator.
     pub schedule: Schedule,
+    /// How long a game waits for the participant to press Start before it is called off
+    /// (the server's `net.start_timeout_ms`; the server fills it in), for the game card.
+    pub start_timeout_ms: Option<u64>,
 }
 
 /// The games of the study, by kind.
@@ -280,6 +384,59 @@ pub struct Schedule {
     pub evaluation_games: u32,
 }
 
+/// `{minutes}`, `{min_width}`, `{min_height}` filled in.
+fn fill_placeholders(config: &StudyConfig, md: &str, minutes: &str) -> String {
+    let c = &config.texts.device_check;
+    md.replace("{minutes}", minutes)
+        .replace("{min_width}", &c.min_width.to_string())
+        .replace("{min_height}", &c.min_height.to_string())
+}
+
+/// The duration as the pages say it: "9 to 15", or "9" when both ends agree.
+fn minutes_text(config: &StudyConfig) -> String {
+    let d = duration(config);
+    if d.min_minutes == d.max_minutes {
+        d.min_minutes.to_string()
+    } else {
+        format!("{} to {}", d.min_minutes, d.max_minutes)
+    }
+}
+
+/// The consent with [`PILOT_NOTE`] under it while researcher, contact or ethics is missing.
+fn with_pilot_note(t: &TextsSection, consent: String) -> String {
+    let missing: Vec<&str> = [
+        ("researchers' names", &t.researcher),
+        ("contact details", &t.contact),
+        ("ethics approval", &t.ethics),
+    ]
+    .into_iter()
+    .filter(|(_, v)| v.trim().is_empty())
+    .map(|(k, _)| k)
+    .collect();
+    if missing.is_empty() {
+        return consent;
+    }
+    let list = match missing.as_slice() {
+        [one] => one.to_string(),
+        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+        [] => String::new(),
+    };
+    format!(
+        "{}\n\n{}\n",
+        consent.trim_end(),
+        PILOT_NOTE.replace("{missing}", &list)
+    )
+}
+
+/// The instructions as condition `c`'s participants read them: `{training}` and
+/// `{final_partner}` are the condition's.
+pub fn instructions_for(config: &StudyConfig, c: &crate::config::Condition) -> String {
+    let (training, final_partner) = condition_placeholders(c);
+    fill_placeholders(config, config.texts.instructions.markdown(), &minutes_text(config))
+        .replace("{training}", &training)
+        .replace("{final_partner}", &final_partner)
+}
+
 impl PageTexts {
     /// The pages' texts of study `config`.
     pub fn of(config: &StudyConfig) -> PageTexts {
@@ -290,11 +447,11 @@ impl PageTexts {
         } else {
             format!("{} to {}", d.min_minutes, d.max_minutes)
         };
+        let (training, final_partner) = neutral_placeholders(config);
         let fill = |text: &Text| {
-            text.markdown()
-                .replace("{minutes}", &minutes)
-                .replace("{min_width}", &t.device_check.min_width.to_string())
-                .replace("{min_height}", &t.device_check.min_height.to_string())
+            fill_placeholders(config, text.markdown(), &minutes)
+                .replace("{training}", &training)
+                .replace("{final_partner}", &final_partner)
         };
         let mut roles: BTreeMap<String, String> = DEFAULT_ROLES
             .iter()
@@ -309,7 +466,7 @@ impl PageTexts {
         PageTexts {
             title: t.title.clone(),
             landing: fill(&t.landing),
-            consent: fill(&t.consent),
+            consent: with_pilot_note(t, fill(&t.consent)),
             instructions: fill(&t.instructions),
             debrief: fill(&t.debrief),
             device: fill(&t.device),
@@ -335,6 +492,7 @@ impl PageTexts {
                 rounds_per_game: config.training.rounds_per_game,
                 evaluation_games: config.evaluation.games,
             },
+            start_timeout_ms: None,
         }
     }
 }
@@ -386,7 +544,13 @@ mod tests {
         assert!(err.to_string().contains("c.md"), "{err}");
         std::fs::write(dir.join("c.md"), "**Agree?**").unwrap();
         c.texts.load_files(&dir).unwrap();
-        assert_eq!(PageTexts::of(&c).consent, "**Agree?**");
+        // Contact and ethics are still missing: the pilot note says so under the file's text.
+        let consent = PageTexts::of(&c).consent;
+        assert!(
+            consent.starts_with("**Agree?**\n\n*This is a pilot text")
+                && consent.contains("their contact details and ethics approval"),
+            "{consent}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 

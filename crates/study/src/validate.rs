@@ -296,3 +296,46 @@ fn check_games(c: &StudyConfig, layout_dirs: &[PathBuf]) -> Check {
     }
     Ok(())
 }
+
+/// A study file's launch placeholders: what is fine for a pilot but not for a paid study (the
+/// pilot consent, missing researcher details, the shared default completion code, no redirect to
+/// the recruiting platform), as (field, why). `coach study check` prints them as warnings, and
+/// `--strict` fails on any.
+pub fn launch_warnings(c: &StudyConfig) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut warn = |field: &str, why: &str| out.push((field.to_string(), why.to_string()));
+    let t = &c.texts;
+    if t.consent == crate::texts::TextsSection::default().consent {
+        warn(
+            "texts.consent",
+            "the default pilot consent; use the text your ethics board approved",
+        );
+    }
+    for (field, value, what) in [
+        ("texts.researcher", &t.researcher, "who runs the study"),
+        ("texts.contact", &t.contact, "how to reach the researchers"),
+        ("texts.ethics", &t.ethics, "the ethics approval"),
+    ] {
+        if value.trim().is_empty() {
+            warn(
+                field,
+                &format!(
+                    "not set ({what}): the consent shows a pilot note saying the researchers' details are missing"
+                ),
+            );
+        }
+    }
+    if c.completion.code == crate::config::CompletionSection::default().code {
+        warn(
+            "completion.code",
+            "the shared default code COACH-DONE; set the code your recruiting platform gave you",
+        );
+    }
+    if c.completion.redirect_url.trim().is_empty() {
+        warn(
+            "completion.redirect_url",
+            "no redirect: participants are not sent back to the recruiting platform",
+        );
+    }
+    out
+}

@@ -36,15 +36,24 @@ pub struct ParticipantView {
     pub completion: Option<CompletionView>,
     /// The games finished so far.
     pub played: Vec<PlayedView>,
+    /// The instructions as this participant's condition words them (at the instructions stage).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub instructions: Option<String>,
 }
 
-/// Games finished (distinct slots) and games in the whole schedule (first attempts).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// Games played (distinct slots with a counted attempt), games moved past without one, and games
+/// in the whole schedule (first attempts).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct Progress {
-    /// Slots with an outcome.
+    /// Slots with a finished (counted) attempt.
     pub done: usize,
     /// Slots in the schedule.
     pub total: u32,
+    /// Slots moved past without a counted attempt (see [`StudyRecord::skipped_games`]).
+    pub skipped: usize,
+    /// The kinds (`tutorial`, `training`, `evaluation`) with at least one such slot: the page
+    /// marks those parts as skipped, not done.
+    pub skipped_kinds: Vec<&'static str>,
 }
 
 /// The current game as the page shows it before and while it is played.
@@ -89,6 +98,14 @@ pub struct CompletionView {
     /// Whether the journey ended because nobody came to play with the participant (the waiting
     /// room's `end:<code>` fallback): the page says so above the code.
     pub no_partner: bool,
+    /// The game whose attempts ran out when the study ends there (`when_attempts_run_out =
+    /// "end:<code>"`), as its slot name; the page says so above the code.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attempts_ran_out: Option<String>,
+    /// The recruiting platform the entry link came from (`Prolific`), so the page can say where
+    /// to enter the code.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub platform: Option<&'static str>,
 }
 
 /// One finished game, for the page's list.
@@ -101,6 +118,65 @@ pub struct PlayedView {
     /// Team score.
     #[serde(serialize_with = "sessionlog::num::scalar::serialize")]
     pub score: f64,
+    /// The participant's own part and the others', in words, e.g. "You put 5 onions in pots and
+    /// served 1 soup; the robot served 3 soups." (empty when the game's events were not counted).
+    pub line: String,
+}
+
+/// "1 soup", "3 soups".
+fn count(n: u32, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// What one player did, as a phrase ("put 5 onions in pots and served 1 soup"), or "did not put
+/// an onion in a pot or serve a soup".
+fn deeds(p: &crate::record::PlayerPart) -> String {
+    let mut d = Vec::new();
+    if p.onions_potted > 0 {
+        d.push(format!("put {} in pots", count(p.onions_potted, "onion", "onions")));
+    }
+    if p.soups_dished > 0 && p.soups_served == 0 {
+        d.push(format!("dished up {}", count(p.soups_dished, "soup", "soups")));
+    }
+    if p.soups_served > 0 {
+        d.push(format!("served {}", count(p.soups_served, "soup", "soups")));
+    }
+    match d.as_slice() {
+        [] => "did not put an onion in a pot or serve a soup".into(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+    }
+}
+
+/// The line after a game about the participant's part (player `me`) and their partners'.
+pub fn part_line(g: &crate::record::GameRecord, r: &crate::record::GameResult) -> String {
+    let Some(mine) = r.parts.iter().find(|p| p.player == g.human) else {
+        return String::new();
+    };
+    let others: Vec<String> = r
+        .parts
+        .iter()
+        .filter(|p| p.player != g.human)
+        .map(|p| {
+            let person = g.partners.iter().any(|x| {
+                x.player == p.player && x.kind == crate::record::PartnerKind::Participant
+            });
+            let who = match (person, r.parts.len() > 2) {
+                (true, false) => "your partner".to_string(),
+                (false, false) => "the robot".to_string(),
+                (true, true) => format!("your partner P{}", p.player + 1),
+                (false, true) => format!("robot P{}", p.player + 1),
+            };
+            format!("{who} {}", deeds(p))
+        })
+        .collect();
+    let mut line = format!("You {}", deeds(mine));
+    if !others.is_empty() {
+        line.push_str("; ");
+        line.push_str(&others.join("; "));
+    }
+    line.push('.');
+    line
 }
 
 impl ParticipantView {
@@ -134,6 +210,7 @@ impl ParticipantView {
                     slot: g.slot.name(),
                     soups: res.soups,
                     score: res.sparse_total,
+                    line: part_line(g, res),
                 }),
                 _ => None,
             })
@@ -149,8 +226,14 @@ impl ParticipantView {
                 code: c.code.clone(),
                 redirect_url: c.redirect_url.clone(),
                 no_partner: c.fallback.is_some(),
+                attempts_ran_out: c.attempts_ran_out.clone(),
+                platform: r.prolific.as_ref().map(|_| "Prolific"),
             }),
             played,
+            instructions: journey
+                .condition()
+                .filter(|_| *stage == Stage::Instructions)
+                .map(|c| crate::texts::instructions_for(journey.config(), c)),
         }
     }
 }
@@ -172,14 +255,31 @@ fn last_tasks_done(r: &StudyRecord) -> Vec<TutorialTask> {
 fn progress(config: &StudyConfig, r: &StudyRecord) -> Progress {
     let total =
         u32::from(config.tutorial.enabled) + config.training_rounds() + config.evaluation.games;
-    let done = r
+    let finished: std::collections::HashSet<_> = r
         .games
         .iter()
-        .filter(|g| g.outcome.is_some())
+        .filter(|g| matches!(g.outcome, Some(GameOutcome::Finished(_))))
         .map(|g| g.slot)
-        .collect::<std::collections::HashSet<_>>()
-        .len();
-    Progress { done, total }
+        .collect();
+    let current = r.current_game().map(|g| g.slot);
+    let mut skipped_slots: Vec<crate::record::Slot> = Vec::new();
+    for g in &r.games {
+        if !finished.contains(&g.slot)
+            && Some(g.slot) != current
+            && g.outcome.is_some()
+            && !skipped_slots.contains(&g.slot)
+        {
+            skipped_slots.push(g.slot);
+        }
+    }
+    let mut skipped_kinds: Vec<&'static str> = skipped_slots.iter().map(|s| s.kind()).collect();
+    skipped_kinds.dedup();
+    Progress {
+        done: finished.len(),
+        total,
+        skipped: skipped_slots.len(),
+        skipped_kinds,
+    }
 }
 
 /// One participant in the admin's overview.
@@ -203,6 +303,9 @@ pub struct Summary {
     pub last_ms: Option<Millis>,
     /// The running game, filled in by the server.
     pub playing: Option<Playing>,
+    /// Whether the device check refused a browser with this id (`device-refusals.jsonl`): a
+    /// recruit on a phone, never purged.
+    pub device_refused: bool,
 }
 
 impl Summary {
@@ -219,6 +322,7 @@ impl Summary {
             created_ms: r.created_ms,
             last_ms: r.stage_times.last().map(|s| s.at),
             playing: None,
+            device_refused: false,
         }
     }
 }

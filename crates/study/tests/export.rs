@@ -135,7 +135,7 @@ fn tables_gather_a_synthetic_study() {
 
     let out = Scratch::new("csv");
     let paths = t.write_csv(&out.0).unwrap();
-    assert_eq!(paths.len(), 6);
+    assert_eq!(paths.len(), 7, "six tables and device_refusals.csv");
     assert!(t.errors.is_empty(), "{:?}", t.errors);
     let games = std::fs::read_to_string(out.0.join("games.csv")).unwrap();
     assert_eq!(games.lines().count(), 13);
@@ -182,6 +182,7 @@ fn a_finished_game_without_its_log_is_listed_in_errors() {
         expert_output: None,
         v: None,
         tasks_done: Vec::new(),
+        parts: Vec::new(),
     });
     j.advance(
         JourneyEvent::GameEnded {

@@ -67,6 +67,7 @@ fn play(j: &mut Journey, done: &[TutorialTask], at: u64) -> Stage {
         expert_output: None,
         v: None,
         tasks_done: done.to_vec(),
+        parts: Vec::new(),
     });
     j.advance(JourneyEvent::GameEnded { log, outcome }, at + 1)
         .unwrap()

@@ -21,6 +21,10 @@ enum Sub {
         /// Extra directories searched for `.layout` files (as the server's `layout_dirs`).
         #[arg(long = "layout-dir")]
         layout_dirs: Vec<PathBuf>,
+        /// Fail on launch placeholders (pilot consent, missing researcher details, the default
+        /// completion code, no redirect), which are otherwise printed as warnings.
+        #[arg(long)]
+        strict: bool,
     },
     /// Print a participant's signed entry query (`participant=ID&sig=...`, `[links] signed`).
     Link {
@@ -52,10 +56,29 @@ enum Sub {
 /// Runs `coach study`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
-        Sub::Check { file, layout_dirs } => {
+        Sub::Check {
+            file,
+            layout_dirs,
+            strict,
+        } => {
             let study = load(Some(&file), &layout_dirs)?;
+            let warnings = study::launch_warnings(&study);
+            if strict && !warnings.is_empty() {
+                let list: Vec<String> = warnings
+                    .iter()
+                    .map(|(field, why)| format!("{}: {field}: {why}", file.display()))
+                    .collect();
+                anyhow::bail!(
+                    "{} launch placeholder(s) left (--strict):\n{}",
+                    list.len(),
+                    list.join("\n")
+                );
+            }
             println!("{}: ok: study {:?}", file.display(), study.study.name);
             summarize(&study);
+            for (field, why) in &warnings {
+                eprintln!("warning: {}: {field}: {why}", file.display());
+            }
             Ok(())
         }
         Sub::Export { data, out_dir } => export_tables(&data, &out_dir),
@@ -145,7 +168,7 @@ fn load(path: Option<&Path>, layout_dirs: &[PathBuf]) -> anyhow::Result<study::S
 fn summarize(s: &study::StudyConfig) {
     let t = &s.training;
     println!(
-        "  tick {} ms; tutorial: {}; training: {} game(s) x {} round(s) x {} steps on {}; evaluation: {} x {} steps with {:?}",
+        "  tick {} ms; tutorial: {}; training: {} game(s) x {} round(s) x {} steps on {}; evaluation: {} x {} steps",
         s.study.tick_ms,
         if s.tutorial.enabled { format!("{} steps on {}", s.tutorial.steps, s.tutorial.layout) } else { "none".into() },
         t.games,
@@ -154,16 +177,46 @@ fn summarize(s: &study::StudyConfig) {
         t.layout,
         s.evaluation.games,
         s.evaluation.steps,
-        s.evaluation.partner
     );
     for c in &s.conditions {
         println!(
-            "  condition {:?}: teacher {}",
+            "  condition {:?}: teacher {}; final game with {}",
             c.name,
-            String::from(c.teacher)
+            String::from(c.teacher),
+            final_partner(s, c)
         );
     }
+    println!(
+        "  when attempts run out: {}",
+        String::from(s.study.when_attempts_run_out.clone())
+    );
     println!("  survey: {} item(s)", s.survey.len());
+}
+
+/// Who a condition's final game is really played with: its pairing's seats, else the partner.
+fn final_partner(s: &study::StudyConfig, c: &study::Condition) -> String {
+    let Some(p) = c.pairing.as_ref() else {
+        return format!("{:?}", s.evaluation.partner);
+    };
+    let seats: Vec<String> = p
+        .seats
+        .iter()
+        .map(|seat| match seat {
+            study::pairing::Seat::Human => "human".to_string(),
+            study::pairing::Seat::Robot(name) => name.clone(),
+        })
+        .collect();
+    let mut line = format!("seats [{}]", seats.join(", "));
+    if p.group_size() >= 2 {
+        line.push_str(&format!(
+            " (pairing: {} people, wait {} s, fallback {}, training {})",
+            p.group_size(),
+            p.wait_s,
+            p.fallback,
+            p.training.name()
+        ));
+    }
+    line
 }
 
 /// `coach serve` with a study: the study file (or the embedded default) on the server `config`.

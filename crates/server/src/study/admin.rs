@@ -121,6 +121,8 @@ struct Overview {
     participants: Vec<Summary>,
     errors: Vec<RecordError>,
     games_active: usize,
+    /// Recruits the device check turned away (`device-refusals.jsonl` lines).
+    device_refusals: usize,
 }
 
 /// A game status as the admin's JSON.
@@ -143,10 +145,12 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
         .blocking(|s| {
             let counts = s.service.store().counts();
             let (participants, errors) = s.service.summaries(now())?;
-            Ok((counts, participants, errors))
+            let refusals = ::study::refusals::read_refusals(s.service.store().root())
+                .map_or(0, |r| r.len());
+            Ok((counts, participants, errors, refusals))
         })
         .await;
-    let (counts, mut participants, errors) = match listed {
+    let (counts, mut participants, errors, device_refusals) = match listed {
         Ok(x) => x,
         Err(e) => return e.into_response(),
     };
@@ -181,6 +185,7 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
         participants,
         errors,
         games_active: study.app.registry.active_games(),
+        device_refusals,
     })
     .into_response()
 }

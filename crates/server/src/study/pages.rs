@@ -19,7 +19,9 @@ use std::sync::Arc;
 
 /// The texts and device-refusal routes.
 pub fn routes(study: Arc<Study>) -> Router {
-    let texts = Arc::new(PageTexts::of(&study.config));
+    let mut texts = PageTexts::of(&study.config);
+    texts.start_timeout_ms = Some(study.app.config.net.start_timeout_ms);
+    let texts = Arc::new(texts);
     Router::new()
         .route(
             "/study/api/texts",

@@ -19,7 +19,7 @@ mod plan;
 
 pub use event::{JourneyError, JourneyEvent};
 
-use crate::config::{Condition, StudyConfig};
+use crate::config::{AttemptsRule, Condition, StudyConfig};
 use crate::participant::Entry;
 use crate::record::*;
 use crate::request::{mix, GameRequest};
@@ -178,6 +178,30 @@ impl Journey {
         Some(GameRequest::from_record(&self.config, &self.record, g))
     }
 
+    /// Notes who plays the other seats of the current game `log` (from its log header, when it was
+    /// spawned). Outside training (whose `robot` is the robot the teacher chose, and the reference
+    /// of v), the record's `robot` becomes the robots really playing (comma-separated; empty when
+    /// only people play with the participant).
+    pub(crate) fn note_partners(&mut self, log: &str, partners: Vec<Partner>) {
+        let Some(g) = self
+            .record
+            .games
+            .last_mut()
+            .filter(|g| g.outcome.is_none() && g.log == log)
+        else {
+            return;
+        };
+        if !matches!(g.slot, Slot::Training { .. }) && !partners.is_empty() {
+            let robots: Vec<&str> = partners
+                .iter()
+                .filter(|p| p.kind == PartnerKind::Robot)
+                .map(|p| p.name.as_str())
+                .collect();
+            g.robot = robots.join(",");
+        }
+        g.partners = partners;
+    }
+
     /// The completion (code or redirect) once complete.
     pub fn completion(&self) -> Option<&Completion> {
         self.record.completion.as_ref()
@@ -264,7 +288,18 @@ impl Journey {
         at: Millis,
     ) -> Result<(), JourneyError> {
         let max_attempts = self.config.study.max_attempts;
+        let rule = self.config.study.when_attempts_run_out.clone();
         let tasks = self.config.tutorial.tasks.len();
+        // Attempts used at this slot: the participant's own play cut short or too little, this one
+        // included; a game never started (or a round a partner left) uses none.
+        let slot_now = self.record.current_game().map(|g| g.slot);
+        let used_before = self
+            .record
+            .games
+            .iter()
+            .filter(|x| Some(x.slot) == slot_now)
+            .filter(|x| matches!(&x.outcome, Some(o @ GameOutcome::Aborted { .. }) if !o.free_retry()))
+            .count();
         let g = self.current_mut(&log)?;
         // A partner round (no decision) teaches nothing and has no v.
         let decided = g.decision.is_some();
@@ -289,13 +324,18 @@ impl Journey {
         // A game never started (or a round a partner left) is offered again whatever the count:
         // only the participant's own play uses attempts. A
         // practice game that left a checklist task undone is offered again until it is done (or
-        // skipped, where the study allows it).
+        // skipped, where the study allows it). When the attempts run out, the study's
+        // `when_attempts_run_out` rule says what follows.
         let unchecked = g.slot == Slot::Tutorial
             && tasks > 0
             && !matches!(&outcome, GameOutcome::Finished(r) if r.tasks_done.len() >= tasks);
+        let aborted = matches!(outcome, GameOutcome::Aborted { .. });
+        let free = outcome.free_retry();
+        let used = used_before + usize::from(aborted && !free);
+        let exhausted = aborted && !free && used >= max_attempts as usize;
         let retry = unchecked
-            || matches!(outcome, GameOutcome::Aborted { .. })
-                && (g.attempt < max_attempts || outcome.free_retry());
+            || (aborted && !exhausted)
+            || (exhausted && rule == AttemptsRule::OfferAgain);
         g.started_ms.get_or_insert(at);
         g.ended_ms = Some(at);
         g.outcome = Some(outcome);
@@ -305,8 +345,28 @@ impl Journey {
             self.record.games.push(again);
             return Ok(());
         }
+        if let (true, AttemptsRule::End(code)) = (exhausted, rule) {
+            return self.end_early(code, slot, at);
+        }
         let next = self.after(slot);
         self.enter(next, at)
+    }
+
+    /// Ends the journey with `code` because `slot`'s attempts ran out (`end:<code>`): the
+    /// completion page says so, and `{code}` in the redirect is this code.
+    fn end_early(&mut self, code: String, slot: Slot, at: Millis) -> Result<(), JourneyError> {
+        self.enter(Stage::Complete, at)?;
+        if let Some(c) = self.record.completion.as_mut() {
+            let url = &self.config.completion.redirect_url;
+            c.redirect_url = if url.contains("{code}") {
+                url.replace("{code}", &code)
+            } else {
+                String::new()
+            };
+            c.code = code;
+            c.attempts_ran_out = Some(slot.name());
+        }
+        Ok(())
     }
 
     /// When the participant may skip the practice game (`tutorial.skip_after_s` after it was first
@@ -402,6 +462,7 @@ impl Journey {
                 redirect_url,
                 at,
                 fallback: None,
+                attempts_ran_out: None,
             });
         }
         self.record.stage_times.push(StageTime {

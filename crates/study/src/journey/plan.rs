@@ -143,6 +143,7 @@ impl Journey {
             seed,
             decision,
             student,
+            partners: Vec::new(),
             started_ms: None,
             ended_ms: None,
             outcome: None,

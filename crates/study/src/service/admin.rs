@@ -26,9 +26,14 @@ impl Service {
     pub fn summaries(&self, at: Millis) -> Result<(Vec<Summary>, Vec<RecordError>), ServiceError> {
         let mut out = Vec::new();
         let mut errors = Vec::new();
+        let refused = self.refused_ids();
         for id in self.store.participants()? {
             match self.journey(&id, at) {
-                Ok(Some(j)) => out.push(Summary::of(&j)),
+                Ok(Some(j)) => {
+                    let mut s = Summary::of(&j);
+                    s.device_refused = refused.contains(id.as_str());
+                    out.push(s)
+                }
                 Ok(None) => {}
                 Err(e) => errors.push(RecordError {
                     participant: id.to_string(),
@@ -83,7 +88,12 @@ impl Service {
     ) -> Result<Vec<ParticipantId>, ServiceError> {
         let _turn = lock(&self.entering);
         let mut purged = Vec::new();
+        // A recruit the device check refused is a fact for the study, not junk: kept.
+        let refused = self.refused_ids();
         for id in self.store.participants()? {
+            if refused.contains(id.as_str()) {
+                continue;
+            }
             let Ok(Some(slot)) = self.slot(&id, at) else {
                 continue;
             };
@@ -109,7 +119,17 @@ impl Service {
 }
 
 impl Service {
-    /// Every file of the data download: `assignments.jsonl` and each participant's listed files,
+    /// The participant ids the device check refused (from `device-refusals.jsonl`; an unreadable
+    /// file counts as none, and the export lists it under its errors).
+    pub fn refused_ids(&self) -> std::collections::HashSet<String> {
+        crate::refusals::read_refusals(self.store.root())
+            .unwrap_or_default()
+            .into_iter()
+            .filter_map(|l| l.refusal.participant)
+            .collect()
+    }
+
+    /// Every file of the data download: `assignments.jsonl`, `device-refusals.jsonl` and each participant's listed files,
     /// as (path relative to the data directory, path on disk).
     pub fn data_files(&self) -> Result<Vec<(String, std::path::PathBuf)>, ServiceError> {
         let root = self.store.root();
@@ -117,6 +137,10 @@ impl Service {
         let assignments = root.join("assignments.jsonl");
         if assignments.is_file() {
             out.push(("assignments.jsonl".to_string(), assignments));
+        }
+        let refusals = root.join(crate::refusals::REFUSALS_FILE);
+        if refusals.is_file() {
+            out.push((crate::refusals::REFUSALS_FILE.to_string(), refusals));
         }
         for id in self.store.participants()? {
             let dir = self.store.participant_dir(&id);

@@ -49,6 +49,17 @@ impl Service {
             let _ = std::fs::remove_file(&target);
             // Not fatal: without the link the log is copied when the game ends.
             let _ = std::fs::hard_link(games_log, &target);
+            // Who plays the other seats, as the header says (a person or a robot).
+            let header = std::fs::read_to_string(games_log)
+                .ok()
+                .and_then(|t| sessionlog::read(&t).ok())
+                .map(|l| l.header);
+            if let Some(h) = header {
+                let me = seat_of_header(&h, id)
+                    .or_else(|| journey.game_request().map(|r| r.human))
+                    .unwrap_or(0);
+                journey.note_partners(log, crate::record::partners_in(&h, me));
+            }
             journey.advance(
                 JourneyEvent::GameStarted {
                     log: log.to_string(),
@@ -190,6 +201,10 @@ impl Service {
             GameOutcome::Finished(_) if acted < needed => aborted(format!(
                 "{TOO_LITTLE_PLAY}{acted} actions, study.min_actions is {needed}"
             )),
+            GameOutcome::Finished(mut r) => {
+                r.parts = crate::record::PlayerPart::of_log(&log);
+                GameOutcome::Finished(r)
+            }
             other => other,
         }
     }
@@ -217,7 +232,11 @@ fn follow(theirs: GameOutcome, own: GameOutcome) -> GameOutcome {
 /// The player index `id` played, from the server's header: their index in `meta.participants` (a
 /// game of several people, by player index), else the game's one person (`meta.humans`).
 fn seat_of(log: &sessionlog::Log, id: &ParticipantId) -> Option<usize> {
-    let h = &log.header;
+    seat_of_header(&log.header, id)
+}
+
+/// As [`seat_of`], from the header alone.
+fn seat_of_header(h: &sessionlog::Header, id: &ParticipantId) -> Option<usize> {
     if h.meta.contains_key("participants") {
         return h.seat_of_participant(id.as_str());
     }

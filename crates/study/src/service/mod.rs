@@ -74,6 +74,15 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
+/// A stage with its game numbers, for the server's log (`training g2 r1`).
+fn stage_label(s: &Stage) -> String {
+    match s {
+        Stage::Training { game, round } => format!("training g{game} r{round}"),
+        Stage::Evaluation { game } => format!("evaluation g{game}"),
+        other => other.name().to_string(),
+    }
+}
+
 /// How an entry went.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Entered {
@@ -141,14 +150,25 @@ impl Service {
     ) -> Result<T, ServiceError> {
         let slot = self.slot(id, at)?.ok_or(ServiceError::Unknown)?;
         let mut journey = lock(&slot);
-        f(&mut journey)
+        let before = journey.stage().clone();
+        let out = f(&mut journey);
+        if *journey.stage() != before {
+            // One line per stage change, naming nobody but the id.
+            tracing::info!(
+                "study: participant {id}: {} -> {}",
+                stage_label(&before),
+                stage_label(journey.stage())
+            );
+        }
+        out
     }
 
     /// A participant arriving with `entry`. `presented` is the secret their browser sent, if any;
     /// `fresh` is stored as their secret when they have none yet (a first visit), in which case
     /// [`Entered::issued`] is set. Another browser's entry with a taken id is [`ServiceError::InUse`],
-    /// unless that participant has completed the study: then the entry is answered (their
-    /// completion), with no secret issued.
+    /// unless that participant has completed the study (the entry is answered with their
+    /// completion, no secret issued) or has not consented yet (the id moves to the new browser:
+    /// `fresh` replaces the old browser's secret).
     pub fn enter(
         &self,
         entry: &Entry,
@@ -179,6 +199,10 @@ impl Service {
                             created: false,
                         })
                     }
+                    // Nothing done yet but perhaps a device check's refusal (a phone, then the
+                    // computer): no consent, so nothing to protect; the id moves to this browser
+                    // and the old one loses access. The refusal stays recorded.
+                    Some(_) if lock(&slot).record().consent.is_none() => {}
                     Some(_) => return Err(ServiceError::InUse),
                     None => {} // a record without a secret: a crash before it was written, or released
                 }
@@ -186,6 +210,7 @@ impl Service {
             }
             None => {
                 let journey = self.store.enter(entry, at)?;
+                tracing::info!("study: participant {id}: new, at landing");
                 lock(&self.journeys).insert(id.clone(), Arc::new(Mutex::new(journey)));
                 true
             }

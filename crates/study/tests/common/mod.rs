@@ -38,6 +38,7 @@ pub fn finished(v: Option<f64>) -> study::GameOutcome {
         expert_output: None,
         v,
         tasks_done: Vec::new(),
+        parts: Vec::new(),
     })
 }
 
