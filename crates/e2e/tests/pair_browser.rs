@@ -260,6 +260,27 @@ fn two_people_meet_in_the_waiting_room_and_play_one_game_in_headless_chromium() 
             .collect();
         assert_eq!(rows.len(), 1, "{who}: {rows:?}");
         assert_eq!(rows[0].status, "finished", "{who}: {:?}", rows[0]);
+        // Recorded as a two-person game: the partner named as a participant, no robot.
+        let other = if who == FIRST { SECOND } else { FIRST };
+        assert_eq!(
+            (
+                rows[0].robot.as_str(),
+                rows[0].partner.as_str(),
+                rows[0].partner_kind.as_str()
+            ),
+            ("", other, "participant"),
+            "{who}: {:?}",
+            rows[0]
+        );
+        let steps: Vec<_> = tables
+            .steps
+            .iter()
+            .filter(|s| s.participant == who && s.log == rows[0].log)
+            .collect();
+        assert!(
+            steps.iter().all(|s| s.robot_action.is_empty() && !s.partner_action.is_empty()),
+            "{who}: the partner's keys are not a robot's"
+        );
         let path = data.join("participants").join(who).join(&rows[0].log);
         let text =
             std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
