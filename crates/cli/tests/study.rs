@@ -125,7 +125,10 @@ fn strict_check_fails_on_each_launch_placeholder_and_plain_check_warns() {
         "completion.code",
         "completion.redirect_url",
     ] {
-        assert!(err.contains(&format!("warning: {DEFAULT_STUDY}: {field}: ")), "{field}: {err}");
+        assert!(
+            err.contains(&format!("warning: {DEFAULT_STUDY}: {field}: ")),
+            "{field}: {err}"
+        );
     }
     assert!(err.contains("COACH-DONE"), "{err}");
     // Strict: refused, naming each one.
@@ -133,7 +136,10 @@ fn strict_check_fails_on_each_launch_placeholder_and_plain_check_warns() {
     assert!(!out.status.success());
     let err = stderr(&out);
     assert!(err.contains("6 launch placeholder(s)"), "{err}");
-    assert!(err.contains("texts.ethics") && err.contains("completion.redirect_url"), "{err}");
+    assert!(
+        err.contains("texts.ethics") && err.contains("completion.redirect_url"),
+        "{err}"
+    );
     // A study file ready to launch passes --strict, and the summary tells pairing and the real
     // final partner.
     let dir = scratch("study", "strict");
@@ -149,7 +155,10 @@ fn strict_check_fails_on_each_launch_placeholder_and_plain_check_warns() {
     let file = dir.join("study.toml");
     std::fs::write(&file, text).unwrap();
     let out = ok(&["study", "check", "--strict", file.to_str().unwrap()]);
-    assert!(out.contains("condition \"student-aware\": teacher thompson; final game with \"greedy\""), "{out}");
+    assert!(
+        out.contains("condition \"student-aware\": teacher thompson; final game with \"greedy\""),
+        "{out}"
+    );
     assert!(
         out.contains("condition \"pairs\": teacher random; final game with seats [human, human] (pairing: 2 people, wait 120 s, fallback robot:greedy, training alone)"),
         "{out}"

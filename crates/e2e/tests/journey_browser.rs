@@ -91,7 +91,10 @@ fn a_participant_goes_from_phone_to_computer_and_back_and_forth_in_headless_chro
     at_stage(&phone, "device");
     assert!(text_of(&phone, "device").contains("open the same link on a computer"));
     let deadline = Instant::now() + WAIT;
-    while study::refusals::read_refusals(&walk.data).unwrap().is_empty() {
+    while study::refusals::read_refusals(&walk.data)
+        .unwrap()
+        .is_empty()
+    {
         assert!(Instant::now() < deadline, "the refusal is recorded");
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -129,10 +132,7 @@ fn a_participant_goes_from_phone_to_computer_and_back_and_forth_in_headless_chro
     assert_eq!(game_or_survey(&browser), "tutorial");
     at_stage(&browser, "game");
     let length = text_of(&browser, "game-length");
-    assert!(
-        length.contains("press Start within 60 seconds"),
-        "{length}"
-    );
+    assert!(length.contains("press Start within 60 seconds"), "{length}");
     // The favicon is there (no 404 in the console).
     let icon = js(
         &browser,
@@ -237,7 +237,11 @@ fn a_participant_goes_from_phone_to_computer_and_back_and_forth_in_headless_chro
         assert_ne!(game_or_survey(&browser), "survey");
         open_play_page(&browser);
         browser
-            .press(&[Key::Enter], Duration::from_millis(30), Duration::from_millis(100))
+            .press(
+                &[Key::Enter],
+                Duration::from_millis(30),
+                Duration::from_millis(100),
+            )
             .unwrap();
         browser
             .press(
@@ -284,7 +288,11 @@ fn a_participant_goes_from_phone_to_computer_and_back_and_forth_in_headless_chro
          return [m && m[1], m ? draw(m[1]) === draw('\\u{E000}') : null, draw('\\u{23F8}') === draw('\\u{E000}')]; });",
     );
     assert_ne!(glyphs[0], json!(null), "the pause label is found: {glyphs}");
-    assert_eq!(glyphs[1], json!(false), "the pause glyph is drawn: {glyphs}");
+    assert_eq!(
+        glyphs[1],
+        json!(false),
+        "the pause glyph is drawn: {glyphs}"
+    );
     println!("the old ⏸ glyph is missing in this browser: {}", glyphs[2]);
 
     drop(browser);
@@ -297,7 +305,10 @@ fn a_participant_goes_from_phone_to_computer_and_back_and_forth_in_headless_chro
 /// The participant presses Back from section `from`: the play page it lands on (its game over)
 /// leads back to the study page at once, showing `from` again (never reconnecting for ever).
 fn back_returns_to_the_study(browser: &Session, from: &str) {
-    js(browser, "window.__before = true; history.back(); return null;");
+    js(
+        browser,
+        "window.__before = true; history.back(); return null;",
+    );
     browser
         .wait_for(
             "!window.__before && location.pathname === '/study/' && document.readyState === 'complete'",
@@ -318,5 +329,8 @@ fn pills_on_one_line(browser: &Session) {
     );
     let tops: Vec<i64> = serde_json::from_value(tops).unwrap();
     assert!(tops.len() >= 6, "{tops:?}");
-    assert!(tops.windows(2).all(|w| w[0] == w[1]), "the pills wrap: {tops:?}");
+    assert!(
+        tops.windows(2).all(|w| w[0] == w[1]),
+        "the pills wrap: {tops:?}"
+    );
 }

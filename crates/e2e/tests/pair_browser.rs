@@ -278,7 +278,9 @@ fn two_people_meet_in_the_waiting_room_and_play_one_game_in_headless_chromium() 
             .filter(|s| s.participant == who && s.log == rows[0].log)
             .collect();
         assert!(
-            steps.iter().all(|s| s.robot_action.is_empty() && !s.partner_action.is_empty()),
+            steps
+                .iter()
+                .all(|s| s.robot_action.is_empty() && !s.partner_action.is_empty()),
             "{who}: the partner's keys are not a robot's"
         );
         let path = data.join("participants").join(who).join(&rows[0].log);

@@ -185,7 +185,10 @@ async fn a_phone_then_the_computer_moves_the_id_and_keeps_the_refusal() {
         .call("POST", "/study/api/enter", json!({"participant": "dora"}))
         .await;
     assert_eq!(r.status, 200, "{}", r.body);
-    assert!(r.header("set-cookie").is_some(), "a session for the computer");
+    assert!(
+        r.header("set-cookie").is_some(),
+        "a session for the computer"
+    );
     let r = phone.call("GET", "/study/api/state", Value::Null).await;
     assert_eq!(r.status, 401, "the phone's session is gone: {}", r.body);
     arrive_from_landing(&mut computer).await;
@@ -201,7 +204,10 @@ async fn a_phone_then_the_computer_moves_the_id_and_keeps_the_refusal() {
     assert_eq!(tar.status, 200);
     assert!(tar.body.contains("study-data/device-refusals.jsonl"));
     assert!(tar.body.contains("study-data/tables/device_refusals.csv"));
-    assert!(tar.body.contains("small-window;touch-only"), "the refusal's row");
+    assert!(
+        tar.body.contains("small-window;touch-only"),
+        "the refusal's row"
+    );
     // Consented on the computer: a third browser is refused, and says who to contact.
     let r = Browser::new(addr)
         .call("POST", "/study/api/enter", json!({"participant": "dora"}))

@@ -159,9 +159,16 @@ async fn never_started_then_idle_is_offered_again_and_the_progress_tells_the_tru
     assert_eq!(v["stage"], "training", "{v}");
     assert_eq!(v["progress"]["done"], 0, "{v}");
     assert_eq!(v["progress"]["skipped"], 1, "{v}");
-    assert_eq!(v["progress"]["skipped_kinds"], serde_json::json!(["tutorial"]), "{v}");
+    assert_eq!(
+        v["progress"]["skipped_kinds"],
+        serde_json::json!(["tutorial"]),
+        "{v}"
+    );
     // The card's start limit comes with the texts.
     let t = b.ok("GET", "/study/api/texts", Value::Null).await;
-    assert_eq!(t["start_timeout_ms"], server.server.app.config.net.start_timeout_ms, "{t}");
+    assert_eq!(
+        t["start_timeout_ms"], server.server.app.config.net.start_timeout_ms,
+        "{t}"
+    );
     server.stop().await.unwrap();
 }

@@ -133,10 +133,12 @@ fn default_training(c: &crate::config::Condition) -> String {
             or *serving the soups*, and the other the other job. The game page always says what \
             your job is."
             .into(),
-        RobotPlan::Practice => "the robot is your teacher. Each round it gives you one job, either \
+        RobotPlan::Practice => {
+            "the robot is your teacher. Each round it gives you one job, either \
             *bringing onions to the pots* or *serving the soups*, and does the other job itself. \
             The game page always says what your job is."
-            .into(),
+                .into()
+        }
         RobotPlan::FullyAssistive => "the robot can do the whole task by itself (cooking and \
             serving): play however you like beside it, and watch how it works. There is no job to \
             do in these games."
@@ -164,7 +166,10 @@ fn default_final_partner(c: &crate::config::Condition) -> String {
 /// The `{training}` and `{final_partner}` of condition `c`: its own texts, else the defaults.
 pub fn condition_placeholders(c: &crate::config::Condition) -> (String, String) {
     (
-        c.texts.training.clone().unwrap_or_else(|| default_training(c)),
+        c.texts
+            .training
+            .clone()
+            .unwrap_or_else(|| default_training(c)),
         c.texts
             .final_partner
             .clone()
@@ -175,7 +180,11 @@ pub fn condition_placeholders(c: &crate::config::Condition) -> (String, String) 
 /// The placeholders before a condition is known (landing, consent): the conditions' own when
 /// they all agree, else wording true of each.
 fn neutral_placeholders(config: &StudyConfig) -> (String, String) {
-    let all: Vec<(String, String)> = config.conditions.iter().map(condition_placeholders).collect();
+    let all: Vec<(String, String)> = config
+        .conditions
+        .iter()
+        .map(condition_placeholders)
+        .collect();
     let same = |f: fn(&(String, String)) -> &String| all.windows(2).all(|w| f(&w[0]) == f(&w[1]));
     let training = match all.first() {
         Some(first) if same(|p| &p.0) => first.0.clone(),
@@ -432,9 +441,13 @@ fn with_pilot_note(t: &TextsSection, consent: String) -> String {
 /// `{final_partner}` are the condition's.
 pub fn instructions_for(config: &StudyConfig, c: &crate::config::Condition) -> String {
     let (training, final_partner) = condition_placeholders(c);
-    fill_placeholders(config, config.texts.instructions.markdown(), &minutes_text(config))
-        .replace("{training}", &training)
-        .replace("{final_partner}", &final_partner)
+    fill_placeholders(
+        config,
+        config.texts.instructions.markdown(),
+        &minutes_text(config),
+    )
+    .replace("{training}", &training)
+    .replace("{final_partner}", &final_partner)
 }
 
 impl PageTexts {

@@ -133,10 +133,16 @@ fn count(n: u32, one: &str, many: &str) -> String {
 fn deeds(p: &crate::record::PlayerPart) -> String {
     let mut d = Vec::new();
     if p.onions_potted > 0 {
-        d.push(format!("put {} in pots", count(p.onions_potted, "onion", "onions")));
+        d.push(format!(
+            "put {} in pots",
+            count(p.onions_potted, "onion", "onions")
+        ));
     }
     if p.soups_dished > 0 && p.soups_served == 0 {
-        d.push(format!("dished up {}", count(p.soups_dished, "soup", "soups")));
+        d.push(format!(
+            "dished up {}",
+            count(p.soups_dished, "soup", "soups")
+        ));
     }
     if p.soups_served > 0 {
         d.push(format!("served {}", count(p.soups_served, "soup", "soups")));
@@ -153,23 +159,23 @@ pub fn part_line(g: &crate::record::GameRecord, r: &crate::record::GameResult) -
     let Some(mine) = r.parts.iter().find(|p| p.player == g.human) else {
         return String::new();
     };
-    let others: Vec<String> = r
-        .parts
-        .iter()
-        .filter(|p| p.player != g.human)
-        .map(|p| {
-            let person = g.partners.iter().any(|x| {
-                x.player == p.player && x.kind == crate::record::PartnerKind::Participant
-            });
-            let who = match (person, r.parts.len() > 2) {
-                (true, false) => "your partner".to_string(),
-                (false, false) => "the robot".to_string(),
-                (true, true) => format!("your partner P{}", p.player + 1),
-                (false, true) => format!("robot P{}", p.player + 1),
-            };
-            format!("{who} {}", deeds(p))
-        })
-        .collect();
+    let others: Vec<String> =
+        r.parts
+            .iter()
+            .filter(|p| p.player != g.human)
+            .map(|p| {
+                let person = g.partners.iter().any(|x| {
+                    x.player == p.player && x.kind == crate::record::PartnerKind::Participant
+                });
+                let who = match (person, r.parts.len() > 2) {
+                    (true, false) => "your partner".to_string(),
+                    (false, false) => "the robot".to_string(),
+                    (true, true) => format!("your partner P{}", p.player + 1),
+                    (false, true) => format!("robot P{}", p.player + 1),
+                };
+                format!("{who} {}", deeds(p))
+            })
+            .collect();
     let mut line = format!("You {}", deeds(mine));
     if !others.is_empty() {
         line.push_str("; ");

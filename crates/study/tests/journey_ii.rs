@@ -239,12 +239,18 @@ fallback = "robot:greedy"
 fn texts_fit_the_condition() {
     let c = config_with("", "");
     let taught = instructions(&c, "student-aware");
-    assert!(taught.contains("Each round it gives you one job"), "{taught}");
+    assert!(
+        taught.contains("Each round it gives you one job"),
+        "{taught}"
+    );
     assert!(taught.contains("a new robot partner"), "{taught}");
     // Fully assistive: never told the robot gives them a job.
     let assisted = instructions(&c, "fully-assistive");
     assert!(!assisted.contains("one job"), "{assisted}");
-    assert!(assisted.contains("do the whole task by itself"), "{assisted}");
+    assert!(
+        assisted.contains("do the whole task by itself"),
+        "{assisted}"
+    );
     assert!(!assisted.contains('{'), "no placeholder left: {assisted}");
     let random = instructions(&c, "random");
     assert!(random.contains("one job"), "{random}");
@@ -285,7 +291,9 @@ fn an_id_that_never_consented_moves_to_a_new_browser_and_the_refusal_stays() {
     let dir = Scratch::new("move");
     let config = Arc::new(StudyConfig::embedded().unwrap());
     let service = Service::open(&dir.0, Arc::clone(&config)).unwrap();
-    let phone = service.enter(&entry("mover"), None, "phone-secret", 1).unwrap();
+    let phone = service
+        .enter(&entry("mover"), None, "phone-secret", 1)
+        .unwrap();
     assert!(phone.issued && phone.created);
     let refusal = refusals::Refusal {
         participant: Some("mover".into()),
@@ -373,8 +381,13 @@ fn a_two_person_game_names_the_partner_and_keeps_their_keys_out_of_robot_action(
     let mut at = 10;
     while !matches!(j.stage(), Stage::Evaluation { .. }) {
         let req = j.game_request().unwrap();
-        j.advance(JourneyEvent::GameStarted { log: req.log.clone() }, at)
-            .unwrap();
+        j.advance(
+            JourneyEvent::GameStarted {
+                log: req.log.clone(),
+            },
+            at,
+        )
+        .unwrap();
         let v = matches!(req.slot, Slot::Training { .. }).then_some(0.5);
         j.advance(
             JourneyEvent::GameEnded {
@@ -408,12 +421,7 @@ fn a_two_person_game_names_the_partner_and_keeps_their_keys_out_of_robot_action(
     let j = service
         .game_ended(&id, &req.log, &end, &kitchens, &cache, at + 1)
         .unwrap();
-    let g = j
-        .record()
-        .games
-        .iter()
-        .find(|g| g.log == req.log)
-        .unwrap();
+    let g = j.record().games.iter().find(|g| g.log == req.log).unwrap();
     assert_eq!(g.robot, "", "nobody robotic played: {g:?}");
     assert_eq!(
         g.partners,
@@ -426,12 +434,19 @@ fn a_two_person_game_names_the_partner_and_keeps_their_keys_out_of_robot_action(
     // The participant's line about the game names the partner, not a robot.
     let played = ParticipantView::of(&j, false).played;
     let line = &played.last().unwrap().line;
-    assert!(line.starts_with("You ") && line.contains("your partner"), "{line}");
+    assert!(
+        line.starts_with("You ") && line.contains("your partner"),
+        "{line}"
+    );
     assert!(!line.contains("robot"), "{line}");
     let t = export::tables(&dir.0).unwrap();
     let row = t.games.iter().find(|r| r.log == req.log).unwrap();
     assert_eq!(
-        (row.robot.as_str(), row.partner.as_str(), row.partner_kind.as_str()),
+        (
+            row.robot.as_str(),
+            row.partner.as_str(),
+            row.partner_kind.as_str()
+        ),
         ("", "bob", "participant")
     );
     // A robot game names its robot the same way.

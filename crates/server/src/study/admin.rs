@@ -145,8 +145,8 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
         .blocking(|s| {
             let counts = s.service.store().counts();
             let (participants, errors) = s.service.summaries(now())?;
-            let refusals = ::study::refusals::read_refusals(s.service.store().root())
-                .map_or(0, |r| r.len());
+            let refusals =
+                ::study::refusals::read_refusals(s.service.store().root()).map_or(0, |r| r.len());
             Ok((counts, participants, errors, refusals))
         })
         .await;

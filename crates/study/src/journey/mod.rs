@@ -298,7 +298,9 @@ impl Journey {
             .games
             .iter()
             .filter(|x| Some(x.slot) == slot_now)
-            .filter(|x| matches!(&x.outcome, Some(o @ GameOutcome::Aborted { .. }) if !o.free_retry()))
+            .filter(
+                |x| matches!(&x.outcome, Some(o @ GameOutcome::Aborted { .. }) if !o.free_retry()),
+            )
             .count();
         let g = self.current_mut(&log)?;
         // A partner round (no decision) teaches nothing and has no v.
@@ -333,9 +335,8 @@ impl Journey {
         let free = outcome.free_retry();
         let used = used_before + usize::from(aborted && !free);
         let exhausted = aborted && !free && used >= max_attempts as usize;
-        let retry = unchecked
-            || (aborted && !exhausted)
-            || (exhausted && rule == AttemptsRule::OfferAgain);
+        let retry =
+            unchecked || (aborted && !exhausted) || (exhausted && rule == AttemptsRule::OfferAgain);
         g.started_ms.get_or_insert(at);
         g.ended_ms = Some(at);
         g.outcome = Some(outcome);
