@@ -22,7 +22,9 @@ use std::sync::{Arc, Mutex};
 
 /// The texts and device-refusal routes.
 pub fn routes(study: Arc<Study>) -> Router {
-    let texts = Arc::new(PageTexts::of(&study.config));
+    let mut texts = PageTexts::of(&study.config);
+    texts.start_timeout_ms = Some(study.app.config.net.start_timeout_ms);
+    let texts = Arc::new(texts);
     let refusals = Arc::new(Refusals {
         study,
         written: Mutex::new(HashMap::new()),
