@@ -4,12 +4,29 @@
 //! enums so that a joint action is a few bytes and the step never allocates.
 
 /// A grid cell: `x` is the column, `y` the row, growing downward.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+#[derive(Copy, Clone, Debug, Eq, PartialOrd, Ord, Default)]
 pub struct Pos {
     /// Column.
     pub x: u8,
     /// Row (0 at the top).
     pub y: u8,
+}
+
+impl PartialEq for Pos {
+    /// Both coordinates equal, compared as one 16-bit word (the derived form compares and branches
+    /// twice; object lookups compare positions in a loop).
+    #[inline]
+    fn eq(&self, other: &Pos) -> bool {
+        u16::from_ne_bytes([self.x, self.y]) == u16::from_ne_bytes([other.x, other.y])
+    }
+}
+
+impl std::hash::Hash for Pos {
+    /// As the derived form would (x, then y), kept by hand beside the hand-written `eq`.
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.x.hash(state);
+        self.y.hash(state);
+    }
 }
 
 impl Pos {
@@ -19,6 +36,7 @@ impl Pos {
     }
 
     /// The neighbouring cell in direction `d` (wrapping is impossible next to floor: borders are solid).
+    #[inline]
     pub fn step(self, d: Direction) -> Pos {
         let (dx, dy) = d.vector();
         Pos {

@@ -52,6 +52,17 @@ pub enum PotStatus {
     Ready,
 }
 
+/// `FACING[action][facing]`: the facing after the action (its direction, or unchanged).
+const FACING: [[Direction; 4]; 6] = {
+    let mut t = [Direction::ALL; 6];
+    let mut a = 0;
+    while a < 4 {
+        t[a] = [Direction::ALL[a]; 4];
+        a += 1;
+    }
+    t
+};
+
 /// Number of tile kinds (the length of the per-tile position table).
 const TILE_KINDS: usize = 7;
 
@@ -67,6 +78,10 @@ pub struct Kitchen {
     all_recipes: Vec<Recipe>,
     /// Room reserved for loose objects: one per counter and pot.
     object_capacity: usize,
+    /// `moves[y * width + x][action]`: where a player on that cell ends up after the action if nobody
+    /// else is in the way (the neighbour if it is floor, else the same cell; STAY and INTERACT stay).
+    /// One load instead of branches on random actions.
+    moves: Vec<[Pos; 6]>,
     /// The standard start state.
     start: State,
 }
@@ -136,7 +151,17 @@ impl Kitchen {
         }
         let object_capacity =
             by_tile[Tile::Counter as usize].len() + by_tile[Tile::Pot as usize].len();
+        let moves = (0..layout.height)
+            .flat_map(|y| (0..layout.width).map(move |x| Pos::new(x as u8, y as u8)))
+            .map(|p| {
+                Action::ALL.map(|a| match a.direction() {
+                    Some(d) if layout.tile(p.step(d)) == Tile::Floor => p.step(d),
+                    _ => p,
+                })
+            })
+            .collect();
         let mut kitchen = Kitchen {
+            moves,
             times: layout.recipes.times,
             layout,
             by_tile,
@@ -187,16 +212,19 @@ impl Kitchen {
     }
 
     /// Number of players.
+    #[inline]
     pub fn num_players(&self) -> usize {
         self.layout.start_positions.len()
     }
 
     /// Grid width (columns).
+    #[inline]
     pub fn width(&self) -> usize {
         self.layout.width
     }
 
     /// Grid height (rows).
+    #[inline]
     pub fn height(&self) -> usize {
         self.layout.height
     }
@@ -214,6 +242,7 @@ impl Kitchen {
     }
 
     /// Cells holding tile `t`, in row-major order.
+    #[inline]
     pub fn positions(&self, t: Tile) -> &[Pos] {
         &self.by_tile[t as usize]
     }
@@ -224,6 +253,7 @@ impl Kitchen {
     }
 
     /// Most ingredients a pot takes.
+    #[inline]
     pub fn max_ingredients(&self) -> usize {
         self.layout.recipes.max_ingredients
     }
@@ -266,43 +296,59 @@ impl Kitchen {
             n,
             "joint action length must equal the number of players"
         );
-        // Only the first `n` entries are meaningful; clearing just those keeps the step lean.
-        info.sparse[..n].fill(0.0);
-        info.shaped[..n].fill(0.0);
-        info.events[..n].fill(EventSet::default());
+        assert!(n <= MAX_PLAYERS, "at most {MAX_PLAYERS} players");
+        // Whole fixed-size arrays: a few vector stores, where clearing `..n` was three `memset` calls.
+        // Entries past `n` are never written, so they stay zero.
+        info.sparse = [0.0; MAX_PLAYERS];
+        info.shaped = [0.0; MAX_PLAYERS];
+        info.events = [EventSet::default(); MAX_PLAYERS];
         if joint.contains(&Action::Interact) {
-            let pots = self.pot_summary(state);
-            for (i, a) in joint.iter().enumerate() {
-                if *a == Action::Interact {
-                    self.interact(state, i, &pots, info);
-                }
-            }
+            self.interacts(state, joint, info);
         }
         self.resolve_movement(state, joint);
         self.environment_effects(state);
     }
 
+    /// Every interacting player's interact, in player order, against the pots as they were before
+    /// the first (1.2). Out of line: about a third of random steps interact, and keeping this apart
+    /// leaves the movement and cooking path with few registers to save.
+    #[inline(never)]
+    fn interacts(&self, state: &mut State, joint: &[Action], info: &mut StepInfo) {
+        let pots = self.pot_summary(state);
+        for (i, a) in joint.iter().enumerate() {
+            if *a == Action::Interact {
+                self.interact(state, i, &pots, info);
+            }
+        }
+    }
+
     /// Moves and turns every player; if any two would end on one cell or swap cells, nobody moves
     /// (orientations still change), as in the reference's `_handle_collisions` (1.4).
+    #[inline]
     fn resolve_movement(&self, state: &mut State, joint: &[Action]) {
-        let mut proposed = [Pos::default(); MAX_PLAYERS];
+        let n = state.players.len();
+        let players = &mut state.players[..];
+        let mut buf = [Pos::default(); MAX_PLAYERS];
+        let proposed = &mut buf[..n];
         let mut any_move = false;
-        for (i, (p, a)) in state.players.iter_mut().zip(joint).enumerate() {
-            proposed[i] = p.pos;
-            if let Some(d) = a.direction() {
-                p.facing = d;
-                let to = p.pos.step(d);
-                if self.is_floor(to) {
-                    proposed[i] = to;
-                    any_move = true;
-                }
-            }
+        let w = self.layout.width;
+        for ((p, a), to) in players.iter_mut().zip(joint).zip(proposed.iter_mut()) {
+            let (x, y) = (p.pos.x as usize, p.pos.y as usize);
+            *to = match self.moves.get(y * w + x) {
+                Some(row) if x < w => row[a.index()],
+                // Off the grid (only a hand-built state): no table entry, the rule itself.
+                _ => match a.direction() {
+                    Some(d) if self.is_floor(p.pos.step(d)) => p.pos.step(d),
+                    _ => p.pos,
+                },
+            };
+            // A move or a turn faces its direction; a table, not a branch on the random action.
+            p.facing = FACING[a.index()][p.facing.index()];
+            any_move |= *to != p.pos;
         }
         if !any_move {
             return;
         }
-        let players = &mut state.players;
-        let n = players.len();
         for i in 0..n {
             for j in i + 1..n {
                 let same_cell = proposed[i] == proposed[j];
@@ -312,8 +358,8 @@ impl Kitchen {
                 }
             }
         }
-        for (p, to) in players.iter_mut().zip(proposed) {
-            p.pos = to;
+        for (p, to) in players.iter_mut().zip(proposed.iter()) {
+            p.pos = *to;
         }
     }
 
@@ -335,6 +381,7 @@ impl Kitchen {
     }
 
     /// The status of the pot at `pot` in `state`.
+    #[inline]
     pub fn pot_status(&self, state: &State, pot: Pos) -> PotStatus {
         match state.object_at(pot).map(|o| &o.item) {
             Some(Item::Soup(s)) => self.soup_status(s),
@@ -343,6 +390,7 @@ impl Kitchen {
     }
 
     /// How a soup classifies: idle with its ingredient count, cooking, or ready.
+    #[inline]
     pub fn soup_status(&self, soup: &Soup) -> PotStatus {
         if soup.is_idle() {
             PotStatus::Idle(soup.len)

@@ -40,11 +40,13 @@ impl Soup {
     }
 
     /// The ingredients, in insertion order.
+    #[inline]
     pub fn ingredients(&self) -> &[Ingredient] {
         &self.ingredients[..self.len as usize]
     }
 
     /// The recipe these ingredients make.
+    #[inline]
     pub fn recipe(&self) -> Recipe {
         let onions = self
             .ingredients()
@@ -145,6 +147,7 @@ impl Clone for State {
 
 impl State {
     /// The non-held object at `pos`, if any.
+    #[inline]
     pub fn object_at(&self, pos: Pos) -> Option<&Object> {
         self.objects.iter().find(|o| o.pos == pos)
     }
