@@ -56,7 +56,7 @@ pub fn press_limit(me: usize) -> usize {
 }
 
 /// A back-off in progress.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Copy, Clone, Debug, PartialEq)]
 struct Retreat {
     /// The chef we make way for.
     blocker: usize,
@@ -86,16 +86,45 @@ pub struct BackOff {
     tried: Option<(u32, Pos, Pos)>,
     /// The cell we tried to step into on the step before and did not get into.
     stalled_into: Option<Pos>,
-    /// Every chef's cell and facing on the current step (with its timestep) and on the step
-    /// before.
-    current: Option<(u32, Vec<(Pos, Direction)>)>,
-    before: Option<Vec<(Pos, Direction)>>,
+    /// Every chef's cell and facing on the current step, and the step it was seen (`None`: not
+    /// yet this episode).
+    current: Vec<(Pos, Direction)>,
+    current_at: Option<u32>,
+    /// The same on the step before, if we saw that step (`before_seen`).
+    before: Vec<(Pos, Direction)>,
+    before_seen: bool,
+    /// Reused breadth-first-search buffers (nothing is allocated per step).
+    bfs: Bfs,
 }
 
 impl BackOff {
-    /// Forgets the episode.
+    /// Forgets the episode (keeping the buffers).
     pub fn reset(&mut self) {
-        *self = BackOff::default();
+        let BackOff {
+            presses,
+            retreat,
+            last,
+            repeats,
+            count,
+            tried,
+            stalled_into,
+            current,
+            current_at,
+            before,
+            before_seen,
+            bfs: _,
+        } = self;
+        presses.clear();
+        *retreat = None;
+        *last = None;
+        *repeats = 0;
+        *count = 0;
+        *tried = None;
+        *stalled_into = None;
+        current.clear();
+        *current_at = None;
+        before.clear();
+        *before_seen = false;
     }
 
     /// How many times this agent has backed off since the last reset.
@@ -124,15 +153,16 @@ impl BackOff {
             .tried
             .filter(|(t, from, _)| t + 1 == now && *from == pos)
             .map(|(_, _, cell)| cell);
-        if self.current.as_ref().map(|(t, _)| *t) != Some(now) {
-            let cur = state.players.iter().map(|p| (p.pos, p.facing)).collect();
-            self.before = self
-                .current
-                .replace((now, cur))
-                .filter(|(t, _)| t + 1 == now)
-                .map(|(_, v)| v);
+        if self.current_at != Some(now) {
+            // The step before is what was current, if that was the previous timestep.
+            std::mem::swap(&mut self.current, &mut self.before);
+            self.before_seen = self.current_at.is_some_and(|t| t + 1 == now);
+            self.current.clear();
+            self.current
+                .extend(state.players.iter().map(|p| (p.pos, p.facing)));
+            self.current_at = Some(now);
         }
-        let r = self.retreat.clone()?;
+        let r = self.retreat?;
         let Some(other) = state.players.get(r.blocker) else {
             self.retreat = None;
             return None;
@@ -145,18 +175,18 @@ impl BackOff {
         }
         // They followed us and press into us again: make way afresh.
         if moved && adjacent && other.pos.step(other.facing) == pos {
-            if let Some(refuge) = refuge(kitchen, state, me, r.blocker, other.pos) {
+            if let Some(refuge) = self.bfs.refuge(kitchen, state, me, r.blocker, other.pos) {
                 let hold = r.until.saturating_sub(now).max(HOLD_MIN);
                 self.retreat = Some(Retreat {
                     blocker_from: other.pos,
                     refuge,
-                    until: now + distance(kitchen, state, me, refuge) as u32 + hold,
+                    until: now + self.bfs.distance(kitchen, state, me, refuge) as u32 + hold,
                     ..r
                 });
-                return Some(towards(kitchen, state, me, refuge));
+                return Some(self.bfs.towards(kitchen, state, me, refuge));
             }
         }
-        Some(towards(kitchen, state, me, r.refuge))
+        Some(self.bfs.towards(kitchen, state, me, r.refuge))
     }
 
     /// Call with the action the agent takes this step (after [`BackOff::active`] and any
@@ -174,9 +204,10 @@ impl BackOff {
     /// wanting it, they would have entered it (a chef waiting idle facing a passage is not
     /// contesting it).
     pub fn may_enter(&self, state: &State, j: usize, cell: Pos) -> bool {
-        let (Some(before), Some(o)) = (&self.before, state.players.get(j)) else {
+        let (true, Some(o)) = (self.before_seen, state.players.get(j)) else {
             return true;
         };
+        let before = &self.before;
         let still = before.get(j) == Some(&(o.pos, o.facing));
         let was_free = before.iter().all(|(p, _)| *p != cell);
         !(still && was_free && self.stalled_into != Some(cell))
@@ -218,7 +249,7 @@ impl BackOff {
         if n < press_limit(me) {
             return None;
         }
-        let refuge = refuge(kitchen, state, me, blocker, next)?;
+        let refuge = self.bfs.refuge(kitchen, state, me, blocker, next)?;
         let from = state.players[blocker].pos;
         let (hold, repeats) = match self.last {
             Some((j, p, h)) if j == blocker && p == from => {
@@ -234,10 +265,10 @@ impl BackOff {
             blocker,
             blocker_from: from,
             refuge,
-            until: now + distance(kitchen, state, me, refuge) as u32 + hold,
+            until: now + self.bfs.distance(kitchen, state, me, refuge) as u32 + hold,
             since: now,
         });
-        Some(towards(kitchen, state, me, refuge))
+        Some(self.bfs.towards(kitchen, state, me, refuge))
     }
 }
 
@@ -290,82 +321,129 @@ fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Vec<Pos> {
     out
 }
 
-/// Floor distances from `from`, other players as walls, within [`REFUGE_RADIUS`].
-fn field(kitchen: &Kitchen, state: &State, me: usize, from: Pos) -> Vec<u16> {
-    let w = kitchen.width();
-    let mut d = vec![u16::MAX; w * kitchen.height()];
-    let idx = |p: Pos| p.y as usize * w + p.x as usize;
-    let blocked = |p: Pos| {
-        state
-            .players
-            .iter()
-            .enumerate()
-            .any(|(j, o)| j != me && o.pos == p)
-    };
-    let mut queue = std::collections::VecDeque::from([from]);
-    d[idx(from)] = 0;
-    while let Some(c) = queue.pop_front() {
-        if d[idx(c)] >= REFUGE_RADIUS {
-            continue;
-        }
-        for dir in Direction::ALL {
-            let q = c.step(dir);
-            if floor(kitchen, q) && !blocked(q) && d[idx(q)] == u16::MAX {
-                d[idx(q)] = d[idx(c)] + 1;
-                queue.push_back(q);
-            }
-        }
-    }
-    d
+/// Breadth-first-search buffers kept between steps: distances by cell (row-major) and the queue.
+#[derive(Clone, Debug, Default)]
+struct Bfs {
+    dist: Vec<u16>,
+    queue: Vec<Pos>,
 }
 
-/// Steps from our cell to `to` (other players as walls; 0 if unreachable).
-fn distance(kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> u16 {
-    let d = field(kitchen, state, me, to)
-        [state.players[me].pos.y as usize * kitchen.width() + state.players[me].pos.x as usize];
-    if d == u16::MAX {
-        0
-    } else {
-        d
-    }
-}
-
-/// The nearest free cell off `blocker`'s lane and not next to them that we can reach without
-/// passing them (row-major order on ties); `None` if there is none within reach. `entry` is the
-/// cell next to ours they come from (their own, or the one we both try to enter).
-fn refuge(kitchen: &Kitchen, state: &State, me: usize, blocker: usize, entry: Pos) -> Option<Pos> {
-    let pos = state.players[me].pos;
-    let lane = lane(kitchen, entry, pos);
-    let d = field(kitchen, state, me, pos);
-    let w = kitchen.width();
-    let mut best: Option<(u16, Pos)> = None;
-    for y in 0..kitchen.height() {
-        for x in 0..w {
-            let c = d[y * w + x];
-            let p = Pos::new(x as u8, y as u8);
-            if c == u16::MAX || c == 0 || lane.contains(&p) {
-                continue;
-            }
-            // Not next to the blocker either: we would be in their way as they pass.
-            if manhattan(p, state.players[blocker].pos) <= 1 {
-                continue;
-            }
-            if best.is_none_or(|(b, _)| c < b) {
-                best = Some((c, p));
-            }
-        }
-    }
-    if best.is_none() {
-        // No side cell: retreat along the lane, a few cells (a person backs out of a corridor),
-        // or wait where we are at a dead end.
+impl Bfs {
+    /// Floor distances from `from`, other players as walls, within [`REFUGE_RADIUS`] (cells
+    /// further or unreachable are `u16::MAX`), in `self.dist`.
+    fn field(&mut self, kitchen: &Kitchen, state: &State, me: usize, from: Pos) {
+        let w = kitchen.width();
+        let d = &mut self.dist;
+        d.clear();
+        d.resize(w * kitchen.height(), u16::MAX);
         let idx = |p: Pos| p.y as usize * w + p.x as usize;
-        best = lane
-            .iter()
-            .filter(|p| d[idx(**p)] != u16::MAX && d[idx(**p)] <= RETREAT)
-            .max_by_key(|p| d[idx(**p)])
-            .map(|p| (d[idx(*p)], *p));
+        let blocked = |p: Pos| {
+            state
+                .players
+                .iter()
+                .enumerate()
+                .any(|(j, o)| j != me && o.pos == p)
+        };
+        // A queue read from the front by index: the order of a `VecDeque`, without reallocating.
+        let queue = &mut self.queue;
+        queue.clear();
+        queue.push(from);
+        d[idx(from)] = 0;
+        let mut head = 0;
+        while let Some(&c) = queue.get(head) {
+            head += 1;
+            if d[idx(c)] >= REFUGE_RADIUS {
+                continue;
+            }
+            for dir in Direction::ALL {
+                let q = c.step(dir);
+                if floor(kitchen, q) && !blocked(q) && d[idx(q)] == u16::MAX {
+                    d[idx(q)] = d[idx(c)] + 1;
+                    queue.push(q);
+                }
+            }
+        }
     }
-    best.map(|(_, p)| p)
+
+    /// Steps from our cell to `to` (other players as walls; 0 if unreachable).
+    fn distance(&mut self, kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> u16 {
+        self.field(kitchen, state, me, to);
+        let pos = state.players[me].pos;
+        let d = self.dist[pos.y as usize * kitchen.width() + pos.x as usize];
+        if d == u16::MAX {
+            0
+        } else {
+            d
+        }
+    }
+
+    /// The nearest free cell off `blocker`'s lane and not next to them that we can reach without
+    /// passing them (row-major order on ties); `None` if there is none within reach. `entry` is
+    /// the cell next to ours they come from (their own, or the one we both try to enter).
+    fn refuge(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        blocker: usize,
+        entry: Pos,
+    ) -> Option<Pos> {
+        let pos = state.players[me].pos;
+        let lane = lane(kitchen, entry, pos);
+        self.field(kitchen, state, me, pos);
+        let d = &self.dist;
+        let w = kitchen.width();
+        let mut best: Option<(u16, Pos)> = None;
+        for y in 0..kitchen.height() {
+            for x in 0..w {
+                let c = d[y * w + x];
+                let p = Pos::new(x as u8, y as u8);
+                if c == u16::MAX || c == 0 || lane.contains(&p) {
+                    continue;
+                }
+                // Not next to the blocker either: we would be in their way as they pass.
+                if manhattan(p, state.players[blocker].pos) <= 1 {
+                    continue;
+                }
+                if best.is_none_or(|(b, _)| c < b) {
+                    best = Some((c, p));
+                }
+            }
+        }
+        if best.is_none() {
+            // No side cell: retreat along the lane, a few cells (a person backs out of a
+            // corridor), or wait where we are at a dead end.
+            let idx = |p: Pos| p.y as usize * w + p.x as usize;
+            best = lane
+                .iter()
+                .filter(|p| d[idx(**p)] != u16::MAX && d[idx(**p)] <= RETREAT)
+                .max_by_key(|p| d[idx(**p)])
+                .map(|p| (d[idx(*p)], *p));
+        }
+        best.map(|(_, p)| p)
+    }
+
+    /// One step towards `to` (other players as walls), STAY if there or unreachable.
+    fn towards(&mut self, kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Action {
+        let pos = state.players[me].pos;
+        if pos == to {
+            return Action::Stay;
+        }
+        self.field(kitchen, state, me, to);
+        let d = &self.dist;
+        let w = kitchen.width();
+        let here = d[pos.y as usize * w + pos.x as usize];
+        for dir in Direction::ALL {
+            let q = pos.step(dir);
+            if floor(kitchen, q) {
+                let v = d[q.y as usize * w + q.x as usize];
+                if v != u16::MAX && v < here {
+                    return Action::from_direction(dir);
+                }
+            }
+        }
+        Action::Stay
+    }
 }
 
 /// One step towards floor cell `to` with the other players as walls and no distance limit, or
@@ -410,25 +488,4 @@ pub fn detour(kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Option<Ac
             floor(kitchen, q) && d[idx(q)] < here
         })
         .map(Action::from_direction)
-}
-
-/// One step towards `to` (other players as walls), STAY if there or unreachable.
-fn towards(kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Action {
-    let pos = state.players[me].pos;
-    if pos == to {
-        return Action::Stay;
-    }
-    let d = field(kitchen, state, me, to);
-    let w = kitchen.width();
-    let here = d[pos.y as usize * w + pos.x as usize];
-    for dir in Direction::ALL {
-        let q = pos.step(dir);
-        if floor(kitchen, q) {
-            let v = d[q.y as usize * w + q.x as usize];
-            if v != u16::MAX && v < here {
-                return Action::from_direction(dir);
-            }
-        }
-    }
-    Action::Stay
 }

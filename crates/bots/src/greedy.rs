@@ -99,6 +99,10 @@ pub struct Greedy {
     prev: Option<Vec<(Pos, Direction)>>,
     goals: Vec<NodeId>,
     pots_scratch: Vec<Pos>,
+    /// Reused per decision: the pots in set order, then the empty ones.
+    fillable: Vec<Pos>,
+    /// Reused per decision: each pot's status, in `features.pots` order.
+    pot_status: Vec<PotStatus>,
     backoff: BackOff,
 }
 
@@ -112,6 +116,8 @@ impl Greedy {
             prev: None,
             goals: Vec::new(),
             pots_scratch: Vec::new(),
+            fillable: Vec::new(),
+            pot_status: Vec::new(),
             backoff: BackOff::default(),
         }
     }
@@ -150,7 +156,19 @@ impl Greedy {
         scratch.clear();
         let n = state.players.len() as isize;
         let other = &state.players[(1 - me as isize).rem_euclid(n) as usize];
-        let status = |p: &Pos| kitchen.pot_status(state, *p);
+        // Each pot's status once (each is a scan of the loose objects), not once per filter.
+        let statuses = &mut self.pot_status;
+        statuses.clear();
+        statuses.extend(f.pots.iter().map(|p| kitchen.pot_status(state, *p)));
+        let pots_where = |scratch: &mut Vec<Pos>, want: PotStatus| {
+            scratch.extend(
+                f.pots
+                    .iter()
+                    .zip(statuses.iter())
+                    .filter(|(_, s)| **s == want)
+                    .map(|(p, _)| *p),
+            );
+        };
         let push = |goals: &mut Vec<NodeId>, positions: &[Pos]| {
             for &p in positions {
                 goals.extend(planner.goals_for(p));
@@ -158,15 +176,14 @@ impl Greedy {
         };
         match state.players[me].held {
             None => {
-                let nearly_ready = f
-                    .pots
+                let nearly_ready = statuses
                     .iter()
-                    .any(|p| matches!(status(p), PotStatus::Ready | PotStatus::Cooking));
+                    .any(|s| matches!(s, PotStatus::Ready | PotStatus::Cooking));
                 let other_has_dish = matches!(other.held, Some(Item::Dish));
                 if nearly_ready && !other_has_dish {
                     push(goals, &f.dish_dispensers);
                 } else {
-                    scratch.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Idle(3)));
+                    pots_where(scratch, PotStatus::Idle(3));
                     if !scratch.is_empty() {
                         push(goals, scratch);
                     } else {
@@ -175,15 +192,17 @@ impl Greedy {
                 }
             }
             Some(Item::Onion) | Some(Item::Tomato) => {
-                scratch.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Idle(1)));
-                scratch.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Idle(2)));
-                let mut fillable = crate::pyorder::set_order(scratch);
-                fillable.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Empty));
-                push(goals, &fillable);
+                pots_where(scratch, PotStatus::Idle(1));
+                pots_where(scratch, PotStatus::Idle(2));
+                let fillable = &mut self.fillable;
+                fillable.clear();
+                crate::pyorder::set_order_into(scratch, fillable);
+                pots_where(fillable, PotStatus::Empty);
+                push(goals, fillable);
             }
             Some(Item::Dish) => {
-                scratch.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Ready));
-                scratch.extend(f.pots.iter().filter(|p| status(p) == PotStatus::Cooking));
+                pots_where(scratch, PotStatus::Ready);
+                pots_where(scratch, PotStatus::Cooking);
                 push(goals, scratch);
             }
             Some(Item::Soup(_)) => push(goals, &f.serving),

@@ -30,14 +30,21 @@ fn tuple_hash(items: [u64; 2]) -> u64 {
 
 /// The order `list(set(positions))` yields in CPython, for positions inserted in the given order.
 pub fn set_order(positions: &[Pos]) -> Vec<Pos> {
+    let mut out = Vec::new();
+    set_order_into(positions, &mut out);
+    out
+}
+
+/// [`set_order`] appended to `out` (a caller's reused buffer: no allocation once it has room).
+pub fn set_order_into(positions: &[Pos], out: &mut Vec<Pos>) {
     if positions.len() > 4 {
-        let mut out: Vec<Pos> = Vec::new();
+        let start = out.len();
         for p in positions {
-            if !out.contains(p) {
+            if !out[start..].contains(p) {
                 out.push(*p);
             }
         }
-        return out;
+        return;
     }
     const MASK: u64 = 7;
     let mut table: [Option<Pos>; 8] = [None; 8];
@@ -60,7 +67,7 @@ pub fn set_order(positions: &[Pos]) -> Vec<Pos> {
             }
         }
     }
-    table.into_iter().flatten().collect()
+    out.extend(table.into_iter().flatten());
 }
 
 #[cfg(test)]

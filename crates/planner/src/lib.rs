@@ -35,6 +35,9 @@ pub struct MotionPlanner {
     counter_goal: Vec<bool>,
     /// Successor node of each node under each of the six actions.
     succ: Vec<[NodeId; 6]>,
+    /// The same rows sorted by node index: the order the reference's path tie-break scans them in
+    /// (sorted once here rather than on every query).
+    succ_sorted: Vec<[NodeId; 6]>,
     /// `dist[a * n + b]`: fewest actions from node a to node b (`NONE` if unreachable).
     dist: Vec<u16>,
 }
@@ -86,6 +89,7 @@ impl MotionPlanner {
             component: Vec::new(),
             counter_goal,
             succ: Vec::new(),
+            succ_sorted: Vec::new(),
             dist: Vec::new(),
         };
         planner.build_successors();
@@ -118,6 +122,8 @@ impl MotionPlanner {
                 row[d.index()] = (cell * 4 + d.index()) as NodeId;
             }
             self.succ.push(row);
+            row.sort_unstable();
+            self.succ_sorted.push(row);
         }
     }
 
@@ -171,16 +177,19 @@ impl MotionPlanner {
     }
 
     /// Number of nodes (4 per floor cell).
+    #[inline]
     pub fn num_nodes(&self) -> usize {
         self.succ.len()
     }
 
     /// Floor cells in row-major order (the node order, divided by 4).
+    #[inline]
     pub fn cells(&self) -> &[Pos] {
         &self.cells
     }
 
     /// The floor-cell index of `p`, if `p` is floor.
+    #[inline]
     pub fn cell_index(&self, p: Pos) -> Option<usize> {
         match self.cell_of[self.layout.index(p)?] {
             NONE => None,
@@ -189,28 +198,33 @@ impl MotionPlanner {
     }
 
     /// The terrain at `p` (outside the grid reads as a counter).
+    #[inline]
     pub fn tile(&self, p: Pos) -> Tile {
         self.layout.tile(p)
     }
 
     /// The node for standing on `pos` facing `dir`, if `pos` is floor.
+    #[inline]
     pub fn node(&self, pos: Pos, dir: Direction) -> Option<NodeId> {
         self.cell_index(pos)
             .map(|c| (c * 4 + dir.index()) as NodeId)
     }
 
     /// The (position, orientation) of a node.
+    #[inline]
     pub fn pos_facing(&self, node: NodeId) -> (Pos, Direction) {
         let n = node as usize;
         (self.cells[n / 4], Direction::ALL[n % 4])
     }
 
     /// The connected component of floor cell `p` (None for non-floor).
+    #[inline]
     pub fn component(&self, p: Pos) -> Option<u16> {
         self.cell_index(p).map(|c| self.component[c])
     }
 
     /// Fewest actions from node `a` to node `b` (moves and turns), if reachable.
+    #[inline]
     pub fn distance(&self, a: NodeId, b: NodeId) -> Option<u16> {
         match self.dist[a as usize * self.succ.len() + b as usize] {
             NONE => None,
@@ -220,6 +234,7 @@ impl MotionPlanner {
 
     /// The reference's `is_valid_motion_goal`: floor, facing non-floor terrain, and a counter only if it
     /// is one of the counter goals.
+    #[inline]
     pub fn is_valid_goal(&self, goal: NodeId) -> bool {
         let (pos, dir) = self.pos_facing(goal);
         let faced = pos.step(dir);
@@ -234,11 +249,13 @@ impl MotionPlanner {
     }
 
     /// The reference's `is_valid_motion_start_goal_pair`: a valid goal in the start's component.
+    #[inline]
     pub fn is_valid_pair(&self, start: NodeId, goal: NodeId) -> bool {
         self.is_valid_goal(goal) && self.distance(start, goal).is_some()
     }
 
     /// The reference's `plan_cost` (moves + turn + 1 interact), or None for an invalid pair.
+    #[inline]
     pub fn plan_cost(&self, start: NodeId, goal: NodeId) -> Option<u32> {
         if !self.is_valid_goal(goal) {
             return None;
@@ -247,6 +264,7 @@ impl MotionPlanner {
     }
 
     /// The reference's `get_gridworld_distance` (plan cost minus the interact).
+    #[inline]
     pub fn gridworld_distance(&self, start: NodeId, goal: NodeId) -> Option<u32> {
         self.plan_cost(start, goal).map(|c| c - 1)
     }
@@ -272,13 +290,13 @@ impl MotionPlanner {
 
     /// The next node on the reference's path from `from` to `goal` (lowest-index successor among those
     /// with the strictly smallest remaining distance), or None if `goal` is unreachable or reached.
+    #[inline]
     fn next_node(&self, from: NodeId, goal: NodeId) -> Option<NodeId> {
         if from == goal {
             return None;
         }
         let n = self.succ.len();
-        let mut succ = self.succ[from as usize];
-        succ.sort_unstable();
+        let succ = self.succ_sorted[from as usize];
         let mut best: Option<(u16, NodeId)> = None;
         for s in succ {
             let d = self.dist[s as usize * n + goal as usize];
@@ -290,6 +308,7 @@ impl MotionPlanner {
     }
 
     /// The action that leads from `from` to its neighbour `to`.
+    #[inline]
     fn action_between(&self, from: NodeId, to: NodeId) -> Action {
         let (p0, _) = self.pos_facing(from);
         let (p1, d1) = self.pos_facing(to);
@@ -305,6 +324,7 @@ impl MotionPlanner {
 
     /// The first action of the reference's plan from `start` to `goal` (INTERACT when already there),
     /// or None for an invalid pair.
+    #[inline]
     pub fn first_action(&self, start: NodeId, goal: NodeId) -> Option<Action> {
         if !self.is_valid_pair(start, goal) {
             return None;
@@ -335,6 +355,7 @@ impl MotionPlanner {
 
     /// The reference's `motion_goals_for_pos`: for each direction d (N, S, E, W) with floor at
     /// `feature + d`, the node standing there facing back at the feature. Validity is not checked.
+    #[inline]
     pub fn goals_for(&self, feature: Pos) -> impl Iterator<Item = NodeId> + '_ {
         Direction::ALL.into_iter().filter_map(move |d| {
             let (fx, fy) = (feature.x as i16, feature.y as i16);
@@ -365,6 +386,7 @@ impl MotionPlanner {
 
     /// The cheapest valid goal among `goals` from `start` (strict `<`, first in list order wins), with
     /// its plan cost: the reference's `get_lowest_cost_action_and_goal`.
+    #[inline]
     pub fn best_goal(&self, start: NodeId, goals: &[NodeId]) -> Option<(NodeId, u32)> {
         let mut best: Option<(NodeId, u32)> = None;
         for &g in goals {
