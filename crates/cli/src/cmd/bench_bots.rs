@@ -3,9 +3,12 @@
 //! Games are played with `bots::run_episode` in episodes of 400 steps (the reference horizon) from the
 //! layout's start state, so agent resets and the runner's per-step bookkeeping are in the timing. The
 //! planner build time is the median over many builds of the reference planner (`MotionPlanner::new`
-//! with no counter goals, as the greedy agent uses it). Every `act` call is timed (one clock read
-//! before and after, about 20 ns each), giving each agent's p50/p99 decision latency; agents may be
-//! `onnx:PATH` policies (write example ones with `coach policy example`).
+//! with no counter goals, as the greedy agent uses it). The same games are then played a second
+//! time by fresh agents whose every `act` call is timed (one clock read before and after, and a push
+//! to a log), giving each agent's p50/p99 decision latency. The steps/s figure comes from the first,
+//! untimed pass: at a few million steps per second the per-call clock reads and log pushes were a
+//! third of what it measured. Agents may be `onnx:PATH` policies (write example ones with
+//! `coach policy example`).
 
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -56,47 +59,46 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         kitchen.num_players()
     );
     let files = super::play::files();
+    let build = |wrap: Option<&[Arc<Mutex<Vec<f64>>>]>| -> anyhow::Result<Vec<Box<dyn Agent>>> {
+        names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                let inner = bots::build_with(n, &kitchen, EPISODE as u32, &files)
+                    .with_context(|| format!("agent {n:?}"))?;
+                Ok(match wrap {
+                    Some(logs) => Box::new(Timed {
+                        inner,
+                        ns: Arc::clone(&logs[i]),
+                    }) as Box<dyn Agent>,
+                    None => inner,
+                })
+            })
+            .collect()
+    };
+    let mut agents = build(None)?;
+
+    let build_us = planner_build_us(&kitchen, a.builds.max(1));
+
+    let start = Instant::now();
+    let (played, sparse) = play(&kitchen, &mut agents, a.steps, a.seed);
+    let seconds = start.elapsed().as_secs_f64();
+    std::hint::black_box(sparse);
+    let rate = played as f64 / seconds;
+
+    // The latency pass: the same games again, every decision timed.
     let capacity = a.steps.min(10_000_000) as usize;
     let logs: Vec<Arc<Mutex<Vec<f64>>>> = names
         .iter()
         .map(|_| Arc::new(Mutex::new(Vec::with_capacity(capacity))))
         .collect();
-    let mut agents: Vec<Box<dyn Agent>> = names
-        .iter()
-        .zip(&logs)
-        .map(|(n, log)| {
-            let inner = bots::build_with(n, &kitchen, EPISODE as u32, &files)
-                .with_context(|| format!("agent {n:?}"))?;
-            Ok(Box::new(Timed {
-                inner,
-                ns: Arc::clone(log),
-            }) as Box<dyn Agent>)
-        })
-        .collect::<anyhow::Result<_>>()?;
-
-    let build_us = planner_build_us(&kitchen, a.builds.max(1));
-
-    let start = Instant::now();
-    let (mut played, mut episode, mut sparse) = (0u64, 0u64, 0.0);
-    while played < a.steps {
-        let horizon = EPISODE.min((a.steps - played) as usize);
-        let mut rng = Rng::seed_from_u64(a.seed.wrapping_add(episode));
-        let totals = bots::run_episode(
-            &kitchen,
-            &mut agents,
-            kitchen.start_state(),
-            horizon,
-            &mut rng,
-            |_, _, _, _, _| {},
-        );
-        played += horizon as u64;
-        sparse += totals.sparse;
-        episode += 1;
-    }
-    let seconds = start.elapsed().as_secs_f64();
-    std::hint::black_box(sparse);
-    let rate = played as f64 / seconds;
-    for ag in agents.iter_mut() {
+    let mut timed = build(Some(logs.as_slice()))?;
+    let (_, timed_sparse) = play(&kitchen, &mut timed, a.steps, a.seed);
+    anyhow::ensure!(
+        timed_sparse == sparse,
+        "the timed pass scored {timed_sparse}, the untimed one {sparse}: the agents are not deterministic"
+    );
+    for ag in agents.iter_mut().chain(timed.iter_mut()) {
         if let Some(why) = ag.take_failure() {
             anyhow::bail!("an agent fell back to STAY: {why}");
         }
@@ -145,6 +147,28 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         },
     );
     Ok(())
+}
+
+/// Plays `steps` steps in episodes of [`EPISODE`] (episode i seeded `seed + i`); returns the steps
+/// played and the total sparse reward.
+fn play(kitchen: &Kitchen, agents: &mut [Box<dyn Agent>], steps: u64, seed: u64) -> (u64, f64) {
+    let (mut played, mut episode, mut sparse) = (0u64, 0u64, 0.0);
+    while played < steps {
+        let horizon = EPISODE.min((steps - played) as usize);
+        let mut rng = Rng::seed_from_u64(seed.wrapping_add(episode));
+        let totals = bots::run_episode(
+            kitchen,
+            agents,
+            kitchen.start_state(),
+            horizon,
+            &mut rng,
+            |_, _, _, _, _| {},
+        );
+        played += horizon as u64;
+        sparse += totals.sparse;
+        episode += 1;
+    }
+    (played, sparse)
 }
 
 /// An agent whose every decision is timed, in nanoseconds.
