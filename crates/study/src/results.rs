@@ -423,10 +423,10 @@ pub fn html(report: &Report, problems: &[String]) -> String {
          .bar span{{position:absolute;top:0;height:14px;background:#1f77b4}}.bar i{{position:absolute;top:6px;height:2px;background:#000}}\
          svg{{max-width:100%;height:auto}}</style></head><body>\n<h1>{title}</h1>\n"
     );
-    let _ = write!(
+    let _ = writeln!(
         h,
         "<p>{} completed participants, {} excluded (flagged, ended early, or no complete evaluation). \
-         Scores are the team's points (20 a soup).</p>\n",
+         Scores are the team's points (20 a soup).</p>",
         report.participants, report.excluded
     );
     let top = report

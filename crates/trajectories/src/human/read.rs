@@ -32,9 +32,8 @@ pub fn human_trials_from_csv(text: &str) -> Result<Vec<HumanGame>, Error> {
         let at = |column: &str, problem: String| {
             Error::invalid(format!("row {row}, column {column}"), problem)
         };
-        let cell = |c: Option<usize>| {
-            report::unescape_cell(c.and_then(|c| rec.get(c)).unwrap_or(""))
-        };
+        let cell =
+            |c: Option<usize>| report::unescape_cell(c.and_then(|c| rec.get(c)).unwrap_or(""));
         let number = |name: &str| -> Result<f64, Error> {
             let s = cell(col(name)).trim();
             if s.is_empty() && col(name).is_none() {
