@@ -365,12 +365,13 @@ $('results-refresh').addEventListener('click', async () => {
   button.disabled = true;
   button.textContent = 'Making the report…';
   try {
-    const res = await fetch('/admin/api/report.html', { credentials: 'same-origin' });
+    // Asked first, so a lapsed login or a failed report is said here rather than inside the frame.
+    const res = await fetch('/admin/api/report.html?check=1', { credentials: 'same-origin' });
     if (res.status === 401) { showLogin(); return; }
-    const html = await res.text();
     if (!res.ok) throw new Error(`report: ${res.status}`);
-    // A sandboxed frame with no script and no same-origin rights: the report is only looked at.
-    $('results').srcdoc = html;
+    // The report in a sandboxed frame with no script and no same-origin rights, loaded from the
+    // server so that it carries its own policy (its inline styles), not this page's.
+    $('results').src = `/admin/api/report.html?t=${Date.now()}`;
     $('results').hidden = false;
   } catch (e) {
     $('results').hidden = true;

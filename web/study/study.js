@@ -228,7 +228,7 @@ function renderGame(view) {
   $('game-instruction').hidden = !instruction;
   const seconds = Math.round((g.steps * (texts.tick_ms || 150)) / 1000);
   const limit = texts.start_timeout_ms ? Math.round(texts.start_timeout_ms / 1000) : null;
-  const startBy = limit ? ` Once the game page is open, press Start within ${limit} seconds, or the game is called off and offered again.` : '';
+  const startBy = limit ? ` Once the game page is open, press Start within ${limit} seconds, or the game is called off and uses up one of its tries.` : '';
   $('game-length').textContent = `This game lasts ${seconds} seconds. The game page shows the time left.${startBy}`;
   const checklist = renderTasks(g);
   $('game-retry').hidden = !(g.attempt > 1) || checklist;

@@ -141,3 +141,32 @@ fn a_target_of_zero_is_refused_with_its_field() {
         "{e}"
     );
 }
+
+/// The admin's Results frame: `/admin/api/report.html` is the researcher's only, `?check=1` reads
+/// nothing, and the page carries a policy of its own (sandboxed, its inline styles allowed, framed
+/// only by this site) instead of the admin page's, which would block its styles.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_results_page_is_the_admins_sandboxed_and_framed_only_by_this_site() {
+    let data = data_dir("results-page");
+    let server = start(&data).await;
+    let addr = server.server.addr;
+    let bearer = format!("Bearer {ADMIN}");
+    let anon = request(addr, "GET", "/admin/api/report.html", "", &[]).await;
+    assert_eq!(anon.status, 401, "{}", anon.body);
+    let auth = [("Authorization", bearer.as_str())];
+    let check = request(addr, "GET", "/admin/api/report.html?check=1", "", &auth).await;
+    assert_eq!(check.status, 204, "{}", check.body);
+    let page = request(addr, "GET", "/admin/api/report.html?t=1", "", &auth).await;
+    assert_eq!(page.status, 200, "{}", page.body);
+    assert!(page.body.contains("<html"), "{}", page.body);
+    let csp = page.header("content-security-policy").unwrap_or_default();
+    for part in [
+        "sandbox",
+        "style-src 'unsafe-inline'",
+        "frame-ancestors 'self'",
+    ] {
+        assert!(csp.contains(part), "{part}: {csp}");
+    }
+    assert!(!csp.contains("script-src"), "no script at all: {csp}");
+    assert_eq!(page.header("x-frame-options"), Some("SAMEORIGIN"));
+}

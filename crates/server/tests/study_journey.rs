@@ -96,7 +96,23 @@ async fn twelve_participants_walk_the_study_in_every_condition() {
     );
     let out = data.join("export");
     let written = tables.write_csv(&out).unwrap();
-    assert_eq!(written.len(), 6);
+    let names: Vec<_> = written
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().to_string())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "participants.csv",
+            "games.csv",
+            "steps.csv",
+            "decisions.csv",
+            "surveys.csv",
+            "device_refusals.csv",
+            "errors.csv"
+        ],
+        "every table, the device refusals' too"
+    );
     assert!(tables.errors.is_empty(), "{:?}", tables.errors);
 
     print_table(&tables);

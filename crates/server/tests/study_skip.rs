@@ -148,7 +148,7 @@ async fn leave_unstarted(b: &mut Browser, addr: std::net::SocketAddr, attempt: u
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn never_started_then_idle_is_offered_again_and_the_progress_tells_the_truth() {
+async fn never_started_then_idle_uses_both_attempts_and_the_progress_tells_the_truth() {
     let data = data_dir("unstarted-idle");
     let mut cfg = server_config(&data);
     cfg.net.reconnect_grace_ms = 100;
@@ -157,16 +157,15 @@ async fn never_started_then_idle_is_offered_again_and_the_progress_tells_the_tru
     let addr = server.server.addr;
     let mut b = Browser::new(addr);
     arrive(&mut b, "sleeper").await;
-    // Never started (no attempt used), then idle through it (the first attempt).
+    // Never started: the first attempt (asking for games and never playing cannot go on without
+    // end), offered again.
     leave_unstarted(&mut b, addr, 1).await;
-    let p = b.ok("POST", "/study/api/play", Value::Null).await;
-    idle_through(addr, p["token"].as_str().unwrap()).await;
     let v = b.ok("GET", "/study/api/state", Value::Null).await;
     assert_eq!(v["stage"], "tutorial", "offered again: {v}");
-    assert_eq!(v["game"]["attempt"], 3, "{v}");
     assert_eq!(v["progress"]["done"], 0, "nothing played yet: {v}");
     assert_eq!(v["progress"]["skipped"], 0, "{v}");
-    // The second idle game uses the last attempt: on to training, the practice marked skipped.
+    // Idle through the retry: the last attempt. The default rule moves on to training, and the
+    // practice is marked skipped, not ticked.
     let p = b.ok("POST", "/study/api/play", Value::Null).await;
     idle_through(addr, p["token"].as_str().unwrap()).await;
     let v = b.ok("GET", "/study/api/state", Value::Null).await;

@@ -69,17 +69,23 @@ const START_TIMEOUT: &str = "not_started: start_timeout";
 const IDLE: &str = "too_little_play: 0 actions, study.min_actions is 1";
 
 #[test]
-fn a_start_timeout_uses_no_attempt_so_an_idle_retry_is_offered_again() {
+fn a_start_timeout_uses_an_attempt_and_the_study_file_says_what_follows() {
     let config = config_with("", "");
     let mut j = at_tutorial(&config, "idle");
     // The case: never pressed Start, then sat idle through the retry (max_attempts = 2).
-    assert_eq!(abort(&mut j, START_TIMEOUT, 10), Stage::Tutorial);
-    assert_eq!(abort(&mut j, IDLE, 20), Stage::Tutorial, "one attempt used");
+    // A game never started uses an attempt (security II: asking for games and never playing
+    // cannot go on without end), so the idle retry uses the second one.
+    assert_eq!(
+        abort(&mut j, START_TIMEOUT, 10),
+        Stage::Tutorial,
+        "one attempt used"
+    );
     let v = ParticipantView::of(&j, false);
     assert_eq!((v.progress.done, v.progress.skipped), (0, 0), "{v:?}");
-    // The second idle game uses the second attempt: the default rule moves on, flagged.
+    // The attempts have run out: the default rule moves on, flagged, and the practice is shown
+    // as skipped, not done (`offer-again` keeps it: `when_attempts_run_out_the_study_file_decides`).
     assert_eq!(
-        abort(&mut j, IDLE, 30),
+        abort(&mut j, IDLE, 20),
         Stage::Training { game: 1, round: 1 }
     );
     let v = ParticipantView::of(&j, false);

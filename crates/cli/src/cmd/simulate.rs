@@ -224,6 +224,12 @@ async fn rehearse(
             c.net.max_connections_per_ip = (4 * args.participants + 64).max(256);
             c.net.request_burst = 1_000_000;
             c.net.requests_per_ip_per_s = 100_000;
+            // A student sends a key per state, so ticks X times faster mean X times the messages:
+            // the socket's budget (`net.ws_messages_per_s`) grows with the speed, with room for
+            // pings and reloads.
+            let scale = 2.0 * args.speed.max(1.0);
+            c.net.ws_messages_per_s = (f64::from(c.net.ws_messages_per_s) * scale).ceil() as u32;
+            c.net.ws_message_burst = (f64::from(c.net.ws_message_burst) * scale).ceil() as u32;
             let s = server::study::start_study(c, study.clone())
                 .await
                 .context("starting the study server")?;

@@ -472,10 +472,19 @@ async fn live(
 }
 
 /// `GET /admin/api/report.html`: `coach study report`'s page from the live data directory (the
-/// admin's Results section). Read on demand: it reads every log. Served sandboxed: the page has no
-/// script, and the header keeps it from running any if opened on its own.
-async fn report_html(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
+/// admin's Results section). Read on demand: it reads every log (`?check=1` only answers whether
+/// the admin may, 204, and reads nothing). Served sandboxed with a policy of its own: the page has
+/// no script and the header keeps it from running any; its inline styles are allowed, and only
+/// this site's admin page may frame it.
+async fn report_html(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    axum::extract::RawQuery(query): axum::extract::RawQuery,
+) -> Response {
     admin_only!(study, headers);
+    if query.as_deref() == Some("check=1") {
+        return StatusCode::NO_CONTENT.into_response();
+    }
     let built = study
         .blocking(|s| {
             let root = s.service.store().root().to_path_buf();
@@ -490,8 +499,10 @@ async fn report_html(State(study): State<Arc<Study>>, headers: HeaderMap) -> Res
                 (header::CONTENT_TYPE, "text/html; charset=utf-8"),
                 (
                     header::CONTENT_SECURITY_POLICY,
-                    "sandbox; default-src 'none'; style-src 'unsafe-inline'; img-src data:",
+                    "sandbox; default-src 'none'; style-src 'unsafe-inline'; img-src data:; \
+                     frame-ancestors 'self'",
                 ),
+                (header::X_FRAME_OPTIONS, "SAMEORIGIN"),
                 (header::CACHE_CONTROL, "no-store"),
             ],
             html,
