@@ -1,5 +1,6 @@
 //! Appending one JSON line to a file the study keeps as a log (refusals, waiting-room events): one
-//! `write` of one whole line, so concurrent appends never interleave within a line.
+//! `write` of one whole line, so concurrent appends never interleave within a line; and reading
+//! such a file back, each line one record.
 
 use std::io::Write;
 use std::path::Path;
@@ -15,4 +16,21 @@ pub(crate) fn append_line(path: &Path, line: &str, sync: bool) -> std::io::Resul
         f.sync_data()?;
     }
     Ok(())
+}
+
+/// Every record of the JSON-lines file `path` (none when it does not exist yet; blank lines are
+/// skipped); an unreadable line is an error naming the file and its line number.
+pub(crate) fn read_lines<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>, String> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(format!("{}: {e}", path.display())),
+    };
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l).map_err(|e| format!("{}:{}: {e}", path.display(), i + 1))
+        })
+        .collect()
 }

@@ -30,17 +30,5 @@ pub fn record(root: &Path, refusal: &FullRefusal) -> std::io::Result<()> {
 
 /// Every refusal recorded in `root` (none without the file); a bad line is an error naming it.
 pub fn read(root: &Path) -> Result<Vec<FullRefusal>, String> {
-    let path = root.join(FULL_FILE);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(format!("{}: {e}", path.display())),
-    };
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| {
-            serde_json::from_str(l).map_err(|e| format!("{}:{}: {e}", path.display(), i + 1))
-        })
-        .collect()
+    crate::append::read_lines(&root.join(FULL_FILE))
 }

@@ -154,19 +154,7 @@ pub fn record_refusal(root: &Path, refusal: &Refusal, at: Millis) -> Result<u64,
 /// Every refusal recorded in data directory `root` (none when the file does not exist yet);
 /// an unreadable line is an error naming its line number.
 pub fn read_refusals(root: &Path) -> Result<Vec<RefusalLine>, String> {
-    let path = root.join(REFUSALS_FILE);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(format!("{}: {e}", path.display())),
-    };
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| {
-            serde_json::from_str(l).map_err(|e| format!("{}:{}: {e}", path.display(), i + 1))
-        })
-        .collect()
+    crate::append::read_lines(&root.join(REFUSALS_FILE))
 }
 
 #[cfg(test)]
