@@ -6,8 +6,10 @@
 //! extension (the connection and request limits, the study's new-id budget, the admin's
 //! failed-login delay, the logs, the device-refusal records), never `ConnectInfo` or a header:
 //!
-//! ```ignore
-//! async fn handler(client: axum::Extension<server::ClientAddr>) { let ip = client.0 .0; }
+//! ```
+//! async fn handler(client: axum::Extension<server::ClientAddr>) -> String {
+//!     client.0 .0.to_string()
+//! }
 //! ```
 //!
 //! The rule: if the TCP peer is not in `trusted_proxies`, the client is the peer and the
