@@ -193,8 +193,11 @@ def main(data, report_path):
             same(f"welch {t['a']} > {t['b']}", None, t["p"])
             continue
         w = stats.ttest_ind(a, b, equal_var=False, alternative="greater")
-        # scipy's nan (no spread in either sample) is coach's null
+        # No spread in either sample: scipy says nan (equal means) or +-inf with p 0 or 1 (different
+        # means); coach says null for both, since a t-test has nothing to weigh the gap against.
         tt, pp = float(w.statistic), float(w.pvalue)
+        if not math.isfinite(tt):
+            tt = pp = math.nan
         same(f"welch {t['a']} > {t['b']}: t", None if math.isnan(tt) else tt, t["statistic"])
         same(f"welch {t['a']} > {t['b']}: p", None if math.isnan(pp) else pp, t["p"])
     print(json.dumps({"participants": completed, "excluded": excluded, "conditions": {c: len(evals.get(c, [])) for c in conditions}}))
