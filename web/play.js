@@ -8,6 +8,7 @@ import { Connection } from './protocol.js';
 import { PLAYER_COLORS, cellSizeFor, drawKitchen, parseGrid, showOrders, sizeCanvas } from './render.js';
 // progress.js: game x of y, seconds left, announcements, the kitchen in words, the way back (issue 13).
 import * as progress from './progress.js';
+import { chefLabels, recipeSize } from './labels.js';
 
 const KEYS = {
   ArrowUp: [0, -1], KeyW: [0, -1],
@@ -17,7 +18,7 @@ const KEYS = {
   Space: 'interact',
 };
 const COLOR_NAMES = ['blue', 'orange', 'green', 'purple', 'pink', 'teal'];
-// Every `EndReason` the server can send (crates/server/tests/wire_schema.rs checks the list).
+// Every `EndReason` the server can send (crates/server/tests/it/wire_schema.rs checks the list).
 const END_REASONS = {
   horizon: 'time is up',
   disconnect_timeout: 'the connection was lost for too long',
@@ -48,6 +49,7 @@ const game = {
   sentThisTick: false,
   sent: [], // the last actions sent, {seq, action}: for the end-to-end test and debugging
   people: [], // [{player, connected}] for every index a person plays (welcome, then `partner`)
+  recipe: 3, // the recipe size, from welcome's layout (`max_ingredients`)
 };
 // Exposed for the end-to-end test and for debugging from the console; never read by the page itself.
 window.coach = { game, conn };
@@ -99,6 +101,7 @@ function onWelcome(msg) {
   game.tick = msg.tick;
   game.state = msg.state;
   game.people = msg.people || [];
+  game.recipe = recipeSize(msg.layout);
   showPartners();
   $('you').textContent = `P${msg.player + 1} (${COLOR_NAMES[msg.player % COLOR_NAMES.length]})`;
   $('you').style.color = PLAYER_COLORS[msg.player % PLAYER_COLORS.length];
@@ -160,14 +163,17 @@ function draw() {
   if (!game.grid || !game.ctx) return;
   // Every other index is a robot, or a person partner (welcome's `people`).
   const players = game.state?.players || [];
-  const robot = (i) => (players.length === 2 ? 'ROBOT' : `ROBOT ${i + 1}`);
-  const other = (i) => (isPerson(i) ? (players.length === 2 ? 'PARTNER' : `PARTNER ${i + 1}`) : robot(i));
-  const labels = players.map((_, i) => (i === game.player ? 'YOU' : other(i)));
-  drawKitchen(game.ctx, game.grid, game.state, { cell: game.cell, you: game.player, labels });
+  const labels = chefLabels(players.length, game.player, people());
+  drawKitchen(game.ctx, game.grid, game.state, { cell: game.cell, you: game.player, labels, recipeSize: game.recipe });
 }
 
 function isPerson(i) {
   return game.people.some((p) => p.player === i);
+}
+
+/** The indices people play (welcome's `people`, this page's own included). */
+function people() {
+  return game.people.map((p) => p.player);
 }
 
 // `partner`: {player, connected, grace_ms}: another person of this game dropped or came back.
@@ -291,7 +297,7 @@ window.addEventListener('resize', resize);
 
 function describe() {
   const el = $('description');
-  el.textContent = progress.describeKitchen(game.state, game.player, $('score').textContent, $('time').textContent);
+  el.textContent = progress.describeKitchen(game.state, game.player, $('score').textContent, $('time').textContent, people(), game.recipe);
   el.hidden = false;
 }
 $('describe').addEventListener('click', describe);

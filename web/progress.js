@@ -5,6 +5,8 @@
 // Kept apart from play.js (which wires keys and states) so the words can change without touching
 // the game loop; play.js calls these functions at its welcome, state, end and close points.
 
+import { DEFAULT_RECIPE_SIZE, chefName } from './labels.js';
+
 const $ = (id) => document.getElementById(id);
 const BACK_SECONDS = 5;
 
@@ -94,15 +96,18 @@ const DIRS = { '0,-1': 'up', '0,1': 'down', '-1,0': 'left', '1,0': 'right' };
 function heldName(h) {
   if (!h) return 'nothing';
   if (h.name === 'soup') return 'a dish of soup';
-  return `a ${h.name}`;
+  return `${/^[aeiou]/.test(h.name) ? 'an' : 'a'} ${h.name}`;
 }
 
-/** The kitchen in words: where everyone is, what they hold, what is in the pots and on counters. */
-export function describeKitchen(state, you, score, timeText) {
+/**
+ * The kitchen in words: where everyone is, what they hold, what is in the pots and on counters.
+ * `people` are the indices people play (the others are robots), `recipe` the recipe size.
+ */
+export function describeKitchen(state, you, score, timeText, people = [you], recipe = DEFAULT_RECIPE_SIZE) {
   if (!state) return 'The game has not started yet.';
   const lines = [];
   (state.players || []).forEach((p, i) => {
-    const who = i === you ? 'You are' : 'The robot is';
+    const who = i === you ? 'You are' : `${chefName(i, you, people)} is`;
     const [x, y] = p.position;
     lines.push(`${who} at column ${x + 1}, row ${y + 1}, facing ${DIRS[String(p.orientation)] || p.orientation}, holding ${heldName(p.held_object)}.`);
   });
@@ -110,7 +115,7 @@ export function describeKitchen(state, you, score, timeText) {
     const [x, y] = o.position;
     if (o.name === 'soup') {
       const n = (o._ingredients || o.ingredients || []).length;
-      const status = o.is_ready ? 'ready to serve' : o.is_cooking ? 'cooking' : `${n} of 3 onions, not started`;
+      const status = o.is_ready ? 'ready to serve' : o.is_cooking ? 'cooking' : `${n} of ${recipe} ingredients, not started`;
       lines.push(`Soup at column ${x + 1}, row ${y + 1}: ${status}.`);
     } else {
       lines.push(`A ${o.name} lies at column ${x + 1}, row ${y + 1}.`);

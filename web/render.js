@@ -98,7 +98,7 @@ export function drawKitchen(ctx, grid, state, opts = {}) {
   for (const obj of objects) {
     const [x, y] = obj.position;
     const kind = grid.cells[y] && grid.cells[y][x];
-    if (obj.name === 'soup' && kind === 'P') drawPotSoup(ctx, obj, x * c, y * c, c);
+    if (obj.name === 'soup' && kind === 'P') drawPotSoup(ctx, obj, x * c, y * c, c, opts.recipeSize || 3);
     else drawItem(ctx, obj, (x + 0.5) * c, (y + 0.5) * c, c * 0.62);
   }
   const players = (state && state.players) || [];
@@ -244,7 +244,7 @@ function drawIngredientDots(ctx, soup, cx, cy, r) {
 }
 
 /** A soup in a pot: its ingredients, a progress ring while cooking, a green ring and tick when ready. */
-function drawPotSoup(ctx, soup, px, py, c) {
+function drawPotSoup(ctx, soup, px, py, c, recipe) {
   const cx = px + c / 2;
   const cy = py + c / 2;
   const ing = ingredientsOf(soup);
@@ -269,7 +269,7 @@ function drawPotSoup(ctx, soup, px, py, c) {
     ring(ctx, cx, cy, ringR, lw, frac, PALETTE.cooking);
     badge(ctx, bx, by, br, PALETTE.cooking, String(Math.max(0, cookTime - tick)), c);
   } else {
-    badge(ctx, bx, by, br, '#5b6068', `${ing.length}/3`, c);
+    badge(ctx, bx, by, br, '#5b6068', `${ing.length}/${recipe}`, c);
   }
 }
 

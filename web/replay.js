@@ -2,6 +2,7 @@
 // and plays it back: play, pause, seek, step, speed. It draws only states the log recorded.
 
 import { cellSizeFor, drawKitchen, showOrders, sizeCanvas } from './render.js';
+import { peopleOfAgents, recipeSizeOfSource } from './labels.js';
 import { describeActions, describeEvents, describeNotes, parseSessionLog } from './sessionlog.js';
 
 const $ = (id) => document.getElementById(id);
@@ -37,9 +38,10 @@ function show(i) {
   const f = frames[view.frame];
   const shown = frames[f.shown];
   const labels = (shown.state.players || []).map((_, k) => `P${k + 1}`);
-  // The human's chef gets the same dashed ring as "you" on the play page.
-  const human = header.agents.indexOf('human');
-  drawKitchen(view.ctx, view.log.grid, shown.state, { cell: view.cell, you: human >= 0 ? human : null, labels });
+  // The first person's chef gets the same dashed ring as "you" on the play page.
+  const people = peopleOfAgents(header.agents);
+  const recipeSize = recipeSizeOfSource(header.layout?.source);
+  drawKitchen(view.ctx, view.log.grid, shown.state, { cell: view.cell, you: people.length ? people[0] : null, labels, recipeSize });
   $('seek').value = String(view.frame);
   $('steplabel').textContent = `${view.frame} / ${frames.length - 1}`;
   $('step').textContent = String(view.frame);

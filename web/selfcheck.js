@@ -3,6 +3,8 @@
 // `window.selfcheck`.
 
 import { orderLabels, parseGrid } from './render.js';
+import { chefLabels, chefName, peopleOfAgents, recipeSize, recipeSizeOfSource } from './labels.js';
+import { describeKitchen } from './progress.js';
 import { describeActions, describeEvents, describeNotes, parseSessionLog, rewardValue } from './sessionlog.js';
 
 const results = [];
@@ -105,6 +107,34 @@ check('orderLabels counts ingredients and marks bonus orders', () => {
     bonus_orders: [{ ingredients: ['onion'] }] };
   eq(orderLabels(s), [{ text: '2 onion + 1 tomato', bonus: false }, { text: '1 onion', bonus: true }], 'labels');
   eq(orderLabels({ all_orders: [], bonus_orders: [] }), [{ text: 'any soup', bonus: false }], 'empty = any');
+});
+
+check('chefLabels names people and robots by seat, for any number of chefs', () => {
+  eq(chefLabels(2, 0, [0]), ['YOU', 'ROBOT'], 'one person, one robot');
+  eq(chefLabels(2, 1, [0, 1]), ['PARTNER', 'YOU'], 'two people');
+  eq(chefLabels(3, 0, [0, 2]), ['YOU', 'ROBOT 2', 'PARTNER 3'], 'three chefs are numbered');
+  eq(chefLabels(2, 0, [0, 1], { youText: 'WATCHED', partner: 'HUMAN' }), ['WATCHED', 'HUMAN'], 'the admin view');
+  eq(chefLabels(2, null, []), ['ROBOT', 'ROBOT'], 'no one watched');
+  eq(peopleOfAgents(['human', 'greedy', 'human']), [0, 2], 'people of a log header');
+});
+check('the spoken kitchen names a partner as a partner and counts to the recipe size', () => {
+  const state = { players: [{ position: [1, 1], orientation: [0, -1], held_object: null },
+    { position: [2, 1], orientation: [1, 0], held_object: { name: 'onion' } }],
+  objects: [{ name: 'soup', position: [2, 0], _ingredients: [{ name: 'onion' }], is_ready: false, is_cooking: false }] };
+  const withPartner = describeKitchen(state, 0, 0, '1:00', [0, 1], 5);
+  if (!withPartner.includes('Your partner (P2) is at column 3')) throw new Error(withPartner);
+  if (!withPartner.includes('1 of 5 ingredients')) throw new Error(withPartner);
+  if (withPartner.includes('robot')) throw new Error(withPartner);
+  const withRobot = describeKitchen(state, 0, 0, '1:00', [0], 3);
+  if (!withRobot.includes('The robot (P2) is at')) throw new Error(withRobot);
+  eq(chefName(1, null, [1]), 'The person playing P2', 'an observer');
+});
+check('recipeSize comes from the layout, else 3', () => {
+  eq(recipeSize({ max_ingredients: 4 }), 4, 'welcome layout');
+  eq(recipeSize({}), 3, 'absent');
+  eq(recipeSize(undefined), 3, 'no layout');
+  eq(recipeSizeOfSource('{"grid": """X""", "max_num_ingredients": 2}'), 2, 'layout file text');
+  eq(recipeSizeOfSource('{"grid": """X"""}'), 3, 'layout file without it');
 });
 
 const failed = results.filter((r) => !r.ok);

@@ -2,7 +2,8 @@
 //! (made by `.ci/run` from `python/requirements-test.txt`) and runs the package's pytest suite,
 //! failing on any failure.
 //!
-//! On a laptop without that venv the test prints why and skips; when `CI` is set it fails. maturin
+//! On a laptop without that venv the test prints why and skips; when `CI` is set it fails. A slow
+//! test: it runs with `COACH_SLOW=1` (`testdata::slow`). maturin
 //! builds in the workspace's own `target/` with the `dev` profile, so it reuses the dependencies
 //! `cargo test` already compiled (cargo holds no lock on `target/` while tests run).
 
@@ -40,6 +41,9 @@ fn run(cmd: &mut Command, what: &str) {
 
 #[test]
 fn pytest_suite_passes_against_a_freshly_built_wheel() {
+    if !testdata::slow("building the wheel and running pytest") {
+        return;
+    }
     let Some(venv) = venv() else { return };
     let python = venv.join("bin/python");
     let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));

@@ -10,6 +10,7 @@
 // Times (`*_ms`, `at`) are shown in the browser's local time zone.
 
 import { cellSizeFor, drawKitchen, parseGrid, sizeCanvas } from '../render.js';
+import { chefLabels, recipeSize } from '../labels.js';
 
 const $ = (id) => document.getElementById(id);
 let watching = null; // participant id whose game is polled
@@ -215,67 +216,33 @@ async function openParticipant(id) {
   poll();
 }
 
-// ---- CSV preview: tables/*.csv out of the data download (a ustar archive) ----
+// ---- CSV preview: the first rows of each exported table, already split into cells by the server ----
 
 const CSV_ROWS = 8;
 
-/** The files of a tar archive whose names match `want`, as text. */
-function untar(buf, want) {
-  const bytes = new Uint8Array(buf);
-  const dec = new TextDecoder();
-  const out = [];
-  for (let at = 0; at + 512 <= bytes.length;) {
-    const header = bytes.subarray(at, at + 512);
-    if (header.every((b) => b === 0)) break;
-    const field = (from, len) => dec.decode(header.subarray(from, from + len)).replace(/\0.*$/s, '');
-    const prefix = field(345, 155);
-    const name = prefix ? `${prefix}/${field(0, 100)}` : field(0, 100);
-    const size = parseInt(field(124, 12).trim() || '0', 8);
-    if (want.test(name)) out.push({ name, text: dec.decode(bytes.subarray(at + 512, at + 512 + size)) });
-    at += 512 + Math.ceil(size / 512) * 512;
-  }
-  return out;
-}
-
-/** One CSV line's fields (quotes as RFC 4180). */
-function csvFields(line) {
-  const out = [];
-  let cur = '';
-  let quoted = false;
-  for (let i = 0; i < line.length; i += 1) {
-    const ch = line[i];
-    if (quoted) {
-      if (ch === '"' && line[i + 1] === '"') { cur += '"'; i += 1; } else if (ch === '"') quoted = false;
-      else cur += ch;
-    } else if (ch === '"') quoted = true;
-    else if (ch === ',') { out.push(cur); cur = ''; } else cur += ch;
-  }
-  out.push(cur);
-  return out;
-}
-
 async function previewCsv() {
   const box = $('csv');
-  box.textContent = 'Loading the data download…';
-  const res = await fetch('/admin/api/data.tar', { credentials: 'same-origin' });
+  box.textContent = 'Loading the tables…';
+  // Typed rows from `study::export` (GET /admin/api/tables): the page never parses CSV, so a
+  // survey answer with a newline stays one cell; the cells are the download's (formulas escaped).
+  const res = await fetch(`/admin/api/tables?rows=${CSV_ROWS}`, { credentials: 'same-origin' });
   if (!res.ok) {
-    box.textContent = `The data download answered ${res.status}.`;
+    box.textContent = `The tables answered ${res.status}.`;
     return;
   }
-  const tables = untar(await res.arrayBuffer(), /(^|\/)tables\/[^/]+\.csv$/);
+  const { tables } = await res.json();
   box.replaceChildren();
   for (const t of tables) {
-    const lines = t.text.split('\n').filter((l) => l.length > 0);
-    const h = Object.assign(document.createElement('h4'), { textContent: `${t.name} (${Math.max(0, lines.length - 1)} rows)` });
+    const h = Object.assign(document.createElement('h4'), { textContent: `${t.name} (${exact(t.total_rows)} rows)` });
     const table = document.createElement('table');
-    lines.slice(0, CSV_ROWS + 1).forEach((line, i) => {
+    [t.header, ...t.rows].forEach((cells, i) => {
       const tr = document.createElement('tr');
-      for (const f of csvFields(line)) tr.append(Object.assign(document.createElement(i === 0 ? 'th' : 'td'), { textContent: f }));
+      for (const f of cells) tr.append(Object.assign(document.createElement(i === 0 ? 'th' : 'td'), { textContent: f }));
       table.append(tr);
     });
     box.append(h, table);
   }
-  if (tables.length === 0) box.textContent = 'The download has no tables yet.';
+  if (tables.length === 0) box.textContent = 'There are no tables yet.';
 }
 
 async function poll() {
@@ -289,8 +256,10 @@ async function poll() {
       const canvas = $('live-kitchen');
       const size = cellSizeFor(grid, 800, 500);
       const ctx = sizeCanvas(canvas, grid, size);
-      const labels = (live.state.players || []).map((_, i) => (i === live.player ? 'HUMAN' : 'ROBOT'));
-      drawKitchen(ctx, grid, live.state, { cell: size, you: live.player, labels });
+      // The watched participant, the other people at the game (a pair's partner), and robots.
+      const people = (live.people || []).map((p) => p.player);
+      const labels = chefLabels((live.state.players || []).length, live.player, people, { youText: 'WATCHED', partner: 'HUMAN' });
+      drawKitchen(ctx, grid, live.state, { cell: size, you: live.player, labels, recipeSize: recipeSize(live.layout) });
       $('live-title').textContent = live.title || live.log;
       $('live-tick').textContent = exact(live.tick);
       $('live-horizon').textContent = exact(live.horizon);

@@ -19,7 +19,7 @@
 //! - [`export`]: the trained layers as `policyfile::Dense` and the ONNX bytes with metadata.
 //!
 //! **Invariants:** pure — no I/O, no clock, no globals (the cli reads files and passes the seed);
-//! the same examples, recipe and seed give byte-identical ONNX bytes (`tests/train.rs`).
+//! the same examples, recipe and seed give byte-identical ONNX bytes (`tests/it/train.rs`).
 
 #![warn(missing_docs)]
 

@@ -25,7 +25,7 @@
 //! person sits in seat 0, so the robot always yields first.
 //!
 //! **Invariant:** no robot deadlocks against a pressing human in a one-tile passage
-//! (`crates/bots/tests/passage.rs`, `robots_get_past_a_pressing_human`), nor keeps pressing into or
+//! (`crates/bots/tests/it/passage.rs`, `robots_get_past_a_pressing_human`), nor keeps pressing into or
 //! shuttling in front of one who never moves (`robots_do_not_press_or_shuttle_against_a_stubborn_human`;
 //! `reference_greedy_presses_against_a_stubborn_human` shows the criterion fails without back-off).
 //!

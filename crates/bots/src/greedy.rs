@@ -15,7 +15,7 @@
 //! unsticking move; and if the same chef has not moved through two back-offs it walks round them
 //! when there is a way. None of this draws from the RNG. `greedy:backoff=false`
 //! ([`GreedyOptions::reference`]) is the reference exactly; the oracle test
-//! (`tests/greedy_oracle.rs`) checks that one (back-off changes some of its recorded choices).
+//! (`tests/it/greedy_oracle.rs`) checks that one (back-off changes some of its recorded choices).
 
 use crate::backoff::BackOff;
 use crate::planner::{MotionPlanner, NodeId};

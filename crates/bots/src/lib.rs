@@ -9,7 +9,7 @@
 //!   (kitchen-rules.md 4.1).
 //! - [`simple`]: `stay`, `random` (five motion actions), `random6` (all six), [`FixedPlan`].
 //! - [`greedy`]: the reference's `GreedyHumanModel` (4.3), checked action by action against the
-//!   reference's recorded greedy episodes (`tests/greedy_oracle.rs`).
+//!   reference's recorded greedy episodes (`tests/it/greedy_oracle.rs`).
 //! - [`task`]: our own bots that also use counters (pass items across, pick items up): the role bots
 //!   `ingredients` and `delivery`, their experts, and the full-task `expert`.
 //! - [`episode`]: the episode runner everyone reuses ([`run_episode`]).
@@ -25,7 +25,7 @@
 //! **Invariants:** pure (no I/O, no clocks, no global state); deterministic given the seed: the
 //! runner hands one RNG to the agents in player order every step. Bots never panic on a valid state
 //! of the kitchen they were built for. No robot deadlocks against a pressing human in a one-tile
-//! passage (`tests/passage.rs`, `robots_get_past_a_pressing_human`).
+//! passage (`tests/it/passage.rs`, `robots_get_past_a_pressing_human`).
 
 #![warn(missing_docs)]
 

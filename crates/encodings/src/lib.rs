@@ -52,7 +52,7 @@
 //! **Invariants:** no I/O, no clock, no globals; never panics on a state the kitchen accepts (a state
 //! that does not fit the layout is an [`EncodeError`]); encoding allocates nothing
 //! (`tests/no_alloc.rs`); the output equals the Python reference's exactly on every oracle and
-//! human-trial state (`tests/reference.rs`, with `tests/python/encode_reference.py`).
+//! human-trial state (`tests/it/reference.rs`, with `tests/python/encode_reference.py`).
 
 #![warn(missing_docs)]
 

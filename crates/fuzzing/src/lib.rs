@@ -1,5 +1,5 @@
 //! One entry point per fuzz target, so the cargo-fuzz targets (`fuzz/fuzz_targets/`) and the corpus
-//! replay that every `cargo test` runs (`server/tests/fuzz_corpus.rs`) feed input to the same code
+//! replay that every `cargo test` runs (`server/tests/it/fuzz_corpus.rs`) feed input to the same code
 //! and cannot drift apart.
 //!
 //! Each entry takes the raw bytes, skips input that is not UTF-8 (every parser takes text), runs the

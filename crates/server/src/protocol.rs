@@ -247,6 +247,8 @@ pub struct LayoutMsg {
     pub height: usize,
     /// One string per row ([`sessionlog::terrain_rows`]: tile characters, digits = start cells).
     pub grid: Vec<String>,
+    /// The recipe size: most ingredients a pot takes (`max_num_ingredients`; the pages' "n of 3").
+    pub max_ingredients: usize,
 }
 
 impl LayoutMsg {
@@ -257,6 +259,7 @@ impl LayoutMsg {
             width: layout.width,
             height: layout.height,
             grid: sessionlog::terrain_rows(layout),
+            max_ingredients: layout.recipes.max_ingredients,
         }
     }
 }

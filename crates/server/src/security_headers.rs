@@ -5,7 +5,7 @@
 //! platforms that embed the study in a frame). The admin pages (`/admin...`, `/study/admin...`)
 //! are never framed: `frame-ancestors 'none'` and `X-Frame-Options: DENY`, whatever the config.
 //! The web pages hold no inline script, handler or style attribute, so the policy costs them
-//! nothing (`tests/edge.rs` `the_web_pages_hold_no_inline_script_or_style` checks the files).
+//! nothing (`tests/it/edge.rs` `the_web_pages_hold_no_inline_script_or_style` checks the files).
 
 use axum::http::{HeaderMap, HeaderValue};
 

@@ -1,6 +1,7 @@
 //! An admin token from the environment (`admin.token_env`) must be as long as one in the study
 //! file (`admin.token`, at least 16 characters): a 9-character `COACH_ADMIN_TOKEN` used to pass.
 
+#[path = "it/study_support/mod.rs"]
 mod study_support;
 
 use study_support::*;

@@ -6,6 +6,7 @@
 
 #![cfg(unix)]
 
+#[path = "it/study_support/mod.rs"]
 mod study_support;
 
 use rustix::process::{getrlimit, setrlimit, Resource, Rlimit};

@@ -1,6 +1,7 @@
 //! What strangers can repeat at will does not fill the log: bad-token websockets write at most a
 //! WARN line per period (with a count), not one each.
 
+#[path = "it/common/mod.rs"]
 mod common;
 
 use common::*;

@@ -13,6 +13,9 @@ use crate::store::{list_participants, StoreError};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
+mod preview;
+pub use preview::{TablePreview, PREVIEW_CELL_CHARS, PREVIEW_ROWS};
+
 /// Why a study cannot be exported.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
@@ -582,34 +585,46 @@ fn write_table<R: Serialize + Default>(
         path: path.clone(),
         reason,
     };
-    // serde names the columns and spells the cells; the rows are written to memory first and
-    // read back as plain records, so each cell can be made safe before it reaches the file.
-    let mut plain = csv::Writer::from_writer(Vec::new());
-    if rows.is_empty() {
-        // serde names the columns only with a row: take them from a default row's header.
-        plain
-            .serialize(R::default())
-            .map_err(|e| fail(e.to_string()))?;
-    }
-    for r in rows {
-        plain.serialize(r).map_err(|e| fail(e.to_string()))?;
-    }
-    let plain = plain.into_inner().map_err(|e| fail(e.to_string()))?;
-    let mut read = csv::Reader::from_reader(plain.as_slice());
+    let (header, records) = safe_records(rows).map_err(fail)?;
     let mut w = csv::Writer::from_path(&path).map_err(|e| fail(e.to_string()))?;
-    let header = read.headers().map_err(|e| fail(e.to_string()))?.clone();
     w.write_record(&header).map_err(|e| fail(e.to_string()))?;
-    if !rows.is_empty() {
-        for record in read.records() {
-            let record = record.map_err(|e| fail(e.to_string()))?;
-            let cells: Vec<_> = record.iter().map(report::safe_cell).collect();
-            w.write_record(cells.iter().map(|c| c.as_bytes()))
-                .map_err(|e| fail(e.to_string()))?;
-        }
+    for cells in &records {
+        w.write_record(cells.iter().map(|c| c.as_bytes()))
+            .map_err(|e| fail(e.to_string()))?;
     }
     w.flush().map_err(|source| ExportError::Io {
         path: path.clone(),
         source,
     })?;
     Ok(path)
+}
+
+/// A table's column names and its rows' cells as the CSV file holds them: serde names the columns
+/// and spells the cells, and each cell goes through [`report::safe_cell`]. Shared by the file and
+/// the admin page's preview, so the two cannot differ.
+fn safe_records<R: Serialize + Default>(
+    rows: &[R],
+) -> Result<(Vec<String>, Vec<Vec<String>>), String> {
+    // The rows are written to memory first and read back as plain records, so each cell can be
+    // made safe before it reaches the file.
+    let mut plain = csv::Writer::from_writer(Vec::new());
+    if rows.is_empty() {
+        // serde names the columns only with a row: take them from a default row's header.
+        plain.serialize(R::default()).map_err(|e| e.to_string())?;
+    }
+    for r in rows {
+        plain.serialize(r).map_err(|e| e.to_string())?;
+    }
+    let plain = plain.into_inner().map_err(|e| e.to_string())?;
+    let mut read = csv::Reader::from_reader(plain.as_slice());
+    let header = read.headers().map_err(|e| e.to_string())?;
+    let header = header.iter().map(str::to_string).collect();
+    let mut records = Vec::new();
+    if !rows.is_empty() {
+        for record in read.records() {
+            let record = record.map_err(|e| e.to_string())?;
+            records.push(record.iter().map(|c| report::safe_cell(c).into_owned()).collect());
+        }
+    }
+    Ok((header, records))
 }

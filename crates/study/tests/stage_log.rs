@@ -1,6 +1,7 @@
 //! The server's console gets one INFO line per participant stage change, naming nobody but the id
 //! (its own test binary: the log subscriber is global to the process).
 
+#[path = "it/common/mod.rs"]
 mod common;
 
 use common::{entry, Scratch};

@@ -8,8 +8,10 @@
 
 pub mod alloc;
 mod json;
+mod slow;
 
 pub use json::json_diff;
+pub use slow::{slow, slow_enabled};
 
 use std::path::{Path, PathBuf};
 

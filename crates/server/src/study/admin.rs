@@ -15,6 +15,8 @@
 //!   at most `auth::PURGES_PER_MINUTE` a minute server-wide (429 `throttled` past it)
 //! - the live view reads the running game's `watch` (`GameHandle::live`), never the log
 //! - `GET /admin/api/data.tar`: assignments, every record and log, and the exported CSV tables
+//! - `GET /admin/api/tables?rows=N`: the first N rows (default 8, at most
+//!   `study::export::PREVIEW_ROWS`) of each exported table, as cells (`study::export::TablePreview`)
 //!
 //! Every `POST` (login aside, which needs the token itself) must send a JSON content type and come
 //! from the admin page's own origin (`auth::admin_write_ok`): the admin cookie is `SameSite`, and a
@@ -62,6 +64,7 @@ pub fn routes(study: Arc<Study>) -> Router {
         )
         .route("/admin/api/purge", post(purge))
         .route("/admin/api/data.tar", get(data_tar))
+        .route("/admin/api/tables", get(tables_preview))
         .route("/admin/api/report.html", get(report_html))
         .layer(axum::middleware::from_fn_with_state(
             Arc::clone(&study),
@@ -407,9 +410,18 @@ struct LiveGame {
     #[serde(serialize_with = "sessionlog::num::scalar::serialize")]
     score: f64,
     player: usize,
+    /// Every seat a person plays in this game (the watched one included); the others are robots.
+    people: Vec<LivePerson>,
     roles: Vec<String>,
     title: String,
     status: GameStatus,
+}
+
+/// A person at the watched game: their seat and participant id.
+#[derive(Serialize)]
+struct LivePerson {
+    player: usize,
+    participant: String,
 }
 
 /// The game's shared state JSON, serialised without a copy.
@@ -431,23 +443,46 @@ async fn live(
     let Some(id) = participant_id(&id) else {
         return not_found("no such participant");
     };
-    let Some((_, log, handle)) = study.running().into_iter().find(|(p, _, _)| *p == id) else {
+    let running = study.running();
+    let Some((_, log, handle)) = running.iter().find(|(p, _, _)| *p == id).cloned() else {
         return Json(NOT_PLAYING).into_response();
     };
+    // Everyone playing the same game (its log): a game of several people has one entry each.
+    let together: Vec<ParticipantId> = running
+        .into_iter()
+        .filter(|(_, l, _)| *l == log)
+        .map(|(p, _, _)| p)
+        .collect();
     let found = study
         .blocking(move |s| {
-            let Some(j) = s.service.journey(&id, now())? else {
+            let at = now();
+            let Some(j) = s.service.journey(&id, at)? else {
                 return Ok(None);
             };
             let Some(req) = j.game_request().filter(|r| r.log == log) else {
                 return Ok(None);
             };
+            let mut people = Vec::new();
+            for p in &together {
+                let seat = s
+                    .service
+                    .journey(p, at)?
+                    .and_then(|j| j.game_request().filter(|r| r.log == log))
+                    .map(|r| r.human);
+                if let Some(player) = seat {
+                    people.push(LivePerson {
+                        player,
+                        participant: p.to_string(),
+                    });
+                }
+            }
+            people.sort_by_key(|p| p.player);
             let kitchen = s.kitchen(&req.layout)?;
             let layout = crate::protocol::layout_json(kitchen.layout());
-            Ok(Some((req, layout, kitchen)))
+            Ok(Some((req, people, layout, kitchen)))
         })
         .await;
-    let (req, layout, kitchen) = match found {
+    let (req, people, layout, kitchen) = match found {
         Ok(Some(x)) => x,
         Ok(None) => return Json(NOT_PLAYING).into_response(),
         Err(e) => return e.into_response(),
@@ -463,6 +498,7 @@ async fn live(
             horizon: req.horizon,
             score: now.score,
             player: req.human,
+            people,
             roles: req.roles,
             title: req.title,
             status: game_status(&handle.status()),
@@ -506,6 +542,51 @@ async fn report_html(
                 (header::CACHE_CONTROL, "no-store"),
             ],
             html,
+        )
+            .into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
+/// `GET /admin/api/tables?rows=N`: the CSV preview, typed rows from `study::export` (the same
+/// safe cells as the download's tables), so the page never splits CSV text itself.
+#[derive(Serialize)]
+struct TablesView {
+    tables: Vec<::study::export::TablePreview>,
+}
+
+/// `?rows=N` of the preview; anything else in the query is refused.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PreviewQuery {
+    rows: Option<usize>,
+}
+
+async fn tables_preview(
+    State(study): State<Arc<Study>>,
+    headers: HeaderMap,
+    query: Result<axum::extract::Query<PreviewQuery>, axum::extract::rejection::QueryRejection>,
+) -> Response {
+    admin_only!(study, headers);
+    let rows = match query {
+        Ok(q) => q.rows.unwrap_or(8),
+        Err(e) => {
+            let body = json!({"error": "bad_request", "message": e.body_text()});
+            return (StatusCode::BAD_REQUEST, Json(body)).into_response();
+        }
+    };
+    let built = study
+        .blocking(move |s| {
+            let root = s.service.store().root().to_path_buf();
+            let tables =
+                ::study::export::tables(&root).map_err(|e| StudyError::Refused(report::Chain(&e).to_string()))?;
+            tables.preview(rows).map_err(StudyError::Refused)
+        })
+        .await;
+    match built {
+        Ok(tables) => (
+            [(header::CACHE_CONTROL, "no-store")],
+            Json(TablesView { tables }),
         )
             .into_response(),
         Err(e) => e.into_response(),

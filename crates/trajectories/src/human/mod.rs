@@ -1,7 +1,7 @@
 //! The human-trials CSV of `human_aware_rl` (kitchen-rules.md 3.3): one row per step, games grouped
 //! by `trial_id`, `state` the `to_dict` JSON, `joint_action` JSON or a Python literal, `layout` a
 //! Python list of grid rows. [`read`] parses it as the real 2019 files are, quirks included
-//! ([`episode_from_human_game`]; `tests/human_trials.rs`); [`write`] writes coach's games in the same
+//! ([`episode_from_human_game`]; `tests/it/human_trials.rs`); [`write`] writes coach's games in the same
 //! schema, so the field's tools and `coach train-bc` read them.
 
 use serde_json::Value;
