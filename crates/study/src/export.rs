@@ -623,7 +623,12 @@ fn safe_records<R: Serialize + Default>(
     if !rows.is_empty() {
         for record in read.records() {
             let record = record.map_err(|e| e.to_string())?;
-            records.push(record.iter().map(|c| report::safe_cell(c).into_owned()).collect());
+            records.push(
+                record
+                    .iter()
+                    .map(|c| report::safe_cell(c).into_owned())
+                    .collect(),
+            );
         }
     }
     Ok((header, records))

@@ -18,6 +18,8 @@ pub fn slow(what: &str) -> bool {
     if slow_enabled() {
         return true;
     }
-    eprintln!("skipping the slow test {what}: COACH_SLOW=1 runs it (the README's test command does)");
+    eprintln!(
+        "skipping the slow test {what}: COACH_SLOW=1 runs it (the README's test command does)"
+    );
     false
 }

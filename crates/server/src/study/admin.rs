@@ -578,8 +578,8 @@ async fn tables_preview(
     let built = study
         .blocking(move |s| {
             let root = s.service.store().root().to_path_buf();
-            let tables =
-                ::study::export::tables(&root).map_err(|e| StudyError::Refused(report::Chain(&e).to_string()))?;
+            let tables = ::study::export::tables(&root)
+                .map_err(|e| StudyError::Refused(report::Chain(&e).to_string()))?;
             tables.preview(rows).map_err(StudyError::Refused)
         })
         .await;

@@ -104,7 +104,14 @@ async fn the_csv_preview_keeps_newlines_in_their_cell_and_escapes_formulas() {
     let width = surveys["header"].as_array().unwrap().len();
     for t in v["tables"].as_array().unwrap() {
         let w = t["header"].as_array().unwrap().len();
-        assert!(t["rows"].as_array().unwrap().iter().all(|r| r.as_array().unwrap().len() == w), "{t}");
+        assert!(
+            t["rows"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|r| r.as_array().unwrap().len() == w),
+            "{t}"
+        );
     }
     assert!(width >= 4, "{surveys}");
     // At most 8 rows shown of the whole count.
@@ -118,7 +125,12 @@ async fn the_csv_preview_keeps_newlines_in_their_cell_and_escapes_formulas() {
     assert_eq!(tar.status, 200);
     let csv_text = tar_file(tar.body.as_bytes(), "study-data/tables/participants.csv");
     let mut reader = csv::Reader::from_reader(csv_text.as_bytes());
-    let header: Vec<String> = reader.headers().unwrap().iter().map(str::to_string).collect();
+    let header: Vec<String> = reader
+        .headers()
+        .unwrap()
+        .iter()
+        .map(str::to_string)
+        .collect();
     let records: Vec<Vec<String>> = reader
         .records()
         .map(|r| r.unwrap().iter().map(str::to_string).collect())
@@ -131,7 +143,10 @@ async fn the_csv_preview_keeps_newlines_in_their_cell_and_escapes_formulas() {
     // A larger request is capped.
     let r = request(addr, "GET", "/admin/api/tables?rows=100000", "", &auth).await;
     assert_eq!(r.status, 200);
-    let shown = table(&r.json(), "steps.csv")["rows"].as_array().unwrap().len();
+    let shown = table(&r.json(), "steps.csv")["rows"]
+        .as_array()
+        .unwrap()
+        .len();
     assert_eq!(shown, total.min(study::export::PREVIEW_ROWS));
     server.stop().await.unwrap();
 }
@@ -155,7 +170,12 @@ async fn the_csv_preview_needs_the_admin_token_and_takes_only_rows() {
     assert_eq!(r.status, 401);
     let bearer = format!("Bearer {ADMIN}");
     let auth = [("Authorization", bearer.as_str())];
-    for bad in ["?rows=abc", "?rows=-1", "?path=../../etc/passwd", "?rows=1&file=x"] {
+    for bad in [
+        "?rows=abc",
+        "?rows=-1",
+        "?path=../../etc/passwd",
+        "?rows=1&file=x",
+    ] {
         let r = request(addr, "GET", &format!("/admin/api/tables{bad}"), "", &auth).await;
         assert_eq!(r.status, 400, "{bad}: {}", r.body);
         assert_eq!(r.json()["error"], "bad_request", "{bad}: {}", r.body);

@@ -43,8 +43,8 @@ impl Tables {
 
 fn one<R: Serialize + Default>(name: &str, rows: &[R], n: usize) -> Result<TablePreview, String> {
     // Only the rows shown are spelled out: steps.csv has a row per step of every game.
-    let (header, first) = safe_records(&rows[..rows.len().min(n)])
-        .map_err(|e| format!("{name}: {e}"))?;
+    let (header, first) =
+        safe_records(&rows[..rows.len().min(n)]).map_err(|e| format!("{name}: {e}"))?;
     Ok(TablePreview {
         name: name.to_string(),
         total_rows: rows.len(),
