@@ -37,6 +37,7 @@ fn play_and_replay_in_headless_chromium() {
     if !testdata::require_tool("chromium", why) || !testdata::require_tool("chromedriver", why) {
         return;
     }
+    let _turn = crate::support::one_browser_at_a_time();
     let started = Instant::now();
     let root = testdata::repo_root();
     let tmp = TempDir::new();

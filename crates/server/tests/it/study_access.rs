@@ -125,6 +125,7 @@ async fn the_admin_pages_need_the_token_and_serve_only_listed_files() {
         "/admin/api/overview",
         "/admin/api/participants/p1",
         "/admin/api/data.tar",
+        "/admin/api/tables",
     ] {
         assert_eq!(
             request(addr, "GET", path, "", &[]).await.status,
@@ -141,7 +142,15 @@ async fn the_admin_pages_need_the_token_and_serve_only_listed_files() {
     // The live view while the game waits for its start, then after some play.
     let live = request(addr, "GET", "/admin/api/participants/p1/live", "", &auth).await;
     assert_eq!(live.status, 200, "{}", live.body);
-    assert_eq!(live.json()["playing"], true);
+    let live = live.json();
+    assert_eq!(live["playing"], true);
+    // Who plays which seat (the pages label chefs from it), and the recipe size of the layout.
+    assert_eq!(
+        live["people"],
+        json!([{"player": live["player"], "participant": "p1"}]),
+        "{live}"
+    );
+    assert_eq!(live["layout"]["max_ingredients"], 3, "{live}");
     play_game(addr, &token, None, &mut st).await;
 
     let o = request(addr, "GET", "/admin/api/overview", "", &auth)

@@ -95,7 +95,7 @@ impl Walk {
 
 /// chromedriver, started; None (after printing why) without chromium or chromedriver, a failure
 /// under CI.
-pub fn tools() -> Option<Chromedriver> {
+pub fn tools() -> Option<Serial<Chromedriver>> {
     // The study walks are slow tests (a minute or more each); `browser.rs` is the short one.
     if !testdata::slow("walking the study in headless Chromium") {
         return None;
@@ -104,7 +104,33 @@ pub fn tools() -> Option<Chromedriver> {
     if !testdata::require_tool("chromium", why) || !testdata::require_tool("chromedriver", why) {
         return None;
     }
-    Some(Chromedriver::start(&which("chromedriver").unwrap()).expect("chromedriver starts"))
+    let turn = one_browser_at_a_time();
+    let driver = Chromedriver::start(&which("chromedriver").unwrap()).expect("chromedriver starts");
+    Some(Serial {
+        inner: driver,
+        _turn: turn,
+    })
+}
+
+/// `T` held while this test has the browser turn ([`one_browser_at_a_time`]).
+pub struct Serial<T> {
+    inner: T,
+    _turn: std::sync::MutexGuard<'static, ()>,
+}
+
+impl<T> std::ops::Deref for Serial<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.inner
+    }
+}
+
+/// The browser tests take turns: they share one binary (`tests/it/`), and two Chromium walks at
+/// once on a loaded 2-core machine time out where each alone passes (each was its own binary, run
+/// one after another). A test that failed while holding the turn does not block the others.
+pub fn one_browser_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    TURN.lock().unwrap_or_else(|e| e.into_inner())
 }
 /// Waits for the journey page to show a game card or the survey; its stage.
 pub fn game_or_survey(browser: &Session) -> String {
