@@ -123,7 +123,8 @@ async fn the_csv_preview_keeps_newlines_in_their_cell_and_escapes_formulas() {
     // The preview's cells are the download's: the first rows of participants.csv in data.tar.
     let tar = request(addr, "GET", "/admin/api/data.tar", "", &auth).await;
     assert_eq!(tar.status, 200);
-    let csv_text = tar_file(tar.body.as_bytes(), "study-data/tables/participants.csv");
+    let files = untar(tar.body.as_bytes());
+    let csv_text = &files["study-data/tables/participants.csv"];
     let mut reader = csv::Reader::from_reader(csv_text.as_bytes());
     let header: Vec<String> = reader
         .headers()
@@ -188,27 +189,4 @@ async fn the_csv_preview_needs_the_admin_token_and_takes_only_rows() {
         assert!(!t["header"].as_array().unwrap().is_empty(), "{t}");
     }
     server.stop().await.unwrap();
-}
-
-/// One text file of a ustar archive.
-fn tar_file(mut b: &[u8], want: &str) -> String {
-    while b.len() >= 512 && b[0] != 0 {
-        let field = |r: std::ops::Range<usize>| {
-            String::from_utf8_lossy(&b[r])
-                .trim_end_matches('\0')
-                .to_string()
-        };
-        let (name, prefix) = (field(0..100), field(345..500));
-        let size = usize::from_str_radix(field(124..135).trim(), 8).unwrap();
-        let path = if prefix.is_empty() {
-            name
-        } else {
-            format!("{prefix}/{name}")
-        };
-        if path == want {
-            return String::from_utf8_lossy(&b[512..512 + size]).to_string();
-        }
-        b = &b[512 + size.div_ceil(512) * 512..];
-    }
-    panic!("{want} is not in the archive");
 }

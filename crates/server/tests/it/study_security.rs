@@ -286,31 +286,6 @@ async fn a_finished_id_shows_strangers_no_code_and_the_export_escapes_formulas()
     assert_eq!(rec["survey"]["answers"]["comments"], payload);
 }
 
-/// The files of a ustar archive (text files only).
-fn untar(mut b: &[u8]) -> std::collections::HashMap<String, String> {
-    let mut out = std::collections::HashMap::new();
-    while b.len() >= 512 && b[0] != 0 {
-        let field = |r: std::ops::Range<usize>| {
-            String::from_utf8_lossy(&b[r])
-                .trim_end_matches('\0')
-                .to_string()
-        };
-        let (name, prefix) = (field(0..100), field(345..500));
-        let size = usize::from_str_radix(field(124..135).trim(), 8).unwrap();
-        let path = if prefix.is_empty() {
-            name
-        } else {
-            format!("{prefix}/{name}")
-        };
-        out.insert(
-            path,
-            String::from_utf8_lossy(&b[512..512 + size]).to_string(),
-        );
-        b = &b[512 + size.div_ceil(512) * 512..];
-    }
-    out
-}
-
 /// The admin's browser holds the admin cookie; a page on another port of the same host makes it
 /// post a `text/plain` form to release a participant. Refused, and nothing changes; the admin page
 /// itself (same origin, JSON) still can.
