@@ -16,6 +16,7 @@
 //! - [`model`]: [`Mlp`], the network (candle tensors on the CPU), seeded Glorot initialisation.
 //! - [`train`](mod@train): [`train()`], the reference's recipe (Adam, batch 64, early stopping and
 //!   learning-rate reduction on the validation loss) with per-epoch [`EpochReport`]s.
+//! - [`metrics`]: held-out NLL per action, the action-frequency prior, always-stay accuracy.
 //! - [`export`]: the trained layers as `policyfile::Dense` and the ONNX bytes with metadata.
 //!
 //! **Invariants:** pure — no I/O, no clock, no globals (the cli reads files and passes the seed);
@@ -26,12 +27,14 @@
 pub mod dataset;
 pub mod examples;
 pub mod export;
+pub mod metrics;
 pub mod model;
 pub mod train;
 
 pub use dataset::Dataset;
 pub use examples::add_episode;
 pub use export::{dense_layers, onnx};
+pub use metrics::{always_stay_accuracy, nll, FrequencyPrior, HeldOut};
 pub use model::Mlp;
 pub use train::{accuracy, argmax, train, EpochReport, Recipe, Stop, Trained};
 

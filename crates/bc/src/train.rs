@@ -7,7 +7,7 @@
 //! early stopping with patience 20 (Keras `EarlyStopping`, `min_delta` 0), and learning-rate
 //! reduction on plateau with the reference's own factor 0.1 and patience 3 (Keras
 //! `ReduceLROnPlateau`, `min_delta` 1e-4, no cooldown). The weights of the epoch with the lowest
-//! validation loss are the result (the reference checkpoints its best epoch by training loss but
+//! validation loss (the held-out negative log-likelihood per action, natural log) are the result (the reference checkpoints its best epoch by training loss but
 //! saves the last epoch's model as its result).
 //!
 //! Everything is seeded: one ChaCha8 stream draws the initial weights, then every epoch's shuffle.
@@ -44,6 +44,8 @@ pub struct Recipe {
     pub plateau_factor: f64,
     /// The improvement that counts for the plateau rule.
     pub plateau_min_delta: f64,
+    /// Decoupled weight decay (AdamW's); 0 is the reference's plain Adam.
+    pub weight_decay: f64,
 }
 
 impl Default for Recipe {
@@ -58,6 +60,7 @@ impl Default for Recipe {
             plateau_patience: 3,
             plateau_factor: 0.1,
             plateau_min_delta: 1e-4,
+            weight_decay: 0.0,
         }
     }
 }
@@ -71,7 +74,8 @@ pub struct EpochReport {
     pub train_loss: f64,
     /// Fraction of training examples whose arg-max logit was the recorded action, during the epoch.
     pub train_accuracy: f64,
-    /// Mean cross-entropy over the validation examples at the end of the epoch.
+    /// Mean cross-entropy over the validation examples at the end of the epoch: their negative
+    /// log-likelihood per action (natural log), the figure the best epoch is chosen by.
     pub val_loss: f64,
     /// Validation accuracy at the end of the epoch.
     pub val_accuracy: f64,
@@ -95,7 +99,7 @@ pub struct Trained {
     pub model: Mlp,
     /// One report per epoch run.
     pub history: Vec<EpochReport>,
-    /// The epoch (1-based) whose weights were kept: the lowest validation loss.
+    /// The epoch (1-based) whose weights were kept: the lowest validation NLL.
     pub best_epoch: usize,
     /// Why the loop ended.
     pub stop: Stop,
@@ -144,7 +148,7 @@ pub fn train(
             beta1: 0.9,
             beta2: 0.999,
             eps: 1e-7, // Keras's Adam default
-            weight_decay: 0.0,
+            weight_decay: recipe.weight_decay,
         },
     )?;
     let device = model.device().clone();

@@ -49,6 +49,8 @@ enum Command {
     Study(cmd::study::Args),
     /// Behaviour cloning: train an MLP policy on recorded play and write it as ONNX.
     TrainBc(cmd::train_bc::Args),
+    /// Model cards: `coach model-card make MODEL.onnx ...`, `check CARD...`, `table DIR`.
+    ModelCard(cmd::model_card::Args),
 }
 
 fn main() {
@@ -68,6 +70,7 @@ fn main() {
         Command::Loadtest(a) => cmd::loadtest::run(a),
         Command::Study(a) => cmd::study::run(a),
         Command::TrainBc(a) => cmd::train_bc::run(a),
+        Command::ModelCard(a) => cmd::model_card::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {}", report::Chain(e.as_ref()));

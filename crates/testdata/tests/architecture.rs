@@ -26,6 +26,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("bots", 0),
     ("teacher", 0),
     ("policyfile", 0),
+    ("modelcard", 0),
     ("plot", 0),
     ("report", 0),
     ("http1", 0),

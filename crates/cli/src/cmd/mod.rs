@@ -10,6 +10,7 @@ pub mod encode;
 pub mod export;
 pub mod layout_args;
 pub mod loadtest;
+pub mod model_card;
 pub mod play;
 pub mod policy;
 pub mod pool;

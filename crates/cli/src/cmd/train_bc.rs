@@ -41,7 +41,13 @@ pub struct Args {
     /// Most epochs (the recipe's 100 by default; early stopping usually ends sooner).
     #[arg(long, default_value_t = 100)]
     max_epochs: usize,
-    /// Held-out games to report the trained model's accuracy on (same kinds of path as --data; not
+    /// Adam's initial learning rate (the reference's 1e-3).
+    #[arg(long, default_value_t = 1e-3)]
+    learning_rate: f64,
+    /// Decoupled (AdamW) weight decay; 0, plain Adam, is the reference's.
+    #[arg(long, default_value_t = 0.0)]
+    weight_decay: f64,
+    /// Held-out games to report the trained model's NLL and accuracy on (same kinds of path as --data; not
     /// used for training or early stopping).
     #[arg(long, num_args = 1..)]
     test_data: Vec<PathBuf>,
@@ -280,8 +286,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     let recipe = bc::Recipe {
         max_epochs: args.max_epochs,
+        learning_rate: args.learning_rate,
+        weight_decay: args.weight_decay,
         ..bc::Recipe::default()
     };
+    if !(recipe.learning_rate > 0.0 && recipe.learning_rate.is_finite())
+        || !(recipe.weight_decay >= 0.0 && recipe.weight_decay.is_finite())
+    {
+        bail!(
+            "--learning-rate must be positive and --weight-decay non-negative (got {} and {})",
+            recipe.learning_rate,
+            recipe.weight_decay
+        );
+    }
+    // The baseline every NLL is set beside: the action frequencies of all the training data.
+    let prior = bc::FrequencyPrior::fit(&data);
     let bar = if std::io::stderr().is_terminal() {
         let style = ProgressStyle::with_template("{bar:40} epoch {pos}/{len} {msg}")
             .expect("static template");
@@ -335,20 +354,52 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             format!("{:.6}", best.val_loss),
         ),
     ];
-    let test_accuracy = if test.is_empty() {
+    let (_, val_set) = data.split_validation(recipe.validation_split);
+    let val = bc::HeldOut::evaluate(&trained.model, &prior, &val_set)?;
+    meta.push(("coach.bc.validation_nll".into(), format!("{:.6}", val.nll)));
+    meta.push((
+        "coach.bc.learning_rate".into(),
+        recipe.learning_rate.to_string(),
+    ));
+    meta.push((
+        "coach.bc.weight_decay".into(),
+        recipe.weight_decay.to_string(),
+    ));
+    meta.push((
+        "coach.bc.prior".into(),
+        prior
+            .probs
+            .iter()
+            .map(|p| format!("{p:.6}"))
+            .collect::<Vec<_>>()
+            .join(","),
+    ));
+    let held_out = if test.is_empty() {
         None
     } else {
-        Some(bc::accuracy(&trained.model, &test)?)
+        Some(bc::HeldOut::evaluate(&trained.model, &prior, &test)?)
     };
-    if let Some(acc) = test_accuracy {
-        meta.push(("coach.bc.test_accuracy".into(), format!("{acc:.6}")));
+    if let Some(t) = &held_out {
+        meta.push((
+            "coach.bc.test_accuracy".into(),
+            format!("{:.6}", t.accuracy),
+        ));
         meta.push(("coach.bc.test_examples".into(), test.len().to_string()));
+        meta.push(("coach.bc.test_nll".into(), format!("{:.6}", t.nll)));
+        meta.push((
+            "coach.bc.test_prior_nll".into(),
+            format!("{:.6}", t.prior_nll),
+        ));
+        meta.push((
+            "coach.bc.test_always_stay_accuracy".into(),
+            format!("{:.6}", t.always_stay_accuracy),
+        ));
     }
     let meta_ref: Vec<(&str, &str)> = meta.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
     let bytes = bc::onnx(&trained.model, &meta_ref)?;
     std::fs::write(&args.out, &bytes).with_context(|| format!("writing {}", args.out.display()))?;
     println!(
-        "{}: {} epochs ({stop}), kept epoch {}: validation accuracy {:.4}, loss {:.4} \
+        "{}: {} epochs ({stop}), kept epoch {} (lowest validation NLL): validation accuracy {:.4}, NLL {:.4} \
          ({} training, {} validation examples)",
         args.out.display(),
         trained.history.len(),
@@ -358,8 +409,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         trained.train_examples,
         trained.val_examples
     );
-    if let Some(acc) = test_accuracy {
-        println!("test accuracy {acc:.4} on {} held-out examples", test.len());
+    println!("{}", held_out_line("validation", &val));
+    if let Some(t) = &held_out {
+        println!("{}", held_out_line("test", t));
+        println!(
+            "test accuracy {:.4} on {} held-out examples",
+            t.accuracy, t.examples
+        );
     }
     Ok(())
+}
+
+/// One line of held-out figures: the model's NLL beside the frequency prior's, then accuracy
+/// beside always-stay's.
+fn held_out_line(what: &str, h: &bc::HeldOut) -> String {
+    format!(
+        "{what}: NLL {:.4} per action (frequency prior {:.4}, ratio {:.3}); accuracy {:.4} \
+         (always stay {:.4}); {} examples",
+        h.nll,
+        h.prior_nll,
+        h.ratio(),
+        h.accuracy,
+        h.always_stay_accuracy,
+        h.examples
+    )
 }
