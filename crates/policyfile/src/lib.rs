@@ -1,6 +1,6 @@
 //! Writes ONNX policy files that meet coach's policy contract (docs/policies.md), so coach can
 //! produce policies itself: BC training exports its MLP through [`mlp`], and tests and benchmarks use
-//! [`conv`] and the seeded random weights of [`Dense::random`] / [`Conv2d::random`].
+//! [`conv`] (and [`fully_conv`], any grid size) and the seeded random weights of [`Dense::random`] / [`Conv2d::random`].
 //!
 //! The contract in short: one float32 input named `obs`, `[N, 96]` (featurized) or `[N, W, H, 26]`
 //! (lossless), with a dynamic batch axis `N`; one float32 output `logits`, `[N, 6]`, in the order
@@ -149,6 +149,8 @@ pub enum Dim {
     Batch,
     /// A fixed size.
     Fixed(usize),
+    /// A symbolic size with this name (e.g. `W`, `H` of a fully convolutional policy).
+    Named(&'static str),
 }
 
 /// Why a policy file could not be written.
@@ -292,6 +294,81 @@ pub fn conv(
     );
     g.node("Relu", &["conv"], "conv.relu", vec![]);
     g.node("Flatten", &["conv.relu"], "flat", vec![int("axis", 1)]);
+    g.dense_chain("flat", head, "head");
+    g.output(&[Dim::Batch, Dim::Fixed(ACTIONS)]);
+    model(g.finish(), Encoding::Lossless, metadata)
+}
+
+/// A fully convolutional policy over a lossless grid of any size: input `[N, W, H, 26]` with `W`
+/// and `H` symbolic → transpose to NCHW → Conv (zero "same" padding) + ReLU → GlobalAveragePool →
+/// Flatten → the `head` layers (ReLU between them) → 6 logits. `conv.width`/`height` are ignored;
+/// `head[0]` takes `conv.filters` inputs.
+pub fn fully_conv(
+    conv: &Conv2d,
+    head: &[Dense],
+    metadata: &[(&str, &str)],
+) -> Result<Vec<u8>, PolicyFileError> {
+    let bad = |why: String| PolicyFileError::BadLayer { index: 0, why };
+    if conv.kernel % 2 != 1 || conv.filters == 0 {
+        return Err(bad(format!(
+            "kernel {} must be odd and filters ({}) positive",
+            conv.kernel, conv.filters
+        )));
+    }
+    let fan_in = LOSSLESS_CHANNELS * conv.kernel * conv.kernel;
+    if conv.weights.len() != conv.filters * fan_in || conv.bias.len() != conv.filters {
+        return Err(bad(format!(
+            "expected {} weights and {} biases, got {} and {}",
+            conv.filters * fan_in,
+            conv.filters,
+            conv.weights.len(),
+            conv.bias.len()
+        )));
+    }
+    check_dense(head, 1)?;
+    if head[0].inputs != conv.filters {
+        return Err(PolicyFileError::BadLayer {
+            index: 1,
+            why: format!(
+                "takes {} inputs; the pooled convolution gives {}",
+                head[0].inputs, conv.filters
+            ),
+        });
+    }
+    let k = conv.kernel as i64;
+    let pad = (conv.kernel / 2) as i64;
+    let mut g = Graph::default();
+    g.input(&[
+        Dim::Batch,
+        Dim::Named("W"),
+        Dim::Named("H"),
+        Dim::Fixed(LOSSLESS_CHANNELS),
+    ]);
+    g.node(
+        "Transpose",
+        &[INPUT],
+        "nchw",
+        vec![ints("perm", &[0, 3, 1, 2])],
+    );
+    let w = g.init(
+        "conv.weight",
+        &[conv.filters, LOSSLESS_CHANNELS, conv.kernel, conv.kernel],
+        &conv.weights,
+    );
+    let b = g.init("conv.bias", &[conv.filters], &conv.bias);
+    g.node(
+        "Conv",
+        &["nchw", &w, &b],
+        "conv",
+        vec![
+            ints("kernel_shape", &[k, k]),
+            ints("pads", &[pad, pad, pad, pad]),
+            ints("strides", &[1, 1]),
+        ],
+    );
+    g.node("Relu", &["conv"], "conv.relu", vec![]);
+    g.node("GlobalAveragePool", &["conv.relu"], "pool", vec![]);
+    g.node("Flatten", &["pool"], "flat", vec![int("axis", 1)]);
     g.dense_chain("flat", head, "head");
     g.output(&[Dim::Batch, Dim::Fixed(ACTIONS)]);
     model(g.finish(), Encoding::Lossless, metadata)
@@ -489,6 +566,7 @@ pub fn value_info(name: &str, shape: &[Dim]) -> ValueInfoProto {
             value: Some(match d {
                 Dim::Batch => tensor_shape_proto::dimension::Value::DimParam("N".into()),
                 Dim::Fixed(n) => tensor_shape_proto::dimension::Value::DimValue(*n as i64),
+                Dim::Named(name) => tensor_shape_proto::dimension::Value::DimParam((*name).into()),
             }),
         })
         .collect();

@@ -47,13 +47,14 @@ impl OnnxAgent {
     /// lossless encoding's urgency channel counts down to it). Fails, naming the file, when the
     /// policy's input does not fit the layout.
     pub fn new(
-        policy: Arc<OnnxPolicy>,
+        mut policy: Arc<OnnxPolicy>,
         spec: OnnxSpec,
         kitchen: &Kitchen,
         horizon: u32,
     ) -> Result<OnnxAgent, BotError> {
+        let file = policy.file().to_string();
         let bad = |why: String| BotError::Policy {
-            file: policy.file().to_string(),
+            file: file.clone(),
             why,
         };
         let layout = &kitchen.layout().name;
@@ -69,7 +70,8 @@ impl OnnxAgent {
             }
             Kind::Lossless => {
                 let s = policy.obs_shape();
-                if s[0] != kitchen.width() || s[1] != kitchen.height() {
+                let fits = |fixed: usize, want: usize| fixed == 0 || fixed == want;
+                if !fits(s[0], kitchen.width()) || !fits(s[1], kitchen.height()) {
                     return Err(bad(format!(
                         "reads a {}×{} grid but layout {layout} is {}×{}",
                         s[0],
@@ -78,6 +80,13 @@ impl OnnxAgent {
                         kitchen.height()
                     )));
                 }
+                // Binds symbolic W and H (shown as 0) to this layout.
+                policy = policy
+                    .for_grid(kitchen.width(), kitchen.height())
+                    .map_err(|e| match e {
+                        BotError::Policy { why, .. } => bad(format!("layout {layout}: {why}")),
+                        other => other,
+                    })?;
                 Encoder::Lossless(
                     Lossless::new(kitchen, horizon)
                         .map_err(|e| bad(format!("layout {layout}: {e}")))?,

@@ -7,11 +7,18 @@
 //! `[N, 6]`, an operator tract cannot run, or a test inference (all-zero input) that does not give six
 //! finite logits. After that, [`OnnxPolicy::logits`] on an input of the checked shape does not fail in
 //! practice; it still returns an error rather than panicking.
+//!
+//! **Dynamic spatial axes.** A lossless policy may leave W and H symbolic (`[N, W, H, 26]`, a fully
+//! convolutional network): it is then *unbound* until [`OnnxPolicy::for_grid`] binds W and H to a
+//! layout's size, compiling (and test-running) a plan for that size; bound plans are kept per size,
+//! so a policy trained across layouts plays on any of them and each size is compiled once.
 
 use crate::BotError;
 use encodings::Kind;
 use prost::Message;
+use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::{Arc, Mutex};
 use tract_onnx::pb;
 use tract_onnx::prelude::{
     tvec, DatumType, Framework, InferenceFact, InferenceModelExt, Tensor, TypedModel,
@@ -28,12 +35,24 @@ const LOSSLESS_CHANNELS: usize = 26;
 pub struct OnnxPolicy {
     file: String,
     encoding: Kind,
-    /// One observation's shape (no batch axis): `[F]` or `[W, H, 26]`.
+    /// One observation's shape (no batch axis): `[F]` or `[W, H, 26]`; 0 for a symbolic axis.
     obs_shape: Vec<usize>,
     /// `[1, ...obs_shape]`.
     batch_shape: Vec<usize>,
     metadata: Vec<(String, String)>,
-    plan: TypedRunnableModel<TypedModel>,
+    /// The runnable plan, or (W or H symbolic) the model kept to compile one per grid size.
+    plan: Plan,
+}
+
+/// A policy's compiled plan, or what it is compiled from once its grid size is known.
+enum Plan {
+    /// Every axis but the batch is fixed.
+    Ready(TypedRunnableModel<TypedModel>),
+    /// W or H is symbolic: the model, and the policies bound so far by `(W, H)`.
+    Unbound {
+        proto: Box<pb::ModelProto>,
+        bound: Mutex<HashMap<(usize, usize), Arc<OnnxPolicy>>>,
+    },
 }
 
 impl std::fmt::Debug for OnnxPolicy {
@@ -148,10 +167,14 @@ impl OnnxPolicy {
         for (axis, x) in d.iter().enumerate().skip(1) {
             match x {
                 Some(n) => obs_shape.push(*n as usize),
+                // A lossless grid's W and H may be symbolic: bound to the layout by `for_grid`.
+                None if d.len() == 4 && axis < 3 => obs_shape.push(0),
                 None => {
                     return Err(format!(
-                        "input `{name}` {}: axis {axis} is not fixed; only the batch axis may be dynamic",
-                        show(&d)
+                        "input `{name}` {}: axis {axis} is not fixed; only the batch axis{} may be \
+                         dynamic",
+                        show(&d),
+                        if d.len() == 4 { " and W, H" } else { "" }
                     ))
                 }
             }
@@ -223,22 +246,52 @@ impl OnnxPolicy {
                 ))
             }
         }
+        if obs_shape.contains(&0) {
+            // Parse it now so a file tract cannot read is refused at load, not at binding.
+            tract_onnx::onnx()
+                .model_for_proto_model(&proto)
+                .map_err(|e| format!("cannot be run: {e:#}"))?;
+            let mut batch_shape = vec![1usize];
+            batch_shape.extend(&obs_shape);
+            return Ok(OnnxPolicy {
+                file: file.to_string(),
+                encoding: shape_kind,
+                obs_shape,
+                batch_shape,
+                metadata,
+                plan: Plan::Unbound {
+                    proto: Box::new(proto),
+                    bound: Mutex::new(HashMap::new()),
+                },
+            });
+        }
+        Self::compile(file.to_string(), shape_kind, obs_shape, metadata, &proto)
+    }
+
+    /// Compiles `proto` for observations of `obs_shape` (all fixed) and test-runs it.
+    fn compile(
+        file: String,
+        encoding: Kind,
+        obs_shape: Vec<usize>,
+        metadata: Vec<(String, String)>,
+        proto: &pb::ModelProto,
+    ) -> Result<OnnxPolicy, String> {
         let mut batch_shape = vec![1usize];
         batch_shape.extend(&obs_shape);
         let fact = InferenceFact::dt_shape(DatumType::F32, batch_shape.clone());
         let plan = tract_onnx::onnx()
-            .model_for_proto_model(&proto)
+            .model_for_proto_model(proto)
             .and_then(|m| m.with_input_fact(0, fact))
             .and_then(|m| m.into_optimized())
             .and_then(|m| m.into_runnable())
             .map_err(|e| format!("cannot be run: {e:#}"))?;
         let policy = OnnxPolicy {
-            file: file.to_string(),
-            encoding: shape_kind,
+            file,
+            encoding,
             obs_shape,
             batch_shape,
             metadata,
-            plan,
+            plan: Plan::Ready(plan),
         };
         let zeros = vec![0f32; policy.obs_len()];
         let logits = policy
@@ -262,7 +315,8 @@ impl OnnxPolicy {
         self.encoding
     }
 
-    /// One observation's shape, without the batch axis: `[96]` or `[W, H, 26]`.
+    /// One observation's shape, without the batch axis: `[96]` or `[W, H, 26]` (W or H 0 while
+    /// symbolic: see [`for_grid`](Self::for_grid)).
     pub fn obs_shape(&self) -> &[usize] {
         &self.obs_shape
     }
@@ -270,6 +324,66 @@ impl OnnxPolicy {
     /// Values in one observation.
     pub fn obs_len(&self) -> usize {
         self.obs_shape.iter().product()
+    }
+
+    /// Whether W or H is symbolic and not yet bound ([`for_grid`](Self::for_grid) binds them).
+    pub fn is_unbound(&self) -> bool {
+        matches!(self.plan, Plan::Unbound { .. })
+    }
+
+    /// This policy for a `width × height` grid: itself when its grid is fixed (an error, naming
+    /// the file, when that is another size), else the policy with W and H bound to this size,
+    /// compiled and test-run once per size and kept.
+    pub fn for_grid(
+        self: &Arc<Self>,
+        width: usize,
+        height: usize,
+    ) -> Result<Arc<OnnxPolicy>, BotError> {
+        let err = |why: String| BotError::Policy {
+            file: self.file.clone(),
+            why,
+        };
+        let fits = |fixed: usize, want: usize| fixed == 0 || fixed == want;
+        if self.encoding != Kind::Lossless {
+            return Ok(Arc::clone(self));
+        }
+        let s = &self.obs_shape;
+        if !fits(s[0], width) || !fits(s[1], height) {
+            let axis = |n: usize, name: &str| {
+                if n == 0 {
+                    name.to_string()
+                } else {
+                    n.to_string()
+                }
+            };
+            return Err(err(format!(
+                "reads a {}×{} grid but the layout is {width}×{height}",
+                axis(s[0], "W"),
+                axis(s[1], "H")
+            )));
+        }
+        let Plan::Unbound { proto, bound } = &self.plan else {
+            return Ok(Arc::clone(self));
+        };
+        let mut bound = bound.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(p) = bound.get(&(width, height)) {
+            return Ok(Arc::clone(p));
+        }
+        let shape = vec![width, height, LOSSLESS_CHANNELS];
+        let compiled = catch_unwind(AssertUnwindSafe(|| {
+            Self::compile(
+                self.file.clone(),
+                self.encoding,
+                shape,
+                self.metadata.clone(),
+                proto,
+            )
+        }))
+        .unwrap_or_else(|_| Err("the ONNX loader panicked on this file".into()))
+        .map_err(|e| err(format!("bound to a {width}×{height} grid: {e}")))?;
+        let p = Arc::new(compiled);
+        bound.insert((width, height), Arc::clone(&p));
+        Ok(p)
     }
 
     /// The model's metadata pairs, in file order.
@@ -286,10 +400,12 @@ impl OnnxPolicy {
                 self.obs_len()
             ));
         }
+        let Plan::Ready(plan) = &self.plan else {
+            return Err("W and H are symbolic: bind them to a layout with for_grid first".into());
+        };
         let run = || -> Result<[f32; 6], String> {
             let input = Tensor::from_shape(&self.batch_shape, obs).map_err(|e| format!("{e:#}"))?;
-            let out = self
-                .plan
+            let out = plan
                 .run(tvec!(input.into()))
                 .map_err(|e| format!("{e:#}"))?;
             let [y] = out.as_slice() else {
