@@ -1,0 +1,247 @@
+"""Trains one PPO partner of the zoo (models/README.md) with Stable-Baselines3 on coach_kitchen's
+fast path and exports it to coach's ``onnx:`` contract (96 featurized inputs -> 6 logits).
+
+- ``--partner self`` (PPO_SP): self-play, every seat of every game a learner
+  (``coach_kitchen.sb3.KitchenVecEnv`` with no partner).
+- ``--partner onnx:PATH`` (PPO_BC when PATH is a BC model; any coach agent name works): the partner is
+  a native coach agent stepped in Rust inside the same call, one per game; half the games put the
+  learner in seat 0 and half in seat 1, so the policy learns both seats.
+
+Reward: the team's sparse reward (20 per soup) plus ``coef`` times the team's shaped reward (the
+reference's ``rew_shaping_params``: onion in pot 3, dish pickup 3, soup pickup 5), with ``coef``
+annealed linearly from ``--shaped`` to 0 over the first ``--anneal`` of the budget and 0 after it
+(human_aware_rl's ``REW_SHAPING_HORIZON`` idea: shaped rewards to get started, sparse to finish).
+
+Every ``--every`` agent-steps it prints (and appends to ``--curve``) one JSON line: the team's mean
+sparse score over 20 held-out games with the training partner (stochastic policy, as ``coach play``
+samples it). The run is seeded (SB3's seed, the games' partner RNGs), torch uses one thread.
+
+    python models/train/train_ppo.py --layout cramped_room --old-dynamics --partner self \
+        --steps 1000000 --seed 0 --out models/ppo_sp_cramped_room.onnx
+
+The budgets, hyperparameters and wall times of the shipped models are in docs/bc.md ("PPO partners").
+"""
+
+import argparse
+import hashlib
+import json
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+from coach_kitchen.sb3 import KitchenVecEnv, export_onnx
+
+HYPER = dict(n_steps=200, batch_size=800, n_epochs=4, learning_rate=1e-3, gamma=0.99,
+             gae_lambda=0.95, clip_range=0.2, ent_coef=0.01, vf_coef=0.5, max_grad_norm=0.5)
+
+
+class BothSeats(VecEnv):
+    """Two single-learner ``KitchenVecEnv``s side by side (learner in seat 0, then seat 1) as one
+    SB3 VecEnv, so one policy trains in both seats beside the same partner."""
+
+    def __init__(self, envs):
+        self.envs = envs
+        e = envs[0]
+        super().__init__(sum(x.num_envs for x in envs), e.observation_space, e.action_space)
+
+    @property
+    def shaped_reward_coef(self):
+        return self.envs[0].shaped_reward_coef
+
+    @shaped_reward_coef.setter
+    def shaped_reward_coef(self, v):
+        for e in self.envs:
+            e.shaped_reward_coef = v
+
+    def seed(self, seed=None):
+        out, offset = [], 0
+        for e in self.envs:
+            out += e.seed(None if seed is None else seed + offset)
+            offset += e.num_envs
+        return out
+
+    def reset(self):
+        return np.concatenate([e.reset() for e in self.envs])
+
+    def step_async(self, actions):
+        k = 0
+        for e in self.envs:
+            e.step_async(actions[k:k + e.num_envs])
+            k += e.num_envs
+
+    def step_wait(self):
+        parts = [e.step_wait() for e in self.envs]
+        return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
+                np.concatenate([p[2] for p in parts]), sum((p[3] for p in parts), []))
+
+    def close(self):
+        for e in self.envs:
+            e.close()
+
+    def get_attr(self, attr_name, indices=None):
+        return [getattr(self, attr_name)] * len(list(self._get_indices(indices)))
+
+    def set_attr(self, attr_name, value, indices=None):
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+        raise NotImplementedError(f"env_method({method_name!r})")
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False] * len(list(self._get_indices(indices)))
+
+
+def make_env(layout, partner, games, old_dynamics, horizon, coef):
+    """The training (or evaluation) VecEnv: self-play over ``games`` games, or ``games`` games with
+    a native partner, half with the learner in each seat."""
+    kw = dict(encoding="featurized", horizon=horizon, old_dynamics=old_dynamics,
+              shaped_reward_coef=coef)
+    if partner == "self":
+        return KitchenVecEnv(layout, num_games=games, **kw)
+    half = max(1, games // 2)
+    return BothSeats([KitchenVecEnv(layout, num_games=half, partner=partner, learner=s, **kw)
+                      for s in (0, 1)])
+
+
+def team_scores(model, env, horizon, seed):
+    """Each held-out game's team sparse score, the policy sampling its actions (as coach does)."""
+    env.shaped_reward_coef = 0.0
+    env.seed(seed)
+    obs = env.reset()
+    total = np.zeros(env.num_envs)
+    for _ in range(horizon):
+        a, _ = model.predict(obs, deterministic=False)
+        obs, r, _, _ = env.step(a)
+        total += r
+    # Self-play repeats the team's reward for both seats of a game: count each game once.
+    per_game = 2 if isinstance(env, KitchenVecEnv) and env.seats == 2 else 1
+    return total[::per_game]
+
+
+class Schedule(BaseCallback):
+    """Anneals the shaped-reward coefficient before each rollout and prints the learning curve."""
+
+    def __init__(self, args, eval_env, t0, curve):
+        super().__init__()
+        self.args, self.eval_env, self.t0, self.curve = args, eval_env, t0, curve
+        self.next = args.every
+
+    def coef(self):
+        end = self.args.anneal * self.args.steps
+        if end <= 0:
+            return 0.0
+        return self.args.shaped * max(0.0, 1.0 - self.num_timesteps / end)
+
+    def _on_rollout_start(self):
+        self.training_env.shaped_reward_coef = self.coef()
+
+    def _on_step(self):
+        if self.args.every and self.num_timesteps >= self.next:
+            self.next += self.args.every
+            self.report()
+        return True
+
+    def report(self):
+        s = team_scores(self.model, self.eval_env, self.args.horizon, seed=10_000)
+        line = {"agent_steps": int(self.num_timesteps),
+                "seconds": round(time.perf_counter() - self.t0, 1),
+                "shaped_coef": round(self.coef(), 4),
+                "team_score_mean": float(s.mean()), "team_score_sd": round(float(s.std(ddof=1)), 1),
+                "games": len(s)}
+        emit(line, self.curve)
+
+
+def emit(line, curve):
+    print(json.dumps(line), flush=True)
+    if curve:
+        with open(curve, "a") as f:
+            f.write(json.dumps(line) + "\n")
+
+
+def tag(path, meta):
+    """Adds ``meta`` to the ONNX file's metadata (what made it; coach reads only coach.encoding)."""
+    import onnx
+
+    m = onnx.load(path)
+    for k, v in meta.items():
+        m.metadata_props.add(key=k, value=v)
+    onnx.save(m, path)
+
+
+def sha256(path):
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--layout", required=True)
+    p.add_argument("--old-dynamics", action="store_true",
+                   help="cooking starts by itself at three onions (the 2019 data's rules)")
+    p.add_argument("--partner", default="self",
+                   help="'self' (self-play) or a coach agent name, e.g. onnx:models/bc_X.onnx")
+    p.add_argument("--steps", type=int, required=True,
+                   help="budget in agent-steps (self-play: two per game step)")
+    p.add_argument("--games", type=int, default=16, help="parallel games")
+    p.add_argument("--horizon", type=int, default=400)
+    p.add_argument("--shaped", type=float, default=1.0, help="starting shaped-reward coefficient")
+    p.add_argument("--anneal", type=float, default=0.5,
+                   help="fraction of the budget over which the coefficient falls to 0")
+    p.add_argument("--every", type=int, default=0, help="learning-curve period (agent-steps)")
+    p.add_argument("--eval-games", type=int, default=20)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--curve", default=None, help="append the JSON lines to this file too")
+    p.add_argument("--out", required=True, help="the ONNX file to write")
+    args = p.parse_args(argv)
+
+    torch.set_num_threads(1)
+    partner = args.partner
+    if partner.startswith("onnx:"):
+        path = os.path.abspath(partner[5:].split("?")[0])
+        if not os.path.isfile(path):
+            sys.exit(f"--partner: {path}: no such file")
+        partner = "onnx:" + path + partner[5:][len(partner[5:].split("?")[0]):]
+    od = True if args.old_dynamics else None
+    env = make_env(args.layout, partner, args.games, od, args.horizon, args.shaped)
+    eval_env = make_env(args.layout, partner, args.eval_games, od, args.horizon, 0.0)
+    model = PPO("MlpPolicy", env, seed=args.seed, device="cpu", verbose=0, **HYPER)
+    head = {"layout": args.layout, "dynamics": "old" if args.old_dynamics else "new",
+            "partner": args.partner, "budget_agent_steps": args.steps, "games": args.games,
+            "seed": args.seed, "shaped": args.shaped, "anneal": args.anneal, "ppo": HYPER,
+            "policy": "MlpPolicy 96-64-64 (pi and vf), tanh", "torch_threads": 1,
+            "versions": {"python": platform.python_version(), "torch": torch.__version__,
+                         "stable_baselines3": __import__("stable_baselines3").__version__}}
+    if partner.startswith("onnx:"):
+        head["partner_sha256"] = sha256(partner[5:].split("?")[0])
+    emit(head, args.curve)
+    t0 = time.perf_counter()
+    cb = Schedule(args, eval_env, t0, args.curve)
+    before = team_scores(model, eval_env, args.horizon, seed=10_000)
+    emit({"agent_steps": 0, "team_score_mean": float(before.mean()), "games": len(before)},
+         args.curve)
+    t0 = cb.t0 = time.perf_counter()
+    model.learn(total_timesteps=args.steps, callback=cb)
+    dt = time.perf_counter() - t0
+    after = team_scores(model, eval_env, args.horizon, seed=10_000)
+    export_onnx(model, args.out, encoding="featurized")
+    tag(args.out, {"coach.layout": args.layout, "coach.dynamics": head["dynamics"],
+                   "coach.ppo.partner": args.partner, "coach.ppo.seed": str(args.seed),
+                   "coach.ppo.agent_steps": str(model.num_timesteps),
+                   "coach.ppo.command": "python models/train/train_ppo.py "
+                   + " ".join(argv if argv is not None else sys.argv[1:])})
+    emit({"done": True, "agent_steps": int(model.num_timesteps), "wall_seconds": round(dt, 1),
+          "agent_steps_per_s": round(model.num_timesteps / dt),
+          "team_score_before": float(before.mean()), "team_score_after": float(after.mean()),
+          "team_score_after_sd": round(float(after.std(ddof=1)), 1), "games": len(after),
+          "out": args.out, "out_sha256": sha256(args.out)}, args.curve)
+
+
+if __name__ == "__main__":
+    main()

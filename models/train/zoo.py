@@ -1,0 +1,77 @@
+"""Trains the zoo's PPO partners one after the other in one process (torch is imported once), with
+``train_ppo.py`` (docs/bc.md "PPO partners" has the budgets, wall times and scores).
+
+    python models/train/zoo.py sp                 # PPO_SP: five 2019 layouts (old dynamics) + teaching_kitchen (new)
+    python models/train/zoo.py bc                 # PPO_BC: five 2019 layouts, partner models/bc_<L>_human2019.onnx
+    python models/train/zoo.py sp cramped_room    # some layouts only
+    python models/train/zoo.py --steps 400000 --seed 0 sp
+    python models/train/zoo.py table              # the runs' figures as Markdown, from the curves
+
+Run from the repository's root. Each run writes ``models/<name>.onnx`` and its learning curve
+``models/train/curves/<name>.jsonl`` (replaced).
+"""
+
+import argparse
+import os
+import pathlib
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+
+OLD = ["cramped_room", "asymmetric_advantages", "coordination_ring", "forced_coordination",
+       "counter_circuit"]
+LAYOUT = {"counter_circuit": "counter_circuit_o_1order"}
+STEPS = {"sp": 400_000, "bc": 250_000}
+
+
+def table():
+    """One Markdown row per learning curve in models/train/curves/: budget, wall time, rate and the
+    team score (20 held-out games with the training partner) before, along and after training."""
+    import json
+
+    print("| model | layout, dynamics | partner | agent-steps | wall s | agent-steps/s | "
+          "team score with the training partner: before → curve → after (sd) |")
+    print("|---|---|---|---|---|---|---|")
+    for f in sorted(pathlib.Path("models/train/curves").glob("*.jsonl")):
+        lines = [json.loads(x) for x in f.read_text().splitlines()]
+        head, done = lines[0], lines[-1]
+        if not done.get("done"):
+            print(f"| {f.stem} | {head['layout']} | unfinished | | | | |")
+            continue
+        curve = " → ".join(f"{x['team_score_mean']:.1f}" for x in lines[2:-1])
+        print(f"| `{f.stem}.onnx` | {head['layout']}, {head['dynamics']} | {head['partner']} | "
+              f"{done['agent_steps']:,} | {done['wall_seconds']} | {done['agent_steps_per_s']:,} | "
+              f"{done['team_score_before']:.1f} → {curve} → **{done['team_score_after']:.1f}** "
+              f"({done['team_score_after_sd']}) |")
+
+
+def main():
+    if sys.argv[1:] == ["table"]:
+        return table()
+    import train_ppo
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("kind", choices=["sp", "bc"])
+    p.add_argument("layouts", nargs="*", help="layout stems (default: all of the kind's)")
+    p.add_argument("--steps", type=int, default=None, help="agent-steps per run (sp 400k, bc 250k)")
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args()
+    stems = args.layouts or (OLD + ["teaching_kitchen"] if args.kind == "sp" else OLD)
+    steps = args.steps or STEPS[args.kind]
+    os.makedirs("models/train/curves", exist_ok=True)
+    for stem in stems:
+        name = f"ppo_{args.kind}_{stem}"
+        curve = f"models/train/curves/{name}.jsonl"
+        if os.path.exists(curve):
+            os.remove(curve)
+        argv = ["--layout", LAYOUT.get(stem, stem), "--steps", str(steps), "--seed", str(args.seed),
+                "--every", str(steps // 4), "--curve", curve, "--out", f"models/{name}.onnx"]
+        if stem != "teaching_kitchen":
+            argv.append("--old-dynamics")
+        argv += ["--partner",
+                 "self" if args.kind == "sp" else f"onnx:models/bc_{stem}_human2019.onnx"]
+        train_ppo.main(argv)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,62 @@
+"""The zoo's PPO training script (models/train/train_ppo.py) still runs: a tiny budget of self-play
+and of PPO_BC (the shipped cramped_room BC model as the native partner, old dynamics), each
+exported model loaded by `coach play`, and the run seeded (the same arguments write the same
+bytes)."""
+
+import hashlib
+import importlib.util
+import json
+import os
+import pathlib
+
+from conftest import need_module
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "models/train/train_ppo.py"
+BC = ROOT / "models/bc_cramped_room_human2019.onnx"
+
+
+def load_script():
+    spec = importlib.util.spec_from_file_location("train_ppo", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def train(mod, where, partner):
+    """One tiny run in directory ``where`` (relative paths, so the recorded command is the same);
+    returns the learning-curve lines and the model's bytes."""
+    where.mkdir()
+    here = os.getcwd()
+    os.chdir(where)
+    try:
+        mod.main(["--layout", "cramped_room", "--old-dynamics", "--partner", partner,
+                  "--steps", "1600", "--games", "4", "--horizon", "100", "--every", "800",
+                  "--eval-games", "4", "--seed", "3", "--curve", "curve.jsonl",
+                  "--out", "m.onnx"])
+    finally:
+        os.chdir(here)
+    lines = [json.loads(x) for x in (where / "curve.jsonl").read_text().splitlines()]
+    return lines, (where / "m.onnx").read_bytes()
+
+
+def test_train_ppo_script_runs_seeded_and_its_models_play(tmp_path, coach_play):
+    need_module("torch")
+    need_module("stable_baselines3")
+    mod = load_script()
+    for name, partner in [("sp", "self"), ("bc", f"onnx:{BC}")]:
+        lines, model = train(mod, tmp_path / name, partner)
+        head, done = lines[0], lines[-1]
+        assert head["partner"] == partner and head["dynamics"] == "old"
+        assert done["done"] and done["agent_steps"] >= 1600
+        assert done["out_sha256"] == hashlib.sha256(model).hexdigest()
+        curve = [x for x in lines[1:-1] if x["agent_steps"] > 0]
+        assert curve and all("team_score_mean" in x for x in curve), "the curve has points"
+        if partner != "self":
+            assert head["partner_sha256"] == hashlib.sha256(BC.read_bytes()).hexdigest()
+        assert '"onnx:' in coach_play(tmp_path / name / "m.onnx")
+        print(f"train_ppo.py {name}: {done['agent_steps']} agent-steps in "
+              f"{done['wall_seconds']} s ({done['agent_steps_per_s']}/s)")
+    _, model_again = train(mod, tmp_path / "sp-again", "self")
+    first = (tmp_path / "sp" / "m.onnx").read_bytes()
+    assert model_again == first, "same seed and arguments, same model bytes"
