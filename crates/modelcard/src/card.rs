@@ -131,8 +131,53 @@ pub struct Pairing {
     pub model_second: f64,
     /// The mean of both seat orders (the figure quoted).
     pub mean: f64,
-    /// Standard error of `mean` over the `2 × episodes` games.
+    /// Standard error of `mean` over the games (`2 × episodes`; `episodes` for self-play, where
+    /// both seats are the model and `model_first` = `model_second` = `mean`).
     pub sem: f64,
+}
+
+impl Pairing {
+    /// The figures of a pairing from the sparse scores with the model first and second.
+    pub fn from_scores(partner: &str, first: &[f64], second: &[f64]) -> Pairing {
+        let all: Vec<f64> = first.iter().chain(second).copied().collect();
+        Pairing {
+            partner: partner.into(),
+            model_first: mean(first),
+            model_second: mean(second),
+            mean: mean(&all),
+            sem: sem(&all),
+        }
+    }
+
+    /// The figures of self-play from its games' scores (both seats the model; counted once).
+    pub fn self_play(partner: &str, scores: &[f64]) -> Pairing {
+        let m = mean(scores);
+        Pairing {
+            partner: partner.into(),
+            model_first: m,
+            model_second: m,
+            mean: m,
+            sem: sem(scores),
+        }
+    }
+}
+
+/// The mean (0 for none).
+fn mean(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    x.iter().sum::<f64>() / x.len() as f64
+}
+
+/// The standard error of the mean: sample standard deviation / √n (0 below two values).
+fn sem(x: &[f64]) -> f64 {
+    if x.len() < 2 {
+        return 0.0;
+    }
+    let m = mean(x);
+    let n = x.len() as f64;
+    ((x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)) / n).sqrt()
 }
 
 /// Scores in play: `coach play` games of `horizon` steps, seeds `seed + i·0x9E3779B97F4A7C15`.

@@ -16,7 +16,7 @@ fn score(p: Option<&Pairing>) -> String {
 pub fn table(cards: &[ModelCard]) -> String {
     let mut s = String::from(
         "| model | kind | layout | dynamics | held-out NLL | prior NLL | ratio | accuracy | always stay | \
-         self-play | with greedy | with H_proxy | episodes × 2 seats |\n\
+         self-play | with greedy | with H_proxy | games per seat order |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for c in cards {

@@ -163,10 +163,15 @@ fn sha_of(path: &Path) -> anyhow::Result<String> {
     Ok(modelcard::sha256_hex(&bytes))
 }
 
+/// A data file by its name (not its scratch directory) and hash.
 fn data_file(role: &str, path: &Path) -> anyhow::Result<DataFile> {
+    let name = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
     Ok(DataFile {
         role: role.into(),
-        name: path.display().to_string(),
+        name,
         sha256: sha_of(path)?,
     })
 }
@@ -337,26 +342,6 @@ fn scores(
     })
 }
 
-/// The pairing's figures from the scores with the model first and second.
-pub fn pairing(partner: &str, first: &[f64], second: &[f64]) -> Pairing {
-    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
-    let all: Vec<f64> = first.iter().chain(second).copied().collect();
-    let m = mean(&all);
-    let n = all.len() as f64;
-    let sd = if all.len() > 1 {
-        (all.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-    } else {
-        0.0
-    };
-    Pairing {
-        partner: partner.into(),
-        model_first: mean(first),
-        model_second: mean(second),
-        mean: m,
-        sem: sd / n.sqrt(),
-    }
-}
-
 /// The agent name of a file given relative to the card's directory.
 fn onnx_name(dir: &Path, rel: &str, options: &str) -> String {
     format!("onnx:{}{options}", dir.join(rel).display())
@@ -376,7 +361,7 @@ fn play_figures(
     let both = |partner: &str, resolved: &str| -> anyhow::Result<Pairing> {
         let first = scores(kitchen, [&model, resolved], play, &files, threads)?;
         let second = scores(kitchen, [resolved, &model], play, &files, threads)?;
-        Ok(pairing(partner, &first, &second))
+        Ok(Pairing::from_scores(partner, &first, &second))
     };
     let sp = scores(kitchen, [&model, &model], play, &files, threads)?;
     let with_h_proxy = match h_proxy {
@@ -388,7 +373,7 @@ fn play_figures(
         horizon: play.1,
         seed: play.2,
         agent: agent.into(),
-        self_play: pairing(agent, &sp, &sp),
+        self_play: Pairing::self_play(agent, &sp),
         with_greedy: both("greedy", "greedy")?,
         with_h_proxy,
     })
