@@ -21,7 +21,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 OLD = ["cramped_room", "asymmetric_advantages", "coordination_ring", "forced_coordination",
        "counter_circuit"]
 LAYOUT = {"counter_circuit": "counter_circuit_o_1order"}
-STEPS = {"sp": 400_000, "bc": 250_000}
+STEPS = {"sp": 400_000, "bc": 300_000}
 
 
 def table():
@@ -53,7 +53,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("kind", choices=["sp", "bc"])
     p.add_argument("layouts", nargs="*", help="layout stems (default: all of the kind's)")
-    p.add_argument("--steps", type=int, default=None, help="agent-steps per run (sp 400k, bc 250k)")
+    p.add_argument("--steps", type=int, default=None, help="agent-steps per run (sp 400k, bc 300k)")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
     stems = args.layouts or (OLD + ["teaching_kitchen"] if args.kind == "sp" else OLD)

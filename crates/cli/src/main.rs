@@ -51,6 +51,8 @@ enum Command {
     TrainBc(cmd::train_bc::Args),
     /// Model cards: `coach model-card make MODEL.onnx ...`, `check CARD...`, `table DIR`.
     ModelCard(cmd::model_card::Args),
+    /// Carroll et al. 2019's cross-play table of the zoo's models: mean scores, 95% CIs, a bar chart.
+    Crossplay(cmd::crossplay::Args),
 }
 
 fn main() {
@@ -71,6 +73,7 @@ fn main() {
         Command::Study(a) => cmd::study::run(a),
         Command::TrainBc(a) => cmd::train_bc::run(a),
         Command::ModelCard(a) => cmd::model_card::run(a),
+        Command::Crossplay(a) => cmd::crossplay::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {}", report::Chain(e.as_ref()));

@@ -223,3 +223,131 @@ fn a_study_with_onnx_robots_checks_and_a_bad_file_is_refused_at_start() {
         "{err}"
     );
 }
+
+/// `coach play`'s per-episode scores, from its summary lines.
+fn play_scores(stdout: &str) -> Vec<f64> {
+    stdout
+        .lines()
+        .map(|l| {
+            let score = l.split("score ").nth(1).expect("a summary line");
+            score.split(',').next().unwrap().parse().expect("a number")
+        })
+        .collect()
+}
+
+#[test]
+fn crossplay_cells_are_coach_play_games_and_the_chart_is_written() {
+    let d = scratch("onnx", "crossplay");
+    let models = d.join("models");
+    std::fs::create_dir_all(&models).unwrap();
+    let bc =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/bc_cramped_room_human2019.onnx");
+    for name in ["ppo_sp", "ppo_bc"] {
+        std::fs::copy(&bc, models.join(format!("{name}_cramped_room.onnx"))).unwrap();
+    }
+    std::fs::copy(&bc, models.join("bc_cramped_room_human2019.onnx")).unwrap();
+    // H differs from the others, so the seat orders are different games.
+    example(&models, "mlp", &["--seed", "7"]);
+    std::fs::rename(
+        models.join("mlp.onnx"),
+        models.join("bc_cramped_room_human2019_test.onnx"),
+    )
+    .unwrap();
+    let out = d.join("out");
+    let (m, o) = (models.to_str().unwrap(), out.to_str().unwrap());
+    let common = ["--episodes", "4", "--horizon", "250", "--seed", "5"];
+    let mut args = vec![
+        "crossplay",
+        "--models",
+        m,
+        "--layouts",
+        "cramped_room",
+        "--out",
+        o,
+    ];
+    args.extend(common);
+    let md = ok(&args);
+    assert!(
+        md.contains("| cramped_room |") && md.contains("verdict"),
+        "{md}"
+    );
+    let table: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("crossplay.json")).unwrap()).unwrap();
+    let cells = table["cells"].as_array().unwrap();
+    assert_eq!(
+        cells.len(),
+        7,
+        "SP+SP and three pairings in both seat orders"
+    );
+    // SP+SP (the BC model with itself, old dynamics) and H+SP, replayed with `coach play`.
+    for cell in [&cells[0], &cells[2]] {
+        let agents: Vec<&str> = cell["agents"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a.as_str().unwrap())
+            .collect();
+        let joined = agents.join(",");
+        let dir = d.join("play");
+        let mut play = vec![
+            "play",
+            "--layout",
+            "cramped_room",
+            "--old-dynamics",
+            "--agents",
+            &joined,
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        play.extend(common);
+        let scores = play_scores(&ok(&play));
+        let cross: Vec<f64> = cell["scores"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(cross, scores, "{}", cell["pairing"]);
+        let mean = scores.iter().sum::<f64>() / 4.0;
+        assert_eq!(cell["stats"]["mean"].as_f64().unwrap(), mean);
+    }
+    assert!(
+        play_scores_nonzero(cells),
+        "the BC pair scores something, so the comparison means something"
+    );
+    let csv = std::fs::read_to_string(out.join("crossplay.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 8, "{csv}");
+    let svg = std::fs::read_to_string(out.join("crossplay.svg")).unwrap();
+    assert!(svg.contains(">PPO_BC+H</text>") && svg.contains(">cramped_room</text>"));
+    assert!(std::fs::read(out.join("crossplay.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
+
+    // A missing model is named before anything plays or is written.
+    std::fs::remove_file(models.join("ppo_bc_cramped_room.onnx")).unwrap();
+    let out2 = d.join("out2");
+    let r = coach(&[
+        "crossplay",
+        "--models",
+        m,
+        "--layouts",
+        "cramped_room",
+        "--out",
+        out2.to_str().unwrap(),
+    ]);
+    assert!(!r.status.success());
+    let err = stderr(&r);
+    assert!(
+        err.contains("ppo_bc_cramped_room.onnx") && err.contains("does not exist"),
+        "{err}"
+    );
+    assert!(!out2.exists());
+}
+
+fn play_scores_nonzero(cells: &[serde_json::Value]) -> bool {
+    cells[0]["scores"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|x| x.as_f64().unwrap() > 0.0)
+}

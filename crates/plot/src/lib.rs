@@ -1,5 +1,6 @@
 //! Learning-curve figures: panels of lines (for `coach teach-sim`, one panel per scenario and one
-//! line per teacher), written as SVG and PNG.
+//! line per teacher), and grouped bar charts with error bars ([`bars`], for `coach crossplay`),
+//! written as SVG and PNG.
 //!
 //! It is a crate of its own so that drawing (layout, SVG, the PNG rasteriser) is not the
 //! subcommand's business: the cli hands it a [`Figure`] of plain numbers and writes the bytes.
@@ -9,6 +10,9 @@
 //! framework. Pure: no I/O, same figure, same bytes.
 
 use font8x8::legacy::BASIC_LEGACY;
+
+pub mod bars;
+pub use bars::{layout_bars, Bar, BarChart, Group};
 
 /// One line of a panel: a teacher's mean curve, y per round starting at round 0.
 pub struct Series {

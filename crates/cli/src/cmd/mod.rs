@@ -5,6 +5,7 @@ pub mod bench_bots;
 pub mod bench_encode;
 pub mod bench_figures;
 pub mod bench_teacher;
+pub mod crossplay;
 pub mod demo;
 pub mod encode;
 pub mod export;

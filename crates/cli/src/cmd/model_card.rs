@@ -308,7 +308,7 @@ fn held_out(
 }
 
 /// Sparse scores of `episodes` games of `agents` (player 0, player 1), as `coach play` plays them.
-fn scores(
+pub fn scores(
     kitchen: &Kitchen,
     agents: [&str; 2],
     play: (usize, u32, u64),

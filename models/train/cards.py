@@ -1,0 +1,54 @@
+"""Writes the model card of every PPO model trained by ``zoo.py`` with ``coach model-card make``
+(the figures are measured there, by ``coach play``'s games; nothing is typed in): the command that
+made the model is read from its ONNX metadata (``coach.ppo.command``), the budget from its learning
+curve (``models/train/curves/<name>.jsonl``).
+
+    python models/train/cards.py COACH_BINARY [NAME ...]     # default: every curve's model
+"""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import onnx
+
+OLD = {"cramped_room", "asymmetric_advantages", "coordination_ring", "forced_coordination",
+       "counter_circuit"}
+
+
+def main():
+    coach, names = sys.argv[1], sys.argv[2:]
+    curves = sorted(pathlib.Path("models/train/curves").glob("*.jsonl"))
+    for f in curves:
+        name = f.stem
+        if names and name not in names:
+            continue
+        lines = [json.loads(x) for x in f.read_text().splitlines()]
+        head, done = lines[0], lines[-1]
+        if not done.get("done"):
+            sys.exit(f"{f}: the run did not finish")
+        model = f"models/{name}.onnx"
+        meta = {p.key: p.value for p in onnx.load(model).metadata_props}
+        kind, stem = name[:6], name[7:]
+        who = "self-play" if kind == "ppo_sp" else "the train-split BC human model as its partner"
+        dyn = "old" if head["dynamics"] == "old" else "new"
+        args = [coach, "model-card", "make", model, "--kind", kind,
+                "--summary", f"PPO (Stable-Baselines3, featurized MLP) trained by {who} on "
+                f"{stem}, {dyn} dynamics, {done['agent_steps']:,} agent-steps: a small-budget zoo "
+                "partner, not Carroll et al.'s training.",
+                "--made-by", meta["coach.ppo.command"], "--seed", str(head["seed"]),
+                "--budget", f"{done['agent_steps']} agent-steps, {done['wall_seconds']} s wall "
+                f"({done['agent_steps_per_s']} agent-steps/s) on the shared 2-core machine at "
+                "nice 5 beside other builds",
+                "--episodes", "10"]
+        if kind == "ppo_bc":
+            args += ["--partner", f"models/bc_{stem}_human2019.onnx"]
+        if stem in OLD:
+            args += ["--h-proxy", f"models/bc_{stem}_human2019_test.onnx"]
+        print(" ".join(args[:5]), flush=True)
+        subprocess.run(args, check=True)
+
+
+if __name__ == "__main__":
+    main()
