@@ -3,7 +3,8 @@
 //! stable-baselines3, ray[rllib]) and runs `python/tests_train/` with pytest. Those tests train SB3
 //! PPO and RLlib PPO on cramped_room for a few thousand steps, export each to ONNX and load it with
 //! this crate's `coach play` (`COACH_BIN`), and check that SB3 self-play beats random play within a
-//! stated budget.
+//! stated budget; `test_zoo.py` runs the zoo's training script (`models/train/train_ppo.py`) on a
+//! tiny budget.
 //!
 //! On a laptop without that venv the test prints why and skips; when `CI` is set it fails.
 
