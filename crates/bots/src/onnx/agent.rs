@@ -81,12 +81,13 @@ impl OnnxAgent {
                     )));
                 }
                 // Binds symbolic W and H (shown as 0) to this layout.
-                policy = policy
-                    .for_grid(kitchen.width(), kitchen.height())
-                    .map_err(|e| match e {
-                        BotError::Policy { why, .. } => bad(format!("layout {layout}: {why}")),
-                        other => other,
-                    })?;
+                policy =
+                    policy
+                        .for_grid(kitchen.width(), kitchen.height())
+                        .map_err(|e| match e {
+                            BotError::Policy { why, .. } => bad(format!("layout {layout}: {why}")),
+                            other => other,
+                        })?;
                 Encoder::Lossless(
                     Lossless::new(kitchen, horizon)
                         .map_err(|e| bad(format!("layout {layout}: {e}")))?,

@@ -393,6 +393,9 @@ impl OnnxPolicy {
 
     /// The six logits for one observation of [`obs_len`](Self::obs_len) values.
     pub fn logits(&self, obs: &[f32]) -> Result<[f32; 6], String> {
+        let Plan::Ready(plan) = &self.plan else {
+            return Err("W and H are symbolic: bind them to a layout with for_grid first".into());
+        };
         if obs.len() != self.obs_len() {
             return Err(format!(
                 "observation has {} values; the model reads {}",
@@ -400,9 +403,6 @@ impl OnnxPolicy {
                 self.obs_len()
             ));
         }
-        let Plan::Ready(plan) = &self.plan else {
-            return Err("W and H are symbolic: bind them to a layout with for_grid first".into());
-        };
         let run = || -> Result<[f32; 6], String> {
             let input = Tensor::from_shape(&self.batch_shape, obs).map_err(|e| format!("{e:#}"))?;
             let out = plan
