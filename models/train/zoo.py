@@ -39,7 +39,8 @@ def table():
             print(f"| {f.stem} | {head['layout']} | unfinished | | | | |")
             continue
         curve = " → ".join(f"{x['team_score_mean']:.1f}" for x in lines[2:-1])
-        print(f"| `{f.stem}.onnx` | {head['layout']}, {head['dynamics']} | {head['partner']} | "
+        shipped = "" if pathlib.Path(f"models/{f.stem}.onnx").is_file() else " (not shipped)"
+        print(f"| `{f.stem}.onnx`{shipped} | {head['layout']}, {head['dynamics']} | {head['partner']} | "
               f"{done['agent_steps']:,} | {done['wall_seconds']} | {done['agent_steps_per_s']:,} | "
               f"{done['team_score_before']:.1f} → {curve} → **{done['team_score_after']:.1f}** "
               f"({done['team_score_after_sd']}) |")

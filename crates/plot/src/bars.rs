@@ -50,10 +50,15 @@ fn tick_step(hi: f64) -> f64 {
 /// Lays the chart out in pixel space: y from 0 to the largest bar or whisker, a legend below.
 pub fn layout_bars(chart: &BarChart) -> Scene {
     let per = chart.series.len().max(1);
-    let group_w = per as f64 * BAR_W + GROUP_GAP;
+    // Wide enough for its bars and for its label.
+    let group_w = chart
+        .groups
+        .iter()
+        .map(|g| text_width(&g.name, 8) + 16.0)
+        .fold(per as f64 * BAR_W + GROUP_GAP, f64::max);
     let (left, top) = (70.0, 60.0);
     let plot_w = (chart.groups.len().max(1) as f64 * group_w).max(300.0);
-    let width = left + plot_w + 30.0;
+    let width = (left + plot_w + 30.0).max(text_width(&chart.title, 16) + 40.0);
     let bottom = top + PLOT_H;
     let entry_w = chart
         .series
@@ -117,7 +122,7 @@ pub fn layout_bars(chart: &BarChart) -> Scene {
         });
     }
     for (g, group) in chart.groups.iter().enumerate() {
-        let gx = left + GROUP_GAP / 2.0 + g as f64 * group_w;
+        let gx = left + (group_w - per as f64 * BAR_W) / 2.0 + g as f64 * group_w;
         for (j, bar) in group.bars.iter().enumerate() {
             let Some(bar) = bar else { continue };
             let x = gx + j as f64 * BAR_W;
@@ -242,6 +247,20 @@ mod tests {
         assert_eq!(
             (reader.info().width, reader.info().height),
             (scene.width, scene.height)
+        );
+    }
+
+    #[test]
+    fn labels_and_title_fit() {
+        let mut c = chart();
+        c.title = "a title much wider than five small groups of three bars".into();
+        c.groups[0].name = "asymmetric_advantages".into();
+        let scene = layout_bars(&c);
+        assert!(f64::from(scene.width) >= text_width(&c.title, 16) + 40.0);
+        // Neighbouring labels' centres are at least half of both widths apart.
+        let groups = c.groups.len() as f64;
+        assert!(
+            (f64::from(scene.width) - 100.0) / groups >= text_width("asymmetric_advantages", 8)
         );
     }
 

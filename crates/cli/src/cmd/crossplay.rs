@@ -324,7 +324,7 @@ pub fn csv(t: &Table) -> String {
 pub fn chart(t: &Table) -> plot::BarChart {
     plot::BarChart {
         title: format!(
-            "Cross-play, old dynamics ({} games x {} steps per bar, 95% CI)",
+            "Cross-play, old dynamics ({} games x {} steps a bar, 95% CI)",
             t.episodes, t.horizon
         ),
         y_label: "mean sparse score".into(),
