@@ -49,6 +49,10 @@ enum Command {
     Study(cmd::study::Args),
     /// Behaviour cloning: train an MLP policy on recorded play and write it as ONNX.
     TrainBc(cmd::train_bc::Args),
+    /// Model cards: `coach model-card make MODEL.onnx ...`, `check CARD...`, `table DIR`.
+    ModelCard(cmd::model_card::Args),
+    /// Carroll et al. 2019's cross-play table of the zoo's models: mean scores, 95% CIs, a bar chart.
+    Crossplay(cmd::crossplay::Args),
 }
 
 fn main() {
@@ -68,6 +72,8 @@ fn main() {
         Command::Loadtest(a) => cmd::loadtest::run(a),
         Command::Study(a) => cmd::study::run(a),
         Command::TrainBc(a) => cmd::train_bc::run(a),
+        Command::ModelCard(a) => cmd::model_card::run(a),
+        Command::Crossplay(a) => cmd::crossplay::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {}", report::Chain(e.as_ref()));
