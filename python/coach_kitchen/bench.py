@@ -1,7 +1,7 @@
 """Steps per second of ``VectorKitchen`` against the Python reference, timed in the same run.
 
 Usage: ``python -m coach_kitchen.bench [--layout L] [--seconds S] [--sizes 1,64,1024,4096]
-[--threads 1,2] [--no-reference] [--jaxmarl-python PYTHON]``
+[--threads 1,2] [--table all|vector|partner] [--no-reference] [--jaxmarl-python PYTHON]``
 
 For every N, thread count and encoding (none, lossless uint8, featurized float32) it steps
 ``VectorKitchen`` with seeded random actions for about S seconds and prints env-steps per second
@@ -15,7 +15,8 @@ those baselines; the last column is the 1-minute load average after the row.
 A second table times the learner-plus-partner path: ``VectorKitchen(..., partner="greedy")`` with
 seeded random learner actions, the partner's decisions made in Rust inside the same call, against a
 Python loop over the same games of ``Bot.act`` (the partner) and ``Kitchen.step`` (plus
-``Kitchen.featurize`` for the featurized column), timed right before each row.
+``Kitchen.featurize`` for the featurized column), timed right before each row; the ratio is the
+batched rate over the loop's. ``--table partner`` prints only that table.
 """
 
 import argparse
@@ -81,11 +82,10 @@ def bench_partner(layout, n, threads, encoding, seconds):
 
 
 def bench_partner_loop(layout, n, encoding, seconds):
-    """Steps/s of the same games stepped by a Python loop of ``Bot.act`` and ``Kitchen.step``
-    (``Kitchen.featurize`` too when ``encoding`` is featurized), at most 64 games."""
+    """Steps/s of the same ``n`` games stepped by a Python loop of ``Bot.act`` and ``Kitchen.step``
+    (``Kitchen.featurize`` too when ``encoding`` is featurized)."""
     from coach_kitchen import Bot, Kitchen
 
-    n = min(n, 64)
     ks = [Kitchen(layout) for _ in range(n)]
     bots = [Bot("greedy", k, seed=i) for i, k in enumerate(ks)]
     rnd = random.Random(0)
@@ -209,6 +209,8 @@ def main(argv=None):
     p.add_argument("--seconds", type=float, default=0.5)
     p.add_argument("--sizes", default="1,64,1024,4096")
     p.add_argument("--threads", default="1,2")
+    p.add_argument("--table", choices=["all", "vector", "partner"], default="all",
+                   help="which table to print (partner: learner + greedy against a Python loop)")
     p.add_argument("--no-reference", action="store_true")
     p.add_argument("--jaxmarl-python", help="an interpreter with jax and jaxmarl: also time JaxMARL")
     p.add_argument("--jaxmarl-only", action="store_true", help=argparse.SUPPRESS)
@@ -221,7 +223,7 @@ def main(argv=None):
     print(f"coach_kitchen bench: layout {args.layout}, ~{args.seconds}s per cell, "
           f"{os.cpu_count()} cpus, load average {', '.join(f'{x:.1f}' for x in os.getloadavg())}")
     ref = None
-    if not args.no_reference:
+    if not args.no_reference and args.table != "partner":
         try:
             ref = reference_baselines(args.layout, args.seconds * 2)
         except ImportError as e:
@@ -249,6 +251,15 @@ def main(argv=None):
         print(f"reference OvercookedEnv.step: {fmt(ref['env_step'])} steps/s; featurize_state: "
               f"{fmt(ref['featurize_state'])} states/s; lossless_state_encoding: "
               f"{fmt(ref['lossless_state_encoding'])} states/s")
+    if args.table != "partner":
+        vector_table(args, sizes, threads, ref, jaxmarl)
+    if args.table != "vector":
+        partner_table(args, sizes, threads)
+    return 0
+
+
+def vector_table(args, sizes, threads, ref, jaxmarl):
+    """The first table: VectorKitchen in self-play against the reference and JaxMARL."""
     header = ("| N | threads | no obs | lossless (uint8) | featurized (f32) | JaxMARL | no obs / ref env "
               "| lossless / JaxMARL | featurized / ref featurize | load |")
     print(header)
@@ -267,6 +278,10 @@ def main(argv=None):
             print(f"| {n} | {t} | {fmt(raw)} | {fmt(ll)} | {fmt(ft)} | {fmt(jx) if jx else '-'} | {r1} "
                   f"| {r2} | {r3} | {load} |", flush=True)
     print()
+
+
+def partner_table(args, sizes, threads):
+    """The second table: learner + native greedy partner against a Python loop of Bot.act."""
     print("learner + greedy partner: VectorKitchen(partner='greedy') against a Python loop of "
           "Bot.act + Kitchen.step over the same games")
     print("| N | threads | batched, no obs | Python loop, no obs | ratio | batched, featurized "
@@ -281,7 +296,6 @@ def main(argv=None):
             load = f"{os.getloadavg()[0]:.1f}"
             print(f"| {n} | {t} | {fmt(raw)} | {fmt(loop_raw)} | {raw / loop_raw:.1f}x | {fmt(ft)} "
                   f"| {fmt(loop_ft)} | {ft / loop_ft:.1f}x | {load} |", flush=True)
-    return 0
 
 
 if __name__ == "__main__":

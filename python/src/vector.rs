@@ -423,15 +423,10 @@ impl VectorKitchen {
         let agents = match partner {
             None => Vec::new(),
             Some(name) => {
+                // One agent per game; greedy ones share one planner, an onnx: file is parsed once.
                 let files = bots::Cached::new(read_file as bots::FileReader);
-                let mut v = Vec::with_capacity(num_envs);
-                for _ in 0..num_envs {
-                    v.push(
-                        bots::build_with(name, &engine, horizon, &files)
-                            .map_err(|e| value_error(format!("partner {name:?}: {e}")))?,
-                    );
-                }
-                v
+                bots::build_many(name, &engine, horizon, &files, num_envs)
+                    .map_err(|e| value_error(format!("partner {name:?}: {e}")))?
             }
         };
         let pool = if threads > 1 {

@@ -9,6 +9,11 @@ agent-steps; the learning check `COACH_LEARN_STEPS` agent-steps (default 400,000
 
 import json
 import os
+import pathlib
+import re
+import shlex
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -17,6 +22,7 @@ import pytest
 from conftest import need_module
 
 LAYOUT = "cramped_room"
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def sb3_act(model):
@@ -50,6 +56,36 @@ def test_sb3_ppo_self_play_and_partner_train_export_and_play(tmp_path, coach_pla
         # The same file as a coach Bot plays the same contract from Python.
         k = Kitchen(LAYOUT)
         assert 0 <= Bot(f"onnx:{path}", k).act(k, 0) < 6
+
+
+def test_the_docs_sb3_example_trains_exports_and_plays_as_written(tmp_path):
+    """docs/python.md's SB3 example, as the docs print it (at most 20 lines) with only its budget cut
+    to one rollout, writes a policy that the docs' own `coach play` line plays."""
+    need_module("torch")
+    need_module("stable_baselines3")
+    exe = os.environ.get("COACH_BIN")
+    if not (exe and pathlib.Path(exe).is_file()):
+        pytest.fail(f"COACH_BIN={exe!r} is not the coach binary")
+    docs = (ROOT / "docs/python.md").read_text()
+    m = re.search(r"The docs' SB3 example[^\n]*\n```python\n(.*?)```", docs, re.S)
+    assert m, "docs/python.md has the SB3 example"
+    code = m.group(1)
+    lines = [line for line in code.splitlines() if line.strip()]
+    assert len(lines) <= 20, f"the example is {len(lines)} lines"
+    budget = "total_timesteps=1_000_000"
+    assert budget in code, "the example's budget is where this test cuts it"
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", code.replace(budget, "total_timesteps=4096")],
+                       cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    print(f"docs' SB3 example (one rollout): {time.perf_counter() - t0:.1f} s")
+    play = [line for line in lines if line.startswith("# coach play")]
+    assert len(play) == 1, "the example ends with the coach play line"
+    argv = shlex.split(play[0][2:])
+    r = subprocess.run([exe] + argv[1:], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, f"coach play refused the example's policy: {r.stderr}"
+    log = (tmp_path / argv[argv.index("--out") + 1]).read_text()
+    assert '"onnx:' in log
 
 
 def test_kitchen_env_policy_exports_with_the_policies_md_recipe(tmp_path, coach_play):

@@ -124,7 +124,8 @@ pub fn build(name: &str, kitchen: &Kitchen) -> Result<Box<dyn Agent>, BotError> 
     })
 }
 
-fn greedy_options(agent: &str, params: &[&str]) -> Result<GreedyOptions, BotError> {
+/// The options of greedy's `key=value` parameters.
+pub(crate) fn greedy_options(agent: &str, params: &[&str]) -> Result<GreedyOptions, BotError> {
     let mut opts = GreedyOptions::default();
     for p in params {
         let bad = |why: &str| BotError::BadParam {

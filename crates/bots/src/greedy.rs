@@ -22,6 +22,7 @@ use crate::planner::{MotionPlanner, NodeId};
 use crate::{Agent, Rng};
 use kitchen::{Action, Direction, Item, Kitchen, Pos, PotStatus, State, Tile};
 use rand::Rng as _;
+use std::sync::Arc;
 
 /// Options of the reference's constructor.
 #[derive(Clone, Debug, PartialEq)]
@@ -93,7 +94,8 @@ impl Features {
 /// The reference's greedy human model.
 #[derive(Clone, Debug)]
 pub struct Greedy {
-    planner: MotionPlanner,
+    /// Terrain only, so agents of one layout may share it ([`Greedy::with_planner`]).
+    planner: Arc<MotionPlanner>,
     features: Features,
     opts: GreedyOptions,
     prev: Option<Vec<(Pos, Direction)>>,
@@ -109,8 +111,33 @@ pub struct Greedy {
 impl Greedy {
     /// A greedy agent for `kitchen` (its planner uses no counter goals, as the reference's default).
     pub fn new(kitchen: &Kitchen, opts: GreedyOptions) -> Greedy {
+        let planner = Arc::new(MotionPlanner::new(kitchen.layout(), &[]));
+        Greedy::with_planner(kitchen, planner, opts)
+    }
+
+    /// A greedy agent for `kitchen` planning with `planner`, which other agents may share (many
+    /// games of one layout need one planner, not one each). `planner` must be built as
+    /// [`Greedy::new`] builds it: `MotionPlanner::new(kitchen.layout(), &[])`.
+    ///
+    /// Panics if `planner`'s terrain is not `kitchen`'s.
+    pub fn with_planner(
+        kitchen: &Kitchen,
+        planner: Arc<MotionPlanner>,
+        opts: GreedyOptions,
+    ) -> Greedy {
+        let layout = kitchen.layout();
+        let same = (0..layout.height).all(|y| {
+            (0..layout.width).all(|x| {
+                let p = Pos::new(x as u8, y as u8);
+                planner.tile(p) == layout.tile(p)
+            })
+        }) && planner
+            .cells()
+            .iter()
+            .all(|p| layout.tile(*p) == Tile::Floor);
+        assert!(same, "greedy: the planner was built for another layout");
         Greedy {
-            planner: MotionPlanner::new(kitchen.layout(), &[]),
+            planner,
             features: Features::of(kitchen),
             opts,
             prev: None,

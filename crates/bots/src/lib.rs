@@ -44,7 +44,7 @@ pub use factory::{build, parse_plan, BotError, NAMES};
 pub use greedy::{Greedy, GreedyOptions};
 pub use onnx::{OnnxAgent, OnnxPolicy};
 pub use planner::{self, MotionPlanner, NodeId, Plan};
-pub use resolve::{build_with, Cached, FileReader, NoFiles, Resources};
+pub use resolve::{build_many, build_with, Cached, FileReader, NoFiles, Resources};
 pub use simple::{FixedPlan, RandomAgent, Stay};
 pub use task::{TaskBot, TaskRole};
 

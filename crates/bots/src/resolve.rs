@@ -6,7 +6,7 @@
 //! again: the cache compares the bytes).
 
 use crate::onnx::{self, OnnxAgent, OnnxPolicy};
-use crate::{Agent, BotError, FixedPlan};
+use crate::{Agent, BotError, FixedPlan, Greedy, MotionPlanner};
 use kitchen::Kitchen;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
@@ -117,4 +117,96 @@ pub fn build_with(
         return Ok(Box::new(OnnxAgent::new(policy, spec, kitchen, horizon)?));
     }
     crate::build(name, kitchen)
+}
+
+/// `n` agents called `name` for `kitchen`, as `n` calls of [`build_with`] build them, except that
+/// `greedy` agents share one planner (a planner per agent made thousands of games of one layout
+/// fall out of the cache) and an `onnx:` file is parsed once (its policy is shared through
+/// [`Resources::policy`] when `res` is [`Cached`]).
+pub fn build_many(
+    name: &str,
+    kitchen: &Kitchen,
+    horizon: u32,
+    res: &dyn Resources,
+    n: usize,
+) -> Result<Vec<Box<dyn Agent>>, BotError> {
+    let (base, params) = name.split_once(':').unwrap_or((name, ""));
+    if base == "greedy" {
+        let params: Vec<&str> = params.split(',').filter(|p| !p.is_empty()).collect();
+        let opts = crate::factory::greedy_options(base, &params)?;
+        let planner = Arc::new(MotionPlanner::new(kitchen.layout(), &[]));
+        return Ok((0..n)
+            .map(|_| {
+                let g = Greedy::with_planner(kitchen, Arc::clone(&planner), opts.clone());
+                Box::new(g) as Box<dyn Agent>
+            })
+            .collect());
+    }
+    (0..n)
+        .map(|_| build_with(name, kitchen, horizon, res))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Rng;
+    use kitchen::Action;
+    use rand::{Rng as _, SeedableRng};
+
+    /// Agents from `build_many` act as agents from `build_with` do, step for step, beside a random
+    /// partner, in every seat of every game (greedy with and without parameters, and a role bot).
+    #[test]
+    fn build_many_agents_act_as_build_with_agents() {
+        let kitchen =
+            Kitchen::new(layouts::parse_builtin("cramped_room").unwrap().unwrap()).unwrap();
+        for name in ["greedy", "greedy:backoff=false,hl_temp=2", "expert"] {
+            let mut many = build_many(name, &kitchen, 400, &NoFiles, 3).unwrap();
+            assert_eq!(many.len(), 3);
+            for (g, agent) in many.iter_mut().enumerate() {
+                let mut one = build_with(name, &kitchen, 400, &NoFiles).unwrap();
+                let mut state = kitchen.start_state();
+                let mut info = kitchen::StepInfo::default();
+                let (mut r1, mut r2) = (Rng::seed_from_u64(g as u64), Rng::seed_from_u64(g as u64));
+                let mut moves = Rng::seed_from_u64(100 + g as u64);
+                let me = g % 2;
+                for t in 0..400 {
+                    let a = agent.act(&kitchen, &state, me, &mut r1);
+                    let b = one.act(&kitchen, &state, me, &mut r2);
+                    assert_eq!(a, b, "{name}: game {g}, step {t}");
+                    let mut joint = [Action::Stay; 2];
+                    joint[me] = a;
+                    joint[1 - me] = Action::ALL[moves.gen_range(0..6)];
+                    kitchen.step(&mut state, &joint, &mut info);
+                }
+            }
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "the planner was built for another layout")]
+    fn greedy_refuses_a_planner_of_another_layout() {
+        let cramped =
+            Kitchen::new(layouts::parse_builtin("cramped_room").unwrap().unwrap()).unwrap();
+        let ring = Kitchen::new(
+            layouts::parse_builtin("coordination_ring")
+                .unwrap()
+                .unwrap(),
+        )
+        .unwrap();
+        let planner = Arc::new(MotionPlanner::new(ring.layout(), &[]));
+        Greedy::with_planner(&cramped, planner, crate::GreedyOptions::default());
+    }
+
+    #[test]
+    fn build_many_refuses_what_build_with_refuses() {
+        let kitchen =
+            Kitchen::new(layouts::parse_builtin("cramped_room").unwrap().unwrap()).unwrap();
+        for name in ["greedy:speed=3", "nobody", "onnx:missing.onnx"] {
+            let one = build_with(name, &kitchen, 400, &NoFiles).err();
+            let many = build_many(name, &kitchen, 400, &NoFiles, 2).err();
+            assert!(one.is_some(), "{name}");
+            assert_eq!(one, many, "{name}");
+        }
+    }
 }

@@ -5,81 +5,24 @@
 //! this crate's `coach play` (`COACH_BIN`), and check that SB3 self-play beats random play within a
 //! stated budget.
 //!
-//! On a laptop without that venv the test prints why and skips; when `CI` is set it fails.
+//! On a laptop without that venv the test prints why and skips; when `CI` is set it fails. The wheel
+//! is built and installed by `testdata::wheel`, shared with `python/tests/pytest.rs`.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
-
-/// The venv's directory, or `None` (after printing why) outside CI.
-fn venv() -> Option<PathBuf> {
-    let why = match std::env::var_os("COACH_TRAIN_VENV") {
-        Some(v) if Path::new(&v).join("bin/python").is_file() => return Some(PathBuf::from(v)),
-        Some(v) => format!(
-            "COACH_TRAIN_VENV={} has no bin/python",
-            Path::new(&v).display()
-        ),
-        None => "COACH_TRAIN_VENV is not set".to_string(),
-    };
-    let msg = format!(
-        "{why}: the training tests need a venv with python/requirements-train.txt \
-         (torch, stable-baselines3, ray[rllib], maturin, pytest), as .ci/run makes"
-    );
-    if std::env::var_os("CI").is_some() {
-        panic!("{msg} (CI is set, so this is a failure)");
-    }
-    eprintln!("skipping: {msg}");
-    None
-}
-
-fn run(cmd: &mut Command, what: &str) {
-    eprintln!("running {what}: {cmd:?}");
-    let status = cmd
-        .status()
-        .unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
-    assert!(status.success(), "{what} failed ({status})");
-}
+use testdata::wheel;
 
 #[test]
 fn sb3_and_rllib_train_export_and_play_in_coach() {
-    let Some(venv) = venv() else { return };
-    let python = venv.join("bin/python");
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let manifest = root.join("python/Cargo.toml");
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target"));
-    let wheels = target.join("wheels-train");
-    let _ = std::fs::remove_dir_all(&wheels);
-    let mut path = vec![venv.join("bin")];
-    path.extend(std::env::split_paths(
-        &std::env::var_os("PATH").unwrap_or_default(),
-    ));
-    let path = std::env::join_paths(path).expect("PATH entries are joinable");
-    run(
-        Command::new(venv.join("bin/maturin"))
-            .args(["build", "--profile", "dev", "--interpreter"])
-            .arg(&python)
-            .arg("--manifest-path")
-            .arg(&manifest)
-            .arg("--out")
-            .arg(&wheels)
-            .env("CARGO_TARGET_DIR", &target)
-            .env("PATH", &path),
-        "maturin build",
-    );
-    let wheel = std::fs::read_dir(&wheels)
-        .expect("maturin wrote its output directory")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .find(|p| p.extension().is_some_and(|x| x == "whl"))
-        .expect("maturin built a wheel");
-    run(
-        Command::new(&python)
-            .args(["-m", "pip", "install", "-q", "--disable-pip-version-check"])
-            .args(["--no-deps", "--force-reinstall"])
-            .arg(&wheel),
-        "pip install the wheel",
-    );
-    run(
+    let Some(venv) = wheel::venv(
+        "COACH_TRAIN_VENV",
+        "the training tests need a venv with python/requirements-train.txt \
+         (torch, stable-baselines3, ray[rllib], maturin, pytest)",
+    ) else {
+        return;
+    };
+    let python = wheel::install(&venv);
+    let root = testdata::repo_root();
+    wheel::run(
         Command::new(&python)
             .args(["-m", "pytest", "-q", "-s", "-p", "no:cacheprovider"])
             .arg(root.join("python/tests_train"))

@@ -8,6 +8,7 @@
 
 pub mod alloc;
 mod json;
+pub mod wheel;
 
 pub use json::json_diff;
 

@@ -1,0 +1,107 @@
+//! Builds the `coach-kitchen` wheel and installs it into a test venv.
+//!
+//! Two test binaries run Python against the package: `python/tests/pytest.rs` (the package's pytest
+//! suite, in `COACH_PY_VENV`) and `crates/cli/tests/python_training.rs` (the real training runs, in
+//! `COACH_TRAIN_VENV`). Both need the same steps, so they live here once: find the venv (skip
+//! outside CI, fail under `CI`), build the wheel with maturin in the workspace's target dir with the
+//! `dev` profile (it reuses what `cargo test` already compiled; cargo holds no lock on the target
+//! dir while tests run), and `pip install` it into the venv.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// The venv `var` names, or `None` (after printing why) when it is unset or has no `bin/python`
+/// outside CI; `needs` says what the venv must hold.
+///
+/// Panics when the venv is missing and `CI` is set.
+pub fn venv(var: &str, needs: &str) -> Option<PathBuf> {
+    let why = match std::env::var_os(var) {
+        Some(v) if Path::new(&v).join("bin/python").is_file() => return Some(PathBuf::from(v)),
+        Some(v) => format!("{var}={} has no bin/python", Path::new(&v).display()),
+        None => format!("{var} is not set"),
+    };
+    let msg = format!("{why}: {needs}, as .ci/run makes");
+    if std::env::var_os("CI").is_some() {
+        panic!("{msg} (CI is set, so this is a failure)");
+    }
+    eprintln!("skipping: {msg}");
+    None
+}
+
+/// Runs `cmd` to completion, panicking with `what` if it cannot start or fails.
+pub fn run(cmd: &mut Command, what: &str) {
+    eprintln!("running {what}: {cmd:?}");
+    let t0 = Instant::now();
+    let status = cmd
+        .status()
+        .unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    assert!(status.success(), "{what} failed ({status})");
+    eprintln!("{what}: done in {:.1} s", t0.elapsed().as_secs_f64());
+}
+
+/// `maturin` from the venv's `bin`, else the first one on `PATH` (a venv that sees another one's
+/// packages through a `.pth` file has no scripts of its own).
+fn maturin(venv: &Path) -> PathBuf {
+    let own = venv.join("bin/maturin");
+    if own.is_file() {
+        return own;
+    }
+    std::env::var_os("PATH")
+        .and_then(|p| {
+            std::env::split_paths(&p)
+                .map(|d| d.join("maturin"))
+                .find(|m| m.is_file())
+        })
+        .unwrap_or_else(|| {
+            panic!(
+                "maturin: not in {} nor on PATH (pip install \"maturin>=1.7,<2\" into the venv)",
+                venv.join("bin").display()
+            )
+        })
+}
+
+/// Builds the `coach-kitchen` wheel (maturin, `dev` profile, for the venv's interpreter) into
+/// `<target>/wheels/<venv name>/` and installs it into `venv` (`--no-deps --force-reinstall`);
+/// returns the venv's interpreter.
+pub fn install(venv: &Path) -> PathBuf {
+    let python = venv.join("bin/python");
+    let root = crate::repo_root();
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target"));
+    let name = venv.file_name().unwrap_or(venv.as_os_str());
+    let wheels = target.join("wheels").join(name);
+    let _ = std::fs::remove_dir_all(&wheels);
+    // The venv's bin first, so maturin and the interpreter it finds are the venv's.
+    let mut path = vec![venv.join("bin")];
+    path.extend(std::env::split_paths(
+        &std::env::var_os("PATH").unwrap_or_default(),
+    ));
+    let path = std::env::join_paths(path).expect("PATH entries are joinable");
+    run(
+        Command::new(maturin(venv))
+            .args(["build", "--profile", "dev", "--interpreter"])
+            .arg(&python)
+            .arg("--manifest-path")
+            .arg(root.join("python/Cargo.toml"))
+            .arg("--out")
+            .arg(&wheels)
+            .env("CARGO_TARGET_DIR", &target)
+            .env("PATH", &path),
+        "maturin build",
+    );
+    let wheel = std::fs::read_dir(&wheels)
+        .unwrap_or_else(|e| panic!("maturin's output {}: {e}", wheels.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|x| x == "whl"))
+        .unwrap_or_else(|| panic!("maturin built no wheel in {}", wheels.display()));
+    run(
+        Command::new(&python)
+            .args(["-m", "pip", "install", "-q", "--disable-pip-version-check"])
+            .args(["--no-deps", "--force-reinstall"])
+            .arg(&wheel),
+        "pip install the wheel",
+    );
+    python
+}
