@@ -117,3 +117,40 @@ impl HeldOut {
         self.nll / self.prior_nll
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(actions: &[Action]) -> Dataset {
+        let mut d = Dataset::new(1);
+        for &a in actions {
+            d.push(&[0.0], a).unwrap();
+        }
+        d
+    }
+
+    #[test]
+    fn the_nll_of_logits_is_minus_the_log_softmax() {
+        // Uniform logits: log 6 whatever the label.
+        assert!((nll_of_logits(&[0.0; 6], 3) - 6f64.ln()).abs() < 1e-12);
+        // Large logits do not overflow (the log-sum-exp shift).
+        let l = [1000.0, 1000.0 + 2f32.ln(), 1000.0, 1000.0, 1000.0, 1000.0];
+        assert!((nll_of_logits(&l, 1) - (7f64 / 2.0).ln()).abs() < 1e-4);
+    }
+
+    #[test]
+    fn the_prior_is_the_training_frequencies_and_always_stay_counts_stays() {
+        use Action::*;
+        let train = data(&[Stay, Stay, Stay, North]);
+        let p = FrequencyPrior::fit(&train);
+        assert_eq!(p.probs[Stay.index()], 0.75);
+        assert_eq!(p.probs[North.index()], 0.25);
+        let test = data(&[Stay, North]);
+        let want = -(0.75f64.ln() + 0.25f64.ln()) / 2.0;
+        assert!((p.nll(&test) - want).abs() < 1e-12);
+        assert_eq!(always_stay_accuracy(&test), 0.5);
+        // An action the training data never took has probability 0 under the prior.
+        assert!(p.nll(&data(&[Interact])).is_infinite());
+    }
+}

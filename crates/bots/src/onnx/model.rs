@@ -47,7 +47,7 @@ pub struct OnnxPolicy {
 /// A policy's compiled plan, or what it is compiled from once its grid size is known.
 enum Plan {
     /// Every axis but the batch is fixed.
-    Ready(TypedRunnableModel<TypedModel>),
+    Ready(Box<TypedRunnableModel<TypedModel>>),
     /// W or H is symbolic: the model, and the policies bound so far by `(W, H)`.
     Unbound {
         proto: Box<pb::ModelProto>,
@@ -291,7 +291,7 @@ impl OnnxPolicy {
             obs_shape,
             batch_shape,
             metadata,
-            plan: Plan::Ready(plan),
+            plan: Plan::Ready(Box::new(plan)),
         };
         let zeros = vec![0f32; policy.obs_len()];
         let logits = policy

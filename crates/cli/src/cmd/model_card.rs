@@ -35,7 +35,7 @@ pub struct Args {
 #[derive(clap::Subcommand)]
 enum Cmd {
     /// Measure a model and write its card (`MODEL.json` beside `MODEL.onnx`).
-    Make(MakeArgs),
+    Make(Box<MakeArgs>),
     /// Recompute cards' hashes and figures; fail on any that differs beyond the card's tolerance.
     Check(CheckArgs),
     /// Print the markdown table of every card in a directory (or check a file holds it).
@@ -152,7 +152,7 @@ struct TableArgs {
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.cmd {
-        Cmd::Make(a) => make(a),
+        Cmd::Make(a) => make(*a),
         Cmd::Check(a) => check(a),
         Cmd::Table(a) => table(a),
     }
@@ -242,6 +242,9 @@ fn counts(games: &[Game]) -> [usize; 6] {
     c
 }
 
+/// Encodes one player's view of a state into a buffer.
+type Encode = dyn Fn(&kitchen::State, usize, &mut [f32]) -> anyhow::Result<()>;
+
 /// The held-out figures of `policy` on `held` with the prior fitted on `prior`.
 fn held_out(
     kitchen: &Kitchen,
@@ -267,20 +270,19 @@ fn held_out(
     let mut obs = vec![0f32; policy.obs_len()];
     let (mut nll_sum, mut correct) = (0.0f64, 0usize);
     for (states, actions, players) in &test {
-        let encode: Box<dyn Fn(&kitchen::State, usize, &mut [f32]) -> anyhow::Result<()>> =
-            match policy.encoding() {
-                EncKind::Featurized => {
-                    let pots = bots::onnx::model::pots_of_width(policy.obs_shape()[0])
-                        .context("not a featurized width")?;
-                    let f = Featurizer::new(kitchen, pots)?;
-                    Box::new(move |s, p, o| Ok(f.encode_player(s, p, o)?))
-                }
-                EncKind::Lossless => {
-                    // The urgency channel counts down to the end of the recorded game.
-                    let l = Lossless::new(kitchen, states.len() as u32)?;
-                    Box::new(move |s, p, o| Ok(l.encode_player(s, p, o)?))
-                }
-            };
+        let encode: Box<Encode> = match policy.encoding() {
+            EncKind::Featurized => {
+                let pots = bots::onnx::model::pots_of_width(policy.obs_shape()[0])
+                    .context("not a featurized width")?;
+                let f = Featurizer::new(kitchen, pots)?;
+                Box::new(move |s, p, o| Ok(f.encode_player(s, p, o)?))
+            }
+            EncKind::Lossless => {
+                // The urgency channel counts down to the end of the recorded game.
+                let l = Lossless::new(kitchen, states.len() as u32)?;
+                Box::new(move |s, p, o| Ok(l.encode_player(s, p, o)?))
+            }
+        };
         for (s, joint) in states.iter().zip(actions) {
             for &p in players {
                 encode(s, p, &mut obs)?;

@@ -302,6 +302,39 @@ fn summarize(s: &study::StudyConfig) {
         String::from(s.study.when_attempts_run_out.clone())
     );
     println!("  survey: {} item(s)", s.survey.len());
+    card_summary(&s.evaluation.partner);
+}
+
+/// The model card's summary of an `onnx:` evaluation partner, when `<model>.json` sits beside it
+/// (a card whose sha256 is not the file's is a warning).
+fn card_summary(partner: &str) {
+    let Some(rest) = partner.strip_prefix("onnx:") else {
+        return;
+    };
+    let model = Path::new(rest.split('?').next().unwrap_or(rest));
+    let card_path = model.with_extension("json");
+    if !card_path.is_file() {
+        return;
+    }
+    match super::model_card::read_card(&card_path) {
+        Ok(card) => {
+            println!(
+                "  evaluation partner's model card {}: {}",
+                card_path.display(),
+                super::model_card::summary_line(&card)
+            );
+            if let Ok(bytes) = std::fs::read(model) {
+                if modelcard::sha256_hex(&bytes) != card.sha256 {
+                    eprintln!(
+                        "warning: {}: the card's sha256 is not that of {}",
+                        card_path.display(),
+                        model.display()
+                    );
+                }
+            }
+        }
+        Err(e) => eprintln!("warning: {e:#}"),
+    }
 }
 
 /// Who a condition's final game is really played with: its pairing's seats, else the partner.

@@ -290,9 +290,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         weight_decay: args.weight_decay,
         ..bc::Recipe::default()
     };
-    if !(recipe.learning_rate > 0.0 && recipe.learning_rate.is_finite())
-        || !(recipe.weight_decay >= 0.0 && recipe.weight_decay.is_finite())
-    {
+    let lr_ok = recipe.learning_rate > 0.0 && recipe.learning_rate.is_finite();
+    let wd_ok = recipe.weight_decay >= 0.0 && recipe.weight_decay.is_finite();
+    if !lr_ok || !wd_ok {
         bail!(
             "--learning-rate must be positive and --weight-decay non-negative (got {} and {})",
             recipe.learning_rate,
