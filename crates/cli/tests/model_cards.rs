@@ -244,3 +244,24 @@ fn a_card_that_lies_is_refused_naming_the_figure() {
     assert!(!out.status.success());
     assert!(stderr(&out).contains("sumary"), "{}", stderr(&out));
 }
+
+#[test]
+fn study_check_prints_the_card_of_an_onnx_evaluation_partner() {
+    let d = scratch("model_cards", "study");
+    let model = models().join("bc_cramped_room_human2019.onnx");
+    let toml = testdata::repo_root().join("crates/study/default-study.toml");
+    let text = std::fs::read_to_string(toml).unwrap().replacen(
+        "partner = \"greedy\"",
+        &format!("partner = \"onnx:{}?unstick=true\"", model.display()),
+        1,
+    );
+    let study = d.join("study.toml");
+    std::fs::write(&study, text).unwrap();
+    let out = ok(&["study", "check", s(&study)]);
+    assert!(
+        out.contains("evaluation partner's model card")
+            && out.contains("bc_cramped_room_human2019 (bc, cramped_room, old dynamics)")
+            && out.contains("held-out NLL 0.796"),
+        "{out}"
+    );
+}
