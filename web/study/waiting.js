@@ -1,4 +1,4 @@
-// waiting.js: the waiting room of a game played with a partner (crates/server/src/study/room.rs).
+// waiting.js: the waiting room of a game played with a partner (crates/server/src/study_web/room.rs).
 //
 // Before such a game the page joins the room (POST /study/api/wait) and polls where the participant
 // stands (GET /study/api/wait, once a second: the server's per-address limits apply) until a partner

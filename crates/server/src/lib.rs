@@ -23,7 +23,7 @@
 //!   unfinished request heads; [`security_headers`]: the CSP and friends on every response.
 //! - [`client`]: a small client for the load test and the integration tests; [`abuse`]: hostile
 //!   traffic (session floods, idle and slow sockets, fuzzed messages) for the load and soak tests.
-//! - [`study`]: the participant journey, its pages and the admin pages (docs/study-config.md).
+//! - [`study_web`]: the participant journey, its pages and the admin pages (docs/study-config.md).
 //!
 //! **Architecture invariant:** only this crate knows HTTP and websockets; the game loop never waits on
 //! a client, a robot or a lock held by a client (keys go through a one-slot mailbox, frames through a
@@ -47,7 +47,7 @@ pub mod security_headers;
 pub mod serve;
 pub mod slow_body;
 pub mod spec;
-pub mod study;
+pub mod study_web;
 pub mod ws;
 
 pub use app::{router, start, start_default, App, RunningServer, StartError, WebRoot};

@@ -19,7 +19,7 @@ async fn a_short_token_from_the_environment_is_refused_at_start() {
     // Names of their own: no other test reads these variables.
     std::env::set_var("COACH_TEST_SHORT_ADMIN", "123456789");
     std::env::set_var("COACH_TEST_LONG_ADMIN", "0123456789abcdef");
-    let short = server::study::start_study(
+    let short = server::study_web::start_study(
         server_config(&data_dir("admin-short")),
         study_with_env("COACH_TEST_SHORT_ADMIN"),
     )
@@ -29,7 +29,7 @@ async fn a_short_token_from_the_environment_is_refused_at_start() {
         e.contains("COACH_TEST_SHORT_ADMIN") && e.contains("16"),
         "{e}"
     );
-    let long = server::study::start_study(
+    let long = server::study_web::start_study(
         server_config(&data_dir("admin-long")),
         study_with_env("COACH_TEST_LONG_ADMIN"),
     )

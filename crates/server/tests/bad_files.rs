@@ -21,7 +21,7 @@ async fn study_with_a_corrupt_record(name: &str) -> (StudyServer, std::path::Pat
     (start(&data).await, data)
 }
 
-use server::study::StudyServer;
+use server::study_web::StudyServer;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_corrupt_record_is_listed_and_the_rest_is_served() {

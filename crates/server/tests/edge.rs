@@ -7,7 +7,7 @@ mod study_support;
 
 use futures_util::{SinkExt, StreamExt};
 use serde_json::{json, Value};
-use server::study::{start_study, StudyServer};
+use server::study_web::{start_study, StudyServer};
 use server::ServerConfig;
 use std::net::{IpAddr, SocketAddr};
 use std::time::Duration;

@@ -53,7 +53,7 @@ async fn a_full_disk_leaves_no_debris_and_shows_no_paths() {
     let mut cfg = server_config(&data);
     cfg.server.plain_games_in_study = true;
     let study = study::StudyConfig::parse("t.toml", &study_toml(2, 40, 40)).unwrap();
-    let server = server::study::start_study(cfg, study).await.unwrap();
+    let server = server::study_web::start_study(cfg, study).await.unwrap();
     let addr = server.server.addr;
     let mut alice = Browser::new(addr);
     arrive(&mut alice, "alice").await;

@@ -95,7 +95,7 @@ fn server_thread(
             .build()
             .unwrap();
         rt.block_on(async move {
-            let srv = server::study::start_study(cfg, study).await.unwrap();
+            let srv = server::study_web::start_study(cfg, study).await.unwrap();
             addr_tx.send(srv.server.addr).unwrap();
             let _ = stop_rx.await;
             srv.stop().await.unwrap();

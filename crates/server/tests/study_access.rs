@@ -252,7 +252,7 @@ async fn without_a_token_the_admin_pages_do_not_exist() {
         "token_env = \"COACH_TEST_UNSET_TOKEN_VAR\"",
     );
     let study = study::StudyConfig::parse("t.toml", &text).unwrap();
-    let server = server::study::start_study(server_config(&data), study)
+    let server = server::study_web::start_study(server_config(&data), study)
         .await
         .unwrap();
     let r = request(

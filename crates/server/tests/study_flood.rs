@@ -35,7 +35,7 @@ async fn a_full_open_pool_does_not_keep_participants_out() {
     cfg.server.max_games = 8; // open pool: 2 games, 64 sessions
     cfg.net.session_ttl_ms = 1000;
     let study = study::StudyConfig::parse("t.toml", &study_toml(1, 20, 20)).unwrap();
-    let server = server::study::start_study(cfg, study).await.unwrap();
+    let server = server::study_web::start_study(cfg, study).await.unwrap();
     let addr = server.server.addr;
     // Fill the open pool: sessions until refused, and games that never start.
     let mut tokens = Vec::new();
@@ -95,7 +95,7 @@ fn throttled_study(n: u32) -> study::StudyConfig {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn enter_is_throttled_per_address_but_returning_participants_are_not() {
     let data = data_dir("enter-throttle");
-    let server = server::study::start_study(server_config(&data), throttled_study(5))
+    let server = server::study_web::start_study(server_config(&data), throttled_study(5))
         .await
         .unwrap();
     let addr = server.server.addr;
@@ -166,7 +166,7 @@ async fn the_admin_purges_participants_who_never_played() {
     // spent; the minute's third goes through, the fourth is refused.
     let r = request(addr, "POST", "/admin/api/purge", "{}", &[]).await;
     assert_eq!(r.status, 401, "{}", r.body);
-    assert_eq!(server::study::admin::PURGES_PER_MINUTE, 3);
+    assert_eq!(server::study_web::admin::PURGES_PER_MINUTE, 3);
     let r = request(addr, "POST", "/admin/api/purge", "{}", &auth).await;
     assert_eq!(r.status, 200, "{}", r.body);
     let r = request(addr, "POST", "/admin/api/purge", "{}", &auth).await;

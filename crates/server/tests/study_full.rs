@@ -40,7 +40,7 @@ async fn consent(b: &mut Browser, id: &str) -> Reply {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_full_study_turns_new_ids_away_with_its_own_code_and_records_it() {
     let data = data_dir("full");
-    let server = server::study::start_study(server_config(&data), full_study())
+    let server = server::study_web::start_study(server_config(&data), full_study())
         .await
         .expect("the study starts");
     let addr = server.server.addr;

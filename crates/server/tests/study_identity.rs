@@ -10,7 +10,7 @@ use study_support::*;
 
 const SECRET: &str = "the-study-secret-0123456789";
 
-async fn start_signed(name: &str) -> server::study::StudyServer {
+async fn start_signed(name: &str) -> server::study_web::StudyServer {
     let data = data_dir(name);
     let text = study_toml(1, 20, 20)
         .replace(
@@ -22,7 +22,7 @@ async fn start_signed(name: &str) -> server::study::StudyServer {
             "code = \"TEST-CODE\"\nredirect_url = \"https://example.org/done?cc={code}\"",
         );
     let study = study::StudyConfig::parse("t.toml", &text).unwrap();
-    server::study::start_study(server_config(&data), study)
+    server::study_web::start_study(server_config(&data), study)
         .await
         .unwrap()
 }

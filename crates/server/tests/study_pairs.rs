@@ -121,7 +121,7 @@ async fn forty_participants_pair_up_within_their_condition_or_get_the_fallback_o
     let data = data_dir("pairs");
     let study =
         study::StudyConfig::parse("pairs.toml", &pairs_toml()).expect("the pairs study parses");
-    let server = server::study::start_study(server_config(&data), study)
+    let server = server::study_web::start_study(server_config(&data), study)
         .await
         .expect("study server starts");
     let addr = server.server.addr;

@@ -56,12 +56,12 @@ async fn start_custom(
     toml: &str,
     max_games: usize,
     start_ms: u64,
-) -> server::study::StudyServer {
+) -> server::study_web::StudyServer {
     let study = study::StudyConfig::parse("t.toml", toml).expect("test study parses");
     let mut c = server_config(data);
     c.server.max_games = max_games;
     c.net.start_timeout_ms = start_ms;
-    server::study::start_study(c, study).await.unwrap()
+    server::study_web::start_study(c, study).await.unwrap()
 }
 
 fn record(data: &std::path::Path, id: &str) -> Value {

@@ -16,7 +16,7 @@ async fn leaving_before_start_uses_an_attempt_and_is_flagged() {
     let mut cfg = server_config(&data);
     cfg.net.reconnect_grace_ms = 100;
     let study = study::StudyConfig::parse("t.toml", &study_toml(1, 20, 20)).unwrap();
-    let server = server::study::start_study(cfg, study).await.unwrap();
+    let server = server::study_web::start_study(cfg, study).await.unwrap();
     let addr = server.server.addr;
     let mut b = Browser::new(addr);
     arrive(&mut b, "skipper").await;
@@ -153,7 +153,7 @@ async fn never_started_then_idle_uses_both_attempts_and_the_progress_tells_the_t
     let mut cfg = server_config(&data);
     cfg.net.reconnect_grace_ms = 100;
     let study = study::StudyConfig::parse("t.toml", &study_toml(1, 20, 20)).unwrap();
-    let server = server::study::start_study(cfg, study).await.unwrap();
+    let server = server::study_web::start_study(cfg, study).await.unwrap();
     let addr = server.server.addr;
     let mut b = Browser::new(addr);
     arrive(&mut b, "sleeper").await;

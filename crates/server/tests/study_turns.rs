@@ -27,7 +27,7 @@ async fn alone_in_an_end_condition_reaches_the_completion_with_the_fallbacks_cod
     let data = data_dir("turns-end");
     let text = paired_toml("", "end:NO-PARTNER");
     let config = study::StudyConfig::parse("pairs.toml", &text).expect("the study parses");
-    let server = server::study::start_study(server_config(&data), config)
+    let server = server::study_web::start_study(server_config(&data), config)
         .await
         .expect("study server starts");
     let addr = server.server.addr;
@@ -134,7 +134,7 @@ async fn two_people_train_in_turn_and_play_the_evaluation_together() {
     let config = study::StudyConfig::parse("turns.toml", &text).expect("the study parses");
     let rounds = config.training_rounds();
     assert_eq!(rounds, 4);
-    let server = server::study::start_study(server_config(&data), config)
+    let server = server::study_web::start_study(server_config(&data), config)
         .await
         .expect("study server starts");
     let addr = server.server.addr;
@@ -294,7 +294,7 @@ async fn a_partner_leaving_for_good_leaves_the_stayer_training_alone() {
         .replace("wait_s = 1", "wait_s = 5")
         .replace("games = 1\nrounds_per_game", "games = 2\nrounds_per_game");
     let config = study::StudyConfig::parse("turns.toml", &text).expect("the study parses");
-    let server = server::study::start_study(server_config(&data), config)
+    let server = server::study_web::start_study(server_config(&data), config)
         .await
         .expect("study server starts");
     let addr = server.server.addr;
@@ -385,7 +385,7 @@ async fn alone_at_the_first_in_turn_round_a_robot_fallback_trains_alone() {
         .replace("teacher = \"random\"", "teacher = \"thompson\"");
     let config = study::StudyConfig::parse("turns.toml", &text).expect("the study parses");
     let rounds = config.training_rounds() as usize;
-    let server = server::study::start_study(server_config(&data), config)
+    let server = server::study_web::start_study(server_config(&data), config)
         .await
         .expect("study server starts");
     let (played, last) = journey(server.server.addr, "solo-a", 5).await;
@@ -428,7 +428,7 @@ async fn joining_the_room_while_the_groups_game_runs_is_not_a_new_arrival() {
     let data = data_dir("turns-rejoin");
     let text = paired_toml("", "retry").replace("wait_s = 1", "wait_s = 30");
     let config = study::StudyConfig::parse("pairs.toml", &text).expect("the study parses");
-    let server = server::study::start_study(server_config(&data), config)
+    let server = server::study_web::start_study(server_config(&data), config)
         .await
         .expect("study server starts");
     let addr = server.server.addr;
@@ -463,7 +463,7 @@ async fn a_restart_empties_the_room_and_the_waiting_page_joins_again() {
     let data = data_dir("turns-restart");
     let text = paired_toml("", "retry").replace("wait_s = 1", "wait_s = 30");
     let config = study::StudyConfig::parse("pairs.toml", &text).expect("the study parses");
-    let server = server::study::start_study(server_config(&data), config.clone())
+    let server = server::study_web::start_study(server_config(&data), config.clone())
         .await
         .expect("study server starts");
     let mut a = Browser::new(server.server.addr);
@@ -473,7 +473,7 @@ async fn a_restart_empties_the_room_and_the_waiting_page_joins_again() {
     assert_eq!(w["state"], "waiting", "{w}");
     server.stop().await.expect("the server stops");
 
-    let server = server::study::start_study(server_config(&data), config)
+    let server = server::study_web::start_study(server_config(&data), config)
         .await
         .expect("study server starts again");
     a.addr = server.server.addr;

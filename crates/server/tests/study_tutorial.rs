@@ -74,7 +74,7 @@ async fn after_game(b: &mut Browser, attempt: u64) -> Value {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_server_checks_the_practice_checklist_from_the_kitchen_events() {
     let data = data_dir("tutorial");
-    let server = server::study::start_study(server_config(&data), tutorial_study())
+    let server = server::study_web::start_study(server_config(&data), tutorial_study())
         .await
         .unwrap();
     let addr = server.server.addr;

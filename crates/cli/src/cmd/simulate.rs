@@ -230,7 +230,7 @@ async fn rehearse(
             let scale = 2.0 * args.speed.max(1.0);
             c.net.ws_messages_per_s = (f64::from(c.net.ws_messages_per_s) * scale).ceil() as u32;
             c.net.ws_message_burst = (f64::from(c.net.ws_message_burst) * scale).ceil() as u32;
-            let s = server::study::start_study(c, study.clone())
+            let s = server::study_web::start_study(c, study.clone())
                 .await
                 .context("starting the study server")?;
             (s.server.addr, Some(s))

@@ -344,7 +344,7 @@ pub fn serve(config: ServerConfig, study_file: Option<&Path>) -> anyhow::Result<
         } else {
             "plain games off: server.plain_games_in_study"
         };
-        let server = server::study::start_study(config, study).await?;
+        let server = server::study_web::start_study(config, study).await?;
         let admin = if server.study.admin_enabled() {
             "/admin"
         } else {

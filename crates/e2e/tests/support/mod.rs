@@ -15,7 +15,7 @@ pub const WAIT: Duration = Duration::from_secs(20);
 /// A study server, its data directory and the browsers on it.
 pub struct Walk {
     rt: tokio::runtime::Runtime,
-    server: Option<server::study::StudyServer>,
+    server: Option<server::study_web::StudyServer>,
     /// The server's address, `http://127.0.0.1:PORT`.
     pub base: String,
     /// The study's data directory.
@@ -49,7 +49,7 @@ impl Walk {
         config.game.layout = "cramped_room".into();
         let study = study::StudyConfig::parse(origin, toml).expect("the test study parses");
         let server = rt
-            .block_on(server::study::start_study(config, study.clone()))
+            .block_on(server::study_web::start_study(config, study.clone()))
             .expect("study server starts");
         let base = format!("http://{}", server.server.addr);
         let shots = root.join("target/e2e");

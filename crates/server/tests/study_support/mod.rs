@@ -6,7 +6,7 @@
 
 use serde_json::{json, Value};
 use server::client::{self, Socket};
-use server::study::{start_study, StudyServer};
+use server::study_web::{start_study, StudyServer};
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};

@@ -20,7 +20,7 @@ use std::sync::Mutex;
 pub const PARTICIPANT_COOKIE: &str = "coach_study";
 /// The admin session cookie's name.
 pub const ADMIN_COOKIE: &str = "coach_admin";
-pub use ::study::secrets::ct_eq;
+pub use study::secrets::ct_eq;
 
 /// 32 hex digits from the OS-seeded CSPRNG.
 pub fn random_secret() -> String {

@@ -1,7 +1,7 @@
 //! The waiting room on the server: participants whose evaluation game needs several people (their
 //! condition's `pairing` seats two or more `"human"`s) wait here for a group.
 //!
-//! The rules are the pure [`::study::lobby::Lobby`]'s; this module supplies its clock, a timer task
+//! The rules are the pure [`study::lobby::Lobby`]'s; this module supplies its clock, a timer task
 //! that calls [`Lobby::expire`] at [`Lobby::next_deadline`] so fallbacks fire on time, the page's
 //! view ([`WaitView`], polled through `GET /study/api/wait`), and what each event means for the
 //! participant's next game ([`Place`]). Every event is written to the participants' `lobby.jsonl`
@@ -10,13 +10,13 @@
 
 use super::flow::{now, Study, StudyError};
 use crate::game::GameHandle;
-use ::study::lobby::{Lobby, LobbyEvent};
-use ::study::pairing::{Fallback, Pairing, Seat};
-use ::study::record::GroupRecord;
-use ::study::{Millis, ParticipantId, Slot};
 use serde::Serialize;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard, Weak};
+use study::lobby::{Lobby, LobbyEvent};
+use study::pairing::{Fallback, Pairing, Seat};
+use study::record::GroupRecord;
+use study::{Millis, ParticipantId, Slot};
 use tokio::sync::{Mutex as AsyncMutex, Notify};
 
 /// A group that formed in the room and the game it plays.
@@ -92,7 +92,7 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 
 impl Room {
     /// The rooms of `config`'s conditions.
-    pub(crate) fn new(config: &::study::StudyConfig) -> Room {
+    pub(crate) fn new(config: &study::StudyConfig) -> Room {
         Room {
             lobby: Mutex::new(Lobby::for_study(config)),
             places: Mutex::new(HashMap::new()),
@@ -189,7 +189,7 @@ pub struct WaitView {
 }
 
 /// The participant's journey now (blocking).
-fn journey_of(study: &Study, id: &ParticipantId) -> Result<::study::Journey, StudyError> {
+fn journey_of(study: &Study, id: &ParticipantId) -> Result<study::Journey, StudyError> {
     study
         .service
         .journey(id, now())?
@@ -214,7 +214,7 @@ pub(crate) fn pairing_for(
     Ok(match req.slot {
         Slot::Evaluation { .. } if j.training_group().is_none() => Some((p, a.condition.clone())),
         Slot::Training { game: 1, round: 1 } if p.in_turn() && j.record().group.is_none() => {
-            Some((p, ::study::lobby::training_room(&a.condition)))
+            Some((p, study::lobby::training_room(&a.condition)))
         }
         _ => None,
     })
@@ -237,7 +237,7 @@ pub(crate) fn team_for(
 }
 
 /// The pairing of the journey's condition when its games need several people, whatever the stage.
-fn condition_pairing(j: &::study::Journey) -> Option<Pairing> {
+fn condition_pairing(j: &study::Journey) -> Option<Pairing> {
     j.condition()?
         .pairing
         .clone()
@@ -423,13 +423,13 @@ impl Study {
     fn record_team(&self, room: &str, members: &[ParticipantId]) {
         let Some(p) = self.config.conditions.iter().find_map(|c| {
             let p = c.pairing.as_ref().filter(|p| p.in_turn())?;
-            (::study::lobby::training_room(&c.name) == room).then_some(p)
+            (study::lobby::training_room(&c.name) == room).then_some(p)
         }) else {
             return;
         };
         let seats: Vec<usize> = p.human_seats().into_iter().take(members.len()).collect();
         for m in members {
-            let event = ::study::JourneyEvent::Grouped {
+            let event = study::JourneyEvent::Grouped {
                 members: members.to_vec(),
                 seats: seats.clone(),
             };

@@ -21,7 +21,6 @@
 use super::auth;
 use super::flow::{Study, StudyError};
 use super::games::PlayTicket;
-use ::study::view::ParticipantView;
 use axum::extract::{Query, RawQuery, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Redirect, Response};
@@ -30,6 +29,7 @@ use axum::{Json, Router};
 use serde_json::{json, Value};
 use std::collections::HashMap;
 use std::sync::Arc;
+use study::view::ParticipantView;
 
 /// The participant routes.
 pub fn routes(study: Arc<Study>) -> Router {
@@ -51,7 +51,7 @@ impl IntoResponse for StudyError {
             StudyError::InUse => (StatusCode::CONFLICT, "id_in_use"),
             StudyError::Full { .. } => (StatusCode::FORBIDDEN, "study_full"),
             StudyError::NoSession => (StatusCode::UNAUTHORIZED, "no_session"),
-            StudyError::BadLink(::study::links::LinkError::OldFormat) => {
+            StudyError::BadLink(study::links::LinkError::OldFormat) => {
                 (StatusCode::FORBIDDEN, "old_link")
             }
             StudyError::BadLink(_) => (StatusCode::FORBIDDEN, "bad_link"),
@@ -103,7 +103,7 @@ async fn root(RawQuery(q): RawQuery) -> Redirect {
 async fn participant(
     study: &Arc<Study>,
     headers: &HeaderMap,
-) -> Result<::study::ParticipantId, StudyError> {
+) -> Result<study::ParticipantId, StudyError> {
     study
         .authenticate(auth::cookie(headers, auth::PARTICIPANT_COOKIE))
         .await
@@ -157,7 +157,7 @@ async fn state(
 async fn advance(
     State(study): State<Arc<Study>>,
     headers: HeaderMap,
-    Json(event): Json<::study::JourneyEvent>,
+    Json(event): Json<study::JourneyEvent>,
 ) -> Result<Json<ParticipantView>, StudyError> {
     let id = participant(&study, &headers).await?;
     let view = study.advance(&id, event).await.map_err(|e| study.full(e))?;
@@ -231,7 +231,7 @@ async fn resume_confirmed(
 /// The participant and token of a resume link; the old `k=` links are refused with a message.
 fn resume_params(
     q: &HashMap<String, String>,
-) -> Result<(::study::ParticipantId, String), StudyError> {
+) -> Result<(study::ParticipantId, String), StudyError> {
     let bad = |m: &str| StudyError::BadResume(m.to_string());
     if q.contains_key("k") && !q.contains_key("r") {
         return Err(bad(
@@ -244,7 +244,7 @@ fn resume_params(
             "this resume link is incomplete: open the exact link you were given",
         ));
     };
-    let id = ::study::ParticipantId::new(p).map_err(|_| bad("this resume link is not valid"))?;
+    let id = study::ParticipantId::new(p).map_err(|_| bad("this resume link is not valid"))?;
     if r.len() != 32 || !r.bytes().all(|b| b.is_ascii_hexdigit()) {
         return Err(bad("this resume link is not valid"));
     }
@@ -255,7 +255,7 @@ fn resume_params(
 async fn switched(
     study: &Arc<Study>,
     headers: &HeaderMap,
-    id: &::study::ParticipantId,
+    id: &study::ParticipantId,
     token: &str,
 ) -> Result<Response, StudyError> {
     let secret = study.redeem_resume(id, token).await?;
@@ -271,8 +271,8 @@ async fn switched(
 /// The page asking a browser that takes part as `current` whether to become `id` (no script: a
 /// form that posts the link back, and a link to stay). Ids and the token are `[A-Za-z0-9_-]`.
 fn confirm_switch(
-    current: &::study::ParticipantId,
-    id: &::study::ParticipantId,
+    current: &study::ParticipantId,
+    id: &study::ParticipantId,
     token: &str,
 ) -> Response {
     let page = format!(

@@ -9,8 +9,6 @@
 //!   a length), 429 `refusals_full` past the file's cap or this address's share of it
 
 use super::flow::{now, Study};
-use ::study::refusals::{record_refusal, Refusal, RefusalError, MAX_PER_ADDRESS};
-use ::study::texts::PageTexts;
 use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
@@ -19,6 +17,8 @@ use axum::{Extension, Json, Router};
 use std::collections::HashMap;
 use std::net::IpAddr;
 use std::sync::{Arc, Mutex};
+use study::refusals::{record_refusal, Refusal, RefusalError, MAX_PER_ADDRESS};
+use study::texts::PageTexts;
 
 /// The texts and device-refusal routes.
 pub fn routes(study: Arc<Study>) -> Router {

@@ -29,8 +29,6 @@ use super::auth::{self, Admin};
 use super::flow::{now, Study, StudyError};
 use super::tar;
 use crate::game::Status;
-use ::study::view::{ConditionCount, GameStatus, Playing, RecordError, Seeds, Summary};
-use ::study::ParticipantId;
 use axum::extract::{Path as UrlPath, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Redirect, Response};
@@ -41,6 +39,8 @@ use serde_json::{json, Value};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use study::view::{ConditionCount, GameStatus, Playing, RecordError, Seeds, Summary};
+use study::ParticipantId;
 
 /// The admin routes.
 pub fn routes(study: Arc<Study>) -> Router {
@@ -187,7 +187,7 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
             let counts = s.service.store().counts();
             let (participants, errors) = s.service.summaries(now())?;
             let refusals =
-                ::study::refusals::read_refusals(s.service.store().root()).map_or(0, |r| r.len());
+                study::refusals::read_refusals(s.service.store().root()).map_or(0, |r| r.len());
             Ok((counts, participants, errors, refusals))
         })
         .await;
@@ -235,7 +235,7 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
 /// `GET /admin/api/participants/{id}`.
 #[derive(Serialize)]
 struct ParticipantDetail {
-    record: ::study::StudyRecord,
+    record: study::StudyRecord,
     /// The record's 64-bit seeds as strings (the record's numbers lose digits in JavaScript).
     seeds: Seeds,
     files: Vec<String>,
@@ -488,7 +488,7 @@ async fn report_html(
     let built = study
         .blocking(|s| {
             let root = s.service.store().root().to_path_buf();
-            ::study::results::read(&root)
+            study::results::read(&root)
                 .map(|r| r.files().html)
                 .map_err(StudyError::Store)
         })
@@ -572,14 +572,13 @@ fn build_tar(root: &Path, files: &[(String, PathBuf)]) -> Result<std::fs::File, 
         let mut out = tar::Archive::new(std::io::BufWriter::new(file));
         let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
         // A bad record or log is listed in `tables/errors.csv`; it never stops the download.
-        let mut tables =
-            ::study::export::tables(root).map_err(|e| report::Chain(&e).to_string())?;
+        let mut tables = study::export::tables(root).map_err(|e| report::Chain(&e).to_string())?;
         for (rel, path) in files {
             match std::fs::read(path) {
                 Ok(data) => {
                     tar::append(&mut out, &format!("study-data/{rel}"), &data, mtime).map_err(io)?
                 }
-                Err(e) => tables.errors.push(::study::export::ErrorRow {
+                Err(e) => tables.errors.push(study::export::ErrorRow {
                     participant: rel
                         .strip_prefix("participants/")
                         .and_then(|r| r.split('/').next())

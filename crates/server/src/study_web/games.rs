@@ -6,14 +6,14 @@ use super::flow::{now, Live, Running, Study, StudyError, STUDY_LABEL};
 use super::room::{robots_for, Place, Shared, Taught};
 use crate::game::{GameHandle, Status};
 use crate::spec::GameSpec;
-use ::study::pairing::{Fallback, Pairing};
-use ::study::record::GroupRecord;
-use ::study::{GameEnd, GameRequest, JourneyEvent, ParticipantId, Slot};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering::SeqCst;
 use std::sync::Arc;
 use std::time::Duration;
+use study::pairing::{Fallback, Pairing};
+use study::record::GroupRecord;
+use study::{GameEnd, GameRequest, JourneyEvent, ParticipantId, Slot};
 
 /// A game the registry could not start or seat.
 fn game_error(e: crate::registry::RegistryError) -> StudyError {

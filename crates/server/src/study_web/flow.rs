@@ -1,5 +1,5 @@
 //! The participant's journey on the server: a thin adapter from HTTP handlers to the synchronous
-//! [`::study::Service`], which owns the data directory. Every call into the service runs on a
+//! [`study::Service`], which owns the data directory. Every call into the service runs on a
 //! blocking thread (`spawn_blocking`): it reads and fsyncs files, and may wait for the same
 //! participant's other request. No lock is held across a file operation on an async worker: the
 //! maps here are locked only to look up an entry, and the per-participant async lock only orders
@@ -13,13 +13,13 @@ use super::auth;
 use crate::app::App;
 use crate::game::GameHandle;
 use crate::limiter::Limiter;
-use ::study::view::ParticipantView;
-use ::study::{Entry, JourneyEvent, Millis, ParticipantId, Service, ServiceError};
 use kitchen::Kitchen;
 use std::collections::HashMap;
 use std::net::IpAddr;
 use std::sync::atomic::AtomicUsize;
 use std::sync::{Arc, Mutex, MutexGuard};
+use study::view::ParticipantView;
+use study::{Entry, JourneyEvent, Millis, ParticipantId, Service, ServiceError};
 use teaching::ReferenceCache;
 use tokio::sync::{Mutex as AsyncMutex, Notify};
 
@@ -32,7 +32,7 @@ pub(crate) const STUDY_LABEL: &str = "study:";
 pub enum StudyError {
     /// The entry URL is unusable (no id, bad id, Prolific required...).
     #[error(transparent)]
-    Entry(#[from] ::study::EntryError),
+    Entry(#[from] study::EntryError),
     /// This participant id already started in another browser (no matching secret).
     #[error("this participant id has already started the study in another browser; please continue there, or contact the researchers")]
     InUse,
@@ -41,7 +41,7 @@ pub enum StudyError {
     NoSession,
     /// The study needs signed links and this one's `sig` is missing, wrong, or of the old format.
     #[error(transparent)]
-    BadLink(#[from] ::study::links::LinkError),
+    BadLink(#[from] study::links::LinkError),
     /// A resume link that is not the researcher's outstanding one (or expired, or used).
     #[error("{0}")]
     BadResume(String),
@@ -64,10 +64,10 @@ pub enum StudyError {
     TooFast(String),
     /// The journey refused the event.
     #[error(transparent)]
-    Journey(#[from] ::study::JourneyError),
+    Journey(#[from] study::JourneyError),
     /// The data directory failed.
     #[error(transparent)]
-    Store(#[from] ::study::StoreError),
+    Store(#[from] study::StoreError),
     /// The game could not be started.
     #[error("the game could not be started: {0}")]
     Game(String),
@@ -129,7 +129,7 @@ pub struct Study {
     /// The game server underneath.
     pub app: Arc<App>,
     /// The study file.
-    pub config: Arc<::study::StudyConfig>,
+    pub config: Arc<study::StudyConfig>,
     /// The study's data directory and journeys (call it on a blocking thread).
     pub service: Arc<Service>,
     pub(crate) admin: auth::Admin,
@@ -280,7 +280,7 @@ impl Study {
 
     /// A participant arriving from `ip` with the entry URL's parameters. Returns their id, for a
     /// first visit the secret to set as their cookie, and whether the browser holds their
-    /// session (see [`::study::Entered::session`]). `secret` is the one their browser sent.
+    /// session (see [`study::Entered::session`]). `secret` is the one their browser sent.
     pub async fn enter(
         self: &Arc<Self>,
         ip: Option<IpAddr>,
@@ -296,7 +296,7 @@ impl Study {
                 .iter()
                 .find(|(k, _)| k == "sig")
                 .map(|(_, v)| v.as_str());
-            ::study::links::verify_entry(
+            study::links::verify_entry(
                 &self.config.links.secret,
                 &self.config.study.name,
                 params.iter().map(|(k, v)| (k.as_str(), v.as_str())),

@@ -1,6 +1,6 @@
 //! The study on the game server: the participant's journey over HTTP (landing, consent,
 //! instructions, the games, the survey, the completion code), the admin pages, and the glue from
-//! the `study` crate's [`GameRequest`](::study::GameRequest)s to this crate's games.
+//! the `study` crate's [`GameRequest`](study::GameRequest)s to this crate's games.
 //!
 //! The `study` crate decides what a participant does next and owns the data directory
 //! (`study::Service`); this module owns only what needs HTTP and tasks: cookies, the entry
@@ -70,7 +70,7 @@ pub enum StudyStartError {
     Server(#[from] StartError),
     /// The study's data directory.
     #[error(transparent)]
-    Store(#[from] ::study::StoreError),
+    Store(#[from] study::StoreError),
 }
 
 impl From<ConfigError> for StudyStartError {
@@ -134,7 +134,7 @@ pub fn study_router(study: Arc<Study>, web: WebRoot) -> Router {
 /// file or the environment variable it names.
 pub async fn start_study(
     config: ServerConfig,
-    study: ::study::StudyConfig,
+    study: study::StudyConfig,
 ) -> Result<StudyServer, StudyStartError> {
     config.validate()?;
     let web = WebRoot::resolve(&config)?;
@@ -171,9 +171,9 @@ pub async fn start_study(
     study.links.secret = secret.unwrap_or_default();
     // Opening reads the assignment log and cleans temp files: not on an async worker.
     let config = Arc::new(study);
-    let service = tokio::task::spawn_blocking(move || ::study::Service::open(data, config))
+    let service = tokio::task::spawn_blocking(move || study::Service::open(data, config))
         .await
-        .map_err(|e| ::study::StoreError::Io {
+        .map_err(|e| study::StoreError::Io {
             path: std::path::PathBuf::from("<data>"),
             source: std::io::Error::other(e.to_string()),
         })??;
