@@ -87,7 +87,7 @@ impl Service {
         at: Millis,
         valid_ms: Millis,
     ) -> Result<Option<Millis>, ServiceError> {
-        if self.slot(id, at)?.is_none() {
+        if self.held(id, at)?.is_none() {
             return Ok(None);
         }
         let dir = self.store.participant_dir(id);
@@ -109,7 +109,7 @@ impl Service {
         at: Millis,
     ) -> Result<(), ServiceError> {
         let _turn = lock(&self.entering);
-        if self.slot(id, at)?.is_none() {
+        if self.held(id, at)?.is_none() {
             return Err(ServiceError::BadResume(secrets::ResumeRefusal::Unknown));
         }
         let dir = self.store.participant_dir(id);
@@ -134,10 +134,10 @@ impl Service {
             if refused.contains(id.as_str()) {
                 continue;
             }
-            let Ok(Some(slot)) = self.slot(&id, at) else {
+            let Ok(Some(held)) = self.held(&id, at) else {
                 continue;
             };
-            let journey = lock(&slot);
+            let journey = lock(&held);
             let r = journey.record();
             let last = r.stage_times.last().map_or(r.created_ms, |s| s.at);
             let never_played = r.condition.is_none()

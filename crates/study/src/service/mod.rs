@@ -60,12 +60,12 @@ pub enum ServiceError {
 }
 
 /// One participant's journey in memory.
-type Slot = Arc<Mutex<Journey>>;
+type HeldJourney = Arc<Mutex<Journey>>;
 
 /// The study's data directory and its participants, for one process.
 pub struct Service {
     store: StudyStore,
-    journeys: Mutex<HashMap<ParticipantId, Slot>>,
+    journeys: Mutex<HashMap<ParticipantId, HeldJourney>>,
     entering: Mutex<()>,
 }
 
@@ -131,9 +131,9 @@ impl Service {
         &self.store
     }
 
-    /// The participant's slot, loading their record on first use. A record whose game was started
+    /// The participant's journey in memory, loading their record on first use. A record whose game was started
     /// by an earlier process is resumed with `interrupted` (that game is over).
-    fn slot(&self, id: &ParticipantId, at: Millis) -> Result<Option<Slot>, ServiceError> {
+    fn held(&self, id: &ParticipantId, at: Millis) -> Result<Option<HeldJourney>, ServiceError> {
         if let Some(s) = lock(&self.journeys).get(id) {
             return Ok(Some(Arc::clone(s)));
         }
@@ -147,10 +147,10 @@ impl Service {
         }
         // Two loaders of the same id: the first one in wins, the other's copy is dropped.
         let mut map = lock(&self.journeys);
-        let slot = map
+        let held = map
             .entry(id.clone())
             .or_insert_with(|| Arc::new(Mutex::new(journey)));
-        Ok(Some(Arc::clone(slot)))
+        Ok(Some(Arc::clone(held)))
     }
 
     /// Runs `f` on the participant's journey under their lock.
@@ -160,8 +160,8 @@ impl Service {
         at: Millis,
         f: impl FnOnce(&mut Journey) -> Result<T, ServiceError>,
     ) -> Result<T, ServiceError> {
-        let slot = self.slot(id, at)?.ok_or(ServiceError::Unknown)?;
-        let mut journey = lock(&slot);
+        let held = self.held(id, at)?.ok_or(ServiceError::Unknown)?;
+        let mut journey = lock(&held);
         let before = journey.stage().clone();
         let out = f(&mut journey);
         if *journey.stage() != before {
@@ -192,8 +192,8 @@ impl Service {
         let _turn = lock(&self.entering);
         let id = entry.participant.clone();
         let dir = self.store.participant_dir(&id);
-        let created = match self.slot(&id, at)? {
-            Some(slot) => {
+        let created = match self.held(&id, at)? {
+            Some(held) => {
                 match secrets::read(&dir) {
                     Some(stored) if presented.is_some_and(|s| secrets::ct_eq(s, &stored)) => {
                         return Ok(Entered {
@@ -206,7 +206,7 @@ impl Service {
                     // A finished participant in another browser: the entry (a signed link when
                     // the study signs them, checked before this call) is shown their completion,
                     // without a session; nothing is left to change.
-                    Some(_) if *lock(&slot).stage() == Stage::Complete => {
+                    Some(_) if *lock(&held).stage() == Stage::Complete => {
                         return Ok(Entered {
                             id,
                             issued: false,
@@ -217,7 +217,7 @@ impl Service {
                     // Nothing done yet but perhaps a device check's refusal (a phone, then the
                     // computer): no consent, so nothing to protect; the id moves to this browser
                     // and the old one loses access. The refusal stays recorded.
-                    Some(_) if lock(&slot).record().consent.is_none() => {}
+                    Some(_) if lock(&held).record().consent.is_none() => {}
                     Some(_) => return Err(ServiceError::InUse),
                     None => {} // a record without a secret: a crash before it was written, or released
                 }
@@ -310,7 +310,7 @@ impl Service {
 
     /// The participant's journey now (a copy), if they have a record.
     pub fn journey(&self, id: &ParticipantId, at: Millis) -> Result<Option<Journey>, ServiceError> {
-        Ok(self.slot(id, at)?.map(|slot| lock(&slot).clone()))
+        Ok(self.held(id, at)?.map(|held| lock(&held).clone()))
     }
 
     /// Applies a page's event (begin, consent, instructions-done, survey-submitted) and saves it.
