@@ -15,7 +15,7 @@ use std::str::FromStr;
 #[serde(deny_unknown_fields)]
 pub struct Pairing {
     /// One entry per player index: `"human"` for a person, else a robot name (`"greedy"`).
-    pub seats: Vec<Seat>,
+    pub seats: Vec<Occupant>,
     /// Seconds a participant waits for a group before [`Pairing::fallback`].
     #[serde(default = "default_wait_s")]
     pub wait_s: u32,
@@ -69,7 +69,7 @@ impl Pairing {
     /// The player indices people play, in index order.
     pub fn human_seats(&self) -> Vec<usize> {
         (0..self.seats.len())
-            .filter(|&i| self.seats[i] == Seat::Human)
+            .filter(|&i| self.seats[i] == Occupant::Human)
             .collect()
     }
 
@@ -92,29 +92,29 @@ impl Pairing {
 /// One player index of a game: a person or a robot.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
-pub enum Seat {
+pub enum Occupant {
     /// A participant.
     Human,
     /// A robot, by its `bots` name.
     Robot(String),
 }
 
-impl TryFrom<String> for Seat {
+impl TryFrom<String> for Occupant {
     type Error = String;
-    fn try_from(s: String) -> Result<Seat, String> {
+    fn try_from(s: String) -> Result<Occupant, String> {
         match s.as_str() {
-            "human" => Ok(Seat::Human),
+            "human" => Ok(Occupant::Human),
             "" => Err("a seat is \"human\" or a robot name, not empty".into()),
-            _ => Ok(Seat::Robot(s)),
+            _ => Ok(Occupant::Robot(s)),
         }
     }
 }
 
-impl From<Seat> for String {
-    fn from(s: Seat) -> String {
+impl From<Occupant> for String {
+    fn from(s: Occupant) -> String {
         match s {
-            Seat::Human => "human".into(),
-            Seat::Robot(name) => name,
+            Occupant::Human => "human".into(),
+            Occupant::Robot(name) => name,
         }
     }
 }
@@ -203,7 +203,7 @@ pub(crate) fn check(
         );
     }
     for (i, s) in p.seats.iter().enumerate() {
-        if let Seat::Robot(name) = s {
+        if let Occupant::Robot(name) = s {
             robot(&format!("{field}.seats[{i}]"), name)?;
         }
     }
@@ -261,7 +261,7 @@ pub(crate) fn check_in_turn(
         );
     }
     for (i, s) in p.seats.iter().enumerate() {
-        if let Seat::Robot(name) = s {
+        if let Occupant::Robot(name) = s {
             robot(&format!("{field}.seats[{i}]"), name)?;
         }
     }

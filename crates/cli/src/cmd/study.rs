@@ -313,8 +313,8 @@ fn final_partner(s: &study::StudyConfig, c: &study::Condition) -> String {
         .seats
         .iter()
         .map(|seat| match seat {
-            study::pairing::Seat::Human => "human".to_string(),
-            study::pairing::Seat::Robot(name) => name.clone(),
+            study::pairing::Occupant::Human => "human".to_string(),
+            study::pairing::Occupant::Robot(name) => name.clone(),
         })
         .collect();
     let mut line = format!("seats [{}]", seats.join(", "));

@@ -3,7 +3,7 @@
 //! recorded by a watcher task (or by the next page request, whichever comes first).
 
 use super::flow::{now, Live, Running, Study, StudyError, STUDY_LABEL};
-use super::room::{robots_for, Place, Shared, Taught};
+use super::room::{robots_for, Place, Taught, TeamGame};
 use crate::game::{GameHandle, Status};
 use crate::spec::GameSpec;
 use serde::Serialize;
@@ -336,7 +336,7 @@ impl Study {
             let (handle, tokens) = self.shared(spec, p, &group.members, &group.seats).await?;
             games.insert(
                 req.log.clone(),
-                Shared {
+                TeamGame {
                     handle,
                     tokens,
                     student,

@@ -14,7 +14,7 @@ use serde::Serialize;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard, Weak};
 use study::lobby::{Lobby, LobbyEvent};
-use study::pairing::{Fallback, Pairing, Seat};
+use study::pairing::{Fallback, Occupant, Pairing};
 use study::record::GroupRecord;
 use study::{Millis, ParticipantId, Slot};
 use tokio::sync::{Mutex as AsyncMutex, Notify};
@@ -33,12 +33,12 @@ pub(crate) struct Group {
 /// group's rounds and attempts stay in step); a round's entry goes once it ended.
 #[derive(Default)]
 pub(crate) struct Team {
-    pub(crate) games: AsyncMutex<HashMap<String, Shared>>,
+    pub(crate) games: AsyncMutex<HashMap<String, TeamGame>>,
 }
 
 /// One shared game of a team.
 #[derive(Clone)]
-pub(crate) struct Shared {
+pub(crate) struct TeamGame {
     pub(crate) handle: GameHandle,
     /// Every member's token, in member order.
     pub(crate) tokens: Vec<String>,
@@ -251,8 +251,8 @@ pub(crate) fn robots_for(p: &Pairing, humans: &[usize], fill: &str) -> Vec<Strin
         .enumerate()
         .filter(|(i, _)| !humans.contains(i))
         .map(|(_, s)| match s {
-            Seat::Human => fill.to_string(),
-            Seat::Robot(name) => name.clone(),
+            Occupant::Human => fill.to_string(),
+            Occupant::Robot(name) => name.clone(),
         })
         .collect()
 }

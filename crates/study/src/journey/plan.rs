@@ -3,7 +3,7 @@
 //! observations with a draw seeded by (participant seed, round).
 
 use super::{fnv1a, Journey, JourneyError};
-use crate::pairing::Seat;
+use crate::pairing::Occupant;
 use crate::record::*;
 use crate::request::mix;
 use rand::SeedableRng;
@@ -49,8 +49,8 @@ impl Journey {
                         .seats
                         .iter()
                         .map(|s| match s {
-                            Seat::Human => "whole task".to_string(),
-                            Seat::Robot(_) => "partner".to_string(),
+                            Occupant::Human => "whole task".to_string(),
+                            Occupant::Robot(_) => "partner".to_string(),
                         })
                         .collect(),
                     None => seat(e.human, "whole task", "partner"),
@@ -181,7 +181,7 @@ impl Journey {
             }
         }
         let mut rng =
-            bots::Rng::seed_from_u64(mix(self.record.seed ^ TEACHER_STREAM, u64::from(round)));
+            bots::AgentRng::seed_from_u64(mix(self.record.seed ^ TEACHER_STREAM, u64::from(round)));
         let d = teacher.decide(&mut rng);
         Ok(DecisionRecord {
             teacher_round: round,
