@@ -4,7 +4,7 @@
 use crate::convert;
 use crate::single::Kitchen;
 use crate::{load_kitchen, value_error};
-use bots::{Agent, Rng};
+use bots::{Agent, AgentRng};
 use kitchen::Kitchen as Engine;
 use pyo3::prelude::*;
 use rand::SeedableRng;
@@ -22,7 +22,7 @@ pub struct Bot {
     engine: Engine,
     /// Behind a lock because agents are `Send` but not `Sync` (Python objects may be shared).
     agent: Mutex<Box<dyn Agent>>,
-    rng: Rng,
+    rng: AgentRng,
     seed: u64,
 }
 
@@ -55,7 +55,7 @@ impl Bot {
             name: name.to_string(),
             engine,
             agent: Mutex::new(agent),
-            rng: Rng::seed_from_u64(seed),
+            rng: AgentRng::seed_from_u64(seed),
             seed,
         })
     }
@@ -106,7 +106,7 @@ impl Bot {
         if let Some(s) = seed {
             self.seed = s;
         }
-        self.rng = Rng::seed_from_u64(self.seed);
+        self.rng = AgentRng::seed_from_u64(self.seed);
         if let Ok(mut a) = self.agent.lock() {
             a.reset();
         }

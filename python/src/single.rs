@@ -4,7 +4,7 @@ use crate::convert::{self, from_json};
 use crate::obs::{Buffer, Dtype, Encoder};
 use crate::starts::{self, Start};
 use crate::{load_kitchen, value_error};
-use bots::Rng;
+use bots::AgentRng;
 use kitchen::{Kitchen as Engine, State, StepInfo};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
@@ -19,7 +19,7 @@ pub struct Kitchen {
     horizon: u32,
     seed: Option<u64>,
     start: Start,
-    rng: Rng,
+    rng: AgentRng,
     lossless: Option<Encoder>,
     featurizer: Option<Encoder>,
 }
@@ -55,7 +55,7 @@ impl Kitchen {
             horizon,
             seed: None,
             start,
-            rng: Rng::seed_from_u64(0),
+            rng: AgentRng::seed_from_u64(0),
             lossless: None,
             featurizer: None,
         })
@@ -67,7 +67,7 @@ impl Kitchen {
     fn reset(&mut self, py: Python<'_>, seed: Option<u64>) -> PyResult<PyObject> {
         if let Some(s) = seed {
             self.seed = seed;
-            self.rng = Rng::seed_from_u64(s);
+            self.rng = AgentRng::seed_from_u64(s);
         }
         starts::reset(&self.engine, &mut self.state, self.start, &mut self.rng);
         self.info = StepInfo::default();

@@ -1,7 +1,7 @@
 //! Random start states (the reference's `start_state_fn` idea): the layout's start state with every
 //! player moved to a distinct floor cell, facing a random way, drawn from a seeded RNG.
 
-use bots::Rng;
+use bots::AgentRng;
 use kitchen::{Direction, Kitchen, State, Tile};
 use rand::Rng as _;
 
@@ -28,7 +28,7 @@ impl Start {
 }
 
 /// Resets `state` to `start` of `engine`, drawing from `rng` for a random start.
-pub fn reset(engine: &Kitchen, state: &mut State, start: Start, rng: &mut Rng) {
+pub fn reset(engine: &Kitchen, state: &mut State, start: Start, rng: &mut AgentRng) {
     engine.reset(state);
     if start == Start::Fixed {
         return;

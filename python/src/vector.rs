@@ -14,7 +14,7 @@
 use crate::obs::{self, Buffer, Encoder, Slice};
 use crate::starts::{self, Start};
 use crate::{convert, load_kitchen, value_error};
-use bots::{Agent, Rng};
+use bots::{Agent, AgentRng};
 use encodings::Element;
 use kitchen::{Action, Kitchen as Engine, State, StepInfo};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -49,9 +49,9 @@ pub struct VectorKitchen {
     /// The learner's seat in learner-plus-partner mode.
     learner: usize,
     /// Each game's partner RNG.
-    rngs: Vec<Rng>,
+    rngs: Vec<AgentRng>,
     /// Each game's start-state RNG.
-    start_rngs: Vec<Rng>,
+    start_rngs: Vec<AgentRng>,
     start: Start,
     /// `threads - 1` workers (the calling thread steps one run of games itself); None for 1 thread.
     pool: Option<rayon::ThreadPool>,
@@ -91,8 +91,8 @@ struct Job<'a, E> {
     ended: &'a mut [bool],
     actions: &'a mut [Action],
     agents: &'a mut [Box<dyn Agent>],
-    rngs: &'a mut [Rng],
-    start_rngs: &'a mut [Rng],
+    rngs: &'a mut [AgentRng],
+    start_rngs: &'a mut [AgentRng],
     team: &'a mut [f32],
     rewards: &'a mut [f32],
     shaped: &'a mut [f32],
@@ -316,8 +316,8 @@ impl VectorKitchen {
 
     /// Reseeds game `i`'s partner and start RNGs from `seed`.
     fn seed_game(&mut self, i: usize, seed: u64) {
-        self.rngs[i] = Rng::seed_from_u64(seed);
-        let mut s = Rng::seed_from_u64(seed);
+        self.rngs[i] = AgentRng::seed_from_u64(seed);
+        let mut s = AgentRng::seed_from_u64(seed);
         s.set_stream(1);
         self.start_rngs[i] = s;
     }
@@ -472,8 +472,8 @@ impl VectorKitchen {
             engine,
         };
         for i in 0..num_envs {
-            v.rngs.push(Rng::seed_from_u64(i as u64));
-            v.start_rngs.push(Rng::seed_from_u64(i as u64));
+            v.rngs.push(AgentRng::seed_from_u64(i as u64));
+            v.start_rngs.push(AgentRng::seed_from_u64(i as u64));
             v.seed_game(i, i as u64);
         }
         for s in &mut v.states {

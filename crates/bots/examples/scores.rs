@@ -2,7 +2,7 @@
 //!
 //! `cargo run --release -p bots --example scores [-- SEEDS [A+B ...]]` (default pairs below).
 
-use bots::{build, run_episode, Rng};
+use bots::{build, run_episode, AgentRng};
 use kitchen::Kitchen;
 use rand::SeedableRng;
 
@@ -53,7 +53,7 @@ fn main() {
             let mut total = 0.0;
             for seed in 0..seeds {
                 let mut agents = vec![build(a, &kitchen).unwrap(), build(b, &kitchen).unwrap()];
-                let mut rng = Rng::seed_from_u64(seed);
+                let mut rng = AgentRng::seed_from_u64(seed);
                 let t = run_episode(
                     &kitchen,
                     &mut agents,

@@ -2,7 +2,7 @@
 //!
 //! `cargo run -p bots --example trace -- LAYOUT AGENT0 AGENT1 [STEPS] [SEED]`
 
-use bots::{build, run_episode, Rng};
+use bots::{build, run_episode, AgentRng};
 use kitchen::{Kitchen, Tile};
 use rand::SeedableRng;
 
@@ -18,7 +18,7 @@ fn main() {
         build(&args[2], &kitchen).unwrap(),
         build(&args[3], &kitchen).unwrap(),
     ];
-    let mut rng = Rng::seed_from_u64(seed);
+    let mut rng = AgentRng::seed_from_u64(seed);
     let pots = kitchen.positions(Tile::Pot).to_vec();
     let t = run_episode(
         &kitchen,

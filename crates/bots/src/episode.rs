@@ -4,7 +4,7 @@
 //! order 0, 1, …, and each draws whatever it needs from that same RNG, so a seed fixes the whole game
 //! (given the same agents). Agents are `reset` at the start of every episode.
 
-use crate::{Agent, Rng};
+use crate::{Agent, AgentRng};
 use kitchen::{Action, Event, Kitchen, State, StepInfo};
 
 /// What an episode added up to.
@@ -31,7 +31,7 @@ pub fn run_episode(
     agents: &mut [Box<dyn Agent>],
     start: State,
     horizon: usize,
-    rng: &mut Rng,
+    rng: &mut AgentRng,
     mut on_step: impl FnMut(usize, &State, &[Action], &StepInfo, &State),
 ) -> EpisodeTotals {
     let n = agents.len();

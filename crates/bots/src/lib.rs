@@ -1,7 +1,7 @@
 //! Motion planning and scripted players for the kitchen.
 //!
 //! An [`Agent`] sees the whole [`State`] and its own player index and returns one [`Action`]; every
-//! random choice it makes is drawn from the seeded [`Rng`] it is handed, so the same seed gives the
+//! random choice it makes is drawn from the seeded [`AgentRng`] it is handed, so the same seed gives the
 //! same game. Nothing here does I/O or reads a clock.
 //!
 //! Layout of the crate:
@@ -50,13 +50,19 @@ pub use task::{TaskBot, TaskRole};
 
 use kitchen::{Action, Kitchen, State};
 
-/// The RNG every agent draws from: portable and stable across platforms and versions.
-pub type Rng = rand_chacha::ChaCha8Rng;
+/// The RNG every agent draws from: portable and stable across platforms and versions. Named so it
+/// does not shadow the `rand::Rng` trait its users also import.
+pub type AgentRng = rand_chacha::ChaCha8Rng;
+
+/// The old name of [`AgentRng`], kept only while `greedy.rs`, `onnx/agent.rs` and the server's
+/// `game.rs` (edited on other branches this session) still spell it; delete once they follow.
+#[doc(hidden)]
+pub type Rng = AgentRng;
 
 /// A scripted player.
 pub trait Agent: Send {
     /// The action of player `me` in `state`.
-    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action;
+    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut AgentRng) -> Action;
 
     /// Forgets per-episode memory (plans in progress, the last seen state).
     fn reset(&mut self) {}

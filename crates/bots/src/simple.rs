@@ -1,6 +1,6 @@
 //! The reference's trivial agents: stay, uniform random, and a fixed plan.
 
-use crate::{Agent, Rng};
+use crate::{Agent, AgentRng};
 use kitchen::{Action, Kitchen, State};
 use rand::Rng as _;
 
@@ -9,7 +9,7 @@ use rand::Rng as _;
 pub struct Stay;
 
 impl Agent for Stay {
-    fn act(&mut self, _: &Kitchen, _: &State, _: usize, _: &mut Rng) -> Action {
+    fn act(&mut self, _: &Kitchen, _: &State, _: usize, _: &mut AgentRng) -> Action {
         Action::Stay
     }
 }
@@ -28,7 +28,7 @@ impl RandomAgent {
 }
 
 impl Agent for RandomAgent {
-    fn act(&mut self, _: &Kitchen, _: &State, _: usize, rng: &mut Rng) -> Action {
+    fn act(&mut self, _: &Kitchen, _: &State, _: usize, rng: &mut AgentRng) -> Action {
         if self.all_actions {
             Action::ALL[rng.gen_range(0..6)]
         } else {
@@ -52,7 +52,7 @@ impl FixedPlan {
 }
 
 impl Agent for FixedPlan {
-    fn act(&mut self, _: &Kitchen, _: &State, _: usize, _: &mut Rng) -> Action {
+    fn act(&mut self, _: &Kitchen, _: &State, _: usize, _: &mut AgentRng) -> Action {
         match self.plan.get(self.next) {
             Some(a) => {
                 self.next += 1;

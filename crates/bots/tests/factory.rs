@@ -1,7 +1,7 @@
 //! Building agents by name: every listed name builds and plays, parameters are checked, errors name
 //! the problem, and a fixed plan replays then stays.
 
-use bots::{build, run_episode, Agent, BotError, FixedPlan, Rng, NAMES};
+use bots::{build, run_episode, Agent, AgentRng, BotError, FixedPlan, NAMES};
 use kitchen::{Action, Kitchen};
 use rand::SeedableRng;
 
@@ -14,7 +14,7 @@ fn every_name_builds_and_plays() {
     let k = kitchen();
     for name in NAMES {
         let mut agents = vec![build(name, &k).unwrap(), build(name, &k).unwrap()];
-        let mut rng = Rng::seed_from_u64(1);
+        let mut rng = AgentRng::seed_from_u64(1);
         let t = run_episode(
             &k,
             &mut agents,
@@ -55,7 +55,7 @@ fn boltzmann_greedy_differs_from_greedy() {
     let k = kitchen();
     let play = |name: &str| {
         let mut agents = vec![build(name, &k).unwrap(), build(name, &k).unwrap()];
-        let mut rng = Rng::seed_from_u64(3);
+        let mut rng = AgentRng::seed_from_u64(3);
         let mut actions = Vec::new();
         run_episode(
             &k,
@@ -75,7 +75,7 @@ fn fixed_plan_replays_then_stays_and_rewinds() {
     let k = kitchen();
     let plan = bots::parse_plan(r#"[[0,-1],"interact",[1,0]]"#).unwrap();
     let mut agent = FixedPlan::new(plan.clone());
-    let mut rng = Rng::seed_from_u64(0);
+    let mut rng = AgentRng::seed_from_u64(0);
     let s = k.start_state();
     let got: Vec<Action> = (0..5).map(|_| agent.act(&k, &s, 0, &mut rng)).collect();
     assert_eq!(

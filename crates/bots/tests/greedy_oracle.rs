@@ -6,7 +6,7 @@
 //! from a blocking chef instead of making random unsticking moves in front of them, which the
 //! reference does not (`bots::backoff`), and that does change some of these choices.
 
-use bots::{Agent, Greedy, GreedyOptions, Rng};
+use bots::{Agent, AgentRng, Greedy, GreedyOptions};
 use kitchen::{Action, Kitchen, Tile};
 use rand::SeedableRng;
 
@@ -40,7 +40,7 @@ fn greedy_matches_reference_choices() {
         let mut agents: Vec<Greedy> = (0..2)
             .map(|_| Greedy::new(&kitchen, GreedyOptions::reference()))
             .collect();
-        let mut rng = Rng::seed_from_u64(0);
+        let mut rng = AgentRng::seed_from_u64(0);
         let (mut checked, mut unstuck) = (0, 0);
         for (t, joint) in actions.iter().enumerate() {
             let state = &states[t];

@@ -1,7 +1,7 @@
 //! ONNX policies as robots: files written by `policyfile` load, play deterministically, and every
 //! breach of the contract (docs/policies.md) is refused at load with the file and the problem named.
 
-use bots::{build_with, run_episode, Agent, BotError, Cached, OnnxPolicy, Resources, Rng};
+use bots::{build_with, run_episode, Agent, AgentRng, BotError, Cached, OnnxPolicy, Resources};
 use kitchen::{Action, Kitchen};
 use policyfile::pb;
 use policyfile::{Conv2d, Dense, Dim, Encoding};
@@ -14,8 +14,8 @@ fn kitchen() -> Kitchen {
     Kitchen::new(layouts::parse_builtin("cramped_room").unwrap().unwrap()).unwrap()
 }
 
-fn seeded() -> Rng {
-    Rng::seed_from_u64(11)
+fn seeded() -> AgentRng {
+    AgentRng::seed_from_u64(11)
 }
 
 fn mlp_bytes() -> Vec<u8> {
@@ -69,7 +69,7 @@ fn play(names: [&str; 2], res: &dyn Resources, seed: u64, steps: usize) -> Vec<V
         .iter()
         .map(|n| build_with(n, &k, steps as u32, res).unwrap())
         .collect();
-    let mut rng = Rng::seed_from_u64(seed);
+    let mut rng = AgentRng::seed_from_u64(seed);
     let mut out = Vec::new();
     run_episode(
         &k,

@@ -2,7 +2,7 @@
 //! run by `tests/python/onnx_logits.py` with `COACH_PYTHON` (else `python3`). Skips with a reason
 //! when onnxruntime is not importable, fails under `CI`.
 
-use bots::{run_episode, Agent, OnnxPolicy, Rng};
+use bots::{run_episode, Agent, AgentRng, OnnxPolicy};
 use encodings::{Featurizer, Lossless};
 use kitchen::{Kitchen, State};
 use policyfile::{Conv2d, Encoding};
@@ -35,7 +35,7 @@ fn states(k: &Kitchen, n: usize) -> Vec<State> {
         bots::build("random6", k).unwrap(),
         bots::build("random6", k).unwrap(),
     ];
-    let mut rng = Rng::seed_from_u64(5);
+    let mut rng = AgentRng::seed_from_u64(5);
     let mut out = vec![k.start_state()];
     run_episode(
         k,
@@ -110,7 +110,7 @@ fn an_mlp_gives_the_same_logits_in_onnxruntime() {
     };
     let dir = scratch("mlp");
     let k = kitchen();
-    let mut rng = Rng::seed_from_u64(21);
+    let mut rng = AgentRng::seed_from_u64(21);
     let layers = policyfile::random_mlp(&[96, 64, 64, 6], &mut rng);
     let bytes = policyfile::mlp(&layers, Encoding::Featurized, &[("coach.note", "test")]).unwrap();
     let model = dir.join("mlp.onnx");
@@ -150,7 +150,7 @@ fn a_conv_policy_gives_the_same_logits_in_onnxruntime() {
     };
     let dir = scratch("conv");
     let k = kitchen();
-    let mut rng = Rng::seed_from_u64(22);
+    let mut rng = AgentRng::seed_from_u64(22);
     let conv = Conv2d::random(k.width(), k.height(), 8, 3, &mut rng);
     let head = policyfile::random_mlp(&[conv.flat_len(), 6], &mut rng);
     let bytes = policyfile::conv(&conv, &head, &[]).unwrap();

@@ -13,7 +13,7 @@
 //! robot stopped them at least once, or pressed into them) in at least one case, so it cannot pass
 //! vacuously.
 
-use bots::{Agent, Rng};
+use bots::{Agent, AgentRng};
 use kitchen::{
     Action, Direction, Event, Ingredient, Item, Kitchen, Object, Pos, Soup, State, Tile,
 };
@@ -72,7 +72,7 @@ impl PressingHuman {
 }
 
 impl Agent for PressingHuman {
-    fn act(&mut self, k: &Kitchen, state: &State, me: usize, _rng: &mut Rng) -> Action {
+    fn act(&mut self, k: &Kitchen, state: &State, me: usize, _rng: &mut AgentRng) -> Action {
         let pos = state.players[me].pos;
         while self.next < self.route.len() && pos == self.route[self.next] {
             self.next += 1;
@@ -99,7 +99,7 @@ impl Agent for PressingHuman {
 struct StubbornHuman;
 
 impl Agent for StubbornHuman {
-    fn act(&mut self, _k: &Kitchen, _s: &State, _me: usize, _rng: &mut Rng) -> Action {
+    fn act(&mut self, _k: &Kitchen, _s: &State, _me: usize, _rng: &mut AgentRng) -> Action {
         Action::Stay
     }
 }
@@ -316,7 +316,7 @@ fn robots_get_past_a_pressing_human() {
         for seed in 0..SEEDS {
             let robot = bots::build(c.robot, &k).expect("robot builds");
             let mut agents = seats(Box::new(PressingHuman::new(&k, &route)), robot);
-            let mut rng = Rng::seed_from_u64(seed);
+            let mut rng = AgentRng::seed_from_u64(seed);
             let (mut met, mut arrived, mut done_after) = (false, None, false);
             bots::run_episode(
                 &k,
@@ -411,7 +411,7 @@ fn stubborn_failures(cases: Vec<Case>) -> Vec<String> {
         for seed in 0..SEEDS {
             let robot = bots::build(c.robot, &k).expect("robot builds");
             let mut agents = seats(Box::new(StubbornHuman), robot);
-            let mut rng = Rng::seed_from_u64(seed);
+            let mut rng = AgentRng::seed_from_u64(seed);
             let (mut pressed, mut shuttled) = (0usize, 0usize);
             let mut two_ago: Option<Pos> = None;
             let mut shuttle_at = Vec::new();

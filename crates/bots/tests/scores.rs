@@ -4,7 +4,7 @@
 //! pair must beat it clearly, forced_coordination included; a role-expert pair must score well
 //! wherever one player can reach both roles' tiles.
 
-use bots::{build, run_episode, Rng};
+use bots::{build, run_episode, AgentRng};
 use kitchen::Kitchen;
 use rand::SeedableRng;
 
@@ -23,7 +23,7 @@ fn mean_score(k: &Kitchen, a: &str, b: &str) -> f64 {
     let mut each = Vec::new();
     for seed in 0..SEEDS {
         let mut agents = vec![build(a, k).unwrap(), build(b, k).unwrap()];
-        let mut rng = Rng::seed_from_u64(seed);
+        let mut rng = AgentRng::seed_from_u64(seed);
         let t = run_episode(
             k,
             &mut agents,
@@ -145,7 +145,7 @@ fn same_seed_same_game() {
     ] {
         let play = |seed: u64| {
             let mut agents = vec![build(pair.0, &k).unwrap(), build(pair.1, &k).unwrap()];
-            let mut rng = Rng::seed_from_u64(seed);
+            let mut rng = AgentRng::seed_from_u64(seed);
             let mut trace = Vec::new();
             run_episode(
                 &k,

@@ -9,7 +9,7 @@
 //! writes those times (`think_us`) and any robot failures (`robot_failures`) into the step's `extra`.
 
 use crate::spec::Seat;
-use bots::Rng;
+use bots::AgentRng;
 use kitchen::{Action, Kitchen, State};
 use std::sync::Arc;
 use tokio::sync::oneshot;
@@ -34,7 +34,7 @@ pub struct Thought {
 /// The agents of one game, with the RNG they draw from, moved between the game task and the job.
 struct Crew {
     agents: Vec<Seat>,
-    rng: Rng,
+    rng: AgentRng,
 }
 
 /// Why the robots have no action for this tick.
@@ -57,7 +57,7 @@ pub struct Robots {
 
 impl Robots {
     /// Robots playing `agents` (index, agent) with `rng`.
-    pub fn new(kitchen: Arc<Kitchen>, agents: Vec<Seat>, rng: Rng) -> Robots {
+    pub fn new(kitchen: Arc<Kitchen>, agents: Vec<Seat>, rng: AgentRng) -> Robots {
         Robots {
             kitchen,
             idle: Some(Crew { agents, rng }),

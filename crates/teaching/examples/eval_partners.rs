@@ -20,7 +20,7 @@
 //! with a scripted player in seat 0 instead, `N` seeds: `greedy:backoff=false` (the reference's
 //! greedy, which walks its shortest path and never steps aside) stands in for such a person.
 
-use bots::{Agent, Rng};
+use bots::{Agent, AgentRng};
 use kitchen::Kitchen;
 use rand::SeedableRng;
 use teacher::sim::Scenario;
@@ -65,7 +65,7 @@ fn play(
         seat0,
         bots::build(partner, kitchen).unwrap_or_else(|e| panic!("partner {partner}: {e}")),
     ];
-    let mut rng = Rng::seed_from_u64(seed);
+    let mut rng = AgentRng::seed_from_u64(seed);
     let (mut frozen, mut frozen_games) = (0usize, 0usize);
     let (mut jam, mut longest, mut jams) = (0usize, 0usize, 0usize);
     let totals = bots::run_episode(
@@ -133,7 +133,7 @@ fn main() {
     let pool: Vec<KitchenStudent> = (0..students)
         .map(|i| {
             let scenario = Scenario::ALL[i % Scenario::ALL.len()];
-            let mut rng = Rng::seed_from_u64(1_000 + i as u64);
+            let mut rng = AgentRng::seed_from_u64(1_000 + i as u64);
             let mut s = KitchenStudent::sample(scenario, &mut rng);
             for r in 0..rounds {
                 s.learn(Practice::Role(Role::ALL[r % 2]), &mut rng);

@@ -17,7 +17,7 @@
 //!   student; the abstract and the kitchen world), its tables, JSON, CSV and figure. The shell runs
 //!   the sessions, times the decisions and writes the files.
 //!
-//! Invariant: pure (no I/O, no clocks); every random choice draws from a seeded [`bots::Rng`].
+//! Invariant: pure (no I/O, no clocks); every random choice draws from a seeded [`bots::AgentRng`].
 
 pub mod curriculum;
 pub mod experiment;

@@ -8,7 +8,7 @@
 
 use crate::role::Role;
 use crate::TeachingError;
-use bots::{Agent, Rng};
+use bots::{Agent, AgentRng};
 use kitchen::{Kitchen, Tile};
 use rand::SeedableRng;
 use std::collections::HashMap;
@@ -226,7 +226,7 @@ impl ReferenceCache {
                 _ => build_bot(n, kitchen),
             })
             .collect::<Result<_, _>>()?;
-        let mut rng = Rng::seed_from_u64(seed);
+        let mut rng = AgentRng::seed_from_u64(seed);
         let totals = play(kitchen, &mut bots, horizon, &mut rng)?;
         if let Ok(mut g) = self.games.lock() {
             g.insert(key, totals.clone());
@@ -324,7 +324,7 @@ pub fn play(
     kitchen: &Kitchen,
     agents: &mut [Box<dyn Agent>],
     horizon: usize,
-    rng: &mut Rng,
+    rng: &mut AgentRng,
 ) -> Result<GameTotals, TeachingError> {
     let n = kitchen.num_players();
     if agents.len() != n {
@@ -364,7 +364,7 @@ pub fn run_round(
     cache: &ReferenceCache,
     student: Box<dyn Agent>,
     spec: &TeachingRound,
-    rng: &mut Rng,
+    rng: &mut AgentRng,
 ) -> Result<RoundOutcome, TeachingError> {
     if kitchen.num_players() != 2 {
         return Err(TeachingError::Players {

@@ -11,7 +11,7 @@ use crate::role::Role;
 use crate::round::{natural_seat, run_round, ReferenceCache, TeachingRound, MASTERED_STUDENT};
 use crate::student::{KitchenStudent, Practice};
 use crate::TeachingError;
-use bots::{Agent, Rng};
+use bots::{Agent, AgentRng};
 use kitchen::Kitchen;
 use rand::{Rng as _, SeedableRng};
 use teacher::sim::run::stream_seed;
@@ -104,7 +104,7 @@ pub fn evaluate(
     cfg: &SessionConfig,
     seed: u64,
 ) -> Result<Evaluation, TeachingError> {
-    let mut rng = Rng::seed_from_u64(seed);
+    let mut rng = AgentRng::seed_from_u64(seed);
     // A role-bot partner sits in its role's natural seat; any other partner in seat 1.
     let (partner, seat) = if cfg.eval_partner == RANDOM_ROLE {
         let role = Role::ALL[rng.gen_range(0..2)];
@@ -153,10 +153,10 @@ pub fn run_session<T: DecisionTimer>(
 ) -> Result<KitchenRun, TeachingError> {
     let mut student = KitchenStudent::sample(
         scenario,
-        &mut Rng::seed_from_u64(stream_seed(seed, scenario, 0)),
+        &mut AgentRng::seed_from_u64(stream_seed(seed, scenario, 0)),
     );
-    let mut teacher_rng = Rng::seed_from_u64(stream_seed(seed, scenario, 1));
-    let mut world = Rng::seed_from_u64(stream_seed(seed, scenario, 2));
+    let mut teacher_rng = AgentRng::seed_from_u64(stream_seed(seed, scenario, 1));
+    let mut world = AgentRng::seed_from_u64(stream_seed(seed, scenario, 2));
     let eval_seed = |r: usize| stream_seed(seed, scenario, 1000 + r as u64);
     let mut teacher = Teacher::new(TeacherConfig {
         skills: 2,

@@ -9,7 +9,7 @@
 //! the kitchen with the robot, not from a binomial draw. Learning happens after the observation.
 
 use crate::role::Role;
-use bots::{Agent, Rng, TaskBot};
+use bots::{Agent, AgentRng, TaskBot};
 use kitchen::{Action, Item, Kitchen, PotStatus, State, Tile};
 use rand::Rng as _;
 use teacher::sim::Scenario;
@@ -56,7 +56,7 @@ pub struct KitchenStudent {
 
 impl KitchenStudent {
     /// Draws a student of `scenario` (its rates and start levels), plus insight rates.
-    pub fn sample(scenario: Scenario, rng: &mut Rng) -> KitchenStudent {
+    pub fn sample(scenario: Scenario, rng: &mut AgentRng) -> KitchenStudent {
         let s = scenario.sample(rng);
         let mut insight_rate = [0.0; 2];
         for r in &mut insight_rate {
@@ -139,7 +139,7 @@ impl KitchenStudent {
     }
 
     /// Learns from a round just played (call after its observation was taken).
-    pub fn learn(&mut self, practice: Practice, rng: &mut Rng) {
+    pub fn learn(&mut self, practice: Practice, rng: &mut AgentRng) {
         let share = match practice {
             Practice::Role(r) => {
                 let mut s = [0.0; 2];
@@ -194,7 +194,7 @@ impl RoleStudent {
 }
 
 impl Agent for RoleStudent {
-    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut AgentRng) -> Action {
         // Two draws every step whatever happens, so the stream does not depend on the outcome.
         let u: f64 = rng.gen();
         let random = Action::MOTION[rng.gen_range(0..Action::MOTION.len())];
@@ -267,7 +267,7 @@ impl FullTaskStudent {
 }
 
 impl Agent for FullTaskStudent {
-    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut AgentRng) -> Action {
         let role = FullTaskStudent::current_role(kitchen, state, me);
         self.roles[role.index()].act(kitchen, state, me, rng)
     }

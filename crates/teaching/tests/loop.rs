@@ -2,7 +2,7 @@
 //!
 //! Everything runs on the lesson's kitchen, the embedded `teaching_kitchen` layout.
 
-use bots::{Agent, Rng};
+use bots::{Agent, AgentRng};
 use kitchen::{EventSet, Kitchen};
 use rand::SeedableRng;
 use teacher::sim::{NoTimer, Scenario};
@@ -34,7 +34,7 @@ fn v_is_one_for_the_role_expert_and_in_range_otherwise() {
             ..spec.clone()
         };
         let expert = bots::build(role.expert_name(), &k).unwrap();
-        let out = run_round(&k, &cache, expert, &one, &mut Rng::seed_from_u64(0)).unwrap();
+        let out = run_round(&k, &cache, expert, &one, &mut AgentRng::seed_from_u64(0)).unwrap();
         assert!(
             out.expert_output > 0.0,
             "{role}: the expert achieves something on this kitchen"
@@ -44,13 +44,26 @@ fn v_is_one_for_the_role_expert_and_in_range_otherwise() {
         // On other seeds the expert stays close to its own mean.
         for seed in 1..4 {
             let expert = bots::build(role.expert_name(), &k).unwrap();
-            let out = run_round(&k, &cache, expert, &spec, &mut Rng::seed_from_u64(seed)).unwrap();
+            let out = run_round(
+                &k,
+                &cache,
+                expert,
+                &spec,
+                &mut AgentRng::seed_from_u64(seed),
+            )
+            .unwrap();
             assert!(out.v >= 0.8, "{role} seed {seed}: {out:?}");
         }
         for noise in [0.0, 0.5, 0.9, 1.0] {
             let st = RoleStudent::new(&k, role, false, noise);
-            let out =
-                run_round(&k, &cache, Box::new(st), &spec, &mut Rng::seed_from_u64(3)).unwrap();
+            let out = run_round(
+                &k,
+                &cache,
+                Box::new(st),
+                &spec,
+                &mut AgentRng::seed_from_u64(3),
+            )
+            .unwrap();
             assert!(
                 (0.0..=1.0).contains(&out.v),
                 "{role} noise {noise}: v = {}",
@@ -65,7 +78,7 @@ fn v_is_one_for_the_role_expert_and_in_range_otherwise() {
         &cache,
         Box::new(bots::Stay),
         &spec,
-        &mut Rng::seed_from_u64(1),
+        &mut AgentRng::seed_from_u64(1),
     )
     .unwrap();
     assert_eq!((out.student_output, out.v), (0, 0.0));
@@ -99,7 +112,7 @@ fn rounds_are_deterministic() {
             &cache,
             Box::new(st),
             &spec,
-            &mut Rng::seed_from_u64(seed),
+            &mut AgentRng::seed_from_u64(seed),
         )
         .unwrap()
     };
@@ -143,8 +156,14 @@ fn the_robot_never_does_the_students_role() {
             };
             let robot = 1 - seat;
             let st = RoleStudent::new(&k, role, true, noise);
-            let out =
-                run_round(&k, &cache, Box::new(st), &spec, &mut Rng::seed_from_u64(11)).unwrap();
+            let out = run_round(
+                &k,
+                &cache,
+                Box::new(st),
+                &spec,
+                &mut AgentRng::seed_from_u64(11),
+            )
+            .unwrap();
             let case = format!("{role}, seat {seat}, expert robot {robot_expert}: {out:?}");
             assert_eq!(
                 out.game.output(robot, role),
@@ -190,12 +209,12 @@ fn students_improve_with_practice() {
     for role in Role::ALL {
         let (mut before, mut after) = (0.0, 0.0);
         for seed in 0..4u64 {
-            let mut world = Rng::seed_from_u64(100 + seed);
+            let mut world = AgentRng::seed_from_u64(100 + seed);
             let mut s = KitchenStudent::new([-1.5, -1.5], [0.3, 0.3]);
             let spec = TeachingRound::partially_assistive(role, true, H);
             let v = |s: &KitchenStudent, seed: u64| {
                 let a: Box<dyn Agent> = Box::new(s.role_agent(&k, role));
-                run_round(&k, &cache, a, &spec, &mut Rng::seed_from_u64(seed))
+                run_round(&k, &cache, a, &spec, &mut AgentRng::seed_from_u64(seed))
                     .unwrap()
                     .v
             };
@@ -217,7 +236,7 @@ fn students_improve_with_practice() {
 
 #[test]
 fn lazy_students_learn_less_when_assisted() {
-    let mut rng = Rng::seed_from_u64(0);
+    let mut rng = AgentRng::seed_from_u64(0);
     let mut a = KitchenStudent::new([-1.5, -1.5], [0.3, 0.3]);
     let mut b = a.clone();
     for _ in 0..10 {

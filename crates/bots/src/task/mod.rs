@@ -22,7 +22,7 @@ mod facts;
 pub mod map;
 pub mod nav;
 
-use crate::{Agent, Rng};
+use crate::{Agent, AgentRng};
 use kitchen::{Action, Kitchen, Pos, State};
 use map::Map;
 use nav::Nav;
@@ -116,7 +116,7 @@ impl TaskBot {
 }
 
 impl Agent for TaskBot {
-    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut AgentRng) -> Action {
         let player = &state.players[me];
         self.nav.observe(player.pos);
         let a = self.choose(kitchen, state, me, rng);
@@ -137,7 +137,13 @@ impl Agent for TaskBot {
 
 impl TaskBot {
     /// This step's action (see [`Agent::act`]).
-    fn choose(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+    fn choose(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        rng: &mut AgentRng,
+    ) -> Action {
         let player = &state.players[me];
         if let Some(a) = self.nav.backoff.active(kitchen, state, me) {
             return a;

@@ -12,7 +12,7 @@ use super::map::Map;
 use crate::backoff::BackOff;
 use crate::greedy::unstuck_action;
 use crate::planner::NodeId;
-use crate::Rng;
+use crate::AgentRng;
 use kitchen::{Action, Direction, Item, Kitchen, Pos, State};
 use rand::Rng as _;
 
@@ -142,7 +142,7 @@ impl Nav {
         me: usize,
         goal: NodeId,
         interact: bool,
-        rng: &mut Rng,
+        rng: &mut AgentRng,
     ) -> Action {
         let p = &map.planner;
         let player = &state.players[me];
@@ -168,7 +168,7 @@ impl Nav {
         state: &State,
         me: usize,
         target: Pos,
-        rng: &mut Rng,
+        rng: &mut AgentRng,
     ) -> Action {
         let p = &map.planner;
         let player = &state.players[me];

@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::Context;
-use bots::{Agent, MotionPlanner, Rng};
+use bots::{Agent, AgentRng, MotionPlanner};
 use kitchen::{Action, Kitchen, State};
 use rand::SeedableRng;
 
@@ -155,7 +155,7 @@ fn play(kitchen: &Kitchen, agents: &mut [Box<dyn Agent>], steps: u64, seed: u64)
     let (mut played, mut episode, mut sparse) = (0u64, 0u64, 0.0);
     while played < steps {
         let horizon = EPISODE.min((steps - played) as usize);
-        let mut rng = Rng::seed_from_u64(seed.wrapping_add(episode));
+        let mut rng = AgentRng::seed_from_u64(seed.wrapping_add(episode));
         let totals = bots::run_episode(
             kitchen,
             agents,
@@ -178,7 +178,7 @@ struct Timed {
 }
 
 impl Agent for Timed {
-    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut AgentRng) -> Action {
         let t = Instant::now();
         let a = self.inner.act(kitchen, state, me, rng);
         let ns = t.elapsed().as_nanos() as f64;

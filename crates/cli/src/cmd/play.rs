@@ -6,7 +6,7 @@
 //! printed in episode order. So the same arguments give byte-identical logs and the same output.
 
 use anyhow::{bail, Context};
-use bots::{Agent, Rng};
+use bots::{Agent, AgentRng};
 use indicatif::{ProgressBar, ProgressStyle};
 use kitchen::Kitchen;
 use rand::SeedableRng;
@@ -145,7 +145,7 @@ fn play_one(p: &Plan, i: usize, bar: &ProgressBar) -> anyhow::Result<String> {
         .iter()
         .map(|n| build(n, p.kitchen, args.horizon, p.files))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let mut rng = Rng::seed_from_u64(seed);
+    let mut rng = AgentRng::seed_from_u64(seed);
     let mut failed: Option<std::io::Error> = None;
     let totals = bots::run_episode(
         p.kitchen,

@@ -253,7 +253,7 @@ async fn rehearse(
     let kitchens = Arc::new(Kitchens::default());
     let mut tasks = Vec::new();
     for i in 0..args.participants {
-        let mut rng = bots::Rng::seed_from_u64(mix(args.seed, i as u64));
+        let mut rng = bots::AgentRng::seed_from_u64(mix(args.seed, i as u64));
         let arrival = Duration::from_secs_f64(rng.gen::<f64>() * spread);
         let student = KitchenStudent::sample(scenario, &mut rng);
         let reload = rng.gen::<f64>() < RELOAD_SHARE;
@@ -393,7 +393,7 @@ struct Participant {
     addr: SocketAddr,
     cookie: Option<String>,
     student: KitchenStudent,
-    rng: bots::Rng,
+    rng: bots::AgentRng,
     /// Whether they reload the page once, in their first training game.
     reload: bool,
     kitchens: Arc<Kitchens>,
@@ -612,7 +612,7 @@ impl Participant {
                 }
                 None => (Box::new(self.student.full_task_agent(&kitchen)), None),
             };
-        let mut rng = bots::Rng::seed_from_u64(self.rng.gen());
+        let mut rng = bots::AgentRng::seed_from_u64(self.rng.gen());
         let drop_at = reload.then(|| (welcome.horizon / 3).max(1));
         let mut seq = 0u64;
         let mut seen = 0u32;

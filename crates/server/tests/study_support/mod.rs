@@ -253,14 +253,14 @@ impl Browser {
 /// grows with practice) whose moves are the keys pressed, one action per tick.
 pub struct Student {
     pub student: teaching::KitchenStudent,
-    pub rng: bots::Rng,
+    pub rng: bots::AgentRng,
 }
 
 impl Student {
     /// A student drawn from `seed`: low start competence, a learning rate per role.
     pub fn new(seed: u64) -> Student {
         use rand::{Rng as _, SeedableRng};
-        let mut rng = bots::Rng::seed_from_u64(seed);
+        let mut rng = bots::AgentRng::seed_from_u64(seed);
         let theta = [rng.gen_range(-2.5..-0.5), rng.gen_range(-2.5..-0.5)];
         let eta = [rng.gen_range(0.2..1.2), rng.gen_range(0.2..1.2)];
         Student {
@@ -337,7 +337,7 @@ pub async fn play_game(
     let layout = layouts::find(welcome["layout"]["name"].as_str().unwrap(), &[]).unwrap();
     let kitchen = kitchen::Kitchen::new(layout).unwrap();
     let (mut agent, practice) = student.agent(&kitchen, &label, &robot_label, kind);
-    let mut rng = bots::Rng::seed_from_u64(student.rng.gen());
+    let mut rng = bots::AgentRng::seed_from_u64(student.rng.gen());
     let game_id = welcome["game_id"].as_str().unwrap().to_string();
     if welcome["started"] != true {
         client::send(&mut ws, &json!({"type": "start", "v": 1}))

@@ -81,7 +81,7 @@ pub fn play_log(req: &GameRequest, human_bot: &str, path: &std::path::Path) -> s
     );
     header.meta = req.meta.clone();
     let mut rec = sessionlog::Recorder::new(Vec::new(), &header).unwrap();
-    let mut rng = bots::Rng::seed_from_u64(req.seed);
+    let mut rng = bots::AgentRng::seed_from_u64(req.seed);
     bots::run_episode(
         &kitchen,
         &mut agents,
