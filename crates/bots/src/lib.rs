@@ -15,9 +15,11 @@
 //! - [`episode`]: the episode runner everyone reuses ([`run_episode`]).
 //! - [`factory`]: building agents by name ([`build`], [`NAMES`]) and reading fixed plans
 //!   ([`parse_plan`]).
-//! - [`onnx`]: learned partners, ONNX policies built from the model's bytes ([`OnnxPolicy`],
-//!   [`OnnxAgent`]); [`resolve`]: [`build_with`] builds `plan:FILE` and `onnx:PATH` names from bytes
-//!   a [`Resources`] reads (the shell does the I/O).
+//! - `onnx` (the default feature `onnx`): learned partners, ONNX policies built from the model's
+//!   bytes (`OnnxPolicy`, `OnnxAgent`, tract underneath); [`resolve`]: [`build_with`] builds
+//!   `plan:FILE` and `onnx:PATH` names from bytes a [`Resources`] reads (the shell does the I/O).
+//!   Without the feature there is no tract in the build, and an `onnx:` name is refused
+//!   ([`BotError::Policy`]); the study file's parser builds that way.
 //! - [`pyorder`]: CPython set order, needed for one of the reference's tie-breaks.
 //! - [`backoff`]: stepping aside when another chef blocks the way (used by `greedy` and every task
 //!   bot; `random` and `stay` do not plan, so they neither press on purpose nor back off).
@@ -33,6 +35,7 @@ pub mod backoff;
 pub mod episode;
 pub mod factory;
 pub mod greedy;
+#[cfg(feature = "onnx")]
 pub mod onnx;
 pub mod pyorder;
 pub mod resolve;
@@ -42,6 +45,7 @@ pub mod task;
 pub use episode::{run_episode, EpisodeTotals};
 pub use factory::{build, parse_plan, BotError, NAMES};
 pub use greedy::{Greedy, GreedyOptions};
+#[cfg(feature = "onnx")]
 pub use onnx::{OnnxAgent, OnnxPolicy};
 pub use planner::{self, MotionPlanner, NodeId, Plan};
 pub use resolve::{build_with, Cached, FileReader, NoFiles, Resources};

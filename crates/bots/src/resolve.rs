@@ -5,10 +5,13 @@
 //! so a server that starts many games with the same model parses it once (a changed file is parsed
 //! again: the cache compares the bytes).
 
+#[cfg(feature = "onnx")]
 use crate::onnx::{self, OnnxAgent, OnnxPolicy};
 use crate::{Agent, BotError, FixedPlan};
 use kitchen::Kitchen;
+#[cfg(feature = "onnx")]
 use std::collections::HashMap;
+#[cfg(feature = "onnx")]
 use std::sync::{Arc, Mutex};
 
 /// Where the bytes of files named in agent names come from.
@@ -17,12 +20,14 @@ pub trait Resources: Sync {
     fn read(&self, path: &str) -> Result<Vec<u8>, String>;
 
     /// The policy in `path`, parsed and checked.
+    #[cfg(feature = "onnx")]
     fn policy(&self, path: &str) -> Result<Arc<OnnxPolicy>, BotError> {
         let bytes = read(self, path)?;
         OnnxPolicy::from_bytes(path, &bytes).map(Arc::new)
     }
 }
 
+#[cfg(feature = "onnx")]
 fn read<R: Resources + ?Sized>(r: &R, path: &str) -> Result<Vec<u8>, BotError> {
     r.read(path).map_err(|why| BotError::Read {
         path: path.to_string(),
@@ -50,11 +55,13 @@ impl Resources for NoFiles {
 }
 
 /// Parsed policies by path, with the bytes they were parsed from.
+#[cfg(feature = "onnx")]
 type PolicyMap = HashMap<String, (Vec<u8>, Arc<OnnxPolicy>)>;
 
 /// A reader whose parsed policies are kept, keyed by path and checked against the bytes.
 pub struct Cached<R> {
     inner: R,
+    #[cfg(feature = "onnx")]
     policies: Mutex<PolicyMap>,
 }
 
@@ -63,6 +70,7 @@ impl<R: Resources> Cached<R> {
     pub fn new(inner: R) -> Cached<R> {
         Cached {
             inner,
+            #[cfg(feature = "onnx")]
             policies: Mutex::new(HashMap::new()),
         }
     }
@@ -73,6 +81,7 @@ impl<R: Resources> Resources for Cached<R> {
         self.inner.read(path)
     }
 
+    #[cfg(feature = "onnx")]
     fn policy(&self, path: &str) -> Result<Arc<OnnxPolicy>, BotError> {
         let bytes = read(&self.inner, path)?;
         if let Some((b, p)) = self.policies.lock().ok().and_then(|m| m.get(path).cloned()) {
@@ -112,9 +121,35 @@ pub fn build_with(
         return Ok(Box::new(FixedPlan::new(plan)));
     }
     if let Some(rest) = name.strip_prefix("onnx:") {
-        let spec = onnx::options::parse(rest)?;
-        let policy = res.policy(&spec.path)?;
-        return Ok(Box::new(OnnxAgent::new(policy, spec, kitchen, horizon)?));
+        return build_onnx(rest, kitchen, horizon, res);
     }
     crate::build(name, kitchen)
+}
+
+/// An `onnx:` robot: its options parsed, its policy read through `res`.
+#[cfg(feature = "onnx")]
+fn build_onnx(
+    rest: &str,
+    kitchen: &Kitchen,
+    horizon: u32,
+    res: &dyn Resources,
+) -> Result<Box<dyn Agent>, BotError> {
+    let spec = onnx::options::parse(rest)?;
+    let policy = res.policy(&spec.path)?;
+    Ok(Box::new(OnnxAgent::new(policy, spec, kitchen, horizon)?))
+}
+
+/// Without the `onnx` feature there are no learned partners: the name is refused, naming the file.
+#[cfg(not(feature = "onnx"))]
+fn build_onnx(
+    rest: &str,
+    _: &Kitchen,
+    _: u32,
+    _: &dyn Resources,
+) -> Result<Box<dyn Agent>, BotError> {
+    let file = rest.split_once('?').map_or(rest, |(path, _)| path);
+    Err(BotError::Policy {
+        file: file.to_string(),
+        why: "this build has no ONNX robots (crate bots without its `onnx` feature)".into(),
+    })
 }

@@ -5,15 +5,50 @@
 //! Unknown keys are errors, not ignored: a misspelt `round_step` silently falling back to a default
 //! would run a whole study with the wrong game length. Names that other crates own (strategies,
 //! estimators, layouts, bots) are checked through those crates, so the file cannot name something
-//! the server would only fail on when the first participant arrives.
+//! the server would only fail on when the first participant arrives. Robot names are checked by a
+//! [`RobotCheck`] the caller passes ([`StudyConfig::parse_with`]): the shell's full resolver, which
+//! reads `plan:`/`onnx:` files and runs the learned partners, or [`BuiltinRobots`] (names alone, no
+//! files, no tract), so this crate and its fuzzer build without the learned partners.
 
 use crate::survey::SurveyItem;
+use kitchen::Kitchen;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::PathBuf;
 use std::str::FromStr;
 use teacher::EstimatorKind;
 use teaching::{Curriculum, RobotPlan};
+
+/// Whether a robot name of a study file builds a robot on the layout it plays: passed in by the
+/// caller of [`StudyConfig::parse_with`], so that reading policy files and running ONNX robots stay
+/// the shell's (any `Fn(&str, &Kitchen) -> Result<(), String>` is one).
+pub trait RobotCheck {
+    /// `Ok` if `name` builds a robot on `kitchen`, else why not.
+    fn check(&self, name: &str, kitchen: &Kitchen) -> Result<(), String>;
+}
+
+impl<F: Fn(&str, &Kitchen) -> Result<(), String>> RobotCheck for F {
+    fn check(&self, name: &str, kitchen: &Kitchen) -> Result<(), String> {
+        self(name, kitchen)
+    }
+}
+
+/// The game length a robot is built for when it is only checked: it sets only the lossless
+/// encoding's urgency channel, which does not affect whether a policy fits.
+pub const CHECK_HORIZON: u32 = 400;
+
+/// The robots `bots` builds from their names alone: every `bots::NAMES` name with its parameters;
+/// a `plan:`/`onnx:` name names a file, which this crate does not read, so it is refused.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BuiltinRobots;
+
+impl RobotCheck for BuiltinRobots {
+    fn check(&self, name: &str, kitchen: &Kitchen) -> Result<(), String> {
+        bots::build_with(name, kitchen, CHECK_HORIZON, &bots::NoFiles)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+}
 
 /// The embedded default study file, used when the server is given none.
 pub const DEFAULT_TOML: &str = include_str!("../default-study.toml");
@@ -441,7 +476,7 @@ impl StudyConfig {
     }
 
     /// Parses and checks a study file; layouts are looked up as `layouts::find` does with no extra
-    /// directories (`./layouts`, then the built-in set).
+    /// directories (`./layouts`, then the built-in set), robots are [`BuiltinRobots`].
     pub fn parse(origin: &str, text: &str) -> Result<StudyConfig, ConfigError> {
         StudyConfig::parse_with_dirs(origin, text, &[])
     }
@@ -451,6 +486,17 @@ impl StudyConfig {
         origin: &str,
         text: &str,
         layout_dirs: &[PathBuf],
+    ) -> Result<StudyConfig, ConfigError> {
+        StudyConfig::parse_with(origin, text, layout_dirs, &BuiltinRobots)
+    }
+
+    /// Like [`StudyConfig::parse_with_dirs`], with every robot name checked by `robots` (the shell
+    /// passes the full `bots` resolver, reading `plan:`/`onnx:` files).
+    pub fn parse_with(
+        origin: &str,
+        text: &str,
+        layout_dirs: &[PathBuf],
+        robots: &dyn RobotCheck,
     ) -> Result<StudyConfig, ConfigError> {
         let de = toml::Deserializer::new(text);
         let config: StudyConfig = serde_path_to_error::deserialize(de).map_err(|e| {
@@ -463,11 +509,13 @@ impl StudyConfig {
                 reason: inner.message().trim().to_string(),
             }
         })?;
-        crate::validate::check(&config, layout_dirs).map_err(|(field, reason)| ConfigError {
-            origin: origin.to_string(),
-            line: None,
-            field: Some(field),
-            reason,
+        crate::validate::check(&config, layout_dirs, robots).map_err(|(field, reason)| {
+            ConfigError {
+                origin: origin.to_string(),
+                line: None,
+                field: Some(field),
+                reason,
+            }
         })?;
         Ok(config)
     }

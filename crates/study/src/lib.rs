@@ -62,7 +62,7 @@ mod validate;
 pub mod view;
 
 pub use assign::{Assigner, Pick};
-pub use config::{Condition, ConfigError, StudyConfig, DEFAULT_TOML};
+pub use config::{BuiltinRobots, Condition, ConfigError, RobotCheck, StudyConfig, DEFAULT_TOML};
 pub use journey::{Journey, JourneyError, JourneyEvent};
 pub use observe::{game_outcome, ObserveError};
 pub use participant::{Entry, EntryError, ParticipantId, ProlificIds};

@@ -5,8 +5,8 @@
 //! The wording belongs to the study, not to the web client: an ethics board approves one consent
 //! text for one study, so it lives (or is named) in the study file and is versioned with it. Long
 //! texts are Markdown, inline or in a file the study file names (`consent = { file = "consent.md" }`,
-//! resolved next to the study file by [`TextsSection::load_files`], the only function here that reads
-//! files). The pages render a small, safe subset of Markdown (web/study/markdown.js).
+//! resolved next to the study file by [`TextsSection::load_files`], through a reader the shell
+//! passes: nothing here touches the file system). The pages render a small, safe subset of Markdown (web/study/markdown.js).
 
 use crate::config::StudyConfig;
 use serde::{Deserialize, Serialize};
@@ -247,9 +247,13 @@ pub struct TextsError {
 }
 
 impl TextsSection {
-    /// Replaces every `{ file = ... }` text by the file's Markdown, resolving relative paths
-    /// against `dir` (the study file's directory).
-    pub fn load_files(&mut self, dir: &Path) -> Result<(), TextsError> {
+    /// Replaces every `{ file = ... }` text by the file's Markdown as `read` gives it (the shell's
+    /// `std::fs::read_to_string`), resolving relative paths against `dir` (the study file's directory).
+    pub fn load_files(
+        &mut self,
+        dir: &Path,
+        read: &dyn Fn(&Path) -> std::io::Result<String>,
+    ) -> Result<(), TextsError> {
         let fields: [(&'static str, &mut Text); 5] = [
             ("landing", &mut self.landing),
             ("consent", &mut self.consent),
@@ -260,7 +264,7 @@ impl TextsSection {
         for (field, text) in fields {
             if let Text::File(f) = text {
                 let path = dir.join(&f.file);
-                let md = std::fs::read_to_string(&path).map_err(|source| TextsError {
+                let md = read(&path).map_err(|source| TextsError {
                     field,
                     path: path.clone(),
                     source,
@@ -552,11 +556,12 @@ mod tests {
         assert_eq!(c.texts.role("delivery"), DEFAULT_ROLES[1].1);
         let dir = std::env::temp_dir().join(format!("coach-texts-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let err = c.texts.load_files(&dir).unwrap_err();
+        let read = |p: &Path| std::fs::read_to_string(p);
+        let err = c.texts.load_files(&dir, &read).unwrap_err();
         assert_eq!(err.field, "consent");
         assert!(err.to_string().contains("c.md"), "{err}");
         std::fs::write(dir.join("c.md"), "**Agree?**").unwrap();
-        c.texts.load_files(&dir).unwrap();
+        c.texts.load_files(&dir, &read).unwrap();
         // Contact and ethics are still missing: the pilot note says so under the file's text.
         let consent = PageTexts::of(&c).consent;
         assert!(

@@ -1,8 +1,9 @@
 //! The checks a study file must pass after it has parsed: ranges, cross-field rules, and the names
-//! that other crates own (layouts through `layouts::find`, robots through `bots::build` on the
-//! layout they will play). Errors are (field path, reason); [`crate::StudyConfig::parse`] adds the file.
+//! that other crates own (layouts through `layouts::find`, robots through the caller's
+//! [`RobotCheck`] on the layout they will play: this module reads no policy file). Errors are
+//! (field path, reason); [`crate::StudyConfig::parse`] adds the file.
 
-use crate::config::StudyConfig;
+use crate::config::{RobotCheck, StudyConfig};
 use kitchen::Kitchen;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -14,12 +15,12 @@ fn bad(field: &str, reason: impl Into<String>) -> Check {
 }
 
 /// Every check, in file order, stopping at the first problem.
-pub(crate) fn check(c: &StudyConfig, layout_dirs: &[PathBuf]) -> Check {
+pub(crate) fn check(c: &StudyConfig, layout_dirs: &[PathBuf], robots: &dyn RobotCheck) -> Check {
     check_numbers(c)?;
     check_people(c)?;
     check_conditions(c)?;
     crate::survey::check_items(&c.survey)?;
-    check_games(c, layout_dirs)
+    check_games(c, layout_dirs, robots)
 }
 
 fn check_numbers(c: &StudyConfig) -> Check {
@@ -203,8 +204,8 @@ fn check_conditions(c: &StudyConfig) -> Check {
     Ok(())
 }
 
-/// Resolves every layout once and builds every robot on the layout it plays.
-fn check_games(c: &StudyConfig, layout_dirs: &[PathBuf]) -> Check {
+/// Resolves every layout once and checks every robot on the layout it plays.
+fn check_games(c: &StudyConfig, layout_dirs: &[PathBuf], robots: &dyn RobotCheck) -> Check {
     let mut kitchens: HashMap<String, Kitchen> = HashMap::new();
     let mut kitchen = |field: &str, name: &str| -> Result<Kitchen, (String, String)> {
         if let Some(k) = kitchens.get(name) {
@@ -223,14 +224,12 @@ fn check_games(c: &StudyConfig, layout_dirs: &[PathBuf]) -> Check {
         kitchens.insert(name.to_string(), k.clone());
         Ok(k)
     };
-    // `plan:`/`onnx:` robots are read and checked now (paths relative to the working directory), so
-    // a bad policy file is refused before the study starts. The horizon only sets the lossless
-    // urgency channel, which does not affect whether a policy fits.
-    let read = |path: &str| std::fs::read(path).map_err(|e| e.to_string());
+    // With the shell's check, `plan:`/`onnx:` robots are read and checked now, so a bad policy file
+    // is refused before the study starts.
     let robot = |field: &str, name: &str, k: &Kitchen| -> Check {
-        bots::build_with(name, k, 400, &read)
-            .map(|_| ())
-            .map_err(|e| (field.to_string(), e.to_string()))
+        robots
+            .check(name, k)
+            .map_err(|why| (field.to_string(), why))
     };
     let human = |field: &str, h: usize| -> Check {
         if h > 1 {

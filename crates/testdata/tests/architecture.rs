@@ -10,6 +10,10 @@
 //! Sources are read as Rust, not text: each file is parsed with `syn`, every `use` tree is flattened
 //! into its paths (`use std::{fs, io}` is `std::fs` and `std::io`), and every path in the code, in
 //! attributes and in macro arguments is checked, so comments and string literals never count.
+//!
+//! Builds without tract: the study file's parser (`study`, `teaching`) and its fuzz entry
+//! (`fuzzing --features study_file`) resolve, by `cargo tree`, to no `tract` package, and their
+//! sources name none of the learned partners' API (bots keeps it behind its `onnx` feature).
 
 use proc_macro2::{Spacing, TokenStream, TokenTree};
 use std::collections::BTreeMap;
@@ -431,4 +435,92 @@ fn an_agent_written_in_the_adapter_is_caught() {
         traits,
         [(1, "bots::Agent".to_string()), (2, "Clone".to_string())]
     );
+}
+
+/// The builds that must hold no tract, as (package, features): the study file's parser (`study`,
+/// and `teaching` under it) and its fuzz entry. `bots` keeps tract behind its `onnx` feature.
+const WITHOUT_TRACT: &[(&str, &str)] =
+    &[("study", ""), ("teaching", ""), ("fuzzing", "study_file")];
+
+/// What the learned partners' code is named by: a source of a [`WITHOUT_TRACT`] crate naming one
+/// would build only when another crate turns bots' `onnx` feature on.
+const ONNX_API: &[&str] = &[
+    "tract_onnx",
+    "bots::onnx",
+    "OnnxPolicy",
+    "OnnxAgent",
+    "Resources::policy",
+];
+
+/// The packages of `package`'s normal build (with `features`) as cargo resolves them, one
+/// `name vX.Y.Z` a line.
+fn cargo_tree(package: &str, features: &str) -> String {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let manifest = crates_dir().join("../Cargo.toml");
+    let mut cmd = std::process::Command::new(cargo);
+    cmd.args([
+        "tree",
+        "--offline",
+        "-e",
+        "normal",
+        "--prefix",
+        "none",
+        "-p",
+        package,
+    ])
+    .arg("--manifest-path")
+    .arg(&manifest);
+    if !features.is_empty() {
+        cmd.args(["--features", features]);
+    }
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("running cargo tree -p {package}: {e}"));
+    assert!(
+        out.status.success(),
+        "cargo tree -p {package} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("cargo tree prints UTF-8")
+}
+
+fn tract_packages(tree: &str) -> Vec<&str> {
+    let mut found: Vec<&str> = tree.lines().filter(|l| l.starts_with("tract")).collect();
+    found.sort();
+    found.dedup();
+    found
+}
+
+#[test]
+fn the_study_file_parser_and_its_fuzzer_build_without_tract() {
+    // The check can fail: the robots with their default features hold tract.
+    assert!(
+        !tract_packages(&cargo_tree("bots", "")).is_empty(),
+        "bots with its default features should hold tract (the onnx feature)"
+    );
+    let mut found = Vec::new();
+    for (package, features) in WITHOUT_TRACT {
+        let tree = cargo_tree(package, features);
+        assert!(
+            tree.lines().any(|l| l.starts_with("bots v")),
+            "{package} no longer uses bots: this check says nothing (update it)"
+        );
+        for p in tract_packages(&tree) {
+            found.push(format!("{package} (features {features:?}) builds {p}"));
+        }
+        let dir = crates_dir().join(package).join("src");
+        for (file, paths) in parsed_sources(&dir) {
+            for hit in paths.naming(ONNX_API) {
+                found.push(format!("{}:{hit}", file.display()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "the learned partners (tract) in the study file's parser:\n{}",
+        found.join("\n")
+    );
+    // And the source check catches a policy named in a `use` group.
+    let code = "use bots::{Agent, OnnxPolicy};\n";
+    assert_eq!(Paths::of(code).unwrap().naming(ONNX_API), ["1: OnnxPolicy"]);
 }

@@ -264,16 +264,32 @@ fn load(path: Option<&Path>, layout_dirs: &[PathBuf]) -> anyhow::Result<study::S
         Some(p) => {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            let mut config =
-                study::StudyConfig::parse_with_dirs(&p.display().to_string(), &text, layout_dirs)?;
+            let mut config = study::StudyConfig::parse_with(
+                &p.display().to_string(),
+                &text,
+                layout_dirs,
+                &file_robots,
+            )?;
             // `[texts]` may name Markdown files, next to the study file.
             let dir = p.parent().unwrap_or(Path::new("."));
-            config.texts.load_files(dir)?;
+            config
+                .texts
+                .load_files(dir, &|f: &Path| std::fs::read_to_string(f))?;
             config
         }
         None => study::StudyConfig::embedded()?,
     };
     Ok(config)
+}
+
+/// The study file's robot check in the shell: any name `bots` builds, `plan:`/`onnx:` files read
+/// now (paths relative to the working directory), so a bad policy file is refused before the study
+/// starts.
+fn file_robots(name: &str, kitchen: &kitchen::Kitchen) -> Result<(), String> {
+    let read = |path: &str| std::fs::read(path).map_err(|e| e.to_string());
+    bots::build_with(name, kitchen, study::config::CHECK_HORIZON, &read)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
 }
 
 fn summarize(s: &study::StudyConfig) {
