@@ -9,7 +9,7 @@
 
 use crate::lobby::{read_events, LobbyEvent, LOBBY_LOG};
 use crate::record::{GameOutcome, Stage, StudyRecord};
-use crate::store::{list_participants, StoreError};
+use crate::store::{participant_dir, read_records, StoreError};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -261,24 +261,15 @@ pub struct Tables {
 /// is missing or unreadable, go into [`Tables::errors`]; only an unlistable directory is an error.
 pub fn tables(data_dir: &Path) -> Result<Tables, ExportError> {
     let mut t = Tables::default();
-    for id in list_participants(data_dir)? {
-        let dir = data_dir.join("participants").join(id.as_str());
-        let path = dir.join("study.json");
+    for (id, record) in read_records(data_dir)? {
+        let dir = participant_dir(data_dir, &id);
         let rel = |name: &str| format!("participants/{id}/{name}");
-        let text = match std::fs::read_to_string(&path) {
-            Ok(s) => s,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
-            Err(e) => {
-                t.error(id.as_str(), rel("study.json"), e.to_string());
-                continue;
-            }
-        };
-        match serde_json::from_str::<StudyRecord>(&text) {
+        match record {
             Ok(record) => add_record(&mut t, &record, &dir, &rel),
-            Err(e) => t.error(id.as_str(), rel("study.json"), e.to_string()),
+            Err(e) => t.error(id.as_str(), rel("study.json"), e),
         }
     }
-    match crate::refusals::read_refusals(data_dir) {
+    match crate::store::read_refusals(data_dir) {
         Ok(lines) => {
             t.device_refusals = lines
                 .into_iter()

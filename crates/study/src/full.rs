@@ -6,7 +6,6 @@
 use crate::participant::ParticipantId;
 use crate::record::Millis;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// The full study's refusals file in a data directory.
 pub const FULL_FILE: &str = "full-refusals.jsonl";
@@ -22,13 +21,6 @@ pub struct FullRefusal {
     pub stage: String,
 }
 
-/// Appends one refusal to `root`'s [`FULL_FILE`].
-pub fn record(root: &Path, refusal: &FullRefusal) -> std::io::Result<()> {
-    let line = serde_json::to_string(refusal).map_err(std::io::Error::other)?;
-    crate::append::append_line(&root.join(FULL_FILE), &line, false)
-}
-
-/// Every refusal recorded in `root` (none without the file); a bad line is an error naming it.
-pub fn read(root: &Path) -> Result<Vec<FullRefusal>, String> {
-    crate::append::read_lines(&root.join(FULL_FILE))
-}
+/// The file's lines are the store's: [`crate::store::record_full_refusal`] appends one,
+/// [`crate::store::read_full_refusals`] reads them back (as `full::record` and `full::read`).
+pub use crate::store::{read_full_refusals as read, record_full_refusal as record};

@@ -4,11 +4,12 @@
 //! "returned" with no reason).
 //!
 //! A refusal comes from the browser, so it is untrusted: [`Refusal::check`] bounds every field
-//! before anything is written. Nothing here reads a clock; the caller passes the time.
+//! before anything is written. Nothing here reads a clock or a file: the caller passes the time,
+//! and the file is the store's ([`record_refusal`] and [`read_refusals`] live in [`crate::store`]).
 
 use crate::record::Millis;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// The refusals file in a study's data directory.
 pub const REFUSALS_FILE: &str = "device-refusals.jsonl";
@@ -128,34 +129,7 @@ impl Refusal {
     }
 }
 
-/// Appends `refusal`, received at `at`, to the refusals file of data directory `root`, unless the
-/// file has reached [`MAX_FILE`]. Returns the bytes written (the line and its newline).
-pub fn record_refusal(root: &Path, refusal: &Refusal, at: Millis) -> Result<u64, RefusalError> {
-    let text = refusal.line(at)?;
-    let path = root.join(REFUSALS_FILE);
-    let size = match std::fs::metadata(&path) {
-        Ok(m) => m.len(),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => 0,
-        Err(source) => return Err(RefusalError::Io { path, source }),
-    };
-    let bytes = text.len() as u64 + 1;
-    if size + bytes > MAX_FILE {
-        return Err(RefusalError::Full(format!(
-            "{REFUSALS_FILE} has reached its cap of {MAX_FILE} bytes"
-        )));
-    }
-    crate::append::append_line(&path, &text, false).map_err(|source| RefusalError::Io {
-        path: path.clone(),
-        source,
-    })?;
-    Ok(bytes)
-}
-
-/// Every refusal recorded in data directory `root` (none when the file does not exist yet);
-/// an unreadable line is an error naming its line number.
-pub fn read_refusals(root: &Path) -> Result<Vec<RefusalLine>, String> {
-    crate::append::read_lines(&root.join(REFUSALS_FILE))
-}
+pub use crate::store::{read_refusals, record_refusal};
 
 #[cfg(test)]
 mod tests {

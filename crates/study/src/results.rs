@@ -15,7 +15,7 @@
 //! participant's game not complete and is named in [`Results::problems`].
 
 use crate::record::{GameOutcome, Slot, Stage, StudyRecord};
-use crate::store::{list_participants, StoreError};
+use crate::store::{participant_dir, read_records, StoreError};
 use analysis::report::{DecisionMeasure, GameMeasure, ParticipantMeasures, Report};
 use analysis::strategy::{self, Cell, Chef, Frame, Held};
 use sessionlog::EndReason;
@@ -68,20 +68,8 @@ struct MeasureRow<'a> {
 pub fn read(data: &Path) -> Result<Results, StoreError> {
     let mut records = Vec::new();
     let mut problems = Vec::new();
-    for id in list_participants(data)? {
-        let path = data
-            .join("participants")
-            .join(id.as_str())
-            .join("study.json");
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
-            Err(e) => {
-                problems.push(format!("participants/{id}/study.json: {e}"));
-                continue;
-            }
-        };
-        match serde_json::from_str::<StudyRecord>(&text) {
+    for (id, record) in read_records(data)? {
+        match record {
             Ok(r) => records.push(r),
             Err(e) => problems.push(format!("participants/{id}/study.json: {e}")),
         }
@@ -107,7 +95,7 @@ pub fn read(data: &Path) -> Result<Results, StoreError> {
         .unwrap_or(1);
     let mut measures = Vec::new();
     for r in records.iter().filter(|r| r.stage == Stage::Complete) {
-        let dir = data.join("participants").join(r.participant.as_str());
+        let dir = participant_dir(data, &r.participant);
         measures.push(participant(r, &dir, rounds, &mut problems));
     }
     let report = analysis::compute(&study, &conditions, &measures);

@@ -10,12 +10,21 @@
 //!                                         (crate::secrets), deleted when used; never listed or served
 //! <data>/participants/<id>/<slot>.<attempt>.jsonl   the game's session log: a hard link to (or,
 //!                                         when linking fails, a copy of) games/<game_id>.jsonl
+//! <data>/participants/<id>/lobby.jsonl    the waiting room's events about them (crate::lobby)
 //! <data>/participants/<id>/.study.json.tmpN, .access.key.tmp, .resume.key.tmp   temp files of
 //!                                         unfinished saves,
 //!                                         removed when the store opens
+//! <data>/device-refusals.jsonl            the device check's refusals (crate::refusals), capped
+//! <data>/full-refusals.jsonl              the recruits a full study turned away (crate::full)
 //! <data>/games/<game_id>.jsonl            every game's log, written by the server's game task
 //!                                         (the only files here the study does not write)
 //! ```
+//!
+//! Whoever reads a data directory asks this module, not the paths: [`read_records`] (every
+//! participant's record, for the export and the results), [`game_logs`] (every participant's game
+//! logs, for `coach train-bc` and `coach export --to human-trials-csv`), [`data_files`] (what the
+//! admin's download holds), [`participant_dir`], and the refusal logs ([`record_refusal`],
+//! [`read_refusals`], [`record_full_refusal`], [`read_full_refusals`]).
 //!
 //! Single-writer design: one process owns a data directory (the advisory lock refuses a second
 //! server and is released by the OS if the process dies). Inside the process, assignment is
@@ -30,9 +39,12 @@
 
 use crate::assign::Assigner;
 use crate::config::StudyConfig;
+use crate::full::{FullRefusal, FULL_FILE};
 use crate::journey::{Journey, JourneyError};
+use crate::lobby::LOBBY_LOG;
 use crate::participant::{Entry, ParticipantId};
 use crate::record::{Assignment, Millis, StudyRecord};
+use crate::refusals::{Refusal, RefusalError, RefusalLine, MAX_FILE, REFUSALS_FILE};
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Write};
@@ -169,7 +181,7 @@ impl StudyStore {
 
     /// The participant's directory (their record and their games' logs).
     pub fn participant_dir(&self, id: &ParticipantId) -> PathBuf {
-        self.root.join("participants").join(id.as_str())
+        participant_dir(&self.root, id)
     }
 
     /// Where the server writes the log of game `log` (a [`crate::GameRequest::log`]).
@@ -303,6 +315,167 @@ impl StudyStore {
     pub fn participants(&self) -> Result<Vec<ParticipantId>, StoreError> {
         list_participants(&self.root)
     }
+}
+
+/// The directory of participant `id` in data directory `root`.
+pub fn participant_dir(root: &Path, id: &ParticipantId) -> PathBuf {
+    root.join("participants").join(id.as_str())
+}
+
+/// A participant's record as read from their directory: the record, or why it could not be read
+/// or parsed.
+pub type RecordRead = (ParticipantId, Result<StudyRecord, String>);
+
+/// Every participant's record in data directory `root`, by id; a participant directory with no
+/// record yet is left out.
+pub fn read_records(root: &Path) -> Result<Vec<RecordRead>, StoreError> {
+    let mut out = Vec::new();
+    for id in list_participants(root)? {
+        let path = participant_dir(root, &id).join("study.json");
+        let record = match std::fs::read_to_string(&path) {
+            Ok(text) => serde_json::from_str::<StudyRecord>(&text).map_err(|e| e.to_string()),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) => Err(e.to_string()),
+        };
+        out.push((id, record));
+    }
+    Ok(out)
+}
+
+/// A game's session log in a participant's directory.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GameLog {
+    /// Whose directory it is in (a game several people played is in each of theirs).
+    pub participant: ParticipantId,
+    /// The log file.
+    pub path: PathBuf,
+}
+
+/// Every game log of data directory `root` (`participants/<id>/*.jsonl` but the waiting room's
+/// `lobby.jsonl`), by participant id and then by file name; `None` when `root` has no
+/// `participants/` (it is no study's data directory).
+pub fn game_logs(root: &Path) -> Result<Option<Vec<GameLog>>, StoreError> {
+    if !root.join("participants").is_dir() {
+        return Ok(None);
+    }
+    let mut out = Vec::new();
+    for id in list_participants(root)? {
+        let dir = participant_dir(root, &id);
+        let mut names: Vec<String> = std::fs::read_dir(&dir)
+            .map_err(io(&dir))?
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+            .filter_map(|e| e.file_name().into_string().ok())
+            .filter(|n| n.ends_with(".jsonl") && n != LOBBY_LOG)
+            .collect();
+        names.sort();
+        out.extend(names.into_iter().map(|n| GameLog {
+            participant: id.clone(),
+            path: dir.join(n),
+        }));
+    }
+    Ok(Some(out))
+}
+
+/// The participant whose directory holds the file `path` (`…/participants/<id>/<file>`), if any.
+pub fn participant_of(path: &Path) -> Option<ParticipantId> {
+    let dir = path.parent()?;
+    if dir.parent()?.file_name()? != "participants" {
+        return None;
+    }
+    ParticipantId::new(dir.file_name()?.to_str()?).ok()
+}
+
+/// The files an admin may download from a participant's directory: the record and the logs.
+pub(crate) fn listed_files(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| !n.starts_with('.') && (n == "study.json" || n.ends_with(".jsonl")))
+        .collect();
+    names.sort();
+    names
+}
+
+/// A file of the admin's data download.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DataFile {
+    /// Its path relative to the data directory (`participants/p1/study.json`).
+    pub rel: String,
+    /// Its path on disk.
+    pub path: PathBuf,
+    /// The participant whose directory holds it (none for the study-wide logs).
+    pub participant: Option<ParticipantId>,
+}
+
+/// Every file of data directory `root`'s download: `assignments.jsonl`, `device-refusals.jsonl`
+/// and each participant's listed files (their record and logs), in that order.
+pub fn data_files(root: &Path) -> Result<Vec<DataFile>, StoreError> {
+    let mut out = Vec::new();
+    for name in ["assignments.jsonl", REFUSALS_FILE] {
+        let path = root.join(name);
+        if path.is_file() {
+            out.push(DataFile {
+                rel: name.to_string(),
+                path,
+                participant: None,
+            });
+        }
+    }
+    for id in list_participants(root)? {
+        let dir = participant_dir(root, &id);
+        for name in listed_files(&dir) {
+            out.push(DataFile {
+                rel: format!("participants/{id}/{name}"),
+                path: dir.join(&name),
+                participant: Some(id.clone()),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Appends `refusal`, received at `at`, to the refusals file of data directory `root`, unless the
+/// file has reached [`MAX_FILE`]. Returns the bytes written (the line and its newline).
+pub fn record_refusal(root: &Path, refusal: &Refusal, at: Millis) -> Result<u64, RefusalError> {
+    let text = refusal.line(at)?;
+    let path = root.join(REFUSALS_FILE);
+    let size = match std::fs::metadata(&path) {
+        Ok(m) => m.len(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => 0,
+        Err(source) => return Err(RefusalError::Io { path, source }),
+    };
+    let bytes = text.len() as u64 + 1;
+    if size + bytes > MAX_FILE {
+        return Err(RefusalError::Full(format!(
+            "{REFUSALS_FILE} has reached its cap of {MAX_FILE} bytes"
+        )));
+    }
+    crate::append::append_line(&path, &text, false).map_err(|source| RefusalError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(bytes)
+}
+
+/// Every refusal recorded in data directory `root` (none when the file does not exist yet);
+/// an unreadable line is an error naming its line number.
+pub fn read_refusals(root: &Path) -> Result<Vec<RefusalLine>, String> {
+    crate::append::read_lines(&root.join(REFUSALS_FILE))
+}
+
+/// Appends one full-study refusal to `full-refusals.jsonl` in data directory `root`.
+pub fn record_full_refusal(root: &Path, refusal: &FullRefusal) -> std::io::Result<()> {
+    let line = serde_json::to_string(refusal).map_err(std::io::Error::other)?;
+    crate::append::append_line(&root.join(FULL_FILE), &line, false)
+}
+
+/// Every full-study refusal of data directory `root`, oldest first (none when there is no file).
+pub fn read_full_refusals(root: &Path) -> Result<Vec<FullRefusal>, String> {
+    crate::append::read_lines(&root.join(FULL_FILE))
 }
 
 /// The participants under `<root>/participants`, sorted (directories whose name is not a valid id

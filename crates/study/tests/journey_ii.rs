@@ -326,7 +326,7 @@ fn an_id_that_never_consented_moves_to_a_new_browser_and_the_refusal_stays() {
         .data_files()
         .unwrap()
         .iter()
-        .any(|(rel, _)| rel == refusals::REFUSALS_FILE));
+        .any(|f| f.rel == refusals::REFUSALS_FILE));
     let t = export::tables(&dir.0).unwrap();
     assert_eq!(t.device_refusals.len(), 1);
     assert_eq!(t.device_refusals[0].reasons, "touch-only");

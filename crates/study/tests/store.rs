@@ -1,5 +1,6 @@
 //! The study store: balanced and unique assignment under many simultaneous arrivals, durability
-//! across a restart, the single-writer lock, and a cut-off assignment log.
+//! across a restart, the single-writer lock, and a cut-off assignment log; the data directory's
+//! listings that the export, the download and the cli's readers share.
 
 mod common;
 
@@ -178,4 +179,76 @@ fn temp_files_of_unfinished_saves_are_removed_at_open() {
             .record(),
         j.record()
     );
+}
+
+#[test]
+fn the_data_directory_is_listed_by_the_store_for_every_reader() {
+    let dir = Scratch::new("store-listing");
+    assert_eq!(
+        study::store::game_logs(&dir.0).unwrap(),
+        None,
+        "no study here"
+    );
+    let store = StudyStore::open(&dir.0, config()).unwrap();
+    for id in ["kai", "ana"] {
+        store.enter(&entry(id), 1).unwrap();
+    }
+    let ana = dir.0.join("participants/ana");
+    for name in [
+        "tutorial.0.jsonl",
+        "eval.0.jsonl",
+        "lobby.jsonl",
+        ".eval.0.jsonl.tmp",
+    ] {
+        std::fs::write(ana.join(name), "{}\n").unwrap();
+    }
+    std::fs::write(dir.0.join("participants/kai/train.1.0.jsonl"), "{}\n").unwrap();
+    // The game logs: by participant, then name; the waiting room's log is no game.
+    let logs: Vec<(String, String)> = study::store::game_logs(&dir.0)
+        .unwrap()
+        .unwrap()
+        .into_iter()
+        .map(|l| {
+            let name = l.path.file_name().unwrap().to_string_lossy().into_owned();
+            (l.participant.to_string(), name)
+        })
+        .collect();
+    assert_eq!(
+        logs,
+        [
+            ("ana".to_string(), "eval.0.jsonl".to_string()),
+            ("ana".to_string(), "tutorial.0.jsonl".to_string()),
+            ("kai".to_string(), "train.1.0.jsonl".to_string()),
+        ]
+    );
+    assert_eq!(
+        study::store::participant_of(&ana.join("eval.0.jsonl")).map(|p| p.to_string()),
+        Some("ana".to_string())
+    );
+    assert_eq!(study::store::participant_of(&dir.0.join("x.jsonl")), None);
+    // The download: the study-wide logs, then each participant's record and logs, each named.
+    let files: Vec<(String, Option<String>)> = study::store::data_files(&dir.0)
+        .unwrap()
+        .into_iter()
+        .map(|f| (f.rel, f.participant.map(|p| p.to_string())))
+        .collect();
+    let some = |s: &str| Some(s.to_string());
+    assert_eq!(
+        files,
+        [
+            ("assignments.jsonl".to_string(), None),
+            ("participants/ana/eval.0.jsonl".to_string(), some("ana")),
+            ("participants/ana/lobby.jsonl".to_string(), some("ana")),
+            ("participants/ana/study.json".to_string(), some("ana")),
+            ("participants/ana/tutorial.0.jsonl".to_string(), some("ana")),
+            ("participants/kai/study.json".to_string(), some("kai")),
+            ("participants/kai/train.1.0.jsonl".to_string(), some("kai")),
+        ]
+    );
+    // The records, for the export and the results: a broken one is a reason, not a stop.
+    std::fs::write(dir.0.join("participants/kai/study.json"), "{").unwrap();
+    let records = study::store::read_records(&dir.0).unwrap();
+    assert_eq!(records.len(), 2);
+    assert_eq!(records[0].1.as_ref().unwrap().participant.as_str(), "ana");
+    assert!(records[1].1.is_err(), "kai's record is cut off");
 }

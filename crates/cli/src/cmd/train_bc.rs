@@ -191,7 +191,7 @@ impl Reader<'_> {
             );
         }
         let (mut logs, mut skipped, mut examples) = (0, 0, 0);
-        for f in &files {
+        for (f, _) in &files {
             if has_ext(f, "csv") {
                 eprintln!("{}", self.csv(f)?);
             } else {
@@ -211,27 +211,27 @@ impl Reader<'_> {
     }
 }
 
-/// The files of a data directory: a study's `participants/*/*.jsonl` (participants in name order),
-/// or else the files in `dir` whose extension is one of `exts`, sorted.
-pub(super) fn data_files(dir: &Path, exts: &[&str]) -> anyhow::Result<Vec<PathBuf>> {
-    let participants = dir.join("participants");
-    if !participants.is_dir() {
-        return Ok(sorted_entries(dir)?
+/// The files of a data directory, each with the participant whose directory holds it
+/// (`study::store::participant_of`): a study's game logs as its store lists them
+/// (`study::store::game_logs`), or else the files in `dir` whose extension is one of `exts`, sorted.
+pub(super) fn data_files(
+    dir: &Path,
+    exts: &[&str],
+) -> anyhow::Result<Vec<(PathBuf, Option<study::ParticipantId>)>> {
+    if let Some(logs) = study::store::game_logs(dir)? {
+        return Ok(logs
             .into_iter()
-            .filter(|f| exts.iter().any(|e| has_ext(f, e)))
+            .map(|l| (l.path, Some(l.participant)))
             .collect());
     }
-    let mut files = Vec::new();
-    for d in sorted_entries(&participants)? {
-        if d.is_dir() {
-            files.extend(
-                sorted_entries(&d)?
-                    .into_iter()
-                    .filter(|f| has_ext(f, "jsonl")),
-            );
-        }
-    }
-    Ok(files)
+    Ok(sorted_entries(dir)?
+        .into_iter()
+        .filter(|f| exts.iter().any(|e| has_ext(f, e)))
+        .map(|f| {
+            let participant = study::store::participant_of(&f);
+            (f, participant)
+        })
+        .collect())
 }
 
 fn has_ext(p: &Path, ext: &str) -> bool {

@@ -37,8 +37,9 @@ use axum::{Json, Router};
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
+use study::store::DataFile;
 use study::view::{ConditionCount, GameStatus, Playing, RecordError, Seeds, Summary};
 use study::ParticipantId;
 
@@ -553,7 +554,7 @@ async fn data_tar(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
 
 /// The archive, in an unlinked temp file open for reading: `study-data/<file>` for every file the
 /// service lists (assignments, records, logs), and `study-data/tables/*.csv` from `study::export`.
-fn build_tar(root: &Path, files: &[(String, PathBuf)]) -> Result<std::fs::File, String> {
+fn build_tar(root: &Path, files: &[DataFile]) -> Result<std::fs::File, String> {
     use std::io::{Seek, Write};
     let mtime = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -573,18 +574,17 @@ fn build_tar(root: &Path, files: &[(String, PathBuf)]) -> Result<std::fs::File, 
         let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
         // A bad record or log is listed in `tables/errors.csv`; it never stops the download.
         let mut tables = study::export::tables(root).map_err(|e| report::Chain(&e).to_string())?;
-        for (rel, path) in files {
-            match std::fs::read(path) {
-                Ok(data) => {
-                    tar::append(&mut out, &format!("study-data/{rel}"), &data, mtime).map_err(io)?
-                }
+        for f in files {
+            match std::fs::read(&f.path) {
+                Ok(data) => tar::append(&mut out, &format!("study-data/{}", f.rel), &data, mtime)
+                    .map_err(io)?,
                 Err(e) => tables.errors.push(study::export::ErrorRow {
-                    participant: rel
-                        .strip_prefix("participants/")
-                        .and_then(|r| r.split('/').next())
-                        .unwrap_or("")
+                    participant: f
+                        .participant
+                        .as_ref()
+                        .map_or("", |p| p.as_str())
                         .to_string(),
-                    file: rel.clone(),
+                    file: f.rel.clone(),
                     reason: format!("not archived: {e}"),
                 }),
             }

@@ -6,7 +6,7 @@ use super::{lock, Service, ServiceError};
 use crate::participant::ParticipantId;
 use crate::record::{Millis, StudyRecord};
 use crate::secrets;
-use crate::store::StoreError;
+use crate::store::{listed_files, StoreError};
 use crate::view::{RecordError, Summary};
 
 /// A participant's record and what the admin may do with it.
@@ -162,48 +162,17 @@ impl Service {
     /// The participant ids the device check refused (from `device-refusals.jsonl`; an unreadable
     /// file counts as none, and the export lists it under its errors).
     pub fn refused_ids(&self) -> std::collections::HashSet<String> {
-        crate::refusals::read_refusals(self.store.root())
+        crate::store::read_refusals(self.store.root())
             .unwrap_or_default()
             .into_iter()
             .filter_map(|l| l.refusal.participant)
             .collect()
     }
 
-    /// Every file of the data download: `assignments.jsonl`, `device-refusals.jsonl` and each participant's listed files,
-    /// as (path relative to the data directory, path on disk).
-    pub fn data_files(&self) -> Result<Vec<(String, std::path::PathBuf)>, ServiceError> {
-        let root = self.store.root();
-        let mut out = Vec::new();
-        let assignments = root.join("assignments.jsonl");
-        if assignments.is_file() {
-            out.push(("assignments.jsonl".to_string(), assignments));
-        }
-        let refusals = root.join(crate::refusals::REFUSALS_FILE);
-        if refusals.is_file() {
-            out.push((crate::refusals::REFUSALS_FILE.to_string(), refusals));
-        }
-        for id in self.store.participants()? {
-            let dir = self.store.participant_dir(&id);
-            for name in listed_files(&dir) {
-                out.push((format!("participants/{id}/{name}"), dir.join(&name)));
-            }
-        }
-        Ok(out)
+    /// Every file of the data download ([`crate::store::data_files`]).
+    pub fn data_files(&self) -> Result<Vec<crate::store::DataFile>, ServiceError> {
+        Ok(crate::store::data_files(self.store.root())?)
     }
-}
-
-/// The files an admin may download from a participant's directory: the record and the logs.
-pub(crate) fn listed_files(dir: &std::path::Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
-        .filter_map(|e| e.file_name().into_string().ok())
-        .filter(|n| !n.starts_with('.') && (n == "study.json" || n.ends_with(".jsonl")))
-        .collect();
-    names.sort();
-    names
 }
 
 /// Why a participant's record could not be loaded, without the server's path to it.

@@ -294,7 +294,7 @@ impl Service {
             stage: stage.to_string(),
         };
         let root = self.store.root();
-        crate::full::record(root, &refusal).map_err(|source| {
+        crate::store::record_full_refusal(root, &refusal).map_err(|source| {
             ServiceError::Store(StoreError::Io {
                 path: root.join(crate::full::FULL_FILE),
                 source,

@@ -34,7 +34,7 @@ pub fn run(data: &Path, out: &Path) -> anyhow::Result<()> {
     let files = if data.is_dir() {
         super::super::train_bc::data_files(data, &["jsonl"])?
     } else if data.is_file() {
-        vec![data.to_path_buf()]
+        vec![(data.to_path_buf(), study::store::participant_of(data))]
     } else {
         bail!("{}: no such file or directory", data.display());
     };
@@ -44,7 +44,7 @@ pub fn run(data: &Path, out: &Path) -> anyhow::Result<()> {
     let mut seen = HashSet::new();
     let mut games = Vec::new();
     let (mut rows, mut incomplete) = (0, 0);
-    for f in &files {
+    for (f, participant) in &files {
         let r = replay(f)?;
         let meta = &r.log.header.meta;
         if let (Some(id), Some(created)) = (meta.get("game_id"), meta.get("created_ms")) {
@@ -66,8 +66,8 @@ pub fn run(data: &Path, out: &Path) -> anyhow::Result<()> {
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or(f.as_path())
             .with_extension("");
-        let participant = participant_of(f);
-        let game = to_game(&r, &trial.display().to_string(), participant.as_deref())
+        let participant = participant.as_ref().map(|p| p.as_str());
+        let game = to_game(&r, &trial.display().to_string(), participant)
             .with_context(|| f.display().to_string())?;
         rows += game.steps.len();
         games.push(game);
@@ -85,13 +85,6 @@ pub fn run(data: &Path, out: &Path) -> anyhow::Result<()> {
         }
     );
     Ok(())
-}
-
-/// The participant a study log belongs to: the directory under `participants/`.
-fn participant_of(log: &Path) -> Option<String> {
-    let dir = log.parent()?;
-    let is_study = dir.parent()?.file_name()? == std::ffi::OsStr::new("participants");
-    is_study.then(|| dir.file_name()?.to_str().map(str::to_string))?
 }
 
 fn number(meta: &Map, key: &str) -> Option<f64> {
