@@ -3,12 +3,17 @@
 //!
 //! The game server (crate `server`) owns HTTP, websockets and the games themselves; this crate
 //! decides *what* each participant does next and remembers what they did. It is plain data and
-//! functions, except [`store`], [`secrets`] and [`service`] (files) and [`export`] (reads files,
-//! writes CSV). Nothing here
-//! reads a clock: times come in as [`Millis`] from the caller.
+//! functions, except [`store`] (the data directory's one layout, every listing of it and the
+//! refusal logs), [`secrets`] and [`service`] (files), and [`export`] and [`results`] (read a data
+//! directory's records and logs, write CSV and the report). The study file's parser reads no file
+//! of its own: robot names are checked by the caller's [`RobotCheck`], `[texts]` files come
+//! through the caller's reader ([`texts::TextsSection::load_files`]); layouts are found through
+//! `layouts::find`. So the parser and its fuzzer build without tract (bots' `onnx` feature stays
+//! off here). Nothing here reads a clock: times come in as [`Millis`] from the caller.
 //!
 //! Layout:
-//! - [`config`]: the TOML study file ([`StudyConfig::parse`], [`StudyConfig::embedded`]); `validate`: its checks.
+//! - [`config`]: the TOML study file ([`StudyConfig::parse`], [`StudyConfig::parse_with`] and its
+//!   [`RobotCheck`], [`StudyConfig::embedded`]); `validate`: its checks.
 //! - [`survey`]: questionnaire items and the check of answers.
 //! - [`participant`]: participant ids from `?participant=` or Prolific's parameters ([`Entry`]).
 //! - [`record`]: the participant's record (`study.json`): stages, games, decisions, answers.
@@ -17,7 +22,9 @@
 //! - [`observe`]: a finished game's log to the outcome the journey records (v for training rounds).
 //! - [`links`]: signed entry links and per-participant completion codes (HMAC with the study secret).
 //! - [`assign`]: the pure balanced [`Assigner`]; [`store`]: the data directory ([`StudyStore`]),
-//!   whose module doc lists every file in it.
+//!   whose module doc lists every file in it, and the listings every reader of a data directory
+//!   uses ([`store::read_records`], [`store::game_logs`], [`store::data_files`]); `append`: the
+//!   JSON-lines logs' one append and one read.
 //! - [`service`]: the synchronous [`Service`] that owns the data directory for a server: the
 //!   journeys in memory, browser secrets ([`secrets`]), log names, outcomes; [`view`]: what the
 //!   participant's page and the admin see, as serde types.
