@@ -272,6 +272,15 @@ impl BackOff {
     }
 }
 
+/// Whether a chef other than `me` stands on `p`.
+fn held_by_another(state: &State, me: usize, p: Pos) -> bool {
+    state
+        .players
+        .iter()
+        .enumerate()
+        .any(|(j, o)| j != me && o.pos == p)
+}
+
 fn manhattan(a: Pos, b: Pos) -> u32 {
     (a.x.abs_diff(b.x) + a.y.abs_diff(b.y)) as u32
 }
@@ -337,13 +346,7 @@ impl Bfs {
         d.clear();
         d.resize(w * kitchen.height(), u16::MAX);
         let idx = |p: Pos| p.y as usize * w + p.x as usize;
-        let blocked = |p: Pos| {
-            state
-                .players
-                .iter()
-                .enumerate()
-                .any(|(j, o)| j != me && o.pos == p)
-        };
+        let blocked = |p: Pos| held_by_another(state, me, p);
         // A queue read from the front by index: the order of a `VecDeque`, without reallocating.
         let queue = &mut self.queue;
         queue.clear();
@@ -456,13 +459,7 @@ pub fn detour(kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Option<Ac
     let w = kitchen.width();
     let idx = |p: Pos| p.y as usize * w + p.x as usize;
     let mut d = vec![u16::MAX; w * kitchen.height()];
-    let blocked = |p: Pos| {
-        state
-            .players
-            .iter()
-            .enumerate()
-            .any(|(j, o)| j != me && o.pos == p)
-    };
+    let blocked = |p: Pos| held_by_another(state, me, p);
     if blocked(to) {
         return None;
     }

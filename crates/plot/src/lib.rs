@@ -84,6 +84,29 @@ enum Item {
     },
 }
 
+/// A solid line one pixel wide.
+fn solid(a: (f64, f64), b: (f64, f64), color: Rgb) -> Item {
+    Item::Line {
+        a,
+        b,
+        color,
+        width: 1.0,
+        dashed: false,
+    }
+}
+
+/// A text item (see [`Item::Text`]).
+fn label(x: f64, y: f64, text: String, size: u32, anchor: Anchor, color: Rgb) -> Item {
+    Item::Text {
+        x,
+        y,
+        text,
+        size,
+        anchor,
+        color,
+    }
+}
+
 /// A laid-out figure.
 pub struct Scene {
     width: u32,
@@ -139,28 +162,28 @@ pub fn layout(fig: &Figure) -> Scene {
         h: height,
         fill: [255, 255, 255],
     }];
-    items.push(Item::Text {
-        x: width / 2.0,
-        y: 24.0,
-        text: fig.title.clone(),
-        size: 16,
-        anchor: Anchor::Middle,
-        color: BLACK,
-    });
+    items.push(label(
+        width / 2.0,
+        24.0,
+        fig.title.clone(),
+        16,
+        Anchor::Middle,
+        BLACK,
+    ));
     for (i, panel) in fig.panels.iter().enumerate() {
         let ox = 10.0 + (i % cols) as f64 * PANEL_W;
         let oy = top + (i / cols) as f64 * PANEL_H;
         layout_panel(&mut items, panel, fig, ox, oy);
     }
     let ly = top + rows as f64 * PANEL_H + 30.0;
-    items.push(Item::Text {
-        x: 20.0,
-        y: ly - 12.0,
-        text: "teachers:".into(),
-        size: 8,
-        anchor: Anchor::Start,
-        color: BLACK,
-    });
+    items.push(label(
+        20.0,
+        ly - 12.0,
+        "teachers:".into(),
+        8,
+        Anchor::Start,
+        BLACK,
+    ));
     for (j, name) in names.iter().enumerate() {
         let x = 20.0 + (j % per_row) as f64 * entry_w;
         let y = ly + 8.0 + (j / per_row) as f64 * 22.0;
@@ -219,83 +242,70 @@ fn layout_panel(items: &mut Vec<Item>, panel: &Panel, fig: &Figure, ox: f64, oy:
         - 1;
     let sx = |x: f64| left + (right - left) * x / n as f64;
     let sy = |y: f64| bottom - (bottom - ptop) * (y - lo) / (hi - lo);
-    items.push(Item::Text {
-        x: (left + right) / 2.0,
-        y: oy + 14.0,
-        text: panel.title.clone(),
-        size: 16,
-        anchor: Anchor::Middle,
-        color: BLACK,
-    });
+    items.push(label(
+        (left + right) / 2.0,
+        oy + 14.0,
+        panel.title.clone(),
+        16,
+        Anchor::Middle,
+        BLACK,
+    ));
     let ystep = if hi - lo > 0.6 { 0.2 } else { 0.1 };
     let mut y = lo;
     while y <= hi + 1e-9 {
-        items.push(Item::Line {
-            a: (left, sy(y)),
-            b: (right, sy(y)),
-            color: GRID,
-            width: 1.0,
-            dashed: false,
-        });
-        items.push(Item::Text {
-            x: left - 6.0,
-            y: sy(y),
-            text: format!("{y:.1}"),
-            size: 8,
-            anchor: Anchor::End,
-            color: GREY,
-        });
+        items.push(solid((left, sy(y)), (right, sy(y)), GRID));
+        items.push(label(
+            left - 6.0,
+            sy(y),
+            format!("{y:.1}"),
+            8,
+            Anchor::End,
+            GREY,
+        ));
         y += ystep;
     }
     let xstep = if n > 40 { 8 } else { 4 };
     for x in (0..=n).step_by(xstep) {
         let px = sx(x as f64);
+        items.push(solid((px, bottom), (px, bottom + 4.0), GREY));
+        items.push(label(
+            px,
+            bottom + 12.0,
+            x.to_string(),
+            8,
+            Anchor::Middle,
+            GREY,
+        ));
+    }
+    // The axes: the y axis, then the x axis.
+    for (a, b) in [
+        ((left, ptop), (left, bottom)),
+        ((left, bottom), (right, bottom)),
+    ] {
         items.push(Item::Line {
-            a: (px, bottom),
-            b: (px, bottom + 4.0),
-            color: GREY,
+            a,
+            b,
+            color: BLACK,
             width: 1.0,
             dashed: false,
         });
-        items.push(Item::Text {
-            x: px,
-            y: bottom + 12.0,
-            text: x.to_string(),
-            size: 8,
-            anchor: Anchor::Middle,
-            color: GREY,
-        });
     }
-    items.push(Item::Line {
-        a: (left, ptop),
-        b: (left, bottom),
-        color: BLACK,
-        width: 1.0,
-        dashed: false,
-    });
-    items.push(Item::Line {
-        a: (left, bottom),
-        b: (right, bottom),
-        color: BLACK,
-        width: 1.0,
-        dashed: false,
-    });
-    items.push(Item::Text {
-        x: (left + right) / 2.0,
-        y: bottom + 30.0,
-        text: fig.x_label.clone(),
-        size: 8,
-        anchor: Anchor::Middle,
-        color: BLACK,
-    });
-    items.push(Item::Text {
-        x: left + 4.0,
-        y: ptop - 8.0,
-        text: fig.y_label.clone(),
-        size: 8,
-        anchor: Anchor::Start,
-        color: BLACK,
-    });
+    items.push(label(
+        (left + right) / 2.0,
+        bottom + 30.0,
+        fig.x_label.clone(),
+        8,
+        Anchor::Middle,
+        BLACK,
+    ));
+    items.push(label(
+        left + 4.0,
+        ptop - 8.0,
+        fig.y_label.clone(),
+        8,
+        Anchor::Start,
+        BLACK,
+    ));
     if let Some(m) = panel.marker {
         let px = sx(m);
         items.push(Item::Line {
@@ -305,14 +315,14 @@ fn layout_panel(items: &mut Vec<Item>, panel: &Panel, fig: &Figure, ox: f64, oy:
             width: 1.0,
             dashed: true,
         });
-        items.push(Item::Text {
-            x: px + 4.0,
-            y: bottom - 10.0,
-            text: fig.marker_label.clone(),
-            size: 8,
-            anchor: Anchor::Start,
-            color: GREY,
-        });
+        items.push(label(
+            px + 4.0,
+            bottom - 10.0,
+            fig.marker_label.clone(),
+            8,
+            Anchor::Start,
+            GREY,
+        ));
     }
     for (j, s) in panel.series.iter().enumerate() {
         let pts =

@@ -18,13 +18,21 @@ pub(crate) fn append_line(path: &Path, line: &str, sync: bool) -> std::io::Resul
     Ok(())
 }
 
+/// The text of `path`, or `None` when it does not exist (yet): how every log and record the
+/// study keeps is read.
+pub(crate) fn read_text(path: &Path) -> std::io::Result<Option<String>> {
+    match std::fs::read_to_string(path) {
+        Ok(t) => Ok(Some(t)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(e),
+    }
+}
+
 /// Every record of the JSON-lines file `path` (none when it does not exist yet; blank lines are
 /// skipped); an unreadable line is an error naming the file and its line number.
 pub(crate) fn read_lines<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>, String> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(format!("{}: {e}", path.display())),
+    let Some(text) = read_text(path).map_err(|e| format!("{}: {e}", path.display()))? else {
+        return Ok(Vec::new());
     };
     text.lines()
         .enumerate()

@@ -314,9 +314,8 @@ impl Tables {
 
 fn add_record(t: &mut Tables, r: &StudyRecord, dir: &Path, rel: &dyn Fn(&str) -> String) {
     let pid = r.participant.to_string();
-    let lobby = match std::fs::read_to_string(dir.join(LOBBY_LOG)) {
-        Ok(text) => read_events(&text),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+    let lobby = match crate::append::read_text(&dir.join(LOBBY_LOG)) {
+        Ok(text) => read_events(&text.unwrap_or_default()),
         Err(e) => {
             t.error(&pid, rel(LOBBY_LOG), e.to_string());
             Vec::new()

@@ -192,10 +192,8 @@ impl StudyStore {
     /// The participant's journey, if they have been here before.
     pub fn load(&self, id: &ParticipantId) -> Result<Option<Journey>, StoreError> {
         let path = self.participant_dir(id).join("study.json");
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(io(&path)(e)),
+        let Some(text) = crate::append::read_text(&path).map_err(io(&path))? else {
+            return Ok(None);
         };
         let record: StudyRecord = serde_json::from_str(&text).map_err(|e| StoreError::Record {
             path: path.clone(),
@@ -332,9 +330,9 @@ pub fn read_records(root: &Path) -> Result<Vec<RecordRead>, StoreError> {
     let mut out = Vec::new();
     for id in list_participants(root)? {
         let path = participant_dir(root, &id).join("study.json");
-        let record = match std::fs::read_to_string(&path) {
-            Ok(text) => serde_json::from_str::<StudyRecord>(&text).map_err(|e| e.to_string()),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+        let record = match crate::append::read_text(&path) {
+            Ok(Some(text)) => serde_json::from_str::<StudyRecord>(&text).map_err(|e| e.to_string()),
+            Ok(None) => continue,
             Err(e) => Err(e.to_string()),
         };
         out.push((id, record));

@@ -70,58 +70,39 @@ pub(super) fn resolve_recipes(
             .map(|e| e.key_loc)
             .unwrap_or(Loc { line: 1, col: 1 })
     };
-    let exclusive: [(bool, &str, &str); 8] = [
-        (
-            has("tomato_time") != has("onion_time"),
-            if has("tomato_time") {
-                "tomato_time"
-            } else {
-                "onion_time"
-            },
-            "must specify both 'onion_time' and 'tomato_time'",
-        ),
-        (
-            has("tomato_value") != has("onion_value"),
-            if has("tomato_value") {
-                "tomato_value"
-            } else {
-                "onion_value"
-            },
-            "must specify both 'onion_value' and 'tomato_value'",
-        ),
-        (
-            has("tomato_value") && has("delivery_reward"),
-            "delivery_reward",
-            "'delivery_reward' is incompatible with '<ingredient>_value'",
-        ),
-        (
-            has("tomato_value") && has("recipe_values"),
-            "recipe_values",
-            "'recipe_values' is incompatible with '<ingredient>_value'",
-        ),
-        (
-            has("recipe_values") && has("delivery_reward"),
-            "delivery_reward",
-            "'delivery_reward' is incompatible with 'recipe_values'",
-        ),
-        (
-            has("tomato_time") && has("cook_time"),
-            "cook_time",
-            "'cook_time' is incompatible with '<ingredient>_time'",
-        ),
-        (
-            has("tomato_time") && has("recipe_times"),
-            "recipe_times",
-            "'recipe_times' is incompatible with '<ingredient>_time'",
-        ),
-        (
-            has("recipe_times") && has("cook_time"),
-            "cook_time",
-            "'cook_time' is incompatible with 'recipe_times'",
-        ),
-    ];
-    if let Some((_, key, msg)) = exclusive.iter().find(|(bad, _, _)| *bad) {
-        return Err(cx.err(at(key), *msg));
+    // Both ingredients' settings or neither (times first, then values), then no two ways of
+    // giving the values, then the same for the times: `Recipe.configure`'s checks in its order.
+    for kind in ["time", "value"] {
+        let (onion, tomato) = (format!("onion_{kind}"), format!("tomato_{kind}"));
+        if has(&tomato) != has(&onion) {
+            let key = if has(&tomato) { &tomato } else { &onion };
+            return Err(cx.err(
+                at(key),
+                format!("must specify both '{onion}' and '{tomato}'"),
+            ));
+        }
+    }
+    for (kind, single, list) in [
+        ("value", "delivery_reward", "recipe_values"),
+        ("time", "cook_time", "recipe_times"),
+    ] {
+        let per_ingredient = has(&format!("tomato_{kind}"));
+        let rules = [
+            (
+                per_ingredient && has(single),
+                single,
+                format!("<ingredient>_{kind}"),
+            ),
+            (
+                per_ingredient && has(list),
+                list,
+                format!("<ingredient>_{kind}"),
+            ),
+            (has(list) && has(single), single, list.to_string()),
+        ];
+        if let Some((_, key, other)) = rules.iter().find(|(bad, _, _)| *bad) {
+            return Err(cx.err(at(key), format!("'{key}' is incompatible with '{other}'")));
+        }
     }
     let get = |k: &str| entries.get(k).map(|e| e.value);
 

@@ -25,11 +25,9 @@ impl Service {
     /// cut off by a crash is skipped.
     pub fn lobby_events(&self, id: &ParticipantId) -> Result<Vec<LobbyEvent>, ServiceError> {
         let path = self.store.participant_dir(id).join(LOBBY_LOG);
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-            Err(source) => return Err(StoreError::Io { path, source }.into()),
-        };
-        Ok(read_events(&text))
+        match crate::append::read_text(&path) {
+            Ok(text) => Ok(read_events(&text.unwrap_or_default())),
+            Err(source) => Err(StoreError::Io { path, source }.into()),
+        }
     }
 }
