@@ -1,7 +1,7 @@
 //! Motion planning and scripted players for the kitchen.
 //!
 //! An [`Agent`] sees the whole [`State`] and its own player index and returns one [`Action`]; every
-//! random choice it makes is drawn from the seeded [`Rng`] it is handed, so the same seed gives the
+//! random choice it makes is drawn from the seeded [`AgentRng`] it is handed, so the same seed gives the
 //! same game. Nothing here does I/O or reads a clock.
 //!
 //! Layout of the crate:
@@ -15,9 +15,11 @@
 //! - [`episode`]: the episode runner everyone reuses ([`run_episode`]).
 //! - [`factory`]: building agents by name ([`build`], [`NAMES`]) and reading fixed plans
 //!   ([`parse_plan`]).
-//! - [`onnx`]: learned partners, ONNX policies built from the model's bytes ([`OnnxPolicy`],
-//!   [`OnnxAgent`]); [`resolve`]: [`build_with`] builds `plan:FILE` and `onnx:PATH` names from bytes
-//!   a [`Resources`] reads (the shell does the I/O).
+//! - `onnx` (the default feature `onnx`): learned partners, ONNX policies built from the model's
+//!   bytes (`OnnxPolicy`, `OnnxAgent`, tract underneath); [`resolve`]: [`build_with`] builds
+//!   `plan:FILE` and `onnx:PATH` names from bytes a [`Resources`] reads (the shell does the I/O).
+//!   Without the feature there is no tract in the build, and an `onnx:` name is refused
+//!   ([`BotError::Policy`]); the study file's parser builds that way.
 //! - [`pyorder`]: CPython set order, needed for one of the reference's tie-breaks.
 //! - [`backoff`]: stepping aside when another chef blocks the way (used by `greedy` and every task
 //!   bot; `random` and `stay` do not plan, so they neither press on purpose nor back off).
@@ -33,6 +35,7 @@ pub mod backoff;
 pub mod episode;
 pub mod factory;
 pub mod greedy;
+#[cfg(feature = "onnx")]
 pub mod onnx;
 pub mod pyorder;
 pub mod resolve;
@@ -42,6 +45,7 @@ pub mod task;
 pub use episode::{run_episode, EpisodeTotals};
 pub use factory::{build, parse_plan, BotError, NAMES};
 pub use greedy::{Greedy, GreedyOptions};
+#[cfg(feature = "onnx")]
 pub use onnx::{OnnxAgent, OnnxPolicy};
 pub use planner::{self, MotionPlanner, NodeId, Plan};
 pub use resolve::{build_many, build_with, Cached, FileReader, NoFiles, Resources};
@@ -50,13 +54,19 @@ pub use task::{TaskBot, TaskRole};
 
 use kitchen::{Action, Kitchen, State};
 
-/// The RNG every agent draws from: portable and stable across platforms and versions.
-pub type Rng = rand_chacha::ChaCha8Rng;
+/// The RNG every agent draws from: portable and stable across platforms and versions. Named so it
+/// does not shadow the `rand::Rng` trait its users also import.
+pub type AgentRng = rand_chacha::ChaCha8Rng;
+
+/// The old name of [`AgentRng`], kept only while `greedy.rs`, `onnx/agent.rs` and the server's
+/// `game.rs` (edited on other branches this session) still spell it; delete once they follow.
+#[doc(hidden)]
+pub type Rng = AgentRng;
 
 /// A scripted player.
 pub trait Agent: Send {
     /// The action of player `me` in `state`.
-    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action;
+    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut AgentRng) -> Action;
 
     /// Forgets per-episode memory (plans in progress, the last seen state).
     fn reset(&mut self) {}

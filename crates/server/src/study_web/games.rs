@@ -3,17 +3,17 @@
 //! recorded by a watcher task (or by the next page request, whichever comes first).
 
 use super::flow::{now, Live, Running, Study, StudyError, STUDY_LABEL};
-use super::room::{robots_for, Place, Shared, Taught};
+use super::room::{robots_for, Place, Taught, TeamGame};
 use crate::game::{GameHandle, Status};
 use crate::spec::GameSpec;
-use ::study::pairing::{Fallback, Pairing};
-use ::study::record::GroupRecord;
-use ::study::{GameEnd, GameRequest, JourneyEvent, ParticipantId, Slot};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering::SeqCst;
 use std::sync::Arc;
 use std::time::Duration;
+use study::pairing::{Fallback, Pairing};
+use study::record::GroupRecord;
+use study::{GameEnd, GameRequest, JourneyEvent, ParticipantId, Slot};
 
 /// A game the registry could not start or seat.
 fn game_error(e: crate::registry::RegistryError) -> StudyError {
@@ -336,7 +336,7 @@ impl Study {
             let (handle, tokens) = self.shared(spec, p, &group.members, &group.seats).await?;
             games.insert(
                 req.log.clone(),
-                Shared {
+                TeamGame {
                     handle,
                     tokens,
                     student,
