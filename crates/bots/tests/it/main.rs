@@ -10,6 +10,7 @@ mod factory;
 mod greedy_oracle;
 mod onnx;
 mod onnx_reference;
+mod onnx_spatial;
 mod passage;
 mod scores;
 mod teaching_kitchen;

@@ -1,5 +1,6 @@
 //! ONNX policies as robots: files written by `policyfile` load, play deterministically, and every
 //! breach of the contract (docs/policies.md) is refused at load with the file and the problem named.
+#![cfg(feature = "onnx")] // the learned partners are behind bots' default feature `onnx`
 
 use bots::{build_with, run_episode, Agent, AgentRng, BotError, Cached, OnnxPolicy, Resources};
 use kitchen::{Action, Kitchen};

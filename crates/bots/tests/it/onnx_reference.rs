@@ -1,6 +1,7 @@
 //! The policy files `policyfile` writes give the same logits in coach (tract) as in onnxruntime,
 //! run by `tests/python/onnx_logits.py` with `COACH_PYTHON` (else `python3`). Skips with a reason
 //! when onnxruntime is not importable, fails under `CI`.
+#![cfg(feature = "onnx")] // the learned partners are behind bots' default feature `onnx`
 
 use bots::{run_episode, Agent, AgentRng, OnnxPolicy};
 use encodings::{Featurizer, Lossless};

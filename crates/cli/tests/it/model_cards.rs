@@ -4,7 +4,7 @@
 //! reason on a laptop, a failure under CI), `models/README.md` shows the cards' table, and a card
 //! that lies is refused.
 
-mod common;
+use crate::common;
 
 use common::{coach, ok, scratch, stderr};
 use modelcard::{Dynamics, ModelCard, Pairing, Play};

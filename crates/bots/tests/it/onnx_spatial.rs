@@ -2,6 +2,7 @@
 //! loads unbound, is bound to each layout's size when an agent is built, plays on every built-in
 //! layout, gives the logits of the same network declared with that fixed grid, and compiles each
 //! size once.
+#![cfg(feature = "onnx")] // the learned partners are behind bots' default feature `onnx`
 
 use bots::{build_with, run_episode, Agent, OnnxPolicy, Rng};
 use encodings::Lossless;
