@@ -153,6 +153,7 @@ fn build_onnx(
         file: file.to_string(),
         why: "this build has no ONNX robots (crate bots without its `onnx` feature)".into(),
     })
+}
 
 /// `n` agents called `name` for `kitchen`, as `n` calls of [`build_with`] build them, except that
 /// `greedy` agents share one planner (a planner per agent made thousands of games of one layout
