@@ -139,6 +139,11 @@ impl BackOff {
         (self.repeats >= 2 && state.players.get(j)?.pos == p).then_some(j)
     }
 
+    /// [`detour`] in this agent's reused search buffers.
+    pub fn detour(&mut self, kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Option<Action> {
+        self.bfs.detour(kitchen, state, me, to)
+    }
+
     /// Whether a back-off is in progress.
     pub fn is_active(&self) -> bool {
         self.retreat.is_some()
@@ -332,6 +337,11 @@ impl Bfs {
     /// Floor distances from `from`, other players as walls, within [`REFUGE_RADIUS`] (cells
     /// further or unreachable are `u16::MAX`), in `self.dist`.
     fn field(&mut self, kitchen: &Kitchen, state: &State, me: usize, from: Pos) {
+        self.field_within(kitchen, state, me, from, REFUGE_RADIUS);
+    }
+
+    /// [`Bfs::field`] within `radius` steps (`u16::MAX`: no limit).
+    fn field_within(&mut self, kitchen: &Kitchen, state: &State, me: usize, from: Pos, radius: u16) {
         let w = kitchen.width();
         let d = &mut self.dist;
         d.clear();
@@ -352,7 +362,7 @@ impl Bfs {
         let mut head = 0;
         while let Some(&c) = queue.get(head) {
             head += 1;
-            if d[idx(c)] >= REFUGE_RADIUS {
+            if d[idx(c)] >= radius {
                 continue;
             }
             for dir in Direction::ALL {
@@ -423,6 +433,37 @@ impl Bfs {
         best.map(|(_, p)| p)
     }
 
+    /// See [`detour`]: the same search (first-in first-out, no distance limit) in these buffers.
+    fn detour(&mut self, kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Option<Action> {
+        let pos = state.players[me].pos;
+        if pos == to {
+            return Some(Action::Stay);
+        }
+        if state
+            .players
+            .iter()
+            .enumerate()
+            .any(|(j, o)| j != me && o.pos == to)
+        {
+            return None;
+        }
+        self.field_within(kitchen, state, me, to, u16::MAX);
+        let w = kitchen.width();
+        let d = &self.dist;
+        let idx = |p: Pos| p.y as usize * w + p.x as usize;
+        let here = d[idx(pos)];
+        if here == u16::MAX {
+            return None;
+        }
+        Direction::ALL
+            .into_iter()
+            .find(|dir| {
+                let q = pos.step(*dir);
+                floor(kitchen, q) && d[idx(q)] < here
+            })
+            .map(Action::from_direction)
+    }
+
     /// One step towards `to` (other players as walls), STAY if there or unreachable.
     fn towards(&mut self, kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Action {
         let pos = state.players[me].pos;
@@ -447,45 +488,8 @@ impl Bfs {
 }
 
 /// One step towards floor cell `to` with the other players as walls and no distance limit, or
-/// `None` if they wall it off (a way round someone who does not move).
+/// `None` if they wall it off (a way round someone who does not move). Allocates its search
+/// buffers; [`BackOff::detour`] reuses an agent's.
 pub fn detour(kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Option<Action> {
-    let pos = state.players[me].pos;
-    if pos == to {
-        return Some(Action::Stay);
-    }
-    let w = kitchen.width();
-    let idx = |p: Pos| p.y as usize * w + p.x as usize;
-    let mut d = vec![u16::MAX; w * kitchen.height()];
-    let blocked = |p: Pos| {
-        state
-            .players
-            .iter()
-            .enumerate()
-            .any(|(j, o)| j != me && o.pos == p)
-    };
-    if blocked(to) {
-        return None;
-    }
-    let mut queue = std::collections::VecDeque::from([to]);
-    d[idx(to)] = 0;
-    while let Some(c) = queue.pop_front() {
-        for dir in Direction::ALL {
-            let q = c.step(dir);
-            if floor(kitchen, q) && !blocked(q) && d[idx(q)] == u16::MAX {
-                d[idx(q)] = d[idx(c)] + 1;
-                queue.push_back(q);
-            }
-        }
-    }
-    let here = d[idx(pos)];
-    if here == u16::MAX {
-        return None;
-    }
-    Direction::ALL
-        .into_iter()
-        .find(|dir| {
-            let q = pos.step(*dir);
-            floor(kitchen, q) && d[idx(q)] < here
-        })
-        .map(Action::from_direction)
+    Bfs::default().detour(kitchen, state, me, to)
 }

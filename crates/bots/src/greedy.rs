@@ -103,21 +103,29 @@ pub struct Greedy {
     fillable: Vec<Pos>,
     /// Reused per decision: each pot's status, in `features.pots` order.
     pot_status: Vec<PotStatus>,
+    /// The fallback's goals: every valid goal of the onion and tomato dispensers, pots and dish
+    /// dispensers (that order, as the reference lists them) with the feature it faces. Terrain only,
+    /// so listed once here, not per decision.
+    fallback: Vec<(NodeId, Pos)>,
     backoff: BackOff,
 }
 
 impl Greedy {
     /// A greedy agent for `kitchen` (its planner uses no counter goals, as the reference's default).
     pub fn new(kitchen: &Kitchen, opts: GreedyOptions) -> Greedy {
+        let planner = MotionPlanner::new(kitchen.layout(), &[]);
+        let features = Features::of(kitchen);
+        let fallback = fallback_goals(&planner, &features);
         Greedy {
-            planner: MotionPlanner::new(kitchen.layout(), &[]),
-            features: Features::of(kitchen),
+            planner,
+            features,
             opts,
             prev: None,
             goals: Vec::new(),
             pots_scratch: Vec::new(),
             fillable: Vec::new(),
             pot_status: Vec::new(),
+            fallback,
             backoff: BackOff::default(),
         }
     }
@@ -209,17 +217,29 @@ impl Greedy {
         }
         goals.retain(|g| planner.is_valid_pair(start, *g));
         if goals.is_empty() {
-            let mut all = Vec::new();
-            all.extend_from_slice(&f.onion_dispensers);
-            all.extend_from_slice(&f.tomato_dispensers);
-            all.extend_from_slice(&f.pots);
-            all.extend_from_slice(&f.dish_dispensers);
-            if let Some((_, feature)) = planner.min_cost_to_feature(start, &all) {
-                goals.extend(planner.goals_for(feature));
-                goals.retain(|g| planner.is_valid_pair(start, *g));
+            // The reference's `min_cost_to_feature` over the dispensers and pots, then that
+            // feature's goals valid from here (`fallback` lists just the valid goals, in order).
+            if let Some((_, feature)) = planner.min_cost_to_goals(start, &self.fallback) {
+                goals.extend(
+                    self.fallback
+                        .iter()
+                        .filter(|(g, f)| *f == feature && planner.distance(start, *g).is_some())
+                        .map(|(g, _)| *g),
+                );
             }
         }
     }
+}
+
+/// The goals of greedy's fallback (see [`Greedy`]'s `fallback` field), from the planner it plans
+/// with.
+fn fallback_goals(planner: &MotionPlanner, f: &Features) -> Vec<(NodeId, Pos)> {
+    let mut all = Vec::new();
+    all.extend_from_slice(&f.onion_dispensers);
+    all.extend_from_slice(&f.tomato_dispensers);
+    all.extend_from_slice(&f.pots);
+    all.extend_from_slice(&f.dish_dispensers);
+    planner.feature_goals(&all)
 }
 
 /// Samples an index with probability ∝ exp(-cost × t) (the reference's Boltzmann choice).
@@ -335,7 +355,7 @@ impl Greedy {
             // (other players as walls) while there is a way; the planner still turns and interacts.
             let target = self.planner.pos_facing(goal).0;
             if target != player.pos {
-                if let Some(a) = crate::backoff::detour(kitchen, state, me, target) {
+                if let Some(a) = self.backoff.detour(kitchen, state, me, target) {
                     action = a;
                 }
             }

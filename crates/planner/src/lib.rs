@@ -384,6 +384,37 @@ impl MotionPlanner {
         best
     }
 
+    /// Every valid goal of `features` with the feature it faces, in the order
+    /// [`MotionPlanner::min_cost_to_feature`] scans them. Validity is terrain only, so a caller that
+    /// asks the same question every step can compute this once and use
+    /// [`MotionPlanner::min_cost_to_goals`].
+    pub fn feature_goals(&self, features: &[Pos]) -> Vec<(NodeId, Pos)> {
+        features
+            .iter()
+            .flat_map(|&f| self.goals_for(f).map(move |g| (g, f)))
+            .filter(|(g, _)| self.is_valid_goal(*g))
+            .collect()
+    }
+
+    /// [`MotionPlanner::min_cost_to_feature`] over goals listed by [`MotionPlanner::feature_goals`]:
+    /// the same answer, without rebuilding the goal list.
+    #[inline]
+    pub fn min_cost_to_goals(&self, start: NodeId, goals: &[(NodeId, Pos)]) -> Option<(u32, Pos)> {
+        let n = self.succ.len();
+        let row = &self.dist[start as usize * n..(start as usize + 1) * n];
+        let mut best: Option<(u32, Pos)> = None;
+        for &(g, f) in goals {
+            let d = row[g as usize];
+            if d != NONE {
+                let c = d as u32 + 1;
+                if best.is_none_or(|(bc, _)| c < bc) {
+                    best = Some((c, f));
+                }
+            }
+        }
+        best
+    }
+
     /// The cheapest valid goal among `goals` from `start` (strict `<`, first in list order wins), with
     /// its plan cost: the reference's `get_lowest_cost_action_and_goal`.
     #[inline]

@@ -151,3 +151,56 @@ fn plans_are_shortest_on_classic_kitchens() {
         }
     }
 }
+
+/// The precomputed goal list answers exactly as `min_cost_to_feature` from every start node, for
+/// each feature kind, greedy's fallback list (dispensers and pots, duplicates and all) and lists
+/// with floor cells and cells off the grid, with and without counter goals.
+#[test]
+fn precomputed_feature_goals_answer_as_min_cost_to_feature() {
+    use kitchen::Tile;
+    for name in [
+        "cramped_room",
+        "asymmetric_advantages",
+        "coordination_ring",
+        "forced_coordination",
+        "counter_circuit_o_1order",
+    ] {
+        let layout = layouts::parse_builtin(name)
+            .expect("builtin")
+            .expect("parses");
+        let kitchen = Kitchen::new(layout.clone()).expect("kitchen");
+        let mut lists: Vec<Vec<Pos>> = [
+            Tile::OnionDispenser,
+            Tile::TomatoDispenser,
+            Tile::DishDispenser,
+            Tile::Serving,
+            Tile::Pot,
+            Tile::Counter,
+            Tile::Floor,
+        ]
+        .iter()
+        .map(|t| kitchen.positions(*t).to_vec())
+        .collect();
+        let fallback: Vec<Pos> = [0, 1, 4, 2].iter().flat_map(|i| lists[*i].clone()).collect();
+        let mut twice = fallback.clone();
+        twice.extend(fallback.iter().rev());
+        twice.push(Pos::new(200, 200));
+        lists.push(fallback);
+        lists.push(twice);
+        for p in [
+            MotionPlanner::new(&layout, &[]),
+            MotionPlanner::with_all_counters(&layout),
+        ] {
+            for features in &lists {
+                let goals = p.feature_goals(features);
+                for s in 0..p.num_nodes() as u16 {
+                    assert_eq!(
+                        p.min_cost_to_goals(s, &goals),
+                        p.min_cost_to_feature(s, features),
+                        "{name}: start {s}, features {features:?}"
+                    );
+                }
+            }
+        }
+    }
+}
