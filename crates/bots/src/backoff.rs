@@ -140,7 +140,13 @@ impl BackOff {
     }
 
     /// [`detour`] in this agent's reused search buffers.
-    pub fn detour(&mut self, kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Option<Action> {
+    pub fn detour(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        to: Pos,
+    ) -> Option<Action> {
         self.bfs.detour(kitchen, state, me, to)
     }
 
@@ -341,7 +347,14 @@ impl Bfs {
     }
 
     /// [`Bfs::field`] within `radius` steps (`u16::MAX`: no limit).
-    fn field_within(&mut self, kitchen: &Kitchen, state: &State, me: usize, from: Pos, radius: u16) {
+    fn field_within(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        from: Pos,
+        radius: u16,
+    ) {
         let w = kitchen.width();
         let d = &mut self.dist;
         d.clear();

@@ -181,7 +181,10 @@ fn precomputed_feature_goals_answer_as_min_cost_to_feature() {
         .iter()
         .map(|t| kitchen.positions(*t).to_vec())
         .collect();
-        let fallback: Vec<Pos> = [0, 1, 4, 2].iter().flat_map(|i| lists[*i].clone()).collect();
+        let fallback: Vec<Pos> = [0, 1, 4, 2]
+            .iter()
+            .flat_map(|i| lists[*i].clone())
+            .collect();
         let mut twice = fallback.clone();
         twice.extend(fallback.iter().rev());
         twice.push(Pos::new(200, 200));
