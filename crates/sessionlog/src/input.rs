@@ -4,8 +4,10 @@
 //! A game with one person writes `extra.key` (one [`KeyRecord`], no `player`) and `extra.rtt_ms` (a
 //! list of milliseconds), as every log before games of several people did. A game of several people
 //! writes `extra.keys` (a list of [`KeyRecord`]s, each naming its `player`) and `extra.rtts` (a list of
-//! [`RttRecord`]s). [`keys_of`] and [`rtts_of`] read both forms, so old logs stay readable.
+//! [`RttRecord`]s). [`keys_of`] and [`rtts_of`] read both forms, so old logs stay readable; the keys
+//! themselves are spelled once, in [`crate::extra::StepExtra`].
 
+use crate::extra::StepExtra;
 use crate::record::Map;
 use serde::{Deserialize, Serialize};
 
@@ -36,56 +38,25 @@ pub struct RttRecord {
     pub ms: Vec<f64>,
 }
 
-/// Why a step's input fields could not be read.
+/// Why a record's typed `extra` could not be read.
 #[derive(Debug, thiserror::Error)]
-#[error("step extra `{field}`: {reason}")]
+#[error("extra `{field}`: {reason}")]
 pub struct InputError {
-    /// The field (`key`, `keys`, `rtt_ms`, `rtts`).
+    /// The field (`key`, `keys`, `rtt_ms`, `rtts`, ...).
     pub field: &'static str,
     /// What was wrong.
     pub reason: String,
 }
 
-fn field<T: serde::de::DeserializeOwned>(
-    extra: &Map,
-    name: &'static str,
-) -> Result<Option<T>, InputError> {
-    extra
-        .get(name)
-        .map(|v| T::deserialize(v))
-        .transpose()
-        .map_err(|e| InputError {
-            field: name,
-            reason: e.to_string(),
-        })
-}
-
-/// The keys applied at a step, by player index; `human` is the header's person for the one-person form.
+/// The keys applied at a step, by player index; `human` is the header's person for the one-person form
+/// (through [`StepExtra`], the one spelling of the step's `extra`).
 pub fn keys_of(extra: &Map, human: usize) -> Result<Vec<(usize, KeyRecord)>, InputError> {
-    let mut out: Vec<(usize, KeyRecord)> = Vec::new();
-    if let Some(k) = field::<KeyRecord>(extra, "key")? {
-        out.push((k.player.unwrap_or(human), k));
-    }
-    for k in field::<Vec<KeyRecord>>(extra, "keys")?.unwrap_or_default() {
-        let Some(p) = k.player else {
-            return Err(InputError {
-                field: "keys",
-                reason: "an entry has no `player`".into(),
-            });
-        };
-        out.push((p, k));
-    }
-    Ok(out)
+    StepExtra::of(extra)?.keys_by_player(human)
 }
 
 /// The round-trip times measured before a step, by player index (one-person form: `human`'s).
 pub fn rtts_of(extra: &Map, human: usize) -> Result<Vec<RttRecord>, InputError> {
-    let mut out = Vec::new();
-    if let Some(ms) = field::<Vec<f64>>(extra, "rtt_ms")? {
-        out.push(RttRecord { player: human, ms });
-    }
-    out.extend(field::<Vec<RttRecord>>(extra, "rtts")?.unwrap_or_default());
-    Ok(out)
+    Ok(StepExtra::of(extra)?.rtts_by_player(human))
 }
 
 #[cfg(test)]

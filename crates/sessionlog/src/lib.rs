@@ -8,6 +8,8 @@
 //! Layout:
 //! - [`record`]: the record types, the single step-to-record conversion and the one header builder
 //!   ([`Header::for_game`]); [`EndReason`] says why a game stopped; [`num`]: how numbers are spelled;
+//! - [`extra`]: the server's step, note and end `extra`, typed ([`StepExtra`]), spelled once for
+//!   the writer and every reader;
 //! - [`input`]: each person's keys and round-trip times in a step's `extra`, one person or several;
 //! - [`writer`]: [`Writer`] appends and flushes one line per record; [`Recorder`] drives it from a game loop;
 //! - [`reader`]: [`read`] parses a log, naming line and field on error, tolerating a cut-off last line;
@@ -17,6 +19,7 @@
 
 #![warn(missing_docs)]
 
+pub mod extra;
 pub mod input;
 pub mod num;
 pub mod reader;
@@ -26,6 +29,7 @@ pub mod verify;
 mod wire;
 pub mod writer;
 
+pub use extra::{EndExtra, NoteExtra, RobotMiss, StepExtra};
 pub use num::Num;
 pub use reader::{read, Log, LogError, Truncated};
 pub use reason::EndReason;

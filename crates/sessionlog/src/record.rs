@@ -210,6 +210,28 @@ impl StepRecord {
             extra: Map::new(),
         }
     }
+
+    /// Makes this record the one [`StepRecord::from_step`] would build, reusing its lists' buffers
+    /// (`extra` is left as it is).
+    pub fn refill(
+        &mut self,
+        t: u32,
+        joint: &[Action],
+        info: &StepInfo,
+        state: Option<serde_json::Value>,
+    ) {
+        let n = joint.len();
+        self.t = t;
+        self.joint_action.clear();
+        self.joint_action.extend_from_slice(joint);
+        self.sparse_r_by_agent.clear();
+        self.sparse_r_by_agent.extend_from_slice(&info.sparse[..n]);
+        self.shaped_r_by_agent.clear();
+        self.shaped_r_by_agent.extend_from_slice(&info.shaped[..n]);
+        self.events_by_agent.clear();
+        self.events_by_agent.extend_from_slice(&info.events[..n]);
+        self.state = state;
+    }
 }
 
 /// A remark that is not a step: disconnects, pauses, reconnects, server errors. Replay skips notes.

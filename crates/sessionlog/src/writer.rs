@@ -20,17 +20,32 @@ struct Tagged<'a, T: Serialize> {
     body: &'a T,
 }
 
+/// A record body with a typed `extra` after its own fields (whose `extra` map is then empty).
+#[derive(Serialize)]
+struct WithExtra<'a, T: Serialize, E: Serialize> {
+    #[serde(flatten)]
+    record: &'a T,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    extra: Option<&'a E>,
+}
+
 /// Appends records to a sink, one JSON line each, flushing after every line.
 #[derive(Debug)]
 pub struct Writer<W: Write> {
     out: W,
     ended: bool,
+    /// The line being written, reused so that writing a record allocates nothing once warm.
+    line: Vec<u8>,
 }
 
 impl<W: Write> Writer<W> {
     /// Starts a log: writes the header line.
     pub fn new(out: W, header: &Header) -> io::Result<Writer<W>> {
-        let mut w = Writer { out, ended: false };
+        let mut w = Writer {
+            out,
+            ended: false,
+            line: Vec::new(),
+        };
         w.line("header", header)?;
         Ok(w)
     }
@@ -38,6 +53,12 @@ impl<W: Write> Writer<W> {
     /// Appends a step record.
     pub fn step(&mut self, r: &StepRecord) -> io::Result<()> {
         self.line("step", r)
+    }
+
+    /// Appends a step record whose `extra` is `extra` (typed, e.g. [`crate::StepExtra`]; `r.extra`
+    /// must then be empty, `None` writes no `extra`).
+    pub fn step_with<E: Serialize>(&mut self, r: &StepRecord, extra: Option<&E>) -> io::Result<()> {
+        self.line("step", &WithExtra { record: r, extra })
     }
 
     /// Appends a note.
@@ -64,9 +85,10 @@ impl<W: Write> Writer<W> {
                 format!("session log: cannot write a {kind} record after the end record"),
             ));
         }
-        let mut text = serde_json::to_string(&Tagged { kind, body }).map_err(io::Error::other)?;
-        text.push('\n');
-        self.out.write_all(text.as_bytes())?;
+        self.line.clear();
+        serde_json::to_writer(&mut self.line, &Tagged { kind, body }).map_err(io::Error::other)?;
+        self.line.push(b'\n');
+        self.out.write_all(&self.line)?;
         self.out.flush()
     }
 }
@@ -78,6 +100,8 @@ pub struct Recorder<W: Write> {
     state_every: u32,
     horizon: u32,
     tally: Tally,
+    /// The step being written, reused so a step allocates nothing once warm.
+    step: StepRecord,
 }
 
 impl<W: Write> Recorder<W> {
@@ -88,6 +112,7 @@ impl<W: Write> Recorder<W> {
             state_every: header.state_every,
             horizon: header.horizon,
             tally: Tally::new(header.agents.len()),
+            step: StepRecord::from_step(0, &[], &StepInfo::default(), None),
         })
     }
 
@@ -133,13 +158,61 @@ impl<W: Write> Recorder<W> {
         state: impl FnOnce() -> serde_json::Value,
         extra: Map,
     ) -> io::Result<()> {
+        self.fill(joint, info, state);
+        self.step.extra = extra;
+        let written = self.writer.step(&self.step);
+        self.step.extra = Map::new();
+        self.done(written)
+    }
+
+    /// Like [`Recorder::step_with_state`] with a typed `extra` (the server's [`crate::StepExtra`];
+    /// `None` writes none), serialized straight into the line without a JSON map.
+    pub fn step_typed<E: Serialize>(
+        &mut self,
+        joint: &[Action],
+        info: &StepInfo,
+        state: impl FnOnce() -> serde_json::Value,
+        extra: Option<&E>,
+    ) -> io::Result<()> {
+        self.fill(joint, info, state);
+        let written = self.writer.step_with(&self.step, extra);
+        self.done(written)
+    }
+
+    /// Fills the reused step record with step `t`'s facts (the one conversion is
+    /// [`StepRecord::from_step`]'s; this is the same without allocating).
+    fn fill(
+        &mut self,
+        joint: &[Action],
+        info: &StepInfo,
+        state: impl FnOnce() -> serde_json::Value,
+    ) {
         let t = self.tally.steps;
         let due = crate::record::state_due(t, self.state_every, self.horizon);
-        let mut r = StepRecord::from_step(t, joint, info, due.then(state));
-        r.extra = extra;
-        self.writer.step(&r)?;
-        self.tally.add(&r);
-        Ok(())
+        self.step.refill(t, joint, info, due.then(state));
+    }
+
+    /// Counts the step if it was written.
+    fn done(&mut self, written: io::Result<()>) -> io::Result<()> {
+        let r = written.map(|()| self.tally.add(&self.step));
+        self.step.state = None;
+        r
+    }
+
+    /// Writes a note with a typed `extra` (the server's [`crate::NoteExtra`]; `None` writes none).
+    pub fn note_typed<E: Serialize>(
+        &mut self,
+        kind: &str,
+        message: Option<String>,
+        extra: Option<&E>,
+    ) -> io::Result<()> {
+        let r = NoteRecord {
+            t: self.tally.steps,
+            kind: kind.to_string(),
+            message,
+            extra: Map::new(),
+        };
+        self.writer.line("note", &WithExtra { record: &r, extra })
     }
 
     /// Writes a note at the current step count.
@@ -161,6 +234,24 @@ impl<W: Write> Recorder<W> {
     /// Writes the end record with the totals and `reason`; returns the sink and the record.
     pub fn finish(self, reason: EndReason) -> io::Result<(W, EndRecord)> {
         self.finish_with_extra(reason, Map::new())
+    }
+
+    /// Like [`Recorder::finish`], with a typed `extra` (the server's [`crate::EndExtra`]).
+    pub fn finish_typed<E: Serialize>(
+        mut self,
+        reason: EndReason,
+        extra: Option<&E>,
+    ) -> io::Result<(W, EndRecord)> {
+        let end = self.tally.end(reason);
+        self.writer.line(
+            "end",
+            &WithExtra {
+                record: &end,
+                extra,
+            },
+        )?;
+        self.writer.ended = true;
+        Ok((self.writer.into_inner(), end))
     }
 
     /// Like [`Recorder::finish`], with free-form `extra` fields on the end record.

@@ -439,3 +439,128 @@ fn server_extras_and_notes_survive_and_do_not_affect_replay() {
     assert_eq!(end.extra["wall_seconds"], 0.45);
     verify(&log).unwrap();
 }
+
+#[test]
+fn typed_server_extras_write_the_bytes_the_old_maps_wrote_and_read_back() {
+    use kitchen::{Action, StepInfo};
+    use sessionlog::input::{KeyRecord, RttRecord};
+    use sessionlog::{EndExtra, Map, NoteExtra, Recorder, RobotMiss, StepExtra};
+    fn map(v: Value) -> Map {
+        v.as_object().cloned().unwrap()
+    }
+    let k = kitchen();
+    let h = common::header(&k, 4, 2);
+    let key = KeyRecord {
+        player: None,
+        seq: 7,
+        client_time: 1.5,
+        recv_ms: 2.25,
+        conn: 3,
+        superseded: 1,
+    };
+    // Each step's extra as the server spelled it in a JSON map before it was typed, and typed.
+    let steps: Vec<(Value, StepExtra)> = vec![
+        (
+            json!({"wall_ms": 1.5, "late_ms": 0.25, "key": key, "think_us": [1.5, 2.0], "rtt_ms": [31.5]}),
+            StepExtra {
+                wall_ms: Some(1.5),
+                late_ms: Some(0.25),
+                key: Some(key.clone()),
+                think_us: Some(vec![1.5, 2.0]),
+                rtt_ms: Some(vec![31.5]),
+                ..StepExtra::default()
+            },
+        ),
+        (
+            json!({"wall_ms": 2.5, "late_ms": 0.0, "robot": "late"}),
+            StepExtra {
+                wall_ms: Some(2.5),
+                late_ms: Some(0.0),
+                robot: Some(RobotMiss::Late),
+                ..StepExtra::default()
+            },
+        ),
+        (
+            json!({"wall_ms": 3.5, "late_ms": 1.0,
+                   "keys": [{"player": 0, "seq": 7, "client_time": 1.5, "recv_ms": 2.25, "conn": 3, "superseded": 1}],
+                   "think_us": [], "robot_failures": ["robot 1: why"],
+                   "rtts": [{"player": 1, "ms": [12.0]}]}),
+            StepExtra {
+                wall_ms: Some(3.5),
+                late_ms: Some(1.0),
+                keys: vec![KeyRecord {
+                    player: Some(0),
+                    ..key.clone()
+                }],
+                think_us: Some(vec![]),
+                robot_failures: vec!["robot 1: why".into()],
+                rtts: vec![RttRecord {
+                    player: 1,
+                    ms: vec![12.0],
+                }],
+                ..StepExtra::default()
+            },
+        ),
+        (json!({}), StepExtra::default()),
+    ];
+    let note_map = json!({"conn": 3, "player": 0, "grace_ms": 5000, "wall_ms": 9.5});
+    let note = NoteExtra {
+        conn: Some(3),
+        player: Some(0),
+        grace_ms: Some(5000),
+        wall_ms: Some(9.5),
+        ..NoteExtra::default()
+    };
+    let end_map = json!({"game_id": "g1", "wall_ms": 10.5, "robot_late": 1, "frames_dropped": 0,
+                         "disconnects": 1, "paused_ms": 250.125, "left": [1]});
+    let end = EndExtra {
+        game_id: Some("g1".into()),
+        wall_ms: Some(10.5),
+        robot_late: Some(1),
+        frames_dropped: Some(0),
+        disconnects: Some(1),
+        paused_ms: Some(250.125),
+        left: vec![1],
+    };
+    let mut old = Recorder::new(Vec::new(), &h).unwrap();
+    let mut new = Recorder::new(Vec::new(), &h).unwrap();
+    let mut state = k.start_state();
+    let mut info = StepInfo::default();
+    for (i, (m, typed)) in steps.iter().enumerate() {
+        let joint = [Action::North, Action::Interact];
+        k.step(&mut state, &joint, &mut info);
+        let json = k.state_to_json(&state);
+        old.step_with_state(&joint, &info, || json.clone(), map(m.clone()))
+            .unwrap();
+        let typed = (!typed.is_empty()).then_some(typed);
+        new.step_typed(&joint, &info, || json.clone(), typed)
+            .unwrap();
+        if i == 1 {
+            old.note("disconnect", Some("gone".into()), map(note_map.clone()))
+                .unwrap();
+            new.note_typed("disconnect", Some("gone".into()), Some(&note))
+                .unwrap();
+        }
+    }
+    let reason = sessionlog::EndReason::Horizon;
+    let (old, _) = old.finish_with_extra(reason, map(end_map)).unwrap();
+    let (new, _) = new.finish_typed(reason, Some(&end)).unwrap();
+    let (old, new) = (
+        String::from_utf8(old).unwrap(),
+        String::from_utf8(new).unwrap(),
+    );
+    assert_eq!(old, new, "the typed extras changed the bytes on disk");
+    let log = read(&new).unwrap();
+    verify(&log).unwrap();
+    for (rec, (_, typed)) in log.steps.iter().zip(&steps) {
+        assert_eq!(&StepExtra::of(&rec.extra).unwrap(), typed);
+    }
+    assert_eq!(NoteExtra::of(&log.notes[0].extra).unwrap(), note);
+    assert_eq!(EndExtra::of(&log.end.unwrap().extra).unwrap(), end);
+    // A bad field is named.
+    let bad = map(json!({"think_us": "slow"}));
+    assert!(StepExtra::of(&bad)
+        .unwrap_err()
+        .to_string()
+        .contains("`think_us`"));
+}
