@@ -206,3 +206,105 @@ fn show_prints_one_frame_per_state() {
     assert_eq!(frames, 12, "start state + 11 steps:\n{stdout}");
     assert!(stdout.contains("step 11/11"), "{stdout}");
 }
+
+/// A port nobody listens on now.
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port()
+}
+
+/// `kill -9` of `coach serve` mid-game (the guarantee of `server::log_writer`): the log on disk
+/// reads and replays, and holds every step but at most the last tick's, counted from the last state
+/// the player was sent.
+#[test]
+fn a_killed_server_loses_at_most_the_last_tick() {
+    use server::client;
+    let dir = scratch("killed");
+    let data = dir.join("data");
+    let config = dir.join("server.toml");
+    std::fs::write(
+        &config,
+        "[game]\nlayout = \"cramped_room\"\nhorizon = 5000\ntick_ms = 20\nrobots = [\"greedy\"]\nseed = 7\n",
+    )
+    .unwrap();
+    let port = free_port();
+    let addr: std::net::SocketAddr = format!("127.0.0.1:{port}").parse().unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_coach"))
+        .args(["serve", "--game-only", "--config"])
+        .arg(&config)
+        .arg("--data")
+        .arg(&data)
+        .args(["--addr", &addr.to_string()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("coach serve starts");
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let seen = rt.block_on(async {
+        let started = std::time::Instant::now();
+        let token = loop {
+            match client::new_session(addr, None).await {
+                Ok(t) => break t,
+                Err(e) => {
+                    assert!(
+                        started.elapsed() < std::time::Duration::from_secs(30),
+                        "coach serve never answered: {e}"
+                    );
+                    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+                }
+            }
+        };
+        let mut ws = client::connect(addr, &token).await.expect("the socket opens");
+        let welcome = client::recv(&mut ws).await.unwrap().unwrap();
+        assert_eq!(welcome["type"], "welcome", "{welcome}");
+        client::send(&mut ws, &json!({"type": "start", "v": 1}))
+            .await
+            .unwrap();
+        let mut seq = 0;
+        loop {
+            let m = client::recv(&mut ws).await.unwrap().expect("a frame");
+            if m["type"] != "state" {
+                continue;
+            }
+            let tick = m["tick"].as_u64().unwrap();
+            seq += 1;
+            let key = json!({"type": "action", "v": 1, "seq": seq, "action": "interact", "client_time": 0.0});
+            client::send(&mut ws, &key).await.unwrap();
+            if tick >= 60 {
+                // SIGKILL at once: no shutdown, no end record.
+                child.kill().unwrap();
+                return tick;
+            }
+        }
+    });
+    child.wait().unwrap();
+    let logs: Vec<_> = std::fs::read_dir(data.join("games"))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "jsonl"))
+        .collect();
+    assert_eq!(logs.len(), 1, "{logs:?}");
+    let text = std::fs::read_to_string(&logs[0]).unwrap();
+    let log = sessionlog::read(&text).expect("a killed server's log reads");
+    assert!(log.end.is_none(), "kill -9 writes no end record");
+    sessionlog::verify(&log).expect("a killed server's log replays");
+    // The state of tick `seen` came from step seen-1; the tick before wrote step seen-2 at the latest.
+    let steps = log.steps.len() as u64;
+    eprintln!("state {seen} seen, {steps} steps on disk");
+    assert!(
+        steps + 1 >= seen,
+        "the log lost more than the last tick: {steps} steps on disk, the player saw tick {seen}"
+    );
+    // And its keys read back through the typed extra.
+    let keyed = log
+        .steps
+        .iter()
+        .filter(|s| sessionlog::StepExtra::of(&s.extra).unwrap().key.is_some())
+        .count();
+    assert!(keyed > 0, "no step applied a key");
+}

@@ -8,9 +8,11 @@
 //! Layout:
 //! - [`config`]: the TOML configuration, defaults and validation (docs/server-config.md).
 //! - [`spec`]: [`GameSpec`], the definition of one game; the seam for a study flow.
-//! - [`game`]: [`spawn_game`] and the game task: ticks, input slot, pause/resume, end.
+//! - [`game`]: [`spawn_game`] and the game task, in files by concept: handle, key mailbox, people
+//!   (pause/resume), the biased loop, the tick, the frames.
 //! - [`robot`]: the robots' thinking, off the tick path.
-//! - [`logfile`]: the game's log file, one flushed line per record.
+//! - [`logfile`]: the game's log file; [`log_writer`]: the thread that writes every game's lines
+//!   off the tick (kill -9 loses at most the last tick).
 //! - [`registry`]: sessions (tokens) and which game each plays ([`GameSource`]).
 //! - [`ws`]: one websocket connection; [`protocol`]: the typed wire messages (docs/protocol.md);
 //!   [`outbox`]: a connection's send queue.
@@ -37,6 +39,7 @@ pub mod config;
 pub mod game;
 pub mod head_budget;
 pub mod limiter;
+pub mod log_writer;
 pub mod logfile;
 pub mod metrics;
 pub mod outbox;

@@ -1,24 +1,28 @@
 //! A game's session log on disk: `<data>/games/<game_id>.jsonl`, in the sessionlog format.
 //!
 //! The file is created with `create_new` under a server-made id, so no request can name or overwrite a
-//! path. Records go through `sessionlog::Recorder` (the one log writer, shared with `coach play`)
-//! straight into an unbuffered `File`: each record is one `write` of a whole line, so a crash or
-//! `kill -9` loses at most the line being written, and the reader already treats such a cut-off last
-//! line as incomplete rather than corrupt. A log whose header cannot be written (a full disk) is
-//! removed again, so a refused game leaves no file. This module adds only that file handling and the
-//! server's facts in the header's `meta`.
+//! path. Records go through `sessionlog::Recorder` (the one log writer, shared with `coach play`),
+//! serialized on the tick into the game's buffer and written by the log-writer thread
+//! ([`crate::log_writer`]): `kill -9` loses at most the last tick's lines, and the reader already
+//! treats a cut-off last line as incomplete rather than corrupt. The header and the end record are
+//! written at once. A log whose header cannot be written (a full disk) is removed again, so a refused
+//! game leaves no file. This module adds only that file handling, the server's facts in the header's
+//! `meta`, and the typed `extra`s (`sessionlog::StepExtra`, `NoteExtra`, `EndExtra`).
 
+use crate::log_writer::{Pending, Sink};
 use crate::spec::GameSpec;
 use kitchen::{Action, State, StepInfo};
 use serde_json::{json, Value};
-use sessionlog::{EndReason, Header, Map, Recorder};
-use std::fs::{File, OpenOptions};
+use sessionlog::{EndExtra, EndReason, Header, NoteExtra, Recorder, StepExtra};
+use std::fs::OpenOptions;
 use std::io;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// The open log of one game.
 pub struct GameLog {
-    recorder: Option<Recorder<File>>,
+    recorder: Option<Recorder<Sink>>,
+    pending: Arc<Pending>,
     path: PathBuf,
 }
 
@@ -63,9 +67,13 @@ impl GameLog {
         ] {
             header.meta.insert(k.into(), v);
         }
-        match Recorder::new(file, &header) {
+        let pending = Pending::new(file);
+        match Recorder::new(Sink(Arc::clone(&pending)), &header)
+            .and_then(|r| pending.write_now().map(|()| r))
+        {
             Ok(r) => Ok(GameLog {
                 recorder: Some(r),
+                pending,
                 path,
             }),
             Err(e) => {
@@ -81,42 +89,53 @@ impl GameLog {
         &self.path
     }
 
-    fn recorder(&mut self) -> io::Result<&mut Recorder<File>> {
+    fn recorder(&mut self) -> io::Result<&mut Recorder<Sink>> {
         self.recorder.as_mut().ok_or_else(ended)
     }
 
-    /// Appends the next step; `state` (the state after it) is kept only when the format says it is due.
+    /// Called as a tick starts: writes the previous tick's lines if the writer thread has not, and
+    /// returns the error of a failed write. So at most one tick of lines is ever unwritten.
+    pub fn catch_up(&mut self) -> io::Result<()> {
+        self.pending.catch_up()
+    }
+
+    /// Appends the next step; `state` (the state after it) is serialized only when the format says
+    /// it is due. The line goes to the writer thread.
     pub fn step(
         &mut self,
         joint: &[Action],
         info: &StepInfo,
-        state: Value,
-        extra: Map,
+        state: impl FnOnce() -> Value,
+        extra: &StepExtra,
     ) -> io::Result<()> {
-        self.recorder()?
-            .step_with_state(joint, info, move || state, extra)
+        let extra = (!extra.is_empty()).then_some(extra);
+        self.recorder()?.step_typed(joint, info, state, extra)?;
+        self.pending.submit();
+        Ok(())
     }
 
-    /// Appends a note at the current step count.
-    pub fn note(&mut self, kind: &str, message: Option<String>, extra: Value) -> io::Result<()> {
-        self.recorder()?.note(kind, message, into_map(extra))
+    /// Appends a note at the current step count (to the writer thread).
+    pub fn note(
+        &mut self,
+        kind: &str,
+        message: Option<String>,
+        extra: &NoteExtra,
+    ) -> io::Result<()> {
+        let extra = (*extra != NoteExtra::default()).then_some(extra);
+        self.recorder()?.note_typed(kind, message, extra)?;
+        self.pending.submit();
+        Ok(())
     }
 
-    /// Appends the end record with the totals; nothing may follow it.
-    pub fn end(&mut self, reason: EndReason, extra: Value) -> io::Result<()> {
+    /// Appends the end record with the totals and writes everything now; nothing may follow it.
+    pub fn end(&mut self, reason: EndReason, extra: &EndExtra) -> io::Result<()> {
         let rec = self.recorder.take().ok_or_else(ended)?;
-        rec.finish_with_extra(reason, into_map(extra)).map(|_| ())
+        rec.finish_typed(reason, Some(extra))?;
+        self.pending.write_now()
     }
 }
 
 /// Writing after the end record.
 fn ended() -> io::Error {
     io::Error::new(io::ErrorKind::InvalidInput, "the log has its end record")
-}
-
-fn into_map(v: Value) -> Map {
-    match v {
-        Value::Object(m) => m,
-        _ => Map::new(),
-    }
 }

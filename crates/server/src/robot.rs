@@ -1,6 +1,10 @@
-//! The robots' thinking, kept off the tick path.
+//! The robots' thinking, kept off the tick path when it is slow.
 //!
-//! After each step the game hands the new state to [`Robots::request`], which moves the agents into a
+//! Cheap robots (every built-in scripted bot: a greedy decision is about a microsecond) decide inline,
+//! in [`Robots::request`] right after the step, so a game costs no thread hand-off and no wake-up per
+//! tick for them; should one decision ever take longer than [`INLINE_BUDGET`], that game's robots move
+//! off the tick for the rest of the game. Learned robots (`onnx:`) always think off the tick path:
+//! after each step the game hands the new state to [`Robots::request`], which moves the agents into a
 //! `spawn_blocking` job; the job sends agents and actions back through a oneshot channel. At the next tick
 //! [`Robots::take`] looks without waiting: if the answer is there and is for the current state it is used,
 //! otherwise the robots stay this step and the tick says so (`robot_late` in the log). A slow planner
@@ -11,8 +15,13 @@
 use crate::spec::Seat;
 use bots::Rng;
 use kitchen::{Action, Kitchen, State};
+use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 use tokio::sync::oneshot;
+
+/// The longest an inline decision may take before a game's robots move off the tick for good.
+pub const INLINE_BUDGET: Duration = Duration::from_micros(500);
 
 /// What a job gives back: the agents (they keep their memory), the RNG, and the actions for `timestep`.
 struct Answer {
@@ -37,6 +46,27 @@ struct Crew {
     rng: Rng,
 }
 
+impl Crew {
+    /// Each robot's action for `state`, timing each `act`.
+    fn think(&mut self, kitchen: &Kitchen, state: &State) -> (Vec<Action>, Thought) {
+        let mut thought = Thought::default();
+        let actions = self
+            .agents
+            .iter_mut()
+            .map(|(me, agent)| {
+                let t = Instant::now();
+                let a = agent.act(kitchen, state, *me, &mut self.rng);
+                thought.think_us.push(t.elapsed().as_secs_f64() * 1e6);
+                if let Some(why) = agent.take_failure() {
+                    thought.failures.push(format!("robot {me}: {why}"));
+                }
+                a
+            })
+            .collect();
+        (actions, thought)
+    }
+}
+
 /// Why the robots have no action for this tick.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Miss {
@@ -53,18 +83,26 @@ pub struct Robots {
     pending: Option<oneshot::Receiver<Answer>>,
     ready: Option<(u32, Vec<Action>, Thought)>,
     failed: bool,
+    /// Decide on the tick itself (cheap robots), not in a `spawn_blocking` job.
+    inline: bool,
 }
 
 impl Robots {
-    /// Robots playing `agents` (index, agent) with `rng`.
-    pub fn new(kitchen: Arc<Kitchen>, agents: Vec<Seat>, rng: Rng) -> Robots {
+    /// Robots playing `agents` (index, agent) with `rng`; `inline` when they are cheap (no `onnx:`).
+    pub fn new(kitchen: Arc<Kitchen>, agents: Vec<Seat>, rng: Rng, inline: bool) -> Robots {
         Robots {
             kitchen,
             idle: Some(Crew { agents, rng }),
             pending: None,
             ready: None,
             failed: false,
+            inline,
         }
+    }
+
+    /// Whether robots of these names may decide inline: none is a learned (`onnx:`) policy.
+    pub fn cheap(names: &[String]) -> bool {
+        !names.iter().any(|n| n.starts_with("onnx:"))
     }
 
     /// Starts thinking about `state` unless a job is still running (it is then picked up later).
@@ -79,24 +117,27 @@ impl Robots {
             self.ready = Some((state.timestep, Vec::new(), Thought::default()));
             return;
         }
+        if self.inline {
+            let started = Instant::now();
+            let kitchen = &*self.kitchen;
+            match std::panic::catch_unwind(AssertUnwindSafe(|| crew.think(kitchen, state))) {
+                Ok((actions, thought)) => {
+                    if started.elapsed() > INLINE_BUDGET {
+                        self.inline = false;
+                    }
+                    self.idle = Some(crew);
+                    self.ready = Some((state.timestep, actions, thought));
+                }
+                // As when a job panics: the agents are gone, the robots stay from now on.
+                Err(_) => self.failed = true,
+            }
+            return;
+        }
         let kitchen = Arc::clone(&self.kitchen);
         let state = state.clone();
         let (tx, rx) = oneshot::channel();
         tokio::task::spawn_blocking(move || {
-            let mut thought = Thought::default();
-            let actions = crew
-                .agents
-                .iter_mut()
-                .map(|(me, agent)| {
-                    let t = std::time::Instant::now();
-                    let a = agent.act(&kitchen, &state, *me, &mut crew.rng);
-                    thought.think_us.push(t.elapsed().as_secs_f64() * 1e6);
-                    if let Some(why) = agent.take_failure() {
-                        thought.failures.push(format!("robot {me}: {why}"));
-                    }
-                    a
-                })
-                .collect();
+            let (actions, thought) = crew.think(&kitchen, &state);
             // The game may have ended meanwhile; then nobody wants the answer.
             let _ = tx.send(Answer {
                 crew,
