@@ -19,7 +19,7 @@
 
 use crate::backoff::BackOff;
 use crate::planner::{MotionPlanner, NodeId};
-use crate::{Agent, Rng};
+use crate::{Agent, AgentRng};
 use kitchen::{Action, Direction, Item, Kitchen, Pos, PotStatus, State, Tile};
 use rand::Rng as _;
 use std::sync::Arc;
@@ -269,7 +269,7 @@ fn fallback_goals(planner: &MotionPlanner, f: &Features) -> Vec<(NodeId, Pos)> {
 }
 
 /// Samples an index with probability ∝ exp(-cost × t) (the reference's Boltzmann choice).
-fn boltzmann(costs: &[f64], t: f64, rng: &mut Rng) -> usize {
+fn boltzmann(costs: &[f64], t: f64, rng: &mut AgentRng) -> usize {
     let lo = costs.iter().cloned().fold(f64::INFINITY, f64::min);
     let w: Vec<f64> = costs.iter().map(|c| (-(c - lo) * t).exp()).collect();
     let total: f64 = w.iter().sum();
@@ -285,7 +285,7 @@ fn boltzmann(costs: &[f64], t: f64, rng: &mut Rng) -> usize {
 
 /// The reference's `auto_unstuck` choice: a uniformly random own action that would move this player
 /// if everyone else stayed (only moves onto free floor qualify), or STAY if there is none.
-pub fn unstuck_action(kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+pub fn unstuck_action(kitchen: &Kitchen, state: &State, me: usize, rng: &mut AgentRng) -> Action {
     let p = state.players[me].pos;
     let mut options = [Action::Stay; 4];
     let mut n = 0;
@@ -305,7 +305,7 @@ pub fn unstuck_action(kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng
 }
 
 impl Agent for Greedy {
-    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+    fn act(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut AgentRng) -> Action {
         let a = self.choose(kitchen, state, me, rng);
         if self.opts.backoff {
             self.backoff.acted(state, me, a);
@@ -321,7 +321,13 @@ impl Agent for Greedy {
 
 impl Greedy {
     /// This step's action (see [`Agent::act`]).
-    fn choose(&mut self, kitchen: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+    fn choose(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        rng: &mut AgentRng,
+    ) -> Action {
         if self.opts.backoff {
             if let Some(a) = self.backoff.active(kitchen, state, me) {
                 if self.opts.auto_unstuck {

@@ -58,11 +58,6 @@ use kitchen::{Action, Kitchen, State};
 /// does not shadow the `rand::Rng` trait its users also import.
 pub type AgentRng = rand_chacha::ChaCha8Rng;
 
-/// The old name of [`AgentRng`], kept only while `greedy.rs`, `onnx/agent.rs` and the server's
-/// `game.rs` (edited on other branches this session) still spell it; delete once they follow.
-#[doc(hidden)]
-pub type Rng = AgentRng;
-
 /// A scripted player.
 pub trait Agent: Send {
     /// The action of player `me` in `state`.

@@ -186,7 +186,7 @@ pub fn build_many(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::AgentRng as Rng;
+    use crate::AgentRng;
     use kitchen::Action;
     use rand::{Rng as _, SeedableRng};
 
@@ -203,8 +203,11 @@ mod tests {
                 let mut one = build_with(name, &kitchen, 400, &NoFiles).unwrap();
                 let mut state = kitchen.start_state();
                 let mut info = kitchen::StepInfo::default();
-                let (mut r1, mut r2) = (Rng::seed_from_u64(g as u64), Rng::seed_from_u64(g as u64));
-                let mut moves = Rng::seed_from_u64(100 + g as u64);
+                let (mut r1, mut r2) = (
+                    AgentRng::seed_from_u64(g as u64),
+                    AgentRng::seed_from_u64(g as u64),
+                );
+                let mut moves = AgentRng::seed_from_u64(100 + g as u64);
                 let me = g % 2;
                 for t in 0..400 {
                     let a = agent.act(&kitchen, &state, me, &mut r1);

@@ -17,7 +17,7 @@
 
 use super::model::{pots_of_width, OnnxPolicy};
 use super::options::{OnnxSpec, Sample};
-use crate::{Agent, BotError, Rng};
+use crate::{Agent, AgentRng, BotError};
 use encodings::{Featurizer, Kind, Lossless};
 use kitchen::{Action, Direction, Kitchen, Pos, State};
 use rand::Rng as _;
@@ -138,7 +138,12 @@ impl OnnxAgent {
 }
 
 /// The action picked from `logits` (already divided by the temperature) among those not ruled out.
-pub fn choose(logits: &[f64; 6], ruled_out: &[bool; 6], sample: Sample, rng: &mut Rng) -> Action {
+pub fn choose(
+    logits: &[f64; 6],
+    ruled_out: &[bool; 6],
+    sample: Sample,
+    rng: &mut AgentRng,
+) -> Action {
     let allowed = |i: &usize| !ruled_out[*i] && logits[*i].is_finite();
     let mut best: Option<usize> = None;
     for i in (0..6).filter(allowed) {
@@ -173,7 +178,7 @@ pub fn choose(logits: &[f64; 6], ruled_out: &[bool; 6], sample: Sample, rng: &mu
 }
 
 impl Agent for OnnxAgent {
-    fn act(&mut self, _: &Kitchen, state: &State, me: usize, rng: &mut Rng) -> Action {
+    fn act(&mut self, _: &Kitchen, state: &State, me: usize, rng: &mut AgentRng) -> Action {
         let Some(player) = state.players.get(me) else {
             self.failure = Some(format!("player {me} is not in the state"));
             return Action::Stay;
@@ -214,7 +219,7 @@ mod tests {
 
     #[test]
     fn argmax_takes_the_first_largest_and_draws_nothing() {
-        let mut rng = Rng::seed_from_u64(1);
+        let mut rng = AgentRng::seed_from_u64(1);
         let before = rng.clone();
         let l = [0.0, 3.0, 3.0, 1.0, 0.0, 0.0];
         assert_eq!(
@@ -229,7 +234,7 @@ mod tests {
 
     #[test]
     fn softmax_follows_the_probabilities() {
-        let mut rng = Rng::seed_from_u64(2);
+        let mut rng = AgentRng::seed_from_u64(2);
         let l = [2f64.ln(), 0.0, f64::NEG_INFINITY, 0.0, 0.0, 0.0];
         let mut counts = [0usize; 6];
         for _ in 0..60_000 {

@@ -4,7 +4,7 @@
 //! size once.
 #![cfg(feature = "onnx")] // the learned partners are behind bots' default feature `onnx`
 
-use bots::{build_with, run_episode, Agent, OnnxPolicy, Rng};
+use bots::{build_with, run_episode, Agent, AgentRng, OnnxPolicy};
 use encodings::Lossless;
 use kitchen::Kitchen;
 use policyfile::pb;
@@ -19,7 +19,7 @@ fn kitchen(name: &str) -> Kitchen {
 
 /// A seeded fully convolutional policy: 3×3 conv (8 filters), global average pool, 8-16-6 head.
 fn fully_conv() -> Vec<u8> {
-    let mut r = Rng::seed_from_u64(5);
+    let mut r = AgentRng::seed_from_u64(5);
     let c = Conv2d::random(0, 0, 8, 3, &mut r);
     let head = policyfile::random_mlp(&[8, 16, 6], &mut r);
     policyfile::fully_conv(&c, &head, &[]).unwrap()
@@ -61,7 +61,7 @@ fn a_fully_convolutional_policy_plays_on_every_layout() {
             .iter()
             .map(|n| build_with(n, &k, 50, &files).unwrap_or_else(|e| panic!("{name}: {e}")))
             .collect();
-        let mut rng = Rng::seed_from_u64(1);
+        let mut rng = AgentRng::seed_from_u64(1);
         let mut moves = std::collections::HashSet::new();
         run_episode(
             &k,

@@ -12,7 +12,7 @@
 //! card's settings gives the same games (the card test does that through the binary).
 
 use anyhow::{bail, Context};
-use bots::{Agent, Rng};
+use bots::{Agent, AgentRng};
 use encodings::{Featurizer, Kind as EncKind, Lossless};
 use kitchen::Kitchen;
 use modelcard::{
@@ -326,7 +326,7 @@ pub fn scores(
             })
             .collect::<anyhow::Result<_>>()?;
         let seed = super::play::episode_seed(seed, i);
-        let mut rng = Rng::seed_from_u64(seed);
+        let mut rng = AgentRng::seed_from_u64(seed);
         let t = bots::run_episode(
             kitchen,
             &mut a,

@@ -47,7 +47,7 @@ use crate::metrics::Metrics;
 use crate::protocol::{self, EndMsg, ServerMsg, V};
 use crate::robot::Robots;
 use crate::spec::GameSpec;
-use bots::Rng;
+use bots::AgentRng;
 use kitchen::{Action, Kitchen, State, StepInfo};
 use rand::SeedableRng;
 use sessionlog::{EndReason, Num, StepExtra};
@@ -179,7 +179,7 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
     let mut robots = Robots::new(
         Arc::clone(&kitchen),
         agents,
-        Rng::seed_from_u64(seed),
+        AgentRng::seed_from_u64(seed),
         cheap,
     );
     robots.request(&state);
