@@ -261,38 +261,7 @@ pub fn conv(
             ),
         });
     }
-    let k = conv.kernel as i64;
-    let pad = (conv.kernel / 2) as i64;
-    let mut g = Graph::default();
-    g.input(&[
-        Dim::Batch,
-        Dim::Fixed(conv.width),
-        Dim::Fixed(conv.height),
-        Dim::Fixed(LOSSLESS_CHANNELS),
-    ]);
-    g.node(
-        "Transpose",
-        &[INPUT],
-        "nchw",
-        vec![ints("perm", &[0, 3, 1, 2])],
-    );
-    let w = g.init(
-        "conv.weight",
-        &[conv.filters, LOSSLESS_CHANNELS, conv.kernel, conv.kernel],
-        &conv.weights,
-    );
-    let b = g.init("conv.bias", &[conv.filters], &conv.bias);
-    g.node(
-        "Conv",
-        &["nchw", &w, &b],
-        "conv",
-        vec![
-            ints("kernel_shape", &[k, k]),
-            ints("pads", &[pad, pad, pad, pad]),
-            ints("strides", &[1, 1]),
-        ],
-    );
-    g.node("Relu", &["conv"], "conv.relu", vec![]);
+    let mut g = conv_trunk(conv, [Dim::Fixed(conv.width), Dim::Fixed(conv.height)]);
     g.node("Flatten", &["conv.relu"], "flat", vec![int("axis", 1)]);
     g.dense_chain("flat", head, "head");
     g.output(&[Dim::Batch, Dim::Fixed(ACTIONS)]);
@@ -335,15 +304,21 @@ pub fn fully_conv(
             ),
         });
     }
+    let mut g = conv_trunk(conv, [Dim::Named("W"), Dim::Named("H")]);
+    g.node("GlobalAveragePool", &["conv.relu"], "pool", vec![]);
+    g.node("Flatten", &["pool"], "flat", vec![int("axis", 1)]);
+    g.dense_chain("flat", head, "head");
+    g.output(&[Dim::Batch, Dim::Fixed(ACTIONS)]);
+    model(g.finish(), Encoding::Lossless, metadata)
+}
+
+/// The lossless input `[N, W, H, 26]` (W and H as given), transposed to NCHW, through `conv`
+/// ("same" zero padding) and a ReLU, whose output is named `conv.relu`.
+fn conv_trunk(conv: &Conv2d, [width, height]: [Dim; 2]) -> Graph {
     let k = conv.kernel as i64;
     let pad = (conv.kernel / 2) as i64;
     let mut g = Graph::default();
-    g.input(&[
-        Dim::Batch,
-        Dim::Named("W"),
-        Dim::Named("H"),
-        Dim::Fixed(LOSSLESS_CHANNELS),
-    ]);
+    g.input(&[Dim::Batch, width, height, Dim::Fixed(LOSSLESS_CHANNELS)]);
     g.node(
         "Transpose",
         &[INPUT],
@@ -367,11 +342,7 @@ pub fn fully_conv(
         ],
     );
     g.node("Relu", &["conv"], "conv.relu", vec![]);
-    g.node("GlobalAveragePool", &["conv.relu"], "pool", vec![]);
-    g.node("Flatten", &["pool"], "flat", vec![int("axis", 1)]);
-    g.dense_chain("flat", head, "head");
-    g.output(&[Dim::Batch, Dim::Fixed(ACTIONS)]);
-    model(g.finish(), Encoding::Lossless, metadata)
+    g
 }
 
 /// The graph of an MLP (Gemm, ReLU between layers) from input `obs` of `input_shape` to output
