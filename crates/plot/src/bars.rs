@@ -2,7 +2,7 @@
 //! pairing, whiskers at the 95% CI), laid out into the same [`Scene`] as the line figures, so
 //! [`to_svg`](crate::to_svg) and [`to_png`](crate::to_png) write them.
 
-use crate::{text_width, Anchor, Item, Scene, BLACK, GREY, GRID, PALETTE};
+use crate::{page, text_width, Anchor, Item, Scene, BLACK, GREY, GRID, PALETTE};
 
 /// One bar: a value and an optional interval drawn as a whisker.
 pub struct Bar {
@@ -78,13 +78,7 @@ pub fn layout_bars(chart: &BarChart) -> Scene {
     let step = tick_step(if hi > 0.0 { hi } else { 1.0 });
     let hi = ((hi / step).ceil() * step).max(step);
     let sy = |v: f64| bottom - PLOT_H * (v.clamp(0.0, hi) / hi);
-    let mut items = vec![Item::Rect {
-        x: 0.0,
-        y: 0.0,
-        w: width,
-        h: height,
-        fill: [255, 255, 255],
-    }];
+    let mut items = page(width, height);
     items.push(Item::Text {
         x: width / 2.0,
         y: 24.0,

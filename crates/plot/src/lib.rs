@@ -88,6 +88,17 @@ enum Item {
     },
 }
 
+/// A scene's first item: its white background, `width` × `height`.
+fn page(width: f64, height: f64) -> Vec<Item> {
+    vec![Item::Rect {
+        x: 0.0,
+        y: 0.0,
+        w: width,
+        h: height,
+        fill: [255, 255, 255],
+    }]
+}
+
 /// A solid line one pixel wide.
 fn solid(a: (f64, f64), b: (f64, f64), color: Rgb) -> Item {
     Item::Line {
@@ -159,13 +170,7 @@ pub fn layout(fig: &Figure) -> Scene {
     let legend_rows = names.len().div_ceil(per_row);
     let top = 50.0;
     let height = top + rows as f64 * PANEL_H + 30.0 + legend_rows as f64 * 22.0 + 20.0;
-    let mut items = vec![Item::Rect {
-        x: 0.0,
-        y: 0.0,
-        w: width,
-        h: height,
-        fill: [255, 255, 255],
-    }];
+    let mut items = page(width, height);
     items.push(label(
         width / 2.0,
         24.0,

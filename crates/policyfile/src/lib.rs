@@ -240,16 +240,7 @@ pub fn conv(
     if conv.width == 0 || conv.height == 0 || conv.filters == 0 {
         return Err(bad("width, height and filters must be positive".into()));
     }
-    let fan_in = LOSSLESS_CHANNELS * conv.kernel * conv.kernel;
-    if conv.weights.len() != conv.filters * fan_in || conv.bias.len() != conv.filters {
-        return Err(bad(format!(
-            "expected {} weights and {} biases, got {} and {}",
-            conv.filters * fan_in,
-            conv.filters,
-            conv.weights.len(),
-            conv.bias.len()
-        )));
-    }
+    check_conv_weights(conv)?;
     check_dense(head, 1)?;
     if head[0].inputs != conv.flat_len() {
         return Err(PolicyFileError::BadLayer {
@@ -284,16 +275,7 @@ pub fn fully_conv(
             conv.kernel, conv.filters
         )));
     }
-    let fan_in = LOSSLESS_CHANNELS * conv.kernel * conv.kernel;
-    if conv.weights.len() != conv.filters * fan_in || conv.bias.len() != conv.filters {
-        return Err(bad(format!(
-            "expected {} weights and {} biases, got {} and {}",
-            conv.filters * fan_in,
-            conv.filters,
-            conv.weights.len(),
-            conv.bias.len()
-        )));
-    }
+    check_conv_weights(conv)?;
     check_dense(head, 1)?;
     if head[0].inputs != conv.filters {
         return Err(PolicyFileError::BadLayer {
@@ -310,6 +292,24 @@ pub fn fully_conv(
     g.dense_chain("flat", head, "head");
     g.output(&[Dim::Batch, Dim::Fixed(ACTIONS)]);
     model(g.finish(), Encoding::Lossless, metadata)
+}
+
+/// Refuses `conv` (layer 0) unless it holds `filters × 26 × kernel²` weights and `filters` biases.
+fn check_conv_weights(conv: &Conv2d) -> Result<(), PolicyFileError> {
+    let fan_in = LOSSLESS_CHANNELS * conv.kernel * conv.kernel;
+    if conv.weights.len() != conv.filters * fan_in || conv.bias.len() != conv.filters {
+        return Err(PolicyFileError::BadLayer {
+            index: 0,
+            why: format!(
+                "expected {} weights and {} biases, got {} and {}",
+                conv.filters * fan_in,
+                conv.filters,
+                conv.weights.len(),
+                conv.bias.len()
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// The lossless input `[N, W, H, 26]` (W and H as given), transposed to NCHW, through `conv`

@@ -98,35 +98,24 @@ impl Role {
 
 /// The table's pairings (SP+SP once: both seats hold the same model).
 const PAIRINGS: [Pairing; 7] = [
-    Pairing {
-        label: "SP+SP",
-        seats: [Role::Sp, Role::Sp],
-    },
-    Pairing {
-        label: "SP+H",
-        seats: [Role::Sp, Role::H],
-    },
-    Pairing {
-        label: "H+SP",
-        seats: [Role::H, Role::Sp],
-    },
-    Pairing {
-        label: "PPO_BC+H",
-        seats: [Role::PpoBc, Role::H],
-    },
-    Pairing {
-        label: "H+PPO_BC",
-        seats: [Role::H, Role::PpoBc],
-    },
-    Pairing {
-        label: "BC+H",
-        seats: [Role::Bc, Role::H],
-    },
-    Pairing {
-        label: "H+BC",
-        seats: [Role::H, Role::Bc],
-    },
+    Pairing::of("SP+SP", Role::Sp, Role::Sp),
+    Pairing::of("SP+H", Role::Sp, Role::H),
+    Pairing::of("H+SP", Role::H, Role::Sp),
+    Pairing::of("PPO_BC+H", Role::PpoBc, Role::H),
+    Pairing::of("H+PPO_BC", Role::H, Role::PpoBc),
+    Pairing::of("BC+H", Role::Bc, Role::H),
+    Pairing::of("H+BC", Role::H, Role::Bc),
 ];
+
+impl Pairing {
+    /// The pairing `label` with `seat0` and `seat1`.
+    const fn of(label: &'static str, seat0: Role, seat1: Role) -> Pairing {
+        Pairing {
+            label,
+            seats: [seat0, seat1],
+        }
+    }
+}
 
 /// One cell: a pairing on a layout.
 #[derive(Serialize)]
