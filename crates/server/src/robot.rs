@@ -67,14 +67,9 @@ impl Crew {
     }
 }
 
-/// Why the robots have no action for this tick.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub enum Miss {
-    /// The job for this state has not finished.
-    Late,
-    /// An agent panicked; the robots stay for the rest of the game.
-    Failed,
-}
+/// Why the robots have no action for this tick: the log's own type, so the step's `extra.robot` is
+/// the miss itself.
+pub use sessionlog::RobotMiss as Miss;
 
 /// The robots of one game.
 pub struct Robots {

@@ -8,10 +8,8 @@
 
 use super::{round3, Game};
 use crate::protocol::now_ms;
-use crate::robot::Miss;
 use kitchen::Action;
 use sessionlog::input::RttRecord;
-use sessionlog::RobotMiss;
 use std::sync::atomic::Ordering::Relaxed;
 use tokio::time::Instant;
 
@@ -103,10 +101,7 @@ impl Game {
             Err(miss) => {
                 self.counters.robot_late += 1;
                 self.metrics.robot_late.fetch_add(1, Relaxed);
-                self.extra.robot = Some(match miss {
-                    Miss::Late => RobotMiss::Late,
-                    Miss::Failed => RobotMiss::Failed,
-                });
+                self.extra.robot = Some(miss);
             }
         }
     }

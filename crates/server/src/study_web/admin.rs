@@ -553,7 +553,7 @@ async fn report_html(
 /// safe cells as the download's tables), so the page never splits CSV text itself.
 #[derive(Serialize)]
 struct TablesView {
-    tables: Vec<::study::export::TablePreview>,
+    tables: Vec<study::export::TablePreview>,
 }
 
 /// `?rows=N` of the preview; anything else in the query is refused.
@@ -579,7 +579,7 @@ async fn tables_preview(
     let built = study
         .blocking(move |s| {
             let root = s.service.store().root().to_path_buf();
-            let tables = ::study::export::tables(&root)
+            let tables = study::export::tables(&root)
                 .map_err(|e| StudyError::Refused(report::Chain(&e).to_string()))?;
             tables.preview(rows).map_err(StudyError::Refused)
         })
