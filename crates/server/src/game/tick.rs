@@ -86,13 +86,11 @@ impl Game {
                 for (i, a) in self.spec.robot_indices().zip(actions) {
                     self.joint[i] = a;
                 }
-                self.extra.think_us = Some(
-                    thought
-                        .think_us
-                        .iter()
-                        .map(|x| (x * 10.0).round() / 10.0)
-                        .collect(),
-                );
+                let mut think_us = thought.think_us;
+                for us in &mut think_us {
+                    *us = (*us * 10.0).round() / 10.0;
+                }
+                self.extra.think_us = Some(think_us);
                 if !thought.failures.is_empty() {
                     tracing::warn!("robot failures: {:?}", thought.failures);
                     self.extra.robot_failures = thought.failures;
