@@ -176,3 +176,76 @@ impl Robots {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bots::Agent;
+    use rand::SeedableRng;
+
+    /// A robot that stands still for `calm` decisions, then panics.
+    struct Breaks {
+        calm: u32,
+    }
+
+    impl Agent for Breaks {
+        fn act(&mut self, _: &Kitchen, _: &State, _: usize, _: &mut AgentRng) -> Action {
+            if self.calm == 0 {
+                panic!("this robot breaks");
+            }
+            self.calm -= 1;
+            Action::Stay
+        }
+    }
+
+    fn kitchen() -> Arc<Kitchen> {
+        let layout = layouts::parse_builtin("cramped_room").unwrap().unwrap();
+        Arc::new(Kitchen::new(layout).unwrap())
+    }
+
+    /// Asks for the action of one state and takes it, waiting for an off-tick job to finish.
+    async fn decide(robots: &mut Robots, state: &State) -> Result<Vec<Action>, Miss> {
+        robots.request(state);
+        for _ in 0..500 {
+            match robots.take(state.timestep) {
+                Err(Miss::Late) => tokio::time::sleep(Duration::from_millis(2)).await,
+                done => return done.map(|(actions, _)| actions),
+            }
+        }
+        robots.take(state.timestep).map(|(actions, _)| actions)
+    }
+
+    /// A robot that panics is `Failed` from that step on, whether it decides on the tick (the
+    /// panic is caught there, never unwinding the game's task) or in a blocking job.
+    #[tokio::test]
+    async fn a_panicking_robot_fails_the_robots_inline_and_off_the_tick() {
+        let kitchen = kitchen();
+        for inline in [true, false] {
+            let agents: Vec<Seat> = vec![(1, Box::new(Breaks { calm: 1 }))];
+            let mut robots = Robots::new(
+                Arc::clone(&kitchen),
+                agents,
+                AgentRng::seed_from_u64(0),
+                inline,
+            );
+            let mut state = kitchen.start_state();
+            assert_eq!(
+                decide(&mut robots, &state).await,
+                Ok(vec![Action::Stay]),
+                "inline {inline}"
+            );
+            state.timestep += 1;
+            assert_eq!(
+                decide(&mut robots, &state).await,
+                Err(Miss::Failed),
+                "inline {inline}"
+            );
+            state.timestep += 1;
+            assert_eq!(
+                decide(&mut robots, &state).await,
+                Err(Miss::Failed),
+                "inline {inline}"
+            );
+        }
+    }
+}
