@@ -29,15 +29,17 @@
 pub use super::auth::PURGES_PER_MINUTE;
 use super::auth::{self, Admin};
 use super::flow::{now, Study, StudyError};
+use super::routes::ErrorBody;
 use super::tar;
 use crate::game::Status;
-use axum::extract::{Path as UrlPath, State};
+use axum::extract::{FromRequestParts, Path as UrlPath, State};
+use axum::http::request::Parts;
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde::{Deserialize, Serialize};
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -92,70 +94,130 @@ async fn slow_failures(
     res
 }
 
-fn refuse(admin: &Admin) -> Response {
-    if admin.enabled() {
-        let body = json!({"error": "unauthorized", "message": "admin token required"});
-        (StatusCode::UNAUTHORIZED, Json(body)).into_response()
-    } else {
-        let body = json!({"error": "admin_disabled",
-            "message": "no admin token configured (study file [admin] or its environment variable)"});
-        (StatusCode::NOT_FOUND, Json(body)).into_response()
+/// An admin request refused or failed, as its answer: an [`ErrorBody`] with its status, or the
+/// study's own error.
+struct Refusal(Response);
+
+impl From<StudyError> for Refusal {
+    fn from(e: StudyError) -> Self {
+        Refusal(e.into_response())
     }
 }
 
-fn not_found(what: &str) -> Response {
-    (
-        StatusCode::NOT_FOUND,
-        Json(json!({"error": "not_found", "message": what})),
-    )
-        .into_response()
+impl IntoResponse for Refusal {
+    fn into_response(self) -> Response {
+        self.0
+    }
+}
+
+/// What an admin handler answers.
+type Answer = Result<Response, Refusal>;
+
+/// `{"error": code, "message": ..}` with `status`.
+fn refusal(status: StatusCode, error: &'static str, message: impl Into<String>) -> Refusal {
+    let body = ErrorBody {
+        error,
+        message: message.into(),
+        full: None,
+    };
+    Refusal((status, Json(body)).into_response())
+}
+
+/// No admin token (401), or none configured (404).
+fn refuse(admin: &Admin) -> Refusal {
+    if admin.enabled() {
+        refusal(
+            StatusCode::UNAUTHORIZED,
+            "unauthorized",
+            "admin token required",
+        )
+    } else {
+        refusal(
+            StatusCode::NOT_FOUND,
+            "admin_disabled",
+            "no admin token configured (study file [admin] or its environment variable)",
+        )
+    }
+}
+
+fn not_found(what: &str) -> Refusal {
+    refusal(StatusCode::NOT_FOUND, "not_found", what)
 }
 
 /// How long a resume link made on the admin page stays good (if not used first): 24 hours.
 pub const RESUME_VALID_MS: u64 = 24 * 60 * 60 * 1000;
 
-/// A state-changing admin request from anywhere but the admin page itself: 403 `cross_origin`.
-macro_rules! same_origin_only {
-    ($headers:expr) => {
-        if let Err(why) = auth::admin_write_ok(&$headers) {
-            let body = json!({"error": "cross_origin", "message": why});
-            return (StatusCode::FORBIDDEN, Json(body)).into_response();
-        }
-    };
+/// An admin request that may read: the admin's token (Bearer or session cookie) checked, the
+/// study for the handler.
+struct Reads(Arc<Study>);
+
+/// An admin request that may change things (a `POST`): the token checked as for [`Reads`], and
+/// the admin page's own origin.
+struct Writes(Arc<Study>);
+
+/// The admin's token, Bearer or session cookie.
+fn admin_only(study: &Study, headers: &HeaderMap) -> Result<(), Refusal> {
+    if study.admin.allows(headers) {
+        Ok(())
+    } else {
+        // Wrong Bearer tokens are slowed down like wrong logins (`slow_failures`).
+        Err(refuse(&study.admin))
+    }
 }
 
-macro_rules! admin_only {
-    ($study:expr, $headers:expr) => {
-        if !$study.admin.allows(&$headers) {
-            // Wrong Bearer tokens are slowed down like wrong logins (`slow_failures`).
-            return refuse(&$study.admin);
-        }
-    };
+impl FromRequestParts<Arc<Study>> for Reads {
+    type Rejection = Refusal;
+
+    async fn from_request_parts(parts: &mut Parts, study: &Arc<Study>) -> Result<Self, Refusal> {
+        admin_only(study, &parts.headers)?;
+        Ok(Reads(Arc::clone(study)))
+    }
+}
+
+impl FromRequestParts<Arc<Study>> for Writes {
+    type Rejection = Refusal;
+
+    async fn from_request_parts(parts: &mut Parts, study: &Arc<Study>) -> Result<Self, Refusal> {
+        admin_only(study, &parts.headers)?;
+        same_origin_only(&parts.headers)?;
+        Ok(Writes(Arc::clone(study)))
+    }
+}
+
+/// A state-changing admin request from anywhere but the admin page itself: 403 `cross_origin`.
+fn same_origin_only(headers: &HeaderMap) -> Result<(), Refusal> {
+    auth::admin_write_ok(headers).map_err(|why| refusal(StatusCode::FORBIDDEN, "cross_origin", why))
+}
+
+/// `{"ok": true}`: done.
+#[derive(Serialize)]
+struct Done {
+    ok: bool,
 }
 
 async fn login(
     State(study): State<Arc<Study>>,
     headers: HeaderMap,
     Json(body): Json<Value>,
-) -> Response {
+) -> Answer {
     let token = body["token"].as_str().unwrap_or("");
     if !study.admin.enabled() || !study.admin.token_ok(token) {
         // Slowed down per client address (`slow_failures`); the token's length makes guessing
         // hopeless anyway.
-        return refuse(&study.admin);
+        return Err(refuse(&study.admin));
     }
     let set = study.admin.open_session(&headers);
-    let mut res = Json(json!({"ok": true})).into_response();
+    let mut res = Json(Done { ok: true }).into_response();
     if let Ok(v) = set.parse() {
         res.headers_mut().insert(header::SET_COOKIE, v);
     }
-    res
+    Ok(res)
 }
 
-async fn logout(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
-    same_origin_only!(headers);
+async fn logout(State(study): State<Arc<Study>>, headers: HeaderMap) -> Answer {
+    same_origin_only(&headers)?;
     study.admin.close_session(&headers);
-    Json(json!({"ok": true})).into_response()
+    Ok(Json(Done { ok: true }).into_response())
 }
 
 /// `GET /admin/api/overview`.
@@ -184,9 +246,8 @@ pub(crate) fn game_status(s: &Status) -> GameStatus {
     }
 }
 
-async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
-    admin_only!(study, headers);
-    let listed = study
+async fn overview(Reads(study): Reads) -> Answer {
+    let (counts, mut participants, errors, device_refusals) = study
         .blocking(|s| {
             let counts = s.service.store().counts();
             let (participants, errors) = s.service.summaries(now())?;
@@ -194,11 +255,7 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
                 study::refusals::read_refusals(s.service.store().root()).map_or(0, |r| r.len());
             Ok((counts, participants, errors, refusals))
         })
-        .await;
-    let (counts, mut participants, errors, device_refusals) = match listed {
-        Ok(x) => x,
-        Err(e) => return e.into_response(),
-    };
+        .await?;
     let running: HashMap<ParticipantId, (String, crate::game::GameHandle)> = study
         .running()
         .into_iter()
@@ -225,7 +282,7 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
             target: study.config.study.target_per_condition,
         })
         .collect();
-    Json(Overview {
+    Ok(Json(Overview {
         study: study.config.study.name.clone(),
         conditions,
         participants,
@@ -233,7 +290,7 @@ async fn overview(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
         games_active: study.app.registry.active_games(),
         device_refusals,
     })
-    .into_response()
+    .into_response())
 }
 
 /// `GET /admin/api/participants/{id}`.
@@ -245,83 +302,75 @@ struct ParticipantDetail {
     files: Vec<String>,
 }
 
-/// A valid participant id from the URL.
-fn participant_id(id: &str) -> Option<ParticipantId> {
-    ParticipantId::new(id).ok()
+/// A valid participant id from the URL (404 if not).
+fn participant_id(id: &str) -> Result<ParticipantId, Refusal> {
+    ParticipantId::new(id).map_err(|_| not_found("no such participant"))
 }
 
-async fn participant(
-    State(study): State<Arc<Study>>,
-    headers: HeaderMap,
-    UrlPath(id): UrlPath<String>,
-) -> Response {
-    admin_only!(study, headers);
-    let Some(id) = participant_id(&id) else {
-        return not_found("no such participant");
-    };
-    let pid = id.clone();
-    match study
-        .blocking(move |s| Ok(s.service.detail(&pid, now())?))
-        .await
-    {
-        Ok(Some(d)) => Json(ParticipantDetail {
-            seeds: Seeds::of(&d.record),
-            record: d.record,
-            files: d.files,
-        })
-        .into_response(),
-        Ok(None) => not_found("no such participant"),
-        Err(e) => e.into_response(),
-    }
+async fn participant(Reads(study): Reads, UrlPath(id): UrlPath<String>) -> Answer {
+    let id = participant_id(&id)?;
+    let d = study
+        .blocking(move |s| Ok(s.service.detail(&id, now())?))
+        .await?
+        .ok_or_else(|| not_found("no such participant"))?;
+    Ok(Json(ParticipantDetail {
+        seeds: Seeds::of(&d.record),
+        record: d.record,
+        files: d.files,
+    })
+    .into_response())
 }
 
 /// Releases a participant id: their secret is dropped, so the next entry with the id (the real
 /// person, after someone else took it) gets a fresh cookie and the old browser loses access. The
 /// record and its games stay.
-async fn release(
-    State(study): State<Arc<Study>>,
-    headers: HeaderMap,
-    UrlPath(id): UrlPath<String>,
-) -> Response {
-    admin_only!(study, headers);
-    same_origin_only!(headers);
-    let Some(id) = participant_id(&id) else {
-        return not_found("no such participant");
-    };
+async fn release(Writes(study): Writes, UrlPath(id): UrlPath<String>) -> Answer {
+    let id = participant_id(&id)?;
     let pid = id.clone();
-    match study.blocking(move |s| Ok(s.service.release(&pid)?)).await {
-        Ok(true) => {
-            tracing::info!(participant = %id, "participant id released by the admin");
-            Json(json!({"released": true})).into_response()
-        }
-        Ok(false) => {
-            Json(json!({"released": false, "message": "the id holds no browser"})).into_response()
-        }
-        Err(e) => e.into_response(),
+    let released = study
+        .blocking(move |s| Ok(s.service.release(&pid)?))
+        .await?;
+    if released {
+        tracing::info!(participant = %id, "participant id released by the admin");
     }
+    Ok(Json(Released {
+        released,
+        message: (!released).then_some("the id holds no browser"),
+    })
+    .into_response())
+}
+
+/// `POST /admin/api/participants/{id}/release`: whether the id held a browser's secret.
+#[derive(Serialize)]
+struct Released {
+    released: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    message: Option<&'static str>,
 }
 
 /// Makes a resume link for the participant: `{"resume_link": "/study/resume?p=..&r=..",
 /// "expires_ms": ..}`. Only the newest link is good, once, for [`RESUME_VALID_MS`]; using it
 /// gives the browser a fresh session and the browser that held the id loses it.
-async fn resume_link(
-    State(study): State<Arc<Study>>,
-    headers: HeaderMap,
-    UrlPath(id): UrlPath<String>,
-) -> Response {
-    admin_only!(study, headers);
-    same_origin_only!(headers);
-    let Some(id) = participant_id(&id) else {
-        return not_found("no such participant");
-    };
-    match study.resume_link(&id, RESUME_VALID_MS).await {
-        Ok(Some((link, expires))) => {
-            tracing::info!(participant = %id, "resume link made by the admin");
-            Json(json!({"resume_link": link, "expires_ms": expires})).into_response()
-        }
-        Ok(None) => not_found("no such participant"),
-        Err(e) => e.into_response(),
-    }
+async fn resume_link(Writes(study): Writes, UrlPath(id): UrlPath<String>) -> Answer {
+    let id = participant_id(&id)?;
+    let (resume_link, expires_ms) = study
+        .resume_link(&id, RESUME_VALID_MS)
+        .await?
+        .ok_or_else(|| not_found("no such participant"))?;
+    tracing::info!(participant = %id, "resume link made by the admin");
+    Ok(Json(ResumeLink {
+        resume_link,
+        expires_ms,
+    })
+    .into_response())
+}
+
+/// `POST /admin/api/participants/{id}/resume-link`: the link's path and its expiry.
+#[derive(Serialize)]
+struct ResumeLink {
+    resume_link: String,
+    /// Milliseconds since the epoch.
+    expires_ms: study::Millis,
 }
 
 /// `POST /admin/api/purge` `{"idle_minutes": n}` (default 10).
@@ -338,57 +387,53 @@ fn default_idle_minutes() -> u64 {
 
 /// Deletes participants who never played (no condition, no game started) and were idle for
 /// `idle_minutes`: junk ids from a flood of entries, or visitors who left at the landing page.
-async fn purge(
-    State(study): State<Arc<Study>>,
-    headers: HeaderMap,
-    Json(body): Json<PurgeRequest>,
-) -> Response {
-    admin_only!(study, headers);
-    same_origin_only!(headers);
+async fn purge(Writes(study): Writes, Json(body): Json<PurgeRequest>) -> Answer {
     if !study.admin.allow_purge(std::time::Instant::now()) {
-        let body = json!({"error": "throttled", "message": format!(
-            "at most {} purges a minute; try again in a moment", auth::PURGES_PER_MINUTE)});
-        return (StatusCode::TOO_MANY_REQUESTS, Json(body)).into_response();
+        return Err(refusal(
+            StatusCode::TOO_MANY_REQUESTS,
+            "throttled",
+            format!(
+                "at most {} purges a minute; try again in a moment",
+                auth::PURGES_PER_MINUTE
+            ),
+        ));
     }
     let idle_ms = body.idle_minutes.saturating_mul(60_000);
-    match study
+    let ids = study
         .blocking(move |s| Ok(s.service.purge_unplayed(now(), idle_ms)?))
-        .await
-    {
-        Ok(ids) => {
-            study.forget(&ids);
-            tracing::info!(
-                purged = ids.len(),
-                "participants who never played purged by the admin"
-            );
-            Json(json!({"purged": ids.len(), "participants": ids})).into_response()
-        }
-        Err(e) => e.into_response(),
-    }
+        .await?;
+    study.forget(&ids);
+    tracing::info!(
+        purged = ids.len(),
+        "participants who never played purged by the admin"
+    );
+    Ok(Json(Purged {
+        purged: ids.len(),
+        participants: ids,
+    })
+    .into_response())
 }
 
-async fn file(
-    State(study): State<Arc<Study>>,
-    headers: HeaderMap,
-    UrlPath((id, name)): UrlPath<(String, String)>,
-) -> Response {
-    admin_only!(study, headers);
-    let Some(id) = participant_id(&id) else {
-        return not_found("no such participant");
-    };
+/// `POST /admin/api/purge`: how many ids were deleted, and which.
+#[derive(Serialize)]
+struct Purged {
+    purged: usize,
+    participants: Vec<ParticipantId>,
+}
+
+async fn file(Reads(study): Reads, UrlPath((id, name)): UrlPath<(String, String)>) -> Answer {
+    let id = participant_id(&id)?;
     let n = name.clone();
-    match study.blocking(move |s| Ok(s.service.file(&id, &n)?)).await {
-        Ok(Some(bytes)) => {
-            let mime = if name.ends_with(".json") {
-                "application/json"
-            } else {
-                "application/x-ndjson"
-            };
-            ([(header::CONTENT_TYPE, mime)], bytes).into_response()
-        }
-        Ok(None) => not_found("no such file"),
-        Err(e) => e.into_response(),
-    }
+    let bytes = study
+        .blocking(move |s| Ok(s.service.file(&id, &n)?))
+        .await?
+        .ok_or_else(|| not_found("no such file"))?;
+    let mime = if name.ends_with(".json") {
+        "application/json"
+    } else {
+        "application/x-ndjson"
+    };
+    Ok(([(header::CONTENT_TYPE, mime)], bytes).into_response())
 }
 
 /// `GET /admin/api/participants/{id}/live`: the running game's latest state, from the game's
@@ -435,18 +480,11 @@ const NOT_PLAYING: LiveView = LiveView {
     game: None,
 };
 
-async fn live(
-    State(study): State<Arc<Study>>,
-    headers: HeaderMap,
-    UrlPath(id): UrlPath<String>,
-) -> Response {
-    admin_only!(study, headers);
-    let Some(id) = participant_id(&id) else {
-        return not_found("no such participant");
-    };
+async fn live(Reads(study): Reads, UrlPath(id): UrlPath<String>) -> Answer {
+    let id = participant_id(&id)?;
     let running = study.running();
     let Some((_, log, handle)) = running.iter().find(|(p, _, _)| *p == id).cloned() else {
-        return Json(NOT_PLAYING).into_response();
+        return Ok(Json(NOT_PLAYING).into_response());
     };
     // Everyone playing the same game (its log): a game of several people has one entry each.
     let together: Vec<ParticipantId> = running
@@ -482,14 +520,12 @@ async fn live(
             let layout = crate::protocol::layout_json(kitchen.layout());
             Ok(Some((req, people, layout, kitchen)))
         })
-        .await;
-    let (req, people, layout, kitchen) = match found {
-        Ok(Some(x)) => x,
-        Ok(None) => return Json(NOT_PLAYING).into_response(),
-        Err(e) => return e.into_response(),
+        .await?;
+    let Some((req, people, layout, kitchen)) = found else {
+        return Ok(Json(NOT_PLAYING).into_response());
     };
     let now = handle.live();
-    Json(LiveView {
+    Ok(Json(LiveView {
         playing: true,
         game: Some(LiveGame {
             log: req.log,
@@ -505,7 +541,7 @@ async fn live(
             status: game_status(&handle.status()),
         }),
     })
-    .into_response()
+    .into_response())
 }
 
 /// `GET /admin/api/report.html`: `coach study report`'s page from the live data directory (the
@@ -514,39 +550,34 @@ async fn live(
 /// no script and the header keeps it from running any; its inline styles are allowed, and only
 /// this site's admin page may frame it.
 async fn report_html(
-    State(study): State<Arc<Study>>,
-    headers: HeaderMap,
+    Reads(study): Reads,
     axum::extract::RawQuery(query): axum::extract::RawQuery,
-) -> Response {
-    admin_only!(study, headers);
+) -> Answer {
     if query.as_deref() == Some("check=1") {
-        return StatusCode::NO_CONTENT.into_response();
+        return Ok(StatusCode::NO_CONTENT.into_response());
     }
-    let built = study
+    let html = study
         .blocking(|s| {
             let root = s.service.store().root().to_path_buf();
             study::results::read(&root)
                 .map(|r| r.files().html)
-                .map_err(StudyError::Store)
+                .map_err(StudyError::from)
         })
-        .await;
-    match built {
-        Ok(html) => (
-            [
-                (header::CONTENT_TYPE, "text/html; charset=utf-8"),
-                (
-                    header::CONTENT_SECURITY_POLICY,
-                    "sandbox; default-src 'none'; style-src 'unsafe-inline'; img-src data:; \
+        .await?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+            (
+                header::CONTENT_SECURITY_POLICY,
+                "sandbox; default-src 'none'; style-src 'unsafe-inline'; img-src data:; \
                      frame-ancestors 'self'",
-                ),
-                (header::X_FRAME_OPTIONS, "SAMEORIGIN"),
-                (header::CACHE_CONTROL, "no-store"),
-            ],
-            html,
-        )
-            .into_response(),
-        Err(e) => e.into_response(),
-    }
+            ),
+            (header::X_FRAME_OPTIONS, "SAMEORIGIN"),
+            (header::CACHE_CONTROL, "no-store"),
+        ],
+        html,
+    )
+        .into_response())
 }
 
 /// `GET /admin/api/tables?rows=N`: the CSV preview, typed rows from `study::export` (the same
@@ -564,49 +595,43 @@ struct PreviewQuery {
 }
 
 async fn tables_preview(
-    State(study): State<Arc<Study>>,
-    headers: HeaderMap,
+    Reads(study): Reads,
     query: Result<axum::extract::Query<PreviewQuery>, axum::extract::rejection::QueryRejection>,
-) -> Response {
-    admin_only!(study, headers);
+) -> Answer {
     let rows = match query {
         Ok(q) => q.rows.unwrap_or(8),
         Err(e) => {
-            let body = json!({"error": "bad_request", "message": e.body_text()});
-            return (StatusCode::BAD_REQUEST, Json(body)).into_response();
+            return Err(refusal(
+                StatusCode::BAD_REQUEST,
+                "bad_request",
+                e.body_text(),
+            ))
         }
     };
-    let built = study
+    let tables = study
         .blocking(move |s| {
             let root = s.service.store().root().to_path_buf();
             let tables = study::export::tables(&root)
                 .map_err(|e| StudyError::Refused(report::Chain(&e).to_string()))?;
             tables.preview(rows).map_err(StudyError::Refused)
         })
-        .await;
-    match built {
-        Ok(tables) => (
-            [(header::CACHE_CONTROL, "no-store")],
-            Json(TablesView { tables }),
-        )
-            .into_response(),
-        Err(e) => e.into_response(),
-    }
+        .await?;
+    Ok((
+        [(header::CACHE_CONTROL, "no-store")],
+        Json(TablesView { tables }),
+    )
+        .into_response())
 }
 
-async fn data_tar(State(study): State<Arc<Study>>, headers: HeaderMap) -> Response {
-    admin_only!(study, headers);
-    let built = study
+async fn data_tar(Reads(study): Reads) -> Answer {
+    let file = study
         .blocking(|s| {
             let root = s.service.store().root().to_path_buf();
             let files = s.service.data_files()?;
             build_tar(&root, &files).map_err(StudyError::Refused)
         })
-        .await;
-    let file = match built {
-        Ok(file) => tokio::fs::File::from_std(file),
-        Err(e) => return e.into_response(),
-    };
+        .await?;
+    let file = tokio::fs::File::from_std(file);
     // Streamed from the (already unlinked) temp file, so a big study is not held in memory.
     let stream = futures_util::stream::unfold(file, |mut f| async move {
         use tokio::io::AsyncReadExt;
@@ -620,7 +645,7 @@ async fn data_tar(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
             Err(e) => Some((Err(e), f)),
         }
     });
-    (
+    Ok((
         [
             (header::CONTENT_TYPE, "application/x-tar"),
             (
@@ -630,7 +655,7 @@ async fn data_tar(State(study): State<Arc<Study>>, headers: HeaderMap) -> Respon
         ],
         axum::body::Body::from_stream(stream),
     )
-        .into_response()
+        .into_response())
 }
 
 /// The archive, in an unlinked temp file open for reading: `study-data/<file>` for every file the

@@ -13,6 +13,7 @@ use super::auth;
 use crate::app::App;
 use crate::game::GameHandle;
 use crate::limiter::Limiter;
+use axum::http::StatusCode;
 use kitchen::Kitchen;
 use std::collections::HashMap;
 use std::net::IpAddr;
@@ -27,25 +28,27 @@ use tokio::sync::{Mutex as AsyncMutex, Notify};
 /// server's game source never hands them a game of its own.
 pub(crate) const STUDY_LABEL: &str = "study:";
 
-/// What a participant-facing request can fail with; each maps to an HTTP status in `routes`.
+/// What a participant-facing request can fail with; each maps to an HTTP status in one place,
+/// [`StudyError::status`].
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
+    /// The study's service refused the request or failed (its data directory, the journey).
+    #[error(transparent)]
+    Service(#[from] ServiceError),
     /// The entry URL is unusable (no id, bad id, Prolific required...).
     #[error(transparent)]
     Entry(#[from] study::EntryError),
-    /// This participant id already started in another browser (no matching secret).
-    #[error("this participant id has already started the study in another browser; please continue there, or contact the researchers")]
-    InUse,
     /// No valid participant cookie.
     #[error("no study session: open the study from the link you were given")]
     NoSession,
     /// The study needs signed links and this one's `sig` is missing, wrong, or of the old format.
     #[error(transparent)]
     BadLink(#[from] study::links::LinkError),
-    /// A resume link that is not the researcher's outstanding one (or expired, or used).
+    /// A resume request the server refuses before asking the service (a malformed link).
     #[error("{0}")]
     BadResume(String),
-    /// Every condition has its `study.target_per_condition` participants: the `[full]` page.
+    /// The `[full]` page of a full study (the service's [`ServiceError::Full`], filled in by
+    /// `Study::full`).
     #[error("this study is full: thank you for your interest")]
     Full {
         /// `[full] code`.
@@ -56,18 +59,12 @@ pub enum StudyError {
     /// Too many new participant ids from this address (`study.new_ids_per_ip_per_minute`).
     #[error("too many new participants from your network in the last minute; please wait a minute and try again")]
     Throttled,
-    /// The event is not one a page may send, or not now.
+    /// The server refuses the request: not one a page may send, or not now.
     #[error("{0}")]
     Refused(String),
     /// The participant repeats something too often (the waiting room's joins and leaves).
     #[error("{0}")]
     TooFast(String),
-    /// The journey refused the event.
-    #[error(transparent)]
-    Journey(#[from] study::JourneyError),
-    /// The data directory failed.
-    #[error(transparent)]
-    Store(#[from] study::StoreError),
     /// The game could not be started.
     #[error("the game could not be started: {0}")]
     Game(String),
@@ -76,30 +73,76 @@ pub enum StudyError {
     Internal(String),
 }
 
+impl From<study::StoreError> for StudyError {
+    fn from(e: study::StoreError) -> Self {
+        StudyError::Service(e.into())
+    }
+}
+
+impl StudyError {
+    /// The HTTP status and the body's `error` code.
+    pub(crate) fn status(&self) -> (StatusCode, &'static str) {
+        use study::links::LinkError;
+        match self {
+            StudyError::Service(e) => match e {
+                ServiceError::InUse => (StatusCode::CONFLICT, "id_in_use"),
+                ServiceError::Full => (StatusCode::FORBIDDEN, "study_full"),
+                ServiceError::Unknown => (StatusCode::UNAUTHORIZED, "no_session"),
+                ServiceError::Refused(_) | ServiceError::Journey(_) => {
+                    (StatusCode::CONFLICT, "refused")
+                }
+                ServiceError::Store(_) => (StatusCode::INTERNAL_SERVER_ERROR, "store_error"),
+                ServiceError::BadResume(_) => (StatusCode::FORBIDDEN, "bad_resume"),
+            },
+            StudyError::Entry(_) => (StatusCode::BAD_REQUEST, "bad_entry"),
+            StudyError::Full { .. } => (StatusCode::FORBIDDEN, "study_full"),
+            StudyError::NoSession => (StatusCode::UNAUTHORIZED, "no_session"),
+            StudyError::BadLink(LinkError::OldFormat) => (StatusCode::FORBIDDEN, "old_link"),
+            StudyError::BadLink(_) => (StatusCode::FORBIDDEN, "bad_link"),
+            StudyError::BadResume(_) => (StatusCode::FORBIDDEN, "bad_resume"),
+            StudyError::Throttled | StudyError::TooFast(_) => {
+                (StatusCode::TOO_MANY_REQUESTS, "throttled")
+            }
+            StudyError::Refused(_) => (StatusCode::CONFLICT, "refused"),
+            StudyError::Internal(_) => (StatusCode::INTERNAL_SERVER_ERROR, "internal_error"),
+            StudyError::Game(_) => (StatusCode::SERVICE_UNAVAILABLE, "game_error"),
+        }
+    }
+
+    /// The message the participant is shown: the error itself, except where it would name the
+    /// server's insides (the data directory's paths, a panic), which stay in the server's log.
+    pub(crate) fn public_message(&self) -> String {
+        match self {
+            StudyError::Service(ServiceError::Store(_)) => {
+                "the server could not read or save your progress; please try again in a moment, \
+                 or contact the researchers"
+                    .to_string()
+            }
+            StudyError::Internal(_) => {
+                "the server failed; please try again in a moment, or contact the researchers"
+                    .to_string()
+            }
+            other => report::Chain(other).to_string(),
+        }
+    }
+
+    /// The `[full]` page's code and redirect, for a full study's error (empty until
+    /// `Study::full` fills them in).
+    pub(crate) fn full_page(&self) -> Option<(&str, &str)> {
+        match self {
+            StudyError::Full { code, redirect_url } => Some((code, redirect_url)),
+            StudyError::Service(ServiceError::Full) => Some(("", "")),
+            _ => None,
+        }
+    }
+}
+
 /// A blocking worker's result: a panicked (or cancelled) worker is the server's fault, an
 /// [`StudyError::Internal`], never a refusal of the participant's request.
 pub(crate) fn joined<T>(
     r: Result<Result<T, StudyError>, tokio::task::JoinError>,
 ) -> Result<T, StudyError> {
     r.map_err(|e| StudyError::Internal(format!("the study's worker failed: {e}")))?
-}
-
-impl From<ServiceError> for StudyError {
-    fn from(e: ServiceError) -> Self {
-        match e {
-            ServiceError::InUse => StudyError::InUse,
-            // The route fills in the `[full]` page (`Study::full`).
-            ServiceError::Full => StudyError::Full {
-                code: String::new(),
-                redirect_url: String::new(),
-            },
-            ServiceError::Unknown => StudyError::NoSession,
-            ServiceError::Refused(m) => StudyError::Refused(m),
-            ServiceError::Journey(j) => StudyError::Journey(j),
-            ServiceError::Store(s) => StudyError::Store(s),
-            e @ ServiceError::BadResume(_) => StudyError::BadResume(e.to_string()),
-        }
-    }
 }
 
 /// The game spawned for the participant's current game record.
@@ -141,6 +184,9 @@ pub struct Study {
     throttle: Limiter,
     pub(crate) watchers: AtomicUsize,
     pub(crate) watchers_done: Notify,
+    /// Told (`notify_waiters`) each time the server moved a journey on: a game's end recorded, a
+    /// page's event, a room event. An in-turn round's first member waits on it for the others.
+    pub(crate) journeys_moved: Notify,
     /// The waiting room of conditions whose games need several people.
     pub(crate) room: super::room::Room,
 }
@@ -180,6 +226,7 @@ impl Study {
             live: Mutex::new(HashMap::new()),
             watchers: AtomicUsize::new(0),
             watchers_done: Notify::new(),
+            journeys_moved: Notify::new(),
         });
         study.start_room_timer();
         study
@@ -188,7 +235,7 @@ impl Study {
     /// `err` with the `[full]` page's code and redirect filled in, when it is the full study's.
     pub(crate) fn full(&self, err: StudyError) -> StudyError {
         match err {
-            StudyError::Full { .. } => {
+            StudyError::Full { .. } | StudyError::Service(ServiceError::Full) => {
                 let f = &self.config.full;
                 StudyError::Full {
                     code: f.code.clone(),
@@ -402,14 +449,17 @@ impl Study {
         self.settle(&mut live, id).await?;
         let pid = id.clone();
         let running = live.game.is_some();
-        self.blocking(move |s| {
-            let j = s.service.advance(&pid, event, now())?;
-            Ok(ParticipantView::of(
-                &j,
-                running && j.game_request().is_some(),
-            ))
-        })
-        .await
+        let view = self
+            .blocking(move |s| {
+                let j = s.service.advance(&pid, event, now())?;
+                Ok(ParticipantView::of(
+                    &j,
+                    running && j.game_request().is_some(),
+                ))
+            })
+            .await;
+        self.journeys_moved.notify_waiters();
+        view
     }
 
     /// The page's view of the participant, with whether their current game is running.

@@ -14,6 +14,7 @@ use std::time::Duration;
 use study::pairing::{Fallback, Pairing};
 use study::record::GroupRecord;
 use study::{GameEnd, GameRequest, JourneyEvent, ParticipantId, Slot};
+use tokio::sync::Notify;
 
 /// A game the registry could not start or seat.
 fn game_error(e: crate::registry::RegistryError) -> StudyError {
@@ -22,6 +23,42 @@ fn game_error(e: crate::registry::RegistryError) -> StudyError {
 
 /// How long a member waits for the student of an in-turn round to reach it.
 const READY: Duration = Duration::from_secs(3);
+
+/// Why [`until_moved`] looks again.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Look {
+    /// The first look, on arrival.
+    First,
+    /// `moved` was told.
+    Moved,
+    /// The deadline passed: the last look.
+    Deadline,
+}
+
+/// Runs `check` until it answers `Some`: at once, again each time `moved` is told, and a last
+/// time at `deadline` (then `None` if still not). Each look's notification is taken before the
+/// look, so a change between the look and the wait wakes the wait (is not lost).
+async fn until_moved<T, F, Fut>(
+    moved: &Notify,
+    deadline: tokio::time::Instant,
+    mut check: F,
+) -> Result<Option<T>, StudyError>
+where
+    F: FnMut(Look) -> Fut,
+    Fut: std::future::Future<Output = Result<Option<T>, StudyError>>,
+{
+    let mut look = Look::First;
+    loop {
+        let notified = moved.notified();
+        if let Some(t) = check(look).await? {
+            return Ok(Some(t));
+        }
+        if tokio::time::timeout_at(deadline, notified).await.is_err() {
+            return check(Look::Deadline).await;
+        }
+        look = Look::Moved;
+    }
+}
 
 /// A game with no student (not an in-turn round).
 fn with_no_student(
@@ -300,13 +337,22 @@ impl Study {
         group: &GroupRecord,
     ) -> Result<(GameHandle, String, usize, Option<Taught>), StudyError> {
         let team = self.room.team(&group.members);
+        {
+            let mut games = team.games.lock().await;
+            // Ended rounds are done with (each member's own `Running` keeps what settling needs),
+            // so a long study's teams do not grow a game per round.
+            games
+                .retain(|log, g| *log == req.log || !matches!(g.handle.status(), Status::Ended(_)));
+            if let Some(g) = games.get(&req.log) {
+                return Ok(Self::seat_in(g, group, req));
+            }
+        }
+        // Every member must be at this game, so each record can take the shared settings. The
+        // team's lock is not held while waiting: the others' requests go on meanwhile.
+        let others = self.ready(id, &group.members, &req.log).await?;
         let mut games = team.games.lock().await;
-        // Ended rounds are done with (each member's own `Running` keeps what settling needs), so a
-        // long study's teams do not grow a game per round.
-        games.retain(|log, g| *log == req.log || !matches!(g.handle.status(), Status::Ended(_)));
+        // Another member may have spawned the round while this one waited.
         if !games.contains_key(&req.log) {
-            // Every member must be at this game, so each record can take the shared settings.
-            let others = self.ready(id, &group.members, &req.log).await?;
             let (spec, student) = match (&req.slot, &req.student) {
                 (Slot::Training { .. }, Some(sid)) => {
                     let sreq = match others.iter().find(|(m, _)| m == sid) {
@@ -343,10 +389,18 @@ impl Study {
                 },
             );
         }
-        let g = &games[&req.log];
+        Ok(Self::seat_in(&games[&req.log], group, req))
+    }
+
+    /// This member's place in the team's round `g`: (game, token, seat, the student).
+    fn seat_in(
+        g: &TeamGame,
+        group: &GroupRecord,
+        req: &GameRequest,
+    ) -> (GameHandle, String, usize, Option<Taught>) {
         let token = g.tokens.get(group.index).cloned().unwrap_or_default();
         let seat = group.seats.get(group.index).copied().unwrap_or(req.human);
-        Ok((g.handle.clone(), token, seat, g.student.clone()))
+        (g.handle.clone(), token, seat, g.student.clone())
     }
 
     /// The other members' requests for the game `log`, waiting up to [`READY`] for their
@@ -358,33 +412,26 @@ impl Study {
         members: &[ParticipantId],
         log: &str,
     ) -> Result<Vec<(ParticipantId, GameRequest)>, StudyError> {
-        let started = std::time::Instant::now();
         let others: Vec<ParticipantId> = members.iter().filter(|m| *m != id).cloned().collect();
-        loop {
+        let deadline = tokio::time::Instant::now() + READY;
+        let found = until_moved(&self.journeys_moved, deadline, move |_| {
             let ids = others.clone();
-            let theirs = self
-                .blocking(move |s| {
-                    let mut found = Vec::new();
-                    for m in ids {
-                        let req = s.service.journey(&m, now())?.and_then(|j| j.game_request());
-                        found.push((m, req));
+            let log = log.to_string();
+            self.blocking(move |s| {
+                let mut found = Vec::new();
+                for m in ids {
+                    let req = s.service.journey(&m, now())?.and_then(|j| j.game_request());
+                    match req {
+                        Some(r) if r.log == log => found.push((m, r)),
+                        _ => return Ok(None),
                     }
-                    Ok(found)
-                })
-                .await?;
-            if theirs
-                .iter()
-                .all(|(_, r)| r.as_ref().is_some_and(|r| r.log == log))
-            {
-                return Ok(theirs
-                    .into_iter()
-                    .filter_map(|(m, r)| Some((m, r?)))
-                    .collect());
-            }
-            if started.elapsed() >= READY {
-                break;
-            }
-            tokio::time::sleep(Duration::from_millis(100)).await;
+                }
+                Ok(Some(found))
+            })
+        })
+        .await?;
+        if let Some(found) = found {
+            return Ok(found);
         }
         let pid = id.clone();
         self.blocking(move |s| {
@@ -500,7 +547,10 @@ impl Study {
             }
             Ok(())
         })
-        .await
+        .await?;
+        // A member of an in-turn round may be waiting for this journey to reach the next game.
+        self.journeys_moved.notify_waiters();
+        Ok(())
     }
 
     /// Whether `id` plays with an in-turn group now.
@@ -512,5 +562,68 @@ impl Study {
                 .is_some_and(|j| j.training_group().is_some()))
         })
         .await
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Mutex;
+
+    /// Runs `until_moved` with `answers` (one per look, `true` = every member is there) and
+    /// returns what it found and the looks it took. `arrive` is the look after which a member's
+    /// journey moves (the server tells `moved`), raced against the wait the way a real arrival
+    /// is: between that look and the wait.
+    async fn looks(
+        answers: &[bool],
+        arrive: &[usize],
+        deadline: tokio::time::Instant,
+    ) -> (Option<usize>, Vec<Look>) {
+        let moved = Notify::new();
+        let seen = Mutex::new(Vec::new());
+        let found = until_moved(&moved, deadline, |look| {
+            let mut seen = seen.lock().unwrap();
+            seen.push(look);
+            let n = seen.len();
+            let there = answers.get(n - 1).copied().unwrap_or(false);
+            if arrive.contains(&n) {
+                moved.notify_waiters();
+            }
+            std::future::ready(Ok(there.then_some(n)))
+        })
+        .await
+        .unwrap();
+        (found, seen.into_inner().unwrap())
+    }
+
+    /// The first member's look finds the partner not there yet, and the partner arrives right
+    /// after it, before the wait: the wait must still wake (a lost wake-up would sleep to the
+    /// deadline and find them only at its last look).
+    #[tokio::test]
+    async fn an_arrival_just_after_the_look_wakes_the_wait() {
+        let deadline = tokio::time::Instant::now() + READY;
+        let (found, seen) = looks(&[false, true], &[1], deadline).await;
+        assert_eq!(found, Some(2));
+        assert_eq!(seen, [Look::First, Look::Moved], "woken by the arrival");
+    }
+
+    /// Each move looks again, until every member is there.
+    #[tokio::test]
+    async fn every_move_looks_again() {
+        let deadline = tokio::time::Instant::now() + READY;
+        let (found, seen) = looks(&[false, false, true], &[1, 2], deadline).await;
+        assert_eq!(found, Some(3));
+        assert_eq!(seen, [Look::First, Look::Moved, Look::Moved]);
+    }
+
+    /// A member who never arrives: one look at once and a last one at the deadline, then none.
+    #[tokio::test]
+    async fn a_member_who_never_arrives_is_given_up_at_the_deadline() {
+        let (found, seen) = looks(&[false, false], &[], tokio::time::Instant::now()).await;
+        assert_eq!(found, None);
+        assert_eq!(seen, [Look::First, Look::Deadline]);
+        // Found at the last look: still in time.
+        let (found, seen) = looks(&[false, true], &[], tokio::time::Instant::now()).await;
+        assert_eq!((found, seen), (Some(2), vec![Look::First, Look::Deadline]));
     }
 }

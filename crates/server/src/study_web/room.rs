@@ -415,6 +415,7 @@ impl Study {
         .await;
         // Applied even when recording failed: the room has moved on either way.
         self.room.apply(&events);
+        self.journeys_moved.notify_waiters();
         recorded
     }
 

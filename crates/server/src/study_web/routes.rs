@@ -26,7 +26,7 @@ use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Redirect, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::collections::HashMap;
 use std::sync::Arc;
 use study::view::ParticipantView;
@@ -46,51 +46,36 @@ pub fn routes(study: Arc<Study>) -> Router {
 
 impl IntoResponse for StudyError {
     fn into_response(self) -> Response {
-        let (status, code) = match &self {
-            StudyError::Entry(_) => (StatusCode::BAD_REQUEST, "bad_entry"),
-            StudyError::InUse => (StatusCode::CONFLICT, "id_in_use"),
-            StudyError::Full { .. } => (StatusCode::FORBIDDEN, "study_full"),
-            StudyError::NoSession => (StatusCode::UNAUTHORIZED, "no_session"),
-            StudyError::BadLink(study::links::LinkError::OldFormat) => {
-                (StatusCode::FORBIDDEN, "old_link")
-            }
-            StudyError::BadLink(_) => (StatusCode::FORBIDDEN, "bad_link"),
-            StudyError::BadResume(_) => (StatusCode::FORBIDDEN, "bad_resume"),
-            StudyError::Throttled | StudyError::TooFast(_) => {
-                (StatusCode::TOO_MANY_REQUESTS, "throttled")
-            }
-            StudyError::Refused(_) | StudyError::Journey(_) => (StatusCode::CONFLICT, "refused"),
-            StudyError::Store(_) => (StatusCode::INTERNAL_SERVER_ERROR, "store_error"),
-            StudyError::Internal(_) => (StatusCode::INTERNAL_SERVER_ERROR, "internal_error"),
-            StudyError::Game(_) => (StatusCode::SERVICE_UNAVAILABLE, "game_error"),
-        };
+        let (status, code) = self.status();
         if status.is_server_error() {
             tracing::error!("study request failed: {}", report::Chain(&self));
         }
-        // The data directory's errors name server paths: those stay in the server's log.
-        let message = match &self {
-            StudyError::Store(_) => "the server could not read or save your progress; please try \
-                                     again in a moment, or contact the researchers"
-                .to_string(),
-            StudyError::Internal(_) => "the server failed; please try again in a moment, or \
-                                        contact the researchers"
-                .to_string(),
-            other => report::Chain(other).to_string(),
+        let body = ErrorBody {
+            error: code,
+            message: self.public_message(),
+            full: self
+                .full_page()
+                .map(|(code, redirect_url)| FullPage { code, redirect_url }),
         };
-        if let StudyError::Full {
-            code: c,
-            redirect_url,
-        } = &self
-        {
-            let full = json!({"code": c, "redirect_url": redirect_url});
-            return (
-                status,
-                Json(json!({"error": code, "message": message, "full": full})),
-            )
-                .into_response();
-        }
-        (status, Json(json!({"error": code, "message": message}))).into_response()
+        (status, Json(body)).into_response()
     }
+}
+
+/// A refused or failed request's body: `{"error": code, "message": ..}`, and for a full study
+/// the `[full]` page's `full`.
+#[derive(serde::Serialize)]
+pub(super) struct ErrorBody<'a> {
+    pub(super) error: &'static str,
+    pub(super) message: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) full: Option<FullPage<'a>>,
+}
+
+/// The `[full]` page's completion code and redirect.
+#[derive(serde::Serialize)]
+pub(super) struct FullPage<'a> {
+    pub(super) code: &'a str,
+    pub(super) redirect_url: &'a str,
 }
 
 async fn root(RawQuery(q): RawQuery) -> Redirect {
