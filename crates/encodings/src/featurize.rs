@@ -31,6 +31,9 @@ use planner::{MotionPlanner, NodeId};
 use crate::element::Element;
 use crate::error::EncodeError;
 use crate::lossless::counts;
+use crate::Encoded;
+
+encoder_api!(Featurizer, crate::Kind::Featurized, "[feature]");
 
 /// Values per pot in a player's block.
 pub const POT_FEATURES: usize = 10;
@@ -131,20 +134,8 @@ impl Featurizer {
         [self.len()]
     }
 
-    /// Writes both players' vectors into `out` (length `2 * len()`), laid out `[player][feature]`.
-    pub fn encode<E: Element>(&self, state: &State, out: &mut [E]) -> Result<(), EncodeError> {
-        crate::Encoding::encode_into(self, state, out)
-    }
-
-    /// Writes player `player`'s vector (length `len()`).
-    pub fn encode_player<E: Element>(
-        &self,
-        state: &State,
-        player: usize,
-        out: &mut [E],
-    ) -> Result<(), EncodeError> {
-        crate::check_len(out.len(), self.len())?;
-        crate::check_state(&self.kitchen, state, player)?;
+    /// Writes player `player`'s vector, its length and the state checked (`encode_player`).
+    fn write<E: Element>(&self, state: &State, player: usize, out: &mut [E]) -> Encoded {
         let other = 1 - player;
         let n = self.block_len();
         let (own, rest) = out.split_at_mut(n);
@@ -159,16 +150,6 @@ impl Featurizer {
         w.put(me.x as i32);
         w.put(me.y as i32);
         Ok(())
-    }
-
-    /// Encodes many states into `out` (length `states.len() * 2 * len()`), laid out
-    /// `[state][player][feature]`.
-    pub fn encode_batch<E: Element>(
-        &self,
-        states: &[State],
-        out: &mut [E],
-    ) -> Result<(), EncodeError> {
-        crate::Encoding::encode_batch_into(self, states, out)
     }
 
     /// Player `k`'s block (the reference's `p{k}_*` features in insertion order).

@@ -56,6 +56,50 @@
 
 #![warn(missing_docs)]
 
+/// What an encoder's writes return.
+type Encoded = Result<(), EncodeError>;
+
+/// An encoder's public calls, the same for both (`$layout` is one player's array's layout), on
+/// top of its inherent `shape`, `len` and `write` (one player, length and state checked here).
+/// Invoked in the encoder's own module, which keeps `write` and `kitchen` private.
+macro_rules! encoder_api {
+    ($ty:ty, $kind:expr, $layout:literal) => {
+        impl $ty {
+            #[doc = concat!("Writes player `player`'s array (length `len()`), laid out `", $layout, "`.")]
+            pub fn encode_player<E: $crate::Element>(&self, state: &kitchen::State, player: usize, out: &mut [E]) -> $crate::Encoded {
+                $crate::check_len(out.len(), self.len())?;
+                $crate::check_state(&self.kitchen, state, player)?;
+                self.write(state, player, out)
+            }
+
+            #[doc = concat!("Writes both players' arrays into `out` (length `2 * len()`), laid out `[player]", $layout, "`.")]
+            pub fn encode<E: $crate::Element>(&self, state: &kitchen::State, out: &mut [E]) -> $crate::Encoded {
+                $crate::Encoding::encode_into(self, state, out)
+            }
+
+            #[doc = concat!("Encodes many states into `out` (length `states.len() * 2 * len()`), laid out `[state][player]", $layout, "`.")]
+            pub fn encode_batch<E: $crate::Element>(&self, states: &[kitchen::State], out: &mut [E]) -> $crate::Encoded {
+                $crate::Encoding::encode_batch_into(self, states, out)
+            }
+        }
+
+        impl $crate::Encoding for $ty {
+            fn kind(&self) -> $crate::Kind {
+                $kind
+            }
+            fn player_shape(&self) -> Vec<usize> {
+                self.shape().to_vec()
+            }
+            fn player_len(&self) -> usize {
+                self.len()
+            }
+            fn encode_player_into<E: $crate::Element>(&self, state: &kitchen::State, player: usize, out: &mut [E]) -> $crate::Encoded {
+                self.encode_player(state, player, out)
+            }
+        }
+    };
+}
+
 pub mod element;
 pub mod featurize;
 pub mod lossless;
@@ -131,34 +175,6 @@ pub trait Encoding {
         Ok(())
     }
 }
-
-/// `Encoding` for an encoder whose inherent `shape`, `len` and `encode_player` already say it all.
-macro_rules! delegate_encoding {
-    ($ty:ty, $kind:expr) => {
-        impl Encoding for $ty {
-            fn kind(&self) -> Kind {
-                $kind
-            }
-            fn player_shape(&self) -> Vec<usize> {
-                self.shape().to_vec()
-            }
-            fn player_len(&self) -> usize {
-                self.len()
-            }
-            fn encode_player_into<E: Element>(
-                &self,
-                state: &State,
-                player: usize,
-                out: &mut [E],
-            ) -> Result<(), EncodeError> {
-                self.encode_player(state, player, out)
-            }
-        }
-    };
-}
-
-delegate_encoding!(Lossless, Kind::Lossless);
-delegate_encoding!(Featurizer, Kind::Featurized);
 
 /// Fails unless the kitchen has exactly two players (the reference asserts so).
 fn require_two_players(kitchen: &Kitchen) -> Result<(), EncodeError> {

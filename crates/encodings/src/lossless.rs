@@ -24,6 +24,7 @@ use kitchen::{Ingredient, Item, Kitchen, Pos, State, Tile};
 
 use crate::element::Element;
 use crate::error::EncodeError;
+use crate::Encoded;
 
 /// Number of channels per cell.
 pub const CHANNELS: usize = 26;
@@ -135,20 +136,8 @@ impl Lossless {
         self.len() == 0
     }
 
-    /// Writes both players' arrays into `out` (length `2 * len()`), laid out `[player][x][y][channel]`.
-    pub fn encode<E: Element>(&self, state: &State, out: &mut [E]) -> Result<(), EncodeError> {
-        crate::Encoding::encode_into(self, state, out)
-    }
-
-    /// Writes player `player`'s array (length `len()`), laid out `[x][y][channel]`.
-    pub fn encode_player<E: Element>(
-        &self,
-        state: &State,
-        player: usize,
-        out: &mut [E],
-    ) -> Result<(), EncodeError> {
-        crate::check_len(out.len(), self.len())?;
-        crate::check_state(&self.kitchen, state, player)?;
+    /// Writes player `player`'s array, its length and the state checked (`encode_player`).
+    fn write<E: Element>(&self, state: &State, player: usize, out: &mut [E]) -> Encoded {
         out.fill(E::default());
         let one = E::from_i32(1);
         let h = self.height;
@@ -217,17 +206,9 @@ impl Lossless {
         }
         Ok(())
     }
-
-    /// Encodes many states into `out` (length `states.len() * 2 * len()`), laid out
-    /// `[state][player][x][y][channel]`.
-    pub fn encode_batch<E: Element>(
-        &self,
-        states: &[State],
-        out: &mut [E],
-    ) -> Result<(), EncodeError> {
-        crate::Encoding::encode_batch_into(self, states, out)
-    }
 }
+
+encoder_api!(Lossless, crate::Kind::Lossless, "[x][y][channel]");
 
 /// The flat index of cell `p` in a `[x][y]` array of `height` rows.
 #[inline]

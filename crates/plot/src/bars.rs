@@ -2,7 +2,7 @@
 //! pairing, whiskers at the 95% CI), laid out into the same [`Scene`] as the line figures, so
 //! [`to_svg`](crate::to_svg) and [`to_png`](crate::to_png) write them.
 
-use crate::{page, text_width, Anchor, Item, Scene, BLACK, GREY, GRID, PALETTE};
+use crate::{page, solid, text_width, Anchor, Item, Scene, BLACK, GREY, GRID, PALETTE};
 
 /// One bar: a value and an optional interval drawn as a whisker.
 pub struct Bar {
@@ -99,13 +99,7 @@ pub fn layout_bars(chart: &BarChart) -> Scene {
     let ticks = (hi / step).round() as usize;
     for k in 0..=ticks {
         let t = k as f64 * step;
-        items.push(Item::Line {
-            a: (left, sy(t)),
-            b: (left + plot_w, sy(t)),
-            color: GRID,
-            width: 1.0,
-            dashed: false,
-        });
+        items.push(solid((left, sy(t)), (left + plot_w, sy(t)), GRID));
         items.push(Item::Text {
             x: left - 6.0,
             y: sy(t),
@@ -131,21 +125,9 @@ pub fn layout_bars(chart: &BarChart) -> Scene {
             });
             if let Some([lo, up]) = bar.interval {
                 let cx = x + BAR_W / 2.0;
-                items.push(Item::Line {
-                    a: (cx, sy(lo)),
-                    b: (cx, sy(up)),
-                    color: BLACK,
-                    width: 1.0,
-                    dashed: false,
-                });
+                items.push(solid((cx, sy(lo)), (cx, sy(up)), BLACK));
                 for v in [lo, up] {
-                    items.push(Item::Line {
-                        a: (cx - 3.0, sy(v)),
-                        b: (cx + 3.0, sy(v)),
-                        color: BLACK,
-                        width: 1.0,
-                        dashed: false,
-                    });
+                    items.push(solid((cx - 3.0, sy(v)), (cx + 3.0, sy(v)), BLACK));
                 }
             }
         }
@@ -158,20 +140,8 @@ pub fn layout_bars(chart: &BarChart) -> Scene {
             color: BLACK,
         });
     }
-    items.push(Item::Line {
-        a: (left, top),
-        b: (left, bottom),
-        color: BLACK,
-        width: 1.0,
-        dashed: false,
-    });
-    items.push(Item::Line {
-        a: (left, bottom),
-        b: (left + plot_w, bottom),
-        color: BLACK,
-        width: 1.0,
-        dashed: false,
-    });
+    items.push(solid((left, top), (left, bottom), BLACK));
+    items.push(solid((left, bottom), (left + plot_w, bottom), BLACK));
     let ly = bottom + 44.0;
     for (j, name) in chart.series.iter().enumerate() {
         let x = 20.0 + (j % per_row) as f64 * entry_w;

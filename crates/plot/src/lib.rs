@@ -291,13 +291,7 @@ fn layout_panel(items: &mut Vec<Item>, panel: &Panel, fig: &Figure, ox: f64, oy:
         ((left, ptop), (left, bottom)),
         ((left, bottom), (right, bottom)),
     ] {
-        items.push(Item::Line {
-            a,
-            b,
-            color: BLACK,
-            width: 1.0,
-            dashed: false,
-        });
+        items.push(solid(a, b, BLACK));
     }
     items.push(label(
         (left + right) / 2.0,
