@@ -48,18 +48,7 @@ def bench_vector(layout, n, threads, encoding, seconds):
 
     dtype = "uint8" if encoding == "lossless" else None
     env = VectorKitchen(layout, n, encoding=encoding, threads=threads, dtype=dtype)
-    env.reset(seed=0)
-    rng = np.random.default_rng(0)
-    batches = [rng.integers(0, 6, size=(n, 2), dtype=np.int64) for _ in range(16)]
-    k = [0]
-
-    def run():
-        for _ in range(8):
-            env.step(batches[k[0] % 16])
-            k[0] += 1
-        return 8 * n
-
-    return timed(run, seconds)
+    return timed_steps(env, n, (n, 2), seconds)
 
 
 def bench_partner(layout, n, threads, encoding, seconds):
@@ -67,9 +56,15 @@ def bench_partner(layout, n, threads, encoding, seconds):
     from coach_kitchen import VectorKitchen
 
     env = VectorKitchen(layout, n, encoding=encoding, threads=threads, partner="greedy")
+    return timed_steps(env, n, n, seconds)
+
+
+def timed_steps(env, n, shape, seconds):
+    """Steps/s of the ``n`` games of ``env`` stepped with 16 seeded random action batches of
+    ``shape`` in turn, 8 calls a run."""
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    batches = [rng.integers(0, 6, size=n, dtype=np.int64) for _ in range(16)]
+    batches = [rng.integers(0, 6, size=shape, dtype=np.int64) for _ in range(16)]
     k = [0]
 
     def run():

@@ -70,12 +70,14 @@ pub fn game_outcome(
         let expert = cache
             .mean_output(
                 kitchen,
-                role.expert_name(),
-                &request.robot,
-                request.human,
+                teaching::Reference {
+                    agent: role.expert_name(),
+                    partner: &request.robot,
+                    seat: request.human,
+                    horizon: request.horizon as usize,
+                    seeds: reference_seeds,
+                },
                 role,
-                request.horizon as usize,
-                reference_seeds,
             )
             .map_err(|source| ObserveError::Reference {
                 log: request.log.clone(),

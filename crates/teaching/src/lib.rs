@@ -29,8 +29,8 @@ pub mod student;
 pub use curriculum::{Curriculum, RobotPlan, UnknownCurriculum};
 pub use role::{role_output, Role};
 pub use round::{
-    natural_seat, observation_v, partner_for, play, run_round, GameTotals, ReferenceCache,
-    RoundOutcome, TeachingRound, MASTERED_STUDENT, REFERENCE_SEEDS,
+    natural_seat, observation_v, partner_for, play, run_round, GameTotals, Reference,
+    ReferenceCache, RoundOutcome, TeachingRound, MASTERED_STUDENT, REFERENCE_SEEDS,
 };
 pub use session::{evaluate, run_session, Evaluation, KitchenRun, SessionConfig, RANDOM_ROLE};
 pub use student::{FullTaskStudent, KitchenStudent, Practice, RoleStudent};

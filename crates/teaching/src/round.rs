@@ -234,52 +234,40 @@ impl ReferenceCache {
         Ok(totals)
     }
 
-    /// Mean output in `role` of bot `agent` in seat `seat` beside bot `partner`, over seeds
-    /// `0..seeds` (at least one game).
-    #[allow(clippy::too_many_arguments)] // the study server calls it with the round's fields
+    /// Mean output in `role` of the reference games' `agent`.
     pub fn mean_output(
         &self,
         kitchen: &Kitchen,
-        agent: &str,
-        partner: &str,
-        seat: usize,
+        games: Reference<'_>,
         role: Role,
-        horizon: usize,
-        seeds: u32,
     ) -> Result<f64, TeachingError> {
-        self.mean_over_seeds(kitchen, agent, partner, seat, horizon, seeds, |g| {
-            f64::from(g.output(seat, role))
-        })
+        let seat = games.seat;
+        self.mean_over_seeds(kitchen, games, |g| f64::from(g.output(seat, role)))
     }
 
-    /// Mean team soups of bot `agent` in seat `seat` beside `partner` over seeds `0..seeds`.
+    /// Mean team soups of the reference games.
     pub fn mean_soups(
         &self,
         kitchen: &Kitchen,
-        agent: &str,
-        partner: &str,
-        seat: usize,
-        horizon: usize,
-        seeds: u32,
+        games: Reference<'_>,
     ) -> Result<f64, TeachingError> {
-        self.mean_over_seeds(kitchen, agent, partner, seat, horizon, seeds, |g| {
-            f64::from(g.soups)
-        })
+        self.mean_over_seeds(kitchen, games, |g| f64::from(g.soups))
     }
 
-    /// Mean of `measure` over the games of `agent` in `seat` beside `partner`, seeds `0..seeds`
-    /// (at least one game).
-    #[allow(clippy::too_many_arguments)] // the game's fields plus the measure
+    /// Mean of `measure` over the reference games.
     fn mean_over_seeds(
         &self,
         kitchen: &Kitchen,
-        agent: &str,
-        partner: &str,
-        seat: usize,
-        horizon: usize,
-        seeds: u32,
+        games: Reference<'_>,
         measure: impl Fn(&GameTotals) -> f64,
     ) -> Result<f64, TeachingError> {
+        let Reference {
+            agent,
+            partner,
+            seat,
+            horizon,
+            seeds,
+        } = games;
         let seeds = seeds.max(1);
         let agents = seat_agents(agent, partner, seat);
         let mut sum = 0.0;
@@ -288,6 +276,22 @@ impl ReferenceCache {
         }
         Ok(sum / f64::from(seeds))
     }
+}
+
+/// The reference games a mean is taken over: bot `agent` in seat `seat` beside bot `partner`,
+/// `horizon` steps, seeds `0..seeds` (at least one game).
+#[derive(Clone, Copy, Debug)]
+pub struct Reference<'a> {
+    /// The bot measured.
+    pub agent: &'a str,
+    /// The bot beside it.
+    pub partner: &'a str,
+    /// `agent`'s player index.
+    pub seat: usize,
+    /// Steps per game.
+    pub horizon: usize,
+    /// How many seeds (games).
+    pub seeds: u32,
 }
 
 fn seat_agents<'a>(agent: &'a str, partner: &'a str, seat: usize) -> [&'a str; 2] {
@@ -386,15 +390,14 @@ pub fn run_round(
         vec![robot, student]
     };
     let game = play(kitchen, &mut agents, spec.horizon, rng)?;
-    let expert_output = cache.mean_output(
-        kitchen,
-        spec.role.expert_name(),
-        &spec.robot,
-        spec.student_seat,
-        spec.role,
-        spec.horizon,
-        spec.reference_seeds,
-    )?;
+    let reference = Reference {
+        agent: spec.role.expert_name(),
+        partner: &spec.robot,
+        seat: spec.student_seat,
+        horizon: spec.horizon,
+        seeds: spec.reference_seeds,
+    };
+    let expert_output = cache.mean_output(kitchen, reference, spec.role)?;
     let student_output = game.output(spec.student_seat, spec.role);
     Ok(RoundOutcome {
         v: observation_v(f64::from(student_output), expert_output),

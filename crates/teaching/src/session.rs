@@ -120,14 +120,14 @@ pub fn evaluate(
         vec![partner_agent, student_agent]
     };
     let game = crate::round::play(kitchen, &mut agents, cfg.horizon, &mut rng)?;
-    let reference = cache.mean_soups(
-        kitchen,
-        MASTERED_STUDENT,
+    let games = crate::Reference {
+        agent: MASTERED_STUDENT,
         partner,
         seat,
-        cfg.horizon,
-        cfg.reference_seeds,
-    )?;
+        horizon: cfg.horizon,
+        seeds: cfg.reference_seeds,
+    };
+    let reference = cache.mean_soups(kitchen, games)?;
     let soups = f64::from(game.soups);
     Ok(Evaluation {
         soups,

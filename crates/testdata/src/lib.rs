@@ -9,6 +9,7 @@
 pub mod alloc;
 mod json;
 mod slow;
+pub mod study_file;
 pub mod wheel;
 
 pub use json::json_diff;

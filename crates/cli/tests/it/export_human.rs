@@ -223,6 +223,33 @@ fn play_logs_export_as_robot_games_and_bad_logs_are_named() {
     assert!(!d.join("bad.csv").exists());
 }
 
+/// A step whose `extra.wall_ms` is not a number fails the export, naming the log and the field,
+/// where it used to be read silently as a tick's time.
+#[test]
+fn a_step_whose_wall_clock_is_not_a_number_is_named() {
+    let d = scratch("bad-wall");
+    let logs = d.join("logs");
+    std::fs::create_dir_all(&logs).unwrap();
+    let log = logs.join("game.jsonl");
+    study_log(&log, "greedy,random6", "5", &[0], json!({}));
+    let text = std::fs::read_to_string(&log).unwrap();
+    // Step 3's clock: 1000 + 100 * 4 + 3 % 3 + 1.
+    let bad = text.replacen("\"wall_ms\":1401", "\"wall_ms\":\"1401\"", 1);
+    assert_ne!(bad, text, "step 3 has wall_ms 1401");
+    std::fs::write(&log, bad).unwrap();
+    let out = coach(&[
+        "export",
+        "--to",
+        "human-trials-csv",
+        logs.to_str().unwrap(),
+        d.join("out.csv").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let e = stderr(&out);
+    assert!(e.contains("game.jsonl") && e.contains("wall_ms"), "{e}");
+    assert!(!d.join("out.csv").exists());
+}
+
 #[test]
 fn train_bc_reads_the_export_back_taking_the_people_s_steps() {
     let d = scratch("train");

@@ -11,7 +11,7 @@ use serde_json::Value;
 
 /// A short study: 15-step practice, 1 training game of 2 rounds of 100 steps, a 300-step
 /// evaluation, 20 ms ticks (2 ms at --speed 10), the default three conditions.
-const SHORT: &str = r#"
+const SHORT_HEAD: &str = r#"
 [study]
 name = "rehearsal"
 seed = 11
@@ -37,37 +37,17 @@ games = 1
 steps = 300
 partner = "greedy"
 
-[[conditions]]
-name = "student-aware"
-teacher = "thompson"
-
-[[conditions]]
-name = "fully-assistive"
-teacher = "fully-assistive"
-
-[[conditions]]
-name = "random"
-teacher = "random"
-
-[[survey]]
-id = "helped"
-kind = "likert"
-text = "The robot helped me."
-scale = 5
-anchors = ["no", "yes"]
-
-[[survey]]
-id = "comments"
-kind = "text"
-text = "Comments?"
-required = false
 "#;
 
 #[test]
 fn a_rehearsal_completes_every_condition_and_its_report_reads_the_same_in_python() {
     let dir = scratch("rehearsal", "short");
     let study = dir.join("study.toml");
-    std::fs::write(&study, SHORT).unwrap();
+    let short = format!(
+        "{SHORT_HEAD}{}",
+        testdata::study_file::conditions_and_survey(5)
+    );
+    std::fs::write(&study, short).unwrap();
     let data = dir.join("data");
     let truth = dir.join("truth.json");
     let out = ok(&[

@@ -38,7 +38,7 @@ const PHONE_UA: &str =
 
 const ADMIN_TOKEN: &str = "e2e-admin-token-0123456789";
 
-const STUDY: &str = r#"
+const STUDY_HEAD: &str = r#"
 [study]
 name = "e2e-study"
 seed = 3
@@ -69,42 +69,27 @@ games = 1
 steps = 20
 partner = "greedy"
 
-[[conditions]]
-name = "student-aware"
-teacher = "thompson"
+"#;
 
-[[conditions]]
-name = "fully-assistive"
-teacher = "fully-assistive"
-
-[[conditions]]
-name = "random"
-teacher = "random"
-
-[[survey]]
-id = "helped"
-kind = "likert"
-text = "The robot helped me."
-scale = 7
-anchors = ["no", "yes"]
-
-[[survey]]
-id = "comments"
-kind = "text"
-text = "Comments?"
-required = false
-
+const STUDY_TEXTS: &str = r#"
 [texts]
 researcher = "Dr E. Tester, Example University"
 contact = "study@example.org"
 ethics = "Example University ethics board, ref. E2E-001"
 "#;
 
+/// The e2e study file: its own tutorial, training and evaluation, the shared conditions and
+/// survey, and its texts.
+fn study_file() -> String {
+    let tail = testdata::study_file::conditions_and_survey(7);
+    format!("{STUDY_HEAD}{tail}{STUDY_TEXTS}")
+}
+
 #[test]
 fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
     let Some(driver) = tools() else { return };
     let started = Instant::now();
-    let walk = Walk::start("study", "e2e-study.toml", STUDY, "study-");
+    let walk = Walk::start("study", "e2e-study.toml", &study_file(), "study-");
     let browser = walk.browser(&driver, "chrome", (1280, 800));
     let base = &walk.base;
     let texts = study::texts::PageTexts::of(&walk.config);
@@ -300,7 +285,7 @@ fn a_participant_walks_the_study_in_headless_chromium_at_1280x800() {
 #[test]
 fn a_phone_is_asked_to_use_a_computer_and_the_refusal_is_recorded() {
     let Some(driver) = tools() else { return };
-    let walk = Walk::start("phone", "e2e-study.toml", STUDY, "study-");
+    let walk = Walk::start("phone", "e2e-study.toml", &study_file(), "study-");
     let browser = Session::headless_chromium_mobile(
         &driver,
         &which("chromium").unwrap(),

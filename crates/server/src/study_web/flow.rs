@@ -505,16 +505,54 @@ mod tests {
     use super::*;
     use axum::response::IntoResponse;
 
+    /// Every event's fields, as text: the server's log, for a test to read.
+    #[derive(Clone, Default)]
+    struct Captured(Arc<Mutex<Vec<String>>>);
+
+    impl tracing::Subscriber for Captured {
+        fn enabled(&self, _: &tracing::Metadata<'_>) -> bool {
+            true
+        }
+        fn new_span(&self, _: &tracing::span::Attributes<'_>) -> tracing::span::Id {
+            tracing::span::Id::from_u64(1)
+        }
+        fn record(&self, _: &tracing::span::Id, _: &tracing::span::Record<'_>) {}
+        fn record_follows_from(&self, _: &tracing::span::Id, _: &tracing::span::Id) {}
+        fn event(&self, event: &tracing::Event<'_>) {
+            struct Text(String);
+            impl tracing::field::Visit for Text {
+                fn record_debug(&mut self, f: &tracing::field::Field, v: &dyn std::fmt::Debug) {
+                    self.0.push_str(&format!("{}={v:?} ", f.name()));
+                }
+            }
+            let mut text = Text(String::new());
+            event.record(&mut text);
+            self.0.lock().unwrap().push(text.0);
+        }
+        fn enter(&self, _: &tracing::span::Id) {}
+        fn exit(&self, _: &tracing::span::Id) {}
+    }
+
     /// A panicked worker is a 500 that names nothing of the panic (issue 25): the participant is
-    /// not told their request was refused, and the panic's text stays in the server's log.
+    /// not told their request was refused, and the panic's text stays in the server's log, which
+    /// has it.
     #[tokio::test]
     async fn a_panicked_worker_is_an_internal_error_with_no_detail() {
         let r: Result<Result<(), StudyError>, _> =
             tokio::task::spawn_blocking(|| panic!("secret detail /srv/data")).await;
         let e = joined(r).unwrap_err();
         assert!(matches!(e, StudyError::Internal(_)), "{e:?}");
-        let res = e.into_response();
+        let log = Captured::default();
+        let res = tracing::subscriber::with_default(log.clone(), || e.into_response());
         assert_eq!(res.status(), axum::http::StatusCode::INTERNAL_SERVER_ERROR);
+        // The server's log has it in full.
+        let logged = log.0.lock().unwrap().clone();
+        assert!(
+            logged
+                .iter()
+                .any(|l| l.contains("the study's worker failed") && l.contains("panicked")),
+            "{logged:?}"
+        );
         let body = axum::body::to_bytes(res.into_body(), 1 << 16)
             .await
             .unwrap();

@@ -32,36 +32,39 @@ fn reference_games_against_an_onnx_robot_use_the_cache_files() {
     let a = cache
         .mean_output(
             &k,
-            Role::Ingredients.expert_name(),
-            robot,
-            0,
+            games(Role::Ingredients.expert_name(), robot, 2),
             Role::Ingredients,
-            100,
-            2,
         )
         .unwrap();
     let b = cache
         .mean_output(
             &k,
-            Role::Ingredients.expert_name(),
-            robot,
-            0,
+            games(Role::Ingredients.expert_name(), robot, 2),
             Role::Ingredients,
-            100,
-            2,
         )
         .unwrap();
     assert_eq!(a, b);
     assert!(a.is_finite());
 
     let err = cache
-        .mean_output(&k, "expert", "onnx:gone.onnx", 0, Role::Ingredients, 100, 1)
+        .mean_output(&k, games("expert", "onnx:gone.onnx", 1), Role::Ingredients)
         .unwrap_err()
         .to_string();
     assert!(err.contains("gone.onnx"), "{err}");
     let err = ReferenceCache::new()
-        .mean_output(&k, "expert", robot, 0, Role::Ingredients, 100, 1)
+        .mean_output(&k, games("expert", robot, 1), Role::Ingredients)
         .unwrap_err()
         .to_string();
     assert!(err.contains("robot.onnx"), "{err}");
+}
+
+/// Reference games of `agent` in seat 0 beside `partner`, 100 steps, `seeds` seeds.
+fn games<'a>(agent: &'a str, partner: &'a str, seeds: u32) -> teaching::Reference<'a> {
+    teaching::Reference {
+        agent,
+        partner,
+        seat: 0,
+        horizon: 100,
+        seeds,
+    }
 }

@@ -22,6 +22,7 @@
 use super::{replay, Replayed};
 use anyhow::{bail, Context};
 use sessionlog::record::Map;
+use sessionlog::{NoteExtra, StepExtra};
 use std::collections::HashSet;
 use std::path::Path;
 use trajectories::{human_trials_to_csv, joint_action_value, layout_cell, HumanGame, HumanStep};
@@ -124,7 +125,9 @@ fn to_game(r: &Replayed, trial_id: &str, participant: Option<&str>) -> anyhow::R
         .notes
         .iter()
         .find(|n| n.kind == "start")
-        .and_then(|n| number(&n.extra, "wall_ms"));
+        .map(|n| NoteExtra::of(&n.extra).context("the start note's extra"))
+        .transpose()?
+        .and_then(|e| e.wall_ms);
     let total_s = h.horizon as f64 * tick_s;
     let mut score = 0.0;
     let steps = r
@@ -135,11 +138,14 @@ fn to_game(r: &Replayed, trial_id: &str, participant: Option<&str>) -> anyhow::R
         .map(|(t, rec)| {
             let reward: f64 = rec.sparse_r_by_agent.iter().sum();
             score += reward;
-            let elapsed = match (start_ms, number(&rec.extra, "wall_ms")) {
+            let wall_ms = StepExtra::of(&rec.extra)
+                .with_context(|| format!("step {t}: extra"))?
+                .wall_ms;
+            let elapsed = match (start_ms, wall_ms) {
                 (Some(start), Some(wall)) => (wall - start) / 1000.0,
                 _ => (t + 1) as f64 * tick_s,
             };
-            HumanStep {
+            Ok(HumanStep {
                 row: 0,
                 state: r.kitchen.state_to_json(&r.states[t]),
                 joint_action: joint_action_value(&rec.joint_action),
@@ -150,9 +156,9 @@ fn to_game(r: &Replayed, trial_id: &str, participant: Option<&str>) -> anyhow::R
                 cur_gameloop: t as i64,
                 player_ids: ids.clone(),
                 player_is_human: is_human,
-            }
+            })
         })
-        .collect();
+        .collect::<anyhow::Result<Vec<_>>>()?;
     Ok(HumanGame {
         trial_id: trial_id.to_string(),
         layout_name: h.layout.name.clone(),

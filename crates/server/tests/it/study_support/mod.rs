@@ -52,32 +52,8 @@ layout = "teaching_kitchen"
 games = 1
 steps = {eval}
 partner = "greedy"
-
-[[conditions]]
-name = "student-aware"
-teacher = "thompson"
-
-[[conditions]]
-name = "fully-assistive"
-teacher = "fully-assistive"
-
-[[conditions]]
-name = "random"
-teacher = "random"
-
-[[survey]]
-id = "helped"
-kind = "likert"
-text = "The robot helped me."
-scale = 7
-anchors = ["no", "yes"]
-
-[[survey]]
-id = "comments"
-kind = "text"
-text = "Comments?"
-required = false
-"#
+{tail}"#,
+        tail = testdata::study_file::conditions_and_survey(7)
     )
 }
 
