@@ -57,7 +57,7 @@
 #![warn(missing_docs)]
 
 /// What an encoder's writes return.
-type Encoded = Result<(), EncodeError>;
+pub type Encoded = Result<(), EncodeError>;
 
 /// An encoder's public calls, the same for both (`$layout` is one player's array's layout), on
 /// top of its inherent `shape`, `len` and `write` (one player, length and state checked here).
