@@ -11,6 +11,15 @@ Reward: the team's sparse reward (20 per soup) plus ``coef`` times the team's sh
 reference's ``rew_shaping_params``: onion in pot 3, dish pickup 3, soup pickup 5), with ``coef``
 annealed linearly from ``--shaped`` to 0 over the first ``--anneal`` of the budget and 0 after it
 (human_aware_rl's ``REW_SHAPING_HORIZON`` idea: shaped rewards to get started, sparse to finish).
+``--cook-shaped R`` adds R per full pot the team began cooking to the shaped reward (annealed with
+it): under the new dynamics cooking starts only when a chef presses interact at a full pot, which the
+reference's shaping does not reward, so without it the first soup is hard to find. The kitchen
+counts the cooks (``VectorKitchen(cook_starts=True)``); no game rule is copied here.
+
+Curriculum: ``--start random_objects[:P] --start-fraction F`` starts a fraction F of the training
+games from seeded random start states (random positions, facings and objects: onions in pots, some
+cooking, things in hands and on counters; the reference's ``start_state_fn`` idea). The held-out
+games always start from the layout's start state.
 
 Every ``--every`` agent-steps it prints (and appends to ``--curve``) one JSON line: the team's mean
 sparse score over 20 held-out games with the training partner (stochastic policy, as ``coach play``
@@ -43,8 +52,9 @@ HYPER = dict(n_steps=200, batch_size=800, n_epochs=4, learning_rate=1e-3, gamma=
 
 
 class BothSeats(VecEnv):
-    """Two single-learner ``KitchenVecEnv``s side by side (learner in seat 0, then seat 1) as one
-    SB3 VecEnv, so one policy trains in both seats beside the same partner."""
+    """VecEnvs side by side as one SB3 VecEnv: two single-learner ``KitchenVecEnv``s (learner in
+    seat 0, then seat 1), so one policy trains in both seats beside the same partner, or games with
+    different starts (the curriculum)."""
 
     def __init__(self, envs):
         self.envs = envs
@@ -98,16 +108,24 @@ class BothSeats(VecEnv):
         return [False] * len(list(self._get_indices(indices)))
 
 
-def make_env(layout, partner, games, old_dynamics, horizon, coef):
+def make_env(layout, partner, games, old_dynamics, horizon, coef, cook=0.0, start="fixed",
+             start_fraction=0.0):
     """The training (or evaluation) VecEnv: self-play over ``games`` games, or ``games`` games with
-    a native partner, half with the learner in each seat."""
+    a native partner, half with the learner in each seat; ``start_fraction`` of the games (per
+    seat) start from ``start``, the others from the layout's start state."""
     kw = dict(encoding="featurized", horizon=horizon, old_dynamics=old_dynamics,
-              shaped_reward_coef=coef)
+              shaped_reward_coef=coef, cook_reward=cook)
+
+    def games_of(n, **more):
+        k = int(round(n * start_fraction)) if start != "fixed" else 0
+        parts = [(n - k, "fixed"), (k, start)]
+        envs = [KitchenVecEnv(layout, num_games=m, start=st, **kw, **more) for m, st in parts if m]
+        return envs[0] if len(envs) == 1 else BothSeats(envs)
+
     if partner == "self":
-        return KitchenVecEnv(layout, num_games=games, **kw)
+        return games_of(games)
     half = max(1, games // 2)
-    return BothSeats([KitchenVecEnv(layout, num_games=half, partner=partner, learner=s, **kw)
-                      for s in (0, 1)])
+    return BothSeats([games_of(half, partner=partner, learner=s) for s in (0, 1)])
 
 
 def team_scores(model, env, horizon, seed):
@@ -194,6 +212,12 @@ def main(argv=None):
     p.add_argument("--shaped", type=float, default=1.0, help="starting shaped-reward coefficient")
     p.add_argument("--anneal", type=float, default=0.5,
                    help="fraction of the budget over which the coefficient falls to 0")
+    p.add_argument("--cook-shaped", type=float, default=0.0,
+                   help="shaped reward per full pot the team began cooking (annealed with --shaped)")
+    p.add_argument("--start", default="fixed",
+                   help="training games' start: fixed, random or random_objects[:P] (curriculum)")
+    p.add_argument("--start-fraction", type=float, default=1.0,
+                   help="fraction of the training games that use --start (the rest: fixed)")
     p.add_argument("--every", type=int, default=0, help="learning-curve period (agent-steps)")
     p.add_argument("--eval-games", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
@@ -209,12 +233,15 @@ def main(argv=None):
             sys.exit(f"--partner: {path}: no such file")
         partner = "onnx:" + path + partner[5:][len(partner[5:].split("?")[0]):]
     od = True if args.old_dynamics else None
-    env = make_env(args.layout, partner, args.games, od, args.horizon, args.shaped)
+    env = make_env(args.layout, partner, args.games, od, args.horizon, args.shaped,
+                   args.cook_shaped, args.start, args.start_fraction)
     eval_env = make_env(args.layout, partner, args.eval_games, od, args.horizon, 0.0)
     model = PPO("MlpPolicy", env, seed=args.seed, device="cpu", verbose=0, **HYPER)
     head = {"layout": args.layout, "dynamics": "old" if args.old_dynamics else "new",
             "partner": args.partner, "budget_agent_steps": args.steps, "games": args.games,
-            "seed": args.seed, "shaped": args.shaped, "anneal": args.anneal, "ppo": HYPER,
+            "seed": args.seed, "shaped": args.shaped, "anneal": args.anneal,
+            "cook_shaped": args.cook_shaped, "start": args.start,
+            "start_fraction": args.start_fraction if args.start != "fixed" else 0.0, "ppo": HYPER,
             "policy": "MlpPolicy 96-64-64 (pi and vf), tanh", "torch_threads": 1,
             "versions": {"python": platform.python_version(), "torch": torch.__version__,
                          "stable_baselines3": __import__("stable_baselines3").__version__}}

@@ -3,6 +3,7 @@
 
     python models/train/zoo.py sp                 # PPO_SP: five 2019 layouts (old dynamics) + teaching_kitchen (new)
     python models/train/zoo.py bc                 # PPO_BC: five 2019 layouts, partner models/bc_<L>_human2019.onnx
+    python models/train/zoo.py bc teaching_kitchen  # PPO_BC (new dynamics), partner models/bc_all_human2019.onnx
     python models/train/zoo.py sp cramped_room    # some layouts only
     python models/train/zoo.py --steps 400000 --seed 0 sp
     python models/train/zoo.py table              # the runs' figures as Markdown, from the curves
@@ -22,6 +23,14 @@ OLD = ["cramped_room", "asymmetric_advantages", "coordination_ring", "forced_coo
        "counter_circuit"]
 LAYOUT = {"counter_circuit": "counter_circuit_o_1order"}
 STEPS = {"sp": 400_000, "bc": 300_000}
+# teaching_kitchen (new dynamics): a longer budget, a shaped reward for starting a full pot's cook
+# (the reference's shaping has none, and PPO_SP found no soup in 1.2M agent-steps without it) and
+# half the training games from random start states with random objects (the curriculum). Its
+# PPO_BC partner is the BC model of all five 2019 layouts' human data (no human data exists on
+# teaching_kitchen; the featurized encoding is layout-independent).
+TEACHING = {"steps": {"sp": 3_000_000, "bc": 2_000_000},
+            "extra": ["--cook-shaped", "5", "--start", "random_objects", "--start-fraction", "0.5"],
+            "bc_partner": "models/bc_all_human2019.onnx"}
 
 
 def table():
@@ -58,19 +67,22 @@ def main():
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
     stems = args.layouts or (OLD + ["teaching_kitchen"] if args.kind == "sp" else OLD)
-    steps = args.steps or STEPS[args.kind]
     os.makedirs("models/train/curves", exist_ok=True)
     for stem in stems:
+        tk = stem == "teaching_kitchen"
+        steps = args.steps or (TEACHING["steps"] if tk else STEPS)[args.kind]
         name = f"ppo_{args.kind}_{stem}"
         curve = f"models/train/curves/{name}.jsonl"
         if os.path.exists(curve):
             os.remove(curve)
         argv = ["--layout", LAYOUT.get(stem, stem), "--steps", str(steps), "--seed", str(args.seed),
                 "--every", str(steps // 4), "--curve", curve, "--out", f"models/{name}.onnx"]
-        if stem != "teaching_kitchen":
+        if not tk:
             argv.append("--old-dynamics")
-        argv += ["--partner",
-                 "self" if args.kind == "sp" else f"onnx:models/bc_{stem}_human2019.onnx"]
+        bc = TEACHING["bc_partner"] if tk else f"models/bc_{stem}_human2019.onnx"
+        argv += ["--partner", "self" if args.kind == "sp" else f"onnx:{bc}"]
+        if tk:
+            argv += TEACHING["extra"]
         train_ppo.main(argv)
 
 

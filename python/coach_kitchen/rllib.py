@@ -16,7 +16,9 @@ at ``horizon``), so ``__all__`` ends the env's episode. Map every agent to one p
               .multi_agent(policies={"shared"}, policy_mapping_fn=lambda aid, *a, **k: "shared"))
 
 Ray schedules the env runners (on one machine or a cluster, ``ray start --head`` / ``--address``);
-coach makes each runner's environment fast.
+coach makes each runner's environment fast. ``num_envs_per_env_runner > 1`` works (RLlib then steps
+several of these envs in one runner): ``reset(seed=s)`` seeds game ``g`` with ``s * num_games + g``,
+so the envs RLlib seeds ``s, s + 1, ...`` never share a game's seed.
 """
 
 import numpy as np
@@ -31,7 +33,8 @@ ENV_NAME = "coach_kitchen"
 class KitchenMultiAgentEnv(MultiAgentEnv):
     """``num_games`` kitchens as one multi-agent env; ``config`` keys: ``layout``, ``num_games``,
     ``partner``, ``learner``, ``encoding``, ``horizon``, ``threads``, ``shaped_reward_coef``,
-    ``start``, ``old_dynamics``."""
+    ``cook_reward`` (shaped reward per full pot the team began cooking), ``start``,
+    ``old_dynamics``."""
 
     def __init__(self, config=None):
         super().__init__()
@@ -39,6 +42,7 @@ class KitchenMultiAgentEnv(MultiAgentEnv):
         self.num_games = int(c.get("num_games", 1))
         partner = c.get("partner")
         self.shaped_reward_coef = float(c.get("shaped_reward_coef", 0.0))
+        self.cook_reward = float(c.get("cook_reward", 0.0))
         self.kitchen = VectorKitchen(
             c.get("layout", "cramped_room"),
             self.num_games,
@@ -49,6 +53,7 @@ class KitchenMultiAgentEnv(MultiAgentEnv):
             partner=partner,
             learner=int(c.get("learner", 0)),
             start=c.get("start", "fixed"),
+            cook_starts=bool(self.cook_reward),
         )
         seats = [int(c.get("learner", 0))] if partner is not None else [0, 1]
         self._seats = seats
@@ -64,7 +69,12 @@ class KitchenMultiAgentEnv(MultiAgentEnv):
         return {a: flat[i].copy() for i, a in enumerate(self.possible_agents)}
 
     def reset(self, *, seed=None, options=None):
-        obs, _ = self.kitchen.reset(seed=seed)
+        # Game g of the env seeded s gets s * num_games + g: RLlib seeds the envs of one runner
+        # s, s + 1, ..., so `s + g` would give two envs the same games.
+        seeds = None
+        if seed is not None:
+            seeds = [int(seed) * self.num_games + g for g in range(self.num_games)]
+        obs, _ = self.kitchen.reset(seed=seeds)
         self.agents = list(self.possible_agents)
         return self._obs(obs), {a: {} for a in self.agents}
 
@@ -79,7 +89,10 @@ class KitchenMultiAgentEnv(MultiAgentEnv):
         obs, team, term, trunc, info = self.kitchen.step(a)
         reward = team.astype(np.float64)
         if self.shaped_reward_coef:
-            reward = reward + self.shaped_reward_coef * info["shaped_r_by_agent"].sum(axis=1)
+            shaped = info["shaped_r_by_agent"].sum(axis=1)
+            if self.cook_reward:
+                shaped = shaped + self.cook_reward * info["cook_starts"]
+            reward = reward + self.shaped_reward_coef * shaped
         k = len(self._seats)
         rewards = {ag: float(reward[i // k]) for i, ag in enumerate(self.possible_agents)}
         done = bool(trunc.all() or term.all())

@@ -8,7 +8,10 @@
 
 Observations are one player's encoding, ``(96,)`` featurized or ``(W, H, 26)`` lossless: the
 ``onnx:`` contract's input, so docs/policies.md's export recipe applies as it is. The reward is the
-team's sparse reward plus ``shaped_reward_coef`` times the team's shaped reward. Autoreset is SB3's
+team's sparse reward plus ``shaped_reward_coef`` times the team's shaped reward, to which
+``cook_reward`` (default 0) adds that much per full pot the team began cooking (the kitchen counts
+them, ``VectorKitchen.cook_starts``; no reference event names it, and under the new dynamics the
+reference's shaping gives nothing for it). Autoreset is SB3's
 (same step): a finished game's info holds ``terminal_observation``, ``TimeLimit.truncated`` and
 ``episode`` (``r`` the team's sparse return, ``l`` its length), which SB3's logger reads as it reads
 ``VecMonitor``'s.
@@ -38,7 +41,9 @@ class KitchenVecEnv(VecEnv):
         start="fixed",
         dtype=None,
         old_dynamics=None,
+        cook_reward=0.0,
     ):
+        self.cook_reward = float(cook_reward)
         self.kitchen = VectorKitchen(
             layout,
             int(num_games),
@@ -50,6 +55,7 @@ class KitchenVecEnv(VecEnv):
             partner=partner,
             learner=learner,
             start=start,
+            cook_starts=bool(cook_reward),
         )
         if encoding is None:
             raise ValueError("encoding: a learner needs observations ('featurized' or 'lossless')")
@@ -88,7 +94,10 @@ class KitchenVecEnv(VecEnv):
         obs, team, term, trunc, info = self.kitchen.step(a)
         reward = team.astype(np.float64)
         if self.shaped_reward_coef:
-            reward = reward + self.shaped_reward_coef * info["shaped_r_by_agent"].sum(axis=1)
+            shaped = info["shaped_r_by_agent"].sum(axis=1)
+            if self.cook_reward:
+                shaped = shaped + self.cook_reward * self.kitchen.cook_starts
+            reward = reward + self.shaped_reward_coef * shaped
         rewards = np.repeat(reward, self.seats).astype(np.float32)
         truncs = np.repeat(trunc, self.seats)
         dones = truncs | np.repeat(term, self.seats)

@@ -53,8 +53,12 @@ class VectorKitchen(_Base):
     ``encoding`` is None (no observation, the fastest), ``"lossless"`` or ``"featurized"``;
     ``dtype`` is float32 (default) or uint8 for lossless. ``partner`` (a coach agent name) makes it
     single-learner: the partner plays seat ``1 - learner`` in every game, stepped in Rust. ``start``
-    is ``"fixed"`` (the layout's start state) or ``"random"`` (players on random floor cells, seeded
-    per game by ``reset(seed=...)``).
+    is ``"fixed"`` (the layout's start state), ``"random"`` (players on random floor cells, random
+    facings, seeded per game by ``reset(seed=...)``) or ``"random_objects"`` / ``"random_objects:P"``
+    (also random objects, the reference's ``rnd_obj_prob_thresh`` idea with probability ``P``,
+    default 0.5: onions in pots, some cooking; a dish, onion or finished soup in hand; onions and
+    dishes on counters). ``cook_starts=True`` counts, per game, the full pots that began cooking at
+    each step (``cook_starts``, also ``infos["cook_starts"]``).
     """
 
     metadata = {"autoreset_mode": _NEXT_STEP, "render_modes": []}
@@ -72,6 +76,7 @@ class VectorKitchen(_Base):
         partner=None,
         learner=0,
         start="fixed",
+        cook_starts=False,
     ):
         dt = _dtype(encoding, dtype)
         self._native = _native.VectorKitchen(
@@ -86,7 +91,9 @@ class VectorKitchen(_Base):
             partner=partner,
             learner=int(learner),
             start=start,
+            cook_starts=bool(cook_starts),
         )
+        self.cook_starts_counted = bool(cook_starts)
         self.num_envs = int(num_envs)
         self.partner = partner
         self.learner = int(learner)
@@ -128,11 +135,14 @@ class VectorKitchen(_Base):
         return self._native.threads
 
     def _infos(self):
-        return {
+        info = {
             "sparse_r_by_agent": self._native.sparse_rewards,
             "shaped_r_by_agent": self._native.shaped_rewards,
             "events": self._native.events,
         }
+        if self.cook_starts_counted:
+            info["cook_starts"] = self._native.cook_starts
+        return info
 
     def reset(self, *, seed=None, options=None):
         """Resets every kitchen; ``seed`` (an int, game i then gets ``seed + i``, or one int per env)
@@ -201,6 +211,12 @@ class VectorKitchen(_Base):
     def shaped_rewards(self):
         """The last call's shaped rewards, ``[N, 2]``."""
         return self._native.shaped_rewards
+
+    @property
+    def cook_starts(self):
+        """Per game, the full pots that began cooking at the last step, ``[N]`` uint32 (zeros unless
+        built with ``cook_starts=True``)."""
+        return self._native.cook_starts
 
     @property
     def events(self):

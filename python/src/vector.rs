@@ -16,7 +16,7 @@ use crate::starts::{self, Start};
 use crate::{convert, load_kitchen, value_error};
 use bots::{Agent, AgentRng};
 use encodings::Element;
-use kitchen::{Action, Kitchen as Engine, State, StepInfo};
+use kitchen::{Action, Item, Kitchen as Engine, Object, State, StepInfo, Tile};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use rand::SeedableRng;
@@ -39,6 +39,10 @@ pub struct VectorKitchen {
     rewards: Py<PyArray2<f32>>,
     shaped: Py<PyArray2<f32>>,
     events: Py<PyArray2<u32>>,
+    /// Per game, how many full pots began cooking at the last step, `[N]` (counted only with
+    /// `cook_starts=True`, else zeros).
+    cooks: Py<PyArray1<u32>>,
+    count_cooks: bool,
     terminated: Py<PyArray1<bool>>,
     truncated: Py<PyArray1<bool>>,
     /// One partner agent per game (learner-plus-partner mode), empty in self-play; behind a lock
@@ -70,6 +74,8 @@ struct Ctx<'a> {
     learner: Option<usize>,
     start: Start,
     mode: Mode,
+    /// Whether to count the full pots that begin cooking (`cook_starts`).
+    count_cooks: bool,
 }
 
 /// What one call does to the games.
@@ -97,6 +103,7 @@ struct Job<'a, E> {
     rewards: &'a mut [f32],
     shaped: &'a mut [f32],
     events: &'a mut [u32],
+    cooks: &'a mut [u32],
     terminated: &'a mut [bool],
     truncated: &'a mut [bool],
     obs: &'a mut [E],
@@ -127,6 +134,9 @@ impl<E: Element> Job<'_, E> {
                 let rng = &mut self.start_rngs[i];
                 starts::reset(cx.engine, state, cx.start, rng);
                 *info = StepInfo::default();
+                if let Some(c) = self.cooks.get_mut(i) {
+                    *c = 0;
+                }
                 self.ended[i] = false;
                 self.truncated[i] = false;
                 if let Some(a) = self.agents.get_mut(i) {
@@ -141,7 +151,15 @@ impl<E: Element> Job<'_, E> {
                     }
                     self.actions[2 * i + other] = a;
                 }
+                let idle = if cx.count_cooks {
+                    idle_pots(cx.engine, state)
+                } else {
+                    0
+                };
                 cx.engine.step(state, &self.actions[2 * i..2 * i + 2], info);
+                if cx.count_cooks {
+                    self.cooks[i] = cooks_started(cx.engine, state, idle);
+                }
                 let end = state.timestep >= cx.horizon;
                 self.ended[i] = end;
                 self.truncated[i] = end;
@@ -178,6 +196,7 @@ impl VectorKitchen {
         let mut rewards = self.rewards.bind(py).try_readwrite().map_err(value_error)?;
         let mut shaped = self.shaped.bind(py).try_readwrite().map_err(value_error)?;
         let mut events = self.events.bind(py).try_readwrite().map_err(value_error)?;
+        let mut cooks = self.cooks.bind(py).try_readwrite().map_err(value_error)?;
         let mut term = self
             .terminated
             .bind(py)
@@ -193,6 +212,7 @@ impl VectorKitchen {
             rewards: rewards.as_slice_mut().map_err(value_error)?,
             shaped: shaped.as_slice_mut().map_err(value_error)?,
             events: events.as_slice_mut().map_err(value_error)?,
+            cooks: cooks.as_slice_mut().map_err(value_error)?,
             terminated: term.as_slice_mut().map_err(value_error)?,
             truncated: trunc.as_slice_mut().map_err(value_error)?,
         };
@@ -236,6 +256,7 @@ impl VectorKitchen {
         let mut rewards = split(outs.rewards, size, 2, pieces).into_iter();
         let mut shaped = split(outs.shaped, size, 2, pieces).into_iter();
         let mut events = split(outs.events, size, 2, pieces).into_iter();
+        let mut cooks = split(outs.cooks, size, 1, pieces).into_iter();
         let mut term = split(outs.terminated, size, 1, pieces).into_iter();
         let mut trunc = split(outs.truncated, size, 1, pieces).into_iter();
         let mut obs = split(obs, size, per, pieces).into_iter();
@@ -254,6 +275,7 @@ impl VectorKitchen {
                 rewards: rewards.next().unwrap_or_default(),
                 shaped: shaped.next().unwrap_or_default(),
                 events: events.next().unwrap_or_default(),
+                cooks: cooks.next().unwrap_or_default(),
                 terminated: term.next().unwrap_or_default(),
                 truncated: trunc.next().unwrap_or_default(),
                 obs: obs.next().unwrap_or_default(),
@@ -266,6 +288,7 @@ impl VectorKitchen {
             learner: self.partner.as_ref().map(|_| self.learner),
             start: self.start,
             mode,
+            count_cooks: self.count_cooks,
         };
         let pool = self.pool.as_ref().filter(|_| jobs.len() > 1);
         py.allow_threads(move || {
@@ -341,8 +364,48 @@ struct Outs<'a> {
     rewards: &'a mut [f32],
     shaped: &'a mut [f32],
     events: &'a mut [u32],
+    cooks: &'a mut [u32],
     terminated: &'a mut [bool],
     truncated: &'a mut [bool],
+}
+
+/// A bitset of the pots (by index in the layout's pot list, at most 32) that are not cooking:
+/// empty, or holding a soup that has not begun.
+fn idle_pots(engine: &Engine, state: &State) -> u32 {
+    let mut bits = 0;
+    for (k, &pot) in engine.positions(Tile::Pot).iter().enumerate().take(32) {
+        let idle = match state.object_at(pot) {
+            Some(Object {
+                item: Item::Soup(s),
+                ..
+            }) => s.is_idle(),
+            _ => true,
+        };
+        if idle {
+            bits |= 1 << k;
+        }
+    }
+    bits
+}
+
+/// How many of the pots in `before` (an [`idle_pots`] bitset) now hold a full soup that is cooking
+/// (or done): the kitchen began cooking a full pot at this step (under the new dynamics when a
+/// chef pressed interact at it, under the old when its last ingredient went in).
+fn cooks_started(engine: &Engine, state: &State, before: u32) -> u32 {
+    let mut n = 0;
+    for (k, &pot) in engine.positions(Tile::Pot).iter().enumerate().take(32) {
+        if before >> k & 1 == 0 {
+            continue;
+        }
+        if let Some(Object {
+            item: Item::Soup(s),
+            ..
+        }) = state.object_at(pot)
+        {
+            n += u32::from(!s.is_idle() && s.len as usize >= engine.max_ingredients());
+        }
+    }
+    n
 }
 
 /// Reads the files `onnx:` and `plan:` names point at (the Python process's file system).
@@ -354,10 +417,11 @@ fn read_file(path: &str) -> Result<Vec<u8>, String> {
 impl VectorKitchen {
     /// `num_envs` kitchens of `layout`; `encoding` is None, "lossless" or "featurized"; `threads`
     /// is the size of the pool that steps them (1: the calling thread only); `partner` (a coach
-    /// agent name) plays the seat that is not `learner` in every game; `start` is "fixed" or
-    /// "random".
+    /// agent name) plays the seat that is not `learner` in every game; `start` is "fixed",
+    /// "random" or "random_objects[:P]"; `cook_starts` counts the full pots that begin cooking at
+    /// each step (`cook_starts`).
     #[new]
-    #[pyo3(signature = (layout, num_envs, encoding=None, horizon=400, threads=1, old_dynamics=None, dtype=None, num_pots=2, partner=None, learner=0, start="fixed"))]
+    #[pyo3(signature = (layout, num_envs, encoding=None, horizon=400, threads=1, old_dynamics=None, dtype=None, num_pots=2, partner=None, learner=0, start="fixed", cook_starts=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -372,6 +436,7 @@ impl VectorKitchen {
         partner: Option<&str>,
         learner: usize,
         start: &str,
+        cook_starts: bool,
     ) -> PyResult<VectorKitchen> {
         if num_envs == 0 {
             return Err(value_error("num_envs: must be at least 1"));
@@ -453,6 +518,8 @@ impl VectorKitchen {
             rewards: PyArray2::zeros(py, [num_envs, 2], false).unbind(),
             shaped: PyArray2::zeros(py, [num_envs, 2], false).unbind(),
             events: PyArray2::zeros(py, [num_envs, 2], false).unbind(),
+            cooks: PyArray1::zeros(py, [num_envs], false).unbind(),
+            count_cooks: cook_starts,
             terminated: PyArray1::from_vec(py, vec![false; num_envs]).unbind(),
             truncated: PyArray1::from_vec(py, vec![false; num_envs]).unbind(),
             agents: Mutex::new(agents),
@@ -616,6 +683,13 @@ impl VectorKitchen {
     #[getter]
     fn events(&self, py: Python<'_>) -> PyObject {
         self.events.clone_ref(py).into_any()
+    }
+
+    /// Per game, how many full pots began cooking at the last step, `[N]` uint32 (zeros unless
+    /// built with `cook_starts=True`). No reference event says so; shaping may reward it.
+    #[getter]
+    fn cook_starts(&self, py: Python<'_>) -> PyObject {
+        self.cooks.clone_ref(py).into_any()
     }
 
     /// Timesteps of every game.

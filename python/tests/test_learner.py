@@ -208,3 +208,84 @@ def test_renders_number_players_as_the_api_and_draw_like_the_web_page():
         KitchenEnv("cramped_room", render_mode="human")
     with pytest.raises(ValueError, match="cell"):
         k.render_rgb(3)
+
+
+def _soups(state):
+    """(pot position, idle, full) of each soup in a pot, read from the state dict (a test's view)."""
+    return {tuple(o["position"]): (o["is_idle"], len(o["_ingredients"]))
+            for o in state["objects"] if o["name"] == "soup"}
+
+
+@pytest.mark.parametrize("old_dynamics", [None, True])
+def test_cook_starts_count_the_full_pots_the_kitchen_began_cooking(old_dynamics):
+    """Counted from the states before and after each step (a greedy partner cooks on its own, the
+    learner plays randomly); without ``cook_starts=True`` the array stays zeros."""
+    n = 4
+    v = VectorKitchen("cramped_room", n, partner="greedy", horizon=200, cook_starts=True,
+                      old_dynamics=old_dynamics)
+    plain = VectorKitchen("cramped_room", n, partner="greedy", horizon=200,
+                          old_dynamics=old_dynamics)
+    v.reset(seed=list(range(n)))
+    plain.reset(seed=list(range(n)))
+    rng = np.random.default_rng(0)
+    total = 0
+    for _ in range(199):
+        before = [_soups(v.state(i)) for i in range(n)]
+        a = rng.integers(0, 6, size=n)
+        _, _, _, _, info = v.step(a)
+        plain.step(a)
+        assert not plain.cook_starts.any() and "cook_starts" not in plain._infos()
+        np.testing.assert_array_equal(info["cook_starts"], v.cook_starts)
+        for i in range(n):
+            after = _soups(v.state(i))
+            began = sum(1 for pos, (idle, k) in after.items()
+                        if not idle and k == 3 and before[i].get(pos, (True, 0))[0])
+            assert v.cook_starts[i] == began
+            total += began
+    assert total > 0, "greedy cooks some soups in 4 x 200 steps"
+
+
+def test_random_object_starts_are_seeded_and_put_objects_in_pots_hands_and_on_counters():
+    def starts(seed, start="random_objects", n=32):
+        v = VectorKitchen("counter_circuit_o_1order", n, start=start)
+        v.reset(seed=list(range(seed, seed + n)))
+        return [v.state(i) for i in range(n)]
+
+    a, b, c = starts(5), starts(5), starts(6)
+    assert a == b and a != c
+    k = Kitchen("counter_circuit_o_1order")
+    grid = k.grid.splitlines()
+    held = [p["held_object"]["name"] for s in a for p in s["players"] if p["held_object"]]
+    assert {"onion", "dish", "soup"} <= set(held)
+    for s in a:
+        for o in s["objects"]:
+            x, y = o["position"]
+            tile = grid[y][x]
+            if o["name"] == "soup":
+                assert tile == "P" and 1 <= len(o["_ingredients"]) <= 2
+            else:
+                assert tile == "X" and o["name"] in ("onion", "dish")
+        for p in s["players"]:
+            if p["held_object"] and p["held_object"]["name"] == "soup":
+                assert p["held_object"]["is_ready"]
+    kinds = {o["name"] for s in a for o in s["objects"]}
+    assert kinds == {"soup", "onion", "dish"}
+    cooking = [o for s in a for o in s["objects"] if o["name"] == "soup" and o["is_cooking"]]
+    assert cooking, "with P = 0.5 some pots start cooking"
+    # P = 1: every pot holds a soup and every player an object; the games then play on.
+    full = starts(1, "random_objects:1", n=4)
+    for s in full:
+        assert all(p["held_object"] for p in s["players"])
+        pots = {tuple(o["position"]) for o in s["objects"] if o["name"] == "soup"}
+        assert len(pots) == sum(row.count("P") for row in grid)
+    v = VectorKitchen("counter_circuit_o_1order", 4, start="random_objects:1")
+    v.reset(seed=[0, 1, 2, 3])
+    for _ in range(50):
+        v.step(np.random.default_rng(1).integers(0, 6, size=(4, 2)))
+    # The single-kitchen env takes the same start, seeded by reset.
+    r1 = Kitchen("cramped_room", start="random_objects:0.8")
+    r2 = Kitchen("cramped_room", start="random_objects:0.8")
+    assert r1.reset(seed=3) == r2.reset(seed=3)
+    for bad in ("random_objects:0", "random_objects:1.5", "random_objects:x"):
+        with pytest.raises(ValueError, match="random_objects:P"):
+            VectorKitchen("cramped_room", 1, start=bad)

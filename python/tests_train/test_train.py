@@ -121,7 +121,26 @@ def test_kitchen_env_policy_exports_with_the_policies_md_recipe(tmp_path, coach_
     assert '"onnx:' in coach_play(path)
 
 
+def test_rllib_envs_of_one_runner_never_share_a_games_seed():
+    """RLlib seeds the ``num_envs_per_env_runner`` envs of a runner s, s + 1, ...: each env's
+    games get seeds of their own, so random starts differ across the envs (no game repeated)."""
+    need_module("ray")
+    from coach_kitchen.rllib import KitchenMultiAgentEnv
+
+    cfg = {"layout": "counter_circuit_o_1order", "num_games": 4, "start": "random_objects"}
+    envs = [KitchenMultiAgentEnv(cfg) for _ in range(3)]
+    starts = []
+    for i, e in enumerate(envs):
+        e.reset(seed=7 + i)
+        starts += [json.dumps(e.kitchen.state(g), sort_keys=True) for g in range(4)]
+    assert len(set(starts)) == 12
+    again = KitchenMultiAgentEnv(cfg)
+    again.reset(seed=8)
+    assert [json.dumps(again.kitchen.state(g), sort_keys=True) for g in range(4)] == starts[4:8]
+
+
 def test_rllib_ppo_self_play_trains_exports_and_plays(tmp_path, coach_play):
+    """RLlib PPO with two envs per env runner (``num_envs_per_env_runner=2``), each of 4 games."""
     need_module("torch")
     ray = need_module("ray")
     from ray.rllib.algorithms.ppo import PPOConfig
@@ -139,7 +158,7 @@ def test_rllib_ppo_self_play_trains_exports_and_plays(tmp_path, coach_play):
             .environment(name, env_config={"layout": LAYOUT, "num_games": 4, "horizon": 100,
                                            "shaped_reward_coef": 1.0})
             .framework("torch")
-            .env_runners(num_env_runners=0, rollout_fragment_length=100)
+            .env_runners(num_env_runners=0, num_envs_per_env_runner=2, rollout_fragment_length=100)
             .learners(num_learners=0)
             .training(train_batch_size_per_learner=400, minibatch_size=200, num_epochs=2)
             .multi_agent(policies={"shared"}, policy_mapping_fn=lambda aid, *a, **k: "shared")
@@ -155,7 +174,9 @@ def test_rllib_ppo_self_play_trains_exports_and_plays(tmp_path, coach_play):
             print(f"RLlib iteration: {steps} agent-steps at {time.perf_counter() - t0:.1f} s")
         dt = time.perf_counter() - t0
         print(f"RLlib PPO self-play: {steps} agent-steps in {dt:.1f} s ({steps / dt:.0f} steps/s)")
-        assert steps >= 3200  # 2 iterations x 400 env steps x 4 games x 2 agents
+        assert steps >= 6400  # 2 iterations x 400 env steps x 4 games x 2 agents x 2 envs
+        runner = algo.env_runner
+        assert runner.num_envs == 2 and len(runner.env.envs) == 2
         module = algo.get_module("shared")
         path = export_onnx(module, tmp_path / "rllib.onnx")
         assert '"onnx:' in coach_play(path)

@@ -59,6 +59,10 @@ struct MakeArgs {
     /// Old dynamics (default: the model's `coach.dynamics` metadata, else new).
     #[arg(long)]
     old_dynamics: bool,
+    /// Measure under the new dynamics even when the model's `coach.dynamics` says old (a model
+    /// played off the dynamics it learnt under; say so in --summary).
+    #[arg(long, conflicts_with = "old_dynamics")]
+    new_dynamics: bool,
     /// The exact command that made the model.
     #[arg(long)]
     made_by: String,
@@ -181,7 +185,8 @@ fn relative(path: &Path, dir: &Path) -> String {
     path.strip_prefix(dir).unwrap_or(path).display().to_string()
 }
 
-fn meta<'a>(policy: &'a bots::OnnxPolicy, key: &str) -> Option<&'a str> {
+/// The value of an ONNX model's metadata key, if it has it.
+pub(crate) fn meta<'a>(policy: &'a bots::OnnxPolicy, key: &str) -> Option<&'a str> {
     policy
         .metadata()
         .iter()
@@ -412,7 +417,7 @@ fn make(a: MakeArgs) -> anyhow::Result<()> {
             a.model.display()
         ),
     };
-    let old = a.old_dynamics || meta(&policy, "coach.dynamics") == Some("old");
+    let old = a.old_dynamics || !a.new_dynamics && meta(&policy, "coach.dynamics") == Some("old");
     let kitchen = kitchen_for(&layout, old)?;
     let data = match &a.train_data {
         Some(csv) => {

@@ -99,6 +99,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             for (field, why) in &warnings {
                 eprintln!("warning: {}: {field}: {why}", file.display());
             }
+            for (field, why) in dynamics_warnings(&study, &layout_dirs) {
+                eprintln!("warning: {}: {field}: {why}", file.display());
+            }
             Ok(())
         }
         Sub::Export { data, out_dir } => export_tables(&data, &out_dir),
@@ -351,6 +354,92 @@ fn card_summary(partner: &str) {
         }
         Err(e) => eprintln!("warning: {e:#}"),
     }
+}
+
+/// Every `onnx:` robot of the study whose model learnt or was measured under the other dynamics
+/// than the layout it plays on in the study: `(field, why)`, from its model card (`<model>.json`
+/// beside it, the dynamics of its figures) and its `coach.dynamics` metadata (the dynamics it was
+/// trained under). A robot that is not an `onnx:` file, or a layout that does not load, gives none
+/// (the study check itself reports a bad layout).
+pub(crate) fn dynamics_warnings(
+    s: &study::StudyConfig,
+    layout_dirs: &[PathBuf],
+) -> Vec<(String, String)> {
+    let mut robots: Vec<(String, &str, &str)> = vec![(
+        "evaluation.partner".into(),
+        s.evaluation.partner.as_str(),
+        s.evaluation.layout.as_str(),
+    )];
+    if s.tutorial.enabled {
+        robots.push((
+            "tutorial.robot".into(),
+            s.tutorial.robot.as_str(),
+            s.tutorial.layout.as_str(),
+        ));
+    }
+    let condition_robots: Vec<(usize, Vec<String>)> = s
+        .conditions
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (i, c.robots()))
+        .collect();
+    for (i, names) in &condition_robots {
+        for name in names {
+            robots.push((
+                format!("conditions[{i}] ({:?}) robot", s.conditions[*i].name),
+                name.as_str(),
+                s.training.layout.as_str(),
+            ));
+        }
+    }
+    let mut out = Vec::new();
+    let mut seen = std::collections::BTreeSet::new();
+    for (field, robot, layout) in robots {
+        let Some(rest) = robot.strip_prefix("onnx:") else {
+            continue;
+        };
+        if !seen.insert((field.clone(), robot, layout)) {
+            continue;
+        }
+        let Ok(l) = layouts::find(layout, layout_dirs) else {
+            continue;
+        };
+        let study_dyn = if l.old_dynamics { "old" } else { "new" };
+        let model = Path::new(rest.split('?').next().unwrap_or(rest));
+        let card_path = model.with_extension("json");
+        if let Ok(card) = super::model_card::read_card(&card_path) {
+            let card_dyn = match card.dynamics {
+                modelcard::Dynamics::Old => "old",
+                modelcard::Dynamics::New => "new",
+            };
+            if card_dyn != study_dyn {
+                out.push((
+                    field.clone(),
+                    format!(
+                        "{}: its model card {} says {card_dyn} dynamics, but the study plays it \
+                         on {layout} under the {study_dyn} dynamics (its figures do not apply)",
+                        model.display(),
+                        card_path.display()
+                    ),
+                ));
+            }
+        }
+        let trained = std::fs::read(model).ok().and_then(|bytes| {
+            let p = bots::OnnxPolicy::from_bytes(&model.display().to_string(), &bytes).ok()?;
+            super::model_card::meta(&p, "coach.dynamics").map(str::to_string)
+        });
+        if let Some(t) = trained.filter(|t| t != study_dyn) {
+            out.push((
+                field,
+                format!(
+                    "{}: trained under the {t} dynamics (its coach.dynamics metadata), but the \
+                     study plays it on {layout} under the {study_dyn} dynamics",
+                    model.display()
+                ),
+            ));
+        }
+    }
+    out
 }
 
 /// Who a condition's final game is really played with: its pairing's seats, else the partner.

@@ -4,8 +4,10 @@
 //! study's data directory (the steps of the player the log header names `human`), or `coach play`
 //! logs (the players `--players` picks, default all). Every game must be on `--layout` with the same
 //! dynamics; games and logs of other layouts in a CSV or a directory are skipped (a CSV or a study
-//! holds many layouts), a session log named on the command line of another layout is refused. Training is the `bc` crate's; this module only reads files, prints
-//! progress and writes the result.
+//! holds many layouts), a session log named on the command line of another layout is refused.
+//! `--layout` may be repeated: the featurized encoding is the same size on every two-pot layout, so
+//! one model learns from the games of all of them (and plays on any layout). Training is the `bc`
+//! crate's; this module only reads files, prints progress and writes the result.
 
 use anyhow::{bail, Context};
 use encodings::Featurizer;
@@ -25,9 +27,10 @@ pub struct Args {
     /// logs, or a study's data directory (repeatable; read in the order given).
     #[arg(long, required = true, num_args = 1..)]
     data: Vec<PathBuf>,
-    /// The layout every game was played on (name or path).
-    #[arg(long)]
-    layout: String,
+    /// The layout every game was played on (name or path); repeat it (or give a comma-separated
+    /// list) to train one model on the games of several layouts.
+    #[arg(long, required = true, value_delimiter = ',', num_args = 1..)]
+    layout: Vec<String>,
     /// The games were played under the old dynamics (the 2019 human data was).
     #[arg(long)]
     old_dynamics: bool,
@@ -65,6 +68,9 @@ struct Reader<'a> {
     featurizer: &'a Featurizer,
     players: Option<&'a [usize]>,
     data: bc::Dataset,
+    /// Training on several layouts: a log named on the command line of another layout is left to
+    /// that layout's reader instead of refused.
+    several: bool,
 }
 
 impl Reader<'_> {
@@ -177,7 +183,7 @@ impl Reader<'_> {
             } else if has_ext(path, "csv") {
                 self.csv(path)?
             } else if path.is_file() {
-                let n = self.log(path, false)?.unwrap_or(0);
+                let n = self.log(path, self.several)?.unwrap_or(0);
                 format!("{}: {n} examples", path.display())
             } else {
                 bail!("{}: no such file or directory", path.display());
@@ -256,24 +262,62 @@ fn sorted_entries(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let layout = layouts::find(&args.layout, &args.layouts_dir)?;
-    let old = layout.old_dynamics || args.old_dynamics;
-    let kitchen = Kitchen::new(layout.with_old_dynamics(old)?)?;
-    let featurizer = Featurizer::new(&kitchen, 2)?;
-    let mut reader = Reader {
-        kitchen: &kitchen,
-        featurizer: &featurizer,
-        players: args.players.as_deref(),
-        data: bc::Dataset::new(featurizer.len()),
-    };
-    reader.read_all(&args.data)?;
-    let data = std::mem::replace(&mut reader.data, bc::Dataset::new(featurizer.len()));
-    reader.read_all(&args.test_data)?;
-    let test = reader.data;
+    let mut kitchens = Vec::with_capacity(args.layout.len());
+    for name in &args.layout {
+        let layout = layouts::find(name, &args.layouts_dir)?;
+        let old = layout.old_dynamics || args.old_dynamics;
+        kitchens.push(Kitchen::new(layout.with_old_dynamics(old)?)?);
+    }
+    let kitchen = &kitchens[0];
+    let old = kitchen.layout().old_dynamics;
+    if let Some(k) = kitchens.iter().find(|k| k.layout().old_dynamics != old) {
+        bail!(
+            "--layout {}: under the {} dynamics, but {} is under the {} (one model, one dynamics)",
+            k.layout().name,
+            if old { "new" } else { "old" },
+            kitchen.layout().name,
+            if old { "old" } else { "new" }
+        );
+    }
+    let mut per_layout = Vec::with_capacity(kitchens.len());
+    let mut test = bc::Dataset::new(0);
+    for k in &kitchens {
+        let featurizer = Featurizer::new(k, 2)?;
+        if test.dim() == 0 {
+            test = bc::Dataset::new(featurizer.len());
+        } else if featurizer.len() != test.dim() {
+            bail!(
+                "--layout {}: {} features, but {} has {} (the layouts cannot share one model)",
+                k.layout().name,
+                featurizer.len(),
+                kitchen.layout().name,
+                test.dim()
+            );
+        }
+        let mut reader = Reader {
+            kitchen: k,
+            featurizer: &featurizer,
+            players: args.players.as_deref(),
+            data: bc::Dataset::new(featurizer.len()),
+            several: kitchens.len() > 1,
+        };
+        reader.read_all(&args.data)?;
+        if kitchens.len() > 1 && reader.data.is_empty() {
+            bail!(
+                "no examples: none of the data was played on layout {}",
+                k.layout().name
+            );
+        }
+        per_layout.push(std::mem::replace(&mut reader.data, test));
+        // The test examples of every layout go on into the same dataset.
+        reader.read_all(&args.test_data)?;
+        test = reader.data;
+    }
+    let data = validation_from_every_layout(per_layout, bc::Recipe::default().validation_split)?;
     if data.is_empty() {
         bail!(
             "no examples: none of the data was played on layout {}",
-            kitchen.layout().name
+            args.layout.join(", ")
         );
     }
     let counts = data.action_counts();
@@ -420,6 +464,38 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The examples of every layout as one dataset whose last `fraction` (the validation split the
+/// `bc` crate takes off the end) is the last part of each layout's examples: training parts in
+/// layout order, then validation parts in layout order, so early stopping sees every layout. One
+/// layout's dataset is returned as it is.
+fn validation_from_every_layout(
+    mut parts: Vec<bc::Dataset>,
+    fraction: f64,
+) -> anyhow::Result<bc::Dataset> {
+    if parts.len() == 1 {
+        return Ok(parts.remove(0));
+    }
+    let total: usize = parts.iter().map(bc::Dataset::len).sum();
+    let want = ((total as f64) * fraction.clamp(0.0, 1.0)).floor() as usize;
+    let mut val: Vec<usize> = parts
+        .iter()
+        .map(|d| ((d.len() as f64) * fraction.clamp(0.0, 1.0)).floor() as usize)
+        .collect();
+    // Floors per layout fall short of the whole's floor by less than one per layout.
+    let short = want.saturating_sub(val.iter().sum());
+    for (v, d) in val.iter_mut().zip(&parts).take(short) {
+        *v = (*v + 1).min(d.len());
+    }
+    let mut out = bc::Dataset::new(parts[0].dim());
+    for (d, v) in parts.iter().zip(&val) {
+        out.extend(&d.slice(0..d.len() - v))?;
+    }
+    for (d, v) in parts.iter().zip(&val) {
+        out.extend(&d.slice(d.len() - v..d.len()))?;
+    }
+    Ok(out)
+}
+
 /// One line of held-out figures: the model's NLL beside the frequency prior's, then accuracy
 /// beside always-stay's.
 fn held_out_line(what: &str, h: &bc::HeldOut) -> String {
@@ -433,4 +509,38 @@ fn held_out_line(what: &str, h: &bc::HeldOut) -> String {
         h.always_stay_accuracy,
         h.examples
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::validation_from_every_layout;
+    use kitchen::Action;
+
+    fn labelled(n: usize, action: Action) -> bc::Dataset {
+        let mut d = bc::Dataset::new(1);
+        for i in 0..n {
+            d.push(&[i as f32], action).unwrap();
+        }
+        d
+    }
+
+    #[test]
+    fn the_validation_tail_holds_the_end_of_every_layout() {
+        let parts = vec![labelled(10, Action::Stay), labelled(7, Action::Interact)];
+        // 17 examples, a quarter held out: floor(4.25) = 4, from floors 2 + 1 plus one more.
+        let all = validation_from_every_layout(parts, 0.25).unwrap();
+        assert_eq!(all.len(), 17);
+        let (_, val) = all.split_validation(0.25);
+        let got: Vec<(u32, f32)> = (0..val.len())
+            .map(|i| (val.label(i), val.input(i)[0]))
+            .collect();
+        let (stay, interact) = (Action::Stay.index() as u32, Action::Interact.index() as u32);
+        assert_eq!(
+            got,
+            vec![(stay, 7.0), (stay, 8.0), (stay, 9.0), (interact, 6.0)]
+        );
+        // One layout is left as it is.
+        let one = validation_from_every_layout(vec![labelled(5, Action::Stay)], 0.25).unwrap();
+        assert_eq!(one.inputs(), &[0.0, 1.0, 2.0, 3.0, 4.0]);
+    }
 }

@@ -265,3 +265,78 @@ fn study_check_prints_the_card_of_an_onnx_evaluation_partner() {
         "{out}"
     );
 }
+
+/// A copy of the default study with `partner` as its evaluation partner, and `coach study check`'s
+/// (status, stdout, stderr) on it.
+fn check_with_partner(d: &Path, partner: &str) -> (bool, String, String) {
+    let toml = testdata::repo_root().join("crates/study/default-study.toml");
+    let text = std::fs::read_to_string(toml).unwrap().replacen(
+        "partner = \"greedy\"",
+        &format!("partner = \"{partner}\""),
+        1,
+    );
+    let study = d.join("study.toml");
+    std::fs::write(&study, text).unwrap();
+    let out = coach(&["study", "check", s(&study)]);
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr(&out),
+    )
+}
+
+#[test]
+fn study_check_warns_when_a_partners_card_or_training_is_under_the_other_dynamics() {
+    let d = scratch("model_cards", "dynamics");
+    // The default study plays teaching_kitchen under the new dynamics; the 2019 proxy's card and
+    // training are old dynamics: two warnings naming the field, the dynamics and the layout.
+    let old = models().join("bc_cramped_room_human2019.onnx");
+    let (ok, out, err) = check_with_partner(&d, &format!("onnx:{}?unstick=true", old.display()));
+    assert!(ok, "{out}{err}");
+    let warnings: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("warning:") && l.contains("evaluation.partner"))
+        .collect();
+    assert_eq!(warnings.len(), 2, "{err}");
+    assert!(
+        warnings[0].contains("model card")
+            && warnings[0].contains("says old dynamics")
+            && warnings[0].contains("on teaching_kitchen under the new dynamics"),
+        "{err}"
+    );
+    assert!(
+        warnings[1].contains("trained under the old dynamics"),
+        "{err}"
+    );
+    // A card that says new dynamics, on a model whose metadata says nothing: no warning.
+    let card = modelcard::ModelCard::from_json(
+        &std::fs::read_to_string(old.with_extension("json")).unwrap(),
+    )
+    .unwrap();
+    let plain = d.join("plain.onnx");
+    let bytes = policyfile_bytes();
+    std::fs::write(&plain, &bytes).unwrap();
+    let mut new_card = card.clone();
+    new_card.dynamics = Dynamics::New;
+    new_card.sha256 = modelcard::sha256_hex(&bytes);
+    std::fs::write(d.join("plain.json"), new_card.to_json()).unwrap();
+    let (ok, out, err) = check_with_partner(&d, &format!("onnx:{}", plain.display()));
+    assert!(ok, "{out}{err}");
+    assert!(out.contains("evaluation partner's model card"), "{out}");
+    assert!(!err.contains("dynamics"), "{err}");
+    // The same card saying old: one warning (the card's), none from metadata.
+    let mut old_card = new_card;
+    old_card.dynamics = Dynamics::Old;
+    std::fs::write(d.join("plain.json"), old_card.to_json()).unwrap();
+    let (_, _, err) = check_with_partner(&d, &format!("onnx:{}", plain.display()));
+    assert_eq!(err.matches("says old dynamics").count(), 1, "{err}");
+    assert!(!err.contains("trained under"), "{err}");
+}
+
+/// A small featurized ONNX policy with no `coach.dynamics` metadata.
+fn policyfile_bytes() -> Vec<u8> {
+    use rand::SeedableRng;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    let layers = policyfile::random_mlp(&[96, 8, 6], &mut rng);
+    policyfile::mlp(&layers, policyfile::Encoding::Featurized, &[]).unwrap()
+}

@@ -373,3 +373,73 @@ fn the_shipped_human_model_plays_in_coach() {
     assert!(text.contains("score"), "{text}");
     ok(&["replay", s(&d.join("g.jsonl"))]);
 }
+
+#[test]
+fn several_layouts_train_one_model_and_a_layout_without_games_is_named() {
+    let d = dir("several");
+    let logs = |layout: &str| {
+        let out = d.join(layout);
+        ok(&[
+            "play",
+            "--layout",
+            layout,
+            "--agents",
+            "greedy,greedy",
+            "--horizon",
+            "50",
+            "--episodes",
+            "2",
+            "--seed",
+            "3",
+            "--out",
+            s(&out),
+        ]);
+        out
+    };
+    let (a, b) = (logs("cramped_room"), logs("asymmetric_advantages"));
+    let m = d.join("m.onnx");
+    let out = train(
+        &[&a, &b],
+        &[
+            "--layout",
+            "cramped_room",
+            "--layout",
+            "asymmetric_advantages",
+        ],
+        &m,
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout.clone()).unwrap();
+    // 2 layouts x 2 games x 50 steps x 2 players.
+    assert!(text.starts_with("400 examples of 96 features"), "{text}");
+    let err = stderr(&out);
+    assert_eq!(
+        err.matches("2 session logs, 200 examples (2 logs of other layouts skipped)")
+            .count(),
+        2,
+        "{err}"
+    );
+    // The model plays on a layout it never saw.
+    ok(&[
+        "play",
+        "--layout",
+        "coordination_ring",
+        "--agents",
+        &format!("onnx:{},greedy", m.display()),
+        "--horizon",
+        "20",
+    ]);
+    // A comma list is the same as repeating the flag; a layout with no games is an error naming it.
+    let out = train(
+        &[&a, &b],
+        &["--layout", "cramped_room,coordination_ring"],
+        &d.join("n.onnx"),
+    );
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("none of the data was played on layout coordination_ring"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!d.join("n.onnx").exists());
+}
