@@ -31,19 +31,29 @@ def main():
         model = f"models/{name}.onnx"
         meta = {p.key: p.value for p in onnx.load(model).metadata_props}
         kind, stem = name[:6], name[7:]
+        partner = head["partner"].split(":", 1)[-1].split("?")[0]
         who = "self-play" if kind == "ppo_sp" else "the train-split BC human model as its partner"
+        if kind == "ppo_bc" and stem not in OLD:
+            who = (f"{partner} as its partner (BC of the 2019 human data of all five 2019 layouts, "
+                   "old dynamics; no human data exists on this layout)")
         dyn = "old" if head["dynamics"] == "old" else "new"
+        extra = ""
+        if head.get("cook_shaped") or head.get("start_fraction"):
+            extra = (f", with a shaped reward of {head['cook_shaped']:g} per full pot started "
+                     "cooking (annealed with the rest of the shaping) and "
+                     f"{head['start_fraction']:.0%} of the training games from {head['start']} "
+                     "start states (the scores are from the layout's start state)")
         args = [coach, "model-card", "make", model, "--kind", kind,
                 "--summary", f"PPO (Stable-Baselines3, featurized MLP) trained by {who} on "
-                f"{stem}, {dyn} dynamics, {done['agent_steps']:,} agent-steps: a small-budget zoo "
-                "partner, not Carroll et al.'s training.",
+                f"{stem}, {dyn} dynamics, {done['agent_steps']:,} agent-steps{extra}: a "
+                "small-budget zoo partner, not Carroll et al.'s training.",
                 "--made-by", meta["coach.ppo.command"], "--seed", str(head["seed"]),
                 "--budget", f"{done['agent_steps']} agent-steps, {done['wall_seconds']} s wall "
                 f"({done['agent_steps_per_s']} agent-steps/s) on the shared 2-core machine at "
                 "nice 5 beside other builds",
                 "--episodes", "10"]
         if kind == "ppo_bc":
-            args += ["--partner", f"models/bc_{stem}_human2019.onnx"]
+            args += ["--partner", partner]
         if stem in OLD:
             args += ["--h-proxy", f"models/bc_{stem}_human2019_test.onnx"]
         print(" ".join(args[:5]), flush=True)

@@ -21,6 +21,10 @@ games from seeded random start states (random positions, facings and objects: on
 cooking, things in hands and on counters; the reference's ``start_state_fn`` idea). The held-out
 games always start from the layout's start state.
 
+Warm start: ``--init-policy MODEL.onnx`` (a policy this script exported, same architecture) sets the
+actor's weights from it before training (the value network's trunk is copied from the actor's, its
+head starts fresh): e.g. PPO_BC on teaching_kitchen starts from PPO_SP's policy there.
+
 Every ``--every`` agent-steps it prints (and appends to ``--curve``) one JSON line: the team's mean
 sparse score over 20 held-out games with the training partner (stochastic policy, as ``coach play``
 samples it). The run is seeded (SB3's seed, the games' partner RNGs), torch uses one thread.
@@ -176,6 +180,26 @@ class Schedule(BaseCallback):
         emit(line, self.curve)
 
 
+def init_policy(model, path):
+    """Loads an exported actor (``policy.mlp_extractor.policy_net.*``, ``policy.action_net.*``
+    initializers) into ``model``'s policy; the value trunk gets the actor trunk's weights."""
+    import onnx
+    from onnx import numpy_helper
+
+    got = {i.name[len("policy."):]: torch.from_numpy(numpy_helper.to_array(i).copy())
+           for i in onnx.load(path).graph.initializer if i.name.startswith("policy.")}
+    want = model.policy.state_dict()
+    actor = [k for k in want if k.startswith(("mlp_extractor.policy_net.", "action_net."))]
+    missing = [k for k in actor if k not in got or got[k].shape != want[k].shape]
+    if missing:
+        sys.exit(f"--init-policy {path}: no weights of the right shape for {missing}")
+    new = {k: got[k] for k in actor}
+    for k in actor:
+        if k.startswith("mlp_extractor.policy_net."):
+            new[k.replace("policy_net", "value_net")] = got[k].clone()
+    model.policy.load_state_dict(new, strict=False)
+
+
 def emit(line, curve):
     print(json.dumps(line), flush=True)
     if curve:
@@ -218,6 +242,8 @@ def main(argv=None):
                    help="training games' start: fixed, random or random_objects[:P] (curriculum)")
     p.add_argument("--start-fraction", type=float, default=1.0,
                    help="fraction of the training games that use --start (the rest: fixed)")
+    p.add_argument("--init-policy", default=None,
+                   help="start the actor from this exported policy (.onnx, same architecture)")
     p.add_argument("--every", type=int, default=0, help="learning-curve period (agent-steps)")
     p.add_argument("--eval-games", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
@@ -237,10 +263,12 @@ def main(argv=None):
                    args.cook_shaped, args.start, args.start_fraction)
     eval_env = make_env(args.layout, partner, args.eval_games, od, args.horizon, 0.0)
     model = PPO("MlpPolicy", env, seed=args.seed, device="cpu", verbose=0, **HYPER)
+    if args.init_policy:
+        init_policy(model, args.init_policy)
     head = {"layout": args.layout, "dynamics": "old" if args.old_dynamics else "new",
             "partner": args.partner, "budget_agent_steps": args.steps, "games": args.games,
             "seed": args.seed, "shaped": args.shaped, "anneal": args.anneal,
-            "cook_shaped": args.cook_shaped, "start": args.start,
+            "cook_shaped": args.cook_shaped, "start": args.start, "init_policy": args.init_policy,
             "start_fraction": args.start_fraction if args.start != "fixed" else 0.0, "ppo": HYPER,
             "policy": "MlpPolicy 96-64-64 (pi and vf), tanh", "torch_threads": 1,
             "versions": {"python": platform.python_version(), "torch": torch.__version__,

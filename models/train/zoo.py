@@ -28,8 +28,11 @@ STEPS = {"sp": 400_000, "bc": 300_000}
 # half the training games from random start states with random objects (the curriculum). Its
 # PPO_BC partner is the BC model of all five 2019 layouts' human data (no human data exists on
 # teaching_kitchen; the featurized encoding is layout-independent).
-TEACHING = {"steps": {"sp": 3_000_000, "bc": 2_000_000},
+# From scratch, PPO_BC there scored 0 after 2,000,000 agent-steps (one learner must find the whole
+# soup alone beside a partner that scores 0 with itself), so it starts from PPO_SP's policy.
+TEACHING = {"steps": {"sp": 3_000_000, "bc": 1_500_000},
             "extra": ["--cook-shaped", "5", "--start", "random_objects", "--start-fraction", "0.5"],
+            "bc_extra": ["--init-policy", "models/ppo_sp_teaching_kitchen.onnx"],
             "bc_partner": "models/bc_all_human2019.onnx"}
 
 
@@ -82,7 +85,7 @@ def main():
         bc = TEACHING["bc_partner"] if tk else f"models/bc_{stem}_human2019.onnx"
         argv += ["--partner", "self" if args.kind == "sp" else f"onnx:{bc}"]
         if tk:
-            argv += TEACHING["extra"]
+            argv += TEACHING["extra"] + (TEACHING["bc_extra"] if args.kind == "bc" else [])
         train_ppo.main(argv)
 
 

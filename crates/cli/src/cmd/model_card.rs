@@ -75,6 +75,11 @@ struct MakeArgs {
     /// The human-trials CSV the model learnt from (hashed; its games on the layout are counted).
     #[arg(long)]
     train_data: Option<PathBuf>,
+    /// The layouts the model learnt on, when not the card's (a model trained on several layouts
+    /// and measured on another): --train-data's games are counted on these, under the dynamics of
+    /// the model's `coach.dynamics` metadata.
+    #[arg(long, value_delimiter = ',', requires = "train_data")]
+    data_layouts: Vec<String>,
     /// Where the data came from, in words.
     #[arg(long, requires = "train_data")]
     data_source: Option<String>,
@@ -421,7 +426,16 @@ fn make(a: MakeArgs) -> anyhow::Result<()> {
     let kitchen = kitchen_for(&layout, old)?;
     let data = match &a.train_data {
         Some(csv) => {
-            let games = human_games(&kitchen, csv)?;
+            let games = if a.data_layouts.is_empty() {
+                human_games(&kitchen, csv)?
+            } else {
+                let trained_old = meta(&policy, "coach.dynamics") == Some("old");
+                let mut all = Vec::new();
+                for l in &a.data_layouts {
+                    all.extend(human_games(&kitchen_for(l, trained_old)?, csv)?);
+                }
+                all
+            };
             let mut files = vec![data_file("converted_csv", csv)?];
             if let Some(src) = &a.source_file {
                 files.push(data_file("source_pickle", src)?);

@@ -323,14 +323,23 @@ fn study_check_warns_when_a_partners_card_or_training_is_under_the_other_dynamic
     let (ok, out, err) = check_with_partner(&d, &format!("onnx:{}", plain.display()));
     assert!(ok, "{out}{err}");
     assert!(out.contains("evaluation partner's model card"), "{out}");
-    assert!(!err.contains("dynamics"), "{err}");
+    assert!(!err.contains("evaluation.partner:"), "{err}");
     // The same card saying old: one warning (the card's), none from metadata.
     let mut old_card = new_card;
     old_card.dynamics = Dynamics::Old;
     std::fs::write(d.join("plain.json"), old_card.to_json()).unwrap();
     let (_, _, err) = check_with_partner(&d, &format!("onnx:{}", plain.display()));
+    assert_eq!(err.matches("evaluation.partner:").count(), 1, "{err}");
     assert_eq!(err.matches("says old dynamics").count(), 1, "{err}");
-    assert!(!err.contains("trained under"), "{err}");
+    // The zoo's teaching_kitchen partner: new dynamics on both counts, no warning.
+    let tk = models().join("ppo_sp_teaching_kitchen.onnx");
+    let (ok, out, err) = check_with_partner(&d, &format!("onnx:{}", tk.display()));
+    assert!(ok, "{out}{err}");
+    assert!(
+        out.contains("ppo_sp_teaching_kitchen (ppo_sp, teaching_kitchen, new dynamics)"),
+        "{out}"
+    );
+    assert!(!err.contains("evaluation.partner:"), "{err}");
 }
 
 /// A small featurized ONNX policy with no `coach.dynamics` metadata.

@@ -413,13 +413,15 @@ fn several_layouts_train_one_model_and_a_layout_without_games_is_named() {
     // 2 layouts x 2 games x 50 steps x 2 players.
     assert!(text.starts_with("400 examples of 96 features"), "{text}");
     let err = stderr(&out);
-    assert_eq!(
-        err.matches("2 session logs, 200 examples (2 logs of other layouts skipped)")
-            .count(),
-        2,
-        "{err}"
-    );
+    // Each layout's reader reads both directories: its own games, and the other's skipped.
+    for line in [
+        "2 session logs, 200 examples (0 logs of other layouts skipped)",
+        "0 session logs, 0 examples (2 logs of other layouts skipped)",
+    ] {
+        assert_eq!(err.matches(line).count(), 2, "{err}");
+    }
     // The model plays on a layout it never saw.
+    let game = d.join("ring.jsonl");
     ok(&[
         "play",
         "--layout",
@@ -428,7 +430,10 @@ fn several_layouts_train_one_model_and_a_layout_without_games_is_named() {
         &format!("onnx:{},greedy", m.display()),
         "--horizon",
         "20",
+        "--out",
+        s(&game),
     ]);
+    assert!(game.is_file());
     // A comma list is the same as repeating the flag; a layout with no games is an error naming it.
     let out = train(
         &[&a, &b],
