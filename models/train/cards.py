@@ -56,6 +56,9 @@ def main():
             args += ["--partner", partner]
         if stem in OLD:
             args += ["--h-proxy", f"models/bc_{stem}_human2019_test.onnx"]
+        else:
+            # No human data on the layout: the test-split BC of all five 2019 layouts.
+            args += ["--h-proxy", "models/bc_all_human2019_test.onnx"]
         print(" ".join(args[:5]), flush=True)
         subprocess.run(args, check=True)
 

@@ -174,7 +174,7 @@ def test_rllib_ppo_self_play_trains_exports_and_plays(tmp_path, coach_play):
             print(f"RLlib iteration: {steps} agent-steps at {time.perf_counter() - t0:.1f} s")
         dt = time.perf_counter() - t0
         print(f"RLlib PPO self-play: {steps} agent-steps in {dt:.1f} s ({steps / dt:.0f} steps/s)")
-        assert steps >= 6400  # 2 iterations x 400 env steps x 4 games x 2 agents x 2 envs
+        assert steps >= 6400  # 2 iterations x 400 env steps (both envs together) x 4 games x 2 agents
         runner = algo.env_runner
         assert runner.num_envs == 2 and len(runner.env.envs) == 2
         module = algo.get_module("shared")
