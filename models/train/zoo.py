@@ -28,8 +28,9 @@ STEPS = {"sp": 400_000, "bc": 300_000}
 # half the training games from random start states with random objects (the curriculum). Its
 # PPO_BC partner is the BC model of all five 2019 layouts' human data (no human data exists on
 # teaching_kitchen; the featurized encoding is layout-independent).
-# From scratch, PPO_BC there scored 0 after 2,000,000 agent-steps (one learner must find the whole
-# soup alone beside a partner that scores 0 with itself), so it starts from PPO_SP's policy.
+# PPO_BC there did not learn (docs/bc.md): from scratch it scored 0 after 2,000,000 agent-steps (one
+# learner must find the whole soup alone beside a partner that scores 0 with itself), and started from
+# PPO_SP's policy (this setting) 0 after 1,500,800; no ppo_bc_teaching_kitchen is shipped.
 TEACHING = {"steps": {"sp": 3_000_000, "bc": 1_500_000},
             "extra": ["--cook-shaped", "5", "--start", "random_objects", "--start-fraction", "0.5"],
             "bc_extra": ["--init-policy", "models/ppo_sp_teaching_kitchen.onnx"],

@@ -60,3 +60,51 @@ def test_train_ppo_script_runs_seeded_and_its_models_play(tmp_path, coach_play):
     _, model_again = train(mod, tmp_path / "sp-again", "self")
     first = (tmp_path / "sp" / "m.onnx").read_bytes()
     assert model_again == first, "same seed and arguments, same model bytes"
+
+
+def test_cook_shaping_curriculum_and_init_policy_run_seeded(tmp_path, coach_play):
+    """teaching_kitchen's options (new dynamics): the cook-start reward, random-object starts for a
+    fraction of the games, both recorded in the curve's head, the run seeded, its model playable; and
+    ``--init-policy`` puts an exported actor's weights into a fresh policy (actor and value trunk)."""
+    need_module("torch")
+    need_module("stable_baselines3")
+    mod = load_script()
+
+    def run(name, extra):
+        where = tmp_path / name
+        where.mkdir()
+        here = os.getcwd()
+        os.chdir(where)  # relative paths, so the recorded command is the same
+        try:
+            mod.main(["--layout", "teaching_kitchen", "--partner", "self", "--steps", "1600",
+                      "--games", "4", "--horizon", "100", "--eval-games", "4", "--seed", "3",
+                      "--cook-shaped", "5", "--start", "random_objects:0.8", "--start-fraction",
+                      "0.5", "--curve", "curve.jsonl", "--out", "m.onnx"] + extra)
+        finally:
+            os.chdir(here)
+        lines = [json.loads(x) for x in (where / "curve.jsonl").read_text().splitlines()]
+        return lines, (where / "m.onnx").read_bytes()
+
+    lines, first = run("a", [])
+    head = lines[0]
+    assert head["dynamics"] == "new" and head["cook_shaped"] == 5.0
+    assert head["start"] == "random_objects:0.8" and head["start_fraction"] == 0.5
+    assert run("b", [])[1] == first, "same seed and arguments, same model bytes"
+    assert '"onnx:' in coach_play(tmp_path / "a" / "m.onnx", layout="teaching_kitchen")
+    # --init-policy loads the exported actor's weights (and the actor trunk into the value trunk).
+    import onnx
+    from onnx import numpy_helper
+    from stable_baselines3 import PPO
+
+    env = mod.make_env("teaching_kitchen", "self", 2, None, 100, 0.0)
+    model = PPO("MlpPolicy", env, seed=9, device="cpu", **mod.HYPER)
+    mod.init_policy(model, str(tmp_path / "a" / "m.onnx"))
+    sd = model.policy.state_dict()
+    inits = onnx.load(str(tmp_path / "a" / "m.onnx")).graph.initializer
+    for i in inits:
+        key = i.name[len("policy."):]
+        w = numpy_helper.to_array(i)
+        assert (sd[key].numpy() == w).all(), key
+        if "policy_net" in key:
+            assert (sd[key.replace("policy_net", "value_net")].numpy() == w).all(), key
+    assert {i.name for i in inits} >= {"policy.action_net.weight", "policy.action_net.bias"}
