@@ -28,7 +28,8 @@ class KitchenEnv(gymnasium.Env):
     """One learner (``Discrete(6)`` actions) with a partner: a coach bot name (``"greedy"``,
     ``"expert"``, ``"onnx:model.onnx"``, ...) or a Python callable ``partner(state_dict, index)``
     returning an action in any form. ``start="random"`` starts each episode with the players on
-    random floor cells drawn from the seeded ``np_random``."""
+    random floor cells drawn from the seeded ``np_random``; ``"random_objects[:P]"`` adds random
+    objects (``VectorKitchen``'s docstring)."""
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 8}
 
