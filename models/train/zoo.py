@@ -30,7 +30,8 @@ STEPS = {"sp": 400_000, "bc": 300_000}
 # teaching_kitchen; the featurized encoding is layout-independent).
 # PPO_BC there did not learn (docs/bc.md): from scratch it scored 0 after 2,000,000 agent-steps (one
 # learner must find the whole soup alone beside a partner that scores 0 with itself), and started from
-# PPO_SP's policy (this setting) 0 after 1,500,800; no ppo_bc_teaching_kitchen is shipped.
+# PPO_SP's policy (this setting) 0 after 1,500,800, and two more runs (up to 4,000,000) 0 too;
+# no ppo_bc_teaching_kitchen is shipped.
 TEACHING = {"steps": {"sp": 3_000_000, "bc": 1_500_000},
             "extra": ["--cook-shaped", "5", "--start", "random_objects", "--start-fraction", "0.5"],
             "bc_extra": ["--init-policy", "models/ppo_sp_teaching_kitchen.onnx"],
