@@ -112,8 +112,9 @@ impl BackOff {
             current_at,
             before,
             before_seen,
-            bfs: _,
+            bfs,
         } = self;
+        bfs.forget();
         presses.clear();
         *retreat = None;
         *last = None;
@@ -342,13 +343,25 @@ fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Vec<Pos> {
 }
 
 /// Breadth-first-search buffers kept between steps: distances by cell (row-major) and the queue.
+/// The last field is kept with what it was computed from, so asking again for the same field (the
+/// distance to a refuge and the first step there, or each step of a walk while the others stand
+/// still) does not search again.
 #[derive(Clone, Debug, Default)]
 struct Bfs {
     dist: Vec<u16>,
     queue: Vec<Pos>,
+    /// What `dist` holds: the field from this cell within this radius, for this seat, on a grid of
+    /// this width and height, with the other chefs (walls) at `walls`.
+    field_of: Option<(Pos, u16, usize, usize, usize)>,
+    walls: Vec<Pos>,
 }
 
 impl Bfs {
+    /// Forgets the kept field (a new episode).
+    fn forget(&mut self) {
+        self.field_of = None;
+    }
+
     /// Floor distances from `from`, other players as walls, within [`REFUGE_RADIUS`] (cells
     /// further or unreachable are `u16::MAX`), in `self.dist`.
     fn field(&mut self, kitchen: &Kitchen, state: &State, me: usize, from: Pos) {
@@ -365,6 +378,19 @@ impl Bfs {
         radius: u16,
     ) {
         let w = kitchen.width();
+        let key = (from, radius, me, w, kitchen.height());
+        let others = state
+            .players
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != me)
+            .map(|(_, o)| o.pos);
+        if self.field_of == Some(key) && self.walls.iter().copied().eq(others.clone()) {
+            return;
+        }
+        self.field_of = Some(key);
+        self.walls.clear();
+        self.walls.extend(others);
         let d = &mut self.dist;
         d.clear();
         d.resize(w * kitchen.height(), u16::MAX);

@@ -203,9 +203,11 @@ impl Greedy {
                     .map(|(p, _)| *p),
             );
         };
+        // Each feature's goals valid from `start`, listed when the planner was built (the
+        // reference lists every goal and then filters them by `is_valid_motion_start_goal_pair`).
         let push = |goals: &mut Vec<NodeId>, positions: &[Pos]| {
             for &p in positions {
-                goals.extend(planner.goals_for(p));
+                goals.extend_from_slice(planner.reachable_goals(start, p));
             }
         };
         match state.players[me].held {
@@ -241,7 +243,6 @@ impl Greedy {
             }
             Some(Item::Soup(_)) => push(goals, &f.serving),
         }
-        goals.retain(|g| planner.is_valid_pair(start, *g));
         if goals.is_empty() {
             // The reference's `min_cost_to_feature` over the dispensers and pots, then that
             // feature's goals valid from here (`fallback` lists just the valid goals, in order).

@@ -37,6 +37,11 @@ pub fn set_order(positions: &[Pos]) -> Vec<Pos> {
 
 /// [`set_order`] appended to `out` (a caller's reused buffer: no allocation once it has room).
 pub fn set_order_into(positions: &[Pos], out: &mut Vec<Pos>) {
+    if positions.len() <= 1 {
+        // A set of one is that one, whatever its hash.
+        out.extend_from_slice(positions);
+        return;
+    }
     if positions.len() > 4 {
         let start = out.len();
         for p in positions {

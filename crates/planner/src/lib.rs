@@ -8,11 +8,14 @@
 //! all-pairs shortest paths are one BFS per node, stored as a flat `u16` matrix. Plans are not stored:
 //! the first action of a plan is recovered on demand with the reference's tie-break (scan successors in
 //! increasing node index, take the strictly smallest remaining distance), which makes building cheap
-//! and querying O(1).
+//! and querying O(1). Agents that ask for first actions every step get them from a table built on the
+//! first such query ([`MotionPlanner::first_action`]), so planners that only answer costs (the
+//! featurized encoding's) never pay for it.
 
 #![warn(missing_docs)]
 
 use kitchen::{Action, Direction, Layout, Pos, Tile};
+use std::sync::OnceLock;
 
 /// Index of a (floor cell, orientation) node.
 pub type NodeId = u16;
@@ -40,7 +43,30 @@ pub struct MotionPlanner {
     succ_sorted: Vec<[NodeId; 6]>,
     /// `dist[a * n + b]`: fewest actions from node a to node b (`NONE` if unreachable).
     dist: Vec<u16>,
+    /// Per node: whether it is a valid motion goal (terrain only, so decided once).
+    valid_goal: Vec<bool>,
+    /// Every tile's valid goals reachable within each floor component, in
+    /// [`MotionPlanner::goals_for`] order: `reach_goals[reach_range[comp * tiles + tile]]`.
+    reach_goals: Vec<NodeId>,
+    /// `(start, len)` into `reach_goals`, by component and tile index.
+    reach_range: Vec<(u32, u8)>,
+    /// The first action of every plan, built on the first [`MotionPlanner::first_action`].
+    first: OnceLock<FirstActions>,
 }
+
+/// The first action of the reference's plan from every node to every valid goal.
+#[derive(Clone, Debug)]
+struct FirstActions {
+    /// Node -> its column among the valid goals, or `NONE` for an invalid goal.
+    column: Vec<u16>,
+    /// How many valid goals (columns) there are.
+    columns: usize,
+    /// `table[start * columns + column]`: an index into [`Action::ALL`], or [`NO_PLAN`].
+    table: Vec<u8>,
+}
+
+/// A table entry for "no plan": the goal is not reachable from the start.
+const NO_PLAN: u8 = u8::MAX;
 
 /// A full plan to a goal, as the reference's `get_plan` returns it.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -91,11 +117,65 @@ impl MotionPlanner {
             succ: Vec::new(),
             succ_sorted: Vec::new(),
             dist: Vec::new(),
+            valid_goal: Vec::new(),
+            reach_goals: Vec::new(),
+            reach_range: Vec::new(),
+            first: OnceLock::new(),
         };
         planner.build_successors();
         planner.build_components();
         planner.build_distances();
+        planner.build_goals();
         planner
+    }
+
+    fn build_goals(&mut self) {
+        self.valid_goal = (0..self.succ.len())
+            .map(|g| self.check_valid_goal(g as NodeId))
+            .collect();
+        let tiles = self.layout.tiles.len();
+        let comps = self.component.iter().map(|c| *c as usize + 1).max().unwrap_or(0);
+        let mut goals = Vec::new();
+        let mut ranges = Vec::with_capacity(comps * tiles);
+        for comp in 0..comps {
+            for t in 0..tiles {
+                let feature = Pos::new((t % self.layout.width) as u8, (t / self.layout.width) as u8);
+                let start = goals.len();
+                goals.extend(self.goals_for(feature).filter(|g| {
+                    self.valid_goal[*g as usize] && self.component[*g as usize / 4] as usize == comp
+                }));
+                ranges.push((start as u32, (goals.len() - start) as u8));
+            }
+        }
+        self.reach_goals = goals;
+        self.reach_range = ranges;
+    }
+
+    fn build_first_actions(&self) -> FirstActions {
+        let n = self.succ.len();
+        let mut column = vec![NONE; n];
+        let mut columns = 0;
+        for g in 0..n {
+            if self.valid_goal[g] {
+                column[g] = columns as u16;
+                columns += 1;
+            }
+        }
+        let mut table = vec![NO_PLAN; n * columns];
+        for s in 0..n {
+            for g in 0..n {
+                if column[g] != NONE {
+                    if let Some(a) = self.plan_first_action(s as NodeId, g as NodeId) {
+                        table[s * columns + column[g] as usize] = a.index() as u8;
+                    }
+                }
+            }
+        }
+        FirstActions {
+            column,
+            columns,
+            table,
+        }
     }
 
     /// A planner where every counter may be faced as a goal (for passing items across counters).
@@ -236,6 +316,11 @@ impl MotionPlanner {
     /// is one of the counter goals.
     #[inline]
     pub fn is_valid_goal(&self, goal: NodeId) -> bool {
+        self.valid_goal[goal as usize]
+    }
+
+    /// [`MotionPlanner::is_valid_goal`] from the terrain (what the build stores per node).
+    fn check_valid_goal(&self, goal: NodeId) -> bool {
         let (pos, dir) = self.pos_facing(goal);
         let faced = pos.step(dir);
         match self.tile(faced) {
@@ -323,9 +408,22 @@ impl MotionPlanner {
     }
 
     /// The first action of the reference's plan from `start` to `goal` (INTERACT when already there),
-    /// or None for an invalid pair.
+    /// or None for an invalid pair. The first call builds a table of every pair's answer.
     #[inline]
     pub fn first_action(&self, start: NodeId, goal: NodeId) -> Option<Action> {
+        let f = self.first.get_or_init(|| self.build_first_actions());
+        let column = f.column[goal as usize];
+        if column == NONE {
+            return None;
+        }
+        match f.table[start as usize * f.columns + column as usize] {
+            NO_PLAN => None,
+            a => Some(Action::ALL[a as usize]),
+        }
+    }
+
+    /// [`MotionPlanner::first_action`] worked out from the distances (what the table holds).
+    fn plan_first_action(&self, start: NodeId, goal: NodeId) -> Option<Action> {
         if !self.is_valid_pair(start, goal) {
             return None;
         }
@@ -366,6 +464,19 @@ impl MotionPlanner {
             }
             self.node(Pos::new(x as u8, y as u8), d.opposite())
         })
+    }
+
+    /// [`MotionPlanner::goals_for`] `feature`, keeping those that make a valid pair with `start` (the
+    /// reference's `motion_goals_for_pos` filtered by `is_valid_motion_start_goal_pair`), listed once
+    /// when the planner is built. Empty for a feature off the grid.
+    #[inline]
+    pub fn reachable_goals(&self, start: NodeId, feature: Pos) -> &[NodeId] {
+        let Some(t) = self.layout.index(feature) else {
+            return &[];
+        };
+        let comp = self.component[start as usize / 4];
+        let (at, len) = self.reach_range[comp as usize * self.layout.tiles.len() + t];
+        &self.reach_goals[at as usize..at as usize + len as usize]
     }
 
     /// The reference's `min_cost_to_feature(with_argmin=True)`: the smallest plan cost from `start` to

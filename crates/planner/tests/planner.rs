@@ -207,3 +207,41 @@ fn precomputed_feature_goals_answer_as_min_cost_to_feature() {
         }
     }
 }
+
+/// The first-action table and the per-component goal lists answer as the plans and the goal filter
+/// they stand for: from every start node to every node (valid goal or not), and for every tile of
+/// the grid and a cell off it, with and without counter goals, on the five classic kitchens.
+#[test]
+fn tables_answer_as_the_plans_and_the_goal_filter() {
+    for name in [
+        "cramped_room",
+        "asymmetric_advantages",
+        "coordination_ring",
+        "forced_coordination",
+        "counter_circuit_o_1order",
+    ] {
+        let layout = layouts::parse_builtin(name)
+            .expect("builtin")
+            .expect("parses");
+        let mut features: Vec<Pos> = (0..layout.height)
+            .flat_map(|y| (0..layout.width).map(move |x| Pos::new(x as u8, y as u8)))
+            .collect();
+        features.push(Pos::new(200, 3));
+        for p in [
+            MotionPlanner::new(&layout, &[]),
+            MotionPlanner::with_all_counters(&layout),
+        ] {
+            let n = p.num_nodes() as u16;
+            for s in 0..n {
+                for g in 0..n {
+                    let planned = p.plan(s, g).map(|plan| plan.actions[0]);
+                    assert_eq!(p.first_action(s, g), planned, "{name}: {s} -> {g}");
+                }
+                for &f in &features {
+                    let filtered: Vec<_> = p.goals_for(f).filter(|g| p.is_valid_pair(s, *g)).collect();
+                    assert_eq!(p.reachable_goals(s, f), filtered, "{name}: start {s}, {f:?}");
+                }
+            }
+        }
+    }
+}
