@@ -10,6 +10,7 @@
 //! reads.
 
 use crate::greedy::{Greedy, GreedyOptions};
+use crate::resolve::{NoFiles, PlannerKind, Resources};
 use crate::simple::{RandomAgent, Stay};
 use crate::task::{TaskBot, TaskRole};
 use crate::Agent;
@@ -75,6 +76,16 @@ pub enum BotError {
 
 /// Builds the agent called `name` (optionally `name:key=value,...`) for `kitchen`.
 pub fn build(name: &str, kitchen: &Kitchen) -> Result<Box<dyn Agent>, BotError> {
+    build_in(name, kitchen, &NoFiles)
+}
+
+/// [`build`] with the planners of planning robots from [`Resources::planner`] (shared when `res`
+/// caches them).
+pub(crate) fn build_in(
+    name: &str,
+    kitchen: &Kitchen,
+    res: &dyn Resources,
+) -> Result<Box<dyn Agent>, BotError> {
     let (base, params) = match name.split_once(':') {
         Some((b, p)) => (b, p),
         None => (name, ""),
@@ -103,7 +114,11 @@ pub fn build(name: &str, kitchen: &Kitchen) -> Result<Box<dyn Agent>, BotError> 
             no_params()?;
             Box::new(RandomAgent::new(true))
         }
-        "greedy" => Box::new(Greedy::new(kitchen, greedy_options(base, &params)?)),
+        "greedy" => {
+            let opts = greedy_options(base, &params)?;
+            let planner = res.planner(kitchen.layout(), PlannerKind::Reference);
+            Box::new(Greedy::with_planner(kitchen, planner, opts))
+        }
         "ingredients" | "delivery" | "expert-ingredients" | "expert-delivery" | "expert" => {
             no_params()?;
             let (role, expert) = match base {
@@ -113,7 +128,8 @@ pub fn build(name: &str, kitchen: &Kitchen) -> Result<Box<dyn Agent>, BotError> 
                 "expert-delivery" => (TaskRole::Delivery, true),
                 _ => (TaskRole::All, true),
             };
-            Box::new(TaskBot::new(kitchen, role, expert))
+            let planner = res.planner(kitchen.layout(), PlannerKind::AllCounters);
+            Box::new(TaskBot::with_planner(kitchen, planner, role, expert))
         }
         _ => {
             return Err(BotError::UnknownAgent {

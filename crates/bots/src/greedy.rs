@@ -129,17 +129,10 @@ impl Greedy {
         planner: Arc<MotionPlanner>,
         opts: GreedyOptions,
     ) -> Greedy {
-        let layout = kitchen.layout();
-        let same = (0..layout.height).all(|y| {
-            (0..layout.width).all(|x| {
-                let p = Pos::new(x as u8, y as u8);
-                planner.tile(p) == layout.tile(p)
-            })
-        }) && planner
-            .cells()
-            .iter()
-            .all(|p| layout.tile(*p) == Tile::Floor);
-        assert!(same, "greedy: the planner was built for another layout");
+        assert!(
+            planner.plans_for(kitchen.layout(), &[]),
+            "greedy: the planner was built for another layout"
+        );
         let features = Features::of(kitchen);
         let fallback = fallback_goals(&planner, &features);
         Greedy {

@@ -48,7 +48,7 @@ pub use greedy::{Greedy, GreedyOptions};
 #[cfg(feature = "onnx")]
 pub use onnx::{OnnxAgent, OnnxPolicy};
 pub use planner::{self, MotionPlanner, NodeId, Plan};
-pub use resolve::{build_many, build_with, Cached, FileReader, NoFiles, Resources};
+pub use resolve::{build_many, build_with, Cached, FileReader, NoFiles, PlannerKind, Resources};
 pub use simple::{FixedPlan, RandomAgent, Stay};
 pub use task::{TaskBot, TaskRole};
 

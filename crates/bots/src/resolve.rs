@@ -1,19 +1,38 @@
-//! Building agents whose names point at files: `plan:FILE` and `onnx:PATH?...`.
+//! Building agents whose names point at files: `plan:FILE` and `onnx:PATH?...`, and what agents of
+//! one layout share.
 //!
 //! This crate does no I/O, so the caller passes [`Resources`], which reads a file's bytes; plain
-//! names go to [`crate::build`]. [`Cached`] wraps a reader and keeps each parsed policy in an `Arc`,
-//! so a server that starts many games with the same model parses it once (a changed file is parsed
-//! again: the cache compares the bytes).
+//! names go to [`crate::build`]'s rules. [`Cached`] wraps a reader and keeps each parsed policy in an
+//! `Arc`, so a server that starts many games with the same model parses it once (a changed file is
+//! parsed again: the cache compares the bytes). It shares motion planners the same way: every
+//! planning robot (`greedy`, the role bots, the experts) asks [`Resources::planner`] for its
+//! layout's planner, and [`Cached`] hands out one per layout and kind while any agent holds it.
 
 #[cfg(feature = "onnx")]
 use crate::onnx::{self, OnnxAgent, OnnxPolicy};
-use crate::{Agent, BotError, FixedPlan, Greedy, MotionPlanner};
-use kitchen::Kitchen;
-#[cfg(feature = "onnx")]
+use crate::{Agent, BotError, FixedPlan, MotionPlanner};
+use kitchen::{Kitchen, Layout, Tile};
 use std::collections::HashMap;
-use std::sync::Arc;
-#[cfg(feature = "onnx")]
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex, Weak};
+
+/// Which motion planner of a layout a robot plans with.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum PlannerKind {
+    /// No counters as goals: the reference's default (`greedy`).
+    Reference,
+    /// Every counter may be faced as a goal (the role bots and experts pass items across them).
+    AllCounters,
+}
+
+impl PlannerKind {
+    /// Builds this kind of planner for `layout`.
+    pub fn build(self, layout: &Layout) -> MotionPlanner {
+        match self {
+            PlannerKind::Reference => MotionPlanner::new(layout, &[]),
+            PlannerKind::AllCounters => MotionPlanner::with_all_counters(layout),
+        }
+    }
+}
 
 /// Where the bytes of files named in agent names come from.
 pub trait Resources: Sync {
@@ -25,6 +44,42 @@ pub trait Resources: Sync {
     fn policy(&self, path: &str) -> Result<Arc<OnnxPolicy>, BotError> {
         let bytes = read(self, path)?;
         OnnxPolicy::from_bytes(path, &bytes).map(Arc::new)
+    }
+
+    /// The `kind` planner of `layout`'s terrain (a new one unless the reader shares them, as
+    /// [`Cached`] does).
+    fn planner(&self, layout: &Layout, kind: PlannerKind) -> Arc<MotionPlanner> {
+        Arc::new(kind.build(layout))
+    }
+}
+
+/// What a planner depends on: its kind and the terrain (not the layout's name, starts or recipes).
+type PlannerKey = (PlannerKind, usize, Vec<Tile>);
+
+/// Planners by kind and terrain, held weakly: one lives as long as an agent plans with it, so a
+/// long-running server keeps only the planners of the games it is playing.
+#[derive(Default)]
+struct Planners(Mutex<HashMap<PlannerKey, Weak<MotionPlanner>>>);
+
+impl Planners {
+    /// The planner for `layout` and `kind`, shared if one is alive, else built by `build`.
+    fn get(
+        &self,
+        layout: &Layout,
+        kind: PlannerKind,
+        build: impl FnOnce() -> Arc<MotionPlanner>,
+    ) -> Arc<MotionPlanner> {
+        let key = (kind, layout.width, layout.tiles.clone());
+        let Ok(mut map) = self.0.lock() else {
+            return build();
+        };
+        if let Some(p) = map.get(&key).and_then(Weak::upgrade) {
+            return p;
+        }
+        let p = build();
+        map.retain(|_, w| w.strong_count() > 0);
+        map.insert(key, Arc::downgrade(&p));
+        p
     }
 }
 
@@ -59,11 +114,13 @@ impl Resources for NoFiles {
 #[cfg(feature = "onnx")]
 type PolicyMap = HashMap<String, (Vec<u8>, Arc<OnnxPolicy>)>;
 
-/// A reader whose parsed policies are kept, keyed by path and checked against the bytes.
+/// A reader whose parsed policies are kept, keyed by path and checked against the bytes, and whose
+/// planners are shared by layout (see the module docs).
 pub struct Cached<R> {
     inner: R,
     #[cfg(feature = "onnx")]
     policies: Mutex<PolicyMap>,
+    planners: Planners,
 }
 
 impl<R: Resources> Cached<R> {
@@ -73,6 +130,7 @@ impl<R: Resources> Cached<R> {
             inner,
             #[cfg(feature = "onnx")]
             policies: Mutex::new(HashMap::new()),
+            planners: Planners::default(),
         }
     }
 }
@@ -95,6 +153,35 @@ impl<R: Resources> Resources for Cached<R> {
             m.insert(path.to_string(), (bytes, Arc::clone(&p)));
         }
         Ok(p)
+    }
+
+    fn planner(&self, layout: &Layout, kind: PlannerKind) -> Arc<MotionPlanner> {
+        self.planners
+            .get(layout, kind, || self.inner.planner(layout, kind))
+    }
+}
+
+/// A reader for one batch of builds: reads and policies go to `inner`, and planners are shared
+/// within the batch (through `inner`'s if it shares them too).
+struct Batch<'a> {
+    inner: &'a dyn Resources,
+    /// Weak, like [`Cached`]'s: the agents built so far keep theirs alive for the next build.
+    planners: Planners,
+}
+
+impl Resources for Batch<'_> {
+    fn read(&self, path: &str) -> Result<Vec<u8>, String> {
+        self.inner.read(path)
+    }
+
+    #[cfg(feature = "onnx")]
+    fn policy(&self, path: &str) -> Result<Arc<OnnxPolicy>, BotError> {
+        self.inner.policy(path)
+    }
+
+    fn planner(&self, layout: &Layout, kind: PlannerKind) -> Arc<MotionPlanner> {
+        self.planners
+            .get(layout, kind, || self.inner.planner(layout, kind))
     }
 }
 
@@ -124,7 +211,7 @@ pub fn build_with(
     if let Some(rest) = name.strip_prefix("onnx:") {
         return build_onnx(rest, kitchen, horizon, res);
     }
-    crate::build(name, kitchen)
+    crate::factory::build_in(name, kitchen, res)
 }
 
 /// An `onnx:` robot: its options parsed, its policy read through `res`.
@@ -155,10 +242,9 @@ fn build_onnx(
     })
 }
 
-/// `n` agents called `name` for `kitchen`, as `n` calls of [`build_with`] build them, except that
-/// `greedy` agents share one planner (a planner per agent made thousands of games of one layout
-/// fall out of the cache) and an `onnx:` file is parsed once (its policy is shared through
-/// [`Resources::policy`] when `res` is [`Cached`]).
+/// `n` agents called `name` for `kitchen`: `n` calls of [`build_with`] through a reader that shares
+/// planners among them even when `res` does not (a planner per agent made thousands of games of one
+/// layout fall out of the cache). An `onnx:` file is parsed once when `res` is [`Cached`].
 pub fn build_many(
     name: &str,
     kitchen: &Kitchen,
@@ -166,20 +252,12 @@ pub fn build_many(
     res: &dyn Resources,
     n: usize,
 ) -> Result<Vec<Box<dyn Agent>>, BotError> {
-    let (base, params) = name.split_once(':').unwrap_or((name, ""));
-    if base == "greedy" {
-        let params: Vec<&str> = params.split(',').filter(|p| !p.is_empty()).collect();
-        let opts = crate::factory::greedy_options(base, &params)?;
-        let planner = Arc::new(MotionPlanner::new(kitchen.layout(), &[]));
-        return Ok((0..n)
-            .map(|_| {
-                let g = Greedy::with_planner(kitchen, Arc::clone(&planner), opts.clone());
-                Box::new(g) as Box<dyn Agent>
-            })
-            .collect());
-    }
+    let batch = Batch {
+        inner: res,
+        planners: Planners::default(),
+    };
     (0..n)
-        .map(|_| build_with(name, kitchen, horizon, res))
+        .map(|_| build_with(name, kitchen, horizon, &batch))
         .collect()
 }
 
@@ -196,7 +274,13 @@ mod tests {
     fn build_many_agents_act_as_build_with_agents() {
         let kitchen =
             Kitchen::new(layouts::parse_builtin("cramped_room").unwrap().unwrap()).unwrap();
-        for name in ["greedy", "greedy:backoff=false,hl_temp=2", "expert"] {
+        for name in [
+            "greedy",
+            "greedy:backoff=false,hl_temp=2",
+            "ingredients",
+            "expert-delivery",
+            "expert",
+        ] {
             let mut many = build_many(name, &kitchen, 400, &NoFiles, 3).unwrap();
             assert_eq!(many.len(), 3);
             for (g, agent) in many.iter_mut().enumerate() {
@@ -222,6 +306,119 @@ mod tests {
         }
     }
 
+    /// The planning robots and the kind of planner each asks for.
+    const PLANNING: [(&str, PlannerKind); 8] = [
+        ("greedy", PlannerKind::Reference),
+        ("greedy:backoff=false", PlannerKind::Reference),
+        ("ingredients", PlannerKind::AllCounters),
+        ("delivery", PlannerKind::AllCounters),
+        ("expert-ingredients", PlannerKind::AllCounters),
+        ("expert-delivery", PlannerKind::AllCounters),
+        ("expert", PlannerKind::AllCounters),
+        ("greedy:hl_temp=1", PlannerKind::Reference),
+    ];
+
+    /// A reader that counts the planners it builds (and shares none).
+    #[derive(Default)]
+    struct Counting(std::sync::atomic::AtomicUsize);
+
+    impl Resources for Counting {
+        fn read(&self, _: &str) -> Result<Vec<u8>, String> {
+            Err("no files".into())
+        }
+
+        fn planner(&self, layout: &Layout, kind: PlannerKind) -> Arc<MotionPlanner> {
+            self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            Arc::new(kind.build(layout))
+        }
+    }
+
+    fn built(c: &Counting) -> usize {
+        c.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Every planning robot gets its planner from the reader: a reader that does not share builds
+    /// one per agent, `build_many` builds one per batch, and [`Cached`] hands every agent of a
+    /// layout the same one (its count of holders grows by one per agent).
+    #[test]
+    fn every_planning_robot_shares_one_planner_per_layout() {
+        let kitchen =
+            Kitchen::new(layouts::parse_builtin("cramped_room").unwrap().unwrap()).unwrap();
+        let layout = kitchen.layout();
+        for (name, kind) in PLANNING {
+            let counting = Counting::default();
+            let _one: Vec<_> = (0..3)
+                .map(|_| build_with(name, &kitchen, 400, &counting).unwrap())
+                .collect();
+            assert_eq!(
+                built(&counting),
+                3,
+                "{name}: build_with asks the reader each time"
+            );
+            let _many = build_many(name, &kitchen, 400, &counting, 5).unwrap();
+            assert_eq!(
+                built(&counting),
+                4,
+                "{name}: build_many builds one planner for 5"
+            );
+
+            let cached = Cached::new(NoFiles);
+            let agents: Vec<_> = (0..3)
+                .map(|_| build_with(name, &kitchen, 400, &cached).unwrap())
+                .collect();
+            let shared = cached.planner(layout, kind);
+            assert_eq!(
+                Arc::strong_count(&shared),
+                4,
+                "{name}: 3 agents and this handle"
+            );
+            let other = match kind {
+                PlannerKind::Reference => PlannerKind::AllCounters,
+                PlannerKind::AllCounters => PlannerKind::Reference,
+            };
+            assert_eq!(
+                Arc::strong_count(&cached.planner(layout, other)),
+                1,
+                "{name}"
+            );
+            drop(agents);
+            assert_eq!(
+                Arc::strong_count(&shared),
+                1,
+                "{name}: the cache holds it weakly"
+            );
+        }
+    }
+
+    /// The cache keys planners by terrain and kind: a layout with the same grid under another name
+    /// shares, another grid or kind does not, and a dropped planner is built afresh.
+    #[test]
+    fn cached_planners_are_keyed_by_terrain_and_kind() {
+        let cramped = layouts::parse_builtin("cramped_room").unwrap().unwrap();
+        let mut renamed = cramped.clone();
+        renamed.name = "my_room".into();
+        let ring = layouts::parse_builtin("coordination_ring")
+            .unwrap()
+            .unwrap();
+        let cached = Cached::new(NoFiles);
+        let a = cached.planner(&cramped, PlannerKind::Reference);
+        assert!(Arc::ptr_eq(
+            &a,
+            &cached.planner(&renamed, PlannerKind::Reference)
+        ));
+        let b = cached.planner(&cramped, PlannerKind::AllCounters);
+        assert!(!Arc::ptr_eq(&a, &b));
+        assert!(b.plans_for(&cramped, &MotionPlanner::all_counters(&cramped)));
+        let c = cached.planner(&ring, PlannerKind::Reference);
+        assert!(c.plans_for(&ring, &[]) && !c.plans_for(&cramped, &[]));
+        let weak = Arc::downgrade(&a);
+        drop(a);
+        assert!(weak.upgrade().is_none(), "the cache keeps no planner alive");
+        assert!(cached
+            .planner(&cramped, PlannerKind::Reference)
+            .plans_for(&cramped, &[]));
+    }
+
     #[test]
     #[should_panic(expected = "the planner was built for another layout")]
     fn greedy_refuses_a_planner_of_another_layout() {
@@ -234,7 +431,16 @@ mod tests {
         )
         .unwrap();
         let planner = Arc::new(MotionPlanner::new(ring.layout(), &[]));
-        Greedy::with_planner(&cramped, planner, crate::GreedyOptions::default());
+        crate::Greedy::with_planner(&cramped, planner, crate::GreedyOptions::default());
+    }
+
+    #[test]
+    #[should_panic(expected = "the planner was built for another layout or other counter goals")]
+    fn a_task_bot_refuses_the_reference_planner() {
+        let kitchen =
+            Kitchen::new(layouts::parse_builtin("cramped_room").unwrap().unwrap()).unwrap();
+        let planner = Arc::new(MotionPlanner::new(kitchen.layout(), &[]));
+        crate::TaskBot::with_planner(&kitchen, planner, crate::TaskRole::All, true);
     }
 
     #[test]

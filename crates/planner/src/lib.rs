@@ -134,12 +134,18 @@ impl MotionPlanner {
             .map(|g| self.check_valid_goal(g as NodeId))
             .collect();
         let tiles = self.layout.tiles.len();
-        let comps = self.component.iter().map(|c| *c as usize + 1).max().unwrap_or(0);
+        let comps = self
+            .component
+            .iter()
+            .map(|c| *c as usize + 1)
+            .max()
+            .unwrap_or(0);
         let mut goals = Vec::new();
         let mut ranges = Vec::with_capacity(comps * tiles);
         for comp in 0..comps {
             for t in 0..tiles {
-                let feature = Pos::new((t % self.layout.width) as u8, (t / self.layout.width) as u8);
+                let feature =
+                    Pos::new((t % self.layout.width) as u8, (t / self.layout.width) as u8);
                 let start = goals.len();
                 goals.extend(self.goals_for(feature).filter(|g| {
                     self.valid_goal[*g as usize] && self.component[*g as usize / 4] as usize == comp
@@ -153,21 +159,19 @@ impl MotionPlanner {
 
     fn build_first_actions(&self) -> FirstActions {
         let n = self.succ.len();
+        let goals: Vec<NodeId> = (0..n as NodeId)
+            .filter(|g| self.valid_goal[*g as usize])
+            .collect();
         let mut column = vec![NONE; n];
-        let mut columns = 0;
-        for g in 0..n {
-            if self.valid_goal[g] {
-                column[g] = columns as u16;
-                columns += 1;
-            }
+        for (c, g) in goals.iter().enumerate() {
+            column[*g as usize] = c as u16;
         }
+        let columns = goals.len();
         let mut table = vec![NO_PLAN; n * columns];
         for s in 0..n {
-            for g in 0..n {
-                if column[g] != NONE {
-                    if let Some(a) = self.plan_first_action(s as NodeId, g as NodeId) {
-                        table[s * columns + column[g] as usize] = a.index() as u8;
-                    }
+            for (c, g) in goals.iter().enumerate() {
+                if let Some(a) = self.plan_first_action(s as NodeId, *g) {
+                    table[s * columns + c] = a.index() as u8;
                 }
             }
         }
@@ -178,13 +182,35 @@ impl MotionPlanner {
         }
     }
 
-    /// A planner where every counter may be faced as a goal (for passing items across counters).
-    pub fn with_all_counters(layout: &Layout) -> MotionPlanner {
-        let counters: Vec<Pos> = (0..layout.height)
+    /// Whether this planner is the one `MotionPlanner::new(layout, counter_goals)` builds: the same
+    /// terrain and the same counters as goals (so agents may share it).
+    pub fn plans_for(&self, layout: &Layout, counter_goals: &[Pos]) -> bool {
+        let mut counters = vec![false; layout.tiles.len()];
+        for &p in counter_goals {
+            if let Some(i) = layout
+                .index(p)
+                .filter(|&i| layout.tiles[i] == Tile::Counter)
+            {
+                counters[i] = true;
+            }
+        }
+        self.layout.width == layout.width
+            && self.layout.height == layout.height
+            && self.layout.tiles == layout.tiles
+            && self.counter_goal == counters
+    }
+
+    /// Every counter of `layout`, the goals of [`MotionPlanner::with_all_counters`].
+    pub fn all_counters(layout: &Layout) -> Vec<Pos> {
+        (0..layout.height)
             .flat_map(|y| (0..layout.width).map(move |x| Pos::new(x as u8, y as u8)))
             .filter(|p| layout.tile(*p) == Tile::Counter)
-            .collect();
-        MotionPlanner::new(layout, &counters)
+            .collect()
+    }
+
+    /// A planner where every counter may be faced as a goal (for passing items across counters).
+    pub fn with_all_counters(layout: &Layout) -> MotionPlanner {
+        MotionPlanner::new(layout, &MotionPlanner::all_counters(layout))
     }
 
     fn build_successors(&mut self) {

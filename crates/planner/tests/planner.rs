@@ -238,8 +238,13 @@ fn tables_answer_as_the_plans_and_the_goal_filter() {
                     assert_eq!(p.first_action(s, g), planned, "{name}: {s} -> {g}");
                 }
                 for &f in &features {
-                    let filtered: Vec<_> = p.goals_for(f).filter(|g| p.is_valid_pair(s, *g)).collect();
-                    assert_eq!(p.reachable_goals(s, f), filtered, "{name}: start {s}, {f:?}");
+                    let filtered: Vec<_> =
+                        p.goals_for(f).filter(|g| p.is_valid_pair(s, *g)).collect();
+                    assert_eq!(
+                        p.reachable_goals(s, f),
+                        filtered,
+                        "{name}: start {s}, {f:?}"
+                    );
                 }
             }
         }

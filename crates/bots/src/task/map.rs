@@ -4,6 +4,7 @@
 use crate::greedy::Features;
 use crate::planner::{MotionPlanner, NodeId};
 use kitchen::{Item, Kitchen, Pos, Tile};
+use std::sync::Arc;
 
 /// A counter worth staging ingredients on, with the goal to place from and the goal to take from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,8 +20,8 @@ pub struct StageCounter {
 /// Static knowledge about one kitchen.
 #[derive(Clone, Debug)]
 pub struct Map {
-    /// Planner where every counter is a valid goal.
-    pub planner: MotionPlanner,
+    /// Planner where every counter is a valid goal (terrain only: bots of one layout share it).
+    pub planner: Arc<MotionPlanner>,
     /// Feature cells in row-major order.
     pub f: Features,
     /// The ingredient the bots cook with (onion if there is an onion dispenser, else tomato).
@@ -40,7 +41,22 @@ pub struct Map {
 impl Map {
     /// Builds the map for `kitchen`.
     pub fn new(kitchen: &Kitchen) -> Map {
-        let planner = MotionPlanner::with_all_counters(kitchen.layout());
+        Map::with_planner(
+            kitchen,
+            Arc::new(MotionPlanner::with_all_counters(kitchen.layout())),
+        )
+    }
+
+    /// Builds the map for `kitchen` on `planner`, which must be
+    /// `MotionPlanner::with_all_counters(kitchen.layout())` (other bots may share it).
+    ///
+    /// Panics if it is not.
+    pub fn with_planner(kitchen: &Kitchen, planner: Arc<MotionPlanner>) -> Map {
+        let layout = kitchen.layout();
+        assert!(
+            planner.plans_for(layout, &MotionPlanner::all_counters(layout)),
+            "task bot: the planner was built for another layout or other counter goals"
+        );
         let f = Features::of(kitchen);
         let (ingredient, ing_disp) = if f.onion_dispensers.is_empty() {
             (Item::Tomato, f.tomato_dispensers.clone())

@@ -89,8 +89,25 @@ impl TaskBot {
     /// A bot for `kitchen` playing `role`; `expert` picks the expert behaviour (always on for
     /// [`TaskRole::All`]).
     pub fn new(kitchen: &Kitchen, role: TaskRole, expert: bool) -> TaskBot {
+        TaskBot::with_map(Map::new(kitchen), role, expert)
+    }
+
+    /// [`TaskBot::new`] planning with `planner`, which other agents may share; it must be
+    /// `MotionPlanner::with_all_counters(kitchen.layout())`.
+    ///
+    /// Panics if it is not.
+    pub fn with_planner(
+        kitchen: &Kitchen,
+        planner: std::sync::Arc<crate::MotionPlanner>,
+        role: TaskRole,
+        expert: bool,
+    ) -> TaskBot {
+        TaskBot::with_map(Map::with_planner(kitchen, planner), role, expert)
+    }
+
+    fn with_map(map: Map, role: TaskRole, expert: bool) -> TaskBot {
         TaskBot {
-            map: Map::new(kitchen),
+            map,
             role,
             expert: expert || role == TaskRole::All,
             nav: Nav::default(),
