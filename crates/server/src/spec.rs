@@ -85,6 +85,14 @@ impl bots::Resources for ServerFiles {
     fn policy(&self, path: &str) -> Result<Arc<bots::OnnxPolicy>, bots::BotError> {
         FILES.policy(path)
     }
+
+    fn planner(
+        &self,
+        layout: &kitchen::Layout,
+        kind: bots::PlannerKind,
+    ) -> Arc<bots::MotionPlanner> {
+        FILES.planner(layout, kind)
+    }
 }
 
 impl GameSpec {
