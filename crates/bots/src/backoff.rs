@@ -33,6 +33,9 @@
 
 use kitchen::{Action, Direction, Kitchen, Pos, State, Tile};
 
+/// No cell (in the search's neighbour table).
+const NO_CELL: u16 = u16::MAX;
+
 /// Steps of memory for counting presses.
 pub const WINDOW: u32 = 8;
 /// Steps waited at the refuge the first time.
@@ -313,17 +316,14 @@ fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Vec<Pos> {
     let mut out = vec![from, cur];
     while out.len() < LANE_LEN {
         let ahead = cur.step(d);
-        let exits: Vec<Direction> = Direction::ALL
-            .into_iter()
-            .filter(|e| {
-                let q = cur.step(*e);
-                q != prev && floor(kitchen, q)
-            })
-            .collect();
-        let next = if floor(kitchen, ahead) && exits.len() == 1 {
-            d
-        } else if exits.len() == 1 {
-            exits[0]
+        let mut exits = Direction::ALL.into_iter().filter(|e| {
+            let q = cur.step(*e);
+            q != prev && floor(kitchen, q)
+        });
+        let (first, more) = (exits.next(), exits.next().is_some());
+        // With one exit the lane follows it: straight on if it can, else round the bend.
+        let next = if let (Some(e), false) = (first, more) {
+            e
         } else {
             // A junction: the lane goes on straight if it can, and we stop guessing.
             if floor(kitchen, ahead) {
@@ -349,16 +349,47 @@ fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Vec<Pos> {
 #[derive(Clone, Debug, Default)]
 struct Bfs {
     dist: Vec<u16>,
-    queue: Vec<Pos>,
+    queue: Vec<u16>,
     /// What `dist` holds: the field from this cell within this radius, for this seat, on a grid of
     /// this width and height, with the other chefs (walls) at `walls`.
     field_of: Option<(Pos, u16, usize, usize, usize)>,
     walls: Vec<Pos>,
+    /// `walls`' cell indices (those on the grid).
+    wall_cells: Vec<u16>,
+    /// Every cell's floor neighbours in N, S, E, W order (`NO_CELL` where there is none), for the
+    /// terrain `terrain` (built on the first search, rebuilt if asked about another grid).
+    neighbours: Vec<[u16; 4]>,
+    terrain: Vec<Tile>,
+    terrain_width: usize,
 }
 
 impl Bfs {
     /// Forgets the kept field (a new episode).
     fn forget(&mut self) {
+        self.field_of = None;
+    }
+
+    /// Makes `neighbours` describe `kitchen`'s grid.
+    fn know(&mut self, kitchen: &Kitchen) {
+        let layout = kitchen.layout();
+        if self.terrain_width == layout.width && self.terrain == layout.tiles {
+            return;
+        }
+        let (w, h) = (kitchen.width(), kitchen.height());
+        self.neighbours.clear();
+        for i in 0..w * h {
+            let c = Pos::new((i % w) as u8, (i / w) as u8);
+            let mut row = [NO_CELL; 4];
+            for (k, dir) in Direction::ALL.into_iter().enumerate() {
+                let q = c.step(dir);
+                if floor(kitchen, q) {
+                    row[k] = (q.y as usize * w + q.x as usize) as u16;
+                }
+            }
+            self.neighbours.push(row);
+        }
+        self.terrain.clone_from(&layout.tiles);
+        self.terrain_width = layout.width;
         self.field_of = None;
     }
 
@@ -377,6 +408,7 @@ impl Bfs {
         from: Pos,
         radius: u16,
     ) {
+        self.know(kitchen);
         let w = kitchen.width();
         let key = (from, radius, me, w, kitchen.height());
         let others = state
@@ -391,26 +423,34 @@ impl Bfs {
         self.field_of = Some(key);
         self.walls.clear();
         self.walls.extend(others);
-        let d = &mut self.dist;
+        let h = kitchen.height();
+        self.wall_cells.clear();
+        self.wall_cells.extend(
+            self.walls
+                .iter()
+                .filter(|p| (p.x as usize) < w && (p.y as usize) < h)
+                .map(|p| (p.y as usize * w + p.x as usize) as u16),
+        );
+        let (d, walls, neighbours) = (&mut self.dist, &self.wall_cells, &self.neighbours);
         d.clear();
-        d.resize(w * kitchen.height(), u16::MAX);
-        let idx = |p: Pos| p.y as usize * w + p.x as usize;
-        let blocked = |p: Pos| held_by_another(state, me, p);
+        d.resize(w * h, u16::MAX);
         // A queue read from the front by index: the order of a `VecDeque`, without reallocating.
+        // Floor cells with another chef on them are walls.
         let queue = &mut self.queue;
         queue.clear();
-        queue.push(from);
-        d[idx(from)] = 0;
+        let start = (from.y as usize * w + from.x as usize) as u16;
+        queue.push(start);
+        d[start as usize] = 0;
         let mut head = 0;
         while let Some(&c) = queue.get(head) {
             head += 1;
-            if d[idx(c)] >= radius {
+            let dc = d[c as usize];
+            if dc >= radius {
                 continue;
             }
-            for dir in Direction::ALL {
-                let q = c.step(dir);
-                if floor(kitchen, q) && !blocked(q) && d[idx(q)] == u16::MAX {
-                    d[idx(q)] = d[idx(c)] + 1;
+            for q in neighbours[c as usize] {
+                if q != NO_CELL && d[q as usize] == u16::MAX && !walls.contains(&q) {
+                    d[q as usize] = dc + 1;
                     queue.push(q);
                 }
             }
