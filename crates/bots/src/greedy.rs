@@ -129,17 +129,10 @@ impl Greedy {
         planner: Arc<MotionPlanner>,
         opts: GreedyOptions,
     ) -> Greedy {
-        let layout = kitchen.layout();
-        let same = (0..layout.height).all(|y| {
-            (0..layout.width).all(|x| {
-                let p = Pos::new(x as u8, y as u8);
-                planner.tile(p) == layout.tile(p)
-            })
-        }) && planner
-            .cells()
-            .iter()
-            .all(|p| layout.tile(*p) == Tile::Floor);
-        assert!(same, "greedy: the planner was built for another layout");
+        assert!(
+            planner.plans_for(kitchen.layout(), &[]),
+            "greedy: the planner was built for another layout"
+        );
         let features = Features::of(kitchen);
         let fallback = fallback_goals(&planner, &features);
         Greedy {
@@ -203,9 +196,11 @@ impl Greedy {
                     .map(|(p, _)| *p),
             );
         };
+        // Each feature's goals valid from `start`, listed when the planner was built (the
+        // reference lists every goal and then filters them by `is_valid_motion_start_goal_pair`).
         let push = |goals: &mut Vec<NodeId>, positions: &[Pos]| {
             for &p in positions {
-                goals.extend(planner.goals_for(p));
+                goals.extend_from_slice(planner.reachable_goals(start, p));
             }
         };
         match state.players[me].held {
@@ -241,7 +236,6 @@ impl Greedy {
             }
             Some(Item::Soup(_)) => push(goals, &f.serving),
         }
-        goals.retain(|g| planner.is_valid_pair(start, *g));
         if goals.is_empty() {
             // The reference's `min_cost_to_feature` over the dispensers and pots, then that
             // feature's goals valid from here (`fallback` lists just the valid goals, in order).
