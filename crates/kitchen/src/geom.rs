@@ -17,7 +17,7 @@ impl PartialEq for Pos {
     /// twice; object lookups compare positions in a loop).
     #[inline]
     fn eq(&self, other: &Pos) -> bool {
-        u16::from_ne_bytes([self.x, self.y]) == u16::from_ne_bytes([other.x, other.y])
+        self.word() == other.word()
     }
 }
 
@@ -32,6 +32,20 @@ impl std::hash::Hash for Pos {
 impl Pos {
     /// Builds a position from column and row.
     pub const fn new(x: u8, y: u8) -> Pos {
+        Pos { x, y }
+    }
+
+    /// Both coordinates as one 16-bit word (x in the low byte on little-endian machines); the inverse
+    /// of [`Pos::from_word`].
+    #[inline]
+    pub(crate) fn word(self) -> u16 {
+        u16::from_ne_bytes([self.x, self.y])
+    }
+
+    /// The position [`Pos::word`] made this word from.
+    #[inline]
+    pub(crate) fn from_word(w: u16) -> Pos {
+        let [x, y] = w.to_ne_bytes();
         Pos { x, y }
     }
 

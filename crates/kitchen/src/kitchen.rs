@@ -324,17 +324,28 @@ impl Kitchen {
 
     /// Moves and turns every player; if any two would end on one cell or swap cells, nobody moves
     /// (orientations still change), as in the reference's `_handle_collisions` (1.4).
+    ///
+    /// Branch-free on the random part: the collision test ORs every pair's verdict (no early exit) and
+    /// the new cells are selected with a mask, because whether a random joint action moves or
+    /// collides cannot be predicted and each mispredicted branch cost more than the whole test.
+    /// When nobody moves the proposed cells are the current ones, so writing them changes nothing.
     #[inline]
     fn resolve_movement(&self, state: &mut State, joint: &[Action]) {
         let n = state.players.len();
         let players = &mut state.players[..];
-        let mut buf = [Pos::default(); MAX_PLAYERS];
+        let mut buf = [0u16; MAX_PLAYERS];
+        let mut from = [0u16; MAX_PLAYERS];
         let proposed = &mut buf[..n];
-        let mut any_move = false;
+        let from = &mut from[..n];
         let w = self.layout.width;
-        for ((p, a), to) in players.iter_mut().zip(joint).zip(proposed.iter_mut()) {
+        for (((p, a), to), at) in players
+            .iter_mut()
+            .zip(joint)
+            .zip(proposed.iter_mut())
+            .zip(from.iter_mut())
+        {
             let (x, y) = (p.pos.x as usize, p.pos.y as usize);
-            *to = match self.moves.get(y * w + x) {
+            let dest = match self.moves.get(y * w + x) {
                 Some(row) if x < w => row[a.index()],
                 // Off the grid (only a hand-built state): no table entry, the rule itself.
                 _ => match a.direction() {
@@ -342,24 +353,23 @@ impl Kitchen {
                     _ => p.pos,
                 },
             };
+            *to = dest.word();
+            *at = p.pos.word();
             // A move or a turn faces its direction; a table, not a branch on the random action.
             p.facing = FACING[a.index()][p.facing.index()];
-            any_move |= *to != p.pos;
         }
-        if !any_move {
-            return;
-        }
+        let mut blocked = false;
         for i in 0..n {
             for j in i + 1..n {
                 let same_cell = proposed[i] == proposed[j];
-                let swap = proposed[i] == players[j].pos && proposed[j] == players[i].pos;
-                if same_cell || swap {
-                    return;
-                }
+                let swap = (proposed[i] == from[j]) & (proposed[j] == from[i]);
+                blocked |= same_cell | swap;
             }
         }
-        for (p, to) in players.iter_mut().zip(proposed.iter()) {
-            p.pos = *to;
+        // All ones keeps the old cells, all zeros takes the proposed ones.
+        let keep = (blocked as u16).wrapping_neg();
+        for ((p, to), at) in players.iter_mut().zip(proposed.iter()).zip(from.iter()) {
+            p.pos = Pos::from_word((*at & keep) | (*to & !keep));
         }
     }
 

@@ -9,10 +9,10 @@ pub const MAX_INGREDIENTS: usize = 5;
 /// An ingredient; `"onion"` sorts before `"tomato"`.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Ingredient {
-    /// `"onion"`
-    Onion,
-    /// `"tomato"`
-    Tomato,
+    /// `"onion"` (0: [`crate::Soup::recipe`] sums the ingredients' values to count tomatoes).
+    Onion = 0,
+    /// `"tomato"` (1).
+    Tomato = 1,
 }
 
 impl Ingredient {

@@ -48,12 +48,15 @@ impl Soup {
     /// The recipe these ingredients make.
     #[inline]
     pub fn recipe(&self) -> Recipe {
-        let onions = self
-            .ingredients()
-            .iter()
-            .filter(|i| **i == Ingredient::Onion)
-            .count() as u8;
-        Recipe::new(onions, self.len - onions)
+        // Cooking reads this for every cooking soup every step. Tomatoes are 1 and onions 0, so the
+        // tomato count is the sum of the first `len` bytes: masked and summed by one multiply, where
+        // counting through the slice was a loop and a branch per ingredient.
+        let len = self.ingredients().len();
+        let [a, b, c, d, e] = self.ingredients.map(|i| i as u8);
+        let bytes = u64::from_le_bytes([a, b, c, d, e, 0, 0, 0]);
+        let mask = (1u64 << (8 * len)) - 1;
+        let tomatoes = ((bytes & mask).wrapping_mul(0x0101_0101_0101_0101) >> 56) as u8;
+        Recipe::new(self.len - tomatoes, tomatoes)
     }
 
     /// Whether cooking has not begun.
