@@ -9,6 +9,7 @@
 use std::time::Instant;
 
 use kitchen::{Action, Kitchen, StepInfo, MAX_PLAYERS};
+use rand::distributions::Uniform;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -82,14 +83,17 @@ fn bench_thread(k: &Kitchen, steps: u64, seed: u64) -> f64 {
     let mut info = StepInfo::default();
     let mut joint = [Action::Stay; MAX_PLAYERS];
     let mut total = 0.0;
-    let joint_count = 6u32.pow(n as u32);
+    // Built once: `gen_range` on a u32 range uses a fast conservative bound that, for 36 joint
+    // actions, rejected 44% of draws (a loop branch mispredicted on most steps, 1.8 draws a step);
+    // `Uniform::new` computes the exact bound (4 draws in 2^32 rejected), the same distribution.
+    let joint_codes = Uniform::new(0, 6u32.pow(n as u32));
     for t in 0..steps {
         if t % EPISODE == 0 && t > 0 {
             k.reset(&mut state);
         }
         // One uniform draw over all 6^n joint actions, split into base-6 digits (exactly uniform,
         // one RNG call per step instead of one per player).
-        let mut code = rng.gen_range(0..joint_count);
+        let mut code = rng.sample(joint_codes);
         for a in joint[..n].iter_mut() {
             *a = Action::ALL[(code % 6) as usize];
             code /= 6;
