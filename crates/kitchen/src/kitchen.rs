@@ -297,6 +297,18 @@ impl Kitchen {
             "joint action length must equal the number of players"
         );
         assert!(n <= MAX_PLAYERS, "at most {MAX_PLAYERS} players");
+        // Every classic kitchen has two players: a copy of the step for exactly two lets the compiler
+        // unroll the per-player loops and keep the movement test in registers. Same code, same rules.
+        if n == 2 {
+            self.step_players(state, &joint[..2], info);
+        } else {
+            self.step_players(state, joint, info);
+        }
+    }
+
+    /// The step after its checks, for `joint.len()` players (inlined into both of `step`'s calls).
+    #[inline(always)]
+    fn step_players(&self, state: &mut State, joint: &[Action], info: &mut StepInfo) {
         // Whole fixed-size arrays: a few vector stores, where clearing `..n` was three `memset` calls.
         // Entries past `n` are never written, so they stay zero.
         info.sparse = [0.0; MAX_PLAYERS];
@@ -329,10 +341,10 @@ impl Kitchen {
     /// the new cells are selected with a mask, because whether a random joint action moves or
     /// collides cannot be predicted and each mispredicted branch cost more than the whole test.
     /// When nobody moves the proposed cells are the current ones, so writing them changes nothing.
-    #[inline]
+    #[inline(always)]
     fn resolve_movement(&self, state: &mut State, joint: &[Action]) {
-        let n = state.players.len();
-        let players = &mut state.players[..];
+        let n = joint.len();
+        let players = &mut state.players[..n];
         let mut buf = [0u16; MAX_PLAYERS];
         let mut from = [0u16; MAX_PLAYERS];
         let proposed = &mut buf[..n];
