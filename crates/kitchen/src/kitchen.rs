@@ -347,14 +347,19 @@ impl Kitchen {
         let players = &mut state.players[..n];
         let mut buf = [0u16; MAX_PLAYERS];
         let mut from = [0u16; MAX_PLAYERS];
+        let mut facing = [Direction::North; MAX_PLAYERS];
         let proposed = &mut buf[..n];
         let from = &mut from[..n];
+        let facing = &mut facing[..n];
         let w = self.layout.width;
-        for (((p, a), to), at) in players
-            .iter_mut()
+        // Reads only: every store comes after the last read. Writing a facing here made the compiler's
+        // widened read of the next player's position wait for that byte store (a store-forwarding
+        // stall that was a third of the step's samples).
+        for (((p, a), (to, at)), f) in players
+            .iter()
             .zip(joint)
-            .zip(proposed.iter_mut())
-            .zip(from.iter_mut())
+            .zip(proposed.iter_mut().zip(from.iter_mut()))
+            .zip(facing.iter_mut())
         {
             let (x, y) = (p.pos.x as usize, p.pos.y as usize);
             let dest = match self.moves.get(y * w + x) {
@@ -368,7 +373,7 @@ impl Kitchen {
             *to = dest.word();
             *at = p.pos.word();
             // A move or a turn faces its direction; a table, not a branch on the random action.
-            p.facing = FACING[a.index()][p.facing.index()];
+            *f = FACING[a.index()][p.facing.index()];
         }
         let mut blocked = false;
         for i in 0..n {
@@ -380,8 +385,13 @@ impl Kitchen {
         }
         // All ones keeps the old cells, all zeros takes the proposed ones.
         let keep = (blocked as u16).wrapping_neg();
-        for ((p, to), at) in players.iter_mut().zip(proposed.iter()).zip(from.iter()) {
+        for ((p, (to, at)), f) in players
+            .iter_mut()
+            .zip(proposed.iter().zip(from.iter()))
+            .zip(facing.iter())
+        {
             p.pos = Pos::from_word((*at & keep) | (*to & !keep));
+            p.facing = *f;
         }
     }
 
