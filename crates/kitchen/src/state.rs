@@ -155,3 +155,38 @@ impl State {
         self.objects.iter().find(|o| o.pos == pos)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `recipe` counts by a masked multiply; this checks it against counting one by one for every
+    /// ingredient sequence up to the maximum, with tomatoes left in the unused slots (which it must
+    /// ignore).
+    #[test]
+    fn recipe_counts_every_ingredient_sequence_and_ignores_unused_slots() {
+        for len in 0..=MAX_INGREDIENTS {
+            for bits in 0u32..(1 << len) {
+                let mut soup = Soup::empty();
+                soup.ingredients = [Ingredient::Tomato; MAX_INGREDIENTS];
+                for k in 0..len {
+                    if bits & (1 << k) == 0 {
+                        soup.ingredients[k] = Ingredient::Onion;
+                    }
+                }
+                soup.len = len as u8;
+                let onions = soup
+                    .ingredients()
+                    .iter()
+                    .filter(|i| **i == Ingredient::Onion)
+                    .count() as u8;
+                assert_eq!(
+                    soup.recipe(),
+                    Recipe::new(onions, len as u8 - onions),
+                    "{:?}",
+                    soup.ingredients()
+                );
+            }
+        }
+    }
+}
