@@ -48,12 +48,15 @@ impl Soup {
     /// The recipe these ingredients make.
     #[inline]
     pub fn recipe(&self) -> Recipe {
-        let onions = self
-            .ingredients()
-            .iter()
-            .filter(|i| **i == Ingredient::Onion)
-            .count() as u8;
-        Recipe::new(onions, self.len - onions)
+        // Cooking reads this for every cooking soup every step. Tomatoes are 1 and onions 0, so the
+        // tomato count is the sum of the first `len` bytes: masked and summed by one multiply, where
+        // counting through the slice was a loop and a branch per ingredient.
+        let len = self.ingredients().len();
+        let [a, b, c, d, e] = self.ingredients.map(|i| i as u8);
+        let bytes = u64::from_le_bytes([a, b, c, d, e, 0, 0, 0]);
+        let mask = (1u64 << (8 * len)) - 1;
+        let tomatoes = ((bytes & mask).wrapping_mul(0x0101_0101_0101_0101) >> 56) as u8;
+        Recipe::new(self.len - tomatoes, tomatoes)
     }
 
     /// Whether cooking has not begun.
@@ -150,5 +153,40 @@ impl State {
     #[inline]
     pub fn object_at(&self, pos: Pos) -> Option<&Object> {
         self.objects.iter().find(|o| o.pos == pos)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `recipe` counts by a masked multiply; this checks it against counting one by one for every
+    /// ingredient sequence up to the maximum, with tomatoes left in the unused slots (which it must
+    /// ignore).
+    #[test]
+    fn recipe_counts_every_ingredient_sequence_and_ignores_unused_slots() {
+        for len in 0..=MAX_INGREDIENTS {
+            for bits in 0u32..(1 << len) {
+                let mut soup = Soup::empty();
+                soup.ingredients = [Ingredient::Tomato; MAX_INGREDIENTS];
+                for k in 0..len {
+                    if bits & (1 << k) == 0 {
+                        soup.ingredients[k] = Ingredient::Onion;
+                    }
+                }
+                soup.len = len as u8;
+                let onions = soup
+                    .ingredients()
+                    .iter()
+                    .filter(|i| **i == Ingredient::Onion)
+                    .count() as u8;
+                assert_eq!(
+                    soup.recipe(),
+                    Recipe::new(onions, len as u8 - onions),
+                    "{:?}",
+                    soup.ingredients()
+                );
+            }
+        }
     }
 }
