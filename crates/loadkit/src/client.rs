@@ -1,15 +1,16 @@
-//! A minimal client for this server, used by `coach loadtest` and the integration tests.
+//! A minimal client for the coach server, used by `coach loadtest` and the integration tests.
 //!
 //! Plain HTTP/1.1 over a `TcpStream` (one request per connection) is all the JSON endpoints need: the
 //! bytes are made and read by the `http1` crate (shared with the browser tests' WebDriver client), and
-//! websockets use tokio-tungstenite.
+//! websockets use tokio-tungstenite. The `_from` forms bind the connection's local address first, so
+//! one process can stand for clients on many loopback addresses (`127.0.0.2`, ...).
 
 use futures_util::{SinkExt, StreamExt};
 use serde_json::Value;
 use std::io;
-use std::net::SocketAddr;
+use std::net::{IpAddr, SocketAddr};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
-use tokio::net::TcpStream;
+use tokio::net::{TcpSocket, TcpStream};
 use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::{MaybeTlsStream, WebSocketStream};
 
@@ -27,6 +28,23 @@ pub async fn http(
     Ok((status, body))
 }
 
+/// A TCP connection to `addr`, from local address `from` when given (the port is the system's
+/// choice), else from wherever the system routes it.
+pub async fn tcp(addr: SocketAddr, from: Option<IpAddr>) -> io::Result<TcpStream> {
+    let Some(ip) = from else {
+        return TcpStream::connect(addr).await;
+    };
+    let socket = if ip.is_ipv4() {
+        TcpSocket::new_v4()?
+    } else {
+        TcpSocket::new_v6()?
+    };
+    socket
+        .bind(SocketAddr::new(ip, 0))
+        .map_err(|e| io::Error::new(e.kind(), format!("binding a socket to {ip}: {e}")))?;
+    socket.connect(addr).await
+}
+
 /// One HTTP request with extra headers; returns the status code, the response head and the body.
 pub async fn http_with(
     addr: SocketAddr,
@@ -35,7 +53,19 @@ pub async fn http_with(
     headers: &[(&str, &str)],
     body: &str,
 ) -> io::Result<(u16, String, String)> {
-    let mut stream = TcpStream::connect(addr).await?;
+    http_with_from(None, addr, method, path, headers, body).await
+}
+
+/// [`http_with`] from local address `from` ([`tcp`]).
+pub async fn http_with_from(
+    from: Option<IpAddr>,
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body: &str,
+) -> io::Result<(u16, String, String)> {
+    let mut stream = tcp(addr, from).await?;
     stream
         .write_all(&http1::request_with(
             method,
@@ -69,11 +99,20 @@ pub async fn get_json(addr: SocketAddr, path: &str) -> io::Result<Value> {
 
 /// Creates a session (`POST /api/session`) and returns its token.
 pub async fn new_session(addr: SocketAddr, participant: Option<&str>) -> io::Result<String> {
+    new_session_from(None, addr, participant).await
+}
+
+/// [`new_session`] from local address `from` ([`tcp`]).
+pub async fn new_session_from(
+    from: Option<IpAddr>,
+    addr: SocketAddr,
+    participant: Option<&str>,
+) -> io::Result<String> {
     let body = match participant {
         Some(p) => serde_json::json!({"participant": p}).to_string(),
         None => String::new(),
     };
-    let (status, body) = http(addr, "POST", "/api/session", &body).await?;
+    let (status, _, body) = http_with_from(from, addr, "POST", "/api/session", &[], &body).await?;
     let v: Value =
         serde_json::from_str(&body).map_err(|e| io::Error::new(io::ErrorKind::InvalidData, e))?;
     match (status, v["token"].as_str()) {
@@ -86,8 +125,18 @@ pub async fn new_session(addr: SocketAddr, participant: Option<&str>) -> io::Res
 
 /// Opens the game websocket for `token`.
 pub async fn connect(addr: SocketAddr, token: &str) -> io::Result<Socket> {
+    connect_from(None, addr, token).await
+}
+
+/// [`connect`] from local address `from` ([`tcp`]).
+pub async fn connect_from(
+    from: Option<IpAddr>,
+    addr: SocketAddr,
+    token: &str,
+) -> io::Result<Socket> {
     let url = format!("ws://{addr}/ws?token={token}");
-    let (socket, _) = tokio_tungstenite::connect_async(url)
+    let stream = tcp(addr, from).await?;
+    let (socket, _) = tokio_tungstenite::client_async(url, MaybeTlsStream::Plain(stream))
         .await
         .map_err(io::Error::other)?;
     Ok(socket)
@@ -151,6 +200,32 @@ mod tests {
         .await;
         let (status, body) = http(addr, "GET", "/", "").await.unwrap();
         assert_eq!((status, body.as_str()), (200, "\u{fffd}A"));
+    }
+
+    #[tokio::test]
+    async fn a_connection_from_a_chosen_loopback_address_arrives_from_it() {
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let addr = listener.local_addr().unwrap();
+        for from in [[127, 0, 0, 7], [127, 0, 1, 9]] {
+            let _client = tcp(addr, Some(IpAddr::from(from))).await.unwrap();
+            let (_, peer) = listener.accept().await.unwrap();
+            assert_eq!(peer.ip(), IpAddr::from(from));
+        }
+        let _client = tcp(addr, None).await.unwrap();
+        let (_, peer) = listener.accept().await.unwrap();
+        assert_eq!(peer.ip(), IpAddr::from([127, 0, 0, 1]));
+    }
+
+    #[tokio::test]
+    async fn a_source_address_that_is_not_ours_is_an_error_naming_it() {
+        // TEST-NET-1: no interface here has it, so the bind fails before any packet is sent.
+        let e = tcp(
+            "127.0.0.1:9".parse().unwrap(),
+            Some(IpAddr::from([192, 0, 2, 1])),
+        )
+        .await
+        .unwrap_err();
+        assert!(e.to_string().contains("192.0.2.1"), "{e}");
     }
 
     #[tokio::test]

@@ -1,84 +1,112 @@
-//! `coach loadtest`: many simulated players against a running `coach serve`, one JSON line of figures.
+//! The engine of `coach loadtest`: many simulated players against a running `coach serve`, one JSON
+//! report of figures.
 //!
 //! Each player creates a session, opens the websocket, sends `start`, then presses a random key every
 //! tick and answers pings; when a game ends it starts another, until the time is up. With
-//! `--humans-per-game N` every game has N simulated people, each on their own session and socket (the
+//! `humans_per_game` N every game has N simulated people, each on their own session and socket (the
 //! server must be started with `[game] humans` naming N seats; it seats consecutive sessions at one
-//! game), so `--games G` opens G × N sockets. Figures:
+//! game), so `games` G opens G × N sockets. Players come from `sources` loopback addresses
+//! (127.0.0.2, 127.0.0.3, ...; game g's people from address g mod `sources`), as real participants
+//! come from many addresses, so the server's per-address limits meet the traffic they are made for;
+//! the abuse, the `/metrics` and `/healthz` reads and the study participant come from the system's
+//! address (127.0.0.1 for a loopback server), apart from every player. Figures:
 //! - `state_latency_ms`: arrival time minus the `server_time` the tick stamped into the state message
 //!   (same machine, same clock);
 //! - `tick_lateness_ms`: from the server's own histogram (`GET /metrics`), the difference between a
 //!   snapshot before and after the run, so only this run's ticks count;
 //! - `rss_kb_per_game`: the server's resident memory growth with all games running, per game.
 //!
-//! Abuse modes run alongside the players for the whole run (`server::abuse`, the same traffic as
-//! the soak test): `--sessions` anonymous session posts, `--idle` silent sockets, `--slow`
-//! slow-header sockets, `--fuzzers` websockets of fuzzed messages. Under abuse the figures add
-//! `/healthz` latency (sampled every 100 ms), the server's open files (`--pid`, else `/metrics`
-//! `open_fds`) before, during and after, and with `--participant` whether a new study participant
+//! Abuse modes run alongside the players for the whole run ([`crate::abuse`], the same traffic as
+//! the soak test): `sessions` anonymous session posts, `idle` silent sockets, `slow`
+//! slow-header sockets, `fuzzers` websockets of fuzzed messages. Under abuse the figures add
+//! `/healthz` latency (sampled every 100 ms), the server's open files (`pid`, else `/metrics`
+//! `open_fds`) before, during and after, and with `participant` whether a new study participant
 //! can still enter and get a game, 1.5 s before the end of the run.
 //!
 //! Run the server and the load test as separate processes so their timing does not mix.
 
+use crate::{abuse, client};
 use anyhow::{bail, Context};
 use rand::{Rng as _, SeedableRng};
 use serde_json::{json, Value};
-use server::metrics::percentile_ms;
-use server::{abuse, client};
 use std::collections::BTreeMap;
-use std::net::SocketAddr;
+use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::time::Instant;
 
-/// Command-line options of `coach loadtest`.
-#[derive(clap::Args)]
-pub struct Args {
+/// How many loopback source addresses players use by default against a server on IPv4 loopback.
+pub const DEFAULT_SOURCES: usize = 64;
+
+/// What one load test does (`coach loadtest`'s options).
+#[derive(Clone, Debug)]
+pub struct Plan {
     /// Server address.
-    #[arg(long, default_value = "127.0.0.1:8080")]
-    addr: SocketAddr,
+    pub addr: SocketAddr,
     /// Concurrent games.
-    #[arg(long, default_value_t = 10)]
-    games: usize,
-    /// Simulated people per game, each with their own session and socket (the server's `[game]
-    /// humans` must name as many seats).
-    #[arg(long, default_value_t = 1)]
-    humans_per_game: usize,
+    pub games: usize,
+    /// Simulated people per game, each with their own session and socket.
+    pub humans_per_game: usize,
     /// How long to run.
-    #[arg(long, default_value_t = 30.0)]
-    seconds: f64,
-    /// Players join spread evenly over this many milliseconds, as real participants would not all press
-    /// start in the same millisecond.
-    #[arg(long, default_value_t = 2000)]
-    ramp_ms: u64,
+    pub seconds: f64,
+    /// Players join spread evenly over this many milliseconds.
+    pub ramp_ms: u64,
     /// Seed of the players' random keys (and of the fuzzed messages).
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Abuse: anonymous `POST /api/session`s sent during the run (a session flood).
-    #[arg(long, default_value_t = 0)]
-    sessions: usize,
+    pub seed: u64,
+    /// Abuse: anonymous `POST /api/session`s sent during the run.
+    pub sessions: usize,
     /// Abuse: sockets that connect and send nothing, held for the run.
-    #[arg(long, default_value_t = 0)]
-    idle: usize,
+    pub idle: usize,
     /// Abuse: sockets that send a request head one byte at a time, held for the run.
-    #[arg(long, default_value_t = 0)]
-    slow: usize,
+    pub slow: usize,
     /// Milliseconds between a slow-header socket's bytes.
-    #[arg(long, default_value_t = 2000)]
-    slow_every_ms: u64,
+    pub slow_every_ms: u64,
     /// Abuse: websockets that each send 50 fuzzed messages.
-    #[arg(long, default_value_t = 0)]
-    fuzzers: usize,
+    pub fuzzers: usize,
     /// Once the abuse is under way, enter the study as a new participant and check a game starts.
-    #[arg(long)]
-    participant: bool,
+    pub participant: bool,
     /// The server's process id, to count its open files in /proc (else `/metrics` `open_fds`).
-    #[arg(long)]
-    pid: Option<u32>,
+    pub pid: Option<u32>,
+    /// Loopback source addresses the players' connections are bound to (127.0.0.2 upwards); 0 =
+    /// the system's choice for every connection.
+    pub sources: usize,
 }
 
-impl Args {
+/// The players' source addresses for `sources` against `addr`: `sources` loopback addresses from
+/// 127.0.0.2 up, or none (the system's choice) when `sources` is 0. A server that is not on
+/// IPv4 loopback cannot be reached from them, so that is an error naming both.
+pub fn source_addresses(addr: SocketAddr, sources: usize) -> anyhow::Result<Vec<IpAddr>> {
+    if sources == 0 {
+        return Ok(Vec::new());
+    }
+    let loopback_v4 = matches!(addr.ip(), IpAddr::V4(ip) if ip.is_loopback());
+    if !loopback_v4 {
+        bail!("--sources {sources}: source addresses are 127.0.0.x, which reach only a server on IPv4 loopback, not {addr} (use --sources 0)");
+    }
+    // 127.0.0.2 + i stays inside 127.0.0.0/8 (past .255 it runs on into 127.0.1.x).
+    let most = (1usize << 24) - 3;
+    if sources > most {
+        bail!(
+            "--sources {sources}: at most {most} loopback addresses (127.0.0.2 to 127.255.255.254)"
+        );
+    }
+    let first = u32::from(Ipv4Addr::new(127, 0, 0, 2));
+    Ok((0..sources as u32)
+        .map(|i| IpAddr::V4(Ipv4Addr::from(first + i)))
+        .collect())
+}
+
+/// The default number of source addresses for a server at `addr`: [`DEFAULT_SOURCES`] on IPv4
+/// loopback, else 0 (the system's choice).
+pub fn default_sources(addr: SocketAddr) -> usize {
+    match addr.ip() {
+        IpAddr::V4(ip) if ip.is_loopback() => DEFAULT_SOURCES,
+        _ => 0,
+    }
+}
+
+impl Plan {
     fn abusive(&self) -> bool {
         self.sessions + self.idle + self.slow + self.fuzzers > 0 || self.participant
     }
@@ -102,19 +130,16 @@ impl Tally {
     }
 }
 
-/// Runs the load test and prints one JSON line.
-pub fn run(args: Args) -> anyhow::Result<()> {
+/// Runs the load test and returns its report (one JSON object, as `coach loadtest` prints it).
+pub async fn run(args: &Plan) -> anyhow::Result<Value> {
     if (args.games == 0 && !args.abusive()) || args.seconds <= 0.0 {
         bail!("--seconds must be positive, and --games too unless an abuse mode is given");
     }
     if args.humans_per_game == 0 {
         bail!("--humans-per-game must be at least 1");
     }
-    super::serve::runtime()?.block_on(load(args))
-}
-
-async fn load(args: Args) -> anyhow::Result<()> {
     let addr = args.addr;
+    let sources = source_addresses(addr, args.sources)?;
     let before = client::get_json(addr, "/metrics")
         .await
         .with_context(|| format!("reading http://{addr}/metrics (is `coach serve` running?)"))?;
@@ -122,7 +147,7 @@ async fn load(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
     let deadline = start + Duration::from_secs_f64(args.seconds);
     let fds_before = open_files(addr, args.pid).await;
-    let abuse = Abuse::spawn(&args, deadline);
+    let abuse = Abuse::spawn(args, deadline);
     let people = args.games * args.humans_per_game;
     let humans = args.humans_per_game;
     let mut players = Vec::with_capacity(people);
@@ -130,9 +155,12 @@ async fn load(args: Args) -> anyhow::Result<()> {
         let tally = Arc::clone(&tally);
         let join_at = start + Duration::from_millis(args.ramp_ms * i as u64 / people as u64);
         let seed = args.seed.wrapping_add(i as u64);
+        // The people of one game share an address, as a group in one lab would.
+        let from = (!sources.is_empty()).then(|| sources[(i / humans) % sources.len()]);
+        let target = Target { addr, from };
         players.push(tokio::spawn(async move {
             tokio::time::sleep_until(join_at).await;
-            player(addr, seed, humans, deadline, &tally).await;
+            player(target, seed, humans, deadline, &tally).await;
         }));
     }
     // Sample memory once everyone has joined and played a little.
@@ -196,6 +224,7 @@ async fn load(args: Args) -> anyhow::Result<()> {
         "humans_per_game": args.humans_per_game,
         "sockets": people,
         "seconds": args.seconds,
+        "sources": sources.len(),
         "ramp_ms": args.ramp_ms,
         "games_completed": tally.completed.load(Relaxed) / humans as u64,
         "errors": tally.errors.load(Relaxed),
@@ -226,8 +255,7 @@ async fn load(args: Args) -> anyhow::Result<()> {
         report["open_fds"] =
             json!({"before": fds_before, "during": fds_during, "after": fds_after});
     }
-    println!("{report}");
-    Ok(())
+    Ok(report)
 }
 
 /// `/metrics` once the server takes a connection again: the attackers are gone, so a server that
@@ -257,7 +285,7 @@ struct Abuse {
 
 impl Abuse {
     /// Starts every abuse mode `args` asks for, to run until `deadline`.
-    fn spawn(args: &Args, deadline: Instant) -> Abuse {
+    fn spawn(args: &Plan, deadline: Instant) -> Abuse {
         let addr = args.addr;
         let hold = deadline.saturating_duration_since(Instant::now());
         let every = Duration::from_millis(args.slow_every_ms.max(1));
@@ -351,7 +379,7 @@ async fn open_files(addr: SocketAddr, pid: Option<u32>) -> Option<u64> {
 async fn participant_plays(addr: SocketAddr, seed: u64) -> Result<String, String> {
     let mut cookie: Option<String> = None;
     // Unique across runs against one data directory.
-    let id = format!("loadtest{seed}t{}", server::protocol::now_ms() as u64);
+    let id = format!("loadtest{seed}t{}", now_ms() as u64);
     let steps = [
         ("/study/api/enter", json!({"participant": id})),
         ("/study/api/advance", json!({"event": "begin"})),
@@ -404,6 +432,30 @@ async fn participant_plays(addr: SocketAddr, seed: u64) -> Result<String, String
     }
 }
 
+/// Milliseconds since the Unix epoch, the clock the server stamps `server_time` with.
+fn now_ms() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64() * 1000.0)
+        .unwrap_or(0.0)
+}
+
+/// The `q` quantile in ms of `[upper_us, count]` buckets (the server's histogram rule).
+fn percentile_ms(buckets: &[[u64; 2]], q: f64) -> Option<f64> {
+    let counted: Vec<(f64, u64)> = buckets
+        .iter()
+        .map(|&[edge_us, count]| (edge_us as f64 / 1000.0, count))
+        .collect();
+    report::weighted_quantile(&counted, q)
+}
+
+/// Where a player's connections go, and the local address they come from.
+#[derive(Clone, Copy)]
+struct Target {
+    addr: SocketAddr,
+    from: Option<IpAddr>,
+}
+
 /// The tick-lateness buckets recorded between two `/metrics` snapshots, as `[upper_us, count]`.
 fn bucket_diff(before: &Value, after: &Value) -> Vec<[u64; 2]> {
     let read = |m: &Value| -> BTreeMap<u64, u64> {
@@ -430,10 +482,10 @@ fn ms3(ms: f64) -> f64 {
 }
 
 /// One simulated participant: plays games back to back until `deadline`.
-async fn player(addr: SocketAddr, seed: u64, humans: usize, deadline: Instant, tally: &Tally) {
+async fn player(target: Target, seed: u64, humans: usize, deadline: Instant, tally: &Tally) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     while Instant::now() < deadline {
-        match play_one(addr, &mut rng, humans, deadline, tally).await {
+        match play_one(target, &mut rng, humans, deadline, tally).await {
             Ok(true) => {
                 tally.completed.fetch_add(1, Relaxed);
             }
@@ -448,14 +500,15 @@ async fn player(addr: SocketAddr, seed: u64, humans: usize, deadline: Instant, t
 
 /// Plays one game; `Ok(true)` if it reached its end, `Ok(false)` if the deadline came first.
 async fn play_one(
-    addr: SocketAddr,
+    target: Target,
     rng: &mut rand_chacha::ChaCha8Rng,
     humans: usize,
     deadline: Instant,
     tally: &Tally,
 ) -> anyhow::Result<bool> {
-    let token = client::new_session(addr, Some("loadtest")).await?;
-    let mut ws = client::connect(addr, &token).await?;
+    let Target { addr, from } = target;
+    let token = client::new_session_from(from, addr, Some("loadtest")).await?;
+    let mut ws = client::connect_from(from, addr, &token).await?;
     let welcome = client::recv(&mut ws)
         .await?
         .context("closed before welcome")?;
@@ -489,11 +542,11 @@ async fn play_one(
                     _ => json!("interact"),
                 };
                 let msg = json!({"type": "action", "v": 1, "seq": seq, "action": action,
-                                 "client_time": server::protocol::now_ms()});
+                                 "client_time": now_ms()});
                 client::send(&mut ws, &msg).await?;
             }
             msg = client::recv(&mut ws) => {
-                let arrived = server::protocol::now_ms();
+                let arrived = now_ms();
                 let Some(msg) = msg? else { bail!("socket closed before the game ended") };
                 match msg["type"].as_str() {
                     Some("state") => {
@@ -520,4 +573,45 @@ async fn play_one(
         .extend(local);
     let _ = ws.close(None).await;
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sources_are_loopback_addresses_from_127_0_0_2_apart_from_the_measuring_address() {
+        let addr: SocketAddr = "127.0.0.1:8080".parse().unwrap();
+        let got = source_addresses(addr, 300).unwrap();
+        assert_eq!(got.len(), 300);
+        assert_eq!(got[0], IpAddr::from([127, 0, 0, 2]));
+        assert_eq!(got[253], IpAddr::from([127, 0, 0, 255]));
+        assert_eq!(got[254], IpAddr::from([127, 0, 1, 0]));
+        assert!(got.iter().all(|ip| ip.is_loopback()));
+        assert!(!got.contains(&IpAddr::from([127, 0, 0, 1])));
+        assert!(source_addresses(addr, 0).unwrap().is_empty());
+        assert!(source_addresses(addr, (1 << 24) - 3).is_ok());
+        assert!(source_addresses(addr, (1 << 24) - 2).is_err());
+    }
+
+    #[test]
+    fn sources_against_a_server_off_loopback_are_an_error_naming_it() {
+        for addr in ["10.0.0.5:8080", "[::1]:8080"] {
+            let addr: SocketAddr = addr.parse().unwrap();
+            let e = source_addresses(addr, 4).unwrap_err().to_string();
+            assert!(
+                e.contains("--sources 4") && e.contains(&addr.to_string()),
+                "{e}"
+            );
+            assert_eq!(default_sources(addr), 0);
+        }
+        assert_eq!(
+            default_sources("127.0.0.1:1".parse().unwrap()),
+            DEFAULT_SOURCES
+        );
+        assert_eq!(
+            default_sources("127.3.2.1:1".parse().unwrap()),
+            DEFAULT_SOURCES
+        );
+    }
 }

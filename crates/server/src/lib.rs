@@ -23,17 +23,15 @@
 //!   extension every per-address limit reads); [`limiter`]: the one bounded per-address rate
 //!   limiter; [`slow_body`]: request bodies with a deadline; [`head_budget`]: the bytes held in
 //!   unfinished request heads; [`security_headers`]: the CSP and friends on every response.
-//! - [`client`]: a small client for the load test and the integration tests; [`abuse`]: hostile
-//!   traffic (session floods, idle and slow sockets, fuzzed messages) for the load and soak tests.
+//! - The clients that test and load it (a small client, hostile traffic, `coach loadtest`'s engine)
+//!   are not here: they are the `loadkit` crate, which reaches this server only over the network.
 //! - [`study_web`]: the participant journey, its pages and the admin pages (docs/study-config.md).
 //!
 //! **Architecture invariant:** only this crate knows HTTP and websockets; the game loop never waits on
 //! a client, a robot or a lock held by a client (keys go through a one-slot mailbox, frames through a
 //! queue that, when full, drops the oldest queued state and never a control frame, robots answer through a oneshot that is only polled).
 
-pub mod abuse;
 pub mod app;
-pub mod client;
 pub mod client_addr;
 pub mod config;
 pub mod game;

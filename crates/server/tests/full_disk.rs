@@ -9,9 +9,9 @@
 #[path = "it/study_support/mod.rs"]
 mod study_support;
 
+use loadkit::client;
 use rustix::process::{getrlimit, setrlimit, Resource, Rlimit};
 use serde_json::Value;
-use server::client;
 use std::path::Path;
 use study_support::*;
 

@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use server::client;
+use loadkit::client;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use tracing::{span, Event, Level, Metadata, Subscriber};
 

@@ -20,9 +20,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use syn::visit::Visit;
 
-/// Every workspace crate's layer, as ARCHITECTURE.md draws it (`e2e`, `fuzzing` and `testdata` are test
-/// support: `e2e` sits beside the server it drives, `fuzzing` beside the cli as it feeds the parsers
-/// of every layer, `testdata` at the bottom; `python` is a shell beside the cli).
+/// Every workspace crate's layer, as ARCHITECTURE.md draws it (`e2e`, `loadkit`, `fuzzing` and
+/// `testdata` are test support: `e2e` and `loadkit` sit beside the server they drive, so neither
+/// uses it nor is used by it, `fuzzing` beside the cli as it feeds the parsers of every layer,
+/// `testdata` at the bottom; `python` is a shell beside the cli).
 const LAYERS: &[(&str, u8)] = &[
     ("kitchen", 0),
     ("planner", 0),
@@ -44,6 +45,7 @@ const LAYERS: &[(&str, u8)] = &[
     ("study", 2),
     ("server", 3),
     ("e2e", 3),
+    ("loadkit", 3),
     ("cli", 4),
     ("python", 4),
     ("fuzzing", 4),

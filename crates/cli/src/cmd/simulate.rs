@@ -16,9 +16,9 @@
 //! Every random choice draws from a generator seeded by `--seed` and the participant's number.
 
 use anyhow::{bail, Context};
+use loadkit::client::{self, Socket};
 use rand::{Rng as _, SeedableRng};
 use serde::{Deserialize, Serialize};
-use server::client::{self, Socket};
 use server::protocol::ServerMsg;
 use std::collections::HashMap;
 use std::net::SocketAddr;

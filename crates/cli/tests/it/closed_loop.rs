@@ -6,57 +6,8 @@
 
 use crate::common;
 
-use common::{coach, export_human_trials, ok, scratch, stderr};
-use std::io::{Read, Write};
-use std::net::{TcpListener, TcpStream};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
-
-/// A `coach serve --game-only` child, stopped (SIGTERM, then waited for) when dropped.
-struct Server(Child);
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = Command::new("kill")
-            .args(["-TERM", &self.0.id().to_string()])
-            .status();
-        let _ = self.0.wait();
-    }
-}
-
-/// A port nobody listens on now.
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .expect("a free port")
-        .port()
-}
-
-/// Waits until `/healthz` answers 200 at `addr`.
-fn healthy(addr: &str, server: &mut Child) {
-    let started = Instant::now();
-    loop {
-        if let Some(status) = server.try_wait().unwrap() {
-            panic!("coach serve exited early: {status}");
-        }
-        let answer = TcpStream::connect(addr).ok().and_then(|mut s| {
-            s.set_read_timeout(Some(Duration::from_secs(2))).ok()?;
-            s.write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
-                .ok()?;
-            let mut text = String::new();
-            s.read_to_string(&mut text).ok()?;
-            Some(text)
-        });
-        if answer.is_some_and(|t| t.starts_with("HTTP/1.1 200")) {
-            return;
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(30),
-            "coach serve never answered /healthz at {addr}"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-}
+use common::{coach, export_human_trials, free_port, healthy, ok, scratch, stderr, Server};
+use std::process::{Command, Stdio};
 
 #[test]
 fn people_play_together_their_games_train_a_partner_and_a_study_can_serve_it() {

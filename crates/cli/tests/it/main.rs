@@ -12,6 +12,7 @@ mod closed_loop;
 mod encode;
 mod export;
 mod export_human;
+mod loadtest;
 mod model_cards;
 mod onnx;
 mod play;

@@ -220,7 +220,7 @@ fn free_port() -> u16 {
 /// the player was sent.
 #[test]
 fn a_killed_server_loses_at_most_the_last_tick() {
-    use server::client;
+    use loadkit::client;
     let dir = scratch("killed");
     let data = dir.join("data");
     let config = dir.join("server.toml");

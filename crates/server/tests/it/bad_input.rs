@@ -4,8 +4,8 @@ use crate::common;
 
 use common::*;
 use futures_util::{SinkExt, StreamExt};
+use loadkit::client;
 use serde_json::json;
-use server::client;
 use tokio_tungstenite::tungstenite::Message;
 
 #[tokio::test]

@@ -510,8 +510,8 @@ async fn plain_server(name: &str, edit: impl FnOnce(&mut ServerConfig)) -> serve
 async fn a_socket_past_its_message_rate_is_closed_with_1008() {
     let server = plain_server("ws-rate", |_| {}).await;
     let addr = server.addr;
-    let token = server::client::new_session(addr, None).await.unwrap();
-    let ws = server::client::connect(addr, &token).await.unwrap();
+    let token = loadkit::client::new_session(addr, None).await.unwrap();
+    let ws = loadkit::client::connect(addr, &token).await.unwrap();
     let (mut tx, mut rx) = ws.split();
     let sender = tokio::spawn(async move {
         let mut sent = 0;
@@ -560,8 +560,8 @@ async fn an_oversize_frame_closes_with_1009() {
     let addr = server.addr;
     // 70 KB as in the issue, and 4 MB: a client still writing when the server stops reading.
     for size in [70_000, 70_000, 4_000_000] {
-        let token = server::client::new_session(addr, None).await.unwrap();
-        let ws = server::client::connect(addr, &token).await.unwrap();
+        let token = loadkit::client::new_session(addr, None).await.unwrap();
+        let ws = loadkit::client::connect(addr, &token).await.unwrap();
         let (mut tx, mut rx) = ws.split();
         let big = format!(
             "{{\"v\":1,\"type\":\"ping\",\"id\":1,\"pad\":\"{}\"}}",

@@ -3,8 +3,8 @@
 use crate::common;
 
 use common::*;
+use loadkit::client;
 use serde_json::Value;
-use server::client;
 
 #[tokio::test]
 async fn a_whole_game_is_played_and_its_log_verifies() {

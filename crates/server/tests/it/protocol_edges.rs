@@ -5,8 +5,8 @@ use crate::common;
 
 use common::*;
 use futures_util::{SinkExt, StreamExt};
+use loadkit::client;
 use serde_json::json;
-use server::client;
 use tokio_tungstenite::tungstenite::protocol::frame::coding::{Control, Data, OpCode};
 use tokio_tungstenite::tungstenite::protocol::frame::{Frame, FrameHeader};
 use tokio_tungstenite::tungstenite::Message;

@@ -6,7 +6,7 @@ use crate::common;
 
 use common::*;
 use futures_util::StreamExt;
-use server::client;
+use loadkit::client;
 use std::time::{Duration, Instant};
 use tokio_tungstenite::tungstenite::Message;
 

@@ -50,7 +50,7 @@ async fn idle_and_slow_header_sockets_are_closed_and_health_stays_up() {
         slow
     });
     // Health answers meanwhile.
-    let h = server::client::get_json(addr, "/healthz").await.unwrap();
+    let h = loadkit::client::get_json(addr, "/healthz").await.unwrap();
     assert_eq!(h["status"], "ok");
     let t = Instant::now();
     for (i, s) in idle.iter_mut().enumerate() {
@@ -68,7 +68,7 @@ async fn idle_and_slow_header_sockets_are_closed_and_health_stays_up() {
             t.elapsed()
         );
     }
-    let h = server::client::get_json(addr, "/healthz").await.unwrap();
+    let h = loadkit::client::get_json(addr, "/healthz").await.unwrap();
     assert_eq!(h["status"], "ok");
     // A game over a websocket lasts longer than the header timeout: only request heads are timed.
     plays_after_waiting(addr, Duration::from_millis(800)).await;
@@ -99,7 +99,7 @@ async fn one_address_gets_a_bounded_share() {
     // Requests: a burst of 30, then 429.
     let mut statuses = Vec::new();
     for _ in 0..32 {
-        let (status, _) = server::client::http(addr, "GET", "/healthz", "")
+        let (status, _) = loadkit::client::http(addr, "GET", "/healthz", "")
             .await
             .unwrap();
         statuses.push(status);

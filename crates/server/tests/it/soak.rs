@@ -17,8 +17,8 @@
 
 use crate::study_support;
 
+use loadkit::{abuse, client};
 use serde_json::json;
-use server::{abuse, client};
 use std::time::{Duration, Instant};
 use study_support::*;
 

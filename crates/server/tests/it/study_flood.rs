@@ -4,8 +4,8 @@
 
 use crate::study_support;
 
+use loadkit::client;
 use serde_json::{json, Value};
-use server::client;
 use study_support::*;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -5,8 +5,8 @@
 
 use crate::study_support;
 
+use loadkit::client;
 use serde_json::Value;
-use server::client;
 use std::time::Duration;
 use study_support::*;
 

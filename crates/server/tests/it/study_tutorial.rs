@@ -6,8 +6,8 @@
 use crate::study_support;
 
 use kitchen::Action::{self, *};
+use loadkit::client;
 use serde_json::{json, Value};
-use server::client;
 use study_support::*;
 
 fn tutorial_study() -> study::StudyConfig {

@@ -5,8 +5,8 @@
 use crate::common;
 
 use common::*;
+use loadkit::client::{self, Socket};
 use serde_json::{json, Value};
-use server::client::{self, Socket};
 use sessionlog::input::keys_of;
 use std::time::Duration;
 

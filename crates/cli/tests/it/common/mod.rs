@@ -1,11 +1,14 @@
 //! Helpers the `coach` end-to-end tests share: running the built binary, fresh scratch directories,
-//! and the greedy game on cramped_room that most log tests start from.
+//! the greedy game on cramped_room that most log tests start from, and a `coach serve` child.
 
 // Each test file is its own crate and uses a subset of these.
 #![allow(dead_code)]
 
+use std::io::{Read, Write};
+use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output};
+use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
@@ -82,4 +85,50 @@ pub fn export_human_trials(data: &Path, out: &Path) -> Vec<trajectories::HumanGa
     ]);
     let text = std::fs::read_to_string(out).unwrap();
     trajectories::human_trials_from_csv(&text).expect("coach reads its export back")
+}
+
+/// A `coach serve --game-only` child, stopped (SIGTERM, then waited for) when dropped.
+pub struct Server(pub Child);
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", &self.0.id().to_string()])
+            .status();
+        let _ = self.0.wait();
+    }
+}
+
+/// A port nobody listens on now.
+pub fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port()
+}
+
+/// Waits until `/healthz` answers 200 at `addr`.
+pub fn healthy(addr: &str, server: &mut Child) {
+    let started = Instant::now();
+    loop {
+        if let Some(status) = server.try_wait().unwrap() {
+            panic!("coach serve exited early: {status}");
+        }
+        let answer = TcpStream::connect(addr).ok().and_then(|mut s| {
+            s.set_read_timeout(Some(Duration::from_secs(2))).ok()?;
+            s.write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+                .ok()?;
+            let mut text = String::new();
+            s.read_to_string(&mut text).ok()?;
+            Some(text)
+        });
+        if answer.is_some_and(|t| t.starts_with("HTTP/1.1 200")) {
+            return;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "coach serve never answered /healthz at {addr}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
 }

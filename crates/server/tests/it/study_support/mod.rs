@@ -4,8 +4,8 @@
 
 #![allow(dead_code)] // each test file uses a different subset
 
+use loadkit::client::{self, Socket};
 use serde_json::{json, Value};
-use server::client::{self, Socket};
 use server::study_web::{start_study, StudyServer};
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
