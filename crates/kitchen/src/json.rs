@@ -8,6 +8,8 @@
 
 use serde_json::{json, Map, Value};
 
+pub mod view;
+
 use crate::geom::{Action, Direction, Pos};
 use crate::kitchen::Kitchen;
 use crate::recipe::{Ingredient, Recipe};

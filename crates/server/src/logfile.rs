@@ -12,7 +12,7 @@
 use crate::log_writer::{Pending, Sink};
 use crate::spec::GameSpec;
 use kitchen::{Action, State, StepInfo};
-use serde_json::{json, Value};
+use serde_json::json;
 use sessionlog::{EndExtra, EndReason, Header, NoteExtra, Recorder, StepExtra};
 use std::fs::OpenOptions;
 use std::io;
@@ -101,11 +101,11 @@ impl GameLog {
 
     /// Appends the next step; `state` (the state after it) is serialized only when the format says
     /// it is due. The line goes to the writer thread.
-    pub fn step(
+    pub fn step<S: serde::Serialize>(
         &mut self,
         joint: &[Action],
         info: &StepInfo,
-        state: impl FnOnce() -> Value,
+        state: impl FnOnce() -> S,
         extra: &StepExtra,
     ) -> io::Result<()> {
         let extra = (!extra.is_empty()).then_some(extra);

@@ -235,6 +235,34 @@ pub fn state_frame(msg: &StateMsg) -> String {
     .unwrap_or_default()
 }
 
+/// The `state` frame as the tick writes it: the bytes of `ServerMsg::State` (the same keys in the
+/// same order as [`StateMsg`]) with the state from a direct writer such as
+/// `kitchen::json::view::StateView`, so no JSON value is built per tick.
+#[derive(Serialize)]
+pub struct StateFrame<'a, S: Serialize> {
+    /// Always `"state"`.
+    #[serde(rename = "type")]
+    pub ty: &'static str,
+    /// [`VERSION`].
+    pub v: V,
+    /// As [`StateMsg::tick`].
+    pub tick: u32,
+    /// As [`StateMsg::server_time`].
+    pub server_time: Num,
+    /// The state, `to_dict` form.
+    pub state: S,
+    /// As [`StateMsg::score`].
+    pub score: Num,
+    /// As [`StateMsg::steps_left`].
+    pub steps_left: u32,
+    /// As [`StateMsg::sparse`].
+    pub sparse: &'a [Num],
+    /// As [`StateMsg::events`].
+    pub events: &'a [(&'static str, usize)],
+    /// As [`StateMsg::ack_seq`].
+    pub ack_seq: Option<u64>,
+}
+
 /// The layout as `welcome` sends it: name, size, and the parsed terrain.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -528,6 +556,70 @@ pub fn now_ms() -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_written_state_frame_has_the_bytes_of_the_typed_state_message() {
+        let layout = layouts::parse_builtin("cramped_room").unwrap().unwrap();
+        let k = kitchen::Kitchen::new(layout).unwrap();
+        let mut state = k.start_state();
+        let mut info = kitchen::StepInfo::default();
+        // Random keys for long enough that held objects, soups in pots and events appear.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut seen_events = false;
+        for t in 0..2000u32 {
+            let joint: Vec<Action> = (0..k.num_players())
+                .map(|_| Action::ALL[rng.gen_range(0..6)])
+                .collect();
+            k.step(&mut state, &joint, &mut info);
+            let n = joint.len();
+            let sparse: Vec<Num> = info.sparse[..n].iter().copied().map(Num).collect();
+            let events = StateMsg::events_of(&info.events[..n]);
+            seen_events |= !events.is_empty();
+            let borrowed: Vec<(&'static str, usize)> = info.events[..n]
+                .iter()
+                .enumerate()
+                .flat_map(|(a, set)| set.iter().map(move |e| (e.name(), a)))
+                .collect();
+            let (score, ack) = match t % 3 {
+                0 => (f64::INFINITY, None),
+                1 => (20.5, Some(u64::from(t))),
+                _ => (40.0, Some(0)),
+            };
+            let msg = StateMsg {
+                v: V,
+                tick: state.timestep,
+                server_time: Num(1.5e12 + f64::from(t) * 0.25),
+                state: k.state_to_json(&state),
+                score: Num(score),
+                steps_left: 2000 - state.timestep,
+                sparse: sparse.clone(),
+                events,
+                ack_seq: ack,
+            };
+            let frame = StateFrame {
+                ty: "state",
+                v: V,
+                tick: msg.tick,
+                server_time: msg.server_time,
+                state: k.state_view(&state),
+                score: msg.score,
+                steps_left: msg.steps_left,
+                sparse: &sparse,
+                events: &borrowed,
+                ack_seq: ack,
+            };
+            assert_eq!(
+                serde_json::to_string(&frame).unwrap(),
+                state_frame(&msg),
+                "step {t}"
+            );
+        }
+        assert!(
+            seen_events,
+            "the game fired no event, so events were not compared"
+        );
+    }
 
     fn code(text: &str) -> &'static str {
         parse_client(text, 4096).expect_err(text).code.as_str()

@@ -166,9 +166,10 @@ pub fn state_due(t: u32, state_every: u32, horizon: u32) -> bool {
     (t + 1).is_multiple_of(state_every.max(1)) || t + 1 == horizon
 }
 
-/// One step: the joint action taken from state `t` and what it produced.
+/// One step: the joint action taken from state `t` and what it produced. `S` is the state's form:
+/// a JSON value when read, or a direct writer such as `kitchen::json::view::StateView` when written.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct StepRecord {
+pub struct StepRecord<S = serde_json::Value> {
     /// Step index, 0-based: the action is applied to the state after `t` steps.
     pub t: u32,
     /// One action per player, `[dx, dy]` or `"interact"`.
@@ -185,7 +186,7 @@ pub struct StepRecord {
     pub events_by_agent: Vec<EventSet>,
     /// The state after the step (`to_dict` form), when due (see [`Header::state_every`]) or added.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub state: Option<serde_json::Value>,
+    pub state: Option<S>,
     /// Free-form facts the writer adds (server: key timestamps, sequence numbers, round-trip times).
     #[serde(default, skip_serializing_if = "Map::is_empty")]
     pub extra: Map,

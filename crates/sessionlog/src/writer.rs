@@ -57,7 +57,11 @@ impl<W: Write> Writer<W> {
 
     /// Appends a step record whose `extra` is `extra` (typed, e.g. [`crate::StepExtra`]; `r.extra`
     /// must then be empty, `None` writes no `extra`).
-    pub fn step_with<E: Serialize>(&mut self, r: &StepRecord, extra: Option<&E>) -> io::Result<()> {
+    pub fn step_with<S: Serialize, E: Serialize>(
+        &mut self,
+        r: &StepRecord<S>,
+        extra: Option<&E>,
+    ) -> io::Result<()> {
         self.line("step", &WithExtra { record: r, extra })
     }
 
@@ -166,16 +170,36 @@ impl<W: Write> Recorder<W> {
     }
 
     /// Like [`Recorder::step_with_state`] with a typed `extra` (the server's [`crate::StepExtra`];
-    /// `None` writes none), serialized straight into the line without a JSON map.
-    pub fn step_typed<E: Serialize>(
+    /// `None` writes none), serialized straight into the line without a JSON map, and the state in
+    /// any form that serializes to its `to_dict` JSON (the server's `StateView`: no value built).
+    pub fn step_typed<S: Serialize, E: Serialize>(
         &mut self,
         joint: &[Action],
         info: &StepInfo,
-        state: impl FnOnce() -> serde_json::Value,
+        state: impl FnOnce() -> S,
         extra: Option<&E>,
     ) -> io::Result<()> {
-        self.fill(joint, info, state);
-        let written = self.writer.step_with(&self.step, extra);
+        let t = self.tally.steps;
+        let due = crate::record::state_due(t, self.state_every, self.horizon);
+        self.step.refill(t, joint, info, None);
+        // The reused record's vectors lent to a record of the caller's state form, and given back.
+        let step = &mut self.step;
+        let line = StepRecord {
+            t,
+            joint_action: std::mem::take(&mut step.joint_action),
+            sparse_r_by_agent: std::mem::take(&mut step.sparse_r_by_agent),
+            shaped_r_by_agent: std::mem::take(&mut step.shaped_r_by_agent),
+            events_by_agent: std::mem::take(&mut step.events_by_agent),
+            state: due.then(state),
+            extra: std::mem::take(&mut step.extra),
+        };
+        let written = self.writer.step_with(&line, extra);
+        let step = &mut self.step;
+        step.joint_action = line.joint_action;
+        step.sparse_r_by_agent = line.sparse_r_by_agent;
+        step.shaped_r_by_agent = line.shaped_r_by_agent;
+        step.events_by_agent = line.events_by_agent;
+        step.extra = line.extra;
         self.done(written)
     }
 

@@ -114,6 +114,11 @@ fn check_invariants(k: &Kitchen, s: &State) -> Result<(), TestCaseError> {
             prop_assert_eq!(&p["held_object"]["position"], &p["position"]);
         }
     }
+    // The direct writer (what the server sends and logs) writes the value's bytes exactly.
+    prop_assert_eq!(
+        serde_json::to_string(&k.state_view(s)).unwrap(),
+        serde_json::to_string(&v).unwrap()
+    );
     // JSON round trip is the identity, both ways.
     let back = k
         .state_from_json(&v)

@@ -7,8 +7,7 @@
 use super::{Counters, Game};
 use crate::metrics::Metrics;
 use crate::outbox::{self, Outgoing};
-use crate::protocol::{self, StateMsg, V};
-use sessionlog::num::nums;
+use crate::protocol::{StateFrame, V};
 use sessionlog::Num;
 use std::sync::atomic::Ordering::Relaxed;
 
@@ -22,47 +21,46 @@ impl Game {
         }
     }
 
-    /// Sends the state after this tick's step to every open socket; gives the state's JSON back for
-    /// the log.
-    pub(super) fn send_state(
-        &mut self,
-        wall_ms: f64,
-        state: serde_json::Value,
-    ) -> serde_json::Value {
+    /// Sends the state after this tick's step to every open socket: the frame is written once
+    /// into the game's reused buffer (again only for a person whose acknowledged key differs),
+    /// straight from the state ([`kitchen::json::view::StateView`]), with no JSON value built.
+    pub(super) fn send_state(&mut self, wall_ms: f64) {
         let n = self.joint.len();
-        let mut frame = String::new();
-        let mut msg = StateMsg {
+        let sparse: Vec<Num> = self.info.sparse[..n].iter().copied().map(Num).collect();
+        let events: Vec<(&'static str, usize)> = self.info.events[..n]
+            .iter()
+            .enumerate()
+            .flat_map(|(agent, set)| set.iter().map(move |e| (e.name(), agent)))
+            .collect();
+        let mut frame = StateFrame {
+            ty: "state",
             v: V,
             tick: self.state.timestep,
             server_time: Num(wall_ms),
-            state,
+            state: self.kitchen.state_view(&self.state),
             score: Num(self.score),
             steps_left: self.spec.horizon.saturating_sub(self.state.timestep),
-            sparse: nums(&self.info.sparse[..n]),
-            events: StateMsg::events_of(&self.info.events[..n]),
+            sparse: &sparse,
+            events: &events,
             ack_seq: None,
         };
-        // Each person's frame acknowledges their own key; the last one open gets the frame itself
-        // (one person: no copy).
-        let mut open = self.people.iter().filter(|s| s.conn.is_some()).count();
+        let mut written = false;
         for seat in &self.people {
             let Some((_, tx)) = &seat.conn else {
                 continue;
             };
             let ack = self.acks.iter().find(|k| k.0 == seat.player).map(|k| k.1);
-            if ack != msg.ack_seq || frame.is_empty() {
-                msg.ack_seq = ack;
-                frame = protocol::state_frame(&msg);
+            if ack != frame.ack_seq || !written {
+                frame.ack_seq = ack;
+                self.frame_buf.clear();
+                // Writing to a `Vec` fails only on a serializer error, which these types never give.
+                let _ = serde_json::to_writer(&mut self.frame_buf, &frame);
+                written = true;
             }
-            open -= 1;
-            let out = if open == 0 {
-                std::mem::take(&mut frame)
-            } else {
-                frame.clone()
-            };
-            push(&mut self.counters, &self.metrics, tx, Outgoing::State(out));
+            // serde_json writes valid UTF-8.
+            let text = String::from_utf8_lossy(&self.frame_buf).into_owned();
+            push(&mut self.counters, &self.metrics, tx, Outgoing::State(text));
         }
-        msg.state
     }
 }
 

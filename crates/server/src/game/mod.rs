@@ -207,6 +207,7 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
         extra: StepExtra::default(),
         acks: Vec::new(),
         rtt_scratch: Vec::new(),
+        frame_buf: Vec::new(),
         left: Vec::new(),
         start_deadline: Some(Instant::now() + spec.start_timeout),
         started: false,
@@ -267,6 +268,8 @@ struct Game {
     acks: Vec<(usize, u64)>,
     /// A person's round-trip times, moved out of their mailbox.
     rtt_scratch: Vec<f64>,
+    /// The state frame being written, reused so a tick's frame grows no buffer once warm.
+    frame_buf: Vec<u8>,
     /// Who stayed away past the grace (set when that ends the game).
     left: Vec<usize>,
     /// When the game gives up waiting for `start`; cleared once it starts.

@@ -42,10 +42,14 @@ impl Game {
             live.state.clone_from(&self.state);
         });
 
-        let state_json = self.kitchen.state_to_json(&self.state);
-        let state_json = self.send_state(wall, state_json);
-        self.log
-            .step(&self.joint, &self.info, move || state_json, &self.extra)?;
+        self.send_state(wall);
+        let (kitchen, state) = (&self.kitchen, &self.state);
+        self.log.step(
+            &self.joint,
+            &self.info,
+            || kitchen.state_view(state),
+            &self.extra,
+        )?;
         self.set_status();
         Ok(())
     }
