@@ -70,4 +70,10 @@ pub trait Agent: Send {
     fn take_failure(&mut self) -> Option<String> {
         None
     }
+
+    /// Whether a decision is cheap enough to make on a latency-bound path such as a server's tick
+    /// (the built-in agents decide in about a microsecond); a learned policy says it is not.
+    fn cheap(&self) -> bool {
+        true
+    }
 }

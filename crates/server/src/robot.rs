@@ -83,7 +83,7 @@ pub struct Robots {
 }
 
 impl Robots {
-    /// Robots playing `agents` (index, agent) with `rng`; `inline` when they are cheap (no `onnx:`).
+    /// Robots playing `agents` (index, agent) with `rng`; `inline` when they are [`Robots::cheap`].
     pub fn new(kitchen: Arc<Kitchen>, agents: Vec<Seat>, rng: AgentRng, inline: bool) -> Robots {
         Robots {
             kitchen,
@@ -95,9 +95,10 @@ impl Robots {
         }
     }
 
-    /// Whether robots of these names may decide inline: none is a learned (`onnx:`) policy.
-    pub fn cheap(names: &[String]) -> bool {
-        !names.iter().any(|n| n.starts_with("onnx:"))
+    /// Whether these robots may decide inline: every agent says it is cheap ([`bots::Agent::cheap`];
+    /// a learned policy says it is not).
+    pub fn cheap(agents: &[Seat]) -> bool {
+        agents.iter().all(|(_, a)| a.cheap())
     }
 
     /// Starts thinking about `state` unless a job is still running (it is then picked up later).
@@ -196,6 +197,34 @@ mod tests {
             self.calm -= 1;
             Action::Stay
         }
+    }
+
+    /// A robot that says it is not cheap, as a learned policy does.
+    struct Costly;
+
+    impl Agent for Costly {
+        fn act(&mut self, _: &Kitchen, _: &State, _: usize, _: &mut AgentRng) -> Action {
+            Action::Stay
+        }
+
+        fn cheap(&self) -> bool {
+            false
+        }
+    }
+
+    #[test]
+    fn robots_decide_inline_only_when_every_agent_says_it_is_cheap() {
+        let k = kitchen();
+        let built: Vec<Seat> = ["greedy", "expert", "stay", "random"]
+            .iter()
+            .enumerate()
+            .map(|(i, name)| (i, bots::build(name, &k).unwrap()))
+            .collect();
+        assert!(Robots::cheap(&built));
+        assert!(Robots::cheap(&[]));
+        let mut mixed = built;
+        mixed.push((4, Box::new(Costly)));
+        assert!(!Robots::cheap(&mixed));
     }
 
     fn kitchen() -> Arc<Kitchen> {

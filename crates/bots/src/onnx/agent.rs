@@ -210,6 +210,11 @@ impl Agent for OnnxAgent {
     fn take_failure(&mut self) -> Option<String> {
         self.failure.take()
     }
+
+    /// A network's forward pass takes tens of microseconds to milliseconds: not on a tick.
+    fn cheap(&self) -> bool {
+        false
+    }
 }
 
 #[cfg(test)]

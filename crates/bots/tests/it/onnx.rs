@@ -372,3 +372,14 @@ fn a_failure_mid_game_plays_stay_and_is_reported_once() {
     assert!(why.contains("m.onnx") && why.contains("encoding"), "{why}");
     assert_eq!(agent.take_failure(), None);
 }
+
+#[test]
+fn a_learned_policy_says_it_is_not_cheap_and_the_built_in_agents_say_they_are() {
+    let k = kitchen();
+    let files = Files::new(&[("m.onnx", mlp_bytes())]);
+    let learned = build_with("onnx:m.onnx", &k, 20, &files).unwrap();
+    assert!(!learned.cheap());
+    for name in ["greedy", "expert", "stay", "random"] {
+        assert!(build_with(name, &k, 20, &files).unwrap().cheap(), "{name}");
+    }
+}

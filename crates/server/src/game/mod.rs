@@ -175,7 +175,7 @@ pub async fn spawn_game(spec: GameSpec, env: &GameEnv) -> Result<GameHandle, Spa
     let kitchen = Arc::clone(&spec.kitchen);
     let state = kitchen.start_state();
     let log = GameLog::create(&env.games_dir, &id, &spec, seed, &state)?;
-    let cheap = Robots::cheap(&spec.robots);
+    let cheap = Robots::cheap(&agents);
     let mut robots = Robots::new(
         Arc::clone(&kitchen),
         agents,
