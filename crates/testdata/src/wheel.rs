@@ -4,8 +4,13 @@
 //! suite, in `COACH_PY_VENV`) and `crates/cli/tests/python_training.rs` (the real training runs, in
 //! `COACH_TRAIN_VENV`). Both need the same steps, so they live here once: find the venv (skip
 //! outside CI, fail under `CI`), build the wheel with maturin in the workspace's target dir with the
-//! `dev` profile (it reuses what `cargo test` already compiled; cargo holds no lock on the target
-//! dir while tests run), and `pip install` it into the venv.
+//! `dev` profile, and `pip install` it into the venv (cargo holds no lock on the target dir while
+//! tests run).
+//!
+//! The build reuses what `cargo test --workspace` already compiled: the `dev` and `test` profiles
+//! are the same (the workspace's Cargo.toml), and `python/Cargo.toml` turns on the features the
+//! workspace build gives this crate's dependencies, so only pyo3 (maturin adds its
+//! `extension-module` feature), numpy and the crate itself compile again.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -73,12 +78,10 @@ pub fn install(venv: &Path) -> PathBuf {
     let name = venv.file_name().unwrap_or(venv.as_os_str());
     let wheels = target.join("wheels").join(name);
     let _ = std::fs::remove_dir_all(&wheels);
-    // The venv's bin first, so maturin and the interpreter it finds are the venv's.
-    let mut path = vec![venv.join("bin")];
-    path.extend(std::env::split_paths(
-        &std::env::var_os("PATH").unwrap_or_default(),
-    ));
-    let path = std::env::join_paths(path).expect("PATH entries are joinable");
+    // The environment cargo sees is the same for every venv (PATH untouched, the interpreter named
+    // only by `--interpreter`): pyo3's build script reruns when PATH changes, and with it pyo3,
+    // numpy and this crate would compile again for the second venv. The abi3 wheel is the same for
+    // every interpreter, so the second build is cargo finding everything fresh.
     run(
         Command::new(maturin(venv))
             .args(["build", "--profile", "dev", "--interpreter"])
@@ -87,8 +90,7 @@ pub fn install(venv: &Path) -> PathBuf {
             .arg(root.join("python/Cargo.toml"))
             .arg("--out")
             .arg(&wheels)
-            .env("CARGO_TARGET_DIR", &target)
-            .env("PATH", &path),
+            .env("CARGO_TARGET_DIR", &target),
         "maturin build",
     );
     let wheel = std::fs::read_dir(&wheels)
