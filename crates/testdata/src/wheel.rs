@@ -78,14 +78,16 @@ pub fn install(venv: &Path) -> PathBuf {
     let name = venv.file_name().unwrap_or(venv.as_os_str());
     let wheels = target.join("wheels").join(name);
     let _ = std::fs::remove_dir_all(&wheels);
-    // The environment cargo sees is the same for every venv (PATH untouched, the interpreter named
-    // only by `--interpreter`): pyo3's build script reruns when PATH changes, and with it pyo3,
-    // numpy and this crate would compile again for the second venv. The abi3 wheel is the same for
-    // every interpreter, so the second build is cargo finding everything fresh.
+    // The environment cargo sees is the same for every venv, so the second venv's build is cargo
+    // finding everything fresh: PATH is left alone, and the interpreter is named by the real file
+    // behind the venv's `bin/python` (the venvs of one base Python share it). maturin hands it to
+    // pyo3's build script as PYO3_PYTHON, and that script reruns (then pyo3, numpy and this crate
+    // compile again) when PYO3_PYTHON or PATH changes. The abi3 wheel is the same for either.
+    let interpreter = std::fs::canonicalize(&python).unwrap_or_else(|_| python.clone());
     run(
         Command::new(maturin(venv))
             .args(["build", "--profile", "dev", "--interpreter"])
-            .arg(&python)
+            .arg(&interpreter)
             .arg("--manifest-path")
             .arg(root.join("python/Cargo.toml"))
             .arg("--out")
