@@ -25,6 +25,7 @@ import numpy as np
 from gymnasium import spaces
 from ray.rllib.env.multi_agent_env import MultiAgentEnv
 
+from coach_kitchen._onnx_export import write_logits
 from coach_kitchen.vector import VectorKitchen
 
 ENV_NAME = "coach_kitchen"
@@ -124,28 +125,10 @@ def export_onnx(module, path, obs_shape=(96,), encoding="featurized"):
     coach's ``onnx:`` contract (docs/policies.md): input ``obs`` ``[N, *obs_shape]`` float32 with a
     dynamic batch axis, output ``logits`` ``[N, 6]``, opset 13, metadata ``coach.encoding``.
     Returns ``path``."""
-    import onnx
-    import torch as th
-
-    class Logits(th.nn.Module):
-        def __init__(self, module):
-            super().__init__()
-            self.module = module
-
-        def forward(self, obs):
-            return self.module.forward_inference({"obs": obs})["action_dist_inputs"]
-
-    module = module.to("cpu").eval()
-    with th.no_grad():
-        th.onnx.export(
-            Logits(module), th.zeros((1,) + tuple(obs_shape)), str(path),
-            input_names=["obs"], output_names=["logits"],
-            dynamic_axes={"obs": {0: "N"}, "logits": {0: "N"}}, opset_version=13, dynamo=False,
-        )
-    m = onnx.load(str(path))
-    m.metadata_props.add(key="coach.encoding", value=encoding)
-    onnx.save(m, str(path))
-    return path
+    return write_logits(
+        lambda m, obs: m.forward_inference({"obs": obs})["action_dist_inputs"],
+        module, obs_shape, path, encoding, "module",
+    )
 
 
 __all__ = ["ENV_NAME", "KitchenMultiAgentEnv", "export_onnx", "register"]

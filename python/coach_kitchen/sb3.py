@@ -21,6 +21,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from coach_kitchen._onnx_export import write_logits
 from coach_kitchen.vector import VectorKitchen
 
 
@@ -142,29 +143,10 @@ def export_onnx(model, path, encoding="featurized", obs_shape=None):
     """Writes an SB3 model's (PPO, A2C, ...) actor logits as an ONNX file in coach's ``onnx:``
     contract (docs/policies.md): input ``obs`` ``[N, ...]`` float32 with a dynamic batch axis,
     output ``logits`` ``[N, 6]``, opset 13, metadata ``coach.encoding``. Returns ``path``."""
-    import onnx
-    import torch as th
-
-    class Logits(th.nn.Module):
-        def __init__(self, policy):
-            super().__init__()
-            self.policy = policy
-
-        def forward(self, obs):
-            return self.policy.get_distribution(obs).distribution.logits
-
-    policy = model.policy.to("cpu").eval()
-    shape = tuple(obs_shape or model.observation_space.shape)
-    with th.no_grad():
-        th.onnx.export(
-            Logits(policy), th.zeros((1,) + shape), str(path),
-            input_names=["obs"], output_names=["logits"],
-            dynamic_axes={"obs": {0: "N"}, "logits": {0: "N"}}, opset_version=13, dynamo=False,
-        )
-    m = onnx.load(str(path))
-    m.metadata_props.add(key="coach.encoding", value=encoding)
-    onnx.save(m, str(path))
-    return path
+    return write_logits(
+        lambda policy, obs: policy.get_distribution(obs).distribution.logits,
+        model.policy, obs_shape or model.observation_space.shape, path, encoding, "policy",
+    )
 
 
 __all__ = ["KitchenVecEnv", "export_onnx"]

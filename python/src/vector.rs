@@ -99,13 +99,7 @@ struct Job<'a, E> {
     agents: &'a mut [Box<dyn Agent>],
     rngs: &'a mut [AgentRng],
     start_rngs: &'a mut [AgentRng],
-    team: &'a mut [f32],
-    rewards: &'a mut [f32],
-    shaped: &'a mut [f32],
-    events: &'a mut [u32],
-    cooks: &'a mut [u32],
-    terminated: &'a mut [bool],
-    truncated: &'a mut [bool],
+    out: Outs<'a>,
     obs: &'a mut [E],
 }
 
@@ -134,11 +128,11 @@ impl<E: Element> Job<'_, E> {
                 let rng = &mut self.start_rngs[i];
                 starts::reset(cx.engine, state, cx.start, rng);
                 *info = StepInfo::default();
-                if let Some(c) = self.cooks.get_mut(i) {
+                if let Some(c) = self.out.cooks.get_mut(i) {
                     *c = 0;
                 }
                 self.ended[i] = false;
-                self.truncated[i] = false;
+                self.out.truncated[i] = false;
                 if let Some(a) = self.agents.get_mut(i) {
                     a.reset();
                 }
@@ -158,22 +152,22 @@ impl<E: Element> Job<'_, E> {
                 };
                 cx.engine.step(state, &self.actions[2 * i..2 * i + 2], info);
                 if cx.count_cooks {
-                    self.cooks[i] = cooks_started(cx.engine, state, idle);
+                    self.out.cooks[i] = cooks_started(cx.engine, state, idle);
                 }
                 let end = state.timestep >= cx.horizon;
                 self.ended[i] = end;
-                self.truncated[i] = end;
+                self.out.truncated[i] = end;
             }
-            self.terminated[i] = false;
+            self.out.terminated[i] = false;
             let both = 2 * i..2 * i + 2;
-            for (r, x) in self.rewards[both.clone()].iter_mut().zip(&info.sparse) {
+            for (r, x) in self.out.rewards[both.clone()].iter_mut().zip(&info.sparse) {
                 *r = *x as f32;
             }
-            self.team[i] = (info.sparse[0] + info.sparse[1]) as f32;
-            for (r, x) in self.shaped[both.clone()].iter_mut().zip(&info.shaped) {
+            self.out.team[i] = (info.sparse[0] + info.sparse[1]) as f32;
+            for (r, x) in self.out.shaped[both.clone()].iter_mut().zip(&info.shaped) {
                 *r = *x as f32;
             }
-            for (e, x) in self.events[both].iter_mut().zip(&info.events) {
+            for (e, x) in self.out.events[both].iter_mut().zip(&info.events) {
                 *e = x.0;
             }
             if let Some(enc) = cx.enc {
@@ -271,13 +265,15 @@ impl VectorKitchen {
                 agents: agents.next().unwrap_or_default(),
                 rngs: rngs.next().unwrap_or_default(),
                 start_rngs: start_rngs.next().unwrap_or_default(),
-                team: team.next().unwrap_or_default(),
-                rewards: rewards.next().unwrap_or_default(),
-                shaped: shaped.next().unwrap_or_default(),
-                events: events.next().unwrap_or_default(),
-                cooks: cooks.next().unwrap_or_default(),
-                terminated: term.next().unwrap_or_default(),
-                truncated: trunc.next().unwrap_or_default(),
+                out: Outs {
+                    team: team.next().unwrap_or_default(),
+                    rewards: rewards.next().unwrap_or_default(),
+                    shaped: shaped.next().unwrap_or_default(),
+                    events: events.next().unwrap_or_default(),
+                    cooks: cooks.next().unwrap_or_default(),
+                    terminated: term.next().unwrap_or_default(),
+                    truncated: trunc.next().unwrap_or_default(),
+                },
                 obs: obs.next().unwrap_or_default(),
             });
         }
@@ -358,7 +354,7 @@ fn min_games(enc: Option<&Encoder>, partner: bool) -> usize {
     }
 }
 
-/// The per-game output slices of one call.
+/// The per-game output slices of one call (or of one job's run of games).
 struct Outs<'a> {
     team: &'a mut [f32],
     rewards: &'a mut [f32],

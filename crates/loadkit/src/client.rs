@@ -24,7 +24,7 @@ pub async fn http(
     path: &str,
     body: &str,
 ) -> io::Result<(u16, String)> {
-    let (status, _, body) = http_with(addr, method, path, &[], body).await?;
+    let (status, _, body) = http_with_from(None, addr, method, path, &[], body).await?;
     Ok((status, body))
 }
 
@@ -45,18 +45,8 @@ pub async fn tcp(addr: SocketAddr, from: Option<IpAddr>) -> io::Result<TcpStream
     socket.connect(addr).await
 }
 
-/// One HTTP request with extra headers; returns the status code, the response head and the body.
-pub async fn http_with(
-    addr: SocketAddr,
-    method: &str,
-    path: &str,
-    headers: &[(&str, &str)],
-    body: &str,
-) -> io::Result<(u16, String, String)> {
-    http_with_from(None, addr, method, path, headers, body).await
-}
-
-/// [`http_with`] from local address `from` ([`tcp`]).
+/// One HTTP request with extra headers, from local address `from` when given ([`tcp`]); returns the
+/// status code, the response head and the body.
 pub async fn http_with_from(
     from: Option<IpAddr>,
     addr: SocketAddr,

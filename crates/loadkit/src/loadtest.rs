@@ -398,9 +398,10 @@ async fn participant_plays(addr: SocketAddr, seed: u64) -> Result<String, String
         } else {
             body.to_string()
         };
-        let (status, head, text) = client::http_with(addr, "POST", path, &headers, &body)
-            .await
-            .map_err(|e| format!("{path}: {e}"))?;
+        let (status, head, text) =
+            client::http_with_from(None, addr, "POST", path, &headers, &body)
+                .await
+                .map_err(|e| format!("{path}: {e}"))?;
         if status != 200 {
             return Err(format!(
                 "{path}: status {status}: {}",

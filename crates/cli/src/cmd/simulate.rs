@@ -429,7 +429,7 @@ impl Participant {
         }
         let (status, head, text) = tokio::time::timeout(
             LIMIT,
-            client::http_with(self.addr, method, path, &headers, body),
+            client::http_with_from(None, self.addr, method, path, &headers, body),
         )
         .await
         .with_context(|| format!("{method} {path}: no answer in {} s", LIMIT.as_secs()))?
