@@ -231,8 +231,8 @@ pub async fn run(args: &Plan) -> anyhow::Result<Value> {
         "first_error": *tally.first_error.lock().unwrap_or_else(|p| p.into_inner()),
         "state_messages": tally.states.load(Relaxed),
         "tick_lateness_ms": {
-            "p50": percentile_ms(&lateness, 0.50),
-            "p99": percentile_ms(&lateness, 0.99),
+            "p50": report::buckets_quantile_ms(&lateness, 0.50),
+            "p99": report::buckets_quantile_ms(&lateness, 0.99),
             "max": lateness.last().map(|b| b[0] as f64 / 1000.0),
             "ticks": lateness.iter().map(|b| b[1]).sum::<u64>(),
         },
@@ -439,15 +439,6 @@ fn now_ms() -> f64 {
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs_f64() * 1000.0)
         .unwrap_or(0.0)
-}
-
-/// The `q` quantile in ms of `[upper_us, count]` buckets (the server's histogram rule).
-fn percentile_ms(buckets: &[[u64; 2]], q: f64) -> Option<f64> {
-    let counted: Vec<(f64, u64)> = buckets
-        .iter()
-        .map(|&[edge_us, count]| (edge_us as f64 / 1000.0, count))
-        .collect();
-    report::weighted_quantile(&counted, q)
 }
 
 /// Where a player's connections go, and the local address they come from.

@@ -12,4 +12,4 @@ mod quantile;
 
 pub use chain::Chain;
 pub use csv_cell::{safe_cell, unescape_cell};
-pub use quantile::{nearest_rank, quantile, weighted_quantile};
+pub use quantile::{buckets_quantile_ms, nearest_rank, quantile, weighted_quantile};

@@ -42,6 +42,17 @@ pub fn weighted_quantile(counted: &[(f64, u64)], p: f64) -> Option<f64> {
     None
 }
 
+/// The `q` quantile (0 to 1) in ms of `[upper_edge_us, count]` buckets sorted by edge, the histogram
+/// `/metrics` serves (its writer, the server, and its reader, the load test, both quote it so); `None`
+/// when empty.
+pub fn buckets_quantile_ms(buckets: &[[u64; 2]], q: f64) -> Option<f64> {
+    let counted: Vec<(f64, u64)> = buckets
+        .iter()
+        .map(|&[edge_us, count]| (edge_us as f64 / 1000.0, count))
+        .collect();
+    weighted_quantile(&counted, q)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -53,8 +53,8 @@ impl Histogram {
         json!({
             "count": total,
             "max_us": self.max_us.load(Relaxed),
-            "p50_ms": percentile_ms(&buckets, 0.50),
-            "p99_ms": percentile_ms(&buckets, 0.99),
+            "p50_ms": report::buckets_quantile_ms(&buckets, 0.50),
+            "p99_ms": report::buckets_quantile_ms(&buckets, 0.99),
             "buckets": buckets,
         })
     }
@@ -74,16 +74,6 @@ fn upper_edge_us(i: usize) -> u64 {
     } else {
         FINE as u64 * FINE_US + (i - FINE + 1) as u64 * COARSE_US
     }
-}
-
-/// The `q` quantile (0..=1) in ms of `[upper_edge_us, count]` buckets sorted by edge, or `None` if empty
-/// (the nearest-rank rule of `report::weighted_quantile`, as every quantile coach prints).
-pub fn percentile_ms(buckets: &[[u64; 2]], q: f64) -> Option<f64> {
-    let counted: Vec<(f64, u64)> = buckets
-        .iter()
-        .map(|&[edge_us, count]| (edge_us as f64 / 1000.0, count))
-        .collect();
-    report::weighted_quantile(&counted, q)
 }
 
 /// The server's counters.
