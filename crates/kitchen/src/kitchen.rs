@@ -66,6 +66,49 @@ const FACING: [[Direction; 4]; 6] = {
 /// Number of tile kinds (the length of the per-tile position table).
 const TILE_KINDS: usize = 7;
 
+/// What a step needs about a player's cell, precomputed from the terrain (which never changes).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+struct Cell {
+    /// `moves[action]`: where a player on this cell ends up after the action if nobody else is in the
+    /// way (the neighbour if it is floor, else the same cell; STAY and INTERACT stay). One load
+    /// instead of branches on random actions.
+    moves: [Pos; 6],
+    /// `acts[facing]`: bit `held_kind(held)` is set when an interact on the faced tile by a player
+    /// holding that kind of item can change anything (see [`acts_mask`]); a clear bit is one of
+    /// `interact`'s no-op cases, which the step then skips without computing the pot summary.
+    acts: [u8; 4],
+}
+
+/// Index of what a player holds for [`Cell::acts`]: nothing, onion, tomato, dish, soup.
+#[inline(always)]
+fn held_kind(held: &Option<Item>) -> u32 {
+    match held {
+        None => 0,
+        Some(Item::Onion) => 1,
+        Some(Item::Tomato) => 2,
+        Some(Item::Dish) => 3,
+        Some(Item::Soup(_)) => 4,
+    }
+}
+
+/// The held kinds (bits of [`held_kind`]) for which an interact on tile `t` is not a no-op: exactly
+/// the arms of `interact`'s match that do something (a counter always might, since what it does
+/// depends on what lies there; the pot's empty-handed arm only with the new dynamics).
+fn acts_mask(t: Tile, old_dynamics: bool) -> u8 {
+    const NONE: u8 = 1;
+    const ONION: u8 = 2;
+    const TOMATO: u8 = 4;
+    const DISH: u8 = 8;
+    const SOUP: u8 = 16;
+    match t {
+        Tile::Floor => 0,
+        Tile::Counter => NONE | ONION | TOMATO | DISH | SOUP,
+        Tile::OnionDispenser | Tile::TomatoDispenser | Tile::DishDispenser => NONE,
+        Tile::Pot => ONION | TOMATO | DISH | if old_dynamics { 0 } else { NONE },
+        Tile::Serving => SOUP,
+    }
+}
+
 /// A layout compiled for fast stepping.
 #[derive(Clone, Debug)]
 pub struct Kitchen {
@@ -78,10 +121,9 @@ pub struct Kitchen {
     all_recipes: Vec<Recipe>,
     /// Room reserved for loose objects: one per counter and pot.
     object_capacity: usize,
-    /// `moves[y * width + x][action]`: where a player on that cell ends up after the action if nobody
-    /// else is in the way (the neighbour if it is floor, else the same cell; STAY and INTERACT stay).
-    /// One load instead of branches on random actions.
-    moves: Vec<[Pos; 6]>,
+    /// `cells[y * width + x]`: what a player standing on that cell needs each step, one 16-byte load
+    /// (see [`Cell`]).
+    cells: Vec<Cell>,
     /// The standard start state.
     start: State,
 }
@@ -151,17 +193,19 @@ impl Kitchen {
         }
         let object_capacity =
             by_tile[Tile::Counter as usize].len() + by_tile[Tile::Pot as usize].len();
-        let moves = (0..layout.height)
+        let cells = (0..layout.height)
             .flat_map(|y| (0..layout.width).map(move |x| Pos::new(x as u8, y as u8)))
-            .map(|p| {
-                Action::ALL.map(|a| match a.direction() {
+            .map(|p| Cell {
+                moves: Action::ALL.map(|a| match a.direction() {
                     Some(d) if layout.tile(p.step(d)) == Tile::Floor => p.step(d),
                     _ => p,
-                })
+                }),
+                acts: Direction::ALL
+                    .map(|d| acts_mask(layout.tile(p.step(d)), layout.old_dynamics)),
             })
             .collect();
         let mut kitchen = Kitchen {
-            moves,
+            cells,
             times: layout.recipes.times,
             layout,
             by_tile,
@@ -307,6 +351,10 @@ impl Kitchen {
     }
 
     /// The step after its checks, for `joint.len()` players (inlined into both of `step`'s calls).
+    ///
+    /// One read-only pass over the players gathers what both the interacts and the movement need
+    /// from the pre-step state (interacts never move or turn anyone, so the proposed cells stay
+    /// valid); then the interacts, then the movement's writes.
     #[inline(always)]
     fn step_players(&self, state: &mut State, joint: &[Action], info: &mut StepInfo) {
         // Whole fixed-size arrays: a few vector stores, where clearing `..n` was three `memset` calls.
@@ -314,67 +362,84 @@ impl Kitchen {
         info.sparse = [0.0; MAX_PLAYERS];
         info.shaped = [0.0; MAX_PLAYERS];
         info.events = [EventSet::default(); MAX_PLAYERS];
-        if joint.contains(&Action::Interact) {
-            self.interacts(state, joint, info);
-        }
-        self.resolve_movement(state, joint);
-        self.environment_effects(state);
-    }
-
-    /// Every interacting player's interact, in player order, against the pots as they were before
-    /// the first (1.2). Out of line: about a third of random steps interact, and keeping this apart
-    /// leaves the movement and cooking path with few registers to save.
-    #[inline(never)]
-    fn interacts(&self, state: &mut State, joint: &[Action], info: &mut StepInfo) {
-        let pots = self.pot_summary(state);
-        for (i, a) in joint.iter().enumerate() {
-            if *a == Action::Interact {
-                self.interact(state, i, &pots, info);
-            }
-        }
-    }
-
-    /// Moves and turns every player; if any two would end on one cell or swap cells, nobody moves
-    /// (orientations still change), as in the reference's `_handle_collisions` (1.4).
-    ///
-    /// Branch-free on the random part: the collision test ORs every pair's verdict (no early exit) and
-    /// the new cells are selected with a mask, because whether a random joint action moves or
-    /// collides cannot be predicted and each mispredicted branch cost more than the whole test.
-    /// When nobody moves the proposed cells are the current ones, so writing them changes nothing.
-    #[inline(always)]
-    fn resolve_movement(&self, state: &mut State, joint: &[Action]) {
         let n = joint.len();
-        let players = &mut state.players[..n];
         let mut buf = [0u16; MAX_PLAYERS];
         let mut from = [0u16; MAX_PLAYERS];
         let mut facing = [Direction::North; MAX_PLAYERS];
         let proposed = &mut buf[..n];
         let from = &mut from[..n];
         let facing = &mut facing[..n];
+        // Bit i: player i interacts and the interact is not one of `interact`'s no-op cases.
+        let mut acting = 0u32;
         let w = self.layout.width;
         // Reads only: every store comes after the last read. Writing a facing here made the compiler's
         // widened read of the next player's position wait for that byte store (a store-forwarding
         // stall that was a third of the step's samples).
-        for (((p, a), (to, at)), f) in players
+        for (i, (((p, a), (to, at)), f)) in state.players[..n]
             .iter()
             .zip(joint)
             .zip(proposed.iter_mut().zip(from.iter_mut()))
             .zip(facing.iter_mut())
+            .enumerate()
         {
             let (x, y) = (p.pos.x as usize, p.pos.y as usize);
-            let dest = match self.moves.get(y * w + x) {
-                Some(row) if x < w => row[a.index()],
-                // Off the grid (only a hand-built state): no table entry, the rule itself.
-                _ => match a.direction() {
-                    Some(d) if self.is_floor(p.pos.step(d)) => p.pos.step(d),
-                    _ => p.pos,
-                },
+            let (dest, acts) = match self.cells.get(y * w + x) {
+                Some(cell) if x < w => (cell.moves[a.index()], cell.acts[p.facing.index()]),
+                // Off the grid (only a hand-built state): no table entry, the rules themselves.
+                _ => (
+                    match a.direction() {
+                        Some(d) if self.is_floor(p.pos.step(d)) => p.pos.step(d),
+                        _ => p.pos,
+                    },
+                    acts_mask(self.tile(p.pos.step(p.facing)), self.layout.old_dynamics),
+                ),
             };
             *to = dest.word();
             *at = p.pos.word();
             // A move or a turn faces its direction; a table, not a branch on the random action.
             *f = FACING[a.index()][p.facing.index()];
+            let may = (acts as u32 >> held_kind(&p.held)) & 1;
+            acting |= (may & (*a == Action::Interact) as u32) << i;
         }
+        if acting != 0 {
+            self.interacts(state, acting, info);
+        }
+        self.move_players(state, proposed, from, facing);
+        self.environment_effects(state);
+    }
+
+    /// The interacts of the players whose bit is set in `acting`, in player order, against the pots as
+    /// they were before the first (1.2). Out of line: it runs on a minority of random steps, and
+    /// keeping it apart leaves the movement and cooking path with few registers to save. Players
+    /// whose interact is a no-op (their bit is clear) are skipped, which changes nothing: `interact`
+    /// reads only, and the pot summary is pure.
+    #[inline(never)]
+    fn interacts(&self, state: &mut State, mut acting: u32, info: &mut StepInfo) {
+        let pots = self.pot_summary(state);
+        while acting != 0 {
+            let i = acting.trailing_zeros() as usize;
+            acting &= acting - 1;
+            self.interact(state, i, &pots, info);
+        }
+    }
+
+    /// Moves and turns every player to the cells and facings proposed from the pre-step state; if
+    /// any two would end on one cell or swap cells, nobody moves (orientations still change), as in
+    /// the reference's `_handle_collisions` (1.4).
+    ///
+    /// Branch-free on the random part: the collision test ORs every pair's verdict (no early exit) and
+    /// the new cells are selected with a mask, because whether a random joint action moves or
+    /// collides cannot be predicted and each mispredicted branch cost more than the whole test.
+    /// When nobody moves the proposed cells are the current ones, so writing them changes nothing.
+    #[inline(always)]
+    fn move_players(
+        &self,
+        state: &mut State,
+        proposed: &[u16],
+        from: &[u16],
+        facing: &[Direction],
+    ) {
+        let n = proposed.len();
         let mut blocked = false;
         for i in 0..n {
             for j in i + 1..n {
@@ -385,7 +450,7 @@ impl Kitchen {
         }
         // All ones keeps the old cells, all zeros takes the proposed ones.
         let keep = (blocked as u16).wrapping_neg();
-        for ((p, (to, at)), f) in players
+        for ((p, (to, at)), f) in state.players[..n]
             .iter_mut()
             .zip(proposed.iter().zip(from.iter()))
             .zip(facing.iter())
