@@ -462,6 +462,7 @@ impl Kitchen {
 
     /// The clock and cooking (1.5): every loose soup, in pots or on counters, cooks one tick; with old
     /// dynamics an idle soup with exactly three ingredients starts first.
+    #[inline(always)]
     fn environment_effects(&self, state: &mut State) {
         state.timestep += 1;
         let old = self.layout.old_dynamics;
@@ -470,8 +471,9 @@ impl Kitchen {
                 if old && soup.cooking_tick < 0 && soup.len == 3 {
                     soup.cooking_tick = 0;
                 }
-                if soup.cooking_tick >= 0 && (soup.cooking_tick as u32) < self.cook_time(soup) {
-                    soup.cooking_tick += 1;
+                if soup.cooking_tick >= 0 {
+                    // Adds 0 once ready: no branch that flips when a soup finishes.
+                    soup.cooking_tick += ((soup.cooking_tick as u32) < self.cook_time(soup)) as i32;
                 }
             }
         }
