@@ -566,3 +566,6 @@ impl Kitchen {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;
