@@ -24,6 +24,7 @@ pub mod agents;
 pub mod convert;
 pub mod obs;
 pub mod picture;
+pub mod pool;
 pub mod single;
 pub mod starts;
 pub mod vector;

@@ -1,7 +1,10 @@
 //! `VectorKitchen`: N games of one layout stepped in one call, with the GIL released, writing into
-//! numpy arrays this object owns. The games are split into one contiguous run per thread: the calling
-//! thread steps the first run and a rayon pool of `threads - 1` workers the others; below
-//! [`min_games`] games per thread the call stays on the calling thread (waking a worker costs more).
+//! numpy arrays this object owns. With `threads > 1` the calling thread and the `threads - 1`
+//! workers of the object's own [`Pool`] (which spin between calls) each take a contiguous share of
+//! the games, cut into short runs: a thread steps its own share's runs front to back, then takes
+//! the runs left at the back of the others' shares. Below [`min_games`] games per thread the call
+//! stays on the calling thread. Each game is stepped by one thread from its own state, RNGs and
+//! partner, so the results do not depend on the thread count or on who stepped which run.
 //!
 //! In self-play both seats are the caller's (actions `[N, 2]`, observations `[N, 2, ...]`); with a
 //! `partner`, a coach agent per game (`bots::build_with`) plays the other seat inside the same call,
@@ -12,6 +15,7 @@
 //! (its actions are ignored, its rewards are 0 and its observation is the start state's).
 
 use crate::obs::{self, Buffer, Encoder, Slice};
+use crate::pool::Pool;
 use crate::starts::{self, Start};
 use crate::{convert, load_kitchen, value_error};
 use bots::{Agent, AgentRng};
@@ -20,6 +24,7 @@ use kitchen::{Action, Item, Kitchen as Engine, Object, State, StepInfo, Tile};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use rand::SeedableRng;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
 /// N kitchens of one layout and their output buffers.
@@ -57,8 +62,8 @@ pub struct VectorKitchen {
     /// Each game's start-state RNG.
     start_rngs: Vec<AgentRng>,
     start: Start,
-    /// `threads - 1` workers (the calling thread steps one run of games itself); None for 1 thread.
-    pool: Option<rayon::ThreadPool>,
+    /// `threads - 1` workers (the calling thread steps games itself); None for 1 thread.
+    pool: Option<Pool>,
     threads: usize,
     /// The fewest games a thread takes: below that, waking a worker costs more than it saves.
     min_games: usize,
@@ -231,8 +236,19 @@ impl VectorKitchen {
         mode: Mode,
     ) -> Result<(), String> {
         let n = self.states.len();
-        let pieces = self.threads.min(n / self.min_games).max(1);
-        let size = n.div_ceil(pieces);
+        let threads = match &self.pool {
+            Some(p) => (p.workers() + 1).min(n / self.min_games).max(1),
+            None => 1,
+        };
+        // One run for one thread; else small runs that the threads take from their own share
+        // first (front to back) and then steal from the others' (back to front), so that a thread
+        // slowed by the machine's other work does not hold up the call.
+        let size = if threads == 1 {
+            n
+        } else {
+            n.div_ceil(threads * CHUNKS_PER_THREAD).max(MIN_CHUNK)
+        };
+        let pieces = n.div_ceil(size);
         let per = obs.len() / n;
         let agents_vec = self
             .agents
@@ -255,7 +271,7 @@ impl VectorKitchen {
         let mut trunc = split(outs.truncated, size, 1, pieces).into_iter();
         let mut obs = split(obs, size, per, pieces).into_iter();
         let mut jobs = Vec::with_capacity(pieces);
-        for k in 0..pieces.min(n.div_ceil(size)) {
+        for k in 0..pieces {
             jobs.push(Job {
                 first: k * size,
                 states: states.next().unwrap_or_default(),
@@ -288,22 +304,42 @@ impl VectorKitchen {
         };
         let pool = self.pool.as_ref().filter(|_| jobs.len() > 1);
         py.allow_threads(move || {
-            let rest = jobs.split_off(1);
-            let Some(first) = jobs.pop() else {
-                return Ok(());
-            };
             let Some(pool) = pool else {
-                return first.run(cx);
+                return jobs.into_iter().try_for_each(|j| j.run(cx));
             };
-            // The calling thread runs the first run itself while the pool's workers take the rest.
-            let mut results: Vec<Result<(), String>> = rest.iter().map(|_| Ok(())).collect();
-            pool.in_place_scope(|s| {
-                for (job, out) in rest.into_iter().zip(results.iter_mut()) {
-                    s.spawn(move |_| *out = job.run(cx));
+            let shares: Vec<Share> = (0..threads)
+                .map(|t| Share::new(t * pieces / threads, (t + 1) * pieces / threads))
+                .collect();
+            let jobs: Vec<Mutex<Option<Job<'_, E>>>> =
+                jobs.into_iter().map(|j| Mutex::new(Some(j))).collect();
+            // The failure of the lowest-numbered game, as one thread would have reported it.
+            let failure: Mutex<Option<(usize, String)>> = Mutex::new(None);
+            let run = |k: usize| {
+                let job = jobs[k].lock().ok().and_then(|mut j| j.take());
+                if let Some(job) = job {
+                    let first = job.first;
+                    if let Err(e) = job.run(cx) {
+                        let mut f = failure.lock().unwrap_or_else(|e| e.into_inner());
+                        if f.as_ref().is_none_or(|(g, _)| first < *g) {
+                            *f = Some((first, e));
+                        }
+                    }
                 }
-                first.run(cx)
-            })?;
-            results.into_iter().collect()
+            };
+            pool.run(threads, &|t| {
+                while let Some(k) = shares[t].take_front() {
+                    run(k);
+                }
+                for other in (1..threads).map(|d| (t + d) % threads) {
+                    while let Some(k) = shares[other].take_back() {
+                        run(k);
+                    }
+                }
+            });
+            match failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
+                Some((_, e)) => Err(e),
+                None => Ok(()),
+            }
         })
     }
 
@@ -342,15 +378,64 @@ impl VectorKitchen {
     }
 }
 
-/// The fewest games worth handing to one more thread with `enc`: waking a pool worker took ~100 us
-/// on the 2-core VM this was measured on, and a game takes ~0.06 us to step, ~0.14 us with the
-/// lossless encoding and ~1 us featurized, so a thread's run must take a few hundred us to pay.
-/// A partner bot's decision (~0.2 us for greedy, more for a learned policy) counts like an encoding.
+/// The fewest games worth handing to one more thread with `enc`: a spinning [`Pool`] worker takes
+/// a task up in about a microsecond (a parked one in ~100 us, but only after a pause between
+/// calls), and a game takes ~0.03-0.06 us to step, ~0.1 us with a greedy partner or the lossless
+/// encoding and ~1 us featurized, so a thread's share must take some tens of us to pay.
 fn min_games(enc: Option<&Encoder>, partner: bool) -> usize {
     match (enc, partner) {
-        (None, false) => 4096,
-        (None, true) | (Some(Encoder::Lossless(_)), _) => 512,
-        (Some(Encoder::Featurized(_)), _) => 128,
+        (None, false) => 512,
+        (None, true) | (Some(Encoder::Lossless(_)), _) => 64,
+        (Some(Encoder::Featurized(_)), _) => 32,
+    }
+}
+
+/// How many runs each thread's share of a call is cut into (so that the others can steal the end
+/// of a slowed thread's share).
+const CHUNKS_PER_THREAD: usize = 8;
+/// The fewest games in one run when several threads step a call.
+const MIN_CHUNK: usize = 16;
+
+/// One thread's share of a call's runs, `[front, back)`: its owner takes them from the front, the
+/// other threads, once done with theirs, from the back.
+#[repr(align(128))]
+struct Share(AtomicU64);
+
+impl Share {
+    fn new(front: usize, back: usize) -> Share {
+        Share(AtomicU64::new(((front as u64) << 32) | back as u64))
+    }
+
+    /// Takes the first run left, if any.
+    fn take_front(&self) -> Option<usize> {
+        self.take(true)
+    }
+
+    /// Takes the last run left, if any.
+    fn take_back(&self) -> Option<usize> {
+        self.take(false)
+    }
+
+    fn take(&self, front: bool) -> Option<usize> {
+        let mut cur = self.0.load(Ordering::Acquire);
+        loop {
+            let (lo, hi) = (cur >> 32, cur & 0xffff_ffff);
+            if lo >= hi {
+                return None;
+            }
+            let (next, got) = if front {
+                (((lo + 1) << 32) | hi, lo)
+            } else {
+                ((lo << 32) | (hi - 1), hi - 1)
+            };
+            match self
+                .0
+                .compare_exchange_weak(cur, next, Ordering::AcqRel, Ordering::Acquire)
+            {
+                Ok(_) => return Some(got as usize),
+                Err(now) => cur = now,
+            }
+        }
     }
 }
 
@@ -491,12 +576,7 @@ impl VectorKitchen {
             }
         };
         let pool = if threads > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads - 1)
-                    .build()
-                    .map_err(value_error)?,
-            )
+            Some(Pool::new(threads - 1).map_err(|e| value_error(format!("threads: {e}")))?)
         } else {
             None
         };
@@ -587,12 +667,26 @@ impl VectorKitchen {
                 )));
             }
             let me = self.learner;
-            for (i, &a) in view.iter().enumerate() {
-                self.actions[2 * i + me] =
-                    match usize::try_from(a).ok().and_then(Action::from_index) {
-                        Some(x) => x,
-                        None => convert::action_index(a, &format!("actions[{i}]"))?,
-                    };
+            let set = |slot: &mut Action, i: usize, a: i64| -> PyResult<()> {
+                *slot = match usize::try_from(a).ok().and_then(Action::from_index) {
+                    Some(x) => x,
+                    None => convert::action_index(a, &format!("actions[{i}]"))?,
+                };
+                Ok(())
+            };
+            let slots = self.actions.iter_mut().skip(me).step_by(2);
+            match actions.as_slice() {
+                // A contiguous array (the usual case) is read without ndarray's iterator.
+                Ok(s) => {
+                    for (i, (slot, &a)) in slots.zip(s).enumerate() {
+                        set(slot, i, a)?;
+                    }
+                }
+                Err(_) => {
+                    for (i, (slot, &a)) in slots.zip(view.iter()).enumerate() {
+                        set(slot, i, a)?;
+                    }
+                }
             }
         } else {
             if actions.shape() != [n, 2] {
@@ -602,11 +696,24 @@ impl VectorKitchen {
                 )));
             }
             // Row-major, like `self.actions`; the name of a bad entry is formatted only on error.
-            for (k, (slot, &a)) in self.actions.iter_mut().zip(view.iter()).enumerate() {
+            let set = |slot: &mut Action, k: usize, a: i64| -> PyResult<()> {
                 *slot = match usize::try_from(a).ok().and_then(Action::from_index) {
                     Some(x) => x,
                     None => convert::action_index(a, &format!("actions[{}, {}]", k / 2, k % 2))?,
                 };
+                Ok(())
+            };
+            match actions.as_slice() {
+                Ok(s) => {
+                    for (k, (slot, &a)) in self.actions.iter_mut().zip(s).enumerate() {
+                        set(slot, k, a)?;
+                    }
+                }
+                Err(_) => {
+                    for (k, (slot, &a)) in self.actions.iter_mut().zip(view.iter()).enumerate() {
+                        set(slot, k, a)?;
+                    }
+                }
             }
         }
         self.advance(py, Mode::Step)?;
@@ -707,5 +814,44 @@ impl VectorKitchen {
         self.states[i] = convert::state(&self.engine, state)?;
         self.ended[i] = false;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shares_hand_out_every_run_once_to_owners_and_thieves() {
+        for (front, back) in [(0, 0), (3, 4), (0, 37), (5, 100)] {
+            let share = Share::new(front, back);
+            let taken: Vec<Mutex<Vec<usize>>> = (0..3).map(|_| Mutex::new(Vec::new())).collect();
+            std::thread::scope(|s| {
+                for (t, mine) in taken.iter().enumerate() {
+                    let share = &share;
+                    s.spawn(move || loop {
+                        let got = if t == 0 {
+                            share.take_front()
+                        } else {
+                            share.take_back()
+                        };
+                        match got {
+                            Some(k) => mine.lock().unwrap().push(k),
+                            None => break,
+                        }
+                    });
+                }
+            });
+            let lists: Vec<Vec<usize>> =
+                taken.into_iter().map(|m| m.into_inner().unwrap()).collect();
+            // The owner takes from the front in order, the thieves from the back in order.
+            assert!(lists[0].windows(2).all(|w| w[0] < w[1]));
+            assert!(lists[1].windows(2).all(|w| w[0] > w[1]));
+            let mut all: Vec<usize> = lists.concat();
+            all.sort_unstable();
+            assert_eq!(all, (front..back).collect::<Vec<_>>());
+            assert_eq!(share.take_front(), None);
+            assert_eq!(share.take_back(), None);
+        }
     }
 }

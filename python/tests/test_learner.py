@@ -39,6 +39,41 @@ def test_native_partner_equals_a_python_loop_of_bot_act(learner, encoding):
     assert total > 0, "greedy picks things up in 60 steps"
 
 
+# (encoding, start): 3 * 64 + 5 games give every one of 3 threads more than its minimum share
+# (64 games with a partner), cut into runs that the threads also steal from each other.
+@pytest.mark.parametrize("encoding,start", [(None, "random"), ("featurized", "fixed"),
+                                            ("lossless", "random_objects")])
+def test_partner_games_are_the_same_on_any_number_of_threads(encoding, start):
+    n, horizon = 3 * 64 + 5, 23
+    rng = np.random.default_rng(11)
+    acts = [rng.integers(0, 6, size=n) for _ in range(3 * horizon + 7)]
+    runs = []
+    for threads in [1, 2, 3]:
+        v = VectorKitchen("coordination_ring", n, encoding=encoding, partner="greedy", learner=1,
+                          horizon=horizon, threads=threads, start=start)
+        v.reset(seed=5)
+        trace = []
+        for t, a in enumerate(acts):
+            obs, r, term, trunc, info = v.step(a)
+            if t == horizon + 3:
+                obs = v.reset_ended()  # nothing ended here: a no-op on every thread count
+            if t == 2 * horizon:
+                obs = v.reset_ended()  # every game just ended: reset them in this call
+            trace.append((None if obs is None else obs.copy(), r.copy(), trunc.copy(),
+                          info["sparse_r_by_agent"].copy(), info["shaped_r_by_agent"].copy(),
+                          info["events"].copy(), list(v.timesteps), v.state(t % n)))
+        runs.append((trace, [v.state(i) for i in range(n)]))
+    (want, want_states), others = runs[0], runs[1:]
+    assert sum(x[4].sum() for x in want) > 0, "greedy does something"
+    for trace, states in others:
+        assert states == want_states
+        for t, (got, exp) in enumerate(zip(trace, want)):
+            for a, b in zip(got[:6], exp[:6]):
+                if b is not None:
+                    np.testing.assert_array_equal(a, b, err_msg=f"step {t}")
+            assert got[6] == exp[6] and got[7] == exp[7], f"step {t}"
+
+
 def test_partner_mode_checks_its_input():
     v = VectorKitchen("cramped_room", 2, partner="greedy")
     with pytest.raises(ValueError, match=r"expected \(2,\)"):
