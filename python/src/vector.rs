@@ -1,9 +1,9 @@
 //! `VectorKitchen`: N games of one layout stepped in one call, with the GIL released, writing into
 //! numpy arrays this object owns. With `threads > 1` the calling thread and the `threads - 1`
-//! workers of the object's own [`Pool`] (which spin between calls) each take a contiguous share of
-//! the games, cut into short runs: a thread steps its own share's runs front to back, then takes
-//! the runs left at the back of the others' shares. Below [`min_games`] games per thread the call
-//! stays on the calling thread. Each game is stepped by one thread from its own state, RNGs and
+//! workers of the object's own [`Pool`] (which spin between calls) each step a contiguous share of
+//! the games; a thread done with its own takes the shares (or their runs) no thread has begun, so a
+//! worker that the machine's other work keeps off its core does not hold the call up. Below
+//! [`min_games`] games per thread the call stays on the calling thread. Each game is stepped by one thread from its own state, RNGs and
 //! partner, so the results do not depend on the thread count or on who stepped which run.
 //!
 //! In self-play both seats are the caller's (actions `[N, 2]`, observations `[N, 2, ...]`); with a
@@ -240,14 +240,10 @@ impl VectorKitchen {
             Some(p) => (p.workers() + 1).min(n / self.min_games).max(1),
             None => 1,
         };
-        // One run for one thread; else small runs that the threads take from their own share
-        // first (front to back) and then steal from the others' (back to front), so that a thread
-        // slowed by the machine's other work does not hold up the call.
-        let size = if threads == 1 {
-            n
-        } else {
-            n.div_ceil(threads * CHUNKS_PER_THREAD).max(MIN_CHUNK)
-        };
+        // One contiguous run per thread, so that a game stays on the same thread (and core) from
+        // call to call: cutting the shares into runs that the threads stole from each other was
+        // 10-15% slower at 4096 games on 2 threads (its games' memory moved between the cores).
+        let size = n.div_ceil(threads * RUNS_PER_THREAD);
         let pieces = n.div_ceil(size);
         let per = obs.len() / n;
         let agents_vec = self
@@ -390,11 +386,9 @@ fn min_games(enc: Option<&Encoder>, partner: bool) -> usize {
     }
 }
 
-/// How many runs each thread's share of a call is cut into (so that the others can steal the end
-/// of a slowed thread's share).
-const CHUNKS_PER_THREAD: usize = 8;
-/// The fewest games in one run when several threads step a call.
-const MIN_CHUNK: usize = 16;
+/// How many runs each thread's share of a call is cut into: one (see `run_all`); the others
+/// take a share's runs only when its thread has not begun them by the time they are done.
+const RUNS_PER_THREAD: usize = 1;
 
 /// One thread's share of a call's runs, `[front, back)`: its owner takes them from the front, the
 /// other threads, once done with theirs, from the back.

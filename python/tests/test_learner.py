@@ -40,7 +40,7 @@ def test_native_partner_equals_a_python_loop_of_bot_act(learner, encoding):
 
 
 # (encoding, start): 3 * 64 + 5 games give every one of 3 threads more than its minimum share
-# (64 games with a partner), cut into runs that the threads also steal from each other.
+# (64 games with a partner), so the workers step games too (or the caller takes their shares).
 @pytest.mark.parametrize("encoding,start", [(None, "random"), ("featurized", "fixed"),
                                             ("lossless", "random_objects")])
 def test_partner_games_are_the_same_on_any_number_of_threads(encoding, start):
