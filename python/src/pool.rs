@@ -1,7 +1,7 @@
 //! `Pool`: the worker threads a `VectorKitchen` keeps for its whole life, so that one call can hand
 //! a share of its games to another core in about a microsecond. Each worker spins on its slot for a
 //! while after finishing (the next call usually comes within microseconds) and only then parks on a
-//! condition variable; waking a parked thread took ~100 us on the 2-core VM, as long as stepping a
+//! condition variable (a caller waiting for a worker spins 50 us, then parks too); waking a parked thread took ~100 us on the 2-core VM, as long as stepping a
 //! thousand games. A worker that had to park spins only briefly the next time, so a caller that
 //! calls rarely (a training loop between rollouts) does not lose a core to spinning.
 //!
@@ -17,7 +17,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// How long a worker that caught its last task while spinning spins for the next one.
-const SPIN_LONG: Duration = Duration::from_millis(2);
+const SPIN_LONG: Duration = Duration::from_micros(500);
 /// How long a worker that had to park spins before parking again; also how long any waiting
 /// thread spins before it starts yielding its core at each check.
 const SPIN_SHORT: Duration = Duration::from_micros(50);
@@ -38,9 +38,12 @@ struct Slot {
     panicked: AtomicBool,
     /// Whether the worker is parked (or about to park) on `wake`.
     sleeping: AtomicBool,
+    /// Whether the caller is parked (or about to park) on `done`, waiting for this worker.
+    waiting: AtomicBool,
     task: Mutex<Option<Task>>,
     lock: Mutex<()>,
     wake: Condvar,
+    done: Condvar,
 }
 
 /// Nothing to do (the last task is done, or was taken back before the worker began it).
@@ -71,9 +74,11 @@ impl Pool {
                 state: AtomicU64::new(IDLE),
                 panicked: AtomicBool::new(false),
                 sleeping: AtomicBool::new(false),
+                waiting: AtomicBool::new(false),
                 task: Mutex::new(None),
                 lock: Mutex::new(()),
                 wake: Condvar::new(),
+                done: Condvar::new(),
             })
             .collect();
         let shared = Arc::new(Shared {
@@ -150,10 +155,16 @@ impl Pool {
                 spins = spins.wrapping_add(1);
                 if !spins.is_multiple_of(64) || start.elapsed() < SPIN_SHORT {
                     std::hint::spin_loop();
-                } else {
-                    // The worker is slow or descheduled (a loaded machine): let it have the core.
-                    std::thread::yield_now();
+                    continue;
                 }
+                // The worker is slow or descheduled (a loaded machine): sleep until it is done,
+                // so that this thread's spinning does not take the core it needs.
+                let mut g = slot.lock.lock().unwrap_or_else(|e| e.into_inner());
+                slot.waiting.store(true, SeqCst);
+                while slot.state.load(SeqCst) != gen | IDLE {
+                    g = slot.done.wait(g).unwrap_or_else(|e| e.into_inner());
+                }
+                slot.waiting.store(false, SeqCst);
             }
             others_panicked |= slot.panicked.load(SeqCst);
         }
@@ -237,6 +248,10 @@ fn work(shared: &Shared, w: usize) {
         };
         slot.panicked.store(!ok, SeqCst);
         slot.state.store(gen | IDLE, SeqCst);
+        if slot.waiting.load(SeqCst) {
+            let _g = slot.lock.lock().unwrap_or_else(|e| e.into_inner());
+            slot.done.notify_one();
+        }
     }
 }
 

@@ -374,15 +374,16 @@ impl VectorKitchen {
     }
 }
 
-/// The fewest games worth handing to one more thread with `enc`: a spinning [`Pool`] worker takes
-/// a task up in about a microsecond (a parked one in ~100 us, but only after a pause between
-/// calls), and a game takes ~0.03-0.06 us to step, ~0.1 us with a greedy partner or the lossless
-/// encoding and ~1 us featurized, so a thread's share must take some tens of us to pay.
+/// The fewest games worth handing to one more thread with `enc`: a game takes ~0.03-0.06 us to
+/// step, ~0.1 us with a greedy partner or the lossless encoding and ~1 us featurized. A spinning
+/// [`Pool`] worker takes a task up in about a microsecond, but on a loaded machine a second thread
+/// lost to one below these sizes (kept from the rayon pool's, which paid ~100 us a wake), and they
+/// are what was measured to pay on an idle one.
 fn min_games(enc: Option<&Encoder>, partner: bool) -> usize {
     match (enc, partner) {
-        (None, false) => 512,
-        (None, true) | (Some(Encoder::Lossless(_)), _) => 64,
-        (Some(Encoder::Featurized(_)), _) => 32,
+        (None, false) => 4096,
+        (None, true) | (Some(Encoder::Lossless(_)), _) => 512,
+        (Some(Encoder::Featurized(_)), _) => 128,
     }
 }
 

@@ -39,12 +39,12 @@ def test_native_partner_equals_a_python_loop_of_bot_act(learner, encoding):
     assert total > 0, "greedy picks things up in 60 steps"
 
 
-# (encoding, start): 3 * 64 + 5 games give every one of 3 threads more than its minimum share
-# (64 games with a partner), so the workers step games too (or the caller takes their shares).
+# (encoding, start): 3 * 512 + 5 games give every one of 3 threads at least its minimum share
+# (512 games with a partner or lossless, 128 featurized), so the workers step games too.
 @pytest.mark.parametrize("encoding,start", [(None, "random"), ("featurized", "fixed"),
                                             ("lossless", "random_objects")])
 def test_partner_games_are_the_same_on_any_number_of_threads(encoding, start):
-    n, horizon = 3 * 64 + 5, 23
+    n, horizon = 3 * 512 + 5, 23
     rng = np.random.default_rng(11)
     acts = [rng.integers(0, 6, size=n) for _ in range(3 * horizon + 7)]
     runs = []
