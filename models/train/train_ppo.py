@@ -25,6 +25,12 @@ Warm start: ``--init-policy MODEL.onnx`` (a policy this script exported, same ar
 actor's weights from it before training (the value network's trunk is copied from the actor's, its
 head starts fresh): e.g. PPO_BC on teaching_kitchen starts from PPO_SP's policy there.
 
+Partner mix: ``--mix AGENT:SHARE --mix-until U`` gives SHARE of each seat's training games a
+competent partner (e.g. ``greedy``) instead of ``--partner``, the share falling linearly (in whole
+games, one training phase per count) to 0 at U of the budget; from there on the training is with
+``--partner`` alone (pure PPO_BC when it is a BC model). The held-out games are always with
+``--partner``. The phases are in the curve's head (``mix``).
+
 Every ``--every`` agent-steps it prints (and appends to ``--curve``) one JSON line: the team's mean
 sparse score over 20 held-out games with the training partner (stochastic policy, as ``coach play``
 samples it). The run is seeded (SB3's seed, the games' partner RNGs), torch uses one thread.
@@ -113,10 +119,12 @@ class BothSeats(VecEnv):
 
 
 def make_env(layout, partner, games, old_dynamics, horizon, coef, cook=0.0, start="fixed",
-             start_fraction=0.0):
+             start_fraction=0.0, helper=None, helper_games=0):
     """The training (or evaluation) VecEnv: self-play over ``games`` games, or ``games`` games with
     a native partner, half with the learner in each seat; ``start_fraction`` of the games (per
-    seat) start from ``start``, the others from the layout's start state."""
+    seat) start from ``start``, the others from the layout's start state. With ``helper`` (a coach
+    agent name) ``helper_games`` of each seat's games have the helper as the partner instead (the
+    partner mix, ``--mix``)."""
     kw = dict(encoding="featurized", horizon=horizon, old_dynamics=old_dynamics,
               shaped_reward_coef=coef, cook_reward=cook)
 
@@ -129,7 +137,37 @@ def make_env(layout, partner, games, old_dynamics, horizon, coef, cook=0.0, star
     if partner == "self":
         return games_of(games)
     half = max(1, games // 2)
+    if helper and helper_games:
+        if helper_games > half:
+            raise ValueError(f"helper_games: {helper_games} (at most {half}, the games per seat)")
+        groups = [(helper, helper_games), (partner, half - helper_games)]
+        return BothSeats([games_of(m, partner=who, learner=s) for s in (0, 1)
+                          for who, m in groups if m])
     return BothSeats([games_of(half, partner=partner, learner=s) for s in (0, 1)])
+
+
+def mix_phases(steps, games, share, until, rollout):
+    """The partner mix's schedule: ``[(helper games per seat, agent-steps), ...]``. The helper's share
+    of each seat's games falls linearly from ``share`` to 0 at ``until`` of the budget, in whole
+    games (one phase per count, each a whole number of rollouts of ``rollout`` agent-steps, so a
+    phase ends where the games end when the horizon is twice the rollout); after it the partner is
+    the training partner alone."""
+    half = max(1, games // 2)
+    top = int(round(share * half))
+    if top <= 0 or until <= 0:
+        return [(0, steps)]
+    end = until * steps
+    out, done = [], 0
+    for k in range(top, 0, -1):
+        # helper count k while the linear share (from share at 0 to 0 at end) is above (k - 0.5)/half
+        t = end * (1.0 - (k - 0.5) / half / share) if k > 0.5 else end
+        t = max(t, 0.0)
+        n = int(round((t - done) / (2 * rollout))) * 2 * rollout
+        if n > 0:
+            out.append((k, n))
+            done += n
+    out.append((0, max(steps - done, 0)))
+    return [(k, n) for k, n in out if n > 0]
 
 
 def team_scores(model, env, horizon, seed):
@@ -244,6 +282,12 @@ def main(argv=None):
                    help="fraction of the training games that use --start (the rest: fixed)")
     p.add_argument("--init-policy", default=None,
                    help="start the actor from this exported policy (.onnx, same architecture)")
+    p.add_argument("--mix", default=None, metavar="AGENT:SHARE",
+                   help="partner mix: SHARE of each seat's training games have AGENT (e.g. greedy) "
+                   "as the partner instead of --partner, falling to 0 by --mix-until")
+    p.add_argument("--mix-until", type=float, default=0.5,
+                   help="fraction of the budget by which the --mix share has fallen to 0 (the "
+                   "rest of the training is with --partner alone)")
     p.add_argument("--every", type=int, default=0, help="learning-curve period (agent-steps)")
     p.add_argument("--eval-games", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
@@ -259,8 +303,25 @@ def main(argv=None):
             sys.exit(f"--partner: {path}: no such file")
         partner = "onnx:" + path + partner[5:][len(partner[5:].split("?")[0]):]
     od = True if args.old_dynamics else None
-    env = make_env(args.layout, partner, args.games, od, args.horizon, args.shaped,
-                   args.cook_shaped, args.start, args.start_fraction)
+    helper, share, phases = None, 0.0, [(0, args.steps)]
+    if args.mix:
+        helper, _, share = args.mix.rpartition(":")
+        try:
+            share = float(share)
+        except ValueError:
+            share = -1.0
+        if not helper or not 0.0 < share <= 1.0:
+            sys.exit(f"--mix {args.mix!r}: expected AGENT:SHARE with 0 < SHARE <= 1, e.g. greedy:0.5")
+        if partner == "self":
+            sys.exit("--mix: needs a --partner (self-play has no partner to mix)")
+        phases = mix_phases(args.steps, args.games, share, args.mix_until,
+                            HYPER["n_steps"] * 2 * max(1, args.games // 2))
+
+    def train_env(k):
+        return make_env(args.layout, partner, args.games, od, args.horizon, args.shaped,
+                        args.cook_shaped, args.start, args.start_fraction, helper, k)
+
+    env = train_env(phases[0][0])
     eval_env = make_env(args.layout, partner, args.eval_games, od, args.horizon, 0.0)
     model = PPO("MlpPolicy", env, seed=args.seed, device="cpu", verbose=0, **HYPER)
     if args.init_policy:
@@ -270,6 +331,9 @@ def main(argv=None):
             "seed": args.seed, "shaped": args.shaped, "anneal": args.anneal,
             "cook_shaped": args.cook_shaped, "start": args.start, "init_policy": args.init_policy,
             "start_fraction": args.start_fraction if args.start != "fixed" else 0.0, "ppo": HYPER,
+            "mix": ({"agent": helper, "share": share, "until": args.mix_until,
+                     "phases": [{"helper_games_per_seat": k, "agent_steps": n} for k, n in phases]}
+                    if helper else None),
             "policy": "MlpPolicy 96-64-64 (pi and vf), tanh", "torch_threads": 1,
             "versions": {"python": platform.python_version(), "torch": torch.__version__,
                          "stable_baselines3": __import__("stable_baselines3").__version__}}
@@ -282,7 +346,16 @@ def main(argv=None):
     emit({"agent_steps": 0, "team_score_mean": float(before.mean()), "games": len(before)},
          args.curve)
     t0 = cb.t0 = time.perf_counter()
-    model.learn(total_timesteps=args.steps, callback=cb)
+    for i, (k, n) in enumerate(phases):
+        if i:
+            # The next phase's games (fewer with the helper); seeded, started afresh (a phase ends
+            # at a rollout's end, where the games end when the horizon is two rollouts).
+            env = train_env(k)
+            env.seed(args.seed + 7919 * i)
+            model.set_env(env, force_reset=True)
+            emit({"agent_steps": int(model.num_timesteps), "mix_phase": i,
+                  "helper_games_per_seat": k}, args.curve)
+        model.learn(total_timesteps=n, callback=cb, reset_num_timesteps=(i == 0))
     dt = time.perf_counter() - t0
     after = team_scores(model, eval_env, args.horizon, seed=10_000)
     export_onnx(model, args.out, encoding="featurized")

@@ -52,7 +52,7 @@ def table():
         if not done.get("done"):
             print(f"| {f.stem} | {head['layout']} | unfinished | | | | |")
             continue
-        curve = " → ".join(f"{x['team_score_mean']:.1f}" for x in lines[2:-1])
+        curve = " → ".join(f"{x['team_score_mean']:.1f}" for x in lines[2:-1] if "team_score_mean" in x)
         shipped = "" if pathlib.Path(f"models/{f.stem}.onnx").is_file() else " (not shipped)"
         print(f"| `{f.stem}.onnx`{shipped} | {head['layout']}, {head['dynamics']} | {head['partner']} | "
               f"{done['agent_steps']:,} | {done['wall_seconds']} | {done['agent_steps_per_s']:,} | "

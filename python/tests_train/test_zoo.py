@@ -108,3 +108,63 @@ def test_cook_shaping_curriculum_and_init_policy_run_seeded(tmp_path, coach_play
         if "policy_net" in key:
             assert (sd[key.replace("policy_net", "value_net")].numpy() == w).all(), key
     assert {i.name for i in inits} >= {"policy.action_net.weight", "policy.action_net.bias"}
+
+
+def test_partner_mix_gives_the_helper_a_falling_share_of_the_games_then_none(tmp_path):
+    """``--mix greedy:SHARE --mix-until U``: the helper partners SHARE of each seat's training games
+    at first, fewer as training goes (whole games, phases ending where games end), none from U of
+    the budget on; the phases are recorded in the curve's head, the run is seeded, and a bad
+    ``--mix`` is refused naming it."""
+    need_module("torch")
+    need_module("stable_baselines3")
+    import pytest
+
+    mod = load_script()
+    phases = mod.mix_phases(2_000_000, 16, 0.5, 0.5, 3200)
+    counts = [k for k, _ in phases]
+    assert counts == [4, 3, 2, 1, 0], phases
+    assert sum(n for _, n in phases) == 2_000_000
+    assert all(n % 6400 == 0 for _, n in phases[:-1]), "phases end where the games end"
+    t = 0
+    for k, n in phases[:-1]:
+        mid = (t + n / 2) / 1_000_000  # the linear share, 0.5 at 0 falling to 0 at half the budget
+        assert abs(k / 8 - 0.5 * (1 - mid)) <= 1 / 8, (k, t, n)
+        t += n
+    assert t <= 1_000_000 < t + phases[-1][1], "no helper from --mix-until on"
+    assert mod.mix_phases(1000, 16, 0.5, 0.0, 3200) == [(0, 1000)]
+
+    env = mod.make_env("teaching_kitchen", "stay", 8, None, 100, 0.0, helper="greedy",
+                       helper_games=1)
+    partners = [e.kitchen.partner for seat in env.envs for e in [seat]]
+    assert partners == ["greedy", "stay", "greedy", "stay"]
+    assert [e.num_envs for e in env.envs] == [1, 3, 1, 3]
+    with pytest.raises(ValueError, match="helper_games"):
+        mod.make_env("teaching_kitchen", "stay", 8, None, 100, 0.0, helper="greedy",
+                     helper_games=5)
+
+    def run(name, mix):
+        where = tmp_path / name
+        where.mkdir()
+        here = os.getcwd()
+        os.chdir(where)
+        try:
+            mod.main(["--layout", "teaching_kitchen", "--partner", f"onnx:{BC}", "--mix", mix,
+                      "--mix-until", "0.5", "--steps", "6400", "--games", "4", "--horizon", "100",
+                      "--eval-games", "2", "--every", "3200", "--seed", "3", "--curve",
+                      "curve.jsonl", "--out", "m.onnx"])
+        finally:
+            os.chdir(here)
+        lines = [json.loads(x) for x in (where / "curve.jsonl").read_text().splitlines()]
+        return lines, (where / "m.onnx").read_bytes()
+
+    lines, first = run("a", "greedy:0.5")
+    head, done = lines[0], lines[-1]
+    assert head["mix"] == {"agent": "greedy", "share": 0.5, "until": 0.5, "phases": [
+        {"helper_games_per_seat": 1, "agent_steps": 1600},
+        {"helper_games_per_seat": 0, "agent_steps": 4800}]}
+    assert {"agent_steps": 1600, "mix_phase": 1, "helper_games_per_seat": 0} in lines
+    assert done["done"] and done["agent_steps"] == 6400
+    assert run("b", "greedy:0.5")[1] == first, "same seed and arguments, same model bytes"
+    for bad in ["greedy", "greedy:0", "greedy:2", ":0.5"]:
+        with pytest.raises(SystemExit, match="--mix"):
+            run(f"bad{bad.replace(':', '_')}", bad)
