@@ -43,6 +43,15 @@ def main():
                      "cooking (annealed with the rest of the shaping) and "
                      f"{head['start_fraction']:.0%} of the training games from {head['start']} "
                      "start states (the scores are from the layout's start state)")
+        mix = head.get("mix")
+        if mix:
+            last = done["agent_steps"] - sum(x["agent_steps"] for x in mix["phases"][:-1])
+            extra += (f"; a partner mix: `{mix['agent']}` partnered {mix['share']:.0%} of each "
+                      "seat's training games at first, falling in whole games to none by "
+                      f"{mix['until']:.0%} of the budget, so the last {last:,} agent-steps were with "
+                      "the BC partner alone")
+        if head.get("init_policy"):
+            extra += f"; started from the policy of {head['init_policy']}"
         args = [coach, "model-card", "make", model, "--kind", kind,
                 "--summary", f"PPO (Stable-Baselines3, featurized MLP) trained by {who} on "
                 f"{stem}, {dyn} dynamics, {done['agent_steps']:,} agent-steps{extra}: a "

@@ -119,7 +119,7 @@ class BothSeats(VecEnv):
 
 
 def make_env(layout, partner, games, old_dynamics, horizon, coef, cook=0.0, start="fixed",
-             start_fraction=0.0, helper=None, helper_games=0):
+             start_fraction=0.0, helper=None, helper_games=0, shaped_events=None):
     """The training (or evaluation) VecEnv: self-play over ``games`` games, or ``games`` games with
     a native partner, half with the learner in each seat; ``start_fraction`` of the games (per
     seat) start from ``start``, the others from the layout's start state. With ``helper`` (a coach
@@ -127,6 +127,8 @@ def make_env(layout, partner, games, old_dynamics, horizon, coef, cook=0.0, star
     partner mix, ``--mix``)."""
     kw = dict(encoding="featurized", horizon=horizon, old_dynamics=old_dynamics,
               shaped_reward_coef=coef, cook_reward=cook)
+    if shaped_events is not None:
+        kw["shaped_events"] = shaped_events
 
     def games_of(n, **more):
         k = int(round(n * start_fraction)) if start != "fixed" else 0
@@ -170,16 +172,34 @@ def mix_phases(steps, games, share, until, rollout):
     return [(k, n) for k, n in out if n > 0]
 
 
-def team_scores(model, env, horizon, seed):
-    """Each held-out game's team sparse score, the policy sampling its actions (as coach does)."""
+def kitchens(env):
+    """The ``KitchenVecEnv``s inside ``env`` (nested ``BothSeats``), in order."""
+    if isinstance(env, KitchenVecEnv):
+        return [env]
+    return [k for e in env.envs for k in kitchens(e)]
+
+
+def team_scores(model, env, horizon, seed, progress=None):
+    """Each held-out game's team sparse score, the policy sampling its actions (as coach does);
+    with ``progress`` (a dict), also the mean per game of the team's shaped reward (unweighted) and
+    of the full pots it began cooking (when the kitchens count them)."""
     env.shaped_reward_coef = 0.0
     env.seed(seed)
     obs = env.reset()
     total = np.zeros(env.num_envs)
+    shaped = cooks = 0.0
+    games = sum(k.num_games for k in kitchens(env))
     for _ in range(horizon):
         a, _ = model.predict(obs, deterministic=False)
         obs, r, _, _ = env.step(a)
         total += r
+        if progress is not None:
+            for k in kitchens(env):
+                shaped += float(k.kitchen.shaped_rewards.sum())
+                cooks += float(np.asarray(k.kitchen.cook_starts).sum())
+    if progress is not None:
+        progress["team_shaped_mean"] = round(shaped / games, 2)
+        progress["cook_starts_mean"] = round(cooks / games, 2)
     # Self-play repeats the team's reward for both seats of a game: count each game once.
     per_game = 2 if isinstance(env, KitchenVecEnv) and env.seats == 2 else 1
     return total[::per_game]
@@ -209,12 +229,14 @@ class Schedule(BaseCallback):
         return True
 
     def report(self):
-        s = team_scores(self.model, self.eval_env, self.args.horizon, seed=10_000)
+        progress = {}
+        s = team_scores(self.model, self.eval_env, self.args.horizon, seed=10_000,
+                        progress=progress)
         line = {"agent_steps": int(self.num_timesteps),
                 "seconds": round(time.perf_counter() - self.t0, 1),
                 "shaped_coef": round(self.coef(), 4),
                 "team_score_mean": float(s.mean()), "team_score_sd": round(float(s.std(ddof=1)), 1),
-                "games": len(s)}
+                "games": len(s), **progress}
         emit(line, self.curve)
 
 
@@ -276,6 +298,9 @@ def main(argv=None):
                    help="fraction of the budget over which the coefficient falls to 0")
     p.add_argument("--cook-shaped", type=float, default=0.0,
                    help="shaped reward per full pot the team began cooking (annealed with --shaped)")
+    p.add_argument("--shaped-events", default=None, metavar="EVENT=W,...",
+                   help="shape with these kitchen events' weighted counts instead of the "
+                   "reference's shaping, e.g. potting_onion=3 (annealed with --shaped)")
     p.add_argument("--start", default="fixed",
                    help="training games' start: fixed, random or random_objects[:P] (curriculum)")
     p.add_argument("--start-fraction", type=float, default=1.0,
@@ -317,12 +342,27 @@ def main(argv=None):
         phases = mix_phases(args.steps, args.games, share, args.mix_until,
                             HYPER["n_steps"] * 2 * max(1, args.games // 2))
 
+    events = None
+    if args.shaped_events:
+        events = {}
+        for part in args.shaped_events.split(","):
+            name, _, w = part.partition("=")
+            try:
+                events[name.strip()] = float(w)
+            except ValueError:
+                sys.exit(f"--shaped-events {args.shaped_events!r}: {part!r} is not EVENT=WEIGHT")
+
     def train_env(k):
-        return make_env(args.layout, partner, args.games, od, args.horizon, args.shaped,
-                        args.cook_shaped, args.start, args.start_fraction, helper, k)
+        try:
+            return make_env(args.layout, partner, args.games, od, args.horizon, args.shaped,
+                            args.cook_shaped, args.start, args.start_fraction, helper, k, events)
+        except ValueError as e:
+            sys.exit(f"--shaped-events: {e}" if "shaped_events" in str(e) else str(e))
 
     env = train_env(phases[0][0])
-    eval_env = make_env(args.layout, partner, args.eval_games, od, args.horizon, 0.0)
+    # cook=1 only makes the held-out kitchens count cooks (the curve's cook_starts_mean); their
+    # shaped coefficient is 0, so it pays nothing.
+    eval_env = make_env(args.layout, partner, args.eval_games, od, args.horizon, 0.0, cook=1.0)
     model = PPO("MlpPolicy", env, seed=args.seed, device="cpu", verbose=0, **HYPER)
     if args.init_policy:
         init_policy(model, args.init_policy)
@@ -330,6 +370,7 @@ def main(argv=None):
             "partner": args.partner, "budget_agent_steps": args.steps, "games": args.games,
             "seed": args.seed, "shaped": args.shaped, "anneal": args.anneal,
             "cook_shaped": args.cook_shaped, "start": args.start, "init_policy": args.init_policy,
+            "shaped_events": events,
             "start_fraction": args.start_fraction if args.start != "fixed" else 0.0, "ppo": HYPER,
             "mix": ({"agent": helper, "share": share, "until": args.mix_until,
                      "phases": [{"helper_games_per_seat": k, "agent_steps": n} for k, n in phases]}

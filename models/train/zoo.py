@@ -28,13 +28,17 @@ STEPS = {"sp": 400_000, "bc": 300_000}
 # half the training games from random start states with random objects (the curriculum). Its
 # PPO_BC partner is the BC model of all five 2019 layouts' human data (no human data exists on
 # teaching_kitchen; the featurized encoding is layout-independent).
-# PPO_BC there did not learn (docs/bc.md): from scratch it scored 0 after 2,000,000 agent-steps (one
-# learner must find the whole soup alone beside a partner that scores 0 with itself), and started from
-# PPO_SP's policy (this setting) 0 after 1,500,800, and two more runs (up to 4,000,000) 0 too;
-# no ppo_bc_teaching_kitchen is shipped.
-TEACHING = {"steps": {"sp": 3_000_000, "bc": 1_500_000},
+# PPO_BC there: beside that partner alone the learner never found a soup (four runs scored 0,
+# docs/bc.md), so its first 60% of training gives the partner's seat to the `delivery` bot (dishes,
+# soups, serving; never onions, never starts a pot) in a falling share of the games (all of them at
+# first, none from 60% of the budget on: --mix), the shaping anneals over the whole budget, and the
+# actor starts from PPO_SP's policy. The last 40% is pure PPO_BC. --every is fixed (the held-out
+# games' sampling draws from torch's RNG, so the curve's period is part of the recipe).
+TEACHING = {"steps": {"sp": 3_000_000, "bc": 2_000_000},
+            "every": {"bc": 250_000},
             "extra": ["--cook-shaped", "5", "--start", "random_objects", "--start-fraction", "0.5"],
-            "bc_extra": ["--init-policy", "models/ppo_sp_teaching_kitchen.onnx"],
+            "bc_extra": ["--init-policy", "models/ppo_sp_teaching_kitchen.onnx",
+                         "--mix", "delivery:1.0", "--mix-until", "0.6", "--anneal", "1.0"],
             "bc_partner": "models/bc_all_human2019.onnx"}
 
 
@@ -80,8 +84,9 @@ def main():
         curve = f"models/train/curves/{name}.jsonl"
         if os.path.exists(curve):
             os.remove(curve)
+        every = TEACHING["every"].get(args.kind) if tk and not args.steps else None
         argv = ["--layout", LAYOUT.get(stem, stem), "--steps", str(steps), "--seed", str(args.seed),
-                "--every", str(steps // 4), "--curve", curve, "--out", f"models/{name}.onnx"]
+                "--every", str(every or steps // 4), "--curve", curve, "--out", f"models/{name}.onnx"]
         if not tk:
             argv.append("--old-dynamics")
         bc = TEACHING["bc_partner"] if tk else f"models/bc_{stem}_human2019.onnx"

@@ -11,7 +11,11 @@ Observations are one player's encoding, ``(96,)`` featurized or ``(W, H, 26)`` l
 team's sparse reward plus ``shaped_reward_coef`` times the team's shaped reward, to which
 ``cook_reward`` (default 0) adds that much per full pot the team began cooking (the kitchen counts
 them, ``VectorKitchen.cook_starts``; no reference event names it, and under the new dynamics the
-reference's shaping gives nothing for it). Autoreset is SB3's
+reference's shaping gives nothing for it). ``shaped_events`` (``{event name: weight}``, default
+None) replaces the kitchen's shaped reward by the weighted count of the team's events of those names
+(``EVENT_NAMES``) at each step, e.g. ``{"potting_onion": 3}`` pays for onions put in pots and nothing
+for soup or dish pickups (under the new dynamics a pot with one onion can be cooked, and its soup
+picked up for the reference's shaping, though it is worth nothing). Autoreset is SB3's
 (same step): a finished game's info holds ``terminal_observation``, ``TimeLimit.truncated`` and
 ``episode`` (``r`` the team's sparse return, ``l`` its length), which SB3's logger reads as it reads
 ``VecMonitor``'s.
@@ -43,8 +47,10 @@ class KitchenVecEnv(VecEnv):
         dtype=None,
         old_dynamics=None,
         cook_reward=0.0,
+        shaped_events=None,
     ):
         self.cook_reward = float(cook_reward)
+        self.shaped_events = _event_weights(shaped_events)
         self.kitchen = VectorKitchen(
             layout,
             int(num_games),
@@ -95,7 +101,13 @@ class KitchenVecEnv(VecEnv):
         obs, team, term, trunc, info = self.kitchen.step(a)
         reward = team.astype(np.float64)
         if self.shaped_reward_coef:
-            shaped = info["shaped_r_by_agent"].sum(axis=1)
+            if self.shaped_events is None:
+                shaped = info["shaped_r_by_agent"].sum(axis=1)
+            else:
+                bits = np.asarray(self.kitchen.events, dtype=np.uint32)
+                shaped = np.zeros(self.num_games)
+                for k, w in self.shaped_events:
+                    shaped += w * ((bits >> np.uint32(k)) & np.uint32(1)).sum(axis=1)
             if self.cook_reward:
                 shaped = shaped + self.cook_reward * self.kitchen.cook_starts
             reward = reward + self.shaped_reward_coef * shaped
@@ -137,6 +149,21 @@ class KitchenVecEnv(VecEnv):
         return [False] * len(list(self._get_indices(indices)))
 
 
+
+
+def _event_weights(weights):
+    """``{event name: weight}`` as ``[(bit, weight), ...]`` (None stays None), naming an unknown
+    event and the known ones."""
+    if weights is None:
+        return None
+    from coach_kitchen import EVENT_NAMES
+
+    out = []
+    for name, w in dict(weights).items():
+        if name not in EVENT_NAMES:
+            raise ValueError(f"shaped_events: unknown event {name!r} (known: {', '.join(EVENT_NAMES)})")
+        out.append((EVENT_NAMES.index(name), float(w)))
+    return out
 
 
 def export_onnx(model, path, encoding="featurized", obs_shape=None):
