@@ -3,7 +3,10 @@
 made the model is read from its ONNX metadata (``coach.ppo.command``), the budget from its learning
 curve (``models/train/curves/<name>.jsonl``).
 
-    python models/train/cards.py COACH_BINARY [NAME ...]     # default: every curve's model
+    python models/train/cards.py COACH_BINARY [--nice N] [NAME ...]     # default: every curve's model
+
+``--nice N``: the niceness the runs were trained at, for the cards' budget line (default 5, the
+zoo's first runs; ppo_bc_teaching_kitchen was trained at 0).
 """
 
 import json
@@ -18,7 +21,9 @@ OLD = {"cramped_room", "asymmetric_advantages", "coordination_ring", "forced_coo
 
 
 def main():
-    coach, names = sys.argv[1], sys.argv[2:]
+    coach, names, nice = sys.argv[1], sys.argv[2:], 5
+    if names[:1] == ["--nice"]:
+        nice, names = int(names[1]), names[2:]
     curves = sorted(pathlib.Path("models/train/curves").glob("*.jsonl"))
     for f in curves:
         name = f.stem
@@ -59,7 +64,7 @@ def main():
                 "--made-by", meta["coach.ppo.command"], "--seed", str(head["seed"]),
                 "--budget", f"{done['agent_steps']} agent-steps, {done['wall_seconds']} s wall "
                 f"({done['agent_steps_per_s']} agent-steps/s) on the shared 2-core machine at "
-                "nice 5 beside other builds",
+                f"nice {nice} beside other builds",
                 "--episodes", "10"]
         if kind == "ppo_bc":
             args += ["--partner", partner]
