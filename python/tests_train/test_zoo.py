@@ -168,3 +168,63 @@ def test_partner_mix_gives_the_helper_a_falling_share_of_the_games_then_none(tmp
     for bad in ["greedy", "greedy:0", "greedy:2", ":0.5"]:
         with pytest.raises(SystemExit, match="--mix"):
             run(f"bad{bad.replace(':', '_')}", bad)
+
+
+def test_shaped_events_pay_the_weighted_count_of_the_teams_events_and_nothing_else(tmp_path):
+    """``KitchenVecEnv(shaped_events={"potting_onion": 3})`` (``--shaped-events``): each step's
+    reward is the sparse reward plus the coefficient times 3 per onion the team put in a pot (read
+    from the kitchen's event bits), not the reference's shaping; an unknown event is refused naming
+    it, and train_ppo.py records the weights in the curve's head."""
+    need_module("stable_baselines3")
+    import numpy as np
+    import pytest
+
+    from coach_kitchen import EVENT_NAMES
+    from coach_kitchen.sb3 import KitchenVecEnv
+
+    kw = dict(num_games=4, partner="greedy", horizon=400, shaped_reward_coef=0.5)
+    env = KitchenVecEnv("cramped_room", shaped_events={"potting_onion": 3}, **kw)
+    ref = KitchenVecEnv("cramped_room", **kw)
+    env.seed(5)
+    ref.seed(5)
+    env.reset()
+    ref.reset()
+    bit = EVENT_NAMES.index("potting_onion")
+    rng = np.random.default_rng(0)
+    pots = differs = 0
+    for _ in range(400):
+        a = rng.integers(0, 6, size=4)
+        _, r, _, _ = env.step(a)
+        _, r_ref, _, _ = ref.step(a)
+        bits = np.asarray(env.kitchen.events, dtype=np.int64)
+        n = ((bits >> bit) & 1).sum(axis=1)
+        sparse = env.kitchen.sparse_rewards.sum(axis=1)
+        assert np.allclose(r, sparse + 0.5 * 3 * n), "sparse + coef * 3 per potting"
+        assert np.allclose(r_ref - r, 0.5 * (ref.kitchen.shaped_rewards.sum(axis=1) - 3 * n))
+        pots += int(n.sum())
+        differs += int((ref.kitchen.shaped_rewards.sum(axis=1) != 3 * n).any())
+    assert pots > 0, "greedy put onions in pots"
+    assert differs > 0, "the reference's shaping (dish and soup pickups) is not paid"
+    with pytest.raises(ValueError, match="unknown event 'potting'.*potting_onion"):
+        KitchenVecEnv("cramped_room", shaped_events={"potting": 1}, **kw)
+
+    mod = load_script()
+    where = tmp_path / "run"
+    where.mkdir()
+    here = os.getcwd()
+    os.chdir(where)
+    try:
+        mod.main(["--layout", "cramped_room", "--old-dynamics", "--partner", "greedy",
+                  "--shaped-events", "potting_onion=3,soup_delivery=1", "--steps", "800",
+                  "--games", "4", "--horizon", "100", "--eval-games", "2", "--seed", "3",
+                  "--curve", "curve.jsonl", "--out", "m.onnx"])
+        with pytest.raises(SystemExit, match="--shaped-events"):
+            mod.main(["--layout", "cramped_room", "--partner", "greedy", "--shaped-events",
+                      "potting_onion", "--steps", "800", "--out", "bad.onnx"])
+        with pytest.raises(SystemExit, match="unknown event 'nope'"):
+            mod.main(["--layout", "cramped_room", "--partner", "greedy", "--shaped-events",
+                      "nope=1", "--steps", "800", "--out", "bad.onnx"])
+    finally:
+        os.chdir(here)
+    head = json.loads((where / "curve.jsonl").read_text().splitlines()[0])
+    assert head["shaped_events"] == {"potting_onion": 3.0, "soup_delivery": 1.0}
