@@ -161,7 +161,8 @@ def _event_weights(weights):
     out = []
     for name, w in dict(weights).items():
         if name not in EVENT_NAMES:
-            raise ValueError(f"shaped_events: unknown event {name!r} (known: {', '.join(EVENT_NAMES)})")
+            known = ", ".join(EVENT_NAMES)
+            raise ValueError(f"shaped_events: unknown event {name!r} (known: {known})")
         out.append((EVENT_NAMES.index(name), float(w)))
     return out
 
