@@ -3,7 +3,10 @@
 made the model is read from its ONNX metadata (``coach.ppo.command``), the budget from its learning
 curve (``models/train/curves/<name>.jsonl``).
 
-    python models/train/cards.py COACH_BINARY [NAME ...]     # default: every curve's model
+    python models/train/cards.py COACH_BINARY [--nice N] [NAME ...]     # default: every curve's model
+
+``--nice N``: the niceness the runs were trained at, for the cards' budget line (default 5, the
+zoo's first runs; ppo_bc_teaching_kitchen was trained at 0).
 """
 
 import json
@@ -18,7 +21,9 @@ OLD = {"cramped_room", "asymmetric_advantages", "coordination_ring", "forced_coo
 
 
 def main():
-    coach, names = sys.argv[1], sys.argv[2:]
+    coach, names, nice = sys.argv[1], sys.argv[2:], 5
+    if names[:1] == ["--nice"]:
+        nice, names = int(names[1]), names[2:]
     curves = sorted(pathlib.Path("models/train/curves").glob("*.jsonl"))
     for f in curves:
         name = f.stem
@@ -43,6 +48,15 @@ def main():
                      "cooking (annealed with the rest of the shaping) and "
                      f"{head['start_fraction']:.0%} of the training games from {head['start']} "
                      "start states (the scores are from the layout's start state)")
+        mix = head.get("mix")
+        if mix:
+            last = done["agent_steps"] - sum(x["agent_steps"] for x in mix["phases"][:-1])
+            extra += (f"; a partner mix: `{mix['agent']}` partnered {mix['share']:.0%} of each "
+                      "seat's training games at first, falling in whole games to none by "
+                      f"{mix['until']:.0%} of the budget, so the last {last:,} agent-steps were with "
+                      "the BC partner alone")
+        if head.get("init_policy"):
+            extra += f"; started from the policy of {head['init_policy']}"
         args = [coach, "model-card", "make", model, "--kind", kind,
                 "--summary", f"PPO (Stable-Baselines3, featurized MLP) trained by {who} on "
                 f"{stem}, {dyn} dynamics, {done['agent_steps']:,} agent-steps{extra}: a "
@@ -50,7 +64,7 @@ def main():
                 "--made-by", meta["coach.ppo.command"], "--seed", str(head["seed"]),
                 "--budget", f"{done['agent_steps']} agent-steps, {done['wall_seconds']} s wall "
                 f"({done['agent_steps_per_s']} agent-steps/s) on the shared 2-core machine at "
-                "nice 5 beside other builds",
+                f"nice {nice} beside other builds",
                 "--episodes", "10"]
         if kind == "ppo_bc":
             args += ["--partner", partner]

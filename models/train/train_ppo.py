@@ -25,6 +25,12 @@ Warm start: ``--init-policy MODEL.onnx`` (a policy this script exported, same ar
 actor's weights from it before training (the value network's trunk is copied from the actor's, its
 head starts fresh): e.g. PPO_BC on teaching_kitchen starts from PPO_SP's policy there.
 
+Partner mix: ``--mix AGENT:SHARE --mix-until U`` gives SHARE of each seat's training games a
+competent partner (e.g. ``greedy``) instead of ``--partner``, the share falling linearly (in whole
+games, one training phase per count) to 0 at U of the budget; from there on the training is with
+``--partner`` alone (pure PPO_BC when it is a BC model). The held-out games are always with
+``--partner``. The phases are in the curve's head (``mix``).
+
 Every ``--every`` agent-steps it prints (and appends to ``--curve``) one JSON line: the team's mean
 sparse score over 20 held-out games with the training partner (stochastic policy, as ``coach play``
 samples it). The run is seeded (SB3's seed, the games' partner RNGs), torch uses one thread.
@@ -113,12 +119,16 @@ class BothSeats(VecEnv):
 
 
 def make_env(layout, partner, games, old_dynamics, horizon, coef, cook=0.0, start="fixed",
-             start_fraction=0.0):
+             start_fraction=0.0, helper=None, helper_games=0, shaped_events=None):
     """The training (or evaluation) VecEnv: self-play over ``games`` games, or ``games`` games with
     a native partner, half with the learner in each seat; ``start_fraction`` of the games (per
-    seat) start from ``start``, the others from the layout's start state."""
+    seat) start from ``start``, the others from the layout's start state. With ``helper`` (a coach
+    agent name) ``helper_games`` of each seat's games have the helper as the partner instead (the
+    partner mix, ``--mix``)."""
     kw = dict(encoding="featurized", horizon=horizon, old_dynamics=old_dynamics,
               shaped_reward_coef=coef, cook_reward=cook)
+    if shaped_events is not None:
+        kw["shaped_events"] = shaped_events
 
     def games_of(n, **more):
         k = int(round(n * start_fraction)) if start != "fixed" else 0
@@ -129,19 +139,67 @@ def make_env(layout, partner, games, old_dynamics, horizon, coef, cook=0.0, star
     if partner == "self":
         return games_of(games)
     half = max(1, games // 2)
+    if helper and helper_games:
+        if helper_games > half:
+            raise ValueError(f"helper_games: {helper_games} (at most {half}, the games per seat)")
+        groups = [(helper, helper_games), (partner, half - helper_games)]
+        return BothSeats([games_of(m, partner=who, learner=s) for s in (0, 1)
+                          for who, m in groups if m])
     return BothSeats([games_of(half, partner=partner, learner=s) for s in (0, 1)])
 
 
-def team_scores(model, env, horizon, seed):
-    """Each held-out game's team sparse score, the policy sampling its actions (as coach does)."""
+def mix_phases(steps, games, share, until, rollout):
+    """The partner mix's schedule: ``[(helper games per seat, agent-steps), ...]``. The helper's share
+    of each seat's games falls linearly from ``share`` to 0 at ``until`` of the budget, in whole
+    games (one phase per count, each a whole number of rollouts of ``rollout`` agent-steps, so a
+    phase ends where the games end when the horizon is twice the rollout); after it the partner is
+    the training partner alone."""
+    half = max(1, games // 2)
+    top = int(round(share * half))
+    if top <= 0 or until <= 0:
+        return [(0, steps)]
+    end = until * steps
+    out, done = [], 0
+    for k in range(top, 0, -1):
+        # helper count k while the linear share (from share at 0 to 0 at end) is above (k - 0.5)/half
+        t = end * (1.0 - (k - 0.5) / half / share) if k > 0.5 else end
+        t = max(t, 0.0)
+        n = int(round((t - done) / (2 * rollout))) * 2 * rollout
+        if n > 0:
+            out.append((k, n))
+            done += n
+    out.append((0, max(steps - done, 0)))
+    return [(k, n) for k, n in out if n > 0]
+
+
+def kitchens(env):
+    """The ``KitchenVecEnv``s inside ``env`` (nested ``BothSeats``), in order."""
+    if isinstance(env, KitchenVecEnv):
+        return [env]
+    return [k for e in env.envs for k in kitchens(e)]
+
+
+def team_scores(model, env, horizon, seed, progress=None):
+    """Each held-out game's team sparse score, the policy sampling its actions (as coach does);
+    with ``progress`` (a dict), also the mean per game of the team's shaped reward (unweighted) and
+    of the full pots it began cooking (when the kitchens count them)."""
     env.shaped_reward_coef = 0.0
     env.seed(seed)
     obs = env.reset()
     total = np.zeros(env.num_envs)
+    shaped = cooks = 0.0
+    games = sum(k.num_games for k in kitchens(env))
     for _ in range(horizon):
         a, _ = model.predict(obs, deterministic=False)
         obs, r, _, _ = env.step(a)
         total += r
+        if progress is not None:
+            for k in kitchens(env):
+                shaped += float(k.kitchen.shaped_rewards.sum())
+                cooks += float(np.asarray(k.kitchen.cook_starts).sum())
+    if progress is not None:
+        progress["team_shaped_mean"] = round(shaped / games, 2)
+        progress["cook_starts_mean"] = round(cooks / games, 2)
     # Self-play repeats the team's reward for both seats of a game: count each game once.
     per_game = 2 if isinstance(env, KitchenVecEnv) and env.seats == 2 else 1
     return total[::per_game]
@@ -171,12 +229,14 @@ class Schedule(BaseCallback):
         return True
 
     def report(self):
-        s = team_scores(self.model, self.eval_env, self.args.horizon, seed=10_000)
+        progress = {}
+        s = team_scores(self.model, self.eval_env, self.args.horizon, seed=10_000,
+                        progress=progress)
         line = {"agent_steps": int(self.num_timesteps),
                 "seconds": round(time.perf_counter() - self.t0, 1),
                 "shaped_coef": round(self.coef(), 4),
                 "team_score_mean": float(s.mean()), "team_score_sd": round(float(s.std(ddof=1)), 1),
-                "games": len(s)}
+                "games": len(s), **progress}
         emit(line, self.curve)
 
 
@@ -238,12 +298,21 @@ def main(argv=None):
                    help="fraction of the budget over which the coefficient falls to 0")
     p.add_argument("--cook-shaped", type=float, default=0.0,
                    help="shaped reward per full pot the team began cooking (annealed with --shaped)")
+    p.add_argument("--shaped-events", default=None, metavar="EVENT=W,...",
+                   help="shape with these kitchen events' weighted counts instead of the "
+                   "reference's shaping, e.g. potting_onion=3 (annealed with --shaped)")
     p.add_argument("--start", default="fixed",
                    help="training games' start: fixed, random or random_objects[:P] (curriculum)")
     p.add_argument("--start-fraction", type=float, default=1.0,
                    help="fraction of the training games that use --start (the rest: fixed)")
     p.add_argument("--init-policy", default=None,
                    help="start the actor from this exported policy (.onnx, same architecture)")
+    p.add_argument("--mix", default=None, metavar="AGENT:SHARE",
+                   help="partner mix: SHARE of each seat's training games have AGENT (e.g. greedy) "
+                   "as the partner instead of --partner, falling to 0 by --mix-until")
+    p.add_argument("--mix-until", type=float, default=0.5,
+                   help="fraction of the budget by which the --mix share has fallen to 0 (the "
+                   "rest of the training is with --partner alone)")
     p.add_argument("--every", type=int, default=0, help="learning-curve period (agent-steps)")
     p.add_argument("--eval-games", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
@@ -259,9 +328,41 @@ def main(argv=None):
             sys.exit(f"--partner: {path}: no such file")
         partner = "onnx:" + path + partner[5:][len(partner[5:].split("?")[0]):]
     od = True if args.old_dynamics else None
-    env = make_env(args.layout, partner, args.games, od, args.horizon, args.shaped,
-                   args.cook_shaped, args.start, args.start_fraction)
-    eval_env = make_env(args.layout, partner, args.eval_games, od, args.horizon, 0.0)
+    helper, share, phases = None, 0.0, [(0, args.steps)]
+    if args.mix:
+        helper, _, share = args.mix.rpartition(":")
+        try:
+            share = float(share)
+        except ValueError:
+            share = -1.0
+        if not helper or not 0.0 < share <= 1.0:
+            sys.exit(f"--mix {args.mix!r}: expected AGENT:SHARE with 0 < SHARE <= 1, e.g. greedy:0.5")
+        if partner == "self":
+            sys.exit("--mix: needs a --partner (self-play has no partner to mix)")
+        phases = mix_phases(args.steps, args.games, share, args.mix_until,
+                            HYPER["n_steps"] * 2 * max(1, args.games // 2))
+
+    events = None
+    if args.shaped_events:
+        events = {}
+        for part in args.shaped_events.split(","):
+            name, _, w = part.partition("=")
+            try:
+                events[name.strip()] = float(w)
+            except ValueError:
+                sys.exit(f"--shaped-events {args.shaped_events!r}: {part!r} is not EVENT=WEIGHT")
+
+    def train_env(k):
+        try:
+            return make_env(args.layout, partner, args.games, od, args.horizon, args.shaped,
+                            args.cook_shaped, args.start, args.start_fraction, helper, k, events)
+        except ValueError as e:
+            sys.exit(f"--shaped-events: {e}" if "shaped_events" in str(e) else str(e))
+
+    env = train_env(phases[0][0])
+    # cook=1 only makes the held-out kitchens count cooks (the curve's cook_starts_mean); their
+    # shaped coefficient is 0, so it pays nothing.
+    eval_env = make_env(args.layout, partner, args.eval_games, od, args.horizon, 0.0, cook=1.0)
     model = PPO("MlpPolicy", env, seed=args.seed, device="cpu", verbose=0, **HYPER)
     if args.init_policy:
         init_policy(model, args.init_policy)
@@ -269,7 +370,11 @@ def main(argv=None):
             "partner": args.partner, "budget_agent_steps": args.steps, "games": args.games,
             "seed": args.seed, "shaped": args.shaped, "anneal": args.anneal,
             "cook_shaped": args.cook_shaped, "start": args.start, "init_policy": args.init_policy,
+            "shaped_events": events,
             "start_fraction": args.start_fraction if args.start != "fixed" else 0.0, "ppo": HYPER,
+            "mix": ({"agent": helper, "share": share, "until": args.mix_until,
+                     "phases": [{"helper_games_per_seat": k, "agent_steps": n} for k, n in phases]}
+                    if helper else None),
             "policy": "MlpPolicy 96-64-64 (pi and vf), tanh", "torch_threads": 1,
             "versions": {"python": platform.python_version(), "torch": torch.__version__,
                          "stable_baselines3": __import__("stable_baselines3").__version__}}
@@ -282,7 +387,16 @@ def main(argv=None):
     emit({"agent_steps": 0, "team_score_mean": float(before.mean()), "games": len(before)},
          args.curve)
     t0 = cb.t0 = time.perf_counter()
-    model.learn(total_timesteps=args.steps, callback=cb)
+    for i, (k, n) in enumerate(phases):
+        if i:
+            # The next phase's games (fewer with the helper); seeded, started afresh (a phase ends
+            # at a rollout's end, where the games end when the horizon is two rollouts).
+            env = train_env(k)
+            env.seed(args.seed + 7919 * i)
+            model.set_env(env, force_reset=True)
+            emit({"agent_steps": int(model.num_timesteps), "mix_phase": i,
+                  "helper_games_per_seat": k}, args.curve)
+        model.learn(total_timesteps=n, callback=cb, reset_num_timesteps=(i == 0))
     dt = time.perf_counter() - t0
     after = team_scores(model, eval_env, args.horizon, seed=10_000)
     export_onnx(model, args.out, encoding="featurized")
