@@ -87,8 +87,9 @@ pub struct BackOff {
     count: u32,
     /// Our last move: timestep, from where, into which cell ([`BackOff::acted`]).
     tried: Option<(u32, Pos, Pos)>,
-    /// The cell we tried to step into on the step before and did not get into.
-    stalled_into: Option<Pos>,
+    /// Whether every step's chefs are recorded for [`BackOff::may_enter`] (off for agents that
+    /// never ask it: [`BackOff::without_may_enter`]).
+    skip_entries: bool,
     /// Every chef's cell and facing on the current step, and the step it was seen (`None`: not
     /// yet this episode).
     current: Vec<(Pos, Direction)>,
@@ -110,7 +111,7 @@ impl BackOff {
             repeats,
             count,
             tried,
-            stalled_into,
+            skip_entries: _,
             current,
             current_at,
             before,
@@ -124,11 +125,29 @@ impl BackOff {
         *repeats = 0;
         *count = 0;
         *tried = None;
-        *stalled_into = None;
         current.clear();
         *current_at = None;
         before.clear();
         *before_seen = false;
+    }
+
+    /// A back-off memory for an agent that never calls [`BackOff::may_enter`]: it does not record
+    /// every step's chefs (what only `may_enter` reads), so while nobody is in the way a step
+    /// costs next to nothing. Everything else answers as [`BackOff::default`]'s does.
+    pub fn without_may_enter() -> BackOff {
+        BackOff {
+            skip_entries: true,
+            ..BackOff::default()
+        }
+    }
+
+    /// The cell we tried to step into on the step before and did not get into (`tried` is set at
+    /// the end of each step by [`BackOff::acted`], so this reads the previous step's move).
+    #[inline]
+    fn stalled_into(&self, state: &State, me: usize) -> Option<Pos> {
+        let (t, from, cell) = self.tried?;
+        (t + 1 == state.timestep && state.players.get(me).is_some_and(|p| p.pos == from))
+            .then_some(cell)
     }
 
     /// How many times this agent has backed off since the last reset.
@@ -161,13 +180,20 @@ impl BackOff {
 
     /// Call first thing each step: while backing off, the action to take (towards the refuge, or
     /// STAY there); `None` when the agent should act on its own.
+    #[inline]
     pub fn active(&mut self, kitchen: &Kitchen, state: &State, me: usize) -> Option<Action> {
+        if !self.skip_entries {
+            self.record(state);
+        }
+        if self.retreat.is_none() {
+            return None;
+        }
+        self.retreating(kitchen, state, me)
+    }
+
+    /// Records this step's chefs for [`BackOff::may_enter`] (once per timestep).
+    fn record(&mut self, state: &State) {
         let now = state.timestep;
-        let pos = state.players[me].pos;
-        self.stalled_into = self
-            .tried
-            .filter(|(t, from, _)| t + 1 == now && *from == pos)
-            .map(|(_, _, cell)| cell);
         if self.current_at != Some(now) {
             // The step before is what was current, if that was the previous timestep.
             std::mem::swap(&mut self.current, &mut self.before);
@@ -177,6 +203,12 @@ impl BackOff {
                 .extend(state.players.iter().map(|p| (p.pos, p.facing)));
             self.current_at = Some(now);
         }
+    }
+
+    /// [`BackOff::active`] while a back-off is in progress.
+    fn retreating(&mut self, kitchen: &Kitchen, state: &State, me: usize) -> Option<Action> {
+        let now = state.timestep;
+        let pos = state.players[me].pos;
         let r = self.retreat?;
         let Some(other) = state.players.get(r.blocker) else {
             self.retreat = None;
@@ -207,6 +239,7 @@ impl BackOff {
     /// Call with the action the agent takes this step (after [`BackOff::active`] and any
     /// [`BackOff::pressing`]): a move that does not get anywhere is what makes a chef facing the
     /// same cell a press on the next step.
+    #[inline]
     pub fn acted(&mut self, state: &State, me: usize, action: Action) {
         let pos = state.players[me].pos;
         self.tried = action
@@ -217,20 +250,22 @@ impl BackOff {
     /// Whether chef `j`, next to `cell` and facing it, may be about to step into it. Not if they
     /// stood just so on the step before, while `cell` was free and we did not try to enter it:
     /// wanting it, they would have entered it (a chef waiting idle facing a passage is not
-    /// contesting it).
-    pub fn may_enter(&self, state: &State, j: usize, cell: Pos) -> bool {
+    /// contesting it). Always true for a [`BackOff::without_may_enter`] (it has not seen the step
+    /// before).
+    pub fn may_enter(&self, state: &State, me: usize, j: usize, cell: Pos) -> bool {
         let (true, Some(o)) = (self.before_seen, state.players.get(j)) else {
             return true;
         };
         let before = &self.before;
         let still = before.get(j) == Some(&(o.pos, o.facing));
         let was_free = before.iter().all(|(p, _)| *p != cell);
-        !(still && was_free && self.stalled_into != Some(cell))
+        !(still && was_free && self.stalled_into(state, me) != Some(cell))
     }
 
     /// Call when the agent's plan wants to step into `next` this step. If another chef stands
     /// there, that is a press; after [`press_limit`] presses within [`WINDOW`] steps into the same
     /// chef, the back-off starts and its first action is returned.
+    #[inline]
     pub fn pressing(
         &mut self,
         kitchen: &Kitchen,
@@ -238,8 +273,6 @@ impl BackOff {
         me: usize,
         next: Pos,
     ) -> Option<Action> {
-        let now = state.timestep;
-        self.presses.retain(|(t, _)| t + WINDOW > now);
         // Someone stands in the cell, or (when we tried to step into it last step and did not get
         // there) stands next to it facing it: they are trying to step in too, and two chefs
         // entering one cell both stay put.
@@ -249,14 +282,29 @@ impl BackOff {
             .enumerate()
             .position(|(j, o)| j != me && o.pos == next)
             .or_else(|| {
-                let stalled = self.stalled_into == Some(next);
+                if self.stalled_into(state, me) != Some(next) {
+                    return None;
+                }
                 state.players.iter().enumerate().position(|(j, o)| {
-                    stalled
-                        && j != me
-                        && manhattan(o.pos, next) == 1
-                        && o.pos.step(o.facing) == next
+                    j != me && manhattan(o.pos, next) == 1 && o.pos.step(o.facing) == next
                 })
             })?;
+        self.pressed(kitchen, state, me, blocker, next)
+    }
+
+    /// [`BackOff::pressing`] once `blocker` presses: counts the press and backs off at the limit.
+    /// Presses older than [`WINDOW`] are dropped here rather than on every step: nothing reads
+    /// them in between, and the cut only grows with time, so the count is the same.
+    fn pressed(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        blocker: usize,
+        next: Pos,
+    ) -> Option<Action> {
+        let now = state.timestep;
+        self.presses.retain(|(t, _)| t + WINDOW > now);
         if !self.presses.iter().any(|(t, _)| *t == now) {
             self.presses.push((now, blocker));
         }

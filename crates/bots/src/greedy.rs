@@ -145,7 +145,7 @@ impl Greedy {
             fillable: Vec::new(),
             pot_status: Vec::new(),
             fallback,
-            backoff: BackOff::default(),
+            backoff: BackOff::without_may_enter(),
         }
     }
 

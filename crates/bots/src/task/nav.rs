@@ -266,7 +266,7 @@ impl Nav {
                 && o.pos.step(o.facing) == ahead
                 && (urgency(player.held), std::cmp::Reverse(me))
                     < (urgency(o.held), std::cmp::Reverse(j))
-                && self.backoff.may_enter(state, j, ahead)
+                && self.backoff.may_enter(state, me, j, ahead)
         })
     }
 
