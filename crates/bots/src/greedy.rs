@@ -98,8 +98,13 @@ pub struct Greedy {
     planner: Arc<MotionPlanner>,
     features: Features,
     opts: GreedyOptions,
-    prev: Option<Vec<(Pos, Direction)>>,
+    /// Every chef's cell and facing on the last step (for `auto_unstuck`), if `prev_seen`.
+    prev: Vec<(Pos, Direction)>,
+    prev_seen: bool,
     goals: Vec<NodeId>,
+    /// What `goals` was listed for (`None`: nothing listed yet, or a kitchen with more than
+    /// [`POTS_KEPT`] pots).
+    goals_for: Option<GoalsKey>,
     pots_scratch: Vec<Pos>,
     /// Reused per decision: the pots in set order, then the empty ones.
     fillable: Vec<Pos>,
@@ -139,8 +144,10 @@ impl Greedy {
             planner,
             features,
             opts,
-            prev: None,
+            prev: Vec::new(),
+            prev_seen: false,
             goals: Vec::new(),
+            goals_for: None,
             pots_scratch: Vec::new(),
             fillable: Vec::new(),
             pot_status: Vec::new(),
@@ -157,16 +164,20 @@ impl Greedy {
     /// Remembers this step's positions for `auto_unstuck`; returns whether they equal the last
     /// step's.
     fn same_as_last(&mut self, state: &State) -> bool {
-        let same = self.prev.as_ref().is_some_and(|prev| {
-            prev.len() == state.players.len()
-                && prev
-                    .iter()
-                    .zip(&state.players)
-                    .all(|(a, p)| *a == (p.pos, p.facing))
-        });
-        let prev = self.prev.get_or_insert_with(Vec::new);
-        prev.clear();
-        prev.extend(state.players.iter().map(|p| (p.pos, p.facing)));
+        let prev = &mut self.prev;
+        if !self.prev_seen || prev.len() != state.players.len() {
+            prev.clear();
+            prev.extend(state.players.iter().map(|p| (p.pos, p.facing)));
+            self.prev_seen = true;
+            return false;
+        }
+        // Compared and overwritten in one pass.
+        let mut same = true;
+        for (a, p) in prev.iter_mut().zip(&state.players) {
+            let now = (p.pos, p.facing);
+            same &= *a == now;
+            *a = now;
+        }
         same
     }
 
@@ -176,17 +187,73 @@ impl Greedy {
     }
 
     /// The reference's `ml_action`: the motion goals for the current state, already filtered.
+    ///
+    /// The list depends on the state only through its [`Situation`], so while that stays the same
+    /// (most steps: nobody picked anything up and no soup finished) the last list is kept.
     fn motion_goals(&mut self, kitchen: &Kitchen, state: &State, me: usize, start: NodeId) {
+        let n = state.players.len() as isize;
+        let other = &state.players[(1 - me as isize).rem_euclid(n) as usize];
+        let held = state.players[me].held;
+        // Each pot's status once (each is a scan of the loose objects), not once per filter.
+        let mut statuses = [PotStatus::Empty; POTS_KEPT];
+        let pots = &self.features.pots;
+        if pots.len() <= POTS_KEPT {
+            for (s, p) in statuses.iter_mut().zip(pots) {
+                *s = kitchen.pot_status(state, *p);
+            }
+            let situation = Situation {
+                component: self.planner.component_of(start),
+                held: held_class(held),
+                other_has_dish: matches!(other.held, Some(Item::Dish)),
+                pots: statuses,
+            };
+            if let Some(k) = self.goals_for.filter(|k| k.situation == situation) {
+                match k.fallback_from {
+                    None => return,
+                    Some(s) if s == start => return,
+                    // The situation lists no goal; only the fallback's answer depends on `start`.
+                    Some(_) => {
+                        self.fallback_goals(start);
+                        self.goals_for = Some(GoalsKey {
+                            situation,
+                            fallback_from: Some(start),
+                        });
+                        return;
+                    }
+                }
+            }
+            self.pot_status.clear();
+            self.pot_status.extend_from_slice(&statuses[..pots.len()]);
+            self.list_goals(state, me, start);
+            let fallback_from = self.goals.is_empty().then_some(start);
+            if fallback_from.is_some() {
+                self.fallback_goals(start);
+            }
+            self.goals_for = Some(GoalsKey {
+                situation,
+                fallback_from,
+            });
+        } else {
+            self.pot_status.clear();
+            self.pot_status
+                .extend(pots.iter().map(|p| kitchen.pot_status(state, *p)));
+            self.list_goals(state, me, start);
+            self.goals_for = None;
+            if self.goals.is_empty() {
+                self.fallback_goals(start);
+            }
+        }
+    }
+
+    /// The goals for the pot statuses in `pot_status` (empty when the fallback applies).
+    fn list_goals(&mut self, state: &State, me: usize, start: NodeId) {
         let (planner, f, goals) = (&self.planner, &self.features, &mut self.goals);
         let scratch = &mut self.pots_scratch;
         goals.clear();
         scratch.clear();
         let n = state.players.len() as isize;
         let other = &state.players[(1 - me as isize).rem_euclid(n) as usize];
-        // Each pot's status once (each is a scan of the loose objects), not once per filter.
-        let statuses = &mut self.pot_status;
-        statuses.clear();
-        statuses.extend(f.pots.iter().map(|p| kitchen.pot_status(state, *p)));
+        let statuses = &self.pot_status;
         let pots_where = |scratch: &mut Vec<Pos>, want: PotStatus| {
             scratch.extend(
                 f.pots
@@ -236,18 +303,54 @@ impl Greedy {
             }
             Some(Item::Soup(_)) => push(goals, &f.serving),
         }
-        if goals.is_empty() {
-            // The reference's `min_cost_to_feature` over the dispensers and pots, then that
-            // feature's goals valid from here (`fallback` lists just the valid goals, in order).
-            if let Some((_, feature)) = planner.min_cost_to_goals(start, &self.fallback) {
-                goals.extend(
-                    self.fallback
-                        .iter()
-                        .filter(|(g, f)| *f == feature && planner.distance(start, *g).is_some())
-                        .map(|(g, _)| *g),
-                );
-            }
+    }
+
+    /// The reference's `min_cost_to_feature` over the dispensers and pots, then that feature's
+    /// goals valid from `start` (`fallback` lists just the valid goals, in order), into `goals`.
+    fn fallback_goals(&mut self, start: NodeId) {
+        let (planner, goals) = (&self.planner, &mut self.goals);
+        goals.clear();
+        if let Some((_, feature)) = planner.min_cost_to_goals(start, &self.fallback) {
+            goals.extend(
+                self.fallback
+                    .iter()
+                    .filter(|(g, f)| *f == feature && planner.distance(start, *g).is_some())
+                    .map(|(g, _)| *g),
+            );
         }
+    }
+}
+
+/// How many pots' statuses a [`Situation`] holds (kitchens with more pots list their goals on every
+/// step).
+const POTS_KEPT: usize = 4;
+
+/// Everything greedy's goal list (before the fallback) depends on: the start's floor component
+/// (which goals are reachable), what we hold, whether the other chef holds a dish, and each pot's
+/// status (in `Features::pots` order; unused slots `Empty`).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+struct Situation {
+    component: u16,
+    held: u8,
+    other_has_dish: bool,
+    pots: [PotStatus; POTS_KEPT],
+}
+
+/// What greedy's goal list was listed for: a situation, and when that lists no goal (so the
+/// fallback's goals are used), the start node the fallback answered for.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+struct GoalsKey {
+    situation: Situation,
+    fallback_from: Option<NodeId>,
+}
+
+/// What greedy's goal list makes of a held item: nothing, an ingredient, a dish or a soup.
+fn held_class(held: Option<Item>) -> u8 {
+    match held {
+        None => 0,
+        Some(Item::Onion) | Some(Item::Tomato) => 1,
+        Some(Item::Dish) => 2,
+        Some(Item::Soup(_)) => 3,
     }
 }
 
@@ -308,7 +411,8 @@ impl Agent for Greedy {
     }
 
     fn reset(&mut self) {
-        self.prev = None;
+        self.prev_seen = false;
+        self.goals_for = None;
         self.backoff.reset();
     }
 }
@@ -400,12 +504,15 @@ impl Greedy {
         // With back-off, a chef standing in the cell we want is the back-off's business: a random
         // step back and forth in front of them is what made the old greedy look like it was
         // pressing into them. (Waiting while nobody moves still jiggles, as in the reference.)
-        let unstick = !self.opts.backoff
-            || action.direction().is_none_or(|d| {
-                let next = player.pos.step(d);
-                state.players.iter().all(|o| o.pos != next)
-            });
-        if self.opts.auto_unstuck && self.same_as_last(state) && unstick {
+        let backoff_on = self.opts.backoff;
+        let unstick = || {
+            !backoff_on
+                || action.direction().is_none_or(|d| {
+                    let next = player.pos.step(d);
+                    state.players.iter().all(|o| o.pos != next)
+                })
+        };
+        if self.opts.auto_unstuck && self.same_as_last(state) && unstick() {
             action = unstuck_action(kitchen, state, me, rng);
         }
         action

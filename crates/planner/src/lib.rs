@@ -329,6 +329,12 @@ impl MotionPlanner {
         self.cell_index(p).map(|c| self.component[c])
     }
 
+    /// The connected component of node `node`'s floor cell.
+    #[inline]
+    pub fn component_of(&self, node: NodeId) -> u16 {
+        self.component[node as usize / 4]
+    }
+
     /// Fewest actions from node `a` to node `b` (moves and turns), if reachable.
     #[inline]
     pub fn distance(&self, a: NodeId, b: NodeId) -> Option<u16> {
@@ -556,12 +562,18 @@ impl MotionPlanner {
     /// its plan cost: the reference's `get_lowest_cost_action_and_goal`.
     #[inline]
     pub fn best_goal(&self, start: NodeId, goals: &[NodeId]) -> Option<(NodeId, u32)> {
+        // `plan_cost` with the start's row of distances looked up once.
+        let n = self.succ.len();
+        let row = &self.dist[start as usize * n..(start as usize + 1) * n];
         let mut best: Option<(NodeId, u32)> = None;
         for &g in goals {
-            if let Some(c) = self.plan_cost(start, g) {
-                if best.is_none_or(|(_, bc)| c < bc) {
-                    best = Some((g, c));
-                }
+            let d = row[g as usize];
+            if d == NONE || !self.valid_goal[g as usize] {
+                continue;
+            }
+            let c = d as u32 + 1;
+            if best.is_none_or(|(_, bc)| c < bc) {
+                best = Some((g, c));
             }
         }
         best
