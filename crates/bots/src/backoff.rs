@@ -354,14 +354,51 @@ fn floor(kitchen: &Kitchen, p: Pos) -> bool {
         && kitchen.tile(p) == Tile::Floor
 }
 
+/// Up to [`LANE_LEN`] cells in order, kept on the stack (a lane is guessed on every back-off).
+#[derive(Copy, Clone, Debug)]
+struct Lane {
+    cells: [Pos; LANE_LEN],
+    len: usize,
+}
+
+impl Lane {
+    fn of(first: &[Pos]) -> Lane {
+        let mut lane = Lane {
+            cells: [Pos::new(0, 0); LANE_LEN],
+            len: 0,
+        };
+        for p in first {
+            lane.push(*p);
+        }
+        lane
+    }
+
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn push(&mut self, p: Pos) {
+        self.cells[self.len] = p;
+        self.len += 1;
+    }
+
+    fn contains(&self, p: &Pos) -> bool {
+        self.cells[..self.len].contains(p)
+    }
+
+    fn iter(&self) -> std::slice::Iter<'_, Pos> {
+        self.cells[..self.len].iter()
+    }
+}
+
 /// The other chef's lane: from the cell `from` next to ours through our cell on in their direction
 /// of travel, round bends of the corridor, up to and including the first junction.
-fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Vec<Pos> {
+fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
     let Some(mut d) = Direction::ALL.into_iter().find(|d| from.step(*d) == mine) else {
-        return vec![mine];
+        return Lane::of(&[mine]);
     };
     let (mut prev, mut cur) = (from, mine);
-    let mut out = vec![from, cur];
+    let mut out = Lane::of(&[from, cur]);
     while out.len() < LANE_LEN {
         let ahead = cur.step(d);
         let mut exits = Direction::ALL.into_iter().filter(|e| {
@@ -409,6 +446,17 @@ struct Bfs {
     neighbours: Vec<[u16; 4]>,
     terrain: Vec<Tile>,
     terrain_width: usize,
+    /// For grids of at most 128 cells (every shipped kitchen), the search runs on bit sets: bit i
+    /// is cell i (row-major). The floor cells, and the cells not in the last (first) column.
+    small: Option<SmallGrid>,
+}
+
+/// A grid of at most 128 cells as bit masks (see [`Bfs`]'s `small`).
+#[derive(Copy, Clone, Debug)]
+struct SmallGrid {
+    floor: u128,
+    not_last_col: u128,
+    not_first_col: u128,
 }
 
 impl Bfs {
@@ -439,6 +487,26 @@ impl Bfs {
         self.terrain.clone_from(&layout.tiles);
         self.terrain_width = layout.width;
         self.field_of = None;
+        self.small = (w * h <= 128 && w < 128).then(|| {
+            let mut g = SmallGrid {
+                floor: 0,
+                not_last_col: 0,
+                not_first_col: 0,
+            };
+            for i in 0..w * h {
+                let c = Pos::new((i % w) as u8, (i / w) as u8);
+                if floor(kitchen, c) {
+                    g.floor |= 1 << i;
+                }
+                if i % w != w - 1 {
+                    g.not_last_col |= 1 << i;
+                }
+                if i % w != 0 {
+                    g.not_first_col |= 1 << i;
+                }
+            }
+            g
+        });
     }
 
     /// Floor distances from `from`, other players as walls, within [`REFUGE_RADIUS`] (cells
@@ -482,11 +550,40 @@ impl Bfs {
         let (d, walls, neighbours) = (&mut self.dist, &self.wall_cells, &self.neighbours);
         d.clear();
         d.resize(w * h, u16::MAX);
+        let start = (from.y as usize * w + from.x as usize) as u16;
+        if let Some(g) = self.small {
+            d[start as usize] = 0;
+            // One layer of the search per round: the frontier's floor neighbours not yet seen
+            // and not walled by a chef, all at the next distance.
+            let mut wall = 0u128;
+            for &c in walls {
+                wall |= 1 << c;
+            }
+            let open = g.floor & !wall;
+            let mut seen = 1u128 << start;
+            let mut frontier = seen;
+            let mut depth = 0u16;
+            while frontier != 0 && depth < radius {
+                let f = frontier;
+                let spread = (f >> w)
+                    | (f << w)
+                    | ((f & g.not_last_col) << 1)
+                    | ((f & g.not_first_col) >> 1);
+                frontier = spread & open & !seen;
+                seen |= frontier;
+                depth += 1;
+                let mut m = frontier;
+                while m != 0 {
+                    d[m.trailing_zeros() as usize] = depth;
+                    m &= m - 1;
+                }
+            }
+            return;
+        }
         // A queue read from the front by index: the order of a `VecDeque`, without reallocating.
         // Floor cells with another chef on them are walls.
         let queue = &mut self.queue;
         queue.clear();
-        let start = (from.y as usize * w + from.x as usize) as u16;
         queue.push(start);
         d[start as usize] = 0;
         let mut head = 0;

@@ -198,15 +198,14 @@ impl Greedy {
         let mut statuses = [PotStatus::Empty; POTS_KEPT];
         let pots = &self.features.pots;
         if pots.len() <= POTS_KEPT {
-            for (s, p) in statuses.iter_mut().zip(pots) {
+            // The situation packed in one word (see `Situation`).
+            let mut situation = self.planner.component_of(start) as u64
+                | (held_class(held) as u64) << 16
+                | (matches!(other.held, Some(Item::Dish)) as u64) << 18;
+            for (i, (s, p)) in statuses.iter_mut().zip(pots).enumerate() {
                 *s = kitchen.pot_status(state, *p);
+                situation |= (pot_code(*s) as u64) << (24 + 8 * i);
             }
-            let situation = Situation {
-                component: self.planner.component_of(start),
-                held: held_class(held),
-                other_has_dish: matches!(other.held, Some(Item::Dish)),
-                pots: statuses,
-            };
             if let Some(k) = self.goals_for.filter(|k| k.situation == situation) {
                 match k.fallback_from {
                     None => return,
@@ -325,15 +324,21 @@ impl Greedy {
 /// step).
 const POTS_KEPT: usize = 4;
 
-/// Everything greedy's goal list (before the fallback) depends on: the start's floor component
-/// (which goals are reachable), what we hold, whether the other chef holds a dish, and each pot's
-/// status (in `Features::pots` order; unused slots `Empty`).
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-struct Situation {
-    component: u16,
-    held: u8,
-    other_has_dish: bool,
-    pots: [PotStatus; POTS_KEPT],
+/// Everything greedy's goal list (before the fallback) depends on, packed in one word: the start's
+/// floor component (which goals are reachable; bits 0-15), what we hold ([`held_class`], bits
+/// 16-17), whether the other chef holds a dish (bit 18), and each pot's status ([`pot_code`], in
+/// `Features::pots` order, 8 bits each from bit 24; unused slots 0).
+type Situation = u64;
+
+/// A pot status as a distinct byte: 0 empty, 1 + n idle with n ingredients, 254 cooking, 255 ready
+/// (an idle soup holds at most `kitchen::MAX_INGREDIENTS`, far below 253).
+fn pot_code(s: PotStatus) -> u8 {
+    match s {
+        PotStatus::Empty => 0,
+        PotStatus::Idle(n) => 1 + n.min(252),
+        PotStatus::Cooking => 254,
+        PotStatus::Ready => 255,
+    }
 }
 
 /// What greedy's goal list was listed for: a situation, and when that lists no goal (so the
