@@ -99,6 +99,13 @@ pub struct BackOff {
     before_seen: bool,
     /// Reused breadth-first-search buffers (nothing is allocated per step).
     bfs: Bfs,
+    /// Tests only: keep the full per-step bookkeeping (record every step, read the stalled cell
+    /// at [`BackOff::active`], drop old presses on every [`BackOff::pressing`]), the reference the
+    /// skipping is checked against.
+    #[cfg(test)]
+    eager: bool,
+    #[cfg(test)]
+    stalled_seen: Option<Pos>,
 }
 
 impl BackOff {
@@ -117,7 +124,15 @@ impl BackOff {
             before,
             before_seen,
             bfs,
+            #[cfg(test)]
+                eager: _,
+            #[cfg(test)]
+            stalled_seen,
         } = self;
+        #[cfg(test)]
+        {
+            *stalled_seen = None;
+        }
         bfs.forget();
         presses.clear();
         *retreat = None;
@@ -145,6 +160,16 @@ impl BackOff {
     /// the end of each step by [`BackOff::acted`], so this reads the previous step's move).
     #[inline]
     fn stalled_into(&self, state: &State, me: usize) -> Option<Pos> {
+        #[cfg(test)]
+        if self.eager {
+            return self.stalled_seen;
+        }
+        self.stalled_from_tried(state, me)
+    }
+
+    /// [`BackOff::stalled_into`] worked out from `tried`.
+    #[inline]
+    fn stalled_from_tried(&self, state: &State, me: usize) -> Option<Pos> {
         let (t, from, cell) = self.tried?;
         (t + 1 == state.timestep && state.players.get(me).is_some_and(|p| p.pos == from))
             .then_some(cell)
@@ -182,6 +207,11 @@ impl BackOff {
     /// STAY there); `None` when the agent should act on its own.
     #[inline]
     pub fn active(&mut self, kitchen: &Kitchen, state: &State, me: usize) -> Option<Action> {
+        #[cfg(test)]
+        if self.eager {
+            self.record(state);
+            self.stalled_seen = self.stalled_from_tried(state, me);
+        }
         if !self.skip_entries {
             self.record(state);
         }
@@ -273,6 +303,11 @@ impl BackOff {
         me: usize,
         next: Pos,
     ) -> Option<Action> {
+        #[cfg(test)]
+        if self.eager {
+            let now = state.timestep;
+            self.presses.retain(|(t, _)| t + WINDOW > now);
+        }
         // Someone stands in the cell, or (when we tried to step into it last step and did not get
         // there) stands next to it facing it: they are trying to step in too, and two chefs
         // entering one cell both stay put.
@@ -547,39 +582,51 @@ impl Bfs {
                 .filter(|p| (p.x as usize) < w && (p.y as usize) < h)
                 .map(|p| (p.y as usize * w + p.x as usize) as u16),
         );
+        let start = (from.y as usize * w + from.x as usize) as u16;
+        match self.small {
+            Some(g) => self.search_bits(g, w, h, start, radius),
+            None => self.search_queue(w, h, start, radius),
+        }
+    }
+
+    /// The search of [`Bfs::field_within`] from cell index `start` with `wall_cells` as walls, on
+    /// bit sets (a grid of at most 128 cells): the same distances as [`Bfs::search_queue`].
+    fn search_bits(&mut self, g: SmallGrid, w: usize, h: usize, start: u16, radius: u16) {
+        let (d, walls) = (&mut self.dist, &self.wall_cells);
+        d.clear();
+        d.resize(w * h, u16::MAX);
+        d[start as usize] = 0;
+        // One layer of the search per round: the frontier's floor neighbours not yet seen
+        // and not walled by a chef, all at the next distance.
+        let mut wall = 0u128;
+        for &c in walls {
+            wall |= 1 << c;
+        }
+        let open = g.floor & !wall;
+        let mut seen = 1u128 << start;
+        let mut frontier = seen;
+        let mut depth = 0u16;
+        while frontier != 0 && depth < radius {
+            let f = frontier;
+            let spread =
+                (f >> w) | (f << w) | ((f & g.not_last_col) << 1) | ((f & g.not_first_col) >> 1);
+            frontier = spread & open & !seen;
+            seen |= frontier;
+            depth += 1;
+            let mut m = frontier;
+            while m != 0 {
+                d[m.trailing_zeros() as usize] = depth;
+                m &= m - 1;
+            }
+        }
+    }
+
+    /// The search of [`Bfs::field_within`] from cell index `start` with `wall_cells` as walls, with
+    /// a queue over the neighbour table (any grid).
+    fn search_queue(&mut self, w: usize, h: usize, start: u16, radius: u16) {
         let (d, walls, neighbours) = (&mut self.dist, &self.wall_cells, &self.neighbours);
         d.clear();
         d.resize(w * h, u16::MAX);
-        let start = (from.y as usize * w + from.x as usize) as u16;
-        if let Some(g) = self.small {
-            d[start as usize] = 0;
-            // One layer of the search per round: the frontier's floor neighbours not yet seen
-            // and not walled by a chef, all at the next distance.
-            let mut wall = 0u128;
-            for &c in walls {
-                wall |= 1 << c;
-            }
-            let open = g.floor & !wall;
-            let mut seen = 1u128 << start;
-            let mut frontier = seen;
-            let mut depth = 0u16;
-            while frontier != 0 && depth < radius {
-                let f = frontier;
-                let spread = (f >> w)
-                    | (f << w)
-                    | ((f & g.not_last_col) << 1)
-                    | ((f & g.not_first_col) >> 1);
-                frontier = spread & open & !seen;
-                seen |= frontier;
-                depth += 1;
-                let mut m = frontier;
-                while m != 0 {
-                    d[m.trailing_zeros() as usize] = depth;
-                    m &= m - 1;
-                }
-            }
-            return;
-        }
         // A queue read from the front by index: the order of a `VecDeque`, without reallocating.
         // Floor cells with another chef on them are walls.
         let queue = &mut self.queue;
@@ -714,4 +761,155 @@ impl Bfs {
 /// buffers; [`BackOff::detour`] reuses an agent's.
 pub fn detour(kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Option<Action> {
     Bfs::default().detour(kitchen, state, me, to)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Agent, AgentRng, Greedy, GreedyOptions, RandomAgent};
+    use kitchen::StepInfo;
+    use rand::{Rng, SeedableRng};
+
+    fn kitchens() -> Vec<Kitchen> {
+        layouts::builtin_names()
+            .into_iter()
+            .map(|n| Kitchen::new(layouts::parse_builtin(n).unwrap().unwrap()).unwrap())
+            .collect()
+    }
+
+    impl BackOff {
+        /// The full per-step bookkeeping (see the `eager` field).
+        fn eager() -> BackOff {
+            BackOff {
+                eager: true,
+                ..BackOff::default()
+            }
+        }
+    }
+
+    /// The skipping back-offs (`default`, which still records for `may_enter`, and
+    /// `without_may_enter`) answer every call as the one doing the full per-step bookkeeping, over
+    /// real games (greedy pairs press a lot on the small kitchens) with extra probes: presses into
+    /// every side and `may_enter` for every chef and side.
+    #[test]
+    fn skipping_the_bookkeeping_changes_no_answer() {
+        let mut presses = 0;
+        let mut backoffs = 0;
+        for kitchen in kitchens() {
+            for seed in 0..6u64 {
+                let mut agents: Vec<Box<dyn Agent>> = (0..kitchen.num_players())
+                    .map(|i| -> Box<dyn Agent> {
+                        if seed % 3 == 2 && i == 1 {
+                            Box::new(RandomAgent::new(false))
+                        } else {
+                            let opts = GreedyOptions {
+                                backoff: seed % 2 == 0,
+                                ..GreedyOptions::default()
+                            };
+                            Box::new(Greedy::new(&kitchen, opts))
+                        }
+                    })
+                    .collect();
+                let n = agents.len();
+                let mut eager: Vec<BackOff> = (0..n).map(|_| BackOff::eager()).collect();
+                let mut full: Vec<BackOff> = (0..n).map(|_| BackOff::default()).collect();
+                let mut quiet: Vec<BackOff> =
+                    (0..n).map(|_| BackOff::without_may_enter()).collect();
+                let mut rng = AgentRng::seed_from_u64(seed);
+                let mut probe = AgentRng::seed_from_u64(seed + 100);
+                let mut state = kitchen.start_state();
+                let mut info = StepInfo::default();
+                let mut joint = vec![Action::Stay; n];
+                for _ in 0..300 {
+                    for (i, a) in agents.iter_mut().enumerate() {
+                        joint[i] = a.act(&kitchen, &state, i, &mut rng);
+                    }
+                    for me in 0..n {
+                        let e = eager[me].active(&kitchen, &state, me);
+                        assert_eq!(full[me].active(&kitchen, &state, me), e);
+                        assert_eq!(quiet[me].active(&kitchen, &state, me), e);
+                        let pos = state.players[me].pos;
+                        for j in 0..n {
+                            for d in Direction::ALL {
+                                assert_eq!(
+                                    full[me].may_enter(&state, me, j, pos.step(d)),
+                                    eager[me].may_enter(&state, me, j, pos.step(d)),
+                                );
+                            }
+                        }
+                        let mut took = e;
+                        if took.is_none() {
+                            // Where the agent goes, then (sometimes) a random side.
+                            let mut wants: Vec<Pos> = joint[me]
+                                .direction()
+                                .map(|d| pos.step(d))
+                                .into_iter()
+                                .collect();
+                            if probe.gen_bool(0.5) {
+                                wants.push(pos.step(Direction::ALL[probe.gen_range(0..4)]));
+                            }
+                            for next in wants {
+                                presses += state.players.iter().any(|o| o.pos == next) as u32;
+                                let e = eager[me].pressing(&kitchen, &state, me, next);
+                                assert_eq!(full[me].pressing(&kitchen, &state, me, next), e);
+                                assert_eq!(quiet[me].pressing(&kitchen, &state, me, next), e);
+                                if e.is_some() {
+                                    took = e;
+                                    break;
+                                }
+                            }
+                        }
+                        let a = took.unwrap_or(joint[me]);
+                        for b in [&mut eager[me], &mut full[me], &mut quiet[me]] {
+                            b.acted(&state, me, a);
+                        }
+                        assert_eq!(full[me].count(), eager[me].count());
+                        assert_eq!(quiet[me].count(), eager[me].count());
+                        assert_eq!(quiet[me].is_active(), eager[me].is_active());
+                        assert_eq!(quiet[me].stubborn(&state), eager[me].stubborn(&state));
+                    }
+                    kitchen.step(&mut state, &joint, &mut info);
+                }
+                backoffs += eager.iter().map(|b| b.count()).sum::<u32>();
+            }
+        }
+        // The games did press and back off, so the slow paths were compared too.
+        assert!(presses > 1000, "{presses} presses");
+        assert!(backoffs > 100, "{backoffs} back-offs");
+    }
+
+    /// The bit-set search finds the queue search's distances on every shipped kitchen, from
+    /// random cells with random chefs as walls, within every radius.
+    #[test]
+    fn bit_set_search_matches_the_queue_search() {
+        let mut rng = AgentRng::seed_from_u64(5);
+        for kitchen in kitchens() {
+            let mut bfs = Bfs::default();
+            bfs.know(&kitchen);
+            let g = bfs.small.expect("shipped kitchens have at most 128 cells");
+            let (w, h) = (kitchen.width(), kitchen.height());
+            let floor: Vec<u16> = (0..w * h)
+                .filter(|i| g.floor & (1 << i) != 0)
+                .map(|i| i as u16)
+                .collect();
+            assert!(!floor.is_empty());
+            for _ in 0..400 {
+                let start = floor[rng.gen_range(0..floor.len())];
+                bfs.wall_cells.clear();
+                for _ in 0..rng.gen_range(0..4) {
+                    bfs.wall_cells.push(floor[rng.gen_range(0..floor.len())]);
+                }
+                let radius = [0, 1, 2, 3, 5, REFUGE_RADIUS, u16::MAX][rng.gen_range(0..7)];
+                bfs.search_bits(g, w, h, start, radius);
+                let bits = bfs.dist.clone();
+                bfs.search_queue(w, h, start, radius);
+                assert_eq!(
+                    bits,
+                    bfs.dist,
+                    "{} from {start} r {radius}",
+                    kitchen.layout().name
+                );
+            }
+        }
+    }
 }

@@ -105,6 +105,10 @@ pub struct Greedy {
     /// What `goals` was listed for (`None`: nothing listed yet, or a kitchen with more than
     /// [`POTS_KEPT`] pots).
     goals_for: Option<GoalsKey>,
+    /// Tests only: list the goals afresh on every step (the reference the kept list is checked
+    /// against).
+    #[cfg(test)]
+    list_every_step: bool,
     pots_scratch: Vec<Pos>,
     /// Reused per decision: the pots in set order, then the empty ones.
     fillable: Vec<Pos>,
@@ -148,6 +152,8 @@ impl Greedy {
             prev_seen: false,
             goals: Vec::new(),
             goals_for: None,
+            #[cfg(test)]
+            list_every_step: false,
             pots_scratch: Vec::new(),
             fillable: Vec::new(),
             pot_status: Vec::new(),
@@ -191,6 +197,10 @@ impl Greedy {
     /// The list depends on the state only through its [`Situation`], so while that stays the same
     /// (most steps: nobody picked anything up and no soup finished) the last list is kept.
     fn motion_goals(&mut self, kitchen: &Kitchen, state: &State, me: usize, start: NodeId) {
+        #[cfg(test)]
+        if self.list_every_step {
+            self.goals_for = None;
+        }
         let n = state.players.len() as isize;
         let other = &state.players[(1 - me as isize).rem_euclid(n) as usize];
         let held = state.players[me].held;
@@ -536,5 +546,84 @@ pub fn moved(kitchen: &Kitchen, pos: Pos, facing: Direction, a: Action) -> (Pos,
                 (pos, d)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::RandomAgent;
+    use kitchen::StepInfo;
+    use rand::SeedableRng;
+
+    /// Greedy keeping its goal list while the situation is unchanged acts, step by step and draw
+    /// by draw, as greedy listing its goals afresh every step: every shipped kitchen, every option
+    /// set, partnered by greedy or by a random chef (who holds and drops things greedy does not
+    /// expect), seats swapped.
+    #[test]
+    fn kept_goal_lists_act_as_lists_made_every_step() {
+        let option_sets = [
+            GreedyOptions::default(),
+            GreedyOptions::reference(),
+            GreedyOptions {
+                hl_temp: Some(2.0),
+                ll_temp: Some(1.0),
+                ..GreedyOptions::default()
+            },
+            GreedyOptions {
+                auto_unstuck: false,
+                ..GreedyOptions::default()
+            },
+        ];
+        let mut kept_steps = 0u64;
+        for name in layouts::builtin_names() {
+            let kitchen = Kitchen::new(layouts::parse_builtin(name).unwrap().unwrap()).unwrap();
+            for (k, opts) in option_sets.iter().enumerate() {
+                for partner_random in [false, true] {
+                    let seed = k as u64 * 2 + partner_random as u64;
+                    let n = kitchen.num_players();
+                    let mut fast: Vec<Option<Greedy>> = Vec::new();
+                    let mut slow: Vec<Option<Greedy>> = Vec::new();
+                    let mut random: Vec<RandomAgent> = Vec::new();
+                    for i in 0..n {
+                        if partner_random && i == (seed as usize / 2) % n {
+                            fast.push(None);
+                            slow.push(None);
+                        } else {
+                            fast.push(Some(Greedy::new(&kitchen, opts.clone())));
+                            let mut g = Greedy::new(&kitchen, opts.clone());
+                            g.list_every_step = true;
+                            slow.push(Some(g));
+                        }
+                        random.push(RandomAgent::new(true));
+                    }
+                    let mut rng = AgentRng::seed_from_u64(seed);
+                    let mut state = kitchen.start_state();
+                    let mut info = StepInfo::default();
+                    let mut joint = vec![Action::Stay; n];
+                    for t in 0..400 {
+                        for i in 0..n {
+                            joint[i] = match (&mut fast[i], &mut slow[i]) {
+                                (Some(f), Some(s)) => {
+                                    let mut r2 = rng.clone();
+                                    let a = f.act(&kitchen, &state, i, &mut rng);
+                                    let b = s.act(&kitchen, &state, i, &mut r2);
+                                    assert_eq!(a, b, "{name} options {k} step {t} seat {i}");
+                                    assert!(r2 == rng, "{name} options {k} step {t}: draws differ");
+                                    kept_steps += f.goals_for.is_some() as u64;
+                                    a
+                                }
+                                _ => random[i].act(&kitchen, &state, i, &mut rng),
+                            };
+                        }
+                        kitchen.step(&mut state, &joint, &mut info);
+                    }
+                }
+            }
+        }
+        assert!(
+            kept_steps > 10_000,
+            "the kept list was used on {kept_steps} steps"
+        );
     }
 }

@@ -250,3 +250,43 @@ fn tables_answer_as_the_plans_and_the_goal_filter() {
         }
     }
 }
+
+/// `best_goal` (which reads the start's row of distances once) answers as the lowest `plan_cost`,
+/// first in list order on ties, for goal lists with invalid goals, unreachable goals and
+/// duplicates; `component_of` a node is its cell's component.
+#[test]
+fn best_goal_is_the_first_lowest_plan_cost() {
+    for name in layouts::builtin_names() {
+        let layout = layouts::parse_builtin(name)
+            .expect("builtin")
+            .expect("parses");
+        for p in [
+            MotionPlanner::new(&layout, &[]),
+            MotionPlanner::with_all_counters(&layout),
+        ] {
+            let n = p.num_nodes() as u16;
+            // Lists of every node, and windows of a few (the lengths greedy asks about).
+            let mut lists: Vec<Vec<u16>> = vec![(0..n).collect(), (0..n).rev().collect()];
+            for w in 1..5u16 {
+                for at in (0..n).step_by(3) {
+                    lists.push((at..(at + w).min(n)).chain([at]).collect());
+                }
+            }
+            for s in 0..n {
+                let (pos, _) = p.pos_facing(s);
+                assert_eq!(Some(p.component_of(s)), p.component(pos), "{name}: {s}");
+                for goals in &lists {
+                    let mut want: Option<(u16, u32)> = None;
+                    for &g in goals {
+                        if let Some(c) = p.plan_cost(s, g) {
+                            if want.is_none_or(|(_, b)| c < b) {
+                                want = Some((g, c));
+                            }
+                        }
+                    }
+                    assert_eq!(p.best_goal(s, goals), want, "{name}: {s} over {goals:?}");
+                }
+            }
+        }
+    }
+}
