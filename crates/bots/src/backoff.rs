@@ -215,9 +215,8 @@ impl BackOff {
         if !self.skip_entries {
             self.record(state);
         }
-        if self.retreat.is_none() {
-            return None;
-        }
+        // Nothing else to do unless a back-off is in progress.
+        self.retreat?;
         self.retreating(kitchen, state, me)
     }
 
