@@ -87,8 +87,9 @@ pub struct BackOff {
     count: u32,
     /// Our last move: timestep, from where, into which cell ([`BackOff::acted`]).
     tried: Option<(u32, Pos, Pos)>,
-    /// The cell we tried to step into on the step before and did not get into.
-    stalled_into: Option<Pos>,
+    /// Whether every step's chefs are recorded for [`BackOff::may_enter`] (off for agents that
+    /// never ask it: [`BackOff::without_may_enter`]).
+    skip_entries: bool,
     /// Every chef's cell and facing on the current step, and the step it was seen (`None`: not
     /// yet this episode).
     current: Vec<(Pos, Direction)>,
@@ -98,6 +99,13 @@ pub struct BackOff {
     before_seen: bool,
     /// Reused breadth-first-search buffers (nothing is allocated per step).
     bfs: Bfs,
+    /// Tests only: keep the full per-step bookkeeping (record every step, read the stalled cell
+    /// at [`BackOff::active`], drop old presses on every [`BackOff::pressing`]), the reference the
+    /// skipping is checked against.
+    #[cfg(test)]
+    eager: bool,
+    #[cfg(test)]
+    stalled_seen: Option<Pos>,
 }
 
 impl BackOff {
@@ -110,13 +118,21 @@ impl BackOff {
             repeats,
             count,
             tried,
-            stalled_into,
+            skip_entries: _,
             current,
             current_at,
             before,
             before_seen,
             bfs,
+            #[cfg(test)]
+                eager: _,
+            #[cfg(test)]
+            stalled_seen,
         } = self;
+        #[cfg(test)]
+        {
+            *stalled_seen = None;
+        }
         bfs.forget();
         presses.clear();
         *retreat = None;
@@ -124,11 +140,39 @@ impl BackOff {
         *repeats = 0;
         *count = 0;
         *tried = None;
-        *stalled_into = None;
         current.clear();
         *current_at = None;
         before.clear();
         *before_seen = false;
+    }
+
+    /// A back-off memory for an agent that never calls [`BackOff::may_enter`]: it does not record
+    /// every step's chefs (what only `may_enter` reads), so while nobody is in the way a step
+    /// costs next to nothing. Everything else answers as [`BackOff::default`]'s does.
+    pub fn without_may_enter() -> BackOff {
+        BackOff {
+            skip_entries: true,
+            ..BackOff::default()
+        }
+    }
+
+    /// The cell we tried to step into on the step before and did not get into (`tried` is set at
+    /// the end of each step by [`BackOff::acted`], so this reads the previous step's move).
+    #[inline]
+    fn stalled_into(&self, state: &State, me: usize) -> Option<Pos> {
+        #[cfg(test)]
+        if self.eager {
+            return self.stalled_seen;
+        }
+        self.stalled_from_tried(state, me)
+    }
+
+    /// [`BackOff::stalled_into`] worked out from `tried`.
+    #[inline]
+    fn stalled_from_tried(&self, state: &State, me: usize) -> Option<Pos> {
+        let (t, from, cell) = self.tried?;
+        (t + 1 == state.timestep && state.players.get(me).is_some_and(|p| p.pos == from))
+            .then_some(cell)
     }
 
     /// How many times this agent has backed off since the last reset.
@@ -161,13 +205,24 @@ impl BackOff {
 
     /// Call first thing each step: while backing off, the action to take (towards the refuge, or
     /// STAY there); `None` when the agent should act on its own.
+    #[inline]
     pub fn active(&mut self, kitchen: &Kitchen, state: &State, me: usize) -> Option<Action> {
+        #[cfg(test)]
+        if self.eager {
+            self.record(state);
+            self.stalled_seen = self.stalled_from_tried(state, me);
+        }
+        if !self.skip_entries {
+            self.record(state);
+        }
+        // Nothing else to do unless a back-off is in progress.
+        self.retreat?;
+        self.retreating(kitchen, state, me)
+    }
+
+    /// Records this step's chefs for [`BackOff::may_enter`] (once per timestep).
+    fn record(&mut self, state: &State) {
         let now = state.timestep;
-        let pos = state.players[me].pos;
-        self.stalled_into = self
-            .tried
-            .filter(|(t, from, _)| t + 1 == now && *from == pos)
-            .map(|(_, _, cell)| cell);
         if self.current_at != Some(now) {
             // The step before is what was current, if that was the previous timestep.
             std::mem::swap(&mut self.current, &mut self.before);
@@ -177,6 +232,12 @@ impl BackOff {
                 .extend(state.players.iter().map(|p| (p.pos, p.facing)));
             self.current_at = Some(now);
         }
+    }
+
+    /// [`BackOff::active`] while a back-off is in progress.
+    fn retreating(&mut self, kitchen: &Kitchen, state: &State, me: usize) -> Option<Action> {
+        let now = state.timestep;
+        let pos = state.players[me].pos;
         let r = self.retreat?;
         let Some(other) = state.players.get(r.blocker) else {
             self.retreat = None;
@@ -207,6 +268,7 @@ impl BackOff {
     /// Call with the action the agent takes this step (after [`BackOff::active`] and any
     /// [`BackOff::pressing`]): a move that does not get anywhere is what makes a chef facing the
     /// same cell a press on the next step.
+    #[inline]
     pub fn acted(&mut self, state: &State, me: usize, action: Action) {
         let pos = state.players[me].pos;
         self.tried = action
@@ -217,20 +279,22 @@ impl BackOff {
     /// Whether chef `j`, next to `cell` and facing it, may be about to step into it. Not if they
     /// stood just so on the step before, while `cell` was free and we did not try to enter it:
     /// wanting it, they would have entered it (a chef waiting idle facing a passage is not
-    /// contesting it).
-    pub fn may_enter(&self, state: &State, j: usize, cell: Pos) -> bool {
+    /// contesting it). Always true for a [`BackOff::without_may_enter`] (it has not seen the step
+    /// before).
+    pub fn may_enter(&self, state: &State, me: usize, j: usize, cell: Pos) -> bool {
         let (true, Some(o)) = (self.before_seen, state.players.get(j)) else {
             return true;
         };
         let before = &self.before;
         let still = before.get(j) == Some(&(o.pos, o.facing));
         let was_free = before.iter().all(|(p, _)| *p != cell);
-        !(still && was_free && self.stalled_into != Some(cell))
+        !(still && was_free && self.stalled_into(state, me) != Some(cell))
     }
 
     /// Call when the agent's plan wants to step into `next` this step. If another chef stands
     /// there, that is a press; after [`press_limit`] presses within [`WINDOW`] steps into the same
     /// chef, the back-off starts and its first action is returned.
+    #[inline]
     pub fn pressing(
         &mut self,
         kitchen: &Kitchen,
@@ -238,8 +302,11 @@ impl BackOff {
         me: usize,
         next: Pos,
     ) -> Option<Action> {
-        let now = state.timestep;
-        self.presses.retain(|(t, _)| t + WINDOW > now);
+        #[cfg(test)]
+        if self.eager {
+            let now = state.timestep;
+            self.presses.retain(|(t, _)| t + WINDOW > now);
+        }
         // Someone stands in the cell, or (when we tried to step into it last step and did not get
         // there) stands next to it facing it: they are trying to step in too, and two chefs
         // entering one cell both stay put.
@@ -249,14 +316,29 @@ impl BackOff {
             .enumerate()
             .position(|(j, o)| j != me && o.pos == next)
             .or_else(|| {
-                let stalled = self.stalled_into == Some(next);
+                if self.stalled_into(state, me) != Some(next) {
+                    return None;
+                }
                 state.players.iter().enumerate().position(|(j, o)| {
-                    stalled
-                        && j != me
-                        && manhattan(o.pos, next) == 1
-                        && o.pos.step(o.facing) == next
+                    j != me && manhattan(o.pos, next) == 1 && o.pos.step(o.facing) == next
                 })
             })?;
+        self.pressed(kitchen, state, me, blocker, next)
+    }
+
+    /// [`BackOff::pressing`] once `blocker` presses: counts the press and backs off at the limit.
+    /// Presses older than [`WINDOW`] are dropped here rather than on every step: nothing reads
+    /// them in between, and the cut only grows with time, so the count is the same.
+    fn pressed(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        blocker: usize,
+        next: Pos,
+    ) -> Option<Action> {
+        let now = state.timestep;
+        self.presses.retain(|(t, _)| t + WINDOW > now);
         if !self.presses.iter().any(|(t, _)| *t == now) {
             self.presses.push((now, blocker));
         }
@@ -306,14 +388,51 @@ fn floor(kitchen: &Kitchen, p: Pos) -> bool {
         && kitchen.tile(p) == Tile::Floor
 }
 
+/// Up to [`LANE_LEN`] cells in order, kept on the stack (a lane is guessed on every back-off).
+#[derive(Copy, Clone, Debug)]
+struct Lane {
+    cells: [Pos; LANE_LEN],
+    len: usize,
+}
+
+impl Lane {
+    fn of(first: &[Pos]) -> Lane {
+        let mut lane = Lane {
+            cells: [Pos::new(0, 0); LANE_LEN],
+            len: 0,
+        };
+        for p in first {
+            lane.push(*p);
+        }
+        lane
+    }
+
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn push(&mut self, p: Pos) {
+        self.cells[self.len] = p;
+        self.len += 1;
+    }
+
+    fn contains(&self, p: &Pos) -> bool {
+        self.cells[..self.len].contains(p)
+    }
+
+    fn iter(&self) -> std::slice::Iter<'_, Pos> {
+        self.cells[..self.len].iter()
+    }
+}
+
 /// The other chef's lane: from the cell `from` next to ours through our cell on in their direction
 /// of travel, round bends of the corridor, up to and including the first junction.
-fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Vec<Pos> {
+fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
     let Some(mut d) = Direction::ALL.into_iter().find(|d| from.step(*d) == mine) else {
-        return vec![mine];
+        return Lane::of(&[mine]);
     };
     let (mut prev, mut cur) = (from, mine);
-    let mut out = vec![from, cur];
+    let mut out = Lane::of(&[from, cur]);
     while out.len() < LANE_LEN {
         let ahead = cur.step(d);
         let mut exits = Direction::ALL.into_iter().filter(|e| {
@@ -361,6 +480,17 @@ struct Bfs {
     neighbours: Vec<[u16; 4]>,
     terrain: Vec<Tile>,
     terrain_width: usize,
+    /// For grids of at most 128 cells (every shipped kitchen), the search runs on bit sets: bit i
+    /// is cell i (row-major). The floor cells, and the cells not in the last (first) column.
+    small: Option<SmallGrid>,
+}
+
+/// A grid of at most 128 cells as bit masks (see [`Bfs`]'s `small`).
+#[derive(Copy, Clone, Debug)]
+struct SmallGrid {
+    floor: u128,
+    not_last_col: u128,
+    not_first_col: u128,
 }
 
 impl Bfs {
@@ -391,6 +521,26 @@ impl Bfs {
         self.terrain.clone_from(&layout.tiles);
         self.terrain_width = layout.width;
         self.field_of = None;
+        self.small = (w * h <= 128 && w < 128).then(|| {
+            let mut g = SmallGrid {
+                floor: 0,
+                not_last_col: 0,
+                not_first_col: 0,
+            };
+            for i in 0..w * h {
+                let c = Pos::new((i % w) as u8, (i / w) as u8);
+                if floor(kitchen, c) {
+                    g.floor |= 1 << i;
+                }
+                if i % w != w - 1 {
+                    g.not_last_col |= 1 << i;
+                }
+                if i % w != 0 {
+                    g.not_first_col |= 1 << i;
+                }
+            }
+            g
+        });
     }
 
     /// Floor distances from `from`, other players as walls, within [`REFUGE_RADIUS`] (cells
@@ -431,6 +581,48 @@ impl Bfs {
                 .filter(|p| (p.x as usize) < w && (p.y as usize) < h)
                 .map(|p| (p.y as usize * w + p.x as usize) as u16),
         );
+        let start = (from.y as usize * w + from.x as usize) as u16;
+        match self.small {
+            Some(g) => self.search_bits(g, w, h, start, radius),
+            None => self.search_queue(w, h, start, radius),
+        }
+    }
+
+    /// The search of [`Bfs::field_within`] from cell index `start` with `wall_cells` as walls, on
+    /// bit sets (a grid of at most 128 cells): the same distances as [`Bfs::search_queue`].
+    fn search_bits(&mut self, g: SmallGrid, w: usize, h: usize, start: u16, radius: u16) {
+        let (d, walls) = (&mut self.dist, &self.wall_cells);
+        d.clear();
+        d.resize(w * h, u16::MAX);
+        d[start as usize] = 0;
+        // One layer of the search per round: the frontier's floor neighbours not yet seen
+        // and not walled by a chef, all at the next distance.
+        let mut wall = 0u128;
+        for &c in walls {
+            wall |= 1 << c;
+        }
+        let open = g.floor & !wall;
+        let mut seen = 1u128 << start;
+        let mut frontier = seen;
+        let mut depth = 0u16;
+        while frontier != 0 && depth < radius {
+            let f = frontier;
+            let spread =
+                (f >> w) | (f << w) | ((f & g.not_last_col) << 1) | ((f & g.not_first_col) >> 1);
+            frontier = spread & open & !seen;
+            seen |= frontier;
+            depth += 1;
+            let mut m = frontier;
+            while m != 0 {
+                d[m.trailing_zeros() as usize] = depth;
+                m &= m - 1;
+            }
+        }
+    }
+
+    /// The search of [`Bfs::field_within`] from cell index `start` with `wall_cells` as walls, with
+    /// a queue over the neighbour table (any grid).
+    fn search_queue(&mut self, w: usize, h: usize, start: u16, radius: u16) {
         let (d, walls, neighbours) = (&mut self.dist, &self.wall_cells, &self.neighbours);
         d.clear();
         d.resize(w * h, u16::MAX);
@@ -438,7 +630,6 @@ impl Bfs {
         // Floor cells with another chef on them are walls.
         let queue = &mut self.queue;
         queue.clear();
-        let start = (from.y as usize * w + from.x as usize) as u16;
         queue.push(start);
         d[start as usize] = 0;
         let mut head = 0;
@@ -569,4 +760,155 @@ impl Bfs {
 /// buffers; [`BackOff::detour`] reuses an agent's.
 pub fn detour(kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Option<Action> {
     Bfs::default().detour(kitchen, state, me, to)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Agent, AgentRng, Greedy, GreedyOptions, RandomAgent};
+    use kitchen::StepInfo;
+    use rand::{Rng, SeedableRng};
+
+    fn kitchens() -> Vec<Kitchen> {
+        layouts::builtin_names()
+            .into_iter()
+            .map(|n| Kitchen::new(layouts::parse_builtin(n).unwrap().unwrap()).unwrap())
+            .collect()
+    }
+
+    impl BackOff {
+        /// The full per-step bookkeeping (see the `eager` field).
+        fn eager() -> BackOff {
+            BackOff {
+                eager: true,
+                ..BackOff::default()
+            }
+        }
+    }
+
+    /// The skipping back-offs (`default`, which still records for `may_enter`, and
+    /// `without_may_enter`) answer every call as the one doing the full per-step bookkeeping, over
+    /// real games (greedy pairs press a lot on the small kitchens) with extra probes: presses into
+    /// every side and `may_enter` for every chef and side.
+    #[test]
+    fn skipping_the_bookkeeping_changes_no_answer() {
+        let mut presses = 0;
+        let mut backoffs = 0;
+        for kitchen in kitchens() {
+            for seed in 0..6u64 {
+                let mut agents: Vec<Box<dyn Agent>> = (0..kitchen.num_players())
+                    .map(|i| -> Box<dyn Agent> {
+                        if seed % 3 == 2 && i == 1 {
+                            Box::new(RandomAgent::new(false))
+                        } else {
+                            let opts = GreedyOptions {
+                                backoff: seed % 2 == 0,
+                                ..GreedyOptions::default()
+                            };
+                            Box::new(Greedy::new(&kitchen, opts))
+                        }
+                    })
+                    .collect();
+                let n = agents.len();
+                let mut eager: Vec<BackOff> = (0..n).map(|_| BackOff::eager()).collect();
+                let mut full: Vec<BackOff> = (0..n).map(|_| BackOff::default()).collect();
+                let mut quiet: Vec<BackOff> =
+                    (0..n).map(|_| BackOff::without_may_enter()).collect();
+                let mut rng = AgentRng::seed_from_u64(seed);
+                let mut probe = AgentRng::seed_from_u64(seed + 100);
+                let mut state = kitchen.start_state();
+                let mut info = StepInfo::default();
+                let mut joint = vec![Action::Stay; n];
+                for _ in 0..300 {
+                    for (i, a) in agents.iter_mut().enumerate() {
+                        joint[i] = a.act(&kitchen, &state, i, &mut rng);
+                    }
+                    for me in 0..n {
+                        let e = eager[me].active(&kitchen, &state, me);
+                        assert_eq!(full[me].active(&kitchen, &state, me), e);
+                        assert_eq!(quiet[me].active(&kitchen, &state, me), e);
+                        let pos = state.players[me].pos;
+                        for j in 0..n {
+                            for d in Direction::ALL {
+                                assert_eq!(
+                                    full[me].may_enter(&state, me, j, pos.step(d)),
+                                    eager[me].may_enter(&state, me, j, pos.step(d)),
+                                );
+                            }
+                        }
+                        let mut took = e;
+                        if took.is_none() {
+                            // Where the agent goes, then (sometimes) a random side.
+                            let mut wants: Vec<Pos> = joint[me]
+                                .direction()
+                                .map(|d| pos.step(d))
+                                .into_iter()
+                                .collect();
+                            if probe.gen_bool(0.5) {
+                                wants.push(pos.step(Direction::ALL[probe.gen_range(0..4)]));
+                            }
+                            for next in wants {
+                                presses += state.players.iter().any(|o| o.pos == next) as u32;
+                                let e = eager[me].pressing(&kitchen, &state, me, next);
+                                assert_eq!(full[me].pressing(&kitchen, &state, me, next), e);
+                                assert_eq!(quiet[me].pressing(&kitchen, &state, me, next), e);
+                                if e.is_some() {
+                                    took = e;
+                                    break;
+                                }
+                            }
+                        }
+                        let a = took.unwrap_or(joint[me]);
+                        for b in [&mut eager[me], &mut full[me], &mut quiet[me]] {
+                            b.acted(&state, me, a);
+                        }
+                        assert_eq!(full[me].count(), eager[me].count());
+                        assert_eq!(quiet[me].count(), eager[me].count());
+                        assert_eq!(quiet[me].is_active(), eager[me].is_active());
+                        assert_eq!(quiet[me].stubborn(&state), eager[me].stubborn(&state));
+                    }
+                    kitchen.step(&mut state, &joint, &mut info);
+                }
+                backoffs += eager.iter().map(|b| b.count()).sum::<u32>();
+            }
+        }
+        // The games did press and back off, so the slow paths were compared too.
+        assert!(presses > 1000, "{presses} presses");
+        assert!(backoffs > 100, "{backoffs} back-offs");
+    }
+
+    /// The bit-set search finds the queue search's distances on every shipped kitchen, from
+    /// random cells with random chefs as walls, within every radius.
+    #[test]
+    fn bit_set_search_matches_the_queue_search() {
+        let mut rng = AgentRng::seed_from_u64(5);
+        for kitchen in kitchens() {
+            let mut bfs = Bfs::default();
+            bfs.know(&kitchen);
+            let g = bfs.small.expect("shipped kitchens have at most 128 cells");
+            let (w, h) = (kitchen.width(), kitchen.height());
+            let floor: Vec<u16> = (0..w * h)
+                .filter(|i| g.floor & (1 << i) != 0)
+                .map(|i| i as u16)
+                .collect();
+            assert!(!floor.is_empty());
+            for _ in 0..400 {
+                let start = floor[rng.gen_range(0..floor.len())];
+                bfs.wall_cells.clear();
+                for _ in 0..rng.gen_range(0..4) {
+                    bfs.wall_cells.push(floor[rng.gen_range(0..floor.len())]);
+                }
+                let radius = [0, 1, 2, 3, 5, REFUGE_RADIUS, u16::MAX][rng.gen_range(0..7)];
+                bfs.search_bits(g, w, h, start, radius);
+                let bits = bfs.dist.clone();
+                bfs.search_queue(w, h, start, radius);
+                assert_eq!(
+                    bits,
+                    bfs.dist,
+                    "{} from {start} r {radius}",
+                    kitchen.layout().name
+                );
+            }
+        }
+    }
 }

@@ -98,8 +98,17 @@ pub struct Greedy {
     planner: Arc<MotionPlanner>,
     features: Features,
     opts: GreedyOptions,
-    prev: Option<Vec<(Pos, Direction)>>,
+    /// Every chef's cell and facing on the last step (for `auto_unstuck`), if `prev_seen`.
+    prev: Vec<(Pos, Direction)>,
+    prev_seen: bool,
     goals: Vec<NodeId>,
+    /// What `goals` was listed for (`None`: nothing listed yet, or a kitchen with more than
+    /// [`POTS_KEPT`] pots).
+    goals_for: Option<GoalsKey>,
+    /// Tests only: list the goals afresh on every step (the reference the kept list is checked
+    /// against).
+    #[cfg(test)]
+    list_every_step: bool,
     pots_scratch: Vec<Pos>,
     /// Reused per decision: the pots in set order, then the empty ones.
     fillable: Vec<Pos>,
@@ -139,13 +148,17 @@ impl Greedy {
             planner,
             features,
             opts,
-            prev: None,
+            prev: Vec::new(),
+            prev_seen: false,
             goals: Vec::new(),
+            goals_for: None,
+            #[cfg(test)]
+            list_every_step: false,
             pots_scratch: Vec::new(),
             fillable: Vec::new(),
             pot_status: Vec::new(),
             fallback,
-            backoff: BackOff::default(),
+            backoff: BackOff::without_may_enter(),
         }
     }
 
@@ -157,16 +170,20 @@ impl Greedy {
     /// Remembers this step's positions for `auto_unstuck`; returns whether they equal the last
     /// step's.
     fn same_as_last(&mut self, state: &State) -> bool {
-        let same = self.prev.as_ref().is_some_and(|prev| {
-            prev.len() == state.players.len()
-                && prev
-                    .iter()
-                    .zip(&state.players)
-                    .all(|(a, p)| *a == (p.pos, p.facing))
-        });
-        let prev = self.prev.get_or_insert_with(Vec::new);
-        prev.clear();
-        prev.extend(state.players.iter().map(|p| (p.pos, p.facing)));
+        let prev = &mut self.prev;
+        if !self.prev_seen || prev.len() != state.players.len() {
+            prev.clear();
+            prev.extend(state.players.iter().map(|p| (p.pos, p.facing)));
+            self.prev_seen = true;
+            return false;
+        }
+        // Compared and overwritten in one pass.
+        let mut same = true;
+        for (a, p) in prev.iter_mut().zip(&state.players) {
+            let now = (p.pos, p.facing);
+            same &= *a == now;
+            *a = now;
+        }
         same
     }
 
@@ -176,17 +193,76 @@ impl Greedy {
     }
 
     /// The reference's `ml_action`: the motion goals for the current state, already filtered.
+    ///
+    /// The list depends on the state only through its [`Situation`], so while that stays the same
+    /// (most steps: nobody picked anything up and no soup finished) the last list is kept.
     fn motion_goals(&mut self, kitchen: &Kitchen, state: &State, me: usize, start: NodeId) {
+        #[cfg(test)]
+        if self.list_every_step {
+            self.goals_for = None;
+        }
+        let n = state.players.len() as isize;
+        let other = &state.players[(1 - me as isize).rem_euclid(n) as usize];
+        let held = state.players[me].held;
+        // Each pot's status once (each is a scan of the loose objects), not once per filter.
+        let mut statuses = [PotStatus::Empty; POTS_KEPT];
+        let pots = &self.features.pots;
+        if pots.len() <= POTS_KEPT {
+            // The situation packed in one word (see `Situation`).
+            let mut situation = self.planner.component_of(start) as u64
+                | (held_class(held) as u64) << 16
+                | (matches!(other.held, Some(Item::Dish)) as u64) << 18;
+            for (i, (s, p)) in statuses.iter_mut().zip(pots).enumerate() {
+                *s = kitchen.pot_status(state, *p);
+                situation |= (pot_code(*s) as u64) << (24 + 8 * i);
+            }
+            if let Some(k) = self.goals_for.filter(|k| k.situation == situation) {
+                match k.fallback_from {
+                    None => return,
+                    Some(s) if s == start => return,
+                    // The situation lists no goal; only the fallback's answer depends on `start`.
+                    Some(_) => {
+                        self.fallback_goals(start);
+                        self.goals_for = Some(GoalsKey {
+                            situation,
+                            fallback_from: Some(start),
+                        });
+                        return;
+                    }
+                }
+            }
+            self.pot_status.clear();
+            self.pot_status.extend_from_slice(&statuses[..pots.len()]);
+            self.list_goals(state, me, start);
+            let fallback_from = self.goals.is_empty().then_some(start);
+            if fallback_from.is_some() {
+                self.fallback_goals(start);
+            }
+            self.goals_for = Some(GoalsKey {
+                situation,
+                fallback_from,
+            });
+        } else {
+            self.pot_status.clear();
+            self.pot_status
+                .extend(pots.iter().map(|p| kitchen.pot_status(state, *p)));
+            self.list_goals(state, me, start);
+            self.goals_for = None;
+            if self.goals.is_empty() {
+                self.fallback_goals(start);
+            }
+        }
+    }
+
+    /// The goals for the pot statuses in `pot_status` (empty when the fallback applies).
+    fn list_goals(&mut self, state: &State, me: usize, start: NodeId) {
         let (planner, f, goals) = (&self.planner, &self.features, &mut self.goals);
         let scratch = &mut self.pots_scratch;
         goals.clear();
         scratch.clear();
         let n = state.players.len() as isize;
         let other = &state.players[(1 - me as isize).rem_euclid(n) as usize];
-        // Each pot's status once (each is a scan of the loose objects), not once per filter.
-        let statuses = &mut self.pot_status;
-        statuses.clear();
-        statuses.extend(f.pots.iter().map(|p| kitchen.pot_status(state, *p)));
+        let statuses = &self.pot_status;
         let pots_where = |scratch: &mut Vec<Pos>, want: PotStatus| {
             scratch.extend(
                 f.pots
@@ -236,18 +312,60 @@ impl Greedy {
             }
             Some(Item::Soup(_)) => push(goals, &f.serving),
         }
-        if goals.is_empty() {
-            // The reference's `min_cost_to_feature` over the dispensers and pots, then that
-            // feature's goals valid from here (`fallback` lists just the valid goals, in order).
-            if let Some((_, feature)) = planner.min_cost_to_goals(start, &self.fallback) {
-                goals.extend(
-                    self.fallback
-                        .iter()
-                        .filter(|(g, f)| *f == feature && planner.distance(start, *g).is_some())
-                        .map(|(g, _)| *g),
-                );
-            }
+    }
+
+    /// The reference's `min_cost_to_feature` over the dispensers and pots, then that feature's
+    /// goals valid from `start` (`fallback` lists just the valid goals, in order), into `goals`.
+    fn fallback_goals(&mut self, start: NodeId) {
+        let (planner, goals) = (&self.planner, &mut self.goals);
+        goals.clear();
+        if let Some((_, feature)) = planner.min_cost_to_goals(start, &self.fallback) {
+            goals.extend(
+                self.fallback
+                    .iter()
+                    .filter(|(g, f)| *f == feature && planner.distance(start, *g).is_some())
+                    .map(|(g, _)| *g),
+            );
         }
+    }
+}
+
+/// How many pots' statuses a [`Situation`] holds (kitchens with more pots list their goals on every
+/// step).
+const POTS_KEPT: usize = 4;
+
+/// Everything greedy's goal list (before the fallback) depends on, packed in one word: the start's
+/// floor component (which goals are reachable; bits 0-15), what we hold ([`held_class`], bits
+/// 16-17), whether the other chef holds a dish (bit 18), and each pot's status ([`pot_code`], in
+/// `Features::pots` order, 8 bits each from bit 24; unused slots 0).
+type Situation = u64;
+
+/// A pot status as a distinct byte: 0 empty, 1 + n idle with n ingredients, 254 cooking, 255 ready
+/// (an idle soup holds at most `kitchen::MAX_INGREDIENTS`, far below 253).
+fn pot_code(s: PotStatus) -> u8 {
+    match s {
+        PotStatus::Empty => 0,
+        PotStatus::Idle(n) => 1 + n.min(252),
+        PotStatus::Cooking => 254,
+        PotStatus::Ready => 255,
+    }
+}
+
+/// What greedy's goal list was listed for: a situation, and when that lists no goal (so the
+/// fallback's goals are used), the start node the fallback answered for.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+struct GoalsKey {
+    situation: Situation,
+    fallback_from: Option<NodeId>,
+}
+
+/// What greedy's goal list makes of a held item: nothing, an ingredient, a dish or a soup.
+fn held_class(held: Option<Item>) -> u8 {
+    match held {
+        None => 0,
+        Some(Item::Onion) | Some(Item::Tomato) => 1,
+        Some(Item::Dish) => 2,
+        Some(Item::Soup(_)) => 3,
     }
 }
 
@@ -308,7 +426,8 @@ impl Agent for Greedy {
     }
 
     fn reset(&mut self) {
-        self.prev = None;
+        self.prev_seen = false;
+        self.goals_for = None;
         self.backoff.reset();
     }
 }
@@ -400,12 +519,15 @@ impl Greedy {
         // With back-off, a chef standing in the cell we want is the back-off's business: a random
         // step back and forth in front of them is what made the old greedy look like it was
         // pressing into them. (Waiting while nobody moves still jiggles, as in the reference.)
-        let unstick = !self.opts.backoff
-            || action.direction().is_none_or(|d| {
-                let next = player.pos.step(d);
-                state.players.iter().all(|o| o.pos != next)
-            });
-        if self.opts.auto_unstuck && self.same_as_last(state) && unstick {
+        let backoff_on = self.opts.backoff;
+        let unstick = || {
+            !backoff_on
+                || action.direction().is_none_or(|d| {
+                    let next = player.pos.step(d);
+                    state.players.iter().all(|o| o.pos != next)
+                })
+        };
+        if self.opts.auto_unstuck && self.same_as_last(state) && unstick() {
             action = unstuck_action(kitchen, state, me, rng);
         }
         action
@@ -424,5 +546,84 @@ pub fn moved(kitchen: &Kitchen, pos: Pos, facing: Direction, a: Action) -> (Pos,
                 (pos, d)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::RandomAgent;
+    use kitchen::StepInfo;
+    use rand::SeedableRng;
+
+    /// Greedy keeping its goal list while the situation is unchanged acts, step by step and draw
+    /// by draw, as greedy listing its goals afresh every step: every shipped kitchen, every option
+    /// set, partnered by greedy or by a random chef (who holds and drops things greedy does not
+    /// expect), seats swapped.
+    #[test]
+    fn kept_goal_lists_act_as_lists_made_every_step() {
+        let option_sets = [
+            GreedyOptions::default(),
+            GreedyOptions::reference(),
+            GreedyOptions {
+                hl_temp: Some(2.0),
+                ll_temp: Some(1.0),
+                ..GreedyOptions::default()
+            },
+            GreedyOptions {
+                auto_unstuck: false,
+                ..GreedyOptions::default()
+            },
+        ];
+        let mut kept_steps = 0u64;
+        for name in layouts::builtin_names() {
+            let kitchen = Kitchen::new(layouts::parse_builtin(name).unwrap().unwrap()).unwrap();
+            for (k, opts) in option_sets.iter().enumerate() {
+                for partner_random in [false, true] {
+                    let seed = k as u64 * 2 + partner_random as u64;
+                    let n = kitchen.num_players();
+                    let mut fast: Vec<Option<Greedy>> = Vec::new();
+                    let mut slow: Vec<Option<Greedy>> = Vec::new();
+                    let mut random: Vec<RandomAgent> = Vec::new();
+                    for i in 0..n {
+                        if partner_random && i == (seed as usize / 2) % n {
+                            fast.push(None);
+                            slow.push(None);
+                        } else {
+                            fast.push(Some(Greedy::new(&kitchen, opts.clone())));
+                            let mut g = Greedy::new(&kitchen, opts.clone());
+                            g.list_every_step = true;
+                            slow.push(Some(g));
+                        }
+                        random.push(RandomAgent::new(true));
+                    }
+                    let mut rng = AgentRng::seed_from_u64(seed);
+                    let mut state = kitchen.start_state();
+                    let mut info = StepInfo::default();
+                    let mut joint = vec![Action::Stay; n];
+                    for t in 0..400 {
+                        for i in 0..n {
+                            joint[i] = match (&mut fast[i], &mut slow[i]) {
+                                (Some(f), Some(s)) => {
+                                    let mut r2 = rng.clone();
+                                    let a = f.act(&kitchen, &state, i, &mut rng);
+                                    let b = s.act(&kitchen, &state, i, &mut r2);
+                                    assert_eq!(a, b, "{name} options {k} step {t} seat {i}");
+                                    assert!(r2 == rng, "{name} options {k} step {t}: draws differ");
+                                    kept_steps += f.goals_for.is_some() as u64;
+                                    a
+                                }
+                                _ => random[i].act(&kitchen, &state, i, &mut rng),
+                            };
+                        }
+                        kitchen.step(&mut state, &joint, &mut info);
+                    }
+                }
+            }
+        }
+        assert!(
+            kept_steps > 10_000,
+            "the kept list was used on {kept_steps} steps"
+        );
     }
 }
