@@ -2,7 +2,7 @@
 //!
 //! `cargo run --release -p bots --example scores [-- SEEDS [A+B ...]]` (default pairs below).
 
-use bots::{build, run_episode, AgentRng};
+use bots::{build, play_episode, AgentRng};
 use kitchen::Kitchen;
 use rand::SeedableRng;
 
@@ -54,14 +54,7 @@ fn main() {
             for seed in 0..seeds {
                 let mut agents = vec![build(a, &kitchen).unwrap(), build(b, &kitchen).unwrap()];
                 let mut rng = AgentRng::seed_from_u64(seed);
-                let t = run_episode(
-                    &kitchen,
-                    &mut agents,
-                    kitchen.start_state(),
-                    400,
-                    &mut rng,
-                    |_, _, _, _, _| {},
-                );
+                let t = play_episode(&kitchen, &mut agents, kitchen.start_state(), 400, &mut rng);
                 total += t.sparse;
             }
             print!(" {:>22.1}", total / seeds as f64);

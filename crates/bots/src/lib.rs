@@ -12,7 +12,7 @@
 //!   reference's recorded greedy episodes (`tests/it/greedy_oracle.rs`).
 //! - [`task`]: our own bots that also use counters (pass items across, pick items up): the role bots
 //!   `ingredients` and `delivery`, their experts, and the full-task `expert`.
-//! - [`episode`]: the episode runner everyone reuses ([`run_episode`]).
+//! - [`episode`]: the episode runner everyone reuses ([`run_episode`], [`play_episode`]).
 //! - [`factory`]: building agents by name ([`build`], [`NAMES`]) and reading fixed plans
 //!   ([`parse_plan`]).
 //! - `onnx` (the default feature `onnx`): learned partners, ONNX policies built from the model's
@@ -42,7 +42,7 @@ pub mod resolve;
 pub mod simple;
 pub mod task;
 
-pub use episode::{run_episode, EpisodeTotals};
+pub use episode::{play_episode, run_episode, EpisodeTotals};
 pub use factory::{build, parse_plan, BotError, NAMES};
 pub use greedy::{Greedy, GreedyOptions};
 #[cfg(feature = "onnx")]

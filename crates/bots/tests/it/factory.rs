@@ -1,7 +1,7 @@
 //! Building agents by name: every listed name builds and plays, parameters are checked, errors name
 //! the problem, and a fixed plan replays then stays.
 
-use bots::{build, run_episode, Agent, AgentRng, BotError, FixedPlan, NAMES};
+use bots::{build, play_episode, run_episode, Agent, AgentRng, BotError, FixedPlan, NAMES};
 use kitchen::{Action, Kitchen};
 use rand::SeedableRng;
 
@@ -15,14 +15,7 @@ fn every_name_builds_and_plays() {
     for name in NAMES {
         let mut agents = vec![build(name, &k).unwrap(), build(name, &k).unwrap()];
         let mut rng = AgentRng::seed_from_u64(1);
-        let t = run_episode(
-            &k,
-            &mut agents,
-            k.start_state(),
-            50,
-            &mut rng,
-            |_, _, _, _, _| {},
-        );
+        let t = play_episode(&k, &mut agents, k.start_state(), 50, &mut rng);
         assert_eq!(t.steps, 50, "{name}");
     }
 }

@@ -4,7 +4,7 @@
 //! pair must beat it clearly, forced_coordination included; a role-expert pair must score well
 //! wherever one player can reach both roles' tiles.
 
-use bots::{build, run_episode, AgentRng};
+use bots::{build, play_episode, run_episode, AgentRng};
 use kitchen::Kitchen;
 use rand::SeedableRng;
 
@@ -24,14 +24,7 @@ fn mean_score(k: &Kitchen, a: &str, b: &str) -> f64 {
     for seed in 0..SEEDS {
         let mut agents = vec![build(a, k).unwrap(), build(b, k).unwrap()];
         let mut rng = AgentRng::seed_from_u64(seed);
-        let t = run_episode(
-            k,
-            &mut agents,
-            k.start_state(),
-            400,
-            &mut rng,
-            |_, _, _, _, _| {},
-        );
+        let t = play_episode(k, &mut agents, k.start_state(), 400, &mut rng);
         each.push(t.sparse);
         total += t.sparse;
     }

@@ -156,14 +156,7 @@ fn play(kitchen: &Kitchen, agents: &mut [Box<dyn Agent>], steps: u64, seed: u64)
     while played < steps {
         let horizon = EPISODE.min((steps - played) as usize);
         let mut rng = AgentRng::seed_from_u64(seed.wrapping_add(episode));
-        let totals = bots::run_episode(
-            kitchen,
-            agents,
-            kitchen.start_state(),
-            horizon,
-            &mut rng,
-            |_, _, _, _, _| {},
-        );
+        let totals = bots::play_episode(kitchen, agents, kitchen.start_state(), horizon, &mut rng);
         played += horizon as u64;
         sparse += totals.sparse;
         episode += 1;

@@ -337,13 +337,12 @@ pub fn scores(
             .collect::<anyhow::Result<_>>()?;
         let seed = super::play::episode_seed(seed, i);
         let mut rng = AgentRng::seed_from_u64(seed);
-        let t = bots::run_episode(
+        let t = bots::play_episode(
             kitchen,
             &mut a,
             kitchen.start_state(),
             horizon as usize,
             &mut rng,
-            |_, _, _, _, _| {},
         );
         for (n, x) in agents.iter().zip(a.iter_mut()) {
             if let Some(why) = x.take_failure() {
