@@ -10,10 +10,12 @@
 //!   connection may be bound to a chosen local source address ([`client::tcp`]).
 //! - [`abuse`]: hostile traffic (session floods, idle and slow sockets, fuzzed messages, slow
 //!   bodies) that the soak test and `coach loadtest` share.
-//! - [`loadtest`]: the engine of `coach loadtest` ([`loadtest::Plan`] → one JSON report): simulated
+//! - [`figures`]: the load test's [`figures::Report`] and the `/metrics` snapshots it reads, typed.
+//! - [`loadtest`]: the engine of `coach loadtest` ([`loadtest::Plan`] → one [`figures::Report`]): simulated
 //!   players, spread over many loopback source addresses so a server's per-address limits see
 //!   them as the many participants they stand for.
 
 pub mod abuse;
 pub mod client;
+pub mod figures;
 pub mod loadtest;

@@ -14,7 +14,11 @@
 //!   (same machine, same clock);
 //! - `tick_lateness_ms`: from the server's own histogram (`GET /metrics`), the difference between a
 //!   snapshot before and after the run, so only this run's ticks count;
-//! - `rss_kb_per_game`: the server's resident memory growth with all games running, per game.
+//! - `rss_kb_per_game`: the server's resident memory growth with all games running, per game;
+//! - `server_cpu` (with `pid`): the server's user and system CPU seconds from the first `/metrics`
+//!   snapshot to the last, beside the wall seconds between them.
+//!
+//! The report is typed ([`crate::figures::Report`]), so a reader parses back what was printed.
 //!
 //! Abuse modes run alongside the players for the whole run ([`crate::abuse`], the same traffic as
 //! the soak test): `sessions` anonymous session posts, `idle` silent sockets, `slow`
@@ -25,11 +29,14 @@
 //!
 //! Run the server and the load test as separate processes so their timing does not mix.
 
+use crate::figures::{
+    AbuseOutcomes, Abused, CpuTimes, Health, Latency, MetricsSnapshot, ModeOutcome, OpenFds,
+    Participant, Report, ServerCpu, TickLateness,
+};
 use crate::{abuse, client};
 use anyhow::{bail, Context};
 use rand::{Rng as _, SeedableRng};
 use serde_json::{json, Value};
-use std::collections::BTreeMap;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::sync::{Arc, Mutex};
@@ -66,7 +73,8 @@ pub struct Plan {
     pub fuzzers: usize,
     /// Once the abuse is under way, enter the study as a new participant and check a game starts.
     pub participant: bool,
-    /// The server's process id, to count its open files in /proc (else `/metrics` `open_fds`).
+    /// The server's process id: its CPU time over the run and its open files, from /proc (else
+    /// no CPU figure, and `/metrics` `open_fds`).
     pub pid: Option<u32>,
     /// Loopback source addresses the players' connections are bound to (127.0.0.2 upwards); 0 =
     /// the system's choice for every connection.
@@ -130,8 +138,8 @@ impl Tally {
     }
 }
 
-/// Runs the load test and returns its report (one JSON object, as `coach loadtest` prints it).
-pub async fn run(args: &Plan) -> anyhow::Result<Value> {
+/// Runs the load test and returns its report (as `coach loadtest` prints it, one JSON line).
+pub async fn run(args: &Plan) -> anyhow::Result<Report> {
     if (args.games == 0 && !args.abusive()) || args.seconds <= 0.0 {
         bail!("--seconds must be positive, and --games too unless an abuse mode is given");
     }
@@ -140,9 +148,10 @@ pub async fn run(args: &Plan) -> anyhow::Result<Value> {
     }
     let addr = args.addr;
     let sources = source_addresses(addr, args.sources)?;
-    let before = client::get_json(addr, "/metrics")
+    let before = metrics(addr)
         .await
         .with_context(|| format!("reading http://{addr}/metrics (is `coach serve` running?)"))?;
+    let cpu_before = args.pid.and_then(CpuTimes::of);
     let tally = Arc::new(Tally::default());
     let start = Instant::now();
     let deadline = start + Duration::from_secs_f64(args.seconds);
@@ -169,11 +178,10 @@ pub async fn run(args: &Plan) -> anyhow::Result<Value> {
     tokio::time::sleep_until(sample_at).await;
     // A server whose connections are all taken (the idle-socket probe) may refuse this one: the
     // report then has no memory figure rather than no report.
-    let during = tokio::time::timeout(Duration::from_secs(5), client::get_json(addr, "/metrics"))
+    let during = tokio::time::timeout(Duration::from_secs(5), metrics(addr))
         .await
         .ok()
-        .and_then(Result::ok)
-        .unwrap_or(Value::Null);
+        .and_then(Result::ok);
     let fds_during = open_files(addr, args.pid).await;
     // The participant comes late in the run, when a flood has had its time, while the sockets
     // are still held.
@@ -183,8 +191,16 @@ pub async fn run(args: &Plan) -> anyhow::Result<Value> {
     let participant = if args.participant {
         tokio::time::sleep_until(late).await;
         Some(match participant_plays(addr, args.seed).await {
-            Ok(game) => json!({"plays": true, "game_id": game}),
-            Err(e) => json!({"plays": false, "why": e}),
+            Ok(game) => Participant {
+                plays: true,
+                game_id: Some(game),
+                why: None,
+            },
+            Err(e) => Participant {
+                plays: false,
+                game_id: None,
+                why: Some(e),
+            },
         })
     } else {
         None
@@ -194,79 +210,97 @@ pub async fn run(args: &Plan) -> anyhow::Result<Value> {
     }
     let abused = abuse.finish().await;
     let after = metrics_once_free(addr).await?;
+    let cpu_after = args.pid.and_then(CpuTimes::of);
+    let cpu_wall = start.elapsed().as_secs_f64();
     // Let the server close what the attackers left before counting its files again.
     tokio::time::sleep(Duration::from_secs(2)).await;
     let fds_after = open_files(addr, args.pid).await;
 
-    let lateness = bucket_diff(&before, &after);
+    let lateness = after.buckets_since(&before);
     let mut lat =
         std::mem::take(&mut *tally.latencies_ms.lock().unwrap_or_else(|p| p.into_inner()));
     lat.sort_by(f64::total_cmp);
-    let rss = |m: &Value| m["rss_kb"].as_u64();
     // Games of this run only: a server may still hold paused games of an earlier run.
-    let active = during["games_active"]
-        .as_u64()
-        .unwrap_or(0)
-        .saturating_sub(before["games_active"].as_u64().unwrap_or(0));
-    let per_game = match (rss(&before), rss(&during)) {
+    let active = during
+        .as_ref()
+        .map_or(0, |d| d.games_active.saturating_sub(before.games_active));
+    let rss_during = during.as_ref().and_then(|d| d.rss_kb);
+    let per_game = match (before.rss_kb, rss_during) {
         (Some(b), Some(d)) if active > 0 => Some((d.saturating_sub(b)) as f64 / active as f64),
         _ => None,
     };
-    let counter = |k: &str| {
-        after[k]
-            .as_u64()
-            .unwrap_or(0)
-            .saturating_sub(before[k].as_u64().unwrap_or(0))
+    let server_cpu = match (cpu_before, cpu_after) {
+        (Some(b), Some(a)) => Some(ServerCpu {
+            user_s: round2(a.user_s - b.user_s),
+            system_s: round2(a.system_s - b.system_s),
+            wall_s: round2(cpu_wall),
+        }),
+        _ => None,
     };
-    let mut report = json!({
-        "addr": addr.to_string(),
-        "games": args.games,
-        "humans_per_game": args.humans_per_game,
-        "sockets": people,
-        "seconds": args.seconds,
-        "sources": sources.len(),
-        "ramp_ms": args.ramp_ms,
-        "games_completed": tally.completed.load(Relaxed) / humans as u64,
-        "errors": tally.errors.load(Relaxed),
-        "first_error": *tally.first_error.lock().unwrap_or_else(|p| p.into_inner()),
-        "state_messages": tally.states.load(Relaxed),
-        "tick_lateness_ms": {
-            "p50": report::buckets_quantile_ms(&lateness, 0.50),
-            "p99": report::buckets_quantile_ms(&lateness, 0.99),
-            "max": lateness.last().map(|b| b[0] as f64 / 1000.0),
-            "ticks": lateness.iter().map(|b| b[1]).sum::<u64>(),
+    let first_error = tally
+        .first_error
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .take();
+    Ok(Report {
+        addr: addr.to_string(),
+        games: args.games,
+        humans_per_game: args.humans_per_game,
+        sockets: people,
+        seconds: args.seconds,
+        sources: sources.len(),
+        ramp_ms: args.ramp_ms,
+        games_completed: tally.completed.load(Relaxed) / humans as u64,
+        errors: tally.errors.load(Relaxed),
+        first_error,
+        state_messages: tally.states.load(Relaxed),
+        tick_lateness_ms: TickLateness {
+            p50: report::buckets_quantile_ms(&lateness, 0.50),
+            p99: report::buckets_quantile_ms(&lateness, 0.99),
+            p999: report::buckets_quantile_ms(&lateness, 0.999),
+            max: lateness.last().map(|b| b[0] as f64 / 1000.0),
+            ticks: lateness.iter().map(|b| b[1]).sum::<u64>(),
         },
-        "state_latency_ms": {
-            "p50": report::quantile(&mut lat, 0.50).map(ms3),
-            "p99": report::quantile(&mut lat, 0.99).map(ms3),
-            "max": lat.last().copied().map(ms3),
+        state_latency_ms: Latency {
+            p50: report::quantile(&mut lat, 0.50).map(ms3),
+            p99: report::quantile(&mut lat, 0.99).map(ms3),
+            max: lat.last().copied().map(ms3),
         },
-        "games_during": active,
-        "rss_kb_before": rss(&before),
-        "rss_kb_during": rss(&during),
-        "rss_kb_after": rss(&after),
-        "rss_kb_per_game": per_game.map(|x| (x * 10.0).round() / 10.0),
-        "robot_late": counter("robot_late"),
-        "frames_dropped": counter("frames_dropped"),
-    });
-    if args.abusive() {
-        report["abuse"] = abused;
-        report["participant"] = participant.unwrap_or(Value::Null);
-        report["open_fds"] =
-            json!({"before": fds_before, "during": fds_during, "after": fds_after});
-    }
-    Ok(report)
+        games_during: active,
+        rss_kb_before: before.rss_kb,
+        rss_kb_during: rss_during,
+        rss_kb_after: after.rss_kb,
+        rss_kb_per_game: per_game.map(|x| (x * 10.0).round() / 10.0),
+        robot_late: after.robot_late.saturating_sub(before.robot_late),
+        frames_dropped: after.frames_dropped.saturating_sub(before.frames_dropped),
+        server_cpu,
+        abused: args.abusive().then(|| Abused {
+            abuse: abused,
+            participant,
+            open_fds: OpenFds {
+                before: fds_before,
+                during: fds_during,
+                after: fds_after,
+            },
+        }),
+    })
+}
+
+/// The server's `GET /metrics`, read into the parts the load test uses.
+async fn metrics(addr: SocketAddr) -> anyhow::Result<MetricsSnapshot> {
+    let v = client::get_json(addr, "/metrics").await?;
+    serde_json::from_value(v).context("reading the server's /metrics document")
 }
 
 /// `/metrics` once the server takes a connection again: the attackers are gone, so a server that
 /// still refuses after 15 s is an error.
-async fn metrics_once_free(addr: SocketAddr) -> anyhow::Result<Value> {
+async fn metrics_once_free(addr: SocketAddr) -> anyhow::Result<MetricsSnapshot> {
     let give_up = Instant::now() + Duration::from_secs(15);
     loop {
-        let got = tokio::time::timeout(Duration::from_secs(2), client::get_json(addr, "/metrics"))
+        let got = tokio::time::timeout(Duration::from_secs(2), metrics(addr))
             .await
             .map_err(|_| anyhow::anyhow!("no answer in 2 s"))
-            .and_then(|r| r.map_err(anyhow::Error::from));
+            .and_then(|r| r);
         match got {
             Ok(m) => return Ok(m),
             Err(e) if Instant::now() >= give_up => {
@@ -280,7 +314,7 @@ async fn metrics_once_free(addr: SocketAddr) -> anyhow::Result<Value> {
 /// The abuse tasks of a run and the `/healthz` sampler.
 struct Abuse {
     tasks: Vec<(&'static str, tokio::task::JoinHandle<abuse::Outcome>)>,
-    health: Option<tokio::task::JoinHandle<Value>>,
+    health: Option<tokio::task::JoinHandle<Health>>,
 }
 
 impl Abuse {
@@ -326,24 +360,32 @@ impl Abuse {
     }
 
     /// Each mode's outcome and the `/healthz` figures.
-    async fn finish(self) -> Value {
-        let mut out = serde_json::Map::new();
+    async fn finish(self) -> AbuseOutcomes {
+        let mut out = AbuseOutcomes::default();
         for (name, task) in self.tasks {
-            let v = match task.await {
-                Ok(o) => json!(o),
-                Err(e) => json!({"error": e.to_string()}),
+            let got = match task.await {
+                Ok(o) => ModeOutcome::Done(o),
+                Err(e) => ModeOutcome::Failed {
+                    error: e.to_string(),
+                },
             };
-            out.insert(name.to_string(), v);
+            let slot = match name {
+                "sessions" => &mut out.sessions,
+                "idle" => &mut out.idle,
+                "slow" => &mut out.slow,
+                _ => &mut out.fuzzers,
+            };
+            *slot = Some(got);
         }
         if let Some(h) = self.health {
-            out.insert("healthz".into(), h.await.unwrap_or(Value::Null));
+            out.healthz = h.await.ok();
         }
-        Value::Object(out)
+        out
     }
 }
 
 /// `GET /healthz` every 100 ms until `deadline` (5 s at most each): latency p50/p99/max, failures.
-async fn sample_health(addr: SocketAddr, deadline: Instant) -> Value {
+async fn sample_health(addr: SocketAddr, deadline: Instant) -> Health {
     let (mut lat, mut failed) = (Vec::new(), 0u64);
     while Instant::now() < deadline {
         let t = Instant::now();
@@ -355,13 +397,13 @@ async fn sample_health(addr: SocketAddr, deadline: Instant) -> Value {
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     lat.sort_by(f64::total_cmp);
-    json!({
-        "ok": lat.len(),
-        "failed": failed,
-        "p50_ms": report::quantile(&mut lat, 0.50).map(ms3),
-        "p99_ms": report::quantile(&mut lat, 0.99).map(ms3),
-        "max_ms": lat.last().copied().map(ms3),
-    })
+    Health {
+        ok: lat.len(),
+        failed,
+        p50_ms: report::quantile(&mut lat, 0.50).map(ms3),
+        p99_ms: report::quantile(&mut lat, 0.99).map(ms3),
+        max_ms: lat.last().copied().map(ms3),
+    }
 }
 
 /// The server's open files: `/proc/PID/fd` when the pid is given, else `/metrics` `open_fds`.
@@ -370,7 +412,7 @@ async fn open_files(addr: SocketAddr, pid: Option<u32>) -> Option<u64> {
         Some(pid) => std::fs::read_dir(format!("/proc/{pid}/fd"))
             .ok()
             .map(|d| d.count() as u64),
-        None => client::get_json(addr, "/metrics").await.ok()?["open_fds"].as_u64(),
+        None => metrics(addr).await.ok()?.open_fds,
     }
 }
 
@@ -448,29 +490,14 @@ struct Target {
     from: Option<IpAddr>,
 }
 
-/// The tick-lateness buckets recorded between two `/metrics` snapshots, as `[upper_us, count]`.
-fn bucket_diff(before: &Value, after: &Value) -> Vec<[u64; 2]> {
-    let read = |m: &Value| -> BTreeMap<u64, u64> {
-        m["tick_lateness"]["buckets"]
-            .as_array()
-            .map(|bs| {
-                bs.iter()
-                    .filter_map(|b| Some((b[0].as_u64()?, b[1].as_u64()?)))
-                    .collect()
-            })
-            .unwrap_or_default()
-    };
-    let b = read(before);
-    read(after)
-        .into_iter()
-        .map(|(edge, n)| [edge, n.saturating_sub(b.get(&edge).copied().unwrap_or(0))])
-        .filter(|b| b[1] > 0)
-        .collect()
-}
-
 /// A latency in ms to three decimals, as the load test prints them.
 fn ms3(ms: f64) -> f64 {
     (ms * 1000.0).round() / 1000.0
+}
+
+/// Seconds to two decimals (CPU times count in hundredths).
+fn round2(s: f64) -> f64 {
+    (s * 100.0).round() / 100.0
 }
 
 /// One simulated participant: plays games back to back until `deadline`.

@@ -1,5 +1,6 @@
 //! `coach loadtest`: the options of `loadkit::loadtest`, run against a running `coach serve`, its
-//! report printed as one JSON line (the engine and its figures are documented there).
+//! report (`loadkit::figures::Report`) printed as one JSON line (the engine and its figures are
+//! documented there).
 
 use loadkit::loadtest::{default_sources, Plan};
 use std::net::SocketAddr;
@@ -45,7 +46,8 @@ pub struct Args {
     /// Once the abuse is under way, enter the study as a new participant and check a game starts.
     #[arg(long)]
     participant: bool,
-    /// The server's process id, to count its open files in /proc (else `/metrics` `open_fds`).
+    /// The server's process id: its CPU time over the run (`server_cpu`) and its open files come
+    /// from /proc (without it there is no CPU figure, and open files come from `/metrics`).
     #[arg(long)]
     pid: Option<u32>,
     /// Players' connections come from this many loopback addresses, 127.0.0.1 upwards, so the
@@ -74,6 +76,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sources: args.sources.unwrap_or_else(|| default_sources(args.addr)),
     };
     let report = super::serve::runtime()?.block_on(loadkit::loadtest::run(&plan))?;
-    println!("{report}");
+    println!("{}", serde_json::to_string(&report)?);
     Ok(())
 }
