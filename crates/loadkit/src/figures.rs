@@ -318,4 +318,66 @@ mod tests {
         assert_eq!(m.open_fds, Some(12));
         assert_eq!(m.tick_lateness.buckets, vec![[10, 1], [30, 1]]);
     }
+
+    /// A report `coach loadtest` printed before it was typed (last session's 2,000-game run).
+    const PRINTED_BEFORE: &str = r#"{"addr":"127.0.0.1:18080","games":2000,"humans_per_game":1,"sockets":2000,"seconds":20.0,"sources":64,"ramp_ms":3000,"games_completed":0,"errors":0,"first_error":null,"state_messages":245698,"tick_lateness_ms":{"p50":1.05,"p99":2.11,"max":16.0,"ticks":245802},"state_latency_ms":{"p50":0.165,"p99":0.605,"max":25.218},"games_during":2000,"rss_kb_before":12888,"rss_kb_during":81284,"rss_kb_after":85500,"rss_kb_per_game":34.2,"robot_late":0,"frames_dropped":0}"#;
+
+    #[test]
+    fn a_report_printed_before_the_type_reads_and_writes_back_the_same_json() {
+        let r: Report = serde_json::from_str(PRINTED_BEFORE).unwrap();
+        assert_eq!(r.games, 2000);
+        assert_eq!(r.tick_lateness_ms.p99, Some(2.11));
+        assert_eq!(r.tick_lateness_ms.p999, None);
+        assert_eq!(r.rss_kb_per_game, Some(34.2));
+        assert!(r.abused.is_none() && r.server_cpu.is_none());
+        let mut again = serde_json::to_value(&r).unwrap();
+        // The one field added since: null when the report had none.
+        assert_eq!(again["tick_lateness_ms"]["p999"], serde_json::Value::Null);
+        again["tick_lateness_ms"]
+            .as_object_mut()
+            .unwrap()
+            .remove("p999");
+        let before: serde_json::Value = serde_json::from_str(PRINTED_BEFORE).unwrap();
+        assert_eq!(again, before);
+    }
+
+    #[test]
+    fn the_abuse_block_is_top_level_keys_and_a_missing_participant_is_null() {
+        let mut r: Report = serde_json::from_str(PRINTED_BEFORE).unwrap();
+        r.server_cpu = Some(ServerCpu {
+            user_s: 1.5,
+            system_s: 0.25,
+            wall_s: 20.0,
+        });
+        r.abused = Some(Abused {
+            abuse: AbuseOutcomes {
+                sessions: Some(ModeOutcome::Done(Outcome {
+                    tried: 3,
+                    accepted: 2,
+                    closed_by_server: 0,
+                })),
+                idle: Some(ModeOutcome::Failed {
+                    error: "task panicked".into(),
+                }),
+                healthz: None,
+                ..AbuseOutcomes::default()
+            },
+            participant: None,
+            open_fds: OpenFds {
+                before: Some(10),
+                during: None,
+                after: Some(11),
+            },
+        });
+        let v = serde_json::to_value(&r).unwrap();
+        assert_eq!(v["abuse"]["sessions"]["accepted"], 2);
+        assert_eq!(v["abuse"]["idle"]["error"], "task panicked");
+        assert!(v["abuse"].get("slow").is_none());
+        assert!(v["abuse"]["healthz"].is_null() && v["abuse"].get("healthz").is_some());
+        assert!(v.get("participant").is_some_and(|p| p.is_null()));
+        assert_eq!(v["open_fds"]["after"], 11);
+        assert_eq!(v["server_cpu"]["user_s"], 1.5);
+        let back: Report = serde_json::from_value(v).unwrap();
+        assert_eq!(back, r);
+    }
 }
