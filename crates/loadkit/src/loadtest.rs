@@ -274,7 +274,7 @@ pub async fn run(args: &Plan) -> anyhow::Result<Report> {
         robot_late: after.robot_late.saturating_sub(before.robot_late),
         frames_dropped: after.frames_dropped.saturating_sub(before.frames_dropped),
         server_cpu,
-        abused: args.abusive().then(|| Abused {
+        abused: args.abusive().then_some(Abused {
             abuse: abused,
             participant,
             open_fds: OpenFds {
