@@ -8,11 +8,21 @@ use bots::{Agent, AgentRng};
 use kitchen::Kitchen as Engine;
 use pyo3::prelude::*;
 use rand::SeedableRng;
-use std::sync::Mutex;
+use std::sync::{LazyLock, Mutex};
 
 /// Reads the files `onnx:` and `plan:` names point at (the Python process's file system).
 fn read_file(path: &str) -> Result<Vec<u8>, String> {
     std::fs::read(path).map_err(|e| e.to_string())
+}
+
+/// What every `Bot` and `VectorKitchen` partner of the process builds from: the files, one motion
+/// planner per layout and kind while an agent plans with it, and each `onnx:` file parsed once.
+static FILES: LazyLock<bots::Cached<bots::FileReader>> =
+    LazyLock::new(|| bots::Cached::new(read_file as bots::FileReader));
+
+/// The process's shared agent resources ([`FILES`]).
+pub(crate) fn files() -> &'static bots::Cached<bots::FileReader> {
+    &FILES
 }
 
 /// A coach agent for one layout.
@@ -48,8 +58,7 @@ impl Bot {
                 load_kitchen(&l, old_dynamics)?
             }
         };
-        let files = read_file as bots::FileReader;
-        let agent = bots::build_with(name, &engine, horizon, &files)
+        let agent = bots::build_with(name, &engine, horizon, files())
             .map_err(|e| value_error(format!("bot {name:?}: {e}")))?;
         Ok(Bot {
             name: name.to_string(),
@@ -120,5 +129,31 @@ impl Bot {
 
     fn __repr__(&self) -> String {
         format!("Bot({:?}, seed={})", self.name, self.seed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bots::{PlannerKind, Resources};
+    use std::sync::Arc;
+
+    /// Greedy agents built for the process, as `Bot` and `VectorKitchen` build them, plan with one
+    /// planner per layout, and it goes when they do.
+    #[test]
+    fn agents_of_the_process_share_one_planner_per_layout() {
+        let engine = load_kitchen("coordination_ring", Some(true)).unwrap();
+        let agents: Vec<_> = (0..3)
+            .map(|_| bots::build_with("greedy", &engine, 400, files()).unwrap())
+            .collect();
+        let shared = files().planner(engine.layout(), PlannerKind::Reference);
+        // The three agents, this handle, and no other copy.
+        assert_eq!(Arc::strong_count(&shared), 4);
+        drop(agents);
+        assert_eq!(
+            Arc::strong_count(&shared),
+            1,
+            "the cache holds planners weakly"
+        );
     }
 }

@@ -484,11 +484,6 @@ fn cooks_started(engine: &Engine, state: &State, before: u32) -> u32 {
     n
 }
 
-/// Reads the files `onnx:` and `plan:` names point at (the Python process's file system).
-fn read_file(path: &str) -> Result<Vec<u8>, String> {
-    std::fs::read(path).map_err(|e| e.to_string())
-}
-
 #[pymethods]
 impl VectorKitchen {
     /// `num_envs` kitchens of `layout`; `encoding` is None, "lossless" or "featurized"; `threads`
@@ -564,9 +559,9 @@ impl VectorKitchen {
         let agents = match partner {
             None => Vec::new(),
             Some(name) => {
-                // One agent per game; greedy ones share one planner, an onnx: file is parsed once.
-                let files = bots::Cached::new(read_file as bots::FileReader);
-                bots::build_many(name, &engine, horizon, &files, num_envs)
+                // One agent per game; greedy ones share the process's planner for the layout, an
+                // onnx: file is parsed once.
+                bots::build_many(name, &engine, horizon, crate::agents::files(), num_envs)
                     .map_err(|e| value_error(format!("partner {name:?}: {e}")))?
             }
         };
