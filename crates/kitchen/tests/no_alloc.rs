@@ -33,25 +33,9 @@ fn allocations(k: &Kitchen, steps: usize, seed: u64) -> usize {
     count
 }
 
-fn layouts_in(dir: &std::path::Path) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(dir).unwrap() {
-        let path = e.unwrap().path();
-        if path.extension().is_some_and(|x| x == "layout") {
-            let name = path.file_stem().unwrap().to_string_lossy().into_owned();
-            out.push((name, std::fs::read_to_string(&path).unwrap()));
-        }
-    }
-    out.sort();
-    out
-}
-
 #[test]
 fn stepping_never_allocates() {
-    let mut files = layouts_in(&testdata::repo_root().join("layouts"));
-    if let Some(dir) = testdata::reference("overcooked_ai/layouts") {
-        files.extend(layouts_in(&dir));
-    }
+    let files = testdata::layout_files();
     assert!(!files.is_empty());
     let mut checked = 0;
     for (name, text) in &files {

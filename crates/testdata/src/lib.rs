@@ -49,6 +49,29 @@ pub fn reference(rel: &str) -> Option<PathBuf> {
     shared().map(|d| d.join("reference").join(rel))
 }
 
+/// Every `.layout` file of the repository's `layouts/` and, when `../shared` is there, of the
+/// reference's, as `(file stem, text)`, each directory's files in name order.
+pub fn layout_files() -> Vec<(String, String)> {
+    let mut dirs = vec![repo_root().join("layouts")];
+    dirs.extend(reference("overcooked_ai/layouts"));
+    let mut out = Vec::new();
+    for dir in dirs {
+        let mut files: Vec<(String, String)> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .map(|e| e.expect("layout dir entry").path())
+            .filter(|p| p.extension().is_some_and(|x| x == "layout"))
+            .map(|p| {
+                let text =
+                    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                (p.file_stem().unwrap().to_string_lossy().into_owned(), text)
+            })
+            .collect();
+        files.sort();
+        out.extend(files);
+    }
+    out
+}
+
 /// Whether an external tool is on PATH; when absent, prints why and returns false, or panics under CI.
 pub fn require_tool(tool: &str, why: &str) -> bool {
     let found = std::env::var_os("PATH")

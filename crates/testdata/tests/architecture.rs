@@ -115,6 +115,10 @@ const CORE_TRAITS: &[&str] = &["Agent", "Resources", "Encoding", "Element", "Dec
 /// The clock APIs the Python package must not read (its timing is the Python side's bench).
 const CLOCKS: &[&str] = &["std::time::Instant", "Instant::now", "SystemTime", "tokio"];
 
+/// The one Python-package file that may read a clock: `VectorKitchen`'s worker pool bounds how long
+/// a worker spins before it parks; no state, reward or decision reads it.
+const CLOCK_FOR_THE_POOL: &str = "pool.rs";
+
 /// Every path a source names, with its line: each `use` tree flattened into its paths, every path
 /// in code, types, patterns and attributes, and the `a::b` paths spelled in macro arguments.
 #[derive(Default)]
@@ -363,8 +367,10 @@ fn the_python_package_adapts_types_and_copies_no_rules() {
         }
     }
     for (file, paths) in parsed_sources(&python.join("src")) {
-        for hit in paths.naming(CLOCKS) {
-            found.push(format!("{}:{hit} (a clock)", file.display()));
+        if !file.ends_with(CLOCK_FOR_THE_POOL) {
+            for hit in paths.naming(CLOCKS) {
+                found.push(format!("{}:{hit} (a clock)", file.display()));
+            }
         }
         for (line, tr) in &paths.impls {
             if tr.last().is_some_and(|t| CORE_TRAITS.contains(&t.as_str())) {

@@ -9,29 +9,17 @@ use rand_chacha::ChaCha8Rng;
 /// Every kitchen to check: each layout file under the repository's `layouts/` (and the reference's,
 /// when `../shared` is there), with both dynamics where the layout allows them.
 fn kitchens() -> Vec<(String, Kitchen)> {
-    let mut dirs = vec![testdata::repo_root().join("layouts")];
-    dirs.extend(testdata::reference("overcooked_ai/layouts"));
     let mut out = Vec::new();
-    for dir in dirs {
-        let mut paths: Vec<_> = std::fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|x| x == "layout"))
-            .collect();
-        paths.sort();
-        for path in paths {
-            let name = path.file_stem().unwrap().to_string_lossy().into_owned();
-            let text = std::fs::read_to_string(&path).unwrap();
-            let layout = Layout::parse(&name, &name, &text).unwrap_or_else(|e| panic!("{e}"));
-            for old in [false, true] {
-                if let Ok(k) = layout
-                    .clone()
-                    .with_old_dynamics(old)
-                    .map_err(|e| e.to_string())
-                    .and_then(|l| Kitchen::new(l).map_err(|e| e.to_string()))
-                {
-                    out.push((format!("{name} (old dynamics {old})"), k));
-                }
+    for (name, text) in testdata::layout_files() {
+        let layout = Layout::parse(&name, &name, &text).unwrap_or_else(|e| panic!("{e}"));
+        for old in [false, true] {
+            if let Ok(k) = layout
+                .clone()
+                .with_old_dynamics(old)
+                .map_err(|e| e.to_string())
+                .and_then(|l| Kitchen::new(l).map_err(|e| e.to_string()))
+            {
+                out.push((format!("{name} (old dynamics {old})"), k));
             }
         }
     }
