@@ -109,6 +109,9 @@ pub struct Greedy {
     /// against).
     #[cfg(test)]
     list_every_step: bool,
+    /// Tests only: how many choices were read from `memo`.
+    #[cfg(test)]
+    memo_hits: u64,
     pots_scratch: Vec<Pos>,
     /// Reused per decision: the pots in set order, then the empty ones.
     fillable: Vec<Pos>,
@@ -118,7 +121,23 @@ pub struct Greedy {
     /// dispensers (that order, as the reference lists them) with the feature it faces. Terrain only,
     /// so listed once here, not per decision.
     fallback: Vec<(NodeId, Pos)>,
+    /// Per start node: the goal and first action chosen there (`None`: no goal, STAY) while the
+    /// goal list's situation is the one numbered `memo_gen` (without `hl_temp` the choice depends
+    /// on the state only through the situation and the start node).
+    memo: Vec<Memo>,
+    /// The number of the situation `goals_for` holds; bumped whenever that changes.
+    memo_gen: u64,
+    /// Per floor cell (the planner's cell order): bit k set if the cell's neighbour in direction
+    /// `Direction::ALL[k]` is floor (what `auto_unstuck` reads of the terrain).
+    floor_around: Vec<u8>,
     backoff: BackOff,
+}
+
+/// A kept choice of greedy's (see [`Greedy`]'s `memo`): valid while `gen` is the current situation.
+#[derive(Copy, Clone, Debug, Default)]
+struct Memo {
+    gen: u64,
+    choice: Option<(NodeId, Action)>,
 }
 
 impl Greedy {
@@ -144,6 +163,18 @@ impl Greedy {
         );
         let features = Features::of(kitchen);
         let fallback = fallback_goals(&planner, &features);
+        let memo = vec![Memo::default(); planner.num_nodes()];
+        let floor_around = planner
+            .cells()
+            .iter()
+            .map(|p| {
+                Direction::ALL
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, d)| kitchen.tile(p.step(**d)) == Tile::Floor)
+                    .fold(0u8, |m, (k, _)| m | 1 << k)
+            })
+            .collect();
         Greedy {
             planner,
             features,
@@ -154,10 +185,16 @@ impl Greedy {
             goals_for: None,
             #[cfg(test)]
             list_every_step: false,
+            #[cfg(test)]
+            memo_hits: 0,
             pots_scratch: Vec::new(),
             fillable: Vec::new(),
             pot_status: Vec::new(),
             fallback,
+            memo,
+            // Generation 0 is never current: every memo entry starts stale.
+            memo_gen: 1,
+            floor_around,
             backoff: BackOff::without_may_enter(),
         }
     }
@@ -195,8 +232,16 @@ impl Greedy {
     /// The reference's `ml_action`: the motion goals for the current state, already filtered.
     ///
     /// The list depends on the state only through its [`Situation`], so while that stays the same
-    /// (most steps: nobody picked anything up and no soup finished) the last list is kept.
-    fn motion_goals(&mut self, kitchen: &Kitchen, state: &State, me: usize, start: NodeId) {
+    /// (most steps: nobody picked anything up and no soup finished) the last list is kept. Without
+    /// `hl_temp`, when this situation's choice from `start` is kept in the memo, returns it (and
+    /// `goals` may then be another start's list).
+    fn motion_goals(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        start: NodeId,
+    ) -> Option<Option<(NodeId, Action)>> {
         #[cfg(test)]
         if self.list_every_step {
             self.goals_for = None;
@@ -217,9 +262,19 @@ impl Greedy {
                 situation |= (pot_code(*s) as u64) << (24 + 8 * i);
             }
             if let Some(k) = self.goals_for.filter(|k| k.situation == situation) {
+                if self.opts.hl_temp.is_none() {
+                    let m = self.memo[start as usize];
+                    if m.gen == self.memo_gen {
+                        #[cfg(test)]
+                        {
+                            self.memo_hits += 1;
+                        }
+                        return Some(m.choice);
+                    }
+                }
                 match k.fallback_from {
-                    None => return,
-                    Some(s) if s == start => return,
+                    None => return None,
+                    Some(s) if s == start => return None,
                     // The situation lists no goal; only the fallback's answer depends on `start`.
                     Some(_) => {
                         self.fallback_goals(start);
@@ -227,7 +282,7 @@ impl Greedy {
                             situation,
                             fallback_from: Some(start),
                         });
-                        return;
+                        return None;
                     }
                 }
             }
@@ -242,6 +297,7 @@ impl Greedy {
                 situation,
                 fallback_from,
             });
+            self.memo_gen += 1;
         } else {
             self.pot_status.clear();
             self.pot_status
@@ -252,6 +308,7 @@ impl Greedy {
                 self.fallback_goals(start);
             }
         }
+        None
     }
 
     /// The goals for the pot statuses in `pot_status` (empty when the fallback applies).
@@ -428,6 +485,7 @@ impl Agent for Greedy {
     fn reset(&mut self) {
         self.prev_seen = false;
         self.goals_for = None;
+        self.memo_gen += 1;
         self.backoff.reset();
     }
 }
@@ -454,12 +512,15 @@ impl Greedy {
             .planner
             .node(player.pos, player.facing)
             .expect("players stand on floor");
-        self.motion_goals(kitchen, state, me, start);
-        if self.goals.is_empty() {
-            return Action::Stay;
-        }
-        let (goal, mut action) = match self.opts.hl_temp {
-            Some(t) => {
+        let kept = self.motion_goals(kitchen, state, me, start);
+        let (goal, mut action) = match (kept, self.opts.hl_temp) {
+            (Some(None), _) => return Action::Stay,
+            (Some(Some(choice)), _) => choice,
+            _ if self.goals.is_empty() => {
+                self.keep(start, None);
+                return Action::Stay;
+            }
+            (None, Some(t)) => {
                 let costs: Vec<f64> = self
                     .goals
                     .iter()
@@ -471,15 +532,17 @@ impl Greedy {
                     self.planner.first_action(start, g).unwrap_or(Action::Stay),
                 )
             }
-            None => {
+            (None, None) => {
                 let (g, _) = self
                     .planner
                     .best_goal(start, &self.goals)
                     .expect("goals are valid");
-                (
+                let choice = (
                     g,
                     self.planner.first_action(start, g).unwrap_or(Action::Stay),
-                )
+                );
+                self.keep(start, Some(choice));
+                choice
             }
         };
         if let Some(t) = self.opts.ll_temp {
@@ -528,9 +591,45 @@ impl Greedy {
                 })
         };
         if self.opts.auto_unstuck && self.same_as_last(state) && unstick() {
-            action = unstuck_action(kitchen, state, me, rng);
+            action = unstuck_around(
+                self.floor_around[start as usize / 4],
+                state,
+                player.pos,
+                rng,
+            );
         }
         action
+    }
+
+    /// Keeps `choice` as this situation's choice from `start` (when the goal list is kept for a
+    /// situation and no `hl_temp` sampling is involved).
+    fn keep(&mut self, start: NodeId, choice: Option<(NodeId, Action)>) {
+        if self.goals_for.is_some() && self.opts.hl_temp.is_none() {
+            self.memo[start as usize] = Memo {
+                gen: self.memo_gen,
+                choice,
+            };
+        }
+    }
+}
+
+/// [`unstuck_action`] for a player on `p`, with `floor_around` the floor-neighbour bits of `p`
+/// (see [`Greedy`]'s `floor_around`).
+#[inline]
+fn unstuck_around(floor_around: u8, state: &State, p: Pos, rng: &mut AgentRng) -> Action {
+    let mut options = [Action::Stay; 4];
+    let mut n = 0;
+    for (k, d) in Direction::ALL.into_iter().enumerate() {
+        let q = p.step(d);
+        if floor_around & 1 << k != 0 && !state.players.iter().any(|o| o.pos == q) {
+            options[n] = Action::from_direction(d);
+            n += 1;
+        }
+    }
+    if n == 0 {
+        Action::Stay
+    } else {
+        options[rng.gen_range(0..n)]
     }
 }
 
@@ -575,7 +674,7 @@ mod tests {
                 ..GreedyOptions::default()
             },
         ];
-        let mut kept_steps = 0u64;
+        let (mut kept_steps, mut memo_hits) = (0u64, 0u64);
         for name in layouts::builtin_names() {
             let kitchen = Kitchen::new(layouts::parse_builtin(name).unwrap().unwrap()).unwrap();
             for (k, opts) in option_sets.iter().enumerate() {
@@ -611,6 +710,10 @@ mod tests {
                                     assert_eq!(a, b, "{name} options {k} step {t} seat {i}");
                                     assert!(r2 == rng, "{name} options {k} step {t}: draws differ");
                                     kept_steps += f.goals_for.is_some() as u64;
+                                    assert_eq!(
+                                        s.memo_hits, 0,
+                                        "the every-step greedy kept a choice"
+                                    );
                                     a
                                 }
                                 _ => random[i].act(&kitchen, &state, i, &mut rng),
@@ -618,6 +721,7 @@ mod tests {
                         }
                         kitchen.step(&mut state, &joint, &mut info);
                     }
+                    memo_hits += fast.iter().flatten().map(|g| g.memo_hits).sum::<u64>();
                 }
             }
         }
@@ -625,5 +729,43 @@ mod tests {
             kept_steps > 10_000,
             "the kept list was used on {kept_steps} steps"
         );
+        // The kept choices (goal and first action per start node) are exercised too.
+        assert!(
+            memo_hits > 5_000,
+            "kept choices were read {memo_hits} times"
+        );
+    }
+
+    /// The unstick move read from the kept floor-neighbour bits is `unstuck_action`'s, draw for
+    /// draw, for every chef on every step of real games on every shipped kitchen.
+    #[test]
+    fn kept_floor_bits_unstick_as_unstuck_action() {
+        let mut moves = 0u64;
+        for name in layouts::builtin_names() {
+            let kitchen = Kitchen::new(layouts::parse_builtin(name).unwrap().unwrap()).unwrap();
+            let g = Greedy::new(&kitchen, GreedyOptions::default());
+            let n = kitchen.num_players();
+            let mut agents: Vec<RandomAgent> = (0..n).map(|_| RandomAgent::new(true)).collect();
+            let mut rng = AgentRng::seed_from_u64(11);
+            let mut state = kitchen.start_state();
+            let mut info = StepInfo::default();
+            let mut joint = vec![Action::Stay; n];
+            for t in 0..500 {
+                for (me, p) in state.players.iter().enumerate() {
+                    let cell = g.planner.cell_index(p.pos).expect("on floor");
+                    let (mut r1, mut r2) = (rng.clone(), rng.clone());
+                    let a = unstuck_around(g.floor_around[cell], &state, p.pos, &mut r1);
+                    let b = unstuck_action(&kitchen, &state, me, &mut r2);
+                    assert_eq!(a, b, "{name} step {t} seat {me}");
+                    assert!(r1 == r2, "{name} step {t} seat {me}: draws differ");
+                    moves += (a != Action::Stay) as u64;
+                }
+                for (i, a) in agents.iter_mut().enumerate() {
+                    joint[i] = a.act(&kitchen, &state, i, &mut rng);
+                }
+                kitchen.step(&mut state, &joint, &mut info);
+            }
+        }
+        assert!(moves > 1000, "only {moves} unstick moves");
     }
 }
