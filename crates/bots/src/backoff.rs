@@ -468,6 +468,9 @@ fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
 #[derive(Clone, Debug, Default)]
 struct Bfs {
     dist: Vec<u16>,
+    /// On a small grid, the same field by layers: `layers[k]` holds the cells at distance k + 1
+    /// (bit i is cell i), as [`Bfs::search_bits`] finds them.
+    layers: Vec<u128>,
     queue: Vec<u16>,
     /// What `dist` holds: the field from this cell within this radius, for this seat, on a grid of
     /// this width and height, with the other chefs (walls) at `walls`.
@@ -483,6 +486,10 @@ struct Bfs {
     /// For grids of at most 128 cells (every shipped kitchen), the search runs on bit sets: bit i
     /// is cell i (row-major). The floor cells, and the cells not in the last (first) column.
     small: Option<SmallGrid>,
+    /// Tests only: find refuges by scanning `dist` even on a small grid (the reference the
+    /// search by layers is checked against).
+    #[cfg(test)]
+    refuge_by_scan: bool,
 }
 
 /// A grid of at most 128 cells as bit masks (see [`Bfs`]'s `small`).
@@ -591,10 +598,11 @@ impl Bfs {
     /// The search of [`Bfs::field_within`] from cell index `start` with `wall_cells` as walls, on
     /// bit sets (a grid of at most 128 cells): the same distances as [`Bfs::search_queue`].
     fn search_bits(&mut self, g: SmallGrid, w: usize, h: usize, start: u16, radius: u16) {
-        let (d, walls) = (&mut self.dist, &self.wall_cells);
+        let (d, walls, layers) = (&mut self.dist, &self.wall_cells, &mut self.layers);
         d.clear();
         d.resize(w * h, u16::MAX);
         d[start as usize] = 0;
+        layers.clear();
         // One layer of the search per round: the frontier's floor neighbours not yet seen
         // and not walled by a chef, all at the next distance.
         let mut wall = 0u128;
@@ -612,6 +620,9 @@ impl Bfs {
             frontier = spread & open & !seen;
             seen |= frontier;
             depth += 1;
+            if frontier != 0 {
+                layers.push(frontier);
+            }
             let mut m = frontier;
             while m != 0 {
                 d[m.trailing_zeros() as usize] = depth;
@@ -676,22 +687,45 @@ impl Bfs {
         self.field(kitchen, state, me, pos);
         let d = &self.dist;
         let w = kitchen.width();
+        let h = kitchen.height();
         let mut best: Option<(u16, Pos)> = None;
-        for y in 0..kitchen.height() {
-            for x in 0..w {
-                let c = d[y * w + x];
-                let p = Pos::new(x as u8, y as u8);
-                if c == u16::MAX || c == 0 || lane.contains(&p) {
-                    continue;
-                }
-                // Not next to the blocker either: we would be in their way as they pass.
-                if manhattan(p, state.players[blocker].pos) <= 1 {
-                    continue;
-                }
-                if best.is_none_or(|(b, _)| c < b) {
-                    best = Some((c, p));
+        #[cfg(test)]
+        let by_layers = self.small.is_some() && !self.refuge_by_scan;
+        #[cfg(not(test))]
+        let by_layers = self.small.is_some();
+        if by_layers {
+            // The nearest layer with a cell off the lane and not next to the blocker; its lowest
+            // bit is the first such cell in row-major order (the scan below, on bit sets).
+            let bit = |p: Pos| {
+                ((p.x as usize) < w && (p.y as usize) < h)
+                    .then(|| 1u128 << (p.y as usize * w + p.x as usize))
+                    .unwrap_or(0)
+            };
+            let b = state.players[blocker].pos;
+            let mut banned = lane.iter().fold(0u128, |m, p| m | bit(*p)) | bit(b);
+            // Cells at Manhattan distance 1 (with coordinates on the grid).
+            if b.x > 0 {
+                banned |= bit(Pos::new(b.x - 1, b.y));
+            }
+            if b.y > 0 {
+                banned |= bit(Pos::new(b.x, b.y - 1));
+            }
+            if b.x < u8::MAX {
+                banned |= bit(Pos::new(b.x + 1, b.y));
+            }
+            if b.y < u8::MAX {
+                banned |= bit(Pos::new(b.x, b.y + 1));
+            }
+            for (k, layer) in self.layers.iter().enumerate() {
+                let m = layer & !banned;
+                if m != 0 {
+                    let i = m.trailing_zeros() as usize;
+                    best = Some(((k + 1) as u16, Pos::new((i % w) as u8, (i / w) as u8)));
+                    break;
                 }
             }
+        } else {
+            Self::scan_refuge(d, w, h, &lane, state.players[blocker].pos, &mut best);
         }
         if best.is_none() {
             // No side cell: retreat along the lane, a few cells (a person backs out of a
@@ -704,6 +738,33 @@ impl Bfs {
                 .map(|p| (d[idx(*p)], *p));
         }
         best.map(|(_, p)| p)
+    }
+
+    /// [`Bfs::refuge`]'s search for a side cell by scanning the field `d` cell by cell.
+    fn scan_refuge(
+        d: &[u16],
+        w: usize,
+        h: usize,
+        lane: &Lane,
+        blocker: Pos,
+        best: &mut Option<(u16, Pos)>,
+    ) {
+        for y in 0..h {
+            for x in 0..w {
+                let c = d[y * w + x];
+                let p = Pos::new(x as u8, y as u8);
+                if c == u16::MAX || c == 0 || lane.contains(&p) {
+                    continue;
+                }
+                // Not next to the blocker either: we would be in their way as they pass.
+                if manhattan(p, blocker) <= 1 {
+                    continue;
+                }
+                if best.is_none_or(|(b, _)| c < b) {
+                    *best = Some((c, p));
+                }
+            }
+        }
     }
 
     /// See [`detour`]: the same search (first-in first-out, no distance limit) in these buffers.
@@ -784,6 +845,66 @@ mod tests {
                 ..BackOff::default()
             }
         }
+    }
+
+    /// The refuge found by layers of the bit-set search is the one the cell-by-cell scan of the
+    /// field finds, for every chef, every other chef as the blocker and every entry cell around
+    /// them, on every step of real games (greedy pairs and a random partner) on every shipped
+    /// kitchen, with searches made in between (so a kept field is reused as in play).
+    #[test]
+    fn refuges_by_layers_match_the_scan() {
+        let (mut found, mut none) = (0u64, 0u64);
+        for kitchen in kitchens() {
+            for seed in 0..3u64 {
+                let n = kitchen.num_players();
+                let mut agents: Vec<Box<dyn Agent>> = (0..n)
+                    .map(|i| -> Box<dyn Agent> {
+                        if seed == 2 && i == 1 {
+                            Box::new(RandomAgent::new(false))
+                        } else {
+                            Box::new(Greedy::new(&kitchen, GreedyOptions::default()))
+                        }
+                    })
+                    .collect();
+                let mut layers = Bfs::default();
+                let mut scan = Bfs {
+                    refuge_by_scan: true,
+                    ..Bfs::default()
+                };
+                let mut rng = AgentRng::seed_from_u64(seed);
+                let mut state = kitchen.start_state();
+                let mut info = StepInfo::default();
+                let mut joint = vec![Action::Stay; n];
+                for t in 0..300 {
+                    for me in 0..n {
+                        for blocker in (0..n).filter(|j| *j != me) {
+                            let b = state.players[blocker].pos;
+                            let pos = state.players[me].pos;
+                            let entries = Direction::ALL.map(|d| pos.step(d));
+                            for entry in entries.into_iter().chain([b]) {
+                                let a = layers.refuge(&kitchen, &state, me, blocker, entry);
+                                let z = scan.refuge(&kitchen, &state, me, blocker, entry);
+                                assert_eq!(a, z, "step {t} seat {me} blocker {blocker}");
+                                if a.is_some() {
+                                    found += 1;
+                                } else {
+                                    none += 1;
+                                }
+                                // A search from elsewhere in between, as `distance` makes.
+                                if let Some(r) = a {
+                                    layers.distance(&kitchen, &state, me, r);
+                                }
+                            }
+                        }
+                    }
+                    for (i, a) in agents.iter_mut().enumerate() {
+                        joint[i] = a.act(&kitchen, &state, i, &mut rng);
+                    }
+                    kitchen.step(&mut state, &joint, &mut info);
+                }
+            }
+        }
+        assert!(found > 10_000, "{found} refuges found, {none} none");
     }
 
     /// The skipping back-offs (`default`, which still records for `may_enter`, and
