@@ -490,6 +490,30 @@ struct Bfs {
     /// search by layers is checked against).
     #[cfg(test)]
     refuge_by_scan: bool,
+    /// Fields kept by what they were searched from (see [`KeptFields`]); `Some(e)` while the
+    /// current field is kept entry `e` (then `dist` and `layers` are not it).
+    kept: KeptFields,
+    current: Option<u32>,
+    /// Tests only: never keep fields (search every time), and how many fields were read back.
+    #[cfg(test)]
+    keep_none: bool,
+    #[cfg(test)]
+    kept_reads: u64,
+}
+
+/// Fields searched on a small grid with exactly one other chef (every 2-player game on a shipped
+/// kitchen), kept by (radius class, from cell, wall cell): the search depends on nothing else once
+/// the terrain is fixed, and a pair of chefs visits few such triples, so most searches become a
+/// lookup. Cleared when the terrain changes.
+#[derive(Clone, Debug, Default)]
+struct KeptFields {
+    /// Entry number by `(class * cells + from) * cells + wall`, `u32::MAX` if not kept.
+    index: Vec<u32>,
+    /// Entry e's distances: `dist[e * cells..(e + 1) * cells]`.
+    dist: Vec<u16>,
+    /// Entry e's layers: `layer_bits[a..b]` with `(a, b) = layer_span[e]`.
+    layer_span: Vec<(u32, u32)>,
+    layer_bits: Vec<u128>,
 }
 
 /// A grid of at most 128 cells as bit masks (see [`Bfs`]'s `small`).
@@ -528,6 +552,8 @@ impl Bfs {
         self.terrain.clone_from(&layout.tiles);
         self.terrain_width = layout.width;
         self.field_of = None;
+        self.current = None;
+        self.kept = KeptFields::default();
         self.small = (w * h <= 128 && w < 128).then(|| {
             let mut g = SmallGrid {
                 floor: 0,
@@ -574,6 +600,10 @@ impl Bfs {
             .enumerate()
             .filter(|(j, _)| *j != me)
             .map(|(_, o)| o.pos);
+        if self.kept_field(kitchen, state, me, from, radius) {
+            return;
+        }
+        self.current = None;
         if self.field_of == Some(key) && self.walls.iter().copied().eq(others.clone()) {
             return;
         }
@@ -592,6 +622,99 @@ impl Bfs {
         match self.small {
             Some(g) => self.search_bits(g, w, h, start, radius),
             None => self.search_queue(w, h, start, radius),
+        }
+    }
+
+    /// [`Bfs::field_within`] read from (or searched into) the kept fields, when they apply: a small
+    /// grid, exactly one other chef, on the grid, `from` on the grid, and the radius
+    /// [`REFUGE_RADIUS`] or unlimited. Returns whether they applied (`current` is then the field).
+    fn kept_field(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        from: Pos,
+        radius: u16,
+    ) -> bool {
+        #[cfg(test)]
+        if self.keep_none {
+            return false;
+        }
+        let (w, h) = (kitchen.width(), kitchen.height());
+        let (Some(g), 2) = (self.small, state.players.len()) else {
+            return false;
+        };
+        if me > 1 {
+            return false;
+        }
+        let wall = state.players[1 - me].pos;
+        let class = match radius {
+            REFUGE_RADIUS => 0,
+            u16::MAX => 1,
+            _ => return false,
+        };
+        let on_grid = |p: Pos| (p.x as usize) < w && (p.y as usize) < h;
+        if !on_grid(wall) || !on_grid(from) || self.terrain.len() != w * h {
+            return false;
+        }
+        let cells = w * h;
+        let (start, wall_cell) = (
+            from.y as usize * w + from.x as usize,
+            wall.y as usize * w + wall.x as usize,
+        );
+        let k = &mut self.kept;
+        if k.index.is_empty() {
+            k.index = vec![u32::MAX; 2 * cells * cells];
+        }
+        let slot = (class * cells + start) * cells + wall_cell;
+        let e = k.index[slot];
+        if e != u32::MAX {
+            #[cfg(test)]
+            {
+                self.kept_reads += 1;
+            }
+            self.current = Some(e);
+            return true;
+        }
+        // Search once, into the plain buffers, and keep the result.
+        self.wall_cells.clear();
+        self.wall_cells.push(wall_cell as u16);
+        self.search_bits(g, w, h, start as u16, radius);
+        // The plain buffers no longer hold what `field_of` names.
+        self.field_of = None;
+        let k = &mut self.kept;
+        let e = k.layer_span.len() as u32;
+        k.dist.extend_from_slice(&self.dist);
+        let a = k.layer_bits.len() as u32;
+        k.layer_bits.extend_from_slice(&self.layers);
+        k.layer_span.push((a, k.layer_bits.len() as u32));
+        k.index[slot] = e;
+        self.current = Some(e);
+        true
+    }
+
+    /// The current field's distances by cell (row-major).
+    #[inline]
+    fn d(&self) -> &[u16] {
+        match self.current {
+            Some(e) => {
+                // A kept field covers the whole grid (`terrain`'s cells).
+                let n = self.terrain.len();
+                &self.kept.dist[e as usize * n..(e as usize + 1) * n]
+            }
+            None => &self.dist,
+        }
+    }
+
+    /// The current field's layers (see `layers`; small grids only).
+    #[inline]
+    fn layer_bits(&self) -> &[u128] {
+        match self.current {
+            Some(e) => {
+                let (a, b) = self.kept.layer_span[e as usize];
+                &self.kept.layer_bits[a as usize..b as usize]
+            }
+            None => &self.layers,
         }
     }
 
@@ -663,7 +786,7 @@ impl Bfs {
     fn distance(&mut self, kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> u16 {
         self.field(kitchen, state, me, to);
         let pos = state.players[me].pos;
-        let d = self.dist[pos.y as usize * kitchen.width() + pos.x as usize];
+        let d = self.d()[pos.y as usize * kitchen.width() + pos.x as usize];
         if d == u16::MAX {
             0
         } else {
@@ -685,7 +808,7 @@ impl Bfs {
         let pos = state.players[me].pos;
         let lane = lane(kitchen, entry, pos);
         self.field(kitchen, state, me, pos);
-        let d = &self.dist;
+        let d = self.d();
         let w = kitchen.width();
         let h = kitchen.height();
         let mut best: Option<(u16, Pos)> = None;
@@ -716,7 +839,7 @@ impl Bfs {
             if b.y < u8::MAX {
                 banned |= bit(Pos::new(b.x, b.y + 1));
             }
-            for (k, layer) in self.layers.iter().enumerate() {
+            for (k, layer) in self.layer_bits().iter().enumerate() {
                 let m = layer & !banned;
                 if m != 0 {
                     let i = m.trailing_zeros() as usize;
@@ -778,7 +901,7 @@ impl Bfs {
         }
         self.field_within(kitchen, state, me, to, u16::MAX);
         let w = kitchen.width();
-        let d = &self.dist;
+        let d = self.d();
         let idx = |p: Pos| p.y as usize * w + p.x as usize;
         let here = d[idx(pos)];
         if here == u16::MAX {
@@ -800,7 +923,7 @@ impl Bfs {
             return Action::Stay;
         }
         self.field(kitchen, state, me, to);
-        let d = &self.dist;
+        let d = self.d();
         let w = kitchen.width();
         let here = d[pos.y as usize * w + pos.x as usize];
         for dir in Direction::ALL {
@@ -845,6 +968,64 @@ mod tests {
                 ..BackOff::default()
             }
         }
+    }
+
+    /// A field read back from the kept fields is the one a fresh search finds: distances and
+    /// layers, over real games (greedy pairs, a random partner) on every shipped kitchen, from
+    /// random cells with the radii the back-off uses and one it does not (so kept and plain
+    /// fields take turns, as do searches for either seat).
+    #[test]
+    fn kept_fields_are_the_fields_searched_afresh() {
+        let mut reads = 0u64;
+        for kitchen in kitchens() {
+            let (w, h) = (kitchen.width(), kitchen.height());
+            for seed in 0..3u64 {
+                let n = kitchen.num_players();
+                let mut agents: Vec<Box<dyn Agent>> = (0..n)
+                    .map(|i| -> Box<dyn Agent> {
+                        if seed == 2 && i == 1 {
+                            Box::new(RandomAgent::new(false))
+                        } else {
+                            Box::new(Greedy::new(&kitchen, GreedyOptions::default()))
+                        }
+                    })
+                    .collect();
+                let mut kept = Bfs::default();
+                let mut fresh = Bfs {
+                    keep_none: true,
+                    ..Bfs::default()
+                };
+                let mut rng = AgentRng::seed_from_u64(seed);
+                let mut probe = AgentRng::seed_from_u64(seed + 50);
+                let mut state = kitchen.start_state();
+                let mut info = StepInfo::default();
+                let mut joint = vec![Action::Stay; n];
+                for t in 0..300 {
+                    for _ in 0..8 {
+                        let me = probe.gen_range(0..n);
+                        let from = if probe.gen_bool(0.5) {
+                            state.players[probe.gen_range(0..n)].pos
+                        } else {
+                            Pos::new(probe.gen_range(0..w) as u8, probe.gen_range(0..h) as u8)
+                        };
+                        let radius = [REFUGE_RADIUS, u16::MAX, 3][probe.gen_range(0..3)];
+                        kept.field_within(&kitchen, &state, me, from, radius);
+                        fresh.field_within(&kitchen, &state, me, from, radius);
+                        assert_eq!(kept.d(), fresh.d(), "step {t} seat {me} from {from:?}");
+                        if kept.small.is_some() {
+                            assert_eq!(kept.layer_bits(), fresh.layer_bits(), "step {t}");
+                        }
+                    }
+                    for (i, a) in agents.iter_mut().enumerate() {
+                        joint[i] = a.act(&kitchen, &state, i, &mut rng);
+                    }
+                    kitchen.step(&mut state, &joint, &mut info);
+                }
+                assert_eq!(fresh.kept_reads, 0);
+                reads += kept.kept_reads;
+            }
+        }
+        assert!(reads > 5_000, "kept fields were read {reads} times");
     }
 
     /// The refuge found by layers of the bit-set search is the one the cell-by-cell scan of the
