@@ -121,22 +121,43 @@ pub struct Greedy {
     /// dispensers (that order, as the reference lists them) with the feature it faces. Terrain only,
     /// so listed once here, not per decision.
     fallback: Vec<(NodeId, Pos)>,
-    /// Per start node: the goal and first action chosen there (`None`: no goal, STAY) while the
-    /// goal list's situation is the one numbered `memo_gen` (without `hl_temp` the choice depends
-    /// on the state only through the situation and the start node).
-    memo: Vec<Memo>,
-    /// The number of the situation `goals_for` holds; bumped whenever that changes.
-    memo_gen: u64,
+    /// Kept choices: without `hl_temp` the goal and first action depend on the state only through
+    /// the [`Situation`] and the start node, so they are kept per situation (in [`MEMO_SLOTS`]
+    /// slots, a situation in the slot its hash names) and per start node.
+    memo: Vec<MemoSlot>,
+    /// This decision's situation (`None` on kitchens with more than [`POTS_KEPT`] pots).
+    situation: Option<Situation>,
     /// Per floor cell (the planner's cell order): bit k set if the cell's neighbour in direction
     /// `Direction::ALL[k]` is floor (what `auto_unstuck` reads of the terrain).
     floor_around: Vec<u8>,
     backoff: BackOff,
 }
 
-/// A kept choice of greedy's (see [`Greedy`]'s `memo`): valid while `gen` is the current situation.
+/// How many situations' choices greedy keeps at once.
+const MEMO_SLOTS: usize = 16;
+
+/// The slot a situation's choices are kept in.
+#[inline]
+fn memo_slot(s: Situation) -> usize {
+    (s.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 60) as usize % MEMO_SLOTS
+}
+
+/// One situation's kept choices (see [`Greedy`]'s `memo`).
+#[derive(Clone, Debug)]
+struct MemoSlot {
+    /// The situation kept here (`u64::MAX`, never a situation, while empty).
+    situation: Situation,
+    /// Entries with this stamp are this situation's; the others are stale.
+    stamp: u32,
+    /// By start node.
+    choices: Vec<Memo>,
+}
+
+/// A kept choice: the goal and first action (`None`: no goal, STAY), valid if `stamp` is its
+/// slot's.
 #[derive(Copy, Clone, Debug, Default)]
 struct Memo {
-    gen: u64,
+    stamp: u32,
     choice: Option<(NodeId, Action)>,
 }
 
@@ -163,7 +184,14 @@ impl Greedy {
         );
         let features = Features::of(kitchen);
         let fallback = fallback_goals(&planner, &features);
-        let memo = vec![Memo::default(); planner.num_nodes()];
+        let memo = vec![
+            MemoSlot {
+                situation: u64::MAX,
+                stamp: 1,
+                choices: vec![Memo::default(); planner.num_nodes()],
+            };
+            MEMO_SLOTS
+        ];
         let floor_around = planner
             .cells()
             .iter()
@@ -192,8 +220,7 @@ impl Greedy {
             pot_status: Vec::new(),
             fallback,
             memo,
-            // Generation 0 is never current: every memo entry starts stale.
-            memo_gen: 1,
+            situation: None,
             floor_around,
             backoff: BackOff::without_may_enter(),
         }
@@ -261,10 +288,16 @@ impl Greedy {
                 *s = kitchen.pot_status(state, *p);
                 situation |= (pot_code(*s) as u64) << (24 + 8 * i);
             }
-            if let Some(k) = self.goals_for.filter(|k| k.situation == situation) {
-                if self.opts.hl_temp.is_none() {
-                    let m = self.memo[start as usize];
-                    if m.gen == self.memo_gen {
+            self.situation = Some(situation);
+            #[cfg(test)]
+            let lookup = self.opts.hl_temp.is_none() && !self.list_every_step;
+            #[cfg(not(test))]
+            let lookup = self.opts.hl_temp.is_none();
+            if lookup {
+                let slot = &self.memo[memo_slot(situation)];
+                if slot.situation == situation {
+                    let m = slot.choices[start as usize];
+                    if m.stamp == slot.stamp {
                         #[cfg(test)]
                         {
                             self.memo_hits += 1;
@@ -272,6 +305,8 @@ impl Greedy {
                         return Some(m.choice);
                     }
                 }
+            }
+            if let Some(k) = self.goals_for.filter(|k| k.situation == situation) {
                 match k.fallback_from {
                     None => return None,
                     Some(s) if s == start => return None,
@@ -297,8 +332,8 @@ impl Greedy {
                 situation,
                 fallback_from,
             });
-            self.memo_gen += 1;
         } else {
+            self.situation = None;
             self.pot_status.clear();
             self.pot_status
                 .extend(pots.iter().map(|p| kitchen.pot_status(state, *p)));
@@ -485,7 +520,6 @@ impl Agent for Greedy {
     fn reset(&mut self) {
         self.prev_seen = false;
         self.goals_for = None;
-        self.memo_gen += 1;
         self.backoff.reset();
     }
 }
@@ -601,15 +635,26 @@ impl Greedy {
         action
     }
 
-    /// Keeps `choice` as this situation's choice from `start` (when the goal list is kept for a
-    /// situation and no `hl_temp` sampling is involved).
+    /// Keeps `choice` as this decision's situation's choice from `start` (when the situation is
+    /// known and no `hl_temp` sampling is involved).
     fn keep(&mut self, start: NodeId, choice: Option<(NodeId, Action)>) {
-        if self.goals_for.is_some() && self.opts.hl_temp.is_none() {
-            self.memo[start as usize] = Memo {
-                gen: self.memo_gen,
-                choice,
-            };
+        let (Some(situation), None) = (self.situation, self.opts.hl_temp) else {
+            return;
+        };
+        let slot = &mut self.memo[memo_slot(situation)];
+        if slot.situation != situation {
+            // Another situation takes the slot: its entries go stale.
+            slot.situation = situation;
+            slot.stamp = slot.stamp.wrapping_add(1);
+            if slot.stamp == 0 {
+                slot.choices.fill(Memo::default());
+                slot.stamp = 1;
+            }
         }
+        slot.choices[start as usize] = Memo {
+            stamp: slot.stamp,
+            choice,
+        };
     }
 }
 
@@ -701,6 +746,14 @@ mod tests {
                     let mut info = StepInfo::default();
                     let mut joint = vec![Action::Stay; n];
                     for t in 0..400 {
+                        if t == 200 {
+                            // A second episode: the kept choices outlive `reset`.
+                            state = kitchen.start_state();
+                            fast.iter_mut()
+                                .chain(&mut slow)
+                                .flatten()
+                                .for_each(|g| g.reset());
+                        }
                         for i in 0..n {
                             joint[i] = match (&mut fast[i], &mut slow[i]) {
                                 (Some(f), Some(s)) => {
