@@ -428,6 +428,12 @@ impl Lane {
 /// The other chef's lane: from the cell `from` next to ours through our cell on in their direction
 /// of travel, round bends of the corridor, up to and including the first junction.
 fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
+    lane_on(|p| floor(kitchen, p), from, mine)
+}
+
+/// [`lane`] with `floor` telling floor cells (what [`floor`] answers).
+#[inline]
+fn lane_on(floor: impl Fn(Pos) -> bool, from: Pos, mine: Pos) -> Lane {
     let Some(mut d) = Direction::ALL.into_iter().find(|d| from.step(*d) == mine) else {
         return Lane::of(&[mine]);
     };
@@ -437,7 +443,7 @@ fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
         let ahead = cur.step(d);
         let mut exits = Direction::ALL.into_iter().filter(|e| {
             let q = cur.step(*e);
-            q != prev && floor(kitchen, q)
+            q != prev && floor(q)
         });
         let (first, more) = (exits.next(), exits.next().is_some());
         // With one exit the lane follows it: straight on if it can, else round the bend.
@@ -445,7 +451,7 @@ fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
             e
         } else {
             // A junction: the lane goes on straight if it can, and we stop guessing.
-            if floor(kitchen, ahead) {
+            if floor(ahead) {
                 out.push(ahead);
             }
             break;
@@ -693,6 +699,31 @@ impl Bfs {
         true
     }
 
+    /// [`lane`], reading floor from the small grid's bits when there is one (after
+    /// [`Bfs::know`]).
+    #[inline]
+    fn lane(&self, kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
+        #[cfg(test)]
+        if self.refuge_by_scan {
+            return lane(kitchen, from, mine);
+        }
+        match self.small {
+            Some(g) => {
+                let (w, h) = (kitchen.width(), kitchen.height());
+                lane_on(
+                    |p| {
+                        (p.x as usize) < w
+                            && (p.y as usize) < h
+                            && g.floor >> (p.y as usize * w + p.x as usize) & 1 != 0
+                    },
+                    from,
+                    mine,
+                )
+            }
+            None => lane(kitchen, from, mine),
+        }
+    }
+
     /// The current field's distances by cell (row-major).
     #[inline]
     fn d(&self) -> &[u16] {
@@ -806,7 +837,8 @@ impl Bfs {
         entry: Pos,
     ) -> Option<Pos> {
         let pos = state.players[me].pos;
-        let lane = lane(kitchen, entry, pos);
+        self.know(kitchen);
+        let lane = self.lane(kitchen, entry, pos);
         self.field(kitchen, state, me, pos);
         let d = self.d();
         let w = kitchen.width();
@@ -1028,7 +1060,8 @@ mod tests {
         assert!(reads > 5_000, "kept fields were read {reads} times");
     }
 
-    /// The refuge found by layers of the bit-set search is the one the cell-by-cell scan of the
+    /// The refuge found by layers of the bit-set search (and the lane read from the grid's bits)
+    /// is the one the cell-by-cell scan of the
     /// field finds, for every chef, every other chef as the blocker and every entry cell around
     /// them, on every step of real games (greedy pairs and a random partner) on every shipped
     /// kitchen, with searches made in between (so a kept field is reused as in play).
@@ -1064,6 +1097,12 @@ mod tests {
                             let entries = Direction::ALL.map(|d| pos.step(d));
                             for entry in entries.into_iter().chain([b]) {
                                 let a = layers.refuge(&kitchen, &state, me, blocker, entry);
+                                // The lane read from the grid's bits is the kitchen's.
+                                let (x, y) = (
+                                    layers.lane(&kitchen, entry, pos),
+                                    lane(&kitchen, entry, pos),
+                                );
+                                assert_eq!(x.cells[..x.len], y.cells[..y.len], "step {t}");
                                 let z = scan.refuge(&kitchen, &state, me, blocker, entry);
                                 assert_eq!(a, z, "step {t} seat {me} blocker {blocker}");
                                 if a.is_some() {
