@@ -852,9 +852,11 @@ impl Bfs {
             // The nearest layer with a cell off the lane and not next to the blocker; its lowest
             // bit is the first such cell in row-major order (the scan below, on bit sets).
             let bit = |p: Pos| {
-                ((p.x as usize) < w && (p.y as usize) < h)
-                    .then(|| 1u128 << (p.y as usize * w + p.x as usize))
-                    .unwrap_or(0)
+                if (p.x as usize) < w && (p.y as usize) < h {
+                    1u128 << (p.y as usize * w + p.x as usize)
+                } else {
+                    0
+                }
             };
             let b = state.players[blocker].pos;
             let mut banned = lane.iter().fold(0u128, |m, p| m | bit(*p)) | bit(b);
