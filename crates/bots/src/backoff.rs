@@ -388,6 +388,17 @@ fn floor(kitchen: &Kitchen, p: Pos) -> bool {
         && kitchen.tile(p) == Tile::Floor
 }
 
+/// Whether two terrains are equal: `a == b`, compared without branching per tile (this runs on
+/// every search).
+#[inline]
+fn same_tiles(a: &[Tile], b: &[Tile]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .fold(0u8, |differ, (x, y)| differ | (*x as u8 ^ *y as u8))
+            == 0
+}
+
 /// Up to [`LANE_LEN`] cells in order, kept on the stack (a lane is guessed on every back-off).
 #[derive(Copy, Clone, Debug)]
 struct Lane {
@@ -537,9 +548,10 @@ impl Bfs {
     }
 
     /// Makes `neighbours` describe `kitchen`'s grid.
+    #[inline]
     fn know(&mut self, kitchen: &Kitchen) {
         let layout = kitchen.layout();
-        if self.terrain_width == layout.width && self.terrain == layout.tiles {
+        if self.terrain_width == layout.width && same_tiles(&self.terrain, &layout.tiles) {
             return;
         }
         let (w, h) = (kitchen.width(), kitchen.height());
@@ -1060,6 +1072,39 @@ mod tests {
             }
         }
         assert!(reads > 5_000, "kept fields were read {reads} times");
+    }
+
+    /// `same_tiles` is slice equality: every shipped kitchen's terrain against itself, against
+    /// every other, and with each single cell changed to each other tile.
+    #[test]
+    fn same_tiles_is_terrain_equality() {
+        let all = [
+            Tile::Floor,
+            Tile::Counter,
+            Tile::OnionDispenser,
+            Tile::TomatoDispenser,
+            Tile::DishDispenser,
+            Tile::Pot,
+            Tile::Serving,
+        ];
+        let ks = kitchens();
+        for a in &ks {
+            for b in &ks {
+                let (x, y) = (&a.layout().tiles, &b.layout().tiles);
+                assert_eq!(same_tiles(x, y), x == y);
+            }
+            let mut t = a.layout().tiles.clone();
+            assert!(same_tiles(&t, &a.layout().tiles));
+            assert!(!same_tiles(&t[1..], &a.layout().tiles));
+            for i in 0..t.len() {
+                let keep = t[i];
+                for other in all {
+                    t[i] = other;
+                    assert_eq!(same_tiles(&t, &a.layout().tiles), other == keep);
+                }
+                t[i] = keep;
+            }
+        }
     }
 
     /// The refuge found by layers of the bit-set search (and the lane read from the grid's bits)
