@@ -122,9 +122,10 @@ pub struct Greedy {
     /// so listed once here, not per decision.
     fallback: Vec<(NodeId, Pos)>,
     /// Kept choices: without `hl_temp` the goal and first action depend on the state only through
-    /// the [`Situation`] and the start node, so they are kept per situation (in [`MEMO_SLOTS`]
-    /// slots, a situation in the slot its hash names) and per start node.
-    memo: Vec<MemoSlot>,
+    /// the [`Situation`] and the start node, so they are kept by (situation, start) in a table of
+    /// [`MEMO_ENTRIES`], each pair in the entry its hash names (a pair taking the entry drops the
+    /// one there).
+    memo: Vec<Memo>,
     /// This decision's situation (`None` on kitchens with more than [`POTS_KEPT`] pots).
     situation: Option<Situation>,
     /// Per floor cell (the planner's cell order): bit k set if the cell's neighbour in direction
@@ -133,31 +134,23 @@ pub struct Greedy {
     backoff: BackOff,
 }
 
-/// How many situations' choices greedy keeps at once.
-const MEMO_SLOTS: usize = 16;
+/// How many (situation, start) choices greedy keeps (a power of two).
+const MEMO_ENTRIES: usize = 2048;
 
-/// The slot a situation's choices are kept in.
+/// The entry a (situation, start) choice is kept in.
 #[inline]
-fn memo_slot(s: Situation) -> usize {
-    (s.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 60) as usize % MEMO_SLOTS
+fn memo_entry(s: Situation, start: NodeId) -> usize {
+    let h = (s ^ (start as u64) << 57 ^ (start as u64) >> 7).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    (h >> 53) as usize & (MEMO_ENTRIES - 1)
 }
 
-/// One situation's kept choices (see [`Greedy`]'s `memo`).
-#[derive(Clone, Debug)]
-struct MemoSlot {
-    /// The situation kept here (`u64::MAX`, never a situation, while empty).
-    situation: Situation,
-    /// Entries with this stamp are this situation's; the others are stale.
-    stamp: u32,
-    /// By start node.
-    choices: Vec<Memo>,
-}
-
-/// A kept choice: the goal and first action (`None`: no goal, STAY), valid if `stamp` is its
-/// slot's.
-#[derive(Copy, Clone, Debug, Default)]
+/// A kept choice (see [`Greedy`]'s `memo`): from `start` in `situation`, the goal and first
+/// action (`None`: no goal, STAY).
+#[derive(Copy, Clone, Debug)]
 struct Memo {
-    stamp: u32,
+    /// `u64::MAX` (never a situation: bits 56-63 are unused) while empty.
+    situation: Situation,
+    start: NodeId,
     choice: Option<(NodeId, Action)>,
 }
 
@@ -185,12 +178,12 @@ impl Greedy {
         let features = Features::of(kitchen);
         let fallback = fallback_goals(&planner, &features);
         let memo = vec![
-            MemoSlot {
+            Memo {
                 situation: u64::MAX,
-                stamp: 1,
-                choices: vec![Memo::default(); planner.num_nodes()],
+                start: 0,
+                choice: None,
             };
-            MEMO_SLOTS
+            MEMO_ENTRIES
         ];
         let floor_around = planner
             .cells()
@@ -294,16 +287,13 @@ impl Greedy {
             #[cfg(not(test))]
             let lookup = self.opts.hl_temp.is_none();
             if lookup {
-                let slot = &self.memo[memo_slot(situation)];
-                if slot.situation == situation {
-                    let m = slot.choices[start as usize];
-                    if m.stamp == slot.stamp {
-                        #[cfg(test)]
-                        {
-                            self.memo_hits += 1;
-                        }
-                        return Some(m.choice);
+                let m = self.memo[memo_entry(situation, start)];
+                if m.situation == situation && m.start == start {
+                    #[cfg(test)]
+                    {
+                        self.memo_hits += 1;
                     }
+                    return Some(m.choice);
                 }
             }
             if let Some(k) = self.goals_for.filter(|k| k.situation == situation) {
@@ -641,18 +631,9 @@ impl Greedy {
         let (Some(situation), None) = (self.situation, self.opts.hl_temp) else {
             return;
         };
-        let slot = &mut self.memo[memo_slot(situation)];
-        if slot.situation != situation {
-            // Another situation takes the slot: its entries go stale.
-            slot.situation = situation;
-            slot.stamp = slot.stamp.wrapping_add(1);
-            if slot.stamp == 0 {
-                slot.choices.fill(Memo::default());
-                slot.stamp = 1;
-            }
-        }
-        slot.choices[start as usize] = Memo {
-            stamp: slot.stamp,
+        self.memo[memo_entry(situation, start)] = Memo {
+            situation,
+            start,
             choice,
         };
     }
