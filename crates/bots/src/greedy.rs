@@ -287,7 +287,7 @@ impl Greedy {
             #[cfg(not(test))]
             let lookup = self.opts.hl_temp.is_none();
             if lookup {
-                let m = self.memo[memo_entry(situation, start)];
+                let m = self.memo[self.memo_index(situation, start)];
                 if m.situation == situation && m.start == start {
                     #[cfg(test)]
                     {
@@ -625,13 +625,25 @@ impl Greedy {
         action
     }
 
+    /// The entry of `memo` for (situation, start): [`memo_entry`] (tests may shrink the table so
+    /// that pairs share entries).
+    #[inline]
+    fn memo_index(&self, situation: Situation, start: NodeId) -> usize {
+        #[cfg(test)]
+        if self.memo.len() < MEMO_ENTRIES {
+            return memo_entry(situation, start) & (self.memo.len() - 1);
+        }
+        memo_entry(situation, start)
+    }
+
     /// Keeps `choice` as this decision's situation's choice from `start` (when the situation is
     /// known and no `hl_temp` sampling is involved).
     fn keep(&mut self, start: NodeId, choice: Option<(NodeId, Action)>) {
         let (Some(situation), None) = (self.situation, self.opts.hl_temp) else {
             return;
         };
-        self.memo[memo_entry(situation, start)] = Memo {
+        let i = self.memo_index(situation, start);
+        self.memo[i] = Memo {
             situation,
             start,
             choice,
@@ -708,6 +720,9 @@ mod tests {
                     let seed = k as u64 * 2 + partner_random as u64;
                     let n = kitchen.num_players();
                     let mut fast: Vec<Option<Greedy>> = Vec::new();
+                    // Every other run keeps its choices in a table of 4 entries, so pairs share
+                    // entries (and a choice kept for another pair must not be read back).
+                    let tiny = (k + partner_random as usize) % 2 == 1;
                     let mut slow: Vec<Option<Greedy>> = Vec::new();
                     let mut random: Vec<RandomAgent> = Vec::new();
                     for i in 0..n {
@@ -715,7 +730,11 @@ mod tests {
                             fast.push(None);
                             slow.push(None);
                         } else {
-                            fast.push(Some(Greedy::new(&kitchen, opts.clone())));
+                            let mut g = Greedy::new(&kitchen, opts.clone());
+                            if tiny {
+                                g.memo.truncate(4);
+                            }
+                            fast.push(Some(g));
                             let mut g = Greedy::new(&kitchen, opts.clone());
                             g.list_every_step = true;
                             slow.push(Some(g));
