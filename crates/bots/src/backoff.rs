@@ -388,6 +388,17 @@ fn floor(kitchen: &Kitchen, p: Pos) -> bool {
         && kitchen.tile(p) == Tile::Floor
 }
 
+/// Whether two terrains are equal: `a == b`, compared without branching per tile (this runs on
+/// every search).
+#[inline]
+fn same_tiles(a: &[Tile], b: &[Tile]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .fold(0u8, |differ, (x, y)| differ | (*x as u8 ^ *y as u8))
+            == 0
+}
+
 /// Up to [`LANE_LEN`] cells in order, kept on the stack (a lane is guessed on every back-off).
 #[derive(Copy, Clone, Debug)]
 struct Lane {
@@ -428,6 +439,12 @@ impl Lane {
 /// The other chef's lane: from the cell `from` next to ours through our cell on in their direction
 /// of travel, round bends of the corridor, up to and including the first junction.
 fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
+    lane_on(|p| floor(kitchen, p), from, mine)
+}
+
+/// [`lane`] with `floor` telling floor cells (what [`floor`] answers).
+#[inline]
+fn lane_on(floor: impl Fn(Pos) -> bool, from: Pos, mine: Pos) -> Lane {
     let Some(mut d) = Direction::ALL.into_iter().find(|d| from.step(*d) == mine) else {
         return Lane::of(&[mine]);
     };
@@ -437,7 +454,7 @@ fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
         let ahead = cur.step(d);
         let mut exits = Direction::ALL.into_iter().filter(|e| {
             let q = cur.step(*e);
-            q != prev && floor(kitchen, q)
+            q != prev && floor(q)
         });
         let (first, more) = (exits.next(), exits.next().is_some());
         // With one exit the lane follows it: straight on if it can, else round the bend.
@@ -445,7 +462,7 @@ fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
             e
         } else {
             // A junction: the lane goes on straight if it can, and we stop guessing.
-            if floor(kitchen, ahead) {
+            if floor(ahead) {
                 out.push(ahead);
             }
             break;
@@ -468,6 +485,9 @@ fn lane(kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
 #[derive(Clone, Debug, Default)]
 struct Bfs {
     dist: Vec<u16>,
+    /// On a small grid, the same field by layers: `layers[k]` holds the cells at distance k + 1
+    /// (bit i is cell i), as [`Bfs::search_bits`] finds them.
+    layers: Vec<u128>,
     queue: Vec<u16>,
     /// What `dist` holds: the field from this cell within this radius, for this seat, on a grid of
     /// this width and height, with the other chefs (walls) at `walls`.
@@ -483,6 +503,34 @@ struct Bfs {
     /// For grids of at most 128 cells (every shipped kitchen), the search runs on bit sets: bit i
     /// is cell i (row-major). The floor cells, and the cells not in the last (first) column.
     small: Option<SmallGrid>,
+    /// Tests only: find refuges by scanning `dist` even on a small grid (the reference the
+    /// search by layers is checked against).
+    #[cfg(test)]
+    refuge_by_scan: bool,
+    /// Fields kept by what they were searched from (see [`KeptFields`]); `Some(e)` while the
+    /// current field is kept entry `e` (then `dist` and `layers` are not it).
+    kept: KeptFields,
+    current: Option<u32>,
+    /// Tests only: never keep fields (search every time), and how many fields were read back.
+    #[cfg(test)]
+    keep_none: bool,
+    #[cfg(test)]
+    kept_reads: u64,
+}
+
+/// Fields searched on a small grid with exactly one other chef (every 2-player game on a shipped
+/// kitchen), kept by (radius class, from cell, wall cell): the search depends on nothing else once
+/// the terrain is fixed, and a pair of chefs visits few such triples, so most searches become a
+/// lookup. Cleared when the terrain changes.
+#[derive(Clone, Debug, Default)]
+struct KeptFields {
+    /// Entry number by `(class * cells + from) * cells + wall`, `u32::MAX` if not kept.
+    index: Vec<u32>,
+    /// Entry e's distances: `dist[e * cells..(e + 1) * cells]`.
+    dist: Vec<u16>,
+    /// Entry e's layers: `layer_bits[a..b]` with `(a, b) = layer_span[e]`.
+    layer_span: Vec<(u32, u32)>,
+    layer_bits: Vec<u128>,
 }
 
 /// A grid of at most 128 cells as bit masks (see [`Bfs`]'s `small`).
@@ -500,9 +548,10 @@ impl Bfs {
     }
 
     /// Makes `neighbours` describe `kitchen`'s grid.
+    #[inline]
     fn know(&mut self, kitchen: &Kitchen) {
         let layout = kitchen.layout();
-        if self.terrain_width == layout.width && self.terrain == layout.tiles {
+        if self.terrain_width == layout.width && same_tiles(&self.terrain, &layout.tiles) {
             return;
         }
         let (w, h) = (kitchen.width(), kitchen.height());
@@ -521,6 +570,8 @@ impl Bfs {
         self.terrain.clone_from(&layout.tiles);
         self.terrain_width = layout.width;
         self.field_of = None;
+        self.current = None;
+        self.kept = KeptFields::default();
         self.small = (w * h <= 128 && w < 128).then(|| {
             let mut g = SmallGrid {
                 floor: 0,
@@ -567,6 +618,10 @@ impl Bfs {
             .enumerate()
             .filter(|(j, _)| *j != me)
             .map(|(_, o)| o.pos);
+        if self.kept_field(kitchen, state, me, from, radius) {
+            return;
+        }
+        self.current = None;
         if self.field_of == Some(key) && self.walls.iter().copied().eq(others.clone()) {
             return;
         }
@@ -588,13 +643,132 @@ impl Bfs {
         }
     }
 
+    /// [`Bfs::field_within`] read from (or searched into) the kept fields, when they apply: a small
+    /// grid, exactly one other chef, on the grid, `from` on the grid, and the radius
+    /// [`REFUGE_RADIUS`] or unlimited. Returns whether they applied (`current` is then the field).
+    fn kept_field(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        from: Pos,
+        radius: u16,
+    ) -> bool {
+        #[cfg(test)]
+        if self.keep_none {
+            return false;
+        }
+        let (w, h) = (kitchen.width(), kitchen.height());
+        let (Some(g), 2) = (self.small, state.players.len()) else {
+            return false;
+        };
+        if me > 1 {
+            return false;
+        }
+        let wall = state.players[1 - me].pos;
+        let class = match radius {
+            REFUGE_RADIUS => 0,
+            u16::MAX => 1,
+            _ => return false,
+        };
+        let on_grid = |p: Pos| (p.x as usize) < w && (p.y as usize) < h;
+        if !on_grid(wall) || !on_grid(from) || self.terrain.len() != w * h {
+            return false;
+        }
+        let cells = w * h;
+        let (start, wall_cell) = (
+            from.y as usize * w + from.x as usize,
+            wall.y as usize * w + wall.x as usize,
+        );
+        let k = &mut self.kept;
+        if k.index.is_empty() {
+            k.index = vec![u32::MAX; 2 * cells * cells];
+        }
+        let slot = (class * cells + start) * cells + wall_cell;
+        let e = k.index[slot];
+        if e != u32::MAX {
+            #[cfg(test)]
+            {
+                self.kept_reads += 1;
+            }
+            self.current = Some(e);
+            return true;
+        }
+        // Search once, into the plain buffers, and keep the result.
+        self.wall_cells.clear();
+        self.wall_cells.push(wall_cell as u16);
+        self.search_bits(g, w, h, start as u16, radius);
+        // The plain buffers no longer hold what `field_of` names.
+        self.field_of = None;
+        let k = &mut self.kept;
+        let e = k.layer_span.len() as u32;
+        k.dist.extend_from_slice(&self.dist);
+        let a = k.layer_bits.len() as u32;
+        k.layer_bits.extend_from_slice(&self.layers);
+        k.layer_span.push((a, k.layer_bits.len() as u32));
+        k.index[slot] = e;
+        self.current = Some(e);
+        true
+    }
+
+    /// [`lane`], reading floor from the small grid's bits when there is one (after
+    /// [`Bfs::know`]).
+    #[inline]
+    fn lane(&self, kitchen: &Kitchen, from: Pos, mine: Pos) -> Lane {
+        #[cfg(test)]
+        if self.refuge_by_scan {
+            return lane(kitchen, from, mine);
+        }
+        match self.small {
+            Some(g) => {
+                let (w, h) = (kitchen.width(), kitchen.height());
+                lane_on(
+                    |p| {
+                        (p.x as usize) < w
+                            && (p.y as usize) < h
+                            && g.floor >> (p.y as usize * w + p.x as usize) & 1 != 0
+                    },
+                    from,
+                    mine,
+                )
+            }
+            None => lane(kitchen, from, mine),
+        }
+    }
+
+    /// The current field's distances by cell (row-major).
+    #[inline]
+    fn d(&self) -> &[u16] {
+        match self.current {
+            Some(e) => {
+                // A kept field covers the whole grid (`terrain`'s cells).
+                let n = self.terrain.len();
+                &self.kept.dist[e as usize * n..(e as usize + 1) * n]
+            }
+            None => &self.dist,
+        }
+    }
+
+    /// The current field's layers (see `layers`; small grids only).
+    #[inline]
+    fn layer_bits(&self) -> &[u128] {
+        match self.current {
+            Some(e) => {
+                let (a, b) = self.kept.layer_span[e as usize];
+                &self.kept.layer_bits[a as usize..b as usize]
+            }
+            None => &self.layers,
+        }
+    }
+
     /// The search of [`Bfs::field_within`] from cell index `start` with `wall_cells` as walls, on
     /// bit sets (a grid of at most 128 cells): the same distances as [`Bfs::search_queue`].
     fn search_bits(&mut self, g: SmallGrid, w: usize, h: usize, start: u16, radius: u16) {
-        let (d, walls) = (&mut self.dist, &self.wall_cells);
+        let (d, walls, layers) = (&mut self.dist, &self.wall_cells, &mut self.layers);
         d.clear();
         d.resize(w * h, u16::MAX);
         d[start as usize] = 0;
+        layers.clear();
         // One layer of the search per round: the frontier's floor neighbours not yet seen
         // and not walled by a chef, all at the next distance.
         let mut wall = 0u128;
@@ -612,6 +786,9 @@ impl Bfs {
             frontier = spread & open & !seen;
             seen |= frontier;
             depth += 1;
+            if frontier != 0 {
+                layers.push(frontier);
+            }
             let mut m = frontier;
             while m != 0 {
                 d[m.trailing_zeros() as usize] = depth;
@@ -652,7 +829,7 @@ impl Bfs {
     fn distance(&mut self, kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> u16 {
         self.field(kitchen, state, me, to);
         let pos = state.players[me].pos;
-        let d = self.dist[pos.y as usize * kitchen.width() + pos.x as usize];
+        let d = self.d()[pos.y as usize * kitchen.width() + pos.x as usize];
         if d == u16::MAX {
             0
         } else {
@@ -672,26 +849,52 @@ impl Bfs {
         entry: Pos,
     ) -> Option<Pos> {
         let pos = state.players[me].pos;
-        let lane = lane(kitchen, entry, pos);
+        self.know(kitchen);
+        let lane = self.lane(kitchen, entry, pos);
         self.field(kitchen, state, me, pos);
-        let d = &self.dist;
+        let d = self.d();
         let w = kitchen.width();
+        let h = kitchen.height();
         let mut best: Option<(u16, Pos)> = None;
-        for y in 0..kitchen.height() {
-            for x in 0..w {
-                let c = d[y * w + x];
-                let p = Pos::new(x as u8, y as u8);
-                if c == u16::MAX || c == 0 || lane.contains(&p) {
-                    continue;
+        #[cfg(test)]
+        let by_layers = self.small.is_some() && !self.refuge_by_scan;
+        #[cfg(not(test))]
+        let by_layers = self.small.is_some();
+        if by_layers {
+            // The nearest layer with a cell off the lane and not next to the blocker; its lowest
+            // bit is the first such cell in row-major order (the scan below, on bit sets).
+            let bit = |p: Pos| {
+                if (p.x as usize) < w && (p.y as usize) < h {
+                    1u128 << (p.y as usize * w + p.x as usize)
+                } else {
+                    0
                 }
-                // Not next to the blocker either: we would be in their way as they pass.
-                if manhattan(p, state.players[blocker].pos) <= 1 {
-                    continue;
-                }
-                if best.is_none_or(|(b, _)| c < b) {
-                    best = Some((c, p));
+            };
+            let b = state.players[blocker].pos;
+            let mut banned = lane.iter().fold(0u128, |m, p| m | bit(*p)) | bit(b);
+            // Cells at Manhattan distance 1 (with coordinates on the grid).
+            if b.x > 0 {
+                banned |= bit(Pos::new(b.x - 1, b.y));
+            }
+            if b.y > 0 {
+                banned |= bit(Pos::new(b.x, b.y - 1));
+            }
+            if b.x < u8::MAX {
+                banned |= bit(Pos::new(b.x + 1, b.y));
+            }
+            if b.y < u8::MAX {
+                banned |= bit(Pos::new(b.x, b.y + 1));
+            }
+            for (k, layer) in self.layer_bits().iter().enumerate() {
+                let m = layer & !banned;
+                if m != 0 {
+                    let i = m.trailing_zeros() as usize;
+                    best = Some(((k + 1) as u16, Pos::new((i % w) as u8, (i / w) as u8)));
+                    break;
                 }
             }
+        } else {
+            Self::scan_refuge(d, w, h, &lane, state.players[blocker].pos, &mut best);
         }
         if best.is_none() {
             // No side cell: retreat along the lane, a few cells (a person backs out of a
@@ -706,6 +909,33 @@ impl Bfs {
         best.map(|(_, p)| p)
     }
 
+    /// [`Bfs::refuge`]'s search for a side cell by scanning the field `d` cell by cell.
+    fn scan_refuge(
+        d: &[u16],
+        w: usize,
+        h: usize,
+        lane: &Lane,
+        blocker: Pos,
+        best: &mut Option<(u16, Pos)>,
+    ) {
+        for y in 0..h {
+            for x in 0..w {
+                let c = d[y * w + x];
+                let p = Pos::new(x as u8, y as u8);
+                if c == u16::MAX || c == 0 || lane.contains(&p) {
+                    continue;
+                }
+                // Not next to the blocker either: we would be in their way as they pass.
+                if manhattan(p, blocker) <= 1 {
+                    continue;
+                }
+                if best.is_none_or(|(b, _)| c < b) {
+                    *best = Some((c, p));
+                }
+            }
+        }
+    }
+
     /// See [`detour`]: the same search (first-in first-out, no distance limit) in these buffers.
     fn detour(&mut self, kitchen: &Kitchen, state: &State, me: usize, to: Pos) -> Option<Action> {
         let pos = state.players[me].pos;
@@ -717,7 +947,7 @@ impl Bfs {
         }
         self.field_within(kitchen, state, me, to, u16::MAX);
         let w = kitchen.width();
-        let d = &self.dist;
+        let d = self.d();
         let idx = |p: Pos| p.y as usize * w + p.x as usize;
         let here = d[idx(pos)];
         if here == u16::MAX {
@@ -739,7 +969,7 @@ impl Bfs {
             return Action::Stay;
         }
         self.field(kitchen, state, me, to);
-        let d = &self.dist;
+        let d = self.d();
         let w = kitchen.width();
         let here = d[pos.y as usize * w + pos.x as usize];
         for dir in Direction::ALL {
@@ -784,6 +1014,164 @@ mod tests {
                 ..BackOff::default()
             }
         }
+    }
+
+    /// A field read back from the kept fields is the one a fresh search finds: distances and
+    /// layers, over real games (greedy pairs, a random partner) on every shipped kitchen, from
+    /// random cells with the radii the back-off uses and one it does not (so kept and plain
+    /// fields take turns, as do searches for either seat).
+    #[test]
+    fn kept_fields_are_the_fields_searched_afresh() {
+        let mut reads = 0u64;
+        for kitchen in kitchens() {
+            let (w, h) = (kitchen.width(), kitchen.height());
+            for seed in 0..3u64 {
+                let n = kitchen.num_players();
+                let mut agents: Vec<Box<dyn Agent>> = (0..n)
+                    .map(|i| -> Box<dyn Agent> {
+                        if seed == 2 && i == 1 {
+                            Box::new(RandomAgent::new(false))
+                        } else {
+                            Box::new(Greedy::new(&kitchen, GreedyOptions::default()))
+                        }
+                    })
+                    .collect();
+                let mut kept = Bfs::default();
+                let mut fresh = Bfs {
+                    keep_none: true,
+                    ..Bfs::default()
+                };
+                let mut rng = AgentRng::seed_from_u64(seed);
+                let mut probe = AgentRng::seed_from_u64(seed + 50);
+                let mut state = kitchen.start_state();
+                let mut info = StepInfo::default();
+                let mut joint = vec![Action::Stay; n];
+                for t in 0..300 {
+                    for _ in 0..8 {
+                        let me = probe.gen_range(0..n);
+                        let from = if probe.gen_bool(0.5) {
+                            state.players[probe.gen_range(0..n)].pos
+                        } else {
+                            Pos::new(probe.gen_range(0..w) as u8, probe.gen_range(0..h) as u8)
+                        };
+                        let radius = [REFUGE_RADIUS, u16::MAX, 3][probe.gen_range(0..3)];
+                        kept.field_within(&kitchen, &state, me, from, radius);
+                        fresh.field_within(&kitchen, &state, me, from, radius);
+                        assert_eq!(kept.d(), fresh.d(), "step {t} seat {me} from {from:?}");
+                        if kept.small.is_some() {
+                            assert_eq!(kept.layer_bits(), fresh.layer_bits(), "step {t}");
+                        }
+                    }
+                    for (i, a) in agents.iter_mut().enumerate() {
+                        joint[i] = a.act(&kitchen, &state, i, &mut rng);
+                    }
+                    kitchen.step(&mut state, &joint, &mut info);
+                }
+                assert_eq!(fresh.kept_reads, 0);
+                reads += kept.kept_reads;
+            }
+        }
+        assert!(reads > 5_000, "kept fields were read {reads} times");
+    }
+
+    /// `same_tiles` is slice equality: every shipped kitchen's terrain against itself, against
+    /// every other, and with each single cell changed to each other tile.
+    #[test]
+    fn same_tiles_is_terrain_equality() {
+        let all = [
+            Tile::Floor,
+            Tile::Counter,
+            Tile::OnionDispenser,
+            Tile::TomatoDispenser,
+            Tile::DishDispenser,
+            Tile::Pot,
+            Tile::Serving,
+        ];
+        let ks = kitchens();
+        for a in &ks {
+            for b in &ks {
+                let (x, y) = (&a.layout().tiles, &b.layout().tiles);
+                assert_eq!(same_tiles(x, y), x == y);
+            }
+            let mut t = a.layout().tiles.clone();
+            assert!(same_tiles(&t, &a.layout().tiles));
+            assert!(!same_tiles(&t[1..], &a.layout().tiles));
+            for i in 0..t.len() {
+                let keep = t[i];
+                for other in all {
+                    t[i] = other;
+                    assert_eq!(same_tiles(&t, &a.layout().tiles), other == keep);
+                }
+                t[i] = keep;
+            }
+        }
+    }
+
+    /// The refuge found by layers of the bit-set search (and the lane read from the grid's bits)
+    /// is the one the cell-by-cell scan of the
+    /// field finds, for every chef, every other chef as the blocker and every entry cell around
+    /// them, on every step of real games (greedy pairs and a random partner) on every shipped
+    /// kitchen, with searches made in between (so a kept field is reused as in play).
+    #[test]
+    fn refuges_by_layers_match_the_scan() {
+        let (mut found, mut none) = (0u64, 0u64);
+        for kitchen in kitchens() {
+            for seed in 0..3u64 {
+                let n = kitchen.num_players();
+                let mut agents: Vec<Box<dyn Agent>> = (0..n)
+                    .map(|i| -> Box<dyn Agent> {
+                        if seed == 2 && i == 1 {
+                            Box::new(RandomAgent::new(false))
+                        } else {
+                            Box::new(Greedy::new(&kitchen, GreedyOptions::default()))
+                        }
+                    })
+                    .collect();
+                let mut layers = Bfs::default();
+                let mut scan = Bfs {
+                    refuge_by_scan: true,
+                    ..Bfs::default()
+                };
+                let mut rng = AgentRng::seed_from_u64(seed);
+                let mut state = kitchen.start_state();
+                let mut info = StepInfo::default();
+                let mut joint = vec![Action::Stay; n];
+                for t in 0..300 {
+                    for me in 0..n {
+                        for blocker in (0..n).filter(|j| *j != me) {
+                            let b = state.players[blocker].pos;
+                            let pos = state.players[me].pos;
+                            let entries = Direction::ALL.map(|d| pos.step(d));
+                            for entry in entries.into_iter().chain([b]) {
+                                let a = layers.refuge(&kitchen, &state, me, blocker, entry);
+                                // The lane read from the grid's bits is the kitchen's.
+                                let (x, y) = (
+                                    layers.lane(&kitchen, entry, pos),
+                                    lane(&kitchen, entry, pos),
+                                );
+                                assert_eq!(x.cells[..x.len], y.cells[..y.len], "step {t}");
+                                let z = scan.refuge(&kitchen, &state, me, blocker, entry);
+                                assert_eq!(a, z, "step {t} seat {me} blocker {blocker}");
+                                if a.is_some() {
+                                    found += 1;
+                                } else {
+                                    none += 1;
+                                }
+                                // A search from elsewhere in between, as `distance` makes.
+                                if let Some(r) = a {
+                                    layers.distance(&kitchen, &state, me, r);
+                                }
+                            }
+                        }
+                    }
+                    for (i, a) in agents.iter_mut().enumerate() {
+                        joint[i] = a.act(&kitchen, &state, i, &mut rng);
+                    }
+                    kitchen.step(&mut state, &joint, &mut info);
+                }
+            }
+        }
+        assert!(found > 10_000, "{found} refuges found, {none} none");
     }
 
     /// The skipping back-offs (`default`, which still records for `may_enter`, and

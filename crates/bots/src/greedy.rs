@@ -109,6 +109,9 @@ pub struct Greedy {
     /// against).
     #[cfg(test)]
     list_every_step: bool,
+    /// Tests only: how many choices were read from `memo`.
+    #[cfg(test)]
+    memo_hits: u64,
     pots_scratch: Vec<Pos>,
     /// Reused per decision: the pots in set order, then the empty ones.
     fillable: Vec<Pos>,
@@ -118,7 +121,37 @@ pub struct Greedy {
     /// dispensers (that order, as the reference lists them) with the feature it faces. Terrain only,
     /// so listed once here, not per decision.
     fallback: Vec<(NodeId, Pos)>,
+    /// Kept choices: without `hl_temp` the goal and first action depend on the state only through
+    /// the [`Situation`] and the start node, so they are kept by (situation, start) in a table of
+    /// [`MEMO_ENTRIES`], each pair in the entry its hash names (a pair taking the entry drops the
+    /// one there).
+    memo: Vec<Memo>,
+    /// This decision's situation (`None` on kitchens with more than [`POTS_KEPT`] pots).
+    situation: Option<Situation>,
+    /// Per floor cell (the planner's cell order): bit k set if the cell's neighbour in direction
+    /// `Direction::ALL[k]` is floor (what `auto_unstuck` reads of the terrain).
+    floor_around: Vec<u8>,
     backoff: BackOff,
+}
+
+/// How many (situation, start) choices greedy keeps (a power of two).
+const MEMO_ENTRIES: usize = 2048;
+
+/// The entry a (situation, start) choice is kept in.
+#[inline]
+fn memo_entry(s: Situation, start: NodeId) -> usize {
+    let h = (s ^ (start as u64) << 57 ^ (start as u64) >> 7).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    (h >> 53) as usize & (MEMO_ENTRIES - 1)
+}
+
+/// A kept choice (see [`Greedy`]'s `memo`): from `start` in `situation`, the goal and first
+/// action (`None`: no goal, STAY).
+#[derive(Copy, Clone, Debug)]
+struct Memo {
+    /// `u64::MAX` (never a situation: bits 56-63 are unused) while empty.
+    situation: Situation,
+    start: NodeId,
+    choice: Option<(NodeId, Action)>,
 }
 
 impl Greedy {
@@ -144,6 +177,25 @@ impl Greedy {
         );
         let features = Features::of(kitchen);
         let fallback = fallback_goals(&planner, &features);
+        let memo = vec![
+            Memo {
+                situation: u64::MAX,
+                start: 0,
+                choice: None,
+            };
+            MEMO_ENTRIES
+        ];
+        let floor_around = planner
+            .cells()
+            .iter()
+            .map(|p| {
+                Direction::ALL
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, d)| kitchen.tile(p.step(**d)) == Tile::Floor)
+                    .fold(0u8, |m, (k, _)| m | 1 << k)
+            })
+            .collect();
         Greedy {
             planner,
             features,
@@ -154,10 +206,15 @@ impl Greedy {
             goals_for: None,
             #[cfg(test)]
             list_every_step: false,
+            #[cfg(test)]
+            memo_hits: 0,
             pots_scratch: Vec::new(),
             fillable: Vec::new(),
             pot_status: Vec::new(),
             fallback,
+            memo,
+            situation: None,
+            floor_around,
             backoff: BackOff::without_may_enter(),
         }
     }
@@ -195,8 +252,16 @@ impl Greedy {
     /// The reference's `ml_action`: the motion goals for the current state, already filtered.
     ///
     /// The list depends on the state only through its [`Situation`], so while that stays the same
-    /// (most steps: nobody picked anything up and no soup finished) the last list is kept.
-    fn motion_goals(&mut self, kitchen: &Kitchen, state: &State, me: usize, start: NodeId) {
+    /// (most steps: nobody picked anything up and no soup finished) the last list is kept. Without
+    /// `hl_temp`, when this situation's choice from `start` is kept in the memo, returns it (and
+    /// `goals` may then be another start's list).
+    fn motion_goals(
+        &mut self,
+        kitchen: &Kitchen,
+        state: &State,
+        me: usize,
+        start: NodeId,
+    ) -> Option<Option<(NodeId, Action)>> {
         #[cfg(test)]
         if self.list_every_step {
             self.goals_for = None;
@@ -216,10 +281,25 @@ impl Greedy {
                 *s = kitchen.pot_status(state, *p);
                 situation |= (pot_code(*s) as u64) << (24 + 8 * i);
             }
+            self.situation = Some(situation);
+            #[cfg(test)]
+            let lookup = self.opts.hl_temp.is_none() && !self.list_every_step;
+            #[cfg(not(test))]
+            let lookup = self.opts.hl_temp.is_none();
+            if lookup {
+                let m = self.memo[self.memo_index(situation, start)];
+                if m.situation == situation && m.start == start {
+                    #[cfg(test)]
+                    {
+                        self.memo_hits += 1;
+                    }
+                    return Some(m.choice);
+                }
+            }
             if let Some(k) = self.goals_for.filter(|k| k.situation == situation) {
                 match k.fallback_from {
-                    None => return,
-                    Some(s) if s == start => return,
+                    None => return None,
+                    Some(s) if s == start => return None,
                     // The situation lists no goal; only the fallback's answer depends on `start`.
                     Some(_) => {
                         self.fallback_goals(start);
@@ -227,7 +307,7 @@ impl Greedy {
                             situation,
                             fallback_from: Some(start),
                         });
-                        return;
+                        return None;
                     }
                 }
             }
@@ -243,6 +323,7 @@ impl Greedy {
                 fallback_from,
             });
         } else {
+            self.situation = None;
             self.pot_status.clear();
             self.pot_status
                 .extend(pots.iter().map(|p| kitchen.pot_status(state, *p)));
@@ -252,6 +333,7 @@ impl Greedy {
                 self.fallback_goals(start);
             }
         }
+        None
     }
 
     /// The goals for the pot statuses in `pot_status` (empty when the fallback applies).
@@ -454,12 +536,15 @@ impl Greedy {
             .planner
             .node(player.pos, player.facing)
             .expect("players stand on floor");
-        self.motion_goals(kitchen, state, me, start);
-        if self.goals.is_empty() {
-            return Action::Stay;
-        }
-        let (goal, mut action) = match self.opts.hl_temp {
-            Some(t) => {
+        let kept = self.motion_goals(kitchen, state, me, start);
+        let (goal, mut action) = match (kept, self.opts.hl_temp) {
+            (Some(None), _) => return Action::Stay,
+            (Some(Some(choice)), _) => choice,
+            _ if self.goals.is_empty() => {
+                self.keep(start, None);
+                return Action::Stay;
+            }
+            (None, Some(t)) => {
                 let costs: Vec<f64> = self
                     .goals
                     .iter()
@@ -471,15 +556,17 @@ impl Greedy {
                     self.planner.first_action(start, g).unwrap_or(Action::Stay),
                 )
             }
-            None => {
+            (None, None) => {
                 let (g, _) = self
                     .planner
                     .best_goal(start, &self.goals)
                     .expect("goals are valid");
-                (
+                let choice = (
                     g,
                     self.planner.first_action(start, g).unwrap_or(Action::Stay),
-                )
+                );
+                self.keep(start, Some(choice));
+                choice
             }
         };
         if let Some(t) = self.opts.ll_temp {
@@ -528,9 +615,59 @@ impl Greedy {
                 })
         };
         if self.opts.auto_unstuck && self.same_as_last(state) && unstick() {
-            action = unstuck_action(kitchen, state, me, rng);
+            action = unstuck_around(
+                self.floor_around[start as usize / 4],
+                state,
+                player.pos,
+                rng,
+            );
         }
         action
+    }
+
+    /// The entry of `memo` for (situation, start): [`memo_entry`] (tests may shrink the table so
+    /// that pairs share entries).
+    #[inline]
+    fn memo_index(&self, situation: Situation, start: NodeId) -> usize {
+        #[cfg(test)]
+        if self.memo.len() < MEMO_ENTRIES {
+            return memo_entry(situation, start) & (self.memo.len() - 1);
+        }
+        memo_entry(situation, start)
+    }
+
+    /// Keeps `choice` as this decision's situation's choice from `start` (when the situation is
+    /// known and no `hl_temp` sampling is involved).
+    fn keep(&mut self, start: NodeId, choice: Option<(NodeId, Action)>) {
+        let (Some(situation), None) = (self.situation, self.opts.hl_temp) else {
+            return;
+        };
+        let i = self.memo_index(situation, start);
+        self.memo[i] = Memo {
+            situation,
+            start,
+            choice,
+        };
+    }
+}
+
+/// [`unstuck_action`] for a player on `p`, with `floor_around` the floor-neighbour bits of `p`
+/// (see [`Greedy`]'s `floor_around`).
+#[inline]
+fn unstuck_around(floor_around: u8, state: &State, p: Pos, rng: &mut AgentRng) -> Action {
+    let mut options = [Action::Stay; 4];
+    let mut n = 0;
+    for (k, d) in Direction::ALL.into_iter().enumerate() {
+        let q = p.step(d);
+        if floor_around & 1 << k != 0 && !state.players.iter().any(|o| o.pos == q) {
+            options[n] = Action::from_direction(d);
+            n += 1;
+        }
+    }
+    if n == 0 {
+        Action::Stay
+    } else {
+        options[rng.gen_range(0..n)]
     }
 }
 
@@ -575,7 +712,7 @@ mod tests {
                 ..GreedyOptions::default()
             },
         ];
-        let mut kept_steps = 0u64;
+        let (mut kept_steps, mut memo_hits) = (0u64, 0u64);
         for name in layouts::builtin_names() {
             let kitchen = Kitchen::new(layouts::parse_builtin(name).unwrap().unwrap()).unwrap();
             for (k, opts) in option_sets.iter().enumerate() {
@@ -583,6 +720,9 @@ mod tests {
                     let seed = k as u64 * 2 + partner_random as u64;
                     let n = kitchen.num_players();
                     let mut fast: Vec<Option<Greedy>> = Vec::new();
+                    // Every other run keeps its choices in a table of 4 entries, so pairs share
+                    // entries (and a choice kept for another pair must not be read back).
+                    let tiny = (k + partner_random as usize) % 2 == 1;
                     let mut slow: Vec<Option<Greedy>> = Vec::new();
                     let mut random: Vec<RandomAgent> = Vec::new();
                     for i in 0..n {
@@ -590,7 +730,11 @@ mod tests {
                             fast.push(None);
                             slow.push(None);
                         } else {
-                            fast.push(Some(Greedy::new(&kitchen, opts.clone())));
+                            let mut g = Greedy::new(&kitchen, opts.clone());
+                            if tiny {
+                                g.memo.truncate(4);
+                            }
+                            fast.push(Some(g));
                             let mut g = Greedy::new(&kitchen, opts.clone());
                             g.list_every_step = true;
                             slow.push(Some(g));
@@ -602,6 +746,14 @@ mod tests {
                     let mut info = StepInfo::default();
                     let mut joint = vec![Action::Stay; n];
                     for t in 0..400 {
+                        if t == 200 {
+                            // A second episode: the kept choices outlive `reset`.
+                            state = kitchen.start_state();
+                            fast.iter_mut()
+                                .chain(&mut slow)
+                                .flatten()
+                                .for_each(|g| g.reset());
+                        }
                         for i in 0..n {
                             joint[i] = match (&mut fast[i], &mut slow[i]) {
                                 (Some(f), Some(s)) => {
@@ -611,6 +763,10 @@ mod tests {
                                     assert_eq!(a, b, "{name} options {k} step {t} seat {i}");
                                     assert!(r2 == rng, "{name} options {k} step {t}: draws differ");
                                     kept_steps += f.goals_for.is_some() as u64;
+                                    assert_eq!(
+                                        s.memo_hits, 0,
+                                        "the every-step greedy kept a choice"
+                                    );
                                     a
                                 }
                                 _ => random[i].act(&kitchen, &state, i, &mut rng),
@@ -618,6 +774,7 @@ mod tests {
                         }
                         kitchen.step(&mut state, &joint, &mut info);
                     }
+                    memo_hits += fast.iter().flatten().map(|g| g.memo_hits).sum::<u64>();
                 }
             }
         }
@@ -625,5 +782,43 @@ mod tests {
             kept_steps > 10_000,
             "the kept list was used on {kept_steps} steps"
         );
+        // The kept choices (goal and first action per start node) are exercised too.
+        assert!(
+            memo_hits > 5_000,
+            "kept choices were read {memo_hits} times"
+        );
+    }
+
+    /// The unstick move read from the kept floor-neighbour bits is `unstuck_action`'s, draw for
+    /// draw, for every chef on every step of real games on every shipped kitchen.
+    #[test]
+    fn kept_floor_bits_unstick_as_unstuck_action() {
+        let mut moves = 0u64;
+        for name in layouts::builtin_names() {
+            let kitchen = Kitchen::new(layouts::parse_builtin(name).unwrap().unwrap()).unwrap();
+            let g = Greedy::new(&kitchen, GreedyOptions::default());
+            let n = kitchen.num_players();
+            let mut agents: Vec<RandomAgent> = (0..n).map(|_| RandomAgent::new(true)).collect();
+            let mut rng = AgentRng::seed_from_u64(11);
+            let mut state = kitchen.start_state();
+            let mut info = StepInfo::default();
+            let mut joint = vec![Action::Stay; n];
+            for t in 0..500 {
+                for (me, p) in state.players.iter().enumerate() {
+                    let cell = g.planner.cell_index(p.pos).expect("on floor");
+                    let (mut r1, mut r2) = (rng.clone(), rng.clone());
+                    let a = unstuck_around(g.floor_around[cell], &state, p.pos, &mut r1);
+                    let b = unstuck_action(&kitchen, &state, me, &mut r2);
+                    assert_eq!(a, b, "{name} step {t} seat {me}");
+                    assert!(r1 == r2, "{name} step {t} seat {me}: draws differ");
+                    moves += (a != Action::Stay) as u64;
+                }
+                for (i, a) in agents.iter_mut().enumerate() {
+                    joint[i] = a.act(&kitchen, &state, i, &mut rng);
+                }
+                kitchen.step(&mut state, &joint, &mut info);
+            }
+        }
+        assert!(moves > 1000, "only {moves} unstick moves");
     }
 }
