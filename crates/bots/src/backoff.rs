@@ -524,14 +524,18 @@ struct Bfs {
 /// lookup. Cleared when the terrain changes.
 #[derive(Clone, Debug, Default)]
 struct KeptFields {
-    /// Entry number by `(class * cells + from) * cells + wall`, `u32::MAX` if not kept.
-    index: Vec<u32>,
+    /// Entry number by `(class * cells + from) * cells + wall`, `u8::MAX` if not kept.
+    index: Vec<u8>,
     /// Entry e's distances: `dist[e * cells..(e + 1) * cells]`.
     dist: Vec<u16>,
     /// Entry e's layers: `layer_bits[a..b]` with `(a, b) = layer_span[e]`.
     layer_span: Vec<(u32, u32)>,
     layer_bits: Vec<u128>,
 }
+
+/// How many fields one agent keeps at most ([`KeptFields`]): a pair of chefs that plan visits a
+/// few (start, wall) pairs again and again; more would only cost memory across many games.
+const KEPT_FIELDS: usize = 32;
 
 /// A grid of at most 128 cells as bit masks (see [`Bfs`]'s `small`).
 #[derive(Copy, Clone, Debug)]
@@ -682,17 +686,22 @@ impl Bfs {
         );
         let k = &mut self.kept;
         if k.index.is_empty() {
-            k.index = vec![u32::MAX; 2 * cells * cells];
+            k.index = vec![u8::MAX; 2 * cells * cells];
         }
         let slot = (class * cells + start) * cells + wall_cell;
         let e = k.index[slot];
-        if e != u32::MAX {
+        if e != u8::MAX {
             #[cfg(test)]
             {
                 self.kept_reads += 1;
             }
-            self.current = Some(e);
+            self.current = Some(u32::from(e));
             return true;
+        }
+        if k.layer_span.len() >= KEPT_FIELDS {
+            // Full: a partner who wanders (a random or learning one) would otherwise make every
+            // agent keep hundreds of fields; search as without keeping.
+            return false;
         }
         // Search once, into the plain buffers, and keep the result.
         self.wall_cells.clear();
@@ -706,7 +715,7 @@ impl Bfs {
         let a = k.layer_bits.len() as u32;
         k.layer_bits.extend_from_slice(&self.layers);
         k.layer_span.push((a, k.layer_bits.len() as u32));
-        k.index[slot] = e;
+        k.index[slot] = e as u8;
         self.current = Some(e);
         true
     }
@@ -1022,7 +1031,7 @@ mod tests {
     /// fields take turns, as do searches for either seat).
     #[test]
     fn kept_fields_are_the_fields_searched_afresh() {
-        let mut reads = 0u64;
+        let (mut reads, mut full) = (0u64, 0);
         for kitchen in kitchens() {
             let (w, h) = (kitchen.width(), kitchen.height());
             for seed in 0..3u64 {
@@ -1068,9 +1077,16 @@ mod tests {
                     kitchen.step(&mut state, &joint, &mut info);
                 }
                 assert_eq!(fresh.kept_reads, 0);
+                assert!(
+                    kept.kept.layer_span.len() <= KEPT_FIELDS,
+                    "at most {KEPT_FIELDS} kept"
+                );
+                full += usize::from(kept.kept.layer_span.len() == KEPT_FIELDS);
                 reads += kept.kept_reads;
             }
         }
+        // Searches past the cap (a full agent searches as without keeping) were compared too.
+        assert!(full > 0, "no agent filled its kept fields");
         assert!(reads > 5_000, "kept fields were read {reads} times");
     }
 
