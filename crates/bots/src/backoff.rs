@@ -1025,6 +1025,19 @@ mod tests {
         }
     }
 
+    /// The players of seed `seed`'s game: greedies, but a random partner in seat 1 for seed 2.
+    fn greedies_or_a_random_partner(kitchen: &Kitchen, seed: u64) -> Vec<Box<dyn Agent>> {
+        (0..kitchen.num_players())
+            .map(|i| -> Box<dyn Agent> {
+                if seed == 2 && i == 1 {
+                    Box::new(RandomAgent::new(false))
+                } else {
+                    Box::new(Greedy::new(kitchen, GreedyOptions::default()))
+                }
+            })
+            .collect()
+    }
+
     /// A field read back from the kept fields is the one a fresh search finds: distances and
     /// layers, over real games (greedy pairs, a random partner) on every shipped kitchen, from
     /// random cells with the radii the back-off uses and one it does not (so kept and plain
@@ -1036,15 +1049,7 @@ mod tests {
             let (w, h) = (kitchen.width(), kitchen.height());
             for seed in 0..3u64 {
                 let n = kitchen.num_players();
-                let mut agents: Vec<Box<dyn Agent>> = (0..n)
-                    .map(|i| -> Box<dyn Agent> {
-                        if seed == 2 && i == 1 {
-                            Box::new(RandomAgent::new(false))
-                        } else {
-                            Box::new(Greedy::new(&kitchen, GreedyOptions::default()))
-                        }
-                    })
-                    .collect();
+                let mut agents = greedies_or_a_random_partner(&kitchen, seed);
                 let mut kept = Bfs::default();
                 let mut fresh = Bfs {
                     keep_none: true,
@@ -1134,15 +1139,7 @@ mod tests {
         for kitchen in kitchens() {
             for seed in 0..3u64 {
                 let n = kitchen.num_players();
-                let mut agents: Vec<Box<dyn Agent>> = (0..n)
-                    .map(|i| -> Box<dyn Agent> {
-                        if seed == 2 && i == 1 {
-                            Box::new(RandomAgent::new(false))
-                        } else {
-                            Box::new(Greedy::new(&kitchen, GreedyOptions::default()))
-                        }
-                    })
-                    .collect();
+                let mut agents = greedies_or_a_random_partner(&kitchen, seed);
                 let mut layers = Bfs::default();
                 let mut scan = Bfs {
                     refuge_by_scan: true,

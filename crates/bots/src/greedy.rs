@@ -481,21 +481,13 @@ fn boltzmann(costs: &[f64], t: f64, rng: &mut AgentRng) -> usize {
 /// if everyone else stayed (only moves onto free floor qualify), or STAY if there is none.
 pub fn unstuck_action(kitchen: &Kitchen, state: &State, me: usize, rng: &mut AgentRng) -> Action {
     let p = state.players[me].pos;
-    let mut options = [Action::Stay; 4];
-    let mut n = 0;
-    for d in Direction::ALL {
-        let q = p.step(d);
-        let free = kitchen.tile(q) == Tile::Floor && !state.players.iter().any(|o| o.pos == q);
-        if free {
-            options[n] = Action::from_direction(d);
-            n += 1;
-        }
-    }
-    if n == 0 {
-        Action::Stay
-    } else {
-        options[rng.gen_range(0..n)]
-    }
+    let floor = Direction::ALL
+        .into_iter()
+        .enumerate()
+        .fold(0u8, |m, (k, d)| {
+            m | u8::from(kitchen.tile(p.step(d)) == Tile::Floor) << k
+        });
+    unstuck_around(floor, state, p, rng)
 }
 
 impl Agent for Greedy {

@@ -6,8 +6,7 @@
 
 use crate::common;
 
-use common::{coach, export_human_trials, free_port, healthy, ok, scratch, stderr, Server};
-use std::process::{Command, Stdio};
+use common::{coach, export_human_trials, ok, scratch, stderr};
 
 #[test]
 fn people_play_together_their_games_train_a_partner_and_a_study_can_serve_it() {
@@ -21,19 +20,7 @@ fn people_play_together_their_games_train_a_partner_and_a_study_can_serve_it() {
          requests_per_ip_per_s = 1000\nrequest_burst = 1000\n",
     )
     .unwrap();
-    let addr = format!("127.0.0.1:{}", free_port());
-    let child = Command::new(env!("CARGO_BIN_EXE_coach"))
-        .args(["serve", "--game-only", "--config"])
-        .arg(&config)
-        .arg("--data")
-        .arg(&data)
-        .args(["--addr", &addr])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("coach serve starts");
-    let mut server = Server(child);
-    healthy(&addr, &mut server.0);
+    let (server, addr) = common::serve_game_only(&config, &data);
 
     // Two simulated people per game, each with their own session and socket, random keys.
     let report = ok(&[

@@ -4,10 +4,9 @@
 
 use crate::common;
 
-use common::{free_port, healthy, ok, scratch, Server};
+use common::{ok, scratch, Server};
 use loadkit::figures::{ModeOutcome, Report};
 use serde_json::Value;
-use std::process::{Command, Stdio};
 
 /// Starts `coach serve --game-only` with per-address limits a dozen players from one address pass.
 fn tight_server(name: &str) -> (Server, String) {
@@ -28,20 +27,7 @@ fn server_with(name: &str, net: &str) -> (Server, String) {
         ),
     )
     .unwrap();
-    let addr = format!("127.0.0.1:{}", free_port());
-    let child = Command::new(env!("CARGO_BIN_EXE_coach"))
-        .args(["serve", "--game-only", "--config"])
-        .arg(&config)
-        .arg("--data")
-        .arg(dir.join("data"))
-        .args(["--addr", &addr])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("coach serve starts");
-    let mut server = Server(child);
-    healthy(&addr, &mut server.0);
-    (server, addr)
+    common::serve_game_only(&config, &dir.join("data"))
 }
 
 /// One `coach loadtest` run of 12 games for 3 s, with `extra` options; its report, as printed.

@@ -99,6 +99,25 @@ impl Drop for Server {
     }
 }
 
+/// Starts `coach serve --game-only --config CONFIG --data DATA` on a free loopback port and waits
+/// until it is healthy; returns the child and its address.
+pub fn serve_game_only(config: &std::path::Path, data: &std::path::Path) -> (Server, String) {
+    let addr = format!("127.0.0.1:{}", free_port());
+    let child = Command::new(env!("CARGO_BIN_EXE_coach"))
+        .args(["serve", "--game-only", "--config"])
+        .arg(config)
+        .arg("--data")
+        .arg(data)
+        .args(["--addr", &addr])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("coach serve starts");
+    let mut server = Server(child);
+    healthy(&addr, &mut server.0);
+    (server, addr)
+}
+
 /// A port nobody listens on now.
 pub fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0")
