@@ -139,7 +139,8 @@ mod tests {
     use std::sync::Arc;
 
     /// Greedy agents built for the process, as `Bot` and `VectorKitchen` build them, plan with one
-    /// planner per layout, and it goes when they do.
+    /// planner and share one set of tables (their kept choices) per layout, and both go when the
+    /// agents do.
     #[test]
     fn agents_of_the_process_share_one_planner_per_layout() {
         let engine = load_kitchen("coordination_ring", Some(true)).unwrap();
@@ -147,13 +148,16 @@ mod tests {
             .map(|_| bots::build_with("greedy", &engine, 400, files()).unwrap())
             .collect();
         let shared = files().planner(engine.layout(), PlannerKind::Reference);
-        // The three agents, this handle, and no other copy.
-        assert_eq!(Arc::strong_count(&shared), 4);
-        drop(agents);
+        let tables = files().greedy(&engine);
+        assert!(Arc::ptr_eq(tables.planner(), &shared));
+        // The three agents, this handle, and no other copy of the tables (which hold the planner).
+        assert_eq!(Arc::strong_count(&tables), 4);
+        assert_eq!(Arc::strong_count(&shared), 2);
+        drop((agents, tables));
         assert_eq!(
             Arc::strong_count(&shared),
             1,
-            "the cache holds planners weakly"
+            "the cache holds planners and tables weakly"
         );
     }
 }

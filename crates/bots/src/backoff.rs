@@ -32,6 +32,8 @@
 //! Pure and deterministic: no randomness is drawn here, so it changes no RNG stream by itself.
 
 use kitchen::{Action, Direction, Kitchen, Pos, State, Tile};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
 
 /// No cell (in the search's neighbour table).
 const NO_CELL: u16 = u16::MAX;
@@ -154,6 +156,15 @@ impl BackOff {
             skip_entries: true,
             ..BackOff::default()
         }
+    }
+
+    /// This memory searching `terrain`, which other agents of the terrain may share (see
+    /// [`Terrain`]); a kitchen of another terrain gets a terrain of its own.
+    pub fn sharing(mut self, terrain: Arc<Terrain>) -> BackOff {
+        self.bfs.terrain = Some(terrain);
+        self.bfs.current = None;
+        self.bfs.field_of = None;
+        self
     }
 
     /// The cell we tried to step into on the step before and did not get into (`tried` is set at
@@ -478,88 +489,33 @@ fn lane_on(floor: impl Fn(Pos) -> bool, from: Pos, mine: Pos) -> Lane {
     out
 }
 
-/// Breadth-first-search buffers kept between steps: distances by cell (row-major) and the queue.
-/// The last field is kept with what it was computed from, so asking again for the same field (the
-/// distance to a refuge and the first step there, or each step of a walk while the others stand
-/// still) does not search again.
-#[derive(Clone, Debug, Default)]
-struct Bfs {
-    dist: Vec<u16>,
-    /// On a small grid, the same field by layers: `layers[k]` holds the cells at distance k + 1
-    /// (bit i is cell i), as [`Bfs::search_bits`] finds them.
-    layers: Vec<u128>,
-    queue: Vec<u16>,
-    /// What `dist` holds: the field from this cell within this radius, for this seat, on a grid of
-    /// this width and height, with the other chefs (walls) at `walls`.
-    field_of: Option<(Pos, u16, usize, usize, usize)>,
-    walls: Vec<Pos>,
-    /// `walls`' cell indices (those on the grid).
-    wall_cells: Vec<u16>,
-    /// Every cell's floor neighbours in N, S, E, W order (`NO_CELL` where there is none), for the
-    /// terrain `terrain` (built on the first search, rebuilt if asked about another grid).
+/// What the back-off's searches know of one terrain, built once and shared by every agent of
+/// that terrain ([`BackOff::sharing`]; greedy's [`crate::GreedyShared`] holds one): each cell's
+/// floor neighbours, the bit masks of a small grid, and the fields searched so far.
+///
+/// A field (distances from a cell, the other chef as a wall) depends on nothing but the terrain
+/// and what it was searched from, so one agent's search serves every agent of the terrain; each
+/// kept field is written once ([`OnceLock`]) and never changes, so agents on other threads read
+/// it whole or not at all.
+#[derive(Debug)]
+pub struct Terrain {
+    tiles: Vec<Tile>,
+    width: usize,
+    /// Every cell's floor neighbours in N, S, E, W order (`NO_CELL` where there is none).
     neighbours: Vec<[u16; 4]>,
-    terrain: Vec<Tile>,
-    terrain_width: usize,
     /// For grids of at most 128 cells (every shipped kitchen), the search runs on bit sets: bit i
     /// is cell i (row-major). The floor cells, and the cells not in the last (first) column.
     small: Option<SmallGrid>,
-    /// Tests only: find refuges by scanning `dist` even on a small grid (the reference the
-    /// search by layers is checked against).
-    #[cfg(test)]
-    refuge_by_scan: bool,
-    /// Fields kept by what they were searched from (see [`KeptFields`]); `Some(e)` while the
-    /// current field is kept entry `e` (then `dist` and `layers` are not it).
-    kept: KeptFields,
-    current: Option<u32>,
-    /// Tests only: never keep fields (search every time), and how many fields were read back.
-    #[cfg(test)]
-    keep_none: bool,
-    #[cfg(test)]
-    kept_reads: u64,
+    /// On a small grid, the fields searched with exactly one other chef (see [`KeptFields`]).
+    kept: Option<KeptFields>,
 }
 
-/// Fields searched on a small grid with exactly one other chef (every 2-player game on a shipped
-/// kitchen), kept by (radius class, from cell, wall cell): the search depends on nothing else once
-/// the terrain is fixed, and a pair of chefs visits few such triples, so most searches become a
-/// lookup. Cleared when the terrain changes.
-#[derive(Clone, Debug, Default)]
-struct KeptFields {
-    /// Entry number by `(class * cells + from) * cells + wall`, `u8::MAX` if not kept.
-    index: Vec<u8>,
-    /// Entry e's distances: `dist[e * cells..(e + 1) * cells]`.
-    dist: Vec<u16>,
-    /// Entry e's layers: `layer_bits[a..b]` with `(a, b) = layer_span[e]`.
-    layer_span: Vec<(u32, u32)>,
-    layer_bits: Vec<u128>,
-}
-
-/// How many fields one agent keeps at most ([`KeptFields`]): a pair of chefs that plan visits a
-/// few (start, wall) pairs again and again; more would only cost memory across many games.
-const KEPT_FIELDS: usize = 32;
-
-/// A grid of at most 128 cells as bit masks (see [`Bfs`]'s `small`).
-#[derive(Copy, Clone, Debug)]
-struct SmallGrid {
-    floor: u128,
-    not_last_col: u128,
-    not_first_col: u128,
-}
-
-impl Bfs {
-    /// Forgets the kept field (a new episode).
-    fn forget(&mut self) {
-        self.field_of = None;
-    }
-
-    /// Makes `neighbours` describe `kitchen`'s grid.
-    #[inline]
-    fn know(&mut self, kitchen: &Kitchen) {
+impl Terrain {
+    /// What the searches know of `kitchen`'s terrain (no field searched yet).
+    pub fn new(kitchen: &Kitchen) -> Terrain {
         let layout = kitchen.layout();
-        if self.terrain_width == layout.width && same_tiles(&self.terrain, &layout.tiles) {
-            return;
-        }
         let (w, h) = (kitchen.width(), kitchen.height());
-        self.neighbours.clear();
+        let mut neighbours = Vec::with_capacity(w * h);
         for i in 0..w * h {
             let c = Pos::new((i % w) as u8, (i / w) as u8);
             let mut row = [NO_CELL; 4];
@@ -569,14 +525,9 @@ impl Bfs {
                     row[k] = (q.y as usize * w + q.x as usize) as u16;
                 }
             }
-            self.neighbours.push(row);
+            neighbours.push(row);
         }
-        self.terrain.clone_from(&layout.tiles);
-        self.terrain_width = layout.width;
-        self.field_of = None;
-        self.current = None;
-        self.kept = KeptFields::default();
-        self.small = (w * h <= 128 && w < 128).then(|| {
+        let small = (w * h <= 128 && w < 128).then(|| {
             let mut g = SmallGrid {
                 floor: 0,
                 not_last_col: 0,
@@ -596,6 +547,152 @@ impl Bfs {
             }
             g
         });
+        let kept = small.map(|g| KeptFields::new(g.floor, w * h));
+        Terrain {
+            tiles: layout.tiles.clone(),
+            width: layout.width,
+            neighbours,
+            small,
+            kept,
+        }
+    }
+
+    /// Whether this is `kitchen`'s terrain.
+    #[inline]
+    fn is_of(&self, kitchen: &Kitchen) -> bool {
+        let layout = kitchen.layout();
+        self.width == layout.width && same_tiles(&self.tiles, &layout.tiles)
+    }
+}
+
+/// Fields searched on a small grid with exactly one other chef (every 2-player game on a shipped
+/// kitchen), kept by (radius class, from cell, wall cell), both cells floor: the search depends on
+/// nothing else once the terrain is fixed, and the chefs of a terrain visit few such triples, so
+/// most searches become a lookup.
+#[derive(Debug)]
+struct KeptFields {
+    /// Each grid cell's index among the floor cells (`NO_CELL` off the floor).
+    floor_index: Vec<u16>,
+    floor_cells: usize,
+    /// Field by `(class * floor_cells + from) * floor_cells + wall` (floor indices).
+    slots: Box<[OnceLock<Box<Field>>]>,
+    /// How many slots are set (at most `cap`, [`KEPT_FIELDS`] but in tests).
+    count: AtomicUsize,
+    cap: usize,
+}
+
+/// A kept field: distances by cell and the layers of the bit-set search (see [`Bfs`]).
+#[derive(Debug)]
+struct Field {
+    dist: Box<[u16]>,
+    layers: Box<[u128]>,
+}
+
+/// How many fields a terrain keeps at most ([`KeptFields`]): a partner who wanders (a random or
+/// learning one) visits every (from, wall) pair in time; this bounds the memory they take.
+const KEPT_FIELDS: usize = 4096;
+
+impl KeptFields {
+    fn new(floor: u128, cells: usize) -> KeptFields {
+        let mut floor_index = vec![NO_CELL; cells];
+        let mut n = 0;
+        for (i, f) in floor_index.iter_mut().enumerate() {
+            if floor >> i & 1 != 0 {
+                *f = n;
+                n += 1;
+            }
+        }
+        let n = n as usize;
+        KeptFields {
+            floor_index,
+            floor_cells: n,
+            slots: (0..2 * n * n).map(|_| OnceLock::new()).collect(),
+            count: AtomicUsize::new(0),
+            cap: KEPT_FIELDS,
+        }
+    }
+
+    /// The slot for (`class`, `from`, `wall`), grid cells; `None` if either is off the floor.
+    #[inline]
+    fn slot(&self, class: usize, from: usize, wall: usize) -> Option<usize> {
+        let (f, w) = (self.floor_index[from], self.floor_index[wall]);
+        if f == NO_CELL || w == NO_CELL {
+            return None;
+        }
+        let n = self.floor_cells;
+        Some((class * n + f as usize) * n + w as usize)
+    }
+}
+
+/// Breadth-first-search buffers kept between steps: distances by cell (row-major) and the queue.
+/// The last field is kept with what it was computed from, so asking again for the same field (the
+/// distance to a refuge and the first step there, or each step of a walk while the others stand
+/// still) does not search again.
+#[derive(Clone, Debug, Default)]
+struct Bfs {
+    dist: Vec<u16>,
+    /// On a small grid, the same field by layers: `layers[k]` holds the cells at distance k + 1
+    /// (bit i is cell i), as [`Bfs::search_bits`] finds them.
+    layers: Vec<u128>,
+    queue: Vec<u16>,
+    /// What `dist` holds: the field from this cell within this radius, for this seat, on a grid of
+    /// this width and height, with the other chefs (walls) at `walls`.
+    field_of: Option<(Pos, u16, usize, usize, usize)>,
+    walls: Vec<Pos>,
+    /// `walls`' cell indices (those on the grid).
+    wall_cells: Vec<u16>,
+    /// The terrain searched (built on the first search, or handed in by [`BackOff::sharing`];
+    /// built afresh if asked about another grid).
+    terrain: Option<Arc<Terrain>>,
+    /// Tests only: find refuges by scanning `dist` even on a small grid (the reference the
+    /// search by layers is checked against).
+    #[cfg(test)]
+    refuge_by_scan: bool,
+    /// `Some(slot)` while the current field is the terrain's kept field in `slot` (then `dist`
+    /// and `layers` are not it).
+    current: Option<usize>,
+    /// Tests only: never keep fields (search every time), and how many fields were read back.
+    #[cfg(test)]
+    keep_none: bool,
+    #[cfg(test)]
+    kept_reads: u64,
+}
+
+/// A grid of at most 128 cells as bit masks (see [`Terrain`]'s `small`).
+#[derive(Copy, Clone, Debug)]
+struct SmallGrid {
+    floor: u128,
+    not_last_col: u128,
+    not_first_col: u128,
+}
+
+impl Bfs {
+    /// Forgets the kept field (a new episode).
+    fn forget(&mut self) {
+        self.field_of = None;
+    }
+
+    /// Makes `terrain` describe `kitchen`'s grid.
+    #[inline]
+    fn know(&mut self, kitchen: &Kitchen) {
+        if self.terrain.as_ref().is_some_and(|t| t.is_of(kitchen)) {
+            return;
+        }
+        self.terrain = Some(Arc::new(Terrain::new(kitchen)));
+        self.field_of = None;
+        self.current = None;
+    }
+
+    /// The terrain (after [`Bfs::know`]).
+    #[inline]
+    fn terrain(&self) -> &Terrain {
+        self.terrain.as_ref().expect("know() first")
+    }
+
+    /// The small grid's bit masks, if the grid is small (after [`Bfs::know`]).
+    #[inline]
+    fn small(&self) -> Option<SmallGrid> {
+        self.terrain.as_ref().and_then(|t| t.small)
     }
 
     /// Floor distances from `from`, other players as walls, within [`REFUGE_RADIUS`] (cells
@@ -641,14 +738,14 @@ impl Bfs {
                 .map(|p| (p.y as usize * w + p.x as usize) as u16),
         );
         let start = (from.y as usize * w + from.x as usize) as u16;
-        match self.small {
+        match self.small() {
             Some(g) => self.search_bits(g, w, h, start, radius),
             None => self.search_queue(w, h, start, radius),
         }
     }
 
-    /// [`Bfs::field_within`] read from (or searched into) the kept fields, when they apply: a small
-    /// grid, exactly one other chef, on the grid, `from` on the grid, and the radius
+    /// [`Bfs::field_within`] read from (or searched into) the terrain's kept fields, when they
+    /// apply: a small grid, exactly one other chef, `from` and their cell floor, and the radius
     /// [`REFUGE_RADIUS`] or unlimited. Returns whether they applied (`current` is then the field).
     fn kept_field(
         &mut self,
@@ -663,7 +760,10 @@ impl Bfs {
             return false;
         }
         let (w, h) = (kitchen.width(), kitchen.height());
-        let (Some(g), 2) = (self.small, state.players.len()) else {
+        let Some(terrain) = &self.terrain else {
+            return false;
+        };
+        let (Some(g), Some(k), 2) = (terrain.small, &terrain.kept, state.players.len()) else {
             return false;
         };
         if me > 1 {
@@ -676,31 +776,26 @@ impl Bfs {
             _ => return false,
         };
         let on_grid = |p: Pos| (p.x as usize) < w && (p.y as usize) < h;
-        if !on_grid(wall) || !on_grid(from) || self.terrain.len() != w * h {
+        if !on_grid(wall) || !on_grid(from) {
             return false;
         }
-        let cells = w * h;
         let (start, wall_cell) = (
             from.y as usize * w + from.x as usize,
             wall.y as usize * w + wall.x as usize,
         );
-        let k = &mut self.kept;
-        if k.index.is_empty() {
-            k.index = vec![u8::MAX; 2 * cells * cells];
-        }
-        let slot = (class * cells + start) * cells + wall_cell;
-        let e = k.index[slot];
-        if e != u8::MAX {
+        let Some(slot) = k.slot(class, start, wall_cell) else {
+            return false;
+        };
+        if k.slots[slot].get().is_some() {
             #[cfg(test)]
             {
                 self.kept_reads += 1;
             }
-            self.current = Some(u32::from(e));
+            self.current = Some(slot);
             return true;
         }
-        if k.layer_span.len() >= KEPT_FIELDS {
-            // Full: a partner who wanders (a random or learning one) would otherwise make every
-            // agent keep hundreds of fields; search as without keeping.
+        if k.count.load(Ordering::Relaxed) >= k.cap {
+            // Full: search as without keeping.
             return false;
         }
         // Search once, into the plain buffers, and keep the result.
@@ -709,15 +804,24 @@ impl Bfs {
         self.search_bits(g, w, h, start as u16, radius);
         // The plain buffers no longer hold what `field_of` names.
         self.field_of = None;
-        let k = &mut self.kept;
-        let e = k.layer_span.len() as u32;
-        k.dist.extend_from_slice(&self.dist);
-        let a = k.layer_bits.len() as u32;
-        k.layer_bits.extend_from_slice(&self.layers);
-        k.layer_span.push((a, k.layer_bits.len() as u32));
-        k.index[slot] = e as u8;
-        self.current = Some(e);
+        let field = Field {
+            dist: self.dist.as_slice().into(),
+            layers: self.layers.as_slice().into(),
+        };
+        let k = self.terrain().kept.as_ref().expect("kept fields");
+        // Another agent may have kept the same field meanwhile: it is this one.
+        if k.slots[slot].set(Box::new(field)).is_ok() {
+            k.count.fetch_add(1, Ordering::Relaxed);
+        }
+        self.current = Some(slot);
         true
+    }
+
+    /// The kept field in `slot` (set: `current` names only set slots).
+    #[inline]
+    fn kept(&self, slot: usize) -> &Field {
+        let kept = self.terrain().kept.as_ref().expect("kept fields");
+        kept.slots[slot].get().expect("a set slot")
     }
 
     /// [`lane`], reading floor from the small grid's bits when there is one (after
@@ -728,7 +832,7 @@ impl Bfs {
         if self.refuge_by_scan {
             return lane(kitchen, from, mine);
         }
-        match self.small {
+        match self.small() {
             Some(g) => {
                 let (w, h) = (kitchen.width(), kitchen.height());
                 lane_on(
@@ -749,11 +853,7 @@ impl Bfs {
     #[inline]
     fn d(&self) -> &[u16] {
         match self.current {
-            Some(e) => {
-                // A kept field covers the whole grid (`terrain`'s cells).
-                let n = self.terrain.len();
-                &self.kept.dist[e as usize * n..(e as usize + 1) * n]
-            }
+            Some(slot) => &self.kept(slot).dist,
             None => &self.dist,
         }
     }
@@ -762,14 +862,10 @@ impl Bfs {
     #[inline]
     fn layer_bits(&self) -> &[u128] {
         match self.current {
-            Some(e) => {
-                let (a, b) = self.kept.layer_span[e as usize];
-                &self.kept.layer_bits[a as usize..b as usize]
-            }
+            Some(slot) => &self.kept(slot).layers,
             None => &self.layers,
         }
     }
-
     /// The search of [`Bfs::field_within`] from cell index `start` with `wall_cells` as walls, on
     /// bit sets (a grid of at most 128 cells): the same distances as [`Bfs::search_queue`].
     fn search_bits(&mut self, g: SmallGrid, w: usize, h: usize, start: u16, radius: u16) {
@@ -809,7 +905,8 @@ impl Bfs {
     /// The search of [`Bfs::field_within`] from cell index `start` with `wall_cells` as walls, with
     /// a queue over the neighbour table (any grid).
     fn search_queue(&mut self, w: usize, h: usize, start: u16, radius: u16) {
-        let (d, walls, neighbours) = (&mut self.dist, &self.wall_cells, &self.neighbours);
+        let neighbours = &self.terrain.as_ref().expect("know() first").neighbours;
+        let (d, walls) = (&mut self.dist, &self.wall_cells);
         d.clear();
         d.resize(w * h, u16::MAX);
         // A queue read from the front by index: the order of a `VecDeque`, without reallocating.
@@ -866,9 +963,9 @@ impl Bfs {
         let h = kitchen.height();
         let mut best: Option<(u16, Pos)> = None;
         #[cfg(test)]
-        let by_layers = self.small.is_some() && !self.refuge_by_scan;
+        let by_layers = self.small().is_some() && !self.refuge_by_scan;
         #[cfg(not(test))]
-        let by_layers = self.small.is_some();
+        let by_layers = self.small().is_some();
         if by_layers {
             // The nearest layer with a cell off the lane and not next to the blocker; its lowest
             // bit is the first such cell in row-major order (the scan below, on bit sets).
@@ -1041,16 +1138,26 @@ mod tests {
     /// A field read back from the kept fields is the one a fresh search finds: distances and
     /// layers, over real games (greedy pairs, a random partner) on every shipped kitchen, from
     /// random cells with the radii the back-off uses and one it does not (so kept and plain
-    /// fields take turns, as do searches for either seat).
+    /// fields take turns, as do searches for either seat). Two searchers share one terrain (one
+    /// reads what the other kept), and on one of the kitchens' terrains the cap is low enough to
+    /// fill, so searches past it are compared too.
     #[test]
     fn kept_fields_are_the_fields_searched_afresh() {
         let (mut reads, mut full) = (0u64, 0);
-        for kitchen in kitchens() {
+        for (i, kitchen) in kitchens().into_iter().enumerate() {
             let (w, h) = (kitchen.width(), kitchen.height());
+            let mut terrain = Terrain::new(&kitchen);
+            let cap = if i % 2 == 0 { 32 } else { KEPT_FIELDS };
+            terrain.kept.as_mut().expect("a small grid").cap = cap;
+            let terrain = Arc::new(terrain);
+            let sharing = || Bfs {
+                terrain: Some(Arc::clone(&terrain)),
+                ..Bfs::default()
+            };
+            let mut kept = [sharing(), sharing()];
             for seed in 0..3u64 {
                 let n = kitchen.num_players();
                 let mut agents = greedies_or_a_random_partner(&kitchen, seed);
-                let mut kept = Bfs::default();
                 let mut fresh = Bfs {
                     keep_none: true,
                     ..Bfs::default()
@@ -1069,10 +1176,11 @@ mod tests {
                             Pos::new(probe.gen_range(0..w) as u8, probe.gen_range(0..h) as u8)
                         };
                         let radius = [REFUGE_RADIUS, u16::MAX, 3][probe.gen_range(0..3)];
+                        let kept = &mut kept[probe.gen_range(0..2)];
                         kept.field_within(&kitchen, &state, me, from, radius);
                         fresh.field_within(&kitchen, &state, me, from, radius);
                         assert_eq!(kept.d(), fresh.d(), "step {t} seat {me} from {from:?}");
-                        if kept.small.is_some() {
+                        if kept.small().is_some() {
                             assert_eq!(kept.layer_bits(), fresh.layer_bits(), "step {t}");
                         }
                     }
@@ -1082,16 +1190,16 @@ mod tests {
                     kitchen.step(&mut state, &joint, &mut info);
                 }
                 assert_eq!(fresh.kept_reads, 0);
-                assert!(
-                    kept.kept.layer_span.len() <= KEPT_FIELDS,
-                    "at most {KEPT_FIELDS} kept"
-                );
-                full += usize::from(kept.kept.layer_span.len() == KEPT_FIELDS);
-                reads += kept.kept_reads;
             }
+            let k = terrain.kept.as_ref().expect("a small grid");
+            let count = k.count.load(Ordering::Relaxed);
+            assert_eq!(count, k.slots.iter().filter(|s| s.get().is_some()).count());
+            assert!(count <= cap, "at most {cap} kept");
+            full += usize::from(count == cap);
+            reads += kept.iter().map(|b| b.kept_reads).sum::<u64>();
         }
-        // Searches past the cap (a full agent searches as without keeping) were compared too.
-        assert!(full > 0, "no agent filled its kept fields");
+        // Searches past the cap (a full terrain searches as without keeping) were compared too.
+        assert!(full > 0, "no terrain filled its kept fields");
         assert!(reads > 5_000, "kept fields were read {reads} times");
     }
 
@@ -1286,7 +1394,9 @@ mod tests {
         for kitchen in kitchens() {
             let mut bfs = Bfs::default();
             bfs.know(&kitchen);
-            let g = bfs.small.expect("shipped kitchens have at most 128 cells");
+            let g = bfs
+                .small()
+                .expect("shipped kitchens have at most 128 cells");
             let (w, h) = (kitchen.width(), kitchen.height());
             let floor: Vec<u16> = (0..w * h)
                 .filter(|i| g.floor & (1 << i) != 0)

@@ -79,8 +79,8 @@ pub fn build(name: &str, kitchen: &Kitchen) -> Result<Box<dyn Agent>, BotError> 
     build_in(name, kitchen, &NoFiles)
 }
 
-/// [`build`] with the planners of planning robots from [`Resources::planner`] (shared when `res`
-/// caches them).
+/// [`build`] with the planners of planning robots from [`Resources::planner`] and greedy's tables
+/// from [`Resources::greedy`] (shared when `res` caches them).
 pub(crate) fn build_in(
     name: &str,
     kitchen: &Kitchen,
@@ -116,8 +116,7 @@ pub(crate) fn build_in(
         }
         "greedy" => {
             let opts = greedy_options(base, &params)?;
-            let planner = res.planner(kitchen.layout(), PlannerKind::Reference);
-            Box::new(Greedy::with_planner(kitchen, planner, opts))
+            Box::new(Greedy::with_shared(kitchen, res.greedy(kitchen), opts))
         }
         "ingredients" | "delivery" | "expert-ingredients" | "expert-delivery" | "expert" => {
             no_params()?;

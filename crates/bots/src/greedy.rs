@@ -17,10 +17,14 @@
 //! ([`GreedyOptions::reference`]) is the reference exactly; the oracle test
 //! (`tests/it/greedy_oracle.rs`) checks that one (back-off changes some of its recorded choices).
 
+mod shared;
+
+pub use shared::GreedyShared;
+
 use crate::backoff::BackOff;
 use crate::planner::{MotionPlanner, NodeId};
 use crate::{Agent, AgentRng};
-use kitchen::{Action, Direction, Item, Kitchen, Pos, PotStatus, State, Tile};
+use kitchen::{Action, Direction, Item, Kitchen, Pos, PotStatus, State, Tile, MAX_PLAYERS};
 use rand::Rng as _;
 use std::sync::Arc;
 
@@ -94,13 +98,13 @@ impl Features {
 /// The reference's greedy human model.
 #[derive(Clone, Debug)]
 pub struct Greedy {
-    /// Terrain only, so agents of one layout may share it ([`Greedy::with_planner`]).
-    planner: Arc<MotionPlanner>,
-    features: Features,
+    /// Terrain only, so agents of one terrain share it ([`Greedy::with_shared`]).
+    shared: Arc<GreedyShared>,
     opts: GreedyOptions,
-    /// Every chef's cell and facing on the last step (for `auto_unstuck`), if `prev_seen`.
-    prev: Vec<(Pos, Direction)>,
-    prev_seen: bool,
+    /// Every chef's cell and facing on the last step (for `auto_unstuck`): the first `prev_len`
+    /// entries (0: no step seen this episode). Inline, not on the heap: it is read every step.
+    prev: [(Pos, Direction); MAX_PLAYERS],
+    prev_len: usize,
     goals: Vec<NodeId>,
     /// What `goals` was listed for (`None`: nothing listed yet, or a kitchen with more than
     /// [`POTS_KEPT`] pots).
@@ -109,7 +113,7 @@ pub struct Greedy {
     /// against).
     #[cfg(test)]
     list_every_step: bool,
-    /// Tests only: how many choices were read from `memo`.
+    /// Tests only: how many choices were read from the shared kept choices.
     #[cfg(test)]
     memo_hits: u64,
     pots_scratch: Vec<Pos>,
@@ -117,41 +121,9 @@ pub struct Greedy {
     fillable: Vec<Pos>,
     /// Reused per decision: each pot's status, in `features.pots` order.
     pot_status: Vec<PotStatus>,
-    /// The fallback's goals: every valid goal of the onion and tomato dispensers, pots and dish
-    /// dispensers (that order, as the reference lists them) with the feature it faces. Terrain only,
-    /// so listed once here, not per decision.
-    fallback: Vec<(NodeId, Pos)>,
-    /// Kept choices: without `hl_temp` the goal and first action depend on the state only through
-    /// the [`Situation`] and the start node, so they are kept by (situation, start) in a table of
-    /// [`MEMO_ENTRIES`], each pair in the entry its hash names (a pair taking the entry drops the
-    /// one there).
-    memo: Vec<Memo>,
     /// This decision's situation (`None` on kitchens with more than [`POTS_KEPT`] pots).
     situation: Option<Situation>,
-    /// Per floor cell (the planner's cell order): bit k set if the cell's neighbour in direction
-    /// `Direction::ALL[k]` is floor (what `auto_unstuck` reads of the terrain).
-    floor_around: Vec<u8>,
     backoff: BackOff,
-}
-
-/// How many (situation, start) choices greedy keeps (a power of two).
-const MEMO_ENTRIES: usize = 2048;
-
-/// The entry a (situation, start) choice is kept in.
-#[inline]
-fn memo_entry(s: Situation, start: NodeId) -> usize {
-    let h = (s ^ (start as u64) << 57 ^ (start as u64) >> 7).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    (h >> 53) as usize & (MEMO_ENTRIES - 1)
-}
-
-/// A kept choice (see [`Greedy`]'s `memo`): from `start` in `situation`, the goal and first
-/// action (`None`: no goal, STAY).
-#[derive(Copy, Clone, Debug)]
-struct Memo {
-    /// `u64::MAX` (never a situation: bits 56-63 are unused) while empty.
-    situation: Situation,
-    start: NodeId,
-    choice: Option<(NodeId, Action)>,
 }
 
 impl Greedy {
@@ -171,37 +143,26 @@ impl Greedy {
         planner: Arc<MotionPlanner>,
         opts: GreedyOptions,
     ) -> Greedy {
+        Greedy::with_shared(kitchen, Arc::new(GreedyShared::new(kitchen, planner)), opts)
+    }
+
+    /// A greedy agent for `kitchen` with its terrain's tables, which other greedies may share
+    /// (the planner and the kept choices; see [`GreedyShared`]).
+    ///
+    /// Panics if `shared` is for another terrain than `kitchen`'s.
+    pub fn with_shared(
+        kitchen: &Kitchen,
+        shared: Arc<GreedyShared>,
+        opts: GreedyOptions,
+    ) -> Greedy {
         assert!(
-            planner.plans_for(kitchen.layout(), &[]),
-            "greedy: the planner was built for another layout"
+            shared.plans_for(kitchen),
+            "greedy: the shared tables are for another layout"
         );
-        let features = Features::of(kitchen);
-        let fallback = fallback_goals(&planner, &features);
-        let memo = vec![
-            Memo {
-                situation: u64::MAX,
-                start: 0,
-                choice: None,
-            };
-            MEMO_ENTRIES
-        ];
-        let floor_around = planner
-            .cells()
-            .iter()
-            .map(|p| {
-                Direction::ALL
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, d)| kitchen.tile(p.step(**d)) == Tile::Floor)
-                    .fold(0u8, |m, (k, _)| m | 1 << k)
-            })
-            .collect();
         Greedy {
-            planner,
-            features,
             opts,
-            prev: Vec::new(),
-            prev_seen: false,
+            prev: [(Pos::new(0, 0), Direction::North); MAX_PLAYERS],
+            prev_len: 0,
             goals: Vec::new(),
             goals_for: None,
             #[cfg(test)]
@@ -211,11 +172,9 @@ impl Greedy {
             pots_scratch: Vec::new(),
             fillable: Vec::new(),
             pot_status: Vec::new(),
-            fallback,
-            memo,
             situation: None,
-            floor_around,
-            backoff: BackOff::without_may_enter(),
+            backoff: BackOff::without_may_enter().sharing(Arc::clone(&shared.backoff)),
+            shared,
         }
     }
 
@@ -227,11 +186,14 @@ impl Greedy {
     /// Remembers this step's positions for `auto_unstuck`; returns whether they equal the last
     /// step's.
     fn same_as_last(&mut self, state: &State) -> bool {
-        let prev = &mut self.prev;
-        if !self.prev_seen || prev.len() != state.players.len() {
-            prev.clear();
-            prev.extend(state.players.iter().map(|p| (p.pos, p.facing)));
-            self.prev_seen = true;
+        // A kitchen has at most `MAX_PLAYERS` players.
+        let n = state.players.len().min(MAX_PLAYERS);
+        let prev = &mut self.prev[..n];
+        if self.prev_len != n {
+            for (a, p) in prev.iter_mut().zip(&state.players) {
+                *a = (p.pos, p.facing);
+            }
+            self.prev_len = n;
             return false;
         }
         // Compared and overwritten in one pass.
@@ -246,14 +208,14 @@ impl Greedy {
 
     /// The planner this agent plans with.
     pub fn planner(&self) -> &MotionPlanner {
-        &self.planner
+        &self.shared.planner
     }
 
     /// The reference's `ml_action`: the motion goals for the current state, already filtered.
     ///
     /// The list depends on the state only through its [`Situation`], so while that stays the same
     /// (most steps: nobody picked anything up and no soup finished) the last list is kept. Without
-    /// `hl_temp`, when this situation's choice from `start` is kept in the memo, returns it (and
+    /// `hl_temp`, when this situation's choice from `start` is kept in the shared choices, returns it (and
     /// `goals` may then be another start's list).
     fn motion_goals(
         &mut self,
@@ -271,10 +233,10 @@ impl Greedy {
         let held = state.players[me].held;
         // Each pot's status once (each is a scan of the loose objects), not once per filter.
         let mut statuses = [PotStatus::Empty; POTS_KEPT];
-        let pots = &self.features.pots;
+        let pots = &self.shared.features.pots;
         if pots.len() <= POTS_KEPT {
             // The situation packed in one word (see `Situation`).
-            let mut situation = self.planner.component_of(start) as u64
+            let mut situation = self.shared.planner.component_of(start) as u64
                 | (held_class(held) as u64) << 16
                 | (matches!(other.held, Some(Item::Dish)) as u64) << 18;
             for (i, (s, p)) in statuses.iter_mut().zip(pots).enumerate() {
@@ -287,13 +249,12 @@ impl Greedy {
             #[cfg(not(test))]
             let lookup = self.opts.hl_temp.is_none();
             if lookup {
-                let m = self.memo[self.memo_index(situation, start)];
-                if m.situation == situation && m.start == start {
+                if let Some(choice) = self.shared.choices.get(situation, start) {
                     #[cfg(test)]
                     {
                         self.memo_hits += 1;
                     }
-                    return Some(m.choice);
+                    return Some(choice);
                 }
             }
             if let Some(k) = self.goals_for.filter(|k| k.situation == situation) {
@@ -338,7 +299,7 @@ impl Greedy {
 
     /// The goals for the pot statuses in `pot_status` (empty when the fallback applies).
     fn list_goals(&mut self, state: &State, me: usize, start: NodeId) {
-        let (planner, f, goals) = (&self.planner, &self.features, &mut self.goals);
+        let (planner, f, goals) = (&self.shared.planner, &self.shared.features, &mut self.goals);
         let scratch = &mut self.pots_scratch;
         goals.clear();
         scratch.clear();
@@ -399,11 +360,12 @@ impl Greedy {
     /// The reference's `min_cost_to_feature` over the dispensers and pots, then that feature's
     /// goals valid from `start` (`fallback` lists just the valid goals, in order), into `goals`.
     fn fallback_goals(&mut self, start: NodeId) {
-        let (planner, goals) = (&self.planner, &mut self.goals);
+        let (planner, fallback, goals) =
+            (&self.shared.planner, &self.shared.fallback, &mut self.goals);
         goals.clear();
-        if let Some((_, feature)) = planner.min_cost_to_goals(start, &self.fallback) {
+        if let Some((_, feature)) = planner.min_cost_to_goals(start, fallback) {
             goals.extend(
-                self.fallback
+                fallback
                     .iter()
                     .filter(|(g, f)| *f == feature && planner.distance(start, *g).is_some())
                     .map(|(g, _)| *g),
@@ -500,7 +462,7 @@ impl Agent for Greedy {
     }
 
     fn reset(&mut self) {
-        self.prev_seen = false;
+        self.prev_len = 0;
         self.goals_for = None;
         self.backoff.reset();
     }
@@ -525,6 +487,7 @@ impl Greedy {
         }
         let player = &state.players[me];
         let start = self
+            .shared
             .planner
             .node(player.pos, player.facing)
             .expect("players stand on floor");
@@ -540,35 +503,45 @@ impl Greedy {
                 let costs: Vec<f64> = self
                     .goals
                     .iter()
-                    .map(|g| self.planner.plan_cost(start, *g).unwrap_or(u32::MAX) as f64)
+                    .map(|g| self.shared.planner.plan_cost(start, *g).unwrap_or(u32::MAX) as f64)
                     .collect();
                 let g = self.goals[boltzmann(&costs, t, rng)];
                 (
                     g,
-                    self.planner.first_action(start, g).unwrap_or(Action::Stay),
+                    self.shared
+                        .planner
+                        .first_action(start, g)
+                        .unwrap_or(Action::Stay),
                 )
             }
             (None, None) => {
                 let (g, _) = self
+                    .shared
                     .planner
                     .best_goal(start, &self.goals)
                     .expect("goals are valid");
                 let choice = (
                     g,
-                    self.planner.first_action(start, g).unwrap_or(Action::Stay),
+                    self.shared
+                        .planner
+                        .first_action(start, g)
+                        .unwrap_or(Action::Stay),
                 );
                 self.keep(start, Some(choice));
                 choice
             }
         };
         if let Some(t) = self.opts.ll_temp {
-            if self.planner.pos_facing(goal).0 == player.pos {
+            if self.shared.planner.pos_facing(goal).0 == player.pos {
                 let costs: Vec<f64> = Action::ALL
                     .iter()
                     .map(|a| {
                         let (pos, facing) = moved(kitchen, player.pos, player.facing, *a);
-                        let node = self.planner.node(pos, facing).expect("floor");
-                        self.planner.plan_cost(node, goal).unwrap_or(u32::MAX) as f64
+                        let node = self.shared.planner.node(pos, facing).expect("floor");
+                        self.shared
+                            .planner
+                            .plan_cost(node, goal)
+                            .unwrap_or(u32::MAX) as f64
                     })
                     .collect();
                 action = Action::ALL[boltzmann(&costs, t, rng)];
@@ -577,7 +550,7 @@ impl Greedy {
         if self.opts.backoff && self.backoff.stubborn(state).is_some() {
             // Someone who does not move stands where we backed off from twice: walk round them
             // (other players as walls) while there is a way; the planner still turns and interacts.
-            let target = self.planner.pos_facing(goal).0;
+            let target = self.shared.planner.pos_facing(goal).0;
             if target != player.pos {
                 if let Some(a) = self.backoff.detour(kitchen, state, me, target) {
                     action = a;
@@ -608,7 +581,7 @@ impl Greedy {
         };
         if self.opts.auto_unstuck && self.same_as_last(state) && unstick() {
             action = unstuck_around(
-                self.floor_around[start as usize / 4],
+                self.shared.floor_around[start as usize / 4],
                 state,
                 player.pos,
                 rng,
@@ -617,29 +590,13 @@ impl Greedy {
         action
     }
 
-    /// The entry of `memo` for (situation, start): [`memo_entry`] (tests may shrink the table so
-    /// that pairs share entries).
-    #[inline]
-    fn memo_index(&self, situation: Situation, start: NodeId) -> usize {
-        #[cfg(test)]
-        if self.memo.len() < MEMO_ENTRIES {
-            return memo_entry(situation, start) & (self.memo.len() - 1);
-        }
-        memo_entry(situation, start)
-    }
-
     /// Keeps `choice` as this decision's situation's choice from `start` (when the situation is
     /// known and no `hl_temp` sampling is involved).
     fn keep(&mut self, start: NodeId, choice: Option<(NodeId, Action)>) {
         let (Some(situation), None) = (self.situation, self.opts.hl_temp) else {
             return;
         };
-        let i = self.memo_index(situation, start);
-        self.memo[i] = Memo {
-            situation,
-            start,
-            choice,
-        };
+        self.shared.choices.put(situation, start, choice);
     }
 }
 
@@ -707,14 +664,22 @@ mod tests {
         let (mut kept_steps, mut memo_hits) = (0u64, 0u64);
         for name in layouts::builtin_names() {
             let kitchen = Kitchen::new(layouts::parse_builtin(name).unwrap().unwrap()).unwrap();
+            let planner = Arc::new(MotionPlanner::new(kitchen.layout(), &[]));
+            let wide = Arc::new(GreedyShared::new(&kitchen, Arc::clone(&planner)));
+            let tiny = Arc::new(GreedyShared::with_slots(&kitchen, planner, 1));
             for (k, opts) in option_sets.iter().enumerate() {
                 for partner_random in [false, true] {
                     let seed = k as u64 * 2 + partner_random as u64;
                     let n = kitchen.num_players();
                     let mut fast: Vec<Option<Greedy>> = Vec::new();
-                    // Every other run keeps its choices in a table of 4 entries, so pairs share
-                    // entries (and a choice kept for another pair must not be read back).
-                    let tiny = (k + partner_random as usize) % 2 == 1;
+                    // Every other run keeps its choices in a table of one slot per start node,
+                    // so situations share slots (and a choice kept for another situation must
+                    // not be read back). Either table is shared by every fast greedy of the
+                    // layout: both seats, every option set, both partners.
+                    let shared = match (k + partner_random as usize) % 2 {
+                        0 => &wide,
+                        _ => &tiny,
+                    };
                     let mut slow: Vec<Option<Greedy>> = Vec::new();
                     let mut random: Vec<RandomAgent> = Vec::new();
                     for i in 0..n {
@@ -722,10 +687,7 @@ mod tests {
                             fast.push(None);
                             slow.push(None);
                         } else {
-                            let mut g = Greedy::new(&kitchen, opts.clone());
-                            if tiny {
-                                g.memo.truncate(4);
-                            }
+                            let g = Greedy::with_shared(&kitchen, Arc::clone(shared), opts.clone());
                             fast.push(Some(g));
                             let mut g = Greedy::new(&kitchen, opts.clone());
                             g.list_every_step = true;
@@ -781,6 +743,84 @@ mod tests {
         );
     }
 
+    /// The actions of one game of greedies (and a random chef in seat 1 for odd seeds), each
+    /// greedy built by `greedy`.
+    fn game_actions(
+        kitchen: &Kitchen,
+        seed: u64,
+        steps: u32,
+        greedy: &dyn Fn() -> Greedy,
+    ) -> Vec<Action> {
+        let n = kitchen.num_players();
+        let mut agents: Vec<Box<dyn Agent>> = (0..n)
+            .map(|i| -> Box<dyn Agent> {
+                if seed % 2 == 1 && i == 1 {
+                    Box::new(RandomAgent::new(true))
+                } else {
+                    Box::new(greedy())
+                }
+            })
+            .collect();
+        let mut rng = AgentRng::seed_from_u64(seed);
+        let mut state = kitchen.start_state();
+        let mut info = StepInfo::default();
+        let mut joint = vec![Action::Stay; n];
+        let mut out = Vec::new();
+        for _ in 0..steps {
+            for (i, a) in agents.iter_mut().enumerate() {
+                joint[i] = a.act(kitchen, &state, i, &mut rng);
+            }
+            out.extend_from_slice(&joint);
+            kitchen.step(&mut state, &joint, &mut info);
+        }
+        out
+    }
+
+    /// Greedies that share their terrain's tables with greedies on another thread, writing and
+    /// reading the same kept choices and fields at once, play the games that greedies with tables
+    /// of their own play: every shipped kitchen, two threads, many games each, with the choice
+    /// table full size and at one slot per start node (situations evicting each other).
+    #[test]
+    fn greedies_sharing_tables_across_threads_play_the_games_of_greedies_alone() {
+        for name in layouts::builtin_names() {
+            let kitchen = Kitchen::new(layouts::parse_builtin(name).unwrap().unwrap()).unwrap();
+            let alone: Vec<Vec<Action>> = (0..8)
+                .map(|seed| {
+                    game_actions(&kitchen, seed, 300, &|| {
+                        Greedy::new(&kitchen, GreedyOptions::default())
+                    })
+                })
+                .collect();
+            for per_start in [1, shared::SLOTS_PER_START] {
+                let planner = Arc::new(MotionPlanner::new(kitchen.layout(), &[]));
+                let shared = Arc::new(GreedyShared::with_slots(&kitchen, planner, per_start));
+                let make =
+                    || Greedy::with_shared(&kitchen, Arc::clone(&shared), GreedyOptions::default());
+                std::thread::scope(|scope| {
+                    let runs: Vec<_> = (0..2u64)
+                        .map(|t| {
+                            let (kitchen, make, alone) = (&kitchen, &make, &alone);
+                            scope.spawn(move || {
+                                // Each thread plays every game, in another order.
+                                for k in 0..8u64 {
+                                    let seed = if t == 0 { k } else { 7 - k };
+                                    let got = game_actions(kitchen, seed, 300, make);
+                                    assert!(
+                                        got == alone[seed as usize],
+                                        "{name}: game {seed} on thread {t}, {per_start} slots"
+                                    );
+                                }
+                            })
+                        })
+                        .collect();
+                    for r in runs {
+                        r.join().expect("a thread's games matched");
+                    }
+                });
+            }
+        }
+    }
+
     /// The unstick move read from the kept floor-neighbour bits is `unstuck_action`'s, draw for
     /// draw, for every chef on every step of real games on every shipped kitchen.
     #[test]
@@ -797,9 +837,9 @@ mod tests {
             let mut joint = vec![Action::Stay; n];
             for t in 0..500 {
                 for (me, p) in state.players.iter().enumerate() {
-                    let cell = g.planner.cell_index(p.pos).expect("on floor");
+                    let cell = g.planner().cell_index(p.pos).expect("on floor");
                     let (mut r1, mut r2) = (rng.clone(), rng.clone());
-                    let a = unstuck_around(g.floor_around[cell], &state, p.pos, &mut r1);
+                    let a = unstuck_around(g.shared.floor_around[cell], &state, p.pos, &mut r1);
                     let b = unstuck_action(&kitchen, &state, me, &mut r2);
                     assert_eq!(a, b, "{name} step {t} seat {me}");
                     assert!(r1 == r2, "{name} step {t} seat {me}: draws differ");

@@ -44,7 +44,7 @@ pub mod task;
 
 pub use episode::{play_episode, run_episode, EpisodeTotals};
 pub use factory::{build, parse_plan, BotError, NAMES};
-pub use greedy::{Greedy, GreedyOptions};
+pub use greedy::{Greedy, GreedyOptions, GreedyShared};
 #[cfg(feature = "onnx")]
 pub use onnx::{OnnxAgent, OnnxPolicy};
 pub use planner::{self, MotionPlanner, NodeId, Plan};

@@ -6,11 +6,13 @@
 //! `Arc`, so a server that starts many games with the same model parses it once (a changed file is
 //! parsed again: the cache compares the bytes). It shares motion planners the same way: every
 //! planning robot (`greedy`, the role bots, the experts) asks [`Resources::planner`] for its
-//! layout's planner, and [`Cached`] hands out one per layout and kind while any agent holds it.
+//! layout's planner, and [`Cached`] hands out one per layout and kind while any agent holds it;
+//! greedy agents share their terrain's tables ([`Resources::greedy`], the kept choices with them)
+//! the same way.
 
 #[cfg(feature = "onnx")]
 use crate::onnx::{self, OnnxAgent, OnnxPolicy};
-use crate::{Agent, BotError, FixedPlan, MotionPlanner};
+use crate::{Agent, BotError, FixedPlan, GreedyShared, MotionPlanner};
 use kitchen::{Kitchen, Layout, Tile};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, Weak};
@@ -51,24 +53,38 @@ pub trait Resources: Sync {
     fn planner(&self, layout: &Layout, kind: PlannerKind) -> Arc<MotionPlanner> {
         Arc::new(kind.build(layout))
     }
+
+    /// The tables the greedy agents of `kitchen`'s terrain share, its planner from
+    /// [`Resources::planner`] (new ones unless the reader shares them, as [`Cached`] does).
+    fn greedy(&self, kitchen: &Kitchen) -> Arc<GreedyShared> {
+        let planner = self.planner(kitchen.layout(), PlannerKind::Reference);
+        Arc::new(GreedyShared::new(kitchen, planner))
+    }
 }
 
 /// What a planner depends on: its kind and the terrain (not the layout's name, starts or recipes).
 type PlannerKey = (PlannerKind, usize, Vec<Tile>);
 
-/// Planners by kind and terrain, held weakly: one lives as long as an agent plans with it, so a
-/// long-running server keeps only the planners of the games it is playing.
-#[derive(Default)]
-struct Planners(Mutex<HashMap<PlannerKey, Weak<MotionPlanner>>>);
+/// What agents share by kind and terrain (planners, greedy's tables), held weakly: one lives as
+/// long as an agent plans with it, so a long-running server keeps only those of the games it is
+/// playing.
+struct Shared<T>(Mutex<HashMap<PlannerKey, Weak<T>>>);
 
-impl Planners {
-    /// The planner for `layout` and `kind`, shared if one is alive, else built by `build`.
-    fn get(
-        &self,
-        layout: &Layout,
-        kind: PlannerKind,
-        build: impl FnOnce() -> Arc<MotionPlanner>,
-    ) -> Arc<MotionPlanner> {
+impl<T> Default for Shared<T> {
+    fn default() -> Shared<T> {
+        Shared(Mutex::new(HashMap::new()))
+    }
+}
+
+/// Planners by kind and terrain.
+type Planners = Shared<MotionPlanner>;
+
+/// Greedy's tables by terrain (the kind is always [`PlannerKind::Reference`], greedy's planner).
+type GreedyTables = Shared<GreedyShared>;
+
+impl<T> Shared<T> {
+    /// The one for `layout` and `kind`, shared if one is alive, else built by `build`.
+    fn get(&self, layout: &Layout, kind: PlannerKind, build: impl FnOnce() -> Arc<T>) -> Arc<T> {
         let key = (kind, layout.width, layout.tiles.clone());
         let Ok(mut map) = self.0.lock() else {
             return build();
@@ -121,6 +137,7 @@ pub struct Cached<R> {
     #[cfg(feature = "onnx")]
     policies: Mutex<PolicyMap>,
     planners: Planners,
+    greedy: GreedyTables,
 }
 
 impl<R: Resources> Cached<R> {
@@ -131,6 +148,7 @@ impl<R: Resources> Cached<R> {
             #[cfg(feature = "onnx")]
             policies: Mutex::new(HashMap::new()),
             planners: Planners::default(),
+            greedy: GreedyTables::default(),
         }
     }
 }
@@ -159,6 +177,14 @@ impl<R: Resources> Resources for Cached<R> {
         self.planners
             .get(layout, kind, || self.inner.planner(layout, kind))
     }
+
+    fn greedy(&self, kitchen: &Kitchen) -> Arc<GreedyShared> {
+        let reference = PlannerKind::Reference;
+        self.greedy.get(kitchen.layout(), reference, || {
+            let planner = self.planner(kitchen.layout(), reference);
+            Arc::new(GreedyShared::new(kitchen, planner))
+        })
+    }
 }
 
 /// A reader for one batch of builds: reads and policies go to `inner`, and planners are shared
@@ -167,6 +193,7 @@ struct Batch<'a> {
     inner: &'a dyn Resources,
     /// Weak, like [`Cached`]'s: the agents built so far keep theirs alive for the next build.
     planners: Planners,
+    greedy: GreedyTables,
 }
 
 impl Resources for Batch<'_> {
@@ -182,6 +209,13 @@ impl Resources for Batch<'_> {
     fn planner(&self, layout: &Layout, kind: PlannerKind) -> Arc<MotionPlanner> {
         self.planners
             .get(layout, kind, || self.inner.planner(layout, kind))
+    }
+
+    fn greedy(&self, kitchen: &Kitchen) -> Arc<GreedyShared> {
+        self.greedy
+            .get(kitchen.layout(), PlannerKind::Reference, || {
+                self.inner.greedy(kitchen)
+            })
     }
 }
 
@@ -255,6 +289,7 @@ pub fn build_many(
     let batch = Batch {
         inner: res,
         planners: Planners::default(),
+        greedy: GreedyTables::default(),
     };
     (0..n)
         .map(|_| build_with(name, kitchen, horizon, &batch))
@@ -339,7 +374,8 @@ mod tests {
 
     /// Every planning robot gets its planner from the reader: a reader that does not share builds
     /// one per agent, `build_many` builds one per batch, and [`Cached`] hands every agent of a
-    /// layout the same one (its count of holders grows by one per agent).
+    /// layout the same one (its count of holders grows by one per agent; for greedy, the count of
+    /// its terrain's tables, which hold the planner).
     #[test]
     fn every_planning_robot_shares_one_planner_per_layout() {
         let kitchen =
@@ -367,11 +403,22 @@ mod tests {
                 .map(|_| build_with(name, &kitchen, 400, &cached).unwrap())
                 .collect();
             let shared = cached.planner(layout, kind);
-            assert_eq!(
-                Arc::strong_count(&shared),
-                4,
-                "{name}: 3 agents and this handle"
-            );
+            // Greedies hold their terrain's tables, which hold the planner; the others hold
+            // the planner.
+            let holders = match kind {
+                PlannerKind::Reference => {
+                    let tables = cached.greedy(&kitchen);
+                    assert!(Arc::ptr_eq(tables.planner(), &shared), "{name}");
+                    assert_eq!(
+                        Arc::strong_count(&shared),
+                        2,
+                        "{name}: the tables, this handle"
+                    );
+                    Arc::strong_count(&tables)
+                }
+                PlannerKind::AllCounters => Arc::strong_count(&shared),
+            };
+            assert_eq!(holders, 4, "{name}: 3 agents and this handle");
             let other = match kind {
                 PlannerKind::Reference => PlannerKind::AllCounters,
                 PlannerKind::AllCounters => PlannerKind::Reference,

@@ -93,6 +93,10 @@ impl bots::Resources for ServerFiles {
     ) -> Arc<bots::MotionPlanner> {
         FILES.planner(layout, kind)
     }
+
+    fn greedy(&self, kitchen: &Kitchen) -> Arc<bots::GreedyShared> {
+        FILES.greedy(kitchen)
+    }
 }
 
 impl GameSpec {
