@@ -128,7 +128,8 @@ pub(crate) fn build_in(
                 _ => (TaskRole::All, true),
             };
             let planner = res.planner(kitchen.layout(), PlannerKind::AllCounters);
-            Box::new(TaskBot::with_planner(kitchen, planner, role, expert))
+            let bot = TaskBot::with_planner(kitchen, planner, role, expert);
+            Box::new(bot.sharing(res.backoff(kitchen)))
         }
         _ => {
             return Err(BotError::UnknownAgent {

@@ -12,7 +12,7 @@
 
 #[cfg(feature = "onnx")]
 use crate::onnx::{self, OnnxAgent, OnnxPolicy};
-use crate::{Agent, BotError, FixedPlan, GreedyShared, MotionPlanner};
+use crate::{backoff, Agent, BotError, FixedPlan, GreedyShared, MotionPlanner};
 use kitchen::{Kitchen, Layout, Tile};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, Weak};
@@ -54,6 +54,12 @@ pub trait Resources: Sync {
         Arc::new(kind.build(layout))
     }
 
+    /// What the back-off's searches know of `kitchen`'s terrain, for the task bots (a new one
+    /// unless the reader shares them, as [`Cached`] does; greedy's is in its tables).
+    fn backoff(&self, kitchen: &Kitchen) -> Arc<backoff::Terrain> {
+        Arc::new(backoff::Terrain::new(kitchen))
+    }
+
     /// The tables the greedy agents of `kitchen`'s terrain share, its planner from
     /// [`Resources::planner`] (new ones unless the reader shares them, as [`Cached`] does).
     fn greedy(&self, kitchen: &Kitchen) -> Arc<GreedyShared> {
@@ -81,6 +87,10 @@ type Planners = Shared<MotionPlanner>;
 
 /// Greedy's tables by terrain (the kind is always [`PlannerKind::Reference`], greedy's planner).
 type GreedyTables = Shared<GreedyShared>;
+
+/// The back-off's terrains for the task bots (the kind is always [`PlannerKind::AllCounters`],
+/// theirs).
+type BackOffTerrains = Shared<backoff::Terrain>;
 
 impl<T> Shared<T> {
     /// The one for `layout` and `kind`, shared if one is alive, else built by `build`.
@@ -138,6 +148,7 @@ pub struct Cached<R> {
     policies: Mutex<PolicyMap>,
     planners: Planners,
     greedy: GreedyTables,
+    backoff: BackOffTerrains,
 }
 
 impl<R: Resources> Cached<R> {
@@ -149,6 +160,7 @@ impl<R: Resources> Cached<R> {
             policies: Mutex::new(HashMap::new()),
             planners: Planners::default(),
             greedy: GreedyTables::default(),
+            backoff: BackOffTerrains::default(),
         }
     }
 }
@@ -178,6 +190,13 @@ impl<R: Resources> Resources for Cached<R> {
             .get(layout, kind, || self.inner.planner(layout, kind))
     }
 
+    fn backoff(&self, kitchen: &Kitchen) -> Arc<backoff::Terrain> {
+        self.backoff
+            .get(kitchen.layout(), PlannerKind::AllCounters, || {
+                self.inner.backoff(kitchen)
+            })
+    }
+
     fn greedy(&self, kitchen: &Kitchen) -> Arc<GreedyShared> {
         let reference = PlannerKind::Reference;
         self.greedy.get(kitchen.layout(), reference, || {
@@ -194,6 +213,7 @@ struct Batch<'a> {
     /// Weak, like [`Cached`]'s: the agents built so far keep theirs alive for the next build.
     planners: Planners,
     greedy: GreedyTables,
+    backoff: BackOffTerrains,
 }
 
 impl Resources for Batch<'_> {
@@ -209,6 +229,13 @@ impl Resources for Batch<'_> {
     fn planner(&self, layout: &Layout, kind: PlannerKind) -> Arc<MotionPlanner> {
         self.planners
             .get(layout, kind, || self.inner.planner(layout, kind))
+    }
+
+    fn backoff(&self, kitchen: &Kitchen) -> Arc<backoff::Terrain> {
+        self.backoff
+            .get(kitchen.layout(), PlannerKind::AllCounters, || {
+                self.inner.backoff(kitchen)
+            })
     }
 
     fn greedy(&self, kitchen: &Kitchen) -> Arc<GreedyShared> {
@@ -290,6 +317,7 @@ pub fn build_many(
         inner: res,
         planners: Planners::default(),
         greedy: GreedyTables::default(),
+        backoff: BackOffTerrains::default(),
     };
     (0..n)
         .map(|_| build_with(name, kitchen, horizon, &batch))
@@ -416,7 +444,16 @@ mod tests {
                     );
                     Arc::strong_count(&tables)
                 }
-                PlannerKind::AllCounters => Arc::strong_count(&shared),
+                PlannerKind::AllCounters => {
+                    // And the back-off's terrain, one for the three.
+                    let terrain = cached.backoff(&kitchen);
+                    assert_eq!(
+                        Arc::strong_count(&terrain),
+                        4,
+                        "{name}: the back-off's terrain"
+                    );
+                    Arc::strong_count(&shared)
+                }
             };
             assert_eq!(holders, 4, "{name}: 3 agents and this handle");
             let other = match kind {

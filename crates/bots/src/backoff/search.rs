@@ -23,7 +23,7 @@ fn same_tiles(a: &[Tile], b: &[Tile]) -> bool {
 }
 
 /// What the back-off's searches know of one terrain, built once and shared by every agent of
-/// that terrain ([`BackOff::sharing`]; greedy's [`crate::GreedyShared`] holds one): each cell's
+/// that terrain ([`super::BackOff::sharing`]; greedy's [`crate::GreedyShared`] holds one): each cell's
 /// floor neighbours, the bit masks of a small grid, and the fields searched so far.
 ///
 /// A field (distances from a cell, the other chef as a wall) depends on nothing but the terrain

@@ -105,6 +105,13 @@ impl TaskBot {
         TaskBot::with_map(Map::with_planner(kitchen, planner), role, expert)
     }
 
+    /// This bot with its back-off searching `terrain`, which the other agents of the terrain may
+    /// share (see [`crate::backoff::Terrain`]).
+    pub fn sharing(mut self, terrain: std::sync::Arc<crate::backoff::Terrain>) -> TaskBot {
+        self.nav.backoff = std::mem::take(&mut self.nav.backoff).sharing(terrain);
+        self
+    }
+
     fn with_map(map: Map, role: TaskRole, expert: bool) -> TaskBot {
         TaskBot {
             map,
