@@ -1,7 +1,7 @@
 """Steps per second of ``VectorKitchen`` against the Python reference, timed in the same run.
 
 Usage: ``python -m coach_kitchen.bench [--layout L] [--seconds S] [--sizes 1,64,1024,4096]
-[--threads 1,2] [--table all|vector|partner] [--no-reference] [--jaxmarl-python PYTHON]``
+[--threads 1,2] [--table all|vector|partner] [--repeat K] [--no-reference] [--jaxmarl-python PYTHON]``
 
 For every N, thread count and encoding (none, lossless uint8, featurized float32) it steps
 ``VectorKitchen`` with seeded random actions for about S seconds and prints env-steps per second
@@ -16,7 +16,8 @@ A second table times the learner-plus-partner path: ``VectorKitchen(..., partner
 seeded random learner actions, the partner's decisions made in Rust inside the same call, against a
 Python loop over the same games of ``Bot.act`` (the partner) and ``Kitchen.step`` (plus
 ``Kitchen.featurize`` for the featurized column), timed right before each row; the ratio is the
-batched rate over the loop's. ``--table partner`` prints only that table.
+batched rate over the loop's. ``--table partner`` prints only that table; ``--repeat K`` times each of
+its cells K times, loop and batched alternating, and prints medians with the ratio's range.
 """
 
 import argparse
@@ -24,6 +25,7 @@ import json
 import os
 import random
 import shutil
+import statistics
 import subprocess
 import sys
 import time
@@ -206,6 +208,9 @@ def main(argv=None):
     p.add_argument("--threads", default="1,2")
     p.add_argument("--table", choices=["all", "vector", "partner"], default="all",
                    help="which table to print (partner: learner + greedy against a Python loop)")
+    p.add_argument("--repeat", type=int, default=1,
+                   help="partner table: rounds per cell, loop and batched alternating; medians "
+                        "printed, the ratio's range in brackets (a noisy machine needs 3 or more)")
     p.add_argument("--no-reference", action="store_true")
     p.add_argument("--jaxmarl-python", help="an interpreter with jax and jaxmarl: also time JaxMARL")
     p.add_argument("--jaxmarl-only", action="store_true", help=argparse.SUPPRESS)
@@ -276,21 +281,38 @@ def vector_table(args, sizes, threads, ref, jaxmarl):
 
 
 def partner_table(args, sizes, threads):
-    """The second table: learner + native greedy partner against a Python loop of Bot.act."""
+    """The second table: learner + native greedy partner against a Python loop of Bot.act.
+
+    Each cell runs ``args.repeat`` rounds, each timing the loop and then the batched path (no
+    observations, then featurized); it prints the median rates and the median of the rounds'
+    ratios, with their range when there is more than one round."""
     print("learner + greedy partner: VectorKitchen(partner='greedy') against a Python loop of "
-          "Bot.act + Kitchen.step over the same games")
+          f"Bot.act + Kitchen.step over the same games ({args.repeat} round(s) per cell, medians)")
     print("| N | threads | batched, no obs | Python loop, no obs | ratio | batched, featurized "
           "| Python loop + featurize | ratio | load |")
     print("|---|---|---|---|---|---|---|---|---|")
     for n in sizes:
         for t in threads:
-            loop_raw = bench_partner_loop(args.layout, n, None, args.seconds)
-            raw = bench_partner(args.layout, n, t, None, args.seconds)
-            loop_ft = bench_partner_loop(args.layout, n, "featurized", args.seconds)
-            ft = bench_partner(args.layout, n, t, "featurized", args.seconds)
+            rounds = []
+            for _ in range(max(1, args.repeat)):
+                loop_raw = bench_partner_loop(args.layout, n, None, args.seconds)
+                raw = bench_partner(args.layout, n, t, None, args.seconds)
+                loop_ft = bench_partner_loop(args.layout, n, "featurized", args.seconds)
+                ft = bench_partner(args.layout, n, t, "featurized", args.seconds)
+                rounds.append((raw, loop_raw, ft, loop_ft))
+            raw, loop_raw, ft, loop_ft = (statistics.median(c) for c in zip(*rounds))
             load = f"{os.getloadavg()[0]:.1f}"
-            print(f"| {n} | {t} | {fmt(raw)} | {fmt(loop_raw)} | {raw / loop_raw:.1f}x | {fmt(ft)} "
-                  f"| {fmt(loop_ft)} | {ft / loop_ft:.1f}x | {load} |", flush=True)
+            print(f"| {n} | {t} | {fmt(raw)} | {fmt(loop_raw)} | {ratio_cell([r[0] / r[1] for r in rounds])} "
+                  f"| {fmt(ft)} | {fmt(loop_ft)} | {ratio_cell([r[2] / r[3] for r in rounds])} | {load} |",
+                  flush=True)
+
+
+def ratio_cell(ratios):
+    """The median ratio, and its range over the rounds when there are several."""
+    m = f"{statistics.median(ratios):.1f}x"
+    if len(ratios) > 1:
+        m += f" ({min(ratios):.1f}-{max(ratios):.1f})"
+    return m
 
 
 if __name__ == "__main__":

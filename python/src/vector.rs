@@ -240,9 +240,9 @@ impl VectorKitchen {
             Some(p) => (p.workers() + 1).min(n / self.min_games).max(1),
             None => 1,
         };
-        // One contiguous run per thread, so that a game stays on the same thread (and core) from
-        // call to call: cutting the shares into runs that the threads stole from each other was
-        // 10-15% slower at 4096 games on 2 threads (its games' memory moved between the cores).
+        // Each thread's share is contiguous and cut into `RUNS_PER_THREAD` runs that it steps from
+        // the front, so a game stays on the same thread (and core) from call to call unless the
+        // other thread finishes first and takes runs from the back.
         let size = n.div_ceil(threads * RUNS_PER_THREAD);
         let pieces = n.div_ceil(size);
         let per = obs.len() / n;
@@ -387,9 +387,13 @@ fn min_games(enc: Option<&Encoder>, partner: bool) -> usize {
     }
 }
 
-/// How many runs each thread's share of a call is cut into: one (see `run_all`); the others
-/// take a share's runs only when its thread has not begun them by the time they are done.
-const RUNS_PER_THREAD: usize = 1;
+/// How many runs each thread's share of a call is cut into (see `run_all`); the others take a
+/// share's runs only when its thread has not begun them by the time they are done. One run per
+/// thread was 10-15% faster at 4096 games on 2 threads while every greedy kept 32 KB of tables of
+/// its own (a stolen run's memory moved between the cores); with the tables shared per terrain,
+/// 8 runs were as fast in a balanced call (learner + greedy at 4096 games on 2 threads: a median
+/// 25.7-27.9x the Python loop against 26.3-29.7x) and let one core take over from a descheduled one.
+const RUNS_PER_THREAD: usize = 8;
 
 /// One thread's share of a call's runs, `[front, back)`: its owner takes them from the front, the
 /// other threads, once done with theirs, from the back.
