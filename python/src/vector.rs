@@ -242,8 +242,9 @@ impl VectorKitchen {
         };
         // Each thread's share is contiguous and cut into `RUNS_PER_THREAD` runs that it steps from
         // the front, so a game stays on the same thread (and core) from call to call unless the
-        // other thread finishes first and takes runs from the back.
-        let size = n.div_ceil(threads * RUNS_PER_THREAD);
+        // other thread finishes first and takes runs from the back. One thread takes one run.
+        let runs = if threads > 1 { RUNS_PER_THREAD } else { 1 };
+        let size = n.div_ceil(threads * runs);
         let pieces = n.div_ceil(size);
         let per = obs.len() / n;
         let agents_vec = self

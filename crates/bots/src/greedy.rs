@@ -143,7 +143,9 @@ impl Greedy {
         planner: Arc<MotionPlanner>,
         opts: GreedyOptions,
     ) -> Greedy {
-        Greedy::with_shared(kitchen, Arc::new(GreedyShared::new(kitchen, planner)), opts)
+        let backoff = Arc::new(crate::backoff::Terrain::new(kitchen));
+        let shared = GreedyShared::new(kitchen, planner, backoff);
+        Greedy::with_shared(kitchen, Arc::new(shared), opts)
     }
 
     /// A greedy agent for `kitchen` with its terrain's tables, which other greedies may share
@@ -665,8 +667,9 @@ mod tests {
         for name in layouts::builtin_names() {
             let kitchen = Kitchen::new(layouts::parse_builtin(name).unwrap().unwrap()).unwrap();
             let planner = Arc::new(MotionPlanner::new(kitchen.layout(), &[]));
-            let wide = Arc::new(GreedyShared::new(&kitchen, Arc::clone(&planner)));
-            let tiny = Arc::new(GreedyShared::with_slots(&kitchen, planner, 1));
+            let terrain = || Arc::new(crate::backoff::Terrain::new(&kitchen));
+            let wide = Arc::new(GreedyShared::new(&kitchen, Arc::clone(&planner), terrain()));
+            let tiny = Arc::new(GreedyShared::with_slots(&kitchen, planner, terrain(), 1));
             for (k, opts) in option_sets.iter().enumerate() {
                 for partner_random in [false, true] {
                     let seed = k as u64 * 2 + partner_random as u64;
@@ -793,7 +796,9 @@ mod tests {
                 .collect();
             for per_start in [1, shared::SLOTS_PER_START] {
                 let planner = Arc::new(MotionPlanner::new(kitchen.layout(), &[]));
-                let shared = Arc::new(GreedyShared::with_slots(&kitchen, planner, per_start));
+                let terrain = Arc::new(crate::backoff::Terrain::new(&kitchen));
+                let shared = GreedyShared::with_slots(&kitchen, planner, terrain, per_start);
+                let shared = Arc::new(shared);
                 let make =
                     || Greedy::with_shared(&kitchen, Arc::clone(&shared), GreedyOptions::default());
                 std::thread::scope(|scope| {

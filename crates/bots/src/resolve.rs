@@ -54,8 +54,9 @@ pub trait Resources: Sync {
         Arc::new(kind.build(layout))
     }
 
-    /// What the back-off's searches know of `kitchen`'s terrain, for the task bots (a new one
-    /// unless the reader shares them, as [`Cached`] does; greedy's is in its tables).
+    /// What the back-off's searches know of `kitchen`'s terrain, for every planning robot (task
+    /// bots hold it, greedy's tables hold it): a new one unless the reader shares them, as
+    /// [`Cached`] does.
     fn backoff(&self, kitchen: &Kitchen) -> Arc<backoff::Terrain> {
         Arc::new(backoff::Terrain::new(kitchen))
     }
@@ -64,7 +65,7 @@ pub trait Resources: Sync {
     /// [`Resources::planner`] (new ones unless the reader shares them, as [`Cached`] does).
     fn greedy(&self, kitchen: &Kitchen) -> Arc<GreedyShared> {
         let planner = self.planner(kitchen.layout(), PlannerKind::Reference);
-        Arc::new(GreedyShared::new(kitchen, planner))
+        Arc::new(GreedyShared::new(kitchen, planner, self.backoff(kitchen)))
     }
 }
 
@@ -88,8 +89,8 @@ type Planners = Shared<MotionPlanner>;
 /// Greedy's tables by terrain (the kind is always [`PlannerKind::Reference`], greedy's planner).
 type GreedyTables = Shared<GreedyShared>;
 
-/// The back-off's terrains for the task bots (the kind is always [`PlannerKind::AllCounters`],
-/// theirs).
+/// The back-off's terrains (a terrain's depends on its tiles alone: the kind in the key is always
+/// [`PlannerKind::Reference`]).
 type BackOffTerrains = Shared<backoff::Terrain>;
 
 impl<T> Shared<T> {
@@ -192,7 +193,7 @@ impl<R: Resources> Resources for Cached<R> {
 
     fn backoff(&self, kitchen: &Kitchen) -> Arc<backoff::Terrain> {
         self.backoff
-            .get(kitchen.layout(), PlannerKind::AllCounters, || {
+            .get(kitchen.layout(), PlannerKind::Reference, || {
                 self.inner.backoff(kitchen)
             })
     }
@@ -201,7 +202,7 @@ impl<R: Resources> Resources for Cached<R> {
         let reference = PlannerKind::Reference;
         self.greedy.get(kitchen.layout(), reference, || {
             let planner = self.planner(kitchen.layout(), reference);
-            Arc::new(GreedyShared::new(kitchen, planner))
+            Arc::new(GreedyShared::new(kitchen, planner, self.backoff(kitchen)))
         })
     }
 }
@@ -233,7 +234,7 @@ impl Resources for Batch<'_> {
 
     fn backoff(&self, kitchen: &Kitchen) -> Arc<backoff::Terrain> {
         self.backoff
-            .get(kitchen.layout(), PlannerKind::AllCounters, || {
+            .get(kitchen.layout(), PlannerKind::Reference, || {
                 self.inner.backoff(kitchen)
             })
     }
@@ -441,6 +442,11 @@ mod tests {
                         Arc::strong_count(&shared),
                         2,
                         "{name}: the tables, this handle"
+                    );
+                    // The tables back off on the terrain the task bots get.
+                    assert!(
+                        Arc::ptr_eq(&tables.backoff, &cached.backoff(&kitchen)),
+                        "{name}: one back-off terrain"
                     );
                     Arc::strong_count(&tables)
                 }

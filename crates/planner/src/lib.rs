@@ -338,9 +338,26 @@ impl MotionPlanner {
     /// Fewest actions from node `a` to node `b` (moves and turns), if reachable.
     #[inline]
     pub fn distance(&self, a: NodeId, b: NodeId) -> Option<u16> {
-        match self.dist[a as usize * self.succ.len() + b as usize] {
+        match self.dist_row(a)[b as usize] {
             NONE => None,
             d => Some(d),
+        }
+    }
+
+    /// Fewest actions from node `a` to every node (`NONE`: unreachable).
+    #[inline]
+    fn dist_row(&self, a: NodeId) -> &[u16] {
+        let n = self.succ.len();
+        &self.dist[a as usize * n..(a as usize + 1) * n]
+    }
+
+    /// [`MotionPlanner::plan_cost`] to `goal` from the start whose [`MotionPlanner::dist_row`] is
+    /// `row`.
+    #[inline]
+    fn plan_cost_in(&self, row: &[u16], goal: NodeId) -> Option<u32> {
+        match row[goal as usize] {
+            d if d != NONE && self.is_valid_goal(goal) => Some(d as u32 + 1),
+            _ => None,
         }
     }
 
@@ -374,10 +391,7 @@ impl MotionPlanner {
     /// The reference's `plan_cost` (moves + turn + 1 interact), or None for an invalid pair.
     #[inline]
     pub fn plan_cost(&self, start: NodeId, goal: NodeId) -> Option<u32> {
-        if !self.is_valid_goal(goal) {
-            return None;
-        }
-        self.distance(start, goal).map(|d| d as u32 + 1)
+        self.plan_cost_in(self.dist_row(start), goal)
     }
 
     /// The reference's `get_gridworld_distance` (plan cost minus the interact).
@@ -563,17 +577,13 @@ impl MotionPlanner {
     #[inline]
     pub fn best_goal(&self, start: NodeId, goals: &[NodeId]) -> Option<(NodeId, u32)> {
         // `plan_cost` with the start's row of distances looked up once.
-        let n = self.succ.len();
-        let row = &self.dist[start as usize * n..(start as usize + 1) * n];
+        let row = self.dist_row(start);
         let mut best: Option<(NodeId, u32)> = None;
         for &g in goals {
-            let d = row[g as usize];
-            if d == NONE || !self.valid_goal[g as usize] {
-                continue;
-            }
-            let c = d as u32 + 1;
-            if best.is_none_or(|(_, bc)| c < bc) {
-                best = Some((g, c));
+            if let Some(c) = self.plan_cost_in(row, g) {
+                if best.is_none_or(|(_, bc)| c < bc) {
+                    best = Some((g, c));
+                }
             }
         }
         best

@@ -218,9 +218,7 @@ impl Bfs {
         if self.terrain.as_ref().is_some_and(|t| t.is_of(kitchen)) {
             return;
         }
-        self.terrain = Some(Arc::new(Terrain::new(kitchen)));
-        self.field_of = None;
-        self.current = None;
+        self.search_on(Arc::new(Terrain::new(kitchen)));
     }
 
     /// The terrain (after [`Bfs::know`]).

@@ -30,17 +30,23 @@ pub struct GreedyShared {
     /// `Direction::ALL[k]` is floor (what `auto_unstuck` reads of the terrain).
     pub(super) floor_around: Vec<u8>,
     pub(super) choices: Choices,
-    /// What the back-off's searches know of the terrain, and the fields they searched.
-    pub(super) backoff: Arc<backoff::Terrain>,
+    /// What the back-off's searches know of the terrain, and the fields they searched (shared
+    /// with the task bots of the terrain when built through [`crate::Resources::greedy`]).
+    pub(crate) backoff: Arc<backoff::Terrain>,
 }
 
 impl GreedyShared {
     /// The tables for `kitchen`'s terrain, planning with `planner`, which must be built as
-    /// [`super::Greedy::new`] builds it: `MotionPlanner::new(kitchen.layout(), &[])`.
+    /// [`super::Greedy::new`] builds it: `MotionPlanner::new(kitchen.layout(), &[])`, and backing
+    /// off on `backoff` (a terrain other than `kitchen`'s is replaced at the first search).
     ///
     /// Panics if `planner`'s terrain is not `kitchen`'s.
-    pub fn new(kitchen: &Kitchen, planner: Arc<MotionPlanner>) -> GreedyShared {
-        GreedyShared::with_slots(kitchen, planner, SLOTS_PER_START)
+    pub fn new(
+        kitchen: &Kitchen,
+        planner: Arc<MotionPlanner>,
+        backoff: Arc<backoff::Terrain>,
+    ) -> GreedyShared {
+        GreedyShared::with_slots(kitchen, planner, backoff, SLOTS_PER_START)
     }
 
     /// [`GreedyShared::new`] keeping `per_start` choices per start node (tests make it small, so
@@ -48,6 +54,7 @@ impl GreedyShared {
     pub(super) fn with_slots(
         kitchen: &Kitchen,
         planner: Arc<MotionPlanner>,
+        backoff: Arc<backoff::Terrain>,
         per_start: usize,
     ) -> GreedyShared {
         assert!(
@@ -69,7 +76,7 @@ impl GreedyShared {
             .collect();
         let choices = Choices::new(planner.num_nodes(), per_start);
         GreedyShared {
-            backoff: Arc::new(backoff::Terrain::new(kitchen)),
+            backoff,
             planner,
             features,
             fallback,
